@@ -1,0 +1,138 @@
+"""The closed-loop characteristic polynomial as a polynomial in s *and* in u = U/U0.
+
+With A(U) = A0 + U A1 and B(U) = U^2 b (see :mod:`workbench.plant`),
+
+    p(s, u; K) = det(s I - A(u U0) + B(u U0) K) = sum_i c_i(u) s^i
+
+has coefficients c_i(u) that are polynomials in u: deg c_3 <= 2, c_2 <= 3, c_1 <= 4,
+c_0 <= 5 (since B K has rank one, p = det(sI - A) + K adj(sI - A) B).  It is linear
+in K, so p(K) = p_0 + sum_j K_j (p(e_j) - p_0) is computed for a whole stack of gains
+(a map's T_C levels) from five exact determinants.  Every crossing of the imaginary
+axis is then a real root of a univariate polynomial in u:
+
+- a real eigenvalue through 0 (pitchfork):  c_0(u) = 0;
+- a complex pair through +-i omega (Hopf):  H(u) = c_1 c_2 c_3 - c_1^2 - c_0 c_3^2 = 0
+  with omega^2 = c_1 / c_3 > 0  (the Hurwitz determinant Delta_3 of the quartic;
+  H = 0 with c_1/c_3 < 0 is a pair of real roots +-a, not a crossing).
+"""
+
+from __future__ import annotations
+
+from itertools import permutations
+
+import numpy as np
+
+from ..dynamics import ReducedModel
+from ..plant import plant_parts
+
+__all__ = ["charpoly_basis", "closed_loop_coefficients", "hurwitz_h", "pmul", "peval", "pder"]
+
+_DEG_U = 6  # u-degree of the stored coefficient arrays (c_0 has degree <= 5)
+
+
+def _mul2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros((a.shape[0] + b.shape[0] - 1, a.shape[1] + b.shape[1] - 1))
+    for i, j in zip(*np.nonzero(a)):
+        out[i:i + b.shape[0], j:j + b.shape[1]] += a[i, j] * b
+    return out
+
+
+def _sign(perm) -> int:
+    s, p = 1, list(perm)
+    for i in range(len(p)):
+        while p[i] != i:
+            j = p[i]
+            p[i], p[j] = p[j], p[i]
+            s = -s
+    return s
+
+
+def _det_bivariate(M: list[list[np.ndarray]]) -> np.ndarray:
+    """Determinant of a 4x4 matrix of polynomials in (s, u); entries [i_s, j_u] arrays."""
+    out = np.zeros((5, _DEG_U + 1))
+    for perm in permutations(range(4)):
+        term = np.ones((1, 1))
+        for i, j in enumerate(perm):
+            e = M[i][j]
+            if not e.any():
+                term = None
+                break
+            term = _mul2(term, e)
+        if term is not None:
+            ns, nu = term.shape
+            out[:ns, :min(nu, _DEG_U + 1)] += _sign(perm) * term[:, :_DEG_U + 1]
+    return out
+
+
+def _entries(model: ReducedModel, K: np.ndarray) -> list[list[np.ndarray]]:
+    """Entries of s I - A(u U0) + B(u U0) K as arrays [s-degree (2), u-degree (3)]."""
+    A0, A1, b = plant_parts(model)
+    U0 = model.U0
+    M = []
+    for i in range(4):
+        row = []
+        for j in range(4):
+            e = np.zeros((2, 3))
+            e[1, 0] = 1.0 if i == j else 0.0
+            e[0, 0] = -A0[i, j]
+            e[0, 1] = -A1[i, j] * U0
+            e[0, 2] = b[i] * K[j] * U0**2
+            row.append(e)
+        M.append(row)
+    return M
+
+
+def charpoly_basis(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
+    """p_0 and the four gain directions p_j - p_0 of p(s, u; K).
+
+    Returns
+    -------
+    P0 : ndarray, shape (5, 7)
+        P0[i, j] is the coefficient of s^i u^j of det(s I - A(u U0)).
+    PK : ndarray, shape (4, 5, 7)
+        PK[k] is the change in those coefficients per unit gain K_k.
+    """
+    P0 = _det_bivariate(_entries(model, np.zeros(4)))
+    PK = np.stack([_det_bivariate(_entries(model, np.eye(4)[k])) - P0 for k in range(4)])
+    return P0, PK
+
+
+def closed_loop_coefficients(model: ReducedModel, K) -> np.ndarray:
+    """c[..., i, j]: coefficient of s^i u^j of the closed-loop polynomial for gains K.
+
+    ``K`` has shape (4,) or (n, 4); the result (5, 7) or (n, 5, 7).
+    """
+    P0, PK = charpoly_basis(model)
+    return P0 + np.tensordot(np.asarray(K, dtype=float), PK, axes=(-1, 0))
+
+
+# -- batched univariate polynomial helpers (coefficients low to high, last axis) ------
+
+def pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Products of stacked polynomials (coefficients ascending along the last axis)."""
+    n = a.shape[-1] + b.shape[-1] - 1
+    out = np.zeros(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]) + (n,))
+    for i in range(a.shape[-1]):
+        out[..., i:i + b.shape[-1]] += a[..., i:i + 1] * b
+    return out
+
+
+def peval(c: np.ndarray, x) -> np.ndarray:
+    """Evaluate stacked polynomials c[..., k] x^k by Horner (x broadcasts with c[..., 0])."""
+    x = np.asarray(x)
+    out = np.zeros(np.broadcast_shapes(c.shape[:-1], x.shape), dtype=np.result_type(c, x))
+    for k in range(c.shape[-1] - 1, -1, -1):
+        out = out * x + c[..., k]
+    return out
+
+
+def pder(c: np.ndarray) -> np.ndarray:
+    """Derivative of stacked polynomials."""
+    return c[..., 1:] * np.arange(1, c.shape[-1])
+
+
+def hurwitz_h(c: np.ndarray) -> np.ndarray:
+    """H(u) = c1 c2 c3 - c1^2 - c0 c3^2 for stacked closed-loop coefficients c[..., i, j]."""
+    c0, c1, c2, c3 = (c[..., i, :] for i in range(4))
+    return pmul(pmul(c1, c2), c3) - np.pad(pmul(c1, c1), [(0, 0)] * (c.ndim - 2) + [(0, 6)]) \
+        - pmul(c0, pmul(c3, c3))

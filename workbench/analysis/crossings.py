@@ -1,0 +1,181 @@
+"""Exact crossings of the imaginary axis along the speed ratio u = U/U0.
+
+Every crossing is a real root of a polynomial in u (see :mod:`.charpoly`): c_0(u) = 0
+for a real eigenvalue through 0 (pitchfork, the stern-plane reversal), and the
+Hurwitz determinant H(u) = 0 with omega^2 = c_1/c_3 > 0 for a complex pair through
++-i omega (Hopf).  The label says what crosses, by construction: no eigenvalue is
+picked by its distance from the axis.  The transversality follows from the implicit
+function theorem on p(lambda, u) = 0:
+
+    d lambda / du = -(dp/du) / (dp/ds)  at  s = lambda (0 or i omega).
+
+This module is the one source of crossings for the CLI, the maps, reports and the
+optimiser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control_law import desired_coefficients, gains_for_polynomials
+from ..design import Design
+from ..dynamics import ReducedModel, reduced_model
+from .charpoly import charpoly_basis, hurwitz_h, pder, peval
+from .roots import sign_change_roots
+
+__all__ = ["Crossing", "CrossingSet", "find_crossings", "crossings_batch", "gains_for_levels"]
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """One crossing of the imaginary axis.
+
+    Attributes
+    ----------
+    u_ratio : float
+        U_C / U0 at the crossing.
+    U : float
+        Critical speed U_C (m/s).
+    kind : {"pitchfork", "hopf"}
+        A real eigenvalue through 0, or a complex pair through +-i omega.
+    omega : float
+        omega_0 (rad/s); 0 for a pitchfork.
+    transversality : float
+        d Re(lambda) / d(U/U0) at the crossing (1/s); > 0: unstable above U_C.
+    d_omega : float
+        d Im(lambda) / d(U/U0) (rad/s), 0 for a pitchfork.
+    l1, criticality
+        First Lyapunov coefficient and its verdict, filled by the nonlinear analysis.
+    """
+
+    u_ratio: float
+    U: float
+    kind: str
+    omega: float
+    transversality: float
+    d_omega: float = 0.0
+    l1: float | None = None
+    criticality: str | None = None
+
+    @property
+    def period(self) -> float | None:
+        """Predicted period 2 pi / omega0 (s) of a Hopf crossing."""
+        return 2 * np.pi / self.omega if self.kind == "hopf" else None
+
+    def to_dict(self) -> dict:
+        return {"u_ratio": self.u_ratio, "kind": self.kind, "omega": self.omega,
+                "transversality": self.transversality, "l1": self.l1,
+                "criticality": self.criticality, "U": self.U, "d_omega": self.d_omega}
+
+
+@dataclass(frozen=True)
+class CrossingSet:
+    """All crossings of a design's closed loop over its U/U0 range."""
+
+    design: Design
+    T_C: float
+    K: tuple[float, float, float, float]
+    crossings: tuple[Crossing, ...]
+    u_ratio_range: tuple[float, float] = field(default=(0.05, 2.0))
+
+    def stable_interval(self) -> tuple[float | None, float | None]:
+        """(lo, hi) of U/U0 around 1 where all eigenvalues are stable.
+
+        The closed loop is stable at U0 (all poles at -1/T_C); the interval runs to the
+        nearest crossings on either side, ``None`` where none lies within the range.
+        """
+        below = [c.u_ratio for c in self.crossings if c.u_ratio < 1.0]
+        above = [c.u_ratio for c in self.crossings if c.u_ratio > 1.0]
+        return (max(below) if below else None, min(above) if above else None)
+
+    def to_dict(self) -> dict:
+        lo, hi = self.stable_interval()
+        return {"design": self.design.to_dict(), "T_C": self.T_C, "K": list(self.K),
+                "u_ratio_range": list(self.u_ratio_range),
+                "stable_interval": [lo, hi],
+                "crossings": [c.to_dict() for c in self.crossings]}
+
+
+@dataclass(frozen=True)
+class _Batch:
+    rows: np.ndarray
+    u: np.ndarray
+    hopf: np.ndarray  # bool
+    omega: np.ndarray
+    dlam: np.ndarray  # complex d lambda / du
+
+
+def gains_for_levels(model: ReducedModel, T_C_prime) -> np.ndarray:
+    """Pole-placement gains (n, 4) for an array of T_C' at the design speed."""
+    return gains_for_polynomials(model, desired_coefficients(T_C_prime, model.U0, model.L))
+
+
+def _dlambda(c: np.ndarray, u: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """-p_u / p_s at (s, u) for stacked coefficients c[n, i(s), j(u)], i = 0..4."""
+    ci = peval(c, u[:, None])  # (n, 5): c_i(u)
+    dci = peval(pder(c), u[:, None])
+    powers = s[:, None] ** np.arange(5)
+    p_u = np.sum(dci * powers, axis=1)
+    p_s = np.sum(ci[:, 1:] * np.arange(1, 5) * powers[:, :4], axis=1)
+    return -p_u / p_s
+
+
+def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
+    """Crossings of many closed loops at once; c has shape (n, 5, m) (from charpoly)."""
+    n = c.shape[0]
+    rows_p, u_p = sign_change_roots(c[:, 0, :], lo, hi)
+    H = hurwitz_h(c)
+    H = H[:, :np.max(np.nonzero(np.any(H != 0, axis=0))[0], initial=0) + 1]
+    rows_h, u_h = sign_change_roots(H, lo, hi)
+    ch = c[rows_h]
+    c1 = peval(ch[:, 1, :], u_h)
+    c3 = peval(ch[:, 3, :], u_h)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w2 = c1 / c3
+    real_pair = ~(w2 > 0)  # H = 0 with c1/c3 <= 0: roots +-a, not a crossing
+    rows_h, u_h, w = rows_h[~real_pair], u_h[~real_pair], np.sqrt(w2[~real_pair])
+    dl_h = _dlambda(c[rows_h], u_h, 1j * w)
+    dl_p = _dlambda(c[rows_p], u_p, np.zeros(len(u_p), dtype=complex))
+    rows = np.concatenate([rows_p, rows_h])
+    u = np.concatenate([u_p, u_h])
+    order = np.lexsort((u, rows))
+    return _Batch(rows=rows[order], u=u[order],
+                  hopf=np.concatenate([np.zeros(len(u_p), bool), np.ones(len(u_h), bool)])[order],
+                  omega=np.concatenate([np.zeros(len(u_p)), w])[order],
+                  dlam=np.concatenate([dl_p, dl_h])[order])
+
+
+def find_crossings(design: Design, T_C: float | None = None, K=None, *,
+                   u_ratio_range: tuple[float, float] | None = None) -> CrossingSet:
+    """Every crossing of the imaginary axis in the design's U/U0 range.
+
+    Parameters
+    ----------
+    design : Design
+    T_C : float, optional
+        Dimensionless time constant T_C' of the pole placement (default: the design's).
+    K : array_like, optional
+        Explicit gains (delta = -K x) instead of pole placement.
+    u_ratio_range : (float, float), optional
+        Range of U/U0 (default: the design's map range).
+
+    Returns
+    -------
+    CrossingSet
+        Sorted by u_ratio; each crossing labelled pitchfork or Hopf by what crosses.
+    """
+    model = reduced_model(design)
+    T_C = design.T_C if T_C is None else float(T_C)
+    Kv = gains_for_levels(model, [T_C])[0] if K is None else np.asarray(K, dtype=float)
+    lo, hi = u_ratio_range or design.u_ratio_range
+    P0, PK = charpoly_basis(model)
+    c = (P0 + np.tensordot(Kv, PK, axes=(0, 0)))[None]
+    b = crossings_batch(c, lo, hi)
+    out = tuple(Crossing(u_ratio=float(u), U=float(u * design.U0),
+                         kind="hopf" if h else "pitchfork", omega=float(w),
+                         transversality=float(d.real), d_omega=float(d.imag) if h else 0.0)
+                for u, h, w, d in zip(b.u, b.hopf, b.omega, b.dlam))
+    return CrossingSet(design=design, T_C=T_C, K=tuple(float(k) for k in Kv), crossings=out,
+                       u_ratio_range=(lo, hi))

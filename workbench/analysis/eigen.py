@@ -1,0 +1,85 @@
+"""Closed-loop eigenvalues along U: the paper's pseudo root locus (eqn 20)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..design import Design
+from ..dynamics import reduced_model
+from ..plant import closed_loop_matrix
+from .crossings import gains_for_levels
+
+__all__ = ["EigenSweep", "eigen_sweep", "closed_loop_eigenvalues", "classify_unstable"]
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a)
+    a.setflags(write=False)
+    return a
+
+
+def classify_unstable(eigenvalues: np.ndarray, im_tol: float = 1e-9):
+    """(n_real, n_pairs): unstable real eigenvalues and unstable complex pairs.
+
+    ``eigenvalues`` has shape (..., 4); counts are over the last axis.
+    """
+    ev = np.asarray(eigenvalues)
+    unstable = ev.real > 0
+    cplx = np.abs(ev.imag) > im_tol * np.maximum(1.0, np.abs(ev))
+    n_real = np.sum(unstable & ~cplx, axis=-1)
+    n_pairs = np.sum(unstable & cplx & (ev.imag > 0), axis=-1)
+    return n_real, n_pairs
+
+
+def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K=None) -> np.ndarray:
+    """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0; shape u_ratio.shape + (4,)."""
+    model = reduced_model(design)
+    K = gains_for_levels(model, [design.T_C if T_C is None else T_C])[0] if K is None else K
+    u = np.asarray(u_ratio, dtype=float)
+    return np.linalg.eigvals(closed_loop_matrix(model, K, u * design.U0))
+
+
+@dataclass(frozen=True)
+class EigenSweep:
+    """Closed-loop eigenvalues along U/U0 at a fixed gain (the pseudo root locus).
+
+    Attributes
+    ----------
+    u_ratio : ndarray, shape (n,)
+    eigenvalues : ndarray, shape (n, 4), complex (1/s), each row sorted by real part
+    T_C : float
+        T_C' of the gains.
+    K : tuple of float
+    """
+
+    u_ratio: np.ndarray
+    eigenvalues: np.ndarray
+    T_C: float
+    K: tuple
+
+    def to_dict(self) -> dict:
+        return {"T_C": self.T_C, "K": list(self.K), "u_ratio": self.u_ratio.tolist(),
+                "eigenvalues": [[{"re": float(e.real), "im": float(e.imag)} for e in row]
+                                for row in self.eigenvalues], "units": "1/s"}
+
+    def plot(self, ax=None):
+        """Root locus parametrised by U (the paper's Fig. 6); returns the Axes."""
+        from .. import plots
+
+        return plots.plot_root_locus(self, ax=ax)
+
+
+def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) -> EigenSweep:
+    """Eigenvalues along U/U0 (default: 400 points over the design's range)."""
+    model = reduced_model(design)
+    T_C = design.T_C if T_C is None else float(T_C)
+    K = gains_for_levels(model, [T_C])[0] if K is None else np.asarray(K, dtype=float)
+    if u_ratio is None:
+        u_ratio = np.linspace(*design.u_ratio_range, 400)
+    u = np.asarray(u_ratio, dtype=float)
+    ev = np.linalg.eigvals(closed_loop_matrix(model, K, u * design.U0))
+    ev = np.take_along_axis(ev, np.argsort(ev.real, axis=-1, kind="stable"), axis=-1)
+    return EigenSweep(u_ratio=_frozen(u), eigenvalues=_frozen(ev), T_C=T_C,
+                      K=tuple(float(k) for k in K))

@@ -1,0 +1,393 @@
+"""Bifurcation maps: crossing boundaries in the (U/U0, T_C') plane (the paper's Figs 2-3).
+
+For each of ``levels`` values of T_C' the gains are placed at U0 and every crossing
+along U/U0 is found exactly (:mod:`.crossings`), all levels at once.  The points are
+then joined into curves: a point continues the track whose predicted position (linear
+extrapolation in u and log omega) is nearest; two tracks that start (or end) at the
+same level side by side with the same omega are the two halves of one curve turning
+back in T_C' (a fold), and are joined there.  The pitchfork is labelled ``P``; Hopf
+curves ``H1, H2, ...`` in order of their median U/U0.
+
+Regions are classified on a grid by (number of unstable real eigenvalues, number of
+unstable complex pairs): ``I`` stable; ``II`` real divergence only (the paper's region
+II, one real eigenvalue); and, for the oscillatory regions that the paper numbers
+III-V without defining each, ``III`` one pair, ``IV`` one pair and a real divergence,
+``V`` two pairs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..design import Design
+from ..dynamics import reduced_model
+from ..plant import closed_loop_matrix
+from .charpoly import charpoly_basis
+from .crossings import crossings_batch, gains_for_levels
+from .eigen import _frozen, classify_unstable
+
+__all__ = ["Boundary", "RegionGrid", "BifurcationMap", "MapFamily", "bifurcation_map",
+           "region_grid", "map_family", "region_label", "FAMILY_PARAMETERS"]
+
+FAMILY_PARAMETERS = ("U0", "z_GB", "alpha", "plane_scale", "C_D", "delta_sat")
+
+
+def region_label(n_real: int, n_pairs: int) -> str:
+    """The region label of (unstable real eigenvalues, unstable complex pairs)."""
+    if n_pairs == 0:
+        return "I" if n_real == 0 else "II"
+    if n_pairs == 1:
+        return "III" if n_real == 0 else "IV"
+    return "V"
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """One labelled curve of a bifurcation map.
+
+    Attributes
+    ----------
+    label : str
+        ``"P"`` or ``"H1"``, ``"H2"``, ...
+    kind : {"pitchfork", "hopf"}
+    T_C, u_ratio, omega, transversality : ndarray
+        Points along the curve in order: T_C', U_C/U0, omega_0 (rad/s) and
+        d Re(lambda)/d(U/U0) (1/s).
+    l1 : ndarray or None
+        First Lyapunov coefficient at each point (nonlinear analysis).
+    """
+
+    label: str
+    kind: str
+    T_C: np.ndarray
+    u_ratio: np.ndarray
+    omega: np.ndarray
+    transversality: np.ndarray
+    l1: np.ndarray | None = None
+
+    def to_dict(self) -> dict:
+        l1 = [None] * len(self.T_C) if self.l1 is None else [float(v) for v in self.l1]
+        return {"label": self.label, "kind": self.kind,
+                "points": [{"T_C": float(t), "u_ratio": float(u), "omega": float(w), "l1": l,
+                            "transversality": float(d)}
+                           for t, u, w, d, l in zip(self.T_C, self.u_ratio, self.omega,
+                                                    self.transversality, l1)]}
+
+
+@dataclass(frozen=True)
+class RegionGrid:
+    """Region classification on a grid of (U/U0, T_C').
+
+    Attributes
+    ----------
+    u_ratio : ndarray (nu,)
+    T_C : ndarray (nt,)
+    n_real, n_pairs : ndarray (nt, nu) of int
+        Unstable real eigenvalues and unstable complex pairs in each cell.
+    """
+
+    u_ratio: np.ndarray
+    T_C: np.ndarray
+    n_real: np.ndarray
+    n_pairs: np.ndarray
+
+    @property
+    def labels(self) -> np.ndarray:
+        """Region labels (nt, nu) of str."""
+        f = np.vectorize(region_label, otypes=[object])
+        return f(self.n_real, self.n_pairs)
+
+    def stable_fraction(self) -> float:
+        """Fraction of the map window in region I."""
+        return float(np.mean((self.n_real == 0) & (self.n_pairs == 0)))
+
+    def to_dict(self) -> dict:
+        return {"u_ratio": self.u_ratio.tolist(), "T_C": self.T_C.tolist(),
+                "n_real": self.n_real.tolist(), "n_pairs": self.n_pairs.tolist()}
+
+
+@dataclass(frozen=True)
+class BifurcationMap:
+    """Boundaries (and optionally regions) of one design's map."""
+
+    design: Design
+    T_C_levels: np.ndarray
+    u_ratio_range: tuple[float, float]
+    boundaries: tuple[Boundary, ...]
+    regions: RegionGrid | None = None
+
+    def boundary(self, label: str) -> Boundary:
+        for b in self.boundaries:
+            if b.label == label:
+                return b
+        raise KeyError(label)
+
+    def to_dict(self, *, regions: bool = False) -> dict:
+        d = {"design": self.design.to_dict(),
+             "T_C_levels": {"lo": float(self.T_C_levels[0]), "hi": float(self.T_C_levels[-1]),
+                            "n": int(len(self.T_C_levels))},
+             "u_ratio_range": list(self.u_ratio_range),
+             "boundaries": [b.to_dict() for b in self.boundaries]}
+        if regions and self.regions is not None:
+            d["regions"] = self.regions.to_dict()
+        return d
+
+    def plot(self, ax=None, **kwargs):
+        """Map figure: shaded regions, labelled boundaries, the design point; the Axes."""
+        from .. import plots
+
+        return plots.plot_map(self, ax=ax, **kwargs)
+
+
+# -- joining points into curves ------------------------------------------------------
+
+@dataclass
+class _Points:
+    """All crossing points of a map: the coarse levels, then refined ones appended."""
+
+    T: np.ndarray
+    level: np.ndarray  # coarse level index; -1 for refined points
+    u: np.ndarray
+    omega: np.ndarray
+    dlam: np.ndarray
+    hopf: np.ndarray
+
+    def append(self, T, u, omega, dlam, hopf) -> np.ndarray:
+        start = len(self.T)
+        self.T = np.concatenate([self.T, T])
+        self.level = np.concatenate([self.level, np.full(len(T), -1)])
+        self.u = np.concatenate([self.u, u])
+        self.omega = np.concatenate([self.omega, omega])
+        self.dlam = np.concatenate([self.dlam, dlam])
+        self.hopf = np.concatenate([self.hopf, hopf])
+        return np.arange(start, len(self.T))
+
+
+def _logw(omega: np.ndarray) -> np.ndarray:
+    return np.log(np.maximum(omega, 1e-300))
+
+
+def _track(level: np.ndarray, u: np.ndarray, logw: np.ndarray, n_levels: int, span: float,
+           gate: float = 0.3) -> list[list[int]]:
+    """Link points of successive levels (``level`` sorted) into tracks of positions.
+
+    A point continues the track whose predicted position (linear extrapolation of u and
+    log omega) is nearest, by the cost |du|/span + |d log omega|, within ``gate``.
+    """
+    starts = np.searchsorted(level, np.arange(n_levels + 1))
+    tracks: list[list[int]] = []
+    active: list[int] = []
+    for i in range(n_levels):
+        pts = range(starts[i], starts[i + 1])
+        pairs = []
+        for a, t in enumerate(active):
+            tr = tracks[t]
+            up, wp = u[tr[-1]], logw[tr[-1]]
+            if len(tr) >= 2:
+                up, wp = 2 * up - u[tr[-2]], 2 * wp - logw[tr[-2]]
+            for p in pts:
+                cost = abs(u[p] - up) / span + abs(logw[p] - wp)
+                if cost < gate:
+                    pairs.append((cost, a, p))
+        pairs.sort()
+        used_t, used_p, new_active = set(), set(), []
+        for _, a, p in pairs:
+            if a not in used_t and p not in used_p:
+                used_t.add(a)
+                used_p.add(p)
+                tracks[active[a]].append(p)
+                new_active.append(active[a])
+        for p in pts:
+            if p not in used_p:
+                tracks.append([p])
+                new_active.append(len(tracks) - 1)
+        active = new_active
+    return tracks
+
+
+def _track_points(P: _Points, pts: np.ndarray, levels: np.ndarray, n_levels: int,
+                  span: float) -> list[list[int]]:
+    """Tracks (lists of indices into P) through the points ``pts`` at ``levels``."""
+    order = np.argsort(levels, kind="stable")
+    pts, levels = pts[order], levels[order]
+    local = _track(levels, P.u[pts], _logw(P.omega[pts]), n_levels, span)
+    return [[int(pts[i]) for i in tr] for tr in local]
+
+
+def _bridge(tracks: list[list[int]], P: _Points, kind_hopf: bool, crossings_at, span: float,
+            n_sub: int = 24) -> list[list[int]]:
+    """Join a track ending at level i - 1 to one starting at level i when crossings at
+    ``n_sub`` intermediate T_C' show them to be one curve.  (A stretch of curve nearly
+    parallel to the U axis moves too far between levels to be matched directly.)  The
+    intermediate points become part of the curve."""
+    tried: set[int] = set()
+    while True:
+        ends: dict[int, list[int]] = {}
+        for k, tr in enumerate(tracks):
+            ends.setdefault(int(P.level[tr[-1]]), []).append(k)
+        join = None
+        for k_b, tr_b in enumerate(tracks):
+            j = int(P.level[tr_b[0]])
+            if j < 1 or j in tried or (j - 1) not in ends:
+                continue
+            tried.add(j)
+            T_lo, T_hi = P.T[tracks[ends[j - 1][0]][-1]], P.T[tr_b[0]]
+            Ts = np.linspace(T_lo, T_hi, n_sub + 2)[1:-1]
+            T, u, w, d, h = crossings_at(Ts)
+            keep = h == kind_hopf
+            new = P.append(T[keep], u[keep], w[keep], d[keep], h[keep])
+            same = (P.hopf == kind_hopf)
+            coarse_a = np.nonzero(same & (P.level == j - 1))[0]
+            coarse_b = np.nonzero(same & (P.level == j))[0]
+            pts = np.concatenate([coarse_a, new, coarse_b])
+            levels = np.concatenate([np.zeros(len(coarse_a), int),
+                                     np.searchsorted(Ts, P.T[new]) + 1,
+                                     np.full(len(coarse_b), n_sub + 1)])
+            heads = {tracks[k][-1]: k for k in ends[j - 1] if k != k_b}
+            for st in _track_points(P, pts, levels, n_sub + 2, span):
+                if st[-1] == tr_b[0] and st[0] in heads:
+                    join = (heads[st[0]], k_b, st[1:-1])
+                    break
+            if join:
+                break
+        if join is None:
+            return tracks
+        k_a, k_b, middle = join
+        tracks[k_a] = tracks[k_a] + middle + tracks[k_b]
+        del tracks[k_b]
+
+
+def _join_folds(tracks: list[list[int]], P: _Points, n_levels: int) -> list[list[int]]:
+    """Join two tracks that start (or end) at the same level side by side with similar
+    omega: the two halves of one curve turning back in T_C' (a fold)."""
+    while True:
+        join = None
+        for end in (0, -1):  # 0: tracks starting together; -1: ending together
+            groups: dict[int, list[int]] = {}
+            for k, tr in enumerate(tracks):
+                lv = int(P.level[tr[end]])
+                if 0 < lv < n_levels - 1:
+                    groups.setdefault(lv, []).append(k)
+            for lv, ks in groups.items():
+                ks = sorted(ks, key=lambda k: P.u[tracks[k][end]])
+                for k1, k2 in zip(ks, ks[1:]):
+                    p1, p2 = tracks[k1][end], tracks[k2][end]
+                    between = np.sum((P.level == lv) & (P.hopf == P.hopf[p1])
+                                     & (P.u > P.u[p1]) & (P.u < P.u[p2]))
+                    if between == 0 and abs(_logw(P.omega[[p1]]) - _logw(P.omega[[p2]]))[0] < 1.0:
+                        join = (k1, k2, end)
+                        break
+                if join:
+                    break
+            if join:
+                break
+        if join is None:
+            return tracks
+        k1, k2, end = join
+        a, b = tracks[k1], tracks[k2]
+        tracks = [t for k, t in enumerate(tracks) if k not in (k1, k2)]
+        tracks.append(a[::-1] + b if end == 0 else a + b[::-1])
+
+
+def _boundaries(T: np.ndarray, b, span: float, crossings_at) -> tuple[Boundary, ...]:
+    P = _Points(T=T[b.rows], level=b.rows.copy(), u=b.u, omega=b.omega, dlam=b.dlam, hopf=b.hopf)
+    out = []
+    for kind, hopf in (("pitchfork", False), ("hopf", True)):
+        pts = np.nonzero(P.hopf == hopf)[0]
+        tracks = _track_points(P, pts, P.level[pts], len(T), span)
+        if hopf:
+            tracks = _bridge(tracks, P, True, crossings_at, span)
+            tracks = _join_folds(tracks, P, len(T))
+        tracks.sort(key=lambda tr: float(np.median(P.u[tr])))
+        for n, tr in enumerate(tracks, start=1):
+            label = ("P" if n == 1 else f"P{n}") if kind == "pitchfork" else f"H{n}"
+            out.append(Boundary(label=label, kind=kind, T_C=_frozen(P.T[tr]),
+                                u_ratio=_frozen(P.u[tr]), omega=_frozen(P.omega[tr]),
+                                transversality=_frozen(P.dlam[tr].real)))
+    return tuple(out)
+
+
+def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
+    """Classify each cell of the grid u_ratio x T_C by its unstable eigenvalues."""
+    model = reduced_model(design)
+    u = np.asarray(u_ratio, dtype=float)
+    T = np.asarray(T_C, dtype=float)
+    K = gains_for_levels(model, T)  # (nt, 4)
+    Acl = closed_loop_matrix(model, K[:, None, :], u[None, :] * design.U0)
+    ev = np.linalg.eigvals(Acl)  # (nt, nu, 4)
+    nr, npairs = classify_unstable(ev)
+    return RegionGrid(u_ratio=_frozen(u), T_C=_frozen(T), n_real=_frozen(nr), n_pairs=_frozen(npairs))
+
+
+def bifurcation_map(design: Design, *, levels: int | None = None,
+                    T_C_range: tuple[float, float] | None = None,
+                    u_ratio_range: tuple[float, float] | None = None,
+                    regions: bool | tuple[int, int] = False) -> BifurcationMap:
+    """The two-parameter bifurcation map of a design (T_C' against U/U0).
+
+    Parameters
+    ----------
+    design : Design
+    levels : int, optional
+        Number of T_C' levels (default: the design's, 400).
+    T_C_range, u_ratio_range : (float, float), optional
+        Map window (default: the design's).
+    regions : bool or (n_T, n_u)
+        Also classify regions on a grid (default shape (200, 320)).
+    """
+    model = reduced_model(design)
+    levels = design.levels if levels is None else int(levels)
+    tlo, thi = T_C_range or design.T_C_range
+    ulo, uhi = u_ratio_range or design.u_ratio_range
+    P0, PK = charpoly_basis(model)
+
+    def crossings_at(T):
+        c = P0 + np.tensordot(gains_for_levels(model, T), PK, axes=(1, 0))
+        return crossings_batch(c, ulo, uhi)
+
+    T = np.linspace(tlo, thi, levels)
+    b = crossings_at(T)
+
+    def refined(Ts):
+        r = crossings_at(Ts)
+        return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
+
+    bounds = _boundaries(T, b, uhi - ulo, refined)
+    grid = None
+    if regions:
+        nt, nu = (200, 320) if regions is True else regions
+        grid = region_grid(design, np.linspace(ulo, uhi, nu), np.linspace(tlo, thi, nt))
+    return BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
+                          boundaries=bounds, regions=grid)
+
+
+@dataclass(frozen=True)
+class MapFamily:
+    """Maps of one design with one parameter varied (the paper's Figs 7-9)."""
+
+    parameter: str
+    values: tuple
+    maps: tuple[BifurcationMap, ...]
+
+    def to_dict(self) -> dict:
+        return {"parameter": self.parameter, "values": list(self.values),
+                "maps": [m.to_dict() for m in self.maps]}
+
+    def plot(self, ax=None, **kwargs):
+        """Overlaid boundaries, one line style per member, with a legend; the Axes."""
+        from .. import plots
+
+        return plots.plot_family(self, ax=ax, **kwargs)
+
+
+def map_family(design: Design, parameter: str, values, **kwargs) -> MapFamily:
+    """Maps of ``design`` with ``parameter`` (one of FAMILY_PARAMETERS) set to each value."""
+    from ..errors import InputError
+
+    if parameter not in FAMILY_PARAMETERS:
+        raise InputError(f"cannot vary this parameter; allowed: {', '.join(FAMILY_PARAMETERS)}",
+                         source="--family", key=parameter)
+    maps = tuple(bifurcation_map(design.with_(**{parameter: v}), **kwargs) for v in values)
+    return MapFamily(parameter=parameter, values=tuple(values), maps=maps)

@@ -1,0 +1,131 @@
+"""All real roots of stacked polynomials in an interval where they change sign.
+
+Why nothing is missed: the companion-matrix eigenvalues give *every* root of each
+polynomial.  Their real parts (also of nearly real complex roots, which a perturbed
+double root turns into) split [lo, hi] into pieces that each hold at most one
+candidate; the polynomial keeps its sign between candidates, so evaluating it at the
+midpoints between neighbouring candidates finds every sign change.  Each sign change
+is then located by bisection to machine precision (the bracket always holds a root,
+so no iteration can step over it).  Roots of even multiplicity (tangencies, where an
+eigenvalue touches the axis without crossing) have no sign change and are not roots
+of interest.  A double root is only determined to about sqrt(eps) ~ 1e-8 relative,
+so rounding can split it into two sign changes about 1e-7 apart: pairs of roots
+closer than ``merge`` (2e-7 of hi - lo) are therefore dropped as one tangency.  Pairs
+further apart (the close crossings near U0 are about 1e-3 apart) are separated and
+each located to about 1e-11.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .charpoly import peval
+
+__all__ = ["sign_change_roots"]
+
+
+def _shift(c: np.ndarray, centre: float, half: float) -> np.ndarray:
+    """Coefficients in t of p(centre + half t) (ascending)."""
+    n = c.shape[-1]
+    out = np.zeros_like(c)
+    basis = np.zeros(n)  # coefficients of (centre + half t)^k
+    basis[0] = 1.0
+    for k in range(n):
+        out += c[..., k:k + 1] * basis
+        basis = centre * basis + np.concatenate([[0.0], half * basis[:-1]])
+    return out
+
+
+def _candidates(ct: np.ndarray, im_tol: float) -> np.ndarray:
+    """Real parts of the roots of each row (in t) near [-1, 1]; NaN-padded, sorted."""
+    n, m = ct.shape
+    scale = np.max(np.abs(ct), axis=1, keepdims=True)
+    scale[scale == 0] = 1.0
+    c = ct / scale
+    out = np.full((n, max(m - 1, 1)), np.nan)
+    nz = np.abs(c) > 1e-14
+    deg = np.where(nz.any(axis=1), m - 1 - np.argmax(nz[:, ::-1], axis=1), 0)
+    for d in np.unique(deg):
+        if d < 1:
+            continue
+        rows = np.nonzero(deg == d)[0]
+        cc = c[rows, :d + 1]
+        comp = np.zeros((len(rows), d, d))
+        comp[:, 1:, :-1] = np.eye(d - 1)
+        comp[:, :, -1] = -cc[:, :d] / cc[:, d:d + 1]
+        r = np.linalg.eigvals(comp)
+        keep = (np.abs(r.imag) <= im_tol) & (np.abs(r.real) <= 1.0 + 1e-9)
+        out[rows, :d] = np.where(keep, r.real, np.nan)
+    return np.sort(out, axis=1)
+
+
+def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float = 2e-7,
+                      im_tol: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """Every root of each polynomial in (lo, hi) at which it changes sign.
+
+    Parameters
+    ----------
+    coeffs : ndarray, shape (n, m)
+        n polynomials in u, coefficients ascending.
+    lo, hi : float
+        The interval of u.
+    merge : float
+        Two sign changes closer than ``merge * (hi - lo)`` are taken as rounding noise at
+        a double root and dropped (the resolution limit of double precision for a
+        double root is about sqrt(eps) relative).
+    im_tol : float
+        Complex candidates with ``|Im t| <= im_tol`` (t scaled to [-1, 1]) also split the
+        interval; extra split points never create false roots.
+
+    Returns
+    -------
+    rows : ndarray of int
+        Index of the polynomial each root belongs to (ascending; roots ascending in u
+        within a row).
+    roots : ndarray of float
+        The roots u.
+    """
+    coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
+    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    ct = _shift(coeffs, centre, half)
+    cand = _candidates(ct, im_tol)  # a complex pair gives its real part twice
+    n, k = cand.shape
+    count = np.sum(~np.isnan(cand), axis=1)
+    # sample points: -1, midpoints between successive candidates, +1.  The midpoint of
+    # a pair's two equal real parts is the pair's centre, so a close pair of real roots
+    # that the eigenvalue solver returned as complex is still bracketed.
+    pts = np.full((n, k + 1), np.nan)
+    pts[:, 0] = -1.0
+    pts[:, 1:k] = 0.5 * (cand[:, :-1] + cand[:, 1:])
+    pts[np.arange(n), count] = 1.0
+    pts = centre + half * pts  # back to u: evaluate the original coefficients
+    pts[:, 0], pts[np.arange(n), count] = lo, hi
+    vals = peval(coeffs[:, None, :], pts)
+    sgn = np.sign(vals)
+    change = (sgn[:, :-1] * sgn[:, 1:] < 0)
+    r_idx, j_idx = np.nonzero(change)
+    if len(r_idx) == 0:
+        return np.zeros(0, dtype=int), np.zeros(0)
+    a = pts[r_idx, j_idx]
+    b = pts[r_idx, j_idx + 1]
+    fa = vals[r_idx, j_idx]
+    c = coeffs[r_idx]
+    for _ in range(80):  # bisection in u until the bracket is at the rounding level
+        mid = 0.5 * (a + b)
+        fm = peval(c, mid)
+        left = np.sign(fm) == np.sign(fa)
+        a = np.where(left, mid, a)
+        fa = np.where(left, fm, fa)
+        b = np.where(left, b, mid)
+        done = (b - a) <= 4e-16 * np.maximum(1.0, np.abs(a))
+        if done.all():
+            break
+    u = 0.5 * (a + b)
+    # two sign changes closer than the resolution are rounding noise at a double root
+    # (an eigenvalue touching the axis): drop both.
+    gap = np.diff(u) < merge * (hi - lo)
+    same = np.diff(r_idx) == 0
+    pair = np.zeros(len(u) + 1, dtype=bool)
+    pair[1:-1] = gap & same
+    drop = pair[:-1] | pair[1:]
+    return r_idx[~drop], u[~drop]

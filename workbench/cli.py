@@ -1,0 +1,243 @@
+"""The ``workbench`` command line.
+
+Commands print a short human-readable summary, or write the JSON of
+``shared/reference/conventions.md`` with ``--json PATH`` (``-`` for standard
+output).  Bad input of any kind gives one line on standard error and exit status 2;
+output files are only written, atomically, after everything has been computed.
+
+Commands that only compute (``eig``, ``crossings``, ``map`` without a figure) import
+neither python-control nor matplotlib, so they start in about the time numpy does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from .errors import InputError
+
+__all__ = ["main"]
+
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2 (argparse's own code)
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _float(name: str):
+    def conv(text: str) -> float:
+        import math
+
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not math.isfinite(v) or v <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text!r}")
+        return v
+
+    return conv
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("design", nargs="?", metavar="DESIGN",
+                   help="design TOML file (default: the built-in SUBOFF baseline)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a design parameter (repeatable), e.g. --set z_GB=0.12")
+    p.add_argument("--json", dest="json_path", metavar="PATH",
+                   help="write the machine-readable result to PATH ('-' for standard output)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="workbench", description="Dive-plane stability workbench: how far a "
+                "submarine's depth autopilot can be pushed before it loses stability.")
+    p.add_argument("--version", action="version", version="workbench 0.1.0")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    e = sub.add_parser("eig", help="closed-loop eigenvalues at one speed ratio")
+    _common(e)
+    e.add_argument("--u-ratio", type=_float("--u-ratio"), default=1.0, metavar="R",
+                   help="speed ratio U/U0 (default 1)")
+    e.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
+
+    c = sub.add_parser("crossings", help="every crossing of the imaginary axis along U/U0")
+    _common(c)
+    c.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
+
+    m = sub.add_parser("map", help="bifurcation map T_C' against U/U0")
+    _common(m)
+    m.add_argument("-o", "--figure", metavar="PATH",
+                   help="write the map figure (.png, .pdf or .svg)")
+    m.add_argument("--family", metavar="PARAM=V1,V2,...",
+                   help="overlay maps for several values of U0, z_GB, alpha, plane_scale, C_D or delta_sat")
+    m.add_argument("--regions", action="store_true",
+                   help="include the region grid in the JSON")
+    return p
+
+
+# -- output -------------------------------------------------------------------------
+
+def _check_output(path: str | None, *, option: str, formats=None) -> Path | None:
+    """Refuse an output path before any work is done."""
+    if path is None or path == "-":
+        return None
+    p = Path(path)
+    if formats and p.suffix.lower() not in formats:
+        raise InputError(f"unsupported format; use one of {', '.join(formats)}", source=option,
+                         value=path)
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"folder {str(parent)!r} does not exist", source=option, value=path)
+    if p.is_dir():
+        raise InputError("is a folder, not a file", source=option, value=path)
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"folder {str(parent)!r} is not writable", source=option, value=path)
+    return p
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _emit_json(obj: dict, path: str | None) -> None:
+    text = json.dumps(obj, indent=2, allow_nan=False) + "\n"
+    if path == "-":
+        sys.stdout.write(text)
+    else:
+        _atomic_write_text(Path(path), text)
+
+
+# -- commands -----------------------------------------------------------------------
+
+def _cmd_eig(args, design) -> dict:
+    import numpy as np
+
+    from .analysis.crossings import gains_for_levels
+    from .analysis.eigen import closed_loop_eigenvalues
+    from .dynamics import reduced_model
+
+    T_C = design.T_C if args.tc is None else args.tc
+    K = gains_for_levels(reduced_model(design), [T_C])[0]
+    ev = closed_loop_eigenvalues(design, args.u_ratio, K=K)
+    ev = ev[np.lexsort((ev.imag, ev.real))]
+    out = {"design": design.to_dict(), "T_C": T_C, "u_ratio": args.u_ratio,
+           "K": [float(k) for k in K],
+           "eigenvalues": [{"re": float(e.real), "im": float(e.imag)} for e in ev], "units": "1/s"}
+    if args.json_path != "-":
+        print(f"{design.name}: T_C' = {T_C:g}, U/U0 = {args.u_ratio:g} (U = {args.u_ratio * design.U0:.4g} m/s)")
+        print("K = [" + ", ".join(f"{k:.6g}" for k in K) + "]  (delta = -K x)")
+        for e in ev:
+            print(f"  {e.real:+.6f} {e.imag:+.6f}j  1/s")
+    return out
+
+
+def _cmd_crossings(args, design) -> dict:
+    from .analysis.crossings import find_crossings
+
+    cs = find_crossings(design, T_C=args.tc)
+    if args.json_path != "-":
+        lo, hi = cs.stable_interval()
+        print(f"{design.name}: T_C' = {cs.T_C:g}, U/U0 in [{cs.u_ratio_range[0]:g}, {cs.u_ratio_range[1]:g}]")
+        print(f"{'U/U0':>12} {'U (m/s)':>9} {'kind':>10} {'omega (rad/s)':>14} {'dRe/d(U/U0)':>12}")
+        for c in cs.crossings:
+            print(f"{c.u_ratio:12.8f} {c.U:9.4f} {c.kind:>10} {c.omega:14.6f} {c.transversality:12.5g}")
+        fmt = lambda v, e: f"{v:.6g}" if v is not None else f"beyond {e:g}"  # noqa: E731
+        print(f"stable for U/U0 from {fmt(lo, cs.u_ratio_range[0])} to {fmt(hi, cs.u_ratio_range[1])}")
+    return cs.to_dict()
+
+
+def _parse_family(text: str) -> tuple[str, list[float]]:
+    from .analysis.maps import FAMILY_PARAMETERS
+
+    name, sep, vals = text.partition("=")
+    name = name.strip()
+    if not sep or name not in FAMILY_PARAMETERS:
+        raise InputError(f"expected PARAM=V1,V2,... with PARAM one of {', '.join(FAMILY_PARAMETERS)}",
+                         source="--family", value=text)
+    try:
+        values = [float(v) for v in vals.split(",") if v.strip()]
+    except ValueError:
+        raise InputError("values must be numbers separated by commas", source="--family",
+                         value=text) from None
+    if not 1 <= len(values) <= 8:
+        raise InputError("give 1 to 8 values", source="--family", value=text)
+    return name, values
+
+
+def _cmd_map(args, design) -> dict:
+    from .analysis.maps import bifurcation_map, map_family
+
+    family = _parse_family(args.family) if args.family else None
+    if family:
+        fam = map_family(design, family[0], family[1], regions=bool(args.regions))
+        result, obj = fam, fam.to_dict()
+    else:
+        bmap = bifurcation_map(design, regions=bool(args.regions or args.figure))
+        result, obj = bmap, bmap.to_dict(regions=bool(args.regions))
+    if args.json_path != "-":
+        maps = result.maps if family else [result]
+        for m in maps:
+            d = m.design
+            print(f"{d.name}: U0 = {d.U0:g} m/s, z_GB = {d.z_GB:g} m, alpha = {d.alpha:g}; "
+                  f"{len(m.T_C_levels)} T_C' levels in [{m.T_C_levels[0]:g}, {m.T_C_levels[-1]:g}]")
+            for b in m.boundaries:
+                print(f"  {b.label:>4} {b.kind:>9}: {len(b.T_C):4d} points, U/U0 {b.u_ratio.min():.4f}"
+                      f"-{b.u_ratio.max():.4f}, T_C' {b.T_C.min():.3g}-{b.T_C.max():.3g}")
+    if args.figure:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from .plots import save_figure
+
+        ax = result.plot()
+        save_figure(ax.figure, args.figure)
+        plt.close(ax.figure)
+        if args.json_path != "-":
+            print(f"figure written to {args.figure}")
+    return obj
+
+
+_COMMANDS = {"eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``workbench`` console script; returns the exit status."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        _check_output(args.json_path, option="--json")
+        if getattr(args, "figure", None):
+            _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
+        from .design import load_design
+
+        design = load_design(args.design, args.overrides)
+        obj = _COMMANDS[args.command](args, design)
+        if args.json_path:
+            _emit_json(obj, args.json_path)
+    except InputError as exc:
+        print(f"workbench: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("workbench: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

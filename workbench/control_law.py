@@ -1,0 +1,163 @@
+"""Full state feedback for depth keeping (eqns 14-19): delta = -K x.
+
+The gains place the closed-loop characteristic polynomial at U = U0 on a desired
+polynomial (eqn 15); the paper's choice is all four poles at -1/T_C,
+
+    (s + 1/T_C)^4,  T_C = T_C' L / U0  (s).
+
+The gains are computed by Ackermann's formula, K = e_4^T C^-1 phi(A), which, unlike
+``control.place``, accepts a pole repeated more times than rank(B) = 1.  Since phi is
+linear in the polynomial's coefficients, the rows R_k = e_4^T C^-1 A^k are computed
+once and K = R_4 + alpha_3 R_3 + alpha_2 R_2 + alpha_1 R_1 + alpha_0 R_0 for any
+number of polynomials at once (a whole map's worth of T_C levels).
+
+Sign convention: python-control's delta = -K x; the paper's k_1..k_4 (eqn 14,
+delta = +k x) are -K.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dynamics import ReducedModel
+from .errors import UncontrollableError
+from .plant import system_matrices
+
+__all__ = ["ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
+           "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
+
+#: Condition number of the dimensionless controllability matrix above which the plant
+#: is treated as uncontrollable (its gains would be meaningless).
+CONTROLLABILITY_LIMIT = 1e10
+
+
+@dataclass(frozen=True)
+class ControlLaw:
+    """A state-feedback gain delta = -K x designed at U0.
+
+    Attributes
+    ----------
+    K : tuple of float
+        Gains on (theta, w, q, z): (rad/rad, rad/(m/s), rad/(rad/s), rad/m).
+    U0 : float
+        Design speed (m/s).
+    coefficients : tuple of float
+        Desired characteristic polynomial [1, alpha_3, alpha_2, alpha_1, alpha_0] (eqn 15).
+    T_C : float or None
+        Dimensionless time constant T_C' when the poles are all at -1/T_C.
+    """
+
+    K: tuple[float, float, float, float]
+    U0: float
+    coefficients: tuple[float, ...]
+    T_C: float | None = None
+
+    @property
+    def poles(self) -> np.ndarray:
+        """The requested closed-loop poles at U0 (1/s)."""
+        return np.roots(self.coefficients)
+
+    def to_dict(self) -> dict:
+        return {"K": list(self.K), "U0": self.U0, "T_C": self.T_C,
+                "coefficients": list(self.coefficients)}
+
+
+def desired_coefficients(T_C_prime, U0: float, L: float) -> np.ndarray:
+    """Coefficients [1, 4a, 6a^2, 4a^3, a^4] of (s + a)^4 with a = U0 / (L T_C') (1/s).
+
+    ``T_C_prime`` may be an array; the result then has shape (n, 5).
+    """
+    a = U0 / (L * np.asarray(T_C_prime, dtype=float))
+    return np.stack([np.ones_like(a), 4 * a, 6 * a**2, 4 * a**3, a**4], axis=-1)
+
+
+def _scaling(model: ReducedModel, U0: float):
+    # x = T x_hat with theta, w/U0, q L/U0, z/L; time by L/U0.
+    return np.array([1.0, U0, U0 / model.L, model.L]), model.L / U0
+
+
+def controllability_condition(model: ReducedModel, U0: float | None = None) -> float:
+    """Condition number of the dimensionless controllability matrix at U0.
+
+    The states are scaled by (1, U0, U0/L, L) and time by L/U0 so that the number does
+    not depend on the units; it is infinite at the stern-plane reversal speed, where
+    the plant loses controllability.
+    """
+    U0 = model.U0 if U0 is None else U0
+    A, B = system_matrices(model, U0)
+    t, tau = _scaling(model, U0)
+    Ah = tau * A * t[None, :] / t[:, None]
+    Bh = tau * B[:, 0] / t
+    C = np.column_stack([np.linalg.matrix_power(Ah, k) @ Bh for k in range(4)])
+    return float(np.linalg.cond(C))
+
+
+def ackermann_rows(model: ReducedModel, U0: float | None = None) -> np.ndarray:
+    """Rows R_k = e_4^T C^-1 A^k, k = 0..4, of Ackermann's formula at U0; shape (5, 4).
+
+    Raises
+    ------
+    UncontrollableError
+        If the plant is uncontrollable at U0 (for example U0 at the stern-plane
+        reversal speed), so that no gain can place the poles.
+    """
+    U0 = model.U0 if U0 is None else U0
+    cond = controllability_condition(model, U0)
+    if not np.isfinite(cond) or cond > CONTROLLABILITY_LIMIT:
+        raise UncontrollableError(
+            f"the plant is uncontrollable at U0 = {U0:g} m/s (condition number of the "
+            f"controllability matrix {cond:.3g} > {CONTROLLABILITY_LIMIT:.0e}); U0 is at or near "
+            f"the stern-plane reversal speed: choose another U0, z_GB or alpha", key="U0", value=U0)
+    A, B = system_matrices(model, U0)
+    C = np.column_stack([np.linalg.matrix_power(A, k) @ B[:, 0] for k in range(4)])
+    e4C = np.linalg.solve(C.T, np.array([0.0, 0.0, 0.0, 1.0]))
+    return np.stack([e4C @ np.linalg.matrix_power(A, k) for k in range(5)])
+
+
+def gains_for_polynomials(model: ReducedModel, coefficients, U0: float | None = None) -> np.ndarray:
+    """Gains K placing the closed-loop polynomial on ``coefficients`` at U0.
+
+    Parameters
+    ----------
+    coefficients : array_like, shape (5,) or (n, 5)
+        Monic desired polynomials [1, alpha_3, alpha_2, alpha_1, alpha_0] (eqn 15).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,) or (n, 4)
+    """
+    R = ackermann_rows(model, U0)
+    c = np.asarray(coefficients, dtype=float)
+    if not np.allclose(c[..., 0], 1.0):
+        raise ValueError("desired characteristic polynomials must be monic")
+    # K = R4 + a3 R3 + a2 R2 + a1 R1 + a0 R0; c[..., j] multiplies A^(4-j).
+    return c @ R[::-1]
+
+
+def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
+                   coefficients=None, U0: float | None = None) -> ControlLaw:
+    """The paper's controller: all four poles at -1/T_C at U0 (or a given polynomial).
+
+    Parameters
+    ----------
+    model : ReducedModel
+    T_C_prime : float, optional
+        Dimensionless time constant T_C' = T_C U0 / L.
+    coefficients : array_like, optional
+        A general monic desired polynomial (eqn 15) instead of (s + 1/T_C)^4.
+    U0 : float, optional
+        Design speed (m/s); default ``model.U0``.
+    """
+    U0 = model.U0 if U0 is None else U0
+    if coefficients is None:
+        if T_C_prime is None:
+            raise ValueError("give T_C_prime or coefficients")
+        coefficients = desired_coefficients(T_C_prime, U0, model.L)
+    else:
+        coefficients = np.asarray(coefficients, dtype=float)
+        T_C_prime = None
+    K = gains_for_polynomials(model, coefficients, U0)
+    return ControlLaw(K=tuple(float(k) for k in K), U0=U0,
+                      coefficients=tuple(float(c) for c in coefficients), T_C=T_C_prime)

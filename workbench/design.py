@@ -1,0 +1,239 @@
+"""The :class:`Design`: a vehicle at an operating point with its depth autopilot.
+
+A design file (``designs/*.toml``) names the vehicle (a preset or a path relative to
+the design file) and the parameters of the seed paper:
+
+=============  ======  ==========================================================
+key            unit    meaning
+=============  ======  ==========================================================
+vehicle        --      preset name (``suboff``, ``npsauv``) or vehicle TOML path
+U0             m/s     nominal speed at which the gains are computed
+z_GB           m       metacentric height z_G - z_B (> 0: statically stable)
+alpha          --      bow-to-stern plane ratio, delta_b = alpha delta (eqn 13), 0..1
+T_C            --      control time constant T_C' = T_C[s] U0 / L (all four poles
+                       at -1/T_C at U0)
+x_GB           m       trim x_G - x_B (default: the vehicle's)
+delta_sat      rad     plane saturation angle of eqn (21) (default: the vehicle's)
+C_D            --      cross-flow drag coefficient (default: the vehicle's)
+plane_scale    --      multiplier on every control-surface coefficient (Section 5.2)
+[map] u_ratio  --      [lo, hi] range of U/U0 (default [0.05, 2.0])
+[map] T_C      --      [lo, hi] range of T_C' (default [0.5, 30])
+[map] levels   --      number of T_C' levels of a map (default 400)
+=============  ======  ==========================================================
+
+Every value is validated: unknown keys, wrong types and out-of-range values raise
+:class:`~workbench.errors.InputError` naming the file (or ``--set``), key and value.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError
+from .vehicles import Vehicle, load_vehicle
+from .vehicles._toml import as_float, as_str, check_keys, read_toml
+
+__all__ = ["Design", "load_design", "default_design", "parse_override", "DESIGN_KEYS"]
+
+DEFAULT_NAME = "suboff-baseline"
+_TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_GB",
+             "delta_sat", "C_D", "plane_scale", "map"}
+_REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
+_MAP_KEYS = {"u_ratio", "T_C", "levels"}
+DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map"})) + ("map.u_ratio", "map.T_C", "map.levels")
+
+#: The built-in baseline (the seed paper's Fig. 2 design); ``designs/suboff-baseline.toml``
+#: states the same values.
+BASELINE: dict[str, Any] = {
+    "name": DEFAULT_NAME,
+    "description": "DARPA SUBOFF at 2.7 m/s, stern planes only, T_C' = 4.75 (the seed paper's Fig. 2)",
+    "vehicle": "suboff", "U0": 2.7, "z_GB": 0.03, "alpha": 0.0, "T_C": 4.75,
+}
+
+
+@dataclass(frozen=True)
+class Design:
+    """A vehicle, an operating point, a depth autopilot and the map window.
+
+    Attributes are those of the table in the module docstring; ``T_C`` is the
+    dimensionless T_C' and ``u_ratio_range``/``T_C_range``/``levels`` the map window.
+    """
+
+    name: str
+    vehicle: Vehicle
+    vehicle_spec: str
+    U0: float
+    z_GB: float
+    T_C: float
+    alpha: float = 0.0
+    x_GB: float = 0.0
+    delta_sat: float = 0.4
+    C_D: float = 0.6
+    plane_scale: float = 1.0
+    u_ratio_range: tuple[float, float] = (0.05, 2.0)
+    T_C_range: tuple[float, float] = (0.5, 30.0)
+    levels: int = 400
+    description: str = ""
+    source: str = "built-in"
+
+    @property
+    def T_C_seconds(self) -> float:
+        """The control time constant in seconds, T_C = T_C' L / U0."""
+        return self.T_C * self.vehicle.L / self.U0
+
+    def with_(self, **changes: Any) -> "Design":
+        """A copy with some top-level parameters changed, validated as a file would be.
+
+        ``design.with_(z_GB=0.12, alpha=0.5)``; keys are those of a design file.
+        """
+        raw = self.to_dict()
+        raw.pop("source")
+        raw["vehicle"] = self.vehicle_spec
+        raw.update(changes)
+        keep = None if "vehicle" in changes else self.vehicle
+        return _build(raw, source=self.source, overridden=set(changes), base=Path.cwd(),
+                      vehicle=keep)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved design, as written in every JSON output (``"design"``)."""
+        return {
+            "name": self.name, "source": self.source, "vehicle": self.vehicle_spec,
+            "U0": self.U0, "z_GB": self.z_GB, "alpha": self.alpha, "T_C": self.T_C,
+            "x_GB": self.x_GB, "delta_sat": self.delta_sat, "C_D": self.C_D,
+            "plane_scale": self.plane_scale,
+            "map": {"u_ratio": list(self.u_ratio_range), "T_C": list(self.T_C_range),
+                    "levels": self.levels},
+        }
+
+
+def default_design(overrides: list[str] | None = None) -> Design:
+    """The built-in baseline design, with ``KEY=VALUE`` overrides applied."""
+    raw = dict(BASELINE)
+    over = _apply_overrides(raw, overrides or [])
+    return _build(raw, source="built-in", overridden=over, base=Path.cwd())
+
+
+def load_design(path: str | Path | None = None, overrides: list[str] | None = None) -> Design:
+    """Load a design file; ``None`` gives the built-in baseline.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A design TOML file.
+    overrides : list of str, optional
+        ``"KEY=VALUE"`` strings (the CLI's ``--set``); VALUE is read as a TOML value
+        (``0.12``, ``[0.1, 2.0]``) or else as a string (``vehicle=npsauv``).
+    """
+    if path is None:
+        return default_design(overrides)
+    path = Path(path)
+    raw = read_toml(path)
+    over = _apply_overrides(raw, overrides or [])
+    raw.setdefault("name", path.stem)
+    return _build(raw, source=str(path), overridden=over, base=path.parent)
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``"KEY=VALUE"`` into a known key and a typed value."""
+    if "=" not in text:
+        raise InputError("expected KEY=VALUE", source="--set", value=text)
+    key, _, val = text.partition("=")
+    key, val = key.strip(), val.strip()
+    if key not in DESIGN_KEYS:
+        raise InputError(f"unknown design key; allowed: {', '.join(DESIGN_KEYS)}",
+                         source="--set", key=key)
+    try:
+        value = tomllib.loads(f"v = {val}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = val
+    return key, value
+
+
+def _apply_overrides(raw: dict, overrides: list[str]) -> set[str]:
+    done = set()
+    for text in overrides:
+        key, value = parse_override(text)
+        if key.startswith("map."):
+            m = raw.setdefault("map", {})
+            if not isinstance(m, dict):
+                raise InputError("must be a table", key="map")
+            m[key[4:]] = value
+        else:
+            raw[key] = value
+        done.add(key)
+    return done
+
+
+def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
+           vehicle: Vehicle | None = None) -> Design:
+    src = lambda k: "--set" if k in overridden else source  # noqa: E731
+    check_keys(raw, _TOP_KEYS, _REQUIRED, source=source)
+    name = as_str(raw.get("name", DEFAULT_NAME), source=src("name"), key="name")
+    desc = as_str(raw.get("description", ""), source=src("description"), key="description")
+    spec = as_str(raw["vehicle"], source=src("vehicle"), key="vehicle")
+    if vehicle is None:
+        try:
+            vehicle = load_vehicle(spec, base=Path.cwd() if "vehicle" in overridden else base)
+        except InputError as exc:
+            if exc.source is None:
+                raise InputError(exc.reason, source=src("vehicle"), key="vehicle", value=spec) from None
+            raise
+
+    def num(key, default=None, *, lo=None, lo_open=True, hi=None, what=""):
+        if key not in raw:
+            return default
+        v = as_float(raw[key], source=src(key), key=key)
+        bad_lo = lo is not None and (v <= lo if lo_open else v < lo)
+        bad_hi = hi is not None and v > hi
+        if bad_lo or bad_hi:
+            raise InputError(f"must be {what}", source=src(key), key=key, value=raw[key])
+        return v
+
+    U0 = num("U0", lo=0.0, hi=100.0, what="> 0 and <= 100 (m/s)")
+    z_GB = num("z_GB", lo=0.0, hi=0.5 * vehicle.L,
+               what=f"> 0 (statically stable, z_G > z_B) and <= L/2 = {0.5 * vehicle.L:g} (m)")
+    T_C = num("T_C", lo=0.0, what="> 0 (dimensionless T_C' = T_C[s] U0 / L)")
+    alpha = num("alpha", 0.0, lo=0.0, lo_open=False, hi=1.0,
+                what="between 0 (stern planes only) and 1 (maximum bow-plane activity)")
+    if alpha != 0.0 and not vehicle.has_bow_planes:
+        raise InputError(f"vehicle '{vehicle.name}' has no bow planes: alpha must be 0",
+                         source=src("alpha"), key="alpha", value=raw["alpha"])
+    x_GB = num("x_GB", vehicle.x_G - vehicle.x_B, hi=0.5 * vehicle.L, what="a trim offset |x_GB| <= L/2 (m)")
+    if abs(x_GB) > 0.5 * vehicle.L:
+        raise InputError(f"must be within +-L/2 = {0.5 * vehicle.L:g} (m)", source=src("x_GB"),
+                         key="x_GB", value=raw["x_GB"])
+    delta_sat = num("delta_sat", vehicle.delta_sat, lo=0.0, hi=math.pi / 2,
+                    what="> 0 and <= pi/2 (rad)")
+    C_D = num("C_D", vehicle.C_D, lo=0.0, lo_open=False, hi=10.0, what=">= 0 and <= 10")
+    plane_scale = num("plane_scale", 1.0, lo=0.0, hi=100.0, what="> 0 and <= 100")
+
+    m = raw.get("map", {})
+    if not isinstance(m, dict):
+        raise InputError("must be a table", source=source, key="map")
+    check_keys(m, _MAP_KEYS, (), source=source, prefix="map.")
+    msrc = lambda k: src("map." + k)  # noqa: E731
+    u_rng = _range(m.get("u_ratio", [0.05, 2.0]), source=msrc("u_ratio"), key="map.u_ratio", hi=100.0)
+    tc_rng = _range(m.get("T_C", [0.5, 30.0]), source=msrc("T_C"), key="map.T_C", hi=1e4)
+    levels = m.get("levels", 400)
+    if isinstance(levels, bool) or not isinstance(levels, int) or not 2 <= levels <= 20000:
+        raise InputError("must be a whole number from 2 to 20000", source=msrc("levels"),
+                         key="map.levels", value=levels)
+    return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C,
+                  alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
+                  u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
+                  source=source)
+
+
+def _range(value: Any, *, source: str, key: str, hi: float) -> tuple[float, float]:
+    ok = isinstance(value, list) and len(value) == 2
+    if ok:
+        a, b = (as_float(v, source=source, key=key) for v in value)
+        ok = 0 < a < b <= hi
+    if not ok:
+        raise InputError(f"must be [lo, hi] with 0 < lo < hi <= {hi:g}", source=source,
+                         key=key, value=value)
+    return (a, b)

@@ -1,0 +1,87 @@
+"""The linear plant of eqns (9)-(13) at any speed U, and the closed loop.
+
+State x = [theta, w, q, z] (rad, m/s, rad/s, m), input delta (rad, stern planes;
+bow planes alpha delta).  At speed U = u U0,
+
+    A(U) = A0 + U A1,   B(U) = U^2 b,
+
+with A0 holding the hydrostatic terms a_i3 z_GB and the kinematics z_dot = w,
+A1 the hydrodynamic terms a_ij and z_dot = -U theta, and b = [0, b1, b2, 0].
+This affine-in-U / quadratic-in-U structure is what makes the closed-loop
+characteristic polynomial polynomial in U (used by :mod:`workbench.analysis`).
+
+The closed-loop matrix A(U) - B(U) K is built here and only here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .dynamics import ReducedModel
+
+__all__ = ["STATE_NAMES", "plant_parts", "system_matrices", "closed_loop_matrix", "plant"]
+
+STATE_NAMES = ("theta", "w", "q", "z")
+STATE_UNITS = ("rad", "m/s", "rad/s", "m")
+
+
+def plant_parts(model: ReducedModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A0, A1, b) with A(U) = A0 + U A1 and B(U) = U^2 b[:, None]."""
+    A0 = np.zeros((4, 4))
+    A0[0, 2] = 1.0
+    A0[1, 0] = model.a13 * model.z_GB
+    A0[2, 0] = model.a23 * model.z_GB
+    A0[3, 1] = 1.0
+    A1 = np.zeros((4, 4))
+    A1[1, 1], A1[1, 2] = model.a11, model.a12
+    A1[2, 1], A1[2, 2] = model.a21, model.a22
+    A1[3, 0] = -1.0
+    b = np.array([0.0, model.b1, model.b2, 0.0])
+    return A0, A1, b
+
+
+def system_matrices(model: ReducedModel, U):
+    """A(U) (4x4) and B(U) (4x1) of eqns (9)-(12) at speed U (m/s).
+
+    ``U`` may be an array; then the results are stacked, shapes (n, 4, 4), (n, 4, 1).
+    """
+    A0, A1, b = plant_parts(model)
+    U = np.asarray(U, dtype=float)
+    A = A0 + U[..., None, None] * A1
+    B = (U[..., None] ** 2 * b)[..., None]
+    return A, B
+
+
+def closed_loop_matrix(model: ReducedModel, K, U):
+    """A(U) - B(U) K (1/s) for gains ``K`` (delta = -K x).
+
+    ``U`` (m/s) and ``K`` (shape (..., 4)) broadcast against each other: the result has
+    shape ``broadcast(U.shape, K.shape[:-1]) + (4, 4)``.
+    """
+    A, B = system_matrices(model, U)
+    return A - B * np.asarray(K, dtype=float)[..., None, :]
+
+
+def plant(model_or_design, U: float | None = None):
+    """A python-control :class:`control.StateSpace` of eqns (9)-(12) at speed U.
+
+    Parameters
+    ----------
+    model_or_design : ReducedModel or Design
+    U : float, optional
+        Speed (m/s); default the nominal speed U0.
+
+    Returns
+    -------
+    control.StateSpace
+        States ``theta, w, q, z``, input ``delta``, output the full state.
+    """
+    import control  # lazy: importing python-control costs ~1 s
+
+    from .design import Design
+    from .dynamics import reduced_model
+
+    model = reduced_model(model_or_design) if isinstance(model_or_design, Design) else model_or_design
+    A, B = system_matrices(model, model.U0 if U is None else U)
+    return control.ss(A, B, np.eye(4), np.zeros((4, 1)), states=list(STATE_NAMES),
+                      inputs=["delta"], outputs=list(STATE_NAMES), name="dive_plane")

@@ -1,0 +1,68 @@
+"""Small helpers shared by the vehicle and design loaders: strict TOML reading."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+
+__all__ = ["read_toml", "check_keys", "as_float", "as_str"]
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Read a TOML file, turning every failure into a one-line :class:`InputError`."""
+    try:
+        text = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError("no such file", source=str(path)) from None
+    except IsADirectoryError:
+        raise InputError("is a directory, not a TOML file", source=str(path)) from None
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", source=str(path)) from None
+    try:
+        return tomllib.loads(text.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise InputError("not UTF-8 text", source=str(path)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"invalid TOML: {exc}", source=str(path)) from None
+
+
+def check_keys(table: dict, allowed, required, *, source: str, prefix: str = "") -> None:
+    """Refuse unknown keys (typos) and missing required keys of one table."""
+    for key in table:
+        if key not in allowed:
+            hint = _closest(key, allowed)
+            extra = f" (did you mean '{hint}'?)" if hint else ""
+            raise InputError(f"unknown key{extra}; allowed: {', '.join(sorted(allowed))}",
+                             source=source, key=prefix + key)
+    for key in required:
+        if key not in table:
+            raise InputError("missing required key", source=source, key=prefix + key)
+
+
+def _closest(key: str, allowed) -> str | None:
+    import difflib
+
+    m = difflib.get_close_matches(key, list(allowed), n=1, cutoff=0.6)
+    return m[0] if m else None
+
+
+def as_float(value: Any, *, source: str, key: str) -> float:
+    """A finite real number (TOML int or float; booleans and NaN/inf refused)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"must be a number, got {type(value).__name__}", source=source,
+                         key=key, value=value)
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError("must be a finite number", source=source, key=key, value=value)
+    return v
+
+
+def as_str(value: Any, *, source: str, key: str) -> str:
+    if not isinstance(value, str):
+        raise InputError(f"must be a string, got {type(value).__name__}", source=source,
+                         key=key, value=value)
+    return value
