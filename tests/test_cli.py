@@ -1,0 +1,123 @@
+"""The command line: JSON contract, figures, errors (exit 2, one line, no output)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from conftest import DESIGNS
+
+
+def test_eig_json_contract(cli):
+    r = cli("eig", "--u-ratio", "1.03", "--json", "-")
+    assert r.code == 0
+    d = r.json()
+    assert set(d) >= {"design", "K", "eigenvalues", "units"} and d["units"] == "1/s"
+    assert len(d["K"]) == 4 and len(d["eigenvalues"]) == 4
+    assert set(d["eigenvalues"][0]) == {"re", "im"}
+    assert d["design"]["name"] == "suboff-baseline"
+
+
+def test_eig_at_U0_is_the_placed_pole(cli):
+    d = cli("eig", "--json", "-").json()
+    a = 2.7 / (4.261 * 4.75)
+    for e in d["eigenvalues"]:
+        assert abs(complex(e["re"], e["im"]) + a) < 1e-3 * a  # eps^(1/4) spread
+
+
+def test_crossings_json_contract(cli):
+    d = cli("crossings", "--json", "-").json()
+    assert set(d) >= {"design", "T_C", "crossings"} and d["T_C"] == 4.75
+    c = d["crossings"]
+    assert [x["u_ratio"] for x in c] == sorted(x["u_ratio"] for x in c)
+    for x in c:
+        assert set(x) >= {"u_ratio", "kind", "omega", "transversality", "l1", "criticality"}
+        assert x["kind"] in ("pitchfork", "hopf")
+    assert c[0]["kind"] == "pitchfork"
+
+
+def test_crossings_tc_and_set(cli, tmp_path):
+    out = tmp_path / "c.json"
+    r = cli("crossings", DESIGNS / "suboff-high-zgb.toml", "--tc", "10", "--set", "alpha=0.5",
+            "--json", out)
+    assert r.code == 0
+    d = json.loads(out.read_text())
+    assert d["T_C"] == 10.0 and d["design"]["alpha"] == 0.5 and d["design"]["z_GB"] == 0.12
+
+
+def test_map_json_and_figure(cli, tmp_path):
+    fig = tmp_path / "map.png"
+    r = cli("map", "--set", "map.levels=50", "-o", fig, "--json", tmp_path / "m.json")
+    assert r.code == 0 and fig.stat().st_size > 10_000
+    d = json.loads((tmp_path / "m.json").read_text())
+    assert [b["label"] for b in d["boundaries"]][0] == "P"
+    assert d["design"]["map"]["levels"] == 50
+
+
+def test_map_family_figure(cli, tmp_path):
+    fig = tmp_path / "fam.pdf"
+    r = cli("map", "--family", "z_GB=0.03,0.12", "--set", "map.levels=30", "-o", fig)
+    assert r.code == 0 and fig.read_bytes()[:4] == b"%PDF"
+
+
+def test_figures_are_reproducible(cli, tmp_path):
+    a, b = tmp_path / "a.pdf", tmp_path / "b.pdf"
+    for p in (a, b):
+        assert cli("map", "--set", "map.levels=30", "-o", p).code == 0
+    assert a.read_bytes() == b.read_bytes()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["eig", "--u-ratio", "-1"], "--u-ratio must be a finite number > 0"),
+    (["eig", "--u-ratio", "x"], "--u-ratio must be a number"),
+    (["crossings", "--tc", "0"], "--tc must be a finite number > 0"),
+    (["map", "-o", "map.gif"], "unsupported format"),
+    (["map", "--family", "speed=1,2"], "expected PARAM=V1,V2"),
+    (["map", "--family", "z_GB=a,b"], "values must be numbers"),
+    (["frobnicate"], "invalid choice"),
+    (["crossings", "no/such/design.toml"], "no such file"),
+])
+def test_bad_arguments_exit_2_one_line(cli, args, message):
+    r = cli(*args)
+    assert r.code == 2 and message in r.err and r.err.count("\n") == 1 and "Traceback" not in r.err
+
+
+def test_no_partial_output_on_error(cli, tmp_path):
+    out, fig = tmp_path / "m.json", tmp_path / "m.png"
+    r = cli("map", "--set", "x_GB=0.1", "--json", out, "-o", fig)
+    assert r.code == 2 and not out.exists() and not fig.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_interrupted_write_leaves_previous_file(cli, tmp_path, monkeypatch):
+    fig = tmp_path / "m.png"
+    fig.write_bytes(b"previous")
+    import matplotlib.figure
+
+    def boom(self, *a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", boom)
+    r = cli("map", "--set", "map.levels=20", "-o", fig)
+    assert r.code == 130 and fig.read_bytes() == b"previous"
+    assert [p.name for p in tmp_path.iterdir()] == ["m.png"]
+
+
+def test_crossings_imports_neither_control_nor_matplotlib():
+    code = ("import sys; from workbench.cli import main; main(['crossings', '--json', '-']); "
+            "bad = [m for m in ('matplotlib', 'control', 'scipy') if m in sys.modules]; "
+            "sys.stderr.write(repr(bad))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": str(DESIGNS.parent)})
+    assert r.returncode == 0 and r.stderr == "[]"
+    json.loads(r.stdout)
+
+
+def test_console_entry_point_module():
+    r = subprocess.run([sys.executable, "-m", "workbench", "crossings", "--json", "-"],
+                       capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(DESIGNS.parent)})
+    assert r.returncode == 0 and json.loads(r.stdout)["crossings"]

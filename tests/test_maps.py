@@ -1,0 +1,123 @@
+"""Bifurcation maps: points are exact crossings, curves are joined and labelled,
+regions agree with the eigenvalues, families overlay."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.analysis.crossings import find_crossings
+from workbench.analysis.eigen import closed_loop_eigenvalues
+from workbench.analysis.maps import bifurcation_map, map_family, region_label
+from workbench.design import load_design
+
+
+@pytest.fixture(scope="module")
+def bmap():
+    return bifurcation_map(load_design(), regions=(60, 120))
+
+
+def test_baseline_map_has_the_papers_curves(bmap):
+    labels = [b.label for b in bmap.boundaries]
+    assert labels[0] == "P" and labels[1:] == [f"H{i}" for i in range(1, len(labels))]
+    assert len(labels) >= 4  # P and three Hopf curves (the paper's Fig. 3 has H1-H3 + H4)
+    P = bmap.boundary("P")
+    assert len(P.T_C) == len(bmap.T_C_levels) and np.ptp(P.u_ratio) < 1e-12
+
+
+def test_map_points_are_exact_crossings(bmap):
+    d = bmap.design
+    for b in bmap.boundaries:
+        for i in np.linspace(0, len(b.T_C) - 1, 7).astype(int):
+            cs = find_crossings(d, T_C=b.T_C[i])
+            hit = [c for c in cs.crossings if abs(c.u_ratio - b.u_ratio[i]) < 1e-10]
+            assert len(hit) == 1 and hit[0].kind == b.kind
+
+
+def test_every_crossing_belongs_to_one_curve(bmap):
+    d = bmap.design
+    for T in bmap.T_C_levels[::37]:
+        for c in find_crossings(d, T_C=T).crossings:
+            owners = [b.label for b in bmap.boundaries
+                      if np.any((np.abs(b.T_C - T) < 1e-12) & (np.abs(b.u_ratio - c.u_ratio) < 1e-10))]
+            assert len(owners) == 1, (T, c)
+
+
+def test_curves_are_continuous(bmap):
+    """Consecutive points of a curve are near each other in (u, log omega): no curve
+    jumps between branches."""
+    for b in bmap.boundaries:
+        if b.kind == "hopf":
+            assert np.max(np.abs(np.diff(np.log(b.omega)))) < 0.3
+            assert np.max(np.abs(np.diff(b.u_ratio))) < 0.3
+
+
+def test_hopf_labels_ordered_by_median_speed(bmap):
+    med = [np.median(b.u_ratio) for b in bmap.boundaries if b.kind == "hopf"]
+    assert med == sorted(med)
+
+
+def test_regions_agree_with_eigenvalues(bmap):
+    g = bmap.regions
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        i, j = rng.integers(len(g.T_C)), rng.integers(len(g.u_ratio))
+        ev = closed_loop_eigenvalues(bmap.design, g.u_ratio[j], g.T_C[i])
+        unstable = ev[ev.real > 0]
+        pairs = int(np.sum(unstable.imag > 1e-9))
+        assert g.n_pairs[i, j] == pairs and g.n_real[i, j] == len(unstable) - 2 * pairs
+
+
+def test_design_point_is_in_region_I(bmap):
+    g = bmap.regions
+    i = np.argmin(np.abs(g.T_C - bmap.design.T_C))
+    j = np.argmin(np.abs(g.u_ratio - 1.0))
+    assert g.labels[i, j] == "I"
+    assert region_label(1, 0) == "II" and region_label(0, 1) == "III"
+
+
+def test_left_of_pitchfork_is_region_II(bmap):
+    g = bmap.regions
+    u_p = bmap.boundary("P").u_ratio[0]
+    assert set(g.labels[:, g.u_ratio < u_p - 0.01].ravel()) == {"II"}
+
+
+def test_plane_scale_leaves_map_unchanged():
+    a = bifurcation_map(load_design(), levels=60)
+    b = bifurcation_map(load_design(None, ["plane_scale=0.1"]), levels=60)
+    assert [x.label for x in a.boundaries] == [x.label for x in b.boundaries]
+    for x, y in zip(a.boundaries, b.boundaries):
+        np.testing.assert_allclose(x.u_ratio, y.u_ratio, rtol=1e-9)
+
+
+def test_family_over_zGB_moves_pitchfork_with_sqrt():
+    fam = map_family(load_design(), "z_GB", [0.03, 0.12], levels=40)
+    u = [m.boundary("P").u_ratio[0] for m in fam.maps]
+    assert u[1] / u[0] == pytest.approx(2.0, rel=1e-10)
+    assert fam.to_dict()["values"] == [0.03, 0.12]
+
+
+def test_map_json_contract(bmap):
+    d = bmap.to_dict()
+    assert set(d) >= {"design", "boundaries"}
+    b = d["boundaries"][0]
+    assert set(b) >= {"label", "kind", "points"}
+    assert set(b["points"][0]) >= {"T_C", "u_ratio", "omega", "l1"}
+
+
+def test_map_plot_content(bmap):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    ax = bmap.plot()
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    for b in bmap.boundaries:
+        name = f"{b.label} pitchfork" if b.kind == "pitchfork" else f"{b.label} Hopf"
+        np.testing.assert_array_equal(lines[name].get_xdata(), b.u_ratio)
+        np.testing.assert_array_equal(lines[name].get_ydata(), b.T_C)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "I stable" in legend and any(t.startswith("design point") for t in legend)
+    assert ax.get_xlabel().startswith("speed ratio") and "T_C'" in ax.get_ylabel()
+    import matplotlib.pyplot as plt
+
+    plt.close(ax.figure)
