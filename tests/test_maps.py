@@ -110,13 +110,25 @@ def test_map_plot_content(bmap):
 
     matplotlib.use("Agg")
     ax = bmap.plot()
-    lines = {ln.get_label(): ln for ln in ax.get_lines()}
     for b in bmap.boundaries:
-        name = f"{b.label} pitchfork" if b.kind == "pitchfork" else f"{b.label} Hopf"
-        np.testing.assert_array_equal(lines[name].get_xdata(), b.u_ratio)
-        np.testing.assert_array_equal(lines[name].get_ydata(), b.T_C)
+        parts = [ln for ln in ax.get_lines() if ln.get_gid() == b.label]
+        # the runs of one boundary, drawn in criticality colours, share end points
+        xs = np.concatenate([p.get_xdata()[(1 if k else 0):] for k, p in enumerate(parts)])
+        ys = np.concatenate([p.get_ydata()[(1 if k else 0):] for k, p in enumerate(parts)])
+        np.testing.assert_array_equal(xs, b.u_ratio)
+        np.testing.assert_array_equal(ys, b.T_C)
+        if b.kind == "hopf":
+            for p in parts:  # each run has one sign of l1 and its colour
+                sel = np.isin(b.u_ratio, p.get_xdata()[1:-1]) if len(p.get_xdata()) > 2 else None
+                if sel is not None and sel.any():
+                    crit = "supercritical" if np.all(b.l1[sel] < 0) else "subcritical"
+                    assert np.all(np.sign(b.l1[sel]) == np.sign(b.l1[sel][0]))
+                    from workbench.plots import CRITICALITY_COLOURS
+
+                    assert p.get_color() == CRITICALITY_COLOURS[crit]
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "I stable" in legend and any(t.startswith("design point") for t in legend)
+    assert "supercritical Hopf (l1 < 0)" in legend and "subcritical Hopf (l1 > 0)" in legend
     assert ax.get_xlabel().startswith("speed ratio") and "T_C'" in ax.get_ylabel()
     import matplotlib.pyplot as plt
 

@@ -70,6 +70,29 @@ def _parser() -> argparse.ArgumentParser:
     _common(c)
     c.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
 
+    s_ = sub.add_parser("simulate", help="nonlinear simulation at one speed ratio")
+    _common(s_)
+    s_.add_argument("--u-ratio", type=_float("--u-ratio"), required=True, metavar="R",
+                    help="speed ratio U/U0")
+    s_.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
+    s_.add_argument("--disturbance", default="w=0.03", metavar="STATE=VALUE[,...]",
+                    help="initial disturbance, e.g. w=0.03 (m/s, the paper's) or theta=0.1,z=1 "
+                         "(theta in rad, q in rad/s, z in m)")
+    s_.add_argument("--duration", type=_float("--duration"), default=2000.0, metavar="S",
+                    help="length of the run in s (default 2000; extended while still growing)")
+    s_.add_argument("--depth-limit", type=_float("--depth-limit"), default=100.0, metavar="M",
+                    help="|z| in m beyond which the run counts as departed (default 100)")
+    s_.add_argument("--no-drag", action="store_true", help="leave out the cross-flow drag")
+    s_.add_argument("-o", "--figure", metavar="PATH", help="write the time histories (.png, .pdf, .svg)")
+    s_.add_argument("--series", action="store_true", help="include the time series in the JSON")
+
+    v = sub.add_parser("verify", help="the paper's verification tables and figures for a design")
+    _common(v)
+    v.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
+    v.add_argument("-o", "--out-dir", required=True, metavar="DIR",
+                   help="folder for tables.json, amplitude.json, l1.png, amplitude.png, rootlocus.png")
+    v.add_argument("--quick", action="store_true", help="fewer simulations and orbits")
+
     m = sub.add_parser("map", help="bifurcation map T_C' against U/U0")
     _common(m)
     m.add_argument("-o", "--figure", metavar="PATH",
@@ -147,17 +170,118 @@ def _cmd_eig(args, design) -> dict:
 
 def _cmd_crossings(args, design) -> dict:
     from .analysis.crossings import find_crossings
+    from .analysis.normal_form import with_normal_forms
 
-    cs = find_crossings(design, T_C=args.tc)
+    cs, nfs = with_normal_forms(find_crossings(design, T_C=args.tc))
     if args.json_path != "-":
         lo, hi = cs.stable_interval()
         print(f"{design.name}: T_C' = {cs.T_C:g}, U/U0 in [{cs.u_ratio_range[0]:g}, {cs.u_ratio_range[1]:g}]")
-        print(f"{'U/U0':>12} {'U (m/s)':>9} {'kind':>10} {'omega (rad/s)':>14} {'dRe/d(U/U0)':>12}")
+        print(f"{'U/U0':>12} {'U (m/s)':>9} {'kind':>10} {'omega (rad/s)':>14} {'dRe/d(U/U0)':>12}"
+              f" {'l1':>11} {'d2':>11}  criticality")
         for c in cs.crossings:
-            print(f"{c.u_ratio:12.8f} {c.U:9.4f} {c.kind:>10} {c.omega:14.6f} {c.transversality:12.5g}")
+            l1 = f"{c.l1:11.4g}" if c.l1 is not None else f"{'-':>11}"
+            d2 = f"{c.d2:11.4g}" if c.d2 is not None else f"{'-':>11}"
+            print(f"{c.u_ratio:12.8f} {c.U:9.4f} {c.kind:>10} {c.omega:14.6f} {c.transversality:12.5g}"
+                  f" {l1} {d2}  {c.criticality or '-'}")
         fmt = lambda v, e: f"{v:.6g}" if v is not None else f"beyond {e:g}"  # noqa: E731
         print(f"stable for U/U0 from {fmt(lo, cs.u_ratio_range[0])} to {fmt(hi, cs.u_ratio_range[1])}")
-    return cs.to_dict()
+    out = cs.to_dict()
+    out["crossings"] = [nf.to_dict() for nf in nfs]  # the contract's keys and more
+    return out
+
+
+_STATE_INDEX = {"theta": 0, "w": 1, "q": 2, "z": 3}
+
+
+def _parse_disturbance(text: str) -> list[float]:
+    x0 = [0.0, 0.0, 0.0, 0.0]
+    for part in text.split(","):
+        name, sep, val = part.partition("=")
+        name = name.strip()
+        if not sep or name not in _STATE_INDEX:
+            raise InputError("expected STATE=VALUE[,...] with STATE one of theta (rad), w (m/s), "
+                             "q (rad/s), z (m)", source="--disturbance", value=text)
+        try:
+            v = float(val)
+        except ValueError:
+            raise InputError("values must be numbers", source="--disturbance", value=text) from None
+        import math
+
+        if not math.isfinite(v) or (name == "theta" and abs(v) >= math.pi / 2):
+            raise InputError("must be finite (and |theta| < pi/2)", source="--disturbance", value=text)
+        x0[_STATE_INDEX[name]] = v
+    return x0
+
+
+def _cmd_simulate(args, design) -> dict:
+    from .analysis.simulate import simulate
+
+    x0 = _parse_disturbance(args.disturbance)
+    if abs(x0[3]) >= args.depth_limit:
+        raise InputError(f"initial |z| must be below the depth limit {args.depth_limit:g} m",
+                         source="--disturbance", value=args.disturbance)
+    r = simulate(design, args.u_ratio, T_C=args.tc, x0=x0, duration=args.duration,
+                 drag=not args.no_drag, depth_limit=args.depth_limit)
+    if args.json_path != "-":
+        a = r.amplitude
+        print(f"{design.name}: U/U0 = {args.u_ratio:g}, T_C' = {args.tc or design.T_C:g}, "
+              f"x0 = {x0}, {r.t_end:.0f} s simulated")
+        extra = f", period {r.period:.2f} s" if r.period else ""
+        print(f"outcome: {r.outcome}{extra}" + (f" ({r.departure})" if r.departure else ""))
+        print(f"amplitude (half peak-to-peak, settled part): theta {a['theta_deg']:.4g} deg, "
+              f"w {a['w']:.4g} m/s, z {a['z']:.4g} m")
+    if args.figure:
+        fig = _figure(lambda: r.plot()[0].figure, args.figure)
+        if args.json_path != "-" and fig:
+            print(f"figure written to {args.figure}")
+    return r.to_dict(series=args.series)
+
+
+def _figure(make, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import save_figure
+
+    fig = make()
+    save_figure(fig, path)
+    plt.close(fig)
+    return fig
+
+
+def _cmd_verify(args, design) -> dict:
+    import json as _json
+
+    from .analysis.eigen import eigen_sweep
+    from .analysis.maps import bifurcation_map
+    from .analysis.verification import amplitude_response, eigen_tables
+    from .plots import plot_l1
+
+    out = Path(args.out_dir)
+    if not out.is_dir():
+        raise InputError("folder does not exist", source="--out-dir", value=args.out_dir)
+    T_C = design.T_C if args.tc is None else args.tc
+    tables = eigen_tables(design, T_C=T_C, duration=600.0 if args.quick else 1000.0)
+    amp = amplitude_response(design, T_C=T_C, n_sim=4 if args.quick else 10,
+                             orbit_steps=3 if args.quick else 6)
+    sweep = eigen_sweep(design, T_C=T_C)
+    bmap = bifurcation_map(design)
+    files = {"tables.json": tables.to_dict(), "amplitude.json": amp.to_dict(),
+             "rootlocus.json": sweep.to_dict(), "l1.json": bmap.to_dict()}
+    for name, obj in files.items():
+        _atomic_write_text(out / name, _json.dumps(obj, indent=2, allow_nan=False) + "\n")
+    _atomic_write_text(out / "tables.txt", tables.text() + "\n")
+    _figure(lambda: plot_l1(bmap).figure, out / "l1.png")
+    _figure(lambda: amp.plot().figure, out / "amplitude.png")
+    _figure(lambda: sweep.plot().figure, out / "rootlocus.png")
+    if args.json_path != "-":
+        print(tables.text())
+        print(f"written to {out}: " + ", ".join(list(files) + ["tables.txt", "l1.png", "amplitude.png",
+                                                                "rootlocus.png"]))
+    return {"design": design.to_dict(), "T_C": T_C, "tables": tables.to_dict(),
+            "files": sorted(list(files) + ["tables.txt", "l1.png", "amplitude.png", "rootlocus.png"])}
 
 
 def _parse_family(text: str) -> tuple[str, list[float]]:
@@ -198,22 +322,14 @@ def _cmd_map(args, design) -> dict:
                 print(f"  {b.label:>4} {b.kind:>9}: {len(b.T_C):4d} points, U/U0 {b.u_ratio.min():.4f}"
                       f"-{b.u_ratio.max():.4f}, T_C' {b.T_C.min():.3g}-{b.T_C.max():.3g}")
     if args.figure:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from .plots import save_figure
-
-        ax = result.plot()
-        save_figure(ax.figure, args.figure)
-        plt.close(ax.figure)
+        _figure(lambda: result.plot().figure, args.figure)
         if args.json_path != "-":
             print(f"figure written to {args.figure}")
     return obj
 
 
-_COMMANDS = {"eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map}
+_COMMANDS = {"eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
+             "simulate": _cmd_simulate, "verify": _cmd_verify}
 
 
 def main(argv: list[str] | None = None) -> int:

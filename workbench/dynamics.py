@@ -45,6 +45,13 @@ class ReducedModel:
         Mass (kg), inertia (kg m^2), centre of gravity (m), mass-matrix determinant.
     mZ, IM, mxZ, mxM : float
         Mass-matrix entries m - Z_wdot, I_y - M_qdot, m x_G + Z_qdot, m x_G + M_wdot.
+    Z_w, Z_q, M_w, M_q : float
+        Dimensional derivatives multiplying U w and U q (N s/m, N s, N s, N m s).
+    Z_delta, M_delta : float
+        Combined plane derivatives Z_ds + alpha Z_db, M_ds + alpha M_db, including
+        ``plane_scale`` (N s^2/m^2 and N s^2/m per rad; they multiply U^2 delta).
+    W, x_GB : float
+        Weight = buoyancy (N) and trim offset x_G - x_B (m).
     """
 
     a11: float
@@ -75,6 +82,14 @@ class ReducedModel:
     IM: float
     mxZ: float
     mxM: float
+    Z_w: float = 0.0
+    Z_q: float = 0.0
+    M_w: float = 0.0
+    M_q: float = 0.0
+    Z_delta: float = 0.0
+    M_delta: float = 0.0
+    W: float = 0.0
+    x_GB: float = 0.0
 
     def solve_accelerations(self, Z, M):
         """(w_dot, q_dot) from heave force Z and pitch moment M (N, N m), any shapes."""
@@ -134,4 +149,5 @@ def reduced_model(design: Design) -> ReducedModel:
                         b11=b11, b12=b12, b21=b21, b22=b22, b1=b11 + a * b12, b2=b21 + a * b22,
                         c11=c11, c12=c12, c21=c21, c22=c22, z_GB=design.z_GB, U0=design.U0,
                         L=L, m=m, I_y=I_y, x_G=x_G, z_G=z_G, D_v=D_v, mZ=mZ, IM=IM,
-                        mxZ=mxZ, mxM=mxM)
+                        mxZ=mxZ, mxM=mxM, Z_w=Z_w, Z_q=Z_q, M_w=M_w, M_q=M_q,
+                        Z_delta=Z_ds + a * Z_db, M_delta=M_ds + a * M_db, W=W, x_GB=design.x_GB)

@@ -15,13 +15,42 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
-__all__ = ["plot_map", "plot_family", "plot_root_locus", "save_figure", "REGION_COLOURS"]
+__all__ = ["plot_map", "plot_family", "plot_root_locus", "plot_time_history", "plot_l1",
+           "plot_amplitude_response", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
 REGION_COLOURS = {"I": "#ffffff", "II": "#f6d7a7", "III": "#cfe3f3", "IV": "#d9c8ea", "V": "#f4b6b6"}
 REGION_TEXT = {"I": "I stable", "II": "II real divergence", "III": "III one oscillatory pair",
                "IV": "IV pair + real divergence", "V": "V two oscillatory pairs"}
 _HOPF_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#17becf", "#e377c2")
+CRITICALITY_COLOURS = {"supercritical": "#1f5fb4", "subcritical": "#d62728", None: "#555555"}
+CRITICALITY_TEXT = {"supercritical": "supercritical Hopf (l1 < 0)",
+                    "subcritical": "subcritical Hopf (l1 > 0)", None: "Hopf"}
+
+
+def _runs(sign: np.ndarray):
+    """Index ranges [i, j] (inclusive, overlapping by one point) of constant sign."""
+    cuts = np.nonzero(np.diff(sign) != 0)[0]
+    starts = np.r_[0, cuts]
+    ends = np.r_[cuts, len(sign) - 1]
+    return [(int(a), int(b)) for a, b in zip(starts, ends)]
+
+
+def _draw_hopf(ax, b, colour_by_criticality: bool, fallback: str):
+    """Draw a Hopf boundary; with l1 known, coloured by criticality run by run."""
+    if not colour_by_criticality or b.l1 is None:
+        (ln,) = ax.plot(b.u_ratio, b.T_C, color=fallback, lw=1.8, label=f"{b.label} Hopf", gid=b.label)
+        return [ln], fallback
+    sign = np.sign(b.l1)
+    lines = []
+    for i, j in _runs(sign):
+        crit = "supercritical" if sign[min(j, i + 1)] < 0 else "subcritical"
+        (ln,) = ax.plot(b.u_ratio[i:j + 1], b.T_C[i:j + 1], color=CRITICALITY_COLOURS[crit],
+                        lw=1.8, gid=b.label)
+        ln.set_label("_" + CRITICALITY_TEXT[crit])
+        lines.append(ln)
+    top = CRITICALITY_COLOURS["supercritical" if b.l1[int(np.argmax(b.T_C))] < 0 else "subcritical"]
+    return lines, top
 
 
 def _axes(ax):
@@ -39,7 +68,7 @@ def _region_index(grid) -> np.ndarray:
 
 
 def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
-             legend: bool = True, title: str | None = None):
+             legend: bool = True, title: str | None = None, criticality: bool = True):
     """The bifurcation map: shaded regions, labelled boundaries and the design point.
 
     Parameters
@@ -50,6 +79,9 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         Shade regions I-V (computed on a grid if the map has none).
     design_point : bool
         Mark (U/U0 = 1, T_C' of the design).
+    criticality : bool
+        Colour Hopf boundaries by the sign of l1 (the paper's Fig. 4 convention) when
+        the map carries l1; each line's ``gid`` is its boundary's label.
     """
     from .analysis.maps import region_grid
 
@@ -62,16 +94,26 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         ax.pcolormesh(grid.u_ratio, grid.T_C, _region_index(grid), cmap=cmap,
                       norm=BoundaryNorm(np.arange(-0.5, 5.5), 5), shading="nearest", rasterized=True)
     handles = []
+    crit_seen: set = set()
     k = 0
     for b in bmap.boundaries:
         if b.kind == "pitchfork":
-            (line,) = ax.plot(b.u_ratio, b.T_C, color="black", ls="--", lw=1.6, label=f"{b.label} pitchfork")
+            (line,) = ax.plot(b.u_ratio, b.T_C, color="black", ls="--", lw=1.6,
+                              label=f"{b.label} pitchfork", gid=b.label)
+            handles.append(line)
+            colour = "black"
         else:
-            (line,) = ax.plot(b.u_ratio, b.T_C, color=_HOPF_COLOURS[k % len(_HOPF_COLOURS)], lw=1.8,
-                              label=f"{b.label} Hopf")
+            lines, colour = _draw_hopf(ax, b, criticality, _HOPF_COLOURS[k % len(_HOPF_COLOURS)])
             k += 1
-        handles.append(line)
-        _label_curve(ax, b, line.get_color())
+            for ln in lines:
+                name = ln.get_label().lstrip("_")
+                if ln.get_label().startswith("_") and name not in crit_seen:
+                    crit_seen.add(name)
+                    ln.set_label(name)
+                    handles.append(ln)
+                elif not ln.get_label().startswith("_"):
+                    handles.append(ln)
+        _label_curve(ax, b, colour)
     if design_point:
         (pt,) = ax.plot([1.0], [d.T_C], marker="*", ms=13, color="gold", mec="black", ls="none",
                         label=f"design point (T_C' = {d.T_C:g})", zorder=5)
@@ -127,9 +169,98 @@ def plot_root_locus(sweep, ax=None):
     ax.axvline(0.0, color="0.3", lw=0.8)
     ax.axhline(0.0, color="0.3", lw=0.8)
     ax.figure.colorbar(sc, ax=ax, label="U / U0")
+    for lam in getattr(sweep, "break_points", ()):
+        ax.plot([lam.real], [0.0], "D", color="#d62728", ms=6, mfc="none")
+    if getattr(sweep, "break_points", ()):
+        ax.plot([], [], "D", color="#d62728", mfc="none", ls="none", label="break-in / break-away")
+        ax.legend(fontsize=8, loc="best")
     ax.set_xlabel("Re lambda (1/s)")
     ax.set_ylabel("Im lambda (rad/s)")
     ax.set_title(f"closed-loop eigenvalues along U (T_C' = {sweep.T_C:g})", fontsize=10)
+    return ax
+
+
+def plot_l1(bmap, ax=None):
+    """First Lyapunov coefficient along each Hopf boundary against T_C' (the paper's
+    Fig. 4); symmetric-log scale, negative = supercritical."""
+    ax = _axes(ax)
+    k = 0
+    for b in bmap.boundaries:
+        if b.kind != "hopf" or b.l1 is None:
+            continue
+        order = np.argsort(b.T_C, kind="stable") if np.all(np.diff(b.T_C) >= 0) else np.arange(len(b.T_C))
+        ax.plot(b.T_C[order], b.l1[order], color=_HOPF_COLOURS[k % len(_HOPF_COLOURS)], lw=1.5,
+                label=b.label, gid=b.label)
+        k += 1
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.set_yscale("symlog", linthresh=1e-4)
+    ax.set_xlabel("control time constant T_C'")
+    ax.set_ylabel("first Lyapunov coefficient l1")
+    ax.set_title(f"{bmap.design.name}: l1 along the Hopf boundaries (l1 < 0 supercritical)", fontsize=10)
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+def plot_time_history(sim, axes=None):
+    """theta (deg), w (m/s), z (m) and the plane angle (deg) against time; the Axes."""
+    if axes is None:
+        fig, axes = plt.subplots(4, 1, figsize=(7.5, 7.0), sharex=True, layout="constrained")
+    series = [(np.degrees(sim.x[0]), "theta (deg)"), (sim.x[1], "w (m/s)"), (sim.x[3], "z (m)"),
+              (np.degrees(sim.delta), "delta' (deg)")]
+    for ax, (y, lab) in zip(axes, series):
+        ax.plot(sim.t, y, lw=0.9, color="#1f5fb4")
+        ax.set_ylabel(lab)
+        ax.grid(True, lw=0.3)
+    if sim.settled_from:
+        for ax in axes:
+            ax.axvspan(sim.settled_from, sim.t_end, color="0.9", zorder=0)
+    axes[-1].set_xlabel("time (s)")
+    extra = (f", period {sim.period:.1f} s" if sim.period else "") + (
+        f" ({sim.departure})" if sim.departure else "")
+    axes[0].set_title(f"{sim.design.name} at U/U0 = {sim.u_ratio:g}: {sim.outcome.replace('_', ' ')}{extra}",
+                      fontsize=10)
+    return axes
+
+
+def plot_amplitude_response(resp, ax=None):
+    """Pitch amplitude against U/U0 (the paper's Fig. 5): equilibria, cycles from
+    simulation and from the orbit solver, and the normal-form predictions."""
+    ax = _axes(ax)
+    for seg in resp.equilibria:
+        ax.plot(seg["u_ratio"], np.zeros(len(seg["u_ratio"])), color="black",
+                ls="-" if seg["stable"] else ":", lw=2.0)
+    ax.plot([], [], color="black", lw=2, label="equilibrium, stable")
+    ax.plot([], [], color="black", ls=":", lw=2, label="equilibrium, unstable")
+    for name, pred in resp.predictions.items():
+        u = np.asarray(pred["u_ratio"])
+        for key, ls in (("stable", "-"), ("unstable", "--")):
+            y = np.asarray(pred[key], dtype=float)
+            if np.any(np.isfinite(y)):
+                ax.plot(u, y, color="#2ca02c" if name.endswith("drag") else "#9467bd", ls=ls, lw=1.0,
+                        label=f"prediction {name.replace('_', ' ')}, {key}")
+    if resp.orbits:
+        st = [o for o in resp.orbits if o["stable"]]
+        un = [o for o in resp.orbits if not o["stable"]]
+        if st:
+            ax.plot([o["u_ratio"] for o in st], [o["theta_deg"] for o in st], "o", mfc="#1f5fb4",
+                    mec="#1f5fb4", ms=5, label="stable cycle (orbit solver)")
+        if un:
+            ax.plot([o["u_ratio"] for o in un], [o["theta_deg"] for o in un], "o", mfc="white",
+                    mec="#d62728", ms=5, label="unstable cycle (orbit solver)")
+    if resp.simulations:
+        cyc = [s for s in resp.simulations if s["outcome"] == "limit_cycle"]
+        dep = [s for s in resp.simulations if s["outcome"] == "departed"]
+        if cyc:
+            ax.plot([s["u_ratio"] for s in cyc], [s["theta_deg"] for s in cyc], "x", color="black",
+                    ms=7, label="stable cycle (simulation)")
+        for s in dep:
+            ax.axvline(s["u_ratio"], color="#d62728", lw=0.6, alpha=0.5)
+    ax.set_yscale("symlog", linthresh=0.1)
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel("speed ratio U / U0")
+    ax.set_ylabel("pitch amplitude (deg)")
+    ax.set_title(f"{resp.design.name}: amplitude response at T_C' = {resp.T_C:g}", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return ax
 
 

@@ -47,7 +47,13 @@ class Crossing:
     d_omega : float
         d Im(lambda) / d(U/U0) (rad/s), 0 for a pitchfork.
     l1, criticality
-        First Lyapunov coefficient and its verdict, filled by the nonlinear analysis.
+        First Lyapunov coefficient and its verdict (the paper's: sign of l1; for the
+        pitchfork, sign of the cubic coefficient a3), filled by the nonlinear analysis
+        (:func:`workbench.analysis.normal_form.with_normal_forms`).
+    d2 : float or None
+        Hopf: the cross-flow drag term of the averaged amplitude equation.
+    a3 : float or None
+        Pitchfork: cubic coefficient on the centre manifold (1/(s rad^2)).
     """
 
     u_ratio: float
@@ -58,6 +64,8 @@ class Crossing:
     d_omega: float = 0.0
     l1: float | None = None
     criticality: str | None = None
+    d2: float | None = None
+    a3: float | None = None
 
     @property
     def period(self) -> float | None:
@@ -65,9 +73,15 @@ class Crossing:
         return 2 * np.pi / self.omega if self.kind == "hopf" else None
 
     def to_dict(self) -> dict:
-        return {"u_ratio": self.u_ratio, "kind": self.kind, "omega": self.omega,
-                "transversality": self.transversality, "l1": self.l1,
-                "criticality": self.criticality, "U": self.U, "d_omega": self.d_omega}
+        d = {"u_ratio": self.u_ratio, "kind": self.kind, "omega": self.omega,
+             "transversality": self.transversality, "l1": self.l1,
+             "criticality": self.criticality, "U": self.U, "d_omega": self.d_omega}
+        if self.kind == "hopf":
+            d["d2"] = self.d2
+            d["period"] = self.period
+        else:
+            d["a3"] = self.a3
+        return d
 
 
 @dataclass(frozen=True)

@@ -58,9 +58,13 @@ class EigenSweep:
     eigenvalues: np.ndarray
     T_C: float
     K: tuple
+    break_u: tuple = ()
+    break_points: tuple = ()
 
     def to_dict(self) -> dict:
         return {"T_C": self.T_C, "K": list(self.K), "u_ratio": self.u_ratio.tolist(),
+                "break_points": [{"u_ratio": u, "lambda": float(lam.real)}
+                                 for u, lam in zip(self.break_u, self.break_points)],
                 "eigenvalues": [[{"re": float(e.real), "im": float(e.imag)} for e in row]
                                 for row in self.eigenvalues], "units": "1/s"}
 
@@ -81,5 +85,31 @@ def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) 
     u = np.asarray(u_ratio, dtype=float)
     ev = np.linalg.eigvals(closed_loop_matrix(model, K, u * design.U0))
     ev = np.take_along_axis(ev, np.argsort(ev.real, axis=-1, kind="stable"), axis=-1)
+    bu, bl = _break_points(model, K, u, ev, design.U0)
     return EigenSweep(u_ratio=_frozen(u), eigenvalues=_frozen(ev), T_C=T_C,
-                      K=tuple(float(k) for k in K))
+                      K=tuple(float(k) for k in K), break_u=bu, break_points=bl)
+
+
+def _n_real(ev, tol=1e-9):
+    return np.sum(np.abs(ev.imag) <= tol * np.maximum(1.0, np.abs(ev)), axis=-1)
+
+
+def _break_points(model, K, u, ev, U0):
+    """Speeds where a complex pair meets the real axis (break-in or break-away), located
+    by bisection on the number of real eigenvalues between sweep samples; the double
+    real eigenvalue there is returned with its u."""
+    nr = _n_real(ev)
+    bu, bl = [], []
+    for i in np.nonzero(np.diff(nr))[0]:
+        a, b, na = u[i], u[i + 1], nr[i]
+        for _ in range(50):
+            mid = 0.5 * (a + b)
+            nm = _n_real(np.linalg.eigvals(closed_loop_matrix(model, K, mid * U0)))
+            a, b = (mid, b) if nm == na else (a, mid)
+        e = np.linalg.eigvals(closed_loop_matrix(model, K, b * U0))
+        # the meeting pair: the two eigenvalues closest to each other
+        d = np.abs(e[:, None] - e[None, :]) + np.eye(4) * 1e300
+        j, k = np.unravel_index(np.argmin(d), d.shape)
+        bu.append(float(0.5 * (a + b)))
+        bl.append(complex(0.5 * (e[j] + e[k]).real, 0.0))
+    return tuple(bu), tuple(bl)

@@ -309,6 +309,28 @@ def _boundaries(T: np.ndarray, b, span: float, crossings_at) -> tuple[Boundary, 
     return tuple(out)
 
 
+def _with_l1(design: Design, model, bounds) -> tuple[Boundary, ...]:
+    from dataclasses import replace
+
+    from .normal_form import hopf_l1_batch
+
+    hopf = [b for b in bounds if b.kind == "hopf"]
+    if not hopf:
+        return bounds
+    T = np.concatenate([b.T_C for b in hopf])
+    l1 = hopf_l1_batch(design, np.concatenate([b.u_ratio for b in hopf]) * design.U0,
+                       gains_for_levels(model, T), np.concatenate([b.omega for b in hopf]))
+    out, k = [], 0
+    for b in bounds:
+        if b.kind == "hopf":
+            n = len(b.T_C)
+            out.append(replace(b, l1=_frozen(l1[k:k + n])))
+            k += n
+        else:
+            out.append(b)
+    return tuple(out)
+
+
 def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
     """Classify each cell of the grid u_ratio x T_C by its unstable eigenvalues."""
     model = reduced_model(design)
@@ -324,7 +346,7 @@ def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
 def bifurcation_map(design: Design, *, levels: int | None = None,
                     T_C_range: tuple[float, float] | None = None,
                     u_ratio_range: tuple[float, float] | None = None,
-                    regions: bool | tuple[int, int] = False) -> BifurcationMap:
+                    regions: bool | tuple[int, int] = False, l1: bool = True) -> BifurcationMap:
     """The two-parameter bifurcation map of a design (T_C' against U/U0).
 
     Parameters
@@ -336,6 +358,8 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         Map window (default: the design's).
     regions : bool or (n_T, n_u)
         Also classify regions on a grid (default shape (200, 320)).
+    l1 : bool
+        Compute the first Lyapunov coefficient at every Hopf point (the paper's Fig. 4).
     """
     model = reduced_model(design)
     levels = design.levels if levels is None else int(levels)
@@ -355,6 +379,8 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
 
     bounds = _boundaries(T, b, uhi - ulo, refined)
+    if l1:
+        bounds = _with_l1(design, model, bounds)
     grid = None
     if regions:
         nt, nu = (200, 320) if regions is True else regions

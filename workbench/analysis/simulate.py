@@ -1,0 +1,228 @@
+"""Nonlinear simulation of the closed loop (eqns 1-4, 14, 21) and its outcome.
+
+Integration: scipy ``solve_ivp`` with the explicit Runge-Kutta method DOP853 (order 8,
+dense output), rtol 1e-9 and atol scaled per state, and ``max_step`` of a twentieth of
+the shortest closed-loop oscillation period at the run's speed (at most 5 s) so that
+no oscillation or event is stepped over.  (The seed paper used an Adams-Bashforth
+scheme.)  Terminal events end a departing run cleanly: |theta| reaching 90 deg, or the
+depth error |z| reaching ``depth_limit`` (default 100 m).
+
+Outcome, judged on the last 40 % of the run: the envelope of the pitch oscillation
+(half the distance between successive extrema of theta) is fitted by an exponential;
+a decay faster than 0.5 % per cycle is ``converged``, a change within +-0.5 % per
+cycle is a ``limit_cycle`` (period: mean spacing of the maxima; amplitudes: half
+peak-to-peak of theta, w and z over that window), and growth makes the run go on
+(up to 4x the requested duration) until it settles, departs, or is reported as
+``departed`` by its growth.  The depth mode may decay with a time constant of hours
+(a near-zero real eigenvalue): a run whose oscillation has decayed is converged
+even while z is still drifting back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..design import Design
+from ..nonlinear import ClosedLoop, closed_loop
+
+__all__ = ["SimulationResult", "simulate", "classify"]
+
+THETA_LIMIT = np.pi / 2
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A nonlinear run and its classification.
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Sample times (s), uniform.
+    x : ndarray (4, n)
+        theta (rad), w (m/s), q (rad/s), z (m).
+    delta : ndarray (n,)
+        Stern-plane angle after saturation (rad).
+    outcome : {"converged", "limit_cycle", "departed"}
+    period : float or None
+        Measured period of the settled oscillation (s).
+    amplitude : dict
+        Half peak-to-peak of theta (deg), w (m/s), z (m) over the settled window.
+    growth_per_cycle : float or None
+        Relative change of the oscillation envelope per cycle in the settled window.
+    departure : str or None
+        Why a departed run ended.
+    """
+
+    design: Design
+    u_ratio: float
+    K: tuple
+    x0: tuple
+    t: np.ndarray
+    x: np.ndarray
+    delta: np.ndarray
+    outcome: str
+    period: float | None
+    amplitude: dict
+    t_end: float
+    growth_per_cycle: float | None = None
+    departure: str | None = None
+    settled_from: float = 0.0
+    method: dict = field(default_factory=dict)
+
+    def to_dict(self, *, series: bool = False) -> dict:
+        d = {"design": self.design.to_dict(), "u_ratio": self.u_ratio, "K": list(self.K),
+             "initial_state": list(self.x0), "outcome": self.outcome, "period": self.period,
+             "amplitude": self.amplitude, "t_end": self.t_end,
+             "growth_per_cycle": self.growth_per_cycle, "departure": self.departure,
+             "settled_from": self.settled_from, "method": self.method}
+        if series:
+            d["series"] = {"t": self.t.tolist(), "theta_deg": np.degrees(self.x[0]).tolist(),
+                           "w": self.x[1].tolist(), "q": self.x[2].tolist(), "z": self.x[3].tolist(),
+                           "delta_deg": np.degrees(self.delta).tolist()}
+        return d
+
+    def plot(self, axes=None):
+        """Time histories of theta, w, z and the plane angle; returns the Axes array."""
+        from .. import plots
+
+        return plots.plot_time_history(self, axes=axes)
+
+
+def _extrema(y: np.ndarray):
+    d = np.diff(y)
+    s = np.sign(d)
+    s[s == 0] = 1
+    idx = np.nonzero(s[1:] != s[:-1])[0] + 1
+    return idx
+
+
+def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005):
+    """(outcome, period, amplitude, growth_per_cycle, settled_from) of a finished run.
+
+    ``outcome`` is ``"converged"``, ``"limit_cycle"`` or ``"growing"`` (the caller
+    decides whether a growing run goes on or counts as departed).
+    """
+    n = len(t)
+    start = int(0.6 * n)
+    tw, xw = t[start:], x[:, start:]
+    amp = {"theta_deg": float(np.degrees(np.ptp(xw[0])) / 2), "w": float(np.ptp(xw[1]) / 2),
+           "z": float(np.ptp(xw[3]) / 2)}
+    th = xw[0]
+    ext = _extrema(th)
+    if len(ext) >= 6:
+        vals = th[ext]
+        env = 0.5 * np.abs(np.diff(vals))  # half the swing between successive extrema
+        te = 0.5 * (tw[ext][1:] + tw[ext][:-1])
+        maxima = ext[np.diff(np.sign(np.diff(th)))[ext - 1] < 0]
+        period = float(np.mean(np.diff(tw[maxima]))) if len(maxima) >= 2 else None
+        if np.max(env) < 1e-9:
+            return "converged", None, amp, None, float(tw[0])
+        good = env > 0
+        slope = np.polyfit(te[good], np.log(env[good]), 1)[0]
+        growth = float(np.expm1(slope * period)) if period else None
+        if growth is None:
+            return "converged", None, amp, None, float(tw[0])
+        if growth < -tol:
+            return "converged", None, amp, growth, float(tw[0])
+        if growth <= tol:
+            return "limit_cycle", period, amp, growth, float(tw[0])
+        return "growing", period, amp, growth, float(tw[0])
+    # not oscillating: judge by the size of the motion in the two halves of the window
+    h = len(tw) // 2
+    a = float(np.max(np.abs(xw[:3, :h])))
+    b = float(np.max(np.abs(xw[:3, h:])))
+    if b <= a * (1 + 1e-3) or b < 1e-9:
+        return "converged", None, amp, None, float(tw[0])
+    return "growing", None, amp, None, float(tw[0])
+
+
+def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
+             x0=None, disturbance_w: float = 0.03, duration: float = 2000.0,
+             drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,
+             max_extend: float = 4.0, sample_dt: float | None = None) -> SimulationResult:
+    """Simulate the nonlinear closed loop at U = u_ratio U0 and classify the outcome.
+
+    Parameters
+    ----------
+    design : Design
+    u_ratio : float
+        U / U0.
+    T_C, K
+        Pole-placement T_C' (default the design's) or explicit gains.
+    x0 : array_like (4,), optional
+        Initial state; default a heave-velocity disturbance ``disturbance_w`` (m/s),
+        the paper's 0.03 m/s.
+    duration : float
+        Length of the run (s); extended up to ``max_extend`` times while the
+        oscillation is still growing.
+    drag : bool
+        Include the cross-flow drag (the full model).
+    depth_limit : float
+        |z| (m) beyond which the run counts as departed.
+    """
+    from scipy.integrate import solve_ivp
+
+    cl: ClosedLoop = closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag)
+    x0 = np.array([0.0, disturbance_w, 0.0, 0.0] if x0 is None else x0, dtype=float)
+    ev = np.linalg.eigvals(cl.jacobian(np.zeros(4)))
+    wmax = float(np.max(np.abs(ev.imag))) if np.any(np.abs(ev.imag) > 1e-9) else 0.0
+    max_step = min(5.0, 2 * np.pi / wmax / 20) if wmax > 0 else 5.0
+    dt = sample_dt or min(1.0, max_step / 2)
+
+    def theta_event(t, x):
+        return THETA_LIMIT - abs(x[0])
+
+    def depth_event(t, x):
+        return depth_limit - abs(x[3])
+
+    theta_event.terminal = depth_event.terminal = True
+    atol = np.array([1e-12, 1e-12, 1e-13, 1e-10])
+    method = {"integrator": "scipy solve_ivp DOP853", "rtol": rtol, "atol": atol.tolist(),
+              "max_step": max_step, "sample_dt": dt, "drag": drag,
+              "events": f"|theta| = 90 deg, |z| = {depth_limit:g} m"}
+    t_end, y0, t0 = duration, x0, 0.0
+    ts, xs = [], []
+    departure = None
+    while True:
+        sol = solve_ivp(cl.rhs, (t0, t_end), y0, method="DOP853", rtol=rtol, atol=atol,
+                        max_step=max_step, events=[theta_event, depth_event], dense_output=True)
+        if sol.status < 0:
+            departure = f"integration failed: {sol.message}"
+            t_stop = sol.t[-1]
+        elif sol.status == 1:
+            which = "theta" if len(sol.t_events[0]) else "depth"
+            t_stop = float(sol.t_events[0][0] if which == "theta" else sol.t_events[1][0])
+            departure = ("|theta| reached 90 deg" if which == "theta"
+                         else f"|z| reached {depth_limit:g} m") + f" at t = {t_stop:.1f} s"
+        else:
+            t_stop = t_end
+        tt = np.arange(t0, t_stop, dt) if t_stop > t0 else np.array([t0])
+        ts.append(tt)
+        xs.append(sol.sol(tt))
+        if departure:
+            break
+        t_all, x_all = np.concatenate(ts), np.concatenate(xs, axis=1)
+        outcome, period, amp, growth, settled = classify(t_all, x_all)
+        if outcome != "growing":
+            break
+        if t_end >= max_extend * duration:
+            departure = (f"oscillation still growing by {100 * growth:.2g} % per cycle at t = {t_end:.0f} s"
+                         if growth is not None else f"motion still growing at t = {t_end:.0f} s")
+            break
+        t0, y0, t_end = t_end, sol.y[:, -1], min(2 * t_end, max_extend * duration)
+    t_all, x_all = np.concatenate(ts), np.concatenate(xs, axis=1)
+    if departure:
+        outcome = "departed"
+        _, period, amp, growth, settled = classify(t_all, x_all)
+        period = None
+    delta = cl.plane_angle(x_all)
+    frozen = [np.array(a) for a in (t_all, x_all, delta)]
+    for a in frozen:
+        a.setflags(write=False)
+    return SimulationResult(design=design, u_ratio=float(u_ratio), K=cl.K, x0=tuple(x0.tolist()),
+                            t=frozen[0], x=frozen[1], delta=frozen[2], outcome=outcome,
+                            period=period, amplitude=amp, t_end=float(t_all[-1]),
+                            growth_per_cycle=growth, departure=departure, settled_from=settled,
+                            method=method)

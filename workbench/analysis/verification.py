@@ -1,0 +1,230 @@
+"""The seed paper's verification figures for any design, as data.
+
+- :func:`eigen_tables`: Table 1 (eigenvalues at chosen points, predicted and simulated
+  period) and Table 2 (eigenvalues at the exact bifurcation nearest each point).
+- :func:`amplitude_response`: Fig. 5: equilibria, stable cycles from simulation, stable
+  and unstable cycles from the periodic-orbit solver, and the normal-form predictions
+  with and without the cross-flow drag.
+- Fig. 4 (l1 along the boundaries) is :meth:`BifurcationMap.to_dict` / ``plots.plot_l1``;
+  Fig. 6 (root locus in U with break-in points) is :func:`~.eigen.eigen_sweep`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..design import Design
+from .eigen import closed_loop_eigenvalues
+from .normal_form import HopfNormalForm, normal_forms
+from .orbits import orbit_branch
+from .simulate import _extrema, simulate
+
+__all__ = ["TableRow", "EigenTables", "eigen_tables", "AmplitudeResponse", "amplitude_response",
+           "PAPER_POINTS"]
+
+#: The seed paper's points a-e of Fig. 2 (U/U0), at its T_C' = 4.75.
+PAPER_POINTS = {"a": 0.50, "b": 0.62, "c": 0.94, "d": 1.03, "e": 1.50}
+
+
+def _critical_pair(ev: np.ndarray) -> complex | None:
+    cplx = ev[ev.imag > 1e-9]
+    return complex(cplx[np.argmax(cplx.real)]) if len(cplx) else None
+
+
+def _oscillation_period(t, theta) -> float | None:
+    """Mean spacing of the pitch maxima over the second half of a run (s)."""
+    h = len(t) // 2
+    ext = _extrema(theta[h:])
+    if len(ext) < 3:
+        return None
+    maxima = ext[np.diff(np.sign(np.diff(theta[h:])))[ext - 1] < 0]
+    return float(np.mean(np.diff(t[h:][maxima]))) if len(maxima) >= 2 else None
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """One row of Table 1 or Table 2."""
+
+    label: str
+    u_ratio: float
+    eigenvalues: tuple
+    predicted_period: float | None
+    predicted_period_nd: float | None
+    measured_period: float | None
+    outcome: str | None = None
+
+    def to_dict(self) -> dict:
+        return {"label": self.label, "u_ratio": self.u_ratio,
+                "eigenvalues": [{"re": e.real, "im": e.imag} for e in self.eigenvalues],
+                "predicted_period": self.predicted_period,
+                "predicted_period_nd": self.predicted_period_nd,
+                "measured_period": self.measured_period, "outcome": self.outcome}
+
+
+@dataclass(frozen=True)
+class EigenTables:
+    """The Table 1 / Table 2 analogue of a design."""
+
+    design: Design
+    T_C: float
+    points: tuple[TableRow, ...]
+    critical: tuple[TableRow, ...]
+
+    def to_dict(self) -> dict:
+        return {"design": self.design.to_dict(), "T_C": self.T_C,
+                "table1": [r.to_dict() for r in self.points],
+                "table2": [r.to_dict() for r in self.critical],
+                "notes": "eigenvalues in 1/s; periods in s; predicted_period_nd = period U / L "
+                         "with the actual U (the paper's dimensionless period)"}
+
+    def text(self) -> str:
+        """The two tables as aligned text."""
+        lines = [f"{self.design.name}, T_C' = {self.T_C:g}", "Table 1: eigenvalues at the points"]
+        fmt = lambda v: "NA" if v is None else f"{v:.2f}"  # noqa: E731
+        for r in self.points:
+            ev = ", ".join(f"{e.real:+.4f}{e.imag:+.4f}j" for e in r.eigenvalues if e.imag >= 0)
+            lines.append(f"  {r.label}  U = {r.u_ratio:.3f} U0  [{ev}]  T measured {fmt(r.measured_period)}"
+                         f" s, predicted {fmt(r.predicted_period)} s ({r.outcome})")
+        lines.append("Table 2: eigenvalues at the exact bifurcation nearest each point")
+        for r in self.critical:
+            ev = ", ".join(f"{e.real:+.4f}{e.imag:+.4f}j" for e in r.eigenvalues if e.imag >= 0)
+            lines.append(f"  {r.label}  U_C = {r.u_ratio:.4f} U0  [{ev}]  T predicted {fmt(r.predicted_period)} s")
+        return "\n".join(lines)
+
+
+def eigen_tables(design: Design, T_C: float | None = None, points: dict | None = None, *,
+                 duration: float = 1000.0, simulate_points: bool = True) -> EigenTables:
+    """Eigenvalues, predicted and simulated periods at chosen points and at the exact
+    bifurcation points nearest them (the paper's Tables 1 and 2)."""
+    T_C = design.T_C if T_C is None else T_C
+    points = points or PAPER_POINTS
+    cs, nfs = normal_forms(design, T_C=T_C)
+    hopf = [c for c in cs.crossings if c.kind == "hopf"]
+    L = design.vehicle.L
+    rows, crit = [], []
+    for label, u in points.items():
+        ev = closed_loop_eigenvalues(design, u, K=cs.K)
+        ev = ev[np.lexsort((ev.imag, ev.real))]
+        pair = _critical_pair(ev)
+        Tp = 2 * np.pi / pair.imag if pair is not None else None
+        meas, outcome = None, None
+        if simulate_points:
+            sim = simulate(design, u, K=cs.K, duration=duration, max_extend=1.0)
+            outcome = sim.outcome
+            meas = sim.period or _oscillation_period(sim.t, sim.x[0])
+        rows.append(TableRow(label, float(u), tuple(complex(e) for e in ev), Tp,
+                             Tp * u * design.U0 / L if Tp else None, meas, outcome))
+        if hopf:
+            c = min(hopf, key=lambda c: abs(c.u_ratio - u))
+            evc = closed_loop_eigenvalues(design, c.u_ratio, K=cs.K)
+            evc = evc[np.lexsort((evc.imag, evc.real))]
+            crit.append(TableRow(label, c.u_ratio, tuple(complex(e) for e in evc), c.period,
+                                 c.period * c.U / L, meas, c.criticality))
+    return EigenTables(design=design, T_C=T_C, points=tuple(rows), critical=tuple(crit))
+
+
+@dataclass(frozen=True)
+class AmplitudeResponse:
+    """Data of the paper's Fig. 5 (pitch amplitude, deg, against U/U0)."""
+
+    design: Design
+    T_C: float
+    equilibria: tuple = ()
+    predictions: dict = field(default_factory=dict)
+    orbits: tuple = ()
+    simulations: tuple = ()
+    hopf: tuple = ()
+
+    def to_dict(self) -> dict:
+        def clean(v):
+            if isinstance(v, dict):
+                return {k: clean(x) for k, x in v.items()}
+            if isinstance(v, (list, tuple, np.ndarray)):
+                return [clean(x) for x in v]
+            if isinstance(v, (float, np.floating)):
+                return None if not np.isfinite(v) else float(v)
+            return v
+
+        return clean({"design": self.design.to_dict(), "T_C": self.T_C,
+                      "equilibria": list(self.equilibria), "predictions": self.predictions,
+                      "orbits": list(self.orbits), "simulations": list(self.simulations),
+                      "hopf": list(self.hopf)})
+
+    def plot(self, ax=None):
+        from .. import plots
+
+        return plots.plot_amplitude_response(self, ax=ax)
+
+
+def amplitude_response(design: Design, T_C: float | None = None, *,
+                       u_ratio_range: tuple[float, float] | None = None, n_sim: int = 10,
+                       orbit_steps: int = 6, window: float = 0.06, duration: float = 3000.0
+                       ) -> AmplitudeResponse:
+    """Fig. 5 for a design: equilibria, predicted, solved and simulated cycles.
+
+    Parameters
+    ----------
+    u_ratio_range : (lo, hi), optional
+        Speeds to cover (default: from 0.9 x the first to 1.1 x the last Hopf crossing
+        within the design's range).
+    n_sim : int
+        Number of simulated speeds (0: none).
+    orbit_steps : int
+        Periodic orbits continued from each Hopf point (0: none).
+    window : float
+        Half-width (in U/U0) of the normal-form prediction around each Hopf point.
+    """
+    T_C = design.T_C if T_C is None else T_C
+    cs, nfs = normal_forms(design, T_C=T_C)
+    hopf_nf: list[HopfNormalForm] = [n for n in nfs if isinstance(n, HopfNormalForm)]
+    if u_ratio_range is None:
+        if hopf_nf:
+            us = [n.crossing.u_ratio for n in hopf_nf]
+            u_ratio_range = (max(design.u_ratio_range[0], min(us) - window),
+                             min(design.u_ratio_range[1], max(us) + window))
+        else:
+            u_ratio_range = design.u_ratio_range
+    lo, hi = u_ratio_range
+    # equilibria: x = 0, stable where all eigenvalues are stable
+    u = np.linspace(lo, hi, 400)
+    stable = np.all(closed_loop_eigenvalues(design, u, K=cs.K).real < 0, axis=-1)
+    segs, start = [], 0
+    for i in range(1, len(u) + 1):
+        if i == len(u) or stable[i] != stable[start]:
+            segs.append({"u_ratio": u[start:i].tolist(), "stable": bool(stable[start])})
+            start = i
+    preds = {"paper": {"u_ratio": [], "stable": [], "unstable": []},
+             "with_drag": {"u_ratio": [], "stable": [], "unstable": []}}
+    orbits, hopf_rows = [], []
+    for nf in hopf_nf:
+        uc = nf.crossing.u_ratio
+        if not lo <= uc <= hi:
+            continue
+        uu = np.linspace(max(lo, uc - window), min(hi, uc + window), 121)
+        for name, drag in (("paper", False), ("with_drag", True)):
+            R = nf.radius(uu, drag=drag)
+            th = nf.amplitudes(R)["theta_deg"]
+            preds[name]["u_ratio"] += uu.tolist() + [np.nan]
+            preds[name]["stable"] += th[:, 0].tolist() + [np.nan]
+            preds[name]["unstable"] += th[:, 1].tolist() + [np.nan]
+        hopf_rows.append(nf.to_dict())
+        if orbit_steps:
+            crit = nf.criticality_with_drag
+            # a stable small cycle lives where the equilibrium is unstable
+            side = 1.0 if (nf.crossing.transversality > 0) == (crit == "supercritical") else -1.0
+            steps = uc + side * np.geomspace(2e-3, window, orbit_steps)
+            steps = steps[(steps > lo) & (steps < hi)]
+            branch = "stable" if crit == "supercritical" else "unstable"
+            for o in orbit_branch(design, nf, steps, K=cs.K, branch=branch):
+                orbits.append({"u_ratio": o.u_ratio, "theta_deg": o.amplitude["theta_deg"],
+                               "w": o.amplitude["w"], "z": o.amplitude["z"], "period": o.period,
+                               "stable": o.stable})
+    sims = []
+    for us in (np.linspace(lo, hi, n_sim) if n_sim else []):
+        r = simulate(design, us, K=cs.K, duration=duration)
+        sims.append({"u_ratio": float(us), "outcome": r.outcome, "theta_deg": r.amplitude["theta_deg"],
+                     "period": r.period})
+    return AmplitudeResponse(design=design, T_C=T_C, equilibria=tuple(segs), predictions=preds,
+                             orbits=tuple(orbits), simulations=tuple(sims), hopf=tuple(hopf_rows))

@@ -1,0 +1,273 @@
+"""The nonlinear closed loop in the vertical plane (eqns 1-4 with eqns 14 and 21).
+
+Forces in body axes (x forward, z down), the vehicle neutrally buoyant (W = B):
+
+    Z = (m + Z_q) U q + m z_G q^2 + Z_w U w + Z_cf + U^2 Z_delta delta'
+    M = (M_q - m x_G) U q - m z_G w q + M_w U w + M_cf
+        - x_GB W cos(theta) - z_GB W sin(theta) + U^2 M_delta delta'
+
+with the plane angle saturated as in eqn (21), delta' = delta_sat tanh(delta/delta_sat),
+delta = -K x, and the cross-flow drag over the hull's local beam b(x),
+
+    Z_cf = -1/2 rho C_D  int b(x) v |v| dx,     v = w - x q,
+    M_cf = -int x dZ_cf = +1/2 rho C_D  int b(x) x v |v| dx,
+
+signed by M = -x Z (the paper's printed eqn 2 has the opposite sign; with this sign
+the cross-flow damps pitch, d M_cf / d q = -rho C_D int b x^2 |v| dx <= 0).  Then
+(w_dot, q_dot) follow from the constant mass matrix, theta_dot = q and
+z_dot = -U sin(theta) + w cos(theta).
+
+The smooth part (everything but the cross-flow drag, which is not three times
+differentiable) is written once, against an ``ops`` namespace, and evaluated on plain
+floats, on numpy arrays and on Taylor jets (:mod:`workbench.jets`).  The jets give the
+Jacobian and the multilinear forms B and C at the equilibrium exactly: that is the
+third-order model of Section 4.2 (eqns 22-28), derived, not typed in.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from itertools import product
+
+import numpy as np
+
+from .design import Design
+from .dynamics import ReducedModel, reduced_model
+from .jets import Jet, JetOps, NumpyOps
+
+__all__ = ["ClosedLoop", "closed_loop", "taylor_tensors", "MathOps", "smooth_rhs"]
+
+
+class MathOps:
+    """Elementary functions for scalars (fast path of the simulation)."""
+
+    sin = staticmethod(math.sin)
+    cos = staticmethod(math.cos)
+    tanh = staticmethod(math.tanh)
+
+
+def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps):
+    """Right-hand side without the cross-flow drag.
+
+    Parameters
+    ----------
+    x : sequence of 4
+        theta (rad), w (m/s), q (rad/s), z (m): floats, arrays or jets.
+    U : float or array
+        Speed (m/s).
+    K : sequence of 4
+        Gains, delta = -K x.
+    p : ReducedModel
+    delta_sat : float
+        Saturation angle (rad) of eqn (21).
+    ops : namespace with sin, cos, tanh
+
+    Returns
+    -------
+    list of 4: theta_dot, w_dot, q_dot, z_dot
+    """
+    theta, w, q, z = x
+    delta = -(theta * K[0] + w * K[1] + q * K[2] + z * K[3])
+    d_sat = ops.tanh(delta * (1.0 / delta_sat)) * delta_sat
+    st, ct = ops.sin(theta), ops.cos(theta)
+    Uq, Uw, U2 = q * U, w * U, U * U
+    Z = Uq * (p.m + p.Z_q) + q * q * (p.m * p.z_G) + Uw * p.Z_w + d_sat * (U2 * p.Z_delta)
+    M = (Uq * (p.M_q - p.m * p.x_G) - w * q * (p.m * p.z_G) + Uw * p.M_w
+         - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + d_sat * (U2 * p.M_delta))
+    w_dot = (Z * p.IM + M * p.mxZ) * (1.0 / p.D_v)
+    q_dot = (Z * p.mxM + M * p.mZ) * (1.0 / p.D_v)
+    z_dot = w * ct - st * U
+    return [q, w_dot, q_dot, z_dot]
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """The nonlinear closed loop of one design at speed U with gains K.
+
+    Attributes
+    ----------
+    design : Design
+    model : ReducedModel
+    U : float
+        Actual speed (m/s).
+    K : tuple of 4 float
+        Gains (delta = -K x), designed at U0.
+    drag : bool
+        Include the cross-flow drag integrals (True for the full model).
+    """
+
+    design: Design
+    model: ReducedModel
+    U: float
+    K: tuple
+    drag: bool = True
+    _x: np.ndarray = field(default=None, init=False, repr=False, compare=False)
+    _kd: np.ndarray = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        x, wb = self.design.vehicle.hull.quadrature()
+        kd = 0.5 * self.design.vehicle.rho * self.design.C_D * wb
+        object.__setattr__(self, "_x", x)
+        object.__setattr__(self, "_kd", kd)
+
+    # -- right-hand sides ---------------------------------------------------------
+    def drag_accelerations(self, w, q):
+        """(w_dot, q_dot) (m/s^2, rad/s^2) of the cross-flow drag alone; w, q any shape."""
+        w = np.asarray(w, dtype=float)
+        q = np.asarray(q, dtype=float)
+        v = w[..., None] - self._x * q[..., None]
+        f = self._kd * v * np.abs(v)
+        Z = -f.sum(axis=-1)
+        M = (f * self._x).sum(axis=-1)
+        p = self.model
+        return (p.IM * Z + p.mxZ * M) / p.D_v, (p.mxM * Z + p.mZ * M) / p.D_v
+
+    def rhs(self, t: float, x) -> np.ndarray:
+        """dx/dt of the full model at state x = [theta, w, q, z] (a scipy-style f(t, x))."""
+        th, w, q, z = float(x[0]), float(x[1]), float(x[2]), float(x[3])
+        out = smooth_rhs((th, w, q, z), self.U, self.K, self.model, self.design.delta_sat, MathOps)
+        if self.drag:
+            v = w - self._x * q
+            f = self._kd * v * np.abs(v)
+            Zd, Md = -f.sum(), (f * self._x).sum()
+            p = self.model
+            out[1] += (p.IM * Zd + p.mxZ * Md) / p.D_v
+            out[2] += (p.mxM * Zd + p.mZ * Md) / p.D_v
+        return np.array(out)
+
+    def rhs_batch(self, x: np.ndarray) -> np.ndarray:
+        """dx/dt for states stacked along the last axis: x shape (4, ...)."""
+        out = np.array(smooth_rhs(tuple(x), self.U, self.K, self.model, self.design.delta_sat))
+        if self.drag:
+            wd, qd = self.drag_accelerations(x[1], x[2])
+            out[1] += wd
+            out[2] += qd
+        return out
+
+    def plane_angle(self, x) -> np.ndarray:
+        """Stern-plane angle delta' (rad) after saturation, for states x (4, ...)."""
+        x = np.asarray(x, dtype=float)
+        delta = -np.tensordot(np.asarray(self.K), x, axes=(0, 0))
+        s = self.design.delta_sat
+        return s * np.tanh(delta / s)
+
+    def jacobian(self, x) -> np.ndarray:
+        """d f / d x at state x (1/s etc.); the drag's derivative, 2|v|, is continuous."""
+        x = np.asarray(x, dtype=float)
+        J = np.empty((4, 4))
+        for j in range(4):
+            jets = [Jet.variable(x[i], 1.0 if i == j else 0.0) for i in range(4)]
+            out = smooth_rhs(jets, self.U, self.K, self.model, self.design.delta_sat, JetOps)
+            J[:, j] = [o.c[1] if isinstance(o, Jet) else 0.0 for o in out]
+        if self.drag:
+            v = x[1] - self._x * x[2]
+            g = 2 * self._kd * np.abs(v)  # d(kd v|v|)/dv
+            p = self.model
+            dZ_dw, dZ_dq = -g.sum(), (g * self._x).sum()
+            dM_dw, dM_dq = (g * self._x).sum(), -(g * self._x**2).sum()
+            J[1, 1] += (p.IM * dZ_dw + p.mxZ * dM_dw) / p.D_v
+            J[1, 2] += (p.IM * dZ_dq + p.mxZ * dM_dq) / p.D_v
+            J[2, 1] += (p.mxM * dZ_dw + p.mZ * dM_dw) / p.D_v
+            J[2, 2] += (p.mxM * dZ_dq + p.mZ * dM_dq) / p.D_v
+        return J
+
+    # -- third-order model ------------------------------------------------------------
+    def taylor(self):
+        """(J, B, C) of the smooth part at the equilibrium x = 0.
+
+        f(x) = J x + B(x, x) / 2 + C(x, x, x) / 6 + O(|x|^4), with B[i, j, k] and
+        C[i, j, k, l] the symmetric second and third derivatives.
+        """
+        J, B, C = taylor_tensors(self.model, np.array([self.U]), np.asarray(self.K)[None, :],
+                                 self.design.delta_sat)
+        return J[0], B[0], C[0]
+
+    def third_order_rhs(self, t: float, x) -> np.ndarray:
+        """The paper's third-order model (eqns 23-28): f = A x + g(x), from ``taylor``."""
+        J, B, C = self.taylor()
+        x = np.asarray(x, dtype=float)
+        return (J @ x + 0.5 * np.einsum("ijk,j,k->i", B, x, x)
+                + np.einsum("ijkl,j,k,l->i", C, x, x, x) / 6.0)
+
+    # -- python-control -----------------------------------------------------------
+    def nlsys(self):
+        """The closed loop as a python-control ``NonlinearIOSystem``.
+
+        Input ``d_w``: an external heave acceleration (m/s^2) added to w_dot, e.g. a
+        disturbance; outputs: the four states.
+        """
+        import control
+
+        def upd(t, x, u, params):
+            dx = self.rhs(t, x)
+            dx[1] += u[0]
+            return dx
+
+        return control.nlsys(upd, None, states=["theta", "w", "q", "z"], inputs=["d_w"],
+                             outputs=["theta", "w", "q", "z"], name="dive_plane_closed_loop")
+
+
+def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = None,
+                drag: bool = True) -> ClosedLoop:
+    """The nonlinear closed loop at U = u_ratio U0 with pole-placement gains (or K)."""
+    from .control_law import desired_coefficients, gains_for_polynomials
+
+    model = reduced_model(design)
+    if K is None:
+        T_C = design.T_C if T_C is None else T_C
+        K = gains_for_polynomials(model, desired_coefficients(T_C, design.U0, model.L))
+    return ClosedLoop(design=design, model=model, U=float(u_ratio) * design.U0,
+                      K=tuple(float(k) for k in K), drag=drag)
+
+
+def _directions():
+    """Polarization directions for all (j, k) and (j, k, l) index tuples."""
+    e = np.eye(4)
+    pairs = list(product(range(4), repeat=2))
+    triples = list(product(range(4), repeat=3))
+    d2 = [e[j] + e[k] for j, k in pairs] + [e[j] - e[k] for j, k in pairs]
+    d3 = []
+    for j, k, l in triples:
+        d3 += [e[j] + e[k] + e[l], e[j] + e[k] - e[l], e[j] - e[k] + e[l], e[j] - e[k] - e[l]]
+    return pairs, triples, np.array([*e, *d2, *d3])
+
+
+_PAIRS, _TRIPLES, _DIRS = _directions()
+
+
+def taylor_tensors(p: ReducedModel, U, K, delta_sat: float):
+    """Jacobian and multilinear forms of the smooth right-hand side at x = 0, batched.
+
+    Parameters
+    ----------
+    U : array (n,)
+        Speeds (m/s).
+    K : array (n, 4)
+        Gains.
+
+    Returns
+    -------
+    J : (n, 4, 4);  B : (n, 4, 4, 4);  C : (n, 4, 4, 4, 4)
+        ``f(x) = J x + B(x,x)/2 + C(x,x,x)/6 + ...`` for each of the n closed loops.
+    """
+    U = np.asarray(U, dtype=float)
+    K = np.asarray(K, dtype=float)
+    n, nd = len(U), len(_DIRS)
+    jets = [Jet.variable(np.zeros((n, nd)), np.broadcast_to(_DIRS[:, i], (n, nd))) for i in range(4)]
+    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(4)], p, delta_sat, JetOps)
+    c = np.stack([o.c if isinstance(o, Jet) else Jet._lift(o, jets[0].c) for o in out], axis=-1)
+    # c: (order, n, n_dirs, 4 outputs)
+    J = np.transpose(c[1, :, :4, :], (0, 2, 1))
+    D2 = 2 * c[2]  # D^2 f[v, v]
+    D3 = 6 * c[3]
+    B = np.empty((n, 4, 4, 4))
+    m = len(_PAIRS)
+    for idx, (j, k) in enumerate(_PAIRS):
+        B[:, :, j, k] = (D2[:, 4 + idx] - D2[:, 4 + m + idx]) / 4
+    C = np.empty((n, 4, 4, 4, 4))
+    base = 4 + 2 * m
+    for idx, (j, k, l) in enumerate(_TRIPLES):
+        d = D3[:, base + 4 * idx: base + 4 * idx + 4]
+        C[:, :, j, k, l] = (d[:, 0] - d[:, 1] - d[:, 2] + d[:, 3]) / 24
+    return J, B, C
