@@ -303,10 +303,11 @@ class PitchforkNormalForm:
             with np.errstate(invalid="ignore"):
                 y2 = -mu / self.a3
             return np.where(y2 > 0, np.sqrt(np.abs(y2)), np.nan)
+        # the root of a3 y^2 + e2 y + mu = 0 that starts from 0 at mu = 0 (stable form)
         a, b = self.a3, self.e2
-        disc = b * b - 4 * a * mu
-        with np.errstate(invalid="ignore"):
-            y = (-b + np.sqrt(disc)) / (2 * a)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            qq = -0.5 * (b + np.copysign(np.sqrt(b * b - 4 * a * mu), b))
+            y = mu / qq
         return np.where(y > 0, y, np.nan)
 
     def to_dict(self) -> dict:

@@ -1,0 +1,166 @@
+"""Normal forms: l1 on systems with known answers, invariances, the paper's K."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.analysis.crossings import find_crossings
+from workbench.analysis.maps import bifurcation_map
+from workbench.analysis.normal_form import (first_lyapunov, normal_forms, paper_K,
+                                            pitchfork_normal_form)
+from workbench.design import load_design
+from workbench.nonlinear import closed_loop
+
+
+def embedded_planar(omega, f2, g2, f3, g3, stable=(-1.0, -2.0)):
+    """J, B, C of x' = -w y + f(x, y), y' = w x + g(x, y) with two decoupled stable modes.
+
+    f2 = (f_xx, f_xy, f_yy), f3 = (f_xxx, f_xxy, f_xyy, f_yyy); likewise g.
+    """
+    J = np.zeros((4, 4))
+    J[0, 1], J[1, 0] = -omega, omega
+    J[2, 2], J[3, 3] = stable
+    B = np.zeros((4, 4, 4))
+    C = np.zeros((4, 4, 4, 4))
+    for i, (d2, d3) in enumerate(((f2, f3), (g2, g3))):
+        B[i, 0, 0], B[i, 1, 1] = d2[0], d2[2]
+        B[i, 0, 1] = B[i, 1, 0] = d2[1]
+        C[i, 0, 0, 0], C[i, 1, 1, 1] = d3[0], d3[3]
+        for idx in ((0, 0, 1), (0, 1, 0), (1, 0, 0)):
+            C[(i,) + idx] = d3[1]
+        for idx in ((0, 1, 1), (1, 0, 1), (1, 1, 0)):
+            C[(i,) + idx] = d3[2]
+    return J, B, C
+
+
+def guckenheimer_holmes(omega, f2, g2, f3, g3):
+    fxx, fxy, fyy = f2
+    gxx, gxy, gyy = g2
+    fxxx, _, fxyy, _ = f3
+    _, gxxy, _, gyyy = g3
+    return ((fxxx + fxyy + gxxy + gyyy) / 16
+            + (fxy * (fxx + fyy) - gxy * (gxx + gyy) - fxx * gxx + fyy * gyy) / (16 * omega))
+
+
+def test_l1_of_the_cubic_normal_form():
+    """z' = i w z + (a + i b)|z|^2 z, z = x + i y: with ||q|| = 1, l1 = 2 a / w."""
+    w, a, b = 0.7, -0.3, 0.5
+    f3 = (6 * a, -2 * b, 2 * a, -6 * b)  # x (a r^2) - y (b r^2)
+    g3 = (6 * b, 2 * a, 2 * b, 6 * a)
+    J, B, C = embedded_planar(w, (0, 0, 0), (0, 0, 0), f3, g3)
+    l1 = first_lyapunov(J[None], B[None], C[None], np.array([w]))[0][0]
+    assert l1 == pytest.approx(2 * a / w, rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_l1_with_quadratic_terms_matches_guckenheimer_holmes(seed):
+    """A planar system whose quadratic terms matter: l1 = 2 a_GH / w (||q|| = 1)."""
+    rng = np.random.default_rng(seed)
+    w = rng.uniform(0.2, 2.0)
+    f2, g2 = tuple(rng.normal(size=3)), tuple(rng.normal(size=3))
+    f3, g3 = tuple(rng.normal(size=4)), tuple(rng.normal(size=4))
+    J, B, C = embedded_planar(w, f2, g2, f3, g3)
+    l1 = first_lyapunov(J[None], B[None], C[None], np.array([w]))[0][0]
+    a = guckenheimer_holmes(w, f2, g2, f3, g3)
+    assert l1 == pytest.approx(2 * a / w, rel=1e-10)
+    quad_only = guckenheimer_holmes(w, f2, g2, (0,) * 4, (0,) * 4)
+    assert abs(quad_only) > 0.01 * abs(a)  # the quadratic terms do matter here
+
+
+def test_l1_independent_of_eigenvector_phase():
+    d = load_design(None, ["T_C=10"])
+    cs = find_crossings(d)
+    c = [x for x in cs.crossings if x.kind == "hopf"][0]
+    J, B, C = closed_loop(d, c.u_ratio, K=cs.K).taylor()
+    l1, q, p = first_lyapunov(J[None], B[None], C[None], np.array([c.omega]))
+    for phi in (0.3, 1.7, -2.5):
+        ph = np.exp(1j * phi)
+        l1b = first_lyapunov(J[None], B[None], C[None], np.array([c.omega]), q=q * ph, p=p * ph)[0]
+        assert l1b[0] == pytest.approx(l1[0], rel=1e-12)
+
+
+def test_predicted_amplitude_unchanged_by_state_units():
+    """theta in degrees instead of radians: l1 changes (||q|| = 1 is unit-dependent) but
+    the predicted cycle in physical units does not."""
+    d = load_design(None, ["T_C=10"])
+    cs = find_crossings(d)
+    c = [x for x in cs.crossings if x.kind == "hopf"][0]
+    J, B, C = closed_loop(d, c.u_ratio, K=cs.K).taylor()
+    S = np.diag([180 / np.pi, 1.0, 1.0, 1.0])
+    Si = np.linalg.inv(S)
+    J2 = S @ J @ Si
+    B2 = np.einsum("ia,abc,bj,ck->ijk", S, B, Si, Si)
+    C2 = np.einsum("ia,abcd,bj,ck,dl->ijkl", S, C, Si, Si, Si)
+    mu = 1e-3
+    amp = []
+    for (Jx, Bx, Cx), back in (((J, B, C), np.eye(4)), ((J2, B2, C2), Si)):
+        l1, q, _ = first_lyapunov(Jx[None], Bx[None], Cx[None], np.array([c.omega]))
+        R = np.sqrt(-mu / (c.omega * l1[0]))
+        amp.append(2 * R * np.abs(back @ q[0]))  # amplitudes in SI units
+    assert abs(amp[0][0] / amp[1][0] - 1) < 1e-10
+    np.testing.assert_allclose(amp[0], amp[1], rtol=1e-10)
+
+
+@pytest.mark.parametrize("over", [[], ["z_GB=0.12"], ["alpha=1"], ["U0=0.9"],
+                                  ["vehicle=npsauv", "U0=1.5", "z_GB=0.061"]])
+def test_paper_K_plus_dropped_quadratic_is_l1(over):
+    """The paper's K (eqn 51) is the cubic part of the averaged coefficient; with the
+    quadratic average Q it drops, K + Q = omega0 l1 / 4 with T = [Im q, Re q, ...]."""
+    d = load_design(None, over)
+    bmap = bifurcation_map(d, levels=24)
+    from workbench.analysis.crossings import gains_for_levels
+    from workbench.dynamics import reduced_model
+
+    model = reduced_model(d)
+    n_agree = n_checked = 0
+    for b in bmap.boundaries:
+        if b.kind != "hopf":
+            continue
+        for T, u, w, l1 in zip(b.T_C, b.u_ratio, b.omega, b.l1):
+            K = gains_for_levels(model, [T])[0]
+            J, B, C = closed_loop(d, u, K=K).taylor()
+            Kp, Q = paper_K(J, B, C, w, first_lyapunov(J[None], B[None], C[None], np.array([w]))[1][0])
+            assert Kp + Q == pytest.approx(w * l1 / 4, rel=1e-6, abs=1e-12 * abs(Kp))
+            if abs(Q) < abs(Kp):  # the paper's assumption: quadratic terms negligible
+                n_checked += 1
+                n_agree += np.sign(Kp) == np.sign(l1)
+    assert n_checked > 0 and n_agree == n_checked
+
+
+def test_where_paper_K_and_l1_can_disagree():
+    """K and l1 differ in sign only when the dropped quadratic average outweighs K:
+    near a zero of l1 on a boundary (a Bautin point), or with large z_G."""
+    d = load_design(None, ["z_GB=0.2", "U0=0.9", "T_C=12"])
+    cs, nfs = normal_forms(d)
+    for nf in nfs:
+        if hasattr(nf, "K_paper"):
+            if np.sign(nf.K_paper) != np.sign(nf.l1):
+                assert abs(nf.Q_paper) > abs(nf.K_paper)
+
+
+def test_pitchfork_branch_matches_full_equilibria():
+    """The cubic normal form at the reversal speed predicts the secondary equilibria of
+    the full model (drag included through e2) near the pitchfork."""
+    from scipy.optimize import fsolve
+
+    d = load_design()
+    cs = find_crossings(d)
+    p = [c for c in cs.crossings if c.kind == "pitchfork"][0]
+    nf = pitchfork_normal_form(d, p, cs.K)
+    assert nf.criticality in ("supercritical", "subcritical") and abs(nf.a2) < 1e-9 * abs(nf.a3)
+    # the branch exists on the side where the level flight is unstable (supercritical)
+    side = 1.0 if (nf.a3 < 0) == (p.transversality > 0) else -1.0
+    # the null vector has a depth component of order 1e4 m per rad of pitch (the depth
+    # gain is small): secondary equilibria lie at large depth offsets
+    assert abs(nf.r[3]) > 1e3
+    for du in (0.002, 0.005):
+        u = p.u_ratio + side * du
+        y = float(nf.branch(u, drag=True))
+        assert np.isfinite(y) and y > 0
+        cl = closed_loop(d, u, K=cs.K)
+        x_eq = fsolve(lambda x: cl.rhs(0, x), y * nf.r, xtol=1e-13)
+        assert np.max(np.abs(cl.rhs(0, x_eq))) < 1e-10
+        assert abs(x_eq[0]) == pytest.approx(y, rel=0.1)
+    # on the other side there is no small secondary equilibrium
+    assert np.isnan(nf.branch(p.u_ratio - side * 0.005, drag=True))
