@@ -169,3 +169,45 @@ def test_periodic_orbit_rejects_collapse(supercritical):
     guess[2] = 0.0
     orb = periodic_orbit(d, u, guess, nf.period, K=cs.K)
     assert not orb.converged
+
+
+def test_drag_changes_the_criticality_the_paper_would_report():
+    """With plane effectiveness 0.1x (Section 5.2) the H1 branch near U0 has l1 > 0: the
+    paper would call it subcritical (no small stable cycle past the crossing).  The
+    cross-flow drag term d2 < 0 makes the small cycle stable, and simulation finds it
+    with the drag-extended amplitude."""
+    d = load_design(None, ["plane_scale=0.1", "T_C=10"])
+    cs, nfs = normal_forms(d)
+    nf = [n for n in nfs if hasattr(n, "l1") and abs(n.crossing.u_ratio - 0.976) < 5e-3][0]
+    assert nf.criticality == "subcritical" and nf.criticality_with_drag == "supercritical"
+    u = nf.crossing.u_ratio + np.sign(nf.crossing.transversality) * 0.003  # unstable side
+    assert np.isnan(nf.radius(u, drag=False)[0])  # the paper: no stable small cycle
+    R = float(nf.radius(u, drag=True)[0])
+    sim = simulate(d, u, K=cs.K, x0=_start_on_cycle(nf, R), duration=3000)
+    assert sim.outcome == "limit_cycle"
+    assert sim.amplitude["theta_deg"] == pytest.approx(nf.amplitudes(R)["theta_deg"], rel=0.2)
+    assert sim.amplitude["theta_deg"] < 2.0  # a small cycle, not a jump to large amplitude
+
+
+def test_verify_writes_the_papers_tables_and_figures(cli, tmp_path):
+    r = cli("verify", "--quick", "-o", tmp_path, "--json", tmp_path / "v.json")
+    assert r.code == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"tables.json", "amplitude.json", "rootlocus.json", "l1.json", "tables.txt",
+            "l1.png", "amplitude.png", "rootlocus.png", "v.json"} <= names
+    t = json.loads((tmp_path / "tables.json").read_text())
+    assert [row["label"] for row in t["table1"]] == list("abcde")
+    d = next(row for row in t["table1"] if row["label"] == "d")
+    # point d (1.03 U0) is stable and oscillates with the predicted period
+    assert d["outcome"] == "converged"
+    assert d["measured_period"] == pytest.approx(d["predicted_period"], rel=0.05)
+    assert all(row["eigenvalues"] for row in t["table2"])
+    rl = json.loads((tmp_path / "rootlocus.json").read_text())
+    assert rl["break_points"]  # Fig. 6: a complex pair turns real along U
+    amp = json.loads((tmp_path / "amplitude.json").read_text())
+    assert amp["equilibria"] and amp["predictions"]["with_drag"]["u_ratio"]
+
+
+def test_verify_needs_an_existing_folder(cli, tmp_path):
+    r = cli("verify", "-o", tmp_path / "nope")
+    assert r.code == 2 and "folder does not exist" in r.err

@@ -254,8 +254,32 @@ class HopfNormalForm:
         a = 2 * np.abs(self.q)
         return {"theta_deg": np.degrees(a[0] * R), "w": a[1] * R, "q": a[2] * R, "z": a[3] * R}
 
+    def amplitude_laws(self) -> dict:
+        """Small-cycle amplitude laws in physical units.
+
+        ``side``: where the small cycle lives ("above"/"below" U_C in U).  Paper (no
+        drag): amplitude = coefficient * sqrt(|U/U0 - U_C/U0|); with drag, to first
+        order: amplitude = coefficient * |U/U0 - U_C/U0|.  Amplitudes are half
+        peak-to-peak: theta in deg, w in m/s, z in m.
+        """
+        a = self.amplitudes(1.0)
+        trans = abs(self.crossing.transversality)
+        out = {"period": self.period}
+        if self.l1 != 0:
+            k = np.sqrt(trans / (self.omega0 * abs(self.l1)))
+            side = "above" if (self.crossing.transversality > 0) == (self.l1 < 0) else "below"
+            out["paper_sqrt"] = {"side": side, "stable": self.l1 < 0,
+                                 **{n: float(v * k) for n, v in a.items() if n != "q"}}
+        if self.d2 != 0:
+            k = trans / abs(self.d2)
+            side = "above" if (self.crossing.transversality > 0) == (self.d2 < 0) else "below"
+            out["drag_linear"] = {"side": side, "stable": self.d2 < 0,
+                                  **{n: float(v * k) for n, v in a.items() if n != "q"}}
+        return out
+
     def to_dict(self) -> dict:
         return {**self.crossing.to_dict(), "l1": self.l1, "d2": self.d2,
+                "amplitude_laws": self.amplitude_laws(),
                 "K_paper": self.K_paper, "K_paper_dropped_quadratic": self.Q_paper,
                 "K_paper_scaling": K_PAPER_SCALING, "criticality": self.criticality,
                 "criticality_with_drag": self.criticality_with_drag, "period": self.period,
