@@ -93,6 +93,30 @@ def _parser() -> argparse.ArgumentParser:
                    help="folder for tables.json, amplitude.json, l1.png, amplitude.png, rootlocus.png")
     v.add_argument("--quick", action="store_true", help="fewer simulations and orbits")
 
+    o = sub.add_parser("optimize", help="robust gain search (LMIs) for a larger stable speed range")
+    _common(o)
+    o.add_argument("--lower", type=_float("--lower"), default=0.8, metavar="R",
+                   help="lower end U_lo/U0 of the interval kept fixed (default 0.8)")
+    o.add_argument("--decay-max", type=_float("--decay-max"), default=2.0, metavar="F",
+                   help="nominal poles no faster than F times 1/T_C (default 2)")
+    o.add_argument("--damping", type=_float("--damping"), metavar="DEG",
+                   help="nominal poles within DEG of the negative real axis")
+    o.add_argument("--delta-max", type=_float("--delta-max"), metavar="DEG",
+                   help="plane deflection bound for the disturbance (deg; default: the "
+                        "saturation angle delta_sat)")
+    o.add_argument("--disturbance", default="w=0.03", metavar="STATE=VALUE[,...]",
+                   help="disturbance state defining the ellipsoid (default w=0.03 m/s)")
+    o.add_argument("--save", metavar="PATH", help="write the optimised design (gains explicit) here")
+    o.add_argument("--save-direct", metavar="PATH", help="write the direct-search design here")
+    o.add_argument("--no-direct", action="store_true", help="skip the direct search")
+
+    c2 = sub.add_parser("compare", help="overlay and tabulate several designs")
+    c2.add_argument("designs", nargs="+", metavar="DESIGN", help="design TOML files")
+    c2.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a parameter of every design")
+    c2.add_argument("--json", dest="json_path", metavar="PATH", help="write the comparison JSON")
+    c2.add_argument("-o", "--figure", metavar="PATH", help="write the overlaid maps (.png, .pdf, .svg)")
+
     m = sub.add_parser("map", help="bifurcation map T_C' against U/U0")
     _common(m)
     m.add_argument("-o", "--figure", metavar="PATH",
@@ -149,12 +173,11 @@ def _emit_json(obj: dict, path: str | None) -> None:
 def _cmd_eig(args, design) -> dict:
     import numpy as np
 
-    from .analysis.crossings import gains_for_levels
     from .analysis.eigen import closed_loop_eigenvalues
-    from .dynamics import reduced_model
+    from .control_law import design_gains
 
     T_C = design.T_C if args.tc is None else args.tc
-    K = gains_for_levels(reduced_model(design), [T_C])[0]
+    K = design_gains(design, args.tc)
     ev = closed_loop_eigenvalues(design, args.u_ratio, K=K)
     ev = ev[np.lexsort((ev.imag, ev.real))]
     out = {"design": design.to_dict(), "T_C": T_C, "u_ratio": args.u_ratio,
@@ -328,8 +351,73 @@ def _cmd_map(args, design) -> dict:
     return obj
 
 
+def _cmd_optimize(args, design) -> dict:
+    import math
+
+    from .synthesis.search import default_constraints, optimize, write_design
+
+    for opt in (args.save, args.save_direct):
+        _check_output(opt, option="--save", formats=(".toml",))
+    if not 0 < args.lower < 1:
+        raise InputError("must be between 0 and 1 (U_lo / U0)", source="--lower", value=args.lower)
+    x0 = _parse_disturbance(args.disturbance)
+    if not any(x0):
+        raise InputError("the disturbance must not be zero", source="--disturbance", value=args.disturbance)
+    cons = default_constraints(design, lower=args.lower, decay_max_factor=args.decay_max,
+                               damping_deg=args.damping, disturbance=x0,
+                               delta_max=None if args.delta_max is None else math.radians(args.delta_max))
+    if args.decay_max <= 1:
+        raise InputError("must be > 1 (times the decay floor 1/T_C)", source="--decay-max", value=args.decay_max)
+    r = optimize(design, cons, direct=not args.no_direct)
+    if args.save:
+        write_design(r, args.save)
+    if args.save_direct and r.direct_search:
+        write_design(r, args.save_direct, which="direct")
+    if args.json_path != "-":
+        pp = r.pole_placement
+        print(f"{design.name}: nominal decay {cons.decay_min:.4g}-{cons.decay_max or float('inf'):.4g} 1/s, "
+              f"plane deflection <= {math.degrees(cons.delta_max):.3g} deg for x0 = {list(cons.disturbance)}")
+        print(f"pole placement   K = {_fmt(pp['K'])}  verified U/U0 [{pp['verified'][0]:.4f}, {pp['verified'][1]:.4f}]")
+        print(f"LMI search       K = {_fmt(r.K)}  certified [{r.certified[0]:.4f}, {r.certified[1]:.4f}], "
+              f"verified [{r.verified[0]:.4f}, {r.verified[1]:.4f}]")
+        if r.direct_search:
+            ds = r.direct_search
+            print(f"direct search    K = {_fmt(ds['K'])}  verified [{ds['verified'][0]:.4f}, {ds['verified'][1]:.4f}]")
+        m_pp, m_opt = pp["verified"][1] - 1, r.verified[1] - 1
+        print(f"margin above U0: {m_opt:.4f} (LMI, verified) vs {m_pp:.4f} (pole placement): "
+              f"{m_opt / m_pp:.1f}x")
+        print(f"peak plane deflection for the disturbance: {math.degrees(r.peak_deflection):.3g} deg "
+              f"(pole placement {pp['peak_deflection_deg']:.3g} deg)")
+        for e in r.edge_simulations:
+            print(f"  nonlinear check at U/U0 = {e['u_ratio']:.4f}: {e['outcome']}")
+        if args.save:
+            print(f"optimised design written to {args.save}")
+    return r.to_dict()
+
+
+def _fmt(K) -> str:
+    return "[" + ", ".join(f"{k:.5g}" for k in K) + "]"
+
+
+def _cmd_compare(args, _design) -> dict:
+    from .design import load_design
+    from .synthesis.compare import compare
+
+    _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
+    designs = [load_design(p, args.overrides) for p in args.designs]
+    cmp = compare(designs)
+    if args.json_path != "-":
+        print(cmp.text())
+    if args.figure:
+        _figure(lambda: cmp.plot().figure, args.figure)
+        if args.json_path != "-":
+            print(f"figure written to {args.figure}")
+    return cmp.to_dict()
+
+
 _COMMANDS = {"eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
-             "simulate": _cmd_simulate, "verify": _cmd_verify}
+             "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize,
+             "compare": _cmd_compare}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -342,7 +430,7 @@ def main(argv: list[str] | None = None) -> int:
             _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
         from .design import load_design
 
-        design = load_design(args.design, args.overrides)
+        design = None if args.command == "compare" else load_design(args.design, args.overrides)
         obj = _COMMANDS[args.command](args, design)
         if args.json_path:
             _emit_json(obj, args.json_path)

@@ -25,7 +25,7 @@ from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .plant import system_matrices
 
-__all__ = ["ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
+__all__ = ["design_gains", "family_gains", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 
 #: Condition number of the dimensionless controllability matrix above which the plant
@@ -161,3 +161,35 @@ def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
     K = gains_for_polynomials(model, coefficients, U0)
     return ControlLaw(K=tuple(float(k) for k in K), U0=U0,
                       coefficients=tuple(float(c) for c in coefficients), T_C=T_C_prime)
+
+
+def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:
+    """The gains a design uses: its explicit ``[controller] K`` if it has one and no
+    T_C' is asked for, else pole placement of all four poles at -1/T_C at U0."""
+    from .dynamics import reduced_model
+
+    if T_C_prime is None and design.K is not None:
+        return np.array(design.K, dtype=float)
+    model = reduced_model(design)
+    T = design.T_C if T_C_prime is None else T_C_prime
+    return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
+
+
+def family_gains(design, T_C_levels) -> np.ndarray:
+    """Gains (n, 4) of the design's family over T_C' (the rows of a map).
+
+    Pole placement: all four poles at -1/T_C.  A design with explicit gains keeps its
+    own nominal pole pattern, scaled in time: the poles at U0 are p_i T_C(design)/T_C',
+    so the family passes through the design's gains at its own T_C'.
+    """
+    from .dynamics import reduced_model
+
+    model = reduced_model(design)
+    T = np.asarray(T_C_levels, dtype=float)
+    if design.K is None:
+        return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
+    from .plant import closed_loop_matrix
+
+    p0 = np.linalg.eigvals(closed_loop_matrix(model, design.K, design.U0))
+    coeffs = np.array([np.real(np.poly(p0 * design.T_C / t)) for t in T])
+    return gains_for_polynomials(model, coeffs)

@@ -19,6 +19,9 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
 [map] u_ratio  --      [lo, hi] range of U/U0 (default [0.05, 2.0])
 [map] T_C      --      [lo, hi] range of T_C' (default [0.5, 30])
 [map] levels   --      number of T_C' levels of a map (default 400)
+[controller] K SI      explicit gains (delta = -K x) instead of pole placement, e.g.
+                       from ``workbench optimize``; T_C then only names the nominal
+                       decay floor, and maps still show the pole-placement family
 =============  ======  ==========================================================
 
 Every value is validated: unknown keys, wrong types and out-of-range values raise
@@ -41,10 +44,11 @@ __all__ = ["Design", "load_design", "default_design", "parse_override", "DESIGN_
 
 DEFAULT_NAME = "suboff-baseline"
 _TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_GB",
-             "delta_sat", "C_D", "plane_scale", "map"}
+             "delta_sat", "C_D", "plane_scale", "map", "controller"}
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
-DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map"})) + ("map.u_ratio", "map.T_C", "map.levels")
+DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller"})) + (
+    "map.u_ratio", "map.T_C", "map.levels", "controller.K")
 
 #: The built-in baseline (the seed paper's Fig. 2 design); ``designs/suboff-baseline.toml``
 #: states the same values.
@@ -79,6 +83,7 @@ class Design:
     levels: int = 400
     description: str = ""
     source: str = "built-in"
+    K: tuple[float, float, float, float] | None = None
 
     @property
     def T_C_seconds(self) -> float:
@@ -92,6 +97,9 @@ class Design:
         """
         raw = self.to_dict()
         raw.pop("source")
+        K = raw.pop("K")
+        if K is not None:
+            raw["controller"] = {"K": K}
         raw["vehicle"] = self.vehicle_spec
         raw.update(changes)
         keep = None if "vehicle" in changes else self.vehicle
@@ -107,6 +115,7 @@ class Design:
             "plane_scale": self.plane_scale,
             "map": {"u_ratio": list(self.u_ratio_range), "T_C": list(self.T_C_range),
                     "levels": self.levels},
+            "K": None if self.K is None else list(self.K),
         }
 
 
@@ -157,11 +166,12 @@ def _apply_overrides(raw: dict, overrides: list[str]) -> set[str]:
     done = set()
     for text in overrides:
         key, value = parse_override(text)
-        if key.startswith("map."):
-            m = raw.setdefault("map", {})
+        if "." in key:
+            table, sub = key.split(".", 1)
+            m = raw.setdefault(table, {})
             if not isinstance(m, dict):
-                raise InputError("must be a table", key="map")
-            m[key[4:]] = value
+                raise InputError("must be a table", key=table)
+            m[sub] = value
         else:
             raw[key] = value
         done.add(key)
@@ -222,7 +232,19 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
     if isinstance(levels, bool) or not isinstance(levels, int) or not 2 <= levels <= 20000:
         raise InputError("must be a whole number from 2 to 20000", source=msrc("levels"),
                          key="map.levels", value=levels)
-    return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C,
+    ctl = raw.get("controller", {})
+    if not isinstance(ctl, dict):
+        raise InputError("must be a table", source=source, key="controller")
+    check_keys(ctl, {"K"}, (), source=source, prefix="controller.")
+    K = None
+    if "K" in ctl:
+        ksrc = src("controller.K")
+        Kraw = ctl["K"]
+        if not isinstance(Kraw, list) or len(Kraw) != 4:
+            raise InputError("must be a list of 4 gains [theta, w, q, z] (delta = -K x, SI)",
+                             source=ksrc, key="controller.K", value=Kraw)
+        K = tuple(as_float(v, source=ksrc, key="controller.K") for v in Kraw)
+    return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, K=K,
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
                   source=source)

@@ -155,11 +155,10 @@ class ClosedLoop:
     def jacobian(self, x) -> np.ndarray:
         """d f / d x at state x (1/s etc.); the drag's derivative, 2|v|, is continuous."""
         x = np.asarray(x, dtype=float)
-        J = np.empty((4, 4))
-        for j in range(4):
-            jets = [Jet.variable(x[i], 1.0 if i == j else 0.0) for i in range(4)]
-            out = smooth_rhs(jets, self.U, self.K, self.model, self.design.delta_sat, JetOps)
-            J[:, j] = [o.c[1] if isinstance(o, Jet) else 0.0 for o in out]
+        e = np.eye(4)
+        jets = [Jet.variable(np.full(4, x[i]), e[i]) for i in range(4)]  # all 4 directions
+        out = smooth_rhs(jets, self.U, self.K, self.model, self.design.delta_sat, JetOps)
+        J = np.array([o.c[1] if isinstance(o, Jet) else np.zeros(4) for o in out])
         if self.drag:
             v = x[1] - self._x * x[2]
             g = 2 * self._kd * np.abs(v)  # d(kd v|v|)/dv
@@ -210,13 +209,13 @@ class ClosedLoop:
 
 def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = None,
                 drag: bool = True) -> ClosedLoop:
-    """The nonlinear closed loop at U = u_ratio U0 with pole-placement gains (or K)."""
-    from .control_law import desired_coefficients, gains_for_polynomials
+    """The nonlinear closed loop at U = u_ratio U0 with the design's gains (or K, or
+    pole placement at T_C')."""
+    from .control_law import design_gains
 
     model = reduced_model(design)
     if K is None:
-        T_C = design.T_C if T_C is None else T_C
-        K = gains_for_polynomials(model, desired_coefficients(T_C, design.U0, model.L))
+        K = design_gains(design, T_C)
     return ClosedLoop(design=design, model=model, U=float(u_ratio) * design.U0,
                       K=tuple(float(k) for k in K), drag=drag)
 

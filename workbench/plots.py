@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
-__all__ = ["plot_map", "plot_family", "plot_root_locus", "plot_time_history", "plot_l1",
+__all__ = ["plot_map", "plot_family", "plot_comparison", "plot_root_locus", "plot_time_history", "plot_l1",
            "plot_amplitude_response", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
@@ -156,6 +156,35 @@ def plot_family(family, ax=None, *, title: str | None = None):
     ax.set_xlabel("speed ratio U / U0")
     ax.set_ylabel("control time constant T_C' = T_C U0 / L")
     ax.set_title(title or f"{m0.design.name}: boundaries for several {family.parameter}", fontsize=10)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    return ax
+
+
+def plot_comparison(cmp, ax=None):
+    """Boundaries of several designs overlaid, one style per design, design points and
+    stable intervals marked, with a legend."""
+    ax = _axes(ax)
+    styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (3, 1)))
+    colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+    for n, (d, m, s) in enumerate(zip(cmp.designs, cmp.maps, cmp.summaries)):
+        col, ls = colours[n % len(colours)], styles[n % len(styles)]
+        for j, b in enumerate(m.boundaries):
+            ax.plot(b.u_ratio, b.T_C, ls=ls, color=col, lw=1.5, gid=f"{d.name}:{b.label}",
+                    label=d.name if j == 0 else None)
+        lo, hi = s.stable_interval
+        lo = m.u_ratio_range[0] if lo is None else lo
+        hi = m.u_ratio_range[1] if hi is None else hi
+        dy = 0.015 * n * (cmp.maps[0].T_C_levels[-1] - cmp.maps[0].T_C_levels[0])  # keep bars apart
+        ax.plot([lo, hi], [d.T_C + dy] * 2, color=col, lw=4, alpha=0.45, solid_capstyle="butt",
+                gid=f"{d.name}:stable")
+        ax.plot([1.0], [d.T_C + dy], marker="*", ms=12, color=col, mec="black", ls="none")
+    m0 = cmp.maps[0]
+    ax.plot([], [], color="0.5", lw=4, alpha=0.35, label="stable interval at the design T_C'")
+    ax.set_xlim(*m0.u_ratio_range)
+    ax.set_ylim(m0.T_C_levels[0], m0.T_C_levels[-1])
+    ax.set_xlabel("speed ratio U / U0")
+    ax.set_ylabel("control time constant T_C' = T_C U0 / L")
+    ax.set_title("design comparison: bifurcation boundaries", fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     return ax
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control_law import desired_coefficients, gains_for_polynomials
+from ..control_law import design_gains, desired_coefficients, gains_for_polynomials
 from ..design import Design
 from ..dynamics import ReducedModel, reduced_model
 from .charpoly import charpoly_basis, hurwitz_h, pder, peval
@@ -169,9 +169,10 @@ def find_crossings(design: Design, T_C: float | None = None, K=None, *,
     ----------
     design : Design
     T_C : float, optional
-        Dimensionless time constant T_C' of the pole placement (default: the design's).
+        Dimensionless time constant T_C' of the pole placement (default: the design's
+        gains: its explicit ``controller.K`` or pole placement at its T_C').
     K : array_like, optional
-        Explicit gains (delta = -K x) instead of pole placement.
+        Explicit gains (delta = -K x).
     u_ratio_range : (float, float), optional
         Range of U/U0 (default: the design's map range).
 
@@ -181,8 +182,8 @@ def find_crossings(design: Design, T_C: float | None = None, K=None, *,
         Sorted by u_ratio; each crossing labelled pitchfork or Hopf by what crosses.
     """
     model = reduced_model(design)
+    Kv = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
     T_C = design.T_C if T_C is None else float(T_C)
-    Kv = gains_for_levels(model, [T_C])[0] if K is None else np.asarray(K, dtype=float)
     lo, hi = u_ratio_range or design.u_ratio_range
     P0, PK = charpoly_basis(model)
     c = (P0 + np.tensordot(Kv, PK, axes=(0, 0)))[None]

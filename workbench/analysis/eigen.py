@@ -9,7 +9,7 @@ import numpy as np
 from ..design import Design
 from ..dynamics import reduced_model
 from ..plant import closed_loop_matrix
-from .crossings import gains_for_levels
+from ..control_law import design_gains
 
 __all__ = ["EigenSweep", "eigen_sweep", "closed_loop_eigenvalues", "classify_unstable"]
 
@@ -36,7 +36,7 @@ def classify_unstable(eigenvalues: np.ndarray, im_tol: float = 1e-9):
 def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K=None) -> np.ndarray:
     """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0; shape u_ratio.shape + (4,)."""
     model = reduced_model(design)
-    K = gains_for_levels(model, [design.T_C if T_C is None else T_C])[0] if K is None else K
+    K = design_gains(design, T_C) if K is None else K
     u = np.asarray(u_ratio, dtype=float)
     return np.linalg.eigvals(closed_loop_matrix(model, K, u * design.U0))
 
@@ -78,8 +78,8 @@ class EigenSweep:
 def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) -> EigenSweep:
     """Eigenvalues along U/U0 (default: 400 points over the design's range)."""
     model = reduced_model(design)
+    K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
     T_C = design.T_C if T_C is None else float(T_C)
-    K = gains_for_levels(model, [T_C])[0] if K is None else np.asarray(K, dtype=float)
     if u_ratio is None:
         u_ratio = np.linspace(*design.u_ratio_range, 400)
     u = np.asarray(u_ratio, dtype=float)

@@ -8,6 +8,10 @@ same level side by side with the same omega are the two halves of one curve turn
 back in T_C' (a fold), and are joined there.  The pitchfork is labelled ``P``; Hopf
 curves ``H1, H2, ...`` in order of their median U/U0.
 
+The rows of the map are the design's gain family (:func:`~workbench.control_law.family_gains`):
+pole placement at -1/T_C, or, for a design with explicit gains, its own nominal pole
+pattern scaled in time, which passes through its gains at its own T_C'.
+
 Regions are classified on a grid by (number of unstable real eigenvalues, number of
 unstable complex pairs): ``I`` stable; ``II`` real divergence only (the paper's region
 II, one real eigenvalue); and, for the oscillatory regions that the paper numbers
@@ -25,7 +29,8 @@ from ..design import Design
 from ..dynamics import reduced_model
 from ..plant import closed_loop_matrix
 from .charpoly import charpoly_basis
-from .crossings import crossings_batch, gains_for_levels
+from ..control_law import family_gains
+from .crossings import crossings_batch
 from .eigen import _frozen, classify_unstable
 
 __all__ = ["Boundary", "RegionGrid", "BifurcationMap", "MapFamily", "bifurcation_map",
@@ -319,7 +324,7 @@ def _with_l1(design: Design, model, bounds) -> tuple[Boundary, ...]:
         return bounds
     T = np.concatenate([b.T_C for b in hopf])
     l1 = hopf_l1_batch(design, np.concatenate([b.u_ratio for b in hopf]) * design.U0,
-                       gains_for_levels(model, T), np.concatenate([b.omega for b in hopf]))
+                       family_gains(design, T), np.concatenate([b.omega for b in hopf]))
     out, k = [], 0
     for b in bounds:
         if b.kind == "hopf":
@@ -336,7 +341,7 @@ def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
     model = reduced_model(design)
     u = np.asarray(u_ratio, dtype=float)
     T = np.asarray(T_C, dtype=float)
-    K = gains_for_levels(model, T)  # (nt, 4)
+    K = family_gains(design, T)  # (nt, 4)
     Acl = closed_loop_matrix(model, K[:, None, :], u[None, :] * design.U0)
     ev = np.linalg.eigvals(Acl)  # (nt, nu, 4)
     nr, npairs = classify_unstable(ev)
@@ -368,7 +373,7 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
     P0, PK = charpoly_basis(model)
 
     def crossings_at(T):
-        c = P0 + np.tensordot(gains_for_levels(model, T), PK, axes=(1, 0))
+        c = P0 + np.tensordot(family_gains(design, T), PK, axes=(1, 0))
         return crossings_batch(c, ulo, uhi)
 
     T = np.linspace(tlo, thi, levels)

@@ -3,8 +3,8 @@
 Unknowns: the initial theta, w, z and the period T, with the phase fixed by q(0) = 0
 (the orbit starts at an extremum of pitch); equations: phi_T(x0) = x0, scaled by each state's swing.  Solved by Newton's method
 with a forward-difference Jacobian and a backtracking line search, each evaluation one
-DOP853 integration over a period (rtol 1e-11).  Floquet multipliers are the eigenvalues of the monodromy matrix, by
-central differences; the trivial multiplier is the one whose eigenvector is the flow
+DOP853 integration over a period (rtol 1e-11).  Floquet multipliers are the eigenvalues of the monodromy matrix, from
+the variational equations with the exact Jacobian; the trivial multiplier is the one whose eigenvector is the flow
 direction f(x0) (the slow depth mode gives a second multiplier near 1).  An orbit is
 stable when all other multipliers lie inside the unit circle.
 
@@ -68,6 +68,22 @@ def _flow(cl, x0, T, rtol=1e-11, dense=False):
                      atol=[1e-13, 1e-13, 1e-14, 1e-12], dense_output=dense, max_step=T / 40)
 
 
+def _monodromy(cl, x0, T):
+    """Monodromy matrix from the variational equations Phi' = J(x) Phi (exact Jacobian;
+    finite differences cannot separate the trivial multiplier 1 from the slow depth
+    mode's, about 1e-3 away)."""
+    from scipy.integrate import solve_ivp
+
+    def rhs(t, y):
+        x = y[:4]
+        Phi = y[4:].reshape(4, 4)
+        return np.concatenate([cl.rhs(t, x), (cl.jacobian(x) @ Phi).ravel()])
+
+    y0 = np.concatenate([x0, np.eye(4).ravel()])
+    sol = solve_ivp(rhs, (0.0, T), y0, method="DOP853", rtol=1e-11, atol=1e-13, max_step=T / 40)
+    return sol.y[4:, -1].reshape(4, 4)
+
+
 def periodic_orbit(design: Design, u_ratio: float, x0, T: float, *, K=None, T_C=None,
                    drag: bool = True, tol: float = 1e-10, max_iter: int = 12) -> PeriodicOrbit:
     """Solve for the periodic orbit near the guess (x0 (4,), period T s)."""
@@ -117,12 +133,7 @@ def periodic_orbit(design: Design, u_ratio: float, x0, T: float, *, K=None, T_C=
     xx = one.sol(tt)
     amp = {"theta_deg": float(np.degrees(np.ptp(xx[0])) / 2), "w": float(np.ptp(xx[1]) / 2),
            "z": float(np.ptp(xx[3]) / 2)}
-    M = np.empty((4, 4))
-    for j in range(4):
-        h = 1e-6 * max(np.max(np.abs(xx[j])), 1e-6)
-        e = np.zeros(4)
-        e[j] = h
-        M[:, j] = (_flow(cl, xs + e, Tp).y[:, -1] - _flow(cl, xs - e, Tp).y[:, -1]) / (2 * h)
+    M = _monodromy(cl, xs, Tp)
     mult, vec = np.linalg.eig(M)
     f0 = cl.rhs(0.0, xs)
     align = np.abs(np.conj(vec).T @ (f0 / np.linalg.norm(f0)))

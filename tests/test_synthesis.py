@@ -1,0 +1,170 @@
+"""Robust gain search: certificates confirmed exactly, the 5x target, solver checks."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import random_designs
+from workbench.analysis.crossings import find_crossings
+from workbench.design import load_design
+from workbench.dynamics import reduced_model
+from workbench.plant import closed_loop_matrix
+from workbench.synthesis import lmi
+from workbench.synthesis.lmi import LMIProblem
+from workbench.synthesis.search import default_constraints, nominal_ok, optimize, peak_deflection
+
+
+@pytest.fixture(scope="module")
+def baseline_result():
+    return optimize(load_design(), direct=False)
+
+
+def test_optimized_margin_is_at_least_5x_pole_placement(baseline_result):
+    r = baseline_result
+    pp_margin = r.pole_placement["verified"][1] - 1
+    opt_margin = r.verified[1] - 1
+    print(f"margin above U0: optimised {opt_margin:.4f}, pole placement {pp_margin:.4f}, "
+          f"ratio {opt_margin / pp_margin:.1f}")
+    assert opt_margin >= 5 * pp_margin
+    # the same constraints hold for the optimised gains, checked exactly
+    assert nominal_ok(r.design, r.K, r.constraints)
+    assert r.peak_deflection <= r.constraints.delta_max
+    assert all(e["outcome"] == "converged" for e in r.edge_simulations)
+
+
+def test_certified_interval_lies_inside_the_verified_one(baseline_result):
+    r = baseline_result
+    assert r.verified[0] <= r.certified[0] and r.certified[1] <= r.verified[1]
+    assert r.pdl_certified is not None and r.pdl_certified[1] >= r.certified[1]  # less conservative
+    assert r.pdl_certified[1] <= r.verified[1]
+
+
+@pytest.mark.parametrize("design", random_designs(6, seed=5), ids=lambda d: f"{d.vehicle.name}-{d.U0:.2g}")
+def test_every_certificate_is_confirmed_by_the_exact_analysis(design):
+    cons = default_constraints(design, lower=0.9)
+    prob = LMIProblem(reduced_model(design), cons)
+    for hi in (1.02, 1.1, 1.3):
+        try:
+            cert = prob.solve(0.9, hi)
+        except RuntimeError:
+            continue
+        if cert is None:
+            continue
+        lo_v, hi_v = find_crossings(design, K=cert.K).stable_interval()
+        assert (lo_v is None or lo_v <= 0.9) and (hi_v is None or hi_v >= hi)
+        u = np.linspace(0.9, hi, 300)
+        ev = np.linalg.eigvals(closed_loop_matrix(reduced_model(design), cert.K, u * design.U0))
+        assert np.all(ev.real < 0)
+
+
+def test_pitchfork_speed_does_not_move_under_any_gain():
+    """det(A - B K) has only the depth gain in it, times a factor that vanishes at the
+    stern-plane reversal speed whatever K is: the plant loses controllability there."""
+    d = load_design()
+    u_p = [c for c in find_crossings(d).crossings if c.kind == "pitchfork"][0].u_ratio
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        K = rng.normal(size=4) * [1.0, 3.0, 3.0, 0.05]
+        p = [c for c in find_crossings(d, K=K).crossings if c.kind == "pitchfork"]
+        assert len(p) == 1 and p[0].u_ratio == pytest.approx(u_p, rel=1e-10)
+
+
+def test_solver_is_clarabel_and_status_is_checked(monkeypatch):
+    assert lmi.SOLVER == "CLARABEL"
+    d = load_design()
+    prob = LMIProblem(reduced_model(d), default_constraints(d))
+    import cvxpy as cp
+
+    def inaccurate(*a, **k):
+        prob.problem._status = "optimal_inaccurate"
+
+    monkeypatch.setattr(prob.problem, "solve", inaccurate)
+    monkeypatch.setattr(type(prob.problem), "status", property(lambda self: self._status))
+    with pytest.raises(RuntimeError, match="optimal_inaccurate"):
+        prob.solve(0.8, 1.05)
+    del cp
+
+
+def test_violated_certificate_is_rejected(monkeypatch):
+    """An 'optimal' answer whose LMIs do not hold with the numbers is refused."""
+    d = load_design()
+    prob = LMIProblem(reduced_model(d), default_constraints(d))
+    assert prob.solve(0.8, 1.05) is not None
+    orig = prob.problem.solve
+
+    def tampered(*a, **k):
+        orig(*a, **k)
+        prob.P.value = -prob.P.value  # no longer positive definite
+
+    monkeypatch.setattr(prob.problem, "solve", tampered)
+    assert prob.solve(0.8, 1.05) is None
+
+
+def test_infeasible_constraints_give_a_clear_error(cli):
+    r = cli("optimize", "--delta-max", "0.5", "--no-direct")
+    assert r.code == 2 and "infeasible" in r.err and r.err.count("\n") == 1
+
+
+def test_optimized_design_works_with_every_command(cli, tmp_path, baseline_result):
+    from workbench.synthesis.search import write_design
+
+    path = tmp_path / "opt.toml"
+    write_design(baseline_result, path)
+    d = load_design(path)
+    assert d.K == pytest.approx(baseline_result.K)
+    cs = cli("crossings", path, "--json", "-").json()
+    assert cs["stable_interval"][1] == pytest.approx(baseline_result.verified[1], rel=1e-9)
+    assert cli("eig", path, "--u-ratio", "1.5", "--json", "-").code == 0
+    m = cli("map", path, "--set", "map.levels=40", "--json", "-").json()
+    assert m["design"]["K"] == pytest.approx(list(baseline_result.K))
+    s = cli("simulate", path, "--u-ratio", "1.5", "--json", "-").json()
+    assert s["outcome"] == "converged"  # pole placement departs here
+
+
+def test_map_family_of_explicit_gains_passes_through_the_design(baseline_result, tmp_path):
+    from workbench.control_law import family_gains
+    from workbench.synthesis.search import write_design
+
+    path = tmp_path / "opt.toml"
+    write_design(baseline_result, path)
+    d = load_design(path)
+    np.testing.assert_allclose(family_gains(d, [d.T_C])[0], d.K, rtol=1e-8)
+
+
+def test_optimize_cli_contract(cli, tmp_path):
+    out, save = tmp_path / "o.json", tmp_path / "o.toml"
+    r = cli("optimize", "--no-direct", "--json", out, "--save", save)
+    assert r.code == 0 and save.exists()
+    d = json.loads(out.read_text())
+    assert set(d) >= {"design", "K", "certified", "verified", "pole_placement", "constraints"}
+    assert set(d["pole_placement"]) >= {"K", "verified"}
+
+
+def test_direct_search_is_an_upper_reference():
+    d = load_design()
+    r = optimize(d, simulate_edges=False, pdl=False)
+    ds = r.direct_search
+    assert ds is not None and ds["verified"][1] >= r.verified[1] - 1e-9
+    K = np.array(ds["K"])
+    assert nominal_ok(d, K, r.constraints)
+    assert peak_deflection(d, K, r.constraints.disturbance) <= r.constraints.delta_max * (1 + 1e-6)
+
+
+def test_compare_cli(cli, tmp_path, baseline_result):
+    from workbench.synthesis.search import write_design
+
+    path = tmp_path / "opt.toml"
+    write_design(baseline_result, path)
+    fig = tmp_path / "cmp.png"
+    r = cli("compare", "designs/suboff-baseline.toml", path, "-o", fig, "--json", tmp_path / "c.json")
+    assert r.code == 0 and fig.exists()
+    d = json.loads((tmp_path / "c.json").read_text())
+    names = [s["name"] for s in d["summaries"]]
+    assert names == ["suboff-baseline", "suboff-baseline-optimized"]
+    for s in d["summaries"]:
+        assert set(s) >= {"K", "nominal_poles", "stable_interval", "region_I_fraction",
+                          "bounding_crossings", "peak_deflection_deg"}
+    assert d["summaries"][1]["region_I_fraction"] > d["summaries"][0]["region_I_fraction"]

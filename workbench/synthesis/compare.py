@@ -1,0 +1,104 @@
+"""Design comparison: overlaid maps and a table of the numbers that matter."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.maps import BifurcationMap, bifurcation_map
+from ..analysis.normal_form import with_normal_forms
+from ..analysis.crossings import find_crossings
+from ..control_law import design_gains
+from ..design import Design
+from ..dynamics import reduced_model
+from ..plant import closed_loop_matrix
+
+__all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
+
+STANDARD_DISTURBANCE = (0.0, 0.03, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class DesignSummary:
+    """The comparison row of one design."""
+
+    name: str
+    source: str
+    K: tuple
+    nominal_poles: tuple
+    stable_interval: tuple
+    region_I_fraction: float
+    bounds: tuple
+    peak_deflection_deg: float
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "source": self.source, "K": list(self.K),
+                "nominal_poles": [{"re": p.real, "im": p.imag} for p in self.nominal_poles],
+                "stable_interval": list(self.stable_interval),
+                "region_I_fraction": self.region_I_fraction, "bounding_crossings": list(self.bounds),
+                "peak_deflection_deg": self.peak_deflection_deg}
+
+
+def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
+    from .search import peak_deflection
+
+    K = design_gains(design)
+    m = reduced_model(design)
+    poles = np.linalg.eigvals(closed_loop_matrix(m, K, design.U0))
+    cs, nfs = with_normal_forms(find_crossings(design, K=K))
+    lo, hi = cs.stable_interval()
+    bounds = []
+    for c in cs.crossings:
+        if c.u_ratio in (lo, hi):
+            bounds.append({"u_ratio": c.u_ratio, "side": "lower" if c.u_ratio == lo else "upper",
+                           "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
+    frac = bmap.regions.stable_fraction() if bmap.regions is not None else float("nan")
+    return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
+                         nominal_poles=tuple(complex(p) for p in sorted(poles, key=lambda z: (z.real, z.imag))),
+                         stable_interval=(lo, hi), region_I_fraction=frac, bounds=tuple(bounds),
+                         peak_deflection_deg=float(np.degrees(peak_deflection(design, K, STANDARD_DISTURBANCE))))
+
+
+@dataclass(frozen=True)
+class Comparison:
+    designs: tuple
+    maps: tuple
+    summaries: tuple
+
+    def to_dict(self) -> dict:
+        return {"designs": [d.to_dict() for d in self.designs],
+                "summaries": [s.to_dict() for s in self.summaries],
+                "maps": [m.to_dict() for m in self.maps]}
+
+    def text(self) -> str:
+        rows = []
+        for s in self.summaries:
+            lo, hi = s.stable_interval
+            crit = ", ".join(f"{b['side']} {b['kind']} ({b['criticality'] or '-'})" for b in s.bounds)
+            poles = ", ".join(f"{p.real:.3f}{p.imag:+.3f}j" for p in s.nominal_poles)
+            rows.append(f"{s.name} ({s.source})\n  K = [{', '.join(f'{k:.5g}' for k in s.K)}]\n"
+                        f"  nominal poles: {poles} 1/s\n"
+                        f"  stable for U/U0 in [{_f(lo)}, {_f(hi)}]; bounded by {crit or 'nothing in range'}\n"
+                        f"  region I: {100 * s.region_I_fraction:.1f} % of the map window; "
+                        f"peak plane deflection for w0 = 0.03 m/s: {s.peak_deflection_deg:.3g} deg")
+        return "\n".join(rows)
+
+    def plot(self, ax=None):
+        from .. import plots
+
+        return plots.plot_comparison(self, ax=ax)
+
+
+def _f(v):
+    return "-" if v is None else f"{v:.4f}"
+
+
+def compare(designs, *, levels: int | None = None, regions=(120, 200)) -> Comparison:
+    """Maps and summaries of several designs (in the first design's map window)."""
+    designs = tuple(designs)
+    d0 = designs[0]
+    maps = tuple(bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range,
+                                 u_ratio_range=d0.u_ratio_range, regions=regions) for d in designs)
+    return Comparison(designs=designs, maps=maps,
+                      summaries=tuple(summarize(d, m) for d, m in zip(designs, maps)))

@@ -1,0 +1,285 @@
+"""Gain search: LMI bisection, exact verification, direct search, saved designs.
+
+:func:`optimize` runs the LMI bisection of :mod:`.lmi` on u_hi (u_lo fixed), then
+verifies the result exactly: the crossings of the optimised closed loop give the
+*verified* stable interval (never the certificate alone), a nonlinear simulation just
+inside each end checks it, and a parameter-dependent certificate (one Lyapunov matrix
+per sub-interval) is tried on the verified interval.  A direct search (scipy
+Nelder-Mead on the gains, started from pole placement and from the LMI gain) maximises
+the exactly computed u_hi under the same constraints, checked exactly (nominal poles
+from the eigenvalues, plane deflection from the linear response to the disturbance):
+the upper reference for how much the LMI leaves on the table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..analysis.crossings import find_crossings, gains_for_levels
+from ..design import Design
+from ..dynamics import reduced_model
+from ..errors import InputError
+from ..plant import closed_loop_matrix
+from .lmi import Constraints, LMIProblem, certified_deflection, certify_fixed_gain
+
+__all__ = ["OptimizationResult", "optimize", "default_constraints", "peak_deflection",
+           "nominal_ok", "write_design"]
+
+
+def peak_deflection(design: Design, K, x0, *, duration: float | None = None, n: int = 4000) -> float:
+    """Peak |delta| (rad) of the linear closed loop at U0 from the state x0."""
+    from scipy.linalg import expm
+
+    m = reduced_model(design)
+    A = closed_loop_matrix(m, K, design.U0)
+    ev = np.linalg.eigvals(A)
+    slow = -np.max(ev.real)
+    if slow <= 0:
+        return np.inf
+    T = duration or min(10.0 / slow, 5000.0)
+    dt = T / n
+    E = expm(A * dt)
+    x = np.asarray(x0, dtype=float)
+    K = np.asarray(K, dtype=float)
+    peak = abs(K @ x)
+    for _ in range(n):
+        x = E @ x
+        peak = max(peak, abs(K @ x))
+    return float(peak)
+
+
+def nominal_ok(design: Design, K, cons: Constraints, tol: float = 1e-9) -> bool:
+    """Nominal poles at U0 inside the required region (exact eigenvalues)."""
+    ev = np.linalg.eigvals(closed_loop_matrix(reduced_model(design), K, design.U0))
+    ok = np.all(ev.real <= -cons.decay_min * (1 - 1e-6) + tol)
+    if cons.decay_max is not None:
+        ok &= np.all(ev.real >= -cons.decay_max * (1 + 1e-6) - tol)
+    if cons.damping_deg is not None:
+        ang = np.degrees(np.arctan2(np.abs(ev.imag), -ev.real))
+        ok &= np.all(ang <= cons.damping_deg + 1e-6)
+    return bool(ok)
+
+
+def default_constraints(design: Design, *, lower: float = 0.8, decay_max_factor: float = 2.0,
+                        damping_deg: float | None = None, delta_max: float | None = None,
+                        disturbance=(0.0, 0.03, 0.0, 0.0)) -> Constraints:
+    """The pole-placement design's nominal decay rate 1/T_C as the floor, poles no
+    faster than ``decay_max_factor`` times that, and as the plane-deflection bound (by
+    default) the saturation angle delta_sat: for the disturbance the planes stay in
+    their linear range, a bound that the pole-placement design meets too (its
+    certified and simulated peaks are reported beside the optimised design's)."""
+    sigma = design.U0 / (design.vehicle.L * design.T_C)
+    if delta_max is None:
+        delta_max = design.delta_sat
+    return Constraints(decay_min=sigma, decay_max=decay_max_factor * sigma if decay_max_factor else None,
+                       damping_deg=damping_deg, delta_max=float(delta_max),
+                       disturbance=tuple(float(v) for v in disturbance), lower=float(lower))
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """Certified and exactly verified stable intervals of the optimised gains."""
+
+    design: Design
+    constraints: Constraints
+    K: tuple
+    certified: tuple
+    verified: tuple
+    pole_placement: dict
+    direct_search: dict | None
+    pdl_certified: tuple | None
+    edge_simulations: list = field(default_factory=list)
+    solver_failures: int = 0
+    peak_deflection: float = float("nan")
+    bisection_steps: int = 0
+
+    def margin_above(self, which: str = "verified") -> float:
+        iv = {"verified": self.verified, "certified": self.certified}[which]
+        return float(iv[1] - 1.0)
+
+    def to_dict(self) -> dict:
+        return {"design": self.design.to_dict(), "K": list(self.K),
+                "certified": list(self.certified), "verified": list(self.verified),
+                "pole_placement": self.pole_placement, "constraints": self.constraints.to_dict(),
+                "direct_search": self.direct_search,
+                "pdl_certified": list(self.pdl_certified) if self.pdl_certified else None,
+                "edge_simulations": self.edge_simulations, "solver": "CLARABEL",
+                "solver_failures": self.solver_failures,
+                "peak_deflection_deg": float(np.degrees(self.peak_deflection)),
+                "bisection_steps": self.bisection_steps,
+                "margin_above_U0": {"lmi_verified": self.margin_above(),
+                                    "pole_placement": self.pole_placement["verified"][1] - 1.0}}
+
+
+def _verified(design: Design, K) -> tuple:
+    lo, hi = find_crossings(design, K=K).stable_interval()
+    return (lo if lo is not None else design.u_ratio_range[0],
+            hi if hi is not None else design.u_ratio_range[1])
+
+
+def _direct_search(design: Design, cons: Constraints, starts, hi_cap: float, max_evals: int = 600):
+    from scipy.optimize import minimize
+
+    t = np.array([1.0, design.U0, design.U0 / design.vehicle.L, design.vehicle.L])
+    x0 = np.asarray(cons.disturbance, dtype=float)
+
+    def score(Kh):
+        K = Kh / t
+        if not nominal_ok(design, K, cons):
+            return 10.0
+        lo, hi = find_crossings(design, K=K).stable_interval()
+        if lo is not None and lo > cons.lower:
+            return 5.0 + lo
+        hi = hi_cap if hi is None else min(hi, hi_cap)
+        if peak_deflection(design, K, x0, n=1500) > cons.delta_max * (1 + 1e-9):
+            return 2.0
+        return -hi
+
+    best = None
+    for K in starts:
+        if K is None:
+            continue
+        Kh = np.asarray(K, dtype=float) * t
+        if score(Kh) >= 2.0:
+            continue
+        res = minimize(score, Kh, method="Nelder-Mead",
+                       options={"maxfev": max_evals, "xatol": 1e-6, "fatol": 1e-5})
+        if best is None or res.fun < best.fun:
+            best = res
+    if best is None or best.fun >= 2.0:
+        return None
+    K = best.x / t
+    return {"K": K.tolist(), "verified": list(_verified(design, K)),
+            "certified_deflection_deg": float(np.degrees(certified_deflection(
+                reduced_model(design), K, cons.disturbance))),
+            "peak_deflection_deg": float(np.degrees(peak_deflection(design, K, x0))),
+            "evaluations": int(best.nfev)}
+
+
+def optimize(design: Design, constraints: Constraints | None = None, *, tol: float = 1e-3,
+             hi_max: float | None = None, direct: bool = True, simulate_edges: bool = True,
+             pdl: bool = True) -> OptimizationResult:
+    """Maximise u_hi of the certified interval [lower, u_hi] by bisection, then verify.
+
+    Raises
+    ------
+    InputError
+        The constraints are infeasible even for the smallest interval around U0, or
+        the solver fails there.
+    """
+    cons = constraints or default_constraints(design)
+    if not 0 < cons.lower < 1:
+        raise InputError("must be between 0 and 1 (U_lo / U0)", source="--lower", value=cons.lower)
+    m = reduced_model(design)
+    hi_max = hi_max or design.u_ratio_range[1]
+    prob = LMIProblem(m, cons)
+    failures = 0
+
+    def attempt(hi):
+        nonlocal failures
+        try:
+            return prob.solve(cons.lower, hi)
+        except RuntimeError:
+            failures += 1
+            return None
+
+    a = 1.0 + tol
+    cert = attempt(a)
+    if cert is None:
+        raise InputError(
+            f"the LMIs are infeasible for [{cons.lower:g}, {a:g}] U0 "
+            f"({'solver failure' if failures else 'no certificate'}): relax the constraints "
+            f"(decay {cons.decay_min:.4g}-{cons.decay_max or float('inf'):.4g} 1/s, "
+            f"delta_max {np.degrees(cons.delta_max):.3g} deg) or raise --lower", key="constraints")
+    steps = 1
+    best = cert
+    top = attempt(hi_max)
+    steps += 1
+    if top is not None:
+        best = top
+    else:
+        b = hi_max
+        while b - a > tol:
+            mid = 0.5 * (a + b)
+            c = attempt(mid)
+            steps += 1
+            if c is None:
+                b = mid
+            else:
+                a, best = mid, c
+    K = best.K
+    verified = _verified(design, K)
+    K0 = gains_for_levels(m, [design.T_C])[0]
+    pp = {"K": K0.tolist(), "verified": list(_verified(design, K0)), "T_C": design.T_C,
+          "peak_deflection_deg": float(np.degrees(peak_deflection(design, K0, cons.disturbance))),
+          "certified_deflection_deg": float(np.degrees(certified_deflection(m, K0, cons.disturbance)))}
+    edges = []
+    if simulate_edges:
+        from ..analysis.simulate import simulate
+
+        for u in (verified[0] + 0.01 * (1 - verified[0]), verified[1] - 0.01 * (verified[1] - 1)):
+            r = simulate(design, u, K=K, duration=2000.0)
+            edges.append({"u_ratio": float(u), "outcome": r.outcome,
+                          "theta_deg": r.amplitude["theta_deg"]})
+    pdl_iv = None
+    if pdl:
+        # bisect the largest [lower, hi] the piecewise certificate proves for this gain
+        a, b = best.interval[1], verified[1]
+        if certify_fixed_gain(m, K, cons.lower, a, n_pieces=16):
+            pdl_iv = (cons.lower, a)
+            while b - a > 10 * tol:
+                mid = 0.5 * (a + b)
+                if certify_fixed_gain(m, K, cons.lower, mid, n_pieces=16):
+                    a, pdl_iv = mid, (cons.lower, mid)
+                else:
+                    b = mid
+    ds = _direct_search(design, cons, [K0, K], hi_max) if direct else None
+    return OptimizationResult(design=design, constraints=cons, K=tuple(float(k) for k in K),
+                              certified=best.interval, verified=verified, pole_placement=pp,
+                              direct_search=ds, pdl_certified=pdl_iv, edge_simulations=edges,
+                              solver_failures=failures,
+                              peak_deflection=peak_deflection(design, K, cons.disturbance),
+                              bisection_steps=steps)
+
+
+def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str:
+    """Write the optimised gains as a design file that every command accepts."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    d = result.design
+    K = result.K if which == "lmi" else result.direct_search["K"]
+    iv = result.verified if which == "lmi" else result.direct_search["verified"]
+    vehicle = d.vehicle_spec
+    text = f'''# Optimised by `workbench optimize` ({"LMI search" if which == "lmi" else "direct search"})
+# from {d.source}.  Verified stable for U/U0 in [{iv[0]:.6g}, {iv[1]:.6g}] (exact crossings);
+# LMI-certified for [{result.certified[0]:.6g}, {result.certified[1]:.6g}].
+name = "{d.name}-optimized"
+description = "{d.description or d.name}, gains from the robust gain search"
+vehicle = "{vehicle}"
+U0 = {d.U0!r}
+z_GB = {d.z_GB!r}
+alpha = {d.alpha!r}
+T_C = {d.T_C!r}         # nominal decay floor used by the search (1/T_C)
+x_GB = {d.x_GB!r}
+delta_sat = {d.delta_sat!r}
+C_D = {d.C_D!r}
+plane_scale = {d.plane_scale!r}
+
+[controller]
+K = [{", ".join(repr(float(k)) for k in K)}]   # delta = -K x; theta, w, q, z (SI)
+
+[map]
+u_ratio = [{d.u_ratio_range[0]!r}, {d.u_ratio_range[1]!r}]
+T_C = [{d.T_C_range[0]!r}, {d.T_C_range[1]!r}]
+levels = {d.levels}
+'''
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+    return text
