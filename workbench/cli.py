@@ -117,6 +117,13 @@ def _parser() -> argparse.ArgumentParser:
     c2.add_argument("--json", dest="json_path", metavar="PATH", help="write the comparison JSON")
     c2.add_argument("-o", "--figure", metavar="PATH", help="write the overlaid maps (.png, .pdf, .svg)")
 
+    st = sub.add_parser("study", help="the paper's Section 5 parameter studies")
+    st.add_argument("study", choices=["speed", "metacentric", "bowplanes", "lowspeed", "planes"],
+                    help="speed (Fig. 7), metacentric (Fig. 8), bowplanes (Fig. 9), "
+                         "lowspeed (Figs 10-12), planes (Fig. 14)")
+    _common(st)
+    st.add_argument("-o", "--figure", metavar="PATH", help="write the study figure (.png, .pdf, .svg)")
+
     m = sub.add_parser("map", help="bifurcation map T_C' against U/U0")
     _common(m)
     m.add_argument("-o", "--figure", metavar="PATH",
@@ -415,7 +422,24 @@ def _cmd_compare(args, _design) -> dict:
     return cmp.to_dict()
 
 
-_COMMANDS = {"eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
+def _cmd_study(args, design) -> dict:
+    from .synthesis.studies import run_study
+
+    st = run_study(design, args.study)
+    if args.json_path != "-":
+        print(st.text())
+    if args.figure:
+        def make():
+            out = st.plot()
+            return (out[0] if hasattr(out, "__len__") else out).figure
+
+        _figure(make, args.figure)
+        if args.json_path != "-":
+            print(f"figure written to {args.figure}")
+    return st.to_dict()
+
+
+_COMMANDS = {"study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
              "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize,
              "compare": _cmd_compare}
 
@@ -428,6 +452,8 @@ def main(argv: list[str] | None = None) -> int:
         _check_output(args.json_path, option="--json")
         if getattr(args, "figure", None):
             _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
+        if getattr(args, "out_dir", None) is not None and not Path(args.out_dir).is_dir():
+            raise InputError("folder does not exist", source="--out-dir", value=args.out_dir)
         from .design import load_design
 
         design = None if args.command == "compare" else load_design(args.design, args.overrides)

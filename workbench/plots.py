@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
-__all__ = ["plot_map", "plot_family", "plot_comparison", "plot_root_locus", "plot_time_history", "plot_l1",
+__all__ = ["plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_root_locus", "plot_time_history", "plot_l1",
            "plot_amplitude_response", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
@@ -187,6 +187,19 @@ def plot_comparison(cmp, ax=None):
     ax.set_title("design comparison: bifurcation boundaries", fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     return ax
+
+
+def plot_criticality_panels(family):
+    """One map per member, boundaries coloured by criticality, side by side (Fig. 14)."""
+    n = len(family.maps)
+    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.6), layout="constrained", sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, v, m in zip(axes, family.values, family.maps):
+        plot_map(m, ax=ax, legend=False, title=f"{family.parameter} = {v:g}")
+    handles = [plt.Line2D([], [], color=CRITICALITY_COLOURS[k], lw=2, label=CRITICALITY_TEXT[k])
+               for k in ("supercritical", "subcritical")]
+    axes[-1].legend(handles=handles, fontsize=8, loc="lower right", framealpha=0.9)
+    return axes
 
 
 def plot_root_locus(sweep, ax=None):
