@@ -15,7 +15,6 @@ import argparse
 import json
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 from .errors import InputError
@@ -117,6 +116,17 @@ def _parser() -> argparse.ArgumentParser:
     c2.add_argument("--json", dest="json_path", metavar="PATH", help="write the comparison JSON")
     c2.add_argument("-o", "--figure", metavar="PATH", help="write the overlaid maps (.png, .pdf, .svg)")
 
+    rp = sub.add_parser("report", help="the PDF design report (the main job)")
+    rp.add_argument("designs", nargs="*", metavar="DESIGN",
+                    help="design files (default: the built-in baseline); the first is reported in "
+                         "detail, all are overlaid on the map")
+    rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a parameter of every design")
+    rp.add_argument("-o", "--output", metavar="PATH", help="PDF to write (default reports/NAME.pdf)")
+    rp.add_argument("--quick", action="store_true", help="fewer simulations and orbits")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.add_argument("--json", dest="json_path", metavar="PATH", help="write a JSON summary")
+
     st = sub.add_parser("study", help="the paper's Section 5 parameter studies")
     st.add_argument("study", choices=["speed", "metacentric", "bowplanes", "lowspeed", "planes"],
                     help="speed (Fig. 7), metacentric (Fig. 8), bowplanes (Fig. 9), "
@@ -156,15 +166,9 @@ def _check_output(path: str | None, *, option: str, formats=None) -> Path | None
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    from ._atomic import atomic_write
+
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 def _emit_json(obj: dict, path: str | None) -> None:
@@ -422,6 +426,25 @@ def _cmd_compare(args, _design) -> dict:
     return cmp.to_dict()
 
 
+def _cmd_report(args, _design) -> dict:
+    from .design import load_design
+
+    designs = [load_design(p, args.overrides) for p in args.designs] if args.designs else \
+        [load_design(None, args.overrides)]
+    if args.output:
+        out = _check_output(args.output, option="--output", formats=(".pdf",))
+    else:
+        Path("reports").mkdir(exist_ok=True)
+        out = Path("reports") / f"{designs[0].name}.pdf"
+    from .report import build_report
+
+    _, v = build_report(designs, out, quick=args.quick, progress=not args.quiet)
+    if args.json_path != "-":
+        print(v)
+        print(f"report written to {out}")
+    return {"designs": [d.to_dict() for d in designs], "report": str(out), "verdict": v}
+
+
 def _cmd_study(args, design) -> dict:
     from .synthesis.studies import run_study
 
@@ -439,7 +462,7 @@ def _cmd_study(args, design) -> dict:
     return st.to_dict()
 
 
-_COMMANDS = {"study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
+_COMMANDS = {"report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
              "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize,
              "compare": _cmd_compare}
 
@@ -456,7 +479,7 @@ def main(argv: list[str] | None = None) -> int:
             raise InputError("folder does not exist", source="--out-dir", value=args.out_dir)
         from .design import load_design
 
-        design = None if args.command == "compare" else load_design(args.design, args.overrides)
+        design = None if args.command in ("compare", "report") else load_design(args.design, args.overrides)
         obj = _COMMANDS[args.command](args, design)
         if args.json_path:
             _emit_json(obj, args.json_path)

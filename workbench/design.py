@@ -19,6 +19,8 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
 [map] u_ratio  --      [lo, hi] range of U/U0 (default [0.05, 2.0])
 [map] T_C      --      [lo, hi] range of T_C' (default [0.5, 30])
 [map] levels   --      number of T_C' levels of a map (default 400)
+[report]       --      studies = [...]: parameter studies for the report, from
+  studies              speed, metacentric, bowplanes, lowspeed, planes
 [controller] K SI      explicit gains (delta = -K x) instead of pole placement, e.g.
                        from ``workbench optimize``; T_C then only names the nominal
                        decay floor, and maps still show the pole-placement family
@@ -44,11 +46,13 @@ __all__ = ["Design", "load_design", "default_design", "parse_override", "DESIGN_
 
 DEFAULT_NAME = "suboff-baseline"
 _TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_GB",
-             "delta_sat", "C_D", "plane_scale", "map", "controller"}
+             "delta_sat", "C_D", "plane_scale", "map", "controller", "report"}
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
-DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller"})) + (
-    "map.u_ratio", "map.T_C", "map.levels", "controller.K")
+DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report"})) + (
+    "map.u_ratio", "map.T_C", "map.levels", "controller.K", "report.studies")
+#: Parameter studies a design can ask its report for (workbench.synthesis.studies).
+REPORT_STUDIES = ("speed", "metacentric", "bowplanes", "lowspeed", "planes")
 
 #: The built-in baseline (the seed paper's Fig. 2 design); ``designs/suboff-baseline.toml``
 #: states the same values.
@@ -84,6 +88,7 @@ class Design:
     description: str = ""
     source: str = "built-in"
     K: tuple[float, float, float, float] | None = None
+    report_studies: tuple[str, ...] = ()
 
     @property
     def T_C_seconds(self) -> float:
@@ -100,6 +105,8 @@ class Design:
         K = raw.pop("K")
         if K is not None:
             raw["controller"] = {"K": K}
+        if not raw["report"]["studies"]:
+            raw.pop("report")
         raw["vehicle"] = self.vehicle_spec
         raw.update(changes)
         keep = None if "vehicle" in changes else self.vehicle
@@ -116,6 +123,7 @@ class Design:
             "map": {"u_ratio": list(self.u_ratio_range), "T_C": list(self.T_C_range),
                     "levels": self.levels},
             "K": None if self.K is None else list(self.K),
+            "report": {"studies": list(self.report_studies)},
         }
 
 
@@ -244,7 +252,17 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
             raise InputError("must be a list of 4 gains [theta, w, q, z] (delta = -K x, SI)",
                              source=ksrc, key="controller.K", value=Kraw)
         K = tuple(as_float(v, source=ksrc, key="controller.K") for v in Kraw)
+    rep = raw.get("report", {})
+    if not isinstance(rep, dict):
+        raise InputError("must be a table", source=source, key="report")
+    check_keys(rep, {"studies"}, (), source=source, prefix="report.")
+    studies = rep.get("studies", [])
+    rsrc = src("report.studies")
+    if not isinstance(studies, list) or any(s_ not in REPORT_STUDIES for s_ in studies):
+        raise InputError(f"must be a list of study names from {', '.join(REPORT_STUDIES)}",
+                         source=rsrc, key="report.studies", value=studies)
     return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, K=K,
+                  report_studies=tuple(studies),
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
                   source=source)

@@ -6,8 +6,6 @@ lazily, from the results' ``plot()`` methods.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -311,16 +309,10 @@ def save_figure(fig, path: str | Path) -> None:
 
     PDF and PNG metadata carry no timestamps, so the same inputs give the same bytes.
     """
+    from ._atomic import atomic_write
+
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower()
     meta = {"pdf": {"CreationDate": None, "ModDate": None}, "png": {"Software": None},
             "svg": {"Date": None}}.get(fmt, {})
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, metadata=meta, dpi=150)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, metadata=meta, dpi=150))

@@ -246,8 +246,6 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
 
 def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str:
     """Write the optimised gains as a design file that every command accepts."""
-    import os
-    import tempfile
     from pathlib import Path
 
     d = result.design
@@ -277,9 +275,7 @@ u_ratio = [{d.u_ratio_range[0]!r}, {d.u_ratio_range[1]!r}]
 T_C = [{d.T_C_range[0]!r}, {d.T_C_range[1]!r}]
 levels = {d.levels}
 '''
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
+    from .._atomic import atomic_write
+
+    atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
     return text
