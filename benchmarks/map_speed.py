@@ -76,11 +76,13 @@ def startup(cmd, n=7):
 
 def main():
     d = load_design()
-    t_map = best_of(lambda: bifurcation_map(d))
-    bmap = bifurcation_map(d)
+    t_map = best_of(lambda: bifurcation_map(d, l1=False))
+    t_map_l1 = best_of(lambda: bifurcation_map(d))
+    bmap = bifurcation_map(d, l1=False)
     ours = [(T, u) for b in bmap.boundaries for T, u in zip(b.T_C, b.u_ratio)
             if np.any(np.isclose(bmap.T_C_levels, T, rtol=0, atol=1e-12))]
-    print(f"default map: {len(bmap.T_C_levels)} levels, {len(ours)} crossings, best {1e3 * t_map:.1f} ms")
+    print(f"default map: {len(bmap.T_C_levels)} levels, {len(ours)} crossings, best {1e3 * t_map:.1f} ms "
+          f"(with l1 at every Hopf point: {1e3 * t_map_l1:.1f} ms)")
 
     t = time.perf_counter()
     plain = plain_method(d, bmap.T_C_levels)

@@ -164,3 +164,23 @@ def test_pitchfork_branch_matches_full_equilibria():
         assert abs(x_eq[0]) == pytest.approx(y, rel=0.1)
     # on the other side there is no small secondary equilibrium
     assert np.isnan(nf.branch(p.u_ratio - side * 0.005, drag=True))
+
+
+def test_fast_l1_equals_tensor_l1_on_a_map():
+    """hopf_l1_batch (polarized directional jets) against first_lyapunov (full tensors)."""
+    from workbench.analysis.normal_form import hopf_l1_batch
+    from workbench.control_law import family_gains
+    from workbench.dynamics import reduced_model
+    from workbench.nonlinear import taylor_tensors
+
+    d = load_design(None, ["z_GB=0.06"])
+    bmap = bifurcation_map(d, levels=30, l1=False)
+    hopf = [b for b in bmap.boundaries if b.kind == "hopf"]
+    U = np.concatenate([b.u_ratio for b in hopf]) * d.U0
+    T = np.concatenate([b.T_C for b in hopf])
+    w = np.concatenate([b.omega for b in hopf])
+    K = family_gains(d, T)
+    fast = hopf_l1_batch(d, U, K, w)
+    J, B, C = taylor_tensors(reduced_model(d), U, K, d.delta_sat)
+    ref = first_lyapunov(J, B, C, w)[0]
+    np.testing.assert_allclose(fast, ref, rtol=1e-8, atol=1e-14)

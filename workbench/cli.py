@@ -127,6 +127,13 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     rp.add_argument("--json", dest="json_path", metavar="PATH", help="write a JSON summary")
 
+    tu = sub.add_parser("tune", help="interactive tuning of alpha, z_GB, T_C' and U0 on the live map")
+    tu.add_argument("design", nargs="?", metavar="DESIGN",
+                    help="design TOML file (default: the built-in SUBOFF baseline)")
+    tu.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a design parameter (repeatable)")
+    tu.add_argument("--save", metavar="PATH", help="where 'Save design' writes (default designs/NAME-tuned.toml)")
+
     st = sub.add_parser("study", help="the paper's Section 5 parameter studies")
     st.add_argument("study", choices=["speed", "metacentric", "bowplanes", "lowspeed", "planes"],
                     help="speed (Fig. 7), metacentric (Fig. 8), bowplanes (Fig. 9), "
@@ -445,6 +452,23 @@ def _cmd_report(args, _design) -> dict:
     return {"designs": [d.to_dict() for d in designs], "report": str(out), "verdict": v}
 
 
+def _cmd_tune(args, design) -> dict:
+    import matplotlib
+
+    backend = matplotlib.get_backend().lower()
+    if backend in ("agg", "pdf", "svg", "ps", "cairo", "template"):
+        raise InputError(f"no interactive matplotlib backend ({backend!r}; no display?): run it on a "
+                         "desktop, set MPLBACKEND (e.g. TkAgg or QtAgg), or use workbench.tune.Tuner "
+                         "in Jupyter with %matplotlib widget", source="tune")
+    import matplotlib.pyplot as plt
+
+    from .tune import Tuner
+
+    tuner = Tuner(design, save_path=args.save)
+    plt.show()
+    return {"design": tuner.design.to_dict()}
+
+
 def _cmd_study(args, design) -> dict:
     from .synthesis.studies import run_study
 
@@ -462,7 +486,7 @@ def _cmd_study(args, design) -> dict:
     return st.to_dict()
 
 
-_COMMANDS = {"report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
+_COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
              "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize,
              "compare": _cmd_compare}
 
@@ -472,7 +496,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     try:
-        _check_output(args.json_path, option="--json")
+        _check_output(getattr(args, "json_path", None), option="--json")
         if getattr(args, "figure", None):
             _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
         if getattr(args, "out_dir", None) is not None and not Path(args.out_dir).is_dir():
@@ -481,7 +505,7 @@ def main(argv: list[str] | None = None) -> int:
 
         design = None if args.command in ("compare", "report") else load_design(args.design, args.overrides)
         obj = _COMMANDS[args.command](args, design)
-        if args.json_path:
+        if getattr(args, "json_path", None):
             _emit_json(obj, args.json_path)
     except InputError as exc:
         print(f"workbench: error: {exc}", file=sys.stderr)

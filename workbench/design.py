@@ -113,10 +113,30 @@ class Design:
         return _build(raw, source=self.source, overridden=set(changes), base=Path.cwd(),
                       vehicle=keep)
 
+    def to_toml(self, header: str = "") -> str:
+        """The design as a design file that :func:`load_design` reads back to an equal
+        design (the vehicle is referred to as it was given: preset name or path)."""
+        lines = [f"# {h}" if h else "#" for h in header.splitlines()] if header else []
+        desc = (self.description or self.name).replace('"', "'")
+        lines += [f'name = "{self.name}"', f'description = "{desc}"',
+                  f'vehicle = "{self.vehicle_spec}"', f"U0 = {self.U0!r}", f"z_GB = {self.z_GB!r}",
+                  f"alpha = {self.alpha!r}", f"T_C = {self.T_C!r}", f"x_GB = {self.x_GB!r}",
+                  f"delta_sat = {self.delta_sat!r}", f"C_D = {self.C_D!r}",
+                  f"plane_scale = {self.plane_scale!r}", ""]
+        if self.K is not None:
+            lines += ["[controller]", "K = [" + ", ".join(repr(float(k)) for k in self.K)
+                      + "]   # delta = -K x; theta, w, q, z (SI)", ""]
+        if self.report_studies:
+            lines += ["[report]", "studies = [" + ", ".join(f'"{s_}"' for s_ in self.report_studies) + "]", ""]
+        lines += ["[map]", f"u_ratio = [{self.u_ratio_range[0]!r}, {self.u_ratio_range[1]!r}]",
+                  f"T_C = [{self.T_C_range[0]!r}, {self.T_C_range[1]!r}]", f"levels = {self.levels}", ""]
+        return "\n".join(lines)
+
     def to_dict(self) -> dict[str, Any]:
         """The resolved design, as written in every JSON output (``"design"``)."""
         return {
-            "name": self.name, "source": self.source, "vehicle": self.vehicle_spec,
+            "name": self.name, "description": self.description, "source": self.source,
+            "vehicle": self.vehicle_spec,
             "U0": self.U0, "z_GB": self.z_GB, "alpha": self.alpha, "T_C": self.T_C,
             "x_GB": self.x_GB, "delta_sat": self.delta_sat, "C_D": self.C_D,
             "plane_scale": self.plane_scale,

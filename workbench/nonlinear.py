@@ -36,7 +36,8 @@ from .design import Design
 from .dynamics import ReducedModel, reduced_model
 from .jets import Jet, JetOps, NumpyOps
 
-__all__ = ["ClosedLoop", "closed_loop", "taylor_tensors", "MathOps", "smooth_rhs"]
+__all__ = ["ClosedLoop", "closed_loop", "taylor_tensors", "directional_derivatives", "MathOps",
+           "smooth_rhs"]
 
 
 class MathOps:
@@ -270,3 +271,26 @@ def taylor_tensors(p: ReducedModel, U, K, delta_sat: float):
         d = D3[:, base + 4 * idx: base + 4 * idx + 4]
         C[:, :, j, k, l] = (d[:, 0] - d[:, 1] - d[:, 2] + d[:, 3]) / 24
     return J, B, C
+
+
+def directional_derivatives(p: ReducedModel, U, K, delta_sat: float, V):
+    """D^2 f[v, v] and D^3 f[v, v, v] at x = 0 for (complex) directions v, batched.
+
+    Parameters
+    ----------
+    U : array (n,);  K : array (n, 4)
+    V : array (n, m, 4)
+        m directions per closed loop (complex allowed: the smooth part is analytic).
+
+    Returns
+    -------
+    D2, D3 : arrays (n, m, 4)
+    """
+    U = np.asarray(U, dtype=float)
+    K = np.asarray(K, dtype=float)
+    V = np.asarray(V)
+    zero = np.zeros(V.shape[:2], dtype=V.dtype)
+    jets = [Jet.variable(zero, V[..., i]) for i in range(4)]
+    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(4)], p, delta_sat, JetOps)
+    c = np.stack([o.c if isinstance(o, Jet) else Jet._lift(o, jets[0].c) for o in out], axis=-1)
+    return 2 * c[2], 6 * c[3]

@@ -44,7 +44,8 @@ import numpy as np
 
 from ..design import Design
 from ..dynamics import reduced_model
-from ..nonlinear import ClosedLoop, closed_loop, taylor_tensors
+from ..nonlinear import ClosedLoop, closed_loop, directional_derivatives, taylor_tensors
+from ..plant import closed_loop_matrix
 from .crossings import Crossing, find_crossings, gains_for_levels
 
 __all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_normal_form", "pitchfork_normal_form",
@@ -100,12 +101,32 @@ def first_lyapunov(J, B, C, omega, q=None, p=None):
 
 
 def hopf_l1_batch(design: Design, U, K, omega) -> np.ndarray:
-    """l1 at many Hopf points at once (speeds U (m/s), gains K (n, 4), omega0 (rad/s))."""
+    """l1 at many Hopf points at once (speeds U (m/s), gains K (n, 4), omega0 (rad/s)).
+
+    The same formula as :func:`first_lyapunov`, but B and C are only evaluated on the
+    vectors the formula needs, by polarization of directional jets (10 complex
+    directions per point instead of the 292 real ones of the full tensors).
+    """
     U = np.atleast_1d(np.asarray(U, dtype=float))
     if len(U) == 0:
         return np.zeros(0)
-    J, B, C = taylor_tensors(reduced_model(design), U, K, design.delta_sat)
-    return first_lyapunov(J, B, C, omega)[0]
+    model = reduced_model(design)
+    K = np.asarray(K, dtype=float)
+    omega = np.asarray(omega, dtype=float)
+    J = closed_loop_matrix(model, K, U)  # the Jacobian at the equilibrium
+    q, p = _critical_vectors(J, omega)
+    qb = np.conj(q)
+    V1 = np.stack([q + qb, q - qb, q, 2 * q + qb, 2 * q - qb, qb], axis=1)
+    D2, D3 = directional_derivatives(model, U, K, design.delta_sat, V1)
+    Bqqb = (D2[:, 0] - D2[:, 1]) / 4
+    Bqq = D2[:, 2]
+    Cqqqb = (D3[:, 3] - D3[:, 4] - 2 * D3[:, 5]) / 24
+    h11 = np.linalg.solve(J.astype(complex), Bqqb[..., None])[..., 0]
+    h20 = np.linalg.solve(2j * omega[:, None, None] * np.eye(4) - J, Bqq[..., None])[..., 0]
+    V2 = np.stack([q + h11, q - h11, qb + h20, qb - h20], axis=1)
+    E2, _ = directional_derivatives(model, U, K, design.delta_sat, V2)
+    v = Cqqqb - 2 * (E2[:, 0] - E2[:, 1]) / 4 + (E2[:, 2] - E2[:, 3]) / 4
+    return np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
 
 
 def drag_d2(cl: ClosedLoop, q: np.ndarray, p: np.ndarray, n_phi: int = 720) -> float:

@@ -248,33 +248,18 @@ def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str
     """Write the optimised gains as a design file that every command accepts."""
     from pathlib import Path
 
+    from dataclasses import replace
+
     d = result.design
     K = result.K if which == "lmi" else result.direct_search["K"]
     iv = result.verified if which == "lmi" else result.direct_search["verified"]
-    vehicle = d.vehicle_spec
-    text = f'''# Optimised by `workbench optimize` ({"LMI search" if which == "lmi" else "direct search"})
-# from {d.source}.  Verified stable for U/U0 in [{iv[0]:.6g}, {iv[1]:.6g}] (exact crossings);
-# LMI-certified for [{result.certified[0]:.6g}, {result.certified[1]:.6g}].
-name = "{d.name}-optimized"
-description = "{d.description or d.name}, gains from the robust gain search"
-vehicle = "{vehicle}"
-U0 = {d.U0!r}
-z_GB = {d.z_GB!r}
-alpha = {d.alpha!r}
-T_C = {d.T_C!r}         # nominal decay floor used by the search (1/T_C)
-x_GB = {d.x_GB!r}
-delta_sat = {d.delta_sat!r}
-C_D = {d.C_D!r}
-plane_scale = {d.plane_scale!r}
-
-[controller]
-K = [{", ".join(repr(float(k)) for k in K)}]   # delta = -K x; theta, w, q, z (SI)
-
-[map]
-u_ratio = [{d.u_ratio_range[0]!r}, {d.u_ratio_range[1]!r}]
-T_C = [{d.T_C_range[0]!r}, {d.T_C_range[1]!r}]
-levels = {d.levels}
-'''
+    header = (f"Optimised by `workbench optimize` ({'LMI search' if which == 'lmi' else 'direct search'})\n"
+              f"from {d.source}.  Verified stable for U/U0 in [{iv[0]:.6g}, {iv[1]:.6g}] (exact crossings);\n"
+              f"LMI-certified for [{result.certified[0]:.6g}, {result.certified[1]:.6g}].  T_C is the nominal\n"
+              f"decay floor the search used (poles at U0 decay at least as fast as 1/T_C).")
+    out = replace(d, name=f"{d.name}-optimized", K=tuple(float(k) for k in K),
+                  description=f"{d.description or d.name}, gains from the robust gain search")
+    text = out.to_toml(header)
     from .._atomic import atomic_write
 
     atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
