@@ -110,4 +110,4 @@ def test_vehicle_path_relative_to_design(tmp_path):
 
 def test_trim_not_yet_supported_is_clear(cli):
     r = cli("crossings", "--set", "x_GB=0.01")
-    assert r.code == 2 and "x_GB != 0" in r.err
+    assert r.code == 2 and "x_GB != 0" in r.err and "study trim" in r.err

@@ -135,9 +135,9 @@ def _parser() -> argparse.ArgumentParser:
     tu.add_argument("--save", metavar="PATH", help="where 'Save design' writes (default designs/NAME-tuned.toml)")
 
     st = sub.add_parser("study", help="the paper's Section 5 parameter studies")
-    st.add_argument("study", choices=["speed", "metacentric", "bowplanes", "lowspeed", "planes"],
+    st.add_argument("study", choices=["speed", "metacentric", "bowplanes", "lowspeed", "planes", "trim"],
                     help="speed (Fig. 7), metacentric (Fig. 8), bowplanes (Fig. 9), "
-                         "lowspeed (Figs 10-12), planes (Fig. 14)")
+                         "lowspeed (Figs 10-12), planes (Fig. 14), trim (Section 5.3, Fig. 15)")
     _common(st)
     st.add_argument("-o", "--figure", metavar="PATH", help="write the study figure (.png, .pdf, .svg)")
 

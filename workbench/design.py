@@ -20,7 +20,7 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
 [map] T_C      --      [lo, hi] range of T_C' (default [0.5, 30])
 [map] levels   --      number of T_C' levels of a map (default 400)
 [report]       --      studies = [...]: parameter studies for the report, from
-  studies              speed, metacentric, bowplanes, lowspeed, planes
+  studies              speed, metacentric, bowplanes, lowspeed, planes, trim
 [controller] K SI      explicit gains (delta = -K x) instead of pole placement, e.g.
                        from ``workbench optimize``; T_C then only names the nominal
                        decay floor, and maps still show the pole-placement family
@@ -52,7 +52,7 @@ _MAP_KEYS = {"u_ratio", "T_C", "levels"}
 DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report"})) + (
     "map.u_ratio", "map.T_C", "map.levels", "controller.K", "report.studies")
 #: Parameter studies a design can ask its report for (workbench.synthesis.studies).
-REPORT_STUDIES = ("speed", "metacentric", "bowplanes", "lowspeed", "planes")
+REPORT_STUDIES = ("speed", "metacentric", "bowplanes", "lowspeed", "planes", "trim")
 
 #: The built-in baseline (the seed paper's Fig. 2 design); ``designs/suboff-baseline.toml``
 #: states the same values.

@@ -100,20 +100,26 @@ class ReducedModel:
         return asdict(self)
 
 
-def reduced_model(design: Design) -> ReducedModel:
+def reduced_model(design: Design, *, allow_trim: bool = False) -> ReducedModel:
     """Reduced coefficients of ``design`` (eqns 6-8 and 13).
+
+    Parameters
+    ----------
+    allow_trim : bool
+        Accept x_GB != 0.  The linear analysis about x = 0 (maps, exact crossings) is
+        only valid for the level case; the trimmed case (Section 5.3) goes through
+        :mod:`workbench.analysis.trim`, which linearises about the pitched equilibrium.
 
     Raises
     ------
     InputError
-        If ``x_GB != 0``: the trimmed case linearises about a pitched equilibrium
-        (Section 5.3), which the linear analysis does not handle yet.
+        If ``x_GB != 0`` and ``allow_trim`` is False.
     """
     v = design.vehicle
-    if design.x_GB != 0.0:
-        raise InputError("x_GB != 0 needs the trim linearisation of Section 5.3 "
-                         "(not implemented yet); use x_GB = 0", source=design.source,
-                         key="x_GB", value=design.x_GB)
+    if design.x_GB != 0.0 and not allow_trim:
+        raise InputError("x_GB != 0 trims the vehicle at a pitch angle: the level-flight analysis "
+                         "does not apply; use 'workbench study trim' (Section 5.3)",
+                         source=design.source, key="x_GB", value=design.x_GB)
     h, L = v.half_rho, v.L
     m, I_y = v.m, v.I_y
     x_G = v.x_B + design.x_GB

@@ -48,7 +48,7 @@ class MathOps:
     tanh = staticmethod(math.tanh)
 
 
-def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps):
+def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0):
     """Right-hand side without the cross-flow drag.
 
     Parameters
@@ -63,13 +63,15 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps):
     delta_sat : float
         Saturation angle (rad) of eqn (21).
     ops : namespace with sin, cos, tanh
+    k0 : float
+        Feedforward plane angle (rad) of eqn (55), delta = -K x + k0 (trim, Section 5.3).
 
     Returns
     -------
     list of 4: theta_dot, w_dot, q_dot, z_dot
     """
     theta, w, q, z = x
-    delta = -(theta * K[0] + w * K[1] + q * K[2] + z * K[3])
+    delta = k0 - (theta * K[0] + w * K[1] + q * K[2] + z * K[3])
     d_sat = ops.tanh(delta * (1.0 / delta_sat)) * delta_sat
     st, ct = ops.sin(theta), ops.cos(theta)
     Uq, Uw, U2 = q * U, w * U, U * U
@@ -103,6 +105,7 @@ class ClosedLoop:
     U: float
     K: tuple
     drag: bool = True
+    k0: float = 0.0
     _x: np.ndarray = field(default=None, init=False, repr=False, compare=False)
     _kd: np.ndarray = field(default=None, init=False, repr=False, compare=False)
 
@@ -127,7 +130,8 @@ class ClosedLoop:
     def rhs(self, t: float, x) -> np.ndarray:
         """dx/dt of the full model at state x = [theta, w, q, z] (a scipy-style f(t, x))."""
         th, w, q, z = float(x[0]), float(x[1]), float(x[2]), float(x[3])
-        out = smooth_rhs((th, w, q, z), self.U, self.K, self.model, self.design.delta_sat, MathOps)
+        out = smooth_rhs((th, w, q, z), self.U, self.K, self.model, self.design.delta_sat, MathOps,
+                         self.k0)
         if self.drag:
             v = w - self._x * q
             f = self._kd * v * np.abs(v)
@@ -139,7 +143,8 @@ class ClosedLoop:
 
     def rhs_batch(self, x: np.ndarray) -> np.ndarray:
         """dx/dt for states stacked along the last axis: x shape (4, ...)."""
-        out = np.array(smooth_rhs(tuple(x), self.U, self.K, self.model, self.design.delta_sat))
+        out = np.array(smooth_rhs(tuple(x), self.U, self.K, self.model, self.design.delta_sat,
+                                  k0=self.k0))
         if self.drag:
             wd, qd = self.drag_accelerations(x[1], x[2])
             out[1] += wd
@@ -149,7 +154,7 @@ class ClosedLoop:
     def plane_angle(self, x) -> np.ndarray:
         """Stern-plane angle delta' (rad) after saturation, for states x (4, ...)."""
         x = np.asarray(x, dtype=float)
-        delta = -np.tensordot(np.asarray(self.K), x, axes=(0, 0))
+        delta = self.k0 - np.tensordot(np.asarray(self.K), x, axes=(0, 0))
         s = self.design.delta_sat
         return s * np.tanh(delta / s)
 
@@ -158,7 +163,7 @@ class ClosedLoop:
         x = np.asarray(x, dtype=float)
         e = np.eye(4)
         jets = [Jet.variable(np.full(4, x[i]), e[i]) for i in range(4)]  # all 4 directions
-        out = smooth_rhs(jets, self.U, self.K, self.model, self.design.delta_sat, JetOps)
+        out = smooth_rhs(jets, self.U, self.K, self.model, self.design.delta_sat, JetOps, self.k0)
         J = np.array([o.c[1] if isinstance(o, Jet) else np.zeros(4) for o in out])
         if self.drag:
             v = x[1] - self._x * x[2]

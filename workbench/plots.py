@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
-__all__ = ["plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_root_locus", "plot_time_history", "plot_l1",
+__all__ = ["plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus", "plot_time_history", "plot_l1",
            "plot_amplitude_response", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
@@ -198,6 +198,29 @@ def plot_criticality_panels(family):
                for k in ("supercritical", "subcritical")]
     axes[-1].legend(handles=handles, fontsize=8, loc="lower right", framealpha=0.9)
     return axes
+
+
+def plot_trim_map(tm, ax=None):
+    """Crossing points of trimmed designs in the (U/U0, T_C') plane (Fig. 15)."""
+    ax = _axes(ax)
+    colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
+    markers = {"hopf": "o", "fold": "s", "pitchfork": "^", "multiple": "x"}
+    for n, xg in enumerate(tm.x_GB):
+        pts = tm.points[xg]
+        for kind, mk in markers.items():
+            sel = [(u, T) for T, u, k in pts if k == kind]
+            if sel:
+                u, T = zip(*sel)
+                ax.plot(u, T, mk, ms=3.5, color=colours[n % len(colours)], ls="none", gid=f"{xg}:{kind}",
+                        label=f"x_GB = {xg:g} m, {kind}")
+    d = tm.design
+    ax.set_xlim(*d.u_ratio_range)
+    ax.set_ylim(*d.T_C_range)
+    ax.set_xlabel("speed ratio U / U0")
+    ax.set_ylabel("control time constant T_C'")
+    ax.set_title(f"{d.name}: crossings of the trimmed closed loop (Hopf: circles, fold: squares)", fontsize=10)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    return ax
 
 
 def plot_root_locus(sweep, ax=None):

@@ -327,7 +327,9 @@ def build_report(designs, path, *, quick: bool = False, progress: bool = True):
             prog.step(f"study {name}")
             st = run_study(d, name, levels=120 if quick else None)
             fig = _page(f"{PAGE_TITLES[7]}: {st.title}", number)
-            if name == "planes":
+            if name == "trim":
+                st.plot(ax=fig.add_axes([0.07, 0.25, 0.62, 0.62]))
+            elif name == "planes":
                 for k, (v, m) in enumerate(zip(st.family.values, st.family.maps)):
                     ax = fig.add_axes([0.06 + k * 0.47, 0.25, 0.42, 0.62])
                     plots.plot_map(m, ax=ax, legend=False, title=f"{st.family.parameter} = {v:g}")

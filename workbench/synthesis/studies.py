@@ -62,10 +62,46 @@ class Study:
         return self.family.plot(ax=ax, title=self.title)
 
 
-def run_study(design: Design, name: str, *, levels: int | None = None) -> Study:
-    """Run one of :data:`STUDIES` on (a copy of) ``design``."""
+@dataclass(frozen=True)
+class TrimStudy:
+    """Section 5.3 / Fig. 15: crossings of trimmed designs (x_GB != 0) over T_C'."""
+
+    name: str
+    title: str
+    trim_map: object
+
+    def to_dict(self) -> dict:
+        return {"study": self.name, "title": self.title, "parameter": "x_GB",
+                **self.trim_map.to_dict()}
+
+    def text(self) -> str:
+        lines = [self.title]
+        for xg in self.trim_map.x_GB:
+            t = self.trim_map.trims[xg]
+            pts = self.trim_map.points[xg]
+            kinds = {k: sum(1 for _, _, kk in pts if kk == k) for k in ("fold", "pitchfork", "hopf")}
+            trim_s = (f"theta0 = {t['theta0_deg']:.3f} deg, delta0 = {t['delta0_deg']:.3f} deg, "
+                      f"k0 = {t['k0']:.4f} rad" if "theta0_deg" in t else t.get("error", ""))
+            lines.append(f"  x_GB = {xg:g} m: {trim_s}; crossing points: " +
+                         ", ".join(f"{n} {k}" for k, n in kinds.items()))
+        return "\n".join(lines)
+
+    def plot(self, ax=None):
+        return self.trim_map.plot(ax=ax)
+
+
+TRIM_VALUES = (0.0, 0.005, 0.01, 0.02)
+
+
+def run_study(design: Design, name: str, *, levels: int | None = None):
+    """Run one of :data:`STUDIES` (or ``"trim"``) on (a copy of) ``design``."""
+    if name == "trim":
+        from ..analysis.trim import trim_map
+
+        tm = trim_map(design, TRIM_VALUES, levels=min(levels or design.levels, 24))
+        return TrimStudy(name="trim", title="Fig. 15: trim, x_GB != 0 (Section 5.3)", trim_map=tm)
     if name not in STUDIES:
-        raise InputError(f"unknown study; allowed: {', '.join(STUDIES)}", source="study", value=name)
+        raise InputError(f"unknown study; allowed: {', '.join(STUDIES)}, trim", source="study", value=name)
     parameter, values, base, title = STUDIES[name]
     d0 = design.with_(**base) if base else design
     maps, rows = [], []

@@ -1,0 +1,227 @@
+"""Trim (Section 5.3): x_GB != 0, linearisation about the pitched equilibrium.
+
+With the centre of gravity ahead of or behind the centre of buoyancy (x_GB = x_G - x_B
+!= 0) the static moment -x_GB W cos(theta) pitches the vehicle.  At the design speed
+the trim equilibrium (eqns 56-60) has theta0 != 0, w0 = U0 tan(theta0) (level flight
+path), q0 = 0, z0 = 0, and a steady plane angle delta0 balancing heave force and
+pitch moment, cross-flow drag included.  The gains are placed on the linearisation
+about that equilibrium (its A and B carry the tan(theta0) and drag terms of the
+paper's Section 5.3), and the feedforward k0 of eqn (61) holds the equilibrium:
+delta = -K x + k0 with k0 = delta_sat artanh(delta0 / delta_sat) + K x0.
+
+At another speed U the same gains and k0 give another equilibrium x_e(U) (found by
+Newton's method, continued along U); the closed loop is linearised there (the full
+model's exact Jacobian, drag included) and its eigenvalues decide stability.  The
+polynomial structure of the level case is lost (tan(theta_e(U)) terms), so crossings
+are found as in the brute-force check: where the number of unstable eigenvalues
+changes along a dense grid in U/U0 (by 1: a real eigenvalue, pitchfork; by 2: a pair,
+Hopf), located by bisection.  Where the equilibrium branch connected to the trim
+at U0 ends, the stern-plane-reversal pitchfork of the level case has become a fold
+(the trim breaks its symmetry: an imperfect pitchfork), reported as kind "fold".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control_law import desired_coefficients
+from ..design import Design
+from ..dynamics import reduced_model
+from ..errors import InputError
+from ..nonlinear import ClosedLoop, Jet, JetOps, smooth_rhs
+
+__all__ = ["Trim", "trim", "trimmed_gains", "trim_crossings", "trim_map", "TrimMap"]
+
+
+@dataclass(frozen=True)
+class Trim:
+    """The trim equilibrium at U0 and the gains designed about it."""
+
+    theta0: float
+    w0: float
+    delta0: float
+    k0: float
+    K: tuple
+    A: np.ndarray
+    B: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {"theta0_deg": float(np.degrees(self.theta0)), "w0": self.w0,
+                "delta0_deg": float(np.degrees(self.delta0)), "k0": self.k0, "K": list(self.K)}
+
+
+def _cl(design: Design, U: float, K, k0: float) -> ClosedLoop:
+    return ClosedLoop(design=design, model=reduced_model(design, allow_trim=True), U=U,
+                      K=tuple(float(k) for k in K), drag=design.C_D > 0, k0=k0)
+
+
+def _open_loop(design, U, x, delta):
+    """f(x, delta) of the plant (no feedback) with the drag; for trim and linearisation."""
+    cl = _cl(design, U, np.zeros(4), 0.0)
+    # the open loop with a given plane angle: use k0 = delta_sat artanh(delta/delta_sat)
+    s = design.delta_sat
+    k0 = s * np.arctanh(np.clip(delta / s, -1 + 1e-15, 1 - 1e-15))
+    return _cl(design, U, np.zeros(4), k0).rhs(0.0, x), cl
+
+
+def trim(design: Design, T_C: float | None = None) -> Trim:
+    """Trim equilibrium at U0 (eqns 56-60), gains about it and the feedforward (eqn 61)."""
+    from scipy.optimize import fsolve
+
+    U0 = design.U0
+    s = design.delta_sat
+
+    def eqs(y):
+        th, d = y
+        x = np.array([th, U0 * np.tan(th), 0.0, 0.0])
+        f, _ = _open_loop(design, U0, x, d)
+        return [f[1], f[2]]
+
+    sol, info, ier, msg = fsolve(eqs, [0.0, 0.0], full_output=True, xtol=1e-10)
+    th0, d0 = sol
+    resid = np.max(np.abs(eqs(sol)))
+    if resid > 1e-10 or abs(th0) > np.radians(45) or abs(d0) >= s:
+        raise InputError(f"no trim equilibrium within +-45 deg pitch and the plane limits "
+                         f"({msg.strip()})", key="x_GB", value=design.x_GB)
+    x0 = np.array([th0, U0 * np.tan(th0), 0.0, 0.0])
+    # linearisation about the trim: A = df/dx, B = df/d(delta) (plane angle, unsaturated)
+    model = reduced_model(design, allow_trim=True)
+    k_ff = s * np.arctanh(d0 / s)
+    cl0 = _cl(design, U0, np.zeros(4), k_ff)
+    A = cl0.jacobian(x0)
+    h = 1e-7
+    B = ((_open_loop(design, U0, x0, d0 + h)[0] - _open_loop(design, U0, x0, d0 - h)[0]) / (2 * h))
+    # B is per unit of the (saturated) plane angle; the gains act on the commanded
+    # angle, whose effect is smaller by d delta'/d delta = 1 - tanh^2 at the trim
+    B = B * (1 - np.tanh(k_ff / s) ** 2)
+    C = np.column_stack([np.linalg.matrix_power(A, k) @ B for k in range(4)])
+    T = design.T_C if T_C is None else T_C
+    coeffs = desired_coefficients(T, U0, model.L)
+    e4C = np.linalg.solve(C.T, np.array([0.0, 0.0, 0.0, 1.0]))
+    phi = sum(c * np.linalg.matrix_power(A, 4 - i) for i, c in enumerate(coeffs))
+    K = e4C @ phi
+    k0 = k_ff + K @ x0
+    return Trim(theta0=float(th0), w0=float(x0[1]), delta0=float(d0), k0=float(k0),
+                K=tuple(float(k) for k in K), A=A, B=B[:, None])
+
+
+def trimmed_gains(design: Design, T_C: float) -> Trim:
+    return trim(design, T_C)
+
+
+def _equilibrium(design, U, K, k0, guess):
+    """Closed-loop equilibrium at speed U: q = 0, w = U tan(theta), w_dot = q_dot = 0."""
+    from scipy.optimize import fsolve
+
+    cl = _cl(design, U, K, k0)
+
+    def eqs(y):
+        th, z = y
+        f = cl.rhs(0.0, np.array([th, U * np.tan(th), 0.0, z]))
+        return [f[1], f[2]]
+
+    sol, info, ier, _ = fsolve(eqs, guess, full_output=True, xtol=1e-10)
+    x = np.array([sol[0], U * np.tan(sol[0]), 0.0, sol[1]])
+    ok = np.max(np.abs(eqs(sol))) < 1e-10 and abs(sol[0]) < np.radians(80)
+    return x, cl, ok
+
+
+def _n_unstable(design, U, K, k0, guess):
+    x, cl, ok = _equilibrium(design, U, K, k0, guess)
+    if not ok:
+        return None, guess
+    ev = np.linalg.eigvals(cl.jacobian(x))
+    return int(np.sum(ev.real > 0)), np.array([x[0], x[3]])
+
+
+def trim_crossings(design: Design, tr: Trim, u_grid=None):
+    """Crossings along U/U0 of the trimmed closed loop: list of (u, kind)."""
+    lo, hi = design.u_ratio_range
+    u = np.linspace(lo, hi, 160) if u_grid is None else np.asarray(u_grid)
+    # continue the equilibrium from U0 outwards
+    i0 = int(np.argmin(np.abs(u - 1.0)))
+    N = [None] * len(u)
+    guesses = [None] * len(u)
+    for order in (range(i0, len(u)), range(i0, -1, -1)):
+        g = np.array([tr.theta0, 0.0])
+        for i in order:
+            n, g2 = _n_unstable(design, u[i] * design.U0, tr.K, tr.k0, g)
+            N[i], guesses[i] = n, g2
+            if n is not None:
+                g = g2
+    out = []
+    for i in range(len(u) - 1):
+        if (N[i] is None) != (N[i + 1] is None):
+            # the equilibrium branch from U0 ends: a fold (with trim, the stern-plane
+            # reversal pitchfork is imperfect and becomes a limit point)
+            k = i if N[i] is not None else i + 1
+            a, b, g = u[k], u[i + 1 if k == i else i], guesses[k]
+            for _ in range(40):
+                mid = 0.5 * (a + b)
+                nm, gm = _n_unstable(design, mid * design.U0, tr.K, tr.k0, g)
+                if nm is None:
+                    b = mid
+                else:
+                    a, g = mid, gm
+            out.append((0.5 * (a + b), "fold"))
+            continue
+        if N[i] is None or N[i + 1] is None or N[i] == N[i + 1]:
+            continue
+        a, b, na, g = u[i], u[i + 1], N[i], guesses[i]
+        for _ in range(40):
+            mid = 0.5 * (a + b)
+            nm, gm = _n_unstable(design, mid * design.U0, tr.K, tr.k0, g)
+            if nm is None:
+                break
+            if nm == na:
+                a, g = mid, gm
+            else:
+                b = mid
+        kind = {1: "pitchfork", 2: "hopf"}.get(abs(N[i + 1] - N[i]), "multiple")
+        out.append((0.5 * (a + b), kind))
+    return out, list(zip(u.tolist(), N))
+
+
+@dataclass(frozen=True)
+class TrimMap:
+    """Crossing points of trimmed designs over T_C' (the paper's Fig. 15)."""
+
+    design: Design
+    x_GB: tuple
+    points: dict
+    trims: dict
+
+    def to_dict(self) -> dict:
+        return {"design": self.design.to_dict(), "x_GB": list(self.x_GB),
+                "trim": {str(k): v for k, v in self.trims.items()},
+                "points": {str(k): [{"T_C": T, "u_ratio": u, "kind": kd} for T, u, kd in v]
+                           for k, v in self.points.items()}}
+
+    def plot(self, ax=None):
+        from .. import plots
+
+        return plots.plot_trim_map(self, ax=ax)
+
+
+def trim_map(design: Design, x_GB_values, *, levels: int = 24, n_u: int = 120) -> TrimMap:
+    """Crossings of the trimmed closed loop for several x_GB over T_C' levels."""
+    T = np.linspace(*design.T_C_range, levels)
+    points, trims = {}, {}
+    for xg in x_GB_values:
+        d = design.with_(x_GB=xg)
+        pts = []
+        for t in T:
+            try:
+                tr = trim(d, t)
+            except (InputError, np.linalg.LinAlgError):
+                continue
+            cr, _ = trim_crossings(d, tr, np.linspace(*design.u_ratio_range, n_u))
+            pts += [(float(t), float(u), k) for u, k in cr]
+        points[xg] = pts
+        try:
+            trims[xg] = trim(d).to_dict()
+        except InputError as exc:
+            trims[xg] = {"error": str(exc)}
+    return TrimMap(design=design, x_GB=tuple(x_GB_values), points=points, trims=trims)
