@@ -93,3 +93,31 @@ def test_first_pages_render_to_png(report, tmp_path):
     subprocess.run(["pdftoppm", "-r", "40", "-png", "-f", "1", "-l", "3", str(report[0]), str(out)], check=True)
     pngs = sorted(tmp_path.glob("page*.png"))
     assert len(pngs) == 3 and all(p.stat().st_size > 5000 for p in pngs)
+
+
+def test_progress_bar_only_on_a_terminal(capsys, monkeypatch):
+    import io
+    import sys
+
+    from workbench.report import Progress
+
+    class TTY(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = TTY()
+    monkeypatch.setattr(sys, "stderr", tty)
+    p = Progress(4, True)
+    p.step("map")
+    p.close()
+    assert "[" in tty.getvalue() and "1/4 map" in tty.getvalue()
+    plain = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", plain)
+    q = Progress(4, True)
+    q.step("map")
+    q.close()
+    assert plain.getvalue() == ""
+    quiet = TTY()
+    monkeypatch.setattr(sys, "stderr", quiet)
+    Progress(4, False).step("map")
+    assert quiet.getvalue() == ""

@@ -168,3 +168,19 @@ def test_compare_cli(cli, tmp_path, baseline_result):
         assert set(s) >= {"K", "nominal_poles", "stable_interval", "region_I_fraction",
                           "bounding_crossings", "peak_deflection_deg"}
     assert d["summaries"][1]["region_I_fraction"] > d["summaries"][0]["region_I_fraction"]
+
+
+def test_verification_data_use_the_designs_own_gains(baseline_result, tmp_path):
+    from workbench.analysis.verification import amplitude_response, eigen_tables
+    from workbench.synthesis.search import write_design
+
+    path = tmp_path / "opt.toml"
+    write_design(baseline_result, path)
+    d = load_design(path)
+    t = eigen_tables(d, simulate_points=False)
+    ev = np.array([complex(e) for e in t.points[3].eigenvalues])  # point d, U = 1.03 U0
+    ref = np.linalg.eigvals(closed_loop_matrix(reduced_model(d), d.K, 1.03 * d.U0))
+    np.testing.assert_allclose(np.sort_complex(ev), np.sort_complex(ref), rtol=1e-10)
+    amp = amplitude_response(d, n_sim=0, orbit_steps=0)
+    # the Hopf point that closes the optimised design's verified interval is there
+    assert any(abs(h["u_ratio"] - baseline_result.verified[1]) < 1e-9 for h in amp.hopf)

@@ -304,10 +304,10 @@ def _cmd_verify(args, design) -> dict:
     if not out.is_dir():
         raise InputError("folder does not exist", source="--out-dir", value=args.out_dir)
     T_C = design.T_C if args.tc is None else args.tc
-    tables = eigen_tables(design, T_C=T_C, duration=600.0 if args.quick else 1000.0)
-    amp = amplitude_response(design, T_C=T_C, n_sim=4 if args.quick else 10,
+    tables = eigen_tables(design, T_C=args.tc, duration=600.0 if args.quick else 1000.0)
+    amp = amplitude_response(design, T_C=args.tc, n_sim=4 if args.quick else 10,
                              orbit_steps=3 if args.quick else 6)
-    sweep = eigen_sweep(design, T_C=T_C)
+    sweep = eigen_sweep(design, T_C=args.tc)
     bmap = bifurcation_map(design)
     files = {"tables.json": tables.to_dict(), "amplitude.json": amp.to_dict(),
              "rootlocus.json": sweep.to_dict(), "l1.json": bmap.to_dict()}

@@ -160,8 +160,10 @@ def _summary_page(design: Design, cs, number: int, extra: list[Design]) -> Figur
 
 def _map_page(bmaps, designs, number: int) -> Figure:
     fig = _page(PAGE_TITLES[1], number)
-    ax = fig.add_axes([0.07, 0.09, 0.58, 0.80])
-    if len(designs) == 1:
+    single = len(designs) == 1
+    ax = fig.add_axes([0.07, 0.09, 0.58, 0.80] if single else [0.07, 0.09 + 0.02 * len(designs) + 0.05,
+                                                                0.58, 0.80 - 0.02 * len(designs) - 0.05])
+    if single:
         plots.plot_map(bmaps[0], ax=ax)
     else:
         from .synthesis.compare import Comparison, summarize

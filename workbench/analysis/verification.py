@@ -98,9 +98,9 @@ def eigen_tables(design: Design, T_C: float | None = None, points: dict | None =
                  duration: float = 1000.0, simulate_points: bool = True) -> EigenTables:
     """Eigenvalues, predicted and simulated periods at chosen points and at the exact
     bifurcation points nearest them (the paper's Tables 1 and 2)."""
+    cs, nfs = normal_forms(design, T_C=T_C)  # T_C None: the design's own gains
     T_C = design.T_C if T_C is None else T_C
     points = points or PAPER_POINTS
-    cs, nfs = normal_forms(design, T_C=T_C)
     hopf = [c for c in cs.crossings if c.kind == "hopf"]
     L = design.vehicle.L
     rows, crit = [], []
@@ -176,8 +176,8 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
     window : float
         Half-width (in U/U0) of the normal-form prediction around each Hopf point.
     """
+    cs, nfs = normal_forms(design, T_C=T_C)  # T_C None: the design's own gains
     T_C = design.T_C if T_C is None else T_C
-    cs, nfs = normal_forms(design, T_C=T_C)
     hopf_nf: list[HopfNormalForm] = [n for n in nfs if isinstance(n, HopfNormalForm)]
     if u_ratio_range is None:
         if hopf_nf:
