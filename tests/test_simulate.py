@@ -211,3 +211,19 @@ def test_verify_writes_the_papers_tables_and_figures(cli, tmp_path):
 def test_verify_needs_an_existing_folder(cli, tmp_path):
     r = cli("verify", "-o", tmp_path / "nope")
     assert r.code == 2 and "folder does not exist" in r.err
+
+
+def test_immediate_departure_is_reported_not_raised():
+    """At 60 U0 the loop departs within a second: no trend to judge, still a clean result."""
+    r = simulate(load_design(), 60.0, duration=50)
+    assert r.outcome == "departed" and r.departure and r.t[-1] == pytest.approx(r.t_end)
+    assert r.t_end < 5.0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["eig", "--u-ratio", "1e300"], "--u-ratio must be at most 100"),
+    (["simulate", "--u-ratio", "1", "--duration", "1e7"], "--duration must be at most"),
+])
+def test_absurd_values_are_refused(cli, args, message):
+    r = cli(*args)
+    assert r.code == 2 and message in r.err and "Traceback" not in r.err

@@ -29,7 +29,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def _float(name: str):
+def _float(name: str, hi: float = 1e6):
     def conv(text: str) -> float:
         import math
 
@@ -39,6 +39,8 @@ def _float(name: str):
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
         if not math.isfinite(v) or v <= 0:
             raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text!r}")
+        if v > hi:
+            raise argparse.ArgumentTypeError(f"{name} must be at most {hi:g}, got {text!r}")
         return v
 
     return conv
@@ -61,9 +63,9 @@ def _parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("eig", help="closed-loop eigenvalues at one speed ratio")
     _common(e)
-    e.add_argument("--u-ratio", type=_float("--u-ratio"), default=1.0, metavar="R",
+    e.add_argument("--u-ratio", type=_float("--u-ratio", 100.0), default=1.0, metavar="R",
                    help="speed ratio U/U0 (default 1)")
-    e.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
+    e.add_argument("--tc", type=_float("--tc", 1e4), metavar="T", help="T_C' (default: the design's)")
 
     c = sub.add_parser("crossings", help="every crossing of the imaginary axis along U/U0")
     _common(c)
@@ -71,7 +73,7 @@ def _parser() -> argparse.ArgumentParser:
 
     s_ = sub.add_parser("simulate", help="nonlinear simulation at one speed ratio")
     _common(s_)
-    s_.add_argument("--u-ratio", type=_float("--u-ratio"), required=True, metavar="R",
+    s_.add_argument("--u-ratio", type=_float("--u-ratio", 100.0), required=True, metavar="R",
                     help="speed ratio U/U0")
     s_.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
     s_.add_argument("--disturbance", default="w=0.03", metavar="STATE=VALUE[,...]",

@@ -105,6 +105,10 @@ def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005):
     decides whether a growing run goes on or counts as departed).
     """
     n = len(t)
+    if n < 8:  # a run this short (an immediate departure) has no trend to judge
+        amp = {"theta_deg": float(np.degrees(np.ptp(x[0])) / 2), "w": float(np.ptp(x[1]) / 2),
+               "z": float(np.ptp(x[3]) / 2)}
+        return "growing", None, amp, None, float(t[0])
     start = int(0.6 * n)
     tw, xw = t[start:], x[:, start:]
     amp = {"theta_deg": float(np.degrees(np.ptp(xw[0])) / 2), "w": float(np.ptp(xw[1]) / 2),
@@ -164,6 +168,11 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     """
     from scipy.integrate import solve_ivp
 
+    from ..errors import InputError
+
+    for name, val in (("u_ratio", u_ratio), ("duration", duration), ("depth_limit", depth_limit)):
+        if not np.isfinite(val) or val <= 0:
+            raise InputError("must be a finite number > 0", key=name, value=val)
     cl: ClosedLoop = closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag)
     x0 = np.array([0.0, disturbance_w, 0.0, 0.0] if x0 is None else x0, dtype=float)
     ev = np.linalg.eigvals(cl.jacobian(np.zeros(4)))
@@ -199,6 +208,8 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         else:
             t_stop = t_end
         tt = np.arange(t0, t_stop, dt) if t_stop > t0 else np.array([t0])
+        if departure and t_stop > tt[-1]:
+            tt = np.append(tt, t_stop)  # the series ends at the departure
         ts.append(tt)
         xs.append(sol.sol(tt))
         if departure:
