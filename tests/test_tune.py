@@ -79,3 +79,19 @@ def test_uncontrollable_slider_state_is_reported_not_raised(tuner):
 def test_tune_cli_needs_a_display(cli):
     r = cli("tune")
     assert r.code == 2 and "interactive matplotlib backend" in r.err
+
+
+def test_tuner_runs_on_the_ipympl_canvas():
+    """Jupyter's %matplotlib widget backend: the tuner builds and updates on it (here
+    outside a notebook; skipped where ipympl is not installed)."""
+    pytest.importorskip("ipympl")
+    import subprocess
+    import sys
+
+    code = ("import matplotlib; matplotlib.use('module://ipympl.backend_nbagg'); "
+            "from workbench.design import load_design; from workbench.tune import Tuner; "
+            "t = Tuner(load_design()); t.set(alpha=0.4); "
+            "print(type(t.fig.canvas).__name__, t.design.alpha)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["Canvas", "0.4"]
