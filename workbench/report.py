@@ -275,7 +275,8 @@ def _methods_page(designs, number: int, quick: bool) -> Figure:
         f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
         "Inputs: " + "; ".join(f"{d.name} from {d.source}" for d in designs) + ".",
         "Reproduce: workbench report " + " ".join(d.source for d in designs if d.source != "built-in")
-        + "  (same inputs and versions give the same bytes).",
+        + " with the resolved parameters listed on page 1 (pass any that differ from the file with "
+        "--set); the same inputs and versions give the same bytes.",
     ]
     y = 0.88
     for it in items:
