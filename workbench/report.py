@@ -27,24 +27,21 @@ import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure  # pages are Figures, not pyplot: no backend is changed
 
-matplotlib.use("Agg") if "matplotlib.pyplot" not in sys.modules else None
-import numpy as np  # noqa: E402
-from matplotlib.backends.backend_pdf import PdfPages  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from . import __version__, plots  # noqa: E402
-from .analysis.crossings import find_crossings  # noqa: E402
-from .analysis.eigen import eigen_sweep  # noqa: E402
-from .analysis.maps import bifurcation_map  # noqa: E402
-from .analysis.normal_form import with_normal_forms  # noqa: E402
-from .analysis.simulate import simulate  # noqa: E402
-from .analysis.verification import amplitude_response, eigen_tables  # noqa: E402
-from .control_law import design_gains  # noqa: E402
-from .design import Design  # noqa: E402
-from .dynamics import reduced_model  # noqa: E402
-from .plant import closed_loop_matrix  # noqa: E402
+from . import __version__, plots
+from .analysis.crossings import find_crossings
+from .analysis.eigen import eigen_sweep
+from .analysis.maps import bifurcation_map
+from .analysis.normal_form import with_normal_forms
+from .analysis.simulate import simulate
+from .analysis.verification import amplitude_response, eigen_tables
+from .control_law import design_gains
+from .design import Design
+from .dynamics import reduced_model
+from .plant import closed_loop_matrix
 
 __all__ = ["build_report", "PAGE_TITLES", "verdict", "cycling_point"]
 

@@ -84,19 +84,17 @@ def _C(C, x, y, z):
 
 
 def first_lyapunov(J, B, C, omega, q=None, p=None):
-    """l1 (1/s... see conventions.md) for batched (J, B, C, omega); also returns q, p."""
+    """l1 (conventions.md normalization) for batched (J, B, C, omega); also returns q, p."""
     J, B, C = np.asarray(J), np.asarray(B), np.asarray(C)
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     if q is None:
         q, p = _critical_vectors(J, omega)
     qb = np.conj(q)
-    n = J.shape[0]
     h11 = np.linalg.solve(J.astype(complex), _B(B, q, qb)[..., None])[..., 0]
     M = 2j * omega[:, None, None] * np.eye(4) - J
     h20 = np.linalg.solve(M, _B(B, q, q)[..., None])[..., 0]
     v = _C(C, q, q, qb) - 2 * _B(B, q, h11) + _B(B, qb, h20)
     l1 = np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
-    del n
     return l1, q, p
 
 
@@ -153,12 +151,9 @@ def paper_K(J, B, C, omega: float, q: np.ndarray):
     """
     lam, V = np.linalg.eig(J)
     k = int(np.argmin(np.abs(lam - 1j * omega)))
-    others = [i for i in range(4) if i != k and abs(lam[i] + 1j * omega) > 1e-9 * max(1, omega)]
-    # the conjugate of the critical eigenvalue is excluded: keep the two stable ones
-    others = [i for i in range(4) if i != k][:]
-    others = [i for i in others if not np.isclose(lam[i], np.conj(lam[k]), rtol=1e-9, atol=1e-12)]
-    a, b = lam[others]
-    if abs(np.imag(a)) > 1e-12:  # a stable complex pair: real Jordan basis
+    kc = int(np.argmin(np.abs(lam + 1j * omega)))  # the critical pair's conjugate
+    others = [i for i in range(4) if i not in (k, kc)]  # the two stable eigenvalues
+    if abs(np.imag(lam[others[0]])) > 1e-12:  # a stable complex pair: real Jordan basis
         v = V[:, others[0]]
         Ts = np.column_stack([np.imag(v), np.real(v)])
     else:
@@ -177,7 +172,6 @@ def paper_K(J, B, C, omega: float, q: np.ndarray):
     zc = np.stack([np.cos(phis), np.sin(phis)])  # (2, m)
     mono2 = np.stack([zc[0] ** 2, zc[0] * zc[1], zc[1] ** 2])
     h = H.T @ mono2  # (2 stable, m)
-    z = np.vstack([zc, h])
     quad = 0.5 * np.einsum("ijk,jm,km->im", Bz[:2, :2, :2], zc, zc)
     zc_full = np.vstack([zc, np.zeros_like(h)])
     hz = np.vstack([np.zeros_like(zc), h])
@@ -191,7 +185,6 @@ def paper_K(J, B, C, omega: float, q: np.ndarray):
     fxx, fxy, fyy = 2 * pq[0, 0], pq[0, 1], 2 * pq[0, 2]
     gxx, gxy, gyy = 2 * pq[1, 0], pq[1, 1], 2 * pq[1, 2]
     Qgh = (fxy * (fxx + fyy) - gxy * (gxx + gyy) - fxx * gxx + fyy * gyy) / (16 * omega)
-    del z, a, b
     return float(K), float(Qgh)
 
 
@@ -260,14 +253,13 @@ class HopfNormalForm:
             r1, r2 = (-b + sq) / (2 * a), (-b - sq) / (2 * a)
         roots = np.stack(np.broadcast_arrays(r1, r2), axis=-1)
         roots = np.where(np.isfinite(roots) & (roots > 0), roots, np.nan)
-        # stability of a root: d/dR (mu R + b R^2 + a R^3) / R at the root = b R + 2 a R^2 < 0
+        # a root R is stable where d/dR of (mu R + b R^2 + a R^3) / R = b R + 2 a R^2 < 0
         slope = b * roots + 2 * a * roots**2
-        stable = np.where(slope < 0, roots, np.nan)
-        unstable = np.where(slope > 0, roots, np.nan)
-        return np.stack([np.nanmax(np.where(np.isnan(stable), -np.inf, stable), axis=-1),
-                         np.nanmax(np.where(np.isnan(unstable), -np.inf, unstable), axis=-1)],
-                        axis=-1).clip(min=0) * np.where(
-            np.stack([np.isfinite(stable).any(axis=-1), np.isfinite(unstable).any(axis=-1)], -1), 1, np.nan)
+        with np.errstate(invalid="ignore"):
+            stable = np.nanmax(np.where(slope < 0, roots, np.nan), axis=-1, initial=-np.inf)
+            unstable = np.nanmax(np.where(slope > 0, roots, np.nan), axis=-1, initial=-np.inf)
+        return np.stack([np.where(np.isfinite(stable), stable, np.nan),
+                         np.where(np.isfinite(unstable), unstable, np.nan)], axis=-1)
 
     def amplitudes(self, R) -> dict:
         """Half peak-to-peak amplitudes of theta (deg), w (m/s), z (m) for cycle radius R."""

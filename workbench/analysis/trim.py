@@ -30,9 +30,9 @@ from ..control_law import desired_coefficients
 from ..design import Design
 from ..dynamics import reduced_model
 from ..errors import InputError
-from ..nonlinear import ClosedLoop, Jet, JetOps, smooth_rhs
+from ..nonlinear import ClosedLoop
 
-__all__ = ["Trim", "trim", "trimmed_gains", "trim_crossings", "trim_map", "TrimMap"]
+__all__ = ["Trim", "trim", "trim_crossings", "trim_map", "TrimMap"]
 
 
 @dataclass(frozen=True)
@@ -58,12 +58,11 @@ def _cl(design: Design, U: float, K, k0: float) -> ClosedLoop:
 
 
 def _open_loop(design, U, x, delta):
-    """f(x, delta) of the plant (no feedback) with the drag; for trim and linearisation."""
-    cl = _cl(design, U, np.zeros(4), 0.0)
-    # the open loop with a given plane angle: use k0 = delta_sat artanh(delta/delta_sat)
+    """f(x) of the plant (no feedback), drag included, with the plane angle fixed at
+    ``delta`` (rad): the closed loop with K = 0 and k0 = delta_sat artanh(delta/delta_sat)."""
     s = design.delta_sat
     k0 = s * np.arctanh(np.clip(delta / s, -1 + 1e-15, 1 - 1e-15))
-    return _cl(design, U, np.zeros(4), k0).rhs(0.0, x), cl
+    return _cl(design, U, np.zeros(4), k0).rhs(0.0, x)
 
 
 def trim(design: Design, T_C: float | None = None) -> Trim:
@@ -76,7 +75,7 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     def eqs(y):
         th, d = y
         x = np.array([th, U0 * np.tan(th), 0.0, 0.0])
-        f, _ = _open_loop(design, U0, x, d)
+        f = _open_loop(design, U0, x, d)
         return [f[1], f[2]]
 
     sol, info, ier, msg = fsolve(eqs, [0.0, 0.0], full_output=True, xtol=1e-10)
@@ -92,7 +91,7 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     cl0 = _cl(design, U0, np.zeros(4), k_ff)
     A = cl0.jacobian(x0)
     h = 1e-7
-    B = ((_open_loop(design, U0, x0, d0 + h)[0] - _open_loop(design, U0, x0, d0 - h)[0]) / (2 * h))
+    B = (_open_loop(design, U0, x0, d0 + h) - _open_loop(design, U0, x0, d0 - h)) / (2 * h)
     # B is per unit of the (saturated) plane angle; the gains act on the commanded
     # angle, whose effect is smaller by d delta'/d delta = 1 - tanh^2 at the trim
     B = B * (1 - np.tanh(k_ff / s) ** 2)
@@ -105,10 +104,6 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     k0 = k_ff + K @ x0
     return Trim(theta0=float(th0), w0=float(x0[1]), delta0=float(d0), k0=float(k0),
                 K=tuple(float(k) for k in K), A=A, B=B[:, None])
-
-
-def trimmed_gains(design: Design, T_C: float) -> Trim:
-    return trim(design, T_C)
 
 
 def _equilibrium(design, U, K, k0, guess):
