@@ -23,7 +23,7 @@ import numpy as np
 
 from .dynamics import ReducedModel
 from .errors import UncontrollableError
-from .plant import system_matrices
+from .plant import dimensionless_parts, system_matrices
 
 __all__ = ["design_gains", "family_gains", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
@@ -73,11 +73,6 @@ def desired_coefficients(T_C_prime, U0: float, L: float) -> np.ndarray:
     return np.stack([np.ones_like(a), 4 * a, 6 * a**2, 4 * a**3, a**4], axis=-1)
 
 
-def _scaling(model: ReducedModel, U0: float):
-    # x = T x_hat with theta, w/U0, q L/U0, z/L; time by L/U0.
-    return np.array([1.0, U0, U0 / model.L, model.L]), model.L / U0
-
-
 def controllability_condition(model: ReducedModel, U0: float | None = None) -> float:
     """Condition number of the dimensionless controllability matrix at U0.
 
@@ -86,10 +81,8 @@ def controllability_condition(model: ReducedModel, U0: float | None = None) -> f
     the plant loses controllability.
     """
     U0 = model.U0 if U0 is None else U0
-    A, B = system_matrices(model, U0)
-    t, tau = _scaling(model, U0)
-    Ah = tau * A * t[None, :] / t[:, None]
-    Bh = tau * B[:, 0] / t
+    _, A0h, A1h, bh = dimensionless_parts(model, U0)
+    Ah, Bh = A0h + A1h, bh[:, 0]
     C = np.column_stack([np.linalg.matrix_power(Ah, k) @ Bh for k in range(4)])
     return float(np.linalg.cond(C))
 

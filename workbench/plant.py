@@ -19,7 +19,7 @@ import numpy as np
 
 from .dynamics import ReducedModel
 
-__all__ = ["STATE_NAMES", "plant_parts", "system_matrices", "closed_loop_matrix", "plant"]
+__all__ = ["STATE_NAMES", "plant_parts", "dimensionless_parts", "system_matrices", "closed_loop_matrix", "plant"]
 
 STATE_NAMES = ("theta", "w", "q", "z")
 STATE_UNITS = ("rad", "m/s", "rad/s", "m")
@@ -38,6 +38,29 @@ def plant_parts(model: ReducedModel) -> tuple[np.ndarray, np.ndarray, np.ndarray
     A1[3, 0] = -1.0
     b = np.array([0.0, model.b1, model.b2, 0.0])
     return A0, A1, b
+
+
+def dimensionless_parts(model: ReducedModel, U0: float | None = None):
+    """The plant in dimensionless form about U0: states scaled by t = (1, U0, U0/L, L)
+    (x = diag(t) x_hat), time by L/U0, speed as u = U/U0.
+
+    Returns
+    -------
+    t : ndarray (4,)
+        The state scales.
+    A0h, A1h : ndarray (4, 4)
+        A_hat(u) = A0h + u A1h.
+    bh : ndarray (4, 1)
+        B_hat(u) = u^2 bh.  Gains transform as K_hat = K * t.
+    """
+    U0 = model.U0 if U0 is None else U0
+    A0, A1, b = plant_parts(model)
+    t = np.array([1.0, U0, U0 / model.L, model.L])
+    tau = model.L / U0
+    A0h = tau * (A0 * t[None, :] / t[:, None])
+    A1h = tau * U0 * (A1 * t[None, :] / t[:, None])
+    bh = (tau * U0**2 * b / t)[:, None]
+    return t, A0h, A1h, bh
 
 
 def system_matrices(model: ReducedModel, U):

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..dynamics import ReducedModel
-from ..plant import plant_parts
+from ..plant import dimensionless_parts
 
 __all__ = ["Constraints", "Certificate", "LMIProblem", "certify_fixed_gain", "certified_deflection",
            "SOLVER"]
@@ -88,11 +88,6 @@ class Certificate:
     status: str
 
 
-def _scaling(model: ReducedModel):
-    t = np.array([1.0, model.U0, model.U0 / model.L, model.L])
-    return t, model.L / model.U0
-
-
 def _he(M):
     return M + M.T
 
@@ -106,13 +101,9 @@ class LMIProblem:
         import cvxpy as cp
 
         self.model, self.cons, self.eps, self.margin = model, cons, eps, margin
-        A0, A1, b = plant_parts(model)
-        t, tau = _scaling(model)
-        Ti = 1.0 / t
+        t, self.A0h, self.A1h, self.bh = dimensionless_parts(model)
+        tau = model.L / model.U0
         self.t, self.tau = t, tau
-        self.A0h = tau * (Ti[:, None] * A0 * t[None, :])
-        self.A1h = tau * model.U0 * (Ti[:, None] * A1 * t[None, :])
-        self.bh = (tau * model.U0**2 * Ti * b)[:, None]
         n = 4
         P = cp.Variable((n, n), symmetric=True)
         Y = cp.Variable((1, n))
@@ -184,9 +175,13 @@ class LMIProblem:
         """
         import cvxpy as cp
 
+        import warnings
+
         self._set(lo, hi)
         try:
-            self.problem.solve(solver=SOLVER)
+            with warnings.catch_warnings():  # the status is checked below, not by a warning
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver=SOLVER)
         except cp.error.SolverError as exc:
             raise RuntimeError(f"LMI solver {SOLVER} failed: {exc}") from None
         status = self.problem.status
@@ -211,12 +206,7 @@ def certify_fixed_gain(model: ReducedModel, K, lo: float, hi: float, *, n_pieces
     piece is feasible and verified."""
     import cvxpy as cp
 
-    A0, A1, b = plant_parts(model)
-    t, tau = _scaling(model)
-    Ti = 1.0 / t
-    A0h = tau * (Ti[:, None] * A0 * t[None, :])
-    A1h = tau * model.U0 * (Ti[:, None] * A1 * t[None, :])
-    bh = (tau * model.U0**2 * Ti * b)[:, None]
+    t, A0h, A1h, bh = dimensionless_parts(model)
     Kh = (np.asarray(K, dtype=float) * t)[None, :]
     edges = np.linspace(lo, hi, n_pieces + 1)
     for a, c in zip(edges[:-1], edges[1:]):
@@ -252,12 +242,9 @@ def certified_deflection(model: ReducedModel, K, disturbance) -> float:
     between the pole-placement and the optimised gains."""
     import cvxpy as cp
 
-    A0, A1, b = plant_parts(model)
-    t, tau = _scaling(model)
-    Ti = 1.0 / t
-    Acl = tau * (Ti[:, None] * (A0 + model.U0 * A1) * t[None, :]) \
-        - tau * model.U0**2 * (Ti * b)[:, None] @ (np.asarray(K, dtype=float) * t)[None, :]
+    t, A0h, A1h, bh = dimensionless_parts(model)
     Kh = (np.asarray(K, dtype=float) * t)[None, :]
+    Acl = A0h + A1h - bh @ Kh  # at U0 (u = 1)
     x0 = (np.asarray(disturbance, dtype=float) / t)[:, None]
     P = cp.Variable((4, 4), symmetric=True)
     s = cp.Variable()
