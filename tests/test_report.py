@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 
+import numpy as np
 import pytest
 
 from workbench.design import load_design
@@ -121,3 +122,30 @@ def test_progress_bar_only_on_a_terminal(capsys, monkeypatch):
     monkeypatch.setattr(sys, "stderr", quiet)
     Progress(4, False).step("map")
     assert quiet.getvalue() == ""
+
+
+def test_plotted_bytes_do_not_depend_on_the_last_bits(tmp_path):
+    """Issue 13: results differ between BLAS kernels by ~1e-12..1e-9 relative; after
+    quantize_figure a figure of such perturbed data has the same PDF bytes, while a
+    visible change (1e-3) still changes them."""
+    from matplotlib.figure import Figure
+
+    from workbench.plots import save_figure
+
+    rng = np.random.default_rng(13)
+    x = np.linspace(0.2, 2.0, 400)
+    y = np.cumsum(rng.normal(size=400))
+
+    def write(name, yy, span_end):
+        fig = Figure()
+        ax = fig.add_subplot()
+        ax.plot(x, yy)
+        ax.scatter(x[::10], yy[::10], c=yy[::10])
+        ax.axvspan(1.0, span_end, color="0.9")
+        ax.text(x[5], yy[5], "a")
+        save_figure(fig, tmp_path / name)
+        return (tmp_path / name).read_bytes()
+
+    ref = write("a.pdf", y, 1.5)
+    assert write("b.pdf", y * (1 + 1e-11), 1.5 * (1 + 1e-12)) == ref
+    assert write("c.pdf", y * (1 + 1e-3), 1.5) != ref

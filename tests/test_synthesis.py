@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import random_designs
+from conftest import DESIGNS, random_designs
 from workbench.analysis.crossings import find_crossings
 from workbench.design import load_design
 from workbench.dynamics import reduced_model
@@ -159,7 +159,7 @@ def test_compare_cli(cli, tmp_path, baseline_result):
     path = tmp_path / "opt.toml"
     write_design(baseline_result, path)
     fig = tmp_path / "cmp.png"
-    r = cli("compare", "designs/suboff-baseline.toml", path, "-o", fig, "--json", tmp_path / "c.json")
+    r = cli("compare", DESIGNS / "suboff-baseline.toml", path, "-o", fig, "--json", tmp_path / "c.json")
     assert r.code == 0 and fig.exists()
     d = json.loads((tmp_path / "c.json").read_text())
     names = [s["name"] for s in d["summaries"]]

@@ -194,6 +194,7 @@ def _cmd_eig(args, design) -> dict:
     import numpy as np
 
     from .analysis.eigen import closed_loop_eigenvalues
+    from ._format import fixed
     from .control_law import design_gains
 
     T_C = design.T_C if args.tc is None else args.tc
@@ -207,7 +208,7 @@ def _cmd_eig(args, design) -> dict:
         print(f"{design.name}: T_C' = {T_C:g}, U/U0 = {args.u_ratio:g} (U = {args.u_ratio * design.U0:.4g} m/s)")
         print("K = [" + ", ".join(f"{k:.6g}" for k in K) + "]  (delta = -K x)")
         for e in ev:
-            print(f"  {e.real:+.6f} {e.imag:+.6f}j  1/s")
+            print(f"  {fixed(e.real, 6, True)} {fixed(e.imag, 6, True)}j  1/s")
     return out
 
 

@@ -25,7 +25,7 @@ from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .plant import dimensionless_parts, system_matrices
 
-__all__ = ["design_gains", "family_gains", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
+__all__ = ["design_gains", "family_gains", "nominal_poles", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 
 #: Condition number of the dimensionless controllability matrix above which the plant
@@ -166,6 +166,24 @@ def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:
     model = reduced_model(design)
     T = design.T_C if T_C_prime is None else T_C_prime
     return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
+
+
+def nominal_poles(design) -> np.ndarray:
+    """The closed-loop poles at U0 (1/s), sorted by real then imaginary part.
+
+    For pole placement these are the poles the design asks for, all four at -1/T_C:
+    the eigenvalues of A - B K computed in floating point scatter around a four-fold
+    root by about eps^(1/4) (a few per cent here), which says nothing about the design
+    (the tests check the closed-loop polynomial itself).  Explicit gains: eigenvalues.
+    """
+    from .dynamics import reduced_model
+    from .plant import closed_loop_matrix
+
+    model = reduced_model(design)
+    if design.K is None:
+        return np.full(4, -design.U0 / (model.L * design.T_C), dtype=complex)
+    p = np.linalg.eigvals(closed_loop_matrix(model, design.K, design.U0))
+    return np.array(sorted(p, key=lambda z: (z.real, z.imag)))
 
 
 def family_gains(design, T_C_levels) -> np.ndarray:

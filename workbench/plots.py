@@ -14,7 +14,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
 __all__ = ["plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus", "plot_time_history", "plot_l1",
-           "plot_amplitude_response", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
+           "plot_amplitude_response", "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
 REGION_COLOURS = {"I": "#ffffff", "II": "#f6d7a7", "III": "#cfe3f3", "IV": "#d9c8ea", "V": "#f4b6b6"}
@@ -327,6 +327,73 @@ def plot_amplitude_response(resp, ax=None):
     return ax
 
 
+#: Significant digits kept in plotted coordinates: 1e-4 of an axis is 0.02 mm on an A4
+#: page, far below what can be seen, and far above the 1e-12..1e-9 relative by which
+#: results differ between CPUs and BLAS kernels (issue 13).
+PLOT_DIGITS = 4
+
+
+def _quantize(values, digits: int = PLOT_DIGITS):
+    """``values`` rounded to ``digits`` significant digits of their largest magnitude."""
+    a = np.asarray(values)
+    if a.dtype.kind != "f" or a.size == 0:
+        return values
+    finite = np.abs(a[np.isfinite(a)])
+    top = finite.max() if finite.size else 0.0
+    if top == 0:
+        return a
+    step = 10.0 ** (np.floor(np.log10(top)) - digits + 1)
+    return np.round(a / step) * step
+
+
+def quantize_figure(fig, digits: int = PLOT_DIGITS):
+    """Round every plotted coordinate of ``fig`` to ``digits`` significant digits.
+
+    A figure's bytes then depend on the numbers only to the precision a page can show,
+    not on their last bits, so the same design gives the same PDF on another CPU or
+    BLAS kernel unless a value lies within about 1e-9 of a rounding boundary.  Lines,
+    scatter offsets and colour values, polygons and annotation anchors are rounded;
+    autoscaled limits are recomputed from the rounded data.  Returns ``fig``.
+    """
+    from matplotlib.collections import Collection
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Polygon, Rectangle
+    from matplotlib.text import Annotation
+
+    for ax in fig.axes:
+        for ln in ax.findobj(Line2D):
+            x, y = ln.get_xdata(orig=True), ln.get_ydata(orig=True)
+            ln.set_data(_quantize(np.asarray(x, dtype=float) if np.ndim(x) else x),
+                        _quantize(np.asarray(y, dtype=float) if np.ndim(y) else y))
+        for c in ax.findobj(Collection):
+            offs = c.get_offsets()
+            if len(offs):
+                c.set_offsets(_quantize(np.asarray(offs, dtype=float)))
+            arr = c.get_array()
+            if arr is not None and arr.dtype.kind == "f":
+                c.set_array(_quantize(arr))
+        for pg in ax.findobj(Polygon):
+            pg.set_xy(_quantize(np.asarray(pg.get_xy(), dtype=float)))
+        for rc in ax.patches:
+            if isinstance(rc, Rectangle):  # axvspan and bars (a Polygon before matplotlib 3.9)
+                x0, w = _quantize(np.array([rc.get_x(), rc.get_width()], dtype=float))
+                y0, h = _quantize(np.array([rc.get_y(), rc.get_height()], dtype=float))
+                rc.set_bounds(x0, y0, w, h)
+        for an in ax.findobj(Annotation):
+            an.xy = tuple(_quantize(np.asarray(an.xy, dtype=float)))
+        for tx in ax.texts:
+            if tx.get_transform() == ax.transData:
+                tx.set_position(tuple(_quantize(np.asarray(tx.get_position(), dtype=float))))
+        if ax.get_autoscalex_on() or ax.get_autoscaley_on():
+            ax.relim()
+            ax.autoscale_view()
+        if not ax.get_autoscalex_on():
+            ax.set_xlim(*_quantize(np.asarray(ax.get_xlim(), dtype=float)))
+        if not ax.get_autoscaley_on():
+            ax.set_ylim(*_quantize(np.asarray(ax.get_ylim(), dtype=float)))
+    return fig
+
+
 def save_figure(fig, path: str | Path) -> None:
     """Write a figure atomically (a temporary file in the same folder, then rename).
 
@@ -338,4 +405,5 @@ def save_figure(fig, path: str | Path) -> None:
     fmt = path.suffix.lstrip(".").lower()
     meta = {"pdf": {"CreationDate": None, "ModDate": None}, "png": {"Software": None},
             "svg": {"Date": None}}.get(fmt, {})
+    quantize_figure(fig)
     atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, metadata=meta, dpi=150))

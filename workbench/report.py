@@ -24,7 +24,6 @@ from __future__ import annotations
 import platform
 import sys
 import textwrap
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -38,10 +37,9 @@ from .analysis.maps import bifurcation_map
 from .analysis.normal_form import with_normal_forms
 from .analysis.simulate import simulate
 from .analysis.verification import amplitude_response, eigen_tables
-from .control_law import design_gains
+from ._format import complex_text
+from .control_law import design_gains, nominal_poles
 from .design import Design
-from .dynamics import reduced_model
-from .plant import closed_loop_matrix
 
 __all__ = ["build_report", "PAGE_TITLES", "verdict", "cycling_point"]
 
@@ -105,10 +103,8 @@ def verdict(design: Design, cs) -> str:
 def _summary_page(design: Design, cs, number: int, extra: list[Design]) -> Figure:
     fig = _page(PAGE_TITLES[0], number)
     v = design.vehicle
-    m = reduced_model(design)
     K = design_gains(design)
-    poles = np.linalg.eigvals(closed_loop_matrix(m, K, design.U0))
-    poles = sorted(poles, key=lambda z: (z.real, z.imag))
+    poles = nominal_poles(design)
     wrap = lambda s, w=95: "\n".join(textwrap.wrap(s, w))  # noqa: E731
     fig.text(0.04, 0.90, wrap(verdict(design, cs), 120), fontsize=11.5, va="top", color="#1f3f7f")
     left = [
@@ -125,7 +121,7 @@ def _summary_page(design: Design, cs, number: int, extra: list[Design]) -> Figur
                                                         " pole placement, all poles at -1/T_C"),
         "  K = [" + ", ".join(f"{k:.6g}" for k in K) + "]",
         "Nominal closed-loop poles at U0 (1/s):",
-        "  " + ", ".join(f"{p.real:.4f}{p.imag:+.4f}j" for p in poles),
+        "  " + ", ".join(complex_text(p) for p in poles),
         "",
         "Crossings of the imaginary axis at the design T_C':",
     ]
@@ -355,6 +351,6 @@ def _write_pdf(figs, path: Path) -> None:
     def write(tmp):
         with PdfPages(tmp, metadata=meta) as pdf:
             for fig in figs:
-                pdf.savefig(fig)
+                pdf.savefig(plots.quantize_figure(fig))
 
     atomic_write(path, write)

@@ -44,9 +44,9 @@ import numpy as np
 
 from ..design import Design
 from ..dynamics import reduced_model
-from ..nonlinear import ClosedLoop, closed_loop, directional_derivatives, taylor_tensors
+from ..nonlinear import ClosedLoop, closed_loop, directional_derivatives
 from ..plant import closed_loop_matrix
-from .crossings import Crossing, find_crossings, gains_for_levels
+from .crossings import Crossing, find_crossings
 
 __all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_normal_form", "pitchfork_normal_form",
            "first_lyapunov", "hopf_l1_batch", "paper_K", "drag_d2", "normal_forms",

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._format import complex_text
 from ..design import Design
 from .eigen import closed_loop_eigenvalues
 from .normal_form import HopfNormalForm, normal_forms
@@ -84,12 +85,12 @@ class EigenTables:
         lines = [f"{self.design.name}, T_C' = {self.T_C:g}", "Table 1: eigenvalues at the points"]
         fmt = lambda v: "NA" if v is None else f"{v:.2f}"  # noqa: E731
         for r in self.points:
-            ev = ", ".join(f"{e.real:+.4f}{e.imag:+.4f}j" for e in r.eigenvalues if e.imag >= 0)
+            ev = ", ".join(complex_text(e, 4, sign=True) for e in r.eigenvalues if e.imag >= 0)
             lines.append(f"  {r.label}  U = {r.u_ratio:.3f} U0  [{ev}]  T measured {fmt(r.measured_period)}"
                          f" s, predicted {fmt(r.predicted_period)} s ({r.outcome})")
         lines.append("Table 2: eigenvalues at the exact bifurcation nearest each point")
         for r in self.critical:
-            ev = ", ".join(f"{e.real:+.4f}{e.imag:+.4f}j" for e in r.eigenvalues if e.imag >= 0)
+            ev = ", ".join(complex_text(e, 4, sign=True) for e in r.eigenvalues if e.imag >= 0)
             lines.append(f"  {r.label}  U_C = {r.u_ratio:.4f} U0  [{ev}]  T predicted {fmt(r.predicted_period)} s")
         return "\n".join(lines)
 

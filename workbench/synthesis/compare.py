@@ -9,10 +9,9 @@ import numpy as np
 from ..analysis.maps import BifurcationMap, bifurcation_map
 from ..analysis.normal_form import with_normal_forms
 from ..analysis.crossings import find_crossings
-from ..control_law import design_gains
+from .._format import complex_text
+from ..control_law import design_gains, nominal_poles
 from ..design import Design
-from ..dynamics import reduced_model
-from ..plant import closed_loop_matrix
 
 __all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
 
@@ -44,8 +43,7 @@ def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
     from .search import peak_deflection
 
     K = design_gains(design)
-    m = reduced_model(design)
-    poles = np.linalg.eigvals(closed_loop_matrix(m, K, design.U0))
+    poles = nominal_poles(design)
     cs, nfs = with_normal_forms(find_crossings(design, K=K))
     lo, hi = cs.stable_interval()
     bounds = []
@@ -55,7 +53,7 @@ def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
                            "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
     frac = bmap.regions.stable_fraction() if bmap.regions is not None else float("nan")
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
-                         nominal_poles=tuple(complex(p) for p in sorted(poles, key=lambda z: (z.real, z.imag))),
+                         nominal_poles=tuple(complex(p) for p in poles),
                          stable_interval=(lo, hi), region_I_fraction=frac, bounds=tuple(bounds),
                          peak_deflection_deg=float(np.degrees(peak_deflection(design, K, STANDARD_DISTURBANCE))))
 
@@ -76,7 +74,7 @@ class Comparison:
         for s in self.summaries:
             lo, hi = s.stable_interval
             crit = ", ".join(f"{b['side']} {b['kind']} ({b['criticality'] or '-'})" for b in s.bounds)
-            poles = ", ".join(f"{p.real:.3f}{p.imag:+.3f}j" for p in s.nominal_poles)
+            poles = ", ".join(complex_text(p, 3) for p in s.nominal_poles)
             rows.append(f"{s.name} ({s.source})\n  K = [{', '.join(f'{k:.5g}' for k in s.K)}]\n"
                         f"  nominal poles: {poles} 1/s\n"
                         f"  stable for U/U0 in [{_f(lo)}, {_f(hi)}]; bounded by {crit or 'nothing in range'}\n"

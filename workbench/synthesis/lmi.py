@@ -28,7 +28,7 @@ are quasi-static, Section 2.1), which is less conservative than one P for all sp
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -1,0 +1,18 @@
+"""Number formatting shared by every text() and page: printed digits must not depend
+on the last bits of a floating-point result (issue 13: reports byte-identical across
+BLAS kernels)."""
+
+from __future__ import annotations
+
+
+def fixed(x: float, decimals: int = 4, sign: bool = False) -> str:
+    """``x`` to ``decimals`` places, with no "-0.0000" for a value that rounds to zero."""
+    r = round(float(x), decimals)
+    if r == 0:
+        r = 0.0  # also turns -0.0 into 0.0
+    return f"{r:+.{decimals}f}" if sign else f"{r:.{decimals}f}"
+
+
+def complex_text(z: complex, decimals: int = 4, sign: bool = False) -> str:
+    """``a+bj`` to ``decimals`` places; an imaginary part that rounds to zero prints "+0.0000j"."""
+    return f"{fixed(z.real, decimals, sign)}{fixed(z.imag, decimals, True)}j"
