@@ -218,7 +218,7 @@ def _cmd_crossings(args, design) -> dict:
 
     cs, nfs = with_normal_forms(find_crossings(design, T_C=args.tc))
     if args.json_path != "-":
-        lo, hi = cs.stable_interval()
+        iv = cs.stable_interval()
         print(f"{design.name}: T_C' = {cs.T_C:g}, U/U0 in [{cs.u_ratio_range[0]:g}, {cs.u_ratio_range[1]:g}]")
         print(f"{'U/U0':>12} {'U (m/s)':>9} {'kind':>10} {'omega (rad/s)':>14} {'dRe/d(U/U0)':>12}"
               f" {'l1':>11} {'d2':>11}  criticality")
@@ -228,7 +228,13 @@ def _cmd_crossings(args, design) -> dict:
             print(f"{c.u_ratio:12.8f} {c.U:9.4f} {c.kind:>10} {c.omega:14.6f} {c.transversality:12.5g}"
                   f" {l1} {d2}  {c.criticality or '-'}")
         fmt = lambda v, e: f"{v:.6g}" if v is not None else f"beyond {e:g}"  # noqa: E731
-        print(f"stable for U/U0 from {fmt(lo, cs.u_ratio_range[0])} to {fmt(hi, cs.u_ratio_range[1])}")
+        if iv is None:
+            print(f"no stable interval: {cs.stability.reason}")
+        else:
+            print(f"stable for U/U0 from {fmt(iv[0], cs.u_ratio_range[0])} to {fmt(iv[1], cs.u_ratio_range[1])}")
+        others = [r for r in cs.stable_ranges if not r[0] < 1.0 < r[1]]
+        if others:
+            print("also stable (away from U0) for U/U0 in " + ", ".join(f"({a:.6g}, {b:.6g})" for a, b in others))
     out = cs.to_dict()
     out["crossings"] = [nf.to_dict() for nf in nfs]  # the contract's keys and more
     return out
@@ -398,15 +404,21 @@ def _cmd_optimize(args, design) -> dict:
         pp = r.pole_placement
         print(f"{design.name}: nominal decay {cons.decay_min:.4g}-{cons.decay_max or float('inf'):.4g} 1/s, "
               f"plane deflection <= {math.degrees(cons.delta_max):.3g} deg for x0 = {list(cons.disturbance)}")
-        print(f"pole placement   K = {_fmt(pp['K'])}  verified U/U0 [{pp['verified'][0]:.4f}, {pp['verified'][1]:.4f}]")
+        ppv = pp["verified"]
+        print(f"pole placement   K = {_fmt(pp['K'])}  " + ("no verified stable interval" if ppv is None else
+                                                          f"verified U/U0 [{ppv[0]:.4f}, {ppv[1]:.4f}]"))
         print(f"LMI search       K = {_fmt(r.K)}  certified [{r.certified[0]:.4f}, {r.certified[1]:.4f}], "
               f"verified [{r.verified[0]:.4f}, {r.verified[1]:.4f}]")
         if r.direct_search:
             ds = r.direct_search
             print(f"direct search    K = {_fmt(ds['K'])}  verified [{ds['verified'][0]:.4f}, {ds['verified'][1]:.4f}]")
-        m_pp, m_opt = pp["verified"][1] - 1, r.verified[1] - 1
-        print(f"margin above U0: {m_opt:.4f} (LMI, verified) vs {m_pp:.4f} (pole placement): "
-              f"{m_opt / m_pp:.1f}x")
+        m_opt = r.verified[1] - 1
+        if ppv is None or ppv[1] <= 1:
+            print(f"margin above U0: {m_opt:.4f} (LMI, verified); pole placement has none")
+        else:
+            m_pp = ppv[1] - 1
+            print(f"margin above U0: {m_opt:.4f} (LMI, verified) vs {m_pp:.4f} (pole placement): "
+                  f"{m_opt / m_pp:.1f}x")
         print(f"peak plane deflection for the disturbance: {math.degrees(r.peak_deflection):.3g} deg "
               f"(pole placement {pp['peak_deflection_deg']:.3g} deg)")
         for e in r.edge_simulations:

@@ -169,6 +169,9 @@ def plot_comparison(cmp, ax=None):
         for j, b in enumerate(m.boundaries):
             ax.plot(b.u_ratio, b.T_C, ls=ls, color=col, lw=1.5, gid=f"{d.name}:{b.label}",
                     label=d.name if j == 0 else None)
+        if s.stable_interval is None:  # unstable at U0 or not resolved: no bar
+            ax.plot([1.0], [d.T_C], marker="X", ms=10, color=col, mec="black", ls="none")
+            continue
         lo, hi = s.stable_interval
         lo = m.u_ratio_range[0] if lo is None else lo
         hi = m.u_ratio_range[1] if hi is None else hi

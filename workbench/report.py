@@ -80,7 +80,10 @@ def _fmt(v, spec=".4g"):
 
 def verdict(design: Design, cs) -> str:
     """The one-sentence verdict: stable interval and what closes it."""
-    lo, hi = cs.stable_interval()
+    iv = cs.stable_interval()
+    if iv is None:
+        return f"At T_C' = {design.T_C:g} the closed loop has no verified stable speed range: {cs.stability.reason}."
+    lo, hi = iv
     by = {c.u_ratio: c for c in cs.crossings}
 
     def side(u, default):
@@ -166,8 +169,10 @@ def _map_page(bmaps, designs, number: int) -> Figure:
         plots.plot_comparison(cmp, ax=ax)
         lines = []
         for s in cmp.summaries:
-            lo, hi = s.stable_interval
-            lines.append(f"{s.name}: stable U/U0 [{_fmt(lo, '.4f')}, {_fmt(hi, '.4f')}], "
+            lo, hi = s.stable_interval or (None, None)
+            where = ("no stable interval" if s.stable_interval is None else
+                     f"stable U/U0 [{_fmt(lo, '.4f')}, {_fmt(hi, '.4f')}]")
+            lines.append(f"{s.name}: {where}, "
                          f"region I {100 * s.region_I_fraction:.1f} %, peak plane {s.peak_deflection_deg:.2f} deg")
         fig.text(0.07, 0.02, "\n".join(lines), fontsize=8, va="bottom")
     return fig
@@ -211,8 +216,8 @@ def _time_history_page(design: Design, cs, bmap, number: int, duration: float) -
     from .control_law import family_gains
 
     fig = _page(PAGE_TITLES[5], number)
-    lo, hi = cs.stable_interval()
-    points = [("stable: the design point", 1.0, design.T_C)]
+    lo, hi = cs.stable_interval() or (None, None)
+    points = [("stable: the design point" if cs.stability.ok else "the design point", 1.0, design.T_C)]
     cyc = cycling_point(design, bmap)
     if cyc is not None:
         points.append(("past the nearest supercritical Hopf point", cyc[0], cyc[1]))

@@ -79,6 +79,7 @@ class Tuner:
         self.message = ""
         self.bmap = None
         self.interval = (None, None)
+        self.interval_reason = None
         self.last_click = None
         self.last_simulation = None
         self.update()
@@ -150,6 +151,7 @@ class Tuner:
         if first:
             self._setup_map()
         self.interval = cs.stable_interval()
+        self.interval_reason = cs.stability.reason
         self.message = ""
         grid = region_grid(d, self.grid_u, self.grid_T)
         self.mesh.set_array(plots._region_index(grid).ravel())
@@ -173,10 +175,13 @@ class Tuner:
         for crit, lc in self.lc.items():
             lc.set_segments(segs[crit])
         self.pitchfork_line.set_data(pf_u, pf_T)
-        lo, hi = self.interval
-        lo = d.u_ratio_range[0] if lo is None else lo
-        hi = d.u_ratio_range[1] if hi is None else hi
-        self.interval_line.set_data([lo, hi], [d.T_C, d.T_C])
+        if self.interval is None:
+            self.interval_line.set_data([], [])
+        else:
+            lo, hi = self.interval
+            lo = d.u_ratio_range[0] if lo is None else lo
+            hi = d.u_ratio_range[1] if hi is None else hi
+            self.interval_line.set_data([lo, hi], [d.T_C, d.T_C])
         self.point.set_data([1.0], [d.T_C])
         self.ax_map.set_title(f"{d.vehicle.name}: U0 = {d.U0:.3g} m/s, z_GB = {100 * d.z_GB:.3g} cm, "
                               f"alpha = {d.alpha:.2f}", fontsize=10)
@@ -185,10 +190,11 @@ class Tuner:
 
     def _info(self) -> None:
         d = self.design
-        lo, hi = self.interval
         f = lambda v: "edge" if v is None else f"{v:.4f}"  # noqa: E731
+        where = (f"no stable interval ({self.interval_reason})" if self.interval is None else
+                 f"stable for U/U0 in [{f(self.interval[0])}, {f(self.interval[1])}]")
         lines = [f"{d.name}",
-                 f"T_C' = {d.T_C:.3g}: stable for U/U0 in [{f(lo)}, {f(hi)}]",
+                 f"T_C' = {d.T_C:.3g}: {where}",
                  "click the map to simulate a point"]
         if self.message:
             lines.append(self.message)

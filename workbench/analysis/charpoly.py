@@ -25,7 +25,7 @@ import numpy as np
 from ..dynamics import ReducedModel
 from ..plant import plant_parts
 
-__all__ = ["charpoly_basis", "closed_loop_coefficients", "hurwitz_h", "pmul", "peval", "pder"]
+__all__ = ["charpoly_basis", "charpoly_magnitudes", "closed_loop_coefficients", "hurwitz_h", "pmul", "peval", "pder"]
 
 _DEG_U = 6  # u-degree of the stored coefficient arrays (c_0 has degree <= 5)
 
@@ -47,8 +47,12 @@ def _sign(perm) -> int:
     return s
 
 
-def _det_bivariate(M: list[list[np.ndarray]]) -> np.ndarray:
-    """Determinant of a 4x4 matrix of polynomials in (s, u); entries [i_s, j_u] arrays."""
+def _det_bivariate(M: list[list[np.ndarray]], *, permanent: bool = False) -> np.ndarray:
+    """Determinant of a 4x4 matrix of polynomials in (s, u); entries [i_s, j_u] arrays.
+
+    With ``permanent`` every term is added with sign +1 (the permanent): applied to
+    entrywise absolute values it bounds the sum of |terms| of each coefficient.
+    """
     out = np.zeros((5, _DEG_U + 1))
     for perm in permutations(range(4)):
         term = np.ones((1, 1))
@@ -60,7 +64,8 @@ def _det_bivariate(M: list[list[np.ndarray]]) -> np.ndarray:
             term = _mul2(term, e)
         if term is not None:
             ns, nu = term.shape
-            out[:ns, :min(nu, _DEG_U + 1)] += _sign(perm) * term[:, :_DEG_U + 1]
+            sign = 1 if permanent else _sign(perm)
+            out[:ns, :min(nu, _DEG_U + 1)] += sign * term[:, :_DEG_U + 1]
     return out
 
 
@@ -95,6 +100,24 @@ def charpoly_basis(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
     P0 = _det_bivariate(_entries(model, np.zeros(4)))
     PK = np.stack([_det_bivariate(_entries(model, np.eye(4)[k])) - P0 for k in range(4)])
     return P0, PK
+
+
+def charpoly_magnitudes(model: ReducedModel, K) -> np.ndarray:
+    """A bound on the rounding error of each coefficient of p(s, u; K), over eps.
+
+    Shape (5, 7) (or (n, 5, 7) for stacked gains), like the coefficients: M[i, j] is
+    the sum of |terms| (products of plant entries and gains, a permanent of absolute
+    values) that :func:`closed_loop_coefficients` adds up to the coefficient of s^i u^j,
+    counting the gain directions p(e_k) - p_0 it is assembled from.  A coefficient
+    evaluated at u >= 0 is then known to about eps * sum_j M[i, j] u^j, which is what
+    :mod:`.stability` uses to say when a sign cannot be trusted.
+    """
+    perm0 = _det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.zeros(4))],
+                           permanent=True)
+    permK = np.stack([_det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.eye(4)[k])],
+                                     permanent=True) for k in range(4)])
+    Ka = np.abs(np.asarray(K, dtype=float))
+    return perm0 + np.tensordot(Ka, permK + perm0, axes=(-1, 0))
 
 
 def closed_loop_coefficients(model: ReducedModel, K) -> np.ndarray:

@@ -22,8 +22,9 @@ import numpy as np
 from ..control_law import design_gains, desired_coefficients, gains_for_polynomials
 from ..design import Design
 from ..dynamics import ReducedModel, reduced_model
-from .charpoly import charpoly_basis, hurwitz_h, pder, peval
+from .charpoly import charpoly_basis, charpoly_magnitudes, hurwitz_h, pder, peval
 from .roots import sign_change_roots
+from .stability import StableInterval, hurwitz_status, stability_pieces, stable_interval
 
 __all__ = ["Crossing", "CrossingSet", "find_crossings", "crossings_batch", "gains_for_levels"]
 
@@ -94,21 +95,30 @@ class CrossingSet:
     crossings: tuple[Crossing, ...]
     u_ratio_range: tuple[float, float] = field(default=(0.05, 2.0))
 
-    def stable_interval(self) -> tuple[float | None, float | None]:
-        """(lo, hi) of U/U0 around 1 where all eigenvalues are stable.
+    stability: StableInterval = field(default=StableInterval("not_resolved", reason="not computed"))
+    stable_ranges: tuple[tuple[float, float], ...] = ()
 
-        The closed loop is stable at U0 (all poles at -1/T_C); the interval runs to the
-        nearest crossings on either side, ``None`` where none lies within the range.
+    def stable_interval(self) -> tuple[float | None, float | None] | None:
+        """(lo, hi) of U/U0 around 1 where all eigenvalues are stable, or None.
+
+        Decided by a direct Hurwitz test on every piece of the range between places
+        where a condition can change sign (:mod:`.stability`), never by assuming the
+        loop is stable at U0.  An end is ``None`` where the loop stays stable to the
+        edge of the range.  ``None`` as a whole: unstable at U0, or not resolved (see
+        ``stability.reason``).
         """
-        below = [c.u_ratio for c in self.crossings if c.u_ratio < 1.0]
-        above = [c.u_ratio for c in self.crossings if c.u_ratio > 1.0]
-        return (max(below) if below else None, min(above) if above else None)
+        if not self.stability.ok:
+            return None
+        return (self.stability.lo, self.stability.hi)
 
     def to_dict(self) -> dict:
-        lo, hi = self.stable_interval()
+        iv = self.stable_interval()
         return {"design": self.design.to_dict(), "T_C": self.T_C, "K": list(self.K),
                 "u_ratio_range": list(self.u_ratio_range),
-                "stable_interval": [lo, hi],
+                "stable_interval": None if iv is None else list(iv),
+                "stable_interval_status": self.stability.status,
+                "stable_interval_reason": self.stability.reason,
+                "stable_ranges": [list(r) for r in self.stable_ranges],
                 "crossings": [c.to_dict() for c in self.crossings]}
 
 
@@ -136,14 +146,44 @@ def _dlambda(c: np.ndarray, u: np.ndarray, s: np.ndarray) -> np.ndarray:
     return -p_u / p_s
 
 
+def _direct_h(ch: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """H from the values c_i(u), not from H's expanded coefficients (which cancel)."""
+    c0, c1, c2, c3 = (peval(ch[:, i, :], u) for i in range(4))
+    return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
+
+
+def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
+    """Relocate Hopf roots by bisection on H evaluated from c_i(u) within u +- h.
+
+    The expanded coefficients of H = c1 c2 c3 - c1^2 - c0 c3^2 cancel badly where all
+    poles meet (near U0 for a slow controller), which moves its roots by up to 1e-9;
+    evaluated from the c_i, H keeps its sign right to about 1e-13 there.  A root whose
+    bracket shows no sign change of the direct H is kept as it was.
+    """
+    if len(u) == 0:
+        return u
+    a, b = u - h, u + h
+    fa, fb = _direct_h(ch, a), _direct_h(ch, b)
+    ok = np.sign(fa) * np.sign(fb) < 0
+    for _ in range(60):
+        m = 0.5 * (a + b)
+        fm = _direct_h(ch, m)
+        left = np.sign(fm) == np.sign(fa)
+        a, fa = np.where(left, m, a), np.where(left, fm, fa)
+        b = np.where(left, b, m)
+        if np.all(b - a <= 4e-16 * np.maximum(1.0, np.abs(a))):
+            break
+    return np.where(ok, 0.5 * (a + b), u)
+
+
 def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
     """Crossings of many closed loops at once; c has shape (n, 5, m) (from charpoly)."""
-    n = c.shape[0]
     rows_p, u_p = sign_change_roots(c[:, 0, :], lo, hi)
     H = hurwitz_h(c)
     H = H[:, :np.max(np.nonzero(np.any(H != 0, axis=0))[0], initial=0) + 1]
     rows_h, u_h = sign_change_roots(H, lo, hi)
     ch = c[rows_h]
+    u_h = _polish_hopf(ch, u_h, 2e-8 * (hi - lo))
     c1 = peval(ch[:, 1, :], u_h)
     c3 = peval(ch[:, 3, :], u_h)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -192,5 +232,10 @@ def find_crossings(design: Design, T_C: float | None = None, K=None, *,
                          kind="hopf" if h else "pitchfork", omega=float(w),
                          transversality=float(d.real), d_omega=float(d.imag) if h else 0.0)
                 for u, h, w, d in zip(b.u, b.hopf, b.omega, b.dlam))
+    mag = charpoly_magnitudes(model, Kv)
+    pieces = stability_pieces(c[0], mag, lo, hi)
+    at_U0 = int(hurwitz_status(c[0], mag, [1.0])[0])
+    iv = stable_interval(pieces, [x.u_ratio for x in out], at_U0=at_U0)
     return CrossingSet(design=design, T_C=T_C, K=tuple(float(k) for k in Kv), crossings=out,
-                       u_ratio_range=(lo, hi))
+                       u_ratio_range=(lo, hi), stability=iv,
+                       stable_ranges=tuple(pieces.stable_ranges()))

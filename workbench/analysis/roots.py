@@ -21,7 +21,7 @@ import numpy as np
 
 from .charpoly import peval
 
-__all__ = ["sign_change_roots"]
+__all__ = ["sign_change_roots", "root_candidates"]
 
 
 def _shift(c: np.ndarray, centre: float, half: float) -> np.ndarray:
@@ -57,6 +57,18 @@ def _candidates(ct: np.ndarray, im_tol: float) -> np.ndarray:
         keep = (np.abs(r.imag) <= im_tol) & (np.abs(r.real) <= 1.0 + 1e-9)
         out[rows, :d] = np.where(keep, r.real, np.nan)
     return np.sort(out, axis=1)
+
+
+def root_candidates(coeffs: np.ndarray, lo: float, hi: float, *, im_tol: float = 1e-3) -> np.ndarray:
+    """Every place in [lo, hi] where a polynomial may change sign, for each row.
+
+    The real parts of all (nearly) real roots in u, NaN-padded and sorted per row
+    (shape (n, m - 1)).  Between two neighbouring candidates a polynomial keeps its
+    sign, so testing one interior point decides the sign on the whole piece.
+    """
+    coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
+    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    return centre + half * _candidates(_shift(coeffs, centre, half), im_tol)
 
 
 def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float = 2e-7,

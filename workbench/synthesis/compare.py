@@ -26,15 +26,19 @@ class DesignSummary:
     source: str
     K: tuple
     nominal_poles: tuple
-    stable_interval: tuple
+    stable_interval: tuple | None  # None: unstable at U0 or not resolved (see stability_reason)
     region_I_fraction: float
     bounds: tuple
     peak_deflection_deg: float
+    stability_status: str = "stable"
+    stability_reason: str | None = None
 
     def to_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "K": list(self.K),
                 "nominal_poles": [{"re": p.real, "im": p.imag} for p in self.nominal_poles],
-                "stable_interval": list(self.stable_interval),
+                "stable_interval": None if self.stable_interval is None else list(self.stable_interval),
+                "stable_interval_status": self.stability_status,
+                "stable_interval_reason": self.stability_reason,
                 "region_I_fraction": self.region_I_fraction, "bounding_crossings": list(self.bounds),
                 "peak_deflection_deg": self.peak_deflection_deg}
 
@@ -45,16 +49,18 @@ def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
     K = design_gains(design)
     poles = nominal_poles(design)
     cs, nfs = with_normal_forms(find_crossings(design, K=K))
-    lo, hi = cs.stable_interval()
+    iv = cs.stable_interval()
+    lo, hi = (None, None) if iv is None else iv
     bounds = []
     for c in cs.crossings:
-        if c.u_ratio in (lo, hi):
+        if iv is not None and c.u_ratio in (lo, hi):
             bounds.append({"u_ratio": c.u_ratio, "side": "lower" if c.u_ratio == lo else "upper",
                            "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
     frac = bmap.regions.stable_fraction() if bmap.regions is not None else float("nan")
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
                          nominal_poles=tuple(complex(p) for p in poles),
-                         stable_interval=(lo, hi), region_I_fraction=frac, bounds=tuple(bounds),
+                         stable_interval=iv, stability_status=cs.stability.status,
+                         stability_reason=cs.stability.reason, region_I_fraction=frac, bounds=tuple(bounds),
                          peak_deflection_deg=float(np.degrees(peak_deflection(design, K, STANDARD_DISTURBANCE))))
 
 
@@ -72,13 +78,14 @@ class Comparison:
     def text(self) -> str:
         rows = []
         for s in self.summaries:
-            lo, hi = s.stable_interval
             crit = ", ".join(f"{b['side']} {b['kind']} ({b['criticality'] or '-'})" for b in s.bounds)
             poles = ", ".join(complex_text(p, 3) for p in s.nominal_poles)
             rows.append(f"{s.name} ({s.source})\n  K = [{', '.join(f'{k:.5g}' for k in s.K)}]\n"
                         f"  nominal poles: {poles} 1/s\n"
-                        f"  stable for U/U0 in [{_f(lo)}, {_f(hi)}]; bounded by {crit or 'nothing in range'}\n"
-                        f"  region I: {100 * s.region_I_fraction:.1f} % of the map window; "
+                        + (f"  no stable interval: {s.stability_reason}\n" if s.stable_interval is None else
+                           f"  stable for U/U0 in [{_f(s.stable_interval[0])}, {_f(s.stable_interval[1])}]; "
+                           f"bounded by {crit or 'nothing in range'}\n")
+                        + f"  region I: {100 * s.region_I_fraction:.1f} % of the map window; "
                         f"peak plane deflection for w0 = 0.03 m/s: {s.peak_deflection_deg:.3g} deg")
         return "\n".join(rows)
 

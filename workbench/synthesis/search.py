@@ -110,11 +110,16 @@ class OptimizationResult:
                 "peak_deflection_deg": float(np.degrees(self.peak_deflection)),
                 "bisection_steps": self.bisection_steps,
                 "margin_above_U0": {"lmi_verified": self.margin_above(),
-                                    "pole_placement": self.pole_placement["verified"][1] - 1.0}}
+                                    "pole_placement": None if self.pole_placement["verified"] is None
+                                    else self.pole_placement["verified"][1] - 1.0}}
 
 
-def _verified(design: Design, K) -> tuple:
-    lo, hi = find_crossings(design, K=K).stable_interval()
+def _verified(design: Design, K) -> tuple | None:
+    """The exactly verified stable interval (range edges for None ends), or None."""
+    iv = find_crossings(design, K=K).stable_interval()
+    if iv is None:
+        return None
+    lo, hi = iv
     return (lo if lo is not None else design.u_ratio_range[0],
             hi if hi is not None else design.u_ratio_range[1])
 
@@ -129,7 +134,10 @@ def _direct_search(design: Design, cons: Constraints, starts, hi_cap: float, max
         K = Kh / t
         if not nominal_ok(design, K, cons):
             return 10.0
-        lo, hi = find_crossings(design, K=K).stable_interval()
+        iv = find_crossings(design, K=K).stable_interval()
+        if iv is None:
+            return 10.0
+        lo, hi = iv
         if lo is not None and lo > cons.lower:
             return 5.0 + lo
         hi = hi_cap if hi is None else min(hi, hi_cap)
@@ -211,8 +219,13 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
                 a, best = mid, c
     K = best.K
     verified = _verified(design, K)
+    if verified is None:  # the exact analysis must confirm every certificate
+        raise InputError("the LMI certificate is not confirmed by the exact crossings analysis "
+                         "(the closed loop is not verifiably stable at U0): tighten the constraints",
+                         key="constraints")
     K0 = gains_for_levels(m, [design.T_C])[0]
-    pp = {"K": K0.tolist(), "verified": list(_verified(design, K0)), "T_C": design.T_C,
+    v0 = _verified(design, K0)
+    pp = {"K": K0.tolist(), "verified": None if v0 is None else list(v0), "T_C": design.T_C,
           "peak_deflection_deg": float(np.degrees(peak_deflection(design, K0, cons.disturbance))),
           "certified_deflection_deg": float(np.degrees(certified_deflection(m, K0, cons.disturbance)))}
     edges = []

@@ -46,11 +46,11 @@ class Study:
     def text(self) -> str:
         lines = [f"{self.title}"]
         for r in self.rows:
-            lo, hi = r["stable_interval"]
+            lo, hi = r["stable_interval"] or (None, None)
             f = lambda v: "-" if v is None else f"{v:.4f}"  # noqa: E731
             kt = "-" if r["reversal_speed_kt"] is None else f"{r['reversal_speed_kt']:.2f} kt"
-            lines.append(f"  {self.family.parameter} = {r['value']:g}: reversal {kt}, stable U/U0 "
-                         f"[{f(lo)}, {f(hi)}] at T_C' = {r['T_C']:g}, region I {100 * r['region_I_fraction']:.1f} %,"
+            where = ("no stable interval" if r["stable_interval"] is None else f"stable U/U0 [{f(lo)}, {f(hi)}]")
+            lines.append(f"  {self.family.parameter} = {r['value']:g}: reversal {kt}, {where} at T_C' = {r['T_C']:g}, region I {100 * r['region_I_fraction']:.1f} %,"
                          f" Hopf points super/sub {r['hopf_supercritical']}/{r['hopf_subcritical']}")
         return "\n".join(lines)
 
@@ -114,7 +114,7 @@ def run_study(design: Design, name: str, *, levels: int | None = None):
         l1 = np.concatenate([b.l1 for b in m.boundaries if b.kind == "hopf" and b.l1 is not None] or [np.zeros(0)])
         rows.append({"value": v, "T_C": d.T_C, "U0": d.U0,
                      "reversal_speed_kt": pf[0].U / KNOT if pf else None,
-                     "stable_interval": list(cs.stable_interval()),
+                     "stable_interval": None if cs.stable_interval() is None else list(cs.stable_interval()),
                      "region_I_fraction": m.regions.stable_fraction(),
                      "hopf_supercritical": int(np.sum(l1 < 0)), "hopf_subcritical": int(np.sum(l1 > 0))})
     fam = MapFamily(parameter=parameter, values=tuple(values), maps=tuple(maps))
