@@ -21,7 +21,7 @@ from workbench.analysis.maps import bifurcation_map
 from workbench.control_law import desired_coefficients
 from workbench.design import load_design
 from workbench.dynamics import reduced_model
-from workbench.plant import system_matrices
+from workbench.linear import system_matrices
 
 
 def best_of(fn, n=7):

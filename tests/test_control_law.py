@@ -14,7 +14,7 @@ from workbench.control_law import controllability_condition, desired_coefficient
 from workbench.design import load_design
 from workbench.dynamics import reduced_model
 from workbench.errors import UncontrollableError
-from workbench.plant import closed_loop_matrix, system_matrices
+from workbench.linear import closed_loop_matrix, system_matrices
 
 
 DESIGNS = [load_design(), load_design(None, ["vehicle=npsauv", "U0=1.5", "z_GB=0.061"])] + random_designs(40, seed=7)

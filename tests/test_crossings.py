@@ -9,7 +9,7 @@ from conftest import random_designs
 from workbench.analysis.crossings import find_crossings, gains_for_levels
 from workbench.design import load_design
 from workbench.dynamics import reduced_model
-from workbench.plant import closed_loop_matrix
+from workbench.linear import closed_loop_matrix
 
 KNOT = 1852.0 / 3600.0
 

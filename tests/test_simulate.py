@@ -221,7 +221,7 @@ def test_immediate_departure_is_reported_not_raised():
 
 
 @pytest.mark.parametrize("args, message", [
-    (["eig", "--u-ratio", "1e300"], "--u-ratio must be at most 100"),
+    (["eig", "--u-ratio", "1e300"], "--u-ratio must be at most 10"),
     (["simulate", "--u-ratio", "1", "--duration", "1e7"], "--duration must be at most"),
 ])
 def test_absurd_values_are_refused(cli, args, message):

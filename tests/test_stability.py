@@ -21,7 +21,7 @@ from workbench.analysis.maps import bifurcation_map
 from workbench.control_law import CONTROLLABILITY_LIMIT, controllability_condition, design_gains
 from workbench.design import load_design
 from workbench.dynamics import reduced_model
-from workbench.plant import closed_loop_matrix
+from workbench.linear import closed_loop_matrix
 
 
 def _exactly_stable(model, K, design, u) -> bool:
@@ -141,3 +141,18 @@ def test_map_boundaries_bound_the_exactly_stable_region(window):
             if sa != sb and not np.any((pts > a) & (pts < b)):
                 misses.append((float(T), float(a), float(b)))
     assert not misses, misses
+
+
+@pytest.mark.parametrize("window", [(0.05, 5.0), (5.0, 60.0), (60.0, 5000.0)])
+def test_map_region_I_is_exactly_stable(window):
+    """The map's shading: a cell is region I exactly when the exact test says stable."""
+    from workbench.analysis.maps import region_grid
+    from workbench.control_law import family_gains
+
+    d = load_design(None, [f"map.T_C=[{window[0]}, {window[1]}]"])
+    g = region_grid(d, np.linspace(0.05, 2.0, 30), np.geomspace(*window, 20))
+    model = reduced_model(d)
+    K = family_gains(d, g.T_C)
+    wrong = [(float(T), float(u)) for i, T in enumerate(g.T_C) for j, u in enumerate(g.u_ratio)
+             if (g.n_real[i, j] == 0 and g.n_pairs[i, j] == 0) != _exactly_stable(model, K[i], d, u)]
+    assert not wrong, wrong

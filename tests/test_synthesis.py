@@ -11,7 +11,7 @@ from conftest import DESIGNS, random_designs
 from workbench.analysis.crossings import find_crossings
 from workbench.design import load_design
 from workbench.dynamics import reduced_model
-from workbench.plant import closed_loop_matrix
+from workbench.linear import closed_loop_matrix
 from workbench.synthesis import lmi
 from workbench.synthesis.lmi import LMIProblem
 from workbench.synthesis.search import default_constraints, nominal_ok, optimize, peak_deflection
@@ -42,22 +42,35 @@ def test_certified_interval_lies_inside_the_verified_one(baseline_result):
     assert r.pdl_certified[1] <= r.verified[1]
 
 
-@pytest.mark.parametrize("design", random_designs(6, seed=5), ids=lambda d: f"{d.vehicle.name}-{d.U0:.2g}")
-def test_every_certificate_is_confirmed_by_the_exact_analysis(design):
-    cons = default_constraints(design, lower=0.9)
-    prob = LMIProblem(reduced_model(design), cons)
-    for hi in (1.02, 1.1, 1.3):
-        try:
-            cert = prob.solve(0.9, hi)
-        except RuntimeError:
-            continue
-        if cert is None:
-            continue
-        lo_v, hi_v = find_crossings(design, K=cert.K).stable_interval()
-        assert (lo_v is None or lo_v <= 0.9) and (hi_v is None or hi_v >= hi)
-        u = np.linspace(0.9, hi, 300)
-        ev = np.linalg.eigvals(closed_loop_matrix(reduced_model(design), cert.K, u * design.U0))
-        assert np.all(ev.real < 0)
+def test_every_certificate_is_confirmed_by_the_exact_analysis():
+    """Each certificate the LMIs return holds exactly, on random designs and intervals.
+
+    Clarabel cannot always decide these feasibility problems: where it stops
+    (InsufficientProgress, seen as its dual objective diverges on an infeasible
+    interval) no certificate is claimed, which is safe.  So that the test cannot pass
+    having checked nothing, it counts what it confirmed and requires most of it.
+    """
+    checked = failed = 0
+    for design in random_designs(6, seed=5) + [load_design()]:
+        cons = default_constraints(design, lower=0.9)
+        prob = LMIProblem(reduced_model(design), cons)
+        for hi in (1.02, 1.1, 1.3):
+            try:
+                cert = prob.solve(0.9, hi)
+            except RuntimeError:
+                failed += 1
+                continue
+            if cert is None:
+                continue
+            iv = find_crossings(design, K=cert.K).stable_interval()
+            assert iv is not None, "certified, but the exact analysis finds no stable interval"
+            lo_v, hi_v = iv
+            assert (lo_v is None or lo_v <= 0.9) and (hi_v is None or hi_v >= hi)
+            u = np.linspace(0.9, hi, 300)
+            ev = np.linalg.eigvals(closed_loop_matrix(reduced_model(design), cert.K, u * design.U0))
+            assert np.all(ev.real < 0)
+            checked += 1
+    assert checked >= 12 and failed <= 9, (checked, failed)
 
 
 def test_pitchfork_speed_does_not_move_under_any_gain():

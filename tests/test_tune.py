@@ -78,7 +78,7 @@ def test_uncontrollable_slider_state_is_reported_not_raised(tuner):
 
 def test_tune_cli_needs_a_display(cli):
     r = cli("tune")
-    assert r.code == 2 and "interactive matplotlib backend" in r.err
+    assert r.code == 2 and "opens no window" in r.err and "python3-tk" in r.err
 
 
 def test_tuner_runs_on_the_ipympl_canvas():
@@ -95,3 +95,18 @@ def test_tuner_runs_on_the_ipympl_canvas():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["Canvas", "0.4"]
+
+
+def test_a_tuner_nobody_keeps_stays_alive():
+    """matplotlib holds widget callbacks weakly; the figure must keep its tuner."""
+    import gc
+    import weakref
+
+    from matplotlib.figure import Figure
+
+    fig = Figure()
+    ref = weakref.ref(Tuner(load_design(), fig=fig, levels=20))
+    gc.collect()
+    assert ref() is not None
+    ref().set(alpha=0.2)
+    assert ref().design.alpha == 0.2

@@ -24,7 +24,7 @@ _EXPORTS = {
     "Vehicle": "vehicles", "load_vehicle": "vehicles", "preset_names": "vehicles",
     "Design": "design", "load_design": "design", "default_design": "design",
     "ReducedModel": "dynamics", "reduced_model": "dynamics",
-    "plant": "plant", "system_matrices": "plant", "closed_loop_matrix": "plant",
+    "plant": "linear", "system_matrices": "linear", "closed_loop_matrix": "linear",
     "ControlLaw": "control_law", "pole_placement": "control_law",
     "desired_coefficients": "control_law",
     "find_crossings": "analysis.crossings", "Crossing": "analysis.crossings",

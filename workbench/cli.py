@@ -29,7 +29,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
-def _float(name: str, hi: float = 1e6):
+def _float(name: str, hi: float = 1e6, lo: float | None = None):
     def conv(text: str) -> float:
         import math
 
@@ -39,6 +39,8 @@ def _float(name: str, hi: float = 1e6):
             raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
         if not math.isfinite(v) or v <= 0:
             raise argparse.ArgumentTypeError(f"{name} must be a finite number > 0, got {text!r}")
+        if lo is not None and v < lo:
+            raise argparse.ArgumentTypeError(f"{name} must be at least {lo:g}, got {text!r}")
         if v > hi:
             raise argparse.ArgumentTypeError(f"{name} must be at most {hi:g}, got {text!r}")
         return v
@@ -56,6 +58,8 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from .design import T_C_RANGE  # --tc takes the design key's bounds
+
     p = _Parser(prog="workbench", description="Dive-plane stability workbench: how far a "
                 "submarine's depth autopilot can be pushed before it loses stability.")
     p.add_argument("--version", action="version", version="workbench 0.1.0")
@@ -63,19 +67,19 @@ def _parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("eig", help="closed-loop eigenvalues at one speed ratio")
     _common(e)
-    e.add_argument("--u-ratio", type=_float("--u-ratio", 100.0), default=1.0, metavar="R",
+    e.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), default=1.0, metavar="R",
                    help="speed ratio U/U0 (default 1)")
-    e.add_argument("--tc", type=_float("--tc", 1e4), metavar="T", help="T_C' (default: the design's)")
+    e.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
 
     c = sub.add_parser("crossings", help="every crossing of the imaginary axis along U/U0")
     _common(c)
-    c.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
+    c.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
 
     s_ = sub.add_parser("simulate", help="nonlinear simulation at one speed ratio")
     _common(s_)
-    s_.add_argument("--u-ratio", type=_float("--u-ratio", 100.0), required=True, metavar="R",
+    s_.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), required=True, metavar="R",
                     help="speed ratio U/U0")
-    s_.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
+    s_.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
     s_.add_argument("--disturbance", default="w=0.03", metavar="STATE=VALUE[,...]",
                     help="initial disturbance, e.g. w=0.03 (m/s, the paper's) or theta=0.1,z=1 "
                          "(theta in rad, q in rad/s, z in m)")
@@ -89,7 +93,7 @@ def _parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("verify", help="the paper's verification tables and figures for a design")
     _common(v)
-    v.add_argument("--tc", type=_float("--tc"), metavar="T", help="T_C' (default: the design's)")
+    v.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
     v.add_argument("-o", "--out-dir", required=True, metavar="DIR",
                    help="folder for tables.json, amplitude.json, l1.png, amplitude.png, rootlocus.png")
     v.add_argument("--quick", action="store_true", help="fewer simulations and orbits")
@@ -100,9 +104,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="lower end U_lo/U0 of the interval kept fixed (default 0.8)")
     o.add_argument("--decay-max", type=_float("--decay-max"), default=2.0, metavar="F",
                    help="nominal poles no faster than F times 1/T_C (default 2)")
-    o.add_argument("--damping", type=_float("--damping"), metavar="DEG",
+    o.add_argument("--damping", type=_float("--damping", 89.0), metavar="DEG",
                    help="nominal poles within DEG of the negative real axis")
-    o.add_argument("--delta-max", type=_float("--delta-max"), metavar="DEG",
+    o.add_argument("--delta-max", type=_float("--delta-max", 89.0), metavar="DEG",
                    help="plane deflection bound for the disturbance (deg; default: the "
                         "saturation angle delta_sat)")
     o.add_argument("--disturbance", default="w=0.03", metavar="STATE=VALUE[,...]",
@@ -164,13 +168,21 @@ def _check_output(path: str | None, *, option: str, formats=None) -> Path | None
     if formats and p.suffix.lower() not in formats:
         raise InputError(f"unsupported format; use one of {', '.join(formats)}", source=option,
                          value=path)
+    from ._atomic import _is_special, probe_writable
+
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(f"folder {str(parent)!r} does not exist", source=option, value=path)
     if p.is_dir():
         raise InputError("is a folder, not a file", source=option, value=path)
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"folder {str(parent)!r} is not writable", source=option, value=path)
+    if _is_special(p):  # /dev/null, a terminal, a pipe: written directly
+        if not os.access(p, os.W_OK):
+            raise InputError("is not writable", source=option, value=path)
+        return p
+    why = probe_writable(parent)
+    if why:
+        raise InputError(f"cannot create a file in folder {str(parent)!r}: {why}", source=option,
+                         value=path)
     return p
 
 
@@ -189,6 +201,14 @@ def _emit_json(obj: dict, path: str | None) -> None:
 
 
 # -- commands -----------------------------------------------------------------------
+
+_NOTES: list[str] = []
+
+
+def _after_commit(message: str) -> None:
+    """Say that something was written, once it really has been (after the commit)."""
+    _NOTES.append(message)
+
 
 def _cmd_eig(args, design) -> dict:
     import numpy as np
@@ -283,7 +303,7 @@ def _cmd_simulate(args, design) -> dict:
     if args.figure:
         fig = _figure(lambda: r.plot()[0].figure, args.figure)
         if args.json_path != "-" and fig:
-            print(f"figure written to {args.figure}")
+            _after_commit(f"figure written to {args.figure}")
     return r.to_dict(series=args.series)
 
 
@@ -310,8 +330,6 @@ def _cmd_verify(args, design) -> dict:
     from .plots import plot_l1
 
     out = Path(args.out_dir)
-    if not out.is_dir():
-        raise InputError("folder does not exist", source="--out-dir", value=args.out_dir)
     T_C = design.T_C if args.tc is None else args.tc
     tables = eigen_tables(design, T_C=args.tc, duration=600.0 if args.quick else 1000.0)
     amp = amplitude_response(design, T_C=args.tc, n_sim=4 if args.quick else 10,
@@ -328,7 +346,7 @@ def _cmd_verify(args, design) -> dict:
     _figure(lambda: sweep.plot().figure, out / "rootlocus.png")
     if args.json_path != "-":
         print(tables.text())
-        print(f"written to {out}: " + ", ".join(list(files) + ["tables.txt", "l1.png", "amplitude.png",
+        _after_commit(f"written to {out}: " + ", ".join(list(files) + ["tables.txt", "l1.png", "amplitude.png",
                                                                 "rootlocus.png"]))
     return {"design": design.to_dict(), "T_C": T_C, "tables": tables.to_dict(),
             "files": sorted(list(files) + ["tables.txt", "l1.png", "amplitude.png", "rootlocus.png"])}
@@ -374,7 +392,7 @@ def _cmd_map(args, design) -> dict:
     if args.figure:
         _figure(lambda: result.plot().figure, args.figure)
         if args.json_path != "-":
-            print(f"figure written to {args.figure}")
+            _after_commit(f"figure written to {args.figure}")
     return obj
 
 
@@ -424,7 +442,7 @@ def _cmd_optimize(args, design) -> dict:
         for e in r.edge_simulations:
             print(f"  nonlinear check at U/U0 = {e['u_ratio']:.4f}: {e['outcome']}")
         if args.save:
-            print(f"optimised design written to {args.save}")
+            _after_commit(f"optimised design written to {args.save}")
     return r.to_dict()
 
 
@@ -444,7 +462,7 @@ def _cmd_compare(args, _design) -> dict:
     if args.figure:
         _figure(lambda: cmp.plot().figure, args.figure)
         if args.json_path != "-":
-            print(f"figure written to {args.figure}")
+            _after_commit(f"figure written to {args.figure}")
     return cmp.to_dict()
 
 
@@ -463,23 +481,64 @@ def _cmd_report(args, _design) -> dict:
     _, v = build_report(designs, out, quick=args.quick, progress=not args.quiet)
     if args.json_path != "-":
         print(v)
-        print(f"report written to {out}")
+        _after_commit(f"report written to {out}")
     return {"designs": [d.to_dict() for d in designs], "report": str(out), "verdict": v}
+
+
+_GUI_HELP = ("to get a GUI toolkit: 'apt install python3-tk' (Debian/Ubuntu; then MPLBACKEND=TkAgg), "
+             "or pip install 'workbench[gui]' (PyQt6; on Debian also apt install libxcb-cursor0 "
+             "libxcb-icccm4 libxcb-keysyms1; then MPLBACKEND=QtAgg); in Jupyter use "
+             "workbench.tune.Tuner with %matplotlib widget (pip install ipympl)")
+
+
+def _gui_problem(backend: str) -> str | None:
+    """Why an interactive window cannot open with ``backend``, or None if it can."""
+    import importlib.util
+    import subprocess
+
+    b = backend.lower()
+    if b in ("agg", "pdf", "svg", "ps", "cairo", "template") or b.startswith("module://matplotlib_inline"):
+        return f"matplotlib's backend is {backend!r}, which opens no window"
+    if sys.platform.startswith("linux") and b.startswith(("tk", "qt", "gtk", "wx")) \
+            and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return f"no display for the {backend} backend (DISPLAY is not set: run it on a desktop or over ssh -X)"
+    if b.startswith("tk"):
+        if importlib.util.find_spec("tkinter") is None:
+            return "this Python has no tkinter (the TkAgg backend needs it)"
+        probe = "import tkinter; tkinter.Tk().destroy()"
+    elif b.startswith("qt"):
+        mods = [m for m in ("PyQt6", "PySide6", "PyQt5", "PySide2") if importlib.util.find_spec(m)]
+        if not mods:
+            return "no Qt binding is installed (the QtAgg backend needs PyQt6, PySide6, PyQt5 or PySide2)"
+        probe = f"from {mods[0]}.QtWidgets import QApplication; QApplication([])"
+    else:
+        return None
+    try:  # in a child process: a Qt platform plugin that cannot load aborts the process
+        r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return f"the {backend} toolkit did not start ({type(exc).__name__})"
+    if r.returncode != 0:
+        last = (r.stderr.strip().splitlines() or ["it exited with status %d" % r.returncode])[-1]
+        return f"the {backend} toolkit cannot open a window: {last[:160]}"
+    return None
 
 
 def _cmd_tune(args, design) -> dict:
     import matplotlib
 
-    backend = matplotlib.get_backend().lower()
-    if backend in ("agg", "pdf", "svg", "ps", "cairo", "template"):
-        raise InputError(f"no interactive matplotlib backend ({backend!r}; no display?): run it on a "
-                         "desktop, set MPLBACKEND (e.g. TkAgg or QtAgg), or use workbench.tune.Tuner "
-                         "in Jupyter with %matplotlib widget", source="tune")
+    backend = matplotlib.get_backend()
+    problem = _gui_problem(backend)
+    if problem:
+        hint = ("in Jupyter use workbench.tune.Tuner with %matplotlib widget (pip install ipympl)"
+                if problem.startswith("no display") else _GUI_HELP)
+        raise InputError(f"{problem}; {hint}", source="tune")
     import matplotlib.pyplot as plt
 
     from .tune import Tuner
 
     tuner = Tuner(design, save_path=args.save)
+    if matplotlib.get_backend().lower() != backend.lower():  # matplotlib fell back silently
+        raise InputError(f"matplotlib could not start the {backend} backend; {_GUI_HELP}", source="tune")
     plt.show()
     return {"design": tuner.design.to_dict()}
 
@@ -497,7 +556,7 @@ def _cmd_study(args, design) -> dict:
 
         _figure(make, args.figure)
         if args.json_path != "-":
-            print(f"figure written to {args.figure}")
+            _after_commit(f"figure written to {args.figure}")
     return st.to_dict()
 
 
@@ -510,25 +569,55 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``workbench`` console script; returns the exit status."""
     parser = _parser()
     args = parser.parse_args(argv)
+    design = None
     try:
-        _check_output(getattr(args, "json_path", None), option="--json")
+        from ._atomic import transaction
+
+        json_path = getattr(args, "json_path", None)
+        _check_output(json_path, option="--json")
         if getattr(args, "figure", None):
             _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
-        if getattr(args, "out_dir", None) is not None and not Path(args.out_dir).is_dir():
-            raise InputError("folder does not exist", source="--out-dir", value=args.out_dir)
+        if getattr(args, "out_dir", None) is not None:
+            _check_out_dir(args.out_dir)
         from .design import load_design
 
         design = None if args.command in ("compare", "report") else load_design(args.design, args.overrides)
-        obj = _COMMANDS[args.command](args, design)
-        if getattr(args, "json_path", None):
-            _emit_json(obj, args.json_path)
+        _NOTES.clear()
+        with transaction():  # every output of the command is committed together, or none
+            obj = _COMMANDS[args.command](args, design)
+            if json_path and json_path != "-":
+                _emit_json(obj, json_path)
+        for note in _NOTES:
+            print(note)
+        if json_path == "-":
+            _emit_json(obj, json_path)
     except InputError as exc:
+        if exc.source is None and design is not None:  # e.g. uncontrollable: name the file
+            exc = InputError(exc.reason, source=f"{design.source} (vehicle {design.vehicle.path})",
+                             key=exc.key, value=exc.value)
         print(f"workbench: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("workbench: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug: still one line, and a way to see the traceback
+        if os.environ.get("WORKBENCH_DEBUG"):
+            raise
+        print(f"workbench: internal error: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+              " (a bug: please report it; WORKBENCH_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 1
     return 0
+
+
+def _check_out_dir(path: str) -> None:
+    """An output folder must exist and take new files: checked before any work."""
+    from ._atomic import probe_writable
+
+    if not Path(path).is_dir():
+        raise InputError("folder does not exist", source="--out-dir", value=path)
+    why = probe_writable(path)
+    if why:
+        raise InputError(f"cannot create files here: {why}", source="--out-dir", value=path)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -23,7 +23,7 @@ import numpy as np
 
 from .dynamics import ReducedModel
 from .errors import UncontrollableError
-from .plant import dimensionless_parts, system_matrices
+from .linear import dimensionless_parts, system_matrices
 
 __all__ = ["design_gains", "family_gains", "nominal_poles", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
@@ -177,7 +177,7 @@ def nominal_poles(design) -> np.ndarray:
     (the tests check the closed-loop polynomial itself).  Explicit gains: eigenvalues.
     """
     from .dynamics import reduced_model
-    from .plant import closed_loop_matrix
+    from .linear import closed_loop_matrix
 
     model = reduced_model(design)
     if design.K is None:
@@ -199,7 +199,7 @@ def family_gains(design, T_C_levels) -> np.ndarray:
     T = np.asarray(T_C_levels, dtype=float)
     if design.K is None:
         return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
-    from .plant import closed_loop_matrix
+    from .linear import closed_loop_matrix
 
     p0 = np.linalg.eigvals(closed_loop_matrix(model, design.K, design.U0))
     coeffs = np.array([np.real(np.poly(p0 * design.T_C / t)) for t in T])

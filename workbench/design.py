@@ -7,17 +7,19 @@ the design file) and the parameters of the seed paper:
 key            unit    meaning
 =============  ======  ==========================================================
 vehicle        --      preset name (``suboff``, ``npsauv``) or vehicle TOML path
-U0             m/s     nominal speed at which the gains are computed
-z_GB           m       metacentric height z_G - z_B (> 0: statically stable)
+U0             m/s     nominal speed at which the gains are computed, 0.1..25
+                       (0.2 to 49 kt: from hovering trim to the fastest submarines)
+z_GB           m       metacentric height z_G - z_B, > 0 (statically stable) and <= L/2
 alpha          --      bow-to-stern plane ratio, delta_b = alpha delta (eqn 13), 0..1
 T_C            --      control time constant T_C' = T_C[s] U0 / L (all four poles
-                       at -1/T_C at U0)
-x_GB           m       trim x_G - x_B (default: the vehicle's)
-delta_sat      rad     plane saturation angle of eqn (21) (default: the vehicle's)
-C_D            --      cross-flow drag coefficient (default: the vehicle's)
-plane_scale    --      multiplier on every control-surface coefficient (Section 5.2)
-[map] u_ratio  --      [lo, hi] range of U/U0 (default [0.05, 2.0])
-[map] T_C      --      [lo, hi] range of T_C' (default [0.5, 30])
+                       at -1/T_C at U0), 0.01..10000 (the paper's maps: 0.5..30)
+x_GB           m       trim x_G - x_B (default: the vehicle's), |x_GB| <= L/2
+delta_sat      rad     plane saturation angle of eqn (21) (default: the vehicle's), 0..pi/2
+C_D            --      cross-flow drag coefficient (default: the vehicle's), 0..10
+plane_scale    --      multiplier on every control-surface coefficient (Section 5.2),
+                       0.01..100
+[map] u_ratio  --      [lo, hi] range of U/U0 (default [0.05, 2.0]), within (0, 10]
+[map] T_C      --      [lo, hi] range of T_C' (default [0.5, 30]), within [0.01, 10000]
 [map] levels   --      number of T_C' levels of a map (default 400)
 [report]       --      studies = [...]: parameter studies for the report, from
   studies              speed, metacentric, bowplanes, lowspeed, planes, trim
@@ -51,6 +53,13 @@ _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
 DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report"})) + (
     "map.u_ratio", "map.T_C", "map.levels", "controller.K", "report.studies")
+#: Physically sensible bounds of the design parameters (see the table above).  Outside
+#: them the gains overflow or the closed loop is degenerate in double precision.
+U0_RANGE = (0.1, 25.0)          # m/s
+T_C_RANGE = (0.01, 1.0e4)       # dimensionless T_C'
+PLANE_SCALE_RANGE = (0.01, 100.0)
+U_RATIO_MAX = 10.0
+
 #: Parameter studies a design can ask its report for (workbench.synthesis.studies).
 REPORT_STUDIES = ("speed", "metacentric", "bowplanes", "lowspeed", "planes", "trim")
 
@@ -231,31 +240,38 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
             raise InputError(f"must be {what}", source=src(key), key=key, value=raw[key])
         return v
 
-    U0 = num("U0", lo=0.0, hi=100.0, what="> 0 and <= 100 (m/s)")
+    U0 = num("U0", lo=U0_RANGE[0], lo_open=False, hi=U0_RANGE[1],
+             what=f"from {U0_RANGE[0]:g} to {U0_RANGE[1]:g} (m/s)")
     z_GB = num("z_GB", lo=0.0, hi=0.5 * vehicle.L,
                what=f"> 0 (statically stable, z_G > z_B) and <= L/2 = {0.5 * vehicle.L:g} (m)")
-    T_C = num("T_C", lo=0.0, what="> 0 (dimensionless T_C' = T_C[s] U0 / L)")
+    T_C = num("T_C", lo=T_C_RANGE[0], lo_open=False, hi=T_C_RANGE[1],
+              what=f"from {T_C_RANGE[0]:g} to {T_C_RANGE[1]:g} (dimensionless T_C' = T_C[s] U0 / L)")
     alpha = num("alpha", 0.0, lo=0.0, lo_open=False, hi=1.0,
                 what="between 0 (stern planes only) and 1 (maximum bow-plane activity)")
     if alpha != 0.0 and not vehicle.has_bow_planes:
         raise InputError(f"vehicle '{vehicle.name}' has no bow planes: alpha must be 0",
                          source=src("alpha"), key="alpha", value=raw["alpha"])
-    x_GB = num("x_GB", vehicle.x_G - vehicle.x_B, hi=0.5 * vehicle.L, what="a trim offset |x_GB| <= L/2 (m)")
+    x_GB = num("x_GB", vehicle.x_G - vehicle.x_B)
     if abs(x_GB) > 0.5 * vehicle.L:
-        raise InputError(f"must be within +-L/2 = {0.5 * vehicle.L:g} (m)", source=src("x_GB"),
-                         key="x_GB", value=raw["x_GB"])
+        if "x_GB" in raw:
+            raise InputError(f"must be within +-L/2 = {0.5 * vehicle.L:g} (m)", source=src("x_GB"),
+                             key="x_GB", value=raw["x_GB"])
+        raise InputError(f"x_G - x_B = {x_GB:g} m from the vehicle data must be within +-L/2 = "
+                         f"{0.5 * vehicle.L:g} m", source=vehicle.path, key="mass.x_G")
     delta_sat = num("delta_sat", vehicle.delta_sat, lo=0.0, hi=math.pi / 2,
                     what="> 0 and <= pi/2 (rad)")
     C_D = num("C_D", vehicle.C_D, lo=0.0, lo_open=False, hi=10.0, what=">= 0 and <= 10")
-    plane_scale = num("plane_scale", 1.0, lo=0.0, hi=100.0, what="> 0 and <= 100")
+    plane_scale = num("plane_scale", 1.0, lo=PLANE_SCALE_RANGE[0], lo_open=False, hi=PLANE_SCALE_RANGE[1],
+                      what=f"from {PLANE_SCALE_RANGE[0]:g} to {PLANE_SCALE_RANGE[1]:g}")
 
     m = raw.get("map", {})
     if not isinstance(m, dict):
         raise InputError("must be a table", source=source, key="map")
     check_keys(m, _MAP_KEYS, (), source=source, prefix="map.")
     msrc = lambda k: src("map." + k)  # noqa: E731
-    u_rng = _range(m.get("u_ratio", [0.05, 2.0]), source=msrc("u_ratio"), key="map.u_ratio", hi=100.0)
-    tc_rng = _range(m.get("T_C", [0.5, 30.0]), source=msrc("T_C"), key="map.T_C", hi=1e4)
+    u_rng = _range(m.get("u_ratio", [0.05, 2.0]), source=msrc("u_ratio"), key="map.u_ratio", hi=U_RATIO_MAX)
+    tc_rng = _range(m.get("T_C", [0.5, 30.0]), source=msrc("T_C"), key="map.T_C", hi=T_C_RANGE[1],
+                    lo=T_C_RANGE[0])
     levels = m.get("levels", 400)
     if isinstance(levels, bool) or not isinstance(levels, int) or not 2 <= levels <= 20000:
         raise InputError("must be a whole number from 2 to 20000", source=msrc("levels"),
@@ -272,6 +288,13 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
             raise InputError("must be a list of 4 gains [theta, w, q, z] (delta = -K x, SI)",
                              source=ksrc, key="controller.K", value=Kraw)
         K = tuple(as_float(v, source=ksrc, key="controller.K") for v in Kraw)
+        if K[3] == 0.0:
+            raise InputError("the depth gain K[3] must not be 0: without depth feedback the closed "
+                             "loop keeps an eigenvalue at 0 at every speed (z enters no other "
+                             "equation)", source=ksrc, key="controller.K", value=Kraw)
+        if max(abs(k) for k in K) > 1e12:
+            raise InputError("gains must be at most 1e12 in magnitude (SI)", source=ksrc,
+                             key="controller.K", value=Kraw)
     rep = raw.get("report", {})
     if not isinstance(rep, dict):
         raise InputError("must be a table", source=source, key="report")
@@ -288,12 +311,13 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
                   source=source)
 
 
-def _range(value: Any, *, source: str, key: str, hi: float) -> tuple[float, float]:
+def _range(value: Any, *, source: str, key: str, hi: float, lo: float = 0.0) -> tuple[float, float]:
     ok = isinstance(value, list) and len(value) == 2
     if ok:
         a, b = (as_float(v, source=source, key=key) for v in value)
-        ok = 0 < a < b <= hi
+        ok = (lo <= a if lo > 0 else 0 < a) and a < b <= hi
     if not ok:
-        raise InputError(f"must be [lo, hi] with 0 < lo < hi <= {hi:g}", source=source,
+        low = f"{lo:g} <= lo" if lo > 0 else "0 < lo"
+        raise InputError(f"must be [lo, hi] with {low} < hi <= {hi:g}", source=source,
                          key=key, value=value)
     return (a, b)

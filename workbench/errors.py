@@ -8,7 +8,7 @@ status 2.
 
 from __future__ import annotations
 
-__all__ = ["InputError", "UncontrollableError"]
+__all__ = ["InputError", "UncontrollableError", "OutputError"]
 
 _MISSING = object()
 
@@ -45,3 +45,17 @@ class InputError(ValueError):
 
 class UncontrollableError(InputError):
     """The plant is (numerically) uncontrollable at the design speed, so no gain exists."""
+
+
+class OutputError(InputError):
+    """An output file that cannot be written (full disk, vanished folder, ...).
+
+    Reported like bad input: one line naming the file, exit status 2, and no output
+    of the command is left behind.
+    """
+
+    def __init__(self, path, exc: BaseException) -> None:
+        why = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+        if type(exc).__module__ == "zlib":  # compression failed because the write did
+            why = f"the disk may be full (zlib: {why})"
+        super().__init__(f"cannot write: {why}", source=str(path))

@@ -74,6 +74,17 @@ def _page(title: str, number: int) -> Figure:
     return fig
 
 
+def file_label(source: str) -> str:
+    """A file named by its name and content hash, not by the path it was given by, so
+    that the same design read by a relative or an absolute path gives the same bytes."""
+    import hashlib
+
+    p = Path(source)
+    if source == "built-in" or source.startswith("preset:") or not p.is_file():
+        return source
+    return f"{p.name} (sha256 {hashlib.sha256(p.read_bytes()).hexdigest()[:12]})"
+
+
 def _fmt(v, spec=".4g"):
     return "-" if v is None else format(v, spec)
 
@@ -111,9 +122,9 @@ def _summary_page(design: Design, cs, number: int, extra: list[Design]) -> Figur
     wrap = lambda s, w=95: "\n".join(textwrap.wrap(s, w))  # noqa: E731
     fig.text(0.04, 0.90, wrap(verdict(design, cs), 120), fontsize=11.5, va="top", color="#1f3f7f")
     left = [
-        f"Design: {design.name}  ({design.source})",
+        f"Design: {design.name}  ({file_label(design.source)})",
         f"Vehicle: {v.title}",
-        f"  data: {v.path}; L = {v.L:g} m, m = {v.m:.1f} kg, I_y = {v.I_y:.1f} kg m^2",
+        f"  data: {file_label(v.path)}; L = {v.L:g} m, m = {v.m:.1f} kg, I_y = {v.I_y:.1f} kg m^2",
         f"  stability index G_v = {v.stability_index:.6f}",
         "",
         f"U0 = {design.U0:g} m/s    z_GB = {design.z_GB:g} m    alpha = {design.alpha:g}",
@@ -149,7 +160,7 @@ def _summary_page(design: Design, cs, number: int, extra: list[Design]) -> Figur
         src.append("")
         src.append("Also in this report (their boundaries on the map page):")
         for d in extra:
-            src.append(f"  {d.name} ({d.source})")
+            src.append(f"  {d.name} ({file_label(d.source)})")
     fig.text(0.63, 0.80, "\n".join(src), fontsize=8.2, va="top")
     return fig
 
@@ -271,8 +282,8 @@ def _methods_page(designs, number: int, quick: bool) -> Figure:
         f"Settings: {'quick (fewer simulations and orbits)' if quick else 'full'} report.",
         f"Versions: workbench {__version__}, Python {platform.python_version()}, numpy {v('numpy')}, scipy "
         f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
-        "Inputs: " + "; ".join(f"{d.name} from {d.source}" for d in designs) + ".",
-        "Reproduce: workbench report " + " ".join(d.source for d in designs if d.source != "built-in")
+        "Inputs: " + "; ".join(f"{d.name} from {file_label(d.source)}" for d in designs) + ".",
+        "Reproduce: workbench report " + " ".join(Path(d.source).name for d in designs if d.source != "built-in")
         + " with the resolved parameters listed on page 1 (pass any that differ from the file with "
         "--set); the same inputs and versions give the same bytes.",
     ]

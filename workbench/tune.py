@@ -58,6 +58,9 @@ class Tuner:
         self.report_path = Path(report_path or Path("reports") / f"{design.name}-tuned.pdf")
         self.fig = fig or plt.figure(figsize=(12.5, 7.2))
         f = self.fig
+        # matplotlib holds widget callbacks weakly: the figure keeps its tuner alive, so
+        # ``Tuner(design)`` works without the caller keeping a reference.
+        f._workbench_tuner = self
         self.ax_map = f.add_axes([0.06, 0.30, 0.50, 0.62])
         self.ax_resp = f.add_axes([0.65, 0.52, 0.32, 0.38])
         self.ax_info = f.add_axes([0.65, 0.30, 0.32, 0.16])

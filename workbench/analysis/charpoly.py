@@ -1,6 +1,6 @@
 """The closed-loop characteristic polynomial as a polynomial in s *and* in u = U/U0.
 
-With A(U) = A0 + U A1 and B(U) = U^2 b (see :mod:`workbench.plant`),
+With A(U) = A0 + U A1 and B(U) = U^2 b (see :mod:`workbench.linear`),
 
     p(s, u; K) = det(s I - A(u U0) + B(u U0) K) = sum_i c_i(u) s^i
 
@@ -23,7 +23,7 @@ from itertools import permutations
 import numpy as np
 
 from ..dynamics import ReducedModel
-from ..plant import plant_parts
+from ..linear import plant_parts
 
 __all__ = ["charpoly_basis", "charpoly_magnitudes", "closed_loop_coefficients", "hurwitz_h", "pmul", "peval", "pder"]
 

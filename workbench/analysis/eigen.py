@@ -8,7 +8,7 @@ import numpy as np
 
 from ..design import Design
 from ..dynamics import reduced_model
-from ..plant import closed_loop_matrix
+from ..linear import closed_loop_matrix
 from ..control_law import design_gains
 
 __all__ = ["EigenSweep", "eigen_sweep", "closed_loop_eigenvalues", "classify_unstable"]

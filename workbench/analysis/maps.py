@@ -27,7 +27,7 @@ import numpy as np
 
 from ..design import Design
 from ..dynamics import reduced_model
-from ..plant import closed_loop_matrix
+from ..linear import closed_loop_matrix
 from .charpoly import charpoly_basis
 from ..control_law import family_gains
 from .crossings import crossings_batch

@@ -45,7 +45,7 @@ import numpy as np
 from ..design import Design
 from ..dynamics import reduced_model
 from ..nonlinear import ClosedLoop, closed_loop, directional_derivatives
-from ..plant import closed_loop_matrix
+from ..linear import closed_loop_matrix
 from .crossings import Crossing, find_crossings
 
 __all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_normal_form", "pitchfork_normal_form",

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics import ReducedModel
-from ..plant import dimensionless_parts
+from ..linear import dimensionless_parts
 
 __all__ = ["Constraints", "Certificate", "LMIProblem", "certify_fixed_gain", "certified_deflection",
            "SOLVER"]

@@ -21,7 +21,7 @@ from ..analysis.crossings import find_crossings, gains_for_levels
 from ..design import Design
 from ..dynamics import reduced_model
 from ..errors import InputError
-from ..plant import closed_loop_matrix
+from ..linear import closed_loop_matrix
 from .lmi import Constraints, LMIProblem, certified_deflection, certify_fixed_gain
 
 __all__ = ["OptimizationResult", "optimize", "default_constraints", "peak_deflection",

@@ -12,8 +12,31 @@ from ..errors import InputError
 __all__ = ["read_toml", "check_keys", "as_float", "as_str"]
 
 
+#: Largest input file read (bytes): design and vehicle files are a few kB.
+MAX_FILE_BYTES = 1 << 20
+
+
 def read_toml(path: Path) -> dict[str, Any]:
-    """Read a TOML file, turning every failure into a one-line :class:`InputError`."""
+    """Read a TOML file, turning every failure into a one-line :class:`InputError`.
+
+    Only regular files are read: a FIFO or a device would block or never end.
+    """
+    import stat
+
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise InputError("no such file", source=str(path)) from None
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", source=str(path)) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError("is a directory, not a TOML file", source=str(path))
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError("is not a regular file (a FIFO, socket or device); give a TOML file",
+                         source=str(path))
+    if st.st_size > MAX_FILE_BYTES:
+        raise InputError(f"is {st.st_size} bytes; a design or vehicle file is at most "
+                         f"{MAX_FILE_BYTES} bytes", source=str(path))
     try:
         text = path.read_bytes()
     except FileNotFoundError:
@@ -55,9 +78,14 @@ def as_float(value: Any, *, source: str, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"must be a number, got {type(value).__name__}", source=source,
                          key=key, value=value)
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:
+        v = math.inf
     if not math.isfinite(v):
-        raise InputError("must be a finite number", source=source, key=key, value=value)
+        shown = value if not isinstance(value, int) or abs(value) < 10**30 else f"{str(value)[:12]}... ({len(str(value))} digits)"
+        raise InputError("must be a finite number of at most about 1.8e308", source=source, key=key,
+                         value=shown)
     return v
 
 

@@ -274,9 +274,10 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
         as_str(v, source=source, key=f"references.{k}")
 
     L, rho, g = (q("constants", k) for k in ("L", "rho", "g"))
-    for k, v in (("L", L), ("rho", rho), ("g", g)):
-        if v <= 0:
-            raise InputError("must be > 0", source=source, key=f"constants.{k}", value=v)
+    for k, v, hi, unit in (("L", L, 1000.0, "m"), ("rho", rho, 1.0e4, "kg/m^3"), ("g", g, 100.0, "m/s^2")):
+        if not 0 < v <= hi:
+            raise InputError(f"must be > 0 and <= {hi:g} ({unit})", source=source,
+                             key=f"constants.{k}", value=v)
 
     mass = data["mass"]
     half = 0.5 * rho
@@ -285,15 +286,36 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
     x_G, x_B, z_B = (q("mass", k) for k in ("x_G", "x_B", "z_B"))
 
     hyd = {k: q("hydrodynamics", k) for k in HYDRO_KEYS}
+    for k, v in hyd.items():
+        if abs(v) > 10.0:  # prime derivatives are O(1e-3..1e-1)
+            raise InputError("a prime coefficient must be at most 10 in magnitude (is it dimensional?)",
+                             source=source, key=f"hydrodynamics.{k}", value=v)
+    for k in ("x_G", "x_B", "z_B"):
+        v_ = {"x_G": x_G, "x_B": x_B, "z_B": z_B}[k]
+        if abs(v_) > L:
+            raise InputError(f"must be within +-L = {L:g} m of the origin", source=source,
+                             key=f"mass.{k}", value=v_)
     Z_ds, M_ds = q("stern_planes", "Z_delta"), q("stern_planes", "M_delta")
     has_bow = "bow_planes" in data
     Z_db, M_db = ((q("bow_planes", "Z_delta"), q("bow_planes", "M_delta")) if has_bow else (0.0, 0.0))
     hull = _parse_hull(data["hull"], source=source, prov=prov)
     C_D, delta_sat = q("defaults", "C_D"), q("defaults", "delta_sat")
-    if C_D < 0:
-        raise InputError("must be >= 0", source=source, key="defaults.C_D", value=C_D)
-    if delta_sat <= 0:
-        raise InputError("must be > 0 (rad)", source=source, key="defaults.delta_sat", value=delta_sat)
+    if not 0 <= C_D <= 10:
+        raise InputError("must be >= 0 and <= 10", source=source, key="defaults.C_D", value=C_D)
+    if not 0 < delta_sat <= 1.5707963267948966:
+        raise InputError("must be > 0 and <= pi/2 (rad)", source=source, key="defaults.delta_sat",
+                         value=delta_sat)
+    for k, v_ in (("stern_planes.Z_delta", Z_ds), ("stern_planes.M_delta", M_ds),
+                  ("bow_planes.Z_delta", Z_db), ("bow_planes.M_delta", M_db),
+                  ("mass.m_prime", m_prime), ("mass.Iy_prime", Iy_prime)):
+        if abs(v_) > 10.0:
+            raise InputError("a prime value must be at most 10 in magnitude (is it dimensional, or "
+                             "m and I_y far from neutral buoyancy?)", source=source, key=k, value=v_)
+    if (abs(hull.x_front) > 2 * L or abs(hull.x_tail) > 2 * L or hull.length > 2 * L
+            or hull.planform_area() > L * L):
+        raise InputError(f"the hull must lie within +-2 L = {2 * L:g} m of the origin, with a "
+                         f"planform area below L^2", source=source,
+                         key="hull")
 
     v = Vehicle(name=name, title=title, L=L, rho=rho, g=g, m_prime=m_prime, Iy_prime=Iy_prime,
                 x_G=x_G, x_B=x_B, z_B=z_B, Z_ds=Z_ds, M_ds=M_ds, Z_db=Z_db, M_db=M_db,

@@ -7,7 +7,7 @@ import pytest
 
 from workbench.design import load_design
 from workbench.dynamics import reduced_model
-from workbench.plant import STATE_NAMES, closed_loop_matrix, plant, system_matrices
+from workbench.linear import STATE_NAMES, closed_loop_matrix, plant, system_matrices
 
 
 def test_signs_from_first_principles(baseline):
@@ -77,3 +77,14 @@ def test_closed_loop_broadcasting(baseline):
     assert Acl.shape == (2, 3, 4, 4)
     A, B = system_matrices(m, 2.0)
     np.testing.assert_allclose(Acl[1, 1], A - B @ K[1][None, :])
+
+
+def test_readme_plant_call_works_after_the_analysis_is_imported():
+    """README: wb.plant(d, U=2.0) once find_crossings has been used (a public function
+    must not be shadowed by a submodule of the same name)."""
+    import workbench as wb
+
+    d = wb.load_design()
+    wb.find_crossings(d).stable_interval()
+    sys_ = wb.plant(d, U=2.0)
+    assert sys_.nstates == 4

@@ -1,0 +1,203 @@
+"""Issue 8, part 2: every case a user found that gave a traceback, a hang, a stray file
+or a replaced device.  Each must give one line naming the file or option, exit 2, and
+no output."""
+
+from __future__ import annotations
+
+import errno
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import DESIGNS, ROOT
+
+NPSAUV = (ROOT / "workbench" / "vehicles" / "presets" / "npsauv.toml").read_text()
+SUBOFF = (ROOT / "workbench" / "vehicles" / "presets" / "suboff.toml").read_text()
+
+
+def one_line(r, *words):
+    assert r.code == 2, (r.code, r.err)
+    assert r.err.count("\n") == 1 and "Traceback" not in r.err, r.err
+    for w in words:
+        assert w in r.err, (w, r.err)
+
+
+def _vehicle_design(tmp_path, text):
+    (tmp_path / "v.toml").write_text(text)
+    d = tmp_path / "d.toml"
+    d.write_text((DESIGNS / "suboff-baseline.toml").read_text().replace('vehicle = "suboff"', 'vehicle = "v.toml"'))
+    return d
+
+
+def test_huge_integers_are_refused(cli, tmp_path):
+    one_line(cli("eig", "--set", "U0=9" + "0" * 400), "--set", "U0", "401 digits")
+    d = tmp_path / "d.toml"
+    d.write_text((DESIGNS / "suboff-baseline.toml").read_text().replace("U0 = 2.7", "U0 = 9" + "0" * 400))
+    one_line(cli("crossings", d), str(d), "U0")
+    v = _vehicle_design(tmp_path, SUBOFF.replace("value = 9.81", "value = 9" + "0" * 400))
+    one_line(cli("crossings", v), "v.toml", "constants.g")
+
+
+@pytest.mark.parametrize("args, words", [
+    (["crossings", "--tc", "1e-300", "--json", "-"], ["--tc", "at least 0.01"]),
+    (["eig", "--set", "T_C=5e-324"], ["T_C", "from 0.01 to 10000"]),
+    (["eig", "--set", "T_C=1e300"], ["T_C", "from 0.01 to 10000"]),
+    (["crossings", "--set", "T_C=1.69e-5"], ["T_C"]),
+    (["eig", "--set", "U0=1e-300"], ["U0", "from 0.1 to 25"]),
+    (["crossings", "--set", "controller.K=[0,0,0,0]"], ["controller.K", "depth gain"]),
+    (["map", "--set", "plane_scale=1e-9"], ["plane_scale"]),
+])
+def test_degenerate_parameters_are_refused(cli, args, words):
+    one_line(cli(*args), *words)
+
+
+def test_extreme_but_allowed_parameters_work(cli):
+    for args in (["crossings", "--tc", "0.01"], ["crossings", "--tc", "10000"],
+                 ["eig", "--set", "U0=0.1"], ["eig", "--set", "U0=25"],
+                 ["crossings", "--set", "plane_scale=0.01"], ["crossings", "--set", "plane_scale=100"]):
+        r = cli(*args, "--json", "-")
+        assert r.code == 0, (args, r.err)
+
+
+def test_absurd_vehicle_constants_are_refused(cli, tmp_path):
+    one_line(cli("crossings", _vehicle_design(tmp_path, SUBOFF.replace("value = 9.81", "value = 1.797e308"))),
+             "constants.g")
+
+
+def test_vehicle_with_cg_far_from_cb_names_the_vehicle_file(cli, tmp_path):
+    (tmp_path / "v.toml").write_text(NPSAUV.replace('x_B = { value = 0.0,', 'x_B = { value = -3.2,'))
+    d = tmp_path / "d.toml"
+    d.write_text('vehicle = "v.toml"\nU0 = 1.5\nz_GB = 0.061\nT_C = 4.75\n')
+    one_line(cli("crossings", d), "v.toml", "x_G")
+
+
+def test_uncontrollable_plant_names_the_file(cli, tmp_path):
+    from workbench.analysis.crossings import find_crossings
+    from workbench.design import load_design
+
+    U_p = find_crossings(load_design()).crossings[0].U
+    d = tmp_path / "d.toml"
+    d.write_text((DESIGNS / "suboff-baseline.toml").read_text().replace("U0 = 2.7", f"U0 = {U_p!r}"))
+    one_line(cli("crossings", d), str(d), "uncontrollable", "U0")
+
+
+def test_output_paths_that_cannot_be_created(cli):
+    one_line(cli("crossings", "--json", "/proc/x.json"), "--json", "/proc")
+
+
+def test_verify_checks_its_folder_before_computing(cli, tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    os.chmod(ro, 0o500)
+    try:
+        if os.access(ro, os.W_OK) and os.geteuid() == 0:
+            # root ignores permissions: use a folder on a read-only place instead
+            ro = Path("/proc/self")
+        t0 = time.perf_counter()
+        one_line(cli("verify", "-o", ro, "--quick"), "--out-dir")
+        assert time.perf_counter() - t0 < 5
+    finally:
+        os.chmod(tmp_path / "ro", 0o700)
+
+
+def test_all_outputs_or_none(cli, tmp_path):
+    fig = tmp_path / "x.png"
+    one_line(cli("map", "-o", fig, "--json", "/proc/out.json", "--set", "map.levels=20"), "--json")
+    assert not fig.exists()
+
+
+def test_full_disk_gives_one_line_and_no_files(cli, tmp_path, monkeypatch):
+    """ENOSPC while the second of two outputs is written: neither appears, nor a temp."""
+    import workbench._atomic as atomic
+
+    real = atomic._Staged.__init__
+    calls = []
+
+    def failing(self, path, write):
+        calls.append(path)
+        if len(calls) == 2:
+            def full(tmp):
+                raise OSError(errno.ENOSPC, "No space left on device")
+            return real(self, path, full)
+        return real(self, path, write)
+
+    monkeypatch.setattr(atomic._Staged, "__init__", failing)
+    fig, js = tmp_path / "m.png", tmp_path / "m.json"
+    one_line(cli("map", "-o", fig, "--json", js, "--set", "map.levels=20"), "No space left")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_zlib_failure_from_a_full_disk_is_one_line(cli, tmp_path, monkeypatch):
+    """matplotlib's PDF writer reports a full disk as a zlib error."""
+    import zlib
+
+    from matplotlib.figure import Figure
+
+    def broken(self, fname, **kwargs):
+        Path(fname).write_bytes(b"%PDF")
+        raise zlib.error("Error -2 while flushing: inconsistent stream state")
+
+    monkeypatch.setattr(Figure, "savefig", broken)
+    out = tmp_path / "m.pdf"
+    one_line(cli("map", "-o", out, "--set", "map.levels=20"), "m.pdf", "disk may be full")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_dev_null_is_written_not_replaced(cli):
+    import stat
+
+    before = os.stat("/dev/null")
+    r = cli("crossings", "--json", "/dev/null")
+    assert r.code == 0
+    after = os.stat("/dev/null")
+    assert stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev
+
+
+def test_stale_temp_files_of_dead_writers_are_removed(cli, tmp_path):
+    import subprocess
+
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    stale = tmp_path / f".m.json.{dead.pid}.abcd.tmp"
+    stale.write_text("half")
+    old = tmp_path / ".m.json.k2j4h.tmp"  # the earlier naming, without a pid
+    old.write_text("half")
+    os.utime(old, (time.time() - 7200, time.time() - 7200))
+    mine = tmp_path / f".m.json.{os.getpid()}.live.tmp"  # a live writer's: kept
+    mine.write_text("in progress")
+    assert cli("crossings", "--json", tmp_path / "m.json").code == 0
+    assert not stale.exists() and not old.exists() and mine.exists()
+
+
+def test_non_regular_input_files_are_refused(cli, tmp_path):
+    fifo = tmp_path / "v.toml"
+    os.mkfifo(fifo)
+    d = tmp_path / "d.toml"
+    d.write_text((DESIGNS / "suboff-baseline.toml").read_text().replace('vehicle = "suboff"', 'vehicle = "v.toml"'))
+    one_line(cli("crossings", d), "v.toml", "not a regular file")
+    one_line(cli("crossings", fifo), "not a regular file")
+
+
+def test_report_bytes_do_not_depend_on_how_the_path_was_given(tmp_path, monkeypatch):
+    from workbench.design import load_design
+    from workbench.report import file_label
+
+    rel = os.path.relpath(DESIGNS / "suboff-high-zgb.toml")
+    a, b = load_design(rel), load_design(DESIGNS / "suboff-high-zgb.toml")
+    assert a.source != b.source and file_label(a.source) == file_label(b.source)
+
+
+def test_tune_names_what_is_missing(cli, monkeypatch):
+    import workbench.cli as wcli
+
+    monkeypatch.setattr("matplotlib.get_backend", lambda: "TkAgg")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    one_line(cli("tune"), "no display")
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr("importlib.util.find_spec", lambda name: None)
+    assert "no tkinter" in wcli._gui_problem("TkAgg")
+    assert "no Qt binding" in wcli._gui_problem("QtAgg")
+    assert "python3-tk" in wcli._GUI_HELP and "workbench[gui]" in wcli._GUI_HELP
