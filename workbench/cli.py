@@ -91,6 +91,15 @@ def _parser() -> argparse.ArgumentParser:
     s_.add_argument("-o", "--figure", metavar="PATH", help="write the time histories (.png, .pdf, .svg)")
     s_.add_argument("--series", action="store_true", help="include the time series in the JSON")
 
+    cy = sub.add_parser("cycles", help="limit-cycle branches from every Hopf point, through their folds")
+    _common(cy)
+    cy.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T",
+                    help="T_C' (default: the design's)")
+    cy.add_argument("--max-amplitude", type=_float("--max-amplitude", 89.0), default=60.0, metavar="DEG",
+                    help="end a branch at this pitch amplitude (deg, default 60)")
+    cy.add_argument("--no-drag", action="store_true", help="leave out the cross-flow drag")
+    cy.add_argument("-o", "--figure", metavar="PATH", help="write the branches (.png, .pdf, .svg)")
+
     v = sub.add_parser("verify", help="the paper's verification tables and figures for a design")
     _common(v)
     v.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
@@ -352,6 +361,19 @@ def _cmd_verify(args, design) -> dict:
             "files": sorted(list(files) + ["tables.txt", "l1.png", "amplitude.png", "rootlocus.png"])}
 
 
+def _cmd_cycles(args, design) -> dict:
+    from .analysis.cycles import cycle_branches
+
+    cb = cycle_branches(design, args.tc, drag=not args.no_drag, max_amplitude_deg=args.max_amplitude)
+    if args.json_path != "-":
+        print(cb.text())
+    if args.figure:
+        _figure(lambda: cb.plot().figure, args.figure)
+        if args.json_path != "-":
+            _after_commit(f"figure written to {args.figure}")
+    return cb.to_dict()
+
+
 def _parse_family(text: str) -> tuple[str, list[float]]:
     from .analysis.maps import FAMILY_PARAMETERS
 
@@ -561,7 +583,7 @@ def _cmd_study(args, design) -> dict:
 
 
 _COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
-             "simulate": _cmd_simulate, "verify": _cmd_verify, "optimize": _cmd_optimize,
+             "simulate": _cmd_simulate, "verify": _cmd_verify, "cycles": _cmd_cycles, "optimize": _cmd_optimize,
              "compare": _cmd_compare}
 
 

@@ -14,7 +14,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
 __all__ = ["plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus", "plot_time_history", "plot_l1",
-           "plot_amplitude_response", "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
+           "plot_amplitude_response", "plot_cycle_branches", "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
 REGION_COLOURS = {"I": "#ffffff", "II": "#f6d7a7", "III": "#cfe3f3", "IV": "#d9c8ea", "V": "#f4b6b6"}
@@ -327,6 +327,40 @@ def plot_amplitude_response(resp, ax=None):
     ax.set_ylabel("pitch amplitude (deg)")
     ax.set_title(f"{resp.design.name}: amplitude response at T_C' = {resp.T_C:g}", fontsize=10)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    return ax
+
+
+def plot_cycle_branches(cb, ax=None):
+    """Limit-cycle branches: pitch amplitude against U/U0, stable solid, unstable dashed,
+    folds (LPC), period doublings (PD) and torus points (NS) marked; the Axes."""
+    ax = _axes(ax)
+    colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#17becf")
+    marks = {"LPC": ("o", "fold of cycles (LPC)"), "PD": ("s", "period doubling (PD)"),
+             "NS": ("D", "torus (NS)")}
+    seen = set()
+    for n, b in enumerate(cb.branches):
+        a = b.arrays()
+        col = colours[n % len(colours)]
+        if len(a["u_ratio"]) == 0:
+            continue
+        for i, j in _runs(a["stable"].astype(int)):
+            stable = bool(a["stable"][i if i == j else i + 1])
+            ax.plot(a["u_ratio"][i:j + 1], a["theta_deg"][i:j + 1], color=col, lw=1.6,
+                    ls="-" if stable else "--")
+        ax.plot([], [], color=col, lw=1.6, label=f"from Hopf at U/U0 = {b.hopf_u_ratio:.4f}")
+        for kind, p in b.special:
+            m, text = marks[kind]
+            ax.plot([p.u_ratio], [p.amplitude["theta_deg"]], marker=m, ls="none", mfc="white", mec="black",
+                    label=None if kind in seen else text)
+            seen.add(kind)
+    ax.plot([], [], color="0.3", ls="-", label="stable cycle")
+    ax.plot([], [], color="0.3", ls="--", label="unstable cycle")
+    ax.set_xlabel("U/U0")
+    ax.set_ylabel("pitch amplitude (deg, half peak-to-peak)")
+    ax.set_title(f"{cb.design.name}: limit cycles at T_C' = {cb.T_C:g}"
+                 f" ({'with' if cb.drag else 'without'} cross-flow drag)", fontsize=10)
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
     return ax
 
 

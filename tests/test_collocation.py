@@ -1,0 +1,191 @@
+"""The continuation engine: collocation orbits, pseudo-arclength through folds, Floquet
+multipliers (issue 9).  Checked against a normal form with a known answer, against
+long simulations and the variational equations, and against the numbers the issue
+reports from AUTO-07p for this model."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.analysis.collocation import ContinuationSettings, continue_from_hopf
+from workbench.design import load_design
+from workbench.nonlinear import closed_loop
+from workbench.vectorfield import dive_plane_field
+
+
+class Bautin:
+    """r' = r (b1 + b2 r^2 - r^4), phi' = 1 in Cartesian form; parameter b1.
+
+    Hopf point at b1 = 0 (subcritical for b2 > 0); the cycle branch folds at
+    b1 = -b2^2 / 4 with r^2 = b2 / 2 and is stable beyond the fold."""
+
+    n = 2
+
+    def __init__(self, b2: float):
+        self.b2 = b2
+
+    def f(self, X, p):
+        x, y = X
+        r2 = x * x + y * y
+        g = p + self.b2 * r2 - r2 * r2
+        return np.stack([x * g - y, y * g + x])
+
+    def jac(self, X, p):
+        x, y = X
+        r2 = x * x + y * y
+        g = p + self.b2 * r2 - r2 * r2
+        dg = self.b2 - 2 * r2
+        J = np.empty((X.shape[1], 2, 2))
+        J[:, 0, 0] = g + 2 * x * x * dg
+        J[:, 0, 1] = 2 * x * y * dg - 1
+        J[:, 1, 0] = 2 * x * y * dg + 1
+        J[:, 1, 1] = g + 2 * y * y * dg
+        return J
+
+    def dfdp(self, X, p):
+        return np.stack([X[0], X[1]])
+
+
+def _bautin_run(b2, ntst):
+    return continue_from_hopf(Bautin(b2), 0.0, 1.0, scale=np.ones(2), p_range=(-2.0, 1.0),
+                              settings=ContinuationSettings(ntst=ntst, max_steps=300),
+                              stop_amplitude=lambda o: o.half_swing(64)[0] > 1.5)
+
+
+@pytest.mark.parametrize("b2", [0.6, 1.0, 1.5])
+def test_bautin_normal_form_fold_of_cycles(b2):
+    run = _bautin_run(b2, 16)
+    (lpc,) = [s for s in run.special if s.kind == "LPC"]
+    assert lpc.orbit.p == pytest.approx(-b2**2 / 4, abs=1e-8)
+    assert lpc.orbit.half_swing(400)[0] == pytest.approx(np.sqrt(b2 / 2), rel=1e-6)
+    assert lpc.orbit.T == pytest.approx(2 * np.pi, rel=1e-8)
+    # a multiplier passes 1 at the fold: unstable before it, stable after
+    k = lpc.index
+    assert not run.stable[k - 1] and run.stable[k + 2]
+    assert np.sort(np.abs(lpc.multipliers))[0] == pytest.approx(1.0, abs=1e-4)
+
+
+def test_fold_location_does_not_change_when_ntst_doubles():
+    a = [s for s in _bautin_run(1.0, 12).special if s.kind == "LPC"][0].orbit.p
+    b = [s for s in _bautin_run(1.0, 24).special if s.kind == "LPC"][0].orbit.p
+    assert abs(a - b) < 1e-5
+
+
+@pytest.mark.parametrize("over", [[], ["vehicle=npsauv", "U0=1.5", "z_GB=0.061", "alpha=0.4"]])
+def test_vector_field_and_jacobian_equal_the_closed_loop(over):
+    d = load_design(None, over + ["T_C=10"])
+    F = dive_plane_field(d)
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(4, 9)) * np.array([[0.4], [0.3], [0.1], [3.0]])
+    for u in (0.6, 1.3):
+        cl = closed_loop(d, u)
+        ref = np.stack([cl.rhs(0.0, X[:, i]) for i in range(9)], axis=1)
+        np.testing.assert_allclose(F.f(X, u), ref, rtol=1e-12, atol=1e-15 * np.abs(ref).max())
+        J = np.stack([cl.jacobian(X[:, i]) for i in range(9)])
+        np.testing.assert_allclose(F.jac(X, u), J, rtol=1e-12, atol=1e-14 * np.abs(J).max())
+        h = 1e-6
+        fd = (F.f(X, u + h) - F.f(X, u - h)) / (2 * h)
+        np.testing.assert_allclose(F.dfdp(X, u), fd, rtol=1e-6, atol=1e-9 * np.abs(fd).max())
+
+
+@pytest.fixture(scope="module")
+def no_drag():
+    from workbench.analysis.cycles import cycle_branches
+
+    return cycle_branches(load_design(), 10.0, drag=False)
+
+
+def test_fold_of_h1_cycles_without_drag_as_auto_reports(no_drag):
+    """Issue 9 (AUTO-07p on this model): at T_C' = 10 without drag, U/U0 = 0.5178 has a
+    stable 29.9 deg cycle and an unstable 40.8 deg one, on either side of a fold.
+
+    The issue does not say how its amplitude was measured (AUTO prints max theta; here
+    it is half peak-to-peak, 29.834 and 40.866, with max theta 29.810 and 40.818), so
+    the tolerance is 0.1 deg, not the 0.05 of its last digit."""
+    b = no_drag.branches[0]
+    a = b.arrays()
+    (lpc,) = [p for k, p in b.special if k == "LPC"]
+    i = int(np.argmax(a["u_ratio"]))
+    assert a["u_ratio"][i] == pytest.approx(lpc.u_ratio, abs=1e-4) and lpc.u_ratio > 0.5178
+    below, above = b.at(0.5178)  # corrected to U/U0 = 0.5178 exactly, in branch order
+    assert below.u_ratio == 0.5178 and above.u_ratio == 0.5178
+    assert below.amplitude["theta_deg"] == pytest.approx(29.9, abs=0.1)
+    assert above.amplitude["theta_deg"] == pytest.approx(40.8, abs=0.1)
+    assert below.stable and not above.stable
+    assert b.end == "amplitude_limit" and a["theta_deg"].max() >= 60.0
+
+
+def test_dive_plane_fold_is_mesh_independent(no_drag):
+    from workbench.analysis.cycles import cycle_branches
+
+    fine = cycle_branches(load_design(), 10.0, drag=False, settings=ContinuationSettings(ntst=48))
+    u24 = [p.u_ratio for k, p in no_drag.branches[0].special if k == "LPC"][0]
+    u48 = [p.u_ratio for k, p in fine.branches[0].special if k == "LPC"][0]
+    assert abs(u24 - u48) < 1e-5
+
+
+@pytest.fixture(scope="module")
+def with_drag():
+    from workbench.analysis.cycles import cycle_branches
+
+    return cycle_branches(load_design(), 10.0)
+
+
+def test_h1_bridge_of_stable_cycles_with_drag(with_drag):
+    """anchors.md: with drag, the two H1 Hopf points at one T_C' are joined by a bridge
+    of stable cycles."""
+    b = with_drag.branches[0]
+    assert b.end.startswith("hopf") and "0.975874" in b.end
+    assert all(p.stable for p in b.points)
+    # the other end of the bridge starts no branch of its own
+    assert not any(abs(x.hopf_u_ratio - 0.975874) < 1e-5 for x in with_drag.branches)
+
+
+def test_collocation_orbit_equals_a_long_simulation(with_drag):
+    """A stable cycle of the bridge against DOP853 over 4000 s (amplitude and period to
+    0.5 %).  Depth is not compared: the slow depth mode (multiplier 0.9985 per period)
+    has not settled in the simulation."""
+    from workbench.analysis.simulate import simulate
+
+    b = with_drag.branches[0]
+    p = min(b.points, key=lambda q: abs(q.u_ratio - 0.6))
+    r = simulate(load_design(), p.u_ratio, T_C=10.0, duration=4000.0)
+    assert r.outcome == "limit_cycle"
+    assert r.amplitude["theta_deg"] == pytest.approx(p.amplitude["theta_deg"], rel=5e-3)
+    assert r.amplitude["w"] == pytest.approx(p.amplitude["w"], rel=5e-3)
+    assert r.period == pytest.approx(p.period, rel=5e-3)
+
+
+def test_floquet_multipliers_equal_the_variational_equations(with_drag):
+    from scipy.integrate import solve_ivp
+
+    b = with_drag.branches[0]
+    p = min(b.points, key=lambda q: abs(q.u_ratio - 0.6))
+    cl = closed_loop(load_design(), p.u_ratio, T_C=10.0)
+
+    def rhs(t, y):
+        x, Phi = y[:4], y[4:].reshape(4, 4)
+        return np.concatenate([cl.rhs(t, x), (cl.jacobian(x) @ Phi).ravel()])
+
+    sol = solve_ivp(rhs, (0, p.period), np.concatenate([p.x0, np.eye(4).ravel()]),
+                    method="DOP853", rtol=1e-11, atol=1e-13)
+    mu_ref = np.sort(np.abs(np.linalg.eigvals(sol.y[4:, -1].reshape(4, 4))))
+    mu = np.sort(np.abs(np.array(p.multipliers)))
+    np.testing.assert_allclose(mu[1:], mu_ref[1:], rtol=2e-3)  # the largest three
+    assert abs(p.multipliers[0] - 1) < 1e-3  # the trivial one is told apart and first
+
+
+def test_cycles_cli_json_contract(cli, tmp_path):
+    import json
+
+    out, fig = tmp_path / "c.json", tmp_path / "c.png"
+    r = cli("cycles", "--tc", "10", "--json", out, "-o", fig)
+    assert r.code == 0, r.err
+    d = json.loads(out.read_text())
+    assert d["T_C"] == 10.0 and fig.exists()
+    b = d["branches"][0]
+    assert set(b) >= {"hopf", "points", "special", "end"} and set(b["hopf"]) == {"u_ratio", "omega"}
+    pt = b["points"][0]
+    assert set(pt) >= {"u_ratio", "period", "amplitude", "stable", "multipliers"}
+    assert set(pt["amplitude"]) == {"theta_deg", "w", "z"}

@@ -1,0 +1,167 @@
+"""The full closed-loop vector field, its exact Jacobian and its speed derivative,
+evaluated on many states at once (issue 9: the inner loops of collocation and of
+ensembles of simulations).
+
+For states X of shape (n, N) (n = 4 here: theta, w, q, z; N points) and the speed
+ratio u = U/U0 the field is eqns (1)-(4) with the control law delta = -K x + k0
+saturated by eqn (21) and the cross-flow drag over the hull (see
+:mod:`workbench.nonlinear`, whose ``smooth_rhs`` stays the source of the Taylor jets
+and normal forms).  Everything is numpy broadcasting: no Python loop over points.
+Derivatives are written out by hand from
+
+    Z = U q (m + Z_q) + m z_G q^2 + U w Z_w + U^2 Z_delta delta' + Z_cf
+    M = U q (M_q - m x_G) - m z_G w q + U w M_w - x_GB W cos(theta) - z_GB W sin(theta)
+        + U^2 M_delta delta' + M_cf
+    (w_dot, q_dot) = mass-matrix solve of (Z, M);  theta_dot = q;
+    z_dot = w cos(theta) - U sin(theta)
+
+with delta' = s tanh((k0 - K x) / s), d delta'/dx = -(1 - tanh^2) K, and the drag
+Z_cf = -sum k_i v_i |v_i|, M_cf = sum k_i x_i v_i |v_i|, v_i = w - x_i q (whose
+derivative 2 k_i |v_i| is continuous).  Tests check them against finite differences
+and against :meth:`workbench.nonlinear.ClosedLoop.rhs`.
+
+A :class:`VectorField` is the interface the continuation engine uses; any system with
+``n``, ``f``, ``jac`` and ``dfdp`` (the Bautin normal form of the tests, a five-state
+loop with integral action later) plugs in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .design import Design
+from .dynamics import ReducedModel, reduced_model
+
+__all__ = ["VectorField", "DivePlaneField", "dive_plane_field"]
+
+
+class VectorField(Protocol):
+    """x' = f(x, p) for states X (n, N) and a scalar parameter p."""
+
+    n: int
+
+    def f(self, X: np.ndarray, p: float) -> np.ndarray:
+        """(n, N) right-hand sides."""
+
+    def jac(self, X: np.ndarray, p: float) -> np.ndarray:
+        """(N, n, n) Jacobians d f / d x."""
+
+    def dfdp(self, X: np.ndarray, p: float) -> np.ndarray:
+        """(n, N) derivatives d f / d p."""
+
+
+@dataclass(frozen=True)
+class DivePlaneField:
+    """The dive-plane closed loop, parameter p = u = U/U0.
+
+    Attributes
+    ----------
+    model : ReducedModel
+    K : ndarray (4,)
+        Gains (delta = -K x), designed at U0.
+    delta_sat : float
+        Saturation angle of eqn (21) (rad).
+    drag : bool
+        Include the cross-flow drag.
+    k0 : float
+        Feedforward plane angle (rad).
+    """
+
+    model: ReducedModel
+    K: np.ndarray
+    delta_sat: float
+    x_nodes: np.ndarray
+    k_nodes: np.ndarray
+    drag: bool = True
+    k0: float = 0.0
+    n: int = field(default=4, init=False)
+
+    @property
+    def U0(self) -> float:
+        return self.model.U0
+
+    def _parts(self, X, u):
+        p = self.model
+        th, w, q, z = X
+        U = u * p.U0
+        delta = self.k0 - np.tensordot(self.K, X, axes=(0, 0))
+        s = self.delta_sat
+        tnh = np.tanh(delta / s)
+        ds = s * tnh
+        st, ct = np.sin(th), np.cos(th)
+        Z = U * q * (p.m + p.Z_q) + q * q * (p.m * p.z_G) + U * w * p.Z_w + U * U * p.Z_delta * ds
+        M = (U * q * (p.M_q - p.m * p.x_G) - w * q * (p.m * p.z_G) + U * w * p.M_w
+             - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + U * U * p.M_delta * ds)
+        return th, w, q, z, U, tnh, ds, st, ct, Z, M
+
+    def _drag(self, w, q):
+        v = w[..., None] - self.x_nodes * q[..., None]  # (N, nodes)
+        a = np.abs(v)
+        f = self.k_nodes * v * a
+        return v, a, -f.sum(-1), (f * self.x_nodes).sum(-1)
+
+    def f(self, X: np.ndarray, u: float) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        p = self.model
+        th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
+        if self.drag:
+            _, _, Zc, Mc = self._drag(w, q)
+            Z, M = Z + Zc, M + Mc
+        wd = (p.IM * Z + p.mxZ * M) / p.D_v
+        qd = (p.mxM * Z + p.mZ * M) / p.D_v
+        return np.stack([q, wd, qd, w * ct - U * st])
+
+    def jac(self, X: np.ndarray, u: float) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        p = self.model
+        th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
+        N = X.shape[1]
+        dds = -(1.0 - tnh * tnh)[:, None] * self.K[None, :]  # (N, 4): d delta'/dx
+        dZ = (U * U * p.Z_delta) * dds
+        dM = (U * U * p.M_delta) * dds
+        dZ[:, 1] += U * p.Z_w
+        dZ[:, 2] += U * (p.m + p.Z_q) + 2 * q * (p.m * p.z_G)
+        dM[:, 0] += st * (p.x_GB * p.W) - ct * (p.z_GB * p.W)
+        dM[:, 1] += -q * (p.m * p.z_G) + U * p.M_w
+        dM[:, 2] += U * (p.M_q - p.m * p.x_G) - w * (p.m * p.z_G)
+        if self.drag:
+            _, a, _, _ = self._drag(w, q)
+            g = 2 * self.k_nodes * a  # d(k v|v|)/dv
+            dZ[:, 1] += -g.sum(-1)
+            dZ[:, 2] += (g * self.x_nodes).sum(-1)
+            dM[:, 1] += (g * self.x_nodes).sum(-1)
+            dM[:, 2] += -(g * self.x_nodes**2).sum(-1)
+        J = np.zeros((N, 4, 4))
+        J[:, 0, 2] = 1.0
+        J[:, 1, :] = (p.IM * dZ + p.mxZ * dM) / p.D_v
+        J[:, 2, :] = (p.mxM * dZ + p.mZ * dM) / p.D_v
+        J[:, 3, 0] = -w * st - U * ct
+        J[:, 3, 1] = ct
+        return J
+
+    def dfdp(self, X: np.ndarray, u: float) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        p = self.model
+        th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
+        dZ = q * (p.m + p.Z_q) + w * p.Z_w + 2 * U * p.Z_delta * ds
+        dM = q * (p.M_q - p.m * p.x_G) + w * p.M_w + 2 * U * p.M_delta * ds
+        U0 = p.U0  # d/du = U0 d/dU
+        return U0 * np.stack([np.zeros_like(q), (p.IM * dZ + p.mxZ * dM) / p.D_v,
+                              (p.mxM * dZ + p.mZ * dM) / p.D_v, -st])
+
+
+def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: bool = True,
+                     k0: float = 0.0) -> DivePlaneField:
+    """The vector field of a design's closed loop (its gains, or pole placement at T_C')."""
+    from .control_law import design_gains
+
+    model = reduced_model(design)
+    K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
+    x, wb = design.vehicle.hull.quadrature()
+    kd = 0.5 * design.vehicle.rho * design.C_D * wb
+    return DivePlaneField(model=model, K=np.asarray(K, dtype=float), delta_sat=design.delta_sat,
+                          x_nodes=np.asarray(x, dtype=float), k_nodes=np.asarray(kd, dtype=float),
+                          drag=drag, k0=k0)
