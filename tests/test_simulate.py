@@ -227,3 +227,17 @@ def test_immediate_departure_is_reported_not_raised():
 def test_absurd_values_are_refused(cli, args, message):
     r = cli(*args)
     assert r.code == 2 and message in r.err and "Traceback" not in r.err
+
+
+def test_slow_approach_near_a_hopf_point_is_not_settled():
+    """Issue 9: just past a supercritical Hopf point (U/U0 = H1 + 1e-4 at T_C' = 10) the
+    run decays, but the equilibrium is unstable there: it is approaching a small cycle,
+    not converging, and after 8000 s it has still not settled.  Reported as such,
+    never as "converged" or as a "limit_cycle" whose amplitude is not the cycle's."""
+    from workbench.analysis.crossings import find_crossings
+
+    d = load_design()
+    u_h = [c for c in find_crossings(d, 10.0).crossings if c.kind == "hopf"][0].u_ratio
+    r = simulate(d, u_h + 1e-4, T_C=10.0, duration=2000.0)
+    assert r.outcome == "not_settled" and r.t_end > 7900
+    assert abs(r.growth_per_cycle) > 1e-4

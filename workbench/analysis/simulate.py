@@ -9,11 +9,15 @@ depth error |z| reaching ``depth_limit`` (default 100 m).
 
 Outcome, judged on the last 40 % of the run: the envelope of the pitch oscillation
 (half the distance between successive extrema of theta) is fitted by an exponential;
-a decay faster than 0.5 % per cycle is ``converged``, a change within +-0.5 % per
-cycle is a ``limit_cycle`` (period: mean spacing of the maxima; amplitudes: half
-peak-to-peak of theta, w and z over that window), and growth makes the run go on
-(up to 4x the requested duration) until it settles, departs, or is reported as
-``departed`` by its growth.  The depth mode may decay with a time constant of hours
+a decay faster than 0.5 % per cycle is ``converged``; an envelope constant to 0.01 %
+per cycle is a ``limit_cycle`` (period: mean spacing of the maxima; amplitudes: half
+peak-to-peak of theta, w and z over that window); an envelope still moving by between
+0.01 % and 0.5 % per cycle is ``not_settled`` (near a Hopf point the attraction rate
+can be 1e-6 1/s, and such a run's amplitude is not the cycle's), and the run goes on,
+up to 4x the requested duration, as does one that grows faster; growth beyond that is
+``departed``.  A run can only be ``converged`` where the equilibrium is linearly
+stable (its eigenvalues, a direct test): one that decays where it is unstable is
+approaching a small cycle and goes on.  The depth mode may decay with a time constant of hours
 (a near-zero real eigenvalue): a run whose oscillation has decayed is converged
 even while z is still drifting back.
 """
@@ -44,7 +48,7 @@ class SimulationResult:
         theta (rad), w (m/s), q (rad/s), z (m).
     delta : ndarray (n,)
         Stern-plane angle after saturation (rad).
-    outcome : {"converged", "limit_cycle", "departed"}
+    outcome : {"converged", "limit_cycle", "not_settled", "departed"}
     period : float or None
         Measured period of the settled oscillation (s).
     amplitude : dict
@@ -98,11 +102,17 @@ def _extrema(y: np.ndarray):
     return idx
 
 
-def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005):
+#: Relative change of the envelope per cycle below which an oscillation is settled
+#: (a true limit cycle integrated at rtol 1e-9 shows about 1e-8).
+SETTLED_PER_CYCLE = 1e-4
+
+
+def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005, settled: float = SETTLED_PER_CYCLE):
     """(outcome, period, amplitude, growth_per_cycle, settled_from) of a finished run.
 
-    ``outcome`` is ``"converged"``, ``"limit_cycle"`` or ``"growing"`` (the caller
-    decides whether a growing run goes on or counts as departed).
+    ``outcome`` is ``"converged"``, ``"limit_cycle"``, ``"not_settled"`` or
+    ``"growing"`` (the caller decides whether a growing or unsettled run goes on, and
+    whether a growing one counts as departed).
     """
     n = len(t)
     if n < 8:  # a run this short (an immediate departure) has no trend to judge
@@ -130,8 +140,10 @@ def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005):
             return "converged", None, amp, None, float(tw[0])
         if growth < -tol:
             return "converged", None, amp, growth, float(tw[0])
-        if growth <= tol:
+        if abs(growth) <= settled:
             return "limit_cycle", period, amp, growth, float(tw[0])
+        if growth <= tol:
+            return "not_settled", period, amp, growth, float(tw[0])
         return "growing", period, amp, growth, float(tw[0])
     # not oscillating: judge by the size of the motion in the two halves of the window
     h = len(tw) // 2
@@ -176,6 +188,8 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     cl: ClosedLoop = closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag)
     x0 = np.array([0.0, disturbance_w, 0.0, 0.0] if x0 is None else x0, dtype=float)
     ev = np.linalg.eigvals(cl.jacobian(np.zeros(4)))
+    # "converged" needs an equilibrium to converge to: a direct test, not a trend alone
+    eq_stable = bool(cl.k0 == 0.0 and np.max(ev.real) < 0)
     wmax = float(np.max(np.abs(ev.imag))) if np.any(np.abs(ev.imag) > 1e-9) else 0.0
     max_step = min(5.0, 2 * np.pi / wmax / 20) if wmax > 0 else 5.0
     dt = sample_dt or min(1.0, max_step / 2)
@@ -216,9 +230,13 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
             break
         t_all, x_all = np.concatenate(ts), np.concatenate(xs, axis=1)
         outcome, period, amp, growth, settled = classify(t_all, x_all)
-        if outcome != "growing":
+        if outcome == "converged" and not eq_stable:
+            outcome = "not_settled"  # decaying, but not to the equilibrium: it is unstable here
+        if outcome not in ("growing", "not_settled"):
             break
         if t_end >= max_extend * duration:
+            if outcome == "not_settled":  # reported as such: its amplitude is no cycle's
+                break
             departure = (f"oscillation still growing by {100 * growth:.2g} % per cycle at t = {t_end:.0f} s"
                          if growth is not None else f"motion still growing at t = {t_end:.0f} s")
             break
