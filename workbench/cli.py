@@ -100,6 +100,15 @@ def _parser() -> argparse.ArgumentParser:
     cy.add_argument("--no-drag", action="store_true", help="leave out the cross-flow drag")
     cy.add_argument("-o", "--figure", metavar="PATH", help="write the branches (.png, .pdf, .svg)")
 
+    to = sub.add_parser("tolerance", help="the smallest pitch and heave disturbance not rejected, along U/U0")
+    _common(to)
+    to.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T",
+                    help="T_C' (default: the design's)")
+    to.add_argument("--speeds", type=int, default=12, metavar="N", help="speeds sampled (default 12, 1-60)")
+    to.add_argument("--duration", type=_float("--duration", 20000.0), default=2000.0, metavar="S",
+                    help="length of each run in s (default 2000)")
+    to.add_argument("-o", "--figure", metavar="PATH", help="write the tolerance figure (.png, .pdf, .svg)")
+
     v = sub.add_parser("verify", help="the paper's verification tables and figures for a design")
     _common(v)
     v.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
@@ -374,6 +383,21 @@ def _cmd_cycles(args, design) -> dict:
     return cb.to_dict()
 
 
+def _cmd_tolerance(args, design) -> dict:
+    from .analysis.tolerance import disturbance_tolerance
+
+    if not 1 <= args.speeds <= 60:
+        raise InputError("must be a whole number from 1 to 60", source="--speeds", value=args.speeds)
+    tol = disturbance_tolerance(design, args.tc, n_speeds=args.speeds, duration=args.duration)
+    if args.json_path != "-":
+        print(tol.text())
+    if args.figure:
+        _figure(lambda: tol.plot().figure, args.figure)
+        if args.json_path != "-":
+            _after_commit(f"figure written to {args.figure}")
+    return tol.to_dict()
+
+
 def _parse_family(text: str) -> tuple[str, list[float]]:
     from .analysis.maps import FAMILY_PARAMETERS
 
@@ -583,7 +607,7 @@ def _cmd_study(args, design) -> dict:
 
 
 _COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
-             "simulate": _cmd_simulate, "verify": _cmd_verify, "cycles": _cmd_cycles, "optimize": _cmd_optimize,
+             "simulate": _cmd_simulate, "verify": _cmd_verify, "cycles": _cmd_cycles, "tolerance": _cmd_tolerance, "optimize": _cmd_optimize,
              "compare": _cmd_compare}
 
 

@@ -14,7 +14,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
 __all__ = ["plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus", "plot_time_history", "plot_l1",
-           "plot_amplitude_response", "plot_cycle_branches", "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
+           "plot_amplitude_response", "plot_cycle_branches", "plot_tolerance", "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
 REGION_COLOURS = {"I": "#ffffff", "II": "#f6d7a7", "III": "#cfe3f3", "IV": "#d9c8ea", "V": "#f4b6b6"}
@@ -304,15 +304,19 @@ def plot_amplitude_response(resp, ax=None):
             if np.any(np.isfinite(y)):
                 ax.plot(u, y, color="#2ca02c" if name.endswith("drag") else "#9467bd", ls=ls, lw=1.0,
                         label=f"prediction {name.replace('_', ' ')}, {key}")
-    if resp.orbits:
-        st = [o for o in resp.orbits if o["stable"]]
-        un = [o for o in resp.orbits if not o["stable"]]
-        if st:
-            ax.plot([o["u_ratio"] for o in st], [o["theta_deg"] for o in st], "o", mfc="#1f5fb4",
-                    mec="#1f5fb4", ms=5, label="stable cycle (orbit solver)")
-        if un:
-            ax.plot([o["u_ratio"] for o in un], [o["theta_deg"] for o in un], "o", mfc="white",
-                    mec="#d62728", ms=5, label="unstable cycle (orbit solver)")
+    if resp.orbits:  # whole branches, in continuation order: solid stable, dashed unstable
+        branches = sorted({o.get("branch", 0) for o in resp.orbits})
+        for n_b in branches:
+            pts = [o for o in resp.orbits if o.get("branch", 0) == n_b]
+            u = np.array([o["u_ratio"] for o in pts])
+            th = np.array([o["theta_deg"] for o in pts])
+            st = np.array([o["stable"] for o in pts]).astype(int)
+            for i, j in _runs(st):
+                stable = bool(st[min(i + 1, j)])
+                ax.plot(u[i:j + 1], th[i:j + 1], color="#1f5fb4" if stable else "#d62728",
+                        ls="-" if stable else "--", lw=1.6)
+        ax.plot([], [], color="#1f5fb4", lw=1.6, label="stable cycle (continuation)")
+        ax.plot([], [], color="#d62728", ls="--", lw=1.6, label="unstable cycle (continuation)")
     if resp.simulations:
         cyc = [s for s in resp.simulations if s["outcome"] == "limit_cycle"]
         dep = [s for s in resp.simulations if s["outcome"] == "departed"]
@@ -360,6 +364,34 @@ def plot_cycle_branches(cb, ax=None):
     ax.set_title(f"{cb.design.name}: limit cycles at T_C' = {cb.T_C:g}"
                  f" ({'with' if cb.drag else 'without'} cross-flow drag)", fontsize=10)
     ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_tolerance(tol, ax=None):
+    """The smallest disturbance not rejected along U/U0: pitch (deg, left axis) and
+    heave velocity (m/s, right axis), with the unstable cycle's amplitude; the Axes."""
+    ax = _axes(ax)
+    u = np.array([p.u_ratio for p in tol.points])
+    th = np.array([np.nan if p.theta_deg is None else p.theta_deg for p in tol.points])
+    cyc = np.array([np.nan if p.unstable_cycle_theta_deg is None else p.unstable_cycle_theta_deg
+                    for p in tol.points])
+    w = np.array([np.nan if p.w is None else p.w for p in tol.points])
+    ax.plot(u, th, "o-", color="#1f5fb4", label="pitch disturbance not rejected (deg)")
+    ax.plot(u, cyc, "s--", color="#d62728", mfc="white", label="unstable cycle, pitch amplitude (deg)")
+    none = np.isnan(th)
+    if none.any():
+        ax.plot(u[none], np.full(none.sum(), tol.limits["theta_deg"]), "^", color="#1f5fb4", mfc="white",
+                label=f"all rejected up to {tol.limits['theta_deg']:g} deg")
+    ax.set_xlabel("U/U0")
+    ax.set_ylabel("pitch (deg)")
+    ax2 = ax.twinx()
+    ax2.plot(u, w, "d:", color="#2ca02c", label="heave disturbance not rejected (m/s)")
+    ax2.set_ylabel("heave velocity (m/s)")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="best")
+    ax.set_title(f"{tol.design.name}: disturbance tolerance at T_C' = {tol.T_C:g}", fontsize=10)
     ax.grid(alpha=0.3)
     return ax
 

@@ -17,7 +17,8 @@ Derivatives are written out by hand from
 
 with delta' = s tanh((k0 - K x) / s), d delta'/dx = -(1 - tanh^2) K, and the drag
 Z_cf = -sum k_i v_i |v_i|, M_cf = sum k_i x_i v_i |v_i|, v_i = w - x_i q (whose
-derivative 2 k_i |v_i| is continuous).  Tests check them against finite differences
+derivative 2 k_i |v_i| is continuous).  The sums are the hull quadrature's, evaluated
+exactly from prefix sums of k_i x_i^m: v changes sign at most once along the hull.  Tests check them against finite differences
 and against :meth:`workbench.nonlinear.ClosedLoop.rhs`.
 
 A :class:`VectorField` is the interface the continuation engine uses; any system with
@@ -97,18 +98,47 @@ class DivePlaneField:
              - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + U * U * p.M_delta * ds)
         return th, w, q, z, U, tnh, ds, st, ct, Z, M
 
+    def _signed_moments(self, w, q):
+        """Q_m = sum_i k_i s_i x_i^m, m = 0..3, with s_i = sign(w - x_i q).
+
+        v = w - x q is linear in x, so it changes sign at most once along the sorted
+        nodes, at x = w/q: with prefix sums of k x^m the quadrature sums of v|v| (and
+        of its derivatives) are exact in O(log nodes) per state instead of O(nodes)."""
+        x, P = self.x_nodes, self._prefix  # P (4, nodes + 1)
+        S = P[:, -1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = np.where(q != 0, w / np.where(q != 0, q, 1.0), 0.0)
+        jp = np.searchsorted(x, c, side="left")   # q > 0: v > 0 for x < c
+        jn = np.searchsorted(x, c, side="right")  # q < 0: v > 0 for x > c
+        Qpos = 2 * P[:, jp] - S[:, None]
+        Qneg = S[:, None] - 2 * P[:, jn]
+        Qzero = np.sign(w)[None, :] * S[:, None]
+        return np.where(q > 0, Qpos, np.where(q < 0, Qneg, Qzero))
+
     def _drag(self, w, q):
-        v = w[..., None] - self.x_nodes * q[..., None]  # (N, nodes)
-        a = np.abs(v)
-        f = self.k_nodes * v * a
-        return v, a, -f.sum(-1), (f * self.x_nodes).sum(-1)
+        """(Q, Z_cf, M_cf): the cross-flow drag force and moment for states w, q (N,)."""
+        w, q = np.asarray(w, dtype=float), np.asarray(q, dtype=float)
+        Q = self._signed_moments(w.ravel(), q.ravel()).reshape((4,) + w.shape)
+        sv2 = w * w * Q[0] - 2 * w * q * Q[1] + q * q * Q[2]   # sum k s v^2 = sum k v|v|
+        xsv2 = w * w * Q[1] - 2 * w * q * Q[2] + q * q * Q[3]  # sum k x v|v|
+        return Q, -sv2, xsv2
+
+    @property
+    def _prefix(self) -> np.ndarray:
+        P = self.__dict__.get("_prefix_cache")
+        if P is None:
+            x, k = self.x_nodes, self.k_nodes
+            P = np.concatenate([np.zeros((4, 1)), np.cumsum(np.stack([k * x**m for m in range(4)]), axis=1)],
+                               axis=1)
+            object.__setattr__(self, "_prefix_cache", P)
+        return P
 
     def f(self, X: np.ndarray, u: float) -> np.ndarray:
         X = np.asarray(X, dtype=float)
         p = self.model
         th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
         if self.drag:
-            _, _, Zc, Mc = self._drag(w, q)
+            _, Zc, Mc = self._drag(w, q)
             Z, M = Z + Zc, M + Mc
         wd = (p.IM * Z + p.mxZ * M) / p.D_v
         qd = (p.mxM * Z + p.mZ * M) / p.D_v
@@ -127,13 +157,12 @@ class DivePlaneField:
         dM[:, 0] += st * (p.x_GB * p.W) - ct * (p.z_GB * p.W)
         dM[:, 1] += -q * (p.m * p.z_G) + U * p.M_w
         dM[:, 2] += U * (p.M_q - p.m * p.x_G) - w * (p.m * p.z_G)
-        if self.drag:
-            _, a, _, _ = self._drag(w, q)
-            g = 2 * self.k_nodes * a  # d(k v|v|)/dv
-            dZ[:, 1] += -g.sum(-1)
-            dZ[:, 2] += (g * self.x_nodes).sum(-1)
-            dM[:, 1] += (g * self.x_nodes).sum(-1)
-            dM[:, 2] += -(g * self.x_nodes**2).sum(-1)
+        if self.drag:  # d(k v|v|)/dv = 2 k |v| = 2 k s v
+            Q, _, _ = self._drag(w, q)
+            dZ[:, 1] += -2 * (w * Q[0] - q * Q[1])
+            dZ[:, 2] += 2 * (w * Q[1] - q * Q[2])
+            dM[:, 1] += 2 * (w * Q[1] - q * Q[2])
+            dM[:, 2] += -2 * (w * Q[2] - q * Q[3])
         J = np.zeros((N, 4, 4))
         J[:, 0, 2] = 1.0
         J[:, 1, :] = (p.IM * dZ + p.mxZ * dM) / p.D_v
@@ -162,6 +191,7 @@ def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: 
     K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
     x, wb = design.vehicle.hull.quadrature()
     kd = 0.5 * design.vehicle.rho * design.C_D * wb
+    order = np.argsort(x, kind="stable")  # the drag sums need the nodes sorted
     return DivePlaneField(model=model, K=np.asarray(K, dtype=float), delta_sat=design.delta_sat,
-                          x_nodes=np.asarray(x, dtype=float), k_nodes=np.asarray(kd, dtype=float),
+                          x_nodes=np.asarray(x, dtype=float)[order], k_nodes=np.asarray(kd, dtype=float)[order],
                           drag=drag, k0=k0)

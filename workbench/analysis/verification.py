@@ -19,7 +19,6 @@ from .._format import complex_text
 from ..design import Design
 from .eigen import closed_loop_eigenvalues
 from .normal_form import HopfNormalForm, normal_forms
-from .orbits import orbit_branch
 from .simulate import _extrema, simulate
 
 __all__ = ["TableRow", "EigenTables", "eigen_tables", "AmplitudeResponse", "amplitude_response",
@@ -173,7 +172,8 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
     n_sim : int
         Number of simulated speeds (0: none).
     orbit_steps : int
-        Periodic orbits continued from each Hopf point (0: none).
+        0: no periodic orbits; otherwise the whole cycle branches from every Hopf
+        point (:func:`.cycles.cycle_branches`, collocation and pseudo-arclength).
     window : float
         Half-width (in U/U0) of the normal-form prediction around each Hopf point.
     """
@@ -211,17 +211,16 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
             preds[name]["stable"] += th[:, 0].tolist() + [np.nan]
             preds[name]["unstable"] += th[:, 1].tolist() + [np.nan]
         hopf_rows.append(nf.to_dict())
-        if orbit_steps:
-            crit = nf.criticality_with_drag
-            # a stable small cycle lives where the equilibrium is unstable
-            side = 1.0 if (nf.crossing.transversality > 0) == (crit == "supercritical") else -1.0
-            steps = uc + side * np.geomspace(2e-3, window, orbit_steps)
-            steps = steps[(steps > lo) & (steps < hi)]
-            branch = "stable" if crit == "supercritical" else "unstable"
-            for o in orbit_branch(design, nf, steps, K=cs.K, branch=branch):
-                orbits.append({"u_ratio": o.u_ratio, "theta_deg": o.amplitude["theta_deg"],
-                               "w": o.amplitude["w"], "z": o.amplitude["z"], "period": o.period,
-                               "stable": o.stable})
+    if orbit_steps:
+        # whole branches from the continuation engine, stable and unstable, through folds
+        from .cycles import cycle_branches
+
+        cb = cycle_branches(design, K=cs.K, max_amplitude_deg=60.0)
+        for n_b, b in enumerate(cb.branches):
+            for p in b.points:
+                orbits.append({"branch": n_b, "u_ratio": p.u_ratio, "theta_deg": p.amplitude["theta_deg"],
+                               "w": p.amplitude["w"], "z": p.amplitude["z"], "period": p.period,
+                               "stable": p.stable})
     sims = []
     for us in (np.linspace(lo, hi, n_sim) if n_sim else []):
         r = simulate(design, us, K=cs.K, duration=duration)

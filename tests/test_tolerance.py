@@ -1,0 +1,78 @@
+"""The disturbance a boat survives (issue 9): the ensemble integrator against DOP853,
+and the threshold against single reference simulations on either side of it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.analysis.ensemble import integrate_ensemble
+from workbench.analysis.simulate import simulate
+from workbench.design import load_design
+from workbench.vectorfield import dive_plane_field
+
+
+def test_ensemble_equals_dop853():
+    """RK4 at the step stable_step chooses, against DOP853 (rtol 1e-9), 100 s after the
+    standard 0.03 m/s heave disturbance: to 1e-3 of the motion's size."""
+    d = load_design()
+    F = dive_plane_field(d)
+    u = np.array([0.5, 0.9, 1.04])
+    X0 = np.zeros((4, 3))
+    X0[1] = 0.03
+    r = integrate_ensemble(F, X0, u, 100.0)
+    from scipy.integrate import solve_ivp
+
+    from workbench.nonlinear import closed_loop
+
+    for k, ui in enumerate(u):
+        cl = closed_loop(d, ui)
+        s = solve_ivp(cl.rhs, (0, 100.0), X0[:, k], method="DOP853", rtol=1e-10, atol=1e-13,
+                      dense_output=True)
+        size = np.abs(s.sol(np.linspace(0, 100, 400))).max(axis=1)
+        assert np.all(np.abs(r.x_end[:, k] - s.y[:, -1]) <= 1e-3 * size), (ui, r.x_end[:, k], s.y[:, -1])
+
+
+def test_departures_end_cleanly_and_separately():
+    d = load_design()
+    F = dive_plane_field(d)
+    X0 = np.zeros((4, 2))
+    X0[1] = [0.03, 6.0]  # the second one throws the boat past 90 deg
+    r = integrate_ensemble(F, X0, np.array([0.9, 0.9]), 300.0)
+    assert list(r.departed) == [False, True] and np.isfinite(r.t_departed[1])
+    assert np.isinf(r.t_departed[0])
+
+
+@pytest.fixture(scope="module")
+def near_h2():
+    from workbench.analysis.tolerance import disturbance_tolerance
+
+    return disturbance_tolerance(load_design(), u_ratios=[0.9836])
+
+
+def test_pitch_threshold_agrees_with_single_simulations(near_h2):
+    """At U/U0 = 0.9836 (below the subcritical H2 point 1.0478) a pitch disturbance a
+    little below the threshold is rejected by the reference integrator, one a little
+    above it is not; and the unstable cycle there is larger than zero (it bounds the
+    basin)."""
+    (p,) = near_h2.points
+    assert p.theta_deg is not None and 30 < p.theta_deg < 60
+    d = load_design()
+    below = simulate(d, p.u_ratio, x0=[np.radians(p.theta_deg * 0.95), 0, 0, 0], duration=8000.0,
+                     max_extend=1.0)
+    above = simulate(d, p.u_ratio, x0=[np.radians(p.theta_deg * 1.05), 0, 0, 0], duration=8000.0,
+                     max_extend=1.0)
+    assert below.outcome == "converged"
+    assert above.outcome in ("departed", "limit_cycle", "not_settled")
+    assert p.unstable_cycle_theta_deg is not None and p.unstable_cycle_theta_deg > 0
+
+
+def test_tolerance_cli_json_contract(cli, tmp_path):
+    import json
+
+    out = tmp_path / "t.json"
+    r = cli("tolerance", "--speeds", "1", "--duration", "300", "--json", out)
+    assert r.code == 0, r.err
+    d = json.loads(out.read_text())
+    assert set(d) >= {"design", "T_C", "points"}
+    assert set(d["points"][0]) == {"u_ratio", "theta_deg", "w", "unstable_cycle_theta_deg"}

@@ -1,0 +1,174 @@
+"""The disturbance a boat survives: the seed paper's *dynamic* loss of stability (issue 9).
+
+Near a subcritical boundary the level flight is linearly stable, yet a large enough
+disturbance throws the boat onto a large oscillation or into a departure.  Along
+U/U0 (inside the stable ranges at the design T_C'), this module finds
+
+- the smallest initial pitch theta0 (deg; w = q = z = 0), of either sign, and
+- the smallest initial heave velocity w0 (m/s; theta = q = z = 0), of either sign,
+
+that is not rejected (the run departs, or is captured by a cycle, instead of returning
+to level flight), by simulating a grid of disturbances at every speed at once
+(:mod:`.ensemble`) and bisecting between the largest rejected and the smallest not
+rejected one; and the amplitude of the smallest unstable cycle there (from the
+continued branches, :mod:`.cycles`), which bounds the basin of the level flight.
+Runs last ``duration`` seconds (2000 by default); a motion still decaying more slowly
+than by half in the last 400 s counts as not rejected, which errs on the safe side.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..design import Design
+from .crossings import find_crossings
+from .ensemble import integrate_ensemble
+
+__all__ = ["TolerancePoint", "DisturbanceTolerance", "disturbance_tolerance"]
+
+THETA_GRID_DEG = np.array([0.25, 0.5, 1, 2, 3, 5, 7.5, 10, 15, 20, 30, 45, 60, 80])
+W_GRID = np.array([0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0])
+
+
+@dataclass(frozen=True)
+class TolerancePoint:
+    """At one speed: the smallest pitch (deg) and heave (m/s) disturbance not rejected
+    (None: every one up to the search limit is rejected), and the smallest unstable
+    cycle's pitch amplitude (deg; None: no unstable cycle at this speed)."""
+
+    u_ratio: float
+    theta_deg: float | None
+    w: float | None
+    unstable_cycle_theta_deg: float | None
+
+    def to_dict(self) -> dict:
+        return {"u_ratio": self.u_ratio, "theta_deg": self.theta_deg, "w": self.w,
+                "unstable_cycle_theta_deg": self.unstable_cycle_theta_deg}
+
+
+@dataclass(frozen=True)
+class DisturbanceTolerance:
+    design: Design
+    T_C: float
+    points: tuple
+    duration: float
+    limits: dict
+
+    def to_dict(self) -> dict:
+        return {"design": self.design.to_dict(), "T_C": self.T_C,
+                "points": [p.to_dict() for p in self.points], "duration": self.duration,
+                "search_limits": self.limits,
+                "units": "u_ratio U/U0; theta_deg deg; w m/s; duration s"}
+
+    def text(self) -> str:
+        f = lambda v, spec: "none up to the limit" if v is None else format(v, spec)  # noqa: E731
+        lines = [f"{self.design.name}: the smallest disturbance not rejected at T_C' = {self.T_C:g}"
+                 f" (runs of {self.duration:g} s)",
+                 f"{'U/U0':>8} {'U (m/s)':>8} {'pitch (deg)':>20} {'heave (m/s)':>20} {'unstable cycle (deg)':>21}"]
+        for p in self.points:
+            lines.append(f"{p.u_ratio:8.4f} {p.u_ratio * self.design.U0:8.3f} {f(p.theta_deg, '.3g'):>20} "
+                         f"{f(p.w, '.3g'):>20} {f(p.unstable_cycle_theta_deg, '.3g'):>21}")
+        if not self.points:
+            lines.append("  no speed in the window where the level flight is linearly stable")
+        return "\n".join(lines)
+
+    def plot(self, ax=None):
+        from .. import plots
+
+        return plots.plot_tolerance(self, ax=ax)
+
+
+def _slowest_rate(field, u: float) -> float:
+    """-max Re(lambda) (1/s) of the linearisation at x = 0: > 0 where stable."""
+    return float(-np.max(np.linalg.eigvals(field.jac(np.zeros((field.n, 1)), u)[0]).real))
+
+
+def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, grid, which: int, duration: float,
+                           rounds: int = 6) -> list:
+    """For every speed u[i]: the smallest |disturbance| of state ``which`` (either sign)
+    not rejected, or None (every one in ``grid`` is rejected).  All speeds, signs and
+    disturbances are one ensemble; so is each round of the bisection."""
+    nu, ng = len(u), len(grid)
+    X0 = np.zeros((4, nu * 2 * ng))
+    X0[which] = np.tile(np.concatenate([grid, -grid]), nu)
+    rep = np.repeat(np.arange(nu), 2 * ng)
+    ok = integrate_ensemble(field, X0, u[rep], duration).returned(sigma[rep]).reshape(nu, 2, ng)
+    lo, hi = np.zeros((nu, 2)), np.full((nu, 2), np.nan)
+    for i in range(nu):
+        for s in range(2):
+            bad = np.nonzero(~ok[i, s])[0]
+            if len(bad):
+                j = bad[0]
+                hi[i, s], lo[i, s] = grid[j], (grid[j - 1] if j > 0 else 0.0)
+    ii, ss = np.nonzero(np.isfinite(hi))
+    for _ in range(rounds if len(ii) else 0):
+        mid = 0.5 * (lo[ii, ss] + hi[ii, ss])
+        X0 = np.zeros((4, len(ii)))
+        X0[which] = mid * np.where(ss == 0, 1.0, -1.0)
+        r = integrate_ensemble(field, X0, u[ii], duration).returned(sigma[ii])
+        lo[ii[r], ss[r]] = mid[r]
+        hi[ii[~r], ss[~r]] = mid[~r]
+    out = []
+    for i in range(nu):
+        h = hi[i][np.isfinite(hi[i])]
+        out.append(float(h.min()) if len(h) else None)
+    return out
+
+
+def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds: int = 12,
+                          duration: float = 2000.0, cycles: bool = True, K=None,
+                          u_ratios=None) -> DisturbanceTolerance:
+    """The disturbance tolerance along U/U0 at T_C' (see the module docstring).
+
+    Parameters
+    ----------
+    n_speeds : int
+        Speeds sampled across the stable ranges of U/U0 (ends excluded).
+    duration : float
+        Length of each run (s).
+    cycles : bool
+        Also give the smallest unstable cycle's amplitude (continuation).
+    u_ratios : array_like, optional
+        Speeds to use instead (those outside the stable ranges are dropped).
+    """
+    from ..vectorfield import dive_plane_field
+
+    cs = find_crossings(design, T_C, K=K)
+    field = dive_plane_field(design, K=np.array(cs.K))
+    ranges = [r for r in cs.stable_ranges if r[1] - r[0] > 1e-3]
+    if ranges:
+        span = sum(b - a for a, b in ranges)
+        us = []
+        for a, b in ranges:
+            k = max(2, int(round(n_speeds * (b - a) / span)))
+            us += list(np.linspace(a, b, k + 2)[1:-1])
+        u = np.array(us)
+    else:
+        u = np.zeros(0)
+    if u_ratios is not None:
+        u = np.array([x for x in np.atleast_1d(np.asarray(u_ratios, dtype=float))
+                      if any(a < x < b for a, b in ranges)])
+    th, ww = [], []
+    if len(u):
+        sigma = np.array([_slowest_rate(field, float(ui)) for ui in u])
+        # long enough for the slowest linear mode to decay by e^5 (returning told from
+        # captured), within 4 x the requested duration
+        D = float(np.clip(5.0 / max(sigma.min(), 1e-12), duration, 4 * duration))
+        duration = D
+        th = _smallest_not_rejected(field, u, sigma, np.radians(THETA_GRID_DEG), 0, D)
+        ww = _smallest_not_rejected(field, u, sigma, W_GRID, 1, D)
+    cyc = [None] * len(u)
+    if cycles and len(u):
+        from .cycles import cycle_branches
+
+        cb = cycle_branches(design, K=np.array(cs.K), max_amplitude_deg=80.0)
+        for i, ui in enumerate(u):
+            amps = [p.amplitude["theta_deg"] for b in cb.branches for p in b.at(float(ui)) if not p.stable]
+            cyc[i] = min(amps) if amps else None
+    pts = tuple(TolerancePoint(u_ratio=float(ui), theta_deg=None if t is None else float(np.degrees(t)),
+                               w=w_, unstable_cycle_theta_deg=c)
+                for ui, t, w_, c in zip(u, th, ww, cyc))
+    return DisturbanceTolerance(design=design, T_C=cs.T_C, points=pts, duration=duration,
+                                limits={"theta_deg": float(THETA_GRID_DEG[-1]), "w": float(W_GRID[-1])})
