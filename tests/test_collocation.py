@@ -189,3 +189,17 @@ def test_cycles_cli_json_contract(cli, tmp_path):
     pt = b["points"][0]
     assert set(pt) >= {"u_ratio", "period", "amplitude", "stable", "multipliers"}
     assert set(pt["amplitude"]) == {"theta_deg", "w", "z"}
+
+
+def test_fold_and_hopf_agree_with_auto_07p(no_drag):
+    """AUTO-07p 0.9.2 on the same model (benchmarks/cycles_vs_auto.py, NTST 24, NCOL 4,
+    run 2026-12-14): HB at U/U0 = 0.50881503745, LP at 0.51830270271 with half
+    peak-to-peak pitch 0.61767651838 rad over its mesh points.  Tolerances from the
+    11 digits AUTO prints for the fold (its amplitude is over mesh points, ours over 400
+    samples); AUTO locates Hopf points to its EPSS tolerance, about 1e-7 (anchors.md),
+    while ours is the exact root."""
+    b = no_drag.branches[0]
+    (lpc,) = [p for k, p in b.special if k == "LPC"]
+    assert b.hopf_u_ratio == pytest.approx(0.50881503745, abs=1e-7)
+    assert lpc.u_ratio == pytest.approx(0.51830270271, abs=1e-10)
+    assert np.radians(lpc.amplitude["theta_deg"]) == pytest.approx(0.61767651838, rel=1e-3)
