@@ -108,12 +108,39 @@ class ClosedLoop:
     k0: float = 0.0
     _x: np.ndarray = field(default=None, init=False, repr=False, compare=False)
     _kd: np.ndarray = field(default=None, init=False, repr=False, compare=False)
+    _xs: list = field(default=None, init=False, repr=False, compare=False)
+    _P: list = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         x, wb = self.design.vehicle.hull.quadrature()
         kd = 0.5 * self.design.vehicle.rho * self.design.C_D * wb
         object.__setattr__(self, "_x", x)
         object.__setattr__(self, "_kd", kd)
+        # the drag sums in closed form (see workbench.vectorfield): nodes sorted, prefix
+        # sums of k x^m, so the scalar right-hand side needs no loop over the hull
+        order = np.argsort(x, kind="stable")
+        xs, ks = x[order], kd[order]
+        P = np.concatenate([np.zeros((4, 1)), np.cumsum(np.stack([ks * xs**m for m in range(4)]), axis=1)], axis=1)
+        object.__setattr__(self, "_xs", xs.tolist())
+        object.__setattr__(self, "_P", [row.tolist() for row in P])
+
+    def _drag_scalar(self, w: float, q: float) -> tuple[float, float]:
+        """(Z_cf, M_cf) for one state, from the prefix sums (exactly the hull sums)."""
+        from bisect import bisect_left, bisect_right
+
+        P = self._P
+        if q > 0:
+            j = bisect_left(self._xs, w / q)
+            Q = [2 * P[m][j] - P[m][-1] for m in range(4)]
+        elif q < 0:
+            j = bisect_right(self._xs, w / q)
+            Q = [P[m][-1] - 2 * P[m][j] for m in range(4)]
+        else:
+            sg = (w > 0) - (w < 0)
+            Q = [sg * P[m][-1] for m in range(4)]
+        sv2 = w * w * Q[0] - 2 * w * q * Q[1] + q * q * Q[2]
+        xsv2 = w * w * Q[1] - 2 * w * q * Q[2] + q * q * Q[3]
+        return -sv2, xsv2
 
     # -- right-hand sides ---------------------------------------------------------
     def drag_accelerations(self, w, q):
@@ -133,9 +160,7 @@ class ClosedLoop:
         out = smooth_rhs((th, w, q, z), self.U, self.K, self.model, self.design.delta_sat, MathOps,
                          self.k0)
         if self.drag:
-            v = w - self._x * q
-            f = self._kd * v * np.abs(v)
-            Zd, Md = -f.sum(), (f * self._x).sum()
+            Zd, Md = self._drag_scalar(w, q)
             p = self.model
             out[1] += (p.IM * Zd + p.mxZ * Md) / p.D_v
             out[2] += (p.mxM * Zd + p.mZ * Md) / p.D_v
