@@ -203,3 +203,33 @@ def test_fold_and_hopf_agree_with_auto_07p(no_drag):
     assert b.hopf_u_ratio == pytest.approx(0.50881503745, abs=1e-7)
     assert lpc.u_ratio == pytest.approx(0.51830270271, abs=1e-10)
     assert np.radians(lpc.amplitude["theta_deg"]) == pytest.approx(0.61767651838, rel=1e-3)
+
+
+def test_generalized_hopf_points_of_the_baseline():
+    """Issue 9: l1 changes sign twice along H1 of the baseline, near (U/U0, T_C') =
+    (0.5796, 5.854) and (0.8610, 5.657), read off the map's grid (so to 1e-4 in U/U0,
+    the last digit printed give or take one).  Each GH point is solved for on the exact Hopf
+    curve: there l1 vanishes, and a step of 1e-6 in T_C' along the curve changes its
+    sign; the map JSON lists them."""
+    from workbench.analysis.codim2 import _hopf_at
+    from workbench.analysis.charpoly import charpoly_basis
+    from workbench.analysis.maps import bifurcation_map
+    from workbench.analysis.normal_form import hopf_l1_batch
+    from workbench.control_law import family_gains
+    from workbench.dynamics import reduced_model
+
+    d = load_design()
+    m = bifurcation_map(d)
+    gh = sorted((p for p in m.codim2 if p.kind == "GH"), key=lambda p: p.u_ratio)
+    assert [p.boundary for p in gh] == ["H1", "H1"]
+    assert gh[0].u_ratio == pytest.approx(0.5796, abs=1e-4) and gh[0].T_C == pytest.approx(5.854, abs=5e-4)
+    assert gh[1].u_ratio == pytest.approx(0.8610, abs=1e-4) and gh[1].T_C == pytest.approx(5.657, abs=5e-4)
+    P0, PK = charpoly_basis(reduced_model(d))
+    for p in gh:
+        signs = []
+        for T in (p.T_C - 1e-6, p.T_C + 1e-6):
+            u, w = _hopf_at(d, P0, PK, T, p.u_ratio, p.omega, *m.u_ratio_range)
+            signs.append(np.sign(hopf_l1_batch(d, [u * d.U0], family_gains(d, [T]), [w])[0]))
+        assert signs[0] == -signs[1]
+    js = m.to_dict()["codim2"]
+    assert [x["kind"] for x in js] == ["GH", "GH"] and all("l2" in x for x in js)

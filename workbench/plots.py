@@ -112,6 +112,12 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
                 elif not ln.get_label().startswith("_"):
                     handles.append(ln)
         _label_curve(ax, b, colour)
+    gh = [p for p in getattr(bmap, "codim2", ()) if p.kind == "GH"]
+    if gh:
+        (pt,) = ax.plot([p.u_ratio for p in gh], [p.T_C for p in gh], marker="D", ms=6, color="white",
+                        mec="black", ls="none", zorder=6,
+                        label="generalized Hopf (GH): l1 changes sign")
+        handles.append(pt)
     if design_point:
         (pt,) = ax.plot([1.0], [d.T_C], marker="*", ms=13, color="gold", mec="black", ls="none",
                         label=f"design point (T_C' = {d.T_C:g})", zorder=5)

@@ -122,6 +122,7 @@ class BifurcationMap:
     u_ratio_range: tuple[float, float]
     boundaries: tuple[Boundary, ...]
     regions: RegionGrid | None = None
+    codim2: tuple = ()  # codimension-2 points (analysis/codim2.py): GH so far
 
     def boundary(self, label: str) -> Boundary:
         for b in self.boundaries:
@@ -134,7 +135,8 @@ class BifurcationMap:
              "T_C_levels": {"lo": float(self.T_C_levels[0]), "hi": float(self.T_C_levels[-1]),
                             "n": int(len(self.T_C_levels))},
              "u_ratio_range": list(self.u_ratio_range),
-             "boundaries": [b.to_dict() for b in self.boundaries]}
+             "boundaries": [b.to_dict() for b in self.boundaries],
+             "codim2": [p.to_dict() for p in self.codim2]}
         if regions and self.regions is not None:
             d["regions"] = self.regions.to_dict()
         return d
@@ -384,14 +386,23 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
 
     bounds = _boundaries(T, b, uhi - ulo, refined)
+    codim2 = ()
     if l1:
         bounds = _with_l1(design, model, bounds)
     grid = None
     if regions:
         nt, nu = (200, 320) if regions is True else regions
         grid = region_grid(design, np.linspace(ulo, uhi, nu), np.linspace(tlo, thi, nt))
-    return BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
-                          boundaries=bounds, regions=grid)
+    result = BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
+                            boundaries=bounds, regions=grid)
+    if l1:  # generalized Hopf points, each solved for on its exact Hopf curve
+        from dataclasses import replace
+
+        from .codim2 import generalized_hopf_points
+
+        codim2 = generalized_hopf_points(design, result)
+        result = replace(result, codim2=codim2)
+    return result
 
 
 @dataclass(frozen=True)
