@@ -17,7 +17,7 @@ import numpy as np
 EPS = float(np.finfo(float).eps)
 
 
-def _sign(perm) -> int:
+def _sign(perm) -> int:  # written again on purpose: the reference imports nothing it checks
     s, p = 1, list(perm)
     for i in range(len(p)):
         while p[i] != i:

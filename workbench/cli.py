@@ -370,16 +370,22 @@ def _cmd_verify(args, design) -> dict:
             "files": sorted(list(files) + ["tables.txt", "l1.png", "amplitude.png", "rootlocus.png"])}
 
 
+def _show(args, text: str, make_figure) -> None:
+    """Print a result's text (unless the JSON goes to standard output) and write its
+    figure if one was asked for: the shape every analysis command shares."""
+    if args.json_path != "-":
+        print(text)
+    if getattr(args, "figure", None):
+        _figure(make_figure, args.figure)
+        if args.json_path != "-":
+            _after_commit(f"figure written to {args.figure}")
+
+
 def _cmd_cycles(args, design) -> dict:
     from .analysis.cycles import cycle_branches
 
     cb = cycle_branches(design, args.tc, drag=not args.no_drag, max_amplitude_deg=args.max_amplitude)
-    if args.json_path != "-":
-        print(cb.text())
-    if args.figure:
-        _figure(lambda: cb.plot().figure, args.figure)
-        if args.json_path != "-":
-            _after_commit(f"figure written to {args.figure}")
+    _show(args, cb.text(), lambda: cb.plot().figure)
     return cb.to_dict()
 
 
@@ -389,12 +395,7 @@ def _cmd_tolerance(args, design) -> dict:
     if not 1 <= args.speeds <= 60:
         raise InputError("must be a whole number from 1 to 60", source="--speeds", value=args.speeds)
     tol = disturbance_tolerance(design, args.tc, n_speeds=args.speeds, duration=args.duration)
-    if args.json_path != "-":
-        print(tol.text())
-    if args.figure:
-        _figure(lambda: tol.plot().figure, args.figure)
-        if args.json_path != "-":
-            _after_commit(f"figure written to {args.figure}")
+    _show(args, tol.text(), lambda: tol.plot().figure)
     return tol.to_dict()
 
 
@@ -503,12 +504,7 @@ def _cmd_compare(args, _design) -> dict:
     _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
     designs = [load_design(p, args.overrides) for p in args.designs]
     cmp = compare(designs)
-    if args.json_path != "-":
-        print(cmp.text())
-    if args.figure:
-        _figure(lambda: cmp.plot().figure, args.figure)
-        if args.json_path != "-":
-            _after_commit(f"figure written to {args.figure}")
+    _show(args, cmp.text(), lambda: cmp.plot().figure)
     return cmp.to_dict()
 
 
@@ -593,16 +589,12 @@ def _cmd_study(args, design) -> dict:
     from .synthesis.studies import run_study
 
     st = run_study(design, args.study)
-    if args.json_path != "-":
-        print(st.text())
-    if args.figure:
-        def make():
-            out = st.plot()
-            return (out[0] if hasattr(out, "__len__") else out).figure
 
-        _figure(make, args.figure)
-        if args.json_path != "-":
-            _after_commit(f"figure written to {args.figure}")
+    def make():
+        out = st.plot()
+        return (out[0] if hasattr(out, "__len__") else out).figure
+
+    _show(args, st.text(), make)
     return st.to_dict()
 
 
