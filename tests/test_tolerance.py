@@ -76,3 +76,28 @@ def test_tolerance_cli_json_contract(cli, tmp_path):
     d = json.loads(out.read_text())
     assert set(d) >= {"design", "T_C", "points"}
     assert set(d["points"][0]) == {"u_ratio", "theta_deg", "w", "unstable_cycle_theta_deg"}
+
+
+def test_dynamic_loss_cells_are_stable_and_really_not_rejected():
+    """Fig. 14 with 0.1x plane effectiveness: every cell marked lost is linearly stable
+    (direct eigenvalue test), and a reference DOP853 run of the 0.03 m/s disturbance
+    there does not converge; a cell marked rejected converges."""
+    from workbench.analysis.loss import dynamic_loss
+    from workbench.control_law import family_gains
+    from workbench.dynamics import reduced_model
+    from workbench.linear import closed_loop_matrix
+
+    d = load_design(None, ["plane_scale=0.1"])
+    L = dynamic_loss(d, n_u=40, n_T=16)
+    it, iu = np.nonzero(L.lost)
+    assert len(it) >= 1
+    m = reduced_model(d)
+    for i, j in zip(it, iu):
+        K = family_gains(d, [L.T_C[i]])[0]
+        assert np.max(np.linalg.eigvals(closed_loop_matrix(m, K, L.u_ratio[j] * d.U0)).real) < 0
+    i, j = it[-1], iu[-1]
+    r = simulate(d, L.u_ratio[j], T_C=L.T_C[i], duration=2000.0, max_extend=1.0)
+    assert r.outcome != "converged"
+    ok_i, ok_j = [x[0] for x in np.nonzero(L.status == 1)]
+    r = simulate(d, L.u_ratio[ok_j], T_C=L.T_C[ok_i], duration=2000.0, max_extend=1.0)
+    assert r.outcome == "converged"

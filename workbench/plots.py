@@ -66,7 +66,7 @@ def _region_index(grid) -> np.ndarray:
 
 
 def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
-             legend: bool = True, title: str | None = None, criticality: bool = True):
+             legend: bool = True, title: str | None = None, criticality: bool = True, loss=None):
     """The bifurcation map: shaded regions, labelled boundaries and the design point.
 
     Parameters
@@ -77,6 +77,9 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         Shade regions I-V (computed on a grid if the map has none).
     design_point : bool
         Mark (U/U0 = 1, T_C' of the design).
+    loss : DynamicLoss, optional
+        Hatch the cells where the standard disturbance is not rejected although the
+        loop is linearly stable (the paper's Fig. 14).
     criticality : bool
         Colour Hopf boundaries by the sign of l1 (the paper's Fig. 4 convention) when
         the map carries l1; each line's ``gid`` is its boundary's label.
@@ -112,6 +115,12 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
                 elif not ln.get_label().startswith("_"):
                     handles.append(ln)
         _label_curve(ax, b, colour)
+    if loss is not None:
+        it, iu = np.nonzero(loss.lost)
+        (pt,) = ax.plot(loss.u_ratio[iu], loss.T_C[it], "x", color="black", ms=5, mew=1.2, ls="none", zorder=4,
+                        label=f"stable, but {loss.disturbance_w:g} m/s heave not rejected "
+                              f"({len(it)} of {int((loss.status > 0).sum())} stable cells)")
+        handles.append(pt)
     gh = [p for p in getattr(bmap, "codim2", ()) if p.kind == "GH"]
     if gh:
         (pt,) = ax.plot([p.u_ratio for p in gh], [p.T_C for p in gh], marker="D", ms=6, color="white",

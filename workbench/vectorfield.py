@@ -84,11 +84,14 @@ class DivePlaneField:
     def U0(self) -> float:
         return self.model.U0
 
-    def _parts(self, X, u):
+    def _parts(self, X, u, K=None):
         p = self.model
         th, w, q, z = X
         U = u * p.U0
-        delta = self.k0 - np.tensordot(self.K, X, axes=(0, 0))
+        if K is None:
+            delta = self.k0 - np.tensordot(self.K, X, axes=(0, 0))
+        else:  # one gain vector per state: K (4, N)
+            delta = self.k0 - np.einsum("in,in->n", K, X)
         s = self.delta_sat
         tnh = np.tanh(delta / s)
         ds = s * tnh
@@ -133,10 +136,12 @@ class DivePlaneField:
             object.__setattr__(self, "_prefix_cache", P)
         return P
 
-    def f(self, X: np.ndarray, u: float) -> np.ndarray:
+    def f(self, X: np.ndarray, u, K=None) -> np.ndarray:
+        """Right-hand sides (4, N); ``u`` a scalar or one speed ratio per state, ``K``
+        optionally one gain vector per state (4, N) instead of the field's own."""
         X = np.asarray(X, dtype=float)
         p = self.model
-        th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
+        th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u, K)
         if self.drag:
             _, Zc, Mc = self._drag(w, q)
             Z, M = Z + Zc, M + Mc

@@ -80,7 +80,7 @@ def stable_step(field, u, *, factor: float = 1.5, max_dt: float = 2.0, per_perio
 
 
 def integrate_ensemble(field, X0, u, duration: float, *, dt: float | None = None,
-                       depth_limit: float = 100.0) -> EnsembleResult:
+                       depth_limit: float = 100.0, K=None) -> EnsembleResult:
     """Integrate x' = f(x, u_i) from X0[:, i] for every i, over ``duration`` seconds.
 
     Parameters
@@ -97,6 +97,9 @@ def integrate_ensemble(field, X0, u, duration: float, *, dt: float | None = None
         Step (s); default :func:`stable_step`.
     depth_limit : float
         |z| (m) that counts as a departure.
+    K : array (4, N), optional
+        One gain vector per run (a map's rows); default the field's gains.  Give ``dt``
+        with it (the default step is computed for the field's gains).
     """
     X = np.array(X0, dtype=float)
     u = np.broadcast_to(np.asarray(u, dtype=float), X.shape[1:]).copy()
@@ -111,12 +114,14 @@ def integrate_ensemble(field, X0, u, duration: float, *, dt: float | None = None
     lo_last, hi_last = np.full(N, np.inf), np.full(N, -np.inf)
     lo_prev, hi_prev = np.full(N, np.inf), np.full(N, -np.inf)
     idx = np.arange(N)
+    Kall = None if K is None else np.asarray(K, dtype=float)
     for k in range(n_steps):
         Xa, ua = X[:, idx], u[idx]
-        k1 = field.f(Xa, ua)
-        k2 = field.f(Xa + 0.5 * dt * k1, ua)
-        k3 = field.f(Xa + 0.5 * dt * k2, ua)
-        k4 = field.f(Xa + dt * k3, ua)
+        Ka = None if Kall is None else Kall[:, idx]
+        k1 = field.f(Xa, ua, Ka)
+        k2 = field.f(Xa + 0.5 * dt * k1, ua, Ka)
+        k3 = field.f(Xa + 0.5 * dt * k2, ua, Ka)
+        k4 = field.f(Xa + dt * k3, ua, Ka)
         Xn = Xa + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
         bad = ~np.all(np.isfinite(Xn), axis=0) | (np.abs(Xn[0]) >= np.pi / 2) | (np.abs(Xn[3]) >= depth_limit)
         if bad.any():
