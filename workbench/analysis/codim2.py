@@ -102,3 +102,4 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
             out.append(Codim2Point(kind="GH", u_ratio=u, T_C=float(T), omega=w, boundary=b.label,
                                    l1_left=fa, l1_right=fb))
     return tuple(sorted(out, key=lambda p: (p.boundary, p.T_C)))
+

@@ -144,7 +144,7 @@ def _point(orbit: Orbit, mu, stable: bool, accurate: bool = True) -> CyclePoint:
 
 def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = True,
                    max_amplitude_deg: float = 60.0, settings: ContinuationSettings | None = None,
-                   K=None) -> CycleBranches:
+                   K=None, hopf_filter=None) -> CycleBranches:
     """Continue the limit cycles from every Hopf point of the design at T_C'.
 
     Parameters
@@ -159,16 +159,19 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
     settings : ContinuationSettings, optional
     K : array_like, optional
         Explicit gains.
+    hopf_filter : callable(Crossing) -> bool, optional
+        Start branches only from the Hopf crossings it accepts.
     """
     from ..vectorfield import dive_plane_field
 
     cs = find_crossings(design, T_C, K=K)
     field = dive_plane_field(design, K=np.array(cs.K), drag=drag)
     hopf = [c for c in cs.crossings if c.kind == "hopf" and c.omega > 0]
+    starts = [c for c in hopf if hopf_filter is None or hopf_filter(c)]
     reached: list[float] = []
     limit = np.radians(max_amplitude_deg)
     out = []
-    for c in hopf:
+    for c in starts:
         if any(abs(c.u_ratio - r) < 1e-6 for r in reached):
             continue  # the end of an earlier branch (a bridge)
         scale = np.array([0.15, 0.1 * design.U0, 0.15 * c.omega, 10 * design.U0 / c.omega])
