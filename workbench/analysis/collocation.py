@@ -365,7 +365,7 @@ def floquet(G: np.ndarray, f0: np.ndarray, scale: np.ndarray) -> np.ndarray:
 
 def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: ContinuationSettings | None = None,
                        p_range: tuple[float, float] = (-np.inf, np.inf), stop_amplitude=None,
-                       other_hopf=(), direction: float = 1.0) -> BranchRun:
+                       other_hopf=()) -> BranchRun:
     """Follow the branch of periodic orbits born at a Hopf point.
 
     Parameters
@@ -384,9 +384,9 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
         True where the branch has reached its largest wanted amplitude.
     other_hopf : sequence of float
         Parameter values of other Hopf points, where a branch may end (a bridge).
-    direction : float
-        +1 or -1: the side of the initial tangent in p (only matters for a degenerate
-        Hopf point; the branch otherwise leaves along its amplitude).
+
+    The branch leaves the Hopf point along the critical eigenvector's cycle (the
+    tangent of the branch there is pure amplitude), so it has one direction.
     """
     s = settings or ContinuationSettings()
     scale = np.asarray(scale, dtype=float)
@@ -406,7 +406,6 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
     run = BranchRun()
     ds = s.start_amplitude
     ref_dX = sysm.at_gauss(Xt)[1]
-    first = True
     amp0 = amp_prev = None
     p_lo, p_hi = p_range
     while len(run.orbits) < s.max_steps:
@@ -424,8 +423,6 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
         e[-1] = 1.0
         z = _lu(J).solve(e)
         z /= np.sqrt(sysm.dot(z, z))
-        if first:
-            first = False
         X, T, p = sysm.split(Y)
         orbit = Orbit(X=X, T=float(T), p=float(p), mesh=sysm.mesh)
         mu = floquet(sysm.transfer(Y), field.f(X[:, :1], p)[:, 0], scale)
