@@ -173,6 +173,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="overlay maps for several values of U0, z_GB, alpha, plane_scale, C_D or delta_sat")
     m.add_argument("--regions", action="store_true",
                    help="include the region grid in the JSON")
+    m.add_argument("--folds", action="store_true",
+                   help="also trace the curves of folds of cycles (LPC) from every generalized Hopf point, "
+                        "in the model without drag (about 20 s)")
     m.add_argument("--loss", action="store_true",
                    help="also simulate the standard 0.03 m/s heave disturbance in every linearly stable "
                         "cell and hatch where it is not rejected (the paper's Fig. 14; about 20 s)")
@@ -430,6 +433,14 @@ def _cmd_map(args, design) -> dict:
     else:
         bmap = bifurcation_map(design, regions=bool(args.regions or args.figure))
         result, obj = bmap, bmap.to_dict(regions=bool(args.regions))
+    folds = ()
+    if args.folds:
+        if family:
+            raise InputError("goes with a single map, not with --family", source="--folds")
+        from .analysis.codim2 import fold_curves
+
+        folds = fold_curves(design, result)
+        obj["boundaries"] = obj["boundaries"] + [c.to_dict() for c in folds]
     loss = None
     if args.loss:
         if family:
@@ -448,7 +459,8 @@ def _cmd_map(args, design) -> dict:
                 print(f"  {b.label:>4} {b.kind:>9}: {len(b.T_C):4d} points, U/U0 {b.u_ratio.min():.4f}"
                       f"-{b.u_ratio.max():.4f}, T_C' {b.T_C.min():.3g}-{b.T_C.max():.3g}")
     if args.figure:
-        _figure(lambda: (result.plot(loss=loss) if loss is not None else result.plot()).figure, args.figure)
+        extra = {} if family else {"loss": loss, "folds": folds}
+        _figure(lambda: result.plot(**extra).figure, args.figure)
         if args.json_path != "-":
             _after_commit(f"figure written to {args.figure}")
     return obj

@@ -66,7 +66,8 @@ def _region_index(grid) -> np.ndarray:
 
 
 def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
-             legend: bool = True, title: str | None = None, criticality: bool = True, loss=None):
+             legend: bool = True, title: str | None = None, criticality: bool = True, loss=None,
+             folds=()):
     """The bifurcation map: shaded regions, labelled boundaries and the design point.
 
     Parameters
@@ -77,6 +78,8 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         Shade regions I-V (computed on a grid if the map has none).
     design_point : bool
         Mark (U/U0 = 1, T_C' of the design).
+    folds : sequence of FoldCurve
+        Curves of folds of cycles (LPC) to draw, dotted.
     loss : DynamicLoss, optional
         Hatch the cells where the standard disturbance is not rejected although the
         loop is linearly stable (the paper's Fig. 14).
@@ -121,6 +124,11 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
                         label=f"stable, but {loss.disturbance_w:g} m/s heave not rejected "
                               f"({len(it)} of {int((loss.status > 0).sum())} stable cells)")
         handles.append(pt)
+    for n, c in enumerate(folds):
+        (ln,) = ax.plot(c.u_ratio, c.T_C, ls=":", lw=1.8, color="#444444", gid=c.label,
+                        label="fold of cycles (LPC, no drag)" if n == 0 else None)
+        if n == 0:
+            handles.append(ln)
     gh = [p for p in getattr(bmap, "codim2", ()) if p.kind == "GH"]
     if gh:
         (pt,) = ax.plot([p.u_ratio for p in gh], [p.T_C for p in gh], marker="D", ms=6, color="white",
