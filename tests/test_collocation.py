@@ -252,3 +252,27 @@ def test_fold_curve_starts_at_its_generalized_hopf_point():
     assert c.T_C[-1] > 10.0
     assert np.interp(10.0, c.T_C, c.u_ratio) == pytest.approx(0.518303, abs=2e-3)
     assert c.to_dict()["kind"] == "LPC"
+
+
+def test_drag_extended_amplitude_law_holds_only_for_small_cycles(with_drag):
+    """Issue 9: with drag, small cycles follow the drag-extended amplitude law (R' = mu R
+    + d2 R^2 + omega0 l1 R^3) below 1 deg; beyond, the branch is the answer.  Measured
+    on H1 at T_C' = 10: within 3.1 % below 1 deg (the error grows about linearly with
+    the amplitude, 0.5 % at 0.2 deg), off by 55 % near 10 deg (the issue says about
+    60 %)."""
+    from workbench.analysis.normal_form import HopfNormalForm, normal_forms
+
+    _, nfs = normal_forms(load_design(), T_C=10.0)
+    nf = [n for n in nfs if isinstance(n, HopfNormalForm)][0]
+    b = with_drag.branches[0]
+    assert b.hopf_u_ratio == pytest.approx(nf.crossing.u_ratio, abs=1e-12)
+    a = b.arrays()
+    rising = b.points[: int(np.argmax(a["theta_deg"]))]  # near this Hopf point, not the bridge's far end
+    for p in rising:
+        th = p.amplitude["theta_deg"]
+        law = nf.amplitudes(nf.radius(np.array([p.u_ratio]), drag=True))["theta_deg"][0, 0]
+        if th < 1.0:
+            assert law == pytest.approx(th, rel=0.05 * max(th, 0.1))
+    p10 = min(rising, key=lambda q: abs(q.amplitude["theta_deg"] - 10.0))
+    law10 = nf.amplitudes(nf.radius(np.array([p10.u_ratio]), drag=True))["theta_deg"][0, 0]
+    assert law10 / p10.amplitude["theta_deg"] - 1 > 0.4
