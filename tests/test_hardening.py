@@ -201,3 +201,21 @@ def test_tune_names_what_is_missing(cli, monkeypatch):
     assert "no tkinter" in wcli._gui_problem("TkAgg")
     assert "no Qt binding" in wcli._gui_problem("QtAgg")
     assert "python3-tk" in wcli._GUI_HELP and "workbench[gui]" in wcli._GUI_HELP
+
+
+def test_the_tuner_writes_when_its_buttons_are_clicked(cli, tmp_path, monkeypatch):
+    """Other commands commit their outputs together at the end; the interactive tuner's
+    'Save design' must write at the click, not when the window closes."""
+    import workbench.cli as wcli
+    from workbench._atomic import atomic_write
+
+    out = tmp_path / "saved.toml"
+    seen = []
+
+    def fake_tune(args, design):
+        atomic_write(out, lambda tmp: Path(tmp).write_text("x"))
+        seen.append(out.exists())  # written already, inside the session
+        return {}
+
+    monkeypatch.setitem(wcli._COMMANDS, "tune", fake_tune)
+    assert cli("tune").code == 0 and seen == [True]

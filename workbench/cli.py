@@ -12,6 +12,7 @@ neither python-control nor matplotlib, so they start in about the time numpy doe
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -644,7 +645,9 @@ def main(argv: list[str] | None = None) -> int:
 
         design = None if args.command in ("compare", "report") else load_design(args.design, args.overrides)
         _NOTES.clear()
-        with transaction():  # every output of the command is committed together, or none
+        # every output of a command is committed together, or none; the tuner is
+        # interactive, and its buttons write when clicked, so it runs outside
+        with transaction() if args.command != "tune" else contextlib.nullcontext():
             obj = _COMMANDS[args.command](args, design)
             if json_path and json_path != "-":
                 _emit_json(obj, json_path)
