@@ -219,7 +219,7 @@ def test_generalized_hopf_points_of_the_baseline():
     from workbench.dynamics import reduced_model
 
     d = load_design()
-    m = bifurcation_map(d)
+    m = bifurcation_map(d, codim2=True)
     gh = sorted((p for p in m.codim2 if p.kind == "GH"), key=lambda p: p.u_ratio)
     assert [p.boundary for p in gh] == ["H1", "H1"]
     assert gh[0].u_ratio == pytest.approx(0.5796, abs=1e-4) and gh[0].T_C == pytest.approx(5.854, abs=5e-4)
@@ -244,7 +244,7 @@ def test_fold_curve_starts_at_its_generalized_hopf_point():
     from workbench.analysis.maps import bifurcation_map
 
     d = load_design()
-    m = bifurcation_map(d)
+    m = bifurcation_map(d, codim2=True)
     gh = min((p for p in m.codim2 if p.kind == "GH"), key=lambda p: p.u_ratio)
     (c,) = fold_curves(d, m, gh_points=[gh], max_levels=12)
     assert c.T_C[0] == gh.T_C and c.u_ratio[0] == gh.u_ratio and c.theta_deg[0] == 0.0

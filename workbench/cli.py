@@ -432,7 +432,7 @@ def _cmd_map(args, design) -> dict:
         fam = map_family(design, family[0], family[1], regions=bool(args.regions))
         result, obj = fam, fam.to_dict()
     else:
-        bmap = bifurcation_map(design, regions=bool(args.regions or args.figure))
+        bmap = bifurcation_map(design, regions=bool(args.regions or args.figure), codim2=True)
         result, obj = bmap, bmap.to_dict(regions=bool(args.regions))
     folds = ()
     if args.folds:

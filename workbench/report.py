@@ -311,7 +311,7 @@ def build_report(designs, path, *, quick: bool = False, progress: bool = True):
         prog.step("design summary")
         figs.append(_summary_page(d, cs, 1, designs[1:]))
         bmaps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
-                                 regions=(160, 260)) for x in designs]
+                                 regions=(160, 260), codim2=True) for x in designs]
         prog.step("bifurcation maps")
         figs.append(_map_page(bmaps, designs, 2))
         fig = _page(PAGE_TITLES[2], 3)

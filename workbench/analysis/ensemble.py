@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["EnsembleResult", "integrate_ensemble", "stable_step"]
+__all__ = ["EnsembleResult", "integrate_ensemble", "stable_step", "step_for"]
 
 
 @dataclass(frozen=True)
@@ -64,19 +64,23 @@ class EnsembleResult:
         return ~self.departed & (self.theta_last < largest) & ((self.theta_last < settled) | shrinking)
 
 
-def stable_step(field, u, *, factor: float = 1.5, max_dt: float = 2.0, per_period: int = 24) -> float:
+def step_for(ev, *, factor: float = 1.5, max_dt: float = 2.0, per_period: int = 24) -> np.ndarray:
+    """RK4 steps (s) for linearisations with eigenvalues ``ev`` (..., n): |lambda| dt <=
+    ``factor`` and at most 1/``per_period`` of the shortest period, at most ``max_dt``."""
+    ev = np.asarray(ev)
+    lam = np.max(np.abs(ev), axis=-1)
+    wmax = np.max(np.abs(ev.imag), axis=-1)
+    with np.errstate(divide="ignore"):
+        dt = np.minimum(np.where(lam > 0, factor / lam, max_dt),
+                        np.where(wmax > 0, 2 * np.pi / wmax / per_period, max_dt))
+    return np.minimum(dt, max_dt)
+
+
+def stable_step(field, u, **kwargs) -> float:
     """A step for RK4 from the linearisation at x = 0 at the speed ratios ``u``."""
-    u = np.atleast_1d(np.asarray(u, dtype=float))
-    dt = max_dt
-    for ui in np.unique(u):
-        ev = np.linalg.eigvals(field.jac(np.zeros((field.n, 1)), float(ui))[0])
-        lam = float(np.max(np.abs(ev)))
-        wmax = float(np.max(np.abs(ev.imag)))
-        if lam > 0:
-            dt = min(dt, factor / lam)
-        if wmax > 0:
-            dt = min(dt, 2 * np.pi / wmax / per_period)
-    return dt
+    u = np.unique(np.atleast_1d(np.asarray(u, dtype=float)))
+    ev = np.stack([np.linalg.eigvals(field.jac(np.zeros((field.n, 1)), float(ui))[0]) for ui in u])
+    return float(np.min(step_for(ev, **kwargs)))
 
 
 def integrate_ensemble(field, X0, u, duration: float, *, dt: float | None = None,

@@ -19,7 +19,7 @@ from ..control_law import family_gains
 from ..design import Design
 from ..dynamics import reduced_model
 from ..linear import closed_loop_matrix
-from .ensemble import integrate_ensemble
+from .ensemble import integrate_ensemble, step_for
 
 __all__ = ["DynamicLoss", "dynamic_loss", "STANDARD_HEAVE_DISTURBANCE"]
 
@@ -69,10 +69,7 @@ def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: floa
     if len(it):
         e = ev[it, iu]
         sigma = -np.max(e.real, axis=-1)
-        lam = np.max(np.abs(e), axis=-1)
-        wmax = np.max(np.abs(e.imag), axis=-1)
-        dt = np.minimum(1.5 / lam, np.where(wmax > 0, 2 * np.pi / np.maximum(wmax, 1e-300) / 24, 2.0))
-        dt = np.minimum(dt, 2.0)
+        dt = step_for(e)
         bins = np.floor(np.log2(dt))  # one ensemble per power-of-two step
         field = dive_plane_field(design, K=K[0])
         for b in np.unique(bins):

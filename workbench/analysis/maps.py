@@ -353,7 +353,8 @@ def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
 def bifurcation_map(design: Design, *, levels: int | None = None,
                     T_C_range: tuple[float, float] | None = None,
                     u_ratio_range: tuple[float, float] | None = None,
-                    regions: bool | tuple[int, int] = False, l1: bool = True) -> BifurcationMap:
+                    regions: bool | tuple[int, int] = False, l1: bool = True,
+                    codim2: bool = False) -> BifurcationMap:
     """The two-parameter bifurcation map of a design (T_C' against U/U0).
 
     Parameters
@@ -367,6 +368,9 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         Also classify regions on a grid (default shape (200, 320)).
     l1 : bool
         Compute the first Lyapunov coefficient at every Hopf point (the paper's Fig. 4).
+    codim2 : bool
+        Also solve for the generalized Hopf points (about 0.1 s; needs ``l1``); off by
+        default so that the tuner's redraws and the studies do not pay for it.
     """
     model = reduced_model(design)
     levels = design.levels if levels is None else int(levels)
@@ -386,7 +390,6 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
 
     bounds = _boundaries(T, b, uhi - ulo, refined)
-    codim2 = ()
     if l1:
         bounds = _with_l1(design, model, bounds)
     grid = None
@@ -395,13 +398,12 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         grid = region_grid(design, np.linspace(ulo, uhi, nu), np.linspace(tlo, thi, nt))
     result = BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
                             boundaries=bounds, regions=grid)
-    if l1:  # generalized Hopf points, each solved for on its exact Hopf curve
+    if l1 and codim2:  # generalized Hopf points, each solved for on its exact Hopf curve
         from dataclasses import replace
 
         from .codim2 import generalized_hopf_points
 
-        codim2 = generalized_hopf_points(design, result)
-        result = replace(result, codim2=codim2)
+        result = replace(result, codim2=generalized_hopf_points(design, result))
     return result
 
 
