@@ -184,3 +184,49 @@ def test_fast_l1_equals_tensor_l1_on_a_map():
     J, B, C = taylor_tensors(reduced_model(d), U, K, d.delta_sat)
     ref = first_lyapunov(J, B, C, w)[0]
     np.testing.assert_allclose(fast, ref, rtol=1e-8, atol=1e-14)
+
+
+def test_jets_of_order_five_give_the_derivatives_of_tanh_and_sin():
+    """d^k tanh / dx^k at x = 0.3 for k <= 5 (closed forms from the recursion
+    P_(k+1) = (1 - t^2) P_k'), and sin's cycle, from one jet of order 5."""
+    from workbench.jets import Jet, JetOps
+
+    x = 0.3
+    t = np.tanh(x)
+    exact = [t, 1 - t**2, -2 * t * (1 - t**2), (1 - t**2) * (6 * t**2 - 2),
+             (1 - t**2) * (16 * t - 24 * t**3), (1 - t**2) * (120 * t**4 - 120 * t**2 + 16)]
+    j = JetOps.tanh(Jet.variable(x, 1.0, order=5))
+    fact = [1, 1, 2, 6, 24, 120]
+    assert np.allclose(j.c * fact, exact, rtol=1e-13, atol=1e-14)
+    s = JetOps.sin(Jet.variable(x, 1.0, order=5))
+    assert np.allclose(s.c * fact, [np.sin(x), np.cos(x), -np.sin(x), -np.cos(x), np.sin(x), np.cos(x)], rtol=1e-14)
+
+
+def test_multilinear_forms_by_polarization_equal_the_symmetric_derivative():
+    """D^3 of x0^2 x1 is 2 (a0 b0 c1 + a0 c0 b1 + b0 c0 a1); complex vectors allowed."""
+    from workbench.jets import multilinear
+
+    rng = np.random.default_rng(3)
+    a, b, c = (rng.normal(size=2) + 1j * rng.normal(size=2) for _ in range(3))
+    out = multilinear(lambda x: [x[0] * x[0] * x[1], x[1] * 0.0], [a, b, c])
+    assert out[0] == pytest.approx(2 * (a[0] * b[0] * c[1] + a[0] * c[0] * b[1] + b[0] * c[0] * a[1]), rel=1e-13)
+
+
+@pytest.mark.parametrize("b2", [0.0, 0.3])
+def test_lyapunov_coefficients_of_the_bautin_normal_form(b2):
+    """z' = (i omega) z + b2 z|z|^2 - z|z|^4 in Cartesian form.  With x = w q + conj(w q)
+    and ||q|| = 1, z = sqrt(2) w, so c1 = 2 b2 and c2 = -4: l1 = 2 b2 / omega and
+    l2 = -4 / omega exactly (Kuznetsov's normalization, which l1 here shares)."""
+    from workbench.analysis.normal_form import lyapunov_coefficients
+
+    w = 1.7
+
+    def f(x):
+        X, Y = x
+        r = X * X + Y * Y
+        g = r * b2 - r * r
+        return [X * g - Y * w, X * w + Y * g]
+
+    l1, l2 = lyapunov_coefficients(f, np.array([[0.0, -w], [w, 0.0]]), w)
+    assert l1 == pytest.approx(2 * b2 / w, abs=1e-14)
+    assert l2 == pytest.approx(-4 / w, rel=1e-12)

@@ -50,7 +50,7 @@ from .crossings import Crossing, find_crossings
 
 __all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_normal_form", "pitchfork_normal_form",
            "first_lyapunov", "hopf_l1_batch", "paper_K", "drag_d2", "normal_forms",
-           "criticality_label"]
+           "criticality_label", "lyapunov_coefficients", "model_lyapunov_coefficients"]
 
 
 def criticality_label(value: float | None) -> str | None:
@@ -125,6 +125,85 @@ def hopf_l1_batch(design: Design, U, K, omega) -> np.ndarray:
     E2, _ = directional_derivatives(model, U, K, design.delta_sat, V2)
     v = Cqqqb - 2 * (E2[:, 0] - E2[:, 1]) / 4 + (E2[:, 2] - E2[:, 3]) / 4
     return np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
+
+
+def lyapunov_coefficients(f, J, omega: float) -> tuple[float, float]:
+    """l1 and l2 at a Hopf point of x' = f(x) (Kuznetsov 1999, the ODE case of the
+    generalized-Hopf normal form; the same normalization as :func:`first_lyapunov`).
+
+    With x = w q + conj(w q) + ..., the normal form is
+    w' = i omega w + c1 w |w|^2 + c2 w |w|^4 + ..., and l1 = Re c1 / omega,
+    l2 = Re c2 / omega: the small cycles satisfy mu / omega + l1 R^2 + l2 R^4 = 0, so at
+    a generalized Hopf point (l1 = 0) the fold of cycles lies on the side of the Hopf
+    curve where l1 has the sign opposite to l2.  The formula for c2 is the one at a GH
+    point (it drops terms in Re c1).
+
+    Parameters
+    ----------
+    f : callable
+        The smooth right-hand side on a list of n jets, with f(0) = 0 (see
+        :func:`workbench.jets.multilinear`); derivatives up to order 5 are taken.
+    J : array (n, n)
+        Its Jacobian at 0, with the simple pair +-i omega.
+    omega : float
+        The Hopf frequency (rad/s).
+
+    Returns
+    -------
+    (l1, l2) : floats (1/s scaled as :func:`first_lyapunov`)
+    """
+    from ..jets import multilinear
+
+    J = np.asarray(J, dtype=float)
+    n = J.shape[0]
+    q, p = _critical_vectors(J[None], np.array([float(omega)]))
+    q, p = q[0], p[0]
+    qb = np.conj(q)
+    I = np.eye(n)
+    iw = 1j * omega
+
+    def M(*v):
+        return multilinear(f, v)
+
+    def dot(a):
+        return np.sum(np.conj(p) * a)
+
+    h20 = np.linalg.solve(2 * iw * I - J, M(q, q))
+    h11 = -np.linalg.solve(J.astype(complex), M(q, qb))
+    c1 = 0.5 * dot(M(qb, h20) + 2 * M(q, h11) + M(q, q, qb))
+    h30 = np.linalg.solve(3 * iw * I - J, 3 * M(q, h20) + M(q, q, q))
+    # (i omega - A) h21 = r - 2 c1 q with <p, h21> = 0: a bordered system
+    r21 = M(q, q, qb) + M(qb, h20) + 2 * M(q, h11) - 2 * c1 * q
+    bord = np.zeros((n + 1, n + 1), dtype=complex)
+    bord[:n, :n], bord[:n, n], bord[n, :n] = iw * I - J, q, np.conj(p)
+    h21 = np.linalg.solve(bord, np.concatenate([r21, [0.0]]))[:n]
+    h20b, h21b = np.conj(h20), np.conj(h21)
+    h31 = np.linalg.solve(2 * iw * I - J, M(qb, h30) + 3 * M(q, h21) + 3 * M(h20, h11) + 3 * M(q, qb, h20)
+                          + 3 * M(q, q, h11) + M(q, q, q, qb) - 6 * c1 * h20)
+    h22 = -np.linalg.solve(J.astype(complex), 2 * M(qb, h21) + 2 * M(h11, h11) + 2 * M(q, h21b) + M(h20, h20b)
+                           + M(qb, qb, h20) + M(q, q, h20b) + 4 * M(q, qb, h11) + M(q, q, qb, qb)
+                           - 8 * c1.real * h11)
+    c2 = dot(6 * M(h11, h21) + 3 * M(h21b, h20) + M(h20b, h30) + 3 * M(q, h22) + 2 * M(qb, h31)
+             + 6 * M(qb, h20, h11) + 6 * M(q, h11, h11) + 3 * M(q, h20, h20b) + 6 * M(q, qb, h21)
+             + 3 * M(q, q, h21b) + M(qb, qb, h30) + 6 * M(q, q, qb, h11) + 3 * M(q, qb, qb, h20)
+             + M(q, q, q, h20b) + M(q, q, q, qb, qb)) / 12
+    return float(c1.real / omega), float(c2.real / omega)
+
+
+def model_lyapunov_coefficients(design: Design, U: float, K, omega: float) -> tuple[float, float]:
+    """l1 and l2 of the model without cross-flow drag at a Hopf point: speed U (m/s),
+    gains K (4), frequency omega (rad/s).  See :func:`lyapunov_coefficients`."""
+    from ..nonlinear import smooth_rhs
+    from ..jets import JetOps
+
+    model = reduced_model(design)
+    K = np.asarray(K, dtype=float)
+    J = closed_loop_matrix(model, K[None], np.array([float(U)]))[0]
+
+    def f(x):
+        return smooth_rhs(x, float(U), list(K), model, design.delta_sat, JetOps)
+
+    return lyapunov_coefficients(f, J, omega)
 
 
 def drag_d2(cl: ClosedLoop, q: np.ndarray, p: np.ndarray, n_phi: int = 720) -> float:
