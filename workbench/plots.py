@@ -17,6 +17,10 @@ __all__ = ["plot_map", "plot_family", "plot_comparison", "plot_criticality_panel
            "plot_amplitude_response", "plot_cycle_branches", "plot_tolerance", "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
+CODIM2_MARKS = (("GH", "D", "generalized Hopf (GH): l1 changes sign"),
+                ("BT", "s", "Bogdanov-Takens (BT): double zero eigenvalue"),
+                ("ZH", "^", "zero-Hopf (ZH): Hopf curve meets the real crossing"),
+                ("HH", "v", "double Hopf (HH): two Hopf curves cross"))
 REGION_COLOURS = {"I": "#ffffff", "II": "#f6d7a7", "III": "#cfe3f3", "IV": "#d9c8ea", "V": "#f4b6b6"}
 REGION_TEXT = {"I": "I stable", "II": "II real divergence", "III": "III one oscillatory pair",
                "IV": "IV pair + real divergence", "V": "V two oscillatory pairs"}
@@ -129,12 +133,12 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
                         label="fold of cycles (LPC, no drag)" if n == 0 else None)
         if n == 0:
             handles.append(ln)
-    gh = [p for p in getattr(bmap, "codim2", ()) if p.kind == "GH"]
-    if gh:
-        (pt,) = ax.plot([p.u_ratio for p in gh], [p.T_C for p in gh], marker="D", ms=6, color="white",
-                        mec="black", ls="none", zorder=6,
-                        label="generalized Hopf (GH): l1 changes sign")
-        handles.append(pt)
+    for kind, marker, text in CODIM2_MARKS:
+        pts = [p for p in getattr(bmap, "codim2", ()) if p.kind == kind]
+        if pts:
+            (pt,) = ax.plot([p.u_ratio for p in pts], [p.T_C for p in pts], marker=marker, ms=6, color="white",
+                            mec="black", ls="none", zorder=6, label=text)
+            handles.append(pt)
     if design_point:
         (pt,) = ax.plot([1.0], [d.T_C], marker="*", ms=13, color="gold", mec="black", ls="none",
                         label=f"design point (T_C' = {d.T_C:g})", zorder=5)
@@ -368,23 +372,25 @@ def plot_cycle_branches(cb, ax=None):
     for n, b in enumerate(cb.branches):
         a = b.arrays()
         col = colours[n % len(colours)]
-        if len(a["u_ratio"]) == 0:
+        x = a["parameter"]
+        if len(x) == 0:
             continue
         for i, j in _runs(a["stable"].astype(int)):
             stable = bool(a["stable"][i if i == j else i + 1])
-            ax.plot(a["u_ratio"][i:j + 1], a["theta_deg"][i:j + 1], color=col, lw=1.6,
+            ax.plot(x[i:j + 1], a["theta_deg"][i:j + 1], color=col, lw=1.6,
                     ls="-" if stable else "--")
-        ax.plot([], [], color=col, lw=1.6, label=f"from Hopf at U/U0 = {b.hopf_u_ratio:.4f}")
+        start = (f"T_C' = {b.hopf_T_C:.4f}" if cb.parameter == "T_C" else f"U/U0 = {b.hopf_u_ratio:.4f}")
+        ax.plot([], [], color=col, lw=1.6, label=f"from Hopf at {start}")
         for kind, p in b.special:
             m, text = marks[kind]
-            ax.plot([p.u_ratio], [p.amplitude["theta_deg"]], marker=m, ls="none", mfc="white", mec="black",
-                    label=None if kind in seen else text)
+            ax.plot([p.parameter(cb.parameter)], [p.amplitude["theta_deg"]], marker=m, ls="none", mfc="white",
+                    mec="black", label=None if kind in seen else text)
             seen.add(kind)
     ax.plot([], [], color="0.3", ls="-", label="stable cycle")
     ax.plot([], [], color="0.3", ls="--", label="unstable cycle")
-    ax.set_xlabel("U/U0")
+    ax.set_xlabel("T_C' = T_C U0 / L" if cb.parameter == "T_C" else "U/U0")
     ax.set_ylabel("pitch amplitude (deg, half peak-to-peak)")
-    ax.set_title(f"{cb.design.name}: limit cycles at T_C' = {cb.T_C:g}"
+    ax.set_title(f"{cb.design.name}: limit cycles at {cb.where}"
                  f" ({'with' if cb.drag else 'without'} cross-flow drag)", fontsize=10)
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)

@@ -12,10 +12,26 @@ and l1 (Kuznetsov's formula, :func:`.normal_form.hopf_l1_batch`) is bracketed be
 two map points of opposite sign and solved by Brent's method to 1e-10 in T_C'.  Not a
 grid: the grid only brackets.
 
-From each GH point :func:`fold_curves` traces the curve of folds of cycles it starts.
-The second Lyapunov coefficient l2, which says on which side the fold of cycles lies,
-is not computed yet (``"l2": null`` in the JSON; the tracing tries both sides);
-Bogdanov-Takens, zero-Hopf and double-Hopf points are not searched for yet.
+At each GH point the second Lyapunov coefficient l2 (Kuznetsov's fifth-order formula,
+:func:`.normal_form.lyapunov_coefficients`, on order-5 jets of the model) says on
+which side the fold lies: the small cycles satisfy mu/omega + l1 R^2 + l2 R^4 = 0, so
+the fold of cycles is born on the side of the Hopf curve where l1 has the sign
+opposite to l2.  From each GH point :func:`fold_curves` traces that curve of folds.
+
+The other codimension-2 points of equilibria (:func:`equilibrium_codim2_points`) are
+defined by the closed-loop characteristic polynomial p(s) = s^4 + c3 s^3 + c2 s^2 +
+c1 s + c0 (:mod:`.charpoly`, exact in u and, through the gains, smooth in T_C'):
+
+- Bogdanov-Takens (BT, a double zero eigenvalue): c0 = c1 = 0;
+- zero-Hopf (ZH, a Hopf curve meets the real crossing): c0 = 0, c2 c3 = c1, with
+  omega^2 = c1 / c3 > 0 (then H = c1 (c2 c3 - c1) - c0 c3^2 = 0 and p = s (s + c3)(s^2 + c2));
+- double Hopf (HH, two Hopf curves cross): c1 = c3 = 0 with c2 > 0, c0 > 0,
+  c2^2 > 4 c0 (p = (s^2 + omega_1^2)(s^2 + omega_2^2)).
+
+Each is bracketed on a grid in (u, T_C') (a cell where both defining functions change
+sign), then solved by Newton's method on the two defining equations to 1e-12, and
+kept only if the eigenvalues of the closed-loop matrix there confirm it (a direct
+test: the grid alone proves nothing).
 """
 
 from __future__ import annotations
@@ -30,26 +46,58 @@ from ..dynamics import reduced_model
 from .charpoly import charpoly_basis
 from .crossings import crossings_batch
 
-__all__ = ["Codim2Point", "generalized_hopf_points"]
+__all__ = ["Codim2Point", "generalized_hopf_points", "equilibrium_codim2_points", "codim2_points",
+           "FoldCurve", "fold_curves"]
 
 
 @dataclass(frozen=True)
 class Codim2Point:
-    """A codimension-2 point: kind ("GH"), where (U/U0, T_C'), omega (rad/s), on which
-    boundary, and l2 (None: not computed)."""
+    """A codimension-2 point: kind ("GH", "BT", "ZH", "HH"), where (U/U0, T_C'), the
+    frequencies there (rad/s; GH and ZH one, HH two, BT none), on which boundary, the
+    values of l1 either side (GH) and the second Lyapunov coefficient l2 (GH; the fold
+    of cycles lies on the side where l1 has the sign opposite to l2)."""
 
     kind: str
     u_ratio: float
     T_C: float
     omega: float
     boundary: str
-    l1_left: float
-    l1_right: float
+    l1_left: float = float("nan")
+    l1_right: float = float("nan")
     l2: float | None = None
+    omega2: float | None = None
+    T_C_left: float | None = None  # GH: the map levels the sign change was bracketed by
+    T_C_right: float | None = None
+
+    @property
+    def fold_side(self) -> float:
+        """GH: +1 if the fold of cycles is born toward larger T_C', -1 toward smaller, 0 unknown."""
+        if self.kind != "GH" or self.l2 is None or not np.isfinite(self.l2) or self.l2 == 0:
+            return 0.0
+        if self.T_C_left is None or self.T_C_right is None:
+            return 0.0
+        left_ok = np.sign(self.l1_left) == -np.sign(self.l2)
+        return float(np.sign((self.T_C_left if left_ok else self.T_C_right) - self.T_C))
 
     def to_dict(self) -> dict:
-        return {"kind": self.kind, "u_ratio": self.u_ratio, "T_C": self.T_C, "omega": self.omega,
-                "boundary": self.boundary, "l2": self.l2}
+        out = {"kind": self.kind, "u_ratio": self.u_ratio, "T_C": self.T_C,
+               "omega": self.omega if self.kind != "BT" else 0.0, "boundary": self.boundary,
+               "l2": self.l2 if self.l2 is None or np.isfinite(self.l2) else None}
+        if self.kind == "HH":
+            out["omega2"] = self.omega2
+        return out
+
+    def text(self) -> str:
+        where = f"U/U0 = {self.u_ratio:.8f}, T_C' = {self.T_C:.8f}"
+        if self.kind == "GH":
+            side = {1.0: "larger", -1.0: "smaller"}.get(self.fold_side, "unknown")
+            return (f"GH on {self.boundary}: {where}, omega = {self.omega:.6f} rad/s, l2 = {self.l2:.4g} "
+                    f"(fold of cycles toward {side} T_C')")
+        if self.kind == "HH":
+            return f"HH: {where}, omega = {self.omega:.6f} and {self.omega2:.6f} rad/s"
+        if self.kind == "ZH":
+            return f"ZH: {where}, omega = {self.omega:.6f} rad/s"
+        return f"BT: {where}"
 
 
 def _hopf_at(design, P0, PK, T: float, u_guess: float, w_guess: float, lo: float, hi: float):
@@ -68,7 +116,7 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
     """Every GH point on the Hopf boundaries of a map (which must carry l1)."""
     from scipy.optimize import brentq
 
-    from .normal_form import hopf_l1_batch
+    from .normal_form import hopf_l1_batch, model_lyapunov_coefficients
 
     model = reduced_model(design)
     P0, PK = charpoly_basis(model)
@@ -100,22 +148,141 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
             except ValueError:
                 continue
             u, w = _hopf_at(design, P0, PK, T, guess["u"], guess["w"], lo, hi)
+            _, l2 = model_lyapunov_coefficients(design, u * design.U0, family_gains(design, [T])[0], w)
             out.append(Codim2Point(kind="GH", u_ratio=u, T_C=float(T), omega=w, boundary=b.label,
-                                   l1_left=fa, l1_right=fb))
+                                   l1_left=fa, l1_right=fb, l2=l2, T_C_left=Ta, T_C_right=Tb))
     return tuple(sorted(out, key=lambda p: (p.boundary, p.T_C)))
 
+
+
+def _coefficients(design, P0, PK, T, u) -> np.ndarray:
+    """c_i(u, T_C') of the monic closed-loop polynomial: array (len(T), len(u), 5)."""
+    from .charpoly import peval
+
+    c = P0 + np.tensordot(family_gains(design, np.atleast_1d(T)), PK, axes=(1, 0))  # (nT, 5, m)
+    return peval(c[:, None, :, :], np.asarray(u, dtype=float)[None, :, None])
+
+
+def _defining(kind: str, c: np.ndarray) -> np.ndarray:
+    """The two defining functions of a codim-2 point, from c[..., 0:5]; shape (..., 2)."""
+    c0, c1, c2, c3 = c[..., 0], c[..., 1], c[..., 2], c[..., 3]
+    if kind == "BT":
+        f = (c0, c1)
+    elif kind == "ZH":
+        f = (c0, c2 * c3 - c1)
+    else:  # HH
+        f = (c1, c3)
+    return np.stack(f, axis=-1)
+
+
+def _admissible(kind: str, c: np.ndarray) -> bool:
+    c0, c1, c2, c3 = c[0], c[1], c[2], c[3]
+    if kind == "ZH":
+        return c3 != 0 and c1 / c3 > 0
+    if kind == "HH":
+        return c2 > 0 and c0 > 0 and c2 * c2 > 4 * c0
+    return c2 != 0  # BT: a double, not a triple, zero
+
+
+def _confirmed(design, kind: str, u: float, T: float, omega: float, omega2: float | None) -> bool:
+    """The direct test: the eigenvalues of A - B K at (u, T_C') are those of the point."""
+    from ..linear import closed_loop_matrix
+
+    K = family_gains(design, [T])
+    lam = np.linalg.eigvals(closed_loop_matrix(reduced_model(design), K, np.array([u * design.U0]))[0])
+    tol = 1e-5 * max(1.0, float(np.max(np.abs(lam))))
+    near = lambda s: np.min(np.abs(lam - s)) < tol  # noqa: E731
+    if kind == "BT":
+        return int(np.sum(np.abs(lam) < np.sqrt(tol))) >= 2
+    if kind == "ZH":
+        return near(0.0) and near(1j * omega)
+    return near(1j * omega) and near(1j * omega2)
+
+
+def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (240, 480)) -> tuple:
+    """Bogdanov-Takens, zero-Hopf and double-Hopf points in the map's window.
+
+    Parameters
+    ----------
+    design : Design
+    bmap : BifurcationMap
+        Gives the window (U/U0 range and T_C' levels).
+    grid : (n_T, n_u)
+        The bracketing grid: a cell in which both defining functions change sign seeds a
+        Newton solve; a point is reported only where Newton converges (to 1e-12) inside
+        the window and the closed-loop eigenvalues confirm it.
+
+    Returns
+    -------
+    tuple of Codim2Point, sorted by kind and U/U0.
+    """
+    from scipy.optimize import root
+
+    model = reduced_model(design)
+    P0, PK = charpoly_basis(model)
+    ulo, uhi = bmap.u_ratio_range
+    tlo, thi = float(bmap.T_C_levels[0]), float(bmap.T_C_levels[-1])
+    nt, nu = grid
+    Tg = np.geomspace(tlo, thi, nt) if tlo > 0 else np.linspace(tlo, thi, nt)
+    ug = np.linspace(ulo, uhi, nu)
+    cg = _coefficients(design, P0, PK, Tg, ug)
+    out = []
+    for kind in ("BT", "ZH", "HH"):
+        F = np.sign(_defining(kind, cg))  # (nT, nu, 2)
+        cells = np.ones((nt - 1, nu - 1), bool)
+        for k in range(2):
+            corners = np.stack([F[:-1, :-1, k], F[1:, :-1, k], F[:-1, 1:, k], F[1:, 1:, k]])
+            cells &= (corners.max(axis=0) > 0) & (corners.min(axis=0) < 0)
+        found = []
+        for i, j in zip(*np.nonzero(cells)):
+            x0 = np.array([0.5 * (ug[j] + ug[j + 1]), np.log(0.5 * (Tg[i] + Tg[i + 1]))])
+            scale = np.abs(_defining(kind, cg[i, j])) + np.abs(_defining(kind, cg[i + 1, j + 1])) + 1e-300
+
+            def fun(x):
+                c = _coefficients(design, P0, PK, [np.exp(x[1])], [x[0]])[0, 0]
+                return _defining(kind, c) / scale
+
+            sol = root(fun, x0, method="hybr", options={"xtol": 1e-13})
+            u, T = float(sol.x[0]), float(np.exp(sol.x[1]))
+            if not (sol.success and ulo < u < uhi and tlo <= T <= thi):
+                continue
+            if np.max(np.abs(fun(sol.x))) > 1e-9 or abs(u - x0[0]) > 4 * (ug[1] - ug[0]):
+                continue
+            c = _coefficients(design, P0, PK, [T], [u])[0, 0]
+            if not _admissible(kind, c):
+                continue
+            omega, omega2 = 0.0, None
+            if kind == "ZH":
+                omega = float(np.sqrt(c[1] / c[3]))
+            elif kind == "HH":
+                r = np.sqrt(np.roots([1.0, c[2], c[0]]).real * -1)
+                omega, omega2 = float(r.min()), float(r.max())
+            if any(abs(u - f[0]) < 1e-7 and abs(T - f[1]) < 1e-7 * T for f in found):
+                continue
+            if not _confirmed(design, kind, u, T, omega, omega2):
+                continue
+            found.append((u, T))
+            out.append(Codim2Point(kind=kind, u_ratio=u, T_C=T, omega=omega, boundary="", omega2=omega2))
+    return tuple(sorted(out, key=lambda p: (p.kind, p.u_ratio)))
+
+
+def codim2_points(design: Design, bmap) -> tuple:
+    """Every codimension-2 point of the map: GH on its Hopf curves, then BT, ZH, HH."""
+    return generalized_hopf_points(design, bmap) + equilibrium_codim2_points(design, bmap)
 
 
 @dataclass(frozen=True)
 class FoldCurve:
     """A curve of folds of cycles (LPC) in (U/U0, T_C'), from a GH point.
 
-    Traced level by level in T_C' (as AUTO-07p had to be on this model: the slow depth
-    mode's multiplier beside the trivial one defeats two-parameter continuation of
-    folds): at each level the cycle branch from the Hopf point of the GH point's
-    boundary is continued and its fold nearest the previous one taken; the step in
-    T_C' grows while the fold moves little and shrinks when it moves much.  The curve
-    starts at the GH point itself (a fold of zero amplitude)."""
+    Traced level by level in T_C': at each level the cycle branch from the Hopf point
+    of the GH point's boundary is continued in U/U0 and its fold located exactly (the
+    tangent's dU = 0, to 1e-10); the fold nearest the previous one is taken.  The step
+    in T_C' grows while the fold moves little and shrinks when it moves much.  The curve
+    starts at the GH point itself (a fold of zero amplitude) and leaves it on the side
+    l2 gives.  This is a sequence of exact folds, not a two-parameter continuation of
+    the fold's defining system (AUTO's and MatCont's LPC continuation); it cannot pass
+    a point where the fold curve turns back in T_C'."""
 
     label: str
     gh: Codim2Point
@@ -162,7 +329,9 @@ def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: 
     chosen = [p for p in bmap.codim2 if p.kind == "GH"] if gh_points is None else list(gh_points)
     for n, gh in enumerate(chosen):
         best = None
-        for side in (1.0, -1.0):  # the folds lie on one side of the GH point
+        # the fold is born on the side l2 says; try the other only where l2 is unknown
+        sides = (gh.fold_side,) if gh.fold_side else (1.0, -1.0)
+        for side in sides:
             T, h = gh.T_C, 0.02 * side
             pts = [(gh.T_C, gh.u_ratio, 0.0, 2 * np.pi / gh.omega)]
             misses = 0

@@ -122,7 +122,7 @@ class BifurcationMap:
     u_ratio_range: tuple[float, float]
     boundaries: tuple[Boundary, ...]
     regions: RegionGrid | None = None
-    codim2: tuple = ()  # codimension-2 points (analysis/codim2.py): GH so far
+    codim2: tuple = ()  # codimension-2 points (analysis/codim2.py): GH, BT, ZH, HH
 
     def boundary(self, label: str) -> Boundary:
         for b in self.boundaries:
@@ -369,7 +369,8 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
     l1 : bool
         Compute the first Lyapunov coefficient at every Hopf point (the paper's Fig. 4).
     codim2 : bool
-        Also solve for the generalized Hopf points (about 0.1 s; needs ``l1``); off by
+        Also solve for the codimension-2 points: generalized Hopf on the Hopf curves
+        (needs ``l1``), Bogdanov-Takens, zero-Hopf and double Hopf (about 0.2 s); off by
         default so that the tuner's redraws and the studies do not pay for it.
     """
     model = reduced_model(design)
@@ -398,12 +399,12 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         grid = region_grid(design, np.linspace(ulo, uhi, nu), np.linspace(tlo, thi, nt))
     result = BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
                             boundaries=bounds, regions=grid)
-    if l1 and codim2:  # generalized Hopf points, each solved for on its exact Hopf curve
+    if l1 and codim2:  # each point solved for on its defining system, then confirmed
         from dataclasses import replace
 
-        from .codim2 import generalized_hopf_points
+        from .codim2 import codim2_points
 
-        result = replace(result, codim2=generalized_hopf_points(design, result))
+        result = replace(result, codim2=codim2_points(design, result))
     return result
 
 
