@@ -276,3 +276,184 @@ def test_drag_extended_amplitude_law_holds_only_for_small_cycles(with_drag):
     p10 = min(rising, key=lambda q: abs(q.amplitude["theta_deg"] - 10.0))
     law10 = nf.amplitudes(nf.radius(np.array([p10.u_ratio]), drag=True))["theta_deg"][0, 0]
     assert law10 / p10.amplitude["theta_deg"] - 1 > 0.4
+
+
+def test_l2_at_the_baseline_gh_points_is_what_the_cycle_branch_shows():
+    """At a GH point (l1 = 0) the small cycles satisfy mu / omega + l2 R^4 = 0, with
+    R = theta amplitude / (2 |q_theta|).  Fitting the collocation branch at the GH
+    point's T_C' (model without drag, cycles of 0.5-3 deg) gives l2 to within 0.5 % of
+    Kuznetsov's fifth-order formula, with its sign: negative at the faster GH point
+    (the fold of cycles lies toward smaller T_C', where H1 is subcritical), positive
+    at the slower (toward larger T_C')."""
+    from workbench.analysis.cycles import cycle_branches
+    from workbench.analysis.maps import bifurcation_map
+    from workbench.analysis.normal_form import _critical_vectors
+    from workbench.control_law import family_gains
+    from workbench.dynamics import reduced_model
+    from workbench.linear import closed_loop_matrix
+
+    d = load_design()
+    m = bifurcation_map(d, codim2=True)
+    gh = sorted((p for p in m.codim2 if p.kind == "GH"), key=lambda p: p.u_ratio)
+    assert [np.sign(p.l2) for p in gh] == [1.0, -1.0] and [p.fold_side for p in gh] == [1.0, -1.0]
+    model = reduced_model(d)
+    for g in gh:
+        K = family_gains(d, [g.T_C])
+
+        def mu(u):
+            lam = np.linalg.eigvals(closed_loop_matrix(model, K, np.array([u * d.U0]))[0])
+            return lam[np.argmin(np.abs(lam - 1j * g.omega))].real
+
+        dmu = (mu(g.u_ratio + 1e-6) - mu(g.u_ratio - 1e-6)) / 2e-6
+        J = closed_loop_matrix(model, K, np.array([g.u_ratio * d.U0]))
+        q, _ = _critical_vectors(J, np.array([g.omega]))
+        (b,) = cycle_branches(d, g.T_C, drag=False, max_amplitude_deg=4,
+                              hopf_filter=lambda c: abs(c.u_ratio - g.u_ratio) < 1e-6).branches
+        a = b.arrays()
+        A = np.radians(a["theta_deg"])
+        sel = (A > np.radians(0.5)) & (A < np.radians(3.0))
+        R = A[sel] / (2 * abs(q[0, 0]))
+        est = -(a["u_ratio"][sel] - g.u_ratio) * dmu / (g.omega * R**4)
+        assert sel.sum() >= 3
+        assert np.all(np.abs(est / g.l2 - 1) < 5e-3)
+
+
+def test_fold_curves_leave_each_gh_point_on_the_side_l2_gives():
+    """From each GH point of the baseline the traced curve of folds of cycles starts at
+    zero amplitude and moves into T_C' on the side fold_side (from l2) names."""
+    from workbench.analysis.codim2 import fold_curves
+    from workbench.analysis.maps import bifurcation_map
+
+    d = load_design()
+    m = bifurcation_map(d, codim2=True)
+    curves = fold_curves(d, m, max_levels=4)
+    assert len(curves) == 2
+    for c in curves:
+        k = int(np.argmin(np.abs(c.T_C - c.gh.T_C)))
+        assert c.theta_deg[k] == 0.0
+        others = np.delete(c.T_C, k)
+        assert len(others) >= 2 and np.all(np.sign(others - c.gh.T_C) == c.gh.fold_side)
+
+
+# Designs with each kind of equilibrium codim-2 point in the window U/U0 0.05-3,
+# T_C' 0.2-40 (found by scanning z_GB, alpha over the presets).
+CODIM2_CASES = {
+    "BT": ("npsauv-baseline.toml", {"z_GB": 0.02, "alpha": 0.0}),
+    "ZH": ("suboff-slow.toml", {"z_GB": 0.02, "alpha": 0.5}),
+    "HH": ("suboff-high-zgb.toml", {"z_GB": 0.02, "alpha": 0.0}),
+}
+
+
+@pytest.mark.parametrize("kind", ["BT", "ZH", "HH"])
+def test_equilibrium_codim2_points_solve_their_defining_systems(kind):
+    """Each point is confirmed by the exact crossings at its T_C': BT and ZH have a real
+    crossing at their U/U0 (to 1e-8), ZH and HH Hopf crossings there (one with the ZH
+    frequency; two with both HH frequencies); BT is where a Hopf crossing's frequency
+    goes to 0 on the real crossing.  At an HH point H has a double root in U/U0, so the
+    two Hopf crossings are checked 1e-5 beside it in T_C'.  A grid half as fine finds the
+    same point to 1e-9."""
+    from pathlib import Path
+
+    from workbench.analysis.codim2 import equilibrium_codim2_points
+    from workbench.analysis.crossings import find_crossings
+    from workbench.analysis.maps import bifurcation_map
+
+    name, over = CODIM2_CASES[kind]
+    d = load_design(Path(__file__).parent.parent / "designs" / name).with_(**over)
+    m = bifurcation_map(d, l1=False, u_ratio_range=(0.05, 3.0), T_C_range=(0.2, 40.0))
+    pts = [p for p in equilibrium_codim2_points(d, m) if p.kind == kind]
+    assert len(pts) == 1
+    (p,) = pts
+    coarse = [q for q in equilibrium_codim2_points(d, m, grid=(120, 240)) if q.kind == kind]
+    assert len(coarse) == 1 and abs(coarse[0].u_ratio - p.u_ratio) < 1e-9 and abs(coarse[0].T_C - p.T_C) < 1e-9
+    cs = find_crossings(d, p.T_C, u_ratio_range=(0.05, 3.0))
+    real = [c.u_ratio for c in cs.crossings if c.kind != "hopf"]
+    hopf = [(c.u_ratio, c.omega) for c in cs.crossings if c.kind == "hopf"]
+    if kind in ("BT", "ZH"):
+        assert min(abs(u - p.u_ratio) for u in real) < 1e-8
+    if kind == "ZH":
+        assert min(abs(u - p.u_ratio) + abs(w - p.omega) for u, w in hopf) < 1e-7
+    if kind == "HH":  # at T_C'(HH) itself H has a double root in u: look just beside it
+        for T in (p.T_C * (1 - 1e-5), p.T_C * (1 + 1e-5)):
+            hs = [(c.u_ratio, c.omega) for c in find_crossings(d, T, u_ratio_range=(0.05, 3.0)).crossings
+                  if c.kind == "hopf" and abs(c.u_ratio - p.u_ratio) < 1e-3]
+            for w0 in (p.omega, p.omega2):
+                assert min(abs(w - w0) for u, w in hs) < 1e-3 * w0
+    if kind == "BT":  # just off the point the Hopf pair is slow and beside the real crossing
+        near = []
+        for T in (p.T_C * (1 - 1e-3), p.T_C * (1 + 1e-3)):
+            hs = [c for c in find_crossings(d, T, u_ratio_range=(0.05, 3.0)).crossings if c.kind == "hopf"]
+            near += [c for c in hs if abs(c.u_ratio - p.u_ratio) < 1e-2]
+        assert near and min(c.omega for c in near) < 0.05
+    assert p.to_dict()["kind"] == kind and p.text().startswith(kind)
+
+
+def test_the_baseline_has_no_bt_zh_or_hh_point_in_its_window():
+    """The SUBOFF baseline's map: GH points only (its Hopf curves meet neither the real
+    crossing nor each other inside U/U0 0.05-2, T_C' 0.5-30)."""
+    from workbench.analysis.maps import bifurcation_map
+
+    m = bifurcation_map(load_design(), codim2=True)
+    assert sorted(p.kind for p in m.codim2) == ["GH", "GH"]
+
+
+def test_branches_in_t_c_and_in_u_meet_at_the_same_cycles():
+    """Continuation in T_C' at U/U0 = 0.515 and in U/U0 at T_C' = 10 (no drag) pass
+    through the same two cycles at (0.515, 10): pitch amplitude to 1e-5 relative,
+    period to 1e-9, the same stability.  The Hopf point along T_C' is H = 0 to 1e-13."""
+    from workbench.analysis.cycles import cycle_branches, cycle_branches_in_T_C
+
+    d = load_design()
+    u = 0.515
+    cbT = cycle_branches_in_T_C(d, u, drag=False)
+    (bT,) = cbT.branches
+    assert bT.end == "amplitude_limit" and [k for k, _ in bT.special] == ["LPC"]
+    cbU = cycle_branches(d, 10.0, drag=False)
+    bU = min(cbU.branches, key=lambda b: abs(b.hopf_u_ratio - 0.5088))
+    a, b = bU.at(u), bT.at(10.0)
+    assert len(a) == len(b) == 2
+    for p, q in zip(a, b):
+        assert q.amplitude["theta_deg"] == pytest.approx(p.amplitude["theta_deg"], rel=1e-5)
+        assert q.period == pytest.approx(p.period, rel=1e-9)
+        assert q.stable == p.stable and q.T_C == pytest.approx(10.0, abs=1e-12)
+    js = cbT.to_dict()
+    assert js["parameter"] == "T_C" and js["u_ratio"] == u and "T_C" in js["branches"][0]["points"][0]
+
+
+class BTHomoclinic:
+    """x' = y, y' = b1 + b2 y + x^2 - x y (the Bogdanov-Takens normal form) at b1 = -1,
+    shifted so that the focus (x = -1) is at the origin: xi = x + 1; parameter b2.
+    Hopf at b2 = -1 (omega = sqrt 2); the cycles grow until they touch the saddle at
+    xi = 2 (a homoclinic orbit)."""
+
+    n = 2
+
+    def f(self, X, p):
+        xi, y = X
+        return np.stack([y, xi * xi - 2 * xi + (p + 1) * y - xi * y])
+
+    def jac(self, X, p):
+        xi, y = X
+        J = np.zeros((X.shape[1], 2, 2))
+        J[:, 0, 1] = 1.0
+        J[:, 1, 0] = 2 * xi - 2 - y
+        J[:, 1, 1] = p + 1 - xi
+        return J
+
+    def dfdp(self, X, p):
+        return np.stack([np.zeros_like(X[1]), X[1]])
+
+
+def test_branch_ends_at_a_homoclinic_approach():
+    """The branch ends because its period grows without bound, says so, and its last
+    orbit passes within 1e-6 of the saddle while the parameter has stopped moving
+    (the last five orbits within 1e-6): a homoclinic orbit, at b2 = -0.7434 (the BT
+    asymptotics give -5/7 = -0.714 near b1 = 0)."""
+    run = continue_from_hopf(BTHomoclinic(), -1.0, np.sqrt(2), scale=np.ones(2), p_range=(-3.0, 3.0),
+                             settings=ContinuationSettings(ntst=40, max_steps=600, ds_max=0.2))
+    assert run.end.startswith("period_growth")
+    ps = np.array([o.p for o in run.orbits[-5:]])
+    assert np.ptp(ps) < 1e-6 and ps[-1] == pytest.approx(-0.7434, abs=2e-4)
+    X = run.orbits[-1].sample(4000)
+    assert np.min(np.hypot(X[0] - 2.0, X[1])) < 1e-6
+    assert run.orbits[-1].T > 25 * 2 * np.pi / np.sqrt(2)

@@ -99,6 +99,8 @@ def _parser() -> argparse.ArgumentParser:
     cy.add_argument("--max-amplitude", type=_float("--max-amplitude", 89.0), default=60.0, metavar="DEG",
                     help="end a branch at this pitch amplitude (deg, default 60)")
     cy.add_argument("--no-drag", action="store_true", help="leave out the cross-flow drag")
+    cy.add_argument("--along-tc", type=_float("--along-tc", 10.0, lo=0.01), metavar="U_RATIO",
+                    help="continue in T_C' instead, at this fixed U/U0 (over the map's T_C' range)")
     cy.add_argument("-o", "--figure", metavar="PATH", help="write the branches (.png, .pdf, .svg)")
 
     to = sub.add_parser("tolerance", help="the smallest pitch and heave disturbance not rejected, along U/U0")
@@ -389,9 +391,16 @@ def _show(args, text: str, make_figure) -> None:
 
 
 def _cmd_cycles(args, design) -> dict:
-    from .analysis.cycles import cycle_branches
+    from .analysis.cycles import cycle_branches, cycle_branches_in_T_C
 
-    cb = cycle_branches(design, args.tc, drag=not args.no_drag, max_amplitude_deg=args.max_amplitude)
+    if args.along_tc is not None:
+        if args.tc is not None:
+            raise InputError("give either --tc (branches in U/U0 at one T_C') or --along-tc (branches in "
+                             "T_C' at one U/U0), not both", source="--along-tc", value=args.along_tc)
+        cb = cycle_branches_in_T_C(design, args.along_tc, drag=not args.no_drag,
+                                   max_amplitude_deg=args.max_amplitude)
+    else:
+        cb = cycle_branches(design, args.tc, drag=not args.no_drag, max_amplitude_deg=args.max_amplitude)
     _show(args, cb.text(), lambda: cb.plot().figure)
     return cb.to_dict()
 

@@ -36,7 +36,7 @@ import numpy as np
 from .design import Design
 from .dynamics import ReducedModel, reduced_model
 
-__all__ = ["VectorField", "DivePlaneField", "dive_plane_field"]
+__all__ = ["VectorField", "DivePlaneField", "GainFamilyField", "dive_plane_field", "gain_family_field"]
 
 
 class VectorField(Protocol):
@@ -200,3 +200,61 @@ def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: 
     return DivePlaneField(model=model, K=np.asarray(K, dtype=float), delta_sat=design.delta_sat,
                           x_nodes=np.asarray(x, dtype=float)[order], k_nodes=np.asarray(kd, dtype=float)[order],
                           drag=drag, k0=k0)
+
+
+@dataclass(frozen=True)
+class GainFamilyField:
+    """The dive-plane closed loop at a fixed speed, parameter p = T_C' of the gain family.
+
+    For continuation in T_C' (a cycle branch at fixed U/U0, the second parameter of
+    the map): f(x, T_C') is :class:`DivePlaneField` with the gains K(T_C') of the
+    design's family (:func:`workbench.control_law.family_gains`).  d f / d T_C' goes
+    through the saturated plane angle only: d delta' / d T_C' = -(1 - tanh^2) (dK/dT_C' . x),
+    with dK/dT_C' by a central difference of the (smooth) gain family.
+
+    Attributes
+    ----------
+    base : DivePlaneField
+    u : float
+        Speed ratio U/U0 (fixed).
+    gains : callable
+        T_C' -> K (4,).
+    """
+
+    base: DivePlaneField
+    u: float
+    gains: object
+    n: int = field(default=4, init=False)
+
+    def _at(self, T: float) -> DivePlaneField:
+        from dataclasses import replace
+
+        return replace(self.base, K=np.asarray(self.gains(T), dtype=float))
+
+    def f(self, X: np.ndarray, T: float) -> np.ndarray:
+        return self._at(T).f(X, self.u)
+
+    def jac(self, X: np.ndarray, T: float) -> np.ndarray:
+        return self._at(T).jac(X, self.u)
+
+    def dfdp(self, X: np.ndarray, T: float) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        h = 1e-4 * max(abs(T), 1e-3)
+        dK = (np.asarray(self.gains(T + h)) - np.asarray(self.gains(T - h))) / (2 * h)
+        b = self._at(T)
+        p = b.model
+        U = self.u * p.U0
+        delta = b.k0 - np.tensordot(b.K, X, axes=(0, 0))
+        tnh = np.tanh(delta / b.delta_sat)
+        d = -(1.0 - tnh * tnh) * np.tensordot(dK, X, axes=(0, 0))
+        dZ, dM = U * U * p.Z_delta * d, U * U * p.M_delta * d
+        zero = np.zeros_like(d)
+        return np.stack([zero, (p.IM * dZ + p.mxZ * dM) / p.D_v, (p.mxM * dZ + p.mZ * dM) / p.D_v, zero])
+
+
+def gain_family_field(design: Design, u_ratio: float, *, drag: bool = True) -> GainFamilyField:
+    """The closed loop at U/U0 = ``u_ratio`` as a field in T_C' (see :class:`GainFamilyField`)."""
+    from .control_law import family_gains
+
+    return GainFamilyField(base=dive_plane_field(design, K=family_gains(design, [design.T_C])[0], drag=drag),
+                           u=float(u_ratio), gains=lambda T: family_gains(design, [T])[0])

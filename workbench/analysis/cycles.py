@@ -24,7 +24,8 @@ from ..design import Design
 from .collocation import ContinuationSettings, Orbit, continue_from_hopf, orbit_at
 from .crossings import find_crossings
 
-__all__ = ["CyclePoint", "CycleBranch", "CycleBranches", "cycle_branches"]
+__all__ = ["CyclePoint", "CycleBranch", "CycleBranches", "cycle_branches", "cycle_branches_in_T_C",
+           "hopf_points_in_T_C"]
 
 
 def _amplitude(orbit: Orbit) -> dict:
@@ -43,15 +44,22 @@ class CyclePoint:
     multipliers: tuple
     multipliers_accurate: bool = True
     x0: tuple = ()  # the state at the start of the period (theta, w, q, z)
+    T_C: float | None = None  # T_C' of the cycle (branches continued in T_C')
 
     def to_dict(self) -> dict:
         def num(v):
             return float(v) if np.isfinite(v) else None  # strict JSON: no inf
 
-        return {"u_ratio": self.u_ratio, "period": self.period, "amplitude": self.amplitude,
-                "stable": self.stable, "multipliers_accurate": self.multipliers_accurate,
-                "x0": [float(v) for v in self.x0],
-                "multipliers": [{"re": num(m.real), "im": num(m.imag)} for m in self.multipliers]}
+        out = {"u_ratio": self.u_ratio, "period": self.period, "amplitude": self.amplitude,
+               "stable": self.stable, "multipliers_accurate": self.multipliers_accurate,
+               "x0": [float(v) for v in self.x0],
+               "multipliers": [{"re": num(m.real), "im": num(m.imag)} for m in self.multipliers]}
+        if self.T_C is not None:
+            out["T_C"] = self.T_C
+        return out
+
+    def parameter(self, name: str) -> float:
+        return self.T_C if name == "T_C" else self.u_ratio
 
 
 @dataclass(frozen=True)
@@ -66,30 +74,50 @@ class CycleBranch:
     _orbits: tuple = ()  # the collocation orbits behind the points (for corrections)
     _field: object = None
     _scale: np.ndarray = None
+    hopf_T_C: float | None = None  # branches continued in T_C': the Hopf point's T_C'
+    parameter: str = "u_ratio"
 
-    def at(self, u_ratio: float) -> list:
-        """Every cycle of the branch at exactly U/U0 = ``u_ratio`` (one per time the
-        branch passes it, in continuation order), corrected by Newton's method."""
-        u = np.array([p.u_ratio for p in self.points])
+    def at(self, value: float) -> list:
+        """Every cycle of the branch at exactly ``value`` of its parameter (U/U0, or T_C'
+        for a branch continued in T_C'; one per time the branch passes it, in
+        continuation order), corrected by Newton's method."""
+        u_ratio = value
+        u = np.array([p.parameter(self.parameter) for p in self.points])
         out = []
         for k in np.nonzero(np.diff(np.sign(u - u_ratio)) != 0)[0]:
             near = k if abs(u[k] - u_ratio) <= abs(u[k + 1] - u_ratio) else k + 1
             r = orbit_at(self._field, self._orbits[near], u_ratio, scale=self._scale)
             if r is not None:
                 o, mu, st = r
-                out.append(_point(o, mu, st, bool(abs(mu[0] - 1) < 1e-3)))
+                out.append(self._wrap(o, mu, st, bool(abs(mu[0] - 1) < 1e-3)))
         return out
 
+    def _wrap(self, o, mu, st, accurate):
+        if self.parameter == "T_C":
+            return _point(o, mu, st, accurate, u_ratio=self.hopf_u_ratio, T_C=float(o.p))
+        return _point(o, mu, st, accurate)
+
     def to_dict(self) -> dict:
-        return {"hopf": {"u_ratio": self.hopf_u_ratio, "omega": self.hopf_omega},
-                "points": [p.to_dict() for p in self.points],
-                "special": [{"kind": k, "u_ratio": p.u_ratio, "period": p.period, "amplitude": p.amplitude,
-                             "stable_after": p.stable} for k, p in self.special],
-                "end": self.end}
+        hopf = {"u_ratio": self.hopf_u_ratio, "omega": self.hopf_omega}
+        if self.hopf_T_C is not None:
+            hopf["T_C"] = self.hopf_T_C
+
+        def special(k, p):
+            out = {"kind": k, "u_ratio": p.u_ratio, "period": p.period, "amplitude": p.amplitude,
+                   "stable_after": p.stable}
+            if p.T_C is not None:
+                out["T_C"] = p.T_C
+            return out
+
+        return {"hopf": hopf, "points": [p.to_dict() for p in self.points],
+                "special": [special(k, p) for k, p in self.special], "end": self.end}
 
     def arrays(self) -> dict:
-        """u_ratio, theta_deg, period and stable as arrays (for plots and tests)."""
+        """u_ratio (or T_C for a branch in T_C': ``parameter``), theta_deg, period and
+        stable as arrays (for plots and tests)."""
         return {"u_ratio": np.array([p.u_ratio for p in self.points]),
+                "T_C": np.array([np.nan if p.T_C is None else p.T_C for p in self.points]),
+                "parameter": np.array([p.parameter(self.parameter) for p in self.points]),
                 "theta_deg": np.array([p.amplitude["theta_deg"] for p in self.points]),
                 "period": np.array([p.period for p in self.points]),
                 "stable": np.array([p.stable for p in self.points])}
@@ -100,29 +128,42 @@ class CycleBranches:
     """All branches of a design at one T_C'."""
 
     design: Design
-    T_C: float
+    T_C: float | None
     drag: bool
     branches: tuple
     max_amplitude_deg: float
+    parameter: str = "u_ratio"  # or "T_C": continued in T_C' at the fixed U/U0 u_ratio
+    u_ratio: float | None = None
 
     def to_dict(self) -> dict:
-        return {"design": self.design.to_dict(), "T_C": self.T_C, "drag": self.drag,
-                "max_amplitude_deg": self.max_amplitude_deg,
-                "branches": [b.to_dict() for b in self.branches],
-                "units": "u_ratio U/U0; period s; theta_deg deg; w m/s; z m; omega rad/s"}
+        out = {"design": self.design.to_dict(), "T_C": self.T_C, "drag": self.drag,
+               "max_amplitude_deg": self.max_amplitude_deg,
+               "branches": [b.to_dict() for b in self.branches],
+               "units": "u_ratio U/U0; period s; theta_deg deg; w m/s; z m; omega rad/s",
+               "parameter": self.parameter}
+        if self.parameter == "T_C":
+            out["u_ratio"] = self.u_ratio
+        return out
+
+    @property
+    def where(self) -> str:
+        """Where the branches are: "T_C' = 4.75" or "U/U0 = 0.9, along T_C'"."""
+        return f"U/U0 = {self.u_ratio:g}, along T_C'" if self.parameter == "T_C" else f"T_C' = {self.T_C:g}"
 
     def text(self) -> str:
-        lines = [f"{self.design.name}: limit cycles at T_C' = {self.T_C:g}"
+        name = "T_C'" if self.parameter == "T_C" else "U/U0"
+        lines = [f"{self.design.name}: limit cycles at {self.where}"
                  f" ({'with' if self.drag else 'without'} cross-flow drag)"]
         for b in self.branches:
             a = b.arrays()
-            lines.append(f"  from the Hopf point at U/U0 = {b.hopf_u_ratio:.5f} (omega {b.hopf_omega:.4f} rad/s):"
-                         f" {len(b.points)} cycles, U/U0 {a['u_ratio'].min():.4f}-{a['u_ratio'].max():.4f}, "
+            at = b.hopf_T_C if self.parameter == "T_C" else b.hopf_u_ratio
+            lines.append(f"  from the Hopf point at {name} = {at:.5f} (omega {b.hopf_omega:.4f} rad/s):"
+                         f" {len(b.points)} cycles, {name} {a['parameter'].min():.4f}-{a['parameter'].max():.4f}, "
                          f"pitch up to {a['theta_deg'].max():.1f} deg; "
                          f"{'stable' if a['stable'][0] else 'unstable'} near the Hopf point")
             for k, p in b.special:
-                lines.append(f"    {k} at U/U0 = {p.u_ratio:.6f}: pitch {p.amplitude['theta_deg']:.2f} deg, "
-                             f"period {p.period:.2f} s")
+                lines.append(f"    {k} at {name} = {p.parameter(self.parameter):.6f}: pitch "
+                             f"{p.amplitude['theta_deg']:.2f} deg, period {p.period:.2f} s")
             lines.append(f"    end: {b.end}")
         if not self.branches:
             lines.append("  no Hopf point in the window")
@@ -135,11 +176,11 @@ class CycleBranches:
         return plots.plot_cycle_branches(self, ax=ax)
 
 
-def _point(orbit: Orbit, mu, stable: bool, accurate: bool = True) -> CyclePoint:
-    return CyclePoint(u_ratio=float(orbit.p), period=float(orbit.T), amplitude=_amplitude(orbit),
-                      stable=bool(stable), multipliers=tuple(complex(m) for m in mu),
+def _point(orbit: Orbit, mu, stable: bool, accurate: bool = True, *, u_ratio=None, T_C=None) -> CyclePoint:
+    return CyclePoint(u_ratio=float(orbit.p if u_ratio is None else u_ratio), period=float(orbit.T),
+                      amplitude=_amplitude(orbit), stable=bool(stable), multipliers=tuple(complex(m) for m in mu),
                       multipliers_accurate=bool(accurate),
-                      x0=tuple(float(v) for v in orbit.sample(1)[:, 0]))
+                      x0=tuple(float(v) for v in orbit.sample(1)[:, 0]), T_C=T_C)
 
 
 def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = True,
@@ -189,3 +230,79 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
                                end=run.end, _orbits=tuple(run.orbits), _field=field, _scale=scale))
     return CycleBranches(design=design, T_C=cs.T_C, drag=drag, branches=tuple(out),
                          max_amplitude_deg=max_amplitude_deg)
+
+
+def hopf_points_in_T_C(design: Design, u_ratio: float, T_C_range: tuple[float, float] | None = None,
+                       n_grid: int = 800) -> list[tuple[float, float]]:
+    """Every Hopf crossing along T_C' at a fixed U/U0: (T_C', omega (rad/s)) pairs.
+
+    H(u, T_C') = c1 c2 c3 - c1^2 - c0 c3^2 is evaluated from the exact c_i on a
+    geometric grid of T_C' (the family's gains are smooth in T_C'); each sign change
+    with omega^2 = c1 / c3 > 0 is solved by Brent's method to 1e-13 relative."""
+    from scipy.optimize import brentq
+
+    from ..control_law import family_gains
+    from ..dynamics import reduced_model
+    from .charpoly import charpoly_basis, peval
+
+    P0, PK = charpoly_basis(reduced_model(design))
+    lo, hi = T_C_range or design.T_C_range
+
+    def coeffs(T):
+        c = P0 + np.tensordot(family_gains(design, np.atleast_1d(T)), PK, axes=(1, 0))
+        return peval(c, u_ratio)  # (n, 5)
+
+    def H(c):
+        return c[:, 1] * c[:, 2] * c[:, 3] - c[:, 1] ** 2 - c[:, 0] * c[:, 3] ** 2
+
+    T = np.geomspace(lo, hi, n_grid)
+    h = np.sign(H(coeffs(T)))
+    out = []
+    for i in np.nonzero(h[:-1] * h[1:] < 0)[0]:
+        t = brentq(lambda x: float(H(coeffs(x))[0]), T[i], T[i + 1], xtol=1e-14, rtol=1e-13)
+        c = coeffs(t)[0]
+        if c[3] != 0 and c[1] / c[3] > 0:
+            out.append((float(t), float(np.sqrt(c[1] / c[3]))))
+    return out
+
+
+def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, max_amplitude_deg: float = 60.0,
+                          settings: ContinuationSettings | None = None,
+                          T_C_range: tuple[float, float] | None = None) -> CycleBranches:
+    """Continue the limit cycles in T_C' at a fixed U/U0, from every Hopf point along T_C'.
+
+    The same engine and ends as :func:`cycle_branches`, on
+    :class:`workbench.vectorfield.GainFamilyField` (the design's gain family, the rows
+    of the map): where :func:`cycle_branches` answers "which cycles at this controller
+    as the speed changes", this answers "which cycles at this speed as the controller is
+    slowed down or sped up".
+    """
+    from ..vectorfield import gain_family_field
+
+    lo, hi = T_C_range or design.T_C_range
+    hopf = hopf_points_in_T_C(design, u_ratio, (lo, hi))
+    field = gain_family_field(design, u_ratio, drag=drag)
+    limit = np.radians(max_amplitude_deg)
+    reached: list[float] = []
+    out = []
+    for T, w in hopf:
+        if any(abs(T - r) < 1e-6 * T for r in reached):
+            continue
+        scale = np.array([0.15, 0.1 * design.U0, 0.15 * w, 10 * design.U0 / w])
+        others = [t for t, _ in hopf if t != T]
+        run = continue_from_hopf(field, T, w, scale=scale, settings=settings, p_range=(lo, hi),
+                                 other_hopf=others, stop_amplitude=lambda o: o.half_swing(200)[0] > limit)
+        if run.end.startswith("hopf") and others:
+            reached.append(min(others, key=lambda t: abs(t - run.orbits[-1].p)))
+        b = CycleBranch(hopf_u_ratio=float(u_ratio), hopf_omega=w, points=(), special=(), end=run.end,
+                        _field=field, _scale=scale, hopf_T_C=T, parameter="T_C")
+        pts = tuple(b._wrap(o, mu, st, ac) for o, mu, st, ac in
+                    zip(run.orbits, run.multipliers, run.stable, run.accurate))
+        special = tuple((sp_.kind, b._wrap(sp_.orbit, sp_.multipliers,
+                                           run.stable[min(sp_.index + 1, len(pts) - 1)], True))
+                        for sp_ in run.special)
+        from dataclasses import replace
+
+        out.append(replace(b, points=pts, special=special, _orbits=tuple(run.orbits)))
+    return CycleBranches(design=design, T_C=None, drag=drag, branches=tuple(out), max_amplitude_deg=max_amplitude_deg,
+                         parameter="T_C", u_ratio=float(u_ratio))
