@@ -133,3 +133,22 @@ def test_map_plot_content(bmap):
     import matplotlib.pyplot as plt
 
     plt.close(ax.figure)
+
+
+def test_near_horizontal_boundaries_reach_the_window_edge():
+    """Issue 10: H2 left the map in mid-air at (1.87, 2.42), between two levels, because it
+    is nearly horizontal there.  Its end is now solved on the edge U/U0 = 2: H = 0 at
+    (2, T_C') exactly, and just above that T_C' the crossing is inside the window."""
+    from workbench.analysis.crossings import find_crossings
+    from workbench.analysis.maps import bifurcation_map
+    from workbench.design import load_design
+
+    d = load_design()
+    m = bifurcation_map(d)
+    h2 = m.boundary("H2")
+    k = int(np.argmax(h2.u_ratio))
+    assert h2.u_ratio[k] == 2.0 and 2.3 < h2.T_C[k] < 2.42
+    inside = [c for c in find_crossings(d, h2.T_C[k] + 1e-6).crossings if c.kind == "hopf"]
+    assert any(abs(c.u_ratio - 2.0) < 1e-3 for c in inside)
+    below = [c for c in find_crossings(d, h2.T_C[k] - 1e-3).crossings if c.kind == "hopf" and c.u_ratio > 1.5]
+    assert not below

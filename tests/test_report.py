@@ -26,14 +26,16 @@ def _texts(path):
     return [p.extract_text() for p in pypdf.PdfReader(str(path)).pages]
 
 
-def test_report_has_every_section(report):
+def test_report_has_every_section_numbered_from_the_registry(report):
+    """Ten pages from the registry plus one per requested study (before the methods
+    page), each headed "N. title" with N its position."""
     path, _ = report
     texts = _texts(path)
-    assert len(texts) == 9  # 8 sections + one study page
-    wanted = list(PAGE_TITLES[:7]) + ["Parameter study", PAGE_TITLES[8]]
-    for page, title in zip(texts, wanted):
-        assert title in page.replace("\n", " "), title
-    assert "Fig. 14" in texts[7]
+    assert len(texts) == len(PAGE_TITLES) + 1
+    wanted = list(PAGE_TITLES[:-1]) + ["Parameter study", PAGE_TITLES[-1]]
+    for n, (page, title) in enumerate(zip(texts, wanted), start=1):
+        flat = page.replace("\n", " ")
+        assert f"{n}. {title}" in flat, title
 
 
 def test_report_states_the_verdict_and_the_assumptions(report):
@@ -42,13 +44,29 @@ def test_report_states_the_verdict_and_the_assumptions(report):
     assert "stable for 0.2128 < U/U0 < 1.0478" in verdict
     assert "subcritical Hopf bifurcation" in verdict and "supercritical stern-plane reversal" in verdict
     for words in ("stable for 0.2128", "Assumptions", "bow_planes.Z_delta", "defaults.C_D",
-                  "roddy1990", "K = ["):
+                  "roddy1990", "K_theta", "rad per m/s", "5.50 kn", "4.8 % above U0", "4.8276", "Margins",
+                  "M_w +10 %"):
         assert words in first, words
+
+
+def test_report_pages_say_what_a_reviewer_asks(report):
+    """Issue 10: Table 1 beside the paper's values with the stability in this model;
+    Table 2 names the pitchfork; the differences page gives numbers; the tolerance
+    page is there; the amplitude legend names the departed runs."""
+    texts = [t.replace("\n", " ") for t in _texts(report[0])]
+    tables, diff, tol = texts[4], texts[8], texts[7]
+    for words in ("0.4938", "stable, converged", "pitchfork", "paper T'", "T' meas."):
+        assert words in tables, words
+    assert "no Hopf crossing below U0" in diff and "times the paper's Table 1 values" in diff
+    assert "Region V" in diff and "Roddy (1990)" in diff
+    assert "dynamic loss of stability" in tol and "heave" in tol
+    assert "supercritical" in texts[5] and "Grey band" in texts[5]
 
 
 def test_methods_page_names_versions_and_tolerances(report):
     last = _texts(report[0])[-1].replace("\n", " ")
-    for words in ("DOP853", "rtol 1e-9", "Kuznetsov", "numpy", "python-control", "bisected"):
+    for words in ("DOP853", "rtol 1e-9", "Kuznetsov", "numpy", "python-control", "bisection", "collocation",
+                  "Settings: quick report"):
         assert words in last, words
 
 
@@ -59,19 +77,36 @@ def test_report_bytes_are_reproducible(report, tmp_path):
     assert again.read_bytes() == report[0].read_bytes()
 
 
-def test_interrupted_report_leaves_previous_file(tmp_path, monkeypatch):
+def _interrupt(*a, **k):
+    raise KeyboardInterrupt
+
+
+def _fail(*a, **k):
+    raise RuntimeError("worker failed")
+
+
+@pytest.mark.parametrize("serial", ["1", "0"])
+def test_interrupted_report_leaves_previous_file(tmp_path, monkeypatch, serial):
+    """An interruption in the analysis (in this process, or in a worker process, where
+    it arrives as an error) leaves the previous report untouched and no temporary file."""
     path = tmp_path / "r.pdf"
     path.write_bytes(b"previous report")
     import workbench.report as rep
 
-    def boom(*a, **k):
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(rep, "amplitude_response", boom)
-    with pytest.raises(KeyboardInterrupt):
+    monkeypatch.setenv("WORKBENCH_SERIAL", serial)
+    monkeypatch.setattr(rep, "_task_amplitude", _interrupt if serial == "1" else _fail)
+    with pytest.raises(KeyboardInterrupt if serial == "1" else RuntimeError):
         build_report([load_design()], path, quick=True, progress=False)
     assert path.read_bytes() == b"previous report"
     assert [p.name for p in tmp_path.iterdir()] == ["r.pdf"]
+
+
+def test_report_bytes_are_the_same_computed_on_one_process_or_two(report, tmp_path, monkeypatch):
+    monkeypatch.setenv("WORKBENCH_SERIAL", "1")
+    d = load_design(None, ["report.studies=['planes']"])
+    serial = tmp_path / "serial.pdf"
+    build_report([d], serial, quick=True, progress=False)
+    assert serial.read_bytes() == report[0].read_bytes()
 
 
 def test_report_cli_default_writes_into_reports(cli, tmp_path, monkeypatch):

@@ -16,3 +16,17 @@ def fixed(x: float, decimals: int = 4, sign: bool = False) -> str:
 def complex_text(z: complex, decimals: int = 4, sign: bool = False) -> str:
     """``a+bj`` to ``decimals`` places; an imaginary part that rounds to zero prints "+0.0000j"."""
     return f"{fixed(z.real, decimals, sign)}{fixed(z.imag, decimals, True)}j"
+
+
+def eigenvalue_text(z: complex, decimals: int = 4) -> str:
+    """A real eigenvalue as "-0.4936", one of a conjugate pair as "-0.0206 +- 0.2409j"."""
+    z = complex(z)
+    if round(abs(z.imag), decimals) == 0:
+        return fixed(z.real, decimals)
+    return f"{fixed(z.real, decimals)} +- {fixed(abs(z.imag), decimals)}j"
+
+
+def eigenvalues_text(evs, decimals: int = 4) -> str:
+    """Eigenvalues, one of each conjugate pair (the one with Im >= 0), by real part."""
+    evs = sorted((complex(e) for e in evs if complex(e).imag >= 0), key=lambda e: (e.real, e.imag))
+    return ", ".join(eigenvalue_text(e, decimals) for e in evs)

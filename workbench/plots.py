@@ -25,6 +25,8 @@ REGION_COLOURS = {"I": "#ffffff", "II": "#f6d7a7", "III": "#cfe3f3", "IV": "#d9c
 REGION_TEXT = {"I": "I stable", "II": "II real divergence", "III": "III one oscillatory pair",
                "IV": "IV pair + real divergence", "V": "V two oscillatory pairs"}
 _HOPF_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#17becf", "#e377c2")
+# branch colours where red and blue would read as criticality (the l1 page)
+_L1_COLOURS = ("#2ca02c", "#9467bd", "#8c564b", "#17becf", "#e377c2", "#bcbd22", "#ff7f0e")
 CRITICALITY_COLOURS = {"supercritical": "#1f5fb4", "subcritical": "#d62728", None: "#555555"}
 CRITICALITY_TEXT = {"supercritical": "supercritical Hopf (l1 < 0)",
                     "subcritical": "subcritical Hopf (l1 > 0)", None: "Hopf"}
@@ -71,7 +73,7 @@ def _region_index(grid) -> np.ndarray:
 
 def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
              legend: bool = True, title: str | None = None, criticality: bool = True, loss=None,
-             folds=()):
+             folds=(), points: dict | None = None, points_label: str | None = None):
     """The bifurcation map: shaded regions, labelled boundaries and the design point.
 
     Parameters
@@ -84,6 +86,9 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         Mark (U/U0 = 1, T_C' of the design).
     folds : sequence of FoldCurve
         Curves of folds of cycles (LPC) to draw, dotted.
+    points : dict, optional
+        {name: (U/U0, T_C')} to mark and label (the paper's points a-e), with
+        ``points_label`` in the legend.
     loss : DynamicLoss, optional
         Hatch the cells where the standard disturbance is not rejected although the
         loop is linearly stable (the paper's Fig. 14).
@@ -96,6 +101,7 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     ax = _axes(ax)
     d = bmap.design
     (ulo, uhi), T = bmap.u_ratio_range, bmap.T_C_levels
+    grid = None
     if regions:
         grid = bmap.regions or region_grid(d, np.linspace(ulo, uhi, 320), np.linspace(T[0], T[-1], 200))
         cmap = ListedColormap([REGION_COLOURS[r] for r in REGION_ORDER])
@@ -143,6 +149,9 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         (pt,) = ax.plot([1.0], [d.T_C], marker="*", ms=13, color="gold", mec="black", ls="none",
                         label=f"design point (T_C' = {d.T_C:g})", zorder=5)
         handles.append(pt)
+    if points:
+        mark_points(ax, points, label=points_label)
+        handles.append(ax.lines[-1])
     ax.set_xlim(ulo, uhi)
     ax.set_ylim(T[0], T[-1])
     ax.set_xlabel("speed ratio U / U0")
@@ -150,9 +159,10 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     ax.set_title(title or f"{d.name}: {d.vehicle.name}, U0 = {d.U0:g} m/s, "
                  f"z_GB = {100 * d.z_GB:g} cm, alpha = {d.alpha:g}", fontsize=10)
     if legend:
-        if regions:
+        if regions:  # only the regions the grid has: a key entry must mean something on the page
+            present = set(np.unique(grid.labels)) if grid is not None else set(REGION_ORDER)
             handles += [Patch(facecolor=REGION_COLOURS[r], edgecolor="0.5", label=REGION_TEXT[r])
-                        for r in REGION_ORDER]
+                        for r in REGION_ORDER if r in present]
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
                   frameon=False, borderaxespad=0.0)
     return ax
@@ -253,19 +263,36 @@ def plot_trim_map(tm, ax=None):
     return ax
 
 
-def plot_root_locus(sweep, ax=None):
-    """Closed-loop eigenvalues along U/U0 (the paper's Fig. 6), coloured by U/U0."""
+def plot_root_locus(sweep, ax=None, *, design_poles=(), crossings=()):
+    """Closed-loop eigenvalues along U/U0 (the paper's Fig. 6), coloured by U/U0.
+
+    ``design_poles``: the poles at U0 (1/s), starred; ``crossings``: (kind, omega, u)
+    of the axis crossings, circled on the axis."""
     ax = _axes(ax)
     u = np.repeat(sweep.u_ratio, sweep.eigenvalues.shape[1])
     ev = sweep.eigenvalues.ravel()
-    sc = ax.scatter(ev.real, ev.imag, c=u, s=4, cmap="viridis")
+    sc = ax.scatter(ev.real, ev.imag, c=u, s=1.2, lw=0, cmap="viridis", rasterized=True)
     ax.axvline(0.0, color="0.3", lw=0.8)
     ax.axhline(0.0, color="0.3", lw=0.8)
     ax.figure.colorbar(sc, ax=ax, label="U / U0")
+    legend = False
     for lam in getattr(sweep, "break_points", ()):
         ax.plot([lam.real], [0.0], "D", color="#d62728", ms=6, mfc="none")
     if getattr(sweep, "break_points", ()):
         ax.plot([], [], "D", color="#d62728", mfc="none", ls="none", label="break-in / break-away")
+        legend = True
+    if len(design_poles):
+        p = np.asarray(design_poles)
+        ax.plot(p.real, p.imag, "*", color="gold", mec="black", ms=12, ls="none", zorder=5,
+                label="design poles at U0")
+        legend = True
+    for n, (kind, w, uc) in enumerate(crossings):
+        ys = [0.0] if kind != "hopf" else [w, -w]
+        ax.plot([0.0] * len(ys), ys, "o", mfc="none", mec="black", ms=8, ls="none", zorder=5,
+                label="axis crossing (U/U0 on page 1)" if n == 0 else None)
+        ax.annotate(f"{uc:.4f}", (0.0, ys[0]), xytext=(5, 4), textcoords="offset points", fontsize=7)
+        legend = True
+    if legend:
         ax.legend(fontsize=8, loc="best")
     ax.set_xlabel("Re lambda (1/s)")
     ax.set_ylabel("Im lambda (rad/s)")
@@ -282,11 +309,18 @@ def plot_l1(bmap, ax=None):
         if b.kind != "hopf" or b.l1 is None:
             continue
         order = np.argsort(b.T_C, kind="stable") if np.all(np.diff(b.T_C) >= 0) else np.arange(len(b.T_C))
-        ax.plot(b.T_C[order], b.l1[order], color=_HOPF_COLOURS[k % len(_HOPF_COLOURS)], lw=1.5,
+        ax.plot(b.T_C[order], b.l1[order], color=_L1_COLOURS[k % len(_L1_COLOURS)], lw=1.5,
                 label=b.label, gid=b.label)
         k += 1
     ax.axhline(0.0, color="0.3", lw=0.8)
     ax.set_yscale("symlog", linthresh=1e-4)
+    lo, hi = ax.dataLim.y0, ax.dataLim.y1
+    # the half-planes in the map's criticality colours (red subcritical, blue supercritical)
+    ax.axhspan(0.0, 1e6, color=CRITICALITY_COLOURS["subcritical"], alpha=0.07, zorder=0,
+               label="l1 > 0: subcritical")
+    ax.axhspan(-1e6, 0.0, color=CRITICALITY_COLOURS["supercritical"], alpha=0.07, zorder=0,
+               label="l1 < 0: supercritical")
+    ax.set_ylim(lo * 1.5 if lo < 0 else lo, hi * 1.5 if hi > 0 else hi)
     ax.set_xlabel("control time constant T_C'")
     ax.set_ylabel("first Lyapunov coefficient l1")
     ax.set_title(f"{bmap.design.name}: l1 along the Hopf boundaries (l1 < 0 supercritical)", fontsize=10)
@@ -350,8 +384,13 @@ def plot_amplitude_response(resp, ax=None):
         if cyc:
             ax.plot([s["u_ratio"] for s in cyc], [s["theta_deg"] for s in cyc], "x", color="black",
                     ms=7, label="stable cycle (simulation)")
-        for s in dep:
-            ax.axvline(s["u_ratio"], color="#d62728", lw=0.6, alpha=0.5)
+        for n, s in enumerate(dep):
+            ax.axvline(s["u_ratio"], color="#d62728", lw=0.6, alpha=0.5,
+                       label="simulation departed (at this U/U0)" if n == 0 else None)
+        conv = [s for s in resp.simulations if s["outcome"] == "converged"]
+        if conv:
+            ax.plot([s["u_ratio"] for s in conv], [0.0] * len(conv), "o", color="black", mfc="white", ms=5,
+                    ls="none", label="simulation returned to level flight", clip_on=False, zorder=5)
     ax.set_yscale("symlog", linthresh=0.1)
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel("speed ratio U / U0")
@@ -505,3 +544,13 @@ def save_figure(fig, path: str | Path) -> None:
             "svg": {"Date": None}}.get(fmt, {})
     quantize_figure(fig)
     atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, metadata=meta, dpi=150))
+
+
+def mark_points(ax, points: dict, *, label: str | None = None):
+    """Labelled markers at {name: (x, y)} (the paper's points a-e on a map)."""
+    xs = [p[0] for p in points.values()]
+    ys = [p[1] for p in points.values()]
+    ax.plot(xs, ys, "o", ms=5, color="black", mfc="white", ls="none", zorder=6, label=label)
+    for name, (x, y) in points.items():
+        ax.annotate(name, (x, y), xytext=(3, 4), textcoords="offset points", fontsize=9, fontweight="bold")
+    return ax

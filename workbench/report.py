@@ -1,29 +1,37 @@
 """PDF design reports: every figure and table a design review needs, reproducibly.
 
-``build_report(designs, path)`` writes a multi-page vector PDF (matplotlib, no LaTeX):
+``build_report(designs, path)`` writes a multi-page vector PDF (A4 landscape,
+matplotlib, no LaTeX).  The pages come from a registry (:data:`PAGES`: title and
+builder), so their numbers and the progress total follow by themselves:
 
-1. Design summary: vehicle, the source of its data and every assumption, the design
-   parameters, gains, nominal poles, and the verdict in one sentence.
-2. Bifurcation map (several designs: their boundaries overlaid, with a legend).
-3. First Lyapunov coefficient along each Hopf boundary (the paper's Fig. 4).
-4. Root locus in U with the break-in points (Fig. 6).
-5. Eigenvalues at the chosen and at the critical points (Tables 1 and 2).
+1. Design summary: the verdict, the margins (speed in U/U0, m/s and knots; T_C';
+   coefficient uncertainty; the disturbance the boat survives at U0), the design, its
+   gains with units, the crossings, sources and assumptions.
+2. Bifurcation map, with the paper's points a-e and the codimension-2 points.
+3. l1 along the Hopf boundaries (Fig. 4) and the drag term d2 at the design T_C'.
+4. Root locus in U (Fig. 6) with the design poles and the axis crossings.
+5. Tables 1 and 2: ours beside the paper's.
 6. Time histories at a stable, a cycling and a departing point.
-7. Amplitude response (Fig. 5).
-8. The parameter studies the design asks for (``[report] studies = [...]``).
-9. How every number was computed: methods, tolerances, versions.
+7. Amplitude response: whole cycle branches through their folds, simulations on top.
+8. Disturbance tolerance along U/U0 (the paper's dynamic loss of stability).
+9. Where this model differs from the paper, with numbers.
+10. The parameter studies the design asks for (``[report] studies = [...]``).
+11. How every number was computed: methods, settings, versions.
 
-The file is byte-identical for the same inputs and versions (no timestamps in the
-PDF metadata, deterministic ids) and written atomically: to a temporary file in the
-same folder, renamed into place only when complete, so an interrupted run leaves any
-previous report untouched.
+All analysis is done first (:func:`compute`, independent parts on two processes
+where the machine has them), then the pages are drawn from the results: the drawing
+computes nothing.  The file is byte-identical for the same inputs and versions (no
+timestamps in the PDF metadata, plotted coordinates rounded to 4 significant digits)
+and written atomically.
 """
 
 from __future__ import annotations
 
+import os
 import platform
 import sys
 import textwrap
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -31,22 +39,162 @@ from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure  # pages are Figures, not pyplot: no backend is changed
 
 from . import __version__, plots
-from .analysis.crossings import find_crossings
-from .analysis.eigen import eigen_sweep
-from .analysis.maps import bifurcation_map
-from .analysis.normal_form import with_normal_forms
-from .analysis.simulate import simulate
-from .analysis.verification import amplitude_response, eigen_tables
-from ._format import complex_text
-from .control_law import design_gains, nominal_poles
+from ._format import eigenvalue_text, eigenvalues_text
+from .analysis.margins import KNOT
 from .design import Design
 
-__all__ = ["build_report", "PAGE_TITLES", "verdict", "cycling_point"]
+__all__ = ["build_report", "PAGES", "PAGE_TITLES", "verdict", "compute", "ReportData"]
 
 PAGE = (11.69, 8.27)  # A4 landscape, inches
-PAGE_TITLES = ("Design summary", "Bifurcation map", "First Lyapunov coefficient along the boundaries",
-               "Root locus in U", "Eigenvalues at the chosen and critical points", "Time histories",
-               "Amplitude response", "Parameter study", "How the numbers were computed")
+BLUE = "#1f3f7f"
+
+# ----------------------------------------------------------------------------------------
+# analysis: everything the pages show, computed before any page is drawn
+
+
+@dataclass
+class ReportData:
+    """The results a report draws (see :func:`compute`)."""
+
+    designs: list
+    quick: bool
+    cs: object = None
+    nfs: tuple = ()
+    speed: object = None
+    tc: object = None
+    sensitivity: object = None
+    maps: list = field(default_factory=list)
+    sweep: object = None
+    tables: object = None
+    histories: list = field(default_factory=list)  # (label, u, T, SimulationResult, why)
+    amplitude: object = None
+    tolerance: object = None
+    studies: list = field(default_factory=list)
+
+    @property
+    def design(self) -> Design:
+        return self.designs[0]
+
+
+def _task_tables(d, quick):
+    from .analysis.verification import eigen_tables
+
+    return eigen_tables(d, duration=600.0 if quick else 1000.0)
+
+
+def _task_amplitude(d, quick):
+    from .analysis.verification import amplitude_response
+
+    return amplitude_response(d, n_sim=3 if quick else 6, orbit_steps=2 if quick else 4,
+                              duration=1500.0 if quick else 3000.0)
+
+
+def _task_tolerance(d, quick, hi):
+    from .analysis.cycles import cycle_branches
+    from .analysis.tolerance import disturbance_tolerance
+
+    if hi is None:
+        u = np.array([0.9, 0.95, 1.0])
+    else:  # where it matters: from below U0 to just short of the upper limit, U0 included
+        top = hi - 0.1 * (hi - 1.0) if hi > 1 else hi - 0.005
+        u = np.unique(np.concatenate([np.linspace(min(0.9, hi - 0.05), top, 4 if quick else 5), [1.0]]))
+    cb = cycle_branches(d, max_amplitude_deg=80.0)
+    return disturbance_tolerance(d, u_ratios=u, duration=1000.0 if quick else 2000.0, rounds=3, branches=cb)
+
+
+def _task_histories(d, quick, cs, bmap):
+    from .analysis.simulate import simulate
+    from .analysis.verification import cycling_point
+    from .control_law import family_gains
+
+    duration = 800.0 if quick else 2000.0
+    lo, hi = cs.stable_interval() or (None, None)
+    points = [("the design point", 1.0, d.T_C,
+               "U0 at the design T_C'")]
+    cyc = cycling_point(d, bmap)
+    if cyc is not None:
+        sup = [c for c in cs.crossings if c.kind == "hopf" and c.criticality == "supercritical"]
+        if abs(cyc[1] - d.T_C) < 1e-9:
+            why = "just past the supercritical Hopf point at the design T_C'"
+        elif not sup:
+            why = (f"at the design T_C' = {d.T_C:g} no Hopf crossing is supercritical, so the nearest point of the "
+                   "map past a supercritical Hopf boundary with only one unstable pair is used")
+        else:
+            why = (f"at the design T_C' = {d.T_C:g} the supercritical Hopf point(s) at U/U0 "
+                   f"{', '.join(f'{c.u_ratio:.4f}' for c in sup)} lie where another eigenvalue is already "
+                   "unstable (no stable small cycle), so the nearest point of the map past a supercritical "
+                   "Hopf boundary with only one unstable pair is used")
+        points.append(("past the nearest supercritical Hopf point", cyc[0], cyc[1], why))
+    if hi is not None:
+        points.append((f"beyond the upper limit {hi:.3f}", min(hi + 0.05, d.u_ratio_range[1]), d.T_C,
+                       "0.05 U0 past the upper limit"))
+    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration), why)
+            for label, u, T, why in points]
+
+
+def _task_margins(d):
+    from .analysis.margins import coefficient_sensitivity, tc_margins
+
+    return tc_margins(d), coefficient_sensitivity(d)
+
+
+def _task_study(d, name, quick):
+    from .synthesis.studies import run_study
+
+    return run_study(d, name, levels=120 if quick else None)
+
+
+def _run_parallel(tasks: dict) -> dict:
+    """Run {name: (function, args)} on up to two forked processes (the results are the
+    same as in one: every task is deterministic); serially where fork is unavailable,
+    on one core, or with WORKBENCH_SERIAL=1."""
+    import multiprocessing as mp
+
+    serial = (os.environ.get("WORKBENCH_SERIAL") == "1" or (os.cpu_count() or 1) < 2
+              or "fork" not in mp.get_all_start_methods())
+    if serial:
+        return {k: f(*a) for k, (f, a) in tasks.items()}
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("fork")) as pool:
+        futs = {k: pool.submit(f, *a) for k, (f, a) in tasks.items()}
+        return {k: fu.result() for k, fu in futs.items()}
+
+
+def compute(designs, *, quick: bool = False, progress=None) -> ReportData:
+    """Every result the report shows, for ``designs`` (the first in detail)."""
+    from .analysis.crossings import find_crossings
+    from .analysis.eigen import eigen_sweep
+    from .analysis.maps import bifurcation_map
+    from .analysis.margins import speed_margins
+    from .analysis.normal_form import with_normal_forms
+
+    designs = list(designs)
+    d = designs[0]
+    data = ReportData(designs=designs, quick=quick)
+    data.cs, data.nfs = with_normal_forms(find_crossings(d))
+    data.speed = speed_margins(d, data.cs)
+    data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
+                                 regions=(240, 390), codim2=True) for x in designs]
+    data.sweep = eigen_sweep(d, np.linspace(*d.u_ratio_range, 2400))
+    hi = data.speed.hi
+    tasks = {"tables": (_task_tables, (d, quick)), "amplitude": (_task_amplitude, (d, quick)),
+             "tolerance": (_task_tolerance, (d, quick, hi)), "margins": (_task_margins, (d,)),
+             "histories": (_task_histories, (d, quick, data.cs, data.maps[0]))}
+    for name in getattr(d, "report_studies", ()) or ():
+        tasks[f"study:{name}"] = (_task_study, (d, name, quick))
+    if progress:
+        progress("analysis")
+    out = _run_parallel(tasks)
+    data.tables, data.amplitude, data.tolerance = out["tables"], out["amplitude"], out["tolerance"]
+    data.tc, data.sensitivity = out["margins"]
+    data.histories = out["histories"]
+    data.studies = [out[k] for k in tasks if k.startswith("study:")]
+    return data
+
+
+# ----------------------------------------------------------------------------------------
+# presentation helpers
 
 
 class Progress:
@@ -74,6 +222,40 @@ def _page(title: str, number: int) -> Figure:
     return fig
 
 
+def _wrap(s: str, w: int = 95) -> str:
+    return "\n".join(textwrap.wrap(s, w))
+
+
+def _table(fig, rect, header, rows, *, col_widths=None, fontsize=8.0, title=None, row_height=None):
+    """A typeset table (matplotlib's ``table``) in ``rect`` = [left, bottom, width, height]
+    of the page, header shaded, no axes."""
+    ax = fig.add_axes(rect)
+    ax.set_axis_off()
+    if title:
+        ax.set_title(title, fontsize=fontsize + 1.5, loc="left", fontweight="bold", pad=4)
+    n = len(rows) + 1
+    t = ax.table(cellText=[list(map(str, r)) for r in rows], colLabels=header, loc="upper left",
+                 colWidths=col_widths, cellLoc="left", colLoc="left", bbox=[0, 1 - (row_height or 1 / n) * n, 1,
+                                                                              (row_height or 1 / n) * n])
+    t.auto_set_font_size(False)
+    t.set_fontsize(fontsize)
+    for (r, _), cell in t.get_celld().items():
+        cell.set_linewidth(0.4)
+        cell.set_edgecolor("0.6")
+        if r == 0:
+            cell.set_facecolor("#e8eef7")
+            cell.set_text_props(fontweight="bold")
+    return ax
+
+
+def _fmt(v, spec=".4g"):
+    return "-" if v is None else format(v, spec)
+
+
+def _speed(u: float, U0: float) -> str:
+    return f"{u * U0:.2f} m/s ({u * U0 / KNOT:.2f} kn)"
+
+
 def file_label(source: str) -> str:
     """A file named by its name and content hash, not by the path it was given by, so
     that the same design read by a relative or an absolute path gives the same bytes."""
@@ -85,12 +267,8 @@ def file_label(source: str) -> str:
     return f"{p.name} (sha256 {hashlib.sha256(p.read_bytes()).hexdigest()[:12]})"
 
 
-def _fmt(v, spec=".4g"):
-    return "-" if v is None else format(v, spec)
-
-
 def verdict(design: Design, cs) -> str:
-    """The one-sentence verdict: stable interval and what closes it."""
+    """The one-sentence verdict: stable interval, in U/U0, m/s and knots, and what closes it."""
     iv = cs.stable_interval()
     if iv is None:
         return f"At T_C' = {design.T_C:g} the closed loop has no verified stable speed range: {cs.stability.reason}."
@@ -108,75 +286,144 @@ def verdict(design: Design, cs) -> str:
     hi_s = "the map's upper edge" if hi is None else f"{hi:.4f}"
     speeds = ""
     if lo is not None and hi is not None:
-        speeds = f" ({lo * design.U0:.2f} to {hi * design.U0:.2f} m/s)"
+        speeds = (f" ({lo * design.U0:.2f} to {hi * design.U0:.2f} m/s, "
+                  f"{lo * design.U0 / KNOT:.1f} to {hi * design.U0 / KNOT:.1f} kn)")
     return (f"At T_C' = {design.T_C:g} the closed loop is stable for {lo_s} < U/U0 < {hi_s}{speeds}; "
             f"the range is closed below by {side(lo, 'nothing within the map')} and above by "
             f"{side(hi, 'nothing within the map')}.")
 
 
-def _summary_page(design: Design, cs, number: int, extra: list[Design]) -> Figure:
-    fig = _page(PAGE_TITLES[0], number)
-    v = design.vehicle
-    K = design_gains(design)
-    poles = nominal_poles(design)
-    wrap = lambda s, w=95: "\n".join(textwrap.wrap(s, w))  # noqa: E731
-    fig.text(0.04, 0.90, wrap(verdict(design, cs), 120), fontsize=11.5, va="top", color="#1f3f7f")
-    left = [
-        f"Design: {design.name}  ({file_label(design.source)})",
-        f"Vehicle: {v.title}",
-        f"  data: {file_label(v.path)}; L = {v.L:g} m, m = {v.m:.1f} kg, I_y = {v.I_y:.1f} kg m^2",
-        f"  stability index G_v = {v.stability_index:.6f}",
-        "",
-        f"U0 = {design.U0:g} m/s    z_GB = {design.z_GB:g} m    alpha = {design.alpha:g}",
-        f"T_C' = {design.T_C:g}  (T_C = {design.T_C_seconds:.3f} s)    x_GB = {design.x_GB:g} m",
-        f"delta_sat = {design.delta_sat:g} rad    C_D = {design.C_D:g}    plane_scale = {design.plane_scale:g}",
-        "",
-        "Gains (delta = -K x; theta, w, q, z in SI):" + (" explicit, from the design file" if design.K else
-                                                        " pole placement, all poles at -1/T_C"),
-        "  K = [" + ", ".join(f"{k:.6g}" for k in K) + "]",
-        "Nominal closed-loop poles at U0 (1/s):",
-        "  " + ", ".join(complex_text(p) for p in poles),
-        "",
-        "Crossings of the imaginary axis at the design T_C':",
-    ]
-    for c in cs.crossings:
-        left.append(f"  U/U0 = {c.u_ratio:.5f}  {c.kind:<9} omega = {c.omega:.4f} rad/s  "
-                    f"l1 = {_fmt(c.l1, '.3g')}  d2 = {_fmt(c.d2, '.3g')}")
-        left.append(f"{'':>20}{c.criticality or ''}")
-    fig.text(0.04, 0.80, "\n".join(left), fontsize=8.4, va="top", family="monospace")
-    src = ["Sources of the vehicle data:"]
+def _margin_sentence(data: ReportData) -> str:
+    d, sp = data.design, data.speed
+    parts = []
+    if sp.hi is not None:
+        parts.append(f"The upper limit is only {100 * (sp.hi - 1):.1f} % above U0." if sp.hi < 1.1 else
+                     f"The upper limit is {100 * (sp.hi - 1):.1f} % above U0.")
+    if data.tc is not None and data.tc.above is not None and data.tc.above.kind == "jump":
+        e = data.tc.above
+        parts.append(f"Slowing the controller by {100 * (e.T_C / d.T_C - 1):.1f} % (to T_C' = {e.T_C:.4f}) lets "
+                     f"another Hopf boundary into the speed range: the stable range becomes U/U0 "
+                     f"{_fmt(e.after[0], '.4f')}-{_fmt(e.after[1], '.4f')}.")
+    lost = data.sensitivity.lost() if data.sensitivity is not None else []
+    if lost:
+        parts.append(f"With {', '.join(lost)} (within Roddy's 4-10 % uncertainty) U0 itself is unstable.")
+    return " ".join(parts)
+
+
+# ----------------------------------------------------------------------------------------
+# pages
+
+
+def _summary_page(data: ReportData, number: int) -> Figure:
+    from .control_law import design_gains, nominal_poles
+
+    d = data.design
+    cs = data.cs
+    v = d.vehicle
+    fig = _page(PAGES[0][0], number)
+    fig.text(0.04, 0.91, _wrap(verdict(d, cs), 150), fontsize=10.5, va="top", color=BLUE)
+    fig.text(0.04, 0.855, _wrap(_margin_sentence(data), 175), fontsize=9, va="top", color="#7f1f1f")
+
+    # margins
+    rows = []
+    sp = data.speed
+    for name, u, kind in (("lower speed limit", sp.lo, sp.lo_kind), ("upper speed limit", sp.hi, sp.hi_kind)):
+        if sp.status != "stable":
+            continue
+        rows.append([name, "edge" if u is None else f"{u:.4f}", "-" if u is None else _speed(u, d.U0),
+                     "-" if u is None else f"{100 * (u - 1):+.1f} %", kind or "-"])
+    tc = data.tc
+    if tc is not None:
+        for name, e in (("T_C' below", tc.below), ("T_C' above", tc.above)):
+            if e is None:
+                rows.append([name, f"none in {tc.search[0]:.3g}-{tc.search[1]:.3g}", "", "", ""])
+            else:
+                what = "U0 unstable" if e.kind == "lost" else "boundary enters the range"
+                after = "none" if e.after is None else f"{_fmt(e.after[0], '.3f')}-{_fmt(e.after[1], '.3f')}"
+                rows.append([name, f"{e.T_C:.4f}", f"U/U0 {_fmt(e.before[0], '.3f')}-{_fmt(e.before[1], '.3f')}"
+                             f" -> {after}", f"{100 * (e.T_C / d.T_C - 1):+.1f} %", what])
+    tol = data.tolerance
+    if tol is not None and tol.points:
+        p0 = min(tol.points, key=lambda p: abs(p.u_ratio - 1.0))
+        th = "none up to 80 deg" if p0.theta_deg is None else f"{p0.theta_deg:.1f} deg pitch"
+        ww = "none up to 5 m/s" if p0.w is None else f"{p0.w:.2f} m/s heave"
+        rows.append(["upset not rejected", f"at U/U0 {p0.u_ratio:.3f}", f"{th}, or {ww}", "", "page 8"])
+    if data.sensitivity is not None:
+        top = data.sensitivity.upper_spread()[:2]
+        lost = data.sensitivity.lost()
+        rows.append(["coefficients +-10 %", ", ".join(c for c, _ in top) + " most",
+                     ("U0 unstable with " + ", ".join(lost)) if lost else "U0 stays stable", "", "one at a time"])
+    _table(fig, [0.04, 0.555, 0.58, 0.235], ["margin", "value", "speed / effect", "from design", "what"],
+           rows, col_widths=[0.19, 0.17, 0.33, 0.1, 0.21], fontsize=7.2, title="Margins")
+
+    # design and gains
+    K = design_gains(d)
+    poles = nominal_poles(d)
+    drows = [["U0", f"{d.U0:g} m/s ({d.U0 / KNOT:.2f} kn)"], ["z_GB", f"{100 * d.z_GB:g} cm"],
+             ["alpha (bow/stern)", f"{d.alpha:g}"], ["T_C'", f"{d.T_C:g} (T_C = {d.T_C_seconds:.3f} s)"],
+             ["x_GB", f"{d.x_GB:g} m"], ["delta_sat", f"{np.degrees(d.delta_sat):.1f} deg"],
+             ["C_D, plane_scale", f"{d.C_D:g}, {d.plane_scale:g}"]]
+    _table(fig, [0.04, 0.25, 0.25, 0.26], ["design", "value"], drows, col_widths=[0.45, 0.55], fontsize=7.5,
+           title=f"Design {d.name}")
+    units = ("rad/rad", "rad per m/s", "rad per rad/s", "rad/m")
+    grows = [[f"K_{n}", f"{k:.6g}", u] for n, k, u in zip(("theta", "w", "q", "z"), K, units)]
+    ptxt = [eigenvalue_text(p) for p in poles if complex(p).imag >= 0]
+    if len(set(ptxt)) == 1 and len(poles) > 1:
+        grows.append(["poles at U0", f"{ptxt[0]} ({len(poles)}-fold)", "1/s"])
+    else:
+        grows.append(["poles at U0", ", ".join(ptxt[:2]), "1/s"])
+        if len(ptxt) > 2:
+            grows.append(["", ", ".join(ptxt[2:]), "1/s"])
+    _table(fig, [0.31, 0.25, 0.31, 0.26], ["gain", "value", "unit"], grows,
+           col_widths=[0.3, 0.45, 0.25], fontsize=7.5,
+           title="Gains, delta = -K x: " + ("explicit, from the file" if d.K else "pole placement at -1/T_C"))
+
+    crows = [[f"{c.u_ratio:.5f}", _speed(c.u_ratio, d.U0), c.kind, f"{c.omega:.4f}", _fmt(c.l1, ".3g"),
+              _fmt(c.d2, ".3g"), c.criticality or "-"] for c in cs.crossings]
+    _table(fig, [0.04, 0.03, 0.58, 0.03 * (len(crows) + 1) + 0.02],
+           ["U/U0", "speed", "kind", "omega (rad/s)", "l1", "d2", "criticality"], crows,
+           col_widths=[0.1, 0.24, 0.12, 0.13, 0.11, 0.11, 0.19], fontsize=7.5,
+           title="Crossings of the imaginary axis at the design T_C'")
+
+    src = [f"Vehicle: {v.title}", f"data: {file_label(v.path)}", f"L = {v.L:g} m, m = {v.m:.1f} kg, "
+           f"I_y = {v.I_y:.1f} kg m^2, G_v = {v.stability_index:.6f}", f"Design file: {file_label(d.source)}", "",
+           "Sources of the vehicle data:"]
     for key, ref in v.references.items():
-        src.append(wrap(f"[{key}] {ref}", 66))
+        src.append(_wrap(f"[{key}] {ref}", 62))
     src.append("")
     src.append("Assumptions (values no source gives):")
     assumed = v.assumptions()
     if not assumed:
         src.append("  none")
     for key, p in assumed.items():
-        src.append(wrap(f"- {key}: {p.note or 'assumed'}", 66))
-    if design.C_D != v.C_D or design.delta_sat != v.delta_sat:
-        src.append(wrap(f"- the design overrides C_D = {design.C_D:g}, delta_sat = {design.delta_sat:g} rad", 70))
-    if extra:
+        src.append(_wrap(f"- {key}: {p.note or 'assumed'}", 62))
+    if d.C_D != v.C_D or d.delta_sat != v.delta_sat:
+        src.append(_wrap(f"- the design overrides C_D = {d.C_D:g}, delta_sat = {d.delta_sat:g} rad", 62))
+    if len(data.designs) > 1:
         src.append("")
-        src.append("Also in this report (their boundaries on the map page):")
-        for d in extra:
-            src.append(f"  {d.name} ({file_label(d.source)})")
-    fig.text(0.63, 0.80, "\n".join(src), fontsize=8.2, va="top")
+        src.append("Also in this report (their boundaries on page 2):")
+        for x in data.designs[1:]:
+            src.append(f"  {x.name} ({file_label(x.source)})")
+    fig.text(0.65, 0.79, "\n".join(src), fontsize=7.6, va="top")
     return fig
 
 
-def _map_page(bmaps, designs, number: int) -> Figure:
-    fig = _page(PAGE_TITLES[1], number)
+def _map_page(data: ReportData, number: int) -> Figure:
+    from .analysis.verification import PAPER_POINTS
+
+    fig = _page(PAGES[1][0], number)
+    designs, bmaps = data.designs, data.maps
     single = len(designs) == 1
-    ax = fig.add_axes([0.07, 0.09, 0.58, 0.80] if single else [0.07, 0.09 + 0.02 * len(designs) + 0.05,
-                                                                0.58, 0.80 - 0.02 * len(designs) - 0.05])
+    ax = fig.add_axes([0.07, 0.09, 0.55, 0.80] if single else [0.07, 0.09 + 0.02 * len(designs) + 0.05,
+                                                                0.55, 0.80 - 0.02 * len(designs) - 0.05])
     if single:
-        plots.plot_map(bmaps[0], ax=ax)
+        plots.plot_map(bmaps[0], ax=ax, points={k: (u, 4.75) for k, u in PAPER_POINTS.items()},
+                       points_label="the paper's points a-e (T_C' = 4.75)")
     else:
         from .synthesis.compare import Comparison, summarize
 
         cmp = Comparison(designs=tuple(designs), maps=tuple(bmaps),
-                         summaries=tuple(summarize(d, m) for d, m in zip(designs, bmaps)))
+                         summaries=tuple(summarize(x, m) for x, m in zip(designs, bmaps)))
         plots.plot_comparison(cmp, ax=ax)
         lines = []
         for s in cmp.summaries:
@@ -186,58 +433,109 @@ def _map_page(bmaps, designs, number: int) -> Figure:
             lines.append(f"{s.name}: {where}, "
                          f"region I {100 * s.region_I_fraction:.1f} %, peak plane {s.peak_deflection_deg:.2f} deg")
         fig.text(0.07, 0.02, "\n".join(lines), fontsize=8, va="bottom")
+    notes = []
+    for p in bmaps[0].codim2:
+        notes.append(p.text())
+    if notes:
+        fig.text(0.64, 0.30, "Codimension-2 points (solved, not read off the grid):\n" +
+                 "\n".join(_wrap(n, 62) for n in notes), fontsize=7.8, va="top")
+    fig.text(0.64, 0.12, _wrap("Regions are classified on a 240 x 390 grid of the direct eigenvalue test; the "
+                               "boundaries are the exact crossings of every T_C' level.", 62), fontsize=7.8, va="top")
     return fig
 
 
-def _table_page(tables, number: int) -> Figure:
-    fig = _page(PAGE_TITLES[4], number)
-    text = tables.text().splitlines()
-    fig.text(0.04, 0.88, "\n".join(text[1:]), fontsize=9.5, va="top", family="monospace")
-    fig.text(0.04, 0.10, "Eigenvalues in 1/s (one of each conjugate pair shown).  Predicted T = 2 pi / "
-             "Im(lambda) of the critical pair (at the point) or 2 pi / omega0 (at the crossing); measured T "
-             "from the simulated pitch maxima.", fontsize=8.5, va="top", wrap=True)
-    return fig
-
-
-def cycling_point(design: Design, bmap) -> tuple[float, float] | None:
-    """(U/U0, T_C') just past the supercritical Hopf point nearest the design point
-    beyond which exactly one oscillatory pair is unstable: where a small limit cycle
-    is expected."""
-    from .analysis.eigen import classify_unstable, closed_loop_eigenvalues
-    from .control_law import family_gains
-
-    best = None
-    for b in bmap.boundaries:
-        if b.kind != "hopf" or b.l1 is None:
+def _l1_page(data: ReportData, number: int) -> Figure:
+    fig = _page(PAGES[2][0], number)
+    plots.plot_l1(data.maps[0], ax=fig.add_axes([0.07, 0.09, 0.55, 0.79]))
+    rows = []
+    for nf in data.nfs:
+        c = nf.crossing
+        if c.kind != "hopf":
             continue
-        for T, u, tr, l1 in zip(b.T_C, b.u_ratio, b.transversality, b.l1):
-            if l1 >= 0:
-                continue
-            dist = abs(u - 1.0) + abs(T - design.T_C) / max(design.T_C, 1.0)
-            if best is None or dist < best[0]:
-                up = u + 0.01 * np.sign(tr)
-                K = family_gains(design, [T])[0]
-                nr, npair = classify_unstable(closed_loop_eigenvalues(design, up, K=K))
-                if nr == 0 and npair == 1:
-                    best = (dist, float(up), float(T))
-    return None if best is None else best[1:]
+        Rx = abs(nf.d2) / (nf.omega0 * abs(nf.l1)) if nf.l1 and nf.d2 is not None else None
+        th = nf.amplitudes(np.array([Rx]))["theta_deg"][0] if Rx else None
+        rows.append([f"{c.u_ratio:.4f}", _fmt(nf.l1, ".3g"), _fmt(nf.d2, ".3g"), nf.criticality or "-",
+                     nf.criticality_with_drag or "-", "-" if th is None else f"{float(np.ravel(th)[0]):.2g} deg"])
+    if rows:
+        _table(fig, [0.66, 0.62, 0.31, 0.035 * (len(rows) + 1)],
+               ["U/U0", "l1", "d2", "by l1", "with drag", "drag = cubic at"], rows,
+               col_widths=[0.14, 0.15, 0.15, 0.2, 0.18, 0.18], fontsize=7.2,
+               title="Hopf points at the design T_C'")
+    fig.text(0.66, 0.55, _wrap(
+        "R' = mu R + d2 R^2 + omega0 l1 R^3 on the centre manifold: l1 (third-order, no drag) decides the "
+        "criticality of large-enough cycles; the cross-flow drag term d2 (quadratic, beyond the paper) "
+        "dominates small ones, below the amplitude in the last column.  Colours on this page name the "
+        "boundaries, as on the map; l1 < 0 (below the axis) is supercritical.", 60), fontsize=8, va="top")
+    return fig
 
 
-def _time_history_page(design: Design, cs, bmap, number: int, duration: float) -> Figure:
-    from .control_law import family_gains
+def _locus_page(data: ReportData, number: int) -> Figure:
+    from .control_law import nominal_poles
 
-    fig = _page(PAGE_TITLES[5], number)
-    lo, hi = cs.stable_interval() or (None, None)
-    points = [("stable: the design point" if cs.stability.ok else "the design point", 1.0, design.T_C)]
-    cyc = cycling_point(design, bmap)
-    if cyc is not None:
-        points.append(("past the nearest supercritical Hopf point", cyc[0], cyc[1]))
-    if hi is not None:
-        points.append((f"beyond the upper boundary {hi:.3f}", min(hi + 0.05, design.u_ratio_range[1]),
-                       design.T_C))
-    gs = fig.add_gridspec(4, len(points), left=0.07, right=0.98, top=0.85, bottom=0.08, hspace=0.35, wspace=0.3)
-    for j, (label, u, T) in enumerate(points):
-        r = simulate(design, u, K=family_gains(design, [T])[0], duration=duration)
+    fig = _page(PAGES[3][0], number)
+    ax = fig.add_axes([0.07, 0.09, 0.62, 0.79])
+    plots.plot_root_locus(data.sweep, ax=ax, design_poles=nominal_poles(data.design),
+                          crossings=[(c.kind, c.omega, c.u_ratio) for c in data.cs.crossings])
+    fig.text(0.76, 0.85, _wrap("Eigenvalues of A(U) - B(U) K for the design's gains, U/U0 from "
+                               f"{data.design.u_ratio_range[0]:g} to {data.design.u_ratio_range[1]:g} "
+                               "(2400 speeds).  Stars: the design poles at U0 (all at -1/T_C for pole "
+                               "placement).  Circles: where a root crosses the imaginary axis (the crossings "
+                               "of page 1).  Diamonds: break-in and break-away points.", 40), fontsize=8.5,
+             va="top")
+    return fig
+
+
+def _table_page(data: ReportData, number: int) -> Figure:
+    from .analysis.verification import PAPER_TABLE1, PAPER_TABLE2
+
+    fig = _page(PAGES[4][0], number)
+    t = data.tables
+
+    ev_text = eigenvalues_text
+
+    rows = []
+    for r in t.points:
+        paper = PAPER_TABLE1.get(r.label)
+        stable = all(np.real(e) < 0 for e in r.eigenvalues)
+        rows.append([r.label, f"{r.u_ratio:.2f}", ev_text(r.eigenvalues), _fmt(r.measured_period and
+                     r.measured_period * r.u_ratio * data.design.U0 / data.design.vehicle.L, ".4g"),
+                     _fmt(r.predicted_period_nd, ".4g"), ("stable" if stable else "unstable") +
+                     f", {(r.outcome or '-').replace('_', ' ')}",
+                     "" if paper is None else ev_text(paper[0]),
+                     "" if paper is None else f"{_fmt(paper[1], '.4g')} / {_fmt(paper[2], '.4g')}"])
+    _table(fig, [0.03, 0.52, 0.94, 0.36],
+           ["pt", "U/U0", "eigenvalues, this model (1/s)", "T' meas.", "T' pred.", "this model",
+            "eigenvalues, paper", "paper T' meas./pred."], rows,
+           col_widths=[0.03, 0.05, 0.3, 0.065, 0.065, 0.15, 0.23, 0.11], fontsize=7.2,
+           title="Table 1: the paper's points (T_C' = 4.75 there; here the design's gains)")
+    rows2 = []
+    for r in t.critical:
+        paper = PAPER_TABLE2.get(r.label)
+        rows2.append([r.label, f"{r.u_ratio:.4f}", r.outcome or "-", ev_text(r.eigenvalues),
+                      _fmt(r.measured_period and r.measured_period * r.u_ratio * data.design.U0
+                           / data.design.vehicle.L, ".4g"), _fmt(r.predicted_period_nd, ".4g"),
+                      "" if paper is None else f"{paper[0]:.2f}: " + ev_text(paper[1]),
+                      "" if paper is None else f"{_fmt(paper[2], '.4g')} / {_fmt(paper[3], '.4g')}"])
+    _table(fig, [0.03, 0.14, 0.94, 0.30],
+           ["pt", "U_C/U0", "nearest bifurcation", "eigenvalues there (1/s)", "T' meas.", "T' pred.",
+            "paper: U_C/U0, eigenvalues", "paper T'"], rows2,
+           col_widths=[0.03, 0.06, 0.15, 0.29, 0.065, 0.065, 0.25, 0.09], fontsize=7.2,
+           title="Table 2: the exact bifurcation nearest each point (any kind, the pitchfork included)")
+    stable_pts = [r.label for r in t.points if all(np.real(e) < 0 for e in r.eigenvalues)]
+    fig.text(0.03, 0.09, _wrap(
+        "T' = T U / L, non-dimensional as in the paper.  Predicted T' = 2 pi / Im(lambda) of the critical pair "
+        "at the point (Table 1) or 2 pi / omega0 at the crossing (Table 2); measured T' from the simulated pitch "
+        "maxima at the point.  Eigenvalues in 1/s, one of each conjugate pair.  "
+        f"In this model the points {', '.join(stable_pts) or 'none'} are linearly stable: the paper's b and c are "
+        "not (see page 9).", 190), fontsize=8, va="top")
+    return fig
+
+
+def _time_history_page(data: ReportData, number: int) -> Figure:
+    fig = _page(PAGES[5][0], number)
+    hs = data.histories
+    gs = fig.add_gridspec(4, len(hs), left=0.07, right=0.98, top=0.84, bottom=0.13, hspace=0.35, wspace=0.3)
+    for j, (label, u, T, r, why) in enumerate(hs):
         axes = [fig.add_subplot(gs[i, j]) for i in range(4)]
         plots.plot_time_history(r, axes=axes)
         extra = f", period {r.period:.1f} s" if r.period else ""
@@ -246,10 +544,133 @@ def _time_history_page(design: Design, cs, bmap, number: int, duration: float) -
         for ax in axes:
             ax.tick_params(labelsize=7)
             ax.yaxis.label.set_size(8)
+    notes = [f"{label}: {why}." for label, u, T, r, why in hs]
+    fig.text(0.07, 0.07, _wrap("Grey band: the part of the run the outcome was judged on (its last 40 %, from "
+                               "the pitch envelope's trend).  " + "  ".join(notes), 190), fontsize=8, va="top")
     return fig
 
 
-def _methods_page(designs, number: int, quick: bool) -> Figure:
+def _amplitude_page(data: ReportData, number: int) -> Figure:
+    fig = _page(PAGES[6][0], number)
+    amp = data.amplitude
+    plots.plot_amplitude_response(amp, ax=fig.add_axes([0.07, 0.09, 0.47, 0.79]))
+    lines = []
+    for b in _branches(amp):
+        lines.append(b)
+    d = data.design
+    e = data.tc.above if data.tc is not None else None
+    if e is not None and e.kind == "jump":
+        lines.append(f"At T_C' = {e.T_C:.4f}, {100 * (e.T_C / d.T_C - 1):.1f} % above the design's, another Hopf "
+                     "boundary enters the speed range (the bottom of H1 on the map): at the design T_C' no "
+                     "cycle is born there, and none is drawn.")
+    lines.append("Small-cycle laws (normal form, with and without the drag term) are drawn only up to 5 deg; "
+                 "above a few degrees the continued branches are the answer.  A cycle is labelled stable only "
+                 "if all its non-trivial Floquet multipliers are inside the unit circle; a law born where the "
+                 "equilibrium already has another unstable eigenvalue is drawn as unstable.")
+    fig.text(0.795, 0.88, "\n\n".join(_wrap(x, 38) for x in lines), fontsize=7.8, va="top")
+    return fig
+
+
+def _branches(amp) -> list[str]:
+    out = []
+    by = {}
+    for o in amp.orbits:
+        by.setdefault(o.get("branch", 0), []).append(o)
+    for n, pts in sorted(by.items()):
+        u = [p["u_ratio"] for p in pts]
+        th = [p["theta_deg"] for p in pts]
+        st = sum(p["stable"] for p in pts)
+        out.append(f"Branch {n + 1}: from U/U0 = {u[0]:.4f}, {len(pts)} cycles over U/U0 {min(u):.4f}-"
+                   f"{max(u):.4f}, up to {max(th):.1f} deg pitch; {st} stable, {len(pts) - st} unstable.")
+    sims = [s for s in amp.simulations]
+    if sims:
+        out.append("Simulations: " + "; ".join(f"{s['u_ratio']:.3f} {s['outcome'].replace('_', ' ')}"
+                                                for s in sims) + ".")
+    return out
+
+
+def _tolerance_page(data: ReportData, number: int) -> Figure:
+    fig = _page(PAGES[7][0], number)
+    tol = data.tolerance
+    plots.plot_tolerance(tol, ax=fig.add_axes([0.07, 0.12, 0.5, 0.74]))
+    d = data.design
+    rows = [[f"{p.u_ratio:.4f}", _speed(p.u_ratio, d.U0), "none to 80" if p.theta_deg is None else f"{p.theta_deg:.1f}",
+             "none to 5" if p.w is None else f"{p.w:.3g}",
+             "-" if p.unstable_cycle_theta_deg is None else f"{p.unstable_cycle_theta_deg:.1f}"] for p in tol.points]
+    _table(fig, [0.66, 0.84 - 0.04 * (len(rows) + 1), 0.32, 0.04 * (len(rows) + 1)],
+           ["U/U0", "speed", "pitch (deg)", "heave (m/s)", "unstable cycle (deg)"], rows,
+           col_widths=[0.13, 0.3, 0.17, 0.17, 0.23], fontsize=7.5,
+           title=f"Smallest disturbance not rejected, T_C' = {tol.T_C:g}")
+    fig.text(0.66, 0.84 - 0.04 * (len(rows) + 1) - 0.04, _wrap(
+        "The level flight is linearly stable at every speed on this page, yet a large enough disturbance is not "
+        "rejected: the boat departs or is captured by a large oscillation (the paper's dynamic loss of "
+        "stability).  Pitch: an initial pitch angle with w = q = z = 0; heave: an initial heave velocity with "
+        "theta = q = z = 0; either sign, the smaller answer.  Found by simulating a grid of disturbances at all "
+        f"speeds at once (runs of {tol.duration:.0f} s) and bisecting; the unstable cycle from the continued "
+        "branch bounds the basin of the level flight.", 58), fontsize=8, va="top")
+    return fig
+
+
+def _differences_page(data: ReportData, number: int) -> Figure:
+    from .analysis.verification import PAPER_TABLE1
+
+    fig = _page(PAGES[8][0], number)
+    d = data.design
+    t = data.tables
+    rows, ratios = [], []
+    for r in t.points:
+        paper = PAPER_TABLE1.get(r.label)
+        if paper is None:
+            continue
+        ours = max((e for e in r.eigenvalues if np.imag(e) > 1e-9), key=lambda e: np.real(e), default=None)
+        theirs = max((e for e in paper[0] if np.imag(e) > 0), key=lambda e: np.real(e), default=None)
+        ratio = None if ours is None or theirs is None else np.imag(ours) / np.imag(theirs)
+        if ratio is not None and r.u_ratio < 1.0:
+            ratios.append(ratio)
+        rows.append([r.label, f"{r.u_ratio:.2f}", "-" if theirs is None else eigenvalue_text(theirs),
+                     "-" if ours is None else eigenvalue_text(ours), _fmt(ratio, ".2f"),
+                     "unstable" if theirs is not None and np.real(theirs) > 0 else "stable",
+                     "stable" if all(np.real(e) < 0 for e in r.eigenvalues) else "unstable"])
+    _table(fig, [0.04, 0.55, 0.6, 0.3], ["pt", "U/U0", "paper's critical pair", "this model's", "Im ratio",
+                                          "paper", "this model"], rows,
+           col_widths=[0.05, 0.08, 0.24, 0.24, 0.11, 0.14, 0.14], fontsize=7.8,
+           title="The critical pair at the paper's points (1/s)")
+    hopf = [b for b in data.maps[0].boundaries if b.kind == "hopf"]
+    grid = data.maps[0].regions
+    low_hopf = [c for c in data.cs.crossings if c.kind == "hopf" and c.u_ratio < 1.0]
+    items = [
+        "The paper's hydrodynamic coefficients are not published; this workbench uses the DARPA SUBOFF data of "
+        "Roddy (1990) (vehicles.md lists every value and assumption), so agreement is in kind, not in number.",
+        (f"At T_C' = {d.T_C:g} this model has no Hopf crossing below U0 (the paper's points b and c lie just past "
+         "a low-speed Hopf pair): here b and c are linearly stable." if not low_hopf else
+         f"At T_C' = {d.T_C:g} this model has {len(low_hopf)} Hopf crossing(s) below U0."),
+        (f"Its oscillatory frequencies below U0 are {min(ratios):.2f}-{max(ratios):.2f} times the paper's "
+         "Table 1 values." if ratios else "No oscillatory pair to compare below U0."),
+        (f"The map has {len(hopf)} Hopf boundaries ({', '.join(b.label for b in hopf)}); the paper's fourth, H4, "
+         "does not appear in the window." if len(hopf) < 4 else f"The map has {len(hopf)} Hopf boundaries."),
+        _region_v_text(grid),
+        "The cross-flow drag moment is signed by M = -x Z (the printed eqn 2 has the opposite sign, which would "
+        "make the drag destabilise pitch); eqn 17 is used with its missing U0^2 restored.",
+    ]
+    fig.text(0.04, 0.48, "\n".join(_wrap("- " + x, 150) for x in items), fontsize=9, va="top", linespacing=1.5)
+    return fig
+
+
+def _region_v_text(grid) -> str:
+    if grid is None:
+        return "Regions were not classified."
+    it, iu = np.nonzero(grid.labels == "V")
+    n, total = len(it), grid.labels.size
+    if n == 0:
+        return (f"Region V (two unstable oscillatory pairs) does not appear: no cell of the {grid.labels.shape[0]} "
+                f"x {grid.labels.shape[1]} grid has it, and no cusp C where the paper's H curves meet.")
+    return (f"Region V (two unstable oscillatory pairs) appears only as a sliver at the window's edge, U/U0 "
+            f"{grid.u_ratio[iu].min():.2f}-{grid.u_ratio[iu].max():.2f} and T_C' {grid.T_C[it].min():.2f}-"
+            f"{grid.T_C[it].max():.2f} ({n} of {total} grid cells), where H2 and H3 overlap; the paper's large "
+            "region V, and the cusp C where its H curves meet, do not appear.")
+
+
+def _methods_page(data: ReportData, number: int) -> Figure:
     from importlib.metadata import PackageNotFoundError, version
 
     def v(name):
@@ -258,7 +679,8 @@ def _methods_page(designs, number: int, quick: bool) -> Figure:
         except PackageNotFoundError:
             return "not installed"
 
-    fig = _page(PAGE_TITLES[8], number)
+    designs, quick = data.designs, data.quick
+    fig = _page(PAGES[-1][0], number)
     items = [
         "Model: vertical-plane heave and pitch (eqns 1-4), neutrally buoyant, speed U held constant; reduced "
         "coefficients from the constant mass matrix (eqns 6-8); cross-flow drag -1/2 rho C_D int b v|v| dx over "
@@ -267,25 +689,27 @@ def _methods_page(designs, number: int, quick: bool) -> Figure:
         "acker and the paper's eqns 16-19), or the design's explicit gains.",
         "Crossings: the closed-loop characteristic polynomial is computed exactly as a polynomial in s and U/U0; "
         "pitchforks are the real roots of c0(u), Hopf points those of the Hurwitz determinant c1 c2 c3 - c1^2 - "
-        "c0 c3^2 with c1/c3 > 0.  All roots are found (companion matrix), every sign change is bracketed and "
-        "bisected to about 1e-11 relative; transversality from the implicit function theorem.",
-        "Maps: the same for every T_C' level (400 by default), points joined into curves by prediction in "
-        "(u, log omega), folds and near-horizontal stretches bridged with refined levels; regions from the "
-        "eigenvalues on a grid.",
-        "Normal forms: l1 by Kuznetsov's invariant formula (||q|| = 1, <p, q> = 1) on the third-order model, "
-        "whose derivatives come from Taylor jets of the full model; the paper's K by its own route with "
-        "T = [Im q, Re q, stable basis] (K + Q = omega0 l1 / 4); d2, the drag term, by 720-point cycle average.",
+        "c0 c3^2 with c1/c3 > 0.  Every stable interval is decided by a direct Hurwitz test with rounding bounds.",
+        "Maps: the same for every T_C' level (400 by default), joined into curves; regions from the eigenvalues on "
+        "a grid; codimension-2 points (GH with l2, BT, ZH, HH) solved on their defining systems.",
+        "Normal forms: l1 by Kuznetsov's invariant formula on the third-order model (Taylor jets of the full "
+        "model); the paper's K by its own route; d2, the drag term, by a 720-point cycle average.",
+        "Periodic orbits: orthogonal collocation (24 intervals x 4 Gauss points, adaptive mesh) and "
+        "pseudo-arclength continuation in U/U0 through folds; Floquet multipliers from the collocation matrix.",
         "Simulation: scipy solve_ivp, DOP853, rtol 1e-9, max_step a twentieth of the shortest closed-loop period; "
-        "events at |theta| = 90 deg and |z| = 100 m; outcome from the envelope trend over the last 40 % of the run.",
-        "Periodic orbits: shooting (Newton, finite-difference Jacobian) with the period unknown and q(0) = 0; "
-        "Floquet multipliers from the variational equations.",
-        f"Settings: {'quick (fewer simulations and orbits)' if quick else 'full'} report.",
+        "disturbance ensembles by fixed-step RK4 on all runs at once (step from the fastest eigenvalue).",
+        "Margins: T_C' events by bisection to 1e-5 on the direct stable interval; coefficient sensitivity by "
+        "scaling one hydrodynamic derivative at a time by 0.9 and 1.1 with the nominal gains.",
+        ("Settings: quick report (Table 1 runs of 600 s, time histories of 800 s, 3 simulated speeds on page 7, "
+         "4 speeds and 3 bisection rounds on page 8)." if quick else
+         "Settings: full report (Table 1 runs of 1000 s, time histories of 2000 s, 6 simulated speeds on page 7, "
+         "6 speeds and 4 bisection rounds on page 8)."),
         f"Versions: workbench {__version__}, Python {platform.python_version()}, numpy {v('numpy')}, scipy "
         f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
-        "Inputs: " + "; ".join(f"{d.name} from {file_label(d.source)}" for d in designs) + ".",
-        "Reproduce: workbench report " + " ".join(Path(d.source).name for d in designs if d.source != "built-in")
-        + " with the resolved parameters listed on page 1 (pass any that differ from the file with "
-        "--set); the same inputs and versions give the same bytes.",
+        "Inputs: " + "; ".join(f"{x.name} from {file_label(x.source)}" for x in designs) + ".",
+        "Reproduce: workbench report " + " ".join(Path(x.source).name for x in designs if x.source != "built-in")
+        + (" --quick" if quick else "") + " with the resolved parameters listed on page 1 (pass any that differ "
+        "from the file with --set); the same inputs and versions give the same bytes.",
     ]
     y = 0.88
     for it in items:
@@ -295,67 +719,60 @@ def _methods_page(designs, number: int, quick: bool) -> Figure:
     return fig
 
 
+def _study_page(st, number: int) -> Figure:
+    fig = _page(f"Parameter study: {st.title}", number)
+    if st.name == "trim":
+        st.plot(ax=fig.add_axes([0.07, 0.25, 0.62, 0.62]))
+    elif st.name == "planes":
+        for k, (v, m) in enumerate(zip(st.family.values, st.family.maps)):
+            ax = fig.add_axes([0.06 + k * 0.47, 0.25, 0.42, 0.62])
+            plots.plot_map(m, ax=ax, legend=False, title=f"{st.family.parameter} = {v:g}")
+    else:
+        plots.plot_family(st.family, ax=fig.add_axes([0.07, 0.25, 0.62, 0.62]), title=st.title)
+    fig.text(0.04, 0.19, st.text(), fontsize=8.2, va="top", family="monospace")
+    return fig
+
+
+#: The report's pages in order: (title, builder(data, number) -> Figure).  The studies
+#: the design asks for come before the last page.
+PAGES = (
+    ("Design summary", _summary_page),
+    ("Bifurcation map", _map_page),
+    ("First Lyapunov coefficient and the drag term", _l1_page),
+    ("Root locus in U", _locus_page),
+    ("Eigenvalues at the paper's points and at the bifurcations nearest them", _table_page),
+    ("Time histories", _time_history_page),
+    ("Amplitude response: cycle branches through their folds", _amplitude_page),
+    ("Disturbance tolerance: the dynamic loss of stability", _tolerance_page),
+    ("Where this model differs from the paper", _differences_page),
+    ("How the numbers were computed", _methods_page),
+)
+PAGE_TITLES = tuple(t for t, _ in PAGES)
+
+
 def build_report(designs, path, *, quick: bool = False, progress: bool = True):
     """Write the PDF report of ``designs`` (the first is reported in detail) to ``path``.
 
     Returns (path, verdict sentence)."""
     designs = list(designs)
     d = designs[0]
-    studies = list(getattr(d, "report_studies", ()) or ())
-    total = 8 + len(studies)
-    prog = Progress(total, progress)
+    n_studies = len(list(getattr(d, "report_studies", ()) or ()))
+    prog = Progress(1 + len(PAGES) + n_studies, progress)
     path = Path(path)
     figs = []
     try:
-        cs, nfs = with_normal_forms(find_crossings(d))
-        prog.step("design summary")
-        figs.append(_summary_page(d, cs, 1, designs[1:]))
-        bmaps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
-                                 regions=(160, 260), codim2=True) for x in designs]
-        prog.step("bifurcation maps")
-        figs.append(_map_page(bmaps, designs, 2))
-        fig = _page(PAGE_TITLES[2], 3)
-        plots.plot_l1(bmaps[0], ax=fig.add_axes([0.08, 0.09, 0.86, 0.79]))
-        figs.append(fig)
-        prog.step("root locus")
-        fig = _page(PAGE_TITLES[3], 4)
-        plots.plot_root_locus(eigen_sweep(d, np.linspace(*d.u_ratio_range, 600)),
-                              ax=fig.add_axes([0.08, 0.09, 0.80, 0.79]))
-        figs.append(fig)
-        prog.step("eigenvalue tables")
-        figs.append(_table_page(eigen_tables(d, duration=600.0 if quick else 1000.0), 5))
-        prog.step("time histories")
-        figs.append(_time_history_page(d, cs, bmaps[0], 6, 800.0 if quick else 2000.0))
-        prog.step("amplitude response")
-        fig = _page(PAGE_TITLES[6], 7)
-        amp = amplitude_response(d, n_sim=3 if quick else 6, orbit_steps=2 if quick else 4,
-                                 duration=1500.0 if quick else 3000.0)
-        plots.plot_amplitude_response(amp, ax=fig.add_axes([0.08, 0.09, 0.62, 0.79]))
-        figs.append(fig)
-        number = 8
-        from .synthesis.studies import run_study
-
-        for name in studies:
-            prog.step(f"study {name}")
-            st = run_study(d, name, levels=120 if quick else None)
-            fig = _page(f"{PAGE_TITLES[7]}: {st.title}", number)
-            if name == "trim":
-                st.plot(ax=fig.add_axes([0.07, 0.25, 0.62, 0.62]))
-            elif name == "planes":
-                for k, (v, m) in enumerate(zip(st.family.values, st.family.maps)):
-                    ax = fig.add_axes([0.06 + k * 0.47, 0.25, 0.42, 0.62])
-                    plots.plot_map(m, ax=ax, legend=False, title=f"{st.family.parameter} = {v:g}")
-            else:
-                plots.plot_family(st.family, ax=fig.add_axes([0.07, 0.25, 0.62, 0.62]), title=st.title)
-            fig.text(0.04, 0.19, st.text(), fontsize=8.2, va="top", family="monospace")
-            figs.append(fig)
-            number += 1
-        prog.step("methods")
-        figs.append(_methods_page(designs, number, quick))
+        data = compute(designs, quick=quick, progress=prog.step)
+        builders = list(PAGES[:-1])
+        for st in data.studies:
+            builders.append((st.title, lambda dt, n, st=st: _study_page(st, n)))
+        builders.append(PAGES[-1])
+        for n, (title, build) in enumerate(builders, start=1):
+            prog.step(title[:40])
+            figs.append(build(data, n))
         _write_pdf(figs, path)
     finally:
         prog.close()
-    return path, verdict(d, cs)
+    return path, verdict(d, data.cs)
 
 
 def _write_pdf(figs, path: Path) -> None:

@@ -316,6 +316,66 @@ def _boundaries(T: np.ndarray, b, span: float, crossings_at) -> tuple[Boundary, 
     return tuple(out)
 
 
+def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) -> tuple[Boundary, ...]:
+    """Carry each curve's ends that leave through the side of the window between two
+    map levels (a near-horizontal curve) to the window's edge.
+
+    If the last two points extrapolate past the edge before the next level, the end is
+    solved exactly: H(u_edge, T_C') = 0 (Hopf) or c0(u_edge, T_C') = 0 (pitchfork) for
+    T_C' between the end's level and the next, by Brent's method on the exact
+    coefficients, and kept if it is a crossing of the same kind (omega^2 = c1/c3 > 0)."""
+    from dataclasses import replace
+
+    from scipy.optimize import brentq
+
+    from .charpoly import peval
+
+    ulo, uhi = window
+    dT = float(T[1] - T[0]) if len(T) > 1 else 0.0
+
+    def f(kind, u, t):
+        c = peval(coeffs_at(np.array([t]))[0], u)  # c_i(u), i = 0..4
+        return c[0] if kind == "pitchfork" else c[1] * c[2] * c[3] - c[1] ** 2 - c[0] * c[3] ** 2
+
+    out = []
+    for b in bounds:
+        if len(b.T_C) < 2 or dT == 0.0:
+            out.append(b)
+            continue
+        arrays = {k: list(getattr(b, k)) for k in ("T_C", "u_ratio", "omega", "transversality")}
+        for end in (0, -1):
+            nxt = 1 if end == 0 else -2
+            Te, ue = arrays["T_C"][end], arrays["u_ratio"][end]
+            Tn, un = arrays["T_C"][nxt], arrays["u_ratio"][nxt]
+            if Te == Tn:
+                continue
+            Tb = Te + (dT if Te > Tn else -dT)
+            if not T[0] <= Tb <= T[-1]:
+                continue
+            u_pred = ue + (ue - un) * (Tb - Te) / (Te - Tn)
+            edge = uhi if u_pred > uhi else (ulo if u_pred < ulo else None)
+            if edge is None:
+                continue
+            fa, fb = f(b.kind, edge, Te), f(b.kind, edge, Tb)
+            if not np.sign(fa) * np.sign(fb) < 0:
+                continue
+            t = brentq(lambda x: f(b.kind, edge, x), min(Te, Tb), max(Te, Tb), xtol=1e-13, rtol=1e-13)
+            c = peval(coeffs_at(np.array([t]))[0], edge)
+            w = 0.0
+            if b.kind == "hopf":
+                if not (c[3] != 0 and c[1] / c[3] > 0):
+                    continue
+                w = float(np.sqrt(c[1] / c[3]))
+            tr = arrays["transversality"][end]  # the nearest known value (drawing only)
+            for k, v in zip(("T_C", "u_ratio", "omega", "transversality"), (float(t), float(edge), w, tr)):
+                if end == 0:
+                    arrays[k].insert(0, v)
+                else:
+                    arrays[k].append(v)
+        out.append(replace(b, **{k: _frozen(np.array(v)) for k, v in arrays.items()}))
+    return tuple(out)
+
+
 def _with_l1(design: Design, model, bounds) -> tuple[Boundary, ...]:
     from dataclasses import replace
 
@@ -390,7 +450,8 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         r = crossings_at(Ts)
         return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
 
-    bounds = _boundaries(T, b, uhi - ulo, refined)
+    bounds = _extend_ends(_boundaries(T, b, uhi - ulo, refined), T,
+                          lambda Ts: P0 + np.tensordot(family_gains(design, Ts), PK, axes=(1, 0)), (ulo, uhi))
     if l1:
         bounds = _with_l1(design, model, bounds)
     grid = None

@@ -85,41 +85,57 @@ def _slowest_rate(field, u: float) -> float:
     return float(-np.max(np.linalg.eigvals(field.jac(np.zeros((field.n, 1)), u)[0]).real))
 
 
-def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, grid, which: int, duration: float,
+def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, duration: float,
                            rounds: int = 6) -> list:
-    """For every speed u[i]: the smallest |disturbance| of state ``which`` (either sign)
-    not rejected, or None (every one in ``grid`` is rejected).  All speeds, signs and
-    disturbances are one ensemble; so is each round of the bisection."""
-    nu, ng = len(u), len(grid)
-    X0 = np.zeros((4, nu * 2 * ng))
-    X0[which] = np.tile(np.concatenate([grid, -grid]), nu)
-    rep = np.repeat(np.arange(nu), 2 * ng)
-    ok = integrate_ensemble(field, X0, u[rep], duration).returned(sigma[rep]).reshape(nu, 2, ng)
-    lo, hi = np.zeros((nu, 2)), np.full((nu, 2), np.nan)
-    for i in range(nu):
-        for s in range(2):
-            bad = np.nonzero(~ok[i, s])[0]
-            if len(bad):
-                j = bad[0]
-                hi[i, s], lo[i, s] = grid[j], (grid[j - 1] if j > 0 else 0.0)
-    ii, ss = np.nonzero(np.isfinite(hi))
+    """For every search (grid, state index) and every speed u[i]: the smallest
+    |disturbance| of that state (either sign) not rejected, or None (every one in the
+    grid is rejected).  All searches, speeds, signs and disturbances are one ensemble;
+    so is each round of the bisection (the cost of a round is the number of steps, not
+    the number of runs)."""
+    nu = len(u)
+    cols, meta = [], []  # meta: (search, speed, sign, grid index)
+    for k, (grid, which) in enumerate(searches):
+        for i in range(nu):
+            for s, sign in enumerate((1.0, -1.0)):
+                for j, g in enumerate(grid):
+                    x = np.zeros(4)
+                    x[which] = sign * g
+                    cols.append(x)
+                    meta.append((k, i, s, j))
+    meta = np.array(meta)
+    ok = integrate_ensemble(field, np.array(cols).T, u[meta[:, 1]], duration).returned(sigma[meta[:, 1]])
+    lo = np.zeros((len(searches), nu, 2))
+    hi = np.full((len(searches), nu, 2), np.nan)
+    for k, (grid, _) in enumerate(searches):
+        for i in range(nu):
+            for s in range(2):
+                sel = (meta[:, 0] == k) & (meta[:, 1] == i) & (meta[:, 2] == s)
+                bad = np.nonzero(~ok[sel])[0]
+                if len(bad):
+                    j = bad[0]
+                    hi[k, i, s], lo[k, i, s] = grid[j], (grid[j - 1] if j > 0 else 0.0)
+    kk, ii, ss = np.nonzero(np.isfinite(hi))
+    which = np.array([searches[k][1] for k in kk], dtype=int)
     for _ in range(rounds if len(ii) else 0):
-        mid = 0.5 * (lo[ii, ss] + hi[ii, ss])
+        mid = 0.5 * (lo[kk, ii, ss] + hi[kk, ii, ss])
         X0 = np.zeros((4, len(ii)))
-        X0[which] = mid * np.where(ss == 0, 1.0, -1.0)
+        X0[which, np.arange(len(ii))] = mid * np.where(ss == 0, 1.0, -1.0)
         r = integrate_ensemble(field, X0, u[ii], duration).returned(sigma[ii])
-        lo[ii[r], ss[r]] = mid[r]
-        hi[ii[~r], ss[~r]] = mid[~r]
+        lo[kk[r], ii[r], ss[r]] = mid[r]
+        hi[kk[~r], ii[~r], ss[~r]] = mid[~r]
     out = []
-    for i in range(nu):
-        h = hi[i][np.isfinite(hi[i])]
-        out.append(float(h.min()) if len(h) else None)
+    for k in range(len(searches)):
+        row = []
+        for i in range(nu):
+            h = hi[k, i][np.isfinite(hi[k, i])]
+            row.append(float(h.min()) if len(h) else None)
+        out.append(row)
     return out
 
 
 def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds: int = 12,
                           duration: float = 2000.0, cycles: bool = True, K=None,
-                          u_ratios=None) -> DisturbanceTolerance:
+                          u_ratios=None, rounds: int = 6, branches=None) -> DisturbanceTolerance:
     """The disturbance tolerance along U/U0 at T_C' (see the module docstring).
 
     Parameters
@@ -132,6 +148,12 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
         Also give the smallest unstable cycle's amplitude (continuation).
     u_ratios : array_like, optional
         Speeds to use instead (those outside the stable ranges are dropped).
+    branches : CycleBranches, optional
+        The design's cycle branches at this T_C' (continued to at least 80 deg), if
+        already computed.
+    rounds : int
+        Bisection rounds between the grid's largest rejected and smallest not rejected
+        disturbance (each halves the bracket).
     """
     from ..vectorfield import dive_plane_field
 
@@ -157,13 +179,13 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
         # captured), within 4 x the requested duration
         D = float(np.clip(5.0 / max(sigma.min(), 1e-12), duration, 4 * duration))
         duration = D
-        th = _smallest_not_rejected(field, u, sigma, np.radians(THETA_GRID_DEG), 0, D)
-        ww = _smallest_not_rejected(field, u, sigma, W_GRID, 1, D)
+        th, ww = _smallest_not_rejected(field, u, sigma, [(np.radians(THETA_GRID_DEG), 0), (W_GRID, 1)], D,
+                                        rounds=rounds)
     cyc = [None] * len(u)
     if cycles and len(u):
         from .cycles import cycle_branches
 
-        cb = cycle_branches(design, K=np.array(cs.K), max_amplitude_deg=80.0)
+        cb = branches if branches is not None else cycle_branches(design, K=np.array(cs.K), max_amplitude_deg=80.0)
         for i, ui in enumerate(u):
             amps = [p.amplitude["theta_deg"] for b in cb.branches for p in b.at(float(ui)) if not p.stable]
             cyc[i] = min(amps) if amps else None

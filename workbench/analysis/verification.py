@@ -22,10 +22,31 @@ from .normal_form import HopfNormalForm, normal_forms
 from .simulate import _extrema, simulate
 
 __all__ = ["TableRow", "EigenTables", "eigen_tables", "AmplitudeResponse", "amplitude_response",
-           "PAPER_POINTS"]
+           "PAPER_POINTS", "PAPER_TABLE1", "PAPER_TABLE2", "cycling_point"]
 
 #: The seed paper's points a-e of Fig. 2 (U/U0), at its T_C' = 4.75.
 PAPER_POINTS = {"a": 0.50, "b": 0.62, "c": 0.94, "d": 1.03, "e": 1.50}
+
+#: The normal-form amplitude laws are drawn up to this pitch amplitude (deg): beyond a
+#: few degrees the continued branch, not the law, is the answer (docs/nonlinear.md).
+PREDICTION_LIMIT_DEG = 5.0
+
+#: The seed paper's Table 1: eigenvalues (1/s; one of each pair), measured and predicted
+#: non-dimensional period T' = T U / L (None: "NA"), as printed.
+PAPER_TABLE1 = {
+    "a": ((-0.4581, -0.0001, complex(-0.0515, 0.4938)), 4.13, 5.00),
+    "b": ((-0.6226, -0.0003, complex(0.0052, 0.4463)), 5.59, 5.62),
+    "c": ((-0.5888, -0.0046, complex(0.0067, 0.2983)), 12.86, 12.75),
+    "d": ((complex(-0.3000, 0.2889), complex(0.0387, 0.0268)), 80.00, 155.4),
+    "e": ((-27.890, -1.7300, complex(0.7100, 4.1700)), None, 1.46),
+}
+#: Table 2: the exact bifurcation points nearest b, c, d: (U_C/U0, eigenvalues, measured
+#: T', predicted T').
+PAPER_TABLE2 = {
+    "b": (0.61, (-0.6070, -0.0002, complex(0.0, 0.4506)), 6.11, 5.57),
+    "c": (0.93, (-0.5710, -0.0054, complex(0.0, 0.2884)), 13.13, 13.18),
+    "d": (1.02, (complex(-0.2675, 0.2063), complex(0.0, 0.0558)), 74.93, 74.67),
+}
 
 
 def _critical_pair(ev: np.ndarray) -> complex | None:
@@ -101,7 +122,6 @@ def eigen_tables(design: Design, T_C: float | None = None, points: dict | None =
     cs, nfs = normal_forms(design, T_C=T_C)  # T_C None: the design's own gains
     T_C = design.T_C if T_C is None else T_C
     points = points or PAPER_POINTS
-    hopf = [c for c in cs.crossings if c.kind == "hopf"]
     L = design.vehicle.L
     rows, crit = [], []
     for label, u in points.items():
@@ -116,12 +136,14 @@ def eigen_tables(design: Design, T_C: float | None = None, points: dict | None =
             meas = sim.period or _oscillation_period(sim.t, sim.x[0])
         rows.append(TableRow(label, float(u), tuple(complex(e) for e in ev), Tp,
                              Tp * u * design.U0 / L if Tp else None, meas, outcome))
-        if hopf:
-            c = min(hopf, key=lambda c: abs(c.u_ratio - u))
+        if cs.crossings:  # the nearest bifurcation of any kind (a pitchfork included)
+            c = min(cs.crossings, key=lambda c: abs(c.u_ratio - u))
             evc = closed_loop_eigenvalues(design, c.u_ratio, K=cs.K)
             evc = evc[np.lexsort((evc.imag, evc.real))]
-            crit.append(TableRow(label, c.u_ratio, tuple(complex(e) for e in evc), c.period,
-                                 c.period * c.U / L, meas, c.criticality))
+            per = c.period if c.kind == "hopf" else None
+            crit.append(TableRow(label, c.u_ratio, tuple(complex(e) for e in evc), per,
+                                 per * c.U / L if per else None, meas,
+                                 f"{c.criticality or ''} {'Hopf' if c.kind == 'hopf' else c.kind}".strip()))
     return EigenTables(design=design, T_C=T_C, points=tuple(rows), critical=tuple(crit))
 
 
@@ -160,8 +182,8 @@ class AmplitudeResponse:
 
 def amplitude_response(design: Design, T_C: float | None = None, *,
                        u_ratio_range: tuple[float, float] | None = None, n_sim: int = 10,
-                       orbit_steps: int = 6, window: float = 0.06, duration: float = 3000.0
-                       ) -> AmplitudeResponse:
+                       orbit_steps: int = 6, window: float = 0.06, duration: float = 3000.0,
+                       branches=None) -> AmplitudeResponse:
     """Fig. 5 for a design: equilibria, predicted, solved and simulated cycles.
 
     Parameters
@@ -171,6 +193,9 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
         within the design's range).
     n_sim : int
         Number of simulated speeds (0: none).
+    branches : CycleBranches, optional
+        The design's cycle branches, if already computed (default: continued here to
+        60 deg).
     orbit_steps : int
         0: no periodic orbits; otherwise the whole cycle branches from every Hopf
         point (:func:`.cycles.cycle_branches`, collocation and pseudo-arclength).
@@ -204,18 +229,27 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
         if not lo <= uc <= hi:
             continue
         uu = np.linspace(max(lo, uc - window), min(hi, uc + window), 121)
+        # a cycle the normal form calls stable is stable only if the equilibrium's other
+        # eigenvalues are: where they are not (a real divergence beside), it is unstable
+        ev = closed_loop_eigenvalues(design, uc, K=cs.K)
+        others_unstable = int(np.sum(ev.real > 1e-7))
         for name, drag in (("paper", False), ("with_drag", True)):
             R = nf.radius(uu, drag=drag)
-            th = nf.amplitudes(R)["theta_deg"]
+            th = np.array(nf.amplitudes(R)["theta_deg"], dtype=float)
+            th[th > PREDICTION_LIMIT_DEG] = np.nan  # the small-cycle law, not beyond its range
+            st, un = th[:, 0], th[:, 1]
+            if others_unstable:
+                un = np.where(np.isfinite(un), un, st)
+                st = np.full_like(st, np.nan)
             preds[name]["u_ratio"] += uu.tolist() + [np.nan]
-            preds[name]["stable"] += th[:, 0].tolist() + [np.nan]
-            preds[name]["unstable"] += th[:, 1].tolist() + [np.nan]
+            preds[name]["stable"] += st.tolist() + [np.nan]
+            preds[name]["unstable"] += un.tolist() + [np.nan]
         hopf_rows.append(nf.to_dict())
     if orbit_steps:
         # whole branches from the continuation engine, stable and unstable, through folds
         from .cycles import cycle_branches
 
-        cb = cycle_branches(design, K=cs.K, max_amplitude_deg=60.0)
+        cb = branches if branches is not None else cycle_branches(design, K=cs.K, max_amplitude_deg=60.0)
         for n_b, b in enumerate(cb.branches):
             for p in b.points:
                 orbits.append({"branch": n_b, "u_ratio": p.u_ratio, "theta_deg": p.amplitude["theta_deg"],
@@ -228,3 +262,27 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
                      "period": r.period})
     return AmplitudeResponse(design=design, T_C=T_C, equilibria=tuple(segs), predictions=preds,
                              orbits=tuple(orbits), simulations=tuple(sims), hopf=tuple(hopf_rows))
+
+
+def cycling_point(design: Design, bmap) -> tuple[float, float] | None:
+    """(U/U0, T_C') just past the supercritical Hopf point nearest the design point
+    beyond which exactly one oscillatory pair is unstable: where a small limit cycle
+    is expected (a direct eigenvalue test, not the map's regions)."""
+    from ..control_law import family_gains
+    from .eigen import classify_unstable
+
+    best = None
+    for b in bmap.boundaries:
+        if b.kind != "hopf" or b.l1 is None:
+            continue
+        for T, u, tr, l1 in zip(b.T_C, b.u_ratio, b.transversality, b.l1):
+            if l1 >= 0:
+                continue
+            dist = abs(u - 1.0) + abs(T - design.T_C) / max(design.T_C, 1.0)
+            if best is None or dist < best[0]:
+                up = u + 0.01 * np.sign(tr)
+                K = family_gains(design, [T])[0]
+                nr, npair = classify_unstable(closed_loop_eigenvalues(design, up, K=K))
+                if nr == 0 and npair == 1:
+                    best = (dist, float(up), float(T))
+    return None if best is None else best[1:]

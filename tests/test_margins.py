@@ -1,0 +1,56 @@
+"""Margins a reviewer signs (issue 10): in speed, in T_C', to coefficient uncertainty."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from workbench.analysis.crossings import find_crossings
+from workbench.analysis.margins import KNOT, coefficient_sensitivity, speed_margins, tc_margins
+from workbench.control_law import design_gains, family_gains
+from workbench.design import load_design
+
+
+def test_speed_margins_of_the_baseline_in_m_per_s_and_knots():
+    """Issue 10: the upper limit is 4.8 % above U0 (1.0478 U0 = 2.83 m/s = 5.50 kn)."""
+    d = load_design()
+    m = speed_margins(d)
+    assert m.hi == pytest.approx(1.0478, abs=1e-4) and m.lo == pytest.approx(0.2128, abs=1e-4)
+    js = m.to_dict()
+    assert js["hi"]["percent_from_U0"] == pytest.approx(4.78, abs=0.01)
+    assert js["hi"]["knots"] == pytest.approx(1.0478 * 2.7 / KNOT, rel=1e-4)
+    assert "5.50 kn" in m.text() and "Hopf" in js["hi"]["closed_by"]
+
+
+def test_tc_margin_is_the_bottom_of_h1():
+    """Issue 10: the design's T_C' = 4.75 is just below the bottom of H1 (T_C' 4.8276):
+    there the stable range jumps from reaching the pitchfork at 0.2128 to starting at
+    0.71.  Checked directly: 1e-4 below, the interval is the design's kind; 1e-4
+    above, it starts at about 0.71."""
+    d = load_design()
+    m = tc_margins(d)
+    e = m.above
+    assert e is not None and e.kind == "jump" and e.T_C == pytest.approx(4.8276, abs=1e-4)
+    for T, lo in ((e.T_C - 1e-4, 0.2128), (e.T_C + 1e-4, 0.71)):
+        iv = find_crossings(d, K=family_gains(d, [T])[0]).stable_interval()
+        assert iv[0] == pytest.approx(lo, abs=5e-3)
+    assert m.below is None  # nothing abrupt down to T_C' / 3
+    assert m.to_dict()["above"]["percent_from_design"] == pytest.approx(1.63, abs=0.01)
+
+
+def test_coefficient_sensitivity_finds_what_the_direct_test_finds():
+    """With M_w scaled by 1.1 (inside Roddy's 4-10 % band) and the nominal gains, U0 is
+    unstable: the eigenvalues there say so directly."""
+    from workbench.analysis.eigen import closed_loop_eigenvalues
+
+    d = load_design()
+    s = coefficient_sensitivity(d)
+    assert "M_w +10 %" in s.lost()
+    v = d.vehicle
+    d2 = replace(d, vehicle=replace(v, M_w=1.1 * v.M_w))
+    ev = closed_loop_eigenvalues(d2, 1.0, K=design_gains(d))
+    assert np.max(ev.real) > 0
+    row = {c: (a, b) for c, a, b in s.rows}
+    assert row["Z_wdot"][0] is not None and row["Z_wdot"][1] is not None  # a weak coefficient
