@@ -18,6 +18,7 @@ axis is then a real root of a univariate polynomial in u:
 
 from __future__ import annotations
 
+from functools import lru_cache
 from itertools import permutations
 
 import numpy as np
@@ -87,8 +88,31 @@ def _entries(model: ReducedModel, K: np.ndarray) -> list[list[np.ndarray]]:
     return M
 
 
+def _readonly(*arrays):
+    for a in arrays:
+        a.setflags(write=False)
+    return arrays
+
+
+@lru_cache(maxsize=64)
+def _basis(model: ReducedModel):
+    P0 = _det_bivariate(_entries(model, np.zeros(4)))
+    PK = np.stack([_det_bivariate(_entries(model, np.eye(4)[k])) - P0 for k in range(4)])
+    return _readonly(P0, PK)
+
+
+@lru_cache(maxsize=64)
+def _permanents(model: ReducedModel):
+    perm0 = _det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.zeros(4))],
+                           permanent=True)
+    permK = np.stack([_det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.eye(4)[k])],
+                                     permanent=True) for k in range(4)])
+    return _readonly(perm0, permK)
+
+
 def charpoly_basis(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
-    """p_0 and the four gain directions p_j - p_0 of p(s, u; K).
+    """p_0 and the four gain directions p_j - p_0 of p(s, u; K) (cached per model,
+    read-only: a tuner move or a map recomputes them only when the model changes).
 
     Returns
     -------
@@ -97,9 +121,7 @@ def charpoly_basis(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
     PK : ndarray, shape (4, 5, 7)
         PK[k] is the change in those coefficients per unit gain K_k.
     """
-    P0 = _det_bivariate(_entries(model, np.zeros(4)))
-    PK = np.stack([_det_bivariate(_entries(model, np.eye(4)[k])) - P0 for k in range(4)])
-    return P0, PK
+    return _basis(model)
 
 
 def charpoly_magnitudes(model: ReducedModel, K) -> np.ndarray:
@@ -112,10 +134,7 @@ def charpoly_magnitudes(model: ReducedModel, K) -> np.ndarray:
     evaluated at u >= 0 is then known to about eps * sum_j M[i, j] u^j, which is what
     :mod:`.stability` uses to say when a sign cannot be trusted.
     """
-    perm0 = _det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.zeros(4))],
-                           permanent=True)
-    permK = np.stack([_det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.eye(4)[k])],
-                                     permanent=True) for k in range(4)])
+    perm0, permK = _permanents(model)
     Ka = np.abs(np.asarray(K, dtype=float))
     return perm0 + np.tensordot(Ka, permK + perm0, axes=(-1, 0))
 

@@ -113,6 +113,126 @@ class RegionGrid:
                 "n_real": self.n_real.tolist(), "n_pairs": self.n_pairs.tolist()}
 
 
+REGION_CODES = ("I", "II", "III", "IV", "V")
+
+
+def region_codes(n_real, n_pairs) -> np.ndarray:
+    """Index into REGION_CODES of (unstable reals, unstable pairs), vectorised."""
+    n_real, n_pairs = np.asarray(n_real), np.asarray(n_pairs)
+    return np.where(n_pairs == 0, np.where(n_real == 0, 0, 1),
+                    np.where(n_pairs == 1, np.where(n_real == 0, 2, 3), 4))
+
+
+@dataclass(frozen=True)
+class RegionStrips:
+    """Regions as strips along U/U0, one row per T_C' level, with exact edges in U/U0.
+
+    Along a row the region can only change where an eigenvalue crosses the imaginary
+    axis (an exact crossing) or where two unstable real eigenvalues meet into a pair
+    (found by bisection between samples of the direct eigenvalue test), so each strip
+    runs exactly from crossing to crossing: the shading follows the exact curves, with
+    the staircase only in T_C' (one level high).
+
+    Attributes
+    ----------
+    T_C : ndarray (levels,)
+    row : ndarray (n,) of int
+        The level of each strip.
+    u_lo, u_hi : ndarray (n,)
+    code : ndarray (n,) of int
+        Index into REGION_CODES.
+    """
+
+    T_C: np.ndarray
+    row: np.ndarray
+    u_lo: np.ndarray
+    u_hi: np.ndarray
+    code: np.ndarray
+
+    @property
+    def labels(self) -> np.ndarray:
+        return np.array(REGION_CODES, dtype=object)[self.code]
+
+    def sample(self, u_ratio) -> np.ndarray:
+        """Region codes (levels, len(u_ratio)) at the given U/U0 on every level: the
+        strips read on a grid (for an image), without a new eigenvalue test."""
+        u = np.asarray(u_ratio, dtype=float)
+        out = np.zeros((len(self.T_C), len(u)), dtype=int)
+        for r in range(len(self.T_C)):
+            sel = np.nonzero(self.row == r)[0]
+            if len(sel) == 0:
+                continue
+            k = np.clip(np.searchsorted(self.u_hi[sel], u, side="left"), 0, len(sel) - 1)
+            out[r] = self.code[sel][k]
+        return out
+
+    def area_fraction(self, code: int = 0) -> float:
+        """Fraction of the window (by U/U0 length, rows equally weighted) in a region."""
+        width = self.u_hi - self.u_lo
+        tot = np.bincount(self.row, weights=width, minlength=len(self.T_C))
+        part = np.bincount(self.row, weights=np.where(self.code == code, width, 0.0), minlength=len(self.T_C))
+        return float(np.sum(part) / np.sum(tot))
+
+
+def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5,
+                  halvings: int = 24, batch=None) -> RegionStrips:
+    """The regions of the map as :class:`RegionStrips` on the given T_C' levels; an edge
+    not at a crossing is located to (strip width / samples) / 2^halvings.  ``batch``:
+    the crossings of exactly these levels, if already computed (:func:`crossings_batch`)."""
+    model = reduced_model(design)
+    ulo, uhi = u_ratio_range
+    T = np.asarray(T_C_levels, dtype=float)
+    P0, PK = charpoly_basis(model)
+    K = family_gains(design, T)
+    b = batch if batch is not None else crossings_batch(P0 + np.tensordot(K, PK, axes=(1, 0)), ulo, uhi)
+    rows, lo, hi = [], [], []
+    for r in range(len(T)):
+        cuts = np.sort(b.u[b.rows == r])
+        edges = np.concatenate([[ulo], cuts[(cuts > ulo) & (cuts < uhi)], [uhi]])
+        rows.append(np.full(len(edges) - 1, r))
+        lo.append(edges[:-1])
+        hi.append(edges[1:])
+    rows, lo, hi = np.concatenate(rows), np.concatenate(lo), np.concatenate(hi)
+
+    def codes(rr, uu):
+        ev = np.linalg.eigvals(closed_loop_matrix(model, K[rr], uu * design.U0))
+        return region_codes(*classify_unstable(ev))
+
+    frac = (np.arange(samples) + 0.5) / samples
+    us = lo[:, None] + (hi - lo)[:, None] * frac[None, :]
+    cs = codes(np.repeat(rows, samples), us.ravel()).reshape(len(rows), samples)
+    out_r, out_lo, out_hi, out_c = [], [], [], []
+    change = np.nonzero(cs[:, 1:] != cs[:, :-1])
+    # bisect every change between neighbouring samples at once
+    a, c = us[change[0], change[1]], us[change[0], change[1] + 1]
+    ca = cs[change[0], change[1]]
+    rr = rows[change[0]]
+    for _ in range(halvings if len(a) else 0):
+        m = 0.5 * (a + c)
+        left = codes(rr, m) == ca
+        a, c = np.where(left, m, a), np.where(left, c, m)
+    split = {}
+    for k, (i, j) in enumerate(zip(*change)):
+        split.setdefault(int(i), []).append((int(j), 0.5 * (a[k] + c[k])))
+    for i in range(len(rows)):
+        e = [lo[i]]
+        cc = [cs[i, 0]]
+        for j, x in sorted(split.get(i, [])):
+            e.append(x)
+            cc.append(cs[i, j + 1])
+        e.append(hi[i])
+        for k in range(len(cc)):
+            if out_r and out_r[-1] == rows[i] and out_c[-1] == cc[k] and out_hi[-1] == e[k]:
+                out_hi[-1] = e[k + 1]  # merge neighbours of one region
+                continue
+            out_r.append(int(rows[i]))
+            out_lo.append(float(e[k]))
+            out_hi.append(float(e[k + 1]))
+            out_c.append(int(cc[k]))
+    return RegionStrips(T_C=_frozen(T), row=_frozen(np.array(out_r, dtype=int)), u_lo=_frozen(np.array(out_lo)),
+                        u_hi=_frozen(np.array(out_hi)), code=_frozen(np.array(out_c, dtype=int)))
+
+
 @dataclass(frozen=True)
 class BifurcationMap:
     """Boundaries (and optionally regions) of one design's map."""
@@ -123,6 +243,7 @@ class BifurcationMap:
     boundaries: tuple[Boundary, ...]
     regions: RegionGrid | None = None
     codim2: tuple = ()  # codimension-2 points (analysis/codim2.py): GH, BT, ZH, HH
+    strips: RegionStrips | None = None  # regions with exact edges in U/U0 (for drawing)
 
     def boundary(self, label: str) -> Boundary:
         for b in self.boundaries:
@@ -414,7 +535,7 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
                     T_C_range: tuple[float, float] | None = None,
                     u_ratio_range: tuple[float, float] | None = None,
                     regions: bool | tuple[int, int] = False, l1: bool = True,
-                    codim2: bool = False) -> BifurcationMap:
+                    codim2: bool = False, strips: bool = False, strip_halvings: int = 24) -> BifurcationMap:
     """The two-parameter bifurcation map of a design (T_C' against U/U0).
 
     Parameters
@@ -432,6 +553,10 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         Also solve for the codimension-2 points: generalized Hopf on the Hopf curves
         (needs ``l1``), Bogdanov-Takens, zero-Hopf and double Hopf (about 0.2 s); off by
         default so that the tuner's redraws and the studies do not pay for it.
+    strips : bool
+        Also classify the regions as strips with exact edges in U/U0 on the map's
+        levels (:func:`region_strips`; what the figures shade), the edges that are not
+        crossings located with ``strip_halvings`` bisections.
     """
     model = reduced_model(design)
     levels = design.levels if levels is None else int(levels)
@@ -459,7 +584,9 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         nt, nu = (200, 320) if regions is True else regions
         grid = region_grid(design, np.linspace(ulo, uhi, nu), np.linspace(tlo, thi, nt))
     result = BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
-                            boundaries=bounds, regions=grid)
+                            boundaries=bounds, regions=grid,
+                            strips=region_strips(design, T, (ulo, uhi), batch=b, halvings=strip_halvings)
+                            if strips else None)
     if l1 and codim2:  # each point solved for on its defining system, then confirmed
         from dataclasses import replace
 

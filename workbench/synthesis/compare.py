@@ -56,7 +56,12 @@ def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
         if iv is not None and c.u_ratio in (lo, hi):
             bounds.append({"u_ratio": c.u_ratio, "side": "lower" if c.u_ratio == lo else "upper",
                            "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
-    frac = bmap.regions.stable_fraction() if bmap.regions is not None else float("nan")
+    if bmap.regions is not None:
+        frac = bmap.regions.stable_fraction()
+    elif getattr(bmap, "strips", None) is not None:
+        frac = bmap.strips.area_fraction(0)
+    else:
+        frac = float("nan")
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
                          nominal_poles=tuple(complex(p) for p in poles),
                          stable_interval=iv, stability_status=cs.stability.status,
