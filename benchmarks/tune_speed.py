@@ -1,43 +1,71 @@
-"""Redraw time of the tuner per slider move (issue 5 target: under 100 ms).
+"""Redraw time of the tuner per slider move, as a user sees it (issue 10: under 100 ms).
 
-Run by hand:  python benchmarks/tune_speed.py
-Headless (Agg); draw_idle is coalesced into one draw per move, as an interactive
-backend does, and the time is the map, l1 and regions recomputed plus one full draw.
+Run by hand, on a real interactive backend:
+
+    xvfb-run -a python benchmarks/tune_speed.py            # TkAgg on an X server
+    xvfb-run -a python benchmarks/tune_speed.py --qt       # QtAgg (needs PyQt6)
+    python benchmarks/tune_speed.py --agg                  # headless, for comparison
+
+Each move is timed from the slider's new value to the moment the window system has
+been given the new pixels (the blit done and the toolkit's pending events flushed):
+the map, l1, region strips and stable interval recomputed, the changed artists drawn.
+A map click (readout + start of the background simulation) is timed the same way.
 """
 
 from __future__ import annotations
 
 import statistics
+import sys
 import time
-
-import matplotlib
-
-matplotlib.use("Agg")
-
-from workbench.design import load_design  # noqa: E402
-from workbench.tune import Tuner  # noqa: E402
 
 
 def main():
+    import matplotlib
+
+    backend = "QtAgg" if "--qt" in sys.argv else "Agg" if "--agg" in sys.argv else "TkAgg"
+    matplotlib.use(backend)
+    import matplotlib.pyplot as plt
+
+    from workbench.design import load_design
+    from workbench.tune import Tuner
+
     t = Tuner(load_design())
+    plt.show(block=False)
     canvas = t.fig.canvas
-    canvas.draw()
-    canvas.draw_idle = lambda *a, **k: None
-    times = {"update": [], "draw": []}
+    for _ in range(4):  # let the window map and settle (its first resize redraws everything)
+        plt.pause(0.3)
+        canvas.flush_events()
+    moves, parts = [], []
     for key, values in (("alpha", (0.1, 0.4, 0.7, 1.0)), ("z_GB", (0.04, 0.08, 0.12)),
                         ("T_C", (3.0, 8.0, 15.0)), ("U0", (1.5, 3.5, 4.5))):
         for v in values:
             a = time.perf_counter()
             t.set(**{key: v})
-            b = time.perf_counter()
-            canvas.draw()
-            c = time.perf_counter()
-            times["update"].append(b - a)
-            times["draw"].append(c - b)
-    tot = [u + d for u, d in zip(times["update"], times["draw"])]
-    print(f"slider move: median {1e3 * statistics.median(tot):.0f} ms, max {1e3 * max(tot):.0f} ms "
-          f"(recompute {1e3 * statistics.median(times['update']):.0f} ms + draw "
-          f"{1e3 * statistics.median(times['draw']):.0f} ms), {len(tot)} moves")
+            canvas.flush_events()
+            moves.append(time.perf_counter() - a)
+            parts.append(t.timing)
+    clicks = []
+    for u, T in ((0.9, 6.0), (1.2, 10.0), (0.6, 20.0)):
+        a = time.perf_counter()
+        t.simulate_at(u, T)
+        canvas.flush_events()
+        clicks.append(time.perf_counter() - a)
+        t.wait()
+    full = []
+    for _ in range(3):
+        a = time.perf_counter()
+        canvas.draw()
+        canvas.flush_events()
+        full.append(time.perf_counter() - a)
+    print("moves (ms):", " ".join(f"{1e3 * m:.0f}" for m in moves))
+    comp = statistics.median(p["compute"] for p in parts)
+    draw = statistics.median(p["draw"] for p in parts)
+    print(f"  of which: recompute {1e3 * comp:.0f} ms, drawing the changed artists and blitting {1e3 * draw:.0f} ms, "
+          "the rest the toolkit putting the pixels on screen")
+    print(f"{backend}: slider move median {1e3 * statistics.median(moves):.0f} ms, max {1e3 * max(moves):.0f} ms "
+          f"({len(moves)} moves); map click (readout, simulation started) median "
+          f"{1e3 * statistics.median(clicks):.0f} ms; a full redraw {1e3 * statistics.median(full):.0f} ms")
+    plt.close(t.fig)
 
 
 if __name__ == "__main__":

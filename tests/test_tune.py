@@ -11,6 +11,7 @@ import pytest  # noqa: E402
 from matplotlib.backend_bases import MouseEvent  # noqa: E402
 
 from workbench.analysis.maps import bifurcation_map  # noqa: E402
+from workbench.control_law import family_gains  # noqa: E402
 from workbench.design import load_design  # noqa: E402
 from workbench.tune import Tuner  # noqa: E402
 
@@ -69,13 +70,142 @@ def test_saved_design_reproduces_the_shown_state(tuner):
         np.testing.assert_allclose(a.u_ratio, b.u_ratio)
 
 
-def test_uncontrollable_slider_state_is_reported_not_raised(tuner):
-    from workbench.analysis.crossings import find_crossings
+def test_an_invalid_state_is_reported_not_raised(tuner, monkeypatch):
+    """An InputError from the analysis (U0 at the reversal speed makes the plant
+    uncontrollable) is said in red, and the shown design stays the last valid one."""
+    import workbench.tune as tune
+    from workbench.errors import InputError
 
-    U_p = find_crossings(load_design()).crossings[0].U
+    def refuse(*a, **k):
+        raise InputError("the plant is uncontrollable at this U0", source="U0")
+
     before = tuner.design
-    tuner.set(U0=U_p)
-    assert "uncontrollable" in tuner.message and tuner.design is before
+    monkeypatch.setattr(tune, "find_crossings", refuse)
+    tuner.set(U0=3.3)
+    assert "uncontrollable" in tuner.message and tuner.message_kind == "error" and tuner.design is before
+    assert tuner.msg_text.get_color() == tune.COLOURS["error"]
+
+
+def test_typed_values_are_checked(tuner):
+    tuner._typed("z_GB", "abc")
+    assert tuner.message_kind == "error" and "z_GB (cm)" in tuner.message and "0.5 to 25" in tuner.message
+    tuner._typed("z_GB", "3")
+    assert tuner.design.z_GB == 0.03 and tuner.sliders["z_GB"].val == 3.0
+
+
+def test_steps_and_units_are_consistent(tuner):
+    """z_GB is in cm on the slider and in the title; values sit on the slider steps, so
+    0.03 m can be hit again after any move, and the stable interval is given in m/s and
+    knots as well."""
+    tuner.set(z_GB=0.0612345)
+    assert tuner.design.z_GB == 0.061
+    tuner.set(z_GB=0.03)
+    assert tuner.design.z_GB == 0.03 and tuner.sliders["z_GB"].val == 3.0
+    assert tuner.sliders["z_GB"].label.get_text() == "z_GB (cm)"
+    assert " m/s" in tuner.info_text.get_text() and " kn" in tuner.info_text.get_text()
+    tuner.set(T_C=4.7549)
+    assert tuner.design.T_C == 4.75
+
+
+def test_a_slider_move_clears_the_old_response(tuner):
+    tuner.simulate_at(0.9, 6.0)
+    assert len(tuner.resp_line.get_xdata()) > 0 and len(tuner.click_marker.get_xdata()) == 1
+    assert "zeta" in tuner.info_text.get_text() and "nearest boundary" in tuner.info_text.get_text()
+    tuner.set(alpha=0.2)
+    assert len(tuner.resp_line.get_xdata()) == 0 and len(tuner.click_marker.get_xdata()) == 0
+    assert tuner.resp_title.get_text() == "click the map to simulate a point" and tuner.readout is None
+
+
+def test_readout_of_a_clicked_point_is_the_direct_eigenvalue_test(tuner):
+    from workbench.analysis.eigen import closed_loop_eigenvalues
+
+    tuner.simulate_at(0.9, 6.0)
+    r = tuner.readout
+    ev = closed_loop_eigenvalues(tuner.design, 0.9, K=family_gains(tuner.design, [6.0])[0])
+    np.testing.assert_allclose(sorted(np.real(r.eigenvalues)), sorted(ev.real), rtol=1e-12)
+    assert r.region == "I" and r.nearest_kind == "hopf"
+    for e, zeta, wn in r.pairs():
+        assert zeta == pytest.approx(-e.real / abs(e)) and wn == pytest.approx(abs(e))
+
+
+def test_undo_and_reset(tuner):
+    start = tuner.design.T_C
+    tuner.set(T_C=8.0)
+    tuner.set(T_C=9.0)
+    tuner.undo()
+    assert tuner.design.T_C == 8.0
+    tuner.undo()
+    assert tuner.design.T_C == start
+    tuner.set(alpha=0.7, T_C=12.0)
+    tuner.reset()
+    assert (tuner.design.alpha, tuner.design.T_C) == (0.0, start) and tuner.message_kind == "ok"
+
+
+def test_keys_select_and_nudge_a_slider(tuner):
+    from matplotlib.backend_bases import KeyEvent
+
+    def press(key):
+        tuner.fig.canvas.callbacks.process("key_press_event", KeyEvent("key_press_event", tuner.fig.canvas, key))
+
+    press("3")
+    press("+")
+    assert tuner.design.T_C == pytest.approx(4.76)
+    press("2")
+    press("-")
+    assert tuner.design.z_GB == pytest.approx(0.029)
+    press("ctrl+z")
+    assert tuner.design.z_GB == pytest.approx(0.03)
+
+
+def test_the_design_point_can_be_dragged_along_T_C(tuner):
+    canvas = tuner.fig.canvas
+    canvas.draw()
+    ax = tuner.ax_map
+
+    def event(name, u, T):
+        x, y = ax.transData.transform((u, T))
+        canvas.callbacks.process(name, MouseEvent(name, canvas, x, y, button=1))
+
+    event("button_press_event", 1.0, tuner.design.T_C)
+    event("motion_notify_event", 1.0, 8.0)
+    event("motion_notify_event", 1.01, 9.5)
+    event("button_release_event", 1.01, 9.5)
+    assert tuner.design.T_C == pytest.approx(9.5, abs=0.02)
+    assert tuner.last_simulation is None  # a drag is not a click
+
+
+def test_save_asks_before_overwriting_and_describes_the_design(tuner, tmp_path):
+    tuner.set(alpha=0.5, z_GB=0.06)
+    p = tmp_path / "t.toml"
+    assert tuner.save(p) == p and tuner.message_kind == "ok"
+    text = p.read_text()
+    assert "bow and stern planes, alpha = 0.5" in text and "z_GB = 6 cm" in text
+    assert "alpha = 0.5\n" in text and "z_GB = 0.06\n" in text  # no 0.49996...
+    tuner.set(alpha=0.6)
+    assert tuner.save(p) is None and "exists" in tuner.message  # asks first
+    assert load_design(p).alpha == 0.5
+    assert tuner.save(p) == p and load_design(p).alpha == 0.6  # the second press overwrites
+
+
+def test_background_simulation_finishes_and_does_not_show_a_stale_result(tmp_path):
+    t = Tuner(load_design(), background=True, save_path=tmp_path / "a.toml")
+    try:
+        assert t.simulate_at(0.9, 6.0) is None and "simulating" in t.resp_title.get_text()
+        t.wait()
+        assert t.last_simulation is not None and len(t.resp_line.get_xdata()) > 0
+        t.simulate_at(0.9, 6.0)
+        t.set(alpha=0.3)  # the design moves on before the run ends
+        t.wait()
+        assert t.last_simulation is None and len(t.resp_line.get_xdata()) == 0
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(t.fig)
+
+
+def test_the_figure_fits_a_notebook_cell(tuner):
+    w, h = tuner.fig.get_size_inches()
+    assert w <= 10.0 and h <= 6.5
 
 
 def test_tune_cli_needs_a_display(cli):
@@ -112,3 +242,95 @@ def test_a_tuner_nobody_keeps_stays_alive():
     assert ref() is not None
     ref().set(alpha=0.2)
     assert ref().design.alpha == 0.2
+
+
+_REAL_WINDOW = r"""
+import sys, time
+import matplotlib
+matplotlib.use("TkAgg")
+import matplotlib.pyplot as plt
+from workbench.design import load_design
+from workbench.tune import Tuner
+
+out = sys.argv[1]
+t = Tuner(load_design(), save_path=out + "/tuned.toml", report_path=out + "/tuned.pdf")
+plt.show(block=False)
+for _ in range(4):
+    plt.pause(0.2)
+w = t.fig.canvas.get_tk_widget()
+H = t.fig.canvas.figure.bbox.height
+
+def tk_xy(ax, x, y):
+    px, py = ax.transData.transform((x, y))
+    return int(px), int(H - py)
+
+def click(ax, x, y, data=True):
+    if not data:
+        px, py = ax.transAxes.transform((x, y))
+        X, Y = int(px), int(H - py)
+    else:
+        X, Y = tk_xy(ax, x, y)
+    w.event_generate("<Motion>", x=X, y=Y)
+    w.event_generate("<ButtonPress-1>", x=X, y=Y)
+    w.event_generate("<ButtonRelease-1>", x=X, y=Y)
+    plt.pause(0.05)
+
+assert t.background and t._bg is not None, "blitting from a cached background"
+# drag the design point from T_C' = 4.75 to about 8 through real Tk events
+X, Y = tk_xy(t.ax_map, 1.0, t.design.T_C)
+w.event_generate("<Motion>", x=X, y=Y)
+w.event_generate("<ButtonPress-1>", x=X, y=Y)
+for T in (5.5, 6.5, 8.0):
+    X2, Y2 = tk_xy(t.ax_map, 1.0, T)
+    w.event_generate("<B1-Motion>", x=X2, y=Y2)
+    plt.pause(0.02)
+w.event_generate("<ButtonRelease-1>", x=X2, y=Y2)
+plt.pause(0.05)
+assert abs(t.design.T_C - 8.0) < 0.1, t.design.T_C
+# a key nudges the selected slider (T_C') by one step
+T_before = t.design.T_C
+w.focus_force()
+w.event_generate("<KeyPress>", keysym="plus")
+plt.pause(0.05)
+T_after = t.design.T_C
+assert abs(T_after - T_before - 0.01) < 1e-9, (T_before, T_after)
+# a click on the map: readout at once, the simulation in the background, then shown
+click(t.ax_map, 0.6, 20.0)
+assert t.readout is not None and "simulating" in t.resp_title.get_text()
+t0 = time.time()
+while t.last_simulation is None and time.time() - t0 < 60:
+    plt.pause(0.1)
+assert t.last_simulation is not None and len(t.resp_line.get_xdata()) > 0
+# the Save design button, pressed in the window
+click(t.buttons["Save design"].ax, 0.5, 0.5, data=False)
+assert t.message_kind == "ok", t.message
+print("OK", round(T_after, 2), t.last_simulation.outcome)
+plt.close(t.fig)
+"""
+
+
+def test_the_tuner_in_a_real_tk_window_under_xvfb(tmp_path):
+    """Issue 10: drive the tuner in a real TkAgg window on an X server (Xvfb) through Tk
+    events: drag the design point, nudge by a key, click the map (background
+    simulation, readout at once), press Save.  Skipped where xvfb-run or tkinter is
+    missing (``.ci/run`` installs xvfb)."""
+    import shutil
+    import subprocess
+    import sys
+
+    if shutil.which("xvfb-run") is None:
+        pytest.skip("xvfb-run not installed (apt-get install xvfb)")
+    try:
+        import tkinter  # noqa: F401
+    except ImportError:
+        pytest.skip("no tkinter in this Python (apt-get install python3-tk)")
+    script = tmp_path / "drive.py"
+    script.write_text(_REAL_WINDOW)
+    r = subprocess.run(["xvfb-run", "-a", sys.executable, str(script), str(tmp_path)], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    ok = [ln for ln in r.stdout.splitlines() if ln.startswith("OK")]
+    assert ok, r.stdout + r.stderr
+    _, T_after, _outcome = ok[0].split()
+    assert abs(float(T_after) - 8.01) < 0.1
+    assert load_design(tmp_path / "tuned.toml").T_C == pytest.approx(float(T_after), abs=0.011)
