@@ -102,11 +102,16 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     d = bmap.design
     (ulo, uhi), T = bmap.u_ratio_range, bmap.T_C_levels
     grid = None
-    if regions:
+    present = set(REGION_ORDER)
+    if regions and getattr(bmap, "strips", None) is not None:  # exact edges in U/U0
+        add_region_strips(ax, bmap.strips)
+        present = set(np.unique(bmap.strips.labels))
+    elif regions:
         grid = bmap.regions or region_grid(d, np.linspace(ulo, uhi, 320), np.linspace(T[0], T[-1], 200))
         cmap = ListedColormap([REGION_COLOURS[r] for r in REGION_ORDER])
         ax.pcolormesh(grid.u_ratio, grid.T_C, _region_index(grid), cmap=cmap,
                       norm=BoundaryNorm(np.arange(-0.5, 5.5), 5), shading="nearest", rasterized=True)
+        present = set(np.unique(grid.labels))
     handles = []
     crit_seen: set = set()
     k = 0
@@ -159,8 +164,7 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     ax.set_title(title or f"{d.name}: {d.vehicle.name}, U0 = {d.U0:g} m/s, "
                  f"z_GB = {100 * d.z_GB:g} cm, alpha = {d.alpha:g}", fontsize=10)
     if legend:
-        if regions:  # only the regions the grid has: a key entry must mean something on the page
-            present = set(np.unique(grid.labels)) if grid is not None else set(REGION_ORDER)
+        if regions:  # only the regions the map has: a key entry must mean something on the page
             handles += [Patch(facecolor=REGION_COLOURS[r], edgecolor="0.5", label=REGION_TEXT[r])
                         for r in REGION_ORDER if r in present]
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
@@ -328,6 +332,23 @@ def plot_l1(bmap, ax=None):
     return ax
 
 
+def _envelope(t, y, n: int = 2000):
+    """At most 2n points keeping each bucket's minimum and maximum, in time order: a
+    long oscillation drawn at page resolution looks the same, with a fraction of the
+    points (the envelope is kept exactly)."""
+    t, y = np.asarray(t), np.asarray(y)
+    if len(t) <= 2 * n:
+        return t, y
+    edges = np.linspace(0, len(t), n + 1).astype(int)
+    idx = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        seg = y[a:b]
+        i, j = a + int(np.argmin(seg)), a + int(np.argmax(seg))
+        idx += sorted((i, j))
+    idx = np.array(idx)
+    return t[idx], y[idx]
+
+
 def plot_time_history(sim, axes=None):
     """theta (deg), w (m/s), z (m) and the plane angle (deg) against time; the Axes."""
     if axes is None:
@@ -335,7 +356,7 @@ def plot_time_history(sim, axes=None):
     series = [(np.degrees(sim.x[0]), "theta (deg)"), (sim.x[1], "w (m/s)"), (sim.x[3], "z (m)"),
               (np.degrees(sim.delta), "delta' (deg)")]
     for ax, (y, lab) in zip(axes, series):
-        ax.plot(sim.t, y, lw=0.9, color="#1f5fb4")
+        ax.plot(*_envelope(sim.t, y), lw=0.9, color="#1f5fb4")
         ax.set_ylabel(lab)
         ax.grid(True, lw=0.3)
     if sim.settled_from:
@@ -554,3 +575,26 @@ def mark_points(ax, points: dict, *, label: str | None = None):
     for name, (x, y) in points.items():
         ax.annotate(name, (x, y), xytext=(3, 4), textcoords="offset points", fontsize=9, fontweight="bold")
     return ax
+
+
+def strip_polygons(strips) -> tuple[list, list]:
+    """Rectangles (vertices) and face colours of :class:`RegionStrips`, each row one
+    level high, centred on its level."""
+    T = np.asarray(strips.T_C)
+    h = np.diff(T) if len(T) > 1 else np.array([1.0])
+    lo_edge = np.concatenate([[T[0] - h[0] / 2], T[:-1] + h / 2])
+    hi_edge = np.concatenate([T[:-1] + h / 2, [T[-1] + h[-1] / 2]])
+    a, b = lo_edge[strips.row], hi_edge[strips.row]
+    verts = [[(u0, t0), (u1, t0), (u1, t1), (u0, t1)] for u0, u1, t0, t1 in zip(strips.u_lo, strips.u_hi, a, b)]
+    colours = [REGION_COLOURS[REGION_ORDER[c]] for c in strips.code]
+    return verts, colours
+
+
+def add_region_strips(ax, strips):
+    """Shade the regions from :class:`RegionStrips` (a PolyCollection, returned)."""
+    from matplotlib.collections import PolyCollection
+
+    verts, colours = strip_polygons(strips)
+    pc = PolyCollection(verts, facecolors=colours, edgecolors="face", linewidths=0.3, zorder=0, rasterized=True)
+    ax.add_collection(pc)
+    return pc

@@ -89,17 +89,30 @@ def _task_amplitude(d, quick):
                               duration=1500.0 if quick else 3000.0)
 
 
+def _tolerance_speeds(hi) -> np.ndarray:
+    if hi is None:
+        return np.array([0.9, 0.95, 1.0])
+    # where it matters: from below U0 to just short of the upper limit, U0 included
+    top = hi - 0.25 * (hi - 1.0) if hi > 1 else hi - 0.005
+    return np.unique(np.concatenate([np.linspace(min(0.9, hi - 0.05), top, 5), [1.0]]))
+
+
 def _task_tolerance(d, quick, hi):
-    from .analysis.cycles import cycle_branches
+    """The simulations only; the unstable cycles come from the amplitude task's branches."""
     from .analysis.tolerance import disturbance_tolerance
 
-    if hi is None:
-        u = np.array([0.9, 0.95, 1.0])
-    else:  # where it matters: from below U0 to just short of the upper limit, U0 included
-        top = hi - 0.1 * (hi - 1.0) if hi > 1 else hi - 0.005
-        u = np.unique(np.concatenate([np.linspace(min(0.9, hi - 0.05), top, 4 if quick else 5), [1.0]]))
-    cb = cycle_branches(d, max_amplitude_deg=80.0)
-    return disturbance_tolerance(d, u_ratios=u, duration=1000.0 if quick else 2000.0, rounds=3, branches=cb)
+    return disturbance_tolerance(d, u_ratios=_tolerance_speeds(hi), duration=1000.0, rounds=3, cycles=False)
+
+
+def _with_cycles(tol, branches):
+    """The tolerance with each speed's smallest unstable cycle from the continued branches."""
+    from dataclasses import replace
+
+    pts = []
+    for p in tol.points:
+        amps = [q.amplitude["theta_deg"] for b in branches.branches for q in b.at(p.u_ratio) if not q.stable]
+        pts.append(replace(p, unstable_cycle_theta_deg=min(amps) if amps else None))
+    return replace(tol, points=tuple(pts))
 
 
 def _task_histories(d, quick, cs, bmap):
@@ -128,7 +141,7 @@ def _task_histories(d, quick, cs, bmap):
     if hi is not None:
         points.append((f"beyond the upper limit {hi:.3f}", min(hi + 0.05, d.u_ratio_range[1]), d.T_C,
                        "0.05 U0 past the upper limit"))
-    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration), why)
+    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration, max_extend=1.0), why)
             for label, u, T, why in points]
 
 
@@ -175,18 +188,20 @@ def compute(designs, *, quick: bool = False, progress=None) -> ReportData:
     data.cs, data.nfs = with_normal_forms(find_crossings(d))
     data.speed = speed_margins(d, data.cs)
     data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
-                                 regions=(240, 390), codim2=True) for x in designs]
+                                 codim2=True, strips=True) for x in designs]
     data.sweep = eigen_sweep(d, np.linspace(*d.u_ratio_range, 2400))
     hi = data.speed.hi
-    tasks = {"tables": (_task_tables, (d, quick)), "amplitude": (_task_amplitude, (d, quick)),
-             "tolerance": (_task_tolerance, (d, quick, hi)), "margins": (_task_margins, (d,)),
+    # longest first, so that two workers finish together
+    tasks = {"amplitude": (_task_amplitude, (d, quick)), "tolerance": (_task_tolerance, (d, quick, hi)),
+             "margins": (_task_margins, (d,)), "tables": (_task_tables, (d, quick)),
              "histories": (_task_histories, (d, quick, data.cs, data.maps[0]))}
     for name in getattr(d, "report_studies", ()) or ():
         tasks[f"study:{name}"] = (_task_study, (d, name, quick))
     if progress:
         progress("analysis")
     out = _run_parallel(tasks)
-    data.tables, data.amplitude, data.tolerance = out["tables"], out["amplitude"], out["tolerance"]
+    data.tables, data.amplitude = out["tables"], out["amplitude"]
+    data.tolerance = _with_cycles(out["tolerance"], data.amplitude.branches)
     data.tc, data.sensitivity = out["margins"]
     data.histories = out["histories"]
     data.studies = [out[k] for k in tasks if k.startswith("study:")]
@@ -439,7 +454,8 @@ def _map_page(data: ReportData, number: int) -> Figure:
     if notes:
         fig.text(0.64, 0.30, "Codimension-2 points (solved, not read off the grid):\n" +
                  "\n".join(_wrap(n, 62) for n in notes), fontsize=7.8, va="top")
-    fig.text(0.64, 0.12, _wrap("Regions are classified on a 240 x 390 grid of the direct eigenvalue test; the "
+    fig.text(0.64, 0.12, _wrap("Regions are shaded level by level in T_C', each strip running exactly from one "
+                               "crossing to the next (the direct eigenvalue test decides its region); the "
                                "boundaries are the exact crossings of every T_C' level.", 62), fontsize=7.8, va="top")
     return fig
 
@@ -636,7 +652,6 @@ def _differences_page(data: ReportData, number: int) -> Figure:
            col_widths=[0.05, 0.08, 0.24, 0.24, 0.11, 0.14, 0.14], fontsize=7.8,
            title="The critical pair at the paper's points (1/s)")
     hopf = [b for b in data.maps[0].boundaries if b.kind == "hopf"]
-    grid = data.maps[0].regions
     low_hopf = [c for c in data.cs.crossings if c.kind == "hopf" and c.u_ratio < 1.0]
     items = [
         "The paper's hydrodynamic coefficients are not published; this workbench uses the DARPA SUBOFF data of "
@@ -648,7 +663,7 @@ def _differences_page(data: ReportData, number: int) -> Figure:
          "Table 1 values." if ratios else "No oscillatory pair to compare below U0."),
         (f"The map has {len(hopf)} Hopf boundaries ({', '.join(b.label for b in hopf)}); the paper's fourth, H4, "
          "does not appear in the window." if len(hopf) < 4 else f"The map has {len(hopf)} Hopf boundaries."),
-        _region_v_text(grid),
+        _region_v_text(data.maps[0].strips),
         "The cross-flow drag moment is signed by M = -x Z (the printed eqn 2 has the opposite sign, which would "
         "make the drag destabilise pitch); eqn 17 is used with its missing U0^2 restored.",
     ]
@@ -656,18 +671,19 @@ def _differences_page(data: ReportData, number: int) -> Figure:
     return fig
 
 
-def _region_v_text(grid) -> str:
-    if grid is None:
+def _region_v_text(strips) -> str:
+    if strips is None:
         return "Regions were not classified."
-    it, iu = np.nonzero(grid.labels == "V")
-    n, total = len(it), grid.labels.size
-    if n == 0:
-        return (f"Region V (two unstable oscillatory pairs) does not appear: no cell of the {grid.labels.shape[0]} "
-                f"x {grid.labels.shape[1]} grid has it, and no cusp C where the paper's H curves meet.")
+    v = strips.code == 4
+    if not np.any(v):
+        return (f"Region V (two unstable oscillatory pairs) does not appear on any of the {len(strips.T_C)} T_C' "
+                "levels, and neither does the cusp C where the paper's H curves meet.")
+    T = strips.T_C[strips.row[v]]
+    frac = 100 * strips.area_fraction(4)
     return (f"Region V (two unstable oscillatory pairs) appears only as a sliver at the window's edge, U/U0 "
-            f"{grid.u_ratio[iu].min():.2f}-{grid.u_ratio[iu].max():.2f} and T_C' {grid.T_C[it].min():.2f}-"
-            f"{grid.T_C[it].max():.2f} ({n} of {total} grid cells), where H2 and H3 overlap; the paper's large "
-            "region V, and the cusp C where its H curves meet, do not appear.")
+            f"{strips.u_lo[v].min():.2f}-{strips.u_hi[v].max():.2f} and T_C' {T.min():.2f}-{T.max():.2f} "
+            f"({frac:.2f} % of the window), where H2 and H3 overlap; the paper's large region V, and the "
+            "cusp C where its H curves meet, do not appear.")
 
 
 def _methods_page(data: ReportData, number: int) -> Figure:
@@ -701,9 +717,9 @@ def _methods_page(data: ReportData, number: int) -> Figure:
         "Margins: T_C' events by bisection to 1e-5 on the direct stable interval; coefficient sensitivity by "
         "scaling one hydrodynamic derivative at a time by 0.9 and 1.1 with the nominal gains.",
         ("Settings: quick report (Table 1 runs of 600 s, time histories of 800 s, 3 simulated speeds on page 7, "
-         "4 speeds and 3 bisection rounds on page 8)." if quick else
+         "6 speeds and 3 bisection rounds on page 8)." if quick else
          "Settings: full report (Table 1 runs of 1000 s, time histories of 2000 s, 6 simulated speeds on page 7, "
-         "6 speeds and 4 bisection rounds on page 8)."),
+         "6 speeds and 3 bisection rounds on page 8)."),
         f"Versions: workbench {__version__}, Python {platform.python_version()}, numpy {v('numpy')}, scipy "
         f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
         "Inputs: " + "; ".join(f"{x.name} from {file_label(x.source)}" for x in designs) + ".",

@@ -158,6 +158,7 @@ class AmplitudeResponse:
     orbits: tuple = ()
     simulations: tuple = ()
     hopf: tuple = ()
+    branches: object = field(default=None, compare=False, repr=False)  # the CycleBranches behind orbits
 
     def to_dict(self) -> dict:
         def clean(v):
@@ -195,7 +196,7 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
         Number of simulated speeds (0: none).
     branches : CycleBranches, optional
         The design's cycle branches, if already computed (default: continued here to
-        60 deg).
+        80 deg).
     orbit_steps : int
         0: no periodic orbits; otherwise the whole cycle branches from every Hopf
         point (:func:`.cycles.cycle_branches`, collocation and pseudo-arclength).
@@ -249,7 +250,7 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
         # whole branches from the continuation engine, stable and unstable, through folds
         from .cycles import cycle_branches
 
-        cb = branches if branches is not None else cycle_branches(design, K=cs.K, max_amplitude_deg=60.0)
+        cb = branches if branches is not None else cycle_branches(design, K=cs.K, max_amplitude_deg=80.0)
         for n_b, b in enumerate(cb.branches):
             for p in b.points:
                 orbits.append({"branch": n_b, "u_ratio": p.u_ratio, "theta_deg": p.amplitude["theta_deg"],
@@ -261,7 +262,8 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
         sims.append({"u_ratio": float(us), "outcome": r.outcome, "theta_deg": r.amplitude["theta_deg"],
                      "period": r.period})
     return AmplitudeResponse(design=design, T_C=T_C, equilibria=tuple(segs), predictions=preds,
-                             orbits=tuple(orbits), simulations=tuple(sims), hopf=tuple(hopf_rows))
+                             orbits=tuple(orbits), simulations=tuple(sims), hopf=tuple(hopf_rows),
+                             branches=cb if orbit_steps else None)
 
 
 def cycling_point(design: Design, bmap) -> tuple[float, float] | None:
