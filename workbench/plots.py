@@ -598,3 +598,28 @@ def add_region_strips(ax, strips):
     pc = PolyCollection(verts, facecolors=colours, edgecolors="face", linewidths=0.3, zorder=0, rasterized=True)
     ax.add_collection(pc)
     return pc
+
+
+def plot_frequencies(sweep, marks: dict | None = None, ax=None, *, mark_label: str = "the paper's Table 1"):
+    """Imaginary parts of the closed-loop eigenvalues (rad/s) against U/U0, with
+    reference values {name: (U/U0, omega)} marked; the Axes."""
+    ax = _axes(ax)
+    u = np.repeat(sweep.u_ratio, sweep.eigenvalues.shape[1])
+    ev = sweep.eigenvalues.ravel()
+    keep = ev.imag > 1e-9
+    unstable = keep & (ev.real > 0)
+    ax.plot(u[keep & ~unstable], ev.imag[keep & ~unstable], ".", ms=1.2, color="#1f5fb4", ls="none",
+            label="this model, stable pair", rasterized=True)
+    ax.plot(u[unstable], ev.imag[unstable], ".", ms=1.2, color="#d62728", ls="none",
+            label="this model, unstable pair", rasterized=True)
+    if marks:
+        ax.plot([m[0] for m in marks.values()], [m[1] for m in marks.values()], "s", mfc="white", mec="black",
+                ms=6, ls="none", label=mark_label)
+        for name, (x, y) in marks.items():
+            ax.annotate(name, (x, y), xytext=(4, 3), textcoords="offset points", fontsize=8)
+    ax.set_yscale("log")
+    ax.set_xlabel("U/U0")
+    ax.set_ylabel("Im lambda (rad/s)")
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
+    return ax

@@ -368,7 +368,7 @@ def _summary_page(data: ReportData, number: int) -> Figure:
         lost = data.sensitivity.lost()
         rows.append(["coefficients +-10 %", ", ".join(c for c, _ in top) + " most",
                      ("U0 unstable with " + ", ".join(lost)) if lost else "U0 stays stable", "", "one at a time"])
-    _table(fig, [0.04, 0.555, 0.58, 0.235], ["margin", "value", "speed / effect", "from design", "what"],
+    _table(fig, [0.04, 0.555, 0.58, 0.215], ["margin", "value", "speed / effect", "change", "what"],
            rows, col_widths=[0.19, 0.17, 0.33, 0.1, 0.21], fontsize=7.2, title="Margins")
 
     # design and gains
@@ -647,10 +647,20 @@ def _differences_page(data: ReportData, number: int) -> Figure:
                      "-" if ours is None else eigenvalue_text(ours), _fmt(ratio, ".2f"),
                      "unstable" if theirs is not None and np.real(theirs) > 0 else "stable",
                      "stable" if all(np.real(e) < 0 for e in r.eigenvalues) else "unstable"])
-    _table(fig, [0.04, 0.55, 0.6, 0.3], ["pt", "U/U0", "paper's critical pair", "this model's", "Im ratio",
-                                          "paper", "this model"], rows,
-           col_widths=[0.05, 0.08, 0.24, 0.24, 0.11, 0.14, 0.14], fontsize=7.8,
+    _table(fig, [0.04, 0.55, 0.55, 0.3], ["pt", "U/U0", "paper's critical pair", "this model's", "Im ratio",
+                                           "paper", "this model"], rows,
+           col_widths=[0.05, 0.08, 0.24, 0.24, 0.11, 0.14, 0.14], fontsize=7.6,
            title="The critical pair at the paper's points (1/s)")
+    marks = {}
+    for label, (evs, _m, _p) in PAPER_TABLE1.items():
+        cp = [e for e in evs if np.imag(e) > 0]
+        if cp:
+            from .analysis.verification import PAPER_POINTS
+
+            marks[label] = (PAPER_POINTS[label], float(np.imag(max(cp, key=np.real))))
+    ax = fig.add_axes([0.66, 0.55, 0.31, 0.33])
+    plots.plot_frequencies(data.sweep, marks, ax=ax)
+    ax.set_title("oscillatory frequencies along U/U0 (design gains)", fontsize=8.5)
     hopf = [b for b in data.maps[0].boundaries if b.kind == "hopf"]
     low_hopf = [c for c in data.cs.crossings if c.kind == "hopf" and c.u_ratio < 1.0]
     items = [
@@ -667,7 +677,7 @@ def _differences_page(data: ReportData, number: int) -> Figure:
         "The cross-flow drag moment is signed by M = -x Z (the printed eqn 2 has the opposite sign, which would "
         "make the drag destabilise pitch); eqn 17 is used with its missing U0^2 restored.",
     ]
-    fig.text(0.04, 0.48, "\n".join(_wrap("- " + x, 150) for x in items), fontsize=9, va="top", linespacing=1.5)
+    fig.text(0.04, 0.45, "\n".join(_wrap("- " + x, 150) for x in items), fontsize=9, va="top", linespacing=1.5)
     return fig
 
 
