@@ -25,7 +25,7 @@ from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .linear import dimensionless_parts, system_matrices
 
-__all__ = ["design_gains", "family_gains", "nominal_poles", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
+__all__ = ["design_gains", "family_gains", "lqr_gains", "nominal_poles", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 
 #: Condition number of the dimensionless controllability matrix above which the plant
@@ -156,14 +156,58 @@ def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
                       coefficients=tuple(float(c) for c in coefficients), T_C=T_C_prime)
 
 
+def lqr_gains(model: ReducedModel, Q, R: float, U0: float | None = None, *, scale=1.0) -> np.ndarray:
+    """LQR gains at U0: K = R^-1 B^T P with P the stabilising solution of the Riccati
+    equation A^T P + P A - P B R^-1 B^T P + Q = 0 (as python-control's ``lqr``).
+
+    Parameters
+    ----------
+    Q : array_like (4,) or (4, 4)
+        State weight (diagonal, or a matrix), SI units of (theta, w, q, z).
+    R : float
+        Plane-angle weight (1/rad^2).
+    scale : float or array (n,)
+        Multiplies R (a family of designs, one gain row per value).
+
+    Raises
+    ------
+    UncontrollableError
+        If the plant is uncontrollable at U0, or the weights leave a mode on the
+        imaginary axis unobservable (no stabilising solution).
+    """
+    from scipy.linalg import solve_continuous_are
+
+    U0 = model.U0 if U0 is None else U0
+    ackermann_rows(model, U0)  # the controllability check, with its message
+    A, B = system_matrices(model, U0)
+    Q = np.asarray(Q, dtype=float)
+    Q = np.diag(Q) if Q.ndim == 1 else Q
+    scales = np.atleast_1d(np.asarray(scale, dtype=float))
+    out = np.empty((len(scales), 4))
+    for i, sc in enumerate(scales):
+        Ri = np.array([[R * sc]])
+        try:
+            P = solve_continuous_are(A, B, Q, Ri)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise UncontrollableError(f"the LQR weights have no stabilising solution at U0 = {U0:g} m/s ({exc}); "
+                                      "weight the depth (Q[3] > 0) and the pitch", key="controller.Q") from None
+        out[i] = np.linalg.solve(Ri, B.T @ P)[0]
+    return out[0] if np.ndim(scale) == 0 else out
+
+
 def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:
-    """The gains a design uses: its explicit ``[controller] K`` if it has one and no
-    T_C' is asked for, else pole placement of all four poles at -1/T_C at U0."""
+    """The gains a design uses: its explicit ``[controller] K`` or its LQR if it has one
+    and no T_C' is asked for, else pole placement of all four poles at -1/T_C at U0.
+    With ``T_C_prime`` and a controller of its own, the member of its family at that
+    T_C' (see :func:`family_gains`)."""
     from .dynamics import reduced_model
 
     if T_C_prime is None and design.K is not None:
         return np.array(design.K, dtype=float)
     model = reduced_model(design)
+    if getattr(design, "lqr", None) is not None:
+        T = design.T_C if T_C_prime is None else T_C_prime
+        return family_gains(design, [T])[0]
     T = design.T_C if T_C_prime is None else T_C_prime
     return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
 
@@ -180,9 +224,9 @@ def nominal_poles(design) -> np.ndarray:
     from .linear import closed_loop_matrix
 
     model = reduced_model(design)
-    if design.K is None:
+    if design.K is None and getattr(design, "lqr", None) is None:
         return np.full(4, -design.U0 / (model.L * design.T_C), dtype=complex)
-    p = np.linalg.eigvals(closed_loop_matrix(model, design.K, design.U0))
+    p = np.linalg.eigvals(closed_loop_matrix(model, design_gains(design), design.U0))
     return np.array(sorted(p, key=lambda z: (z.real, z.imag)))
 
 
@@ -191,12 +235,17 @@ def family_gains(design, T_C_levels) -> np.ndarray:
 
     Pole placement: all four poles at -1/T_C.  A design with explicit gains keeps its
     own nominal pole pattern, scaled in time: the poles at U0 are p_i T_C(design)/T_C',
-    so the family passes through the design's gains at its own T_C'.
+    so the family passes through the design's gains at its own T_C'.  An LQR design
+    scales its plane-angle weight: R (T_C'/T_C(design))^4 (a costlier plane slows the
+    loop, as a larger T_C' does), passing through the design's own LQR at its T_C'.
     """
     from .dynamics import reduced_model
 
     model = reduced_model(design)
     T = np.asarray(T_C_levels, dtype=float)
+    lqr = getattr(design, "lqr", None)
+    if lqr is not None:
+        return lqr_gains(model, lqr.Q, lqr.R, design.U0, scale=(T / design.T_C) ** 4)
     if design.K is None:
         return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
     from .linear import closed_loop_matrix

@@ -23,9 +23,18 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
 [map] levels   --      number of T_C' levels of a map (default 400)
 [report]       --      studies = [...]: parameter studies for the report, from
   studies              speed, metacentric, bowplanes, lowspeed, planes, trim
+[controller]    --     type = "pole_placement" (default; all poles at -1/T_C),
+  type                 "explicit" (the gains K) or "lqr" (linear-quadratic regulator)
 [controller] K SI      explicit gains (delta = -K x) instead of pole placement, e.g.
                        from ``workbench optimize``; T_C then only names the nominal
-                       decay floor, and maps still show the pole-placement family
+                       decay floor, and maps show the gains' pole pattern scaled in time
+[controller]    SI     LQR weights J = int x^T Q x + R delta^2 dt: Q = [4 diagonal
+  Q, R                 entries >= 0] (theta, w, q, z) and R > 0; or Bryson's rule
+[controller]    deg,   from the largest acceptable excursions: theta_max_deg (default
+  theta_max_deg m/s,   5), w_max (m/s, default: not weighted), q_max_deg (deg/s,
+  w_max, ...    m      default: not weighted), z_max (m, default 1), delta_max_deg
+                       (default: delta_sat): Q_ii = 1/max_i^2, R = 1/delta_max^2.
+                       Maps of an LQR design show R scaled by (T_C'/T_C)^4 per level
 =============  ======  ==========================================================
 
 Every value is validated: unknown keys, wrong types and out-of-range values raise
@@ -36,7 +45,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -44,15 +53,35 @@ from .errors import InputError
 from .vehicles import Vehicle, load_vehicle
 from .vehicles._toml import as_float, as_str, check_keys, read_toml
 
-__all__ = ["Design", "load_design", "default_design", "parse_override", "DESIGN_KEYS"]
+__all__ = ["Design", "LQRWeights", "load_design", "default_design", "parse_override", "DESIGN_KEYS",
+           "CONTROLLER_TYPES"]
 
 DEFAULT_NAME = "suboff-baseline"
 _TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_GB",
              "delta_sat", "C_D", "plane_scale", "map", "controller", "report"}
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
+_CONTROLLER_KEYS = {"type", "K", "Q", "R", "theta_max_deg", "w_max", "q_max_deg", "z_max", "delta_max_deg"}
+CONTROLLER_TYPES = ("pole_placement", "explicit", "lqr")
 DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report"})) + (
-    "map.u_ratio", "map.T_C", "map.levels", "controller.K", "report.studies")
+    "map.u_ratio", "map.T_C", "map.levels", "report.studies") + tuple(
+    f"controller.{k}" for k in sorted(_CONTROLLER_KEYS))
+
+
+@dataclass(frozen=True)
+class LQRWeights:
+    """LQR weights J = int (x^T Q x + R delta^2) dt for x = (theta, w, q, z) in SI.
+
+    ``rule`` says where they came from: "Q, R" (given) or "bryson" (from the largest
+    acceptable excursions in ``maxima``, Q_ii = 1/max_i^2, R = 1/delta_max^2)."""
+
+    Q: tuple[float, float, float, float]
+    R: float
+    rule: str = field(default="Q, R", compare=False)
+    maxima: tuple = field(default=(), compare=False)
+
+    def to_dict(self) -> dict:
+        return {"Q": list(self.Q), "R": self.R, "rule": self.rule, "maxima": dict(self.maxima)}
 #: Physically sensible bounds of the design parameters (see the table above).  Outside
 #: them the gains overflow or the closed loop is degenerate in double precision.
 U0_RANGE = (0.1, 25.0)          # m/s
@@ -98,6 +127,12 @@ class Design:
     source: str = "built-in"
     K: tuple[float, float, float, float] | None = None
     report_studies: tuple[str, ...] = ()
+    lqr: LQRWeights | None = None
+
+    @property
+    def controller_type(self) -> str:
+        """"lqr", "explicit" or "pole_placement"."""
+        return "lqr" if self.lqr is not None else "explicit" if self.K is not None else "pole_placement"
 
     @property
     def T_C_seconds(self) -> float:
@@ -112,8 +147,11 @@ class Design:
         raw = self.to_dict()
         raw.pop("source")
         K = raw.pop("K")
+        ctl = raw.pop("controller")
         if K is not None:
             raw["controller"] = {"K": K}
+        elif ctl["type"] == "lqr":
+            raw["controller"] = {"type": "lqr", "Q": ctl["Q"], "R": ctl["R"]}
         if not raw["report"]["studies"]:
             raw.pop("report")
         raw["vehicle"] = self.vehicle_spec
@@ -135,6 +173,9 @@ class Design:
         if self.K is not None:
             lines += ["[controller]", "K = [" + ", ".join(repr(float(k)) for k in self.K)
                       + "]   # delta = -K x; theta, w, q, z (SI)", ""]
+        elif self.lqr is not None:
+            lines += ["[controller]", 'type = "lqr"', "Q = [" + ", ".join(repr(float(q)) for q in self.lqr.Q)
+                      + "]   # theta, w, q, z (SI)", f"R = {self.lqr.R!r}", ""]
         if self.report_studies:
             lines += ["[report]", "studies = [" + ", ".join(f'"{s_}"' for s_ in self.report_studies) + "]", ""]
         lines += ["[map]", f"u_ratio = [{self.u_ratio_range[0]!r}, {self.u_ratio_range[1]!r}]",
@@ -153,6 +194,7 @@ class Design:
                     "levels": self.levels},
             "K": None if self.K is None else list(self.K),
             "report": {"studies": list(self.report_studies)},
+            "controller": {"type": self.controller_type, **(self.lqr.to_dict() if self.lqr else {})},
         }
 
 
@@ -197,6 +239,86 @@ def parse_override(text: str) -> tuple[str, Any]:
     except tomllib.TOMLDecodeError:
         value = val
     return key, value
+
+
+def _controller(ctl, *, source: str, src, delta_sat: float):
+    """(K, LQRWeights) from the [controller] table, every key checked."""
+    if not isinstance(ctl, dict):
+        raise InputError("must be a table", source=source, key="controller")
+    check_keys(ctl, _CONTROLLER_KEYS, (), source=source, prefix="controller.")
+    kind = ctl.get("type", "explicit" if "K" in ctl else "pole_placement")
+    if kind not in CONTROLLER_TYPES:
+        raise InputError(f"must be one of {', '.join(CONTROLLER_TYPES)}", source=src("controller.type"),
+                         key="controller.type", value=kind)
+    allowed = {"pole_placement": {"type"}, "explicit": {"type", "K"},
+               "lqr": _CONTROLLER_KEYS - {"K"}}[kind]
+    extra = sorted(set(ctl) - allowed)
+    if extra:
+        raise InputError(f"does not apply to a {kind} controller (its keys: {', '.join(sorted(allowed))})",
+                         source=src(f"controller.{extra[0]}"), key=f"controller.{extra[0]}", value=ctl[extra[0]])
+    K = None
+    if kind == "explicit":
+        if "K" not in ctl:
+            raise InputError("an explicit controller needs its gains K = [theta, w, q, z]",
+                             source=source, key="controller.K")
+        ksrc = src("controller.K")
+        Kraw = ctl["K"]
+        if not isinstance(Kraw, list) or len(Kraw) != 4:
+            raise InputError("must be a list of 4 gains [theta, w, q, z] (delta = -K x, SI)",
+                             source=ksrc, key="controller.K", value=Kraw)
+        K = tuple(as_float(v, source=ksrc, key="controller.K") for v in Kraw)
+        if K[3] == 0.0:
+            raise InputError("the depth gain K[3] must not be 0: without depth feedback the closed "
+                             "loop keeps an eigenvalue at 0 at every speed (z enters no other "
+                             "equation)", source=ksrc, key="controller.K", value=Kraw)
+        if max(abs(k) for k in K) > 1e12:
+            raise InputError("gains must be at most 1e12 in magnitude (SI)", source=ksrc,
+                             key="controller.K", value=Kraw)
+    lqr = None
+    if kind == "lqr":
+        lqr = _lqr_weights(ctl, src=src, delta_sat=delta_sat)
+    return K, lqr
+
+
+def _lqr_weights(ctl: dict, *, src, delta_sat: float) -> LQRWeights:
+    given = [k for k in ("Q", "R") if k in ctl]
+    rule_keys = [k for k in ("theta_max_deg", "w_max", "q_max_deg", "z_max", "delta_max_deg") if k in ctl]
+    if given and rule_keys:
+        raise InputError("give either Q and R or Bryson's maxima, not both", source=src(f"controller.{given[0]}"),
+                         key=f"controller.{given[0]}", value=ctl[given[0]])
+    if given:
+        if len(given) < 2:
+            missing = ({"Q", "R"} - set(given)).pop()
+            raise InputError("Q and R go together", source=src(f"controller.{missing}"), key=f"controller.{missing}")
+        qsrc = src("controller.Q")
+        Q = ctl["Q"]
+        if not isinstance(Q, list) or len(Q) != 4:
+            raise InputError("must be a list of 4 diagonal weights [theta, w, q, z] >= 0 (SI)", source=qsrc,
+                             key="controller.Q", value=Q)
+        Q = tuple(as_float(v, source=qsrc, key="controller.Q") for v in Q)
+        if any(q < 0 or q > 1e12 for q in Q):
+            raise InputError("weights must be from 0 to 1e12", source=qsrc, key="controller.Q", value=ctl["Q"])
+        if Q[3] == 0.0:
+            raise InputError("the depth weight Q[3] must be > 0: an unweighted depth leaves the closed loop "
+                             "an eigenvalue at 0 (the LQR has no stabilising solution)", source=qsrc,
+                             key="controller.Q", value=ctl["Q"])
+        R = as_float(ctl["R"], source=src("controller.R"), key="controller.R")
+        if not 1e-12 <= R <= 1e12:
+            raise InputError("must be from 1e-12 to 1e12 (1/rad^2)", source=src("controller.R"),
+                             key="controller.R", value=ctl["R"])
+        return LQRWeights(Q=Q, R=R)
+    maxima = {"theta_max_deg": 5.0, "z_max": 1.0, "delta_max_deg": math.degrees(delta_sat)}
+    for k in rule_keys:
+        v = as_float(ctl[k], source=src(f"controller.{k}"), key=f"controller.{k}")
+        if not 0 < v <= 1e6:
+            raise InputError("must be > 0 (the largest acceptable excursion) and <= 1e6",
+                             source=src(f"controller.{k}"), key=f"controller.{k}", value=ctl[k])
+        maxima[k] = v
+    inv2 = lambda v: 1.0 / (v * v)  # noqa: E731
+    Q = (inv2(math.radians(maxima["theta_max_deg"])), inv2(maxima["w_max"]) if "w_max" in maxima else 0.0,
+         inv2(math.radians(maxima["q_max_deg"])) if "q_max_deg" in maxima else 0.0, inv2(maxima["z_max"]))
+    return LQRWeights(Q=Q, R=inv2(math.radians(maxima["delta_max_deg"])), rule="bryson",
+                      maxima=tuple(sorted(maxima.items())))
 
 
 def _apply_overrides(raw: dict, overrides: list[str]) -> set[str]:
@@ -276,25 +398,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
     if isinstance(levels, bool) or not isinstance(levels, int) or not 2 <= levels <= 20000:
         raise InputError("must be a whole number from 2 to 20000", source=msrc("levels"),
                          key="map.levels", value=levels)
-    ctl = raw.get("controller", {})
-    if not isinstance(ctl, dict):
-        raise InputError("must be a table", source=source, key="controller")
-    check_keys(ctl, {"K"}, (), source=source, prefix="controller.")
-    K = None
-    if "K" in ctl:
-        ksrc = src("controller.K")
-        Kraw = ctl["K"]
-        if not isinstance(Kraw, list) or len(Kraw) != 4:
-            raise InputError("must be a list of 4 gains [theta, w, q, z] (delta = -K x, SI)",
-                             source=ksrc, key="controller.K", value=Kraw)
-        K = tuple(as_float(v, source=ksrc, key="controller.K") for v in Kraw)
-        if K[3] == 0.0:
-            raise InputError("the depth gain K[3] must not be 0: without depth feedback the closed "
-                             "loop keeps an eigenvalue at 0 at every speed (z enters no other "
-                             "equation)", source=ksrc, key="controller.K", value=Kraw)
-        if max(abs(k) for k in K) > 1e12:
-            raise InputError("gains must be at most 1e12 in magnitude (SI)", source=ksrc,
-                             key="controller.K", value=Kraw)
+    K, lqr = _controller(raw.get("controller", {}), source=source, src=src, delta_sat=delta_sat)
     rep = raw.get("report", {})
     if not isinstance(rep, dict):
         raise InputError("must be a table", source=source, key="report")
@@ -304,7 +408,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
     if not isinstance(studies, list) or any(s_ not in REPORT_STUDIES for s_ in studies):
         raise InputError(f"must be a list of study names from {', '.join(REPORT_STUDIES)}",
                          source=rsrc, key="report.studies", value=studies)
-    return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, K=K,
+    return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, K=K, lqr=lqr,
                   report_studies=tuple(studies),
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,

@@ -318,13 +318,17 @@ def plot_l1(bmap, ax=None):
         k += 1
     ax.axhline(0.0, color="0.3", lw=0.8)
     ax.set_yscale("symlog", linthresh=1e-4)
-    lo, hi = ax.dataLim.y0, ax.dataLim.y1
+    if k == 0:
+        ax.text(0.5, 0.5, "no Hopf boundary in the window", transform=ax.transAxes, ha="center", fontsize=10)
+        lo, hi = -1.0, 1.0
+    else:
+        lo, hi = ax.dataLim.y0, ax.dataLim.y1
     # the half-planes in the map's criticality colours (red subcritical, blue supercritical)
     ax.axhspan(0.0, 1e6, color=CRITICALITY_COLOURS["subcritical"], alpha=0.07, zorder=0,
                label="l1 > 0: subcritical")
     ax.axhspan(-1e6, 0.0, color=CRITICALITY_COLOURS["supercritical"], alpha=0.07, zorder=0,
                label="l1 < 0: supercritical")
-    ax.set_ylim(lo * 1.5 if lo < 0 else lo, hi * 1.5 if hi > 0 else hi)
+    ax.set_ylim(lo * 1.5 if lo < 0 else lo, hi * 1.5 if hi > 0 else max(hi, lo + 1e-3))
     ax.set_xlabel("control time constant T_C'")
     ax.set_ylabel("first Lyapunov coefficient l1")
     ax.set_title(f"{bmap.design.name}: l1 along the Hopf boundaries (l1 < 0 supercritical)", fontsize=10)

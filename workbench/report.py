@@ -308,6 +308,22 @@ def verdict(design: Design, cs) -> str:
             f"{side(hi, 'nothing within the map')}.")
 
 
+def _controller_text(d: Design) -> str:
+    """What kind of controller a design has, in a few words."""
+    if d.controller_type == "lqr":
+        w = d.lqr
+        if w.rule == "bryson":
+            m = dict(w.maxima)
+            parts = [f"theta {m['theta_max_deg']:g} deg", f"z {m['z_max']:g} m"]
+            parts += [f"w {m['w_max']:g} m/s"] if "w_max" in m else []
+            parts += [f"q {m['q_max_deg']:g} deg/s"] if "q_max_deg" in m else []
+            return f"LQR, Bryson's rule ({', '.join(parts)}, plane {m['delta_max_deg']:.3g} deg)"
+        return "LQR with the file's Q and R"
+    if d.controller_type == "explicit":
+        return "explicit, from the file"
+    return "pole placement at -1/T_C"
+
+
 def _margin_sentence(data: ReportData) -> str:
     d, sp = data.design, data.speed
     parts = []
@@ -390,8 +406,7 @@ def _summary_page(data: ReportData, number: int) -> Figure:
         if len(ptxt) > 2:
             grows.append(["", ", ".join(ptxt[2:]), "1/s"])
     _table(fig, [0.31, 0.25, 0.31, 0.26], ["gain", "value", "unit"], grows,
-           col_widths=[0.3, 0.45, 0.25], fontsize=7.5,
-           title="Gains, delta = -K x: " + ("explicit, from the file" if d.K else "pole placement at -1/T_C"))
+           col_widths=[0.3, 0.45, 0.25], fontsize=7.5, title="Gains, delta = -K x: " + _controller_text(d))
 
     crows = [[f"{c.u_ratio:.5f}", _speed(c.u_ratio, d.U0), c.kind, f"{c.omega:.4f}", _fmt(c.l1, ".3g"),
               _fmt(c.d2, ".3g"), c.criticality or "-"] for c in cs.crossings]
@@ -712,7 +727,9 @@ def _methods_page(data: ReportData, number: int) -> Figure:
         "coefficients from the constant mass matrix (eqns 6-8); cross-flow drag -1/2 rho C_D int b v|v| dx over "
         "the hull quadrature (moment signed by M = -x Z); plane saturation delta_sat tanh(delta/delta_sat).",
         "Gains: Ackermann's formula placing all four poles at -1/T_C at U0 (checked against python-control's "
-        "acker and the paper's eqns 16-19), or the design's explicit gains.",
+        "acker and the paper's eqns 16-19), the design's explicit gains, or an LQR (the stabilising Riccati "
+        "solution at U0, checked against python-control's lqr; the map's rows scale R by (T_C'/T_C)^4).  This "
+        "design: " + _controller_text(designs[0]) + ".",
         "Crossings: the closed-loop characteristic polynomial is computed exactly as a polynomial in s and U/U0; "
         "pitchforks are the real roots of c0(u), Hopf points those of the Hurwitz determinant c1 c2 c3 - c1^2 - "
         "c0 c3^2 with c1/c3 > 0.  Every stable interval is decided by a direct Hurwitz test with rounding bounds.",

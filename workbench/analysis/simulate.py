@@ -24,6 +24,8 @@ even while z is still drifting back.
 
 from __future__ import annotations
 
+import warnings
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -209,9 +211,17 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     ts, xs = [], []
     departure = None
     while True:
-        sol = solve_ivp(cl.rhs, (t0, t_end), y0, method="DOP853", rtol=rtol, atol=atol,
-                        max_step=max_step, events=[theta_event, depth_event], dense_output=True)
-        if sol.status < 0:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # a run that blows up makes the integrator's error norm non-finite: that is
+            # reported below as a departure, not printed as a warning
+            warnings.simplefilter("ignore", RuntimeWarning)
+            sol = solve_ivp(cl.rhs, (t0, t_end), y0, method="DOP853", rtol=rtol, atol=atol,
+                            max_step=max_step, events=[theta_event, depth_event], dense_output=True)
+        if sol.status == 0 and not np.all(np.isfinite(sol.y[:, -1])):
+            departure = f"the state became non-finite (diverged) by t = {sol.t[-1]:.1f} s"
+            good = np.nonzero(np.all(np.isfinite(sol.y), axis=0))[0]
+            t_stop = float(sol.t[good[-1]]) if len(good) else t0
+        elif sol.status < 0:
             departure = f"integration failed: {sol.message}"
             t_stop = sol.t[-1]
         elif sol.status == 1:

@@ -97,10 +97,18 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     B = B * (1 - np.tanh(k_ff / s) ** 2)
     C = np.column_stack([np.linalg.matrix_power(A, k) @ B for k in range(4)])
     T = design.T_C if T_C is None else T_C
-    coeffs = desired_coefficients(T, U0, model.L)
-    e4C = np.linalg.solve(C.T, np.array([0.0, 0.0, 0.0, 1.0]))
-    phi = sum(c * np.linalg.matrix_power(A, 4 - i) for i, c in enumerate(coeffs))
-    K = e4C @ phi
+    lqr = getattr(design, "lqr", None)
+    if lqr is not None:  # the design's own LQR, about the trimmed equilibrium
+        from scipy.linalg import solve_continuous_are
+
+        Rw = np.array([[lqr.R * (T / design.T_C) ** 4]])
+        P = solve_continuous_are(A, B[:, None], np.diag(lqr.Q), Rw)
+        K = np.linalg.solve(Rw, B[None, :] @ P)[0]
+    else:
+        coeffs = desired_coefficients(T, U0, model.L)
+        e4C = np.linalg.solve(C.T, np.array([0.0, 0.0, 0.0, 1.0]))
+        phi = sum(c * np.linalg.matrix_power(A, 4 - i) for i, c in enumerate(coeffs))
+        K = e4C @ phi
     k0 = k_ff + K @ x0
     return Trim(theta0=float(th0), w0=float(x0[1]), delta0=float(d0), k0=float(k0),
                 K=tuple(float(k) for k in K), A=A, B=B[:, None])

@@ -16,6 +16,9 @@ from ..design import Design
 __all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
 
 STANDARD_DISTURBANCE = (0.0, 0.03, 0.0, 0.0)
+#: The constant heave force of the steady-error comparison: 1 % of the weight (a
+#: buoyancy or trim error of that size), N per N of weight.
+OFFSET_FRACTION_OF_WEIGHT = 0.01
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,10 @@ class DesignSummary:
     peak_deflection_deg: float
     stability_status: str = "stable"
     stability_reason: str | None = None
+    controller_type: str = "pole_placement"
+    peak_depth_error: float = float("nan")  # m, linear, for the standard disturbance
+    steady_depth_error: float = float("nan")  # m, under a heave force of 1 % of the weight
+    offset_force: float = float("nan")  # N
 
     def to_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "K": list(self.K),
@@ -40,11 +47,20 @@ class DesignSummary:
                 "stable_interval_status": self.stability_status,
                 "stable_interval_reason": self.stability_reason,
                 "region_I_fraction": self.region_I_fraction, "bounding_crossings": list(self.bounds),
-                "peak_deflection_deg": self.peak_deflection_deg}
+                "peak_deflection_deg": self.peak_deflection_deg,
+                "controller_type": self.controller_type,
+                "peak_depth_error": _num(self.peak_depth_error),
+                "steady_depth_error": _num(self.steady_depth_error),
+                "offset_force": _num(self.offset_force)}
+
+
+def _num(v):
+    return float(v) if np.isfinite(v) else None
 
 
 def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
-    from .search import peak_deflection
+    from ..dynamics import reduced_model
+    from .search import peak_response, steady_depth_offset
 
     K = design_gains(design)
     poles = nominal_poles(design)
@@ -56,6 +72,8 @@ def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
         if iv is not None and c.u_ratio in (lo, hi):
             bounds.append({"u_ratio": c.u_ratio, "side": "lower" if c.u_ratio == lo else "upper",
                            "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
+    peak = peak_response(design, K, STANDARD_DISTURBANCE)
+    force = OFFSET_FRACTION_OF_WEIGHT * reduced_model(design).W
     if bmap.regions is not None:
         frac = bmap.regions.stable_fraction()
     elif getattr(bmap, "strips", None) is not None:
@@ -66,7 +84,9 @@ def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
                          nominal_poles=tuple(complex(p) for p in poles),
                          stable_interval=iv, stability_status=cs.stability.status,
                          stability_reason=cs.stability.reason, region_I_fraction=frac, bounds=tuple(bounds),
-                         peak_deflection_deg=float(np.degrees(peak_deflection(design, K, STANDARD_DISTURBANCE))))
+                         peak_deflection_deg=float(np.degrees(peak[0])), controller_type=design.controller_type,
+                         peak_depth_error=peak[1], steady_depth_error=steady_depth_offset(design, K, force),
+                         offset_force=force)
 
 
 @dataclass(frozen=True)
@@ -85,13 +105,17 @@ class Comparison:
         for s in self.summaries:
             crit = ", ".join(f"{b['side']} {b['kind']} ({b['criticality'] or '-'})" for b in s.bounds)
             poles = ", ".join(complex_text(p, 3) for p in s.nominal_poles)
-            rows.append(f"{s.name} ({s.source})\n  K = [{', '.join(f'{k:.5g}' for k in s.K)}]\n"
+            rows.append(f"{s.name} ({s.source}), {s.controller_type.replace('_', ' ')}\n"
+                        f"  K = [{', '.join(f'{k:.5g}' for k in s.K)}]\n"
                         f"  nominal poles: {poles} 1/s\n"
                         + (f"  no stable interval: {s.stability_reason}\n" if s.stable_interval is None else
                            f"  stable for U/U0 in [{_f(s.stable_interval[0])}, {_f(s.stable_interval[1])}]; "
                            f"bounded by {crit or 'nothing in range'}\n")
                         + f"  region I: {100 * s.region_I_fraction:.1f} % of the map window; "
-                        f"peak plane deflection for w0 = 0.03 m/s: {s.peak_deflection_deg:.3g} deg")
+                        f"peak plane deflection for w0 = 0.03 m/s: {s.peak_deflection_deg:.3g} deg\n"
+                        f"  peak depth error for w0 = 0.03 m/s: {s.peak_depth_error:.3g} m; standing depth error "
+                        f"under a heave force of 1 % of the weight ({s.offset_force:.0f} N): "
+                        f"{s.steady_depth_error:.3g} m (no integral action)")
         return "\n".join(rows)
 
     def plot(self, ax=None):

@@ -28,6 +28,40 @@ __all__ = ["OptimizationResult", "optimize", "default_constraints", "peak_deflec
            "nominal_ok", "write_design"]
 
 
+def peak_response(design: Design, K, x0, *, duration: float | None = None, n: int = 4000) -> tuple[float, float]:
+    """Peak |delta| (rad) and peak |z| (m) of the linear closed loop at U0 from x0."""
+    from scipy.linalg import expm
+
+    m = reduced_model(design)
+    A = closed_loop_matrix(m, K, design.U0)
+    slow = -np.max(np.linalg.eigvals(A).real)
+    if slow <= 0:
+        return np.inf, np.inf
+    T = duration or min(10.0 / slow, 5000.0)
+    E = expm(A * (T / n))
+    x = np.asarray(x0, dtype=float)
+    K = np.asarray(K, dtype=float)
+    pd, pz = abs(K @ x), abs(x[3])
+    for _ in range(n):
+        x = E @ x
+        pd, pz = max(pd, abs(K @ x)), max(pz, abs(x[3]))
+    return float(pd), float(pz)
+
+
+def steady_depth_offset(design: Design, K, force: float) -> float:
+    """Standing depth error (m, + down) of the linear closed loop at U0 under a constant
+    heave force ``force`` (N, + down): x_ss = -(A - B K)^-1 e F, with e the force's
+    input direction through the mass matrix.  Nonzero for any four-state feedback
+    (only integral action on depth removes it); inf if the loop is unstable at U0."""
+    m = reduced_model(design)
+    A = closed_loop_matrix(m, K, design.U0)
+    if np.max(np.linalg.eigvals(A).real) >= 0:
+        return float("inf")
+    w_dot, q_dot = m.solve_accelerations(force, 0.0)
+    e = np.array([0.0, w_dot, q_dot, 0.0])
+    return float(-np.linalg.solve(A, e)[3])
+
+
 def peak_deflection(design: Design, K, x0, *, duration: float | None = None, n: int = 4000) -> float:
     """Peak |delta| (rad) of the linear closed loop at U0 from the state x0."""
     from scipy.linalg import expm

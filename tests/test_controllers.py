@@ -1,0 +1,128 @@
+"""Controller types (issue 11): pole placement, explicit gains and LQR share one shape;
+each type's gains at U0 give what the type promises."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from workbench.control_law import design_gains, family_gains, lqr_gains, nominal_poles
+from workbench.design import load_design
+from workbench.dynamics import reduced_model
+from workbench.linear import closed_loop_matrix, system_matrices
+
+DESIGNS = Path(__file__).parent.parent / "designs"
+
+
+def test_lqr_gains_are_python_controls():
+    """The LQR of designs/suboff-lqr.toml (Bryson's rule: 5 deg pitch, 1 m depth, the
+    saturation angle) equals control.lqr: gains to 1e-9 relative, the closed-loop
+    eigenvalues to 1e-9, and the Riccati residual is zero to rounding."""
+    control = pytest.importorskip("control")
+    d = load_design(DESIGNS / "suboff-lqr.toml")
+    assert d.controller_type == "lqr" and d.lqr.rule == "bryson"
+    assert d.lqr.Q == pytest.approx((1 / np.radians(5) ** 2, 0.0, 0.0, 1.0)) and d.lqr.R == pytest.approx(
+        1 / d.delta_sat**2)
+    m = reduced_model(d)
+    A, B = system_matrices(m, d.U0)
+    Kc, S, E = control.lqr(A, B, np.diag(d.lqr.Q), d.lqr.R)
+    K = design_gains(d)
+    np.testing.assert_allclose(K, np.ravel(Kc), rtol=1e-9)
+    ev = np.linalg.eigvals(closed_loop_matrix(m, K, d.U0))
+    np.testing.assert_allclose(np.sort_complex(ev), np.sort_complex(E), rtol=1e-9)
+    res = A.T @ S + S @ A - S @ B @ B.T @ S / d.lqr.R + np.diag(d.lqr.Q)
+    assert np.max(np.abs(res)) < 1e-9 * np.max(np.abs(S))
+    np.testing.assert_allclose(np.sort_complex(nominal_poles(d)), np.sort_complex(E), rtol=1e-9)
+
+
+def test_lqr_family_passes_through_the_design_and_slows_with_T_C():
+    """The map's rows of an LQR design scale R by (T_C'/T_C)^4: the design's own row is
+    its LQR, and a larger T_C' (a costlier plane) gives a slower loop."""
+    d = load_design(DESIGNS / "suboff-lqr.toml")
+    m = reduced_model(d)
+    Ks = family_gains(d, [d.T_C, 2 * d.T_C, 4 * d.T_C])
+    np.testing.assert_allclose(Ks[0], design_gains(d), rtol=1e-12)
+    np.testing.assert_allclose(Ks[1], lqr_gains(m, d.lqr.Q, 16 * d.lqr.R, d.U0), rtol=1e-12)
+    decay = [-np.max(np.linalg.eigvals(closed_loop_matrix(m, K, d.U0)).real) for K in Ks]
+    assert decay[0] > decay[1] > decay[2] > 0
+
+
+def test_lqr_crossings_agree_with_a_dense_eigenvalue_scan():
+    """The exact crossings of the LQR design and the sign changes of max Re(lambda)
+    on 4000 speeds agree (the same core serves every controller type)."""
+    from workbench.analysis.crossings import find_crossings
+    from workbench.analysis.eigen import closed_loop_eigenvalues
+
+    d = load_design(DESIGNS / "suboff-lqr.toml")
+    cs = find_crossings(d)
+    u = np.linspace(*cs.u_ratio_range, 4000)
+    ev = closed_loop_eigenvalues(d, u, K=np.array(cs.K))
+    n_unstable = np.sum(ev.real > 0, axis=1)
+    changes = u[1:][np.diff(n_unstable) != 0]
+    assert len(changes) == len(cs.crossings)
+    for c, x in zip(cs.crossings, changes):
+        assert abs(c.u_ratio - x) < 2 * (u[1] - u[0])
+    assert cs.stable_interval() == (pytest.approx(0.21284, abs=1e-5), None)
+
+
+def test_controller_tables_round_trip_and_pole_placement_files_are_unchanged(tmp_path):
+    for name in ("suboff-baseline.toml", "suboff-lqr.toml"):
+        d = load_design(DESIGNS / name)
+        p = tmp_path / name
+        p.write_text(d.to_toml())
+        d2 = load_design(p)
+        assert d2.controller_type == d.controller_type
+        np.testing.assert_allclose(design_gains(d2), design_gains(d), rtol=1e-12)
+    base = load_design(DESIGNS / "suboff-baseline.toml")
+    assert base.controller_type == "pole_placement" and base.to_dict()["controller"] == {"type": "pole_placement"}
+    d = load_design(DESIGNS / "suboff-lqr.toml").with_(z_GB=0.05)
+    assert d.controller_type == "lqr" and d.z_GB == 0.05
+
+
+@pytest.mark.parametrize("table, words", [
+    ('type = "pid"', "'controller.type' = 'pid': must be one of pole_placement, explicit, lqr"),
+    ('type = "lqr"\nK = [1, 2, 3, 4]', "controller.K"),
+    ('type = "lqr"\nQ = [1, 0, 0]\nR = 1', "controller.Q"),
+    ('type = "lqr"\nQ = [1, 0, 0, 0]\nR = 1', "depth weight"),
+    ('type = "lqr"\nQ = [1, 0, 0, 1]\nR = -1', "controller.R"),
+    ('type = "lqr"\nQ = [1, 0, 0, 1]', "Q and R go together"),
+    ('type = "lqr"\nQ = [1, 0, 0, 1]\nR = 1\nz_max = 2', "not both"),
+    ('type = "lqr"\nz_max = 0', "controller.z_max"),
+    ('type = "explicit"', "needs its gains"),
+    ('type = "pole_placement"\nR = 1', "does not apply"),
+])
+def test_bad_controller_tables_are_refused_in_one_line(cli, tmp_path, table, words):
+    p = tmp_path / "d.toml"
+    p.write_text('vehicle = "suboff"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n[controller]\n' + table + "\n")
+    r = cli("crossings", p)
+    assert r.code == 2 and words in r.err and len(r.err.strip().splitlines()) == 1 and "Traceback" not in r.err
+
+
+def test_compare_across_controller_types(cli, tmp_path):
+    """workbench compare of the paper's pole placement and an LQR: both rows carry the
+    controller type, the peak plane and depth excursions for the standard 0.03 m/s
+    heave disturbance and the standing depth error under a heave force of 1 % of the
+    weight, which the linear steady state gives exactly (checked here by solving it)."""
+    import json
+
+    from workbench.synthesis.search import steady_depth_offset
+
+    out = tmp_path / "c.json"
+    r = cli("compare", DESIGNS / "suboff-baseline.toml", DESIGNS / "suboff-lqr.toml", "--json", out)
+    assert r.code == 0, r.err
+    js = json.loads(out.read_text())
+    rows = {s["name"]: s for s in js["summaries"]}
+    assert rows["suboff-baseline"]["controller_type"] == "pole_placement"
+    assert rows["suboff-lqr"]["controller_type"] == "lqr"
+    d = load_design(DESIGNS / "suboff-lqr.toml")
+    m = reduced_model(d)
+    F = 0.01 * m.W
+    A = closed_loop_matrix(m, design_gains(d), d.U0)
+    wd, qd = m.solve_accelerations(F, 0.0)
+    xs = np.linalg.solve(A, -np.array([0.0, wd, qd, 0.0]))
+    assert rows["suboff-lqr"]["steady_depth_error"] == pytest.approx(xs[3], rel=1e-12)
+    assert steady_depth_offset(d, design_gains(d), F) == pytest.approx(xs[3], rel=1e-12)
+    assert rows["suboff-lqr"]["peak_depth_error"] < rows["suboff-baseline"]["peak_depth_error"]
+    assert "lqr" in r.out and "standing depth error" in r.out
