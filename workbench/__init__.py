@@ -32,6 +32,16 @@ _EXPORTS = {
     "eigen_sweep": "analysis.eigen", "closed_loop_eigenvalues": "analysis.eigen",
     "bifurcation_map": "analysis.maps", "map_family": "analysis.maps",
     "BifurcationMap": "analysis.maps",
+    "design_gains": "control_law", "family_gains": "control_law", "lqr_gains": "control_law",
+    "normal_forms": "analysis.normal_form", "simulate": "analysis.simulate",
+    "cycle_branches": "analysis.cycles", "cycle_branches_in_T_C": "analysis.cycles",
+    "disturbance_tolerance": "analysis.tolerance", "codim2_points": "analysis.codim2",
+    "fold_curves": "analysis.codim2",
+    "speed_margins": "analysis.margins", "tc_margins": "analysis.margins",
+    "coefficient_sensitivity": "analysis.margins", "point_readout": "analysis.readout",
+    "eigen_tables": "analysis.verification", "amplitude_response": "analysis.verification",
+    "compare": "synthesis.compare", "optimize": "synthesis.search", "run_study": "synthesis.studies",
+    "build_report": "report", "Tuner": "tune",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

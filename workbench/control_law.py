@@ -162,6 +162,10 @@ def lqr_gains(model: ReducedModel, Q, R: float, U0: float | None = None, *, scal
 
     Parameters
     ----------
+    model : ReducedModel
+        The plant.
+    U0 : float, optional
+        Design speed (m/s; default the model's).
     Q : array_like (4,) or (4, 4)
         State weight (diagonal, or a matrix), SI units of (theta, w, q, z).
     R : float
@@ -231,7 +235,7 @@ def nominal_poles(design) -> np.ndarray:
 
 
 def family_gains(design, T_C_levels) -> np.ndarray:
-    """Gains (n, 4) of the design's family over T_C' (the rows of a map).
+    """Gains (n, 4) of the design's family over ``T_C_levels`` (T_C', the rows of a map).
 
     Pole placement: all four poles at -1/T_C.  A design with explicit gains keeps its
     own nominal pole pattern, scaled in time: the poles at U0 are p_i T_C(design)/T_C',

@@ -89,8 +89,7 @@ T_C_RANGE = (0.01, 1.0e4)       # dimensionless T_C'
 PLANE_SCALE_RANGE = (0.01, 100.0)
 U_RATIO_MAX = 10.0
 
-#: Parameter studies a design can ask its report for (workbench.synthesis.studies).
-REPORT_STUDIES = ("speed", "metacentric", "bowplanes", "lowspeed", "planes", "trim")
+from .constants import MAP_LEVELS, MAP_T_C, MAP_U_RATIO, REPORT_STUDIES  # noqa: E402
 
 #: The built-in baseline (the seed paper's Fig. 2 design); ``designs/suboff-baseline.toml``
 #: states the same values.
@@ -120,9 +119,9 @@ class Design:
     delta_sat: float = 0.4
     C_D: float = 0.6
     plane_scale: float = 1.0
-    u_ratio_range: tuple[float, float] = (0.05, 2.0)
-    T_C_range: tuple[float, float] = (0.5, 30.0)
-    levels: int = 400
+    u_ratio_range: tuple[float, float] = MAP_U_RATIO
+    T_C_range: tuple[float, float] = MAP_T_C
+    levels: int = MAP_LEVELS
     description: str = ""
     source: str = "built-in"
     K: tuple[float, float, float, float] | None = None
@@ -391,10 +390,10 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
         raise InputError("must be a table", source=source, key="map")
     check_keys(m, _MAP_KEYS, (), source=source, prefix="map.")
     msrc = lambda k: src("map." + k)  # noqa: E731
-    u_rng = _range(m.get("u_ratio", [0.05, 2.0]), source=msrc("u_ratio"), key="map.u_ratio", hi=U_RATIO_MAX)
-    tc_rng = _range(m.get("T_C", [0.5, 30.0]), source=msrc("T_C"), key="map.T_C", hi=T_C_RANGE[1],
+    u_rng = _range(m.get("u_ratio", list(MAP_U_RATIO)), source=msrc("u_ratio"), key="map.u_ratio", hi=U_RATIO_MAX)
+    tc_rng = _range(m.get("T_C", list(MAP_T_C)), source=msrc("T_C"), key="map.T_C", hi=T_C_RANGE[1],
                     lo=T_C_RANGE[0])
-    levels = m.get("levels", 400)
+    levels = m.get("levels", MAP_LEVELS)
     if isinstance(levels, bool) or not isinstance(levels, int) or not 2 <= levels <= 20000:
         raise InputError("must be a whole number from 2 to 20000", source=msrc("levels"),
                          key="map.levels", value=levels)

@@ -44,7 +44,10 @@ class InputError(ValueError):
 
 
 class UncontrollableError(InputError):
-    """The plant is (numerically) uncontrollable at the design speed, so no gain exists."""
+    """The plant is (numerically) uncontrollable at the design speed, so no gain exists.
+
+    Parameters as :class:`InputError`: ``reason`` (what is wrong and what to do),
+    ``source``, ``key`` and ``value``."""
 
 
 class OutputError(InputError):

@@ -22,7 +22,6 @@ from .dynamics import ReducedModel
 __all__ = ["STATE_NAMES", "plant_parts", "dimensionless_parts", "system_matrices", "closed_loop_matrix", "plant"]
 
 STATE_NAMES = ("theta", "w", "q", "z")
-STATE_UNITS = ("rad", "m/s", "rad/s", "m")
 
 
 def plant_parts(model: ReducedModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -64,7 +63,8 @@ def dimensionless_parts(model: ReducedModel, U0: float | None = None):
 
 
 def system_matrices(model: ReducedModel, U):
-    """A(U) (4x4) and B(U) (4x1) of eqns (9)-(12) at speed U (m/s).
+    """A(U) (4x4) and B(U) (4x1) of eqns (9)-(12) of the plant ``model`` (a
+    :class:`~workbench.dynamics.ReducedModel`) at speed U (m/s).
 
     ``U`` may be an array; then the results are stacked, shapes (n, 4, 4), (n, 4, 1).
     """
@@ -76,7 +76,8 @@ def system_matrices(model: ReducedModel, U):
 
 
 def closed_loop_matrix(model: ReducedModel, K, U):
-    """A(U) - B(U) K (1/s) for gains ``K`` (delta = -K x).
+    """A(U) - B(U) K (1/s) for gains ``K`` (delta = -K x) of the plant ``model``
+    (a :class:`~workbench.dynamics.ReducedModel`).
 
     ``U`` (m/s) and ``K`` (shape (..., 4)) broadcast against each other: the result has
     shape ``broadcast(U.shape, K.shape[:-1]) + (4, 4)``.

@@ -175,7 +175,16 @@ def _run_parallel(tasks: dict) -> dict:
 
 
 def compute(designs, *, quick: bool = False, progress=None) -> ReportData:
-    """Every result the report shows, for ``designs`` (the first in detail)."""
+    """Every result the report shows, for ``designs`` (the first in detail).
+
+    Parameters
+    ----------
+    designs : sequence of Design
+    quick : bool
+        Shorter simulations.
+    progress : callable(str), optional
+        Called with a label when the analysis starts its parallel part.
+    """
     from .analysis.crossings import find_crossings
     from .analysis.eigen import eigen_sweep
     from .analysis.maps import bifurcation_map
@@ -796,7 +805,21 @@ PAGE_TITLES = tuple(t for t, _ in PAGES)
 def build_report(designs, path, *, quick: bool = False, progress: bool = True):
     """Write the PDF report of ``designs`` (the first is reported in detail) to ``path``.
 
-    Returns (path, verdict sentence)."""
+    Parameters
+    ----------
+    designs : sequence of Design
+        The first is reported in detail; the others' boundaries are overlaid on the map.
+    path : path
+        The PDF to write (atomically: all of it or nothing).
+    quick : bool
+        Shorter simulations (the settings are stated on the methods page).
+    progress : bool
+        A progress bar on standard error, when it is a terminal.
+
+    Returns
+    -------
+    (path, verdict sentence)
+    """
     designs = list(designs)
     d = designs[0]
     n_studies = len(list(getattr(d, "report_studies", ()) or ()))

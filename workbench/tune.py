@@ -39,7 +39,7 @@ from .errors import InputError
 
 __all__ = ["Tuner"]
 
-KNOT = 1852.0 / 3600.0
+from .constants import KNOT  # noqa: E402
 COLOURS = {"error": "#a00000", "ok": "#1a6b1a", "busy": "#a05a00", "": "black"}
 _NON_INTERACTIVE = ("backend_agg", "backend_pdf", "backend_svg", "backend_ps", "backend_pgf",
                     "backend_cairo", "backend_template", "backend_bases")

@@ -267,7 +267,8 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
 
 
 def codim2_points(design: Design, bmap) -> tuple:
-    """Every codimension-2 point of the map: GH on its Hopf curves, then BT, ZH, HH."""
+    """Every codimension-2 point of the map ``bmap`` of ``design``: GH on its Hopf
+    curves (``bmap`` must carry l1), then BT, ZH, HH."""
     return generalized_hopf_points(design, bmap) + equilibrium_codim2_points(design, bmap)
 
 
@@ -319,6 +320,20 @@ def _folds_at(design, T: float, u_near: float, drag: bool, max_amplitude_deg: fl
 def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: float = 60.0,
                 max_levels: int = 30, gh_points=None) -> tuple:
     """The fold-of-cycles curve from each GH point of the map (see :class:`FoldCurve`).
+
+    Parameters
+    ----------
+    design : Design
+    bmap : BifurcationMap
+        The map (with its codim-2 points, unless ``gh_points`` are given).
+    drag : bool
+        Keep the cross-flow drag in the cycles.
+    max_amplitude_deg : float
+        Pitch amplitude (deg) at which each level's branch ends.
+    max_levels : int
+        The most T_C' levels traced per curve.
+    gh_points : sequence of Codim2Point, optional
+        The GH points to start from (default: the map's).
 
     ``drag`` False by default: l1, and so the GH points, belong to the model without
     the cross-flow drag; with it, small cycles follow the drag term and (for the

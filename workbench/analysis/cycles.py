@@ -271,6 +271,19 @@ def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, 
                           T_C_range: tuple[float, float] | None = None) -> CycleBranches:
     """Continue the limit cycles in T_C' at a fixed U/U0, from every Hopf point along T_C'.
 
+    Parameters
+    ----------
+    design : Design
+    u_ratio : float
+        The fixed U/U0.
+    drag : bool
+        Keep the cross-flow drag.
+    max_amplitude_deg : float
+        A branch ends when its pitch amplitude (deg) exceeds this.
+    settings : ContinuationSettings, optional
+    T_C_range : (lo, hi), optional
+        The T_C' window (default: the design's map range).
+
     The same engine and ends as :func:`cycle_branches`, on
     :class:`workbench.vectorfield.GainFamilyField` (the design's gain family, the rows
     of the map): where :func:`cycle_branches` answers "which cycles at this controller

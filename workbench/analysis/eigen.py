@@ -34,7 +34,17 @@ def classify_unstable(eigenvalues: np.ndarray, im_tol: float = 1e-9):
 
 
 def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K=None) -> np.ndarray:
-    """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0; shape u_ratio.shape + (4,)."""
+    """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0; shape u_ratio.shape + (4,).
+
+    Parameters
+    ----------
+    design : Design
+    u_ratio : float or array
+        U/U0.
+    T_C : float, optional
+        T_C' of a pole placement to use instead of the design's own gains.
+    K : array_like (4,), optional
+        Explicit gains (delta = -K x, SI)."""
     model = reduced_model(design)
     K = design_gains(design, T_C) if K is None else K
     u = np.asarray(u_ratio, dtype=float)
@@ -76,7 +86,17 @@ class EigenSweep:
 
 
 def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) -> EigenSweep:
-    """Eigenvalues along U/U0 (default: 400 points over the design's range)."""
+    """Eigenvalues along U/U0 (default: 400 points over the design's range).
+
+    Parameters
+    ----------
+    design : Design
+    u_ratio : array_like, optional
+        The speeds U/U0.
+    T_C : float, optional
+        T_C' of a pole placement instead of the design's gains.
+    K : array_like (4,), optional
+        Explicit gains (delta = -K x, SI)."""
     model = reduced_model(design)
     K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
     T_C = design.T_C if T_C is None else float(T_C)

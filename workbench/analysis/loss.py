@@ -23,7 +23,7 @@ from .ensemble import integrate_ensemble, step_for
 
 __all__ = ["DynamicLoss", "dynamic_loss", "STANDARD_HEAVE_DISTURBANCE"]
 
-STANDARD_HEAVE_DISTURBANCE = 0.03  # m/s, the seed paper's
+from ..constants import STANDARD_HEAVE_DISTURBANCE  # m/s, the seed paper's  # noqa: E402
 
 
 @dataclass(frozen=True)

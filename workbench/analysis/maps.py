@@ -497,7 +497,7 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
     return tuple(out)
 
 
-def _with_l1(design: Design, model, bounds) -> tuple[Boundary, ...]:
+def _with_l1(design: Design, bounds) -> tuple[Boundary, ...]:
     from dataclasses import replace
 
     from .normal_form import hopf_l1_batch
@@ -578,7 +578,7 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
     bounds = _extend_ends(_boundaries(T, b, uhi - ulo, refined), T,
                           lambda Ts: P0 + np.tensordot(family_gains(design, Ts), PK, axes=(1, 0)), (ulo, uhi))
     if l1:
-        bounds = _with_l1(design, model, bounds)
+        bounds = _with_l1(design, bounds)
     grid = None
     if regions:
         nt, nu = (200, 320) if regions is True else regions
@@ -616,7 +616,8 @@ class MapFamily:
 
 
 def map_family(design: Design, parameter: str, values, **kwargs) -> MapFamily:
-    """Maps of ``design`` with ``parameter`` (one of FAMILY_PARAMETERS) set to each value."""
+    """Maps of ``design`` with ``parameter`` (one of FAMILY_PARAMETERS) set to each of
+    ``values``; ``kwargs`` go to :func:`bifurcation_map`."""
     from ..errors import InputError
 
     if parameter not in FAMILY_PARAMETERS:

@@ -25,7 +25,7 @@ from .crossings import find_crossings
 __all__ = ["KNOT", "SpeedMargins", "TCMargins", "Sensitivity", "speed_margins", "tc_margins",
            "coefficient_sensitivity", "COEFFICIENTS"]
 
-KNOT = 1852.0 / 3600.0  # m/s per knot
+from ..constants import KNOT  # noqa: E402  (m/s per knot; re-exported)
 
 #: the hydrodynamic derivatives the sensitivity varies (prime, Vehicle attributes)
 COEFFICIENTS = ("Z_w", "M_w", "Z_q", "M_q", "Z_wdot", "M_qdot", "Z_ds", "M_ds")
@@ -160,7 +160,8 @@ def _same(a, b, tol=0.02) -> bool:
 
 def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float = 1e-5) -> TCMargins:
     """The nearest T_C' below and above the design's where the stable interval around
-    U0 is lost or jumps (see :class:`TCEvent`), within T_C' / factor .. T_C' x factor."""
+    U0 is lost or jumps (see :class:`TCEvent`), within T_C' / factor .. T_C' x factor,
+    on a geometric grid of ``n`` levels each way, located to ``rtol`` (relative)."""
     T0 = design.T_C
     lo_lim = max(design.T_C_range[0], T0 / factor) if design.T_C_range[0] < T0 else T0 / factor
     hi_lim = T0 * factor
@@ -237,7 +238,8 @@ class Sensitivity:
 
 
 def coefficient_sensitivity(design: Design, rel: float = 0.10, coefficients=COEFFICIENTS) -> Sensitivity:
-    """The stable interval with each of ``coefficients`` scaled by (1 - rel) and (1 + rel)."""
+    """The stable interval of ``design`` (its nominal gains) with each of
+    ``coefficients`` (Vehicle attributes) scaled by (1 - rel) and (1 + rel)."""
     from ..control_law import design_gains
 
     K = design_gains(design)  # the gains stay those designed on the nominal coefficients

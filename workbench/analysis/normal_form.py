@@ -464,5 +464,6 @@ def with_normal_forms(cs):
 
 
 def normal_forms(design: Design, T_C: float | None = None, K=None):
-    """Normal forms at every crossing of the design (Hopf and pitchfork), in u order."""
+    """Normal forms at every crossing of the design (Hopf and pitchfork), in u order,
+    for its own gains, a pole placement at ``T_C`` (T_C') or explicit gains ``K``."""
     return with_normal_forms(find_crossings(design, T_C=T_C, K=K))

@@ -21,7 +21,7 @@ from .maps import region_label
 
 __all__ = ["PointReadout", "point_readout"]
 
-KNOT = 1852.0 / 3600.0
+from ..constants import KNOT  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,8 @@ class PointReadout:
 
 
 def point_readout(design: Design, u_ratio: float, T_C: float) -> PointReadout:
-    """The readout at (U/U0, T_C') for the design's gain family (see the module)."""
+    """The readout at (``u_ratio`` = U/U0, ``T_C`` = T_C') for the design's gain
+    family (see the module)."""
     K = family_gains(design, [T_C])[0]
     ev = closed_loop_eigenvalues(design, u_ratio, K=K)
     ev = ev[np.lexsort((ev.imag, ev.real))]

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..constants import STANDARD_HEAVE_DISTURBANCE
 from ..design import Design
 from ..nonlinear import ClosedLoop, closed_loop
 
@@ -157,7 +158,7 @@ def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005, settled: float
 
 
 def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
-             x0=None, disturbance_w: float = 0.03, duration: float = 2000.0,
+             x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = 2000.0,
              drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,
              max_extend: float = 4.0, sample_dt: float | None = None) -> SimulationResult:
     """Simulate the nonlinear closed loop at U = u_ratio U0 and classify the outcome.
@@ -179,6 +180,12 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         Include the cross-flow drag (the full model).
     depth_limit : float
         |z| (m) beyond which the run counts as departed.
+    rtol : float
+        Relative tolerance of the integrator.
+    max_extend : float
+        The longest run, in multiples of ``duration``.
+    sample_dt : float, optional
+        Spacing of the returned time series (s; default from the shortest period).
     """
     from scipy.integrate import solve_ivp
 

@@ -151,6 +151,8 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
     branches : CycleBranches, optional
         The design's cycle branches at this T_C' (continued to at least 80 deg), if
         already computed.
+    K : array_like (4,), optional
+        Explicit gains (delta = -K x, SI) instead of the design's.
     rounds : int
         Bisection rounds between the grid's largest rejected and smallest not rejected
         disturbance (each halves the bracket).

@@ -118,7 +118,20 @@ class EigenTables:
 def eigen_tables(design: Design, T_C: float | None = None, points: dict | None = None, *,
                  duration: float = 1000.0, simulate_points: bool = True) -> EigenTables:
     """Eigenvalues, predicted and simulated periods at chosen points and at the exact
-    bifurcation points nearest them (the paper's Tables 1 and 2)."""
+    bifurcation points nearest them (the paper's Tables 1 and 2).
+
+    Parameters
+    ----------
+    design : Design
+    T_C : float, optional
+        T_C' of a pole placement (default: the design's own gains).
+    points : dict, optional
+        {label: U/U0} (default: the paper's points a-e).
+    duration : float
+        Length of each simulation (s).
+    simulate_points : bool
+        Simulate each point (the measured period).
+    """
     cs, nfs = normal_forms(design, T_C=T_C)  # T_C None: the design's own gains
     T_C = design.T_C if T_C is None else T_C
     points = points or PAPER_POINTS
@@ -189,6 +202,11 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
 
     Parameters
     ----------
+    design : Design
+    T_C : float, optional
+        T_C' of the pole placement (default: the design's own gains).
+    duration : float
+        Length of each simulation (s).
     u_ratio_range : (lo, hi), optional
         Speeds to cover (default: from 0.9 x the first to 1.1 x the last Hopf crossing
         within the design's range).

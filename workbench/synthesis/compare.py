@@ -15,10 +15,7 @@ from ..design import Design
 
 __all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
 
-STANDARD_DISTURBANCE = (0.0, 0.03, 0.0, 0.0)
-#: The constant heave force of the steady-error comparison: 1 % of the weight (a
-#: buoyancy or trim error of that size), N per N of weight.
-OFFSET_FRACTION_OF_WEIGHT = 0.01
+from ..constants import OFFSET_FRACTION_OF_WEIGHT, STANDARD_DISTURBANCE  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -59,6 +56,7 @@ def _num(v):
 
 
 def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
+    """The comparison row of ``design`` (its map ``bmap`` gives the region I fraction)."""
     from ..dynamics import reduced_model
     from .search import peak_response, steady_depth_offset
 
@@ -129,7 +127,16 @@ def _f(v):
 
 
 def compare(designs, *, levels: int | None = None, regions=(120, 200)) -> Comparison:
-    """Maps and summaries of several designs (in the first design's map window)."""
+    """Maps and summaries of several designs (in the first design's map window).
+
+    Parameters
+    ----------
+    designs : sequence of Design
+    levels : int, optional
+        T_C' levels of each map (default: the first design's).
+    regions : (n_T, n_u) or False
+        The region grid of each map (its region I fraction is in the summary).
+    """
     designs = tuple(designs)
     d0 = designs[0]
     maps = tuple(bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range,

@@ -112,12 +112,10 @@ class LMIProblem:
         self.v = [cp.Parameter() for _ in range(3)]
         I = np.eye(n)
         lmis = []
-        self._mats = []  # (name, expression builder for the a-posteriori check)
         for k in range(3):
             M = self.A0h @ P + self.u[k] * (self.A1h @ P) - self.v[k] * (self.bh @ Y)
             L = M + M.T + 2 * eps * P
             lmis.append(L << -margin * I)
-            self._mats.append((f"robust vertex {k}", k))
         Mn = (self.A0h + self.A1h) @ P - self.bh @ Y
         sig = cons.decay_min * tau
         lmis.append(Mn + Mn.T + 2 * sig * P << -margin * I)

@@ -205,6 +205,22 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
              pdl: bool = True) -> OptimizationResult:
     """Maximise u_hi of the certified interval [lower, u_hi] by bisection, then verify.
 
+    Parameters
+    ----------
+    design : Design
+    constraints : Constraints, optional
+        Lower speed, pole region, plane deflection (default: :func:`default_constraints`).
+    tol : float
+        Bisection tolerance in U/U0.
+    hi_max : float, optional
+        The largest u_hi tried (default: the design's map range).
+    direct : bool
+        Also search the gains directly (exact analysis) beyond the LMI certificate.
+    simulate_edges : bool
+        Simulate the nonlinear loop at the ends of the interval.
+    pdl : bool
+        Try a parameter-dependent (piecewise) Lyapunov certificate as well.
+
     Raises
     ------
     InputError

@@ -94,7 +94,8 @@ TRIM_VALUES = (0.0, 0.005, 0.01, 0.02)
 
 
 def run_study(design: Design, name: str, *, levels: int | None = None):
-    """Run one of :data:`STUDIES` (or ``"trim"``) on (a copy of) ``design``."""
+    """Run the study ``name`` (one of :data:`STUDIES`, or ``"trim"``) on (a copy of)
+    ``design``, with maps of ``levels`` T_C' levels (default: the design's)."""
     if name == "trim":
         from ..analysis.trim import trim_map
 

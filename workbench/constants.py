@@ -1,0 +1,29 @@
+"""Constants shared by every layer: one home, so that a value is changed once.
+
+Units are SI unless named.  Import from here, not from the module that first used a
+value.
+"""
+
+from __future__ import annotations
+
+__all__ = ["STANDARD_HEAVE_DISTURBANCE", "STANDARD_DISTURBANCE", "MAP_U_RATIO", "MAP_T_C", "MAP_LEVELS",
+           "REPORT_STUDIES", "KNOT", "OFFSET_FRACTION_OF_WEIGHT"]
+
+#: The seed paper's standard disturbance: an initial heave velocity of 0.03 m/s.
+STANDARD_HEAVE_DISTURBANCE = 0.03
+#: The same as a state (theta rad, w m/s, q rad/s, z m).
+STANDARD_DISTURBANCE = (0.0, STANDARD_HEAVE_DISTURBANCE, 0.0, 0.0)
+
+#: Default map window: U/U0 range, T_C' range (the paper's maps) and number of levels.
+MAP_U_RATIO = (0.05, 2.0)
+MAP_T_C = (0.5, 30.0)
+MAP_LEVELS = 400
+
+#: Parameter studies a design can ask its report for (workbench.synthesis.studies).
+REPORT_STUDIES = ("speed", "metacentric", "bowplanes", "lowspeed", "planes", "trim")
+
+#: m/s per knot.
+KNOT = 1852.0 / 3600.0
+
+#: The constant heave force of the steady-error comparison: 1 % of the weight.
+OFFSET_FRACTION_OF_WEIGHT = 0.01
