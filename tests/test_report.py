@@ -184,3 +184,20 @@ def test_plotted_bytes_do_not_depend_on_the_last_bits(tmp_path):
     ref = write("a.pdf", y, 1.5)
     assert write("b.pdf", y * (1 + 1e-11), 1.5 * (1 + 1e-12)) == ref
     assert write("c.pdf", y * (1 + 1e-3), 1.5) != ref
+
+
+def test_a_report_of_several_designs_compares_them(tmp_path):
+    """Issue 11: given several designs (here the paper's pole placement and an LQR),
+    the report adds a comparison page after the map, with each controller type and
+    the standing depth error."""
+    from pathlib import Path
+
+    designs = Path(__file__).parent.parent / "designs"
+    ds = [load_design(designs / "suboff-baseline.toml"), load_design(designs / "suboff-lqr.toml")]
+    path = tmp_path / "two.pdf"
+    build_report(ds, path, quick=True, progress=False)
+    texts = [t.replace("\n", " ") for t in _texts(path)]
+    assert len(texts) == len(PAGE_TITLES) + 1
+    page = texts[2]
+    assert "3. Comparison of the designs" in page and "pole placement" in page and "lqr" in page
+    assert "standing depth" in page

@@ -265,23 +265,7 @@ def _cmd_crossings(args, design) -> dict:
 
     cs, nfs = with_normal_forms(find_crossings(design, T_C=args.tc))
     if args.json_path != "-":
-        iv = cs.stable_interval()
-        print(f"{design.name}: T_C' = {cs.T_C:g}, U/U0 in [{cs.u_ratio_range[0]:g}, {cs.u_ratio_range[1]:g}]")
-        print(f"{'U/U0':>12} {'U (m/s)':>9} {'kind':>10} {'omega (rad/s)':>14} {'dRe/d(U/U0)':>12}"
-              f" {'l1':>11} {'d2':>11}  criticality")
-        for c in cs.crossings:
-            l1 = f"{c.l1:11.4g}" if c.l1 is not None else f"{'-':>11}"
-            d2 = f"{c.d2:11.4g}" if c.d2 is not None else f"{'-':>11}"
-            print(f"{c.u_ratio:12.8f} {c.U:9.4f} {c.kind:>10} {c.omega:14.6f} {c.transversality:12.5g}"
-                  f" {l1} {d2}  {c.criticality or '-'}")
-        fmt = lambda v, e: f"{v:.6g}" if v is not None else f"beyond {e:g}"  # noqa: E731
-        if iv is None:
-            print(f"no stable interval: {cs.stability.reason}")
-        else:
-            print(f"stable for U/U0 from {fmt(iv[0], cs.u_ratio_range[0])} to {fmt(iv[1], cs.u_ratio_range[1])}")
-        others = [r for r in cs.stable_ranges if not r[0] < 1.0 < r[1]]
-        if others:
-            print("also stable (away from U0) for U/U0 in " + ", ".join(f"({a:.6g}, {b:.6g})" for a, b in others))
+        print(cs.text())
     out = cs.to_dict()
     out["crossings"] = [nf.to_dict() for nf in nfs]  # the contract's keys and more
     return out
@@ -438,10 +422,10 @@ def _cmd_map(args, design) -> dict:
 
     family = _parse_family(args.family) if args.family else None
     if family:
-        fam = map_family(design, family[0], family[1], regions=bool(args.regions))
+        fam = map_family(design, family[0], family[1], regions=bool(args.regions), strips=bool(args.figure))
         result, obj = fam, fam.to_dict()
     else:
-        bmap = bifurcation_map(design, regions=bool(args.regions or args.figure), codim2=True)
+        bmap = bifurcation_map(design, regions=bool(args.regions), codim2=True, strips=bool(args.figure))
         result, obj = bmap, bmap.to_dict(regions=bool(args.regions))
     folds = ()
     if args.folds:
@@ -463,11 +447,8 @@ def _cmd_map(args, design) -> dict:
         maps = result.maps if family else [result]
         for m in maps:
             d = m.design
-            print(f"{d.name}: U0 = {d.U0:g} m/s, z_GB = {d.z_GB:g} m, alpha = {d.alpha:g}; "
-                  f"{len(m.T_C_levels)} T_C' levels in [{m.T_C_levels[0]:g}, {m.T_C_levels[-1]:g}]")
-            for b in m.boundaries:
-                print(f"  {b.label:>4} {b.kind:>9}: {len(b.T_C):4d} points, U/U0 {b.u_ratio.min():.4f}"
-                      f"-{b.u_ratio.max():.4f}, T_C' {b.T_C.min():.3g}-{b.T_C.max():.3g}")
+            print(f"{d.name}: U0 = {d.U0:g} m/s, z_GB = {d.z_GB:g} m, alpha = {d.alpha:g}")
+            print(m.text())
     if args.figure:
         extra = {} if family else {"loss": loss, "folds": folds}
         _figure(lambda: result.plot(**extra).figure, args.figure)

@@ -78,8 +78,7 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
     Z = Uq * (p.m + p.Z_q) + q * q * (p.m * p.z_G) + Uw * p.Z_w + d_sat * (U2 * p.Z_delta)
     M = (Uq * (p.M_q - p.m * p.x_G) - w * q * (p.m * p.z_G) + Uw * p.M_w
          - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + d_sat * (U2 * p.M_delta))
-    w_dot = (Z * p.IM + M * p.mxZ) * (1.0 / p.D_v)
-    q_dot = (Z * p.mxM + M * p.mZ) * (1.0 / p.D_v)
+    w_dot, q_dot = p.solve_accelerations(Z, M)
     z_dot = w * ct - st * U
     return [q, w_dot, q_dot, z_dot]
 
@@ -152,7 +151,7 @@ class ClosedLoop:
         Z = -f.sum(axis=-1)
         M = (f * self._x).sum(axis=-1)
         p = self.model
-        return (p.IM * Z + p.mxZ * M) / p.D_v, (p.mxM * Z + p.mZ * M) / p.D_v
+        return p.solve_accelerations(Z, M)
 
     def rhs(self, t: float, x) -> np.ndarray:
         """dx/dt of the full model at state x = [theta, w, q, z] (a scipy-style f(t, x))."""
@@ -162,8 +161,9 @@ class ClosedLoop:
         if self.drag:
             Zd, Md = self._drag_scalar(w, q)
             p = self.model
-            out[1] += (p.IM * Zd + p.mxZ * Md) / p.D_v
-            out[2] += (p.mxM * Zd + p.mZ * Md) / p.D_v
+            wd, qd = p.solve_accelerations(Zd, Md)
+            out[1] += wd
+            out[2] += qd
         return np.array(out)
 
     def rhs_batch(self, x: np.ndarray) -> np.ndarray:
@@ -196,10 +196,11 @@ class ClosedLoop:
             p = self.model
             dZ_dw, dZ_dq = -g.sum(), (g * self._x).sum()
             dM_dw, dM_dq = (g * self._x).sum(), -(g * self._x**2).sum()
-            J[1, 1] += (p.IM * dZ_dw + p.mxZ * dM_dw) / p.D_v
-            J[1, 2] += (p.IM * dZ_dq + p.mxZ * dM_dq) / p.D_v
-            J[2, 1] += (p.mxM * dZ_dw + p.mZ * dM_dw) / p.D_v
-            J[2, 2] += (p.mxM * dZ_dq + p.mZ * dM_dq) / p.D_v
+            (a, b), (c, d) = p.solve_accelerations(dZ_dw, dM_dw), p.solve_accelerations(dZ_dq, dM_dq)
+            J[1, 1] += a
+            J[2, 1] += b
+            J[1, 2] += c
+            J[2, 2] += d
         return J
 
     # -- third-order model ------------------------------------------------------------

@@ -96,8 +96,6 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         Colour Hopf boundaries by the sign of l1 (the paper's Fig. 4 convention) when
         the map carries l1; each line's ``gid`` is its boundary's label.
     """
-    from .analysis.maps import region_grid
-
     ax = _axes(ax)
     d = bmap.design
     (ulo, uhi), T = bmap.u_ratio_range, bmap.T_C_levels
@@ -106,8 +104,8 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     if regions and getattr(bmap, "strips", None) is not None:  # exact edges in U/U0
         add_region_strips(ax, bmap.strips)
         present = set(np.unique(bmap.strips.labels))
-    elif regions:
-        grid = bmap.regions or region_grid(d, np.linspace(ulo, uhi, 320), np.linspace(T[0], T[-1], 200))
+    elif regions and bmap.regions is not None:
+        grid = bmap.regions
         cmap = ListedColormap([REGION_COLOURS[r] for r in REGION_ORDER])
         ax.pcolormesh(grid.u_ratio, grid.T_C, _region_index(grid), cmap=cmap,
                       norm=BoundaryNorm(np.arange(-0.5, 5.5), 5), shading="nearest", rasterized=True)
@@ -626,4 +624,26 @@ def plot_frequencies(sweep, marks: dict | None = None, ax=None, *, mark_label: s
     ax.set_ylabel("Im lambda (rad/s)")
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_stable_intervals(summaries, window, ax=None):
+    """The stable speed interval of each design as a bar along U/U0 (U0 marked); the Axes."""
+    ax = _axes(ax)
+    lo_w, hi_w = window
+    for k, s in enumerate(summaries):
+        if s.stable_interval is None:
+            ax.text(lo_w, k, "  no verified stable interval", va="center", fontsize=8)
+            continue
+        lo, hi = s.stable_interval
+        lo = lo_w if lo is None else lo
+        hi = hi_w if hi is None else hi
+        ax.barh(k, hi - lo, left=lo, height=0.5, color="#9fc5e8", edgecolor="#1f5fb4")
+    ax.axvline(1.0, color="black", lw=1.0, ls="--", label="U0")
+    ax.set_yticks(range(len(summaries)), [s.name for s in summaries], fontsize=8)
+    ax.set_xlim(lo_w, hi_w)
+    ax.set_xlabel("U/U0")
+    ax.set_title("stable speed interval around U0 (a bar to the edge: stable to the map's edge)", fontsize=9)
+    ax.invert_yaxis()
+    ax.legend(fontsize=8, loc="lower right")
     return ax

@@ -70,6 +70,7 @@ class ReportData:
     amplitude: object = None
     tolerance: object = None
     studies: list = field(default_factory=list)
+    summaries: tuple = ()  # several designs: their comparison rows (synthesis.compare)
 
     @property
     def design(self) -> Design:
@@ -198,6 +199,10 @@ def compute(designs, *, quick: bool = False, progress=None) -> ReportData:
     data.speed = speed_margins(d, data.cs)
     data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
                                  codim2=True, strips=True) for x in designs]
+    if len(designs) > 1:
+        from .synthesis.compare import summarize
+
+        data.summaries = tuple(summarize(x, m) for x, m in zip(designs, data.maps))
     data.sweep = eigen_sweep(d, np.linspace(*d.u_ratio_range, 2400))
     hi = data.speed.hi
     # longest first, so that two workers finish together
@@ -459,10 +464,9 @@ def _map_page(data: ReportData, number: int) -> Figure:
         plots.plot_map(bmaps[0], ax=ax, points={k: (u, 4.75) for k, u in PAPER_POINTS.items()},
                        points_label="the paper's points a-e (T_C' = 4.75)")
     else:
-        from .synthesis.compare import Comparison, summarize
+        from .synthesis.compare import Comparison
 
-        cmp = Comparison(designs=tuple(designs), maps=tuple(bmaps),
-                         summaries=tuple(summarize(x, m) for x, m in zip(designs, bmaps)))
+        cmp = Comparison(designs=tuple(designs), maps=tuple(bmaps), summaries=data.summaries)
         plots.plot_comparison(cmp, ax=ax)
         lines = []
         for s in cmp.summaries:
@@ -481,6 +485,40 @@ def _map_page(data: ReportData, number: int) -> Figure:
     fig.text(0.64, 0.12, _wrap("Regions are shaded level by level in T_C', each strip running exactly from one "
                                "crossing to the next (the direct eigenvalue test decides its region); the "
                                "boundaries are the exact crossings of every T_C' level.", 62), fontsize=7.8, va="top")
+    return fig
+
+
+def _comparison_page(data: ReportData, number: int) -> Figure:
+    """Several designs side by side (only when the report is given several)."""
+    fig = _page("Comparison of the designs", number)
+    rows = []
+    for s, x in zip(data.summaries, data.designs):
+        if s.stable_interval is None:
+            iv, speeds = "none", s.stability_reason or ""
+        else:
+            lo, hi = s.stable_interval
+            iv = f"{_fmt(lo, '.4f')}-{'edge' if hi is None else f'{hi:.4f}'}"
+            speeds = ("-" if lo is None or hi is None else
+                      f"{lo * x.U0:.2f}-{hi * x.U0:.2f} m/s ({lo * x.U0 / KNOT:.1f}-{hi * x.U0 / KNOT:.1f} kn)")
+        short = {"supercritical": "sup.", "subcritical": "sub."}
+        closed = "; ".join(f"{b['side'][:2]}: {short.get(b['criticality'], '')} {b['kind']}".replace("  ", " ")
+                           for b in s.bounds)
+        rows.append([s.name, s.controller_type.replace("_", " "), iv, speeds, closed or "-",
+                     f"{100 * s.region_I_fraction:.1f} %", f"{s.peak_deflection_deg:.2f}",
+                     "-" if not np.isfinite(s.peak_depth_error) else f"{s.peak_depth_error:.3g}",
+                     "-" if not np.isfinite(s.steady_depth_error) else f"{s.steady_depth_error:.3g}"])
+    _table(fig, [0.03, 0.86 - 0.06 * (len(rows) + 1), 0.94, 0.06 * (len(rows) + 1)],
+           ["design", "controller", "stable U/U0", "speeds", "closed by", "region I", "peak plane (deg)",
+            "peak depth (m)", "standing depth (m)"], rows,
+           col_widths=[0.13, 0.09, 0.1, 0.19, 0.21, 0.06, 0.07, 0.07, 0.08], fontsize=7.2,
+           title="The numbers that matter, per design (the map page overlays their boundaries)")
+    fig.text(0.03, 0.86 - 0.06 * (len(rows) + 1) - 0.05, _wrap(
+        "Peak plane angle and depth: the linear closed loop at U0 after the standard 0.03 m/s heave disturbance.  "
+        "Standing depth: the steady depth error under a constant heave force of 1 % of the weight (a buoyancy or "
+        "trim error); nonzero for every four-state feedback, since none has integral action on depth.", 190),
+        fontsize=8, va="top")
+    plots.plot_stable_intervals(data.summaries, data.design.u_ratio_range,
+                                ax=fig.add_axes([0.15, 0.08, 0.7, 0.07 * len(rows) + 0.12]))
     return fig
 
 
@@ -823,12 +861,14 @@ def build_report(designs, path, *, quick: bool = False, progress: bool = True):
     designs = list(designs)
     d = designs[0]
     n_studies = len(list(getattr(d, "report_studies", ()) or ()))
-    prog = Progress(1 + len(PAGES) + n_studies, progress)
+    prog = Progress(1 + len(PAGES) + n_studies + (len(designs) > 1), progress)
     path = Path(path)
     figs = []
     try:
         data = compute(designs, quick=quick, progress=prog.step)
         builders = list(PAGES[:-1])
+        if len(designs) > 1:
+            builders.insert(2, ("Comparison of the designs", _comparison_page))
         for st in data.studies:
             builders.append((st.title, lambda dt, n, st=st: _study_page(st, n)))
         builders.append(PAGES[-1])

@@ -145,8 +145,7 @@ class DivePlaneField:
         if self.drag:
             _, Zc, Mc = self._drag(w, q)
             Z, M = Z + Zc, M + Mc
-        wd = (p.IM * Z + p.mxZ * M) / p.D_v
-        qd = (p.mxM * Z + p.mZ * M) / p.D_v
+        wd, qd = p.solve_accelerations(Z, M)
         return np.stack([q, wd, qd, w * ct - U * st])
 
     def jac(self, X: np.ndarray, u: float) -> np.ndarray:
@@ -170,8 +169,7 @@ class DivePlaneField:
             dM[:, 2] += -2 * (w * Q[2] - q * Q[3])
         J = np.zeros((N, 4, 4))
         J[:, 0, 2] = 1.0
-        J[:, 1, :] = (p.IM * dZ + p.mxZ * dM) / p.D_v
-        J[:, 2, :] = (p.mxM * dZ + p.mZ * dM) / p.D_v
+        J[:, 1, :], J[:, 2, :] = p.solve_accelerations(dZ, dM)
         J[:, 3, 0] = -w * st - U * ct
         J[:, 3, 1] = ct
         return J
@@ -183,8 +181,8 @@ class DivePlaneField:
         dZ = q * (p.m + p.Z_q) + w * p.Z_w + 2 * U * p.Z_delta * ds
         dM = q * (p.M_q - p.m * p.x_G) + w * p.M_w + 2 * U * p.M_delta * ds
         U0 = p.U0  # d/du = U0 d/dU
-        return U0 * np.stack([np.zeros_like(q), (p.IM * dZ + p.mxZ * dM) / p.D_v,
-                              (p.mxM * dZ + p.mZ * dM) / p.D_v, -st])
+        wd, qd = p.solve_accelerations(dZ, dM)
+        return U0 * np.stack([np.zeros_like(q), wd, qd, -st])
 
 
 def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: bool = True,
@@ -249,7 +247,8 @@ class GainFamilyField:
         d = -(1.0 - tnh * tnh) * np.tensordot(dK, X, axes=(0, 0))
         dZ, dM = U * U * p.Z_delta * d, U * U * p.M_delta * d
         zero = np.zeros_like(d)
-        return np.stack([zero, (p.IM * dZ + p.mxZ * dM) / p.D_v, (p.mxM * dZ + p.mZ * dM) / p.D_v, zero])
+        wd, qd = p.solve_accelerations(dZ, dM)
+        return np.stack([zero, wd, qd, zero])
 
 
 def gain_family_field(design: Design, u_ratio: float, *, drag: bool = True) -> GainFamilyField:

@@ -111,6 +111,43 @@ class CrossingSet:
             return None
         return (self.stability.lo, self.stability.hi)
 
+    def text(self) -> str:
+        """The crossings as a table, the stable interval and any other stable range."""
+        lines = [f"{self.design.name}: T_C' = {self.T_C:g}, U/U0 in [{self.u_ratio_range[0]:g}, "
+                 f"{self.u_ratio_range[1]:g}]",
+                 f"{'U/U0':>12} {'U (m/s)':>9} {'kind':>10} {'omega (rad/s)':>14} {'dRe/d(U/U0)':>12}"
+                 f" {'l1':>11} {'d2':>11}  criticality"]
+        for c in self.crossings:
+            l1 = f"{c.l1:11.4g}" if c.l1 is not None else f"{'-':>11}"
+            d2 = f"{c.d2:11.4g}" if c.d2 is not None else f"{'-':>11}"
+            lines.append(f"{c.u_ratio:12.8f} {c.U:9.4f} {c.kind:>10} {c.omega:14.6f} {c.transversality:12.5g}"
+                         f" {l1} {d2}  {c.criticality or '-'}")
+        iv = self.stable_interval()
+
+        def fmt(v, e):
+            return f"{v:.6g}" if v is not None else f"beyond {e:g}"
+
+        if iv is None:
+            lines.append(f"no stable interval: {self.stability.reason}")
+        else:
+            lines.append(f"stable for U/U0 from {fmt(iv[0], self.u_ratio_range[0])} to "
+                         f"{fmt(iv[1], self.u_ratio_range[1])}")
+        others = [r for r in self.stable_ranges if not r[0] < 1.0 < r[1]]
+        if others:
+            lines.append("also stable (away from U0) for U/U0 in "
+                         + ", ".join(f"({a:.6g}, {b:.6g})" for a, b in others))
+        return "\n".join(lines)
+
+    def plot(self, ax=None):
+        """The closed-loop eigenvalues along U/U0 with these crossings marked; the Axes."""
+        import numpy as np
+
+        from .. import plots
+        from .eigen import eigen_sweep
+
+        sweep = eigen_sweep(self.design, np.linspace(*self.u_ratio_range, 1200), K=np.array(self.K))
+        return plots.plot_root_locus(sweep, ax=ax, crossings=[(c.kind, c.omega, c.u_ratio) for c in self.crossings])
+
     def to_dict(self) -> dict:
         iv = self.stable_interval()
         return {"design": self.design.to_dict(), "T_C": self.T_C, "K": list(self.K),

@@ -262,11 +262,28 @@ class BifurcationMap:
             d["regions"] = self.regions.to_dict()
         return d
 
+    def text(self) -> str:
+        """The boundaries (label, kind, U/U0 and T_C' extents) and codim-2 points."""
+        lines = [f"{self.design.name}: map over U/U0 {self.u_ratio_range[0]:g}-{self.u_ratio_range[1]:g}, "
+                 f"T_C' {self.T_C_levels[0]:g}-{self.T_C_levels[-1]:g} ({len(self.T_C_levels)} levels)"]
+        for b in self.boundaries:
+            lines.append(f"  {b.label:<4} {b.kind:<9} U/U0 {np.min(b.u_ratio):.4f}-{np.max(b.u_ratio):.4f}, "
+                         f"T_C' {np.min(b.T_C):.4g}-{np.max(b.T_C):.4g}, {len(b.T_C)} points")
+        for p in self.codim2:
+            lines.append("  " + p.text())
+        return "\n".join(lines)
+
     def plot(self, ax=None, **kwargs):
-        """Map figure: shaded regions, labelled boundaries, the design point; the Axes."""
+        """Map figure: shaded regions, labelled boundaries, the design point; the Axes.
+        The regions are classified here (strips with exact edges) if the map has none."""
+        from dataclasses import replace
+
         from .. import plots
 
-        return plots.plot_map(self, ax=ax, **kwargs)
+        m = self
+        if kwargs.get("regions", True) and self.strips is None and self.regions is None:
+            m = replace(self, strips=region_strips(self.design, self.T_C_levels, self.u_ratio_range))
+        return plots.plot_map(m, ax=ax, **kwargs)
 
 
 # -- joining points into curves ------------------------------------------------------
