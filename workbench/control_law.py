@@ -18,6 +18,7 @@ delta = +k x) are -K.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -96,7 +97,11 @@ def ackermann_rows(model: ReducedModel, U0: float | None = None) -> np.ndarray:
         If the plant is uncontrollable at U0 (for example U0 at the stern-plane
         reversal speed), so that no gain can place the poles.
     """
-    U0 = model.U0 if U0 is None else U0
+    return _ackermann_rows(model, model.U0 if U0 is None else float(U0))
+
+
+@lru_cache(maxsize=128)
+def _ackermann_rows(model: ReducedModel, U0: float) -> np.ndarray:
     cond = controllability_condition(model, U0)
     if not np.isfinite(cond) or cond > CONTROLLABILITY_LIMIT:
         raise UncontrollableError(
@@ -106,7 +111,9 @@ def ackermann_rows(model: ReducedModel, U0: float | None = None) -> np.ndarray:
     A, B = system_matrices(model, U0)
     C = np.column_stack([np.linalg.matrix_power(A, k) @ B[:, 0] for k in range(4)])
     e4C = np.linalg.solve(C.T, np.array([0.0, 0.0, 0.0, 1.0]))
-    return np.stack([e4C @ np.linalg.matrix_power(A, k) for k in range(5)])
+    R = np.stack([e4C @ np.linalg.matrix_power(A, k) for k in range(5)])
+    R.setflags(write=False)  # cached: shared by every caller
+    return R
 
 
 def gains_for_polynomials(model: ReducedModel, coefficients, U0: float | None = None) -> np.ndarray:

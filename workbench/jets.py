@@ -128,6 +128,9 @@ class JetOps:
     def tanh(a: Jet) -> Jet:
         # d^k tanh / dx^k = P_k(tanh x), P_0(t) = t, P_(k+1)(t) = (1 - t^2) P_k'(t)
         t = np.tanh(a.c[0])
+        if a.order <= 3:  # the normal forms' order, in closed form (the hot path)
+            d1 = 1 - t * t
+            return a._compose([t, d1, -2 * t * d1, d1 * (6 * t * t - 2)][:a.order + 1])
         P = np.polynomial.Polynomial([0.0, 1.0])
         one_minus_t2 = np.polynomial.Polynomial([1.0, 0.0, -1.0])
         d = []
