@@ -126,3 +126,78 @@ def test_compare_across_controller_types(cli, tmp_path):
     assert steady_depth_offset(d, design_gains(d), F) == pytest.approx(xs[3], rel=1e-12)
     assert rows["suboff-lqr"]["peak_depth_error"] < rows["suboff-baseline"]["peak_depth_error"]
     assert "lqr" in r.out and "standing depth error" in r.out
+
+
+def test_integral_action_places_five_poles_exactly():
+    """designs/suboff-integral.toml: the fifth state z_I' = z; Ackermann on the
+    augmented plant puts all five closed-loop poles at -1/T_C.  Checked on the exact
+    characteristic polynomial (rational arithmetic, tests/exact.py) to the rounding
+    bound of its coefficients, and on control.acker."""
+    from math import comb
+
+    from workbench.linear import system_matrices
+
+    control = pytest.importorskip("control")
+    d = load_design(DESIGNS / "suboff-integral.toml")
+    assert d.controller_type == "integral" and d.n_states == 5
+    m = reduced_model(d)
+    K = design_gains(d)
+    assert K.shape == (5,)
+    a = d.U0 / (m.L * d.T_C)
+    A5 = closed_loop_matrix(m, K, d.U0)
+    want = np.array([comb(5, k) * a**k for k in range(6)])
+    got = np.poly(A5)  # descending, monic
+    np.testing.assert_allclose(got, want, rtol=1e-8, atol=1e-14)
+    A, B = system_matrices(m, d.U0, 5)
+    Kc = np.ravel(control.acker(A, B, np.full(5, -a)))
+    np.testing.assert_allclose(K, Kc, rtol=1e-6)
+    np.testing.assert_allclose(nominal_poles(d), np.full(5, -a))
+
+
+def test_five_state_crossings_agree_with_a_dense_eigenvalue_scan():
+    """The exact five-state core (charpoly of a 5x5 determinant in (s, u), Hurwitz
+    Delta_4 for Hopf points, Lienard-Chipart for the verified interval) against the
+    number of unstable eigenvalues on 8000 speeds, and omega at each Hopf point
+    against the eigenvalues there."""
+    from workbench.analysis.crossings import find_crossings
+    from workbench.analysis.eigen import closed_loop_eigenvalues
+
+    d = load_design(DESIGNS / "suboff-integral.toml")
+    cs = find_crossings(d)
+    u = np.linspace(*cs.u_ratio_range, 8000)
+    ev = closed_loop_eigenvalues(d, u, K=np.array(cs.K))
+    n_unstable = np.sum(ev.real > 0, axis=1)
+    changes = u[1:][np.diff(n_unstable) != 0]
+    assert len(changes) == len(cs.crossings) == 3
+    for c, x in zip(cs.crossings, changes):
+        assert abs(c.u_ratio - x) < 2 * (u[1] - u[0])
+        lam = closed_loop_eigenvalues(d, c.u_ratio, K=np.array(cs.K))
+        assert np.min(np.abs(lam - 1j * c.omega)) < 1e-7
+    lo, hi = cs.stable_interval()
+    assert lo == pytest.approx(0.21284, abs=1e-5) and hi == pytest.approx(1.0893, abs=1e-4)
+    assert np.all(n_unstable[(u > lo + 1e-3) & (u < hi - 1e-3)] == 0)
+
+
+def test_integral_action_removes_the_standing_depth_error(cli, tmp_path):
+    """Under a constant heave force (1 % of the weight) the four-state loops keep a
+    standing depth error; integral action drives it to zero (to rounding)."""
+    import json
+
+    out = tmp_path / "c.json"
+    r = cli("compare", DESIGNS / "suboff-baseline.toml", DESIGNS / "suboff-integral.toml", "--json", out)
+    assert r.code == 0, r.err
+    rows = {s["name"]: s for s in json.loads(out.read_text())["summaries"]}
+    assert abs(rows["suboff-baseline"]["steady_depth_error"]) > 1.0
+    assert abs(rows["suboff-integral"]["steady_depth_error"]) < 1e-9
+    assert rows["suboff-integral"]["controller_type"] == "integral" and "(integral action)" in r.out
+
+
+@pytest.mark.parametrize("command", [["simulate", "--u-ratio", "0.9"], ["cycles"], ["tolerance"], ["optimize"],
+                                     ["report", "-o", "r.pdf"], ["study", "trim"]])
+def test_integral_action_is_refused_cleanly_where_the_nonlinear_model_is_needed(cli, tmp_path, command):
+    args = [a if a != "r.pdf" else str(tmp_path / "r.pdf") for a in command]
+    head = args[:2] if args[0] == "study" else args[:1]
+    r = cli(*head, DESIGNS / "suboff-integral.toml", *args[len(head):])
+    assert r.code == 2 and "integral action" in r.err and "Traceback" not in r.err
+    assert len(r.err.strip().splitlines()) == 1
+    assert not (tmp_path / "r.pdf").exists()

@@ -65,13 +65,16 @@ class ControlLaw:
                 "coefficients": list(self.coefficients)}
 
 
-def desired_coefficients(T_C_prime, U0: float, L: float) -> np.ndarray:
-    """Coefficients [1, 4a, 6a^2, 4a^3, a^4] of (s + a)^4 with a = U0 / (L T_C') (1/s).
+def desired_coefficients(T_C_prime, U0: float, L: float, n: int = 4) -> np.ndarray:
+    """Coefficients [1, 4a, 6a^2, 4a^3, a^4] of (s + a)^4 with a = U0 / (L T_C') (1/s)
+    (of (s + a)^n for ``n`` states: 5 with integral action).
 
-    ``T_C_prime`` may be an array; the result then has shape (n, 5).
+    ``T_C_prime`` may be an array; the result then has shape (m, n + 1).
     """
+    from math import comb
+
     a = U0 / (L * np.asarray(T_C_prime, dtype=float))
-    return np.stack([np.ones_like(a), 4 * a, 6 * a**2, 4 * a**3, a**4], axis=-1)
+    return np.stack([comb(n, k) * a**k for k in range(n + 1)], axis=-1)
 
 
 def controllability_condition(model: ReducedModel, U0: float | None = None) -> float:
@@ -88,7 +91,7 @@ def controllability_condition(model: ReducedModel, U0: float | None = None) -> f
     return float(np.linalg.cond(C))
 
 
-def ackermann_rows(model: ReducedModel, U0: float | None = None) -> np.ndarray:
+def ackermann_rows(model: ReducedModel, U0: float | None = None, n: int = 4) -> np.ndarray:
     """Rows R_k = e_4^T C^-1 A^k, k = 0..4, of Ackermann's formula at U0; shape (5, 4).
 
     Raises
@@ -97,21 +100,26 @@ def ackermann_rows(model: ReducedModel, U0: float | None = None) -> np.ndarray:
         If the plant is uncontrollable at U0 (for example U0 at the stern-plane
         reversal speed), so that no gain can place the poles.
     """
-    return _ackermann_rows(model, model.U0 if U0 is None else float(U0))
+    return _ackermann_rows(model, model.U0 if U0 is None else float(U0), n)
 
 
 @lru_cache(maxsize=128)
-def _ackermann_rows(model: ReducedModel, U0: float) -> np.ndarray:
+def _ackermann_rows(model: ReducedModel, U0: float, n: int = 4) -> np.ndarray:
     cond = controllability_condition(model, U0)
     if not np.isfinite(cond) or cond > CONTROLLABILITY_LIMIT:
         raise UncontrollableError(
             f"the plant is uncontrollable at U0 = {U0:g} m/s (condition number of the "
             f"controllability matrix {cond:.3g} > {CONTROLLABILITY_LIMIT:.0e}); U0 is at or near "
             f"the stern-plane reversal speed: choose another U0, z_GB or alpha", key="U0", value=U0)
-    A, B = system_matrices(model, U0)
-    C = np.column_stack([np.linalg.matrix_power(A, k) @ B[:, 0] for k in range(4)])
-    e4C = np.linalg.solve(C.T, np.array([0.0, 0.0, 0.0, 1.0]))
-    R = np.stack([e4C @ np.linalg.matrix_power(A, k) for k in range(5)])
+    A, B = system_matrices(model, U0, n)
+    C = np.column_stack([np.linalg.matrix_power(A, k) @ B[:, 0] for k in range(n)])
+    if n == 5 and np.linalg.cond(C) > 1e16:
+        raise UncontrollableError(f"the plant with integral action is uncontrollable at U0 = {U0:g} m/s "
+                                  "(the planes cannot hold a depth there)", key="U0", value=U0)
+    en = np.zeros(n)
+    en[-1] = 1.0
+    enC = np.linalg.solve(C.T, en)
+    R = np.stack([enC @ np.linalg.matrix_power(A, k) for k in range(n + 1)])
     R.setflags(write=False)  # cached: shared by every caller
     return R
 
@@ -128,8 +136,8 @@ def gains_for_polynomials(model: ReducedModel, coefficients, U0: float | None = 
     -------
     numpy.ndarray, shape (4,) or (n, 4)
     """
-    R = ackermann_rows(model, U0)
     c = np.asarray(coefficients, dtype=float)
+    R = ackermann_rows(model, U0, c.shape[-1] - 1)
     if not np.allclose(c[..., 0], 1.0):
         raise ValueError("desired characteristic polynomials must be monic")
     # K = R4 + a3 R3 + a2 R2 + a1 R1 + a0 R0; c[..., j] multiplies A^(4-j).
@@ -216,7 +224,7 @@ def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:
     if T_C_prime is None and design.K is not None:
         return np.array(design.K, dtype=float)
     model = reduced_model(design)
-    if getattr(design, "lqr", None) is not None:
+    if getattr(design, "lqr", None) is not None or getattr(design, "integral", False):
         T = design.T_C if T_C_prime is None else T_C_prime
         return family_gains(design, [T])[0]
     T = design.T_C if T_C_prime is None else T_C_prime
@@ -236,7 +244,8 @@ def nominal_poles(design) -> np.ndarray:
 
     model = reduced_model(design)
     if design.K is None and getattr(design, "lqr", None) is None:
-        return np.full(4, -design.U0 / (model.L * design.T_C), dtype=complex)
+        n = 5 if getattr(design, "integral", False) else 4
+        return np.full(n, -design.U0 / (model.L * design.T_C), dtype=complex)
     p = np.linalg.eigvals(closed_loop_matrix(model, design_gains(design), design.U0))
     return np.array(sorted(p, key=lambda z: (z.real, z.imag)))
 
@@ -257,6 +266,8 @@ def family_gains(design, T_C_levels) -> np.ndarray:
     lqr = getattr(design, "lqr", None)
     if lqr is not None:
         return lqr_gains(model, lqr.Q, lqr.R, design.U0, scale=(T / design.T_C) ** 4)
+    if getattr(design, "integral", False):  # five poles at -1/T_C, the fifth on the integral of z
+        return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L, 5))
     if design.K is None:
         return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
     from .linear import closed_loop_matrix

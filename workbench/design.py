@@ -24,7 +24,9 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
 [report]       --      studies = [...]: parameter studies for the report, from
   studies              speed, metacentric, bowplanes, lowspeed, planes, trim
 [controller]    --     type = "pole_placement" (default; all poles at -1/T_C),
-  type                 "explicit" (the gains K) or "lqr" (linear-quadratic regulator)
+  type                 "explicit" (the gains K), "lqr" (linear-quadratic regulator) or
+                       "integral" (integral action on depth: a fifth state z_I' = z,
+                       five poles at -1/T_C; linear analyses only so far)
 [controller] K SI      explicit gains (delta = -K x) instead of pole placement, e.g.
                        from ``workbench optimize``; T_C then only names the nominal
                        decay floor, and maps show the gains' pole pattern scaled in time
@@ -62,7 +64,7 @@ _TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
 _CONTROLLER_KEYS = {"type", "K", "Q", "R", "theta_max_deg", "w_max", "q_max_deg", "z_max", "delta_max_deg"}
-CONTROLLER_TYPES = ("pole_placement", "explicit", "lqr")
+CONTROLLER_TYPES = ("pole_placement", "explicit", "lqr", "integral")
 DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report"})) + (
     "map.u_ratio", "map.T_C", "map.levels", "report.studies") + tuple(
     f"controller.{k}" for k in sorted(_CONTROLLER_KEYS))
@@ -127,11 +129,21 @@ class Design:
     K: tuple[float, float, float, float] | None = None
     report_studies: tuple[str, ...] = ()
     lqr: LQRWeights | None = None
+    integral: bool = False  # integral action on depth: a fifth state, five poles at -1/T_C
 
     @property
     def controller_type(self) -> str:
-        """"lqr", "explicit" or "pole_placement"."""
-        return "lqr" if self.lqr is not None else "explicit" if self.K is not None else "pole_placement"
+        """"lqr", "explicit", "integral" or "pole_placement"."""
+        if self.lqr is not None:
+            return "lqr"
+        if self.K is not None:
+            return "explicit"
+        return "integral" if self.integral else "pole_placement"
+
+    @property
+    def n_states(self) -> int:
+        """States of the closed loop: 4 (theta, w, q, z), 5 with integral action (z_I)."""
+        return 5 if self.integral else 4
 
     @property
     def T_C_seconds(self) -> float:
@@ -151,6 +163,8 @@ class Design:
             raw["controller"] = {"K": K}
         elif ctl["type"] == "lqr":
             raw["controller"] = {"type": "lqr", "Q": ctl["Q"], "R": ctl["R"]}
+        elif ctl["type"] == "integral":
+            raw["controller"] = {"type": "integral"}
         if not raw["report"]["studies"]:
             raw.pop("report")
         raw["vehicle"] = self.vehicle_spec
@@ -172,6 +186,8 @@ class Design:
         if self.K is not None:
             lines += ["[controller]", "K = [" + ", ".join(repr(float(k)) for k in self.K)
                       + "]   # delta = -K x; theta, w, q, z (SI)", ""]
+        elif self.integral:
+            lines += ["[controller]", 'type = "integral"   # integral action on depth, five poles at -1/T_C', ""]
         elif self.lqr is not None:
             lines += ["[controller]", 'type = "lqr"', "Q = [" + ", ".join(repr(float(q)) for q in self.lqr.Q)
                       + "]   # theta, w, q, z (SI)", f"R = {self.lqr.R!r}", ""]
@@ -249,7 +265,7 @@ def _controller(ctl, *, source: str, src, delta_sat: float):
     if kind not in CONTROLLER_TYPES:
         raise InputError(f"must be one of {', '.join(CONTROLLER_TYPES)}", source=src("controller.type"),
                          key="controller.type", value=kind)
-    allowed = {"pole_placement": {"type"}, "explicit": {"type", "K"},
+    allowed = {"pole_placement": {"type"}, "explicit": {"type", "K"}, "integral": {"type"},
                "lqr": _CONTROLLER_KEYS - {"K"}}[kind]
     extra = sorted(set(ctl) - allowed)
     if extra:
@@ -276,7 +292,7 @@ def _controller(ctl, *, source: str, src, delta_sat: float):
     lqr = None
     if kind == "lqr":
         lqr = _lqr_weights(ctl, src=src, delta_sat=delta_sat)
-    return K, lqr
+    return K, lqr, kind == "integral"
 
 
 def _lqr_weights(ctl: dict, *, src, delta_sat: float) -> LQRWeights:
@@ -397,7 +413,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
     if isinstance(levels, bool) or not isinstance(levels, int) or not 2 <= levels <= 20000:
         raise InputError("must be a whole number from 2 to 20000", source=msrc("levels"),
                          key="map.levels", value=levels)
-    K, lqr = _controller(raw.get("controller", {}), source=source, src=src, delta_sat=delta_sat)
+    K, lqr, integral = _controller(raw.get("controller", {}), source=source, src=src, delta_sat=delta_sat)
     rep = raw.get("report", {})
     if not isinstance(rep, dict):
         raise InputError("must be a table", source=source, key="report")
@@ -408,6 +424,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
         raise InputError(f"must be a list of study names from {', '.join(REPORT_STUDIES)}",
                          source=rsrc, key="report.studies", value=studies)
     return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, K=K, lqr=lqr,
+                  integral=integral,
                   report_studies=tuple(studies),
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,

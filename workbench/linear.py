@@ -24,8 +24,19 @@ __all__ = ["STATE_NAMES", "plant_parts", "dimensionless_parts", "system_matrices
 STATE_NAMES = ("theta", "w", "q", "z")
 
 
-def plant_parts(model: ReducedModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A0, A1, b) with A(U) = A0 + U A1 and B(U) = U^2 b[:, None]."""
+def plant_parts(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A0, A1, b) with A(U) = A0 + U A1 and B(U) = U^2 b[:, None].
+
+    ``n = 5`` appends the integral of the depth error, z_I' = z (m s): the plant of an
+    autopilot with integral action on depth (its fifth gain acts on z_I)."""
+    if n == 5:
+        A0_, A1_, b_ = plant_parts(model)
+        A0, A1, b = np.zeros((5, 5)), np.zeros((5, 5)), np.zeros(5)
+        A0[:4, :4], A1[:4, :4], b[:4] = A0_, A1_, b_
+        A0[4, 3] = 1.0
+        return A0, A1, b
+    if n != 4:
+        raise ValueError("the plant has 4 states (5 with the integral of the depth error)")
     A0 = np.zeros((4, 4))
     A0[0, 2] = 1.0
     A0[1, 0] = model.a13 * model.z_GB
@@ -62,13 +73,14 @@ def dimensionless_parts(model: ReducedModel, U0: float | None = None):
     return t, A0h, A1h, bh
 
 
-def system_matrices(model: ReducedModel, U):
+def system_matrices(model: ReducedModel, U, n: int = 4):
     """A(U) (4x4) and B(U) (4x1) of eqns (9)-(12) of the plant ``model`` (a
     :class:`~workbench.dynamics.ReducedModel`) at speed U (m/s).
 
-    ``U`` may be an array; then the results are stacked, shapes (n, 4, 4), (n, 4, 1).
+    ``U`` may be an array; then the results are stacked, shapes (m, 4, 4), (m, 4, 1).
+    ``n = 5``: with the integral of the depth error as a fifth state.
     """
-    A0, A1, b = plant_parts(model)
+    A0, A1, b = plant_parts(model, n)
     U = np.asarray(U, dtype=float)
     A = A0 + U[..., None, None] * A1
     B = (U[..., None] ** 2 * b)[..., None]
@@ -79,11 +91,13 @@ def closed_loop_matrix(model: ReducedModel, K, U):
     """A(U) - B(U) K (1/s) for gains ``K`` (delta = -K x) of the plant ``model``
     (a :class:`~workbench.dynamics.ReducedModel`).
 
-    ``U`` (m/s) and ``K`` (shape (..., 4)) broadcast against each other: the result has
-    shape ``broadcast(U.shape, K.shape[:-1]) + (4, 4)``.
+    ``U`` (m/s) and ``K`` (shape (..., n), n = 4, or 5 with integral action on depth)
+    broadcast against each other: the result has shape
+    ``broadcast(U.shape, K.shape[:-1]) + (n, n)``.
     """
-    A, B = system_matrices(model, U)
-    return A - B * np.asarray(K, dtype=float)[..., None, :]
+    K = np.asarray(K, dtype=float)
+    A, B = system_matrices(model, U, K.shape[-1])
+    return A - B * K[..., None, :]
 
 
 def plant(model_or_design, U: float | None = None):

@@ -245,9 +245,15 @@ def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = N
     pole placement at T_C')."""
     from .control_law import design_gains
 
+    from .errors import InputError
+
     model = reduced_model(design)
     if K is None:
         K = design_gains(design, T_C)
+    if len(K) != 4:
+        raise InputError("the nonlinear model of an autopilot with integral action is not implemented yet (the "
+                         "linear analyses are: eig, crossings, map, compare); use type = "
+                         "\"pole_placement\", \"explicit\" or \"lqr\" for this command", key="controller.type", value="integral")
     return ClosedLoop(design=design, model=model, U=float(u_ratio) * design.U0,
                       K=tuple(float(k) for k in K), drag=drag)
 

@@ -194,6 +194,13 @@ def compute(designs, *, quick: bool = False, progress=None) -> ReportData:
 
     designs = list(designs)
     d = designs[0]
+    for x in designs:
+        if x.n_states != 4:
+            from .errors import InputError
+
+            raise InputError("the report needs the nonlinear model, not implemented yet for an autopilot with "
+                             "integral action (use workbench crossings, map or compare for it)",
+                             source=x.source, key="controller.type", value="integral")
     data = ReportData(designs=designs, quick=quick)
     data.cs, data.nfs = with_normal_forms(find_crossings(d))
     data.speed = speed_margins(d, data.cs)

@@ -482,6 +482,10 @@ class Tuner:
         self.last_click = (u_ratio, T_C)
         self.click_marker.set_data([u_ratio], [T_C])
         K = family_gains(d, [T_C])[0]
+        if d.n_states != 4:
+            self._say("no simulation: the nonlinear model of an autopilot with integral action is not "
+                      "implemented yet (the readout is linear)", "error")
+            return None
         if not self.background:
             r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0)
             self._show_simulation(d, u_ratio, T_C, r)

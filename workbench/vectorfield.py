@@ -190,8 +190,14 @@ def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: 
     """The vector field of a design's closed loop (its gains, or pole placement at T_C')."""
     from .control_law import design_gains
 
+    from .errors import InputError
+
     model = reduced_model(design)
     K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
+    if len(K) != 4:
+        raise InputError("the nonlinear model of an autopilot with integral action is not implemented yet (the "
+                         "linear analyses are: eig, crossings, map, compare); use type = "
+                         "\"pole_placement\", \"explicit\" or \"lqr\" for this command", key="controller.type", value="integral")
     x, wb = design.vehicle.hull.quadrature()
     kd = 0.5 * design.vehicle.rho * design.C_D * wb
     order = np.argsort(x, kind="stable")  # the drag sums need the nodes sorted

@@ -48,14 +48,21 @@ def _sign(perm) -> int:
     return s
 
 
+def _deg_u(n: int) -> int:
+    """u-degree of the stored coefficient arrays for n states (6 for 4, 8 for 5)."""
+    return 2 * n - 2
+
+
 def _det_bivariate(M: list[list[np.ndarray]], *, permanent: bool = False) -> np.ndarray:
-    """Determinant of a 4x4 matrix of polynomials in (s, u); entries [i_s, j_u] arrays.
+    """Determinant of an n x n matrix of polynomials in (s, u); entries [i_s, j_u] arrays.
 
     With ``permanent`` every term is added with sign +1 (the permanent): applied to
     entrywise absolute values it bounds the sum of |terms| of each coefficient.
     """
-    out = np.zeros((5, _DEG_U + 1))
-    for perm in permutations(range(4)):
+    n = len(M)
+    deg = _deg_u(n)
+    out = np.zeros((n + 1, deg + 1))
+    for perm in permutations(range(n)):
         term = np.ones((1, 1))
         for i, j in enumerate(perm):
             e = M[i][j]
@@ -66,18 +73,20 @@ def _det_bivariate(M: list[list[np.ndarray]], *, permanent: bool = False) -> np.
         if term is not None:
             ns, nu = term.shape
             sign = 1 if permanent else _sign(perm)
-            out[:ns, :min(nu, _DEG_U + 1)] += sign * term[:, :_DEG_U + 1]
+            out[:ns, :min(nu, deg + 1)] += sign * term[:, :deg + 1]
     return out
 
 
 def _entries(model: ReducedModel, K: np.ndarray) -> list[list[np.ndarray]]:
-    """Entries of s I - A(u U0) + B(u U0) K as arrays [s-degree (2), u-degree (3)]."""
-    A0, A1, b = plant_parts(model)
+    """Entries of s I - A(u U0) + B(u U0) K as arrays [s-degree (2), u-degree (3)];
+    n = len(K) states (5: with the integral of the depth error)."""
+    n = len(K)
+    A0, A1, b = plant_parts(model, n)
     U0 = model.U0
     M = []
-    for i in range(4):
+    for i in range(n):
         row = []
-        for j in range(4):
+        for j in range(n):
             e = np.zeros((2, 3))
             e[1, 0] = 1.0 if i == j else 0.0
             e[0, 0] = -A0[i, j]
@@ -95,22 +104,22 @@ def _readonly(*arrays):
 
 
 @lru_cache(maxsize=64)
-def _basis(model: ReducedModel):
-    P0 = _det_bivariate(_entries(model, np.zeros(4)))
-    PK = np.stack([_det_bivariate(_entries(model, np.eye(4)[k])) - P0 for k in range(4)])
+def _basis(model: ReducedModel, n: int = 4):
+    P0 = _det_bivariate(_entries(model, np.zeros(n)))
+    PK = np.stack([_det_bivariate(_entries(model, np.eye(n)[k])) - P0 for k in range(n)])
     return _readonly(P0, PK)
 
 
 @lru_cache(maxsize=64)
-def _permanents(model: ReducedModel):
-    perm0 = _det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.zeros(4))],
+def _permanents(model: ReducedModel, n: int = 4):
+    perm0 = _det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.zeros(n))],
                            permanent=True)
-    permK = np.stack([_det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.eye(4)[k])],
-                                     permanent=True) for k in range(4)])
+    permK = np.stack([_det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.eye(n)[k])],
+                                     permanent=True) for k in range(n)])
     return _readonly(perm0, permK)
 
 
-def charpoly_basis(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
+def charpoly_basis(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """p_0 and the four gain directions p_j - p_0 of p(s, u; K) (cached per model,
     read-only: a tuner move or a map recomputes them only when the model changes).
 
@@ -120,8 +129,10 @@ def charpoly_basis(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
         P0[i, j] is the coefficient of s^i u^j of det(s I - A(u U0)).
     PK : ndarray, shape (4, 5, 7)
         PK[k] is the change in those coefficients per unit gain K_k.
+    n : int
+        States: 4, or 5 with integral action on depth (then shapes (6, 9) and (5, 6, 9)).
     """
-    return _basis(model)
+    return _basis(model, n)
 
 
 def charpoly_magnitudes(model: ReducedModel, K) -> np.ndarray:
@@ -134,8 +145,8 @@ def charpoly_magnitudes(model: ReducedModel, K) -> np.ndarray:
     evaluated at u >= 0 is then known to about eps * sum_j M[i, j] u^j, which is what
     :mod:`.stability` uses to say when a sign cannot be trusted.
     """
-    perm0, permK = _permanents(model)
     Ka = np.abs(np.asarray(K, dtype=float))
+    perm0, permK = _permanents(model, Ka.shape[-1])
     return perm0 + np.tensordot(Ka, permK + perm0, axes=(-1, 0))
 
 
@@ -144,8 +155,9 @@ def closed_loop_coefficients(model: ReducedModel, K) -> np.ndarray:
 
     ``K`` has shape (4,) or (n, 4); the result (5, 7) or (n, 5, 7).
     """
-    P0, PK = charpoly_basis(model)
-    return P0 + np.tensordot(np.asarray(K, dtype=float), PK, axes=(-1, 0))
+    K = np.asarray(K, dtype=float)
+    P0, PK = charpoly_basis(model, K.shape[-1])
+    return P0 + np.tensordot(K, PK, axes=(-1, 0))
 
 
 # -- batched univariate polynomial helpers (coefficients low to high, last axis) ------
@@ -178,3 +190,103 @@ def hurwitz_h(c: np.ndarray) -> np.ndarray:
     c0, c1, c2, c3 = (c[..., i, :] for i in range(4))
     return pmul(pmul(c1, c2), c3) - np.pad(pmul(c1, c1), [(0, 0)] * (c.ndim - 2) + [(0, 6)]) \
         - pmul(c0, pmul(c3, c3))
+
+
+# -- Hurwitz determinants for n states (4, or 5 with integral action) ------------------
+
+@lru_cache(maxsize=8)
+def hurwitz_monomials(n: int, k: int) -> tuple:
+    """The Hurwitz determinant Delta_k of the monic degree-n polynomial
+    s^n + c_(n-1) s^(n-1) + ... + c_0, expanded in the c_i: a tuple of (coefficient,
+    exponents of c_0..c_(n-1)).  Entry (i, j) of the Hurwitz matrix is a_(2j - i)
+    (1-based), a_m = c_(n-m), a_0 = 1."""
+    def a(m):
+        if m < 0 or m > n:
+            return None  # zero
+        e = [0] * n
+        if m > 0:
+            e[n - m] = 1
+        return tuple(e)
+
+    terms: dict = {}
+    for perm in permutations(range(k)):
+        exps = [0] * n
+        ok = True
+        for i, j in enumerate(perm):
+            mono = a(2 * (j + 1) - (i + 1))
+            if mono is None:
+                ok = False
+                break
+            exps = [x + y for x, y in zip(exps, mono)]
+        if ok:
+            key = tuple(exps)
+            terms[key] = terms.get(key, 0) + _sign(perm)
+    return tuple((c, e) for e, c in sorted(terms.items()) if c != 0)
+
+
+def lienard_chipart(n: int) -> tuple[int, ...]:
+    """The Hurwitz determinants that, with c_0..c_(n-1) > 0, decide stability
+    (Lienard-Chipart): Delta_(n-1), Delta_(n-3), ... down to Delta_2."""
+    return tuple(k for k in range(n - 1, 1, -2))
+
+
+def hurwitz_values(cv: np.ndarray, k: int, err: np.ndarray | None = None):
+    """Delta_k from the values c_i (array (n, m) or (n,)) and, with ``err`` (the
+    c_i's rounding bounds, same shape), a first-order bound on its error plus the
+    rounding of its own evaluation."""
+    n = cv.shape[0]
+    val = np.zeros(cv.shape[1:])
+    bound = np.zeros(cv.shape[1:])
+    size = np.zeros(cv.shape[1:])
+    av = np.abs(cv)
+    for coef, exps in hurwitz_monomials(n, k):
+        t = np.full(cv.shape[1:], float(coef))
+        ta = np.full(cv.shape[1:], abs(float(coef)))
+        for i, p in enumerate(exps):
+            if p:
+                t = t * cv[i] ** p
+                ta = ta * av[i] ** p
+        val = val + t
+        size = size + ta
+        if err is not None:
+            for i, p in enumerate(exps):
+                if p:
+                    d = abs(float(coef)) * p * av[i] ** (p - 1)
+                    for j, q in enumerate(exps):
+                        if q and j != i:
+                            d = d * av[j] ** q
+                    bound = bound + d * err[i]
+    if err is None:
+        return val
+    return val, bound + 4 * k * float(np.finfo(float).eps) * size
+
+
+def hurwitz_poly(c: np.ndarray, k: int) -> np.ndarray:
+    """Delta_k(u) as a polynomial in u, for stacked coefficients c[..., i, j] (i the power
+    of s, monic, j the power of u)."""
+    n = c.shape[-2] - 1
+    out = None
+    for coef, exps in hurwitz_monomials(n, k):
+        t = np.full(c.shape[:-2] + (1,), float(coef))
+        for i, p in enumerate(exps):
+            for _ in range(p):
+                t = pmul(t, c[..., i, :])
+        if out is None:
+            out = t
+        else:
+            m = max(out.shape[-1], t.shape[-1])
+            pad = [(0, 0)] * (out.ndim - 1)
+            out = np.pad(out, pad + [(0, m - out.shape[-1])]) + np.pad(t, pad + [(0, m - t.shape[-1])])
+    return out
+
+
+def hopf_omega2(cv: np.ndarray) -> np.ndarray:
+    """omega^2 of the imaginary pair at a Hopf point (Delta_(n-1) = 0), from c values
+    (n, ...): c1/c3 for n = 4, (c4 c1 - c0)/(c4 c3 - c2) for n = 5."""
+    n = cv.shape[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if n == 4:
+            return cv[1] / cv[3]
+        if n == 5:
+            return (cv[4] * cv[1] - cv[0]) / (cv[4] * cv[3] - cv[2])
+    raise ValueError("4 or 5 states")

@@ -22,7 +22,8 @@ import numpy as np
 from ..control_law import design_gains, desired_coefficients, gains_for_polynomials
 from ..design import Design
 from ..dynamics import ReducedModel, reduced_model
-from .charpoly import charpoly_basis, charpoly_magnitudes, hurwitz_h, pder, peval
+from .charpoly import (charpoly_basis, charpoly_magnitudes, hopf_omega2, hurwitz_h, hurwitz_poly, hurwitz_values,
+                       pder, peval)
 from .roots import sign_change_roots
 from .stability import StableInterval, hurwitz_status, stability_pieces, stable_interval
 
@@ -91,7 +92,7 @@ class CrossingSet:
 
     design: Design
     T_C: float
-    K: tuple[float, float, float, float]
+    K: tuple  # 4 gains, 5 with integral action on depth
     crossings: tuple[Crossing, ...]
     u_ratio_range: tuple[float, float] = field(default=(0.05, 2.0))
 
@@ -175,18 +176,24 @@ def gains_for_levels(model: ReducedModel, T_C_prime) -> np.ndarray:
 
 def _dlambda(c: np.ndarray, u: np.ndarray, s: np.ndarray) -> np.ndarray:
     """-p_u / p_s at (s, u) for stacked coefficients c[n, i(s), j(u)], i = 0..4."""
-    ci = peval(c, u[:, None])  # (n, 5): c_i(u)
+    m = c.shape[1]  # n + 1 coefficients
+    ci = peval(c, u[:, None])  # (k, n + 1): c_i(u)
     dci = peval(pder(c), u[:, None])
-    powers = s[:, None] ** np.arange(5)
+    powers = s[:, None] ** np.arange(m)
     p_u = np.sum(dci * powers, axis=1)
-    p_s = np.sum(ci[:, 1:] * np.arange(1, 5) * powers[:, :4], axis=1)
+    p_s = np.sum(ci[:, 1:] * np.arange(1, m) * powers[:, :m - 1], axis=1)
     return -p_u / p_s
 
 
 def _direct_h(ch: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """H from the values c_i(u), not from H's expanded coefficients (which cancel)."""
-    c0, c1, c2, c3 = (peval(ch[:, i, :], u) for i in range(4))
-    return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
+    """H = Delta_(n-1) from the values c_i(u), not from H's expanded coefficients (which
+    cancel)."""
+    n = ch.shape[1] - 1
+    if n == 4:
+        c0, c1, c2, c3 = (peval(ch[:, i, :], u) for i in range(4))
+        return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
+    cv = np.stack([peval(ch[:, i, :], u) for i in range(n)])
+    return hurwitz_values(cv, n - 1)
 
 
 def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
@@ -216,15 +223,13 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
 def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
     """Crossings of many closed loops at once; c has shape (n, 5, m) (from charpoly)."""
     rows_p, u_p = sign_change_roots(c[:, 0, :], lo, hi)
-    H = hurwitz_h(c)
+    n = c.shape[1] - 1
+    H = hurwitz_h(c) if n == 4 else hurwitz_poly(c, n - 1)
     H = H[:, :np.max(np.nonzero(np.any(H != 0, axis=0))[0], initial=0) + 1]
     rows_h, u_h = sign_change_roots(H, lo, hi)
     ch = c[rows_h]
     u_h = _polish_hopf(ch, u_h, 2e-8 * (hi - lo))
-    c1 = peval(ch[:, 1, :], u_h)
-    c3 = peval(ch[:, 3, :], u_h)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w2 = c1 / c3
+    w2 = hopf_omega2(np.stack([peval(ch[:, i, :], u_h) for i in range(n)]))
     real_pair = ~(w2 > 0)  # H = 0 with c1/c3 <= 0: roots +-a, not a crossing
     rows_h, u_h, w = rows_h[~real_pair], u_h[~real_pair], np.sqrt(w2[~real_pair])
     dl_h = _dlambda(c[rows_h], u_h, 1j * w)
@@ -262,7 +267,7 @@ def find_crossings(design: Design, T_C: float | None = None, K=None, *,
     Kv = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
     T_C = design.T_C if T_C is None else float(T_C)
     lo, hi = u_ratio_range or design.u_ratio_range
-    P0, PK = charpoly_basis(model)
+    P0, PK = charpoly_basis(model, len(Kv))
     c = (P0 + np.tensordot(Kv, PK, axes=(0, 0)))[None]
     b = crossings_batch(c, lo, hi)
     out = tuple(Crossing(u_ratio=float(u), U=float(u * design.U0),

@@ -28,7 +28,7 @@ import numpy as np
 from ..design import Design
 from ..dynamics import reduced_model
 from ..linear import closed_loop_matrix
-from .charpoly import charpoly_basis
+from .charpoly import charpoly_basis, hopf_omega2, hurwitz_values
 from ..control_law import family_gains
 from .crossings import crossings_batch
 from .eigen import _frozen, classify_unstable
@@ -182,7 +182,7 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
     model = reduced_model(design)
     ulo, uhi = u_ratio_range
     T = np.asarray(T_C_levels, dtype=float)
-    P0, PK = charpoly_basis(model)
+    P0, PK = charpoly_basis(model, design.n_states)
     K = family_gains(design, T)
     b = batch if batch is not None else crossings_batch(P0 + np.tensordot(K, PK, axes=(1, 0)), ulo, uhi)
     rows, lo, hi = [], [], []
@@ -472,8 +472,12 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
     dT = float(T[1] - T[0]) if len(T) > 1 else 0.0
 
     def f(kind, u, t):
-        c = peval(coeffs_at(np.array([t]))[0], u)  # c_i(u), i = 0..4
-        return c[0] if kind == "pitchfork" else c[1] * c[2] * c[3] - c[1] ** 2 - c[0] * c[3] ** 2
+        c = peval(coeffs_at(np.array([t]))[0], u)  # c_i(u), i = 0..n
+        if kind == "pitchfork":
+            return c[0]
+        if len(c) == 5:
+            return c[1] * c[2] * c[3] - c[1] ** 2 - c[0] * c[3] ** 2
+        return float(hurwitz_values(c[:-1, None], len(c) - 2)[0])
 
     out = []
     for b in bounds:
@@ -501,9 +505,10 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
             c = peval(coeffs_at(np.array([t]))[0], edge)
             w = 0.0
             if b.kind == "hopf":
-                if not (c[3] != 0 and c[1] / c[3] > 0):
+                w2 = float(hopf_omega2(c[:-1, None])[0])
+                if not w2 > 0:
                     continue
-                w = float(np.sqrt(c[1] / c[3]))
+                w = float(np.sqrt(w2))
             tr = arrays["transversality"][end]  # the nearest known value (drawing only)
             for k, v in zip(("T_C", "u_ratio", "omega", "transversality"), (float(t), float(edge), w, tr)):
                 if end == 0:
@@ -579,7 +584,7 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
     levels = design.levels if levels is None else int(levels)
     tlo, thi = T_C_range or design.T_C_range
     ulo, uhi = u_ratio_range or design.u_ratio_range
-    P0, PK = charpoly_basis(model)
+    P0, PK = charpoly_basis(model, design.n_states)
 
     def crossings_at(T):
         c = P0 + np.tensordot(family_gains(design, T), PK, axes=(1, 0))
@@ -592,6 +597,8 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         r = crossings_at(Ts)
         return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
 
+    if design.n_states != 4:  # integral action: no nonlinear model yet, so no l1 nor GH points
+        l1 = False
     bounds = _extend_ends(_boundaries(T, b, uhi - ulo, refined), T,
                           lambda Ts: P0 + np.tensordot(family_gains(design, Ts), PK, axes=(1, 0)), (ulo, uhi))
     if l1:

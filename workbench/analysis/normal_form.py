@@ -455,9 +455,15 @@ def pitchfork_normal_form(design: Design, crossing: Crossing, K) -> PitchforkNor
 
 
 def with_normal_forms(cs):
-    """The CrossingSet with l1, d2 and criticality filled in at every crossing."""
+    """The CrossingSet with l1, d2 and criticality filled in at every crossing.
+
+    An autopilot with integral action (five gains) has no nonlinear model yet: its
+    crossings are returned as they are (l1, d2 and criticality None) with no normal
+    forms."""
     from dataclasses import replace
 
+    if len(cs.K) != 4:
+        return cs, []
     nfs = [hopf_normal_form(cs.design, c, cs.K) if c.kind == "hopf"
            else pitchfork_normal_form(cs.design, c, cs.K) for c in cs.crossings]
     return replace(cs, crossings=tuple(nf.crossing for nf in nfs)), nfs

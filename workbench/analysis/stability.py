@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .charpoly import hurwitz_h, pder, peval
+from .charpoly import hurwitz_h, hurwitz_poly, hurwitz_values, lienard_chipart, pder, peval
 from .roots import root_candidates, sign_change_roots
 
 __all__ = ["STABLE", "UNSTABLE", "UNRESOLVED", "StabilityPieces", "StableInterval",
@@ -42,8 +42,16 @@ _EPS = float(np.finfo(float).eps)
 
 
 def _values_and_bounds(c: np.ndarray, mag: np.ndarray, u: np.ndarray):
-    """c_0..c_3 and H at u, each with its rounding bound; arrays (5, len(u))."""
+    """c_0..c_3 and H at u, each with its rounding bound; arrays (5, len(u)).  For a
+    quintic (integral action): c_0..c_4 and the Lienard-Chipart determinants Delta_4,
+    Delta_2, with first-order bounds from their monomial expansions."""
     u = np.asarray(u, dtype=float)
+    n = c.shape[0] - 1
+    if n != 4:
+        v = np.stack([peval(c[i], u) for i in range(n)])
+        e = GAMMA * _EPS * np.stack([peval(mag[i], np.abs(u)) for i in range(n)])
+        dv, de = zip(*(hurwitz_values(v, k, e) for k in lienard_chipart(n)))
+        return np.vstack([v, np.stack(dv)]), np.vstack([e, np.stack(de)])
     v = np.stack([peval(c[i], u) for i in range(4)])
     e = GAMMA * _EPS * np.stack([peval(mag[i], np.abs(u)) for i in range(4)])
     c0, c1, c2, c3 = v
@@ -147,10 +155,10 @@ def stability_pieces(c: np.ndarray, mag: np.ndarray, lo: float, hi: float, *,
     3. Each piece is tested at its midpoint; a stable piece whose ends are not known
        to 1e-3 of its width is unresolved.
     """
-    H = hurwitz_h(c[None])[0]
+    polys = _condition_polys(c)
     tol = resolution * (hi - lo)
     found, pref = [], []
-    for p in [c[i] for i in range(4)] + [H]:
+    for p in polys:
         row = np.zeros((1, max(len(p), 7)))
         row[0, :len(p)] = p
         r = root_candidates(row, lo, hi).ravel()
@@ -179,17 +187,24 @@ def stability_pieces(c: np.ndarray, mag: np.ndarray, lo: float, hi: float, *,
     # end at a root of condition k is uncertain by (rounding bound of k) / |dk/du|.
     delta = np.zeros(len(edges))
     if len(cuts):
-        delta[1:-1] = _location_uncertainty(c, H, mag, cuts)
+        delta[1:-1] = _location_uncertainty(c, polys, mag, cuts)
     narrow = (edges[1:] - edges[:-1]) < 1e3 * (delta[:-1] + delta[1:])
     status = np.where((status == STABLE) & narrow, UNRESOLVED, status).astype(np.int8)
     return StabilityPieces(edges=edges, status=status)
 
 
-def _location_uncertainty(c: np.ndarray, H: np.ndarray, mag: np.ndarray, u: np.ndarray) -> np.ndarray:
+def _condition_polys(c: np.ndarray) -> list:
+    """The Hurwitz conditions as polynomials in u, in the order of _values_and_bounds."""
+    n = c.shape[0] - 1
+    if n == 4:
+        return [c[i] for i in range(4)] + [hurwitz_h(c[None])[0]]
+    return [c[i] for i in range(n)] + [hurwitz_poly(c[None], k)[0] for k in lienard_chipart(n)]
+
+
+def _location_uncertainty(c: np.ndarray, polys: list, mag: np.ndarray, u: np.ndarray) -> np.ndarray:
     """How far (in U/U0) each cut u may be from the true root of the conditions that
     vanish there: max over them of (rounding bound) / |derivative|."""
     v, e = _values_and_bounds(c, mag, u)
-    polys = [c[i] for i in range(4)] + [H]
     slope = np.stack([np.abs(peval(pder(p), u)) for p in polys])
     vanishing = np.abs(v) <= 1e3 * e + 1e-300
     with np.errstate(divide="ignore", invalid="ignore"):

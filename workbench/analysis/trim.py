@@ -69,6 +69,10 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     """Trim equilibrium at U0 (eqns 56-60), gains about it and the feedforward (eqn 61)."""
     from scipy.optimize import fsolve
 
+    if design.n_states != 4:
+        raise InputError("the trim analysis (Section 5.3) needs the nonlinear model, not implemented yet for an "
+                         "autopilot with integral action", key="controller.type", value="integral")
+
     U0 = design.U0
     s = design.delta_sat
 
@@ -209,7 +213,11 @@ class TrimMap:
 
 
 def trim_map(design: Design, x_GB_values, *, levels: int = 24, n_u: int = 120) -> TrimMap:
-    """Crossings of the trimmed closed loop for several x_GB over T_C' levels."""
+    """Crossings of the trimmed closed loop for several ``x_GB_values`` (m) over
+    ``levels`` T_C' levels, each along ``n_u`` speeds."""
+    if design.n_states != 4:
+        raise InputError("the trim analysis (Section 5.3) needs the nonlinear model, not implemented yet for an "
+                         "autopilot with integral action", key="controller.type", value="integral")
     T = np.linspace(*design.T_C_range, levels)
     points, trims = {}, {}
     for xg in x_GB_values:

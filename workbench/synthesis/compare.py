@@ -113,7 +113,8 @@ class Comparison:
                         f"peak plane deflection for w0 = 0.03 m/s: {s.peak_deflection_deg:.3g} deg\n"
                         f"  peak depth error for w0 = 0.03 m/s: {s.peak_depth_error:.3g} m; standing depth error "
                         f"under a heave force of 1 % of the weight ({s.offset_force:.0f} N): "
-                        f"{s.steady_depth_error:.3g} m (no integral action)")
+                        + (f"{abs(s.steady_depth_error):.2g} m (integral action)" if s.controller_type == "integral"
+                           else f"{s.steady_depth_error:.3g} m (no integral action)"))
         return "\n".join(rows)
 
     def plot(self, ax=None):

@@ -39,8 +39,9 @@ def peak_response(design: Design, K, x0, *, duration: float | None = None, n: in
         return np.inf, np.inf
     T = duration or min(10.0 / slow, 5000.0)
     E = expm(A * (T / n))
-    x = np.asarray(x0, dtype=float)
     K = np.asarray(K, dtype=float)
+    x = np.zeros(len(K))
+    x[:len(x0)] = x0  # an integral state starts at 0
     pd, pz = abs(K @ x), abs(x[3])
     for _ in range(n):
         x = E @ x
@@ -58,7 +59,8 @@ def steady_depth_offset(design: Design, K, force: float) -> float:
     if np.max(np.linalg.eigvals(A).real) >= 0:
         return float("inf")
     w_dot, q_dot = m.solve_accelerations(force, 0.0)
-    e = np.array([0.0, w_dot, q_dot, 0.0])
+    e = np.zeros(A.shape[0])
+    e[1], e[2] = w_dot, q_dot
     return float(-np.linalg.solve(A, e)[3])
 
 
@@ -203,7 +205,8 @@ def _direct_search(design: Design, cons: Constraints, starts, hi_cap: float, max
 def optimize(design: Design, constraints: Constraints | None = None, *, tol: float = 1e-3,
              hi_max: float | None = None, direct: bool = True, simulate_edges: bool = True,
              pdl: bool = True) -> OptimizationResult:
-    """Maximise u_hi of the certified interval [lower, u_hi] by bisection, then verify.
+    """Maximise u_hi of the certified interval [lower, u_hi] by bisection, then verify
+    (four-state gains; a design with integral action is refused).
 
     Parameters
     ----------
@@ -227,6 +230,9 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
         The constraints are infeasible even for the smallest interval around U0, or
         the solver fails there.
     """
+    if design.n_states != 4:
+        raise InputError("workbench optimize searches four-state gains (theta, w, q, z); it does not apply "
+                         "to integral action", key="controller.type", value=design.controller_type)
     cons = constraints or default_constraints(design)
     if not 0 < cons.lower < 1:
         raise InputError("must be between 0 and 1 (U_lo / U0)", source="--lower", value=cons.lower)
