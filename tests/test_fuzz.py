@@ -89,7 +89,8 @@ values = st.one_of(
     numbers.map(toml_value),
     st.sampled_from(['"fast"', "true", "[]", "[1, 2]", "[0.5, 30]", "[30, 0.5]", "[0,0,0,0]",
                      "[-0.3547,2.1885,-3.3851,-0.000335]", "[1e308, 1, 1, 1]", "npsauv", "suboff",
-                     "nosuch", "{a = 1}", "[\"speed\"]", "", "=", "[0.05, 1e9]"]),
+                     "nosuch", "{a = 1}", "[\"speed\"]", "", "=", "[0.05, 1e9]", '"lqr"', '"integral"',
+                     '"explicit"', '"pole_placement"', "[1, 0, 0, 1]", "[0, 0, 0, 0]"]),
     st.text(alphabet="0123456789.e-+[],=\"ab ", max_size=12),
 )
 keys = st.one_of(st.sampled_from(DESIGN_KEYS), st.sampled_from(["U_0", "map.x", "controller", "zGB", ""]))

@@ -334,3 +334,31 @@ def test_the_tuner_in_a_real_tk_window_under_xvfb(tmp_path):
     _, T_after, _outcome = ok[0].split()
     assert abs(float(T_after) - 8.01) < 0.1
     assert load_design(tmp_path / "tuned.toml").T_C == pytest.approx(float(T_after), abs=0.011)
+
+
+@pytest.mark.parametrize("name", ["suboff-lqr.toml", "suboff-integral.toml"])
+def test_the_tuner_takes_every_controller_type(name, tmp_path):
+    """LQR and integral-action designs tune along their own T_C' family; an integral
+    design (no nonlinear model yet) gives its linear readout and says why it does not
+    simulate, in red."""
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    from matplotlib.figure import Figure
+
+    d = load_design(Path(__file__).parent.parent / "designs" / name)
+    t = Tuner(d, fig=Figure(figsize=(10, 6.4)), save_path=tmp_path / "t.toml")
+    try:
+        t.set(T_C=6.0)
+        assert t.design.T_C == 6.0 and t.interval is not None
+        r = t.simulate_at(0.9, 6.0)
+        assert t.readout is not None and t.readout.region == "I"
+        if d.n_states == 5:
+            assert r is None and t.message_kind == "error" and "integral action" in t.message
+            assert len(t.lc[None].get_segments()) > 0  # Hopf curves drawn, criticality unknown
+        else:
+            assert r is not None
+        assert load_design(t.save(tmp_path / "t.toml")).controller_type == d.controller_type
+    finally:
+        plt.close(t.fig)

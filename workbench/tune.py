@@ -228,8 +228,8 @@ class Tuner:
                                 aspect="auto", interpolation="none", zorder=0,
                                 extent=(d.u_ratio_range[0], d.u_ratio_range[1], T[0] - h / 2, T[-1] + h / 2))
         self.lc = {crit: LineCollection([], colors=plots.CRITICALITY_COLOURS[crit], linewidths=1.8,
-                                        label=plots.CRITICALITY_TEXT[crit])
-                   for crit in ("supercritical", "subcritical")}
+                                        label=plots.CRITICALITY_TEXT[crit] + ("" if crit else " (no l1: linear only)"))
+                   for crit in ("supercritical", "subcritical", None)}
         for lc in self.lc.values():
             ax.add_collection(lc)
         (self.pitchfork_line,) = ax.plot([], [], color="black", ls="--", lw=1.6, label="P pitchfork")
@@ -245,7 +245,8 @@ class Tuner:
         ax.set_xlabel("speed ratio U / U0")
         ax.set_ylabel("control time constant T_C'")
         self.map_title = ax.set_title(f"{d.vehicle.name}: the map at the slider values", fontsize=9.5)
-        handles = [self.lc["supercritical"], self.lc["subcritical"], self.pitchfork_line,
+        handles = [self.lc["supercritical"], self.lc["subcritical"]] + (
+            [self.lc[None]] if self.design.n_states != 4 else []) + [self.pitchfork_line,
                    self.interval_line, self.point]
         handles += [Patch(facecolor=plots.REGION_COLOURS[r], edgecolor="0.5", label=plots.REGION_TEXT[r])
                     for r in plots.REGION_ORDER]
@@ -293,7 +294,7 @@ class Tuner:
         self.interval = cs.stable_interval()
         self.interval_reason = cs.stability.reason
         self.strips.set_data(self._lut[bmap.strips.sample(self.strip_u)])
-        segs = {"supercritical": [], "subcritical": []}
+        segs = {"supercritical": [], "subcritical": [], None: []}
         pf_u, pf_T = [], []
         for t in self.labels:
             t.remove()
@@ -303,9 +304,12 @@ class Tuner:
                 pf_u, pf_T = list(b.u_ratio), list(b.T_C)
             else:
                 pts = np.column_stack([b.u_ratio, b.T_C])
-                crit = np.where(b.l1[1:] < 0, "supercritical", "subcritical")
-                for k in range(len(pts) - 1):
-                    segs[crit[k]].append(pts[k:k + 2])
+                if b.l1 is None:  # no nonlinear model (integral action): criticality unknown
+                    segs[None] += [pts[k:k + 2] for k in range(len(pts) - 1)]
+                else:
+                    crit = np.where(b.l1[1:] < 0, "supercritical", "subcritical")
+                    for k in range(len(pts) - 1):
+                        segs[crit[k]].append(pts[k:k + 2])
             i = int(np.argmax(b.T_C))
             lab = self.ax_map.annotate(b.label, (b.u_ratio[i], b.T_C[i]), xytext=(3, -11),
                                        textcoords="offset points", fontsize=9, fontweight="bold",
