@@ -520,27 +520,34 @@ def quantize_figure(fig, digits: int = PLOT_DIGITS):
     from matplotlib.patches import Polygon, Rectangle
     from matplotlib.text import Annotation
 
+    from matplotlib.table import Table
+
     for ax in fig.axes:
-        for ln in ax.findobj(Line2D):
-            x, y = ln.get_xdata(orig=True), ln.get_ydata(orig=True)
-            ln.set_data(_quantize(np.asarray(x, dtype=float) if np.ndim(x) else x),
-                        _quantize(np.asarray(y, dtype=float) if np.ndim(y) else y))
-        for c in ax.findobj(Collection):
-            offs = c.get_offsets()
-            if len(offs):
-                c.set_offsets(_quantize(np.asarray(offs, dtype=float)))
-            arr = c.get_array()
-            if arr is not None and arr.dtype.kind == "f":
-                c.set_array(_quantize(arr))
-        for pg in ax.findobj(Polygon):
-            pg.set_xy(_quantize(np.asarray(pg.get_xy(), dtype=float)))
+        arts = [a for a in ax.get_children() if not isinstance(a, Table)]  # tables hold no data
+        found = []
+        for a in arts:
+            found += a.findobj(lambda o: isinstance(o, (Line2D, Collection, Polygon, Annotation)))
+        for a in found:
+            if isinstance(a, Line2D):
+                x, y = a.get_xdata(orig=True), a.get_ydata(orig=True)
+                a.set_data(_quantize(np.asarray(x, dtype=float) if np.ndim(x) else x),
+                           _quantize(np.asarray(y, dtype=float) if np.ndim(y) else y))
+            elif isinstance(a, Collection):
+                offs = a.get_offsets()
+                if len(offs):
+                    a.set_offsets(_quantize(np.asarray(offs, dtype=float)))
+                arr = a.get_array()
+                if arr is not None and arr.dtype.kind == "f":
+                    a.set_array(_quantize(arr))
+            elif isinstance(a, Polygon):
+                a.set_xy(_quantize(np.asarray(a.get_xy(), dtype=float)))
+            elif isinstance(a, Annotation):
+                a.xy = tuple(_quantize(np.asarray(a.xy, dtype=float)))
         for rc in ax.patches:
             if isinstance(rc, Rectangle):  # axvspan and bars (a Polygon before matplotlib 3.9)
                 x0, w = _quantize(np.array([rc.get_x(), rc.get_width()], dtype=float))
                 y0, h = _quantize(np.array([rc.get_y(), rc.get_height()], dtype=float))
                 rc.set_bounds(x0, y0, w, h)
-        for an in ax.findobj(Annotation):
-            an.xy = tuple(_quantize(np.asarray(an.xy, dtype=float)))
         for tx in ax.texts:
             if tx.get_transform() == ax.transData:
                 tx.set_position(tuple(_quantize(np.asarray(tx.get_position(), dtype=float))))
