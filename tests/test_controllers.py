@@ -49,18 +49,24 @@ def test_lqr_family_passes_through_the_design_and_slows_with_T_C():
     assert decay[0] > decay[1] > decay[2] > 0
 
 
-def test_lqr_crossings_agree_with_a_dense_eigenvalue_scan():
-    """The exact crossings of the LQR design and the sign changes of max Re(lambda)
-    on 4000 speeds agree (the same core serves every controller type)."""
+def _scan(name: str, n: int):
+    """The design's exact crossings, and where the number of unstable eigenvalues
+    changes on n speeds (a dense direct scan)."""
     from workbench.analysis.crossings import find_crossings
     from workbench.analysis.eigen import closed_loop_eigenvalues
 
-    d = load_design(DESIGNS / "suboff-lqr.toml")
+    d = load_design(DESIGNS / name)
     cs = find_crossings(d)
-    u = np.linspace(*cs.u_ratio_range, 4000)
+    u = np.linspace(*cs.u_ratio_range, n)
     ev = closed_loop_eigenvalues(d, u, K=np.array(cs.K))
     n_unstable = np.sum(ev.real > 0, axis=1)
-    changes = u[1:][np.diff(n_unstable) != 0]
+    return d, cs, u, n_unstable, u[1:][np.diff(n_unstable) != 0]
+
+
+def test_lqr_crossings_agree_with_a_dense_eigenvalue_scan():
+    """The exact crossings of the LQR design and the sign changes of max Re(lambda)
+    on 4000 speeds agree (the same core serves every controller type)."""
+    d, cs, u, n_unstable, changes = _scan("suboff-lqr.toml", 4000)
     assert len(changes) == len(cs.crossings)
     for c, x in zip(cs.crossings, changes):
         assert abs(c.u_ratio - x) < 2 * (u[1] - u[0])
@@ -159,15 +165,9 @@ def test_five_state_crossings_agree_with_a_dense_eigenvalue_scan():
     Delta_4 for Hopf points, Lienard-Chipart for the verified interval) against the
     number of unstable eigenvalues on 8000 speeds, and omega at each Hopf point
     against the eigenvalues there."""
-    from workbench.analysis.crossings import find_crossings
     from workbench.analysis.eigen import closed_loop_eigenvalues
 
-    d = load_design(DESIGNS / "suboff-integral.toml")
-    cs = find_crossings(d)
-    u = np.linspace(*cs.u_ratio_range, 8000)
-    ev = closed_loop_eigenvalues(d, u, K=np.array(cs.K))
-    n_unstable = np.sum(ev.real > 0, axis=1)
-    changes = u[1:][np.diff(n_unstable) != 0]
+    d, cs, u, n_unstable, changes = _scan("suboff-integral.toml", 8000)
     assert len(changes) == len(cs.crossings) == 3
     for c, x in zip(cs.crossings, changes):
         assert abs(c.u_ratio - x) < 2 * (u[1] - u[0])
