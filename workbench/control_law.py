@@ -26,7 +26,7 @@ from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .linear import dimensionless_parts, system_matrices
 
-__all__ = ["design_gains", "family_gains", "lqr_gains", "nominal_poles", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
+__all__ = ["design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 
 #: Condition number of the dimensionless controllability matrix above which the plant
@@ -194,24 +194,32 @@ def lqr_gains(model: ReducedModel, Q, R: float, U0: float | None = None, *, scal
         If the plant is uncontrollable at U0, or the weights leave a mode on the
         imaginary axis unobservable (no stabilising solution).
     """
-    from scipy.linalg import solve_continuous_are
-
     U0 = model.U0 if U0 is None else U0
     ackermann_rows(model, U0)  # the controllability check, with its message
     A, B = system_matrices(model, U0)
+    scales = np.atleast_1d(np.asarray(scale, dtype=float))
+    out = np.stack([riccati_gains(A, B, Q, R * sc, U0=U0) for sc in scales])
+    return out[0] if np.ndim(scale) == 0 else out
+
+
+def riccati_gains(A, B, Q, R: float, *, U0: float | None = None) -> np.ndarray:
+    """K = R^-1 B^T P for the stabilising solution P of A^T P + P A - P B R^-1 B^T P + Q = 0
+    (single input): the one Riccati solve behind every LQR gain (design speed, map
+    rows, trim).  ``Q`` is a diagonal (n,) or a matrix; ``U0`` (m/s) only names the
+    speed in the error."""
+    from scipy.linalg import solve_continuous_are
+
     Q = np.asarray(Q, dtype=float)
     Q = np.diag(Q) if Q.ndim == 1 else Q
-    scales = np.atleast_1d(np.asarray(scale, dtype=float))
-    out = np.empty((len(scales), 4))
-    for i, sc in enumerate(scales):
-        Ri = np.array([[R * sc]])
-        try:
-            P = solve_continuous_are(A, B, Q, Ri)
-        except (np.linalg.LinAlgError, ValueError) as exc:
-            raise UncontrollableError(f"the LQR weights have no stabilising solution at U0 = {U0:g} m/s ({exc}); "
-                                      "weight the depth (Q[3] > 0) and the pitch", key="controller.Q") from None
-        out[i] = np.linalg.solve(Ri, B.T @ P)[0]
-    return out[0] if np.ndim(scale) == 0 else out
+    B = np.asarray(B, dtype=float).reshape(len(A), 1)
+    Rm = np.array([[float(R)]])
+    try:
+        P = solve_continuous_are(A, B, Q, Rm)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        where = "" if U0 is None else f" at U0 = {U0:g} m/s"
+        raise UncontrollableError(f"the LQR weights have no stabilising solution{where} ({exc}); "
+                                  "weight the depth (Q[3] > 0) and the pitch", key="controller.Q") from None
+    return np.linalg.solve(Rm, B.T @ P)[0]
 
 
 def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:

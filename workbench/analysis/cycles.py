@@ -236,33 +236,34 @@ def hopf_points_in_T_C(design: Design, u_ratio: float, T_C_range: tuple[float, f
                        n_grid: int = 800) -> list[tuple[float, float]]:
     """Every Hopf crossing along T_C' at a fixed U/U0: (T_C', omega (rad/s)) pairs.
 
-    H(u, T_C') = c1 c2 c3 - c1^2 - c0 c3^2 is evaluated from the exact c_i on a
+    H = Delta_(n-1) (the Hopf condition) is evaluated from the exact c_i on a
     geometric grid of T_C' (the family's gains are smooth in T_C'); each sign change
-    with omega^2 = c1 / c3 > 0 is solved by Brent's method to 1e-13 relative."""
+    with omega^2 > 0 (charpoly.hopf_omega2) is solved by Brent's method to 1e-13 relative."""
     from scipy.optimize import brentq
 
     from ..control_law import family_gains
     from ..dynamics import reduced_model
-    from .charpoly import charpoly_basis, peval
+    from .charpoly import charpoly_basis, hopf_omega2, hurwitz_values, peval
 
-    P0, PK = charpoly_basis(reduced_model(design))
+    n = design.n_states
+    P0, PK = charpoly_basis(reduced_model(design), n)
     lo, hi = T_C_range or design.T_C_range
 
-    def coeffs(T):
+    def coeffs(T):  # c_0..c_(n-1) at u_ratio, one column per T_C'
         c = P0 + np.tensordot(family_gains(design, np.atleast_1d(T)), PK, axes=(1, 0))
-        return peval(c, u_ratio)  # (n, 5)
+        return peval(c, u_ratio)[:, :n].T
 
-    def H(c):
-        return c[:, 1] * c[:, 2] * c[:, 3] - c[:, 1] ** 2 - c[:, 0] * c[:, 3] ** 2
+    def H(T):  # Delta_(n-1), the Hopf condition, from the values c_i
+        return hurwitz_values(coeffs(T), n - 1)
 
     T = np.geomspace(lo, hi, n_grid)
-    h = np.sign(H(coeffs(T)))
+    h = np.sign(H(T))
     out = []
     for i in np.nonzero(h[:-1] * h[1:] < 0)[0]:
-        t = brentq(lambda x: float(H(coeffs(x))[0]), T[i], T[i + 1], xtol=1e-14, rtol=1e-13)
-        c = coeffs(t)[0]
-        if c[3] != 0 and c[1] / c[3] > 0:
-            out.append((float(t), float(np.sqrt(c[1] / c[3]))))
+        t = brentq(lambda x: float(H(x)[0]), T[i], T[i + 1], xtol=1e-14, rtol=1e-13)
+        w2 = float(hopf_omega2(coeffs(t))[0])
+        if w2 > 0:
+            out.append((float(t), float(np.sqrt(w2))))
     return out
 
 

@@ -103,11 +103,9 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     T = design.T_C if T_C is None else T_C
     lqr = getattr(design, "lqr", None)
     if lqr is not None:  # the design's own LQR, about the trimmed equilibrium
-        from scipy.linalg import solve_continuous_are
+        from ..control_law import riccati_gains
 
-        Rw = np.array([[lqr.R * (T / design.T_C) ** 4]])
-        P = solve_continuous_are(A, B[:, None], np.diag(lqr.Q), Rw)
-        K = np.linalg.solve(Rw, B[None, :] @ P)[0]
+        K = riccati_gains(A, B, lqr.Q, lqr.R * (T / design.T_C) ** 4, U0=U0)
     else:
         coeffs = desired_coefficients(T, U0, model.L)
         e4C = np.linalg.solve(C.T, np.array([0.0, 0.0, 0.0, 1.0]))
