@@ -269,7 +269,8 @@ def _controller(ctl, *, source: str, src, delta_sat: float):
                "lqr": _CONTROLLER_KEYS - {"K"}}[kind]
     extra = sorted(set(ctl) - allowed)
     if extra:
-        raise InputError(f"does not apply to a {kind} controller (its keys: {', '.join(sorted(allowed))})",
+        raise InputError(f"does not apply to {'an' if kind[0] in 'aeiou' else 'a'} {kind} controller (its keys: "
+                         f"{', '.join(sorted(allowed))})",
                          source=src(f"controller.{extra[0]}"), key=f"controller.{extra[0]}", value=ctl[extra[0]])
     K = None
     if kind == "explicit":
