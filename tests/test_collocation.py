@@ -457,3 +457,19 @@ def test_branch_ends_at_a_homoclinic_approach():
     X = run.orbits[-1].sample(4000)
     assert np.min(np.hypot(X[0] - 2.0, X[1])) < 1e-6
     assert run.orbits[-1].T > 25 * 2 * np.pi / np.sqrt(2)
+
+
+@pytest.mark.parametrize("ncol", [2, 4, 6])
+def test_lagrange_basis_is_exact_for_polynomials_of_its_degree(ncol):
+    """The basis on ncol + 1 equidistant nodes reproduces any polynomial of degree ncol
+    and its derivative to rounding, at random points and at the nodes themselves."""
+    from workbench.analysis.collocation import _lagrange
+
+    rng = np.random.default_rng(ncol)
+    nodes = np.linspace(0.0, 1.0, ncol + 1)
+    p = np.polynomial.Polynomial(rng.normal(size=ncol + 1))
+    z = np.concatenate([rng.uniform(size=50), nodes])
+    L, dL = _lagrange(nodes, z)
+    assert np.max(np.abs(L @ p(nodes) - p(z))) < 1e-12
+    assert np.max(np.abs(dL @ p(nodes) - p.deriv()(z))) < 1e-10
+    assert np.allclose(L[50:], np.eye(ncol + 1), atol=0)

@@ -54,3 +54,15 @@ def test_coefficient_sensitivity_finds_what_the_direct_test_finds():
     assert np.max(ev.real) > 0
     row = {c: (a, b) for c, a, b in s.rows}
     assert row["Z_wdot"][0] is not None and row["Z_wdot"][1] is not None  # a weak coefficient
+
+
+def test_tc_margins_searched_one_side_at_a_time_join_to_the_whole_search():
+    """The report searches below and above on two processes: each side alone finds
+    what the whole search finds, and a side that is not a side is refused."""
+    d = load_design()
+    whole = tc_margins(d)
+    below, above = tc_margins(d, sides=("below",)), tc_margins(d, sides=("above",))
+    assert below.above is None and above.below is None
+    assert below.below == whole.below and above.above == whole.above
+    with pytest.raises(ValueError, match="sides"):
+        tc_margins(d, sides=("upwards",))

@@ -201,3 +201,16 @@ def test_a_report_of_several_designs_compares_them(tmp_path):
     page = texts[2]
     assert "3. Comparison of the designs" in page and "pole placement" in page and "lqr" in page
     assert "standing depth" in page
+
+
+def test_pages_drawn_in_page_order_give_the_same_report(report, tmp_path, monkeypatch):
+    """Page 1 is drawn last and moved to the front of the file's page list; where a
+    matplotlib has no such list the pages are drawn in order.  Both files show the
+    same pages in the same order."""
+    import workbench.report as rep
+
+    monkeypatch.setattr(rep, "_page_list", lambda pdf: None)
+    d = load_design(None, ["report.studies=['planes']"])
+    path = tmp_path / "in-order.pdf"
+    build_report([d], path, quick=True, progress=False)
+    assert _texts(path) == _texts(report[0])

@@ -18,9 +18,10 @@ builder), so their numbers and the progress total follow by themselves:
 10. The parameter studies the design asks for (``[report] studies = [...]``).
 11. How every number was computed: methods, settings, versions.
 
-All analysis is done first (:func:`compute`, independent parts on two processes
-where the machine has them), then the pages are drawn from the results: the drawing
-computes nothing.  The file is byte-identical for the same inputs and versions (no
+The quick analyses run first in this process; the long ones (simulations,
+continuation, margins) run on two worker processes where the machine has them, and
+each page is drawn as soon as what it shows is ready (page 1, which summarises
+everything, is drawn last and put first).  The drawing computes nothing.  The file is byte-identical for the same inputs and versions (no
 timestamps in the PDF metadata, plotted coordinates rounded to 4 significant digits)
 and written atomically.
 """
@@ -31,7 +32,7 @@ import os
 import platform
 import sys
 import textwrap
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -71,10 +72,46 @@ class ReportData:
     tolerance: object = None
     studies: list = field(default_factory=list)
     summaries: tuple = ()  # several designs: their comparison rows (synthesis.compare)
+    pages: dict = field(default_factory=dict)  # page title -> its number in this report
+    _pending: dict = field(default_factory=dict, repr=False)  # task name -> Future
 
     @property
     def design(self) -> Design:
         return self.designs[0]
+
+    def wait(self, *names: str) -> "ReportData":
+        """Wait for the named long analyses (all, by default) and fill their fields.
+
+        Names: ``tables``, ``amplitude``, ``tolerance`` (its unstable cycles come from
+        the amplitude's branches), ``margins`` (``tc``, the T_C' margins),
+        ``sensitivity``, ``histories``, ``studies``.
+        """
+        names = names or ("tables", "amplitude", "tolerance", "margins", "sensitivity", "histories", "studies")
+        for name in names:
+            if name == "studies":
+                keys = [k for k in self._pending if k.startswith("study:")]
+                if keys:
+                    self.studies = [self._pending.pop(k).result() for k in keys]
+                continue
+            if name not in self._pending:
+                continue
+            if name == "tolerance":
+                self.wait("amplitude")
+            r = self._pending.pop(name).result()
+            if name == "tolerance":
+                self.tolerance = _with_cycles(r, self.amplitude.branches)
+            elif name == "margins":  # T_C' below and above: two tasks
+                above = self._pending.pop("margins:above").result()
+                self.tc = replace(r, above=above.above)
+            elif name == "sensitivity":
+                self.sensitivity = r
+            else:
+                setattr(self, name, r)
+        return self
+
+    def page(self, title: str) -> str:
+        """"page N" for the page of that title (its number follows the registry)."""
+        return f"page {self.pages.get(title, '?')}"
 
 
 def _task_tables(d, quick):
@@ -146,10 +183,16 @@ def _task_histories(d, quick, cs, bmap):
             for label, u, T, why in points]
 
 
-def _task_margins(d):
-    from .analysis.margins import coefficient_sensitivity, tc_margins
+def _task_tc_margins(d, side):
+    from .analysis.margins import tc_margins
 
-    return tc_margins(d), coefficient_sensitivity(d)
+    return tc_margins(d, sides=(side,))
+
+
+def _task_sensitivity(d):
+    from .analysis.margins import coefficient_sensitivity
+
+    return coefficient_sensitivity(d)
 
 
 def _task_study(d, name, quick):
@@ -158,34 +201,61 @@ def _task_study(d, name, quick):
     return run_study(d, name, levels=120 if quick else None)
 
 
-def _run_parallel(tasks: dict) -> dict:
-    """Run {name: (function, args)} on up to two forked processes (the results are the
-    same as in one: every task is deterministic); serially where fork is unavailable,
-    on one core, or with WORKBENCH_SERIAL=1."""
+class _Now:
+    """The executor interface, run in this process at submission (WORKBENCH_SERIAL=1,
+    one core, or no fork)."""
+
+    def submit(self, f, *args):
+        from concurrent.futures import Future
+
+        fut = Future()
+        try:
+            fut.set_result(f(*args))
+        except Exception as e:  # noqa: BLE001 - handed to whoever waits, as a pool would
+            fut.set_exception(e)
+        return fut
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+class _Pool:
+    """Two forked worker processes; on an error or an interruption the tasks not yet
+    started are cancelled instead of being waited for."""
+
+    def __init__(self):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.pool = ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("fork"))
+
+    def submit(self, f, *args):
+        return self.pool.submit(f, *args)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, typ, *exc):
+        self.pool.shutdown(wait=True, cancel_futures=typ is not None)
+        return False
+
+
+def _executor():
+    """Two forked processes where the machine has them; this process otherwise (the
+    results are the same either way: every task is deterministic)."""
     import multiprocessing as mp
 
     serial = (os.environ.get("WORKBENCH_SERIAL") == "1" or (os.cpu_count() or 1) < 2
               or "fork" not in mp.get_all_start_methods())
-    if serial:
-        return {k: f(*a) for k, (f, a) in tasks.items()}
-    from concurrent.futures import ProcessPoolExecutor
-
-    with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("fork")) as pool:
-        futs = {k: pool.submit(f, *a) for k, (f, a) in tasks.items()}
-        return {k: fu.result() for k, fu in futs.items()}
+    return _Now() if serial else _Pool()
 
 
-def compute(designs, *, quick: bool = False, progress=None) -> ReportData:
-    """Every result the report shows, for ``designs`` (the first in detail).
-
-    Parameters
-    ----------
-    designs : sequence of Design
-    quick : bool
-        Shorter simulations.
-    progress : callable(str), optional
-        Called with a label when the analysis starts its parallel part.
-    """
+def _start(designs, quick: bool, ex) -> ReportData:
+    """The quick analyses here, the long ones submitted to ``ex``: the report draws
+    pages while the rest is computed (:meth:`ReportData.wait`)."""
     from .analysis.crossings import find_crossings
     from .analysis.eigen import eigen_sweep
     from .analysis.maps import bifurcation_map
@@ -204,6 +274,16 @@ def compute(designs, *, quick: bool = False, progress=None) -> ReportData:
     data = ReportData(designs=designs, quick=quick)
     data.cs, data.nfs = with_normal_forms(find_crossings(d))
     data.speed = speed_margins(d, data.cs)
+    hi = data.speed.hi
+    # longest first, so that the two workers finish together; the map is computed here
+    # meanwhile, and the histories (which need it) go last
+    sub = data._pending
+    sub["amplitude"] = ex.submit(_task_amplitude, d, quick)
+    sub["tolerance"] = ex.submit(_task_tolerance, d, quick, hi)
+    sub["margins"] = ex.submit(_task_tc_margins, d, "below")
+    sub["margins:above"] = ex.submit(_task_tc_margins, d, "above")
+    sub["sensitivity"] = ex.submit(_task_sensitivity, d)
+    sub["tables"] = ex.submit(_task_tables, d, quick)
     data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
                                  codim2=True, strips=True) for x in designs]
     if len(designs) > 1:
@@ -211,21 +291,24 @@ def compute(designs, *, quick: bool = False, progress=None) -> ReportData:
 
         data.summaries = tuple(summarize(x, m) for x, m in zip(designs, data.maps))
     data.sweep = eigen_sweep(d, np.linspace(*d.u_ratio_range, 2400))
-    hi = data.speed.hi
-    # longest first, so that two workers finish together
-    tasks = {"amplitude": (_task_amplitude, (d, quick)), "tolerance": (_task_tolerance, (d, quick, hi)),
-             "margins": (_task_margins, (d,)), "tables": (_task_tables, (d, quick)),
-             "histories": (_task_histories, (d, quick, data.cs, data.maps[0]))}
+    sub["histories"] = ex.submit(_task_histories, d, quick, data.cs, data.maps[0])
     for name in getattr(d, "report_studies", ()) or ():
-        tasks[f"study:{name}"] = (_task_study, (d, name, quick))
-    if progress:
-        progress("analysis")
-    out = _run_parallel(tasks)
-    data.tables, data.amplitude = out["tables"], out["amplitude"]
-    data.tolerance = _with_cycles(out["tolerance"], data.amplitude.branches)
-    data.tc, data.sensitivity = out["margins"]
-    data.histories = out["histories"]
-    data.studies = [out[k] for k in tasks if k.startswith("study:")]
+        sub[f"study:{name}"] = ex.submit(_task_study, d, name, quick)
+    return data
+
+
+def compute(designs, *, quick: bool = False) -> ReportData:
+    """Every result the report shows, for ``designs`` (the first in detail).
+
+    Parameters
+    ----------
+    designs : sequence of Design
+    quick : bool
+        Shorter simulations.
+    """
+    with _executor() as ex:
+        data = _start(designs, quick, ex)
+        data.wait()
     return data
 
 
@@ -369,6 +452,7 @@ def _margin_sentence(data: ReportData) -> str:
 def _summary_page(data: ReportData, number: int) -> Figure:
     from .control_law import design_gains, nominal_poles
 
+    data.wait("margins", "sensitivity", "tolerance")
     d = data.design
     cs = data.cs
     v = d.vehicle
@@ -399,7 +483,8 @@ def _summary_page(data: ReportData, number: int) -> Figure:
         p0 = min(tol.points, key=lambda p: abs(p.u_ratio - 1.0))
         th = "none up to 80 deg" if p0.theta_deg is None else f"{p0.theta_deg:.1f} deg pitch"
         ww = "none up to 5 m/s" if p0.w is None else f"{p0.w:.2f} m/s heave"
-        rows.append(["upset not rejected", f"at U/U0 {p0.u_ratio:.3f}", f"{th}, or {ww}", "", "page 8"])
+        rows.append(["upset not rejected", f"at U/U0 {p0.u_ratio:.3f}", f"{th}, or {ww}", "",
+                     data.page(PAGES[7][0])])
     if data.sensitivity is not None:
         top = data.sensitivity.upper_spread()[:2]
         lost = data.sensitivity.lost()
@@ -452,7 +537,7 @@ def _summary_page(data: ReportData, number: int) -> Figure:
         src.append(_wrap(f"- the design overrides C_D = {d.C_D:g}, delta_sat = {d.delta_sat:g} rad", 62))
     if len(data.designs) > 1:
         src.append("")
-        src.append("Also in this report (their boundaries on page 2):")
+        src.append(f"Also in this report (their boundaries on {data.page(PAGES[1][0])}):")
         for x in data.designs[1:]:
             src.append(f"  {x.name} ({file_label(x.source)})")
     fig.text(0.65, 0.79, "\n".join(src), fontsize=7.6, va="top")
@@ -574,7 +659,7 @@ def _table_page(data: ReportData, number: int) -> Figure:
     from .analysis.verification import PAPER_TABLE1, PAPER_TABLE2
 
     fig = _page(PAGES[4][0], number)
-    t = data.tables
+    t = data.wait("tables").tables
 
     ev_text = eigenvalues_text
 
@@ -612,13 +697,13 @@ def _table_page(data: ReportData, number: int) -> Figure:
         "at the point (Table 1) or 2 pi / omega0 at the crossing (Table 2); measured T' from the simulated pitch "
         "maxima at the point.  Eigenvalues in 1/s, one of each conjugate pair.  "
         f"In this model the points {', '.join(stable_pts) or 'none'} are linearly stable: the paper's b and c are "
-        "not (see page 9).", 190), fontsize=8, va="top")
+        f"not (see {data.page(PAGES[8][0])}).", 190), fontsize=8, va="top")
     return fig
 
 
 def _time_history_page(data: ReportData, number: int) -> Figure:
     fig = _page(PAGES[5][0], number)
-    hs = data.histories
+    hs = data.wait("histories").histories
     gs = fig.add_gridspec(4, len(hs), left=0.07, right=0.98, top=0.84, bottom=0.13, hspace=0.35, wspace=0.3)
     for j, (label, u, T, r, why) in enumerate(hs):
         axes = [fig.add_subplot(gs[i, j]) for i in range(4)]
@@ -637,7 +722,7 @@ def _time_history_page(data: ReportData, number: int) -> Figure:
 
 def _amplitude_page(data: ReportData, number: int) -> Figure:
     fig = _page(PAGES[6][0], number)
-    amp = data.amplitude
+    amp = data.wait("amplitude", "margins").amplitude
     plots.plot_amplitude_response(amp, ax=fig.add_axes([0.07, 0.09, 0.47, 0.79]))
     lines = []
     for b in _branches(amp):
@@ -676,7 +761,7 @@ def _branches(amp) -> list[str]:
 
 def _tolerance_page(data: ReportData, number: int) -> Figure:
     fig = _page(PAGES[7][0], number)
-    tol = data.tolerance
+    tol = data.wait("tolerance").tolerance
     plots.plot_tolerance(tol, ax=fig.add_axes([0.07, 0.12, 0.5, 0.74]))
     d = data.design
     rows = [[f"{p.u_ratio:.4f}", _speed(p.u_ratio, d.U0), "none to 80" if p.theta_deg is None else f"{p.theta_deg:.1f}",
@@ -701,7 +786,7 @@ def _differences_page(data: ReportData, number: int) -> Figure:
 
     fig = _page(PAGES[8][0], number)
     d = data.design
-    t = data.tables
+    t = data.wait("tables").tables
     rows, ratios = [], []
     for r in t.points:
         paper = PAPER_TABLE1.get(r.label)
@@ -797,10 +882,10 @@ def _methods_page(data: ReportData, number: int) -> Figure:
         "disturbance ensembles by fixed-step RK4 on all runs at once (step from the fastest eigenvalue).",
         "Margins: T_C' events by bisection to 1e-5 on the direct stable interval; coefficient sensitivity by "
         "scaling one hydrodynamic derivative at a time by 0.9 and 1.1 with the nominal gains.",
-        ("Settings: quick report (Table 1 runs of 600 s, time histories of 800 s, 3 simulated speeds on page 7, "
-         "6 speeds and 3 bisection rounds on page 8)." if quick else
-         "Settings: full report (Table 1 runs of 1000 s, time histories of 2000 s, 6 simulated speeds on page 7, "
-         "6 speeds and 3 bisection rounds on page 8)."),
+        (f"Settings: quick report (Table 1 runs of 600 s, time histories of 800 s, 3 simulated speeds on "
+         f"{data.page(PAGES[6][0])}, 6 speeds and 3 bisection rounds on {data.page(PAGES[7][0])})." if quick else
+         f"Settings: full report (Table 1 runs of 1000 s, time histories of 2000 s, 6 simulated speeds on "
+         f"{data.page(PAGES[6][0])}, 6 speeds and 3 bisection rounds on {data.page(PAGES[7][0])})."),
         f"Versions: workbench {__version__}, Python {platform.python_version()}, numpy {v('numpy')}, scipy "
         f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
         "Inputs: " + "; ".join(f"{x.name} from {file_label(x.source)}" for x in designs) + ".",
@@ -846,6 +931,12 @@ PAGES = (
 )
 PAGE_TITLES = tuple(t for t, _ in PAGES)
 
+#: The order the pages are drawn in (not the order the file shows): first those whose
+#: analyses are ready first, and page 1, which summarises them all, last.
+_DRAW_RANK = {_table_page: 1, _differences_page: 1, _time_history_page: 2, _amplitude_page: 3,
+              _tolerance_page: 4, _summary_page: 9}
+_STUDY_RANK = 5
+
 
 def build_report(designs, path, *, quick: bool = False, progress: bool = True):
     """Write the PDF report of ``designs`` (the first is reported in detail) to ``path``.
@@ -867,28 +958,43 @@ def build_report(designs, path, *, quick: bool = False, progress: bool = True):
     """
     designs = list(designs)
     d = designs[0]
-    n_studies = len(list(getattr(d, "report_studies", ()) or ()))
-    prog = Progress(1 + len(PAGES) + n_studies + (len(designs) > 1), progress)
+    studies = list(getattr(d, "report_studies", ()) or ())
+    pages = list(PAGES[:-1])
+    if len(designs) > 1:
+        pages.insert(2, ("Comparison of the designs", _comparison_page))
+    ranks = [_DRAW_RANK.get(build, 0) for _, build in pages]
+    for k, name in enumerate(studies):
+        pages.append((f"Parameter study: {name}",
+                      lambda dt, n, k=k: _study_page(dt.wait("studies").studies[k], n)))
+        ranks.append(_STUDY_RANK)
+    pages.append(PAGES[-1])
+    ranks.append(0)
+    prog = Progress(1 + len(pages), progress)
     path = Path(path)
-    figs = []
     try:
-        data = compute(designs, quick=quick, progress=prog.step)
-        builders = list(PAGES[:-1])
-        if len(designs) > 1:
-            builders.insert(2, ("Comparison of the designs", _comparison_page))
-        for st in data.studies:
-            builders.append((st.title, lambda dt, n, st=st: _study_page(st, n)))
-        builders.append(PAGES[-1])
-        for n, (title, build) in enumerate(builders, start=1):
-            prog.step(title[:40])
-            figs.append(build(data, n))
-        _write_pdf(figs, path)
+        with _executor() as ex:
+            prog.step("analysis")
+            data = _start(designs, quick, ex)
+            data.pages = {title: n for n, (title, _) in enumerate(pages, start=1)}
+            _write_pdf(data, pages, ranks, path, prog)
     finally:
         prog.close()
     return path, verdict(d, data.cs)
 
 
-def _write_pdf(figs, path: Path) -> None:
+def _page_list(pdf):
+    """The list of page objects of an open PdfPages, in the order the file shows them
+    (matplotlib's PdfFile.pageList; None where a matplotlib version has no such list)."""
+    ensure = getattr(pdf, "_ensure_file", None)
+    pages = getattr(ensure(), "pageList", None) if callable(ensure) else None
+    return pages if isinstance(pages, list) else None
+
+
+def _write_pdf(data: ReportData, pages, ranks, path: Path, prog) -> None:
+    """Draw and write the pages as their analyses finish, in the order of ``ranks``
+    (page 1, which summarises them all, last), then put the file's page list in page
+    order.  The drawing order is fixed, so the bytes do not depend on which analysis
+    finished first."""
     from ._atomic import atomic_write
 
     meta = {"Title": "Dive-plane stability report", "Creator": f"workbench {__version__}",
@@ -896,7 +1002,15 @@ def _write_pdf(figs, path: Path) -> None:
 
     def write(tmp):
         with PdfPages(tmp, metadata=meta) as pdf:
-            for fig in figs:
-                pdf.savefig(plots.quantize_figure(fig))
+            plist = _page_list(pdf)
+            order = sorted(range(len(pages)), key=lambda i: (ranks[i], i)) if plist is not None else \
+                list(range(len(pages)))
+            for i in order:
+                title, build = pages[i]
+                prog.step(title[:40])
+                pdf.savefig(plots.quantize_figure(build(data, i + 1)))
+            if plist is not None:
+                shown = dict(zip(order, list(plist)))
+                plist[:] = [shown[i] for i in range(len(pages))]
 
     atomic_write(path, write)

@@ -45,23 +45,22 @@ __all__ = ["Mesh", "Orbit", "ContinuationSettings", "continue_from_hopf", "Branc
 
 def _lagrange(nodes: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Values and derivatives of the Lagrange basis on ``nodes`` at points ``z``: (len(z), len(nodes))."""
+    nodes = np.asarray(nodes, dtype=float)
+    z = np.asarray(z, dtype=float)
     m = len(nodes)
-    L = np.ones((len(z), m))
-    dL = np.zeros((len(z), m))
-    for k in range(m):
-        others = [i for i in range(m) if i != k]
-        den = np.prod([nodes[k] - nodes[i] for i in others])
-        for i in others:
-            L[:, k] *= (z - nodes[i])
-        L[:, k] /= den
-        for i in others:
-            term = np.ones(len(z))
-            for r in others:
-                if r != i:
-                    term *= (z - nodes[r])
-            dL[:, k] += term
-        dL[:, k] /= den
-    return L, dL
+    off = ~np.eye(m, dtype=bool)
+    den = np.prod(np.where(off, nodes[:, None] - nodes[None, :], 1.0), axis=1)  # (m,)
+    diff = z[:, None] - nodes[None, :]  # (T, m)
+    # factor (k, i): z - nodes[i] for i != k, else 1; L_k = prod_i factor / den_k
+    fac = np.where(off[None], diff[:, None, :], 1.0)  # (T, m, m)
+    L = np.prod(fac, axis=2) / den
+    # dL_k = sum over i != k of the product over r != k, i: leave out one factor at a time
+    dL = np.zeros_like(L)
+    for i in range(m):
+        without = fac.copy()
+        without[:, :, i] = 1.0
+        dL += np.where(off[None, :, i], np.prod(without, axis=2), 0.0)
+    return L, dL / den
 
 
 @dataclass(frozen=True)

@@ -158,16 +158,35 @@ def _same(a, b, tol=0.02) -> bool:
                for x, y in zip(a, b))
 
 
-def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float = 1e-5) -> TCMargins:
+def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float = 1e-5,
+               sides: tuple[str, ...] = ("below", "above")) -> TCMargins:
     """The nearest T_C' below and above the design's where the stable interval around
-    U0 is lost or jumps (see :class:`TCEvent`), within T_C' / factor .. T_C' x factor,
-    on a geometric grid of ``n`` levels each way, located to ``rtol`` (relative)."""
+    U0 is lost or jumps (see :class:`TCEvent`).
+
+    Parameters
+    ----------
+    design : Design
+    factor : float
+        Search T_C' / factor .. T_C' x factor.
+    n : int
+        Levels of the geometric grid each way.
+    rtol : float
+        Relative tolerance of each event's T_C'.
+    sides : tuple of "below", "above"
+        The sides to search (the other is reported as None; the report searches the
+        two on two processes and joins them).
+    """
+    bad = [x for x in sides if x not in ("below", "above")]
+    if bad or not sides:
+        raise ValueError(f"sides must be 'below' and/or 'above', not {sides!r}")
     T0 = design.T_C
     lo_lim = max(design.T_C_range[0], T0 / factor) if design.T_C_range[0] < T0 else T0 / factor
     hi_lim = T0 * factor
     base = _interval(design, T0)
     out = {}
     for side, grid in (("below", np.geomspace(T0, lo_lim, n)), ("above", np.geomspace(T0, hi_lim, n))):
+        if side not in sides:
+            continue
         prev_T, prev = T0, base
         found = None
         for T in grid[1:]:

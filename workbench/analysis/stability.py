@@ -157,15 +157,15 @@ def stability_pieces(c: np.ndarray, mag: np.ndarray, lo: float, hi: float, *,
     """
     polys = _condition_polys(c)
     tol = resolution * (hi - lo)
-    found, pref = [], []
-    for p in polys:
-        row = np.zeros((1, max(len(p), 7)))
-        row[0, :len(p)] = p
-        r = root_candidates(row, lo, hi).ravel()
-        x = sign_change_roots(row, lo, hi, merge=0.0)[1]
-        found += [x, r]
-        pref += [np.ones(len(x), bool), np.zeros(len(r), bool)]
-    cuts, preferred = np.concatenate(found), np.concatenate(pref)
+    # all conditions at once: one companion-matrix solve and one bisection for the stack
+    rows = np.zeros((len(polys), max(7, max(len(p) for p in polys))))
+    for i, p in enumerate(polys):
+        rows[i, :len(p)] = p
+    r = root_candidates(rows, lo, hi).ravel()
+    r = r[np.isfinite(r)]
+    x = sign_change_roots(rows, lo, hi, merge=0.0)[1]
+    cuts = np.concatenate([x, r])
+    preferred = np.concatenate([np.ones(len(x), bool), np.zeros(len(r), bool)])
     keep = np.isfinite(cuts) & (cuts > lo) & (cuts < hi)
     cuts = _merge(cuts[keep], preferred[keep], tol)
     edges = np.concatenate([[lo], cuts, [hi]])

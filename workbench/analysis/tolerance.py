@@ -115,14 +115,24 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
                     j = bad[0]
                     hi[k, i, s], lo[k, i, s] = grid[j], (grid[j - 1] if j > 0 else 0.0)
     kk, ii, ss = np.nonzero(np.isfinite(hi))
-    which = np.array([searches[k][1] for k in kk], dtype=int)
-    for _ in range(rounds if len(ii) else 0):
-        mid = 0.5 * (lo[kk, ii, ss] + hi[kk, ii, ss])
-        X0 = np.zeros((4, len(ii)))
-        X0[which, np.arange(len(ii))] = mid * np.where(ss == 0, 1.0, -1.0)
-        r = integrate_ensemble(field, X0, u[ii], duration).returned(sigma[ii])
-        lo[kk[r], ii[r], ss[r]] = mid[r]
-        hi[kk[~r], ii[~r], ss[~r]] = mid[~r]
+    if len(ii) and rounds > 0:
+        # the bracket [lo, hi] of each search cut into 2^rounds parts in one ensemble:
+        # the same points as ``rounds`` bisections reach (the same answer where the
+        # outcome is monotone in the disturbance, the smaller one where it is not), in
+        # one run instead of ``rounds`` runs one after the other
+        which = np.array([searches[k][1] for k in kk], dtype=int)
+        m = 2 ** rounds
+        frac = np.arange(1, m) / m
+        pts = lo[kk, ii, ss][:, None] + frac[None, :] * (hi[kk, ii, ss] - lo[kk, ii, ss])[:, None]
+        n_b = len(ii)
+        X0 = np.zeros((4, n_b * (m - 1)))
+        col = np.arange(n_b * (m - 1))
+        X0[np.repeat(which, m - 1), col] = (pts * np.where(ss == 0, 1.0, -1.0)[:, None]).ravel()
+        r = integrate_ensemble(field, X0, np.repeat(u[ii], m - 1), duration).returned(
+            np.repeat(sigma[ii], m - 1)).reshape(n_b, m - 1)
+        first_bad = np.where(~r.all(axis=1), np.argmax(~r, axis=1), m - 1)  # m - 1: hi itself
+        grid = np.concatenate([pts, hi[kk, ii, ss][:, None]], axis=1)
+        hi[kk, ii, ss] = grid[np.arange(n_b), first_bad]
     out = []
     for k in range(len(searches)):
         row = []
@@ -154,8 +164,9 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
     K : array_like (4,), optional
         Explicit gains (delta = -K x, SI) instead of the design's.
     rounds : int
-        Bisection rounds between the grid's largest rejected and smallest not rejected
-        disturbance (each halves the bracket).
+        Refinement between the grid's largest rejected and smallest not rejected
+        disturbance: the bracket is cut into 2^rounds parts, all run in one ensemble
+        (the points that many bisections reach).
     """
     from ..vectorfield import dive_plane_field
 
