@@ -152,3 +152,42 @@ def test_near_horizontal_boundaries_reach_the_window_edge():
     assert any(abs(c.u_ratio - 2.0) < 1e-3 for c in inside)
     below = [c for c in find_crossings(d, h2.T_C[k] - 1e-3).crossings if c.kind == "hopf" and c.u_ratio > 1.5]
     assert not below
+
+
+def test_region_strips_read_between_levels_follow_the_direct_eigenvalue_test():
+    """The tuner's 64-level map read on four rows a level: edges interpolated between
+    levels (and regions that end between levels collapsed to zero width) agree with
+    the direct eigenvalue test on those rows better than the nearer level does, and
+    on the levels themselves they are the strips."""
+    from workbench.analysis.maps import bifurcation_map, region_codes, region_grid
+
+    d = load_design()
+    m = bifurcation_map(d, levels=64, strips=True, strip_halvings=12, l1=False)
+    T = m.T_C_levels
+    fine = np.linspace(T[0], T[-1], 4 * (len(T) - 1) + 1)
+    u = np.linspace(*d.u_ratio_range, 400)
+    direct = region_grid(d, u, fine)
+    truth = region_codes(direct.n_real, direct.n_pairs)
+    between = m.strips.sample(u, fine)
+    nearest = m.strips.sample(u)[np.clip(np.round((fine - T[0]) / (T[1] - T[0])).astype(int), 0, len(T) - 1)]
+    wrong_between, wrong_nearest = np.mean(between != truth), np.mean(nearest != truth)
+    assert wrong_between < 0.7 * wrong_nearest and wrong_between < 0.006  # measured 0.0048 vs 0.0078
+    assert np.array_equal(m.strips.sample(u, T), m.strips.sample(u))
+
+
+def test_a_flattening_curve_reaches_the_edge_on_a_coarse_map_as_on_a_fine_one():
+    """H2 flattens below the design point and leaves through U/U0 = 2 between two of
+    the tuner's 64 levels: it is carried to the edge, column by column, where the
+    400-level map ends it (T_C' 2.378), not left in mid-air at U/U0 1.34."""
+    from workbench.analysis.maps import bifurcation_map
+
+    d = load_design()
+    ends = []
+    for levels in (64, 400):
+        m = bifurcation_map(d, levels=levels, l1=False)
+        h2 = [b for b in m.boundaries if b.kind == "hopf" and min(b.T_C) < 2.5]
+        assert len(h2) == 1
+        k = int(np.argmin(h2[0].T_C))
+        ends.append((h2[0].u_ratio[k], h2[0].T_C[k]))
+    assert ends[0][0] == pytest.approx(2.0) and ends[1][0] == pytest.approx(2.0)
+    assert ends[0][1] == pytest.approx(ends[1][1], abs=1e-9)

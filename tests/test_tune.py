@@ -208,6 +208,50 @@ def test_the_figure_fits_a_notebook_cell(tuner):
     assert w <= 10.0 and h <= 6.5
 
 
+def test_a_drag_ends_where_the_mouse_is_let_go(tuner):
+    """JupyterLab (ipympl) can drop a drag's last motion events while a frame is in
+    flight, seen in Chromium: the slider and the design point still end where the
+    mouse was released, not where the last delivered motion left them."""
+    canvas = tuner.fig.canvas
+    canvas.draw()
+    sl = tuner.sliders["T_C"]
+
+    def at(ax, name, x, y):
+        px, py = ax.transData.transform((x, y))
+        canvas.callbacks.process(name, MouseEvent(name, canvas, px, py, button=1))
+
+    at(sl.ax, "button_press_event", 6.0, 0.5)
+    at(sl.ax, "button_release_event", 9.0, 0.5)  # no motion event in between
+    assert tuner.design.T_C == pytest.approx(9.0, abs=0.12)  # a pixel of the slider
+    at(tuner.ax_map, "button_press_event", 1.0, tuner.design.T_C)
+    at(tuner.ax_map, "button_release_event", 1.0, 7.5)
+    assert tuner.design.T_C == pytest.approx(7.5, abs=0.12)  # a pixel of the map
+    assert tuner.last_simulation is None  # a drag is not a click
+
+
+def test_the_tuner_fits_jupyterlab_beside_the_file_browser():
+    """Under ipympl the figure is 9 x 6 in (900 px: JupyterLab's cell beside the file
+    browser is about 930 px wide at 1366 px, as measured in Chromium by
+    benchmarks/tune_jupyterlab.py), without ipympl's header; the readout lines are
+    folded to the panel's width."""
+    import importlib.util
+
+    if importlib.util.find_spec("ipympl") is None:  # not imported here: importing it changes the backend
+        pytest.skip("ipympl is not installed")
+    import subprocess
+    import sys
+
+    code = ("import matplotlib; matplotlib.use('module://ipympl.backend_nbagg'); "
+            "from workbench.design import load_design; from workbench.tune import Tuner; "
+            "t = Tuner(load_design(), background=False); t.simulate_at(1.0043, 10.4); t._info(); "
+            "w = t.ax_info.get_position().width * 900 / (0.6 * 8.5 * 100 / 72); "
+            "print(*t.fig.get_size_inches(), t.fig.canvas.header_visible, "
+            "max(map(len, t.info_text.get_text().splitlines())) <= w)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["9.0", "6.0", "False", "True"]
+
+
 def test_tune_cli_needs_a_display(cli):
     r = cli("tune")
     assert r.code == 2 and "opens no window" in r.err and "python3-tk" in r.err

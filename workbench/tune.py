@@ -23,6 +23,8 @@ ipympl (``%matplotlib widget``), and headless under Agg.
 
 from __future__ import annotations
 
+import contextlib
+
 import time
 from pathlib import Path
 
@@ -45,6 +47,14 @@ _NON_INTERACTIVE = ("backend_agg", "backend_pdf", "backend_svg", "backend_ps", "
                     "backend_cairo", "backend_template", "backend_bases")
 
 
+def _notebook_backend() -> bool:
+    """True under ipympl (``%matplotlib widget``) or another Jupyter backend."""
+    import matplotlib
+
+    name = str(matplotlib.get_backend()).lower()
+    return "ipympl" in name or name in ("widget", "nbagg") or "backend_nbagg" in name
+
+
 def _interactive(fig) -> bool:
     """True on a backend with an event loop (Tk, Qt, ipympl, ...), False on Agg & co."""
     return type(fig.canvas).__module__.rsplit(".", 1)[-1] not in _NON_INTERACTIVE
@@ -58,8 +68,8 @@ class Tuner:
     design : Design
         Starting design (also what Reset returns to).
     fig : matplotlib Figure, optional
-        Figure to draw in (default: a new pyplot figure, 10 x 6.4 in, which fits a
-        notebook cell).
+        Figure to draw in (default: a new pyplot figure, 10 x 6.4 in; 9 x 6 in under
+        ipympl, which fits JupyterLab's cell beside its file browser).
     levels : int
         T_C' levels of the live map (fewer than a report's, for speed).
     save_path, report_path : path, optional
@@ -85,8 +95,14 @@ class Tuner:
         self.duration = duration
         self.save_path = Path(save_path or Path("designs") / f"{design.name}-tuned.toml")
         self.report_path = Path(report_path or Path("reports") / f"{design.name}-tuned.pdf")
-        self.fig = fig or plt.figure(figsize=(10.0, 6.4))
+        notebook = fig is None and _notebook_backend()
+        self.fig = fig or plt.figure(figsize=(9.0, 6.0) if notebook else (10.0, 6.4))
         f = self.fig
+        if notebook:  # ipympl: a cell is about 930 px wide beside JupyterLab's file browser
+            for name, value in (("header_visible", False), ("toolbar_position", "top"),
+                                ("toolbar_visible", "fade-in-fade-out"), ("resizable", False)):
+                with contextlib.suppress(Exception):
+                    setattr(f.canvas, name, value)
         self.background = _interactive(f) if background is None else bool(background)
         # matplotlib holds widget callbacks weakly: the figure keeps its tuner alive, so
         # ``Tuner(design)`` works without the caller keeping a reference.
@@ -220,12 +236,14 @@ class Tuner:
 
         self._lut = (255 * np.array([to_rgba(plots.REGION_COLOURS[r]) for r in plots.REGION_ORDER])).astype(np.uint8)
         T = self.bmap.T_C_levels
-        h = (T[-1] - T[0]) / max(len(T) - 1, 1)
         self.strip_u = np.linspace(*d.u_ratio_range, 800)
         # the regions as an RGBA image (no colour mapping per draw): strips with exact edges
-        # read on 800 columns (1/800 of the window at most across a boundary), one row a level
-        self.strips = ax.imshow(self._lut[np.zeros((len(T), len(self.strip_u)), dtype=int)], origin="lower",
-                                aspect="auto", interpolation="none", zorder=0,
+        # read on 800 columns (1/800 of the window at most across a boundary) and on four
+        # rows a level, their edges interpolated between levels (no staircase one level high)
+        self.strip_T = np.linspace(T[0], T[-1], 4 * (len(T) - 1) + 1) if len(T) > 1 else np.asarray(T)
+        h = (T[-1] - T[0]) / max(len(self.strip_T) - 1, 1)
+        self.strips = ax.imshow(self._lut[np.zeros((len(self.strip_T), len(self.strip_u)), dtype=int)],
+                                origin="lower", aspect="auto", interpolation="none", zorder=0,
                                 extent=(d.u_ratio_range[0], d.u_ratio_range[1], T[0] - h / 2, T[-1] + h / 2))
         self.lc = {crit: LineCollection([], colors=plots.CRITICALITY_COLOURS[crit], linewidths=1.8,
                                         label=plots.CRITICALITY_TEXT[crit] + ("" if crit else " (no l1: linear only)"))
@@ -293,7 +311,7 @@ class Tuner:
         self._push(pushed_by)
         self.interval = cs.stable_interval()
         self.interval_reason = cs.stability.reason
-        self.strips.set_data(self._lut[bmap.strips.sample(self.strip_u)])
+        self.strips.set_data(self._lut[bmap.strips.sample(self.strip_u, self.strip_T)])
         segs = {"supercritical": [], "subcritical": [], None: []}
         pf_u, pf_T = [], []
         for t in self.labels:
@@ -358,6 +376,19 @@ class Tuner:
         self.click_marker.set_data([], [])
         self.last_click, self.last_simulation, self.readout = None, None, None
 
+    def _wrap(self, lines: list[str]) -> list[str]:
+        """Lines folded to the width of the text panel (monospace, about 0.6 em a
+        character), continued with a deeper indent."""
+        import textwrap
+
+        width_px = self.ax_info.get_position().width * self.fig.get_figwidth() * self.fig.dpi
+        chars = max(30, int(width_px / (0.6 * self.info_text.get_fontsize() * self.fig.dpi / 72.0)))
+        out = []
+        for line in lines:
+            indent = " " * (len(line) - len(line.lstrip()))
+            out += textwrap.wrap(line, chars, subsequent_indent=indent + "  ", drop_whitespace=True) or [""]
+        return out
+
     def _info(self) -> None:
         d = self.design
         if self.interval is None:
@@ -372,7 +403,7 @@ class Tuner:
         lines = [f"T_C' = {d.T_C:.3g}, U0 = {d.U0:.3g} m/s ({d.U0 / KNOT:.2f} kn):", f"  {where}"]
         if self.readout is not None:
             lines += ["", "clicked point:"] + ["  " + x for x in self.readout.text().splitlines()]
-        self.info_text.set_text("\n".join(lines))
+        self.info_text.set_text("\n".join(self._wrap(lines)))
         if self.help_text.get_visible() != (self.readout is None):  # a static artist: full redraw
             self.help_text.set_visible(self.readout is None)
             self._bg = None
@@ -424,6 +455,7 @@ class Tuner:
         return (event.x - px) ** 2 + (event.y - py) ** 2 < 12 ** 2
 
     def _pressed(self, event) -> None:
+        self._slider_drag = next((k for k, sl in self.sliders.items() if event.inaxes is sl.ax), None)
         if event.inaxes is not self.ax_map or event.xdata is None:
             return
         if self._near_point(event):
@@ -437,8 +469,28 @@ class Tuner:
         self.active = "T_C"
         self.sliders["T_C"].set_val(float(np.clip(event.ydata, *self.design.T_C_range)))
 
-    def _released(self, _event) -> None:
-        self._dragging = False
+    def _released(self, event) -> None:
+        """End a drag where the mouse was let go.  A browser backend (ipympl) may drop
+        the last motion events of a drag while a frame is on its way, and matplotlib's
+        Slider ignores the release's position: without this the slider (or the design
+        point) would stay where the last delivered motion left it."""
+        key, self._slider_drag = getattr(self, "_slider_drag", None), None
+        if self._dragging:
+            self._dragging = False
+            if event.inaxes is self.ax_map and event.ydata is not None:
+                T = float(np.clip(event.ydata, *self.design.T_C_range))
+                if abs(T - self.sliders["T_C"].val) > 1e-9:
+                    self.active = "T_C"
+                    self.sliders["T_C"].set_val(T)
+            return
+        if key is None:
+            return
+        sl = self.sliders[key]
+        _k, _label, lo, hi, step, _scale = next(x for x in self.SLIDERS if x[0] == key)
+        x = float(sl.ax.transData.inverted().transform((event.x, event.y))[0])
+        v = float(np.clip(lo + round((x - lo) / step) * step, lo, hi))
+        if abs(v - sl.val) > 0.5 * step:
+            sl.set_val(v)
 
     def _key(self, event) -> None:
         if any(tb.capturekeystrokes for tb in self.boxes.values()):

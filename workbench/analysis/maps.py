@@ -153,18 +153,97 @@ class RegionStrips:
     def labels(self) -> np.ndarray:
         return np.array(REGION_CODES, dtype=object)[self.code]
 
-    def sample(self, u_ratio) -> np.ndarray:
-        """Region codes (levels, len(u_ratio)) at the given U/U0 on every level: the
-        strips read on a grid (for an image), without a new eigenvalue test."""
+    def sample(self, u_ratio, T_C=None) -> np.ndarray:
+        """Region codes at the given U/U0, without a new eigenvalue test (for an image).
+
+        Parameters
+        ----------
+        u_ratio : array_like (m,)
+            U/U0 of the columns.
+        T_C : array_like (k,), optional
+            T_C' of the rows (default: the levels themselves).  Between two levels whose
+            strips have the same regions in the same order, the edges are interpolated
+            linearly in T_C', so that a shallow boundary is drawn as a slope, not as a
+            staircase one level high; elsewhere (a region appears or ends between the
+            levels) the nearer level is used.
+
+        Returns
+        -------
+        ndarray (k, m) of int
+            Indices into REGION_CODES.
+        """
         u = np.asarray(u_ratio, dtype=float)
-        out = np.zeros((len(self.T_C), len(u)), dtype=int)
-        for r in range(len(self.T_C)):
-            sel = np.nonzero(self.row == r)[0]
-            if len(sel) == 0:
-                continue
-            k = np.clip(np.searchsorted(self.u_hi[sel], u, side="left"), 0, len(sel) - 1)
-            out[r] = self.code[sel][k]
+        L = len(self.T_C)
+        rows = [np.nonzero(self.row == r)[0] for r in range(L)]
+
+        def read(edges, codes):
+            k = np.clip(np.searchsorted(edges, u, side="left"), 0, len(codes) - 1)
+            return codes[k]
+
+        if T_C is None:
+            return np.stack([read(self.u_hi[s], self.code[s]) if len(s) else np.zeros(len(u), int)
+                             for s in rows]) if L else np.zeros((0, len(u)), int)
+        T = np.asarray(T_C, dtype=float)
+        out = np.zeros((len(T), len(u)), dtype=int)
+        j = np.clip(np.searchsorted(self.T_C, T, side="right") - 1, 0, max(L - 2, 0))
+        for r in np.unique(j):  # one alignment per pair of levels, all its rows at once
+            a, b = rows[r], rows[min(r + 1, L - 1)]
+            span = self.T_C[min(r + 1, L - 1)] - self.T_C[r]
+            sel = np.nonzero(j == r)[0]
+            f = np.zeros(len(sel)) if span <= 0 else np.clip((T[sel] - self.T_C[r]) / span, 0.0, 1.0)
+            pair = _aligned(self.u_hi[a], self.code[a], self.u_hi[b], self.code[b],
+                            float(self.u_lo[a][0]) if len(a) else 0.0)
+            if pair is not None:
+                ea, eb, codes = pair
+                edges = (1 - f)[:, None] * ea[None, :] + f[:, None] * eb[None, :]  # (rows, strips)
+                k = np.minimum(np.sum(edges[:, :, None] < u[None, None, :], axis=1), len(codes) - 1)
+                out[sel] = codes[k]
+            else:
+                for i, fi in zip(sel, f):
+                    s = a if fi < 0.5 else b
+                    if len(s):
+                        out[i] = read(self.u_hi[s], self.code[s])
         return out
+
+    def area_fraction(self, code: int = 0) -> float:
+        """Fraction of the window (by U/U0 length, rows equally weighted) in a region."""
+        width = self.u_hi - self.u_lo
+        tot = np.bincount(self.row, weights=width, minlength=len(self.T_C))
+        part = np.bincount(self.row, weights=np.where(self.code == code, width, 0.0), minlength=len(self.T_C))
+        return float(np.sum(part) / np.sum(tot))
+
+
+def _aligned(ea, ca, eb, cb, ulo: float):
+    """Two levels' strips (upper edges e, codes c) as one sequence of strips, or None.
+
+    The same regions in the same order: as they are.  One level with one strip more
+    (a region that ends between the levels): that strip given zero width in the other,
+    where its neighbours meet there (or, if its two neighbours are one region there, at
+    the middle of the strip).  Otherwise None (the caller uses the nearer level)."""
+    ca, cb = list(ca), list(cb)
+    if len(ca) == len(cb):
+        return (ea, eb, np.asarray(ca)) if ca == cb and len(ca) else None
+    flip = len(ca) < len(cb)
+    if flip:
+        ea, ca, eb, cb = eb, cb, ea, ca
+    n = len(ca)
+    lo_a = np.concatenate([[ulo], ea[:-1]])
+    new = None
+    if n == len(cb) + 1:
+        for k in range(n):
+            if ca[:k] + ca[k + 1:] == cb and (k in (0, n - 1) or ca[k - 1] != ca[k + 1]):
+                p = eb[k - 1] if k > 0 else ulo
+                new = np.concatenate([eb[:k], [p], eb[k:]])
+                break
+    elif n == len(cb) + 2:
+        for k in range(1, n - 1):
+            if ca[k - 1] == ca[k + 1] and ca[:k] + ca[k + 2:] == cb:
+                p = 0.5 * (lo_a[k] + ea[k])
+                new = np.concatenate([eb[:k - 1], [p, p], eb[k - 1:]])
+                break
+    if new is None:
+        return None
+    return (new, ea, np.asarray(ca)) if flip else (ea, new, np.asarray(ca))
 
     def area_fraction(self, code: int = 0) -> float:
         """Fraction of the window (by U/U0 length, rows equally weighted) in a region."""
@@ -496,25 +575,39 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
                 continue
             u_pred = ue + (ue - un) * (Tb - Te) / (Te - Tn)
             edge = uhi if u_pred > uhi else (ulo if u_pred < ulo else None)
+            columns = 0
+            if edge is None and ue != un:
+                # a curve that flattens: it may still leave through the side it moves
+                # towards before the next level.  Accepted only if every column between
+                # its end and that edge crosses it once between the two levels (a curve
+                # that turns back between the levels does not)
+                edge, columns = (uhi if ue > un else ulo), 8
             if edge is None:
                 continue
-            fa, fb = f(b.kind, edge, Te), f(b.kind, edge, Tb)
-            if not np.sign(fa) * np.sign(fb) < 0:
-                continue
-            t = brentq(lambda x: f(b.kind, edge, x), min(Te, Tb), max(Te, Tb), xtol=1e-13, rtol=1e-13)
-            c = peval(coeffs_at(np.array([t]))[0], edge)
-            w = 0.0
-            if b.kind == "hopf":
-                w2 = float(hopf_omega2(c[:-1, None])[0])
-                if not w2 > 0:
-                    continue
-                w = float(np.sqrt(w2))
+            lo_T, hi_T = min(Te, Tb), max(Te, Tb)
+            pts = []
+            for uc in list(np.linspace(ue, edge, columns + 2)[1:-1]) + [edge]:
+                fa, fb = f(b.kind, uc, Te), f(b.kind, uc, Tb)
+                if not np.sign(fa) * np.sign(fb) < 0:
+                    break
+                t = brentq(lambda x, uc=uc: f(b.kind, uc, x), lo_T, hi_T, xtol=1e-13, rtol=1e-13)
+                c = peval(coeffs_at(np.array([t]))[0], uc)
+                w = 0.0
+                if b.kind == "hopf":
+                    w2 = float(hopf_omega2(c[:-1, None])[0])
+                    if not w2 > 0:
+                        break
+                    w = float(np.sqrt(w2))
+                pts.append((float(t), float(uc), w))
+            if len(pts) != columns + 1 or (columns and np.any(np.diff([p[0] for p in pts]) * (Tb - Te) < 0)):
+                continue  # not one curve running on to the edge between the levels
             tr = arrays["transversality"][end]  # the nearest known value (drawing only)
-            for k, v in zip(("T_C", "u_ratio", "omega", "transversality"), (float(t), float(edge), w, tr)):
-                if end == 0:
-                    arrays[k].insert(0, v)
-                else:
-                    arrays[k].append(v)
+            for t, uc, w in pts:
+                for k, v in zip(("T_C", "u_ratio", "omega", "transversality"), (t, uc, w, tr)):
+                    if end == 0:
+                        arrays[k].insert(0, v)
+                    else:
+                        arrays[k].append(v)
         out.append(replace(b, **{k: _frozen(np.array(v)) for k, v in arrays.items()}))
     return tuple(out)
 
