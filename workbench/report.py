@@ -767,17 +767,18 @@ def _tolerance_page(data: ReportData, number: int) -> Figure:
     rows = [[f"{p.u_ratio:.4f}", _speed(p.u_ratio, d.U0), "none to 80" if p.theta_deg is None else f"{p.theta_deg:.1f}",
              "none to 5" if p.w is None else f"{p.w:.3g}",
              "-" if p.unstable_cycle_theta_deg is None else f"{p.unstable_cycle_theta_deg:.1f}"] for p in tol.points]
-    _table(fig, [0.66, 0.84 - 0.04 * (len(rows) + 1), 0.32, 0.04 * (len(rows) + 1)],
-           ["U/U0", "speed", "pitch (deg)", "heave (m/s)", "unstable cycle (deg)"], rows,
-           col_widths=[0.13, 0.3, 0.17, 0.17, 0.23], fontsize=7.5,
+    _table(fig, [0.62, 0.84 - 0.04 * (len(rows) + 1), 0.35, 0.04 * (len(rows) + 1)],
+           ["U/U0", "speed", "pitch (deg)", "heave (m/s)", "cycle (deg)"], rows,
+           col_widths=[0.14, 0.32, 0.18, 0.18, 0.18], fontsize=7.5,
            title=f"Smallest disturbance not rejected, T_C' = {tol.T_C:g}")
-    fig.text(0.66, 0.84 - 0.04 * (len(rows) + 1) - 0.04, _wrap(
+    fig.text(0.62, 0.84 - 0.04 * (len(rows) + 1) - 0.04, _wrap(
         "The level flight is linearly stable at every speed on this page, yet a large enough disturbance is not "
         "rejected: the boat departs or is captured by a large oscillation (the paper's dynamic loss of "
         "stability).  Pitch: an initial pitch angle with w = q = z = 0; heave: an initial heave velocity with "
         "theta = q = z = 0; either sign, the smaller answer.  Found by simulating a grid of disturbances at all "
-        f"speeds at once (runs of {tol.duration:.0f} s) and bisecting; the unstable cycle from the continued "
-        "branch bounds the basin of the level flight.", 58), fontsize=8, va="top")
+        f"speeds at once (runs of {tol.duration:.0f} s), then the bracket cut into eight in one more run; "
+        "cycle: the pitch amplitude of the smallest unstable cycle on the continued branches, which bounds the "
+        "basin of the level flight.", 62), fontsize=8, va="top")
     return fig
 
 
@@ -883,9 +884,9 @@ def _methods_page(data: ReportData, number: int) -> Figure:
         "Margins: T_C' events by bisection to 1e-5 on the direct stable interval; coefficient sensitivity by "
         "scaling one hydrodynamic derivative at a time by 0.9 and 1.1 with the nominal gains.",
         (f"Settings: quick report (Table 1 runs of 600 s, time histories of 800 s, 3 simulated speeds on "
-         f"{data.page(PAGES[6][0])}, 6 speeds and 3 bisection rounds on {data.page(PAGES[7][0])})." if quick else
+         f"{data.page(PAGES[6][0])}, 6 speeds, each bracket cut into eight in one run, on {data.page(PAGES[7][0])})." if quick else
          f"Settings: full report (Table 1 runs of 1000 s, time histories of 2000 s, 6 simulated speeds on "
-         f"{data.page(PAGES[6][0])}, 6 speeds and 3 bisection rounds on {data.page(PAGES[7][0])})."),
+         f"{data.page(PAGES[6][0])}, 6 speeds, each bracket cut into eight in one run, on {data.page(PAGES[7][0])})."),
         f"Versions: workbench {__version__}, Python {platform.python_version()}, numpy {v('numpy')}, scipy "
         f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
         "Inputs: " + "; ".join(f"{x.name} from {file_label(x.source)}" for x in designs) + ".",

@@ -9,7 +9,7 @@ U/U0 (inside the stable ranges at the design T_C'), this module finds
 
 that is not rejected (the run departs, or is captured by a cycle, instead of returning
 to level flight), by simulating a grid of disturbances at every speed at once
-(:mod:`.ensemble`) and bisecting between the largest rejected and the smallest not
+(:mod:`.ensemble`) and refining, on a finer grid in one more run, between the largest rejected and the smallest not
 rejected one; and the amplitude of the smallest unstable cycle there (from the
 continued branches, :mod:`.cycles`), which bounds the basin of the level flight.
 Runs last ``duration`` seconds (2000 by default); a motion still decaying more slowly
