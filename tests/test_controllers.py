@@ -192,9 +192,8 @@ def test_integral_action_removes_the_standing_depth_error(cli, tmp_path):
     assert rows["suboff-integral"]["controller_type"] == "integral" and "(integral action)" in r.out
 
 
-@pytest.mark.parametrize("command", [["simulate", "--u-ratio", "0.9"], ["cycles"], ["tolerance"], ["optimize"],
-                                     ["report", "-o", "r.pdf"], ["study", "trim"]])
-def test_integral_action_is_refused_cleanly_where_the_nonlinear_model_is_needed(cli, tmp_path, command):
+@pytest.mark.parametrize("command", [["optimize"]])
+def test_integral_action_is_refused_cleanly_by_the_four_state_lmi_search(cli, tmp_path, command):
     args = [a if a != "r.pdf" else str(tmp_path / "r.pdf") for a in command]
     head = args[:2] if args[0] == "study" else args[:1]
     r = cli(*head, DESIGNS / "suboff-integral.toml", *args[len(head):])

@@ -147,6 +147,40 @@ def test_map_family_of_explicit_gains_passes_through_the_design(baseline_result,
     np.testing.assert_allclose(family_gains(d, [d.T_C])[0], d.K, rtol=1e-8)
 
 
+def test_saved_gains_carry_their_provenance(baseline_result, tmp_path):
+    """A design saved by the search says where its gains came from (method, the file it
+    was searched from with its sha256, the certified and verified intervals), reads
+    back to an equal design, and shows it in JSON; a bad provenance entry is one error."""
+    import hashlib
+    from pathlib import Path
+
+    from workbench.errors import InputError
+    from workbench.synthesis.search import write_design
+
+    path = tmp_path / "opt.toml"
+    write_design(baseline_result, path)
+    d = load_design(path)
+    p = dict(d.provenance)
+    assert p["method"] == "lmi" and p["workbench"]
+    assert p["certified"] == pytest.approx(tuple(baseline_result.certified), rel=1e-15)
+    assert p["verified"] == pytest.approx(tuple(baseline_result.verified), rel=1e-15)
+    src = baseline_result.design.source
+    if src != "built-in":
+        assert p["from_sha256"] == hashlib.sha256(Path(src).read_bytes()).hexdigest()
+    assert d.to_dict()["controller"]["provenance"]["method"] == "lmi"
+    again = tmp_path / "again.toml"
+    again.write_text(d.to_toml())
+    assert load_design(again).provenance == d.provenance and load_design(again).K == d.K
+    bad = path.read_text().replace('method = "lmi"', 'methd = "lmi"')
+    (tmp_path / "bad.toml").write_text(bad)
+    with pytest.raises(InputError, match="controller.provenance.methd"):
+        load_design(tmp_path / "bad.toml")
+    bad = path.read_text().replace("certified = [", "certified = [1.5, ")
+    (tmp_path / "bad2.toml").write_text(bad)
+    with pytest.raises(InputError, match="controller.provenance.certified"):
+        load_design(tmp_path / "bad2.toml")
+
+
 def test_optimize_cli_contract(cli, tmp_path):
     out, save = tmp_path / "o.json", tmp_path / "o.toml"
     r = cli("optimize", "--no-direct", "--json", out, "--save", save)

@@ -382,9 +382,8 @@ def test_the_tuner_in_a_real_tk_window_under_xvfb(tmp_path):
 
 @pytest.mark.parametrize("name", ["suboff-lqr.toml", "suboff-integral.toml"])
 def test_the_tuner_takes_every_controller_type(name, tmp_path):
-    """LQR and integral-action designs tune along their own T_C' family; an integral
-    design (no nonlinear model yet) gives its linear readout and says why it does not
-    simulate, in red."""
+    """LQR and integral-action designs tune along their own T_C' family, simulate
+    (five states with integral action) and colour their Hopf curves by criticality."""
     from pathlib import Path
 
     import matplotlib.pyplot as plt
@@ -398,11 +397,11 @@ def test_the_tuner_takes_every_controller_type(name, tmp_path):
         assert t.design.T_C == 6.0 and t.interval is not None
         r = t.simulate_at(0.9, 6.0)
         assert t.readout is not None and t.readout.region == "I"
-        if d.n_states == 5:
-            assert r is None and t.message_kind == "error" and "integral action" in t.message
-            assert len(t.lc[None].get_segments()) > 0  # Hopf curves drawn, criticality unknown
-        else:
-            assert r is not None
+        assert r is not None and r.x.shape[0] == d.n_states  # integral action: the fifth state simulated
+        hopf = [b for b in t.bmap.boundaries if b.kind == "hopf"]
+        assert all(b.l1 is not None for b in hopf)  # criticality known for every type
+        assert (len(t.lc["supercritical"].get_segments()) + len(t.lc["subcritical"].get_segments()) > 0) == bool(hopf)
+        assert not t.lc[None].get_segments()
         assert load_design(t.save(tmp_path / "t.toml")).controller_type == d.controller_type
     finally:
         plt.close(t.fig)

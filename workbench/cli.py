@@ -271,17 +271,19 @@ def _cmd_crossings(args, design) -> dict:
     return out
 
 
-_STATE_INDEX = {"theta": 0, "w": 1, "q": 2, "z": 3}
+_STATE_INDEX = {"theta": 0, "w": 1, "q": 2, "z": 3, "z_I": 4}
 
 
-def _parse_disturbance(text: str) -> list[float]:
-    x0 = [0.0, 0.0, 0.0, 0.0]
+def _parse_disturbance(text: str, n: int = 4) -> list[float]:
+    """STATE=VALUE[,...] -> the initial state (n = 5 adds z_I, m s, with integral action)."""
+    x0 = [0.0] * n
+    names = "theta (rad), w (m/s), q (rad/s), z (m)" + (", z_I (m s)" if n == 5 else "")
     for part in text.split(","):
         name, sep, val = part.partition("=")
         name = name.strip()
-        if not sep or name not in _STATE_INDEX:
-            raise InputError("expected STATE=VALUE[,...] with STATE one of theta (rad), w (m/s), "
-                             "q (rad/s), z (m)", source="--disturbance", value=text)
+        if not sep or name not in _STATE_INDEX or _STATE_INDEX[name] >= n:
+            raise InputError(f"expected STATE=VALUE[,...] with STATE one of {names}",
+                             source="--disturbance", value=text)
         try:
             v = float(val)
         except ValueError:
@@ -297,7 +299,7 @@ def _parse_disturbance(text: str) -> list[float]:
 def _cmd_simulate(args, design) -> dict:
     from .analysis.simulate import simulate
 
-    x0 = _parse_disturbance(args.disturbance)
+    x0 = _parse_disturbance(args.disturbance, design.n_states)
     if abs(x0[3]) >= args.depth_limit:
         raise InputError(f"initial |z| must be below the depth limit {args.depth_limit:g} m",
                          source="--disturbance", value=args.disturbance)

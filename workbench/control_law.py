@@ -26,7 +26,7 @@ from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .linear import dimensionless_parts, system_matrices
 
-__all__ = ["design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw", "desired_coefficients", "ackermann_rows", "gains_for_polynomials",
+__all__ = ["design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw", "desired_coefficients", "ackermann_rows", "ackermann_gains", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 
 #: Condition number of the dimensionless controllability matrix above which the plant
@@ -122,6 +122,32 @@ def _ackermann_rows(model: ReducedModel, U0: float, n: int = 4) -> np.ndarray:
     R = np.stack([enC @ np.linalg.matrix_power(A, k) for k in range(n + 1)])
     R.setflags(write=False)  # cached: shared by every caller
     return R
+
+
+def ackermann_gains(A, B, coefficients) -> np.ndarray:
+    """Ackermann's formula for one input: K = e_n^T C^-1 phi(A), with C the
+    controllability matrix of (A, B) and phi the monic desired polynomial
+    ``coefficients`` [1, a_{n-1}, ..., a_0] (eqn 15), so that eig(A - B K) are its
+    roots.  Used where the plant is not the level one (the trimmed equilibrium of
+    Section 5.3); it places a repeated pole, which ``control.place`` refuses.
+
+    Raises
+    ------
+    UncontrollableError
+        If (A, B) is uncontrollable (condition number of C above 1e16).
+    """
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    b = np.asarray(B, dtype=float).reshape(n)
+    C = np.column_stack([np.linalg.matrix_power(A, k) @ b for k in range(n)])
+    if np.linalg.cond(C) > 1e16:
+        raise UncontrollableError("the plant is uncontrollable about this equilibrium (the planes cannot "
+                                  "place its poles)", key="controller")
+    c = np.asarray(coefficients, dtype=float)
+    phi = sum(ci * np.linalg.matrix_power(A, n - i) for i, ci in enumerate(c))
+    en = np.zeros(n)
+    en[-1] = 1.0
+    return np.linalg.solve(C.T, en) @ phi
 
 
 def gains_for_polynomials(model: ReducedModel, coefficients, U0: float | None = None) -> np.ndarray:

@@ -26,10 +26,13 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
 [controller]    --     type = "pole_placement" (default; all poles at -1/T_C),
   type                 "explicit" (the gains K), "lqr" (linear-quadratic regulator) or
                        "integral" (integral action on depth: a fifth state z_I' = z,
-                       five poles at -1/T_C; linear analyses only so far)
+                       five poles at -1/T_C; every analysis takes the fifth state)
 [controller] K SI      explicit gains (delta = -K x) instead of pole placement, e.g.
                        from ``workbench optimize``; T_C then only names the nominal
-                       decay floor, and maps show the gains' pole pattern scaled in time
+                       decay floor, and maps show the gains' pole pattern scaled in time.
+                       [controller.provenance] says where they came from (method,
+                       from, from_sha256, workbench, date, certified, verified,
+                       objective; written by ``workbench optimize --save``)
 [controller]    SI     LQR weights J = int x^T Q x + R delta^2 dt: Q = [4 diagonal
   Q, R                 entries >= 0] (theta, w, q, z) and R > 0; or Bryson's rule
 [controller]    deg,   from the largest acceptable excursions: theta_max_deg (default
@@ -63,7 +66,12 @@ _TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_
              "delta_sat", "C_D", "plane_scale", "map", "controller", "report"}
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
-_CONTROLLER_KEYS = {"type", "K", "Q", "R", "theta_max_deg", "w_max", "q_max_deg", "z_max", "delta_max_deg"}
+_CONTROLLER_KEYS = {"type", "K", "Q", "R", "theta_max_deg", "w_max", "q_max_deg", "z_max", "delta_max_deg",
+                    "provenance"}
+#: Keys of ``[controller.provenance]``: where explicit gains came from (written by
+#: ``workbench optimize --save``), each with its type.
+PROVENANCE_KEYS = {"method": str, "from": str, "from_sha256": str, "workbench": str, "date": str,
+                   "certified": list, "verified": list, "objective": str}
 CONTROLLER_TYPES = ("pole_placement", "explicit", "lqr", "integral")
 DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report"})) + (
     "map.u_ratio", "map.T_C", "map.levels", "report.studies") + tuple(
@@ -130,6 +138,7 @@ class Design:
     report_studies: tuple[str, ...] = ()
     lqr: LQRWeights | None = None
     integral: bool = False  # integral action on depth: a fifth state, five poles at -1/T_C
+    provenance: tuple = ()  # explicit gains: (key, value) pairs of [controller.provenance]
 
     @property
     def controller_type(self) -> str:
@@ -161,6 +170,8 @@ class Design:
         ctl = raw.pop("controller")
         if K is not None:
             raw["controller"] = {"K": K}
+            if "provenance" in ctl:
+                raw["controller"]["provenance"] = ctl["provenance"]
         elif ctl["type"] == "lqr":
             raw["controller"] = {"type": "lqr", "Q": ctl["Q"], "R": ctl["R"]}
         elif ctl["type"] == "integral":
@@ -186,6 +197,8 @@ class Design:
         if self.K is not None:
             lines += ["[controller]", "K = [" + ", ".join(repr(float(k)) for k in self.K)
                       + "]   # delta = -K x; theta, w, q, z (SI)", ""]
+            if self.provenance:
+                lines += ["[controller.provenance]"] + [f"{k} = {_toml_value(v)}" for k, v in self.provenance] + [""]
         elif self.integral:
             lines += ["[controller]", 'type = "integral"   # integral action on depth, five poles at -1/T_C', ""]
         elif self.lqr is not None:
@@ -209,7 +222,9 @@ class Design:
                     "levels": self.levels},
             "K": None if self.K is None else list(self.K),
             "report": {"studies": list(self.report_studies)},
-            "controller": {"type": self.controller_type, **(self.lqr.to_dict() if self.lqr else {})},
+            "controller": {"type": self.controller_type, **(self.lqr.to_dict() if self.lqr else {}),
+                           **({"provenance": {k: (list(v) if isinstance(v, tuple) else v)
+                                              for k, v in self.provenance}} if self.provenance else {})},
         }
 
 
@@ -265,8 +280,8 @@ def _controller(ctl, *, source: str, src, delta_sat: float):
     if kind not in CONTROLLER_TYPES:
         raise InputError(f"must be one of {', '.join(CONTROLLER_TYPES)}", source=src("controller.type"),
                          key="controller.type", value=kind)
-    allowed = {"pole_placement": {"type"}, "explicit": {"type", "K"}, "integral": {"type"},
-               "lqr": _CONTROLLER_KEYS - {"K"}}[kind]
+    allowed = {"pole_placement": {"type"}, "explicit": {"type", "K", "provenance"}, "integral": {"type"},
+               "lqr": _CONTROLLER_KEYS - {"K", "provenance"}}[kind]
     extra = sorted(set(ctl) - allowed)
     if extra:
         raise InputError(f"does not apply to {'an' if kind[0] in 'aeiou' else 'a'} {kind} controller (its keys: "
@@ -415,6 +430,8 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
         raise InputError("must be a whole number from 2 to 20000", source=msrc("levels"),
                          key="map.levels", value=levels)
     K, lqr, integral = _controller(raw.get("controller", {}), source=source, src=src, delta_sat=delta_sat)
+    provenance = _provenance(raw.get("controller", {}).get("provenance") if isinstance(raw.get("controller"), dict)
+                             else None, src=src("controller.provenance"))
     rep = raw.get("report", {})
     if not isinstance(rep, dict):
         raise InputError("must be a table", source=source, key="report")
@@ -425,11 +442,43 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
         raise InputError(f"must be a list of study names from {', '.join(REPORT_STUDIES)}",
                          source=rsrc, key="report.studies", value=studies)
     return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, K=K, lqr=lqr,
-                  integral=integral,
+                  integral=integral, provenance=provenance,
                   report_studies=tuple(studies),
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
                   source=source)
+
+
+def _toml_value(v) -> str:
+    """A provenance value as TOML: a string or a list of numbers."""
+    if isinstance(v, str):
+        import json
+
+        return json.dumps(v)  # JSON's escapes are TOML's basic-string escapes
+    return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
+
+def _provenance(table, *, src: str) -> tuple:
+    """The (key, value) pairs of ``[controller.provenance]``, every key and type checked
+    (strings; ``certified`` and ``verified`` are [lo, hi] ranges of U/U0)."""
+    if table is None:
+        return ()
+    if not isinstance(table, dict):
+        raise InputError("must be a table", source=src, key="controller.provenance", value=table)
+    check_keys(table, set(PROVENANCE_KEYS), (), source=src, prefix="controller.provenance.")
+    out = []
+    for k in sorted(table):
+        v = table[k]
+        key = f"controller.provenance.{k}"
+        if PROVENANCE_KEYS[k] is str:
+            out.append((k, as_str(v, source=src, key=key)))
+        else:
+            ok = isinstance(v, list) and len(v) == 2 and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+            if not ok or v[0] > v[1]:
+                raise InputError("must be [lo, hi] (U/U0, finite, lo <= hi)", source=src, key=key, value=v)
+            out.append((k, (float(v[0]), float(v[1]))))
+    return tuple(out)
 
 
 def _range(value: Any, *, source: str, key: str, hi: float, lo: float = 0.0) -> tuple[float, float]:

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from itertools import product
 
 import numpy as np
@@ -53,11 +54,12 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
 
     Parameters
     ----------
-    x : sequence of 4
-        theta (rad), w (m/s), q (rad/s), z (m): floats, arrays or jets.
+    x : sequence of 4 or 5
+        theta (rad), w (m/s), q (rad/s), z (m) and, for an autopilot with integral
+        action on depth, z_I (m s), the integral of the depth error: floats, arrays or jets.
     U : float or array
         Speed (m/s).
-    K : sequence of 4
+    K : sequence of the same length as x
         Gains, delta = -K x.
     p : ReducedModel
     delta_sat : float
@@ -68,10 +70,12 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
 
     Returns
     -------
-    list of 4: theta_dot, w_dot, q_dot, z_dot
+    list of 4 or 5: theta_dot, w_dot, q_dot, z_dot (and z_I_dot = z)
     """
-    theta, w, q, z = x
+    theta, w, q, z = x[:4]
     delta = k0 - (theta * K[0] + w * K[1] + q * K[2] + z * K[3])
+    if len(x) == 5:  # the integral state's equation is part of the closed loop
+        delta = delta - x[4] * K[4]
     d_sat = ops.tanh(delta * (1.0 / delta_sat)) * delta_sat
     st, ct = ops.sin(theta), ops.cos(theta)
     Uq, Uw, U2 = q * U, w * U, U * U
@@ -80,7 +84,10 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
          - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + d_sat * (U2 * p.M_delta))
     w_dot, q_dot = p.solve_accelerations(Z, M)
     z_dot = w * ct - st * U
-    return [q, w_dot, q_dot, z_dot]
+    out = [q, w_dot, q_dot, z_dot]
+    if len(x) == 5:
+        out.append(z)
+    return out
 
 
 @dataclass(frozen=True)
@@ -93,8 +100,9 @@ class ClosedLoop:
     model : ReducedModel
     U : float
         Actual speed (m/s).
-    K : tuple of 4 float
-        Gains (delta = -K x), designed at U0.
+    K : tuple of 4 or 5 float
+        Gains (delta = -K x), designed at U0; five with integral action on depth, whose
+        fifth state z_I (m s) obeys z_I' = z (see :func:`smooth_rhs`).
     drag : bool
         Include the cross-flow drag integrals (True for the full model).
     """
@@ -122,6 +130,15 @@ class ClosedLoop:
         P = np.concatenate([np.zeros((4, 1)), np.cumsum(np.stack([ks * xs**m for m in range(4)]), axis=1)], axis=1)
         object.__setattr__(self, "_xs", xs.tolist())
         object.__setattr__(self, "_P", [row.tolist() for row in P])
+
+    @property
+    def n(self) -> int:
+        """Number of states: 4, or 5 with the integral of the depth error."""
+        return len(self.K)
+
+    @property
+    def state_names(self) -> list[str]:
+        return ["theta", "w", "q", "z", "z_I"][:self.n]
 
     def _drag_scalar(self, w: float, q: float) -> tuple[float, float]:
         """(Z_cf, M_cf) for one state, from the prefix sums (exactly the hull sums)."""
@@ -154,9 +171,10 @@ class ClosedLoop:
         return p.solve_accelerations(Z, M)
 
     def rhs(self, t: float, x) -> np.ndarray:
-        """dx/dt of the full model at state x = [theta, w, q, z] (a scipy-style f(t, x))."""
-        th, w, q, z = float(x[0]), float(x[1]), float(x[2]), float(x[3])
-        out = smooth_rhs((th, w, q, z), self.U, self.K, self.model, self.design.delta_sat, MathOps,
+        """dx/dt of the full model at state x = [theta, w, q, z(, z_I)] (a scipy-style f(t, x))."""
+        xs = [float(v) for v in x]
+        w, q = xs[1], xs[2]
+        out = smooth_rhs(xs, self.U, self.K, self.model, self.design.delta_sat, MathOps,
                          self.k0)
         if self.drag:
             Zd, Md = self._drag_scalar(w, q)
@@ -167,7 +185,7 @@ class ClosedLoop:
         return np.array(out)
 
     def rhs_batch(self, x: np.ndarray) -> np.ndarray:
-        """dx/dt for states stacked along the last axis: x shape (4, ...)."""
+        """dx/dt for states stacked along the first axis: x shape (n, ...)."""
         out = np.array(smooth_rhs(tuple(x), self.U, self.K, self.model, self.design.delta_sat,
                                   k0=self.k0))
         if self.drag:
@@ -177,7 +195,7 @@ class ClosedLoop:
         return out
 
     def plane_angle(self, x) -> np.ndarray:
-        """Stern-plane angle delta' (rad) after saturation, for states x (4, ...)."""
+        """Stern-plane angle delta' (rad) after saturation, for states x (n, ...)."""
         x = np.asarray(x, dtype=float)
         delta = self.k0 - np.tensordot(np.asarray(self.K), x, axes=(0, 0))
         s = self.design.delta_sat
@@ -186,10 +204,11 @@ class ClosedLoop:
     def jacobian(self, x) -> np.ndarray:
         """d f / d x at state x (1/s etc.); the drag's derivative, 2|v|, is continuous."""
         x = np.asarray(x, dtype=float)
-        e = np.eye(4)
-        jets = [Jet.variable(np.full(4, x[i]), e[i]) for i in range(4)]  # all 4 directions
+        n = self.n
+        e = np.eye(n)
+        jets = [Jet.variable(np.full(n, x[i]), e[i]) for i in range(n)]  # all n directions
         out = smooth_rhs(jets, self.U, self.K, self.model, self.design.delta_sat, JetOps, self.k0)
-        J = np.array([o.c[1] if isinstance(o, Jet) else np.zeros(4) for o in out])
+        J = np.array([o.c[1] if isinstance(o, Jet) else np.zeros(n) for o in out])
         if self.drag:
             v = x[1] - self._x * x[2]
             g = 2 * self._kd * np.abs(v)  # d(kd v|v|)/dv
@@ -226,7 +245,7 @@ class ClosedLoop:
         """The closed loop as a python-control ``NonlinearIOSystem``.
 
         Input ``d_w``: an external heave acceleration (m/s^2) added to w_dot, e.g. a
-        disturbance; outputs: the four states.
+        disturbance; outputs: the states (four, or five with integral action).
         """
         import control
 
@@ -235,8 +254,8 @@ class ClosedLoop:
             dx[1] += u[0]
             return dx
 
-        return control.nlsys(upd, None, states=["theta", "w", "q", "z"], inputs=["d_w"],
-                             outputs=["theta", "w", "q", "z"], name="dive_plane_closed_loop")
+        return control.nlsys(upd, None, states=self.state_names, inputs=["d_w"],
+                             outputs=self.state_names, name="dive_plane_closed_loop")
 
 
 def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = None,
@@ -250,19 +269,19 @@ def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = N
     model = reduced_model(design)
     if K is None:
         K = design_gains(design, T_C)
-    if len(K) != 4:
-        raise InputError("the nonlinear model of an autopilot with integral action is not implemented yet (the "
-                         "linear analyses are: eig, crossings, map, compare); use type = "
-                         "\"pole_placement\", \"explicit\" or \"lqr\" for this command", key="controller.type", value="integral")
+    if len(K) != design.n_states:
+        raise InputError(f"needs {design.n_states} gains for this design's states, got {len(K)}",
+                         key="controller.K", value=list(K))
     return ClosedLoop(design=design, model=model, U=float(u_ratio) * design.U0,
                       K=tuple(float(k) for k in K), drag=drag)
 
 
-def _directions():
-    """Polarization directions for all (j, k) and (j, k, l) index tuples."""
-    e = np.eye(4)
-    pairs = list(product(range(4), repeat=2))
-    triples = list(product(range(4), repeat=3))
+@lru_cache(maxsize=None)
+def _directions(n: int = 4):
+    """Polarization directions for all (j, k) and (j, k, l) index tuples of n states."""
+    e = np.eye(n)
+    pairs = list(product(range(n), repeat=2))
+    triples = list(product(range(n), repeat=3))
     d2 = [e[j] + e[k] for j, k in pairs] + [e[j] - e[k] for j, k in pairs]
     d3 = []
     for j, k, l in triples:
@@ -270,41 +289,44 @@ def _directions():
     return pairs, triples, np.array([*e, *d2, *d3])
 
 
-_PAIRS, _TRIPLES, _DIRS = _directions()
-
-
 def taylor_tensors(p: ReducedModel, U, K, delta_sat: float):
     """Jacobian and multilinear forms of the smooth right-hand side at x = 0, batched.
 
     Parameters
     ----------
-    U : array (n,)
+    p : ReducedModel
+        Reduced coefficients of the design.
+    U : array (N,)
         Speeds (m/s).
-    K : array (n, 4)
-        Gains.
+    K : array (N, n)
+        Gains; n = 4, or 5 with integral action on depth.
+    delta_sat : float
+        Saturation angle (rad) of eqn (21).
 
     Returns
     -------
-    J : (n, 4, 4);  B : (n, 4, 4, 4);  C : (n, 4, 4, 4, 4)
-        ``f(x) = J x + B(x,x)/2 + C(x,x,x)/6 + ...`` for each of the n closed loops.
+    J : (N, n, n);  B : (N, n, n, n);  C : (N, n, n, n, n)
+        ``f(x) = J x + B(x,x)/2 + C(x,x,x)/6 + ...`` for each of the N closed loops.
     """
     U = np.asarray(U, dtype=float)
     K = np.asarray(K, dtype=float)
-    n, nd = len(U), len(_DIRS)
-    jets = [Jet.variable(np.zeros((n, nd)), np.broadcast_to(_DIRS[:, i], (n, nd))) for i in range(4)]
-    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(4)], p, delta_sat, JetOps)
+    ns = K.shape[1]
+    pairs, triples, dirs = _directions(ns)
+    N, nd = len(U), len(dirs)
+    jets = [Jet.variable(np.zeros((N, nd)), np.broadcast_to(dirs[:, i], (N, nd))) for i in range(ns)]
+    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(ns)], p, delta_sat, JetOps)
     c = np.stack([o.c if isinstance(o, Jet) else Jet._lift(o, jets[0].c) for o in out], axis=-1)
-    # c: (order, n, n_dirs, 4 outputs)
-    J = np.transpose(c[1, :, :4, :], (0, 2, 1))
+    # c: (order, N, n_dirs, n outputs)
+    J = np.transpose(c[1, :, :ns, :], (0, 2, 1))
     D2 = 2 * c[2]  # D^2 f[v, v]
     D3 = 6 * c[3]
-    B = np.empty((n, 4, 4, 4))
-    m = len(_PAIRS)
-    for idx, (j, k) in enumerate(_PAIRS):
-        B[:, :, j, k] = (D2[:, 4 + idx] - D2[:, 4 + m + idx]) / 4
-    C = np.empty((n, 4, 4, 4, 4))
-    base = 4 + 2 * m
-    for idx, (j, k, l) in enumerate(_TRIPLES):
+    B = np.empty((N, ns, ns, ns))
+    m = len(pairs)
+    for idx, (j, k) in enumerate(pairs):
+        B[:, :, j, k] = (D2[:, ns + idx] - D2[:, ns + m + idx]) / 4
+    C = np.empty((N, ns, ns, ns, ns))
+    base = ns + 2 * m
+    for idx, (j, k, l) in enumerate(triples):
         d = D3[:, base + 4 * idx: base + 4 * idx + 4]
         C[:, :, j, k, l] = (d[:, 0] - d[:, 1] - d[:, 2] + d[:, 3]) / 24
     return J, B, C
@@ -315,19 +337,27 @@ def directional_derivatives(p: ReducedModel, U, K, delta_sat: float, V):
 
     Parameters
     ----------
-    U : array (n,);  K : array (n, 4)
-    V : array (n, m, 4)
+    p : ReducedModel
+        Reduced coefficients of the design.
+    U : array (N,)
+        Speeds (m/s).
+    K : array (N, n)
+        Gains; n = 4, or 5 with integral action on depth.
+    delta_sat : float
+        Saturation angle (rad) of eqn (21).
+    V : array (N, m, n)
         m directions per closed loop (complex allowed: the smooth part is analytic).
 
     Returns
     -------
-    D2, D3 : arrays (n, m, 4)
+    D2, D3 : arrays (N, m, n)
     """
     U = np.asarray(U, dtype=float)
     K = np.asarray(K, dtype=float)
     V = np.asarray(V)
     zero = np.zeros(V.shape[:2], dtype=V.dtype)
-    jets = [Jet.variable(zero, V[..., i]) for i in range(4)]
-    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(4)], p, delta_sat, JetOps)
+    ns = K.shape[1]
+    jets = [Jet.variable(zero, V[..., i]) for i in range(ns)]
+    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(ns)], p, delta_sat, JetOps)
     c = np.stack([o.c if isinstance(o, Jet) else Jet._lift(o, jets[0].c) for o in out], axis=-1)
     return 2 * c[2], 6 * c[3]

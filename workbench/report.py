@@ -264,13 +264,6 @@ def _start(designs, quick: bool, ex) -> ReportData:
 
     designs = list(designs)
     d = designs[0]
-    for x in designs:
-        if x.n_states != 4:
-            from .errors import InputError
-
-            raise InputError("the report needs the nonlinear model, not implemented yet for an autopilot with "
-                             "integral action (use workbench crossings, map or compare for it)",
-                             source=x.source, key="controller.type", value="integral")
     data = ReportData(designs=designs, quick=quick)
     data.cs, data.nfs = with_normal_forms(find_crossings(d))
     data.speed = speed_margins(d, data.cs)
@@ -424,7 +417,14 @@ def _controller_text(d: Design) -> str:
             return f"LQR, Bryson's rule ({', '.join(parts)}, plane {m['delta_max_deg']:.3g} deg)"
         return "LQR with the file's Q and R"
     if d.controller_type == "explicit":
+        p = dict(d.provenance)
+        if "method" in p:
+            how = {"lmi": "LMI search", "direct_search": "direct search"}.get(p["method"], p["method"])
+            cert = f", certified U/U0 {p['certified'][0]:.3g}-{p['certified'][1]:.3g}" if "certified" in p else ""
+            return f"explicit, from workbench optimize ({how}{cert})"
         return "explicit, from the file"
+    if d.controller_type == "integral":
+        return "integral action, 5 poles at -1/T_C"
     return "pole placement at -1/T_C"
 
 
@@ -502,8 +502,8 @@ def _summary_page(data: ReportData, number: int) -> Figure:
              ["C_D, plane_scale", f"{d.C_D:g}, {d.plane_scale:g}"]]
     _table(fig, [0.04, 0.25, 0.25, 0.26], ["design", "value"], drows, col_widths=[0.45, 0.55], fontsize=7.5,
            title=f"Design {d.name}")
-    units = ("rad/rad", "rad per m/s", "rad per rad/s", "rad/m")
-    grows = [[f"K_{n}", f"{k:.6g}", u] for n, k, u in zip(("theta", "w", "q", "z"), K, units)]
+    units = ("rad/rad", "rad per m/s", "rad per rad/s", "rad/m", "rad per m s")
+    grows = [[f"K_{n}", f"{k:.6g}", u] for n, k, u in zip(("theta", "w", "q", "z", "z_I"), K, units)]
     ptxt = [eigenvalue_text(p) for p in poles if complex(p).imag >= 0]
     if len(set(ptxt)) == 1 and len(poles) > 1:
         grows.append(["poles at U0", f"{ptxt[0]} ({len(poles)}-fold)", "1/s"])
@@ -607,7 +607,7 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
     fig.text(0.03, 0.86 - 0.06 * (len(rows) + 1) - 0.05, _wrap(
         "Peak plane angle and depth: the linear closed loop at U0 after the standard 0.03 m/s heave disturbance.  "
         "Standing depth: the steady depth error under a constant heave force of 1 % of the weight (a buoyancy or "
-        "trim error); nonzero for every four-state feedback, since none has integral action on depth.", 190),
+        "trim error); nonzero for every four-state feedback, zero only with integral action on depth.", 190),
         fontsize=8, va="top")
     plots.plot_stable_intervals(data.summaries, data.design.u_ratio_range,
                                 ax=fig.add_axes([0.15, 0.08, 0.7, 0.07 * len(rows) + 0.12]))

@@ -263,8 +263,7 @@ class Tuner:
         ax.set_xlabel("speed ratio U / U0")
         ax.set_ylabel("control time constant T_C'")
         self.map_title = ax.set_title(f"{d.vehicle.name}: the map at the slider values", fontsize=9.5)
-        handles = [self.lc["supercritical"], self.lc["subcritical"]] + (
-            [self.lc[None]] if self.design.n_states != 4 else []) + [self.pitchfork_line,
+        handles = [self.lc["supercritical"], self.lc["subcritical"], self.pitchfork_line,
                    self.interval_line, self.point]
         handles += [Patch(facecolor=plots.REGION_COLOURS[r], edgecolor="0.5", label=plots.REGION_TEXT[r])
                     for r in plots.REGION_ORDER]
@@ -322,7 +321,7 @@ class Tuner:
                 pf_u, pf_T = list(b.u_ratio), list(b.T_C)
             else:
                 pts = np.column_stack([b.u_ratio, b.T_C])
-                if b.l1 is None:  # no nonlinear model (integral action): criticality unknown
+                if b.l1 is None:  # a map computed without l1: criticality unknown
                     segs[None] += [pts[k:k + 2] for k in range(len(pts) - 1)]
                 else:
                     crit = np.where(b.l1[1:] < 0, "supercritical", "subcritical")
@@ -538,10 +537,6 @@ class Tuner:
         self.last_click = (u_ratio, T_C)
         self.click_marker.set_data([u_ratio], [T_C])
         K = family_gains(d, [T_C])[0]
-        if d.n_states != 4:
-            self._say("no simulation: the nonlinear model of an autopilot with integral action is not "
-                      "implemented yet (the readout is linear)", "error")
-            return None
         if not self.background:
             r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0)
             self._show_simulation(d, u_ratio, T_C, r)

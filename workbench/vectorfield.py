@@ -2,7 +2,8 @@
 evaluated on many states at once (issue 9: the inner loops of collocation and of
 ensembles of simulations).
 
-For states X of shape (n, N) (n = 4 here: theta, w, q, z; N points) and the speed
+For states X of shape (n, N) (n = 4: theta, w, q, z; n = 5 adds z_I, the integral of
+the depth error, z_I' = z, for an autopilot with integral action; N points) and the speed
 ratio u = U/U0 the field is eqns (1)-(4) with the control law delta = -K x + k0
 saturated by eqn (21) and the cross-flow drag over the hull (see
 :mod:`workbench.nonlinear`, whose ``smooth_rhs`` stays the source of the Taylor jets
@@ -23,7 +24,7 @@ and against :meth:`workbench.nonlinear.ClosedLoop.rhs`.
 
 A :class:`VectorField` is the interface the continuation engine uses; any system with
 ``n``, ``f``, ``jac`` and ``dfdp`` (the Bautin normal form of the tests, a five-state
-loop with integral action later) plugs in.
+loop with integral action is this same class with five gains) plugs in.
 """
 
 from __future__ import annotations
@@ -61,8 +62,9 @@ class DivePlaneField:
     Attributes
     ----------
     model : ReducedModel
-    K : ndarray (4,)
-        Gains (delta = -K x), designed at U0.
+    K : ndarray (4,) or (5,)
+        Gains (delta = -K x), designed at U0; five with integral action on depth, the
+        fifth state z_I (m s) obeying z_I' = z.
     delta_sat : float
         Saturation angle of eqn (21) (rad).
     drag : bool
@@ -80,17 +82,20 @@ class DivePlaneField:
     k0: float = 0.0
     n: int = field(default=4, init=False)
 
+    def __post_init__(self):
+        object.__setattr__(self, "n", int(np.asarray(self.K).shape[0]))
+
     @property
     def U0(self) -> float:
         return self.model.U0
 
     def _parts(self, X, u, K=None):
         p = self.model
-        th, w, q, z = X
+        th, w, q, z = X[:4]
         U = u * p.U0
         if K is None:
             delta = self.k0 - np.tensordot(self.K, X, axes=(0, 0))
-        else:  # one gain vector per state: K (4, N)
+        else:  # one gain vector per state: K (n, N)
             delta = self.k0 - np.einsum("in,in->n", K, X)
         s = self.delta_sat
         tnh = np.tanh(delta / s)
@@ -137,8 +142,8 @@ class DivePlaneField:
         return P
 
     def f(self, X: np.ndarray, u, K=None) -> np.ndarray:
-        """Right-hand sides (4, N); ``u`` a scalar or one speed ratio per state, ``K``
-        optionally one gain vector per state (4, N) instead of the field's own."""
+        """Right-hand sides (n, N); ``u`` a scalar or one speed ratio per state, ``K``
+        optionally one gain vector per state (n, N) instead of the field's own."""
         X = np.asarray(X, dtype=float)
         p = self.model
         th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u, K)
@@ -146,14 +151,17 @@ class DivePlaneField:
             _, Zc, Mc = self._drag(w, q)
             Z, M = Z + Zc, M + Mc
         wd, qd = p.solve_accelerations(Z, M)
-        return np.stack([q, wd, qd, w * ct - U * st])
+        rows = [q, wd, qd, w * ct - U * st]
+        if self.n == 5:
+            rows.append(z)  # z_I' = z
+        return np.stack(rows)
 
     def jac(self, X: np.ndarray, u: float) -> np.ndarray:
         X = np.asarray(X, dtype=float)
         p = self.model
         th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
-        N = X.shape[1]
-        dds = -(1.0 - tnh * tnh)[:, None] * self.K[None, :]  # (N, 4): d delta'/dx
+        N, n = X.shape[1], self.n
+        dds = -(1.0 - tnh * tnh)[:, None] * self.K[None, :]  # (N, n): d delta'/dx
         dZ = (U * U * p.Z_delta) * dds
         dM = (U * U * p.M_delta) * dds
         dZ[:, 1] += U * p.Z_w
@@ -167,11 +175,13 @@ class DivePlaneField:
             dZ[:, 2] += 2 * (w * Q[1] - q * Q[2])
             dM[:, 1] += 2 * (w * Q[1] - q * Q[2])
             dM[:, 2] += -2 * (w * Q[2] - q * Q[3])
-        J = np.zeros((N, 4, 4))
+        J = np.zeros((N, n, n))
         J[:, 0, 2] = 1.0
         J[:, 1, :], J[:, 2, :] = p.solve_accelerations(dZ, dM)
         J[:, 3, 0] = -w * st - U * ct
         J[:, 3, 1] = ct
+        if n == 5:
+            J[:, 4, 3] = 1.0
         return J
 
     def dfdp(self, X: np.ndarray, u: float) -> np.ndarray:
@@ -182,7 +192,10 @@ class DivePlaneField:
         dM = q * (p.M_q - p.m * p.x_G) + w * p.M_w + 2 * U * p.M_delta * ds
         U0 = p.U0  # d/du = U0 d/dU
         wd, qd = p.solve_accelerations(dZ, dM)
-        return U0 * np.stack([np.zeros_like(q), wd, qd, -st])
+        rows = [np.zeros_like(q), wd, qd, -st]
+        if self.n == 5:
+            rows.append(np.zeros_like(q))
+        return U0 * np.stack(rows)
 
 
 def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: bool = True,
@@ -194,10 +207,9 @@ def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: 
 
     model = reduced_model(design)
     K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
-    if len(K) != 4:
-        raise InputError("the nonlinear model of an autopilot with integral action is not implemented yet (the "
-                         "linear analyses are: eig, crossings, map, compare); use type = "
-                         "\"pole_placement\", \"explicit\" or \"lqr\" for this command", key="controller.type", value="integral")
+    if len(K) != design.n_states:
+        raise InputError(f"needs {design.n_states} gains for this design's states, got {len(K)}",
+                         key="controller.K", value=[float(k) for k in K])
     x, wb = design.vehicle.hull.quadrature()
     kd = 0.5 * design.vehicle.rho * design.C_D * wb
     order = np.argsort(x, kind="stable")  # the drag sums need the nodes sorted
@@ -222,13 +234,16 @@ class GainFamilyField:
     u : float
         Speed ratio U/U0 (fixed).
     gains : callable
-        T_C' -> K (4,).
+        T_C' -> K (n,).
     """
 
     base: DivePlaneField
     u: float
     gains: object
     n: int = field(default=4, init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "n", self.base.n)
 
     def _at(self, T: float) -> DivePlaneField:
         from dataclasses import replace
@@ -254,7 +269,7 @@ class GainFamilyField:
         dZ, dM = U * U * p.Z_delta * d, U * U * p.M_delta * d
         zero = np.zeros_like(d)
         wd, qd = p.solve_accelerations(dZ, dM)
-        return np.stack([zero, wd, qd, zero])
+        return np.stack([zero, wd, qd, zero] + [zero] * (b.n - 4))
 
 
 def gain_family_field(design: Design, u_ratio: float, *, drag: bool = True) -> GainFamilyField:

@@ -119,7 +119,7 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
     from .normal_form import hopf_l1_batch, model_lyapunov_coefficients
 
     model = reduced_model(design)
-    P0, PK = charpoly_basis(model)
+    P0, PK = charpoly_basis(model, design.n_states)
     lo, hi = bmap.u_ratio_range
     out = []
     for b in bmap.boundaries:
@@ -214,10 +214,14 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
 
     Returns
     -------
-    tuple of Codim2Point, sorted by kind and U/U0.
+    tuple of Codim2Point, sorted by kind and U/U0.  Empty for a loop with integral
+    action: the defining functions above are those of a quartic (the GH points of
+    :func:`generalized_hopf_points` are found for any number of states).
     """
     from scipy.optimize import root
 
+    if design.n_states != 4:
+        return ()
     model = reduced_model(design)
     P0, PK = charpoly_basis(model)
     ulo, uhi = bmap.u_ratio_range

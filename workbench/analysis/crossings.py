@@ -24,7 +24,7 @@ from ..design import Design
 from ..dynamics import ReducedModel, reduced_model
 from .charpoly import (charpoly_basis, charpoly_magnitudes, hopf_omega2, hurwitz_h, hurwitz_poly, hurwitz_values,
                        pder, peval)
-from .roots import sign_change_roots
+from .roots import bisect_change, sign_change_roots
 from .stability import StableInterval, hurwitz_status, stability_pieces, stable_interval
 
 __all__ = ["Crossing", "CrossingSet", "find_crossings", "crossings_batch", "gains_for_levels"]
@@ -209,14 +209,8 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
     a, b = u - h, u + h
     fa, fb = _direct_h(ch, a), _direct_h(ch, b)
     ok = np.sign(fa) * np.sign(fb) < 0
-    for _ in range(60):
-        m = 0.5 * (a + b)
-        fm = _direct_h(ch, m)
-        left = np.sign(fm) == np.sign(fa)
-        a, fa = np.where(left, m, a), np.where(left, fm, fa)
-        b = np.where(left, b, m)
-        if np.all(b - a <= 4e-16 * np.maximum(1.0, np.abs(a))):
-            break
+    sa = np.sign(fa)
+    a, b = bisect_change(lambda m: np.sign(_direct_h(ch, m)) == sa, a, b)
     return np.where(ok, 0.5 * (a + b), u)
 
 

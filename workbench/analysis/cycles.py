@@ -183,6 +183,13 @@ def _point(orbit: Orbit, mu, stable: bool, accurate: bool = True, *, u_ratio=Non
                       x0=tuple(float(v) for v in orbit.sample(1)[:, 0]), T_C=T_C)
 
 
+def _state_scale(design, omega: float, n: int) -> np.ndarray:
+    """Typical swings of the states on a cycle of frequency omega (rad/s): theta
+    (rad), w (m/s), q (rad/s), z (m) and, with integral action, z_I (m s)."""
+    sc = [0.15, 0.1 * design.U0, 0.15 * omega, 10 * design.U0 / omega, 10 * design.U0 / omega**2]
+    return np.array(sc[:n])
+
+
 def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = True,
                    max_amplitude_deg: float = 60.0, settings: ContinuationSettings | None = None,
                    K=None, hopf_filter=None) -> CycleBranches:
@@ -215,7 +222,7 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
     for c in starts:
         if any(abs(c.u_ratio - r) < 1e-6 for r in reached):
             continue  # the end of an earlier branch (a bridge)
-        scale = np.array([0.15, 0.1 * design.U0, 0.15 * c.omega, 10 * design.U0 / c.omega])
+        scale = _state_scale(design, c.omega, field.n)
         others = [h.u_ratio for h in hopf if h is not c]
         run = continue_from_hopf(field, c.u_ratio, c.omega, scale=scale, settings=settings,
                                  p_range=cs.u_ratio_range, other_hopf=others,
@@ -302,7 +309,7 @@ def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, 
     for T, w in hopf:
         if any(abs(T - r) < 1e-6 * T for r in reached):
             continue
-        scale = np.array([0.15, 0.1 * design.U0, 0.15 * w, 10 * design.U0 / w])
+        scale = _state_scale(design, w, field.n)
         others = [t for t, _ in hopf if t != T]
         run = continue_from_hopf(field, T, w, scale=scale, settings=settings, p_range=(lo, hi),
                                  other_hopf=others, stop_amplitude=lambda o: o.half_swing(200)[0] > limit)

@@ -10,6 +10,7 @@ from ..design import Design
 from ..dynamics import reduced_model
 from ..linear import closed_loop_matrix
 from ..control_law import design_gains
+from .roots import bisect_change
 
 __all__ = ["EigenSweep", "eigen_sweep", "closed_loop_eigenvalues", "classify_unstable"]
 
@@ -121,14 +122,13 @@ def _break_points(model, K, u, ev, U0):
     nr = _n_real(ev)
     bu, bl = [], []
     for i in np.nonzero(np.diff(nr))[0]:
-        a, b, na = u[i], u[i + 1], nr[i]
-        for _ in range(50):
-            mid = 0.5 * (a + b)
-            nm = _n_real(np.linalg.eigvals(closed_loop_matrix(model, K, mid * U0)))
-            a, b = (mid, b) if nm == na else (a, mid)
+        na = nr[i]
+        a, b = bisect_change(lambda m: _n_real(np.linalg.eigvals(closed_loop_matrix(model, K, m * U0))) == na,
+                             u[i], u[i + 1], steps=50, rtol=0.0)
+        a, b = float(a), float(b)
         e = np.linalg.eigvals(closed_loop_matrix(model, K, b * U0))
         # the meeting pair: the two eigenvalues closest to each other
-        d = np.abs(e[:, None] - e[None, :]) + np.eye(4) * 1e300
+        d = np.abs(e[:, None] - e[None, :]) + np.eye(len(e)) * 1e300
         j, k = np.unravel_index(np.argmin(d), d.shape)
         bu.append(float(0.5 * (a + b)))
         bl.append(complex(0.5 * (e[j] + e[k]).real, 0.0))

@@ -61,7 +61,7 @@ def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: floa
     tlo, thi = T_C_range or design.T_C_range
     u = np.linspace(ulo, uhi, n_u)
     T = np.linspace(tlo, thi, n_T)
-    K = family_gains(design, T)  # (nT, 4)
+    K = family_gains(design, T)  # (nT, n)
     ev = np.linalg.eigvals(closed_loop_matrix(model, K[:, None, :], u[None, :] * design.U0))
     stable = np.max(ev.real, axis=-1) < 0
     status = np.zeros((n_T, n_u), dtype=np.int8)
@@ -74,7 +74,7 @@ def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: floa
         field = dive_plane_field(design, K=K[0])
         for b in np.unique(bins):
             sel = np.nonzero(bins == b)[0]
-            X0 = np.zeros((4, len(sel)))
+            X0 = np.zeros((field.n, len(sel)))
             X0[1] = disturbance_w
             r = integrate_ensemble(field, X0, u[iu[sel]], duration, dt=float(2.0 ** b), K=K[it[sel]].T)
             back = r.returned(sigma[sel])

@@ -32,6 +32,7 @@ from .charpoly import charpoly_basis, hopf_omega2, hurwitz_values
 from ..control_law import family_gains
 from .crossings import crossings_batch
 from .eigen import _frozen, classify_unstable
+from .roots import bisect_change
 
 __all__ = ["Boundary", "RegionGrid", "BifurcationMap", "MapFamily", "bifurcation_map",
            "region_grid", "map_family", "region_label", "FAMILY_PARAMETERS"]
@@ -286,10 +287,8 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
     a, c = us[change[0], change[1]], us[change[0], change[1] + 1]
     ca = cs[change[0], change[1]]
     rr = rows[change[0]]
-    for _ in range(halvings if len(a) else 0):
-        m = 0.5 * (a + c)
-        left = codes(rr, m) == ca
-        a, c = np.where(left, m, a), np.where(left, c, m)
+    if len(a):
+        a, c = bisect_change(lambda m: codes(rr, m) == ca, a, c, steps=halvings, rtol=0.0)
     split = {}
     for k, (i, j) in enumerate(zip(*change)):
         split.setdefault(int(i), []).append((int(j), 0.5 * (a[k] + c[k])))
@@ -690,8 +689,6 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         r = crossings_at(Ts)
         return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
 
-    if design.n_states != 4:  # integral action: no nonlinear model yet, so no l1 nor GH points
-        l1 = False
     bounds = _extend_ends(_boundaries(T, b, uhi - ulo, refined), T,
                           lambda Ts: P0 + np.tensordot(family_gains(design, Ts), PK, axes=(1, 0)), (ulo, uhi))
     if l1:

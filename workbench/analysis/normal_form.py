@@ -91,7 +91,7 @@ def first_lyapunov(J, B, C, omega, q=None, p=None):
         q, p = _critical_vectors(J, omega)
     qb = np.conj(q)
     h11 = np.linalg.solve(J.astype(complex), _B(B, q, qb)[..., None])[..., 0]
-    M = 2j * omega[:, None, None] * np.eye(4) - J
+    M = 2j * omega[:, None, None] * np.eye(J.shape[-1]) - J
     h20 = np.linalg.solve(M, _B(B, q, q)[..., None])[..., 0]
     v = _C(C, q, q, qb) - 2 * _B(B, q, h11) + _B(B, qb, h20)
     l1 = np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
@@ -99,7 +99,8 @@ def first_lyapunov(J, B, C, omega, q=None, p=None):
 
 
 def hopf_l1_batch(design: Design, U, K, omega) -> np.ndarray:
-    """l1 at many Hopf points at once (speeds U (m/s), gains K (n, 4), omega0 (rad/s)).
+    """l1 at many Hopf points at once (speeds U (m/s), gains K (N, n), omega0 (rad/s);
+    n = 4, or 5 with integral action on depth).
 
     The same formula as :func:`first_lyapunov`, but B and C are only evaluated on the
     vectors the formula needs, by polarization of directional jets (10 complex
@@ -120,7 +121,7 @@ def hopf_l1_batch(design: Design, U, K, omega) -> np.ndarray:
     Bqq = D2[:, 2]
     Cqqqb = (D3[:, 3] - D3[:, 4] - 2 * D3[:, 5]) / 24
     h11 = np.linalg.solve(J.astype(complex), Bqqb[..., None])[..., 0]
-    h20 = np.linalg.solve(2j * omega[:, None, None] * np.eye(4) - J, Bqq[..., None])[..., 0]
+    h20 = np.linalg.solve(2j * omega[:, None, None] * np.eye(J.shape[-1]) - J, Bqq[..., None])[..., 0]
     V2 = np.stack([q + h11, q - h11, qb + h20, qb - h20], axis=1)
     E2, _ = directional_derivatives(model, U, K, design.delta_sat, V2)
     v = Cqqqb - 2 * (E2[:, 0] - E2[:, 1]) / 4 + (E2[:, 2] - E2[:, 3]) / 4
@@ -192,7 +193,7 @@ def lyapunov_coefficients(f, J, omega: float) -> tuple[float, float]:
 
 def model_lyapunov_coefficients(design: Design, U: float, K, omega: float) -> tuple[float, float]:
     """l1 and l2 of the model without cross-flow drag at a Hopf point: speed U (m/s),
-    gains K (4), frequency omega (rad/s).  See :func:`lyapunov_coefficients`."""
+    gains K (4, or 5 with integral action), frequency omega (rad/s).  See :func:`lyapunov_coefficients`."""
     from ..nonlinear import smooth_rhs
     from ..jets import JetOps
 
@@ -211,7 +212,7 @@ def drag_d2(cl: ClosedLoop, q: np.ndarray, p: np.ndarray, n_phi: int = 720) -> f
     phi = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
     x = 2 * np.real(q[:, None] * np.exp(1j * phi)[None, :])
     wd, qd = cl.drag_accelerations(x[1], x[2])
-    D = np.zeros((4, n_phi))
+    D = np.zeros((len(q), n_phi))
     D[1], D[2] = wd, qd
     proj = np.conj(p) @ D
     return float(np.mean(np.real(proj * np.exp(-1j * phi))))
@@ -231,12 +232,14 @@ def paper_K(J, B, C, omega: float, q: np.ndarray):
     lam, V = np.linalg.eig(J)
     k = int(np.argmin(np.abs(lam - 1j * omega)))
     kc = int(np.argmin(np.abs(lam + 1j * omega)))  # the critical pair's conjugate
-    others = [i for i in range(4) if i not in (k, kc)]  # the two stable eigenvalues
-    if abs(np.imag(lam[others[0]])) > 1e-12:  # a stable complex pair: real Jordan basis
-        v = V[:, others[0]]
-        Ts = np.column_stack([np.imag(v), np.real(v)])
-    else:
-        Ts = np.real(V[:, others])
+    others = [i for i in range(len(lam)) if i not in (k, kc)]  # the stable eigenvalues
+    cols = []
+    for i in others:  # real Jordan basis: a real vector, or [Im v, Re v] of a complex pair
+        if abs(np.imag(lam[i])) <= 1e-12:
+            cols.append(np.real(V[:, i]))
+        elif np.imag(lam[i]) > 0:
+            cols += [np.imag(V[:, i]), np.real(V[:, i])]
+    Ts = np.column_stack(cols)
     T = np.column_stack([np.imag(q), np.real(q), Ts])
     Ti = np.linalg.inv(T)
     S = (Ti @ J @ T)[2:, 2:]
@@ -245,7 +248,8 @@ def paper_K(J, B, C, omega: float, q: np.ndarray):
     # quadratic part of the stable equations on z_c, monomials (z1^2, z1 z2, z2^2)
     Qs = 0.5 * np.stack([Bz[2:, 0, 0], Bz[2:, 0, 1] + Bz[2:, 1, 0], Bz[2:, 1, 1]])  # (3, 2)
     L = np.array([[0.0, omega, 0.0], [-2 * omega, 0.0, 2 * omega], [0.0, -omega, 0.0]])
-    H = np.linalg.solve(np.kron(np.eye(2), L) - np.kron(S, np.eye(3)), Qs.T.ravel()).reshape(2, 3).T
+    ns = S.shape[0]
+    H = np.linalg.solve(np.kron(np.eye(ns), L) - np.kron(S, np.eye(3)), Qs.T.ravel()).reshape(ns, 3).T
     # reduced centre equations evaluated on the unit circle, fitted by monomials
     phis = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     zc = np.stack([np.cos(phis), np.sin(phis)])  # (2, m)
@@ -284,8 +288,9 @@ class HopfNormalForm:
         Cross-flow drag term of the averaged amplitude equation (1/s per unit R).
     K_paper, Q_paper : float
         The paper's K (eqn 51) and the quadratic-term average it drops.
-    q, p : ndarray (4,) complex
-        Critical eigenvectors (||q|| = 1, <p, q> = 1), state order theta, w, q, z.
+    q, p : ndarray (n,) complex
+        Critical eigenvectors (||q|| = 1, <p, q> = 1), state order theta, w, q, z
+        (and z_I, the integral of the depth error, with integral action).
     """
 
     crossing: Crossing
@@ -457,13 +462,10 @@ def pitchfork_normal_form(design: Design, crossing: Crossing, K) -> PitchforkNor
 def with_normal_forms(cs):
     """The CrossingSet with l1, d2 and criticality filled in at every crossing.
 
-    An autopilot with integral action (five gains) has no nonlinear model yet: its
-    crossings are returned as they are (l1, d2 and criticality None) with no normal
-    forms."""
+    The integral state of an autopilot with integral action is part of the closed
+    loop, so its five-state normal forms are computed the same way."""
     from dataclasses import replace
 
-    if len(cs.K) != 4:
-        return cs, []
     nfs = [hopf_normal_form(cs.design, c, cs.K) if c.kind == "hopf"
            else pitchfork_normal_form(cs.design, c, cs.K) for c in cs.crossings]
     return replace(cs, crossings=tuple(nf.crossing for nf in nfs)), nfs

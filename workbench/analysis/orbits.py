@@ -65,7 +65,7 @@ def _flow(cl, x0, T, rtol=1e-11, dense=False):
     from scipy.integrate import solve_ivp
 
     return solve_ivp(cl.rhs, (0.0, T), x0, method="DOP853", rtol=rtol,
-                     atol=[1e-13, 1e-13, 1e-14, 1e-12], dense_output=dense, max_step=T / 40)
+                     atol=[1e-13, 1e-13, 1e-14, 1e-12, 1e-11][:cl.n], dense_output=dense, max_step=T / 40)
 
 
 def _monodromy(cl, x0, T):
@@ -74,43 +74,53 @@ def _monodromy(cl, x0, T):
     mode's, about 1e-3 away)."""
     from scipy.integrate import solve_ivp
 
+    n = cl.n
+
     def rhs(t, y):
-        x = y[:4]
-        Phi = y[4:].reshape(4, 4)
+        x = y[:n]
+        Phi = y[n:].reshape(n, n)
         return np.concatenate([cl.rhs(t, x), (cl.jacobian(x) @ Phi).ravel()])
 
-    y0 = np.concatenate([x0, np.eye(4).ravel()])
+    y0 = np.concatenate([x0, np.eye(n).ravel()])
     sol = solve_ivp(rhs, (0.0, T), y0, method="DOP853", rtol=1e-11, atol=1e-13, max_step=T / 40)
-    return sol.y[4:, -1].reshape(4, 4)
+    return sol.y[n:, -1].reshape(n, n)
 
 
 def periodic_orbit(design: Design, u_ratio: float, x0, T: float, *, K=None, T_C=None,
                    drag: bool = True, tol: float = 1e-10, max_iter: int = 12) -> PeriodicOrbit:
-    """Solve for the periodic orbit near the guess (x0 (4,), period T s)."""
+    """Solve for the periodic orbit near the guess (x0 (n,), period T s): shooting with
+    the phase condition q = 0 at the start (n = 4 states, or 5 with integral action)."""
     cl = closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag)
     x0 = np.asarray(x0, dtype=float)
+    n = cl.n
+    free = np.array([i for i in range(n) if i != 2])  # q = 0 is the phase condition
     # scale every component by its swing along the guessed trajectory
     guess = _flow(cl, x0, T, dense=True).sol(np.linspace(0, T, 400))
     scale = np.maximum(np.ptp(guess, axis=1) / 2, 1e-12)
 
+    def start_of(y):
+        start = np.zeros(n)
+        start[free] = y[:-1] * scale[free]
+        return start
+
     def residual(y):
-        th, w, z, Tp = y[0] * scale[0], y[1] * scale[1], y[2] * scale[3], y[3] * T
+        Tp = y[-1] * T
         if Tp <= 0:
-            return np.full(4, 1e3)
-        start = np.array([th, w, 0.0, z])
+            return np.full(n, 1e3)
+        start = start_of(y)
         return (_flow(cl, start, Tp).y[:, -1] - start) / scale
 
-    y = np.array([x0[0] / scale[0], x0[1] / scale[1], x0[3] / scale[3], 1.0])
+    y = np.concatenate([x0[free] / scale[free], [1.0]])
     # Newton with a forward-difference Jacobian: the slow depth mode puts a Floquet
     # multiplier near 1, which quasi-Newton updates (scipy's hybr) do not resolve.
     F = residual(y)
     for _ in range(max_iter):
         if np.max(np.abs(F)) < tol:
             break
-        Jn = np.empty((4, 4))
-        for j in range(4):
+        Jn = np.empty((n, n))
+        for j in range(n):
             h = 1e-5 * max(1.0, abs(y[j]))
-            e = np.zeros(4)
+            e = np.zeros(n)
             e[j] = h
             Jn[:, j] = (residual(y + e) - F) / h
         step = np.linalg.lstsq(Jn, -F, rcond=None)[0]
@@ -121,8 +131,8 @@ def periodic_orbit(design: Design, u_ratio: float, x0, T: float, *, K=None, T_C=
                 break
             lam /= 2
         y, F = y + lam * step, Fn
-    xs = np.array([y[0] * scale[0], y[1] * scale[1], 0.0, y[2] * scale[3]])
-    Tp = float(y[3] * T)
+    xs = start_of(y)
+    Tp = float(y[-1] * T)
     res = float(np.max(np.abs(F)))
     # the equilibrium is a trivial 'orbit' of any period: a collapse is no solution
     collapsed = np.max(np.abs(xs)) < 1e-3 * np.max(np.abs(x0))
@@ -138,7 +148,7 @@ def periodic_orbit(design: Design, u_ratio: float, x0, T: float, *, K=None, T_C=
     f0 = cl.rhs(0.0, xs)
     align = np.abs(np.conj(vec).T @ (f0 / np.linalg.norm(f0)))
     k = int(np.argmax(align))
-    order = [k] + [i for i in range(4) if i != k]
+    order = [k] + [i for i in range(n) if i != k]
     mult = mult[order]
     stable = bool(np.all(np.abs(mult[1:]) < 1.0))
     return PeriodicOrbit(u_ratio=float(u_ratio), period=Tp, x0=tuple(xs.tolist()), amplitude=amp,

@@ -21,7 +21,43 @@ import numpy as np
 
 from .charpoly import peval
 
-__all__ = ["sign_change_roots", "root_candidates"]
+__all__ = ["sign_change_roots", "root_candidates", "bisect_change"]
+
+
+def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16):
+    """Shrink brackets [a, b] around the point where a test changes its answer.
+
+    The one bisection of the package: every bracket is halved at once (numpy arrays,
+    or scalars), keeping the half where the answer changes, until ``steps`` halvings
+    or every bracket is at ``rtol`` relative (rounding level by default; 0 for exactly
+    ``steps`` halvings).  The bracket always holds the change, so none is stepped over.
+
+    Parameters
+    ----------
+    same_as_a : callable
+        m -> bool (array, m's shape): True where m is on the side of a (the test gives
+        there what it gives at a).
+    a, b : float or array
+        Ends of the brackets (any order; same shape).
+    steps : int
+        Most halvings.
+    rtol : float
+        Stop when every b - a <= rtol max(1, |a|).
+
+    Returns
+    -------
+    a, b : arrays
+        The final brackets, a still on a's side; the change is at about (a + b) / 2.
+    """
+    a = np.array(a, dtype=float)
+    b = np.array(b, dtype=float)
+    for _ in range(steps):
+        m = 0.5 * (a + b)
+        left = np.asarray(same_as_a(m), dtype=bool)
+        a, b = np.where(left, m, a), np.where(left, b, m)
+        if np.all(np.abs(b - a) <= rtol * np.maximum(1.0, np.abs(a))):
+            break
+    return a, b
 
 
 def _shift(c: np.ndarray, centre: float, half: float) -> np.ndarray:
@@ -118,20 +154,11 @@ def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float 
     r_idx, j_idx = np.nonzero(change)
     if len(r_idx) == 0:
         return np.zeros(0, dtype=int), np.zeros(0)
-    a = pts[r_idx, j_idx]
-    b = pts[r_idx, j_idx + 1]
-    fa = vals[r_idx, j_idx]
     c = coeffs[r_idx]
-    for _ in range(80):  # bisection in u until the bracket is at the rounding level
-        mid = 0.5 * (a + b)
-        fm = peval(c, mid)
-        left = np.sign(fm) == np.sign(fa)
-        a = np.where(left, mid, a)
-        fa = np.where(left, fm, fa)
-        b = np.where(left, b, mid)
-        done = (b - a) <= 4e-16 * np.maximum(1.0, np.abs(a))
-        if done.all():
-            break
+    sa = np.sign(vals[r_idx, j_idx])
+    # bisection in u until the bracket is at the rounding level
+    a, b = bisect_change(lambda m: np.sign(peval(c, m)) == sa, pts[r_idx, j_idx], pts[r_idx, j_idx + 1],
+                         steps=80)
     u = 0.5 * (a + b)
     # two sign changes closer than the resolution are rounding noise at a double root
     # (an eigenvalue touching the axis): drop both.

@@ -47,8 +47,8 @@ class SimulationResult:
     ----------
     t : ndarray (n,)
         Sample times (s), uniform.
-    x : ndarray (4, n)
-        theta (rad), w (m/s), q (rad/s), z (m).
+    x : ndarray (4, n) or (5, n)
+        theta (rad), w (m/s), q (rad/s), z (m) (and z_I (m s) with integral action).
     delta : ndarray (n,)
         Stern-plane angle after saturation (rad).
     outcome : {"converged", "limit_cycle", "not_settled", "departed"}
@@ -170,9 +170,10 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         U / U0.
     T_C, K
         Pole-placement T_C' (default the design's) or explicit gains.
-    x0 : array_like (4,), optional
-        Initial state; default a heave-velocity disturbance ``disturbance_w`` (m/s),
-        the paper's 0.03 m/s.
+    x0 : array_like (4,) or (5,), optional
+        Initial state theta (rad), w (m/s), q (rad/s), z (m) (and z_I (m s), the
+        integral of the depth error, with integral action); default a heave-velocity
+        disturbance ``disturbance_w`` (m/s), the paper's 0.03 m/s.
     duration : float
         Length of the run (s); extended up to ``max_extend`` times while the
         oscillation is still growing.
@@ -195,8 +196,12 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         if not np.isfinite(val) or val <= 0:
             raise InputError("must be a finite number > 0", key=name, value=val)
     cl: ClosedLoop = closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag)
-    x0 = np.array([0.0, disturbance_w, 0.0, 0.0] if x0 is None else x0, dtype=float)
-    ev = np.linalg.eigvals(cl.jacobian(np.zeros(4)))
+    n = cl.n
+    x0 = np.array([0.0, disturbance_w] + [0.0] * (n - 2) if x0 is None else x0, dtype=float)
+    if x0.shape != (n,) or not np.all(np.isfinite(x0)):
+        raise InputError(f"must be {n} finite numbers (theta, w, q, z{', z_I' if n == 5 else ''})",
+                         key="x0", value=x0.tolist())
+    ev = np.linalg.eigvals(cl.jacobian(np.zeros(n)))
     # "converged" needs an equilibrium to converge to: a direct test, not a trend alone
     eq_stable = bool(cl.k0 == 0.0 and np.max(ev.real) < 0)
     wmax = float(np.max(np.abs(ev.imag))) if np.any(np.abs(ev.imag) > 1e-9) else 0.0
@@ -210,7 +215,7 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         return depth_limit - abs(x[3])
 
     theta_event.terminal = depth_event.terminal = True
-    atol = np.array([1e-12, 1e-12, 1e-13, 1e-10])
+    atol = np.array([1e-12, 1e-12, 1e-13, 1e-10, 1e-9][:n])
     method = {"integrator": "scipy solve_ivp DOP853", "rtol": rtol, "atol": atol.tolist(),
               "max_step": max_step, "sample_dt": dt, "drag": drag,
               "events": f"|theta| = 90 deg, |z| = {depth_limit:g} m"}

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .charpoly import hurwitz_h, hurwitz_poly, hurwitz_values, lienard_chipart, pder, peval
-from .roots import root_candidates, sign_change_roots
+from .roots import bisect_change, root_candidates, sign_change_roots
 
 __all__ = ["STABLE", "UNSTABLE", "UNRESOLVED", "StabilityPieces", "StableInterval",
            "hurwitz_status", "stability_pieces", "stable_interval"]
@@ -130,12 +130,7 @@ def _merge(cuts: np.ndarray, preferred: np.ndarray, tol: float) -> np.ndarray:
 
 def _bisect_status(c, mag, a: np.ndarray, b: np.ndarray, sa: np.ndarray) -> np.ndarray:
     """Where the status changes between a (status sa) and b, by bisection on the direct test."""
-    for _ in range(60):
-        m = 0.5 * (a + b)
-        same = hurwitz_status(c, mag, m) == sa
-        a, b = np.where(same, m, a), np.where(same, b, m)
-        if np.all(b - a <= 4e-16 * np.maximum(1.0, np.abs(a))):
-            break
+    a, b = bisect_change(lambda m: hurwitz_status(c, mag, m) == sa, a, b)
     return 0.5 * (a + b)
 
 

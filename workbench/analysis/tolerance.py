@@ -98,7 +98,7 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
         for i in range(nu):
             for s, sign in enumerate((1.0, -1.0)):
                 for j, g in enumerate(grid):
-                    x = np.zeros(4)
+                    x = np.zeros(field.n)
                     x[which] = sign * g
                     cols.append(x)
                     meta.append((k, i, s, j))
@@ -125,7 +125,7 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
         frac = np.arange(1, m) / m
         pts = lo[kk, ii, ss][:, None] + frac[None, :] * (hi[kk, ii, ss] - lo[kk, ii, ss])[:, None]
         n_b = len(ii)
-        X0 = np.zeros((4, n_b * (m - 1)))
+        X0 = np.zeros((field.n, n_b * (m - 1)))
         col = np.arange(n_b * (m - 1))
         X0[np.repeat(which, m - 1), col] = (pts * np.where(ss == 0, 1.0, -1.0)[:, None]).ravel()
         r = integrate_ensemble(field, X0, np.repeat(u[ii], m - 1), duration).returned(

@@ -26,11 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control_law import desired_coefficients
+from ..control_law import ackermann_gains, desired_coefficients
 from ..design import Design
 from ..dynamics import reduced_model
 from ..errors import InputError
 from ..nonlinear import ClosedLoop
+from .roots import bisect_change
 
 __all__ = ["Trim", "trim", "trim_crossings", "trim_map", "TrimMap"]
 
@@ -46,10 +47,14 @@ class Trim:
     K: tuple
     A: np.ndarray
     B: np.ndarray
+    z_I0: float | None = None  # integral action: the integral state holding the trim (m s)
 
     def to_dict(self) -> dict:
-        return {"theta0_deg": float(np.degrees(self.theta0)), "w0": self.w0,
-                "delta0_deg": float(np.degrees(self.delta0)), "k0": self.k0, "K": list(self.K)}
+        out = {"theta0_deg": float(np.degrees(self.theta0)), "w0": self.w0,
+               "delta0_deg": float(np.degrees(self.delta0)), "k0": self.k0, "K": list(self.K)}
+        if self.z_I0 is not None:
+            out["z_I0"] = self.z_I0
+        return out
 
 
 def _cl(design: Design, U: float, K, k0: float) -> ClosedLoop:
@@ -66,15 +71,16 @@ def _open_loop(design, U, x, delta):
 
 
 def trim(design: Design, T_C: float | None = None) -> Trim:
-    """Trim equilibrium at U0 (eqns 56-60), gains about it and the feedforward (eqn 61)."""
-    from scipy.optimize import fsolve
+    """Trim equilibrium at U0 (eqns 56-60), gains about it and the feedforward (eqn 61).
 
-    if design.n_states != 4:
-        raise InputError("the trim analysis (Section 5.3) needs the nonlinear model, not implemented yet for an "
-                         "autopilot with integral action", key="controller.type", value="integral")
+    With integral action on depth (five states) the integral state holds the trim
+    plane angle instead of a feedforward: k0 = 0 and the equilibrium has z = 0 and
+    z_I = z_I0, the five poles placed about it at -1/T_C."""
+    from scipy.optimize import fsolve
 
     U0 = design.U0
     s = design.delta_sat
+    n = design.n_states
 
     def eqs(y):
         th, d = y
@@ -99,7 +105,9 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     # B is per unit of the (saturated) plane angle; the gains act on the commanded
     # angle, whose effect is smaller by d delta'/d delta = 1 - tanh^2 at the trim
     B = B * (1 - np.tanh(k_ff / s) ** 2)
-    C = np.column_stack([np.linalg.matrix_power(A, k) @ B for k in range(4)])
+    if n == 5:  # the integral of the depth error, z_I' = z
+        A = np.block([[A, np.zeros((4, 1))], [np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])]])
+        B = np.append(B, 0.0)
     T = design.T_C if T_C is None else T_C
     lqr = getattr(design, "lqr", None)
     if lqr is not None:  # the design's own LQR, about the trimmed equilibrium
@@ -107,28 +115,43 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
 
         K = riccati_gains(A, B, lqr.Q, lqr.R * (T / design.T_C) ** 4, U0=U0)
     else:
-        coeffs = desired_coefficients(T, U0, model.L)
-        e4C = np.linalg.solve(C.T, np.array([0.0, 0.0, 0.0, 1.0]))
-        phi = sum(c * np.linalg.matrix_power(A, 4 - i) for i, c in enumerate(coeffs))
-        K = e4C @ phi
-    k0 = k_ff + K @ x0
+        K = ackermann_gains(A, B, desired_coefficients(T, U0, model.L, n))
+    if n == 5:  # delta = -K x with z_I = z_I0 gives the trim angle: no feedforward
+        zI0 = -(k_ff + K[:4] @ x0) / K[4]
+        x0 = np.append(x0, zI0)
+        k0 = 0.0
+    else:
+        k0 = k_ff + K @ x0
     return Trim(theta0=float(th0), w0=float(x0[1]), delta0=float(d0), k0=float(k0),
-                K=tuple(float(k) for k in K), A=A, B=B[:, None])
+                K=tuple(float(k) for k in K), A=A, B=B[:, None],
+                z_I0=float(x0[4]) if n == 5 else None)
+
+
+def _free(n: int) -> int:
+    """The state the equilibrium leaves free: z (four states) or z_I (five; z = 0)."""
+    return 3 if n == 4 else 4
 
 
 def _equilibrium(design, U, K, k0, guess):
-    """Closed-loop equilibrium at speed U: q = 0, w = U tan(theta), w_dot = q_dot = 0."""
+    """Closed-loop equilibrium at speed U: q = 0, w = U tan(theta), w_dot = q_dot = 0,
+    and z (four states) or z_I (with integral action, z = 0) where it holds."""
     from scipy.optimize import fsolve
 
     cl = _cl(design, U, K, k0)
+    n = cl.n
+    j = _free(n)
+
+    def state(y):
+        x = np.zeros(n)
+        x[0], x[1], x[j] = y[0], U * np.tan(y[0]), y[1]
+        return x
 
     def eqs(y):
-        th, z = y
-        f = cl.rhs(0.0, np.array([th, U * np.tan(th), 0.0, z]))
+        f = cl.rhs(0.0, state(y))
         return [f[1], f[2]]
 
     sol, info, ier, _ = fsolve(eqs, guess, full_output=True, xtol=1e-10)
-    x = np.array([sol[0], U * np.tan(sol[0]), 0.0, sol[1]])
+    x = state(sol)
     ok = np.max(np.abs(eqs(sol))) < 1e-10 and abs(sol[0]) < np.radians(80)
     return x, cl, ok
 
@@ -138,7 +161,7 @@ def _n_unstable(design, U, K, k0, guess):
     if not ok:
         return None, guess
     ev = np.linalg.eigvals(cl.jacobian(x))
-    return int(np.sum(ev.real > 0)), np.array([x[0], x[3]])
+    return int(np.sum(ev.real > 0)), np.array([x[0], x[_free(cl.n)]])
 
 
 def trim_crossings(design: Design, tr: Trim, u_grid=None):
@@ -149,43 +172,45 @@ def trim_crossings(design: Design, tr: Trim, u_grid=None):
     i0 = int(np.argmin(np.abs(u - 1.0)))
     N = [None] * len(u)
     guesses = [None] * len(u)
+    start = np.array([tr.theta0, 0.0 if tr.z_I0 is None else tr.z_I0])
     for order in (range(i0, len(u)), range(i0, -1, -1)):
-        g = np.array([tr.theta0, 0.0])
+        g = start
         for i in order:
             n, g2 = _n_unstable(design, u[i] * design.U0, tr.K, tr.k0, g)
             N[i], guesses[i] = n, g2
             if n is not None:
                 g = g2
+
+    def bisect_on(a, b, g, same):
+        """Bisect in u between a (count known, guess g) and b, continuing the
+        equilibrium's guess along the side of a; ``same(count)`` is True on a's side."""
+        state = {"g": g}
+
+        def on_a_side(m):
+            nm, gm = _n_unstable(design, float(m) * design.U0, tr.K, tr.k0, state["g"])
+            if same(nm):
+                state["g"] = gm
+                return True
+            return False
+
+        a, b = bisect_change(on_a_side, a, b, steps=40, rtol=0.0)
+        return 0.5 * float(a + b)
+
     out = []
     for i in range(len(u) - 1):
         if (N[i] is None) != (N[i + 1] is None):
             # the equilibrium branch from U0 ends: a fold (with trim, the stern-plane
             # reversal pitchfork is imperfect and becomes a limit point)
             k = i if N[i] is not None else i + 1
-            a, b, g = u[k], u[i + 1 if k == i else i], guesses[k]
-            for _ in range(40):
-                mid = 0.5 * (a + b)
-                nm, gm = _n_unstable(design, mid * design.U0, tr.K, tr.k0, g)
-                if nm is None:
-                    b = mid
-                else:
-                    a, g = mid, gm
-            out.append((0.5 * (a + b), "fold"))
+            out.append((bisect_on(u[k], u[i + 1 if k == i else i], guesses[k], lambda nm: nm is not None), "fold"))
             continue
         if N[i] is None or N[i + 1] is None or N[i] == N[i + 1]:
             continue
-        a, b, na, g = u[i], u[i + 1], N[i], guesses[i]
-        for _ in range(40):
-            mid = 0.5 * (a + b)
-            nm, gm = _n_unstable(design, mid * design.U0, tr.K, tr.k0, g)
-            if nm is None:
-                break
-            if nm == na:
-                a, g = mid, gm
-            else:
-                b = mid
+        na = N[i]
+        # a lost equilibrium (None) midway counts as the far side
+        where = bisect_on(u[i], u[i + 1], guesses[i], lambda nm, na=na: nm == na)
         kind = {1: "pitchfork", 2: "hopf"}.get(abs(N[i + 1] - N[i]), "multiple")
-        out.append((0.5 * (a + b), kind))
+        out.append((where, kind))
     return out, list(zip(u.tolist(), N))
 
 
@@ -213,9 +238,6 @@ class TrimMap:
 def trim_map(design: Design, x_GB_values, *, levels: int = 24, n_u: int = 120) -> TrimMap:
     """Crossings of the trimmed closed loop for several ``x_GB_values`` (m) over
     ``levels`` T_C' levels, each along ``n_u`` speeds."""
-    if design.n_states != 4:
-        raise InputError("the trim analysis (Section 5.3) needs the nonlinear model, not implemented yet for an "
-                         "autopilot with integral action", key="controller.type", value="integral")
     T = np.linspace(*design.T_C_range, levels)
     points, trims = {}, {}
     for xg in x_GB_values:

@@ -313,6 +313,32 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
                               bisection_steps=steps)
 
 
+def provenance(result: OptimizationResult, which: str = "lmi") -> tuple:
+    """Where the gains of ``result`` came from, as ``[controller.provenance]`` pairs:
+    the method, the design searched from (path and sha256 of its file), the LMI-certified
+    and the verified U/U0 intervals, the workbench version and the date (UTC)."""
+    import datetime
+    import hashlib
+    from pathlib import Path
+
+    from .. import __version__
+
+    d = result.design
+    iv = result.verified if which == "lmi" else result.direct_search["verified"]
+    out = {"method": "lmi" if which == "lmi" else "direct_search",
+           "objective": "largest certified U/U0 interval [lower, u_hi] with the decay, damping and plane constraints",
+           "from": str(Path(str(d.source)).resolve()) if Path(str(d.source)).is_file() else str(d.source),
+           "workbench": __version__,
+           "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d"),
+           "certified": (float(result.certified[0]), float(result.certified[1]))}
+    if iv is not None:
+        out["verified"] = (float(iv[0]), float(iv[1]))
+    p = Path(str(d.source))
+    if p.is_file():
+        out["from_sha256"] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return tuple(sorted(out.items()))
+
+
 def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str:
     """Write the optimised gains as a design file that every command accepts."""
     from pathlib import Path
@@ -327,7 +353,8 @@ def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str
               f"LMI-certified for [{result.certified[0]:.6g}, {result.certified[1]:.6g}].  T_C is the nominal\n"
               f"decay floor the search used (poles at U0 decay at least as fast as 1/T_C).")
     out = replace(d, name=f"{d.name}-optimized", K=tuple(float(k) for k in K),
-                  description=f"{d.description or d.name}, gains from the robust gain search")
+                  description=f"{d.description or d.name}, gains from the robust gain search",
+                  provenance=provenance(result, which))
     text = out.to_toml(header)
     from .._atomic import atomic_write
 
