@@ -109,7 +109,7 @@ def test_map_plot_content(bmap):
     import matplotlib
 
     matplotlib.use("Agg")
-    ax = bmap.plot()
+    ax = bmap.plot().ax
     for b in bmap.boundaries:
         parts = [ln for ln in ax.get_lines() if ln.get_gid() == b.label]
         # the runs of one boundary, drawn in criticality colours, share end points

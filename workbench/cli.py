@@ -71,6 +71,7 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), default=1.0, metavar="R",
                    help="speed ratio U/U0 (default 1)")
     e.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
+    e.add_argument("-o", "--figure", metavar="PATH", help="write the eigenvalues in the complex plane (.png, .pdf, .svg)")
 
     c = sub.add_parser("crossings", help="every crossing of the imaginary axis along U/U0")
     _common(c)
@@ -134,6 +135,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="disturbance state defining the ellipsoid (default w=0.03 m/s)")
     o.add_argument("--save", metavar="PATH", help="write the optimised design (gains explicit) here")
     o.add_argument("--save-direct", metavar="PATH", help="write the direct-search design here")
+    o.add_argument("-o", "--figure", metavar="PATH", help="write the stable speed ranges of the search (.png, .pdf, .svg)")
     o.add_argument("--no-direct", action="store_true", help="skip the direct search")
 
     c2 = sub.add_parser("compare", help="overlay and tabulate several designs")
@@ -238,25 +240,11 @@ def _after_commit(message: str) -> None:
 
 
 def _cmd_eig(args, design) -> dict:
-    import numpy as np
+    from .analysis.eigen import eigenvalues_at
 
-    from .analysis.eigen import closed_loop_eigenvalues
-    from ._format import fixed
-    from .control_law import design_gains
-
-    T_C = design.T_C if args.tc is None else args.tc
-    K = design_gains(design, args.tc)
-    ev = closed_loop_eigenvalues(design, args.u_ratio, K=K)
-    ev = ev[np.lexsort((ev.imag, ev.real))]
-    out = {"design": design.to_dict(), "T_C": T_C, "u_ratio": args.u_ratio,
-           "K": [float(k) for k in K],
-           "eigenvalues": [{"re": float(e.real), "im": float(e.imag)} for e in ev], "units": "1/s"}
-    if args.json_path != "-":
-        print(f"{design.name}: T_C' = {T_C:g}, U/U0 = {args.u_ratio:g} (U = {args.u_ratio * design.U0:.4g} m/s)")
-        print("K = [" + ", ".join(f"{k:.6g}" for k in K) + "]  (delta = -K x)")
-        for e in ev:
-            print(f"  {fixed(e.real, 6, True)} {fixed(e.imag, 6, True)}j  1/s")
-    return out
+    pe = eigenvalues_at(design, args.u_ratio, T_C=args.tc)
+    _show(args, pe.text(), lambda: pe.plot().figure)
+    return pe.to_dict()
 
 
 def _cmd_crossings(args, design) -> dict:
@@ -305,18 +293,7 @@ def _cmd_simulate(args, design) -> dict:
                          source="--disturbance", value=args.disturbance)
     r = simulate(design, args.u_ratio, T_C=args.tc, x0=x0, duration=args.duration,
                  drag=not args.no_drag, depth_limit=args.depth_limit)
-    if args.json_path != "-":
-        a = r.amplitude
-        print(f"{design.name}: U/U0 = {args.u_ratio:g}, T_C' = {args.tc or design.T_C:g}, "
-              f"x0 = {x0}, {r.t_end:.0f} s simulated")
-        extra = f", period {r.period:.2f} s" if r.period else ""
-        print(f"outcome: {r.outcome}{extra}" + (f" ({r.departure})" if r.departure else ""))
-        print(f"amplitude (half peak-to-peak, settled part): theta {a['theta_deg']:.4g} deg, "
-              f"w {a['w']:.4g} m/s, z {a['z']:.4g} m")
-    if args.figure:
-        fig = _figure(lambda: r.plot()[0].figure, args.figure)
-        if args.json_path != "-" and fig:
-            _after_commit(f"figure written to {args.figure}")
+    _show(args, r.text(), lambda: r.plot().figure)
     return r.to_dict(series=args.series)
 
 
@@ -420,7 +397,7 @@ def _parse_family(text: str) -> tuple[str, list[float]]:
 
 
 def _cmd_map(args, design) -> dict:
-    from .analysis.maps import bifurcation_map, map_family
+    from .analysis.maps import MapFamily, bifurcation_map, map_family
 
     family = _parse_family(args.family) if args.family else None
     if family:
@@ -445,17 +422,9 @@ def _cmd_map(args, design) -> dict:
 
         loss = dynamic_loss(design)
         obj["dynamic_loss"] = loss.to_dict()
-    if args.json_path != "-":
-        maps = result.maps if family else [result]
-        for m in maps:
-            d = m.design
-            print(f"{d.name}: U0 = {d.U0:g} m/s, z_GB = {d.z_GB:g} m, alpha = {d.alpha:g}")
-            print(m.text())
-    if args.figure:
-        extra = {} if family else {"loss": loss, "folds": folds}
-        _figure(lambda: result.plot(**extra).figure, args.figure)
-        if args.json_path != "-":
-            _after_commit(f"figure written to {args.figure}")
+    extra = {} if family else {"loss": loss, "folds": folds}
+    text = result.text() if family else MapFamily(parameter="", values=(), maps=(result,)).text()
+    _show(args, text, lambda: result.plot(**extra).figure)
     return obj
 
 
@@ -481,36 +450,10 @@ def _cmd_optimize(args, design) -> dict:
         write_design(r, args.save)
     if args.save_direct and r.direct_search:
         write_design(r, args.save_direct, which="direct")
-    if args.json_path != "-":
-        pp = r.pole_placement
-        print(f"{design.name}: nominal decay {cons.decay_min:.4g}-{cons.decay_max or float('inf'):.4g} 1/s, "
-              f"plane deflection <= {math.degrees(cons.delta_max):.3g} deg for x0 = {list(cons.disturbance)}")
-        ppv = pp["verified"]
-        print(f"pole placement   K = {_fmt(pp['K'])}  " + ("no verified stable interval" if ppv is None else
-                                                          f"verified U/U0 [{ppv[0]:.4f}, {ppv[1]:.4f}]"))
-        print(f"LMI search       K = {_fmt(r.K)}  certified [{r.certified[0]:.4f}, {r.certified[1]:.4f}], "
-              f"verified [{r.verified[0]:.4f}, {r.verified[1]:.4f}]")
-        if r.direct_search:
-            ds = r.direct_search
-            print(f"direct search    K = {_fmt(ds['K'])}  verified [{ds['verified'][0]:.4f}, {ds['verified'][1]:.4f}]")
-        m_opt = r.verified[1] - 1
-        if ppv is None or ppv[1] <= 1:
-            print(f"margin above U0: {m_opt:.4f} (LMI, verified); pole placement has none")
-        else:
-            m_pp = ppv[1] - 1
-            print(f"margin above U0: {m_opt:.4f} (LMI, verified) vs {m_pp:.4f} (pole placement): "
-                  f"{m_opt / m_pp:.1f}x")
-        print(f"peak plane deflection for the disturbance: {math.degrees(r.peak_deflection):.3g} deg "
-              f"(pole placement {pp['peak_deflection_deg']:.3g} deg)")
-        for e in r.edge_simulations:
-            print(f"  nonlinear check at U/U0 = {e['u_ratio']:.4f}: {e['outcome']}")
-        if args.save:
-            _after_commit(f"optimised design written to {args.save}")
+    _show(args, r.text(), lambda: r.plot().figure)
+    if args.save and args.json_path != "-":
+        _after_commit(f"optimised design written to {args.save}")
     return r.to_dict()
-
-
-def _fmt(K) -> str:
-    return "[" + ", ".join(f"{k:.5g}" for k in K) + "]"
 
 
 def _cmd_compare(args, _design) -> dict:
@@ -606,11 +549,7 @@ def _cmd_study(args, design) -> dict:
 
     st = run_study(design, args.study)
 
-    def make():
-        out = st.plot()
-        return (out[0] if hasattr(out, "__len__") else out).figure
-
-    _show(args, st.text(), make)
+    _show(args, st.text(), lambda: st.plot().figure)
     return st.to_dict()
 
 

@@ -1,11 +1,14 @@
 """Figures: one function per figure, each drawing on (and returning) a matplotlib Axes.
 
 This is the presentation layer: nothing in the numerical core imports it except
-lazily, from the results' ``plot()`` methods.
+lazily, from the results' ``plot()`` methods.  Every result's ``plot()`` returns a
+:class:`ResultPlot` (python-control's ``ControlPlot`` is the model): the figure, the
+axes drawn on (a 2-D array) and the lines on them.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -13,7 +16,7 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
-__all__ = ["plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus", "plot_time_history", "plot_l1",
+__all__ = ["ResultPlot", "plot_eigenvalues", "plot_dynamic_loss", "plot_optimization", "plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus", "plot_time_history", "plot_l1",
            "plot_amplitude_response", "plot_cycle_branches", "plot_tolerance", "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
@@ -30,6 +33,41 @@ _L1_COLOURS = ("#2ca02c", "#9467bd", "#8c564b", "#17becf", "#e377c2", "#bcbd22",
 CRITICALITY_COLOURS = {"supercritical": "#1f5fb4", "subcritical": "#d62728", None: "#555555"}
 CRITICALITY_TEXT = {"supercritical": "supercritical Hopf (l1 < 0)",
                     "subcritical": "subcritical Hopf (l1 > 0)", None: "Hopf"}
+
+
+@dataclass(frozen=True)
+class ResultPlot:
+    """What every result's ``plot()`` returns.
+
+    Attributes
+    ----------
+    figure : matplotlib.figure.Figure
+    axes : ndarray of Axes, 2-D
+        The axes drawn on, in the layout of the figure's panels (one row per panel
+        of a time history, one column per map of a family).
+    lines : ndarray of list, the shape of ``axes``
+        The Line2D artists on each axes (boundaries, branches, series).
+    """
+
+    figure: object
+    axes: np.ndarray
+    lines: np.ndarray
+
+    @property
+    def ax(self):
+        """The first (often the only) axes."""
+        return self.axes.flat[0]
+
+    @classmethod
+    def of(cls, drawn) -> "ResultPlot":
+        """From what a ``plot_*`` function returned: an Axes, or an array or list of them."""
+        axes = np.atleast_2d(np.array(drawn, dtype=object))
+        if axes.ndim > 2:
+            axes = axes.reshape(axes.shape[0], -1)
+        lines = np.empty(axes.shape, dtype=object)
+        for idx, a in np.ndenumerate(axes):
+            lines[idx] = list(a.get_lines())
+        return cls(figure=axes.flat[0].figure, axes=axes, lines=lines)
 
 
 def _runs(sign: np.ndarray):
@@ -262,6 +300,62 @@ def plot_trim_map(tm, ax=None):
     ax.set_ylabel("control time constant T_C'")
     ax.set_title(f"{d.name}: crossings of the trimmed closed loop (Hopf: circles, fold: squares)", fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    return ax
+
+
+def plot_eigenvalues(pe, ax=None):
+    """Closed-loop eigenvalues at one speed in the complex plane; the Axes."""
+    ax = _axes(ax)
+    ev = np.asarray(pe.eigenvalues)
+    ax.axvline(0.0, color="0.6", lw=0.8)
+    ax.axhline(0.0, color="0.85", lw=0.6)
+    right = ev.real >= 0
+    for sel, colour, label in ((~right, "#1f5fb4", "stable"), (right, "#d62728", "unstable (Re >= 0)")):
+        if sel.any():
+            ax.plot(ev.real[sel], ev.imag[sel], "x", color=colour, ms=8, mew=1.6, label=label)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_xlabel("Re lambda (1/s)")
+    ax.set_ylabel("Im lambda (rad/s)")
+    ax.set_title(f"{pe.design.name}: U/U0 = {pe.u_ratio:g}, T_C' = {pe.T_C:g} "
+                 f"({'stable' if pe.stable else 'unstable'})", fontsize=10)
+    ax.grid(True, lw=0.3)
+    return ax
+
+
+def plot_dynamic_loss(loss, ax=None):
+    """Where the linearly stable loop does not reject the standard disturbance: cells
+    (U/U0, T_C') unstable (grey), rejected (white) and not rejected (red); the Axes."""
+    ax = _axes(ax)
+    cmap = ListedColormap(["#bdbdbd", "#ffffff", "#f4b6b6"])
+    ax.pcolormesh(loss.u_ratio, loss.T_C, loss.status, cmap=cmap, norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5], 3),
+                  shading="nearest")
+    ax.set_xlabel("speed ratio U / U0")
+    ax.set_ylabel("control time constant T_C'")
+    ax.set_title(f"{loss.design.name}: the {loss.disturbance_w:g} m/s heave disturbance "
+                 f"({loss.duration:g} s runs)", fontsize=10)
+    ax.legend(handles=[Patch(facecolor=c, edgecolor="0.5", label=t) for c, t in
+                       (("#bdbdbd", "linearly unstable"), ("#ffffff", "rejected"), ("#f4b6b6", "not rejected"))],
+              fontsize=8, loc="upper right", framealpha=0.9)
+    return ax
+
+
+def plot_optimization(r, ax=None):
+    """The stable U/U0 intervals of the gain search: pole placement (verified), LMI
+    (certified and verified) and the direct search (verified); the Axes."""
+    ax = _axes(ax)
+    rows = [("pole placement, verified", r.pole_placement.get("verified"), "#7f7f7f"),
+            ("LMI, certified", r.certified, "#9ecae1"), ("LMI, verified", r.verified, "#1f5fb4")]
+    if r.direct_search:
+        rows.append(("direct search, verified", r.direct_search.get("verified"), "#2ca02c"))
+    for k, (label, iv, colour) in enumerate(rows):
+        if iv is not None:
+            ax.plot([iv[0], iv[1]], [k, k], color=colour, lw=6, solid_capstyle="butt", label=label)
+    ax.axvline(1.0, color="0.4", lw=0.8, ls=":")
+    ax.set_yticks(range(len(rows)), [r_[0] for r_ in rows])
+    ax.set_ylim(-0.7, len(rows) - 0.3)
+    ax.set_xlabel("speed ratio U / U0")
+    ax.set_title(f"{r.design.name}: stable speed ranges of the gain search", fontsize=10)
+    ax.grid(True, axis="x", lw=0.3)
     return ax
 
 

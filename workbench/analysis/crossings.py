@@ -140,14 +140,15 @@ class CrossingSet:
         return "\n".join(lines)
 
     def plot(self, ax=None):
-        """The closed-loop eigenvalues along U/U0 with these crossings marked; the Axes."""
+        """The closed-loop eigenvalues along U/U0 with these crossings marked (a ResultPlot)."""
         import numpy as np
 
         from .. import plots
         from .eigen import eigen_sweep
 
         sweep = eigen_sweep(self.design, np.linspace(*self.u_ratio_range, 1200), K=np.array(self.K))
-        return plots.plot_root_locus(sweep, ax=ax, crossings=[(c.kind, c.omega, c.u_ratio) for c in self.crossings])
+        return plots.ResultPlot.of(plots.plot_root_locus(sweep, ax=ax, crossings=[(c.kind, c.omega, c.u_ratio)
+                                                                                   for c in self.crossings]))
 
     def to_dict(self) -> dict:
         iv = self.stable_interval()

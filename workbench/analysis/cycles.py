@@ -170,10 +170,10 @@ class CycleBranches:
         return "\n".join(lines)
 
     def plot(self, ax=None):
-        """Pitch amplitude against U/U0, stable solid, unstable dashed; the Axes."""
+        """Pitch amplitude against U/U0, stable solid, unstable dashed (a ResultPlot)."""
         from .. import plots
 
-        return plots.plot_cycle_branches(self, ax=ax)
+        return plots.ResultPlot.of(plots.plot_cycle_branches(self, ax=ax))
 
 
 def _point(orbit: Orbit, mu, stable: bool, accurate: bool = True, *, u_ratio=None, T_C=None) -> CyclePoint:

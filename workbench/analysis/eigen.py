@@ -12,7 +12,8 @@ from ..linear import closed_loop_matrix
 from ..control_law import design_gains
 from .roots import bisect_change
 
-__all__ = ["EigenSweep", "eigen_sweep", "closed_loop_eigenvalues", "classify_unstable"]
+__all__ = ["EigenSweep", "eigen_sweep", "closed_loop_eigenvalues", "classify_unstable", "PointEigenvalues",
+           "eigenvalues_at"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -53,6 +54,66 @@ def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K
 
 
 @dataclass(frozen=True)
+class PointEigenvalues:
+    """The closed-loop eigenvalues at one speed (``workbench eig``).
+
+    Attributes
+    ----------
+    design : Design
+    u_ratio : float
+        U/U0.
+    T_C : float
+        T_C' of the gains.
+    K : tuple of float
+        Gains (delta = -K x, SI; five with integral action).
+    eigenvalues : ndarray (n,), complex (1/s)
+        Sorted by real, then imaginary part.
+    """
+
+    design: Design
+    u_ratio: float
+    T_C: float
+    K: tuple
+    eigenvalues: np.ndarray
+
+    @property
+    def stable(self) -> bool:
+        """Every eigenvalue in the open left half-plane (the direct test)."""
+        return bool(np.all(self.eigenvalues.real < 0))
+
+    def to_dict(self) -> dict:
+        return {"design": self.design.to_dict(), "T_C": self.T_C, "u_ratio": self.u_ratio,
+                "K": [float(k) for k in self.K],
+                "eigenvalues": [{"re": float(e.real), "im": float(e.imag)} for e in self.eigenvalues],
+                "units": "1/s"}
+
+    def text(self) -> str:
+        from .._format import fixed
+
+        d = self.design
+        lines = [f"{d.name}: T_C' = {self.T_C:g}, U/U0 = {self.u_ratio:g} (U = {self.u_ratio * d.U0:.4g} m/s)",
+                 "K = [" + ", ".join(f"{k:.6g}" for k in self.K) + "]  (delta = -K x)"]
+        lines += [f"  {fixed(e.real, 6, True)} {fixed(e.imag, 6, True)}j  1/s" for e in self.eigenvalues]
+        return "\n".join(lines)
+
+    def plot(self, ax=None):
+        """The eigenvalues in the complex plane (a ResultPlot)."""
+        from .. import plots
+
+        return plots.ResultPlot.of(plots.plot_eigenvalues(self, ax=ax))
+
+
+def eigenvalues_at(design: Design, u_ratio: float, T_C: float | None = None, K=None) -> PointEigenvalues:
+    """The closed-loop eigenvalues at U = u_ratio U0 with the design's gains, a member
+    of its family at ``T_C`` (T_C'), or explicit gains ``K``."""
+    K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
+    ev = closed_loop_eigenvalues(design, u_ratio, K=K)
+    ev = _frozen(ev[np.lexsort((ev.imag, ev.real))])
+    return PointEigenvalues(design=design, u_ratio=float(u_ratio), T_C=design.T_C if T_C is None else float(T_C),
+                            K=tuple(float(k) for k in K), eigenvalues=ev)
+
+
+@dataclass(frozen=True)
 class EigenSweep:
     """Closed-loop eigenvalues along U/U0 at a fixed gain (the pseudo root locus).
 
@@ -79,11 +140,23 @@ class EigenSweep:
                 "eigenvalues": [[{"re": float(e.real), "im": float(e.imag)} for e in row]
                                 for row in self.eigenvalues], "units": "1/s"}
 
+    def text(self) -> str:
+        """Where the sweep runs, the most unstable eigenvalue's range and the break points."""
+        re_max = np.max(self.eigenvalues.real, axis=-1)
+        unstable = self.u_ratio[re_max > 0]
+        lines = [f"closed-loop eigenvalues at T_C' = {self.T_C:g} along U/U0 {self.u_ratio[0]:g}-{self.u_ratio[-1]:g} "
+                 f"({len(self.u_ratio)} speeds, {self.eigenvalues.shape[-1]} eigenvalues each)",
+                 ("  unstable at " + f"{len(unstable)} of them (U/U0 {unstable.min():.4g}-{unstable.max():.4g})")
+                 if len(unstable) else "  stable at every speed of the sweep"]
+        lines += [f"  a pair meets the real axis at U/U0 = {u:.5f} (lambda = {complex(lam).real:.4g} 1/s)"
+                  for u, lam in zip(self.break_u, self.break_points)]
+        return "\n".join(lines)
+
     def plot(self, ax=None):
-        """Root locus parametrised by U (the paper's Fig. 6); returns the Axes."""
+        """Root locus parametrised by U (the paper's Fig. 6; a ResultPlot)."""
         from .. import plots
 
-        return plots.plot_root_locus(self, ax=ax)
+        return plots.ResultPlot.of(plots.plot_root_locus(self, ax=ax))
 
 
 def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) -> EigenSweep:

@@ -48,6 +48,21 @@ class DynamicLoss:
                 "disturbance_w": self.disturbance_w, "duration": self.duration,
                 "units": "u_ratio U/U0; T_C dimensionless T_C'; disturbance_w m/s; duration s"}
 
+    def text(self) -> str:
+        """How much of the linearly stable map does not reject the disturbance."""
+        stable = int(np.sum(self.status > 0))
+        lost = int(np.sum(self.lost))
+        share = f"{100 * lost / stable:.1f} %" if stable else "-"
+        return (f"{self.design.name}: the {self.disturbance_w:g} m/s heave disturbance over {len(self.T_C)} x "
+                f"{len(self.u_ratio)} cells ({self.duration:g} s runs): {stable} linearly stable, {lost} of them "
+                f"({share}) do not reject it")
+
+    def plot(self, ax=None):
+        """Unstable, rejected and not rejected cells over (U/U0, T_C') (a ResultPlot)."""
+        from .. import plots
+
+        return plots.ResultPlot.of(plots.plot_dynamic_loss(self, ax=ax))
+
 
 def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: float = 2000.0,
                  disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, u_ratio_range=None,

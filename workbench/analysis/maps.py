@@ -352,7 +352,7 @@ class BifurcationMap:
         return "\n".join(lines)
 
     def plot(self, ax=None, **kwargs):
-        """Map figure: shaded regions, labelled boundaries, the design point; the Axes.
+        """Map figure: shaded regions, labelled boundaries, the design point (a ResultPlot).
         The regions are classified here (strips with exact edges) if the map has none."""
         from dataclasses import replace
 
@@ -361,7 +361,7 @@ class BifurcationMap:
         m = self
         if kwargs.get("regions", True) and self.strips is None and self.regions is None:
             m = replace(self, strips=region_strips(self.design, self.T_C_levels, self.u_ratio_range))
-        return plots.plot_map(m, ax=ax, **kwargs)
+        return plots.ResultPlot.of(plots.plot_map(m, ax=ax, **kwargs))
 
 
 # -- joining points into curves ------------------------------------------------------
@@ -722,11 +722,19 @@ class MapFamily:
         return {"parameter": self.parameter, "values": list(self.values),
                 "maps": [m.to_dict() for m in self.maps]}
 
+    def text(self) -> str:
+        """Each member's heading (U0, z_GB, alpha) and its map's text."""
+        out = []
+        for m in self.maps:
+            d = m.design
+            out.append(f"{d.name}: U0 = {d.U0:g} m/s, z_GB = {d.z_GB:g} m, alpha = {d.alpha:g}\n" + m.text())
+        return "\n".join(out)
+
     def plot(self, ax=None, **kwargs):
-        """Overlaid boundaries, one line style per member, with a legend; the Axes."""
+        """Overlaid boundaries, one line style per member, with a legend (a ResultPlot)."""
         from .. import plots
 
-        return plots.plot_family(self, ax=ax, **kwargs)
+        return plots.ResultPlot.of(plots.plot_family(self, ax=ax, **kwargs))
 
 
 def map_family(design: Design, parameter: str, values, **kwargs) -> MapFamily:

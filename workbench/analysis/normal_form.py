@@ -374,6 +374,13 @@ class HopfNormalForm:
                                   **{n: float(v * k) for n, v in a.items() if n != "q"}}
         return out
 
+    def text(self) -> str:
+        """The Hopf point, l1, d2 and the small-cycle law in one line."""
+        c = self.crossing
+        return (f"Hopf at U/U0 = {c.u_ratio:.6f} (omega0 {c.omega:.4g} rad/s, period {self.period:.3g} s): "
+                f"l1 = {self.l1:.4g} ({self.criticality}), d2 = {self.d2:.4g} "
+                f"({self.criticality_with_drag} with drag); paper's K = {self.K_paper:.4g}")
+
     def to_dict(self) -> dict:
         return {**self.crossing.to_dict(), "l1": self.l1, "d2": self.d2,
                 "amplitude_laws": self.amplitude_laws(),
@@ -430,6 +437,11 @@ class PitchforkNormalForm:
             qq = -0.5 * (b + np.copysign(np.sqrt(b * b - 4 * a * mu), b))
             y = mu / qq
         return np.where(y > 0, y, np.nan)
+
+    def text(self) -> str:
+        """The reversal pitchfork and its cubic coefficient in one line."""
+        return (f"pitchfork at U/U0 = {self.crossing.u_ratio:.6f}: a3 = {self.a3:.4g} ({self.criticality}), "
+                f"e2 = {self.e2:.4g}, a2 = {self.a2:.3g}")
 
     def to_dict(self) -> dict:
         return {**self.crossing.to_dict(), "a3": self.a3, "e2": self.e2, "a2": self.a2,

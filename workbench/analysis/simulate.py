@@ -77,6 +77,7 @@ class SimulationResult:
     departure: str | None = None
     settled_from: float = 0.0
     method: dict = field(default_factory=dict)
+    T_C: float | None = None  # T_C' of the gains (None: the design's own)
 
     def to_dict(self, *, series: bool = False) -> dict:
         d = {"design": self.design.to_dict(), "u_ratio": self.u_ratio, "K": list(self.K),
@@ -88,13 +89,27 @@ class SimulationResult:
             d["series"] = {"t": self.t.tolist(), "theta_deg": np.degrees(self.x[0]).tolist(),
                            "w": self.x[1].tolist(), "q": self.x[2].tolist(), "z": self.x[3].tolist(),
                            "delta_deg": np.degrees(self.delta).tolist()}
+            if self.x.shape[0] == 5:
+                d["series"]["z_I"] = self.x[4].tolist()
         return d
 
+    def text(self) -> str:
+        """The run and its outcome in three lines (what ``workbench simulate`` prints)."""
+        a = self.amplitude
+        T_C = self.design.T_C if self.T_C is None else self.T_C
+        x0 = "[" + ", ".join(f"{v:g}" for v in self.x0) + "]"
+        extra = f", period {self.period:.2f} s" if self.period else ""
+        return "\n".join([
+            f"{self.design.name}: U/U0 = {self.u_ratio:g}, T_C' = {T_C:g}, x0 = {x0}, {self.t_end:.0f} s simulated",
+            f"outcome: {self.outcome}{extra}" + (f" ({self.departure})" if self.departure else ""),
+            f"amplitude (half peak-to-peak, settled part): theta {a['theta_deg']:.4g} deg, "
+            f"w {a['w']:.4g} m/s, z {a['z']:.4g} m"])
+
     def plot(self, axes=None):
-        """Time histories of theta, w, z and the plane angle; returns the Axes array."""
+        """Time histories of theta, w, z and the plane angle (a ResultPlot, one row per panel)."""
         from .. import plots
 
-        return plots.plot_time_history(self, axes=axes)
+        return plots.ResultPlot.of([[a] for a in plots.plot_time_history(self, axes=axes)])
 
 
 def _extrema(y: np.ndarray):
@@ -276,4 +291,4 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
                             t=frozen[0], x=frozen[1], delta=frozen[2], outcome=outcome,
                             period=period, amplitude=amp, t_end=float(t_all[-1]),
                             growth_per_cycle=growth, departure=departure, settled_from=settled,
-                            method=method)
+                            method=method, T_C=None if T_C is None else float(T_C))

@@ -77,7 +77,7 @@ class DisturbanceTolerance:
     def plot(self, ax=None):
         from .. import plots
 
-        return plots.plot_tolerance(self, ax=ax)
+        return plots.ResultPlot.of(plots.plot_tolerance(self, ax=ax))
 
 
 def _slowest_rate(field, u: float) -> float:

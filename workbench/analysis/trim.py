@@ -49,6 +49,12 @@ class Trim:
     B: np.ndarray
     z_I0: float | None = None  # integral action: the integral state holding the trim (m s)
 
+    def text(self) -> str:
+        """The trim equilibrium and its feedforward (or integral state) in one line."""
+        held = f"z_I0 = {self.z_I0:.4g} m s" if self.z_I0 is not None else f"k0 = {self.k0:.4f} rad"
+        return (f"theta0 = {np.degrees(self.theta0):.3f} deg, w0 = {self.w0:.4g} m/s, "
+                f"delta0 = {np.degrees(self.delta0):.3f} deg, {held}")
+
     def to_dict(self) -> dict:
         out = {"theta0_deg": float(np.degrees(self.theta0)), "w0": self.w0,
                "delta0_deg": float(np.degrees(self.delta0)), "k0": self.k0, "K": list(self.K)}
@@ -229,10 +235,24 @@ class TrimMap:
                 "points": {str(k): [{"T_C": T, "u_ratio": u, "kind": kd} for T, u, kd in v]
                            for k, v in self.points.items()}}
 
+    def text(self) -> str:
+        """Per x_GB: the trim at U0 and how many crossing points of each kind."""
+        lines = []
+        for xg in self.x_GB:
+            t = self.trims[xg]
+            pts = self.points[xg]
+            kinds = {k: sum(1 for _, _, kk in pts if kk == k) for k in ("fold", "pitchfork", "hopf")}
+            held = f"z_I0 = {t['z_I0']:.4g} m s" if "z_I0" in t else f"k0 = {t.get('k0', 0.0):.4f} rad"
+            trim_s = (f"theta0 = {t['theta0_deg']:.3f} deg, delta0 = {t['delta0_deg']:.3f} deg, {held}"
+                      if "theta0_deg" in t else t.get("error", ""))
+            lines.append(f"  x_GB = {xg:g} m: {trim_s}; crossing points: " +
+                         ", ".join(f"{n} {k}" for k, n in kinds.items()))
+        return "\n".join(lines)
+
     def plot(self, ax=None):
         from .. import plots
 
-        return plots.plot_trim_map(self, ax=ax)
+        return plots.ResultPlot.of(plots.plot_trim_map(self, ax=ax))
 
 
 def trim_map(design: Design, x_GB_values, *, levels: int = 24, n_u: int = 120) -> TrimMap:

@@ -188,10 +188,25 @@ class AmplitudeResponse:
                       "orbits": list(self.orbits), "simulations": list(self.simulations),
                       "hopf": list(self.hopf)})
 
+    def text(self) -> str:
+        """What Fig. 5 holds: Hopf points, orbits and simulations, one line each kind."""
+        lines = [f"{self.design.name}: amplitude response at T_C' = {self.T_C:g}"]
+        for h in self.hopf:
+            lines.append(f"  Hopf point at U/U0 = {h['u_ratio']:.5f}, omega {h['omega']:.4g} rad/s, "
+                         f"l1 {h['l1']:.3g} ({h['criticality']})")
+        if self.orbits:
+            amps = [o["theta_deg"] for o in self.orbits if o.get("theta_deg") is not None]
+            lines.append(f"  {len(self.orbits)} periodic orbits (continued)"
+                         + (f", pitch {min(amps):.3g}-{max(amps):.3g} deg" if amps else ""))
+        if self.simulations:
+            kinds = sorted({s.get("outcome", "?") for s in self.simulations})
+            lines.append(f"  {len(self.simulations)} simulations: " + ", ".join(kinds))
+        return "\n".join(lines)
+
     def plot(self, ax=None):
         from .. import plots
 
-        return plots.plot_amplitude_response(self, ax=ax)
+        return plots.ResultPlot.of(plots.plot_amplitude_response(self, ax=ax))
 
 
 def amplitude_response(design: Design, T_C: float | None = None, *,

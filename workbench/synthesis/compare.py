@@ -120,7 +120,7 @@ class Comparison:
     def plot(self, ax=None):
         from .. import plots
 
-        return plots.plot_comparison(self, ax=ax)
+        return plots.ResultPlot.of(plots.plot_comparison(self, ax=ax))
 
 
 def _f(v):

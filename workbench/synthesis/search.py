@@ -131,6 +131,44 @@ class OptimizationResult:
     peak_deflection: float = float("nan")
     bisection_steps: int = 0
 
+    def text(self) -> str:
+        """The search in a few lines: constraints, the three gain sets and their intervals,
+        the margin above U0, the plane deflection and the nonlinear checks at the edges."""
+        import math
+
+        def fmt(K):
+            return "[" + ", ".join(f"{k:.5g}" for k in K) + "]"
+
+        cons, pp = self.constraints, self.pole_placement
+        lines = [f"{self.design.name}: nominal decay {cons.decay_min:.4g}-{cons.decay_max or float('inf'):.4g} 1/s, "
+                 f"plane deflection <= {math.degrees(cons.delta_max):.3g} deg for x0 = {list(cons.disturbance)}"]
+        ppv = pp["verified"]
+        lines.append(f"pole placement   K = {fmt(pp['K'])}  " + ("no verified stable interval" if ppv is None else
+                                                                 f"verified U/U0 [{ppv[0]:.4f}, {ppv[1]:.4f}]"))
+        lines.append(f"LMI search       K = {fmt(self.K)}  certified [{self.certified[0]:.4f}, "
+                     f"{self.certified[1]:.4f}], verified [{self.verified[0]:.4f}, {self.verified[1]:.4f}]")
+        if self.direct_search:
+            ds = self.direct_search
+            lines.append(f"direct search    K = {fmt(ds['K'])}  verified [{ds['verified'][0]:.4f}, "
+                         f"{ds['verified'][1]:.4f}]")
+        m_opt = self.verified[1] - 1
+        if ppv is None or ppv[1] <= 1:
+            lines.append(f"margin above U0: {m_opt:.4f} (LMI, verified); pole placement has none")
+        else:
+            m_pp = ppv[1] - 1
+            lines.append(f"margin above U0: {m_opt:.4f} (LMI, verified) vs {m_pp:.4f} (pole placement): "
+                         f"{m_opt / m_pp:.1f}x")
+        lines.append(f"peak plane deflection for the disturbance: {math.degrees(self.peak_deflection):.3g} deg "
+                     f"(pole placement {pp['peak_deflection_deg']:.3g} deg)")
+        lines += [f"  nonlinear check at U/U0 = {e['u_ratio']:.4f}: {e['outcome']}" for e in self.edge_simulations]
+        return "\n".join(lines)
+
+    def plot(self, ax=None):
+        """The stable U/U0 intervals of pole placement, LMI and direct search (a ResultPlot)."""
+        from .. import plots
+
+        return plots.ResultPlot.of(plots.plot_optimization(self, ax=ax))
+
     def margin_above(self, which: str = "verified") -> float:
         iv = {"verified": self.verified, "certified": self.certified}[which]
         return float(iv[1] - 1.0)

@@ -58,7 +58,7 @@ class Study:
         from .. import plots
 
         if self.name == "planes":
-            return plots.plot_criticality_panels(self.family)
+            return plots.ResultPlot.of(plots.plot_criticality_panels(self.family))
         return self.family.plot(ax=ax, title=self.title)
 
 
@@ -75,16 +75,7 @@ class TrimStudy:
                 **self.trim_map.to_dict()}
 
     def text(self) -> str:
-        lines = [self.title]
-        for xg in self.trim_map.x_GB:
-            t = self.trim_map.trims[xg]
-            pts = self.trim_map.points[xg]
-            kinds = {k: sum(1 for _, _, kk in pts if kk == k) for k in ("fold", "pitchfork", "hopf")}
-            trim_s = (f"theta0 = {t['theta0_deg']:.3f} deg, delta0 = {t['delta0_deg']:.3f} deg, "
-                      f"k0 = {t['k0']:.4f} rad" if "theta0_deg" in t else t.get("error", ""))
-            lines.append(f"  x_GB = {xg:g} m: {trim_s}; crossing points: " +
-                         ", ".join(f"{n} {k}" for k, n in kinds.items()))
-        return "\n".join(lines)
+        return self.title + "\n" + self.trim_map.text()
 
     def plot(self, ax=None):
         return self.trim_map.plot(ax=ax)

@@ -1,0 +1,100 @@
+"""The result protocol (issue 11): every result a command returns has ``to_dict()``
+(strict JSON), ``text()`` and ``plot()``, and ``plot()`` always returns a
+:class:`workbench.plots.ResultPlot` whose figure holds the axes it names; the CLI
+prints the result's ``text()``, not a formatting of its own."""
+
+from __future__ import annotations
+
+import json
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from conftest import DESIGNS  # noqa: E402
+from workbench.design import load_design  # noqa: E402
+from workbench.plots import ResultPlot  # noqa: E402
+
+
+def _results():
+    from workbench.analysis.crossings import find_crossings
+    from workbench.analysis.cycles import cycle_branches
+    from workbench.analysis.eigen import eigen_sweep, eigenvalues_at
+    from workbench.analysis.loss import dynamic_loss
+    from workbench.analysis.maps import bifurcation_map, map_family
+    from workbench.analysis.simulate import simulate
+    from workbench.analysis.trim import trim_map
+    from workbench.synthesis.compare import compare
+
+    d = load_design()
+    integral = load_design(DESIGNS / "suboff-integral.toml")
+    return {
+        "eig": lambda: eigenvalues_at(integral, 1.0),
+        "sweep": lambda: eigen_sweep(d, np.linspace(0.1, 2.0, 60)),
+        "crossings": lambda: find_crossings(d),
+        "map": lambda: bifurcation_map(d, levels=24),
+        "family": lambda: map_family(d, "z_GB", [0.03, 0.06], levels=16),
+        "simulate": lambda: simulate(integral, 0.9, duration=200.0),
+        "cycles": lambda: cycle_branches(d, max_amplitude_deg=10.0),
+        "loss": lambda: dynamic_loss(d, n_u=6, n_T=4, duration=200.0),
+        "trim": lambda: trim_map(d.with_(x_GB=0.005), [0.0, 0.005], levels=3, n_u=40),
+        "compare": lambda: compare([d, integral]),
+    }
+
+
+RESULTS = _results()
+
+
+@pytest.mark.parametrize("name", sorted(RESULTS))
+def test_every_result_has_to_dict_text_and_plot(name):
+    r = RESULTS[name]()
+    json.dumps(r.to_dict(), allow_nan=False)  # strict JSON
+    t = r.text()
+    assert isinstance(t, str) and t.strip()
+    p = r.plot()
+    try:
+        assert isinstance(p, ResultPlot)
+        assert p.axes.ndim == 2 and p.lines.shape == p.axes.shape
+        assert all(a.figure is p.figure for a in p.axes.flat)
+        assert p.ax is p.axes.flat[0]
+    finally:
+        plt.close(p.figure)
+
+
+def test_a_result_draws_into_the_axes_it_is_given():
+    from workbench.analysis.eigen import eigenvalues_at
+
+    fig, ax = plt.subplots()
+    try:
+        p = eigenvalues_at(load_design(), 1.0).plot(ax=ax)
+        assert p.ax is ax and p.figure is fig
+        assert len(p.lines[0, 0]) >= 1  # the eigenvalue markers
+    finally:
+        plt.close(fig)
+
+
+@pytest.mark.parametrize("command", [["eig", "--u-ratio", "1.2"], ["crossings"]])
+def test_the_cli_prints_the_results_text(cli, command):
+    from workbench.analysis.crossings import find_crossings
+    from workbench.analysis.eigen import eigenvalues_at
+    from workbench.analysis.normal_form import with_normal_forms
+
+    r = cli(command[0], DESIGNS / "suboff-integral.toml", *command[1:])
+    assert r.code == 0, r.err
+    d = load_design(DESIGNS / "suboff-integral.toml")
+    expected = (eigenvalues_at(d, 1.2).text() if command[0] == "eig"
+                else with_normal_forms(find_crossings(d))[0].text())
+    assert r.out.strip() == expected.strip()
+
+
+def test_eig_json_keys_unchanged(cli, tmp_path):
+    out = tmp_path / "e.json"
+    r = cli("eig", "--u-ratio", "0.9", "--json", out, "-o", tmp_path / "e.png")
+    assert r.code == 0 and (tmp_path / "e.png").exists()
+    d = json.loads(out.read_text())
+    assert set(d) == {"design", "T_C", "u_ratio", "K", "eigenvalues", "units"}
+    assert len(d["eigenvalues"]) == 4 and d["units"] == "1/s"
