@@ -63,7 +63,9 @@ def _parser() -> argparse.ArgumentParser:
 
     p = _Parser(prog="workbench", description="Dive-plane stability workbench: how far a "
                 "submarine's depth autopilot can be pushed before it loses stability.")
-    p.add_argument("--version", action="version", version="workbench 0.1.0")
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"workbench {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     e = sub.add_parser("eig", help="closed-loop eigenvalues at one speed ratio")
@@ -71,7 +73,8 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), default=1.0, metavar="R",
                    help="speed ratio U/U0 (default 1)")
     e.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
-    e.add_argument("-o", "--figure", metavar="PATH", help="write the eigenvalues in the complex plane (.png, .pdf, .svg)")
+    e.add_argument("-o", "--figure", metavar="PATH",
+                   help="write the eigenvalues in the complex plane (.png, .pdf, .svg)")
 
     c = sub.add_parser("crossings", help="every crossing of the imaginary axis along U/U0")
     _common(c)
@@ -135,7 +138,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="disturbance state defining the ellipsoid (default w=0.03 m/s)")
     o.add_argument("--save", metavar="PATH", help="write the optimised design (gains explicit) here")
     o.add_argument("--save-direct", metavar="PATH", help="write the direct-search design here")
-    o.add_argument("-o", "--figure", metavar="PATH", help="write the stable speed ranges of the search (.png, .pdf, .svg)")
+    o.add_argument("-o", "--figure", metavar="PATH",
+                   help="write the stable speed ranges of the search (.png, .pdf, .svg)")
     o.add_argument("--no-direct", action="store_true", help="skip the direct search")
 
     c2 = sub.add_parser("compare", help="overlay and tabulate several designs")

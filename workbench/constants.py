@@ -7,7 +7,8 @@ value.
 from __future__ import annotations
 
 __all__ = ["STANDARD_HEAVE_DISTURBANCE", "STANDARD_DISTURBANCE", "MAP_U_RATIO", "MAP_T_C", "MAP_LEVELS",
-           "REPORT_STUDIES", "KNOT", "OFFSET_FRACTION_OF_WEIGHT"]
+           "REPORT_STUDIES", "KNOT", "OFFSET_FRACTION_OF_WEIGHT", "REGION_GRID", "REGION_GRID_COARSE",
+           "REGION_GRID_STUDY"]
 
 #: The seed paper's standard disturbance: an initial heave velocity of 0.03 m/s.
 STANDARD_HEAVE_DISTURBANCE = 0.03
@@ -18,6 +19,12 @@ STANDARD_DISTURBANCE = (0.0, STANDARD_HEAVE_DISTURBANCE, 0.0, 0.0)
 MAP_U_RATIO = (0.05, 2.0)
 MAP_T_C = (0.5, 30.0)
 MAP_LEVELS = 400
+
+#: Region-classification grids (n_T, n_u): a single map's, a comparison's (several
+#: designs), a parameter study's (one per member).
+REGION_GRID = (200, 320)
+REGION_GRID_COARSE = (120, 200)
+REGION_GRID_STUDY = (100, 160)
 
 #: Parameter studies a design can ask its report for (workbench.synthesis.studies).
 REPORT_STUDIES = ("speed", "metacentric", "bowplanes", "lowspeed", "planes", "trim")

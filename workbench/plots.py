@@ -16,8 +16,10 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
-__all__ = ["ResultPlot", "plot_eigenvalues", "plot_dynamic_loss", "plot_optimization", "plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus", "plot_time_history", "plot_l1",
-           "plot_amplitude_response", "plot_cycle_branches", "plot_tolerance", "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
+__all__ = ["ResultPlot", "plot_eigenvalues", "plot_dynamic_loss", "plot_optimization", "plot_map",
+           "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus",
+           "plot_time_history", "plot_l1", "plot_amplitude_response", "plot_cycle_branches", "plot_tolerance",
+           "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
 
 REGION_ORDER = ("I", "II", "III", "IV", "V")
 CODIM2_MARKS = (("GH", "D", "generalized Hopf (GH): l1 changes sign"),

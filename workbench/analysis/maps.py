@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..constants import REGION_GRID
 from ..design import Design
 from ..dynamics import reduced_model
 from ..linear import closed_loop_matrix
@@ -660,7 +661,7 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
     T_C_range, u_ratio_range : (float, float), optional
         Map window (default: the design's).
     regions : bool or (n_T, n_u)
-        Also classify regions on a grid (default shape (200, 320)).
+        Also classify regions on a grid (default shape ``constants.REGION_GRID``, (200, 320)).
     l1 : bool
         Compute the first Lyapunov coefficient at every Hopf point (the paper's Fig. 4).
     codim2 : bool
@@ -695,7 +696,7 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         bounds = _with_l1(design, bounds)
     grid = None
     if regions:
-        nt, nu = (200, 320) if regions is True else regions
+        nt, nu = REGION_GRID if regions is True else regions
         grid = region_grid(design, np.linspace(ulo, uhi, nu), np.linspace(tlo, thi, nt))
     result = BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
                             boundaries=bounds, regions=grid,

@@ -15,7 +15,7 @@ from ..design import Design
 
 __all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
 
-from ..constants import OFFSET_FRACTION_OF_WEIGHT, STANDARD_DISTURBANCE  # noqa: E402
+from ..constants import OFFSET_FRACTION_OF_WEIGHT, REGION_GRID_COARSE, STANDARD_DISTURBANCE  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -127,7 +127,7 @@ def _f(v):
     return "-" if v is None else f"{v:.4f}"
 
 
-def compare(designs, *, levels: int | None = None, regions=(120, 200)) -> Comparison:
+def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE) -> Comparison:
     """Maps and summaries of several designs (in the first design's map window).
 
     Parameters

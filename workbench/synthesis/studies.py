@@ -14,6 +14,7 @@ import numpy as np
 
 from ..analysis.crossings import find_crossings
 from ..analysis.maps import MapFamily, bifurcation_map
+from ..constants import REGION_GRID_STUDY
 from ..design import Design
 from ..errors import InputError
 
@@ -99,7 +100,7 @@ def run_study(design: Design, name: str, *, levels: int | None = None):
     maps, rows = [], []
     for v in values:
         d = d0.with_(**{parameter: v})
-        m = bifurcation_map(d, levels=levels, regions=(100, 160))
+        m = bifurcation_map(d, levels=levels, regions=REGION_GRID_STUDY)
         maps.append(m)
         cs = find_crossings(d)
         pf = [c for c in cs.crossings if c.kind == "pitchfork"]
