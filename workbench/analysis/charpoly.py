@@ -31,13 +31,6 @@ __all__ = ["charpoly_basis", "charpoly_magnitudes", "closed_loop_coefficients", 
 _DEG_U = 6  # u-degree of the stored coefficient arrays (c_0 has degree <= 5)
 
 
-def _mul2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.zeros((a.shape[0] + b.shape[0] - 1, a.shape[1] + b.shape[1] - 1))
-    for i, j in zip(*np.nonzero(a)):
-        out[i:i + b.shape[0], j:j + b.shape[1]] += a[i, j] * b
-    return out
-
-
 def _sign(perm) -> int:
     s, p = 1, list(perm)
     for i in range(len(p)):
@@ -53,70 +46,74 @@ def _deg_u(n: int) -> int:
     return 2 * n - 2
 
 
-def _det_bivariate(M: list[list[np.ndarray]], *, permanent: bool = False) -> np.ndarray:
-    """Determinant of an n x n matrix of polynomials in (s, u); entries [i_s, j_u] arrays.
-
-    With ``permanent`` every term is added with sign +1 (the permanent): applied to
-    entrywise absolute values it bounds the sum of |terms| of each coefficient.
-    """
-    n = len(M)
-    deg = _deg_u(n)
-    out = np.zeros((n + 1, deg + 1))
-    for perm in permutations(range(n)):
-        term = np.ones((1, 1))
-        for i, j in enumerate(perm):
-            e = M[i][j]
-            if not e.any():
-                term = None
-                break
-            term = _mul2(term, e)
-        if term is not None:
-            ns, nu = term.shape
-            sign = 1 if permanent else _sign(perm)
-            out[:ns, :min(nu, deg + 1)] += sign * term[:, :deg + 1]
-    return out
-
-
-def _entries(model: ReducedModel, K: np.ndarray) -> list[list[np.ndarray]]:
-    """Entries of s I - A(u U0) + B(u U0) K as arrays [s-degree (2), u-degree (3)];
-    n = len(K) states (5: with the integral of the depth error)."""
-    n = len(K)
-    A0, A1, b = plant_parts(model, n)
-    U0 = model.U0
-    M = []
-    for i in range(n):
-        row = []
-        for j in range(n):
-            e = np.zeros((2, 3))
-            e[1, 0] = 1.0 if i == j else 0.0
-            e[0, 0] = -A0[i, j]
-            e[0, 1] = -A1[i, j] * U0
-            e[0, 2] = b[i] * K[j] * U0**2
-            row.append(e)
-        M.append(row)
-    return M
-
-
 def _readonly(*arrays):
     for a in arrays:
         a.setflags(write=False)
     return arrays
 
 
+@lru_cache(maxsize=8)
+def _perm_table(n: int):
+    """All permutations of range(n) as an index array (P, n) and their signs (P,)."""
+    perms = list(permutations(range(n)))
+    return np.array(perms, dtype=np.intp), np.array([_sign(p) for p in perms], dtype=float)
+
+
+def _det_bivariate_batch(E: np.ndarray, *, permanent: bool = False) -> np.ndarray:
+    """Determinants (or permanents) of a stack of n x n matrices of polynomials in (s, u).
+
+    ``E`` has shape (B, n, n, 2, 3): entry [b, i, j] is the array [i_s, j_u] of a
+    polynomial of degree 1 in s and 2 in u (the entries of s I - A + B K).  All n!
+    permutation products of all B matrices are formed at once (each factor multiplied
+    in by its 6 coefficients), then summed with their signs; the same terms as the
+    Leibniz expansion, so the rounding bounds of :func:`charpoly_magnitudes` hold.
+
+    Returns
+    -------
+    ndarray (B, n + 1, 2 n - 1): coefficient [b, i, j] of s^i u^j.
+    """
+    B, n = E.shape[0], E.shape[1]
+    idx, signs = _perm_table(n)
+    F = E[:, np.arange(n)[None, :], idx]  # (B, P, n, 2, 3): the factors of every term
+    term = F[:, :, 0]
+    for k in range(1, n):
+        ts, tu = term.shape[-2:]
+        out = np.zeros(term.shape[:-2] + (ts + 1, tu + 2))
+        fk = F[:, :, k]
+        for i in range(2):
+            for j in range(3):
+                out[..., i:i + ts, j:j + tu] += fk[..., i, j][..., None, None] * term
+        term = out
+    w = np.ones(len(signs)) if permanent else signs
+    deg = _deg_u(n)
+    return np.einsum("p,bpij->bij", w, term)[:, :, :deg + 1]
+
+
+def _entries_array(model: ReducedModel, Ks: np.ndarray) -> np.ndarray:
+    """Entries of s I - A(u U0) + B(u U0) K for a stack of gains Ks (B, n): shape (B, n, n, 2, 3)."""
+    Ks = np.atleast_2d(np.asarray(Ks, dtype=float))
+    n = Ks.shape[1]
+    A0, A1, b = plant_parts(model, n)
+    U0 = model.U0
+    E = np.zeros((Ks.shape[0], n, n, 2, 3))
+    E[:, :, :, 1, 0] = np.eye(n)
+    E[:, :, :, 0, 0] = -A0
+    E[:, :, :, 0, 1] = -A1 * U0
+    E[:, :, :, 0, 2] = b[None, :, None] * Ks[:, None, :] * U0**2
+    return E
+
+
 @lru_cache(maxsize=64)
 def _basis(model: ReducedModel, n: int = 4):
-    P0 = _det_bivariate(_entries(model, np.zeros(n)))
-    PK = np.stack([_det_bivariate(_entries(model, np.eye(n)[k])) - P0 for k in range(n)])
+    D = _det_bivariate_batch(_entries_array(model, np.vstack([np.zeros(n), np.eye(n)])))
+    P0, PK = D[0].copy(), D[1:] - D[0]
     return _readonly(P0, PK)
 
 
 @lru_cache(maxsize=64)
 def _permanents(model: ReducedModel, n: int = 4):
-    perm0 = _det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.zeros(n))],
-                           permanent=True)
-    permK = np.stack([_det_bivariate([[np.abs(e) for e in row] for row in _entries(model, np.eye(n)[k])],
-                                     permanent=True) for k in range(n)])
-    return _readonly(perm0, permK)
+    D = _det_bivariate_batch(np.abs(_entries_array(model, np.vstack([np.zeros(n), np.eye(n)]))), permanent=True)
+    return _readonly(D[0].copy(), D[1:].copy())
 
 
 def charpoly_basis(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray]:

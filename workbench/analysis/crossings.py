@@ -24,7 +24,7 @@ from ..design import Design
 from ..dynamics import ReducedModel, reduced_model
 from .charpoly import (charpoly_basis, charpoly_magnitudes, hopf_omega2, hurwitz_h, hurwitz_poly, hurwitz_values,
                        pder, peval)
-from .roots import bisect_change, sign_change_roots
+from .roots import horner, refine_sign_change, sign_change_roots
 from .stability import StableInterval, hurwitz_status, stability_pieces, stable_interval
 
 __all__ = ["Crossing", "CrossingSet", "find_crossings", "crossings_batch", "gains_for_levels"]
@@ -198,7 +198,8 @@ def _direct_h(ch: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 
 def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
-    """Relocate Hopf roots by bisection on H evaluated from c_i(u) within u +- h.
+    """Relocate Hopf roots on H evaluated from c_i(u) within u +- h (a bracketed
+    refinement, :func:`.roots.refine_sign_change`).
 
     The expanded coefficients of H = c1 c2 c3 - c1^2 - c0 c3^2 cancel badly where all
     poles meet (near U0 for a slow controller), which moves its roots by up to 1e-9;
@@ -210,9 +211,22 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
     a, b = u - h, u + h
     fa, fb = _direct_h(ch, a), _direct_h(ch, b)
     ok = np.sign(fa) * np.sign(fb) < 0
-    sa = np.sign(fa)
-    a, b = bisect_change(lambda m: np.sign(_direct_h(ch, m)) == sa, a, b)
-    return np.where(ok, 0.5 * (a + b), u)
+    out = np.array(u, dtype=float)
+    if ok.any():
+        c_ok = ch[ok]
+        rows = c_ok.tolist()
+        n = ch.shape[1] - 1
+
+        def scalar(i, x):
+            cv = [horner(rows[i][k], x) for k in range(n)]
+            if n == 4:
+                c0, c1, c2, c3 = cv
+                return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
+            return float(hurwitz_values(np.array(cv)[:, None], n - 1)[0])
+
+        a, b = refine_sign_change(lambda m: _direct_h(c_ok, m), a[ok], b[ok], fa[ok], fb[ok], scalar=scalar)
+        out[ok] = 0.5 * (a + b)
+    return out
 
 
 def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:

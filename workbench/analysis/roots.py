@@ -21,7 +21,7 @@ import numpy as np
 
 from .charpoly import peval
 
-__all__ = ["sign_change_roots", "root_candidates", "bisect_change"]
+__all__ = ["sign_change_roots", "root_candidates", "bisect_change", "refine_sign_change"]
 
 
 def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16):
@@ -58,6 +58,135 @@ def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16):
         if np.all(np.abs(b - a) <= rtol * np.maximum(1.0, np.abs(a))):
             break
     return a, b
+
+
+def refine_sign_change(f, a, b, fa, fb, *, steps: int = 100, rtol: float = 4e-16, noise=None,
+                       scalar=None):
+    """Shrink brackets [a, b] of sign changes of f to the rounding level.
+
+    Vectorised Illinois method (regula falsi with the retained end's value halved when
+    it is kept twice running), which keeps the bracket and so cannot step over the root,
+    like bisection, but needs about 8 evaluations instead of about 55 for smooth f.  A
+    step is a bisection wherever two steps have not halved the bracket, so a flat or
+    noisy f (rounding near a root) costs at most about twice plain bisection.
+
+    Parameters
+    ----------
+    f : callable
+        m -> f(m), array of m's shape.
+    a, b : arrays
+        Brackets with sign(f(a)) != sign(f(b)).
+    fa, fb : arrays
+        f at a and at b.
+    steps : int
+        Most iterations.
+    rtol : float
+        Stop when every b - a <= rtol max(1, |a|) (or f vanished).
+    noise : callable, optional
+        m -> a bound on the rounding error of f(m): where |f(m)| is below it the sign
+        of f says nothing more, m is as good a root as the data determine, and that
+        bracket stops there (instead of bisecting through the noise band).
+    scalar : callable, optional
+        (i, x) -> f of bracket i at the float x, in plain Python.  With few brackets
+        (at most 16) each is then solved on plain floats (the same method, about a
+        microsecond per evaluation) instead of the vectorised iteration, whose numpy
+        overhead dominates for a handful of roots.
+
+    Returns
+    -------
+    a, b : arrays
+        The final brackets; the sign change is at about (a + b) / 2.
+    """
+    a, b = np.array(a, dtype=float), np.array(b, dtype=float)
+    fa, fb = np.array(fa, dtype=float), np.array(fb, dtype=float)
+    if scalar is not None and a.size <= 16:
+        return _brent_each(scalar, a, b, fa, fb, rtol)
+    sa = np.sign(fa)
+    side = np.zeros(a.shape, dtype=np.int8)  # which end moved last: +1 a, -1 b
+
+    def converged(a, b):
+        return np.abs(b - a) <= rtol * np.maximum(1.0, np.abs(a))
+
+    done = converged(a, b)
+    w_old = np.full(a.shape, np.inf)  # the bracket's width two steps ago
+    w_prev = np.abs(b - a)
+    for k in range(steps):
+        if done.all():
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):
+            m = (a * fb - b * fa) / (fb - fa)
+        # a bisection step where the secant leaves the bracket, or where two steps
+        # have not halved it (a flat or noisy f): never slower than bisection
+        slow = np.abs(b - a) > 0.5 * w_old
+        bisect = ~np.isfinite(m) | (m <= np.minimum(a, b)) | (m >= np.maximum(a, b)) | slow
+        m = np.where(bisect, 0.5 * (a + b), m)
+        fm = np.asarray(f(m), dtype=float)
+        live = ~done
+        zero = live & ((fm == 0) if noise is None else (np.abs(fm) <= noise(m)))
+        left = live & ~zero & (np.sign(fm) == sa)   # m on a's side: a moves
+        right = live & ~zero & ~left                # b moves
+        # Illinois: the end kept twice running has its value halved (not after a bisection)
+        fb = np.where(left & (side == 1) & ~bisect, 0.5 * fb, fb)
+        fa = np.where(right & (side == -1) & ~bisect, 0.5 * fa, fa)
+        a, fa = np.where(left | zero, m, a), np.where(left, fm, fa)
+        b, fb = np.where(right | zero, m, b), np.where(right, fm, fb)
+        side = np.where(left, 1, np.where(right, -1, side)).astype(np.int8)
+        w_old, w_prev = np.where(bisect, np.inf, w_prev), np.abs(b - a)
+        done = done | zero | converged(a, b)
+    return a, b
+
+
+def _illinois_scalar(g, a: float, b: float, fa: float, fb: float, rtol: float) -> float:
+    """One sign change of g in [a, b] by the Illinois method on plain floats, with a
+    bisection wherever two steps have not halved the bracket (so it is never much slower
+    than bisection, and usually needs 6-10 evaluations)."""
+    side, w_old = 0, float("inf")
+    for _ in range(200):
+        if abs(b - a) <= rtol * max(1.0, abs(a)):
+            break
+        w = abs(b - a)
+        m = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        bisect = not (min(a, b) < m < max(a, b)) or w > 0.5 * w_old
+        if bisect:
+            m = 0.5 * (a + b)
+        fm = g(m)
+        if fm == 0.0:
+            return m
+        if (fm > 0) == (fa > 0):
+            if side == 1 and not bisect:
+                fb *= 0.5
+            a, fa, side = m, fm, 1
+        else:
+            if side == -1 and not bisect:
+                fa *= 0.5
+            b, fb, side = m, fm, -1
+        w_old = float("inf") if bisect else w
+    return 0.5 * (a + b)
+
+
+def _brent_each(scalar, a, b, fa, fb, rtol):
+    """The scalar method on each bracket (see :func:`refine_sign_change`)."""
+    a, b = a.ravel().copy(), b.ravel().copy()
+    fa, fb = fa.ravel(), fb.ravel()
+    for i in range(a.size):
+        if fa[i] == 0 or fb[i] == 0 or np.sign(fa[i]) == np.sign(fb[i]):
+            if fb[i] == 0:
+                a[i] = b[i]
+            else:
+                b[i] = a[i] if fa[i] == 0 else b[i]
+            continue
+        x = _illinois_scalar(lambda t, i=i: scalar(i, t), float(a[i]), float(b[i]), float(fa[i]), float(fb[i]),
+                             rtol)
+        a[i] = b[i] = x
+    return a, b
+
+
+def horner(coeffs, x: float) -> float:
+    """Ascending coefficients evaluated at a float by Horner's rule, in plain Python."""
+    v = 0.0
+    for ck in reversed(coeffs):
+        v = v * x + ck
+    return v
 
 
 def _shift(c: np.ndarray, centre: float, half: float) -> np.ndarray:
@@ -155,10 +284,14 @@ def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float 
     if len(r_idx) == 0:
         return np.zeros(0, dtype=int), np.zeros(0)
     c = coeffs[r_idx]
-    sa = np.sign(vals[r_idx, j_idx])
-    # bisection in u until the bracket is at the rounding level
-    a, b = bisect_change(lambda m: np.sign(peval(c, m)) == sa, pts[r_idx, j_idx], pts[r_idx, j_idx + 1],
-                         steps=80)
+    # bracketed refinement in u until the bracket is at the rounding level
+    cabs = np.abs(c)
+    deg = c.shape[-1]
+    rows = c.tolist()
+    a, b = refine_sign_change(lambda m: peval(c, m), pts[r_idx, j_idx], pts[r_idx, j_idx + 1],
+                              vals[r_idx, j_idx], vals[r_idx, j_idx + 1],
+                              noise=lambda m: 2.2e-16 * deg * peval(cabs, np.abs(m)),
+                              scalar=lambda i, x: horner(rows[i], x))
     u = 0.5 * (a + b)
     # two sign changes closer than the resolution are rounding noise at a double root
     # (an eigenvalue touching the axis): drop both.

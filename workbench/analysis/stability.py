@@ -48,12 +48,12 @@ def _values_and_bounds(c: np.ndarray, mag: np.ndarray, u: np.ndarray):
     u = np.asarray(u, dtype=float)
     n = c.shape[0] - 1
     if n != 4:
-        v = np.stack([peval(c[i], u) for i in range(n)])
-        e = GAMMA * _EPS * np.stack([peval(mag[i], np.abs(u)) for i in range(n)])
+        v = peval(c[:n, None, :], u[None, :])  # all conditions' coefficients at once
+        e = GAMMA * _EPS * peval(mag[:n, None, :], np.abs(u)[None, :])
         dv, de = zip(*(hurwitz_values(v, k, e) for k in lienard_chipart(n)))
         return np.vstack([v, np.stack(dv)]), np.vstack([e, np.stack(de)])
-    v = np.stack([peval(c[i], u) for i in range(4)])
-    e = GAMMA * _EPS * np.stack([peval(mag[i], np.abs(u)) for i in range(4)])
+    v = peval(c[:4, None, :], u[None, :])
+    e = GAMMA * _EPS * peval(mag[:4, None, :], np.abs(u)[None, :])
     c0, c1, c2, c3 = v
     e0, e1, e2, e3 = e
     a0, a1, a2, a3 = np.abs(v)
@@ -128,6 +128,36 @@ def _merge(cuts: np.ndarray, preferred: np.ndarray, tol: float) -> np.ndarray:
     return np.array(out)
 
 
+def _locate_status_changes(c, mag, a: np.ndarray, b: np.ndarray, sa: np.ndarray, sb: np.ndarray,
+                           cuts: np.ndarray, tol: float) -> np.ndarray:
+    """Where the status changes between a (status sa) and b (status sb).
+
+    Most changes happen at a cut already found (a root of a condition), in or within
+    tol of the bracket: where the direct test at x - tol and x + tol (clipped to the
+    bracket) already gives sa and sb, the change is proven within that narrower bracket,
+    so the bisection on the direct test that locates every change to rounding starts
+    from it (about half the steps)."""
+    if len(cuts):
+        # the cut nearest each bracket (inside it, or within tol outside)
+        j = np.searchsorted(cuts, a, side="left")
+        x_in = cuts[np.minimum(j, len(cuts) - 1)]
+        x_out = cuts[np.maximum(j - 1, 0)]
+        d_in = np.where(j < len(cuts), np.maximum(x_in - b, 0.0), np.inf)
+        d_out = np.where(j > 0, a - x_out, np.inf)
+        x = np.where(d_in <= d_out, x_in, x_out)
+        inside = np.minimum(d_in, d_out) <= tol
+        if inside.any():
+            L = np.clip(x - tol, a, b)
+            R = np.clip(x + tol, a, b)
+            sv = hurwitz_status(c, mag, np.concatenate([L[inside], R[inside]]))
+            k = int(inside.sum())
+            ok = (sv[:k] == sa[inside]) & (sv[k:] == sb[inside])
+            idx = np.nonzero(inside)[0][ok]
+            a, b = a.copy(), b.copy()
+            a[idx], b[idx] = L[inside][ok], R[inside][ok]  # the change is proven in [L, R]
+    return _bisect_status(c, mag, a, b, sa)
+
+
 def _bisect_status(c, mag, a: np.ndarray, b: np.ndarray, sa: np.ndarray) -> np.ndarray:
     """Where the status changes between a (status sa) and b, by bisection on the direct test."""
     a, b = bisect_change(lambda m: hurwitz_status(c, mag, m) == sa, a, b)
@@ -171,7 +201,8 @@ def stability_pieces(c: np.ndarray, mag: np.ndarray, lo: float, hi: float, *,
     st = hurwitz_status(c, mag, probes)
     change = np.nonzero(st[1:] != st[:-1])[0]
     if len(change):
-        extra = _bisect_status(c, mag, probes[change], probes[change + 1], st[change])
+        extra = _locate_status_changes(c, mag, probes[change], probes[change + 1], st[change], st[change + 1],
+                                       cuts, tol)
         cuts = _merge(np.concatenate([cuts, extra]),
                       np.concatenate([np.zeros(len(cuts), bool), np.ones(len(extra), bool)]), tol)
         cuts = cuts[(cuts > lo) & (cuts < hi)]
