@@ -69,3 +69,48 @@ def test_bivariate_charpoly_equals_numpy_on_random_designs_and_gains():
             assert np.all(np.abs(ours - ref) <= 1e-9 * np.max(np.abs(ref)))
     P0, PK = charpoly_basis(reduced_model(base))
     assert not P0.flags.writeable and not PK.flags.writeable  # the cached basis is read-only
+
+
+def test_five_state_charpoly_equals_numpy_on_random_gains():
+    """n = 5 (integral action on depth): the 120-term Leibniz expansion against numpy's
+    poly(A - B K) of the augmented plant at random speeds and five random gains."""
+    rng = np.random.default_rng(5)
+    base = load_design()
+    for _ in range(8):
+        d = base.with_(z_GB=float(rng.uniform(0.01, 0.2)), U0=float(rng.uniform(1.0, 5.0)))
+        m = reduced_model(d)
+        K = rng.normal(size=5) * np.array([1.0, 1.0, 1.0, 0.01, 1e-4])
+        c = closed_loop_coefficients(m, K)
+        assert c.shape[0] == 6
+        for u in rng.uniform(0.1, 2.0, 3):
+            ref = np.poly(closed_loop_matrix(m, K, u * d.U0))[::-1]
+            ours = peval(c, u)
+            assert np.all(np.abs(ours - ref) <= 1e-9 * np.max(np.abs(ref)))
+
+
+@pytest.mark.parametrize("scalar", [False, True])
+def test_bracketed_refinement_finds_each_root_to_rounding_in_few_steps(scalar):
+    """refine_sign_change (the Illinois method, vectorised or on plain floats) against
+    the known roots of random polynomials: each root to 1e-14, never stepping out of its
+    bracket, in far fewer evaluations than the 50-odd of bisection."""
+    from workbench.analysis.roots import horner, refine_sign_change
+
+    rng = np.random.default_rng(2)
+    roots = np.sort(rng.uniform(-2, 2, 5))
+    c = _poly(roots, 3.0)
+    gaps = np.diff(roots).min() / 3
+    a, b = roots - gaps * rng.uniform(0.2, 1, 5), roots + gaps * rng.uniform(0.2, 1, 5)
+    calls = []
+
+    def f(m):
+        calls.append(1)
+        return peval(c, m)
+
+    rows = [c.tolist()] * 5
+    ra, rb = refine_sign_change(f, a, b, peval(c, a), peval(c, b),
+                                scalar=(lambda i, x: (calls.append(1), horner(rows[i], x))[1]) if scalar else None)
+    x = 0.5 * (ra + rb)
+    np.testing.assert_allclose(x, roots, rtol=0, atol=1e-14)
+    assert np.all((x >= a) & (x <= b))
+    per_root = len(calls) / (5 if scalar else 1)
+    assert per_root < 30

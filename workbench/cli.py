@@ -159,6 +159,7 @@ def _parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="fewer simulations and orbits")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     rp.add_argument("--json", dest="json_path", metavar="PATH", help="write a JSON summary")
+    rp.add_argument("--sweep", metavar="SPEC", help="run (or resume) this sweep and add its page")
 
     tu = sub.add_parser("tune", help="interactive tuning of alpha, z_GB, T_C' and U0 on the live map")
     tu.add_argument("design", nargs="?", metavar="DESIGN",
@@ -166,6 +167,21 @@ def _parser() -> argparse.ArgumentParser:
     tu.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="override a design parameter (repeatable)")
     tu.add_argument("--save", metavar="PATH", help="where 'Save design' writes (default designs/NAME-tuned.toml)")
+
+    sw = sub.add_parser("sweep", help="design-space sweep and coefficient uncertainty, resumable, on all cores "
+                                      "or a Dask cluster")
+    sw.add_argument("spec", metavar="SPEC", help="sweep specification TOML (see workbench.synthesis.sweep)")
+    sw.add_argument("--store", metavar="PATH",
+                    help="SQLite store of finished cases (default: SPEC with the suffix .sqlite); a killed "
+                         "sweep resumes from it")
+    sw.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: all CPUs; 1: serial)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://10.0.0.5:8786")
+    sw.add_argument("--json", dest="json_path", metavar="PATH",
+                    help="write the summary to PATH ('-' for standard output)")
+    sw.add_argument("-o", "--figure", metavar="PATH",
+                    help="write the probability of stability and the tornado chart (.png, .pdf, .svg)")
+    sw.add_argument("--csv", metavar="PATH", help="export the stored cases of this sweep as CSV")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
 
     st = sub.add_parser("study", help="the paper's Section 5 parameter studies")
     st.add_argument("study", choices=["speed", "metacentric", "bowplanes", "lowspeed", "planes", "trim"],
@@ -483,7 +499,8 @@ def _cmd_report(args, _design) -> dict:
         out = Path("reports") / f"{designs[0].name}.pdf"
     from .report import build_report
 
-    _, v = build_report(designs, out, quick=args.quick, progress=not args.quiet)
+    summary = _sweep_summary(args.sweep, progress=not args.quiet) if args.sweep else None
+    _, v = build_report(designs, out, quick=args.quick, progress=not args.quiet, sweep=summary)
     if args.json_path != "-":
         print(v)
         _after_commit(f"report written to {out}")
@@ -548,6 +565,71 @@ def _cmd_tune(args, design) -> dict:
     return {"design": tuner.design.to_dict()}
 
 
+def _sweep_summary(spec_path: str, *, progress: bool):
+    """Run or resume the sweep of ``spec_path`` (store beside it) on all cores; its summary."""
+    from .synthesis.executors import make_executor
+    from .synthesis.store import SweepStore
+    from .synthesis.sweep import load_spec, run_sweep, summarize
+
+    if not Path(spec_path).is_file():
+        raise InputError("no such file", source="--sweep", value=spec_path)
+    spec = load_spec(spec_path)
+    ex = make_executor()
+    try:
+        with SweepStore(Path(spec_path).with_suffix(".sqlite")) as st:
+            run = run_sweep(spec, st, ex, progress=progress)
+            return summarize(spec, st, run=run, executor=ex)
+    finally:
+        ex.close()
+
+
+def _cmd_sweep(args, _design) -> dict:
+    from .synthesis.store import SweepStore
+    from .synthesis.sweep import case_rows, load_spec, run_sweep, summarize, write_csv
+
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        raise InputError("must be a whole number from 1 to 1024", source="--workers", value=args.workers)
+    if args.workers is not None and args.scheduler:
+        raise InputError("give either --workers (local processes) or --scheduler (a Dask cluster), not both",
+                         source="--scheduler", value=args.scheduler)
+    _check_output(args.csv, option="--csv", formats=(".csv",))
+    if not Path(args.spec).is_file():
+        raise InputError("no such file", source="sweep", value=args.spec)
+    spec = load_spec(args.spec)
+    store_path = Path(args.store) if args.store else Path(args.spec).with_suffix(".sqlite")
+    if store_path.is_dir() or not (store_path.parent if str(store_path.parent) else Path(".")).is_dir():
+        raise InputError("must be a file in an existing folder", source="--store", value=str(store_path))
+    from ._atomic import _is_special
+
+    if _is_special(store_path):
+        raise InputError("must be a regular file (the store is a database)", source="--store", value=str(store_path))
+    from .synthesis.executors import make_executor
+
+    import sqlite3
+
+    try:
+        store = SweepStore(store_path)
+    except (sqlite3.DatabaseError, ValueError) as exc:
+        raise InputError(f"is not a sweep store ({exc})", source="--store", value=str(store_path)) from None
+    ex = make_executor(workers=args.workers, scheduler=args.scheduler)
+    try:
+        run = run_sweep(spec, store, ex, progress=not args.quiet and args.json_path != "-")
+        summary = summarize(spec, store, run=run, executor=ex)
+        if args.csv:
+            write_csv(case_rows(spec, store), args.csv)
+    finally:
+        ex.close()
+        store.close()
+    _show(args, summary.text(), lambda: summary.plot().figure)
+    if args.json_path != "-":
+        _after_commit(f"{run.computed + run.reused} cases in {store_path}"
+                      + (f"; CSV written to {args.csv}" if args.csv else ""))
+    if run.errors:
+        _after_commit(f"workbench: {run.errors} case(s) failed with an internal error (stored with the message; "
+                      "a bug: please report it)")
+    return summary.to_dict()
+
+
 def _cmd_study(args, design) -> dict:
     from .synthesis.studies import run_study
 
@@ -559,7 +641,7 @@ def _cmd_study(args, design) -> dict:
 
 _COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
              "simulate": _cmd_simulate, "verify": _cmd_verify, "cycles": _cmd_cycles, "tolerance": _cmd_tolerance, "optimize": _cmd_optimize,
-             "compare": _cmd_compare}
+             "compare": _cmd_compare, "sweep": _cmd_sweep}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -578,7 +660,7 @@ def main(argv: list[str] | None = None) -> int:
             _check_out_dir(args.out_dir)
         from .design import load_design
 
-        design = None if args.command in ("compare", "report") else load_design(args.design, args.overrides)
+        design = None if args.command in ("compare", "report", "sweep") else load_design(args.design, args.overrides)
         _NOTES.clear()
         # every output of a command is committed together, or none; the tuner is
         # interactive, and its buttons write when clicked, so it runs outside

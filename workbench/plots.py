@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
-__all__ = ["ResultPlot", "plot_eigenvalues", "plot_dynamic_loss", "plot_optimization", "plot_map",
+__all__ = ["ResultPlot", "plot_sweep", "plot_eigenvalues", "plot_dynamic_loss", "plot_optimization", "plot_map",
            "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus",
            "plot_time_history", "plot_l1", "plot_amplitude_response", "plot_cycle_branches", "plot_tolerance",
            "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]
@@ -359,6 +359,57 @@ def plot_optimization(r, ax=None):
     ax.set_title(f"{r.design.name}: stable speed ranges of the gain search", fontsize=10)
     ax.grid(True, axis="x", lw=0.3)
     return ax
+
+
+def plot_sweep(summary, axes=None):
+    """Two panels: the probability of stability (over U/U0 for each design point, or over
+    U/U0 and T_C' with region data) and the tornado chart of the coefficients (Spearman
+    rank correlation with the margins above and below U0); the two Axes."""
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.8), layout="constrained",
+                                 gridspec_kw={"width_ratios": [1.5, 1.0]})
+    ax, tx = axes
+    pts = summary.points
+    p0 = pts[0] if pts else None
+    if p0 is not None and p0.p_map is not None and summary.T_C_levels is not None:
+        m = ax.pcolormesh(summary.u_ratio, summary.T_C_levels, p0.p_map, cmap="Blues", vmin=0, vmax=1,
+                          shading="nearest")
+        cs = ax.contour(summary.u_ratio, summary.T_C_levels, p0.p_map, levels=[0.5, 0.95], colors=["0.3", "k"],
+                        linewidths=[0.8, 1.2])
+        ax.clabel(cs, fmt={0.5: "50 %", 0.95: "95 %"}, fontsize=7)
+        ax.set_yscale("log")
+        ax.set_ylabel("control time constant T_C'")
+        ax.figure.colorbar(m, ax=ax, label="probability of stability")
+        ax.set_title(f"{summary.spec.name}: probability of stability over the map", fontsize=10)
+    else:
+        for p in pts[:8]:
+            label = ", ".join(f"{k} = {v:g}" for k, v in p.params.items()) or "base design"
+            ax.plot(summary.u_ratio, p.p_stable, lw=1.5, label=label)
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_ylabel("probability of stability")
+        ax.set_title(f"{summary.spec.name}: probability of stability at the design T_C'", fontsize=10)
+        if len(pts) > 1:
+            ax.legend(fontsize=7, loc="best")
+    ax.axvline(1.0, color="0.5", lw=0.8, ls=":")
+    ax.set_xlabel("speed ratio U / U0")
+    ax.grid(True, lw=0.3)
+    sens = p0.sensitivity if p0 is not None else None
+    if sens:
+        items = sorted(sens.items(), key=lambda kv: abs(kv[1]["hi"]) + abs(kv[1]["lo"]))
+        y = np.arange(len(items))
+        tx.barh(y + 0.18, [v["hi"] for _, v in items], height=0.36, color="#d62728", label="margin above U0")
+        tx.barh(y - 0.18, [v["lo"] for _, v in items], height=0.36, color="#1f5fb4", label="margin below U0")
+        tx.set_yticks(y, [k for k, _ in items])
+        tx.axvline(0.0, color="0.3", lw=0.8)
+        tx.set_xlim(-1, 1)
+        tx.legend(fontsize=7, loc="lower right")
+    else:
+        tx.text(0.5, 0.5, "fewer than 10 draws: no rank correlation", ha="center", va="center",
+                transform=tx.transAxes, fontsize=8)
+    tx.set_xlabel("Spearman rank correlation with the margin")
+    tx.set_title("which coefficients matter (first design point)", fontsize=10)
+    tx.grid(True, axis="x", lw=0.3)
+    return axes
 
 
 def plot_root_locus(sweep, ax=None, *, design_poles=(), crossings=()):

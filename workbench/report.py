@@ -529,10 +529,14 @@ def _summary_page(data: ReportData, number: int) -> Figure:
     src.append("")
     src.append("Assumptions (values no source gives):")
     assumed = v.assumptions()
-    if not assumed:
+    bands = [k for k in assumed if k.startswith("uncertainty.")]  # sweeps only: one line
+    assumed = {k: p for k, p in assumed.items() if k not in bands}
+    if not assumed and not bands:
         src.append("  none")
     for key, p in assumed.items():
         src.append(_wrap(f"- {key}: {p.note or 'assumed'}", 62))
+    if bands:
+        src.append(_wrap(f"- the uncertainty bands of {len(bands)} coefficients (used by workbench sweep only)", 62))
     if d.C_D != v.C_D or d.delta_sat != v.delta_sat:
         src.append(_wrap(f"- the design overrides C_D = {d.C_D:g}, delta_sat = {d.delta_sat:g} rad", 62))
     if len(data.designs) > 1:
@@ -916,6 +920,21 @@ def _study_page(st, number: int) -> Figure:
     return fig
 
 
+def _sweep_page(summary, number: int) -> Figure:
+    """A sweep's robust answers: probability of stability, tornado chart, summary text."""
+    fig = _page(f"Coefficient uncertainty and design sweep: {summary.spec.name}", number)
+    plots.plot_sweep(summary, axes=(fig.add_axes([0.06, 0.47, 0.5, 0.4]), fig.add_axes([0.68, 0.47, 0.28, 0.4])))
+    txt = summary.text().splitlines()
+    body = "\n".join(_wrap(line, 150) for line in txt[:24])
+    fig.text(0.04, 0.38, body, fontsize=7.4, va="top", family="monospace")
+    fig.text(0.04, 0.06, _wrap(
+        "Every case is the exact analysis of one vehicle: the coefficients scaled within the bands of the vehicle file "
+        "(their sources on page 1), the autopilot's gains those designed for the nominal vehicle.  The worst case is the "
+        "worst found by bounded optimisation from the worst draws, each point analysed exactly: a case found, not a "
+        "bound.", 190), fontsize=7.6, va="top")
+    return fig
+
+
 #: The report's pages in order: (title, builder(data, number) -> Figure).  The studies
 #: the design asks for come before the last page.
 PAGES = (
@@ -939,7 +958,7 @@ _DRAW_RANK = {_table_page: 1, _differences_page: 1, _time_history_page: 2, _ampl
 _STUDY_RANK = 5
 
 
-def build_report(designs, path, *, quick: bool = False, progress: bool = True):
+def build_report(designs, path, *, quick: bool = False, progress: bool = True, sweep=None):
     """Write the PDF report of ``designs`` (the first is reported in detail) to ``path``.
 
     Parameters
@@ -952,6 +971,9 @@ def build_report(designs, path, *, quick: bool = False, progress: bool = True):
         Shorter simulations (the settings are stated on the methods page).
     progress : bool
         A progress bar on standard error, when it is a terminal.
+    sweep : SweepSummary, optional
+        A sweep's summary (:func:`workbench.synthesis.sweep.summarize`), shown on a page
+        of its own before the methods page.
 
     Returns
     -------
@@ -968,6 +990,10 @@ def build_report(designs, path, *, quick: bool = False, progress: bool = True):
         pages.append((f"Parameter study: {name}",
                       lambda dt, n, k=k: _study_page(dt.wait("studies").studies[k], n)))
         ranks.append(_STUDY_RANK)
+    if sweep is not None:
+        pages.append((f"Coefficient uncertainty and design sweep: {sweep.spec.name}",
+                      lambda dt, n: _sweep_page(sweep, n)))
+        ranks.append(1)
     pages.append(PAGES[-1])
     ranks.append(0)
     prog = Progress(1 + len(pages), progress)

@@ -256,15 +256,17 @@ def _aligned(ea, ca, eb, cb, ulo: float):
 
 
 def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5,
-                  halvings: int = 24, batch=None) -> RegionStrips:
+                  halvings: int = 24, batch=None, gains=None) -> RegionStrips:
     """The regions of the map as :class:`RegionStrips` on the given T_C' levels; an edge
     not at a crossing is located to (strip width / samples) / 2^halvings.  ``batch``:
-    the crossings of exactly these levels, if already computed (:func:`crossings_batch`)."""
+    the crossings of exactly these levels, if already computed (:func:`crossings_batch`).
+    ``gains`` (levels, n): the gains of each level instead of the design's own family
+    (a sweep's perturbed vehicle flown with the gains designed for the nominal one)."""
     model = reduced_model(design)
     ulo, uhi = u_ratio_range
     T = np.asarray(T_C_levels, dtype=float)
     P0, PK = charpoly_basis(model, design.n_states)
-    K = family_gains(design, T)
+    K = family_gains(design, T) if gains is None else np.asarray(gains, dtype=float)
     b = batch if batch is not None else crossings_batch(P0 + np.tensordot(K, PK, axes=(1, 0)), ulo, uhi)
     rows, lo, hi = [], [], []
     for r in range(len(T)):

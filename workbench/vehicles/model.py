@@ -28,11 +28,14 @@ from ..errors import InputError
 from ._toml import as_float, as_str, check_keys, read_toml
 from .hull import Hull
 
-__all__ = ["Vehicle", "Provenance", "load_vehicle", "preset_names", "HYDRO_KEYS"]
+__all__ = ["Vehicle", "Provenance", "load_vehicle", "preset_names", "HYDRO_KEYS", "BAND_KEYS"]
 
 HYDRO_KEYS = ("Z_w", "M_w", "Z_q", "M_q", "Z_wdot", "M_wdot", "Z_qdot", "M_qdot")
 _PLANE_KEYS = ("Z_delta", "M_delta")
 _QTY_KEYS = {"value", "unit", "source", "assumed", "note"}
+#: Coefficients that may carry an uncertainty band ([uncertainty] table).
+BAND_KEYS = HYDRO_KEYS + ("Z_delta", "M_delta", "m_prime", "Iy_prime")
+_BAND_ENTRY_KEYS = {"band", "source", "assumed", "note"}
 
 
 @dataclass(frozen=True)
@@ -86,6 +89,9 @@ class Vehicle:
         ``{key: full citation}``.
     path : str
         Where the data were read from (``"preset:suboff"`` for presets).
+    bands : tuple of (str, float)
+        Relative half-widths of the coefficients' uncertainty (``[uncertainty]``; e.g.
+        0.05 for +-5 %), each with its provenance under ``uncertainty.<name>``.
     """
 
     name: str
@@ -117,6 +123,7 @@ class Vehicle:
     provenance: dict = field(default_factory=dict, compare=False, repr=False)
     references: dict = field(default_factory=dict, compare=False, repr=False)
     path: str = ""
+    bands: tuple = field(default=(), compare=False)
 
     # -- derived -----------------------------------------------------------
     @property
@@ -175,6 +182,7 @@ _SECTIONS = {
     "stern_planes": (set(_PLANE_KEYS), set(_PLANE_KEYS)),
     "bow_planes": (set(_PLANE_KEYS), set(_PLANE_KEYS)),
     "hull": ({"profile", "x_nose", "x", "b", "source", "assumed", "note"}, {"profile"}),
+    "uncertainty": (set(BAND_KEYS), ()),
     "defaults": ({"C_D", "delta_sat"}, {"C_D", "delta_sat"}),
 }
 _REQUIRED_SECTIONS = ("vehicle", "constants", "mass", "hydrodynamics", "stern_planes",
@@ -317,14 +325,46 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
                          f"planform area below L^2", source=source,
                          key="hull")
 
+    bands = _parse_bands(data.get("uncertainty", {}), source=source, prov=prov)
     v = Vehicle(name=name, title=title, L=L, rho=rho, g=g, m_prime=m_prime, Iy_prime=Iy_prime,
                 x_G=x_G, x_B=x_B, z_B=z_B, Z_ds=Z_ds, M_ds=M_ds, Z_db=Z_db, M_db=M_db,
                 has_bow_planes=has_bow, hull=hull, C_D=C_D, delta_sat=delta_sat,
-                provenance=prov, references=dict(refs), path=label, **hyd)
+                provenance=prov, references=dict(refs), path=label, bands=bands, **hyd)
     if v.m_prime - v.Z_wdot <= 0 or v.Iy_prime - v.M_qdot <= 0 or v.D_v_prime() <= 0:
         raise InputError(f"mass matrix is not positive definite (D_v' = {v.D_v_prime():.6g} <= 0, "
                          f"or m' - Z'_wdot or I_y' - M'_qdot <= 0)", source=source, key="mass")
     return v
+
+
+def _parse_bands(table: dict, *, source: str, prov: dict) -> tuple:
+    """[uncertainty]: { band = relative half-width, source = "..." | assumed = true }."""
+    out = []
+    for k in BAND_KEYS:
+        if k not in table:
+            continue
+        entry, key = table[k], f"uncertainty.{k}"
+        if not isinstance(entry, dict):
+            raise InputError("must be a table { band = 0.05, source = \"...\" } or { band = ..., assumed = true }",
+                             source=source, key=key, value=entry)
+        check_keys(entry, _BAND_ENTRY_KEYS, ("band",), source=source, prefix=key + ".")
+        b = as_float(entry["band"], source=source, key=key + ".band")
+        if not 0 <= b < 1:
+            raise InputError("must be >= 0 and < 1 (a relative half-width: 0.05 is +-5 %)", source=source,
+                             key=key + ".band", value=entry["band"])
+        assumed = entry.get("assumed", False)
+        if not isinstance(assumed, bool):
+            raise InputError("must be true or false", source=source, key=key + ".assumed", value=assumed)
+        src = entry.get("source")
+        if src is not None:
+            src = as_str(src, source=source, key=key + ".source").strip() or None
+        if src is None and not assumed:
+            raise InputError("has no provenance: give source = \"...\" or assumed = true", source=source, key=key)
+        note = entry.get("note")
+        if note is not None:
+            as_str(note, source=source, key=key + ".note")
+        prov[key] = Provenance(src, assumed, None, note)
+        out.append((k, b))
+    return tuple(out)
 
 
 def _one_of(mass: dict, dim: str, prime: str, to_prime, q, source: str) -> float:

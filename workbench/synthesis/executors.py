@@ -1,0 +1,129 @@
+"""Where the cases of a sweep run: one interface, three engines (issue 12).
+
+An executor takes a function and a list of work items (chunks of cases) and yields
+``(index, result)`` pairs as the items finish, in any order.  The function and the
+items are plain picklable objects, so the same call runs
+
+- here, one item after the other (:class:`SerialExecutor`),
+- on local processes, all cores by default (:class:`ProcessExecutor`), or
+- on a Dask distributed cluster (:class:`DaskExecutor`, given a scheduler address).
+
+Results do not depend on the engine: every case is a pure function of its inputs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor"]
+
+
+class SerialExecutor:
+    """Every item here, in order (for tests, debugging and tiny sweeps)."""
+
+    name = "serial"
+    workers = 1
+
+    def map_unordered(self, fn, items):
+        for i, item in enumerate(items):
+            yield i, fn(item)
+
+    def close(self) -> None:
+        pass
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the workers
+    """Linux: a worker is killed when the sweep's process dies (even by SIGKILL), so a
+    killed sweep leaves no orphan computing cases nobody will store."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+class ProcessExecutor:
+    """Local worker processes (``concurrent.futures``), ``workers`` of them (default:
+    the CPUs this process may use)."""
+
+    name = "processes"
+
+    def __init__(self, workers: int | None = None):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+        self.workers = int(workers or n)
+        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context("spawn")
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_die_with_parent)
+
+    def map_unordered(self, fn, items):
+        from concurrent.futures import as_completed
+
+        futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
+        try:
+            for f in as_completed(futures):
+                yield futures[f], f.result()
+        finally:
+            for f in futures:
+                f.cancel()
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor:
+    """A Dask distributed cluster at ``address`` (``tcp://host:port``).  Its workers
+    need this same workbench installed."""
+
+    name = "dask"
+    connect_timeout = 10.0  # s to wait for the scheduler
+
+    def __init__(self, address: str, *, timeout: float | None = None):
+        from ..errors import InputError
+
+        try:
+            from distributed import Client
+        except ImportError:
+            raise InputError("needs Dask's distributed scheduler: pip install 'dask[distributed]'",
+                             source="--scheduler", value=address) from None
+        try:
+            self._client = Client(address, timeout=timeout or self.connect_timeout, set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"cannot reach the Dask scheduler ({type(exc).__name__}: "
+                             f"{str(exc).splitlines()[0] if str(exc) else 'no answer'})",
+                             source="--scheduler", value=address) from None
+        info = self._client.scheduler_info()
+        self.workers = max(1, sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()))
+
+    def map_unordered(self, fn, items):
+        from distributed import as_completed
+
+        items = list(items)
+        futures = self._client.map(fn, items, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for f in as_completed(futures, loop=self._client.loop):
+                yield index[f.key], f.result()
+        finally:
+            left = [f for f in futures if not f.done()]
+            if left:
+                self._client.cancel(left)
+
+    def close(self) -> None:
+        self._client.close()
+
+
+def make_executor(*, workers: int | None = None, scheduler: str | None = None):
+    """The executor for the CLI's options: Dask with a scheduler address, serial for
+    ``workers == 1``, else local processes."""
+    if scheduler:
+        return DaskExecutor(scheduler)
+    if workers == 1:
+        return SerialExecutor()
+    return ProcessExecutor(workers)
