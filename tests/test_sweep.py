@@ -17,12 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import DESIGNS
 from workbench.analysis.crossings import find_crossings
 from workbench.analysis.eigen import closed_loop_eigenvalues
 from workbench.control_law import design_gains
 from workbench.design import load_design
-from workbench.errors import InputError
 from workbench.synthesis.executors import ProcessExecutor, SerialExecutor
 from workbench.synthesis.store import SweepStore
 from workbench.synthesis.sweep import (case_rows, load_spec, perturbed, run_sweep, summarize, to_pandas,

@@ -72,7 +72,7 @@ def _det_bivariate_batch(E: np.ndarray, *, permanent: bool = False) -> np.ndarra
     -------
     ndarray (B, n + 1, 2 n - 1): coefficient [b, i, j] of s^i u^j.
     """
-    B, n = E.shape[0], E.shape[1]
+    n = E.shape[1]
     idx, signs = _perm_table(n)
     F = E[:, np.arange(n)[None, :], idx]  # (B, P, n, 2, 3): the factors of every term
     term = F[:, :, 0]

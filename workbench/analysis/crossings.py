@@ -24,7 +24,7 @@ from ..design import Design
 from ..dynamics import ReducedModel, reduced_model
 from .charpoly import (charpoly_basis, charpoly_magnitudes, hopf_omega2, hurwitz_h, hurwitz_poly, hurwitz_values,
                        pder, peval)
-from .roots import horner, refine_sign_change, sign_change_roots
+from .roots import horner, refine_sign_change, row_lists, sign_change_roots
 from .stability import StableInterval, hurwitz_status, stability_pieces, stable_interval
 
 __all__ = ["Crossing", "CrossingSet", "find_crossings", "crossings_batch", "gains_for_levels"]
@@ -214,17 +214,18 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
     out = np.array(u, dtype=float)
     if ok.any():
         c_ok = ch[ok]
-        rows = c_ok.tolist()
+        rows = row_lists(c_ok)
         n = ch.shape[1] - 1
 
         def scalar(i, x):
-            cv = [horner(rows[i][k], x) for k in range(n)]
+            cv = [horner(rows(i)[k], x) for k in range(n)]
             if n == 4:
                 c0, c1, c2, c3 = cv
                 return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
             return float(hurwitz_values(np.array(cv)[:, None], n - 1)[0])
 
-        a, b = refine_sign_change(lambda m: _direct_h(c_ok, m), a[ok], b[ok], fa[ok], fb[ok], scalar=scalar)
+        a, b = refine_sign_change(lambda m: _direct_h(c_ok, m), a[ok], b[ok], fa[ok], fb[ok], scalar=scalar,
+                                  steps=60)
         out[ok] = 0.5 * (a + b)
     return out
 

@@ -60,15 +60,16 @@ def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16):
     return a, b
 
 
-def refine_sign_change(f, a, b, fa, fb, *, steps: int = 100, rtol: float = 4e-16, noise=None,
-                       scalar=None):
+def refine_sign_change(f, a, b, fa, fb, *, steps: int = 80, rtol: float = 4e-16, scalar=None):
     """Shrink brackets [a, b] of sign changes of f to the rounding level.
 
-    Vectorised Illinois method (regula falsi with the retained end's value halved when
-    it is kept twice running), which keeps the bracket and so cannot step over the root,
-    like bisection, but needs about 8 evaluations instead of about 55 for smooth f.  A
-    step is a bisection wherever two steps have not halved the bracket, so a flat or
-    noisy f (rounding near a root) costs at most about twice plain bisection.
+    With few brackets (at most 16: one design's crossings) and a plain-float version of
+    f, each bracket is solved on Python floats by the Illinois method (regula falsi
+    with the end kept twice running halved; a bisection wherever two steps have not
+    halved the bracket), about 10 evaluations of a microsecond each.  Many brackets (a
+    map's) are bisected together on numpy arrays: there the cost of an iteration is its
+    numpy overhead, and bisection's is the smallest.  Either way the bracket is kept,
+    so no root is stepped over.
 
     Parameters
     ----------
@@ -79,18 +80,11 @@ def refine_sign_change(f, a, b, fa, fb, *, steps: int = 100, rtol: float = 4e-16
     fa, fb : arrays
         f at a and at b.
     steps : int
-        Most iterations.
+        Most bisection steps.
     rtol : float
-        Stop when every b - a <= rtol max(1, |a|) (or f vanished).
-    noise : callable, optional
-        m -> a bound on the rounding error of f(m): where |f(m)| is below it the sign
-        of f says nothing more, m is as good a root as the data determine, and that
-        bracket stops there (instead of bisecting through the noise band).
+        Stop when every b - a <= rtol max(1, |a|).
     scalar : callable, optional
-        (i, x) -> f of bracket i at the float x, in plain Python.  With few brackets
-        (at most 16) each is then solved on plain floats (the same method, about a
-        microsecond per evaluation) instead of the vectorised iteration, whose numpy
-        overhead dominates for a handful of roots.
+        (i, x) -> f of bracket i at the float x, in plain Python (see above).
 
     Returns
     -------
@@ -102,51 +96,20 @@ def refine_sign_change(f, a, b, fa, fb, *, steps: int = 100, rtol: float = 4e-16
     if scalar is not None and a.size <= 16:
         return _brent_each(scalar, a, b, fa, fb, rtol)
     sa = np.sign(fa)
-    side = np.zeros(a.shape, dtype=np.int8)  # which end moved last: +1 a, -1 b
-
-    def converged(a, b):
-        return np.abs(b - a) <= rtol * np.maximum(1.0, np.abs(a))
-
-    done = converged(a, b)
-    w_old = np.full(a.shape, np.inf)  # the bracket's width two steps ago
-    w_prev = np.abs(b - a)
-    for k in range(steps):
-        if done.all():
-            break
-        with np.errstate(divide="ignore", invalid="ignore"):
-            m = (a * fb - b * fa) / (fb - fa)
-        # a bisection step where the secant leaves the bracket, or where two steps
-        # have not halved it (a flat or noisy f): never slower than bisection
-        slow = np.abs(b - a) > 0.5 * w_old
-        bisect = ~np.isfinite(m) | (m <= np.minimum(a, b)) | (m >= np.maximum(a, b)) | slow
-        m = np.where(bisect, 0.5 * (a + b), m)
-        fm = np.asarray(f(m), dtype=float)
-        live = ~done
-        zero = live & ((fm == 0) if noise is None else (np.abs(fm) <= noise(m)))
-        left = live & ~zero & (np.sign(fm) == sa)   # m on a's side: a moves
-        right = live & ~zero & ~left                # b moves
-        # Illinois: the end kept twice running has its value halved (not after a bisection)
-        fb = np.where(left & (side == 1) & ~bisect, 0.5 * fb, fb)
-        fa = np.where(right & (side == -1) & ~bisect, 0.5 * fa, fa)
-        a, fa = np.where(left | zero, m, a), np.where(left, fm, fa)
-        b, fb = np.where(right | zero, m, b), np.where(right, fm, fb)
-        side = np.where(left, 1, np.where(right, -1, side)).astype(np.int8)
-        w_old, w_prev = np.where(bisect, np.inf, w_prev), np.abs(b - a)
-        done = done | zero | converged(a, b)
-    return a, b
+    return bisect_change(lambda m: np.sign(f(m)) == sa, a, b, steps=steps, rtol=rtol)
 
 
 def _illinois_scalar(g, a: float, b: float, fa: float, fb: float, rtol: float) -> float:
     """One sign change of g in [a, b] by the Illinois method on plain floats, with a
     bisection wherever two steps have not halved the bracket (so it is never much slower
     than bisection, and usually needs 6-10 evaluations)."""
-    side, w_old = 0, float("inf")
+    side, w1, w2 = 0, float("inf"), float("inf")  # the widths one and two steps ago
     for _ in range(200):
-        if abs(b - a) <= rtol * max(1.0, abs(a)):
-            break
         w = abs(b - a)
+        if w <= rtol * max(1.0, abs(a)):
+            break
         m = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
-        bisect = not (min(a, b) < m < max(a, b)) or w > 0.5 * w_old
+        bisect = not (min(a, b) < m < max(a, b)) or w > 0.5 * w2
         if bisect:
             m = 0.5 * (a + b)
         fm = g(m)
@@ -160,7 +123,7 @@ def _illinois_scalar(g, a: float, b: float, fa: float, fb: float, rtol: float) -
             if side == -1 and not bisect:
                 fa *= 0.5
             b, fb, side = m, fm, -1
-        w_old = float("inf") if bisect else w
+        w1, w2 = w, w1
     return 0.5 * (a + b)
 
 
@@ -179,6 +142,20 @@ def _brent_each(scalar, a, b, fa, fb, rtol):
                              rtol)
         a[i] = b[i] = x
     return a, b
+
+
+def row_lists(c: np.ndarray):
+    """i -> c[i] as nested Python lists, converted once and only when asked for (the
+    plain-float path needs a few rows of a large stack)."""
+    cache: dict = {}
+
+    def get(i: int):
+        r = cache.get(i)
+        if r is None:
+            r = cache[i] = c[i].tolist()
+        return r
+
+    return get
 
 
 def horner(coeffs, x: float) -> float:
@@ -285,13 +262,9 @@ def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float 
         return np.zeros(0, dtype=int), np.zeros(0)
     c = coeffs[r_idx]
     # bracketed refinement in u until the bracket is at the rounding level
-    cabs = np.abs(c)
-    deg = c.shape[-1]
-    rows = c.tolist()
+    rows = row_lists(c)
     a, b = refine_sign_change(lambda m: peval(c, m), pts[r_idx, j_idx], pts[r_idx, j_idx + 1],
-                              vals[r_idx, j_idx], vals[r_idx, j_idx + 1],
-                              noise=lambda m: 2.2e-16 * deg * peval(cabs, np.abs(m)),
-                              scalar=lambda i, x: horner(rows[i], x))
+                              vals[r_idx, j_idx], vals[r_idx, j_idx + 1], scalar=lambda i, x: horner(rows(i), x))
     u = 0.5 * (a + b)
     # two sign changes closer than the resolution are rounding noise at a double root
     # (an eigenvalue touching the axis): drop both.
