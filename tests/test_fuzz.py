@@ -221,3 +221,57 @@ def test_json_to_dev_null_leaves_the_device_alone():
     after = os.stat("/dev/null")
     assert stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev
 
+
+
+# -- sweep specifications ---------------------------------------------------------------
+
+SPEC_ENTRIES = {
+    "": {"name": ['"s"', '""', "3"], "seed": ["1", "-1", "2.5", '"x"', str(2**70)],
+         "design": ['"../nosuch.toml"', "1"], "colour": ["1"]},
+    "parameters": {"z_GB": ["[0.03, 0.06]", "[]", "[0.03, 0.03]", "{ range = [0.02, 0.05], levels = 2 }",
+                            "{ range = [0.05, 0.02] }", "{ range = [-1, 0.05] }", "{ range = [0.02, 0.05], levels = 1 }",
+                            "\"x\"", "[nan]"],
+                   "T_C": ["[4.75, 8]", "{ range = [3, 8], levels = 20000 }", "[0]"], "zGB": ["[1]"],
+                   "x_GB": ["[0.01]"]},
+    "sampling": {"method": ['"grid"', '"lhs"', '"sobol"', "1"], "points": ["2", "0", "-3", "1e9", "2.5"]},
+    "uncertainty": {"draws": ["0", "2", "-1", "2.5", "10000000", '"x"'],
+                    "method": ['"lhs"', '"random"', '"sobol"', '"x"'],
+                    "scale": ["0", "1", "-1", "nan", "1e9", "true"],
+                    "coefficients": ['["M_w"]', '["M_x"]', "[]", '["Iy_prime"]', '"M_w"'],
+                    "bands": ["{ M_w = 0.1 }", "{ M_w = -0.1 }", "{ M_w = 1 }", "{ M_x = 0.1 }", "{ M_q = 0.95 }",
+                              "3"],
+                    "gains": ['"nominal"', '"retuned"', '"x"']},
+    "outputs": {"criticality": ["true", "1"], "region": ["0", "2", "401", "true"], "tolerance": ["0", "-1", "61"],
+                "simulate": ["[]", "[0]", "[11]", '"x"']},
+    "worst_case": {"starts": ["0", "-1", "65", '"x"']},
+}
+
+
+@st.composite
+def sweep_specs(draw):
+    tables = {}
+    for table, entries in SPEC_ENTRIES.items():
+        for key, vals in entries.items():
+            if draw(st.booleans()):
+                tables.setdefault(table, []).append(f"{key} = {draw(st.sampled_from(vals))}")
+    # keep every accepted spec quick: a few cases, no worst-case search unless drawn
+    tables.setdefault("worst_case", ["starts = 0"])
+    lines = list(tables.pop("", []))
+    for table, body in tables.items():
+        lines += [f"[{table}]", *body]
+    text = "\n".join(lines) + "\n"
+    return text
+
+
+@settings(FUZZ, max_examples=40)
+@given(text=sweep_specs())
+def test_sweep_specs_never_crash(text, tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep")
+    spec = d / "s.toml"
+    spec.write_text(text)
+    fig, js = d / "s.png", d / "s.json"
+    code = check(["sweep", spec, "--workers", "1", "--quiet", "--json", js, "-o", fig], [fig, js])
+    if code == 2:
+        assert not (d / "s.sqlite").exists()  # refused before the store was opened
+    else:
+        _strict(js.read_text())
