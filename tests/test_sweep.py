@@ -377,3 +377,19 @@ starts = 0
     tol = disturbance_tolerance(load_design(), n_speeds=1, duration=1000.0, cycles=False)
     th = [q.theta_deg for q in tol.points if q.theta_deg is not None]
     assert nominal["tolerance"]["min_theta_deg"] == (min(th) if th else None)
+
+
+def test_latin_hypercube_and_spearman_match_their_definitions():
+    """One point per stratum on every axis; the rank correlation equals scipy's
+    (ties included)."""
+    from scipy.stats import spearmanr
+
+    from workbench.synthesis.sweep import latin_hypercube, spearman
+
+    x = latin_hypercube(50, 3, np.random.default_rng(0))
+    assert x.shape == (50, 3) and np.all((x >= 0) & (x < 1))
+    for j in range(3):
+        assert sorted(np.floor(x[:, j] * 50).astype(int)) == list(range(50))
+    rng = np.random.default_rng(1)
+    a, b = rng.integers(0, 6, 40).astype(float), rng.normal(size=40)
+    assert spearman(a, b) == pytest.approx(spearmanr(a, b).statistic, abs=1e-12)

@@ -927,11 +927,13 @@ def _sweep_page(summary, number: int) -> Figure:
     txt = summary.text().splitlines()
     body = "\n".join(_wrap(line, 150) for line in txt[:24])
     fig.text(0.04, 0.38, body, fontsize=7.4, va="top", family="monospace")
+    gains = ("the autopilot's gains those designed for the nominal vehicle"
+             if summary.spec.outputs.get("gains", "nominal") == "nominal"
+             else "the autopilot's gains designed on each vehicle's own coefficients (gains = \"retuned\")")
     fig.text(0.04, 0.06, _wrap(
         "Every case is the exact analysis of one vehicle: the coefficients scaled within the bands of the vehicle file "
-        "(their sources on page 1), the autopilot's gains those designed for the nominal vehicle.  The worst case is the "
-        "worst found by bounded optimisation from the worst draws, each point analysed exactly: a case found, not a "
-        "bound.", 190), fontsize=7.6, va="top")
+        f"(their sources on page 1), {gains}.  The worst case is the worst found by bounded optimisation from the "
+        "worst draws, each point analysed exactly: a case found, not a bound.", 190), fontsize=7.6, va="top")
     return fig
 
 

@@ -24,13 +24,13 @@ from .charpoly import peval
 __all__ = ["sign_change_roots", "root_candidates", "bisect_change", "refine_sign_change"]
 
 
-def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16):
+def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16, ways: int = 2):
     """Shrink brackets [a, b] around the point where a test changes its answer.
 
-    The one bisection of the package: every bracket is halved at once (numpy arrays,
-    or scalars), keeping the half where the answer changes, until ``steps`` halvings
-    or every bracket is at ``rtol`` relative (rounding level by default; 0 for exactly
-    ``steps`` halvings).  The bracket always holds the change, so none is stepped over.
+    The one bisection of the package: every bracket is cut at once (numpy arrays, or
+    scalars), keeping the part where the answer first changes, until ``steps`` cuts or
+    every bracket is at ``rtol`` relative (rounding level by default; 0 for exactly
+    ``steps`` cuts).  The bracket always holds the change, so none is stepped over.
 
     Parameters
     ----------
@@ -40,9 +40,12 @@ def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16):
     a, b : float or array
         Ends of the brackets (any order; same shape).
     steps : int
-        Most halvings.
+        Most cuts.
     rtol : float
         Stop when every b - a <= rtol max(1, |a|).
+    ways : int
+        Parts each cut makes: 2 is bisection; with a test that costs little more for
+        more points (one vectorised call), 16 parts gain 4 bits a call instead of 1.
 
     Returns
     -------
@@ -51,13 +54,28 @@ def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16):
     """
     a = np.array(a, dtype=float)
     b = np.array(b, dtype=float)
+    if ways == 2:
+        for _ in range(steps):
+            m = 0.5 * (a + b)
+            left = np.asarray(same_as_a(m), dtype=bool)
+            a, b = np.where(left, m, a), np.where(left, b, m)
+            if np.all(np.abs(b - a) <= rtol * np.maximum(1.0, np.abs(a))):
+                break
+        return a, b
+    frac = np.arange(1, ways) / ways
+    shape = a.shape
+    a, b = a.reshape(-1), b.reshape(-1)
     for _ in range(steps):
-        m = 0.5 * (a + b)
-        left = np.asarray(same_as_a(m), dtype=bool)
-        a, b = np.where(left, m, a), np.where(left, b, m)
+        pts = a[:, None] + (b - a)[:, None] * frac[None, :]  # (n, ways - 1)
+        same = np.asarray(same_as_a(pts.ravel()), dtype=bool).reshape(pts.shape)
+        # the first point not on a's side ends the new bracket (ways - 1: none, b itself)
+        first = np.where(~same.all(axis=1), np.argmax(~same, axis=1), ways - 1)
+        grid = np.concatenate([a[:, None], pts, b[:, None]], axis=1)
+        idx = np.arange(len(a))
+        a, b = grid[idx, first], grid[idx, first + 1]
         if np.all(np.abs(b - a) <= rtol * np.maximum(1.0, np.abs(a))):
             break
-    return a, b
+    return a.reshape(shape), b.reshape(shape)
 
 
 def refine_sign_change(f, a, b, fa, fb, *, steps: int = 80, rtol: float = 4e-16, scalar=None):

@@ -108,8 +108,9 @@ class DaskExecutor:
         futures = self._client.map(fn, items, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         try:
-            for f in as_completed(futures, loop=self._client.loop):
-                yield index[f.key], f.result()
+            # results travel with the completion notices (no round trip per result)
+            for f, result in as_completed(futures, loop=self._client.loop, with_results=True):
+                yield index[f.key], result
         finally:
             left = [f for f in futures if not f.done()]
             if left:

@@ -143,11 +143,9 @@ class SweepSpec:
 
             axes = [list(v) for _, v in self.parameters]
             return [dict(zip(names, combo)) for combo in product(*axes)]
-        from scipy.stats import qmc
-
         lo = np.array([v[0] for _, v in self.parameters], dtype=float)
         hi = np.array([v[1] for _, v in self.parameters], dtype=float)
-        x = qmc.LatinHypercube(d=len(names), seed=np.random.default_rng([self.seed, 1])).random(self.points)
+        x = latin_hypercube(self.points, len(names), np.random.default_rng([self.seed, 1]))
         return [dict(zip(names, (lo + row * (hi - lo)).tolist())) for row in x]
 
     def draw_multipliers(self) -> np.ndarray:
@@ -165,9 +163,7 @@ class SweepSpec:
                                     seed=int(self.seed))
             return np.vstack([nominal, u])
         if self.method == "lhs":
-            from scipy.stats import qmc
-
-            u = qmc.LatinHypercube(d=k, seed=np.random.default_rng([self.seed, 2])).random(self.draws)
+            u = latin_hypercube(self.draws, k, np.random.default_rng([self.seed, 2]))
         else:
             u = np.random.default_rng([self.seed, 3]).random((self.draws, k))
         return np.vstack([nominal, 1.0 + (2.0 * u - 1.0) * b])
@@ -193,6 +189,36 @@ class SweepSpec:
                 "parameters": {n: list(v) for n, v in self.parameters}, "sampling": self.sampling,
                 "points": self.points, "draws": self.draws, "method": self.method,
                 "bands": dict(self.bands), "outputs": self.outputs, "worst_case_starts": self.worst_case_starts}
+
+
+def latin_hypercube(n: int, d: int, rng: np.random.Generator) -> np.ndarray:
+    """n points in [0, 1)^d, one in each of the n strata of every axis (McKay, Beckman
+    and Conover 1979): an independent random permutation of the strata per axis, a
+    uniform point inside each stratum."""
+    perm = np.argsort(rng.random((d, n)), axis=1).T  # (n, d): stratum of each point on each axis
+    return (perm + rng.random((n, d))) / n
+
+
+def _ranks(x: np.ndarray) -> np.ndarray:
+    """Ranks 1..n, ties given their average rank (as scipy.stats.rankdata)."""
+    order = np.argsort(x, kind="mergesort")
+    r = np.empty(len(x))
+    r[order] = np.arange(1, len(x) + 1)
+    xs = x[order]
+    start = np.r_[0, np.nonzero(np.diff(xs))[0] + 1]
+    end = np.r_[start[1:], len(x)]
+    for a, b in zip(start, end):
+        if b - a > 1:
+            r[order[a:b]] = 0.5 * (a + 1 + b)
+    return r
+
+
+def spearman(x, y) -> float:
+    """Spearman's rank correlation: Pearson's on the ranks (ties averaged)."""
+    rx, ry = _ranks(np.asarray(x, float)), _ranks(np.asarray(y, float))
+    rx, ry = rx - rx.mean(), ry - ry.mean()
+    den = math.sqrt(float(rx @ rx) * float(ry @ ry))
+    return float(rx @ ry / den) if den > 0 else 0.0
 
 
 def _vehicle_hash(design: Design) -> str:
@@ -929,8 +955,6 @@ def summarize(spec: SweepSpec, store, *, run: SweepRun | None = None, executor=N
 def _sensitivity(spec: SweepSpec, draws, window) -> dict | None:
     if len(draws) < 10 or not spec.bands:
         return None
-    from scipy.stats import spearmanr
-
     X = np.array([[f for _, f in c.multipliers] for c, _ in draws])
     M = np.array([_margins(r, window) for _, r in draws])
     out = {}
@@ -940,7 +964,7 @@ def _sensitivity(spec: SweepSpec, draws, window) -> dict | None:
             if np.ptp(X[:, j]) == 0 or np.ptp(M[:, col]) == 0:
                 row[side] = 0.0
             else:
-                row[side] = float(spearmanr(X[:, j], M[:, col]).statistic)
+                row[side] = spearman(X[:, j], M[:, col])
         out[k] = row
     return out
 

@@ -235,6 +235,15 @@ def _quantity(entry: Any, *, source: str, key: str, prov: dict) -> float:
                          "{ value = ..., assumed = true }", source=source, key=key, value=entry)
     check_keys(entry, _QTY_KEYS, ("value",), source=source, prefix=key + ".")
     value = as_float(entry["value"], source=source, key=key + ".value")
+    unit = entry.get("unit")
+    if unit is not None:
+        as_str(unit, source=source, key=key + ".unit")
+    prov[key] = _entry_provenance(entry, source=source, key=key, unit=unit)
+    return value
+
+
+def _entry_provenance(entry: dict, *, source: str, key: str, unit=None) -> Provenance:
+    """The provenance of one entry: ``source = "..."`` or ``assumed = true``, and a note."""
     assumed = entry.get("assumed", False)
     if not isinstance(assumed, bool):
         raise InputError("must be true or false", source=source, key=key + ".assumed", value=assumed)
@@ -244,14 +253,10 @@ def _quantity(entry: Any, *, source: str, key: str, prov: dict) -> float:
     if src is None and not assumed:
         raise InputError("has no provenance: give source = \"...\" or assumed = true",
                          source=source, key=key)
-    unit = entry.get("unit")
     note = entry.get("note")
-    if unit is not None:
-        as_str(unit, source=source, key=key + ".unit")
     if note is not None:
         as_str(note, source=source, key=key + ".note")
-    prov[key] = Provenance(src, assumed, unit, note)
-    return value
+    return Provenance(src, assumed, unit, note)
 
 
 def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
@@ -351,18 +356,7 @@ def _parse_bands(table: dict, *, source: str, prov: dict) -> tuple:
         if not 0 <= b < 1:
             raise InputError("must be >= 0 and < 1 (a relative half-width: 0.05 is +-5 %)", source=source,
                              key=key + ".band", value=entry["band"])
-        assumed = entry.get("assumed", False)
-        if not isinstance(assumed, bool):
-            raise InputError("must be true or false", source=source, key=key + ".assumed", value=assumed)
-        src = entry.get("source")
-        if src is not None:
-            src = as_str(src, source=source, key=key + ".source").strip() or None
-        if src is None and not assumed:
-            raise InputError("has no provenance: give source = \"...\" or assumed = true", source=source, key=key)
-        note = entry.get("note")
-        if note is not None:
-            as_str(note, source=source, key=key + ".note")
-        prov[key] = Provenance(src, assumed, None, note)
+        prov[key] = _entry_provenance(entry, source=source, key=key)
         out.append((k, b))
     return tuple(out)
 
