@@ -200,3 +200,22 @@ def test_integral_action_is_refused_cleanly_by_the_four_state_lmi_search(cli, tm
     assert r.code == 2 and "integral action" in r.err and "Traceback" not in r.err
     assert len(r.err.strip().splitlines()) == 1
     assert not (tmp_path / "r.pdf").exists()
+
+
+def test_compare_gives_the_disturbance_tolerance_of_each_design(cli, tmp_path):
+    """compare --tolerance: each design's smallest pitch disturbance not rejected is the
+    minimum that disturbance_tolerance finds over the same speeds (integral action
+    included: the nonlinear model takes the fifth state)."""
+    import json
+
+    from workbench.analysis.tolerance import disturbance_tolerance
+
+    out = tmp_path / "c.json"
+    r = cli("compare", DESIGNS / "suboff-integral.toml", "--tolerance", "--json", out)
+    assert r.code == 0, r.err
+    s = json.loads(out.read_text())["summaries"][0]
+    d = load_design(DESIGNS / "suboff-integral.toml")
+    t = disturbance_tolerance(d, n_speeds=4, duration=1000.0, cycles=False)
+    th = [p.theta_deg for p in t.points if p.theta_deg is not None]
+    assert s["tolerance"]["min_theta_deg"] == (min(th) if th else None)
+    assert "smallest disturbance not rejected" in r.out

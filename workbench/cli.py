@@ -148,6 +148,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="override a parameter of every design")
     c2.add_argument("--json", dest="json_path", metavar="PATH", help="write the comparison JSON")
     c2.add_argument("-o", "--figure", metavar="PATH", help="write the overlaid maps (.png, .pdf, .svg)")
+    c2.add_argument("--tolerance", action="store_true",
+                    help="also the disturbance each design survives (nonlinear; a few seconds per design)")
 
     rp = sub.add_parser("report", help="the PDF design report (the main job)")
     rp.add_argument("designs", nargs="*", metavar="DESIGN",
@@ -482,7 +484,7 @@ def _cmd_compare(args, _design) -> dict:
 
     _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
     designs = [load_design(p, args.overrides) for p in args.designs]
-    cmp = compare(designs)
+    cmp = compare(designs, tolerance=args.tolerance)
     _show(args, cmp.text(), lambda: cmp.plot().figure)
     return cmp.to_dict()
 

@@ -36,6 +36,7 @@ class DesignSummary:
     peak_depth_error: float = float("nan")  # m, linear, for the standard disturbance
     steady_depth_error: float = float("nan")  # m, under a heave force of 1 % of the weight
     offset_force: float = float("nan")  # N
+    tolerance: dict | None = None  # the disturbance tolerance (None: not computed)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "K": list(self.K),
@@ -48,15 +49,18 @@ class DesignSummary:
                 "controller_type": self.controller_type,
                 "peak_depth_error": _num(self.peak_depth_error),
                 "steady_depth_error": _num(self.steady_depth_error),
-                "offset_force": _num(self.offset_force)}
+                "offset_force": _num(self.offset_force), "tolerance": self.tolerance}
 
 
 def _num(v):
     return float(v) if np.isfinite(v) else None
 
 
-def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
-    """The comparison row of ``design`` (its map ``bmap`` gives the region I fraction)."""
+def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) -> DesignSummary:
+    """The comparison row of ``design`` (its map ``bmap`` gives the region I fraction).
+    With ``tolerance``, also the smallest pitch and heave disturbance not rejected over
+    its stable speeds (:func:`..analysis.tolerance.disturbance_tolerance`, 4 speeds,
+    no cycle continuation: a few seconds per design)."""
     from ..dynamics import reduced_model
     from .search import peak_response, steady_depth_offset
 
@@ -78,13 +82,23 @@ def summarize(design: Design, bmap: BifurcationMap) -> DesignSummary:
         frac = bmap.strips.area_fraction(0)
     else:
         frac = float("nan")
+    tol = None
+    if tolerance and iv is not None:
+        from ..analysis.tolerance import disturbance_tolerance
+
+        t = disturbance_tolerance(design, n_speeds=4, duration=1000.0, cycles=False, K=K)
+        th = [(p.theta_deg, p.u_ratio) for p in t.points if p.theta_deg is not None]
+        ww = [(p.w, p.u_ratio) for p in t.points if p.w is not None]
+        tol = {"min_theta_deg": min(th)[0] if th else None, "at_u_ratio_theta": min(th)[1] if th else None,
+               "min_w": min(ww)[0] if ww else None, "at_u_ratio_w": min(ww)[1] if ww else None,
+               "limits": t.limits, "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
                          nominal_poles=tuple(complex(p) for p in poles),
                          stable_interval=iv, stability_status=cs.stability.status,
                          stability_reason=cs.stability.reason, region_I_fraction=frac, bounds=tuple(bounds),
                          peak_deflection_deg=float(np.degrees(peak[0])), controller_type=design.controller_type,
                          peak_depth_error=peak[1], steady_depth_error=steady_depth_offset(design, K, force),
-                         offset_force=force)
+                         offset_force=force, tolerance=tol)
 
 
 @dataclass(frozen=True)
@@ -114,7 +128,8 @@ class Comparison:
                         f"  peak depth error for w0 = 0.03 m/s: {s.peak_depth_error:.3g} m; standing depth error "
                         f"under a heave force of 1 % of the weight ({s.offset_force:.0f} N): "
                         + (f"{abs(s.steady_depth_error):.2g} m (integral action)" if s.controller_type == "integral"
-                           else f"{s.steady_depth_error:.3g} m (no integral action)"))
+                           else f"{s.steady_depth_error:.3g} m (no integral action)")
+                        + ("" if s.tolerance is None else "\n  smallest disturbance not rejected: " + _tol_text(s.tolerance)))
         return "\n".join(rows)
 
     def plot(self, ax=None):
@@ -127,7 +142,15 @@ def _f(v):
     return "-" if v is None else f"{v:.4f}"
 
 
-def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE) -> Comparison:
+def _tol_text(t: dict) -> str:
+    th = (f"pitch {t['min_theta_deg']:.3g} deg (at U/U0 {t['at_u_ratio_theta']:.3f})" if t["min_theta_deg"] is not None
+          else f"pitch: none up to {t['limits']['theta_deg']:g} deg")
+    w = (f"heave {t['min_w']:.3g} m/s (at U/U0 {t['at_u_ratio_w']:.3f})" if t["min_w"] is not None
+         else f"heave: none up to {t['limits']['w']:g} m/s")
+    return f"{th}, {w}"
+
+
+def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, tolerance: bool = False) -> Comparison:
     """Maps and summaries of several designs (in the first design's map window).
 
     Parameters
@@ -137,10 +160,12 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE) -
         T_C' levels of each map (default: the first design's).
     regions : (n_T, n_u) or False
         The region grid of each map (its region I fraction is in the summary).
+    tolerance : bool
+        Also each design's disturbance tolerance (nonlinear ensembles; seconds each).
     """
     designs = tuple(designs)
     d0 = designs[0]
     maps = tuple(bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range,
                                  u_ratio_range=d0.u_ratio_range, regions=regions) for d in designs)
     return Comparison(designs=designs, maps=maps,
-                      summaries=tuple(summarize(d, m) for d, m in zip(designs, maps)))
+                      summaries=tuple(summarize(d, m, tolerance=tolerance) for d, m in zip(designs, maps)))
