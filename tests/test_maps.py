@@ -191,3 +191,34 @@ def test_a_flattening_curve_reaches_the_edge_on_a_coarse_map_as_on_a_fine_one():
         ends.append((h2[0].u_ratio[k], h2[0].T_C[k]))
     assert ends[0][0] == pytest.approx(2.0) and ends[1][0] == pytest.approx(2.0)
     assert ends[0][1] == pytest.approx(ends[1][1], abs=1e-9)
+
+
+def test_tracker_keeps_two_crossing_curves_apart():
+    """The map tracker on synthetic points: two straight curves that cross, in U/U0 and
+    in frequency at the same level, stay two tracks through the crossing, each point on
+    its own curve: only the linear prediction in (u, log omega) tells them apart."""
+    from workbench.analysis.maps import _track
+
+    n = 20
+    T = np.arange(n)
+    ua, ub = 0.5 + 0.02 * T, 0.9 - 0.02 * T          # they cross at level 10
+    wa, wb = np.log(0.1 + 0.001 * T), np.log(0.12 - 0.001 * T)  # equal at level 10 as well
+    level = np.repeat(T, 2)
+    u = np.ravel(np.column_stack([ua, ub]))
+    w = np.ravel(np.column_stack([wa, wb]))
+    tracks = _track(level, u, w, n, span=1.0)
+    assert len(tracks) == 2 and all(len(t) == n for t in tracks)
+    for tr in tracks:  # the two points of level 10 coincide; every other is on its own curve
+        assert len({p % 2 for p in tr if p // 2 != 10}) == 1
+
+
+def test_tracker_starts_a_new_track_where_a_curve_jumps():
+    """A point beyond the gate (a curve that ends, another that begins elsewhere) starts a
+    track of its own instead of joining the nearest one."""
+    from workbench.analysis.maps import _track
+
+    level = np.array([0, 1, 2, 3, 4])
+    u = np.array([0.5, 0.51, 0.52, 1.5, 1.51])
+    w = np.log(np.full(5, 0.1))
+    tracks = _track(level, u, w, 5, span=1.0)
+    assert sorted(len(t) for t in tracks) == [2, 3]
