@@ -393,3 +393,18 @@ def test_latin_hypercube_and_spearman_match_their_definitions():
     rng = np.random.default_rng(1)
     a, b = rng.integers(0, 6, 40).astype(float), rng.normal(size=40)
     assert spearman(a, b) == pytest.approx(spearmanr(a, b).statistic, abs=1e-12)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["sweep", "/nonexistent/s.toml"], "no such file"),
+    (["sweep", "{tmp}"], "is a folder"),
+    (["sweep", "{spec}", "--store", "{tmp}"], "must be a file"),
+    (["sweep", "{spec}", "--workers", "0"], "from 1 to 1024"),
+    (["sweep", "{spec}", "--csv", "{tmp}/x.txt"], ".csv"),
+    (["report", "--sweep", "/nonexistent/s.toml", "-o", "{tmp}/r.pdf", "--quiet"], "no such file"),
+])
+def test_careless_sweep_arguments_are_one_line(cli, tmp_path, args, words):
+    spec = _spec(tmp_path, "[uncertainty]\ndraws = 0\n")
+    r = cli(*[a.format(tmp=tmp_path, spec=spec) for a in args])
+    assert r.code == 2 and words in r.err and len(r.err.strip().splitlines()) == 1
+    assert not (tmp_path / "r.pdf").exists() and not (tmp_path / "s.sqlite").exists()

@@ -574,7 +574,8 @@ def _sweep_summary(spec_path: str, *, progress: bool):
     from .synthesis.sweep import load_spec, run_sweep, summarize
 
     if not Path(spec_path).is_file():
-        raise InputError("no such file", source="--sweep", value=spec_path)
+        raise InputError("is a folder, not a sweep specification" if Path(spec_path).is_dir() else
+                         "no such file (a sweep specification TOML)", source=f"--sweep {spec_path}")
     spec = load_spec(spec_path)
     ex = make_executor()
     try:
@@ -596,7 +597,8 @@ def _cmd_sweep(args, _design) -> dict:
                          source="--scheduler", value=args.scheduler)
     _check_output(args.csv, option="--csv", formats=(".csv",))
     if not Path(args.spec).is_file():
-        raise InputError("no such file", source="sweep", value=args.spec)
+        raise InputError("is a folder, not a sweep specification" if Path(args.spec).is_dir() else
+                         "no such file (a sweep specification TOML)", source=args.spec)
     spec = load_spec(args.spec)
     store_path = Path(args.store) if args.store else Path(args.spec).with_suffix(".sqlite")
     if store_path.is_dir() or not (store_path.parent if str(store_path.parent) else Path(".")).is_dir():
