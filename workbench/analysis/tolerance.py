@@ -74,6 +74,15 @@ class DisturbanceTolerance:
             lines.append("  no speed in the window where the level flight is linearly stable")
         return "\n".join(lines)
 
+    def smallest(self) -> dict:
+        """The smallest pitch (deg) and heave (m/s) disturbance not rejected over the
+        speeds, and where (U/U0); None where every one up to ``limits`` is rejected."""
+        th = [(p.theta_deg, p.u_ratio) for p in self.points if p.theta_deg is not None]
+        ww = [(p.w, p.u_ratio) for p in self.points if p.w is not None]
+        return {"min_theta_deg": min(th)[0] if th else None, "at_u_ratio_theta": min(th)[1] if th else None,
+                "min_w": min(ww)[0] if ww else None, "at_u_ratio_w": min(ww)[1] if ww else None,
+                "limits": self.limits}
+
     def plot(self, ax=None):
         from .. import plots
 

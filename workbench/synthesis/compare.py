@@ -87,11 +87,7 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
         from ..analysis.tolerance import disturbance_tolerance
 
         t = disturbance_tolerance(design, n_speeds=4, duration=1000.0, cycles=False, K=K)
-        th = [(p.theta_deg, p.u_ratio) for p in t.points if p.theta_deg is not None]
-        ww = [(p.w, p.u_ratio) for p in t.points if p.w is not None]
-        tol = {"min_theta_deg": min(th)[0] if th else None, "at_u_ratio_theta": min(th)[1] if th else None,
-               "min_w": min(ww)[0] if ww else None, "at_u_ratio_w": min(ww)[1] if ww else None,
-               "limits": t.limits, "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
+        tol = {**t.smallest(), "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
                          nominal_poles=tuple(complex(p) for p in poles),
                          stable_interval=iv, stability_status=cs.stability.status,

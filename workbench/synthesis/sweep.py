@@ -173,7 +173,15 @@ class SweepSpec:
                 "bounds": [[1.0 - b, 1.0 + b] for _, b in self.bands]}
 
     def cases(self) -> list[SweepCase]:
-        """Every case, in order (point-major), each with its key."""
+        """Every case, in order (point-major), each with its key (built once: the run,
+        the summary and the exports all ask for them)."""
+        got = self.__dict__.get("_cases")
+        if got is None:
+            got = tuple(self._build_cases())
+            object.__setattr__(self, "_cases", got)
+        return list(got)
+
+    def _build_cases(self) -> list[SweepCase]:
         fp = self.fingerprint()
         out = []
         mult = self.draw_multipliers()
@@ -489,19 +497,23 @@ def _check_band_corners(spec: SweepSpec) -> None:
 
 # -- one case -------------------------------------------------------------------------------
 
-def perturbed(base: Design, multipliers: dict, params: dict | None = None) -> Design:
-    """The vehicle of one case: ``params`` set as a design file would set them, and each
-    coefficient of ``multipliers`` scaled by its factor (the mass matrix checked).  Its
-    autopilot keeps the gains designed for the nominal vehicle (:func:`nominal_gains`):
-    the designer does not know the true coefficients."""
-    d = base.with_(**params) if params else base
+def design_point(base: Design, params: dict | None = None) -> Design:
+    """The nominal design of a point: ``params`` set as a design file would set them."""
+    return base.with_(**params) if params else base
+
+
+def perturbed(design: Design, multipliers: dict) -> Design:
+    """The vehicle of one case: each coefficient of ``multipliers`` scaled by its
+    factor (the mass matrix checked).  Its autopilot keeps the gains designed for the
+    nominal vehicle (:func:`nominal_gains`): the designer does not know the true
+    coefficients."""
     if not multipliers or all(f == 1.0 for f in multipliers.values()):
-        return d
-    v = d.vehicle
+        return design
+    v = design.vehicle
     v = replace(v, **{COEFFICIENTS[k]: getattr(v, COEFFICIENTS[k]) * f for k, f in multipliers.items()})
-    if v.m_prime - v.Z_wdot <= 0 or v.Iy_prime - v.M_qdot <= 0 or v.D_v_prime() <= 0:
+    if not v.mass_matrix_ok:
         raise InputError("the mass matrix is not positive definite", key="uncertainty")
-    return replace(d, vehicle=v)
+    return replace(design, vehicle=v)
 
 
 def nominal_gains(base: Design, params: dict | None = None) -> np.ndarray:
@@ -509,31 +521,29 @@ def nominal_gains(base: Design, params: dict | None = None) -> np.ndarray:
     controller: pole placement at -1/T_C, LQR, integral action or explicit gains)."""
     from ..control_law import design_gains
 
-    return design_gains(base.with_(**params) if params else base)
+    return design_gains(design_point(base, params))
 
 
-def evaluate_case(base: Design, outputs: dict, case: SweepCase, gains=None) -> tuple:
+def evaluate_case(base: Design, outputs: dict, case: SweepCase, point=None) -> tuple:
     """Analyse one case; returns (key, inputs, result, ok, seconds) for the store.
 
     ``result`` is strict JSON: ``status`` ("stable", "unstable_at_U0", "not_resolved",
     "U0_outside_range", "uncontrollable" or "error"), ``lo`` and ``hi`` (U/U0; None at an
     end stable to the window's edge), ``stable_ranges``, ``crossings`` (u_ratio, kind,
     omega rad/s, transversality 1/s per unit U/U0) and the outputs asked for.  The
-    vehicle is perturbed, the gains are the nominal design's (``gains``, if known)."""
+    vehicle is perturbed; ``point`` is the case's (nominal design, nominal gains), if
+    already known (computed here otherwise)."""
     t0 = time.perf_counter()
     res: dict = {}
     ok = True
     try:
-        params = dict(case.params)
-        d = perturbed(base, dict(case.multipliers), params)
-        retuned = outputs.get("gains") == "retuned"
-        if retuned:  # the gains this vehicle's own coefficients give
+        nominal, K = point if point is not None else _point(base, case.params, outputs)
+        d = perturbed(nominal, dict(case.multipliers))
+        if K is None:  # gains = "retuned": those this vehicle's own coefficients give
             from ..control_law import design_gains
 
-            K = design_gains(d)
-        else:
-            K = nominal_gains(base, params) if gains is None else gains
-        res = _analyse(d, outputs, K, d if retuned else (base.with_(**params) if params else base))
+            K, nominal = design_gains(d), d
+        res = _analyse(d, outputs, K, nominal)
     except InputError as exc:  # e.g. uncontrollable at U0 in this corner: an outcome
         res = {"status": "uncontrollable" if "uncontrollable" in exc.reason else "invalid", "message": exc.reason,
                "lo": None, "hi": None, "stable_ranges": [], "crossings": []}
@@ -560,11 +570,8 @@ def _analyse(d: Design, outputs: dict, K, nominal: Design) -> dict:
     if outputs.get("tolerance") and iv.ok:
         from ..analysis.tolerance import disturbance_tolerance
 
-        tol = disturbance_tolerance(d, n_speeds=outputs["tolerance"], duration=1000.0, K=K, cycles=False)
-        th = [p.theta_deg for p in tol.points if p.theta_deg is not None]
-        ww = [p.w for p in tol.points if p.w is not None]
-        res["tolerance"] = {"min_theta_deg": min(th) if th else None, "min_w": min(ww) if ww else None,
-                            "limits": tol.limits}
+        s = disturbance_tolerance(d, n_speeds=outputs["tolerance"], duration=1000.0, K=K, cycles=False).smallest()
+        res["tolerance"] = {k: s[k] for k in ("min_theta_deg", "min_w", "limits")}
     if outputs.get("simulate"):
         from ..analysis.simulate import simulate
 
@@ -609,21 +616,28 @@ def _region(d: Design, nominal: Design, levels: int) -> dict:
             "region_I_fraction": float(np.mean(frac))}
 
 
+def _point(base: Design, params: tuple, outputs: dict) -> tuple:
+    """(nominal design, nominal gains) of a design point; gains None when each draw is
+    retuned."""
+    from ..control_law import design_gains
+
+    nominal = design_point(base, dict(params))
+    return nominal, (None if outputs.get("gains") == "retuned" else design_gains(nominal))
+
+
 def _run_chunk(payload) -> list:
-    """What a worker runs: a chunk of cases of one sweep (the nominal gains computed
-    once per design point)."""
+    """What a worker runs: a chunk of cases of one sweep (each design point's nominal
+    design and gains built once)."""
     base, outputs, cases = payload
-    gains: dict = {}
+    points: dict = {}
     out = []
     for c in cases:
-        if outputs.get("gains") == "retuned":
-            gains[c.params] = None
-        elif c.params not in gains:
+        if c.params not in points:
             try:
-                gains[c.params] = nominal_gains(base, dict(c.params))
+                points[c.params] = _point(base, c.params, outputs)
             except InputError:
-                gains[c.params] = None  # evaluate_case reports it
-        out.append(evaluate_case(base, outputs, c, gains[c.params]))
+                points[c.params] = None  # evaluate_case builds it again and reports why
+        out.append(evaluate_case(base, outputs, c, points[c.params]))
     return out
 
 
@@ -993,14 +1007,16 @@ def _worst_job(payload) -> dict:
     hi_b = np.array([1.0 + b for b in bands])
     window = base.u_ratio_range
     seen = {}
+    mode = {"gains": outputs.get("gains", "nominal")}
+    ptuple = tuple(sorted(params.items()))
+    point = _point(base, ptuple, mode)  # the design point and its gains, once per start
 
     def margin(x):
         x = np.clip(x, lo_b, hi_b)
         key = tuple(np.round(x, 15))
         if key not in seen:
-            _, _, res, _, _ = evaluate_case(base, {"gains": outputs.get("gains", "nominal")},
-                                            SweepCase(0, 0, tuple(sorted(params.items())),
-                                                                tuple(zip(names, x.tolist()))))
+            _, _, res, _, _ = evaluate_case(base, mode, SweepCase(0, 0, ptuple, tuple(zip(names, x.tolist()))),
+                                            point)
             seen[key] = (_margins(res, window)[0 if side == "hi" else 1], res)
         return seen[key][0]
 

@@ -162,6 +162,12 @@ class Vehicle:
         return 1.0 - self.M_w * (self.Z_q + self.m_prime) / (
             self.Z_w * (self.M_q - xg * self.m_prime))
 
+    @property
+    def mass_matrix_ok(self) -> bool:
+        """The rigid-body plus added mass matrix is positive definite (m' - Z'_wdot > 0,
+        I_y' - M'_qdot > 0 and its determinant D_v' > 0)."""
+        return self.m_prime - self.Z_wdot > 0 and self.Iy_prime - self.M_qdot > 0 and self.D_v_prime() > 0
+
     def assumptions(self) -> dict[str, Provenance]:
         """The values that no source gives (``assumed = true``)."""
         return {k: p for k, p in self.provenance.items() if p.assumed}
@@ -335,7 +341,7 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
                 x_G=x_G, x_B=x_B, z_B=z_B, Z_ds=Z_ds, M_ds=M_ds, Z_db=Z_db, M_db=M_db,
                 has_bow_planes=has_bow, hull=hull, C_D=C_D, delta_sat=delta_sat,
                 provenance=prov, references=dict(refs), path=label, bands=bands, **hyd)
-    if v.m_prime - v.Z_wdot <= 0 or v.Iy_prime - v.M_qdot <= 0 or v.D_v_prime() <= 0:
+    if not v.mass_matrix_ok:
         raise InputError(f"mass matrix is not positive definite (D_v' = {v.D_v_prime():.6g} <= 0, "
                          f"or m' - Z'_wdot or I_y' - M'_qdot <= 0)", source=source, key="mass")
     return v
