@@ -501,7 +501,8 @@ def _cmd_report(args, _design) -> dict:
         out = Path("reports") / f"{designs[0].name}.pdf"
     from .report import build_report
 
-    summary = _sweep_summary(args.sweep, progress=not args.quiet) if args.sweep else None
+    summary = (_run_sweep(args.sweep, option=f"--sweep {args.sweep}", progress=not args.quiet)[0]
+               if args.sweep else None)
     _, v = build_report(designs, out, quick=args.quick, progress=not args.quiet, sweep=summary)
     if args.json_path != "-":
         print(v)
@@ -567,63 +568,56 @@ def _cmd_tune(args, design) -> dict:
     return {"design": tuner.design.to_dict()}
 
 
-def _sweep_summary(spec_path: str, *, progress: bool):
-    """Run or resume the sweep of ``spec_path`` (store beside it) on all cores; its summary."""
+def _run_sweep(spec_path: str, *, option: str, store_path=None, workers=None, scheduler=None,
+               progress: bool = True, csv_path=None):
+    """Check, run (or resume) and summarize the sweep of ``spec_path``: every input
+    checked before any case runs (the spec, the store, the engine).  Returns
+    (summary, store path); ``csv_path`` also exports the cases."""
+    import sqlite3
+
+    from ._atomic import _is_special
     from .synthesis.executors import make_executor
-    from .synthesis.store import SweepStore
-    from .synthesis.sweep import load_spec, run_sweep, summarize
-
-    if not Path(spec_path).is_file():
-        raise InputError("is a folder, not a sweep specification" if Path(spec_path).is_dir() else
-                         "no such file (a sweep specification TOML)", source=f"--sweep {spec_path}")
-    spec = load_spec(spec_path)
-    ex = make_executor()
-    try:
-        with SweepStore(Path(spec_path).with_suffix(".sqlite")) as st:
-            run = run_sweep(spec, st, ex, progress=progress)
-            return summarize(spec, st, run=run, executor=ex)
-    finally:
-        ex.close()
-
-
-def _cmd_sweep(args, _design) -> dict:
     from .synthesis.store import SweepStore
     from .synthesis.sweep import case_rows, load_spec, run_sweep, summarize, write_csv
 
+    if not Path(spec_path).is_file():
+        raise InputError("is a folder, not a sweep specification" if Path(spec_path).is_dir() else
+                         "no such file (a sweep specification TOML)", source=option)
+    spec = load_spec(spec_path)
+    store_path = Path(store_path) if store_path else Path(spec_path).with_suffix(".sqlite")
+    if store_path.is_dir() or not (store_path.parent if str(store_path.parent) else Path(".")).is_dir():
+        raise InputError("must be a file in an existing folder", source="--store", value=str(store_path))
+    if _is_special(store_path):
+        raise InputError("must be a regular file (the store is a database)", source="--store", value=str(store_path))
+    try:
+        store = SweepStore(store_path)
+    except (sqlite3.DatabaseError, ValueError) as exc:
+        raise InputError(f"is not a sweep store ({exc})", source="--store", value=str(store_path)) from None
+    try:
+        ex = make_executor(workers=workers, scheduler=scheduler)
+        try:
+            run = run_sweep(spec, store, ex, progress=progress)
+            summary = summarize(spec, store, run=run, executor=ex)
+            if csv_path:
+                write_csv(case_rows(spec, store), csv_path)
+        finally:
+            ex.close()
+    finally:
+        store.close()
+    return summary, store_path
+
+
+def _cmd_sweep(args, _design) -> dict:
     if args.workers is not None and not 1 <= args.workers <= 1024:
         raise InputError("must be a whole number from 1 to 1024", source="--workers", value=args.workers)
     if args.workers is not None and args.scheduler:
         raise InputError("give either --workers (local processes) or --scheduler (a Dask cluster), not both",
                          source="--scheduler", value=args.scheduler)
     _check_output(args.csv, option="--csv", formats=(".csv",))
-    if not Path(args.spec).is_file():
-        raise InputError("is a folder, not a sweep specification" if Path(args.spec).is_dir() else
-                         "no such file (a sweep specification TOML)", source=args.spec)
-    spec = load_spec(args.spec)
-    store_path = Path(args.store) if args.store else Path(args.spec).with_suffix(".sqlite")
-    if store_path.is_dir() or not (store_path.parent if str(store_path.parent) else Path(".")).is_dir():
-        raise InputError("must be a file in an existing folder", source="--store", value=str(store_path))
-    from ._atomic import _is_special
-
-    if _is_special(store_path):
-        raise InputError("must be a regular file (the store is a database)", source="--store", value=str(store_path))
-    from .synthesis.executors import make_executor
-
-    import sqlite3
-
-    try:
-        store = SweepStore(store_path)
-    except (sqlite3.DatabaseError, ValueError) as exc:
-        raise InputError(f"is not a sweep store ({exc})", source="--store", value=str(store_path)) from None
-    ex = make_executor(workers=args.workers, scheduler=args.scheduler)
-    try:
-        run = run_sweep(spec, store, ex, progress=not args.quiet and args.json_path != "-")
-        summary = summarize(spec, store, run=run, executor=ex)
-        if args.csv:
-            write_csv(case_rows(spec, store), args.csv)
-    finally:
-        ex.close()
-        store.close()
+    summary, store_path = _run_sweep(args.spec, option=args.spec, store_path=args.store, workers=args.workers,
+                                     scheduler=args.scheduler, progress=not args.quiet and args.json_path != "-",
+                                     csv_path=args.csv)
+    run = summary.run
     _show(args, summary.text(), lambda: summary.plot().figure)
     if args.json_path != "-":
         _after_commit(f"{run.computed + run.reused} cases in {store_path}"

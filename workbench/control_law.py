@@ -26,7 +26,7 @@ from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .linear import dimensionless_parts, system_matrices
 
-__all__ = ["design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw",
+__all__ = ["checked_gains", "design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw",
            "desired_coefficients", "ackermann_rows", "ackermann_gains", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 
@@ -247,6 +247,18 @@ def riccati_gains(A, B, Q, R: float, *, U0: float | None = None) -> np.ndarray:
         raise UncontrollableError(f"the LQR weights have no stabilising solution{where} ({exc}); "
                                   "weight the depth (Q[3] > 0) and the pitch", key="controller.Q") from None
     return np.linalg.solve(Rm, B.T @ P)[0]
+
+
+def checked_gains(design, K) -> np.ndarray:
+    """``K`` as an array, refused in one line unless it has one gain per state of the
+    design (4, or 5 with integral action)."""
+    from .errors import InputError
+
+    K = np.asarray(K, dtype=float).ravel()
+    if len(K) != design.n_states:
+        raise InputError(f"needs {design.n_states} gains for this design's states, got {len(K)}",
+                         key="controller.K", value=[float(k) for k in K])
+    return K
 
 
 def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:

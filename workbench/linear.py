@@ -24,6 +24,14 @@ __all__ = ["STATE_NAMES", "plant_parts", "dimensionless_parts", "system_matrices
 STATE_NAMES = ("theta", "w", "q", "z")
 
 
+def with_integral_state(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A four-state (A, b) with the integral of the depth error appended: z_I' = z."""
+    A5, b5 = np.zeros((5, 5)), np.zeros(5)
+    A5[:4, :4], b5[:4] = A, np.ravel(b)
+    A5[4, 3] = 1.0
+    return A5, b5
+
+
 def plant_parts(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A0, A1, b) with A(U) = A0 + U A1 and B(U) = U^2 b[:, None].
 
@@ -31,9 +39,9 @@ def plant_parts(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray
     autopilot with integral action on depth (its fifth gain acts on z_I)."""
     if n == 5:
         A0_, A1_, b_ = plant_parts(model)
-        A0, A1, b = np.zeros((5, 5)), np.zeros((5, 5)), np.zeros(5)
-        A0[:4, :4], A1[:4, :4], b[:4] = A0_, A1_, b_
-        A0[4, 3] = 1.0
+        A0, b = with_integral_state(A0_, b_)
+        A1 = np.zeros((5, 5))
+        A1[:4, :4] = A1_
         return A0, A1, b
     if n != 4:
         raise ValueError("the plant has 4 states (5 with the integral of the depth error)")

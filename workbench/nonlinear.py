@@ -262,16 +262,12 @@ def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = N
                 drag: bool = True) -> ClosedLoop:
     """The nonlinear closed loop at U = u_ratio U0 with the design's gains (or K, or
     pole placement at T_C')."""
-    from .control_law import design_gains
-
-    from .errors import InputError
+    from .control_law import checked_gains, design_gains
 
     model = reduced_model(design)
     if K is None:
         K = design_gains(design, T_C)
-    if len(K) != design.n_states:
-        raise InputError(f"needs {design.n_states} gains for this design's states, got {len(K)}",
-                         key="controller.K", value=list(K))
+    K = checked_gains(design, K)
     return ClosedLoop(design=design, model=model, U=float(u_ratio) * design.U0,
                       K=tuple(float(k) for k in K), drag=drag)
 

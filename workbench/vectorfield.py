@@ -201,15 +201,10 @@ class DivePlaneField:
 def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: bool = True,
                      k0: float = 0.0) -> DivePlaneField:
     """The vector field of a design's closed loop (its gains, or pole placement at T_C')."""
-    from .control_law import design_gains
-
-    from .errors import InputError
+    from .control_law import checked_gains, design_gains
 
     model = reduced_model(design)
-    K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
-    if len(K) != design.n_states:
-        raise InputError(f"needs {design.n_states} gains for this design's states, got {len(K)}",
-                         key="controller.K", value=[float(k) for k in K])
+    K = checked_gains(design, design_gains(design, T_C) if K is None else K)
     x, wb = design.vehicle.hull.quadrature()
     kd = 0.5 * design.vehicle.rho * design.C_D * wb
     order = np.argsort(x, kind="stable")  # the drag sums need the nodes sorted

@@ -24,7 +24,7 @@ from .charpoly import peval
 __all__ = ["sign_change_roots", "root_candidates", "bisect_change", "refine_sign_change"]
 
 
-def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16, ways: int = 2):
+def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16, ways: int = 2, at_a=None):
     """Shrink brackets [a, b] around the point where a test changes its answer.
 
     The one bisection of the package: every bracket is cut at once (numpy arrays, or
@@ -36,7 +36,8 @@ def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16, ways
     ----------
     same_as_a : callable
         m -> bool (array, m's shape): True where m is on the side of a (the test gives
-        there what it gives at a).
+        there what it gives at a).  With ``at_a``: m -> the test's value at m instead,
+        compared here with ``at_a``.
     a, b : float or array
         Ends of the brackets (any order; same shape).
     steps : int
@@ -46,6 +47,8 @@ def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16, ways
     ways : int
         Parts each cut makes: 2 is bisection; with a test that costs little more for
         more points (one vectorised call), 16 parts gain 4 bits a call instead of 1.
+    at_a : array, optional
+        The test's value at each a (the shape of a).
 
     Returns
     -------
@@ -54,6 +57,11 @@ def bisect_change(same_as_a, a, b, *, steps: int = 60, rtol: float = 4e-16, ways
     """
     a = np.array(a, dtype=float)
     b = np.array(b, dtype=float)
+    if at_a is not None:  # a value test: compare each point with its bracket's value at a
+        test, ref = same_as_a, np.broadcast_to(np.asarray(at_a), a.shape).reshape(-1)
+
+        def same_as_a(m):  # m holds each bracket's points in turn (one, or ways - 1)
+            return np.asarray(test(m)).reshape(m.shape) == np.repeat(ref, m.size // max(ref.size, 1)).reshape(m.shape)
     if ways == 2:
         for _ in range(steps):
             m = 0.5 * (a + b)
@@ -112,7 +120,7 @@ def refine_sign_change(f, a, b, fa, fb, *, steps: int = 80, rtol: float = 4e-16,
     a, b = np.array(a, dtype=float), np.array(b, dtype=float)
     fa, fb = np.array(fa, dtype=float), np.array(fb, dtype=float)
     if scalar is not None and a.size <= 16:
-        return _brent_each(scalar, a, b, fa, fb, rtol)
+        return _illinois_each(scalar, a, b, fa, fb, rtol)
     sa = np.sign(fa)
     return bisect_change(lambda m: np.sign(f(m)) == sa, a, b, steps=steps, rtol=rtol)
 
@@ -145,16 +153,19 @@ def _illinois_scalar(g, a: float, b: float, fa: float, fb: float, rtol: float) -
     return 0.5 * (a + b)
 
 
-def _brent_each(scalar, a, b, fa, fb, rtol):
-    """The scalar method on each bracket (see :func:`refine_sign_change`)."""
+def _illinois_each(scalar, a, b, fa, fb, rtol):
+    """:func:`_illinois_scalar` on each bracket (see :func:`refine_sign_change`); a
+    bracket with a zero at an end closes on it, one without a sign change is left."""
     a, b = a.ravel().copy(), b.ravel().copy()
     fa, fb = fa.ravel(), fb.ravel()
     for i in range(a.size):
-        if fa[i] == 0 or fb[i] == 0 or np.sign(fa[i]) == np.sign(fb[i]):
-            if fb[i] == 0:
-                a[i] = b[i]
-            else:
-                b[i] = a[i] if fa[i] == 0 else b[i]
+        if fa[i] == 0:
+            b[i] = a[i]
+            continue
+        if fb[i] == 0:
+            a[i] = b[i]
+            continue
+        if np.sign(fa[i]) == np.sign(fb[i]):
             continue
         x = _illinois_scalar(lambda t, i=i: scalar(i, t), float(a[i]), float(b[i]), float(fa[i]), float(fb[i]),
                              rtol)

@@ -160,16 +160,8 @@ def _locate_status_changes(c, mag, a: np.ndarray, b: np.ndarray, sa: np.ndarray,
 
 def _bisect_status(c, mag, a: np.ndarray, b: np.ndarray, sa: np.ndarray) -> np.ndarray:
     """Where the status changes between a (status sa) and b, by bisection on the direct test."""
-    sa_pts = None
-
-    def same(m):
-        nonlocal sa_pts
-        if sa_pts is None or len(sa_pts) != len(m):
-            sa_pts = np.repeat(sa, len(m) // max(len(sa), 1))
-        return hurwitz_status(c, mag, m) == sa_pts
-
     # 16 parts a call: the direct test on 15 points costs about what it costs on one
-    a, b = bisect_change(same, a, b, ways=16, steps=16)
+    a, b = bisect_change(lambda m: hurwitz_status(c, mag, m), a, b, ways=16, steps=16, at_a=sa)
     return 0.5 * (a + b)
 
 

@@ -30,6 +30,7 @@ from ..control_law import ackermann_gains, desired_coefficients
 from ..design import Design
 from ..dynamics import reduced_model
 from ..errors import InputError
+from ..linear import with_integral_state
 from ..nonlinear import ClosedLoop
 from .roots import bisect_change
 
@@ -112,8 +113,7 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     # angle, whose effect is smaller by d delta'/d delta = 1 - tanh^2 at the trim
     B = B * (1 - np.tanh(k_ff / s) ** 2)
     if n == 5:  # the integral of the depth error, z_I' = z
-        A = np.block([[A, np.zeros((4, 1))], [np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])]])
-        B = np.append(B, 0.0)
+        A, B = with_integral_state(A, B)
     T = design.T_C if T_C is None else T_C
     lqr = getattr(design, "lqr", None)
     if lqr is not None:  # the design's own LQR, about the trimmed equilibrium
