@@ -30,3 +30,25 @@ def eigenvalues_text(evs, decimals: int = 4) -> str:
     """Eigenvalues, one of each conjugate pair (the one with Im >= 0), by real part."""
     evs = sorted((complex(e) for e in evs if complex(e).imag >= 0), key=lambda e: (e.real, e.imag))
     return ", ".join(eigenvalue_text(e, decimals) for e in evs)
+
+
+def strict_json(v):
+    """``v`` made strict JSON: non-finite floats become None, numpy arrays and scalars
+    Python lists and numbers, tuples lists and dictionary keys strings."""
+    import math
+    import numbers
+
+    if isinstance(v, dict):
+        return {str(k): strict_json(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [strict_json(x) for x in v]
+    if v is None or isinstance(v, (bool, str)):
+        return v
+    if hasattr(v, "tolist"):  # numpy arrays and scalars
+        return strict_json(v.tolist())
+    if isinstance(v, numbers.Integral):
+        return int(v)
+    if isinstance(v, numbers.Real):
+        f = float(v)
+        return f if math.isfinite(f) else None
+    return v

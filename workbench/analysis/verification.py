@@ -174,16 +174,9 @@ class AmplitudeResponse:
     branches: object = field(default=None, compare=False, repr=False)  # the CycleBranches behind orbits
 
     def to_dict(self) -> dict:
-        def clean(v):
-            if isinstance(v, dict):
-                return {k: clean(x) for k, x in v.items()}
-            if isinstance(v, (list, tuple, np.ndarray)):
-                return [clean(x) for x in v]
-            if isinstance(v, (float, np.floating)):
-                return None if not np.isfinite(v) else float(v)
-            return v
+        from .._format import strict_json
 
-        return clean({"design": self.design.to_dict(), "T_C": self.T_C,
+        return strict_json({"design": self.design.to_dict(), "T_C": self.T_C,
                       "equilibria": list(self.equilibria), "predictions": self.predictions,
                       "orbits": list(self.orbits), "simulations": list(self.simulations),
                       "hopf": list(self.hopf)})

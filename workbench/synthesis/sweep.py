@@ -60,6 +60,7 @@ from pathlib import Path
 import numpy as np
 
 from ..design import Design, load_design
+from .._format import strict_json
 from ..errors import InputError
 
 __all__ = ["SweepSpec", "SweepCase", "SweepSummary", "load_spec", "run_sweep", "summarize", "evaluate_case",
@@ -779,27 +780,12 @@ class PointSummary:
     p_map: np.ndarray | None = None  # (levels, n_u) share stable over (T_C', U/U0), region data
 
     def to_dict(self) -> dict:
-        return _clean({"point": self.point, "params": self.params, "cases": self.cases, "statuses": self.statuses,
+        return strict_json({"point": self.point, "params": self.params, "cases": self.cases, "statuses": self.statuses,
                        "p_stable_U0": self.p_stable_U0, "nominal": self.nominal,
                        "lo_quantiles": self.lo_quantiles, "hi_quantiles": self.hi_quantiles,
                        "p_stable": self.p_stable.tolist(), "sensitivity": self.sensitivity, "sobol": self.sobol,
                        "worst_case": self.worst, "region_I_fraction": self.region_I,
                        "p_map": None if self.p_map is None else self.p_map.tolist()})
-
-
-def _clean(v):
-    """Strict JSON: non-finite floats to None, numpy scalars to Python."""
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, (np.floating, float)):
-        return float(v) if math.isfinite(v) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.ndarray):
-        return _clean(v.tolist())
-    return v
 
 
 @dataclass(frozen=True)
@@ -815,7 +801,7 @@ class SweepSummary:
     T_C_levels: np.ndarray | None = None
 
     def to_dict(self) -> dict:
-        return _clean({"spec": self.spec.to_dict(), "run": None if self.run is None else self.run.to_dict(),
+        return strict_json({"spec": self.spec.to_dict(), "run": None if self.run is None else self.run.to_dict(),
                        "missing": self.missing, "u_ratio": self.u_ratio.tolist(),
                        "T_C_levels": None if self.T_C_levels is None else self.T_C_levels.tolist(),
                        "points": [p.to_dict() for p in self.points],
@@ -1068,7 +1054,7 @@ def worst_case(spec: SweepSpec, store, point: int, params: dict, draws, *, execu
         out[side] = {"margin": best["margin"], "multipliers": best["multipliers"], "status": res.get("status"),
                      "lo": res.get("lo"), "hi": res.get("hi"), "evaluations": sum(r["evaluations"] for r in cand),
                      "starts": len(cand)}
-    out = _clean(out)
+    out = strict_json(out)
     store.put_extra(key, out)
     return out
 
