@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from conftest import DESIGNS
@@ -111,3 +113,74 @@ def test_vehicle_path_relative_to_design(tmp_path):
 def test_trim_not_yet_supported_is_clear(cli):
     r = cli("crossings", "--set", "x_GB=0.01")
     assert r.code == 2 and "x_GB != 0" in r.err and "study trim" in r.err
+
+
+# -- issue 19 item 13, issue 20 item 3: design files written by tomli-w, vehicles rebased
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_TEXT = st.text(st.characters(blacklist_categories=("Cs",)), max_size=30)
+
+
+def _equal_designs(a, b):
+    da, db = a.to_dict(), b.to_dict()
+    da.pop("source"), db.pop("source")
+    da.pop("vehicle"), db.pop("vehicle")
+    assert da == db and a.vehicle.path == b.vehicle.path
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=_TEXT, desc=_TEXT, U0=st.floats(0.1, 25.0), z_GB=st.floats(1e-4, 2.0), T_C=st.floats(0.01, 1e4),
+       alpha=st.floats(0.0, 1.0), C_D=st.floats(0.0, 10.0), ctl=st.sampled_from(["pole", "K", "lqr", "integral"]),
+       studies=st.lists(st.sampled_from(["speed", "trim", "planes"]), max_size=2, unique=True))
+def test_to_toml_round_trips_every_field(tmp_path, name, desc, U0, z_GB, T_C, alpha, C_D, ctl, studies):
+    """Every design field, strings with quotes, backslashes and newlines included, reads
+    back equal from the file that ``to_toml`` writes (was: a name with a quote did not load)."""
+    d = load_design(None).with_(name=name, description=desc, U0=U0, z_GB=z_GB, T_C=T_C, alpha=alpha,
+                                C_D=C_D)
+    from dataclasses import replace
+
+    from workbench.design import LQRWeights
+
+    if ctl == "K":
+        d = replace(d, K=(0.5, -1.25, 3.0, 0.01), provenance=(("from", 'a "quoted" \\ path'),
+                                                               ("certified", (0.5, 1.5))))
+    elif ctl == "lqr":
+        d = replace(d, lqr=LQRWeights(Q=(1.0, 0.0, 2.5, 3.0), R=10.0))
+    elif ctl == "integral":
+        d = replace(d, integral=True)
+    d = replace(d, report_studies=tuple(studies))
+    path = tmp_path / "x.toml"
+    path.write_text(d.to_toml("a header\nwith two lines", path=path), encoding="utf-8")
+    back = load_design(path)
+    _equal_designs(d, back)
+    assert back.controller_type == d.controller_type
+
+
+def test_optimize_style_save_into_another_folder_keeps_the_vehicle(tmp_path):
+    """Issue 20 item 3: a relative ``vehicle = "..."`` is rebased onto the folder the
+    design is written to, so the copy analyses the same vehicle."""
+    import shutil
+
+    from workbench.vehicles.model import preset_names  # noqa: F401
+
+    src = tmp_path / "a"
+    (src / "veh").mkdir(parents=True)
+    import workbench.vehicles as wv
+
+    preset = wv.load_vehicle("npsauv").path
+    assert preset.startswith("preset:")
+    from importlib import resources
+
+    shutil.copy(resources.files("workbench.vehicles") / "presets" / "npsauv.toml", src / "veh" / "auv.toml")
+    (src / "d.toml").write_text('vehicle = "veh/auv.toml"\nU0 = 1.5\nz_GB = 0.05\nT_C = 4.0\n')
+    d = load_design(src / "d.toml")
+    out = tmp_path / "b" / "c" / "copy.toml"
+    out.parent.mkdir(parents=True)
+    out.write_text(d.to_toml(path=out))
+    back = load_design(out)
+    assert back.vehicle.name == d.vehicle.name and back.vehicle.L == d.vehicle.L
+    assert Path(back.vehicle.path).resolve() == Path(d.vehicle.path).resolve()
+    # a preset stays a preset
+    assert 'vehicle = "suboff"' in load_design(None).to_toml(path=out)

@@ -184,31 +184,70 @@ class Design:
         return _build(raw, source=self.source, overridden=set(changes), base=Path.cwd(),
                       vehicle=keep)
 
-    def to_toml(self, header: str = "") -> str:
+    def to_toml(self, header: str = "", *, path: str | Path | None = None) -> str:
         """The design as a design file that :func:`load_design` reads back to an equal
-        design (the vehicle is referred to as it was given: preset name or path)."""
-        lines = [f"# {h}" if h else "#" for h in header.splitlines()] if header else []
-        desc = (self.description or self.name).replace('"', "'")
-        lines += [f'name = "{self.name}"', f'description = "{desc}"',
-                  f'vehicle = "{self.vehicle_spec}"', f"U0 = {self.U0!r}", f"z_GB = {self.z_GB!r}",
-                  f"alpha = {self.alpha!r}", f"T_C = {self.T_C!r}", f"x_GB = {self.x_GB!r}",
-                  f"delta_sat = {self.delta_sat!r}", f"C_D = {self.C_D!r}",
-                  f"plane_scale = {self.plane_scale!r}", ""]
+        design.
+
+        Parameters
+        ----------
+        header : str, optional
+            Text written as ``#`` comment lines at the top.
+        path : str or Path, optional
+            Where the file will be written.  A vehicle given by a relative path is
+            rebased onto that file's folder (a design written elsewhere keeps its
+            vehicle); presets are written by name.  Without ``path`` the vehicle is
+            written as an absolute path unless it is a preset.
+
+        Returns
+        -------
+        str
+            TOML text, written by ``tomli_w`` so that every string (quotes,
+            backslashes, newlines) round-trips.
+        """
+        import tomli_w
+
+        raw: dict[str, Any] = {
+            "name": self.name, "description": self.description,
+            "vehicle": self._vehicle_for(path), "U0": self.U0, "z_GB": self.z_GB, "alpha": self.alpha,
+            "T_C": self.T_C, "x_GB": self.x_GB, "delta_sat": self.delta_sat, "C_D": self.C_D,
+            "plane_scale": self.plane_scale,
+        }
+        ctl: dict[str, Any] = {}
         if self.K is not None:
-            lines += ["[controller]", "K = [" + ", ".join(repr(float(k)) for k in self.K)
-                      + "]   # delta = -K x; theta, w, q, z (SI)", ""]
+            ctl = {"K": [float(k) for k in self.K]}
             if self.provenance:
-                lines += ["[controller.provenance]"] + [f"{k} = {_toml_value(v)}" for k, v in self.provenance] + [""]
+                ctl["provenance"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.provenance}
         elif self.integral:
-            lines += ["[controller]", 'type = "integral"   # integral action on depth, five poles at -1/T_C', ""]
+            ctl = {"type": "integral"}
         elif self.lqr is not None:
-            lines += ["[controller]", 'type = "lqr"', "Q = [" + ", ".join(repr(float(q)) for q in self.lqr.Q)
-                      + "]   # theta, w, q, z (SI)", f"R = {self.lqr.R!r}", ""]
+            ctl = {"type": "lqr", "Q": [float(q) for q in self.lqr.Q], "R": float(self.lqr.R)}
+        if ctl:
+            raw["controller"] = ctl
         if self.report_studies:
-            lines += ["[report]", "studies = [" + ", ".join(f'"{s_}"' for s_ in self.report_studies) + "]", ""]
-        lines += ["[map]", f"u_ratio = [{self.u_ratio_range[0]!r}, {self.u_ratio_range[1]!r}]",
-                  f"T_C = [{self.T_C_range[0]!r}, {self.T_C_range[1]!r}]", f"levels = {self.levels}", ""]
-        return "\n".join(lines)
+            raw["report"] = {"studies": list(self.report_studies)}
+        raw["map"] = {"u_ratio": list(self.u_ratio_range), "T_C": list(self.T_C_range), "levels": self.levels}
+        lines = [f"# {h}" if h else "#" for h in header.splitlines()] if header else []
+        if self.K is not None:
+            lines.append("# controller.K: delta = -K x with x = (theta, w, q, z), SI units")
+        body = tomli_w.dumps(raw)
+        return ("\n".join(lines) + "\n" if lines else "") + body
+
+    def _vehicle_for(self, path: str | Path | None) -> str:
+        """The ``vehicle`` value of a design file written to ``path``."""
+        import os
+
+        from .vehicles.model import preset_names
+
+        if self.vehicle_spec in preset_names() and self.vehicle.path.startswith("preset:"):
+            return self.vehicle_spec
+        resolved = Path(self.vehicle.path).resolve()
+        if path is None:
+            return str(resolved)
+        folder = Path(path).resolve().parent
+        try:
+            return Path(os.path.relpath(resolved, folder)).as_posix()
+        except ValueError:  # another drive (Windows)
+            return str(resolved)
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved design, as written in every JSON output (``"design"``)."""

@@ -633,7 +633,7 @@ class Tuner:
         self._confirm = None
         path.parent.mkdir(parents=True, exist_ok=True)
         d = replace(self.design, name=f"{self.base.name}-tuned", description=self._description(self.design))
-        text = d.to_toml(f"Tuned with `workbench tune` from {self.base.source}.")
+        text = d.to_toml(f"Tuned with `workbench tune` from {self.base.source}.", path=path)
         atomic_write(path, lambda tmp: Path(tmp).write_text(text))
         self._say(f"design written to {path}", "ok")
         return path

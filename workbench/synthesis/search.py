@@ -393,7 +393,7 @@ def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str
     out = replace(d, name=f"{d.name}-optimized", K=tuple(float(k) for k in K),
                   description=f"{d.description or d.name}, gains from the robust gain search",
                   provenance=provenance(result, which))
-    text = out.to_toml(header)
+    text = out.to_toml(header, path=path)
     from .._atomic import atomic_write
 
     atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
