@@ -117,6 +117,17 @@ def test_crossings_imports_neither_control_nor_matplotlib():
     json.loads(r.stdout)
 
 
+def test_map_json_keeps_scipy_optimize_and_plotting_out():
+    """Issue 19 item 22: the map's edge solves and GH points are refined on plain floats,
+    so ``map --json`` imports neither scipy.optimize nor python-control nor matplotlib."""
+    code = ("import sys, os; from workbench.cli import main; main(['map', '--json', os.devnull]); "
+            "bad = [m for m in ('matplotlib', 'control', 'scipy.optimize') if m in sys.modules]; "
+            "sys.stderr.write(repr(bad))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": str(DESIGNS.parent)})
+    assert r.returncode == 0 and r.stderr == "[]", r.stderr
+
+
 def test_console_entry_point_module():
     r = subprocess.run([sys.executable, "-m", "workbench", "crossings", "--json", "-"],
                        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(DESIGNS.parent)})

@@ -45,6 +45,7 @@ from ..design import Design
 from ..dynamics import reduced_model
 from .charpoly import charpoly_basis
 from .crossings import crossings_batch
+from .roots import _illinois_scalar
 
 __all__ = ["Codim2Point", "generalized_hopf_points", "equilibrium_codim2_points", "codim2_points",
            "FoldCurve", "fold_curves"]
@@ -113,9 +114,9 @@ def _hopf_at(design, P0, PK, T: float, u_guess: float, w_guess: float, lo: float
 
 
 def generalized_hopf_points(design: Design, bmap) -> tuple:
-    """Every GH point on the Hopf boundaries of a map (which must carry l1)."""
-    from scipy.optimize import brentq
-
+    """Every GH point on the Hopf boundaries of a map (which must carry l1); l1 = 0 is
+    solved along T_C' by the Illinois method on plain floats (no scipy.optimize import on
+    the CLI's map path)."""
     from .normal_form import hopf_l1_batch, model_lyapunov_coefficients
 
     model = reduced_model(design)
@@ -144,7 +145,7 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
                 fa, fb = l1_of(Ta), l1_of(Tb)
                 if fa * fb > 0:
                     continue
-                T = brentq(l1_of, Ta, Tb, xtol=1e-12, rtol=1e-12)
+                T = _illinois_scalar(l1_of, Ta, Tb, fa, fb, 1e-12)
             except ValueError:
                 continue
             u, w = _hopf_at(design, P0, PK, T, guess["u"], guess["w"], lo, hi)
@@ -218,8 +219,6 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
     action: the defining functions above are those of a quartic (the GH points of
     :func:`generalized_hopf_points` are found for any number of states).
     """
-    from scipy.optimize import root
-
     if design.n_states != 4:
         return ()
     model = reduced_model(design)
@@ -245,6 +244,8 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
             def fun(x):
                 c = _coefficients(design, P0, PK, [np.exp(x[1])], [x[0]])[0, 0]
                 return _defining(kind, c) / scale
+
+            from scipy.optimize import root  # only where a candidate cell needs it
 
             sol = root(fun, x0, method="hybr", options={"xtol": 1e-13})
             u, T = float(sol.x[0]), float(np.exp(sol.x[1]))

@@ -541,13 +541,13 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
 
     If the last two points extrapolate past the edge before the next level, the end is
     solved exactly: H(u_edge, T_C') = 0 (Hopf) or c0(u_edge, T_C') = 0 (pitchfork) for
-    T_C' between the end's level and the next, by Brent's method on the exact
-    coefficients, and kept if it is a crossing of the same kind (omega^2 = c1/c3 > 0)."""
+    T_C' between the end's level and the next, by the Illinois method on the exact
+    coefficients (plain floats: no scipy import on the CLI's path), and kept if it is a
+    crossing of the same kind (omega^2 = c1/c3 > 0)."""
     from dataclasses import replace
 
-    from scipy.optimize import brentq
-
     from .charpoly import peval
+    from .roots import _illinois_scalar
 
     ulo, uhi = window
     dT = float(T[1] - T[0]) if len(T) > 1 else 0.0
@@ -592,7 +592,9 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
                 fa, fb = f(b.kind, uc, Te), f(b.kind, uc, Tb)
                 if not np.sign(fa) * np.sign(fb) < 0:
                     break
-                t = brentq(lambda x, uc=uc: f(b.kind, uc, x), lo_T, hi_T, xtol=1e-13, rtol=1e-13)
+                fl, fh = (fa, fb) if Te <= Tb else (fb, fa)
+                t = _illinois_scalar(lambda x, uc=uc: float(f(b.kind, uc, x)), lo_T, hi_T, float(fl), float(fh),
+                                     1e-13)
                 c = peval(coeffs_at(np.array([t]))[0], uc)
                 w = 0.0
                 if b.kind == "hopf":
