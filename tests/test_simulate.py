@@ -208,6 +208,27 @@ def test_verify_writes_the_papers_tables_and_figures(cli, tmp_path):
     assert amp["equilibria"] and amp["predictions"]["with_drag"]["u_ratio"]
 
 
+def test_verify_table2_measures_at_the_bifurcation_and_prints_T_prime(cli, tmp_path):
+    """Issue 19 items 5 and 9: Table 2's measured T' is its own run at the bifurcation's
+    speed (was Table 1's run, so a pitchfork row showed a period), and the text prints
+    T' as the report does, never "NA s"."""
+    r = cli("verify", "--quick", "-o", tmp_path)
+    assert r.code == 0
+    t = json.loads((tmp_path / "tables.json").read_text())
+    t1 = {row["label"]: row for row in t["table1"]}
+    for row in t["table2"]:
+        if "pitchfork" in row["outcome"]:
+            assert row["measured_period"] is None and row["measured_period_nd"] is None
+        elif row["measured_period"] is not None:  # the near-critical oscillation's period
+            assert row["measured_period"] == pytest.approx(row["predicted_period"], rel=0.05)
+    hopf = [row for row in t["table2"] if "Hopf" in row["outcome"] and row["measured_period"]]
+    assert hopf and any(row["measured_period"] != t1[row["label"]]["measured_period"] for row in hopf)
+    assert "NA s" not in r.out and " s, predicted" not in r.out and "T' measured" in r.out
+    listed = r.out.strip().splitlines()[-1]
+    written = sorted(p.name for p in tmp_path.iterdir())
+    assert all(name in listed for name in written), (listed, written)
+
+
 def test_verify_needs_an_existing_folder(cli, tmp_path):
     r = cli("verify", "-o", tmp_path / "nope")
     assert r.code == 2 and "folder does not exist" in r.err
@@ -241,3 +262,10 @@ def test_slow_approach_near_a_hopf_point_is_not_settled():
     r = simulate(d, u_h + 1e-4, T_C=10.0, duration=2000.0)
     assert r.outcome == "not_settled" and r.t_end > 7900
     assert abs(r.growth_per_cycle) > 1e-4
+
+
+def test_simulate_refuses_a_duration_shorter_than_its_sample_steps(cli, tmp_path):
+    """Issue 19 item 14: --duration 1e-300 ran and exited 0."""
+    r = cli("simulate", "--u-ratio", "1", "--duration", "1e-300", "--json", tmp_path / "s.json")
+    assert r.code == 2 and "--duration" in r.err and "sample steps" in r.err
+    assert len(r.err.strip().splitlines()) == 1 and not (tmp_path / "s.json").exists()

@@ -671,8 +671,7 @@ def _table_page(data: ReportData, number: int) -> Figure:
     for r in t.points:
         paper = PAPER_TABLE1.get(r.label)
         stable = all(np.real(e) < 0 for e in r.eigenvalues)
-        rows.append([r.label, f"{r.u_ratio:.2f}", ev_text(r.eigenvalues), _fmt(r.measured_period and
-                     r.measured_period * r.u_ratio * data.design.U0 / data.design.vehicle.L, ".4g"),
+        rows.append([r.label, f"{r.u_ratio:.2f}", ev_text(r.eigenvalues), _fmt(r.measured_period_nd, ".4g"),
                      _fmt(r.predicted_period_nd, ".4g"), ("stable" if stable else "unstable") +
                      f", {(r.outcome or '-').replace('_', ' ')}",
                      "" if paper is None else ev_text(paper[0]),
@@ -686,8 +685,7 @@ def _table_page(data: ReportData, number: int) -> Figure:
     for r in t.critical:
         paper = PAPER_TABLE2.get(r.label)
         rows2.append([r.label, f"{r.u_ratio:.4f}", r.outcome or "-", ev_text(r.eigenvalues),
-                      _fmt(r.measured_period and r.measured_period * r.u_ratio * data.design.U0
-                           / data.design.vehicle.L, ".4g"), _fmt(r.predicted_period_nd, ".4g"),
+                      _fmt(r.measured_period_nd, ".4g"), _fmt(r.predicted_period_nd, ".4g"),
                       "" if paper is None else f"{paper[0]:.2f}: " + ev_text(paper[1]),
                       "" if paper is None else f"{_fmt(paper[2], '.4g')} / {_fmt(paper[3], '.4g')}"])
     _table(fig, [0.03, 0.14, 0.94, 0.30],
@@ -696,12 +694,16 @@ def _table_page(data: ReportData, number: int) -> Figure:
            col_widths=[0.03, 0.06, 0.15, 0.29, 0.065, 0.065, 0.25, 0.09], fontsize=7.2,
            title="Table 2: the exact bifurcation nearest each point (any kind, the pitchfork included)")
     stable_pts = [r.label for r in t.points if all(np.real(e) < 0 for e in r.eigenvalues)]
+    paper_unstable = [k for k, row in PAPER_TABLE1.items() if k in {r.label for r in t.points}
+                      and any(np.real(e) > 0 for e in row[0])]
     fig.text(0.03, 0.09, _wrap(
         "T' = T U / L, non-dimensional as in the paper.  Predicted T' = 2 pi / Im(lambda) of the critical pair "
         "at the point (Table 1) or 2 pi / omega0 at the crossing (Table 2); measured T' from the simulated pitch "
-        "maxima at the point.  Eigenvalues in 1/s, one of each conjugate pair.  "
-        f"In this model the points {', '.join(stable_pts) or 'none'} are linearly stable: the paper's b and c are "
-        f"not (see {data.page(PAGES[8][0])}).", 190), fontsize=8, va="top")
+        "maxima at the point (Table 1) or in a run of its own at the bifurcation's speed (Table 2; NA for a "
+        "pitchfork, which has no oscillation).  Eigenvalues in 1/s, one of each conjugate pair.  "
+        f"In this model the points {', '.join(stable_pts) or 'none'} are linearly stable; in the paper's Table 1 "
+        f"{', '.join(paper_unstable) or 'none'} have an eigenvalue with positive real part "
+        f"(see {data.page(PAGES[8][0])}).", 190), fontsize=8, va="top")
     return fig
 
 

@@ -172,6 +172,10 @@ def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005, settled: float
     return "growing", None, amp, None, float(tw[0])
 
 
+#: The fewest sample steps a run must span to be classified at all.
+MIN_SAMPLES = 10
+
+
 def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
              x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = 2000.0,
              drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,
@@ -222,6 +226,9 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     wmax = float(np.max(np.abs(ev.imag))) if np.any(np.abs(ev.imag) > 1e-9) else 0.0
     max_step = min(5.0, 2 * np.pi / wmax / 20) if wmax > 0 else 5.0
     dt = sample_dt or min(1.0, max_step / 2)
+    if duration < MIN_SAMPLES * dt:  # nothing could be classified from fewer samples
+        raise InputError(f"must be at least {MIN_SAMPLES * dt:.3g} s ({MIN_SAMPLES} sample steps of {dt:.3g} s)",
+                         key="duration", value=duration)
 
     def theta_event(t, x):
         return THETA_LIMIT - abs(x[0])

@@ -75,13 +75,21 @@ class TableRow:
     predicted_period_nd: float | None
     measured_period: float | None
     outcome: str | None = None
+    U: float = 0.0  # the actual speed (m/s), for T' = T U / L
+    L: float = 1.0  # the vehicle's length (m)
+
+    @property
+    def measured_period_nd(self) -> float | None:
+        """The measured period as the paper's T' = T U / L (dimensionless), or None."""
+        return None if self.measured_period is None else self.measured_period * self.U / self.L
 
     def to_dict(self) -> dict:
         return {"label": self.label, "u_ratio": self.u_ratio,
                 "eigenvalues": [{"re": e.real, "im": e.imag} for e in self.eigenvalues],
                 "predicted_period": self.predicted_period,
                 "predicted_period_nd": self.predicted_period_nd,
-                "measured_period": self.measured_period, "outcome": self.outcome}
+                "measured_period": self.measured_period, "measured_period_nd": self.measured_period_nd,
+                "outcome": self.outcome}
 
 
 @dataclass(frozen=True)
@@ -97,21 +105,25 @@ class EigenTables:
         return {"design": self.design.to_dict(), "T_C": self.T_C,
                 "table1": [r.to_dict() for r in self.points],
                 "table2": [r.to_dict() for r in self.critical],
-                "notes": "eigenvalues in 1/s; periods in s; predicted_period_nd = period U / L "
-                         "with the actual U (the paper's dimensionless period)"}
+                "notes": "eigenvalues in 1/s; periods in s; *_period_nd = period U / L with the actual U "
+                         "(the paper's dimensionless period T'); table2's measured period is simulated at "
+                         "the bifurcation's own speed (null for a pitchfork: no oscillation)"}
 
     def text(self) -> str:
-        """The two tables as aligned text."""
-        lines = [f"{self.design.name}, T_C' = {self.T_C:g}", "Table 1: eigenvalues at the points"]
+        """The two tables as aligned text, periods as the paper's T' = T U / L (as the
+        report's page of tables; seconds are in the JSON)."""
+        lines = [f"{self.design.name}, T_C' = {self.T_C:g}; periods as T' = T U / L (dimensionless; "
+                 "NA: no oscillation)", "Table 1: eigenvalues at the points"]
         fmt = lambda v: "NA" if v is None else f"{v:.2f}"  # noqa: E731
         for r in self.points:
             ev = ", ".join(complex_text(e, 4, sign=True) for e in r.eigenvalues if e.imag >= 0)
-            lines.append(f"  {r.label}  U = {r.u_ratio:.3f} U0  [{ev}]  T measured {fmt(r.measured_period)}"
-                         f" s, predicted {fmt(r.predicted_period)} s ({r.outcome})")
+            lines.append(f"  {r.label}  U = {r.u_ratio:.3f} U0  [{ev}]  T' measured {fmt(r.measured_period_nd)}"
+                         f", predicted {fmt(r.predicted_period_nd)} ({r.outcome})")
         lines.append("Table 2: eigenvalues at the exact bifurcation nearest each point")
         for r in self.critical:
             ev = ", ".join(complex_text(e, 4, sign=True) for e in r.eigenvalues if e.imag >= 0)
-            lines.append(f"  {r.label}  U_C = {r.u_ratio:.4f} U0  [{ev}]  T predicted {fmt(r.predicted_period)} s")
+            lines.append(f"  {r.label}  U_C = {r.u_ratio:.4f} U0  [{ev}]  T' measured {fmt(r.measured_period_nd)}"
+                         f", predicted {fmt(r.predicted_period_nd)} ({r.outcome})")
         return "\n".join(lines)
 
 
@@ -137,6 +149,7 @@ def eigen_tables(design: Design, T_C: float | None = None, points: dict | None =
     points = points or PAPER_POINTS
     L = design.vehicle.L
     rows, crit = [], []
+    runs_at: dict = {}  # Table 2's runs by speed (several points can share a bifurcation)
     for label, u in points.items():
         ev = closed_loop_eigenvalues(design, u, K=cs.K)
         ev = ev[np.lexsort((ev.imag, ev.real))]
@@ -148,15 +161,23 @@ def eigen_tables(design: Design, T_C: float | None = None, points: dict | None =
             outcome = sim.outcome
             meas = sim.period or _oscillation_period(sim.t, sim.x[0])
         rows.append(TableRow(label, float(u), tuple(complex(e) for e in ev), Tp,
-                             Tp * u * design.U0 / L if Tp else None, meas, outcome))
+                             Tp * u * design.U0 / L if Tp else None, meas, outcome, U=u * design.U0, L=L))
         if cs.crossings:  # the nearest bifurcation of any kind (a pitchfork included)
             c = min(cs.crossings, key=lambda c: abs(c.u_ratio - u))
             evc = closed_loop_eigenvalues(design, c.u_ratio, K=cs.K)
             evc = evc[np.lexsort((evc.imag, evc.real))]
             per = c.period if c.kind == "hopf" else None
+            meas_c = None  # measured at the bifurcation's own speed: its own run, not Table 1's
+            if simulate_points and c.kind == "hopf":
+                key = round(c.u_ratio, 12)
+                if key not in runs_at:
+                    sim = simulate(design, c.u_ratio, K=cs.K, duration=duration, max_extend=1.0)
+                    runs_at[key] = sim.period or _oscillation_period(sim.t, sim.x[0])
+                meas_c = runs_at[key]
             crit.append(TableRow(label, c.u_ratio, tuple(complex(e) for e in evc), per,
-                                 per * c.U / L if per else None, meas,
-                                 f"{c.criticality or ''} {'Hopf' if c.kind == 'hopf' else c.kind}".strip()))
+                                 per * c.U / L if per else None, meas_c,
+                                 f"{c.criticality or ''} {'Hopf' if c.kind == 'hopf' else c.kind}".strip(),
+                                 U=c.U, L=L))
     return EigenTables(design=design, T_C=T_C, points=tuple(rows), critical=tuple(crit))
 
 
