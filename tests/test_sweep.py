@@ -120,6 +120,58 @@ def test_dask_scheduler_that_does_not_answer_is_one_line(cli, tmp_path, monkeypa
     assert r.code == 2 and "Dask scheduler" in r.err and len(r.err.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("address", ["garbage", "http://x:1", "inproc://", "tcp://[::1", "ucx://x:1",
+                                     "tcp://127.0.0.1", "tcp://127.0.0.1:0", "tcp://127.0.0.1:99999", "tcp://:8786"])
+def test_scheduler_address_checked_before_anything_connects(cli, tmp_path, address):
+    """Issue 19 item 12 / issue 20 item 10: a malformed address is one line, exit 2, and
+    leaves no store."""
+    p = _spec(tmp_path, UNC.format(draws=2, method="lhs", crit="false", starts=0))
+    r = cli("sweep", p, "--scheduler", address, "--quiet")
+    assert r.code == 2 and "--scheduler" in r.err and len(r.err.strip().splitlines()) == 1, r.err
+    assert not Path(p).with_suffix(".sqlite").exists()
+
+
+def test_a_port_that_is_not_a_dask_scheduler_is_one_line_and_leaves_no_store(cli, tmp_path, monkeypatch):
+    """Issue 19 item 12: a loopback server that answers like an HTTP server (not Dask)
+    made Dask allocate 3 EiB and print a traceback after 20 s, leaving a store."""
+    pytest.importorskip("distributed")
+    import socket
+    import threading
+
+    from workbench.synthesis.executors import DaskExecutor
+
+    monkeypatch.setattr(DaskExecutor, "connect_timeout", 3.0)
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(4)
+    srv.settimeout(10.0)
+    stop = threading.Event()
+
+    def serve():  # bounded: at most 4 connections, each answered once, for at most 10 s
+        for _ in range(4):
+            if stop.is_set():
+                break
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                break
+            with conn:
+                conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Length: 2\r\n\r\nok" * 64)
+        srv.close()
+
+    t = threading.Thread(target=serve, daemon=True)
+    t.start()
+    port = srv.getsockname()[1]
+    p = _spec(tmp_path, UNC.format(draws=2, method="lhs", crit="false", starts=0))
+    try:
+        r = cli("sweep", p, "--scheduler", f"tcp://127.0.0.1:{port}", "--quiet")
+    finally:
+        stop.set()
+    assert r.code == 2 and "Dask scheduler" in r.err and len(r.err.strip().splitlines()) == 1, r.err
+    assert "Traceback" not in r.err
+    assert not Path(p).with_suffix(".sqlite").exists()
+
+
 def _count(path: Path) -> int:
     try:
         con = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor"]
+__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "parse_scheduler_address"]
 
 
 class SerialExecutor:
@@ -77,28 +77,93 @@ class ProcessExecutor:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+def parse_scheduler_address(address: str) -> tuple[str, str, int]:
+    """``(protocol, host, port)`` of a Dask scheduler address ``tcp://HOST:PORT`` (or
+    ``tls://``; an IPv6 host in brackets), or :class:`InputError` naming what is wrong.
+
+    Parameters
+    ----------
+    address : str
+        The ``--scheduler`` value.
+
+    Returns
+    -------
+    tuple of (str, str, int)
+        Protocol, host name or address, and TCP port (1-65535).
+    """
+    from ..errors import InputError
+
+    def bad(why):
+        return InputError(f"{why}; expected tcp://HOST:PORT (or tls://HOST:PORT), e.g. tcp://127.0.0.1:8786",
+                          source="--scheduler", value=address)
+
+    proto, sep, rest = address.partition("://")
+    if not sep:
+        raise bad("no protocol")
+    if proto not in ("tcp", "tls"):
+        raise bad(f"protocol {proto!r} is not supported")
+    if rest.startswith("["):
+        host, close, tail = rest[1:].partition("]")
+        if not close or not host:
+            raise bad("an IPv6 host must be written in brackets, [::1]")
+        if not tail.startswith(":"):
+            raise bad("no port")
+        port_text = tail[1:]
+    else:
+        host, colon, port_text = rest.rpartition(":")
+        if not colon:
+            raise bad("no port")
+        if not host or any(c in host for c in "/[]@ "):
+            raise bad("no valid host")
+    if not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
+        raise bad("the port must be a whole number from 1 to 65535")
+    return proto, host, int(port_text)
+
+
 class DaskExecutor:
     """A Dask distributed cluster at ``address`` (``tcp://host:port``).  Its workers
-    need this same workbench installed."""
+    need this same workbench installed.
+
+    The address is checked before anything connects, the TCP port is probed with a
+    timeout, and anything that then fails in Dask's handshake (a port that is not a
+    Dask scheduler) is one :class:`InputError`, not Dask's traceback."""
 
     name = "dask"
     connect_timeout = 10.0  # s to wait for the scheduler
 
     def __init__(self, address: str, *, timeout: float | None = None):
+        import socket
+
         from ..errors import InputError
 
+        _, host, port = parse_scheduler_address(address)
         try:
             from distributed import Client
         except ImportError:
             raise InputError("needs Dask's distributed scheduler: pip install 'dask[distributed]'",
                              source="--scheduler", value=address) from None
+        timeout = timeout or self.connect_timeout
         try:
-            self._client = Client(address, timeout=timeout or self.connect_timeout, set_as_default=False)
-        except (OSError, TimeoutError) as exc:
-            raise InputError(f"cannot reach the Dask scheduler ({type(exc).__name__}: "
-                             f"{str(exc).splitlines()[0] if str(exc) else 'no answer'})",
+            socket.create_connection((host, port), timeout=min(timeout, 5.0)).close()
+        except OSError as exc:
+            raise InputError(f"cannot reach the Dask scheduler ({getattr(exc, 'strerror', None) or exc})",
                              source="--scheduler", value=address) from None
-        info = self._client.scheduler_info()
+        import logging
+
+        quiet = [logging.getLogger(n) for n in ("distributed", "distributed.comm", "distributed.client")]
+        levels = [lg.level for lg in quiet]
+        for lg in quiet:
+            lg.setLevel(logging.CRITICAL)
+        try:
+            self._client = Client(address, timeout=timeout, set_as_default=False)
+            info = self._client.scheduler_info()
+        except Exception as exc:  # noqa: BLE001 - any failure of the handshake is the address's
+            first = str(exc).splitlines()[0][:120] if str(exc) else "no valid answer"
+            raise InputError(f"is not a Dask scheduler, or did not answer in {timeout:g} s "
+                             f"({type(exc).__name__}: {first})", source="--scheduler", value=address) from None
+        finally:
+            for lg, lv in zip(quiet, levels, strict=True):
+                lg.setLevel(lv)
         self.workers = max(1, sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()))
 
     def map_unordered(self, fn, items):
