@@ -219,3 +219,14 @@ def test_the_tuner_writes_when_its_buttons_are_clicked(cli, tmp_path, monkeypatc
 
     monkeypatch.setitem(wcli._COMMANDS, "tune", fake_tune)
     assert cli("tune").code == 0 and seen == [True]
+
+
+def test_tune_without_a_display_says_so_even_where_matplotlib_fell_back_to_agg(cli, monkeypatch):
+    """Issue 19 item 20: with tkinter installed but no display, matplotlib picks Agg; the
+    message must name the missing display, not tell the user to install python3-tk."""
+    monkeypatch.setattr("matplotlib.get_backend", lambda: "agg")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    r = cli("tune")
+    one_line(r, "no display")
+    assert "python3-tk" not in r.err

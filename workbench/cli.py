@@ -120,7 +120,8 @@ def _parser() -> argparse.ArgumentParser:
     _common(v)
     v.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
     v.add_argument("-o", "--out-dir", required=True, metavar="DIR",
-                   help="folder for tables.json, amplitude.json, l1.png, amplitude.png, rootlocus.png")
+                   help="folder for tables.json, tables.txt, amplitude.json, rootlocus.json, l1.json, l1.png, "
+                        "amplitude.png and rootlocus.png")
     v.add_argument("--quick", action="store_true", help="fewer simulations and orbits")
 
     o = sub.add_parser("optimize", help="robust gain search (LMIs) for a larger stable speed range")
@@ -313,8 +314,13 @@ def _cmd_simulate(args, design) -> dict:
     if abs(x0[3]) >= args.depth_limit:
         raise InputError(f"initial |z| must be below the depth limit {args.depth_limit:g} m",
                          source="--disturbance", value=args.disturbance)
-    r = simulate(design, args.u_ratio, T_C=args.tc, x0=x0, duration=args.duration,
-                 drag=not args.no_drag, depth_limit=args.depth_limit)
+    try:
+        r = simulate(design, args.u_ratio, T_C=args.tc, x0=x0, duration=args.duration,
+                     drag=not args.no_drag, depth_limit=args.depth_limit)
+    except InputError as exc:
+        if exc.key != "duration":
+            raise
+        raise InputError(exc.reason, source="--duration", value=args.duration) from None
     _show(args, r.text(), lambda: r.plot().figure)
     return r.to_dict(series=args.series)
 
@@ -522,11 +528,14 @@ def _gui_problem(backend: str) -> str | None:
     import subprocess
 
     b = backend.lower()
-    if b in ("agg", "pdf", "svg", "ps", "cairo", "template") or b.startswith("module://matplotlib_inline"):
-        return f"matplotlib's backend is {backend!r}, which opens no window"
-    if sys.platform.startswith("linux") and b.startswith(("tk", "qt", "gtk", "wx")) \
+    headless = b in ("agg", "pdf", "svg", "ps", "cairo", "template")
+    if sys.platform.startswith("linux") and (headless or b.startswith(("tk", "qt", "gtk", "wx"))) \
             and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        return f"no display for the {backend} backend (DISPLAY is not set: run it on a desktop or over ssh -X)"
+        # without a display matplotlib falls back to Agg even where Tk is installed:
+        # the display is what is missing, not a toolkit
+        return "no display (DISPLAY is not set: run it on a desktop or over ssh -X)"
+    if headless or b.startswith("module://matplotlib_inline"):
+        return f"matplotlib's backend is {backend!r}, which opens no window"
     if b.startswith("tk"):
         if importlib.util.find_spec("tkinter") is None:
             return "this Python has no tkinter (the TkAgg backend needs it)"
@@ -589,21 +598,22 @@ def _run_sweep(spec_path: str, *, option: str, store_path=None, workers=None, sc
         raise InputError("must be a file in an existing folder", source="--store", value=str(store_path))
     if _is_special(store_path):
         raise InputError("must be a regular file (the store is a database)", source="--store", value=str(store_path))
+    # the engine first: a scheduler that cannot be used must leave no new store behind
+    ex = make_executor(workers=workers, scheduler=scheduler)
     try:
-        store = SweepStore(store_path)
-    except (sqlite3.DatabaseError, ValueError) as exc:
-        raise InputError(f"is not a sweep store ({exc})", source="--store", value=str(store_path)) from None
-    try:
-        ex = make_executor(workers=workers, scheduler=scheduler)
+        try:
+            store = SweepStore(store_path)
+        except (sqlite3.DatabaseError, ValueError) as exc:
+            raise InputError(f"is not a sweep store ({exc})", source="--store", value=str(store_path)) from None
         try:
             run = run_sweep(spec, store, ex, progress=progress)
             summary = summarize(spec, store, run=run, executor=ex)
             if csv_path:
                 write_csv(case_rows(spec, store), csv_path)
         finally:
-            ex.close()
+            store.close()
     finally:
-        store.close()
+        ex.close()
     return summary, store_path
 
 
