@@ -7,6 +7,8 @@ import os
 import subprocess
 import sys
 
+from pathlib import Path
+
 import pytest
 
 from conftest import DESIGNS
@@ -132,3 +134,53 @@ def test_console_entry_point_module():
     r = subprocess.run([sys.executable, "-m", "workbench", "crossings", "--json", "-"],
                        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(DESIGNS.parent)})
     assert r.returncode == 0 and json.loads(r.stdout)["crossings"]
+
+
+# -- issue 19 item 18: one output option, examples, `workbench keys`; issue 20 item 4
+
+COMMANDS_WITH_OUTPUT = ["eig", "simulate", "cycles", "tolerance", "verify", "optimize", "compare", "report",
+                        "sweep", "study", "map"]
+
+
+@pytest.mark.parametrize("command", COMMANDS_WITH_OUTPUT)
+def test_every_command_writes_with_o_and_output_and_shows_examples(command):
+    from workbench.cli import _parser
+
+    sub = _parser()._subparsers._group_actions[0].choices[command]
+    opts = {o for a in sub._actions for o in a.option_strings}
+    assert {"-o", "--output"} <= opts
+    helptext = sub.format_help()
+    assert "examples:" in helptext and f"workbench {command}" in helptext
+    if command not in ("sweep",):
+        assert "workbench keys" in helptext
+
+
+def test_keys_lists_every_design_key_with_unit_default_and_bounds(cli):
+    from workbench.design import DESIGN_KEYS
+
+    r = cli("keys", "--json", "-")
+    assert r.code == 0
+    rows = json.loads(r.out)["keys"]
+    assert [row["key"] for row in rows] == list(DESIGN_KEYS)
+    assert all(row["unit"] and row["default"] and row["allowed"] and row["meaning"] for row in rows)
+    u0 = next(row for row in rows if row["key"] == "U0")
+    assert u0["unit"] == "m/s" and "0.1 to 25" in u0["allowed"]
+
+
+def test_simulate_defaults_to_U0_as_eig_does(cli):
+    r = cli("simulate", "--duration", "100", "--json", "-")
+    assert r.code == 0 and json.loads(r.out)["outcome"]
+
+
+@pytest.mark.parametrize("name", ["../../x", "/tmp/abs", "a/b", "..", "", "x" * 400])
+def test_report_default_path_never_leaves_reports(cli, tmp_path, monkeypatch, name):
+    """Issue 20 item 4: ``report --set name=../../x`` wrote outside reports/."""
+    import workbench.report as wr
+
+    seen = []
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(wr, "build_report", lambda designs, out, **kw: (seen.append(Path(out)), "ok"))
+    r = cli("report", "--set", f"name={json.dumps(name)}")
+    assert r.code == 0, r.err
+    out = seen[0].resolve()
+    assert out.parent == (tmp_path / "reports").resolve() and len(out.name) <= 124

@@ -58,33 +58,80 @@ def _common(p: argparse.ArgumentParser) -> None:
                    help="write the machine-readable result to PATH ('-' for standard output)")
 
 
-def _parser() -> argparse.ArgumentParser:
+def _tc(p: argparse.ArgumentParser) -> None:
+    """The ``--tc`` option, the same for every command that takes it."""
     from .design import T_C_RANGE  # --tc takes the design key's bounds
 
+    p.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T",
+                   help="T_C' (default: the design's)")
+
+
+def _out(p: argparse.ArgumentParser, what: str, *, dest: str = "figure", old: str = "--figure",
+         formats: str = "(.png, .pdf, .svg)", **kw) -> None:
+    """``-o/--output PATH``: the one output option of every command (the older long name
+    of each command, ``--figure``, ``--out-dir`` or ``--output``, still works)."""
+    names = ["-o", "--output"] + ([old] if old != "--output" else [])
+    p.add_argument(*names, dest=dest, metavar=kw.pop("metavar", "PATH"), help=f"{what} {formats}".strip(), **kw)
+
+
+_EXAMPLES = {
+    "eig": ["workbench eig --u-ratio 1.03", "workbench eig designs/suboff-lqr.toml --tc 6 -o eig.png"],
+    "crossings": ["workbench crossings", "workbench crossings designs/suboff-high-zgb.toml --tc 10 --json -"],
+    "simulate": ["workbench simulate --u-ratio 0.52 --tc 10 -o cycle.png",
+                 "workbench simulate --disturbance theta=0.1,z=1 --duration 4000"],
+    "cycles": ["workbench cycles --tc 10 -o cycles.png", "workbench cycles --along-tc 0.6"],
+    "tolerance": ["workbench tolerance -o tolerance.png", "workbench tolerance --speeds 30 --json -"],
+    "verify": ["workbench verify -o reports/", "workbench verify --quick -o /tmp/v"],
+    "optimize": ["workbench optimize --save designs/suboff-optimized.toml"],
+    "compare": ["workbench compare designs/suboff-baseline.toml designs/suboff-lqr.toml --tolerance"],
+    "report": ["workbench report", "workbench report designs/suboff-baseline.toml designs/suboff-lqr.toml -o two.pdf"],
+    "tune": ["workbench tune", "workbench tune designs/suboff-slow.toml"],
+    "sweep": ["workbench sweep designs/sweeps/suboff-uncertainty.toml -o unc.png --csv unc.csv"],
+    "study": ["workbench study metacentric -o zgb.png"],
+    "map": ["workbench map -o map.png", "workbench map --family z_GB=0.03,0.06,0.12 -o zgb.png",
+            "workbench map --set alpha=1 --set U0=4.5 --json map.json"],
+    "keys": ["workbench keys"],
+}
+
+
+def _epilog(command: str) -> str:
+    lines = ["examples:"] + [f"  {e}" for e in _EXAMPLES.get(command, [])]
+    if command not in ("keys", "sweep"):
+        lines += ["", "design keys for --set KEY=VALUE: 'workbench keys' lists each with its unit, default "
+                  "and bounds"]
+    return "\n".join(lines)
+
+
+def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="workbench", description="Dive-plane stability workbench: how far a "
                 "submarine's depth autopilot can be pushed before it loses stability.")
     from . import __version__
 
     p.add_argument("--version", action="version", version=f"workbench {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    add = sub.add_parser
+
+    def add_parser(name, **kw):  # every command gets its examples and the pointer to 'keys'
+        return add(name, epilog=_epilog(name), formatter_class=argparse.RawDescriptionHelpFormatter, **kw)
+
+    sub.add_parser = add_parser
 
     e = sub.add_parser("eig", help="closed-loop eigenvalues at one speed ratio")
     _common(e)
     e.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), default=1.0, metavar="R",
                    help="speed ratio U/U0 (default 1)")
-    e.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
-    e.add_argument("-o", "--figure", metavar="PATH",
-                   help="write the eigenvalues in the complex plane (.png, .pdf, .svg)")
+    _tc(e)
+    _out(e, "write the eigenvalues in the complex plane")
 
     c = sub.add_parser("crossings", help="every crossing of the imaginary axis along U/U0")
     _common(c)
-    c.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
+    _tc(c)
 
     s_ = sub.add_parser("simulate", help="nonlinear simulation at one speed ratio")
     _common(s_)
-    s_.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), required=True, metavar="R",
-                    help="speed ratio U/U0")
-    s_.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
+    s_.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), default=1.0, metavar="R",
+                    help="speed ratio U/U0 (default 1, as for eig)")
+    _tc(s_)
     s_.add_argument("--disturbance", default="w=0.03", metavar="STATE=VALUE[,...]",
                     help="initial disturbance, e.g. w=0.03 (m/s, the paper's) or theta=0.1,z=1 "
                          "(theta in rad, q in rad/s, z in m)")
@@ -93,33 +140,31 @@ def _parser() -> argparse.ArgumentParser:
     s_.add_argument("--depth-limit", type=_float("--depth-limit"), default=100.0, metavar="M",
                     help="|z| in m beyond which the run counts as departed (default 100)")
     s_.add_argument("--no-drag", action="store_true", help="leave out the cross-flow drag")
-    s_.add_argument("-o", "--figure", metavar="PATH", help="write the time histories (.png, .pdf, .svg)")
+    _out(s_, "write the time histories")
     s_.add_argument("--series", action="store_true", help="include the time series in the JSON")
 
     cy = sub.add_parser("cycles", help="limit-cycle branches from every Hopf point, through their folds")
     _common(cy)
-    cy.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T",
-                    help="T_C' (default: the design's)")
+    _tc(cy)
     cy.add_argument("--max-amplitude", type=_float("--max-amplitude", 89.0), default=60.0, metavar="DEG",
                     help="end a branch at this pitch amplitude (deg, default 60)")
     cy.add_argument("--no-drag", action="store_true", help="leave out the cross-flow drag")
     cy.add_argument("--along-tc", type=_float("--along-tc", 10.0, lo=0.01), metavar="U_RATIO",
                     help="continue in T_C' instead, at this fixed U/U0 (over the map's T_C' range)")
-    cy.add_argument("-o", "--figure", metavar="PATH", help="write the branches (.png, .pdf, .svg)")
+    _out(cy, "write the branches")
 
     to = sub.add_parser("tolerance", help="the smallest pitch and heave disturbance not rejected, along U/U0")
     _common(to)
-    to.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T",
-                    help="T_C' (default: the design's)")
+    _tc(to)
     to.add_argument("--speeds", type=int, default=12, metavar="N", help="speeds sampled (default 12, 1-60)")
     to.add_argument("--duration", type=_float("--duration", 20000.0), default=2000.0, metavar="S",
                     help="length of each run in s (default 2000)")
-    to.add_argument("-o", "--figure", metavar="PATH", help="write the tolerance figure (.png, .pdf, .svg)")
+    _out(to, "write the tolerance figure")
 
     v = sub.add_parser("verify", help="the paper's verification tables and figures for a design")
     _common(v)
-    v.add_argument("--tc", type=_float("--tc", hi=T_C_RANGE[1], lo=T_C_RANGE[0]), metavar="T", help="T_C' (default: the design's)")
-    v.add_argument("-o", "--out-dir", required=True, metavar="DIR",
+    _tc(v)
+    v.add_argument("-o", "--output", "--out-dir", dest="out_dir", required=True, metavar="DIR",
                    help="folder for tables.json, tables.txt, amplitude.json, rootlocus.json, l1.json, l1.png, "
                         "amplitude.png and rootlocus.png")
     v.add_argument("--quick", action="store_true", help="fewer simulations and orbits")
@@ -139,8 +184,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="disturbance state defining the ellipsoid (default w=0.03 m/s)")
     o.add_argument("--save", metavar="PATH", help="write the optimised design (gains explicit) here")
     o.add_argument("--save-direct", metavar="PATH", help="write the direct-search design here")
-    o.add_argument("-o", "--figure", metavar="PATH",
-                   help="write the stable speed ranges of the search (.png, .pdf, .svg)")
+    _out(o, "write the stable speed ranges of the search")
     o.add_argument("--no-direct", action="store_true", help="skip the direct search")
 
     c2 = sub.add_parser("compare", help="overlay and tabulate several designs")
@@ -148,7 +192,7 @@ def _parser() -> argparse.ArgumentParser:
     c2.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="override a parameter of every design")
     c2.add_argument("--json", dest="json_path", metavar="PATH", help="write the comparison JSON")
-    c2.add_argument("-o", "--figure", metavar="PATH", help="write the overlaid maps (.png, .pdf, .svg)")
+    _out(c2, "write the overlaid maps")
     c2.add_argument("--tolerance", action="store_true",
                     help="also the disturbance each design survives (nonlinear; a few seconds per design)")
 
@@ -158,7 +202,8 @@ def _parser() -> argparse.ArgumentParser:
                          "detail, all are overlaid on the map")
     rp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                     help="override a parameter of every design")
-    rp.add_argument("-o", "--output", metavar="PATH", help="PDF to write (default reports/NAME.pdf)")
+    _out(rp, "PDF to write (default reports/NAME.pdf, NAME the design's name made a safe file name)",
+         dest="output", old="--output", formats="")
     rp.add_argument("--quick", action="store_true", help="fewer simulations and orbits")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     rp.add_argument("--json", dest="json_path", metavar="PATH", help="write a JSON summary")
@@ -181,22 +226,24 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://10.0.0.5:8786")
     sw.add_argument("--json", dest="json_path", metavar="PATH",
                     help="write the summary to PATH ('-' for standard output)")
-    sw.add_argument("-o", "--figure", metavar="PATH",
-                    help="write the probability of stability and the tornado chart (.png, .pdf, .svg)")
+    _out(sw, "write the probability of stability and the tornado chart")
     sw.add_argument("--csv", metavar="PATH", help="export the stored cases of this sweep as CSV")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    ks = sub.add_parser("keys", help="every design key (for design files and --set) with its unit, default and bounds")
+    ks.add_argument("--json", dest="json_path", metavar="PATH",
+                    help="write the keys as JSON to PATH ('-' for standard output)")
 
     st = sub.add_parser("study", help="the paper's Section 5 parameter studies")
     st.add_argument("study", choices=["speed", "metacentric", "bowplanes", "lowspeed", "planes", "trim"],
                     help="speed (Fig. 7), metacentric (Fig. 8), bowplanes (Fig. 9), "
                          "lowspeed (Figs 10-12), planes (Fig. 14), trim (Section 5.3, Fig. 15)")
     _common(st)
-    st.add_argument("-o", "--figure", metavar="PATH", help="write the study figure (.png, .pdf, .svg)")
+    _out(st, "write the study figure")
 
     m = sub.add_parser("map", help="bifurcation map T_C' against U/U0")
     _common(m)
-    m.add_argument("-o", "--figure", metavar="PATH",
-                   help="write the map figure (.png, .pdf or .svg)")
+    _out(m, "write the map figure")
     m.add_argument("--family", metavar="PARAM=V1,V2,...",
                    help="overlay maps for several values of U0, z_GB, alpha, plane_scale, C_D or delta_sat")
     m.add_argument("--regions", action="store_true",
@@ -212,11 +259,36 @@ def _parser() -> argparse.ArgumentParser:
 
 # -- output -------------------------------------------------------------------------
 
-def _check_output(path: str | None, *, option: str, formats=None) -> Path | None:
+def safe_file_name(name: str, *, limit: int = 120) -> str:
+    """A file name made from a design's ``name``: letters, digits, '.', '-' and '_' only,
+    no leading dot, at most ``limit`` characters (so ``--set name=../../x`` or an absolute
+    name cannot leave the output folder).
+
+    Parameters
+    ----------
+    name : str
+        Any text.
+    limit : int
+        The longest name returned (characters).
+
+    Returns
+    -------
+    str
+        The safe name (``"design"`` if nothing is left).
+    """
+    import re
+
+    safe = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._")[:limit]
+    return safe or "design"
+
+
+def _check_output(path: str | None, *, option: str, formats=None, make_folder: bool = False) -> Path | None:
     """Refuse an output path before any work is done."""
     if path is None or path == "-":
         return None
     p = Path(path)
+    if make_folder and not p.parent.exists():
+        p.parent.mkdir(parents=True, exist_ok=True)
     if formats and p.suffix.lower() not in formats:
         raise InputError(f"unsupported format; use one of {', '.join(formats)}", source=option,
                          value=path)
@@ -503,8 +575,11 @@ def _cmd_report(args, _design) -> dict:
     if args.output:
         out = _check_output(args.output, option="--output", formats=(".pdf",))
     else:
-        Path("reports").mkdir(exist_ok=True)
-        out = Path("reports") / f"{designs[0].name}.pdf"
+        if Path("reports").exists() and not Path("reports").is_dir():
+            raise InputError("the default output folder 'reports' is a file here: give -o PATH.pdf",
+                             source="--output", value="reports")
+        out = _check_output(str(Path("reports") / f"{safe_file_name(designs[0].name)}.pdf"), option="--output",
+                            formats=(".pdf",), make_folder=True)
     from .report import build_report
 
     summary = (_run_sweep(args.sweep, option=f"--sweep {args.sweep}", progress=not args.quiet)[0]
@@ -638,6 +713,15 @@ def _cmd_sweep(args, _design) -> dict:
     return summary.to_dict()
 
 
+def _cmd_keys(args, _design) -> dict:
+    from .design import key_table, keys_text
+
+    if args.json_path != "-":
+        print(keys_text())
+    return {"keys": [dict(zip(("key", "unit", "default", "allowed", "meaning"), row, strict=True))
+                     for row in key_table()]}
+
+
 def _cmd_study(args, design) -> dict:
     from .synthesis.studies import run_study
 
@@ -649,7 +733,7 @@ def _cmd_study(args, design) -> dict:
 
 _COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
              "simulate": _cmd_simulate, "verify": _cmd_verify, "cycles": _cmd_cycles, "tolerance": _cmd_tolerance, "optimize": _cmd_optimize,
-             "compare": _cmd_compare, "sweep": _cmd_sweep}
+             "compare": _cmd_compare, "sweep": _cmd_sweep, "keys": _cmd_keys}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -668,7 +752,7 @@ def main(argv: list[str] | None = None) -> int:
             _check_out_dir(args.out_dir)
         from .design import load_design
 
-        design = None if args.command in ("compare", "report", "sweep") else load_design(args.design, args.overrides)
+        design = None if args.command in ("compare", "report", "sweep", "keys") else load_design(args.design, args.overrides)
         _NOTES.clear()
         # every output of a command is committed together, or none; the tuner is
         # interactive, and its buttons write when clicked, so it runs outside

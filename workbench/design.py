@@ -58,7 +58,8 @@ from .errors import InputError
 from .vehicles import Vehicle, load_vehicle
 from .vehicles._toml import as_float, as_str, check_keys, read_toml
 
-__all__ = ["Design", "LQRWeights", "load_design", "default_design", "parse_override", "DESIGN_KEYS",
+__all__ = ["Design", "LQRWeights", "load_design", "default_design", "parse_override", "DESIGN_KEYS", "key_table",
+           "keys_text",
            "CONTROLLER_TYPES"]
 
 DEFAULT_NAME = "suboff-baseline"
@@ -108,6 +109,70 @@ BASELINE: dict[str, Any] = {
     "description": "DARPA SUBOFF at 2.7 m/s, stern planes only, T_C' = 4.75 (the seed paper's Fig. 2)",
     "vehicle": "suboff", "U0": 2.7, "z_GB": 0.03, "alpha": 0.0, "T_C": 4.75,
 }
+
+
+def key_table() -> tuple[tuple[str, str, str, str, str], ...]:
+    """Every design key with its unit, default, allowed values and meaning, for
+    ``workbench keys`` and the CLI's help (the bounds come from the same constants the
+    validation uses, so the table cannot disagree with it).
+
+    Returns
+    -------
+    tuple of (key, unit, default, allowed, meaning)
+        One row per key of :data:`DESIGN_KEYS`, in that order.
+    """
+    rows = {
+        "name": ("--", "the file's stem", "any text", "the design's name (report file names are made safe)"),
+        "description": ("--", '""', "any text", "one line shown in reports"),
+        "vehicle": ("--", "required", "suboff, npsauv or a vehicle TOML path (relative to the design file)",
+                    "the vehicle and its coefficients"),
+        "U0": ("m/s", "required", f"{U0_RANGE[0]:g} to {U0_RANGE[1]:g}", "speed at which the gains are designed"),
+        "z_GB": ("m", "required", "> 0 and <= L/2", "metacentric height z_G - z_B"),
+        "alpha": ("--", "0", "0 to 1 (0 without bow planes)", "bow-to-stern plane ratio, delta_b = alpha delta"),
+        "T_C": ("--", "required", f"{T_C_RANGE[0]:g} to {T_C_RANGE[1]:g}",
+                "control time constant T_C' = T_C[s] U0 / L (poles at -1/T_C at U0)"),
+        "x_GB": ("m", "the vehicle's x_G - x_B", "|x_GB| <= L/2", "trim offset x_G - x_B"),
+        "delta_sat": ("rad", "the vehicle's", "> 0 and <= pi/2", "plane saturation angle (eqn 21)"),
+        "C_D": ("--", "the vehicle's", "0 to 10", "cross-flow drag coefficient"),
+        "plane_scale": ("--", "1", f"{PLANE_SCALE_RANGE[0]:g} to {PLANE_SCALE_RANGE[1]:g}",
+                        "multiplier on every control-surface coefficient (Section 5.2)"),
+        "map.u_ratio": ("--", str(list(MAP_U_RATIO)), f"[lo, hi], 0 < lo < hi <= {U_RATIO_MAX:g}",
+                        "U/U0 window of every analysis along the speed"),
+        "map.T_C": ("--", str(list(MAP_T_C)), f"[lo, hi] within {T_C_RANGE[0]:g} to {T_C_RANGE[1]:g}",
+                    "T_C' window of maps"),
+        "map.levels": ("--", str(MAP_LEVELS), "2 to 20000", "T_C' levels of a map"),
+        "report.studies": ("--", "[]", "list from " + ", ".join(REPORT_STUDIES), "extra report pages"),
+        "controller.type": ("--", "pole_placement (explicit if K is given)", ", ".join(CONTROLLER_TYPES),
+                            "the kind of autopilot"),
+        "controller.K": ("SI", "--", "4 finite gains, |K| <= 1e12, K[3] != 0",
+                         "explicit gains, delta = -K x with x = (theta, w, q, z)"),
+        "controller.Q": ("SI", "--", "4 weights from 0 to 1e12, Q[3] > 0", "LQR state weights (with R)"),
+        "controller.R": ("1/rad^2", "--", "1e-12 to 1e12", "LQR input weight (with Q)"),
+        "controller.theta_max_deg": ("deg", "5", "> 0, <= 1e6", "Bryson's rule: largest acceptable pitch"),
+        "controller.w_max": ("m/s", "not weighted", "> 0, <= 1e6", "Bryson's rule: largest heave velocity"),
+        "controller.q_max_deg": ("deg/s", "not weighted", "> 0, <= 1e6", "Bryson's rule: largest pitch rate"),
+        "controller.z_max": ("m", "1", "> 0, <= 1e6", "Bryson's rule: largest depth error"),
+        "controller.delta_max_deg": ("deg", "delta_sat", "> 0, <= 1e6", "Bryson's rule: largest plane angle"),
+        "controller.provenance": ("--", "--", "table: " + ", ".join(sorted(PROVENANCE_KEYS)),
+                                  "where explicit gains came from (written by optimize --save)"),
+    }
+    return tuple((k, *rows[k]) for k in DESIGN_KEYS)
+
+
+def keys_text() -> str:
+    """:func:`key_table` as aligned text (``workbench keys``).
+
+    Returns
+    -------
+    str
+        One line per key: key, unit, default, allowed values, meaning.
+    """
+    rows = key_table()
+    w = [max(len(r[i]) for r in rows) for i in range(2)]
+    lines = ["Design keys (a design file's keys; --set KEY=VALUE overrides one; dotted keys are tables):"]
+    for key, unit, default, allowed, meaning in rows:
+        lines.append(f"  {key:<{w[0]}}  {unit:<{w[1]}}  {meaning}; default {default}; allowed {allowed}")
+    return "\n".join(lines)
 
 
 @dataclass(frozen=True)
