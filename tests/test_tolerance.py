@@ -75,7 +75,7 @@ def test_tolerance_cli_json_contract(cli, tmp_path):
     assert r.code == 0, r.err
     d = json.loads(out.read_text())
     assert set(d) >= {"design", "T_C", "points"}
-    assert set(d["points"][0]) == {"u_ratio", "theta_deg", "w", "unstable_cycle_theta_deg"}
+    assert set(d["points"][0]) >= {"u_ratio", "theta_deg", "w", "unstable_cycle_theta_deg"}
 
 
 def test_dynamic_loss_cells_are_stable_and_really_not_rejected():
@@ -101,3 +101,53 @@ def test_dynamic_loss_cells_are_stable_and_really_not_rejected():
     ok_i, ok_j = [x[0] for x in np.nonzero(L.status == 1)]
     r = simulate(d, L.u_ratio[ok_j], T_C=L.T_C[ok_i], duration=2000.0, max_extend=1.0)
     assert r.outcome == "converged"
+
+
+def test_tolerance_speeds_include_U0_and_cluster_toward_both_ends():
+    """Issue 19 item 2: the default grid ended at U/U0 0.9836 (12 speeds), never reaching
+    U0 nor the last 2.5 % before the boundary at 1.0478."""
+    from workbench.analysis.tolerance import tolerance_speeds
+
+    a, b = 0.2128, 1.0478
+    u = tolerance_speeds([(a, b)], 12)
+    assert 1.0 in u and np.all((u > a) & (u < b)) and len(u) == 13
+    uniform = (b - a) / 13
+    assert u[0] - a < 0.3 * uniform and b - u[-1] < 0.3 * uniform
+    assert u[-1] > 1.0478 * 0.975  # inside the last 2.5 %
+    # two ranges share the points by length, and U0 is added only where it is stable
+    u2 = tolerance_speeds([(0.2, 0.4), (0.6, 0.9)], 10)
+    assert 1.0 not in u2 and np.sum(u2 < 0.5) == 4 and np.sum(u2 > 0.5) == 6
+
+
+def test_tolerance_is_zero_at_the_crossings_and_says_where_its_smallest_is(cli, tmp_path):
+    """Issue 19 items 1-2: each end of the stable range that is a crossing carries the
+    exact value 0; the smallest over the simulated speeds says where, over which speeds
+    and what it is at U0; the text says how long the runs really were."""
+    import json
+
+    out = tmp_path / "t.json"
+    r = cli("tolerance", "--speeds", "2", "--duration", "300", "--json", out)
+    assert r.code == 0, r.err
+    d = json.loads(out.read_text())
+    ends = [p for p in d["points"] if p["at_boundary"]]
+    assert [round(p["u_ratio"], 4) for p in ends] == [0.2128, 1.0478]
+    assert all(p["theta_deg"] == 0.0 and p["w"] == 0.0 for p in ends)
+    s = d["smallest"]
+    assert s["U0_sampled"] and s["n_speeds"] == 3 and s["boundaries"] == [p["u_ratio"] for p in ends]
+    assert s["over_u_ratio"][0] > 0.2128 and s["over_u_ratio"][1] < 1.0478
+    assert "at U0" in r.out and "U/U0" in r.out.splitlines()[-1]
+    assert d["requested_duration"] == 300.0
+    if d["duration"] != 300.0:
+        assert "300 s asked" in r.out
+
+
+def test_compare_tolerance_includes_U0_and_the_ends(monkeypatch):
+    """Issue 19 item 1: compare --tolerance sampled U/U0 0.38, 0.55, 0.71, 0.88 only."""
+    from workbench.synthesis import compare as cmp
+
+    monkeypatch.setattr(cmp, "COMPARE_TOLERANCE_SPEEDS", 2)
+    c = cmp.compare([load_design()], tolerance=True, levels=20)
+    t = c.summaries[0].tolerance
+    assert t["U0_sampled"] and t["at_U0_theta_deg"] is not None
+    assert t["boundaries"] and min(t["speeds"]) < 0.25 and max(t["speeds"]) > 1.04
+    assert "at U0" in c.text()

@@ -127,19 +127,13 @@ def _task_amplitude(d, quick):
                               duration=1500.0 if quick else 3000.0)
 
 
-def _tolerance_speeds(hi) -> np.ndarray:
-    if hi is None:
-        return np.array([0.9, 0.95, 1.0])
-    # where it matters: from below U0 to just short of the upper limit, U0 included
-    top = hi - 0.25 * (hi - 1.0) if hi > 1 else hi - 0.005
-    return np.unique(np.concatenate([np.linspace(min(0.9, hi - 0.05), top, 5), [1.0]]))
-
-
 def _task_tolerance(d, quick, hi):
-    """The simulations only; the unstable cycles come from the amplitude task's branches."""
+    """The simulations only; the unstable cycles come from the amplitude task's branches.
+    The speeds are :func:`~.analysis.tolerance.tolerance_speeds` over the stable ranges
+    (U0 included, clustered toward each end), as for ``workbench tolerance``."""
     from .analysis.tolerance import disturbance_tolerance
 
-    return disturbance_tolerance(d, u_ratios=_tolerance_speeds(hi), duration=1000.0, rounds=3, cycles=False)
+    return disturbance_tolerance(d, n_speeds=6 if quick else 8, duration=1000.0, rounds=3, cycles=False)
 
 
 def _with_cycles(tol, branches):
@@ -480,11 +474,17 @@ def _summary_page(data: ReportData, number: int) -> Figure:
                              f" -> {after}", f"{100 * (e.T_C / d.T_C - 1):+.1f} %", what])
     tol = data.tolerance
     if tol is not None and tol.points:
-        p0 = min(tol.points, key=lambda p: abs(p.u_ratio - 1.0))
-        th = "none up to 80 deg" if p0.theta_deg is None else f"{p0.theta_deg:.1f} deg pitch"
-        ww = "none up to 5 m/s" if p0.w is None else f"{p0.w:.2f} m/s heave"
-        rows.append(["upset not rejected", f"at U/U0 {p0.u_ratio:.3f}", f"{th}, or {ww}", "",
-                     data.page(PAGES[7][0])])
+        sm = tol.smallest()
+        th = lambda v: "none up to 80 deg" if v is None else f"{v:.1f} deg pitch"  # noqa: E731
+        ww = lambda v: "none up to 5 m/s" if v is None else f"{v:.2f} m/s heave"  # noqa: E731
+        if sm["U0_sampled"]:
+            rows.append(["upset not rejected", "at U0", f"{th(sm['at_U0_theta_deg'])}, or {ww(sm['at_U0_w'])}", "",
+                         data.page(PAGES[7][0])])
+        if sm["n_speeds"]:
+            at = sm["at_u_ratio_theta"] if sm["min_theta_deg"] is not None else sm["at_u_ratio_w"]
+            rows.append(["smallest upset", "-" if at is None else f"at U/U0 {at:.3f}",
+                         f"{th(sm['min_theta_deg'])}, or {ww(sm['min_w'])}", "",
+                         f"{sm['n_speeds']} speeds, {sm['over_u_ratio'][0]:.2f}-{sm['over_u_ratio'][1]:.3f}"])
     if data.sensitivity is not None:
         top = data.sensitivity.upper_spread()[:2]
         lost = data.sensitivity.lost()
@@ -770,7 +770,8 @@ def _tolerance_page(data: ReportData, number: int) -> Figure:
     tol = data.wait("tolerance").tolerance
     plots.plot_tolerance(tol, ax=fig.add_axes([0.07, 0.12, 0.5, 0.74]))
     d = data.design
-    rows = [[f"{p.u_ratio:.4f}", _speed(p.u_ratio, d.U0), "none to 80" if p.theta_deg is None else f"{p.theta_deg:.1f}",
+    rows = [[f"{p.u_ratio:.4f}" + (" *" if p.at_boundary else ""), _speed(p.u_ratio, d.U0),
+             "none to 80" if p.theta_deg is None else f"{p.theta_deg:.1f}",
              "none to 5" if p.w is None else f"{p.w:.3g}",
              "-" if p.unstable_cycle_theta_deg is None else f"{p.unstable_cycle_theta_deg:.1f}"] for p in tol.points]
     _table(fig, [0.62, 0.84 - 0.04 * (len(rows) + 1), 0.35, 0.04 * (len(rows) + 1)],
@@ -781,8 +782,10 @@ def _tolerance_page(data: ReportData, number: int) -> Figure:
         "The level flight is linearly stable at every speed on this page, yet a large enough disturbance is not "
         "rejected: the boat departs or is captured by a large oscillation (the paper's dynamic loss of "
         "stability).  Pitch: an initial pitch angle with w = q = z = 0; heave: an initial heave velocity with "
-        "theta = q = z = 0; either sign, the smaller answer.  Found by simulating a grid of disturbances at all "
-        f"speeds at once (runs of {tol.duration:.0f} s), then the bracket cut into eight in one more run; "
+        "theta = q = z = 0; either sign, the smaller answer.  Speeds: U0 and points clustered toward each end of "
+        "the stable range; *: a stability boundary, where the tolerance is 0 exactly.  Found by simulating a grid "
+        f"of disturbances at all speeds at once (runs of {tol.duration:.0f} s), then the bracket cut into eight in "
+        "one more run; "
         "cycle: the pitch amplitude of the smallest unstable cycle on the continued branches, which bounds the "
         "basin of the level flight.", 62), fontsize=8, va="top")
     return fig

@@ -26,61 +26,125 @@ from ..design import Design
 from .crossings import find_crossings
 from .ensemble import integrate_ensemble
 
-__all__ = ["TolerancePoint", "DisturbanceTolerance", "disturbance_tolerance"]
+__all__ = ["TolerancePoint", "DisturbanceTolerance", "disturbance_tolerance", "tolerance_speeds", "smallest_text"]
 
 THETA_GRID_DEG = np.array([0.25, 0.5, 1, 2, 3, 5, 7.5, 10, 15, 20, 30, 45, 60, 80])
 W_GRID = np.array([0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0])
+
+
+def tolerance_speeds(ranges, n_speeds: int, *, include=(1.0,)) -> np.ndarray:
+    """The speeds at which a tolerance is computed: in each stable range (a, b), points
+    clustered toward both ends (Chebyshev points of the second kind, ends excluded; the
+    ranges share ``n_speeds`` by length, at least 1 each), plus every value of
+    ``include`` (U0) that lies inside a range.
+
+    Parameters
+    ----------
+    ranges : sequence of (float, float)
+        Stable ranges of U/U0.
+    n_speeds : int
+        Interior points over all ranges (before ``include`` is added).
+    include : sequence of float
+        U/U0 values always sampled when inside a range (default: U0 itself).
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted, distinct U/U0 values strictly inside the ranges.
+    """
+    ranges = [(float(a), float(b)) for a, b in ranges if b - a > 1e-3]
+    if not ranges:
+        return np.zeros(0)
+    span = sum(b - a for a, b in ranges)
+    us = []
+    for a, b in ranges:
+        k = max(1, int(round(n_speeds * (b - a) / span)))
+        j = np.arange(1, k + 1)
+        us += list(0.5 * (a + b) - 0.5 * (b - a) * np.cos(np.pi * j / (k + 1)))
+    us += [x for x in include if any(a < x < b for a, b in ranges)]
+    return np.unique(np.round(np.array(us), 12))
 
 
 @dataclass(frozen=True)
 class TolerancePoint:
     """At one speed: the smallest pitch (deg) and heave (m/s) disturbance not rejected
     (None: every one up to the search limit is rejected), and the smallest unstable
-    cycle's pitch amplitude (deg; None: no unstable cycle at this speed)."""
+    cycle's pitch amplitude (deg; None: no unstable cycle at this speed).
+
+    ``at_boundary``: the point is an end of a stable range where the equilibrium loses
+    stability (a crossing, not the window's edge): there the tolerance is exactly 0,
+    without a simulation."""
 
     u_ratio: float
     theta_deg: float | None
     w: float | None
     unstable_cycle_theta_deg: float | None
+    at_boundary: bool = False
 
     def to_dict(self) -> dict:
         return {"u_ratio": self.u_ratio, "theta_deg": self.theta_deg, "w": self.w,
-                "unstable_cycle_theta_deg": self.unstable_cycle_theta_deg}
+                "unstable_cycle_theta_deg": self.unstable_cycle_theta_deg, "at_boundary": self.at_boundary}
 
 
 @dataclass(frozen=True)
 class DisturbanceTolerance:
+    """The tolerance along U/U0 (:func:`disturbance_tolerance`).
+
+    ``duration`` is the length of the runs actually made (s): the requested one,
+    lengthened (up to 4x) so that the slowest linear mode decays by e^5;
+    ``requested_duration`` is the one asked for."""
+
     design: Design
     T_C: float
     points: tuple
     duration: float
     limits: dict
+    requested_duration: float | None = None
 
     def to_dict(self) -> dict:
         return {"design": self.design.to_dict(), "T_C": self.T_C,
                 "points": [p.to_dict() for p in self.points], "duration": self.duration,
-                "search_limits": self.limits,
+                "requested_duration": self.requested_duration, "search_limits": self.limits,
+                "smallest": self.smallest(),
                 "units": "u_ratio U/U0; theta_deg deg; w m/s; duration s"}
+
+    def _runs_text(self) -> str:
+        req = self.requested_duration
+        if req is None or req == self.duration:
+            return f"runs of {self.duration:g} s"
+        return f"runs of {self.duration:g} s: {req:g} s asked, lengthened so the slowest mode decays by e^5"
 
     def text(self) -> str:
         f = lambda v, spec: "none up to the limit" if v is None else format(v, spec)  # noqa: E731
         lines = [f"{self.design.name}: the smallest disturbance not rejected at T_C' = {self.T_C:g}"
-                 f" (runs of {self.duration:g} s)",
+                 f" ({self._runs_text()})",
                  f"{'U/U0':>8} {'U (m/s)':>8} {'pitch (deg)':>20} {'heave (m/s)':>20} {'unstable cycle (deg)':>21}"]
         for p in self.points:
+            mark = "  (stability boundary: 0 exactly)" if p.at_boundary else ""
             lines.append(f"{p.u_ratio:8.4f} {p.u_ratio * self.design.U0:8.3f} {f(p.theta_deg, '.3g'):>20} "
-                         f"{f(p.w, '.3g'):>20} {f(p.unstable_cycle_theta_deg, '.3g'):>21}")
+                         f"{f(p.w, '.3g'):>20} {f(p.unstable_cycle_theta_deg, '.3g'):>21}{mark}")
         if not self.points:
             lines.append("  no speed in the window where the level flight is linearly stable")
+        else:
+            lines.append(smallest_text(self.smallest()))
         return "\n".join(lines)
 
     def smallest(self) -> dict:
         """The smallest pitch (deg) and heave (m/s) disturbance not rejected over the
-        speeds, and where (U/U0); None where every one up to ``limits`` is rejected."""
-        th = [(p.theta_deg, p.u_ratio) for p in self.points if p.theta_deg is not None]
-        ww = [(p.w, p.u_ratio) for p in self.points if p.w is not None]
+        simulated speeds (the boundary points, where it is 0, left out), where (U/U0),
+        the values at U0, and over which speeds it was taken; None where every one up to
+        ``limits`` is rejected."""
+        inner = [p for p in self.points if not p.at_boundary]
+        th = [(p.theta_deg, p.u_ratio) for p in inner if p.theta_deg is not None]
+        ww = [(p.w, p.u_ratio) for p in inner if p.w is not None]
+        at0 = next((p for p in inner if abs(p.u_ratio - 1.0) < 1e-12), None)
+        us = [p.u_ratio for p in inner]
         return {"min_theta_deg": min(th)[0] if th else None, "at_u_ratio_theta": min(th)[1] if th else None,
                 "min_w": min(ww)[0] if ww else None, "at_u_ratio_w": min(ww)[1] if ww else None,
+                "at_U0_theta_deg": None if at0 is None else at0.theta_deg,
+                "at_U0_w": None if at0 is None else at0.w, "U0_sampled": at0 is not None,
+                "n_speeds": len(inner), "over_u_ratio": [min(us), max(us)] if us else None,
+                "boundaries": [p.u_ratio for p in self.points if p.at_boundary],
                 "limits": self.limits}
 
     def plot(self, ax=None):
@@ -160,13 +224,16 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
     Parameters
     ----------
     n_speeds : int
-        Speeds sampled across the stable ranges of U/U0 (ends excluded).
+        Speeds sampled across the stable ranges of U/U0, clustered toward their ends
+        (:func:`tolerance_speeds`); U0 is always added when it is stable, and each end
+        that is a crossing gets its exact value 0.
     duration : float
         Length of each run (s).
     cycles : bool
         Also give the smallest unstable cycle's amplitude (continuation).
     u_ratios : array_like, optional
-        Speeds to use instead (those outside the stable ranges are dropped).
+        Speeds to use instead (those outside the stable ranges are dropped; no
+        boundary points are added).
     branches : CycleBranches, optional
         The design's cycle branches at this T_C' (continued to at least 80 deg), if
         already computed.
@@ -182,18 +249,16 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
     cs = find_crossings(design, T_C, K=K)
     field = dive_plane_field(design, K=np.array(cs.K))
     ranges = [r for r in cs.stable_ranges if r[1] - r[0] > 1e-3]
-    if ranges:
-        span = sum(b - a for a, b in ranges)
-        us = []
-        for a, b in ranges:
-            k = max(2, int(round(n_speeds * (b - a) / span)))
-            us += list(np.linspace(a, b, k + 2)[1:-1])
-        u = np.array(us)
-    else:
-        u = np.zeros(0)
+    u = tolerance_speeds(ranges, n_speeds)
     if u_ratios is not None:
         u = np.array([x for x in np.atleast_1d(np.asarray(u_ratios, dtype=float))
                       if any(a < x < b for a, b in ranges)])
+    # the ends of the stable ranges that are crossings (not the window's edges): there
+    # the equilibrium is not asymptotically stable, and the tolerance is 0 exactly
+    crossing_u = np.array([c.u_ratio for c in cs.crossings])
+    ends = [] if u_ratios is not None else sorted(
+        {e for r in ranges for e in r if len(crossing_u) and np.min(np.abs(crossing_u - e)) < 1e-9})
+    requested = duration
     th, ww = [], []
     if len(u):
         sigma = np.array([_slowest_rate(field, float(ui)) for ui in u])
@@ -211,8 +276,43 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
         for i, ui in enumerate(u):
             amps = [p.amplitude["theta_deg"] for b in cb.branches for p in b.at(float(ui)) if not p.stable]
             cyc[i] = min(amps) if amps else None
-    pts = tuple(TolerancePoint(u_ratio=float(ui), theta_deg=None if t is None else float(np.degrees(t)),
-                               w=w_, unstable_cycle_theta_deg=c)
-                for ui, t, w_, c in zip(u, th, ww, cyc))
-    return DisturbanceTolerance(design=design, T_C=cs.T_C, points=pts, duration=duration,
+    pts = [TolerancePoint(u_ratio=float(ui), theta_deg=None if t is None else float(np.degrees(t)),
+                          w=w_, unstable_cycle_theta_deg=c)
+           for ui, t, w_, c in zip(u, th, ww, cyc, strict=True)]
+    pts += [TolerancePoint(u_ratio=float(e), theta_deg=0.0, w=0.0, unstable_cycle_theta_deg=None, at_boundary=True)
+            for e in ends]
+    return DisturbanceTolerance(design=design, T_C=cs.T_C, points=tuple(sorted(pts, key=lambda p: p.u_ratio)),
+                                duration=duration, requested_duration=requested,
                                 limits={"theta_deg": float(THETA_GRID_DEG[-1]), "w": float(W_GRID[-1])})
+
+
+def smallest_text(s: dict) -> str:
+    """One sentence for :meth:`DisturbanceTolerance.smallest`: the smallest pitch and
+    heave disturbance not rejected, at which speed, over which speeds, and at U0.
+
+    Parameters
+    ----------
+    s : dict
+        The dictionary :meth:`DisturbanceTolerance.smallest` returns.
+
+    Returns
+    -------
+    str
+    """
+    if not s.get("n_speeds"):
+        return "no speed where the level flight is linearly stable"
+
+    def one(v, at, unit, spec):
+        return "none up to the limit" if v is None else f"{v:{spec}} {unit} (at U/U0 {at:.4f})"
+
+    lo, hi = s["over_u_ratio"]
+    txt = (f"smallest not rejected: pitch {one(s['min_theta_deg'], s['at_u_ratio_theta'], 'deg', '.3g')}, "
+           f"heave {one(s['min_w'], s['at_u_ratio_w'], 'm/s', '.3g')}, over {s['n_speeds']} speeds "
+           f"from U/U0 {lo:.4f} to {hi:.4f} clustered toward the ends")
+    if s.get("U0_sampled"):
+        th = "none up to the limit" if s["at_U0_theta_deg"] is None else f"{s['at_U0_theta_deg']:.3g} deg"
+        ww = "none up to the limit" if s["at_U0_w"] is None else f"{s['at_U0_w']:.3g} m/s"
+        txt += f"; at U0: pitch {th}, heave {ww}"
+    if s.get("boundaries"):
+        txt += "; 0 at the stability boundaries U/U0 " + ", ".join(f"{b:.4f}" for b in s["boundaries"])
+    return txt

@@ -56,10 +56,15 @@ def _num(v):
     return float(v) if np.isfinite(v) else None
 
 
+#: Speeds of ``compare --tolerance`` (besides U0), clustered toward each end.
+COMPARE_TOLERANCE_SPEEDS = 8
+
+
 def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) -> DesignSummary:
     """The comparison row of ``design`` (its map ``bmap`` gives the region I fraction).
     With ``tolerance``, also the smallest pitch and heave disturbance not rejected over
-    its stable speeds (:func:`..analysis.tolerance.disturbance_tolerance`, 4 speeds,
+    its stable speeds (:func:`..analysis.tolerance.disturbance_tolerance`, U0 and
+    ``COMPARE_TOLERANCE_SPEEDS`` speeds clustered toward the ends of the stable ranges,
     no cycle continuation: a few seconds per design)."""
     from ..dynamics import reduced_model
     from .search import peak_response, steady_depth_offset
@@ -86,7 +91,7 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
     if tolerance and iv is not None:
         from ..analysis.tolerance import disturbance_tolerance
 
-        t = disturbance_tolerance(design, n_speeds=4, duration=1000.0, cycles=False, K=K)
+        t = disturbance_tolerance(design, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=1000.0, cycles=False, K=K)
         tol = {**t.smallest(), "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
                          nominal_poles=tuple(complex(p) for p in poles),
@@ -125,7 +130,7 @@ class Comparison:
                         f"under a heave force of 1 % of the weight ({s.offset_force:.0f} N): "
                         + (f"{abs(s.steady_depth_error):.2g} m (integral action)" if s.controller_type == "integral"
                            else f"{s.steady_depth_error:.3g} m (no integral action)")
-                        + ("" if s.tolerance is None else "\n  smallest disturbance not rejected: " + _tol_text(s.tolerance)))
+                        + ("" if s.tolerance is None else "\n  disturbance " + _tol_text(s.tolerance)))
         return "\n".join(rows)
 
     def plot(self, ax=None):
@@ -139,11 +144,9 @@ def _f(v):
 
 
 def _tol_text(t: dict) -> str:
-    th = (f"pitch {t['min_theta_deg']:.3g} deg (at U/U0 {t['at_u_ratio_theta']:.3f})" if t["min_theta_deg"] is not None
-          else f"pitch: none up to {t['limits']['theta_deg']:g} deg")
-    w = (f"heave {t['min_w']:.3g} m/s (at U/U0 {t['at_u_ratio_w']:.3f})" if t["min_w"] is not None
-         else f"heave: none up to {t['limits']['w']:g} m/s")
-    return f"{th}, {w}"
+    from ..analysis.tolerance import smallest_text
+
+    return smallest_text(t)
 
 
 def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, tolerance: bool = False) -> Comparison:
