@@ -26,9 +26,16 @@ def test_baseline_map_has_the_papers_curves(bmap):
 
 
 def test_map_points_are_exact_crossings(bmap):
+    """Every point of a curve is an exact crossing along U/U0 at its level, except a
+    Hopf curve's inserted turning point in T_C' (a tangency: a double root there, tested
+    in test_hopf_curve_tip_is_the_exact_turning_point_on_fine_and_coarse_maps)."""
     d = bmap.design
     for b in bmap.boundaries:
+        T = np.asarray(b.T_C)
+        tips = {i for i in range(1, len(T) - 1) if (T[i] - T[i - 1]) * (T[i + 1] - T[i]) < 0
+                and T[i] not in set(bmap.T_C_levels)}
         for i in np.linspace(0, len(b.T_C) - 1, 7).astype(int):
+            i = i + 1 if i in tips else i
             cs = find_crossings(d, T_C=b.T_C[i])
             hit = [c for c in cs.crossings if abs(c.u_ratio - b.u_ratio[i]) < 1e-10]
             assert len(hit) == 1 and hit[0].kind == b.kind
@@ -222,3 +229,40 @@ def test_tracker_starts_a_new_track_where_a_curve_jumps():
     w = np.log(np.full(5, 0.1))
     tracks = _track(level, u, w, 5, span=1.0)
     assert sorted(len(t) for t in tracks) == [2, 3]
+
+
+def test_hopf_curve_tip_is_the_exact_turning_point_on_fine_and_coarse_maps():
+    """Issue 19 item 3: H1 bottomed out at the nearest level, T_C' 4.862; its exact bottom
+    (the margins table's) is 4.827594 at U/U0 0.70979.  Checked directly: just below the
+    inserted T_C' the defining function has no sign change near the tip, just above it
+    has two, one on each side of the tip's U/U0."""
+    from workbench.analysis.margins import tc_margins
+    from workbench.analysis.maps import _defining_value
+    from workbench.analysis.charpoly import charpoly_basis
+    from workbench.control_law import family_gains
+    from workbench.dynamics import reduced_model
+
+    d = load_design()
+    tips = []
+    for levels in (400, 64):
+        H1 = bifurcation_map(d, levels=levels, l1=False).boundary("H1")
+        i = int(np.argmin(H1.T_C))
+        tips.append((H1.T_C[i], H1.u_ratio[i]))
+        assert 0 < i < len(H1.T_C) - 1  # inside the curve, between its two sides
+    (T4, u4), (T64, u64) = tips
+    assert T4 == pytest.approx(4.827594, abs=5e-7) and u4 == pytest.approx(0.70979, abs=5e-6)
+    assert T64 == pytest.approx(T4, rel=1e-12) and u64 == pytest.approx(u4, abs=1e-12)
+    ev = tc_margins(d, sides=("above",)).above  # the margins table's event: H1 enters the range
+    assert ev.T_C == pytest.approx(T4, rel=2e-5)
+    P0, PK = charpoly_basis(reduced_model(d), d.n_states)
+
+    def coeffs_at(Ts):
+        return P0 + np.tensordot(family_gains(d, Ts), PK, axes=(1, 0))
+
+    us = np.linspace(u4 - 0.05, u4 + 0.05, 2001)
+    for dT, changes in ((-1e-6, 0), (1e-6, 2)):
+        f = np.array([_defining_value(coeffs_at, "hopf", u, T4 + dT) for u in us])
+        idx = np.nonzero(np.sign(f[:-1]) != np.sign(f[1:]))[0]
+        assert len(idx) == changes
+        if changes:
+            assert us[idx[0]] < u4 < us[idx[1] + 1]

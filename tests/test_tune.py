@@ -252,9 +252,18 @@ def test_the_tuner_fits_jupyterlab_beside_the_file_browser():
     assert r.stdout.split() == ["9.0", "6.0", "False", "True"]
 
 
-def test_tune_cli_needs_a_display(cli):
+def test_tune_cli_needs_a_display(cli, monkeypatch):
+    """With a display but a backend that opens no window the message names the backend
+    and how to get a toolkit; without a display it names the display (issue 19 item 20:
+    it used to tell a machine without a display to install python3-tk)."""
+    monkeypatch.setattr("matplotlib.get_backend", lambda: "agg")
+    monkeypatch.setenv("DISPLAY", ":99")
     r = cli("tune")
     assert r.code == 2 and "opens no window" in r.err and "python3-tk" in r.err
+    monkeypatch.delenv("DISPLAY")
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    r = cli("tune")
+    assert r.code == 2 and "no display" in r.err and "python3-tk" not in r.err
 
 
 def test_tuner_runs_on_the_ipympl_canvas():
@@ -340,7 +349,8 @@ T_after = t.design.T_C
 assert abs(T_after - T_before - 0.01) < 1e-9, (T_before, T_after)
 # a click on the map: readout at once, the simulation in the background, then shown
 click(t.ax_map, 0.6, 20.0)
-assert t.readout is not None and "simulating" in t.resp_title.get_text()
+# (a fast machine may have finished the background run within the pause: either is right)
+assert t.readout is not None and ("simulating" in t.resp_title.get_text() or t.last_simulation is not None)
 t0 = time.time()
 while t.last_simulation is None and time.time() - t0 < 60:
     plt.pause(0.1)

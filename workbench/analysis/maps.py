@@ -595,6 +595,9 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
                 fl, fh = (fa, fb) if Te <= Tb else (fb, fa)
                 t = _illinois_scalar(lambda x, uc=uc: float(f(b.kind, uc, x)), lo_T, hi_T, float(fl), float(fh),
                                      1e-13)
+                # a hair toward the end's level, past the solve's 1e-13: the crossing then lies
+                # just inside the window (not on its edge), where find_crossings sees it too
+                t += np.sign(Te - t) * 1e-12 * max(1.0, abs(t))
                 c = peval(coeffs_at(np.array([t]))[0], uc)
                 w = 0.0
                 if b.kind == "hopf":
@@ -612,6 +615,105 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
                         arrays[k].insert(0, v)
                     else:
                         arrays[k].append(v)
+        out.append(replace(b, **{k: _frozen(np.array(v)) for k, v in arrays.items()}))
+    return tuple(out)
+
+
+def _defining_value(coeffs_at, kind: str, u: float, t: float) -> float:
+    """The defining function of a boundary at (U/U0 = u, T_C' = t): c0 (pitchfork) or
+    the Hurwitz determinant whose zero is a Hopf crossing."""
+    from .charpoly import peval
+
+    c = peval(coeffs_at(np.array([t]))[0], u)  # c_i(u), i = 0..n
+    if kind == "pitchfork":
+        val = c[0]
+    elif len(c) == 5:
+        val = c[1] * c[2] * c[3] - c[1] ** 2 - c[0] * c[3] ** 2
+    elif np.iscomplexobj(c):  # a complex step in u: the same monomials, complex arithmetic
+        from .charpoly import hurwitz_monomials
+
+        val = 0j
+        for coef, exps in hurwitz_monomials(len(c) - 1, len(c) - 2):
+            term = complex(coef)
+            for i, p in enumerate(exps):
+                term *= c[i] ** p if p else 1.0
+            val += term
+    else:
+        val = hurwitz_values(c[:-1, None], len(c) - 2)[0]
+    return complex(val) if np.iscomplexobj(c) else float(val)
+
+
+def _insert_turning_points(bounds, T: np.ndarray, coeffs_at) -> tuple[Boundary, ...]:
+    """Insert each Hopf curve's exact turning points in T_C' (its bottom or top between
+    two map levels) into its points, as :func:`_extend_ends` does for the window's edges.
+
+    A turning point shows in a track as two neighbouring points on one level with both
+    further neighbours on the same side.  Between that level and the next one beyond,
+    T_C'(u) on the curve is solved at each u by the Illinois method (one crossing of
+    the defining function along T_C' for u between the two points), and its extremum
+    over u where dH/du = 0 on the curve (H the defining function; dH/du by a complex
+    step, so exact to rounding), by the same method: both to rounding.
+    Without it a curve's tip is drawn flat at the nearest level (H1 of the baseline:
+    4.862 instead of 4.8276)."""
+    from dataclasses import replace
+
+    from .charpoly import peval
+    from .roots import _illinois_scalar
+
+    out = []
+    for b in bounds:
+        Tb, ub = np.asarray(b.T_C), np.asarray(b.u_ratio)
+        if b.kind != "hopf" or len(Tb) < 4:
+            out.append(b)
+            continue
+        inserts = []
+        for i in range(1, len(Tb) - 2):
+            if Tb[i] != Tb[i + 1]:
+                continue
+            lower = Tb[i - 1] > Tb[i] and Tb[i + 2] > Tb[i]
+            upper = Tb[i - 1] < Tb[i] and Tb[i + 2] < Tb[i]
+            if not (lower or upper):
+                continue
+            k = int(np.argmin(np.abs(T - Tb[i])))
+            j = k - 1 if lower else k + 1
+            if not 0 <= j < len(T):
+                continue  # the turning point lies outside the window
+            t_in, t_out = float(Tb[i]), float(T[j])
+            u1, u2 = sorted((float(ub[i]), float(ub[i + 1])))
+
+            def t_of(u, t_in=t_in, t_out=t_out):
+                f_in, f_out = _defining_value(coeffs_at, "hopf", u, t_in), _defining_value(coeffs_at, "hopf", u,
+                                                                                            t_out)
+                if not f_in * f_out < 0:
+                    return None
+                a, bb = min(t_in, t_out), max(t_in, t_out)
+                fa, fb = (f_in, f_out) if t_in < t_out else (f_out, f_in)
+                return _illinois_scalar(lambda t, u=u: _defining_value(coeffs_at, "hopf", u, t), a, bb, fa, fb,
+                                        1e-15)
+
+            def slope(u, t=None):  # dH/du on the curve (complex step: exact to rounding); 0 at the tip
+                t = t_of(u) if t is None else t
+                return None if t is None else _defining_value(coeffs_at, "hopf", complex(u, 1e-30), t).imag
+
+            s1, s2 = slope(u1, t_in), slope(u2, t_in)  # the two level points lie on the curve
+            if s1 is None or s2 is None or not s1 * s2 < 0:
+                continue
+            u_star = _illinois_scalar(lambda u: slope(u) or 0.0, u1, u2, s1, s2, 1e-15)
+            t_star = t_of(u_star)
+            if t_star is None:
+                continue
+            w2 = float(hopf_omega2(peval(coeffs_at(np.array([t_star]))[0], u_star)[:-1, None])[0])
+            if not w2 > 0:
+                continue
+            inserts.append((i + 1, t_star, u_star, float(np.sqrt(w2))))
+        if not inserts:
+            out.append(b)
+            continue
+        arrays = {k: list(getattr(b, k)) for k in ("T_C", "u_ratio", "omega", "transversality")}
+        for pos, t_star, u_star, w in reversed(inserts):
+            tr = 0.5 * (arrays["transversality"][pos - 1] + arrays["transversality"][pos])  # drawing only
+            for k, v in zip(("T_C", "u_ratio", "omega", "transversality"), (t_star, u_star, w, tr), strict=True):
+                arrays[k].insert(pos, v)
         out.append(replace(b, **{k: _frozen(np.array(v)) for k, v in arrays.items()}))
     return tuple(out)
 
@@ -694,8 +796,11 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         r = crossings_at(Ts)
         return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
 
-    bounds = _extend_ends(_boundaries(T, b, uhi - ulo, refined), T,
-                          lambda Ts: P0 + np.tensordot(family_gains(design, Ts), PK, axes=(1, 0)), (ulo, uhi))
+    def coeffs_at(Ts):
+        return P0 + np.tensordot(family_gains(design, Ts), PK, axes=(1, 0))
+
+    bounds = _insert_turning_points(_extend_ends(_boundaries(T, b, uhi - ulo, refined), T, coeffs_at, (ulo, uhi)),
+                                    T, coeffs_at)
     if l1:
         bounds = _with_l1(design, bounds)
     grid = None
