@@ -266,3 +266,20 @@ def test_hopf_curve_tip_is_the_exact_turning_point_on_fine_and_coarse_maps():
         assert len(idx) == changes
         if changes:
             assert us[idx[0]] < u4 < us[idx[1] + 1]
+
+
+def test_region_I_fraction_is_one_computation_for_compare_study_and_map():
+    """Issue 19 item 7: region I of the baseline was 23.8 % (compare), 23.6 % (report) and
+    23.5 % (study), three computations on three grids.  Now one (exact widths at the
+    crossings on the map's levels); checked against an independent eigenvalue grid."""
+    from workbench.analysis.maps import region_grid
+    from workbench.synthesis.compare import compare
+    from workbench.synthesis.studies import run_study
+
+    d = load_design()
+    f_map = bifurcation_map(d, strips=True).region_I_fraction()
+    f_cmp = compare([d]).summaries[0].region_I_fraction
+    f_study = run_study(d, "metacentric").rows[0]["region_I_fraction"]
+    assert f_map == f_cmp == f_study
+    g = region_grid(d, np.linspace(*d.u_ratio_range, 400), np.linspace(*d.T_C_range, 160))
+    assert g.stable_fraction() == pytest.approx(f_map, abs=0.005)

@@ -752,12 +752,16 @@ def _branches(amp) -> list[str]:
     by = {}
     for o in amp.orbits:
         by.setdefault(o.get("branch", 0), []).append(o)
+    cb = getattr(amp, "branches", None)
     for n, pts in sorted(by.items()):
         u = [p["u_ratio"] for p in pts]
         th = [p["theta_deg"] for p in pts]
         st = sum(p["stable"] for p in pts)
-        out.append(f"Branch {n + 1}: from U/U0 = {u[0]:.4f}, {len(pts)} cycles over U/U0 {min(u):.4f}-"
-                   f"{max(u):.4f}, up to {max(th):.1f} deg pitch; {st} stable, {len(pts) - st} unstable.")
+        # the branch starts at its Hopf point (the exact crossing of page 1), not at its first computed cycle
+        start = cb.branches[n].hopf_u_ratio if cb is not None and n < len(cb.branches) else u[0]
+        out.append(f"Branch {n + 1}: from the Hopf point at U/U0 = {start:.4f}, {len(pts)} cycles over U/U0 "
+                   f"{min(u + [start]):.4f}-{max(u + [start]):.4f}, up to {max(th):.1f} deg pitch; {st} stable, "
+                   f"{len(pts) - st} unstable.")
     sims = [s for s in amp.simulations]
     if sims:
         out.append("Simulations: " + "; ".join(f"{s['u_ratio']:.3f} {s['outcome'].replace('_', ' ')}"

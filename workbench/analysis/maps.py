@@ -326,6 +326,22 @@ class BifurcationMap:
     codim2: tuple = ()  # codimension-2 points (analysis/codim2.py): GH, BT, ZH, HH
     strips: RegionStrips | None = None  # regions with exact edges in U/U0 (for drawing)
 
+    def region_I_fraction(self) -> float:
+        """The fraction of the map window in region I (every eigenvalue stable): the
+        exact width in U/U0 of region I on each T_C' level (edges at the crossings),
+        averaged over the map's levels.  The one computation behind every "region I"
+        figure (compare, the report, the parameter studies).
+
+        Returns
+        -------
+        float
+            A fraction from 0 to 1.
+        """
+        strips = self.strips
+        if strips is None:
+            strips = region_strips(self.design, self.T_C_levels, self.u_ratio_range)
+        return strips.area_fraction(0)
+
     def boundary(self, label: str) -> Boundary:
         for b in self.boundaries:
             if b.label == label:

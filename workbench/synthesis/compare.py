@@ -81,12 +81,7 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
                            "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
     peak = peak_response(design, K, STANDARD_DISTURBANCE)
     force = OFFSET_FRACTION_OF_WEIGHT * reduced_model(design).W
-    if bmap.regions is not None:
-        frac = bmap.regions.stable_fraction()
-    elif getattr(bmap, "strips", None) is not None:
-        frac = bmap.strips.area_fraction(0)
-    else:
-        frac = float("nan")
+    frac = bmap.region_I_fraction()
     tol = None
     if tolerance and iv is not None:
         from ..analysis.tolerance import disturbance_tolerance

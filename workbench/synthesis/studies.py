@@ -108,7 +108,7 @@ def run_study(design: Design, name: str, *, levels: int | None = None):
         rows.append({"value": v, "T_C": d.T_C, "U0": d.U0,
                      "reversal_speed_kt": pf[0].U / KNOT if pf else None,
                      "stable_interval": None if cs.stable_interval() is None else list(cs.stable_interval()),
-                     "region_I_fraction": m.regions.stable_fraction(),
+                     "region_I_fraction": m.region_I_fraction(),
                      "hopf_supercritical": int(np.sum(l1 < 0)), "hopf_subcritical": int(np.sum(l1 > 0))})
     fam = MapFamily(parameter=parameter, values=tuple(values), maps=tuple(maps))
     return Study(name=name, title=title, family=fam, rows=tuple(rows))
