@@ -41,19 +41,26 @@ def test_tc_margin_is_the_bottom_of_h1():
 
 
 def test_coefficient_sensitivity_finds_what_the_direct_test_finds():
-    """With M_w scaled by 1.1 (inside Roddy's 4-10 % band) and the nominal gains, U0 is
-    unstable: the eigenvalues there say so directly."""
+    """Each coefficient is moved by its own band from the vehicle file (issue 19 item 6:
+    the report said "M_w +10 % ... within Roddy's 4-10 %" while the file's band for M_w
+    is 5 %).  With M_w scaled by 1.05 and the nominal gains U0 is unstable: the
+    eigenvalues there say so directly.  A vehicle without bands falls back to +-10 %."""
     from workbench.analysis.eigen import closed_loop_eigenvalues
 
     d = load_design()
     s = coefficient_sensitivity(d)
-    assert "M_w +10 %" in s.lost()
+    bands = dict(d.vehicle.bands)
+    assert s.band("M_w") == bands["M_w"] == 0.05 and s.band("M_q") == bands["M_q"] == 0.10
+    assert s.band("M_ds") == bands["M_delta"] and "roddy1990" in s.sources()
+    assert "M_w +5 %" in s.lost()
     v = d.vehicle
-    d2 = replace(d, vehicle=replace(v, M_w=1.1 * v.M_w))
+    d2 = replace(d, vehicle=replace(v, M_w=1.05 * v.M_w))
     ev = closed_loop_eigenvalues(d2, 1.0, K=design_gains(d))
     assert np.max(ev.real) > 0
     row = {c: (a, b) for c, a, b in s.rows}
     assert row["Z_wdot"][0] is not None and row["Z_wdot"][1] is not None  # a weak coefficient
+    s10 = coefficient_sensitivity(replace(d, vehicle=replace(v, bands=())))
+    assert s10.band("M_w") == 0.10 and "M_w +10 %" in s10.lost() and "assumed" in s10.sources()
 
 
 def test_tc_margins_searched_one_side_at_a_time_join_to_the_whole_search():

@@ -45,8 +45,18 @@ def test_report_states_the_verdict_and_the_assumptions(report):
     assert "subcritical Hopf bifurcation" in verdict and "supercritical stern-plane reversal" in verdict
     for words in ("stable for 0.2128", "Assumptions", "bow_planes.Z_delta", "defaults.C_D",
                   "roddy1990", "K_theta", "rad per m/s", "5.50 kn", "4.8 % above U0", "4.8276", "Margins",
-                  "M_w +10 %"):
+                  "M_w +5 %"):
         assert words in first, words
+
+
+def test_page_1_states_the_searched_T_C_range_and_the_files_bands(report):
+    """Issue 19 item 6: "T_C' below: none in 1.58-14.2" although only 1.58-4.75 was
+    searched; "M_w +10 % ... within Roddy's 4-10 %" although the file's M_w band is 5 %."""
+    first = _texts(report[0])[0].replace("\n", " ")
+    assert "none in 1.58-14.2" not in first and "4-10 %" not in first and "M_w +10 %" not in first
+    assert "M_w +5 %" in first and "roddy1990" in first
+    if "none in" in first:
+        assert "none in 1.58-4.75" in first or "none in 4.75-14.2" in first
 
 
 def test_report_pages_say_what_a_reviewer_asks(report):

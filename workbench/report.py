@@ -435,7 +435,8 @@ def _margin_sentence(data: ReportData) -> str:
                      f"{_fmt(e.after[0], '.4f')}-{_fmt(e.after[1], '.4f')}.")
     lost = data.sensitivity.lost() if data.sensitivity is not None else []
     if lost:
-        parts.append(f"With {', '.join(lost)} (within Roddy's 4-10 % uncertainty) U0 itself is unstable.")
+        parts.append(f"With {', '.join(lost)} (each within its band in the vehicle file: "
+                     f"{data.sensitivity.sources()}) U0 itself is unstable.")
     return " ".join(parts)
 
 
@@ -465,8 +466,9 @@ def _summary_page(data: ReportData, number: int) -> Figure:
     tc = data.tc
     if tc is not None:
         for name, e in (("T_C' below", tc.below), ("T_C' above", tc.above)):
-            if e is None:
-                rows.append([name, f"none in {tc.search[0]:.3g}-{tc.search[1]:.3g}", "", "", ""])
+            if e is None:  # each side searched from the design's T_C' outward, not over both
+                a, b = (tc.search[0], tc.design_T_C) if name == "T_C' below" else (tc.design_T_C, tc.search[1])
+                rows.append([name, f"none in {a:.3g}-{b:.3g}", "", "", ""])
             else:
                 what = "U0 unstable" if e.kind == "lost" else "boundary enters the range"
                 after = "none" if e.after is None else f"{_fmt(e.after[0], '.3f')}-{_fmt(e.after[1], '.3f')}"
@@ -488,7 +490,7 @@ def _summary_page(data: ReportData, number: int) -> Figure:
     if data.sensitivity is not None:
         top = data.sensitivity.upper_spread()[:2]
         lost = data.sensitivity.lost()
-        rows.append(["coefficients +-10 %", ", ".join(c for c, _ in top) + " most",
+        rows.append(["coefficient bands", ", ".join(c for c, _ in top) + " most",
                      ("U0 unstable with " + ", ".join(lost)) if lost else "U0 stays stable", "", "one at a time"])
     _table(fig, [0.04, 0.555, 0.58, 0.215], ["margin", "value", "speed / effect", "change", "what"],
            rows, col_widths=[0.19, 0.17, 0.33, 0.1, 0.21], fontsize=7.2, title="Margins")
@@ -833,7 +835,7 @@ def _differences_page(data: ReportData, number: int) -> Figure:
     low_hopf = [c for c in data.cs.crossings if c.kind == "hopf" and c.u_ratio < 1.0]
     items = [
         "The paper's hydrodynamic coefficients are not published; this workbench uses the DARPA SUBOFF data of "
-        "Roddy (1990) (vehicles.md lists every value and assumption), so agreement is in kind, not in number.",
+        "Roddy (1990) (docs/vehicles.md lists every value and assumption), so agreement is in kind, not in number.",
         (f"At T_C' = {d.T_C:g} this model has no Hopf crossing below U0 (the paper's points b and c lie just past "
          "a low-speed Hopf pair): here b and c are linearly stable." if not low_hopf else
          f"At T_C' = {d.T_C:g} this model has {len(low_hopf)} Hopf crossing(s) below U0."),
@@ -867,6 +869,8 @@ def _region_v_text(strips) -> str:
 def _methods_page(data: ReportData, number: int) -> Figure:
     from importlib.metadata import PackageNotFoundError, version
 
+    data.wait("sensitivity")  # the bands each coefficient was moved by
+
     def v(name):
         try:
             return version(name)
@@ -895,11 +899,14 @@ def _methods_page(data: ReportData, number: int) -> Figure:
         "Simulation: scipy solve_ivp, DOP853, rtol 1e-9, max_step a twentieth of the shortest closed-loop period; "
         "disturbance ensembles by fixed-step RK4 on all runs at once (step from the fastest eigenvalue).",
         "Margins: T_C' events by bisection to 1e-5 on the direct stable interval; coefficient sensitivity by "
-        "scaling one hydrodynamic derivative at a time by 0.9 and 1.1 with the nominal gains.",
+        "scaling one hydrodynamic derivative at a time by 1 -+ its band in the vehicle file with the nominal "
+        f"gains ({data.sensitivity.bands_text() if data.sensitivity is not None else '-'}).",
         (f"Settings: quick report (Table 1 runs of 600 s, time histories of 800 s, 3 simulated speeds on "
-         f"{data.page(PAGES[6][0])}, 6 speeds, each bracket cut into eight in one run, on {data.page(PAGES[7][0])})." if quick else
+         f"{data.page(PAGES[6][0])}; U0 and 6 speeds clustered toward the ends of the stable range, each bracket "
+         f"cut into eight in one run, on {data.page(PAGES[7][0])})." if quick else
          f"Settings: full report (Table 1 runs of 1000 s, time histories of 2000 s, 6 simulated speeds on "
-         f"{data.page(PAGES[6][0])}, 6 speeds, each bracket cut into eight in one run, on {data.page(PAGES[7][0])})."),
+         f"{data.page(PAGES[6][0])}; U0 and 8 speeds clustered toward the ends of the stable range, each bracket "
+         f"cut into eight in one run, on {data.page(PAGES[7][0])})."),
         f"Versions: workbench {__version__}, Python {platform.python_version()}, numpy {v('numpy')}, scipy "
         f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
         "Inputs: " + "; ".join(f"{x.name} from {file_label(x.source)}" for x in designs) + ".",

@@ -214,20 +214,35 @@ def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float 
     return TCMargins(design_T_C=T0, below=out.get("below"), above=out.get("above"), search=(float(lo_lim), hi_lim))
 
 
+#: Vehicle attribute -> the name of its band in the vehicle file's [uncertainty] table.
+_BAND_NAME = {"Z_ds": "Z_delta", "M_ds": "M_delta"}
+
+
 @dataclass(frozen=True)
 class Sensitivity:
-    """The stable interval with each coefficient scaled by 1 -+ rel (one at a time)."""
+    """The stable interval with each coefficient scaled by 1 -+ its band (one at a
+    time): the band of the vehicle file's ``[uncertainty]`` table where it has one
+    (SUBOFF: Roddy 1990, App. C), else ``rel``.
+
+    ``bands`` holds (coefficient, relative half-width used, where it came from)."""
 
     rel: float
     nominal: tuple | None
-    rows: tuple  # (coefficient, interval at 1 - rel, interval at 1 + rel)
+    rows: tuple  # (coefficient, interval at 1 - band, interval at 1 + band)
+    bands: tuple = ()
+
+    def band(self, c: str) -> float:
+        """The relative half-width used for coefficient ``c``."""
+        return next((b for name, b, _ in self.bands if name == c), self.rel)
 
     def to_dict(self) -> dict:
         def iv(x):
             return None if x is None else list(x)
 
         return {"rel": self.rel, "nominal": iv(self.nominal),
-                "rows": [{"coefficient": c, "minus": iv(a), "plus": iv(b)} for c, a, b in self.rows]}
+                "rows": [{"coefficient": c, "minus": iv(a), "plus": iv(b), "band": self.band(c)}
+                         for c, a, b in self.rows],
+                "bands": [{"coefficient": c, "band": b, "from": f} for c, b, f in self.bands]}
 
     def upper_spread(self) -> list[tuple[str, float]]:
         """(coefficient, largest change of the upper limit, U/U0), largest first."""
@@ -239,18 +254,30 @@ class Sensitivity:
         return sorted(out, key=lambda t: -t[1])
 
     def lost(self) -> list[str]:
-        """The changes ("M_w +10 %") that leave no stable interval around U0."""
+        """The changes ("M_w +5 %") that leave no stable interval around U0."""
         out = []
         for c, a, b in self.rows:
             for iv, sign in ((a, "-"), (b, "+")):
                 if iv is None:
-                    out.append(f"{c} {sign}{100 * self.rel:g} %")
+                    out.append(f"{c} {sign}{100 * self.band(c):g} %")
         return out
+
+    def bands_text(self) -> str:
+        """Which band each coefficient was moved by, grouped ("M_w, Z_w 5 %; M_q 10 %")."""
+        by: dict = {}
+        for c, _a, _b in self.rows:
+            by.setdefault(self.band(c), []).append(c)
+        return "; ".join(f"{', '.join(cs)} {100 * b:g} %" for b, cs in sorted(by.items()))
+
+    def sources(self) -> str:
+        """Where the bands came from, e.g. "roddy1990" or "assumed"."""
+        return ", ".join(sorted({f for _, _, f in self.bands})) or f"+-{100 * self.rel:g} % assumed"
 
     def text(self) -> str:
         top = ", ".join(f"{c} ({d:.3f} U/U0)" for c, d in self.upper_spread()[:3] if np.isfinite(d))
         lost = self.lost()
-        out = f"+-{100 * self.rel:g} % on one coefficient at a time moves the upper limit most through: {top}"
+        out = (f"each coefficient moved by its band ({self.bands_text()}; {self.sources()}), one at a time, "
+               f"moves the upper limit most through: {top}")
         if lost:
             out += f"; U0 itself is unstable with {', '.join(lost)}"
         return out
@@ -258,7 +285,21 @@ class Sensitivity:
 
 def coefficient_sensitivity(design: Design, rel: float = 0.10, coefficients=COEFFICIENTS) -> Sensitivity:
     """The stable interval of ``design`` (its nominal gains) with each of
-    ``coefficients`` (Vehicle attributes) scaled by (1 - rel) and (1 + rel)."""
+    ``coefficients`` (Vehicle attributes) scaled by (1 - band) and (1 + band), one at a
+    time.
+
+    Parameters
+    ----------
+    design : Design
+    rel : float
+        The relative half-width for a coefficient the vehicle file gives no band.
+    coefficients : sequence of str
+        Vehicle attributes to move.
+
+    Returns
+    -------
+    Sensitivity
+    """
     from ..control_law import design_gains
 
     K = design_gains(design)  # the gains stay those designed on the nominal coefficients
@@ -266,12 +307,22 @@ def coefficient_sensitivity(design: Design, rel: float = 0.10, coefficients=COEF
     def iv(d):
         return find_crossings(d, K=K).stable_interval()
 
-    rows = []
+    v = design.vehicle
+    file_bands = dict(v.bands)
+    bands = []
     for c in coefficients:
-        v = design.vehicle
+        name = _BAND_NAME.get(c, c)
+        if name in file_bands:
+            pv = v.provenance.get(f"uncertainty.{name}")
+            where = "assumed" if pv is None or pv.assumed else (pv.source or "the vehicle file")
+            bands.append((c, float(file_bands[name]), where))
+        else:
+            bands.append((c, float(rel), "assumed"))
+    rows = []
+    for c, b, _ in bands:
         pair = []
-        for s in (1 - rel, 1 + rel):
+        for s in (1 - b, 1 + b):
             d = replace(design, vehicle=replace(v, **{c: getattr(v, c) * s}))
             pair.append(iv(d))
         rows.append((c, pair[0], pair[1]))
-    return Sensitivity(rel=rel, nominal=iv(design), rows=tuple(rows))
+    return Sensitivity(rel=rel, nominal=iv(design), rows=tuple(rows), bands=tuple(bands))
