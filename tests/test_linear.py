@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import DESIGNS
 
 from workbench.design import load_design
 from workbench.dynamics import reduced_model
@@ -88,3 +89,29 @@ def test_readme_plant_call_works_after_the_analysis_is_imported():
     wb.find_crossings(d).stable_interval()
     sys_ = wb.plant(d, U=2.0)
     assert sys_.nstates == 4
+
+
+def test_plant_and_closed_loops_exported_as_python_control_expects():
+    """Issue 19 item 21: wb.plant() of an integral design had 4 states while its K has 5.
+    The plant's states match the gains; the linear closed loop at U0 has the
+    characteristic polynomial (s + 1/T_C)^n; the nonlinear closed loop linearised at
+    level flight equals the linear one at another speed."""
+    import control
+
+    import workbench as wb
+
+    for f in ("suboff-baseline.toml", "suboff-integral.toml", "suboff-lqr.toml"):
+        d = wb.load_design(DESIGNS / f)
+        K = wb.design_gains(d)
+        P = wb.plant(d)
+        assert P.nstates == len(K) == d.n_states and P.ninputs == 1
+        cl = wb.closed_loop_ss(d)
+        np.testing.assert_allclose(cl.A, P.A - P.B @ np.atleast_2d(K), rtol=1e-12, atol=1e-15)
+        if d.controller_type != "lqr":
+            want = np.poly(np.full(d.n_states, -1.0 / d.T_C_seconds))
+            np.testing.assert_allclose(np.poly(cl.A), want, rtol=1e-7, atol=1e-12)
+        # without the drag (|v| v has no slope at 0 but finite differences see one)
+        nl = wb.closed_loop(d, U=2.0, drag=False)
+        lin = control.linearize(nl, np.zeros(d.n_states), [0.0])
+        np.testing.assert_allclose(lin.A, wb.closed_loop_ss(d, U=2.0).A, rtol=1e-5, atol=1e-8)
+        assert wb.closed_loop(d).nstates == d.n_states

@@ -25,6 +25,7 @@ _EXPORTS = {
     "Design": "design", "load_design": "design", "default_design": "design",
     "ReducedModel": "dynamics", "reduced_model": "dynamics",
     "plant": "linear", "system_matrices": "linear", "closed_loop_matrix": "linear",
+    "closed_loop": ("nonlinear", "closed_loop_system"), "closed_loop_ss": "control_law",
     "ControlLaw": "control_law", "pole_placement": "control_law",
     "desired_coefficients": "control_law",
     "find_crossings": "analysis.crossings", "Crossing": "analysis.crossings",
@@ -49,7 +50,8 @@ __all__ = sorted(_EXPORTS) + ["__version__"]
 
 def __getattr__(name: str):
     if name in _EXPORTS:
-        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        module, attr = _EXPORTS[name] if isinstance(_EXPORTS[name], tuple) else (_EXPORTS[name], name)
+        value = getattr(importlib.import_module(f".{module}", __name__), attr)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'workbench' has no attribute {name!r}")

@@ -26,7 +26,7 @@ from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .linear import dimensionless_parts, system_matrices
 
-__all__ = ["checked_gains", "design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw",
+__all__ = ["closed_loop_ss", "checked_gains", "design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw",
            "desired_coefficients", "ackermann_rows", "ackermann_gains", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 
@@ -322,3 +322,39 @@ def family_gains(design, T_C_levels) -> np.ndarray:
     p0 = np.linalg.eigvals(closed_loop_matrix(model, design.K, design.U0))
     coeffs = np.array([np.real(np.poly(p0 * design.T_C / t)) for t in T])
     return gains_for_polynomials(model, coeffs)
+
+
+def closed_loop_ss(design, U: float | None = None, *, K=None, T_C: float | None = None):
+    """The linear closed loop x' = (A(U) - B(U) K) x + e_w d_w as a python-control
+    :class:`control.StateSpace`.
+
+    Parameters
+    ----------
+    design : Design
+    U : float, optional
+        Speed (m/s); default U0.
+    K : array_like, optional
+        Gains (delta = -K x, SI; 4, or 5 with integral action); default the design's.
+    T_C : float, optional
+        T_C' of the design's controller family instead of its own.
+
+    Returns
+    -------
+    control.StateSpace
+        States and outputs ``theta, w, q, z`` (and ``z_I``); input ``d_w``, a heave
+        acceleration (m/s^2) added to w', the same input as :func:`..nonlinear.closed_loop_system`.
+    """
+    import control
+
+    from .dynamics import reduced_model
+    from .linear import STATE_NAMES, closed_loop_matrix
+
+    model = reduced_model(design)
+    K = checked_gains(design, design_gains(design, T_C) if K is None else K)
+    n = len(K)
+    A = closed_loop_matrix(model, K, design.U0 if U is None else U)
+    B = np.zeros((n, 1))
+    B[1, 0] = 1.0
+    names = list(STATE_NAMES) + (["z_I"] if n == 5 else [])
+    return control.ss(A, B, np.eye(n), np.zeros((n, 1)), states=names, inputs=["d_w"], outputs=names,
+                      name="dive_plane_closed_loop_linear")

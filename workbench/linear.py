@@ -108,26 +108,34 @@ def closed_loop_matrix(model: ReducedModel, K, U):
     return A - B * K[..., None, :]
 
 
-def plant(model_or_design, U: float | None = None):
+def plant(model_or_design, U: float | None = None, *, n: int | None = None):
     """A python-control :class:`control.StateSpace` of eqns (9)-(12) at speed U.
 
     Parameters
     ----------
     model_or_design : ReducedModel or Design
+        The plant, or a design (whose controller decides the states: a design with
+        integral action on depth gives the five-state plant its gains act on).
     U : float, optional
         Speed (m/s); default the nominal speed U0.
+    n : int, optional
+        4 (theta, w, q, z) or 5 (and z_I, m s); default: the design's, or 4.
 
     Returns
     -------
     control.StateSpace
-        States ``theta, w, q, z``, input ``delta``, output the full state.
+        States ``theta, w, q, z`` (and ``z_I``), input ``delta`` (rad), output the full
+        state.
     """
     import control  # lazy: importing python-control costs ~1 s
 
     from .design import Design
     from .dynamics import reduced_model
 
-    model = reduced_model(model_or_design) if isinstance(model_or_design, Design) else model_or_design
-    A, B = system_matrices(model, model.U0 if U is None else U)
-    return control.ss(A, B, np.eye(4), np.zeros((4, 1)), states=list(STATE_NAMES),
-                      inputs=["delta"], outputs=list(STATE_NAMES), name="dive_plane")
+    is_design = isinstance(model_or_design, Design)
+    model = reduced_model(model_or_design) if is_design else model_or_design
+    n = (model_or_design.n_states if is_design else 4) if n is None else n
+    A, B = system_matrices(model, model.U0 if U is None else U, n)
+    names = list(STATE_NAMES) + (["z_I"] if n == 5 else [])
+    return control.ss(A, B, np.eye(n), np.zeros((n, 1)), states=names, inputs=["delta"], outputs=names,
+                      name="dive_plane")

@@ -357,3 +357,29 @@ def directional_derivatives(p: ReducedModel, U, K, delta_sat: float, V):
     out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(ns)], p, delta_sat, JetOps)
     c = np.stack([o.c if isinstance(o, Jet) else Jet._lift(o, jets[0].c) for o in out], axis=-1)
     return 2 * c[2], 6 * c[3]
+
+
+def closed_loop_system(design: Design, U: float | None = None, *, K=None, T_C: float | None = None,
+                       drag: bool = True):
+    """The nonlinear closed loop (the full model, eqns 1-4 with saturation and drag) at
+    speed U as a python-control ``NonlinearIOSystem`` (``wb.closed_loop``).
+
+    Parameters
+    ----------
+    design : Design
+    U : float, optional
+        Speed (m/s); default U0.
+    K : array_like, optional
+        Gains (delta = -K x, SI); default the design's.
+    T_C : float, optional
+        T_C' of the design's controller family instead of its own gains.
+    drag : bool
+        Keep the cross-flow drag.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        States and outputs ``theta, w, q, z`` (and ``z_I``), input ``d_w`` (m/s^2).
+    """
+    u_ratio = 1.0 if U is None else float(U) / design.U0
+    return closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag).nlsys()
