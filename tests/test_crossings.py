@@ -47,7 +47,7 @@ def test_pitchfork_tends_to_zero_as_alpha_tends_to_one():
 
 
 def test_seed_paper_reversal_speed_in_knots():
-    # vehicles.md section 3: near 1.1 kt at z_GB = 3 cm and 2.2 kt at 12 cm (the paper
+    # docs/vehicles.md, "What the seed paper says": near 1.1 kt at z_GB = 3 cm and 2.2 kt at 12 cm (the paper
     # quotes 1.2 and 2.4 kt with data it does not give); 2 digits printed.
     for z, kt in ((0.03, 1.1), (0.12, 2.2)):
         U = pitchforks(find_crossings(load_design(None, [f"z_GB={z}"])))[0].U

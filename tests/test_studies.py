@@ -26,7 +26,7 @@ def test_papoulias_fig8_reversal_speed_grows_with_zGB(design):
     st = run_study(design, "metacentric", levels=40)
     kt = [r["reversal_speed_kt"] for r in st.rows]
     assert np.all(np.diff(kt) > 0)
-    assert kt[-1] == pytest.approx(2.2, abs=0.05)  # vehicles.md: about 2.2 kt at 12 cm
+    assert kt[-1] == pytest.approx(2.2, abs=0.05)  # docs/vehicles.md: about 2.2 kt at 12 cm
 
 
 def test_papoulias_fig9_reversal_vanishes_with_bow_planes(design):

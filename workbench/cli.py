@@ -1,7 +1,7 @@
 """The ``workbench`` command line.
 
 Commands print a short human-readable summary, or write the JSON of
-``shared/reference/conventions.md`` with ``--json PATH`` (``-`` for standard
+``docs/conventions.md`` and ``docs/json.md`` with ``--json PATH`` (``-`` for standard
 output).  Bad input of any kind gives one line on standard error and exit status 2;
 output files are only written, atomically, after everything has been computed.
 

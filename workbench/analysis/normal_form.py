@@ -1,7 +1,7 @@
 """Normal forms at the crossings: Hopf (l1, d2, the paper's K) and pitchfork.
 
 Hopf.  With A q = i omega0 q, A^T p = -i omega0 p, ||q||_2 = 1 and <p, q> = conj(p)^T q
-= 1, the first Lyapunov coefficient (Kuznetsov's invariant formula, conventions.md) is
+= 1, the first Lyapunov coefficient (Kuznetsov's invariant formula, docs/conventions.md) is
 
     l1 = 1/(2 omega0) Re <p, C(q,q,conj q) - 2 B(q, A^-1 B(q,conj q))
                              + B(conj q, (2 i omega0 I - A)^-1 B(q,q))>,
@@ -15,7 +15,7 @@ where mu = Re(lambda) and d2, beyond the paper, is the cycle average of the cros
 drag's projection, d2 = <Re(<p, D(2 Re(q e^{i phi}))> e^{-i phi})>_phi.  D is homogeneous
 of degree 2 (|v| v) and does not average to zero, so at small amplitude it outweighs
 the cubic term.  Without drag (d2 = 0) the small cycle has R^2 = -mu / (omega0 l1).
-(conventions.md writes |z|^2 = -mu / l1; with its own l1, the R' equation above, which
+(an earlier conventions page wrote |z|^2 = -mu / l1; with its own l1, the R' equation above, which
 the simulations confirm, gives the factor omega0.)
 
 The paper's K (eqns 29-51): with T = [Im q, Re q, basis of the stable subspace],
@@ -84,7 +84,7 @@ def _C(C, x, y, z):
 
 
 def first_lyapunov(J, B, C, omega, q=None, p=None):
-    """l1 (conventions.md normalization) for batched (J, B, C, omega); also returns q, p."""
+    """l1 (docs/conventions.md normalization) for batched (J, B, C, omega); also returns q, p."""
     J, B, C = np.asarray(J), np.asarray(B), np.asarray(C)
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     if q is None:
@@ -283,7 +283,7 @@ class HopfNormalForm:
     ----------
     crossing : Crossing
     l1 : float
-        First Lyapunov coefficient (conventions.md normalization), without drag.
+        First Lyapunov coefficient (docs/conventions.md normalization), without drag.
     d2 : float
         Cross-flow drag term of the averaged amplitude equation (1/s per unit R).
     K_paper, Q_paper : float

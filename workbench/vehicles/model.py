@@ -6,7 +6,7 @@ numeric entry is an inline table ``{ value = ..., unit = "...", source = "..." }
 that it is an assumption, so that reports can list every assumption made.
 
 Coefficients use the standard prime system with the vehicle length L (see
-``shared/reference/vehicles.md``): forces by 1/2 rho U^2 L^2, moments by
+``docs/vehicles.md``): forces by 1/2 rho U^2 L^2, moments by
 1/2 rho U^2 L^3, Z_w by 1/2 rho U L^2, Z_q and M_w by 1/2 rho U L^3, M_q by
 1/2 rho U L^4, Z_wdot by 1/2 rho L^3, Z_qdot and M_wdot by 1/2 rho L^4, M_qdot by
 1/2 rho L^5, m by 1/2 rho L^3 and I_y by 1/2 rho L^5.

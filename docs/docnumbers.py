@@ -1,0 +1,324 @@
+"""Every number the README and the docs state about results, computed from today's code.
+
+The Markdown files carry each such number between markers that do not render,
+``<!--n:NAME-->78.25 %<!--/n-->``; this script computes every NAME and either rewrites
+the files (``python docs/docnumbers.py``) or checks them (``python docs/docnumbers.py
+--check``, exit status 1 and a list of stale values).  ``tests/test_docs_numbers.py``
+runs the check, so no number in the docs can go stale: change the code, and the test
+fails until the docs are regenerated.  ``docs/vehicles.md`` is written whole from the
+preset vehicle files, so it states every value's source as the files do.
+
+Each number says over which points it was taken where it is a smallest, worst or
+largest one; the text around each marker says it in words.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+import tempfile
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ("README.md", "docs/nonlinear.md", "docs/synthesis.md", "docs/architecture.md", "docs/json.md",
+        "docs/conventions.md")
+MARKER = re.compile(r"<!--n:([A-Za-z0-9_]+)-->(.*?)<!--/n-->", re.S)
+
+
+def _f(x: float, digits: int) -> str:
+    return f"{x:.{digits}f}"
+
+
+# -- the computations, each once -------------------------------------------------------
+
+@cache
+def _baseline():
+    import workbench as wb
+
+    d = wb.load_design(ROOT / "designs" / "suboff-baseline.toml")
+    return d, wb.find_crossings(d)
+
+
+@cache
+def _sweep():
+    """The shipped uncertainty sweep (400 Latin-hypercube draws), run into a fresh store."""
+    from workbench.synthesis.executors import ProcessExecutor
+    from workbench.synthesis.store import SweepStore
+    from workbench.synthesis.sweep import load_spec, run_sweep, summarize
+
+    spec = load_spec(ROOT / "designs" / "sweeps" / "suboff-uncertainty.toml")
+    with tempfile.TemporaryDirectory() as tmp:
+        ex = ProcessExecutor(2)
+        try:
+            with SweepStore(Path(tmp) / "s.sqlite") as st:
+                run = run_sweep(spec, st, ex)
+                summary = summarize(spec, st, run=run, executor=ex)
+        finally:
+            ex.close()
+    return summary.to_dict()
+
+
+@cache
+def _controllers():
+    import workbench as wb
+    from workbench.synthesis.compare import compare
+
+    ds = [wb.load_design(ROOT / "designs" / f) for f in ("suboff-baseline.toml", "suboff-lqr.toml",
+                                                        "suboff-integral.toml")]
+    return ds, compare(ds, levels=40)
+
+
+@cache
+def _integral_cycles():
+    import workbench as wb
+    from workbench.analysis.cycles import cycle_branches
+
+    d = wb.load_design(ROOT / "designs" / "suboff-integral.toml")
+    return cycle_branches(d, max_amplitude_deg=80.0)
+
+
+@cache
+def _folds_tc10():
+    import workbench as wb
+    from workbench.analysis.cycles import cycle_branches
+
+    d = wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"])
+    return cycle_branches(d, drag=False)
+
+
+@cache
+def _optimize():
+    import workbench as wb
+    from workbench.synthesis.search import default_constraints, optimize
+
+    d = wb.load_design(ROOT / "designs" / "suboff-baseline.toml")
+    return optimize(d, default_constraints(d), direct=False).to_dict()
+
+
+@cache
+def _drag_laws():
+    """The baseline's H1 cycle at T_C' = 10 (supercritical): simulated amplitude against
+    the drag-extended law, the paper's square-root law, and without drag."""
+    import workbench as wb
+    from workbench.analysis.normal_form import normal_forms
+    from workbench.analysis.simulate import simulate
+
+    d = wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"])
+    cs, nfs = normal_forms(d)
+    nf = [n for n in nfs if hasattr(n, "l1")][0]
+    out = {"ratio_drag": [], "paper_over_sim": []}
+    for du in (0.003, 0.005, 0.008):
+        u = nf.crossing.u_ratio + du
+        R = float(nf.radius(u, drag=True)[0])
+        sim = simulate(d, u, K=cs.K, x0=2 * R * np.real(nf.q), duration=3000)
+        out["ratio_drag"].append(sim.amplitude["theta_deg"] / nf.amplitudes(R)["theta_deg"])
+        out["paper_over_sim"].append(nf.amplitudes(nf.radius(u, drag=False)[0])["theta_deg"]
+                                     / sim.amplitude["theta_deg"])
+    u = nf.crossing.u_ratio + 0.002
+    R = float(nf.radius(u, drag=False)[0])
+    sim = simulate(d, u, K=cs.K, x0=2 * R * np.real(nf.q), duration=4000, drag=False)
+    out["ratio_nodrag"] = sim.amplitude["theta_deg"] / nf.amplitudes(R)["theta_deg"]
+    return out
+
+
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    p = k / n
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return c - h, c + h
+
+
+def numbers() -> dict[str, str]:
+    """Every NAME of the docs' markers and its text."""
+    n: dict[str, str] = {}
+    d, cs = _baseline()
+    lo, hi = cs.stable_interval()
+    n["iv_lo3"], n["iv_hi3"] = _f(lo, 3), _f(hi, 3)
+    n["iv_py"] = f"({lo:.4f}..., {hi:.4f}...)"
+    n["upper_pct"] = f"{100 * (hi - 1):.1f} %"
+
+    s = _sweep()
+    pt = s["points"][0]
+    draws = s["spec"]["draws"]
+    k = round(pt["p_stable_U0"] * draws)
+    a, b = _wilson(k, draws)
+    n["sweep_draws"] = str(draws)
+    n["sweep_p_U0"] = f"{100 * pt['p_stable_U0']:.2f} %"
+    n["sweep_p_U0_ci"] = f"{100 * a:.0f}-{100 * b:.0f} %"
+    rho = sorted(((c, v["hi"]) for c, v in pt["sensitivity"].items() if v.get("hi") is not None),
+                 key=lambda t: -abs(t[1]))
+    n["sweep_rho1_name"], n["sweep_rho1"] = rho[0][0], f"{rho[0][1]:.2f}"
+    n["sweep_rho2_names"] = f"{rho[1][0]} and {rho[2][0]}".replace("m_prime", "m'")
+    u = np.array(s["u_ratio"])
+    p = np.array(pt["p_stable"])
+    below = (u > pt["nominal"]["lo"]) & (u < 1.0)
+    j = int(np.argmin(np.where(below, p, np.inf)))
+    n["sweep_min_u"], n["sweep_min_p"] = f"{u[j]:.2f}", f"{100 * p[j]:.1f} %"
+    # the contiguous run of speeds around that minimum where fewer than 99 % are stable
+    i0 = i1 = j
+    while i0 > 0 and below[i0 - 1] and p[i0 - 1] < 0.99:
+        i0 -= 1
+    while i1 < len(u) - 1 and below[i1 + 1] and p[i1 + 1] < 0.99:
+        i1 += 1
+    n["sweep_band_lo"], n["sweep_band_hi"] = f"{u[i0]:.2f}", f"{u[i1]:.2f}"
+    n["sweep_grid"] = str(len(u))
+
+    ds, cmp = _controllers()
+    by = {sm.controller_type: sm for sm in cmp.summaries}
+    n["delta_sat_deg"] = f"{math.degrees(ds[1].delta_sat):.1f} deg"
+    n["steady_pp"] = f"{by['pole_placement'].steady_depth_error:.0f} m"
+    n["steady_lqr"] = f"{by['lqr'].steady_depth_error:.2f} m"
+    n["integral_hi"] = _f(by["integral"].stable_interval[1], 4)
+    cb = _integral_cycles()
+    top = max(cb.branches, key=lambda br: -abs(br.hopf_u_ratio - by["integral"].stable_interval[1]))
+    n["integral_omega"] = f"{top.hopf_omega:.4f}"
+    far = min(top.points, key=lambda q: q.u_ratio)
+    n["integral_reach_u"], n["integral_reach_deg"] = f"{far.u_ratio:.2f}", f"{far.amplitude['theta_deg']:.0f} deg"
+
+    fb = _folds_tc10()
+    h1 = min(fb.branches, key=lambda br: br.hopf_u_ratio)
+    lpc = [q for kind, q in h1.special if kind == "LPC"][0]
+    n["fold_u"], n["fold_deg"] = f"{lpc.u_ratio:.6f}", f"{lpc.amplitude['theta_deg']:.1f} deg"
+
+    o = _optimize()
+    m_lmi, m_pp = o["verified"][1] - 1.0, o["pole_placement"]["verified"][1] - 1.0
+    n["opt_pp"], n["opt_lmi"] = f"{m_pp:.3f}", f"{m_lmi:.3f}"
+    n["opt_ratio"] = f"{m_lmi / m_pp:.1f} times"
+    n["opt_peak_pp"] = f"{o['pole_placement']['peak_deflection_deg']:.1f}"
+    n["opt_peak_lmi"] = f"{o['peak_deflection_deg']:.1f} deg"
+
+    n["opt_cert_hi"], n["opt_pdl_hi"] = f"{o['certified'][1]:.3f}", f"{o['pdl_certified'][1]:.3f}"
+    n["opt_exact_hi"] = f"{o['verified'][1]:.3f}"
+
+    import workbench as wb
+    from workbench.analysis.maps import bifurcation_map
+
+    gh = sorted((p for p in bifurcation_map(d, codim2=True).codim2 if p.kind == "GH"), key=lambda p: p.u_ratio)
+    for k, p in enumerate(gh[:2], start=1):
+        n[f"gh{k}"] = f"({p.u_ratio:.6f}, {p.T_C:.6f})"
+        n[f"gh{k}_l2"] = f"{p.l2:+.2e}"
+    for kind, f, fmt in (("BT", "codim2-bt-npsauv.toml", "(U/U0, T_C') = ({:.4f}, {:.3f})"),
+                         ("ZH", "codim2-zh-suboff-slow.toml", "({:.4f}, {:.4f})"),
+                         ("HH", "codim2-hh-suboff.toml", "({:.3f}, {:.3f})")):
+        dd = wb.load_design(ROOT / "designs" / f)
+        p = [q for q in bifurcation_map(dd, codim2=True).codim2 if q.kind == kind][0]
+        n[f"{kind.lower()}_pt"] = fmt.format(p.u_ratio, p.T_C)
+    cs10 = wb.find_crossings(wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"]))
+    n["h1_tc10_u"] = f"{min(c.u_ratio for c in cs10.crossings if c.kind == 'hopf'):.3f}"
+
+    dl = _drag_laws()
+    r = dl["ratio_drag"]
+    n["drag_match"] = f"{100 * min(abs(x - 1) for x in r):.0f}-{100 * max(abs(x - 1) for x in r):.0f} %"
+    n["drag_paper"] = f"{np.median(dl['paper_over_sim']):.0f}-fold"
+    n["nodrag_match"] = f"{100 * abs(dl['ratio_nodrag'] - 1):.0f} %"
+    return n
+
+
+# -- docs/vehicles.md, written whole from the presets ------------------------------------
+
+def vehicles_md() -> str:
+    """The text of docs/vehicles.md: every preset value with its unit and source."""
+    import tomllib
+    from importlib import resources
+
+    lines = ["# Vehicles: every value and its source", "",
+             "Written by `docs/docnumbers.py` from the preset files in `workbench/vehicles/presets/`; a test "
+             "checks that it is current.  A value marked **assumed** is in no source: it is the project's "
+             "documented choice, and a design can override it.  Coefficients are in the prime system on the "
+             "vehicle's length L (forces by 1/2 rho U^2 L^2, moments by 1/2 rho U^2 L^3, with the matching "
+             "powers of U and L for rates and accelerations).  The sign of every moment follows M = -x Z "
+             "(docs/conventions.md).", ""]
+    for name in ("suboff", "npsauv"):
+        data = tomllib.loads((resources.files("workbench.vehicles") / "presets" / f"{name}.toml").read_text())
+        v = data["vehicle"]
+        lines += [f"## `{name}`: {v.get('title', name)}", ""]
+        if v.get("notes"):
+            lines += [v["notes"], ""]
+        refs = data.get("references", {})
+        if refs:
+            lines += ["Sources:", ""] + [f"- `{k}`: {t}" for k, t in refs.items()] + [""]
+        lines += ["| table | key | value | unit | source | note |", "|---|---|---|---|---|---|"]
+        for table, entries in data.items():
+            if table in ("vehicle", "references") or not isinstance(entries, dict):
+                continue
+            for key, e in entries.items():
+                if not isinstance(e, dict):
+                    lines.append(f"| {table} | {key} | {e} | | | |")
+                    continue
+                val = e.get("value", e.get("band"))
+                if "band" in e:
+                    val = f"+-{100 * e['band']:g} %"
+                src = "**assumed**" if e.get("assumed") else f"`{e.get('source', '')}`" if e.get("source") else ""
+                note = str(e.get("note", "")).replace("|", "/")
+                lines.append(f"| {table} | {key} | {val} | {e.get('unit', '')} | {src} | {note} |")
+        lines.append("")
+    lines += [
+        "## What the seed paper says a model with these data should show", "",
+        "The paper gives neither its exact z_GB, alpha, bow-plane data, C_D nor delta_sat for each figure, so "
+        "these are compared in shape and magnitude (the tests cite this section):", "",
+        "- The pitchfork (stern-plane reversal) is a vertical line on the T_C' against U/U0 map; at U0 = 2.7 m/s "
+        "the paper puts it near 1.2 kt at the baseline z_GB and 2.4 kt at z_GB = 12 cm.  With the SUBOFF data "
+        "above it comes out near 1.1 kt (3 cm) and 2.2 kt (12 cm): the reversal speed scales with sqrt(z_GB) "
+        "and goes to zero as alpha -> 1.",
+        "- Near U0 at T_C' = 4.75, a Hopf crossing at about 1.02 U0 with omega0 about 0.056 rad/s (Table 2, "
+        "point d).",
+        "- The eigenvalue tables list a near-zero real eigenvalue (of order -1e-4 1/s) beside the oscillatory "
+        "pair (Table 1, points a-c): a crossing detector that labels a crossing by the eigenvalue nearest the "
+        "axis is misled by it.",
+        "- The linear maps are identical over a 10:1 range of control-plane effectiveness (Section 5.2); the "
+        "Hopf criticality is not.",
+        "- Roddy prints the stability index G_v = -1.162874, which follows from G_v = 1 - M'w (Z'q + m') / "
+        "[Z'w (M'q - x'_G m')] with the coefficients above (a check the tests keep).", ""]
+    return "\n".join(lines)
+
+
+# -- checking and writing ---------------------------------------------------------------
+
+def stale(values: dict[str, str] | None = None) -> list[str]:
+    """Every marker whose text differs from today's value, unknown markers, and a stale
+    docs/vehicles.md, as lines "file: NAME: 'old' -> 'new'"."""
+    values = numbers() if values is None else values
+    out = []
+    for rel in DOCS:
+        path = ROOT / rel
+        if not path.exists():
+            continue
+        for m in MARKER.finditer(path.read_text(encoding="utf-8")):
+            name, old = m.group(1), m.group(2)
+            if name not in values:
+                out.append(f"{rel}: {name}: unknown number")
+            elif old != values[name]:
+                out.append(f"{rel}: {name}: {old!r} -> {values[name]!r}")
+    vm = ROOT / "docs" / "vehicles.md"
+    if not vm.exists() or vm.read_text(encoding="utf-8") != vehicles_md():
+        out.append("docs/vehicles.md: not current")
+    return out
+
+
+def write(values: dict[str, str] | None = None) -> None:
+    """Rewrite every marker and docs/vehicles.md with today's values."""
+    values = numbers() if values is None else values
+    for rel in DOCS:
+        path = ROOT / rel
+        if not path.exists():
+            continue
+        text = path.read_text(encoding="utf-8")
+        new = MARKER.sub(lambda m: f"<!--n:{m.group(1)}-->{values.get(m.group(1), m.group(2))}<!--/n-->", text)
+        if new != text:
+            path.write_text(new, encoding="utf-8")
+    (ROOT / "docs" / "vehicles.md").write_text(vehicles_md(), encoding="utf-8")
+
+
+if __name__ == "__main__":
+    if "--check" in sys.argv[1:]:
+        bad = stale()
+        print("\n".join(bad) or "every number in the docs is current")
+        sys.exit(1 if bad else 0)
+    vals = numbers()
+    write(vals)
+    for k, v in sorted(vals.items()):
+        print(f"{k} = {v}")
