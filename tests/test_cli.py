@@ -184,3 +184,29 @@ def test_report_default_path_never_leaves_reports(cli, tmp_path, monkeypatch, na
     assert r.code == 0, r.err
     out = seen[0].resolve()
     assert out.parent == (tmp_path / "reports").resolve() and len(out.name) <= 124
+
+
+def test_long_commands_show_one_progress_bar_on_a_terminal_and_nothing_when_piped(cli, monkeypatch):
+    """Issue 19 item 19: tolerance, map --loss/--folds, compare and sweep print progress
+    on a terminal (the package's one bar, workbench.progress) and nothing when piped."""
+    import io
+
+    class TTY(io.StringIO):
+        def isatty(self):
+            return True
+
+    for args in (("tolerance", "--speeds", "1", "--duration", "200"),
+                 ("compare", str(DESIGNS / "suboff-baseline.toml"), str(DESIGNS / "suboff-lqr.toml"))):
+        tty = TTY()
+        monkeypatch.setattr(sys, "stderr", tty)
+        assert cli(*args).code == 0
+        assert "[" in tty.getvalue() and "/" in tty.getvalue() and tty.getvalue().endswith("\n"), args
+        plain = io.StringIO()
+        monkeypatch.setattr(sys, "stderr", plain)
+        assert cli(*args).code == 0
+        assert plain.getvalue() == "", args
+    import workbench.report as rep
+    import workbench.synthesis.sweep as sw
+    from workbench.progress import Progress
+
+    assert rep.Progress is Progress and "Progress" not in {n for n in dir(sw) if n.startswith("_")}

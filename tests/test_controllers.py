@@ -214,8 +214,10 @@ def test_compare_gives_the_disturbance_tolerance_of_each_design(cli, tmp_path):
     r = cli("compare", DESIGNS / "suboff-integral.toml", "--tolerance", "--json", out)
     assert r.code == 0, r.err
     s = json.loads(out.read_text())["summaries"][0]
+    from workbench.synthesis.compare import COMPARE_TOLERANCE_SPEEDS
+
     d = load_design(DESIGNS / "suboff-integral.toml")
-    t = disturbance_tolerance(d, n_speeds=4, duration=1000.0, cycles=False)
-    th = [p.theta_deg for p in t.points if p.theta_deg is not None]
+    t = disturbance_tolerance(d, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=1000.0, cycles=False)
+    th = [p.theta_deg for p in t.points if p.theta_deg is not None and not p.at_boundary]
     assert s["tolerance"]["min_theta_deg"] == (min(th) if th else None)
-    assert "smallest disturbance not rejected" in r.out
+    assert s["tolerance"]["U0_sampled"] and "smallest not rejected" in r.out and "at U0" in r.out

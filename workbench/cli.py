@@ -442,6 +442,19 @@ def _cmd_verify(args, design) -> dict:
             "files": sorted(list(files) + ["tables.txt", "l1.png", "amplitude.png", "rootlocus.png"])}
 
 
+@contextlib.contextmanager
+def _progress():
+    """The package's one progress bar for a long command: on standard error when it is
+    a terminal, nothing when piped; the line is ended however the command ends."""
+    from .progress import Progress
+
+    bar = Progress(0, True)
+    try:
+        yield bar
+    finally:
+        bar.close()
+
+
 def _show(args, text: str, make_figure) -> None:
     """Print a result's text (unless the JSON goes to standard output) and write its
     figure if one was asked for: the shape every analysis command shares."""
@@ -473,7 +486,8 @@ def _cmd_tolerance(args, design) -> dict:
 
     if not 1 <= args.speeds <= 60:
         raise InputError("must be a whole number from 1 to 60", source="--speeds", value=args.speeds)
-    tol = disturbance_tolerance(design, args.tc, n_speeds=args.speeds, duration=args.duration)
+    with _progress() as bar:
+        tol = disturbance_tolerance(design, args.tc, n_speeds=args.speeds, duration=args.duration, progress=bar)
     _show(args, tol.text(), lambda: tol.plot().figure)
     return tol.to_dict()
 
@@ -512,7 +526,8 @@ def _cmd_map(args, design) -> dict:
             raise InputError("goes with a single map, not with --family", source="--folds")
         from .analysis.codim2 import fold_curves
 
-        folds = fold_curves(design, result)
+        with _progress() as bar:
+            folds = fold_curves(design, result, progress=bar)
         obj["boundaries"] = obj["boundaries"] + [c.to_dict() for c in folds]
     loss = None
     if args.loss:
@@ -520,7 +535,8 @@ def _cmd_map(args, design) -> dict:
             raise InputError("goes with a single map, not with --family", source="--loss")
         from .analysis.loss import dynamic_loss
 
-        loss = dynamic_loss(design)
+        with _progress() as bar:
+            loss = dynamic_loss(design, progress=bar)
         obj["dynamic_loss"] = loss.to_dict()
     extra = {} if family else {"loss": loss, "folds": folds}
     text = result.text() if family else MapFamily(parameter="", values=(), maps=(result,)).text()
@@ -562,7 +578,8 @@ def _cmd_compare(args, _design) -> dict:
 
     _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
     designs = [load_design(p, args.overrides) for p in args.designs]
-    cmp = compare(designs, tolerance=args.tolerance)
+    with _progress() as bar:
+        cmp = compare(designs, tolerance=args.tolerance, progress=bar)
     _show(args, cmp.text(), lambda: cmp.plot().figure)
     return cmp.to_dict()
 

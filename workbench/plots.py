@@ -199,8 +199,7 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     ax.set_ylim(T[0], T[-1])
     ax.set_xlabel("speed ratio U / U0")
     ax.set_ylabel("control time constant T_C' = T_C U0 / L")
-    ax.set_title(title or f"{d.name}: {d.vehicle.name}, U0 = {d.U0:g} m/s, "
-                 f"z_GB = {100 * d.z_GB:g} cm, alpha = {d.alpha:g}", fontsize=10)
+    ax.set_title(title or design_title(d), fontsize=10)
     if legend:
         if regions:  # only the regions the map has: a key entry must mean something on the page
             handles += [Patch(facecolor=REGION_COLOURS[r], edgecolor="0.5", label=REGION_TEXT[r])
@@ -324,17 +323,54 @@ def plot_eigenvalues(pe, ax=None):
     return ax
 
 
+def design_title(d, extra: str = "", width: int = 90) -> str:
+    """A figure title naming the design and every parameter that differs from the
+    vehicle's defaults (so a ``--set plane_scale=0.1`` shows), wrapped to ``width``.
+
+    Parameters
+    ----------
+    d : Design
+    extra : str
+        Text appended after the parameters.
+    width : int
+        Characters per line.
+
+    Returns
+    -------
+    str
+    """
+    import textwrap
+
+    parts = [f"U0 = {d.U0:g} m/s", f"z_GB = {100 * d.z_GB:g} cm", f"alpha = {d.alpha:g}"]
+    v = d.vehicle
+    for name, val, default, fmt in (("plane_scale", d.plane_scale, 1.0, "{:g}"), ("C_D", d.C_D, v.C_D, "{:g}"),
+                                    ("delta_sat", d.delta_sat, v.delta_sat, "{:g} rad"),
+                                    ("x_GB", d.x_GB, v.x_G - v.x_B, "{:g} m")):
+        if val != default:
+            parts.append(f"{name} = {fmt.format(val)}")
+    if d.controller_type != "pole_placement":
+        parts.append(d.controller_type.replace("_", " "))
+    text = f"{d.name}: {v.name}, " + ", ".join(parts) + (f"; {extra}" if extra else "")
+    return "\n".join(textwrap.wrap(text, width))
+
+
 def plot_dynamic_loss(loss, ax=None):
     """Where the linearly stable loop does not reject the standard disturbance: cells
-    (U/U0, T_C') unstable (grey), rejected (white) and not rejected (red); the Axes."""
+    (U/U0, T_C') unstable (grey), rejected (white) and not rejected (red); the Axes.
+    When no cell is lost the figure says so."""
     ax = _axes(ax)
     cmap = ListedColormap(["#bdbdbd", "#ffffff", "#f4b6b6"])
     ax.pcolormesh(loss.u_ratio, loss.T_C, loss.status, cmap=cmap, norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5], 3),
                   shading="nearest")
     ax.set_xlabel("speed ratio U / U0")
     ax.set_ylabel("control time constant T_C'")
-    ax.set_title(f"{loss.design.name}: the {loss.disturbance_w:g} m/s heave disturbance "
-                 f"({loss.duration:g} s runs)", fontsize=10)
+    ax.set_title(design_title(loss.design, f"the {loss.disturbance_w:g} m/s heave disturbance "
+                                           f"({loss.duration:g} s runs)"), fontsize=10)
+    stable, lost = int(np.sum(loss.status > 0)), int(np.sum(loss.status == 2))
+    if not lost:
+        ax.text(0.5, 0.5, f"no cell where the disturbance is not rejected\n(of {stable} linearly stable cells "
+                f"on this {len(loss.T_C)} x {len(loss.u_ratio)} grid)", transform=ax.transAxes, ha="center",
+                va="center", fontsize=10, bbox={"facecolor": "white", "edgecolor": "0.5"})
     ax.legend(handles=[Patch(facecolor=c, edgecolor="0.5", label=t) for c, t in
                        (("#bdbdbd", "linearly unstable"), ("#ffffff", "rejected"), ("#f4b6b6", "not rejected"))],
               fontsize=8, loc="upper right", framealpha=0.9)
@@ -720,7 +756,9 @@ def save_figure(fig, path: str | Path) -> None:
     meta = {"pdf": {"CreationDate": None, "ModDate": None}, "png": {"Software": None},
             "svg": {"Date": None}}.get(fmt, {})
     quantize_figure(fig)
-    atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, metadata=meta, dpi=150))
+    # "tight": a long (wrapped) title or label is never cut at the figure's edge
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format=fmt, metadata=meta, dpi=150, bbox_inches="tight",
+                                               pad_inches=0.1))
 
 
 def mark_points(ax, points: dict, *, label: str | None = None):

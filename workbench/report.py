@@ -39,6 +39,7 @@ import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure  # pages are Figures, not pyplot: no backend is changed
 
+from .progress import Progress  # noqa: F401 - the report's bar (and the name the tests use)
 from . import __version__, plots
 from ._format import eigenvalue_text, eigenvalues_text
 from .analysis.margins import KNOT
@@ -301,25 +302,6 @@ def compute(designs, *, quick: bool = False) -> ReportData:
 
 # ----------------------------------------------------------------------------------------
 # presentation helpers
-
-
-class Progress:
-    """A one-line progress bar on standard error, only on a terminal."""
-
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.n = total, 0
-        self.enabled = enabled and sys.stderr.isatty()
-
-    def step(self, label: str) -> None:
-        self.n += 1
-        if self.enabled:
-            done = int(30 * self.n / self.total)
-            sys.stderr.write(f"\r[{'#' * done}{'.' * (30 - done)}] {self.n}/{self.total} {label:<40}")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
 
 
 def _page(title: str, number: int) -> Figure:

@@ -323,7 +323,7 @@ def _folds_at(design, T: float, u_near: float, drag: bool, max_amplitude_deg: fl
 
 
 def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: float = 60.0,
-                max_levels: int = 30, gh_points=None) -> tuple:
+                max_levels: int = 30, gh_points=None, progress=None) -> tuple:
     """The fold-of-cycles curve from each GH point of the map (see :class:`FoldCurve`).
 
     Parameters
@@ -339,6 +339,8 @@ def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: 
         The most T_C' levels traced per curve.
     gh_points : sequence of Codim2Point, optional
         The GH points to start from (default: the map's).
+    progress : workbench.progress.Progress, optional
+        Told of each curve as it starts.
 
     ``drag`` False by default: l1, and so the GH points, belong to the model without
     the cross-flow drag; with it, small cycles follow the drag term and (for the
@@ -347,7 +349,11 @@ def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: 
     tlo, thi = float(bmap.T_C_levels[0]), float(bmap.T_C_levels[-1])
     out = []
     chosen = [p for p in bmap.codim2 if p.kind == "GH"] if gh_points is None else list(gh_points)
+    if progress is not None:
+        progress.begin(len(chosen), "fold curves")
     for n, gh in enumerate(chosen):
+        if progress is not None:
+            progress.step(f"fold curve from GH at U/U0 {gh.u_ratio:.3f}")
         best = None
         # the fold is born on the side l2 says; try the other only where l2 is unknown
         sides = (gh.fold_side,) if gh.fold_side else (1.0, -1.0)

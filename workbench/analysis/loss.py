@@ -66,9 +66,10 @@ class DynamicLoss:
 
 def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: float = 2000.0,
                  disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, u_ratio_range=None,
-                 T_C_range=None) -> DynamicLoss:
+                 T_C_range=None, progress=None) -> DynamicLoss:
     """Where the standard heave disturbance is not rejected although the loop is
-    linearly stable, on an n_T x n_u grid of the design's map window."""
+    linearly stable, on an n_T x n_u grid of the design's map window (``progress``, a
+    :class:`workbench.progress.Progress`, is told of each ensemble)."""
     from ..vectorfield import dive_plane_field
 
     model = reduced_model(design)
@@ -87,6 +88,8 @@ def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: floa
         dt = step_for(e)
         bins = np.floor(np.log2(dt))  # one ensemble per power-of-two step
         field = dive_plane_field(design, K=K[0])
+        if progress is not None:
+            progress.begin(len(np.unique(bins)), "disturbance runs")
         for b in np.unique(bins):
             sel = np.nonzero(bins == b)[0]
             X0 = np.zeros((field.n, len(sel)))
@@ -94,5 +97,7 @@ def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: floa
             r = integrate_ensemble(field, X0, u[iu[sel]], duration, dt=float(2.0 ** b), K=K[it[sel]].T)
             back = r.returned(sigma[sel])
             status[it[sel], iu[sel]] = np.where(back, 1, 2)
+            if progress is not None:
+                progress.step(f"{len(sel)} runs at step {2.0 ** b:g} s")
     return DynamicLoss(design=design, u_ratio=u, T_C=T, status=status, disturbance_w=disturbance_w,
                        duration=duration)

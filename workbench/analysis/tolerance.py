@@ -159,7 +159,7 @@ def _slowest_rate(field, u: float) -> float:
 
 
 def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, duration: float,
-                           rounds: int = 6) -> list:
+                           rounds: int = 6, progress=None) -> list:
     """For every search (grid, state index) and every speed u[i]: the smallest
     |disturbance| of that state (either sign) not rejected, or None (every one in the
     grid is rejected).  All searches, speeds, signs and disturbances are one ensemble;
@@ -176,6 +176,8 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
                     cols.append(x)
                     meta.append((k, i, s, j))
     meta = np.array(meta)
+    if progress is not None:
+        progress.step(f"{len(cols)} runs of {duration:g} s")
     ok = integrate_ensemble(field, np.array(cols).T, u[meta[:, 1]], duration).returned(sigma[meta[:, 1]])
     lo = np.zeros((len(searches), nu, 2))
     hi = np.full((len(searches), nu, 2), np.nan)
@@ -198,6 +200,8 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
         frac = np.arange(1, m) / m
         pts = lo[kk, ii, ss][:, None] + frac[None, :] * (hi[kk, ii, ss] - lo[kk, ii, ss])[:, None]
         n_b = len(ii)
+        if progress is not None:
+            progress.step(f"refining: {n_b * (m - 1)} runs")
         X0 = np.zeros((field.n, n_b * (m - 1)))
         col = np.arange(n_b * (m - 1))
         X0[np.repeat(which, m - 1), col] = (pts * np.where(ss == 0, 1.0, -1.0)[:, None]).ravel()
@@ -218,7 +222,7 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
 
 def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds: int = 12,
                           duration: float = 2000.0, cycles: bool = True, K=None,
-                          u_ratios=None, rounds: int = 6, branches=None) -> DisturbanceTolerance:
+                          u_ratios=None, rounds: int = 6, branches=None, progress=None) -> DisturbanceTolerance:
     """The disturbance tolerance along U/U0 at T_C' (see the module docstring).
 
     Parameters
@@ -243,6 +247,12 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
         Refinement between the grid's largest rejected and smallest not rejected
         disturbance: the bracket is cut into 2^rounds parts, all run in one ensemble
         (the points that many bisections reach).
+    progress : workbench.progress.Progress, optional
+        Told of each stage (the grid's runs, the refinement, the cycles).
+
+    Returns
+    -------
+    DisturbanceTolerance
     """
     from ..vectorfield import dive_plane_field
 
@@ -260,6 +270,8 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
         {e for r in ranges for e in r if len(crossing_u) and np.min(np.abs(crossing_u - e)) < 1e-9})
     requested = duration
     th, ww = [], []
+    if progress is not None:
+        progress.begin(2 + bool(cycles), "tolerance")
     if len(u):
         sigma = np.array([_slowest_rate(field, float(ui)) for ui in u])
         # long enough for the slowest linear mode to decay by e^5 (returning told from
@@ -267,11 +279,13 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
         D = float(np.clip(5.0 / max(sigma.min(), 1e-12), duration, 4 * duration))
         duration = D
         th, ww = _smallest_not_rejected(field, u, sigma, [(np.radians(THETA_GRID_DEG), 0), (W_GRID, 1)], D,
-                                        rounds=rounds)
+                                        rounds=rounds, progress=progress)
     cyc = [None] * len(u)
     if cycles and len(u):
         from .cycles import cycle_branches
 
+        if progress is not None:
+            progress.step("unstable cycles")
         cb = branches if branches is not None else cycle_branches(design, K=np.array(cs.K), max_amplitude_deg=80.0)
         for i, ui in enumerate(u):
             amps = [p.amplitude["theta_deg"] for b in cb.branches for p in b.at(float(ui)) if not p.stable]

@@ -144,7 +144,8 @@ def _tol_text(t: dict) -> str:
     return smallest_text(t)
 
 
-def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, tolerance: bool = False) -> Comparison:
+def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, tolerance: bool = False,
+            progress=None) -> Comparison:
     """Maps and summaries of several designs (in the first design's map window).
 
     Parameters
@@ -156,10 +157,22 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
         The region grid of each map (its region I fraction is in the summary).
     tolerance : bool
         Also each design's disturbance tolerance (nonlinear ensembles; seconds each).
+    progress : workbench.progress.Progress, optional
+        Told of each design as it is summarised.
+
+    Returns
+    -------
+    Comparison
     """
     designs = tuple(designs)
     d0 = designs[0]
     maps = tuple(bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range,
                                  u_ratio_range=d0.u_ratio_range, regions=regions) for d in designs)
-    return Comparison(designs=designs, maps=maps,
-                      summaries=tuple(summarize(d, m, tolerance=tolerance) for d, m in zip(designs, maps)))
+    if progress is not None:
+        progress.begin(len(designs), "designs")
+    summaries = []
+    for d, m in zip(designs, maps, strict=True):
+        if progress is not None:
+            progress.step(d.name + (" (tolerance)" if tolerance else ""))
+        summaries.append(summarize(d, m, tolerance=tolerance))
+    return Comparison(designs=designs, maps=maps, summaries=tuple(summaries))

@@ -661,37 +661,6 @@ class SweepRun:
                 "seconds": self.seconds, "executor": self.executor, "workers": self.workers}
 
 
-class _Progress:
-    """cases done / total, rate and time left, on standard error (a terminal only)."""
-
-    def __init__(self, total: int, enabled: bool):
-        import sys
-
-        self.total, self.n, self.t0, self.last = total, 0, time.perf_counter(), 0.0
-        self.enabled = enabled and total > 0 and sys.stderr.isatty()
-
-    def add(self, k: int) -> None:
-        import sys
-
-        self.n += k
-        now = time.perf_counter()
-        if not self.enabled or (now - self.last < 0.2 and self.n < self.total):
-            return
-        self.last = now
-        rate = self.n / max(now - self.t0, 1e-9)
-        left = (self.total - self.n) / rate if rate > 0 else float("inf")
-        bar = int(30 * self.n / self.total)
-        sys.stderr.write(f"\r[{'#' * bar}{'.' * (30 - bar)}] {self.n}/{self.total} cases, "
-                         f"{rate:.0f}/s, {left:.0f} s left   ")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        import sys
-
-        if self.enabled:
-            sys.stderr.write("\n")
-
-
 def chunk_size(n_todo: int, workers: int, outputs: dict) -> int:
     """Cases per work item: a few items per worker (so all finish together and a kill
     loses little), at most 64 (about 0.3 s of crossings-only cases), 1 for the slow
@@ -710,7 +679,9 @@ def run_sweep(spec: SweepSpec, store, executor, *, progress: bool = False) -> Sw
     todo = [c for c in cases if c.key not in have]
     size = chunk_size(len(todo), executor.workers, spec.outputs)
     items = [(spec.base, spec.outputs, todo[i:i + size]) for i in range(0, len(todo), size)]
-    bar = _Progress(len(todo), progress)
+    from ..progress import Progress
+
+    bar = Progress(len(todo), progress, unit="cases")
     errors = 0
     try:
         for _, rows in executor.map_unordered(_run_chunk, items):
