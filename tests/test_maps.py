@@ -283,3 +283,43 @@ def test_region_I_fraction_is_one_computation_for_compare_study_and_map():
     assert f_map == f_cmp == f_study
     g = region_grid(d, np.linspace(*d.u_ratio_range, 400), np.linspace(*d.T_C_range, 160))
     assert g.stable_fraction() == pytest.approx(f_map, abs=0.005)
+
+
+@pytest.mark.parametrize("levels", [400, 64])
+@pytest.mark.parametrize("over", [[], ["U0=3.99"], ["U0=1.5"], ["U0=4.5", "alpha=1"], ["z_GB=0.12"]])
+def test_no_curve_ends_in_mid_air(levels, over):
+    """Issue 19 item 4: at U0 = 3.99 H2 ended in mid-air at U/U0 1.84 (it leaves through
+    the window's side in the same cell as H3, and the two cancelled in the sign test),
+    and on the tuner's 64 levels H4/H5 were one-point curves.  Every end of every curve
+    lies on the window's edge."""
+    m = bifurcation_map(load_design(None, over), levels=levels, l1=False)
+    (ulo, uhi), T = m.u_ratio_range, m.T_C_levels
+    for b in m.boundaries:
+        assert len(b.T_C) > 1, b.label
+        for e in (0, -1):
+            t, u = b.T_C[e], b.u_ratio[e]
+            assert t in (T[0], T[-1]) or min(abs(u - ulo), abs(u - uhi)) < 1e-9, (b.label, t, u)
+
+
+def test_region_edges_without_a_curve_are_marked_and_change_no_stability():
+    """Issue 19 item 4: a region edge with no curve (II/III right of H2) is where two
+    unstable real eigenvalues meet into an unstable pair: drawn and explained in the
+    legend; on both sides of it the direct test finds the loop unstable."""
+    from workbench.dynamics import reduced_model
+    from workbench.control_law import family_gains
+    from workbench.linear import closed_loop_matrix
+    from workbench.plots import plot_map
+
+    d = load_design(None, ["U0=3.99"])
+    m = bifurcation_map(d, strips=True)
+    su, sT = m.strips.split_u, m.strips.split_T
+    assert len(su) > 10
+    model = reduced_model(d)
+    for u, T in list(zip(su, sT))[::7]:
+        K = family_gains(d, [T])[0]
+        for du in (-1e-6, 1e-6):
+            ev = np.linalg.eigvals(closed_loop_matrix(model, K, (u + du) * d.U0))
+            assert np.max(ev.real) > 1e-9
+    ax = plot_map(m)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("no boundary of stability" in t for t in labels)

@@ -141,9 +141,15 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     (ulo, uhi), T = bmap.u_ratio_range, bmap.T_C_levels
     grid = None
     present = set(REGION_ORDER)
+    split_handle = None
     if regions and getattr(bmap, "strips", None) is not None:  # exact edges in U/U0
         add_region_strips(ax, bmap.strips)
         present = set(np.unique(bmap.strips.labels))
+        su = getattr(bmap.strips, "split_u", ())
+        if len(su):  # region edges that are no boundary of stability: drawn and explained
+            (split_handle,) = ax.plot(su, bmap.strips.split_T, ls="none", marker=".", ms=1.6, color="0.3",
+                                      label="two unstable real roots meet into an unstable pair\n"
+                                            "(region II/III changes; no boundary of stability)")
     elif regions and bmap.regions is not None:
         grid = bmap.regions
         cmap = ListedColormap([REGION_COLOURS[r] for r in REGION_ORDER])
@@ -204,6 +210,8 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         if regions:  # only the regions the map has: a key entry must mean something on the page
             handles += [Patch(facecolor=REGION_COLOURS[r], edgecolor="0.5", label=REGION_TEXT[r])
                         for r in REGION_ORDER if r in present]
+            if split_handle is not None:
+                handles.append(split_handle)
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
                   frameon=False, borderaxespad=0.0)
     return ax
@@ -676,17 +684,30 @@ def plot_tolerance(tol, ax=None):
 PLOT_DIGITS = 4
 
 
-def _quantize(values, digits: int = PLOT_DIGITS):
-    """``values`` rounded to ``digits`` significant digits of their largest magnitude."""
+def _quantize(values, digits: int = PLOT_DIGITS, span: float | None = None):
+    """``values`` rounded to ``digits`` significant digits of their largest magnitude,
+    or, given the axis' ``span``, to a power of ten at most 10^-digits of it (so a
+    zoomed axis, 0.98-1.01 say, is not drawn in steps of 0.001)."""
     a = np.asarray(values)
     if a.dtype.kind != "f" or a.size == 0:
         return values
+    if span is not None and np.isfinite(span) and span > 0:
+        step = 10.0 ** (np.floor(np.log10(span)) - digits)
+        return np.round(a / step) * step
     finite = np.abs(a[np.isfinite(a)])
     top = finite.max() if finite.size else 0.0
     if top == 0:
         return a
     step = 10.0 ** (np.floor(np.log10(top)) - digits + 1)
     return np.round(a / step) * step
+
+
+def _xy(a, sx, sy):
+    """An (n, 2) array of coordinates quantized column by column on the axes' spans."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 2 or a.size == 0:
+        return _quantize(a)
+    return np.column_stack([_quantize(a[:, 0], span=sx), _quantize(a[:, 1], span=sy)])
 
 
 def quantize_figure(fig, digits: int = PLOT_DIGITS):
@@ -707,25 +728,34 @@ def quantize_figure(fig, digits: int = PLOT_DIGITS):
 
     for ax in fig.axes:
         arts = [a for a in ax.get_children() if not isinstance(a, Table)]  # tables hold no data
+        sx, sy = (abs(float(np.diff(lim)[0])) for lim in (ax.get_xlim(), ax.get_ylim()))
+        if ax.get_xscale() != "linear":
+            sx = None
+        if ax.get_yscale() != "linear":
+            sy = None
         found = []
         for a in arts:
             found += a.findobj(lambda o: isinstance(o, (Line2D, Collection, Polygon, Annotation)))
         for a in found:
+            data = a.get_transform() == ax.transData if hasattr(a, "get_transform") else False
+            ux, uy = (sx, sy) if data else (None, None)
             if isinstance(a, Line2D):
                 x, y = a.get_xdata(orig=True), a.get_ydata(orig=True)
-                a.set_data(_quantize(np.asarray(x, dtype=float) if np.ndim(x) else x),
-                           _quantize(np.asarray(y, dtype=float) if np.ndim(y) else y))
+                a.set_data(_quantize(np.asarray(x, dtype=float), span=ux) if np.ndim(x) else x,
+                           _quantize(np.asarray(y, dtype=float), span=uy) if np.ndim(y) else y)
             elif isinstance(a, Collection):
                 offs = a.get_offsets()
                 if len(offs):
-                    a.set_offsets(_quantize(np.asarray(offs, dtype=float)))
+                    a.set_offsets(_xy(offs, sx, sy) if a.get_offset_transform() == ax.transData
+                                  else _quantize(np.asarray(offs, dtype=float)))
                 arr = a.get_array()
                 if arr is not None and arr.dtype.kind == "f":
                     a.set_array(_quantize(arr))
             elif isinstance(a, Polygon):
-                a.set_xy(_quantize(np.asarray(a.get_xy(), dtype=float)))
+                a.set_xy(_xy(a.get_xy(), ux, uy))
             elif isinstance(a, Annotation):
-                a.xy = tuple(_quantize(np.asarray(a.xy, dtype=float)))
+                a.xy = (float(_quantize(np.array([a.xy[0]], dtype=float), span=ux)[0]),
+                        float(_quantize(np.array([a.xy[1]], dtype=float), span=uy)[0]))
         for rc in ax.patches:
             if isinstance(rc, Rectangle):  # axvspan and bars (a Polygon before matplotlib 3.9)
                 x0, w = _quantize(np.array([rc.get_x(), rc.get_width()], dtype=float))
@@ -733,7 +763,9 @@ def quantize_figure(fig, digits: int = PLOT_DIGITS):
                 rc.set_bounds(x0, y0, w, h)
         for tx in ax.texts:
             if tx.get_transform() == ax.transData:
-                tx.set_position(tuple(_quantize(np.asarray(tx.get_position(), dtype=float))))
+                x, y = tx.get_position()
+                tx.set_position((float(_quantize(np.array([x], dtype=float), span=sx)[0]),
+                                 float(_quantize(np.array([y], dtype=float), span=sy)[0])))
         if ax.get_autoscalex_on() or ax.get_autoscaley_on():
             ax.relim()
             ax.autoscale_view()

@@ -21,7 +21,7 @@ III-V without defining each, ``III`` one pair, ``IV`` one pair and a real diverg
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -150,6 +150,10 @@ class RegionStrips:
     u_lo: np.ndarray
     u_hi: np.ndarray
     code: np.ndarray
+    #: The edges that are no crossing (two unstable real eigenvalues meeting into an
+    #: unstable pair: the region changes, stability does not), as (U/U0, T_C') points.
+    split_u: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    split_T: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def labels(self) -> np.ndarray:
@@ -310,8 +314,14 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
             out_lo.append(float(e[k]))
             out_hi.append(float(e[k + 1]))
             out_c.append(int(cc[k]))
+    su, sT = [], []
+    for i, pts in split.items():
+        for _j, x in pts:
+            su.append(float(x))
+            sT.append(float(T[rows[i]]))
     return RegionStrips(T_C=_frozen(T), row=_frozen(np.array(out_r, dtype=int)), u_lo=_frozen(np.array(out_lo)),
-                        u_hi=_frozen(np.array(out_hi)), code=_frozen(np.array(out_c, dtype=int)))
+                        u_hi=_frozen(np.array(out_hi)), code=_frozen(np.array(out_c, dtype=int)),
+                        split_u=_frozen(np.array(su)), split_T=_frozen(np.array(sT)))
 
 
 @dataclass(frozen=True)
@@ -551,6 +561,117 @@ def _boundaries(T: np.ndarray, b, span: float, crossings_at) -> tuple[Boundary, 
     return tuple(out)
 
 
+def _follow_ends(bounds, T: np.ndarray, refined, window: tuple[float, float], sub: int = 16) -> tuple[Boundary, ...]:
+    """Follow each curve's ends that stop between the window's edges and its first and
+    last levels (in mid-air) on ``sub`` sub-levels towards the next level, where the
+    curve is not found: it leaves through the window's side between the two levels,
+    or turns.  Each sub-level's crossing is the one of the same kind nearest the
+    linear prediction (frequency within 30 %); the walk stops where there is none.
+    Without it a curve that leaves through a side of the window in the same cell as
+    another curve (the two cancel in the sign test at the edge) ends in mid-air."""
+    from dataclasses import replace
+
+    ulo, uhi = window
+    span = uhi - ulo
+    if len(T) < 2:
+        return tuple(bounds)
+    dT = float(T[1] - T[0])
+    out = []
+    for b in bounds:
+        if len(b.T_C) < 2:
+            out.append(b)
+            continue
+        arrays = {k: list(getattr(b, k)) for k in ("T_C", "u_ratio", "omega", "transversality")}
+        for end in (0, -1):
+            Te, ue, we = arrays["T_C"][end], arrays["u_ratio"][end], arrays["omega"][end]
+            nxt = 1 if end == 0 else -2
+            Tn, un = arrays["T_C"][nxt], arrays["u_ratio"][nxt]
+            at_edge = min(abs(ue - ulo), abs(ue - uhi)) < 1e-9 * max(1.0, span)
+            if at_edge or Te == Tn or Te in (T[0], T[-1]):
+                continue
+            Tb = Te + (dT if Te > Tn else -dT)
+            if not T[0] <= Tb <= T[-1]:
+                continue
+            Ts = np.linspace(Te, Tb, sub + 2)[1:-1]
+            rT, ru, rw, rd, rh = refined(Ts)
+            want = b.kind == "hopf"
+            pts, (tp, up), (tq, uq), wq = [], (Tn, un), (Te, ue), we
+            for t in Ts:
+                sel = np.nonzero((rT == t) & (rh == want))[0]
+                if not len(sel):
+                    break
+                slope = (uq - up) / (tq - tp) if tq != tp else 0.0
+                pred = uq + slope * (t - tq)
+                cost = np.abs(ru[sel] - pred)
+                if want:
+                    ok = (rw[sel] > 0.7 * wq) & (rw[sel] < 1.3 * wq)
+                    cost = np.where(ok, cost, np.inf)
+                k = sel[int(np.argmin(cost))]
+                if not np.isfinite(np.min(cost)) or abs(ru[k] - pred) > 0.1 * span:
+                    break
+                pts.append((float(t), float(ru[k]), float(rw[k]), float(rd[k].real)))
+                (tp, up), (tq, uq), wq = (tq, uq), (float(t), float(ru[k])), float(rw[k])
+            for t, u_, w_, tr in pts:
+                for key, v in zip(("T_C", "u_ratio", "omega", "transversality"), (t, u_, w_, tr), strict=True):
+                    if end == 0:
+                        arrays[key].insert(0, v)
+                    else:
+                        arrays[key].append(v)
+        out.append(replace(b, **{k: _frozen(np.array(v)) for k, v in arrays.items()}))
+    return tuple(out)
+
+
+def _join_followed(bounds, T: np.ndarray, window: tuple[float, float]) -> tuple[Boundary, ...]:
+    """Join a curve followed on sub-levels (:func:`_follow_ends`) to the track that
+    starts where it leads, on the next level (a steep stretch the level-by-level
+    tracker cut in two), and relabel the Hopf curves by their median speed as
+    :func:`_boundaries` does."""
+    from dataclasses import replace
+
+    span = window[1] - window[0]
+    keys = ("T_C", "u_ratio", "omega", "transversality")
+    items = [{k: list(getattr(b, k)) for k in keys} | {"b": b} for b in bounds]
+    levels = set(np.asarray(T).tolist())
+    merged = True
+    while merged:
+        merged = False
+        for a in items:
+            if a["b"].kind != "hopf" or len(a["T_C"]) < 2:
+                continue
+            for end in (0, -1):
+                Te = a["T_C"][end]
+                if Te in levels:
+                    continue  # not an end followed on sub-levels
+                nxt = 1 if end == 0 else -2
+                slope = (a["u_ratio"][end] - a["u_ratio"][nxt]) / (Te - a["T_C"][nxt])
+                for c in items:
+                    if c is a or c["b"].kind != "hopf":
+                        continue
+                    for cend in (0, -1):
+                        Tc, uc, wc = c["T_C"][cend], c["u_ratio"][cend], c["omega"][cend]
+                        if Tc not in levels or abs(Tc - Te) > float(T[1] - T[0]):
+                            continue
+                        pred = a["u_ratio"][end] + slope * (Tc - Te)
+                        we = a["omega"][end]
+                        if abs(uc - pred) < 0.02 * span and 0.7 * we < wc < 1.3 * we:
+                            tail = {k: (c[k] if cend == 0 else c[k][::-1]) for k in keys}
+                            for k in keys:
+                                a[k] = (tail[k][::-1] + a[k]) if end == 0 else (a[k] + tail[k])
+                            items.remove(c)
+                            merged = True
+                            break
+                    if merged:
+                        break
+                if merged:
+                    break
+            if merged:
+                break
+    out = [replace(it["b"], **{k: _frozen(np.array(it[k])) for k in keys}) for it in items]
+    hopf = sorted((b for b in out if b.kind == "hopf"), key=lambda b: float(np.median(b.u_ratio)))
+    names = {id(b): f"H{n}" for n, b in enumerate(hopf, start=1)}
+    return tuple(replace(b, label=names[id(b)]) if b.kind == "hopf" else b for b in out)
+
+
 def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) -> tuple[Boundary, ...]:
     """Carry each curve's ends that leave through the side of the window between two
     map levels (a near-horizontal curve) to the window's edge.
@@ -588,7 +709,8 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
             Tn, un = arrays["T_C"][nxt], arrays["u_ratio"][nxt]
             if Te == Tn:
                 continue
-            Tb = Te + (dT if Te > Tn else -dT)
+            step = min(dT, abs(Te - Tn))  # an end followed on sub-levels steps as finely
+            Tb = Te + (step if Te > Tn else -step)
             if not T[0] <= Tb <= T[-1]:
                 continue
             u_pred = ue + (ue - un) * (Tb - Te) / (Te - Tn)
@@ -602,15 +724,20 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
                 edge, columns = (uhi if ue > un else ulo), 8
             if edge is None:
                 continue
-            lo_T, hi_T = min(Te, Tb), max(Te, Tb)
             pts = []
+            we = arrays["omega"][end]
             for uc in list(np.linspace(ue, edge, columns + 2)[1:-1]) + [edge]:
-                fa, fb = f(b.kind, uc, Te), f(b.kind, uc, Tb)
-                if not np.sign(fa) * np.sign(fb) < 0:
+                # the first sign change from the end's level (sub-levels: another curve may
+                # cross the same column between the two levels, and two changes cancel)
+                ts = np.linspace(Te, Tb, 17)
+                fs = [f(b.kind, uc, x) for x in ts]
+                ch = [i for i in range(16) if np.sign(fs[i]) * np.sign(fs[i + 1]) < 0]
+                if not ch:
                     break
-                fl, fh = (fa, fb) if Te <= Tb else (fb, fa)
-                t = _illinois_scalar(lambda x, uc=uc: float(f(b.kind, uc, x)), lo_T, hi_T, float(fl), float(fh),
-                                     1e-13)
+                i = ch[0]
+                (ta, fa), (tb, fb) = sorted(((ts[i], fs[i]), (ts[i + 1], fs[i + 1])))
+                t = _illinois_scalar(lambda x, uc=uc: float(f(b.kind, uc, x)), float(ta), float(tb), float(fa),
+                                     float(fb), 1e-13)
                 # a hair toward the end's level, past the solve's 1e-13: the crossing then lies
                 # just inside the window (not on its edge), where find_crossings sees it too
                 t += np.sign(Te - t) * 1e-12 * max(1.0, abs(t))
@@ -618,8 +745,8 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
                 w = 0.0
                 if b.kind == "hopf":
                     w2 = float(hopf_omega2(c[:-1, None])[0])
-                    if not w2 > 0:
-                        break
+                    if not w2 > 0 or not 0.7 * we < np.sqrt(w2) < 1.3 * we:
+                        break  # no crossing, or another curve's (another frequency)
                     w = float(np.sqrt(w2))
                 pts.append((float(t), float(uc), w))
             if len(pts) != columns + 1 or (columns and np.any(np.diff([p[0] for p in pts]) * (Tb - Te) < 0)):
@@ -815,8 +942,10 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
     def coeffs_at(Ts):
         return P0 + np.tensordot(family_gains(design, Ts), PK, axes=(1, 0))
 
-    bounds = _insert_turning_points(_extend_ends(_boundaries(T, b, uhi - ulo, refined), T, coeffs_at, (ulo, uhi)),
-                                    T, coeffs_at)
+    tracks = _boundaries(T, b, uhi - ulo, refined)
+    for _ in range(2):  # a joined track's new end is followed once more
+        tracks = _join_followed(_follow_ends(tracks, T, refined, (ulo, uhi)), T, (ulo, uhi))
+    bounds = _insert_turning_points(_extend_ends(tracks, T, coeffs_at, (ulo, uhi)), T, coeffs_at)
     if l1:
         bounds = _with_l1(design, bounds)
     grid = None
