@@ -210,3 +210,25 @@ def test_long_commands_show_one_progress_bar_on_a_terminal_and_nothing_when_pipe
     from workbench.progress import Progress
 
     assert rep.Progress is Progress and "Progress" not in {n for n in dir(sw) if n.startswith("_")}
+
+
+def test_the_readmes_fig_14_example_shows_the_loss_region(cli, tmp_path):
+    """Issue 19 item 10: the README's `map ... --loss` example hatched nothing ("0 of
+    362 stable cells") and ran 23 s; the example it gives now finds stable cells where
+    the 0.03 m/s disturbance is not rejected, and the title names the override."""
+    import shlex
+
+    readme = (DESIGNS.parent / "README.md").read_text()
+    line = next(ln for ln in readme.splitlines() if "--loss" in ln and ln.strip().startswith("workbench map"))
+    args = shlex.split(line.split("#")[0])[1:]
+    args[args.index("-o") + 1] = str(tmp_path / "fig14.png")
+    r = cli(*args, "--json", tmp_path / "m.json")
+    assert r.code == 0, r.err
+    loss = json.loads((tmp_path / "m.json").read_text())["dynamic_loss"]
+    lost = sum(map(sum, loss["not_rejected"]))
+    assert lost >= 5 and (tmp_path / "fig14.png").stat().st_size > 0
+    from workbench.plots import design_title
+
+    from workbench.design import load_design
+
+    assert "plane_scale = 0.1" in design_title(load_design(None, ["plane_scale=0.1"]))
