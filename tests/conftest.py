@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+# reports state their date: one fixed date for the whole run, so two reports built
+# either side of midnight still have the same bytes (the reproducible-builds convention)
+os.environ.setdefault("SOURCE_DATE_EPOCH", "1797292800")  # 2026-12-15
 
 from workbench.control_law import CONTROLLABILITY_LIMIT, controllability_condition
 from workbench.design import load_design

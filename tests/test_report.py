@@ -224,3 +224,40 @@ def test_pages_drawn_in_page_order_give_the_same_report(report, tmp_path, monkey
     path = tmp_path / "in-order.pdf"
     build_report([d], path, quick=True, progress=False)
     assert _texts(path) == _texts(report[0])
+
+
+def test_no_text_is_cut_on_any_page(tmp_path, monkeypatch):
+    """Issue 19 item 15: table cells ran under their neighbours ("supercritica", "peak
+    plane (") and lines off the page (page 10's last line).  Every table cell fits its
+    cell and every text lies on the page, on every page of a two-design report; the
+    checker itself finds a cell that does not fit."""
+    import workbench.report as rep
+    from matplotlib.figure import Figure
+
+    figs = []
+    keep = rep.plots.quantize_figure
+    monkeypatch.setattr(rep.plots, "quantize_figure", lambda fig, *a, **k: (figs.append(fig), keep(fig))[1])
+    from conftest import DESIGNS
+
+    designs = [load_design(DESIGNS / "suboff-baseline.toml"), load_design(DESIGNS / "suboff-lqr.toml")]
+    build_report(designs, tmp_path / "two.pdf", quick=True, progress=False)
+    assert len(figs) == len(PAGE_TITLES) + 1
+    for fig in figs:
+        assert rep.overflowing_texts(fig) == [], fig.texts[0].get_text()
+    fig = Figure(figsize=rep.PAGE)
+    monkeypatch.setattr(rep, "_fit_table", lambda *a, **k: None)
+    rep._table(fig, [0.1, 0.1, 0.2, 0.1], ["a"], [["a cell far too long for its narrow column"]])
+    assert rep.overflowing_texts(fig)
+
+
+def test_page_1_has_a_title_block_and_the_map_and_locus_zoom_on_the_design_point(report):
+    """Issue 19 item 16: date, version, inputs with sha256 and approval lines on page 1;
+    insets around the design point (map) and the crossing nearest U0 (root locus)."""
+    from workbench import __version__
+
+    texts = [t.replace("\n", " ") for t in _texts(report[0])]
+    first = texts[0]
+    for words in ("Dive-plane stability report", "2026-12-15", f"workbench {__version__}", "sha256", "Approved:"):
+        assert words in first, words
+    assert "zoom on the design point" in texts[1] and "upper limit 1.0478" in texts[1]
+    assert "zoom on the crossing at U/U0 1.0478" in texts[3]

@@ -456,7 +456,7 @@ def plot_sweep(summary, axes=None):
     return axes
 
 
-def plot_root_locus(sweep, ax=None, *, design_poles=(), crossings=()):
+def plot_root_locus(sweep, ax=None, *, design_poles=(), crossings=(), colorbar: bool = True):
     """Closed-loop eigenvalues along U/U0 (the paper's Fig. 6), coloured by U/U0.
 
     ``design_poles``: the poles at U0 (1/s), starred; ``crossings``: (kind, omega, u)
@@ -467,7 +467,8 @@ def plot_root_locus(sweep, ax=None, *, design_poles=(), crossings=()):
     sc = ax.scatter(ev.real, ev.imag, c=u, s=1.2, lw=0, cmap="viridis", rasterized=True)
     ax.axvline(0.0, color="0.3", lw=0.8)
     ax.axhline(0.0, color="0.3", lw=0.8)
-    ax.figure.colorbar(sc, ax=ax, label="U / U0")
+    if colorbar:
+        ax.figure.colorbar(sc, ax=ax, label="U / U0")
     legend = False
     for lam in getattr(sweep, "break_points", ()):
         ax.plot([lam.real], [0.0], "D", color="#d62728", ms=6, mfc="none")

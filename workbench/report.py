@@ -333,7 +333,101 @@ def _table(fig, rect, header, rows, *, col_widths=None, fontsize=8.0, title=None
         if r == 0:
             cell.set_facecolor("#e8eef7")
             cell.set_text_props(fontweight="bold")
+    _fit_table(fig, ax, t, fontsize)
     return ax
+
+
+#: The smallest font a table is shrunk to before its long cells are wrapped (pt).
+TABLE_MIN_FONTSIZE = 6.0
+
+
+def _renderer(fig):
+    """A renderer to measure text on (the page's own, or an Agg one for a bare Figure)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = fig.canvas if hasattr(fig.canvas, "get_renderer") else FigureCanvasAgg(fig)
+    return canvas.get_renderer()
+
+
+def _cell_room(ax, table, key, renderer) -> tuple[float, float]:
+    """(width the text of cell ``key`` needs, width it has), in pixels."""
+    cell = table.get_celld()[key]
+    axw = ax.get_window_extent(renderer).width
+    have = cell.get_width() * axw * (1 - 2 * cell.PAD)
+    need = cell.get_text().get_window_extent(renderer).width
+    return need, have
+
+
+def _fit_table(fig, ax, table, fontsize: float) -> None:
+    """Make every cell's text fit its cell: shrink the table's font (to at least
+    TABLE_MIN_FONTSIZE), then wrap the cells that still do not fit onto two or more
+    lines (matplotlib draws a cell's overflow under its neighbour: "supercritica")."""
+    import textwrap
+
+    r = _renderer(fig)
+    cells = table.get_celld()
+    size = fontsize
+    while size > TABLE_MIN_FONTSIZE and any(n > h for n, h in (_cell_room(ax, table, k, r) for k in cells)):
+        size = max(TABLE_MIN_FONTSIZE, size - 0.3)
+        table.set_fontsize(size)
+    for k, cell in cells.items():
+        need, have = _cell_room(ax, table, k, r)
+        if need <= have:
+            continue
+        text = cell.get_text().get_text().replace("\n", " ")
+        width = max(4, int(len(text) * have / need))
+        while width > 4:
+            cell.get_text().set_text("\n".join(textwrap.wrap(text, width)) or text)
+            if _cell_room(ax, table, k, r)[0] <= have:
+                break
+            width -= 1
+
+
+def overflowing_texts(fig) -> list[str]:
+    """Every text of a page that does not fit: a table cell wider than its cell, or
+    any text (a line, a title, a label) reaching beyond the page.  Empty when all fit.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A report page.
+
+    Returns
+    -------
+    list of str
+        One entry per overflowing text, naming it.
+    """
+    from matplotlib.table import Table
+    from matplotlib.text import Text
+
+    r = _renderer(fig)
+    page = fig.bbox
+    out = []
+    for ax in fig.axes:
+        for t in ax.findobj(Table):
+            for k, cell in t.get_celld().items():
+                need, have = _cell_room(ax, t, k, r)
+                if need > have + 0.5:
+                    out.append(f"cell {k}: {cell.get_text().get_text()!r}")
+    drawn = list(fig.texts)
+    for ax in fig.axes:
+        drawn += [ax.title, ax._left_title, ax._right_title] + [t for t in ax.texts if not t.get_clip_on()]
+        leg = ax.get_legend()
+        if leg is not None:
+            drawn += list(leg.get_texts())
+        if ax.axison:
+            drawn += [ax.xaxis.label, ax.yaxis.label]
+            for axis, (lo, hi) in ((ax.xaxis, sorted(ax.get_xlim())), (ax.yaxis, sorted(ax.get_ylim()))):
+                for tick in axis.get_major_ticks():
+                    if lo - 1e-12 * abs(hi - lo) <= tick.get_loc() <= hi + 1e-12 * abs(hi - lo):
+                        drawn += [tick.label1, tick.label2]
+    for txt in drawn:
+        if not isinstance(txt, Text) or not txt.get_visible() or not txt.get_text().strip():
+            continue
+        e = txt.get_window_extent(r)
+        if e.x0 < page.x0 - 0.5 or e.x1 > page.x1 + 0.5 or e.y0 < page.y0 - 0.5 or e.y1 > page.y1 + 0.5:
+            out.append(f"beyond the page: {txt.get_text()[:60]!r}")
+    return out
 
 
 def _fmt(v, spec=".4g"):
@@ -353,6 +447,40 @@ def file_label(source: str) -> str:
     if source == "built-in" or source.startswith("preset:") or not p.is_file():
         return source
     return f"{p.name} (sha256 {hashlib.sha256(p.read_bytes()).hexdigest()[:12]})"
+
+
+def report_date() -> str:
+    """The date a report states (UTC, ISO): ``SOURCE_DATE_EPOCH`` if set (the
+    reproducible-builds convention: the same inputs then give the same bytes on any
+    day), else today."""
+    import datetime
+
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    if epoch and epoch.strip().isdigit():
+        when = datetime.datetime.fromtimestamp(int(epoch), tz=datetime.timezone.utc)
+    else:
+        when = datetime.datetime.now(datetime.timezone.utc)
+    return when.strftime("%Y-%m-%d")
+
+
+def _title_block(fig, data: ReportData) -> None:
+    """Page 1's title block: date, version, every input file with its sha256, and lines
+    for the reviewer's approval."""
+    import hashlib
+
+    files = []
+    for x in data.designs:
+        resolved = hashlib.sha256(x.to_toml().encode()).hexdigest()[:12]
+        files.append(f"design {file_label(x.source)}, resolved parameters sha256 {resolved}")
+        if not x.vehicle.path.startswith("preset:"):
+            files.append(f"vehicle {file_label(x.vehicle.path)}")
+        else:
+            files.append(f"vehicle {x.vehicle.path}")
+    lines = [f"Dive-plane stability report, {report_date()}, workbench {__version__}",
+             _wrap("Inputs: " + "; ".join(files), 92),
+             "Checked: ____________________   Approved: ____________________   Date: ____________"]
+    fig.text(0.965, 0.985, "\n".join(lines), fontsize=6.6, va="top", ha="right", color="0.15",
+             bbox={"facecolor": "white", "edgecolor": "0.6", "linewidth": 0.5, "pad": 3})
 
 
 def verdict(design: Design, cs) -> str:
@@ -434,6 +562,7 @@ def _summary_page(data: ReportData, number: int) -> Figure:
     cs = data.cs
     v = d.vehicle
     fig = _page(PAGES[0][0], number)
+    _title_block(fig, data)
     fig.text(0.04, 0.91, _wrap(verdict(d, cs), 150), fontsize=10.5, va="top", color=BLUE)
     fig.text(0.04, 0.855, _wrap(_margin_sentence(data), 175), fontsize=9, va="top", color="#7f1f1f")
 
@@ -505,9 +634,9 @@ def _summary_page(data: ReportData, number: int) -> Figure:
            col_widths=[0.1, 0.24, 0.12, 0.13, 0.11, 0.11, 0.19], fontsize=7.5,
            title="Crossings of the imaginary axis at the design T_C'")
 
-    src = [f"Vehicle: {v.title}", f"data: {file_label(v.path)}", f"L = {v.L:g} m, m = {v.m:.1f} kg, "
-           f"I_y = {v.I_y:.1f} kg m^2, G_v = {v.stability_index:.6f}", f"Design file: {file_label(d.source)}", "",
-           "Sources of the vehicle data:"]
+    src = [_wrap(f"Vehicle: {v.title}", 62), _wrap(f"data: {file_label(v.path)}", 62),
+           f"L = {v.L:g} m, m = {v.m:.1f} kg, I_y = {v.I_y:.1f} kg m^2, G_v = {v.stability_index:.6f}",
+           _wrap(f"Design file: {file_label(d.source)}", 62), "", "Sources of the vehicle data:"]
     for key, ref in v.references.items():
         src.append(_wrap(f"[{key}] {ref}", 62))
     src.append("")
@@ -543,6 +672,7 @@ def _map_page(data: ReportData, number: int) -> Figure:
     if single:
         plots.plot_map(bmaps[0], ax=ax, points={k: (u, 4.75) for k, u in PAPER_POINTS.items()},
                        points_label="the paper's points a-e (T_C' = 4.75)")
+        _map_zoom(fig, data, bmaps[0])
     else:
         from .synthesis.compare import Comparison
 
@@ -566,6 +696,29 @@ def _map_page(data: ReportData, number: int) -> Figure:
                                "crossing to the next (the direct eigenvalue test decides its region); the "
                                "boundaries are the exact crossings of every T_C' level.", 62), fontsize=7.8, va="top")
     return fig
+
+
+def _map_zoom(fig, data: ReportData, bmap) -> None:
+    """An inset around the design point: U/U0 from just below U0 to past the upper
+    limit, T_C' +-25 %: the margin to the boundary above U0 (4.8 % for the baseline) is
+    a sliver at full scale."""
+    d, sp = data.design, data.speed
+    hi = sp.hi if sp.hi is not None else 1.05
+    lo_u, hi_u = max(bmap.u_ratio_range[0], 1.0 - 2.0 * max(hi - 1.0, 0.01)), min(bmap.u_ratio_range[1],
+                                                                                 hi + max(hi - 1.0, 0.01))
+    inset = fig.add_axes([0.70, 0.37, 0.25, 0.19])
+    plots.plot_map(bmap, ax=inset, legend=False)
+    inset.set_title("")
+    inset.set_xlim(lo_u, hi_u)
+    inset.set_ylim(max(bmap.T_C_levels[0], 0.75 * d.T_C), min(bmap.T_C_levels[-1], 1.25 * d.T_C))
+    inset.set_xlabel("U/U0", fontsize=7, labelpad=1)
+    inset.set_ylabel("T_C'", fontsize=7, labelpad=1)
+    inset.tick_params(labelsize=6.5)
+    if sp.hi is not None:
+        inset.axvline(sp.hi, color="0.2", lw=0.6, ls=":")
+        inset.annotate(f"upper limit {sp.hi:.4f} ({100 * (sp.hi - 1):+.1f} %)", (sp.hi, d.T_C), xytext=(-4, 10),
+                       textcoords="offset points", fontsize=6.5, ha="right")
+    inset.set_title("zoom on the design point", fontsize=7.5, loc="left", pad=2)
 
 
 def _comparison_page(data: ReportData, number: int) -> Figure:
@@ -632,8 +785,26 @@ def _locus_page(data: ReportData, number: int) -> Figure:
 
     fig = _page(PAGES[3][0], number)
     ax = fig.add_axes([0.07, 0.09, 0.62, 0.79])
-    plots.plot_root_locus(data.sweep, ax=ax, design_poles=nominal_poles(data.design),
-                          crossings=[(c.kind, c.omega, c.u_ratio) for c in data.cs.crossings])
+    crossings = [(c.kind, c.omega, c.u_ratio) for c in data.cs.crossings]
+    plots.plot_root_locus(data.sweep, ax=ax, design_poles=nominal_poles(data.design), crossings=crossings)
+    # an inset on the crossing nearest U0: at full scale a pair crossing at omega 0.055
+    # rad/s cannot be told from the origin
+    near = min(data.cs.crossings, key=lambda c: abs(c.u_ratio - 1.0), default=None)
+    if near is not None:
+        w = max(near.omega, 0.02)
+        inset = fig.add_axes([0.76, 0.12, 0.2, 0.3])
+        plots.plot_root_locus(data.sweep, ax=inset, crossings=[(near.kind, near.omega, near.u_ratio)],
+                              colorbar=False)
+        inset.set_xlim(-1.5 * w, 0.5 * w)
+        inset.set_ylim(-0.2 * w, 2.0 * w)
+        leg = inset.get_legend()
+        if leg is not None:
+            leg.remove()
+        inset.set_title("")
+        inset.set_title(f"zoom on the crossing at U/U0 {near.u_ratio:.4f}", fontsize=7.5, loc="left", pad=2)
+        inset.set_xlabel("Re (1/s)", fontsize=7, labelpad=1)
+        inset.set_ylabel("Im (rad/s)", fontsize=7, labelpad=1)
+        inset.tick_params(labelsize=6.5)
     fig.text(0.76, 0.85, _wrap("Eigenvalues of A(U) - B(U) K for the design's gains, U/U0 from "
                                f"{data.design.u_ratio_range[0]:g} to {data.design.u_ratio_range[1]:g} "
                                "(2400 speeds).  Stars: the design poles at U0 (all at -1/T_C for pole "
@@ -896,11 +1067,17 @@ def _methods_page(data: ReportData, number: int) -> Figure:
         + (" --quick" if quick else "") + " with the resolved parameters listed on page 1 (pass any that differ "
         "from the file with --set); the same inputs and versions give the same bytes.",
     ]
+    # the whole list on the page: a smaller font (and narrower lines) while it would run off
+    for size in (8.8, 8.2, 7.6, 7.0, 6.5):
+        width = int(150 * 8.8 / size)
+        texts = ["\n".join(textwrap.wrap("- " + it, width)) for it in items]
+        step = 0.028 * size / 8.8
+        if 0.88 - sum(step * (t.count("\n") + 1) + 0.02 * size / 8.8 for t in texts) > 0.02:
+            break
     y = 0.88
-    for it in items:
-        txt = "\n".join(textwrap.wrap("- " + it, 150))
-        fig.text(0.04, y, txt, fontsize=8.8, va="top")
-        y -= 0.028 * (txt.count("\n") + 1) + 0.02
+    for txt in texts:
+        fig.text(0.04, y, txt, fontsize=size, va="top")
+        y -= step * (txt.count("\n") + 1) + 0.02 * size / 8.8
     return fig
 
 
