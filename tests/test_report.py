@@ -261,3 +261,30 @@ def test_page_1_has_a_title_block_and_the_map_and_locus_zoom_on_the_design_point
         assert words in first, words
     assert "zoom on the design point" in texts[1] and "upper limit 1.0478" in texts[1]
     assert "zoom on the crossing at U/U0 1.0478" in texts[3]
+
+
+def test_a_two_design_report_is_a_real_comparison(tmp_path):
+    """Issue 19 item 17: the LQR's P was hidden under the baseline's, its design point
+    drawn at T_C' 5.2 instead of 4.75, the caption spoke of shading that was not there,
+    and the comparison page had no gains, poles, margins, responses or tolerance."""
+    from conftest import DESIGNS
+    from matplotlib.figure import Figure
+
+    from workbench import plots
+    from workbench.synthesis.compare import compare
+
+    designs = [load_design(DESIGNS / "suboff-baseline.toml"), load_design(DESIGNS / "suboff-lqr.toml")]
+    cmp = compare(designs, levels=60)
+    ax = plots.plot_comparison(cmp, ax=Figure().add_subplot())
+    stars = [ln for ln in ax.lines if ln.get_marker() == "*"]
+    assert sorted(float(ln.get_ydata()[0]) for ln in stars) == [d.T_C for d in designs]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("every design" in t for t in labels) and any(t.startswith("suboff-lqr") for t in labels)
+    path = tmp_path / "two.pdf"
+    build_report(designs, path, quick=True, progress=False)
+    texts = [t.replace("\n", " ") for t in _texts(path)]
+    mp, cp = texts[1], texts[2]
+    assert "no region shading" in mp and "Regions are shaded" not in mp
+    for words in ("gains K", "poles at U0", "below U0", "above U0", "smallest pitch upset", "pitch (deg)",
+                  "depth z (m)", "plane (deg)", "-0.1334", "+4.8 %"):
+        assert words in cp, words

@@ -135,7 +135,7 @@ def test_simulate_cli_json_contract(cli, tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["simulate"], "required: --u-ratio"),
+    (["simulate", "--u-ratio", "0"], "--u-ratio must be a finite number > 0"),  # (--u-ratio defaults to 1)
     (["simulate", "--u-ratio", "1", "--disturbance", "v=1"], "STATE one of theta"),
     (["simulate", "--u-ratio", "1", "--disturbance", "theta=2"], "|theta| < pi/2"),
     (["simulate", "--u-ratio", "1", "--duration", "-5"], "--duration must be a finite number > 0"),

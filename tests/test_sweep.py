@@ -427,8 +427,9 @@ starts = 0
     nominal = got[spec.cases()[0].key][1]
     assert nominal["simulations"] == [{"u_ratio": 0.9, "outcome": "converged"}]
     tol = disturbance_tolerance(load_design(), n_speeds=1, duration=1000.0, cycles=False)
-    th = [q.theta_deg for q in tol.points if q.theta_deg is not None]
-    assert nominal["tolerance"]["min_theta_deg"] == (min(th) if th else None)
+    # the smallest over the simulated speeds (the boundary points, exactly 0, left out)
+    th = [q.theta_deg for q in tol.points if q.theta_deg is not None and not q.at_boundary]
+    assert nominal["tolerance"]["min_theta_deg"] == (min(th) if th else None) == tol.smallest()["min_theta_deg"]
 
 
 def test_latin_hypercube_and_spearman_match_their_definitions():

@@ -250,21 +250,37 @@ def plot_comparison(cmp, ax=None):
     ax = _axes(ax)
     styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (3, 1)))
     colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
-    for n, (d, m, s) in enumerate(zip(cmp.designs, cmp.maps, cmp.summaries)):
+    # the reversal speed (a pitchfork) does not depend on the gains: where every design
+    # has the same one it is drawn once, named so, instead of one line hiding another
+    pf = [[float(np.median(b.u_ratio)) for b in m.boundaries if b.kind == "pitchfork"] for m in cmp.maps]
+    shared = len(cmp.maps) > 1 and all(len(p) == len(pf[0]) and np.allclose(p, pf[0], rtol=0, atol=1e-9)
+                                       for p in pf)
+    n_designs = len(cmp.designs)
+    for n, (d, m, s) in enumerate(zip(cmp.designs, cmp.maps, cmp.summaries, strict=True)):
         col, ls = colours[n % len(colours)], styles[n % len(styles)]
-        for j, b in enumerate(m.boundaries):
+        first = True
+        for b in m.boundaries:
+            if b.kind == "pitchfork" and shared:
+                if n == 0:
+                    ax.plot(b.u_ratio, b.T_C, ls="--", color="black", lw=1.6, gid=f"all:{b.label}",
+                            label=f"{b.label}: every design (the reversal speed does not depend on the gains)")
+                continue
             ax.plot(b.u_ratio, b.T_C, ls=ls, color=col, lw=1.5, gid=f"{d.name}:{b.label}",
-                    label=d.name if j == 0 else None)
+                    label=d.name if first else None)
+            first = False
+        if first:  # no curve of its own in the window: still in the legend, and why
+            ax.plot([], [], ls=ls, color=col, lw=1.5, label=f"{d.name} (no boundary in the window"
+                    + (" but the shared P)" if shared else ")"))
         if s.stable_interval is None:  # unstable at U0 or not resolved: no bar
             ax.plot([1.0], [d.T_C], marker="X", ms=10, color=col, mec="black", ls="none")
             continue
         lo, hi = s.stable_interval
         lo = m.u_ratio_range[0] if lo is None else lo
         hi = m.u_ratio_range[1] if hi is None else hi
-        dy = 0.015 * n * (cmp.maps[0].T_C_levels[-1] - cmp.maps[0].T_C_levels[0])  # keep bars apart
-        ax.plot([lo, hi], [d.T_C + dy] * 2, color=col, lw=4, alpha=0.45, solid_capstyle="butt",
-                gid=f"{d.name}:stable")
-        ax.plot([1.0], [d.T_C + dy], marker="*", ms=12, color=col, mec="black", ls="none")
+        # every bar on its design's own T_C' (widths decreasing, so each shows over the last)
+        ax.plot([lo, hi], [d.T_C] * 2, color=col, lw=3 + 3 * (n_designs - 1 - n), alpha=0.45,
+                solid_capstyle="butt", gid=f"{d.name}:stable")
+        ax.plot([1.0], [d.T_C], marker="*", ms=12, color=col, mec="black", ls="none", zorder=5)
     m0 = cmp.maps[0]
     ax.plot([], [], color="0.5", lw=4, alpha=0.35, label="stable interval at the design T_C'")
     ax.set_xlim(*m0.u_ratio_range)
@@ -274,6 +290,26 @@ def plot_comparison(cmp, ax=None):
     ax.set_title("design comparison: bifurcation boundaries", fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     return ax
+
+
+def plot_responses(summaries, axes):
+    """The linear responses at U0 to the standard disturbance of several designs: pitch
+    (deg), depth (m) and plane angle (deg) against time, one colour per design, on the
+    three Axes ``axes``; returns them."""
+    colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+    for n, s in enumerate(summaries):
+        if s.response is None:
+            continue
+        t, th, z, dl = s.response
+        for ax, y in zip(axes, (th, z, dl), strict=True):
+            ax.plot(t, y, color=colours[n % len(colours)], lw=1.1, label=s.name)
+    for ax, lab in zip(axes, ("pitch (deg)", "depth z (m)", "plane (deg)"), strict=True):
+        ax.set_ylabel(lab, fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    axes[-1].set_xlabel("time after the 0.03 m/s heave disturbance, at U0 (s)", fontsize=8)
+    axes[0].legend(fontsize=7, loc="upper right")
+    return axes
 
 
 def plot_criticality_panels(family):

@@ -73,6 +73,7 @@ class ReportData:
     tolerance: object = None
     studies: list = field(default_factory=list)
     summaries: tuple = ()  # several designs: their comparison rows (synthesis.compare)
+    compare_tolerance: dict = field(default_factory=dict)  # design name -> DisturbanceTolerance.smallest()
     pages: dict = field(default_factory=dict)  # page title -> its number in this report
     _pending: dict = field(default_factory=dict, repr=False)  # task name -> Future
 
@@ -87,12 +88,20 @@ class ReportData:
         the amplitude's branches), ``margins`` (``tc``, the T_C' margins),
         ``sensitivity``, ``histories``, ``studies``.
         """
-        names = names or ("tables", "amplitude", "tolerance", "margins", "sensitivity", "histories", "studies")
+        names = names or ("tables", "amplitude", "tolerance", "margins", "sensitivity", "histories", "studies",
+                          "compare_tolerance")
         for name in names:
             if name == "studies":
                 keys = [k for k in self._pending if k.startswith("study:")]
                 if keys:
                     self.studies = [self._pending.pop(k).result() for k in keys]
+                continue
+            if name == "compare_tolerance":  # the first design's is page 8's own
+                if self.tolerance is not None and not self.compare_tolerance:
+                    self.compare_tolerance[self.design.name] = self.tolerance.smallest()
+                for k in [k for k in self._pending if k.startswith("compare_tolerance:")]:
+                    i = int(k.split(":")[1])
+                    self.compare_tolerance[self.designs[i].name] = self._pending.pop(k).result().smallest()
                 continue
             if name not in self._pending:
                 continue
@@ -272,6 +281,8 @@ def _start(designs, quick: bool, ex) -> ReportData:
     sub["margins:above"] = ex.submit(_task_tc_margins, d, "above")
     sub["sensitivity"] = ex.submit(_task_sensitivity, d)
     sub["tables"] = ex.submit(_task_tables, d, quick)
+    for k, x in enumerate(designs[1:], start=1):  # the comparison page's tolerance of the others
+        sub[f"compare_tolerance:{k}"] = ex.submit(_task_tolerance, x, quick, None)
     data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
                                  codim2=True, strips=True) for x in designs]
     if len(designs) > 1:
@@ -692,9 +703,16 @@ def _map_page(data: ReportData, number: int) -> Figure:
     if notes:
         fig.text(0.64, 0.30, "Codimension-2 points (solved, not read off the grid):\n" +
                  "\n".join(_wrap(n, 62) for n in notes), fontsize=7.8, va="top")
-    fig.text(0.64, 0.12, _wrap("Regions are shaded level by level in T_C', each strip running exactly from one "
-                               "crossing to the next (the direct eigenvalue test decides its region); the "
-                               "boundaries are the exact crossings of every T_C' level.", 62), fontsize=7.8, va="top")
+    if single:
+        caption = ("Regions are shaded level by level in T_C', each strip running exactly from one crossing to "
+                   "the next (the direct eigenvalue test decides its region); the boundaries are the exact "
+                   "crossings of every T_C' level.")
+    else:
+        caption = ("The designs' boundaries overlaid, one colour and line style per design (no region shading: "
+                   "regions differ between designs); each bar is a design's stable interval at its own T_C', its "
+                   f"star the design point.  The comparison ({data.page('Comparison of the designs')}) gives the "
+                   "numbers.")
+    fig.text(0.64, 0.12, _wrap(caption, 62), fontsize=7.8, va="top")
     return fig
 
 
@@ -750,8 +768,37 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
         "Standing depth: the steady depth error under a constant heave force of 1 % of the weight (a buoyancy or "
         "trim error); nonzero for every four-state feedback, zero only with integral action on depth.", 190),
         fontsize=8, va="top")
-    plots.plot_stable_intervals(data.summaries, data.design.u_ratio_range,
-                                ax=fig.add_axes([0.15, 0.08, 0.7, 0.07 * len(rows) + 0.12]))
+    # gains, poles at U0, margins and the disturbance each survives
+    data.wait("tolerance", "compare_tolerance")
+    g_rows = []
+    for s, x in zip(data.summaries, data.designs, strict=True):
+        poles = sorted({eigenvalue_text(p) for p in s.nominal_poles if complex(p).imag >= 0})
+        mg = s.margins or {}
+        tol = data.compare_tolerance.get(x.name)
+        tol_txt = "-" if tol is None else (
+            ("none to 80 deg" if tol["min_theta_deg"] is None else f"{tol['min_theta_deg']:.1f} deg") +
+            ("" if tol["at_u_ratio_theta"] is None else f" at {tol['at_u_ratio_theta']:.3f}") +
+            ("" if not tol["U0_sampled"] or tol["at_U0_theta_deg"] is None else f"; U0 {tol['at_U0_theta_deg']:.1f}"))
+        g_rows.append([s.name, "[" + ", ".join(f"{k:.4g}" for k in s.K) + "]", ", ".join(poles[:3]),
+                       "-" if mg.get("below_pct") is None else f"-{mg['below_pct']:.1f} %",
+                       ("to the edge" if s.stable_interval is not None else "-") if mg.get("above_pct") is None
+                       else f"+{mg['above_pct']:.1f} %", tol_txt])
+    y2 = 0.86 - 0.06 * (len(rows) + 1) - 0.13
+    _table(fig, [0.03, y2 - 0.05 * (len(g_rows) + 1), 0.94, 0.05 * (len(g_rows) + 1)],
+           ["design", "gains K (SI; theta, w, q, z[, z_I])", "poles at U0 (1/s)", "below U0", "above U0",
+            "smallest pitch upset not rejected (U/U0)"], g_rows,
+           col_widths=[0.13, 0.27, 0.2, 0.07, 0.07, 0.26], fontsize=7.2,
+           title="Gains, poles, speed margins and the disturbance each design survives")
+    y3 = y2 - 0.05 * (len(g_rows) + 1) - 0.06
+    axes = [fig.add_axes([0.07, y3 - (k + 1) * (y3 - 0.07) / 3 + 0.012, 0.5, (y3 - 0.07) / 3 - 0.03])
+            for k in range(3)]
+    plots.plot_responses(data.summaries, axes)
+    iv_ax = fig.add_axes([0.64, 0.08, 0.33, y3 - 0.12])
+    plots.plot_stable_intervals(data.summaries, data.design.u_ratio_range, ax=iv_ax)
+    iv_ax.set_title("stable speed interval around U0 (a bar to the edge: to the window's edge)", fontsize=7.5)
+    fig.text(0.64, y3 + 0.01, _wrap("Smallest pitch upset: over U0 and speeds clustered toward the ends of each "
+                                   "design's stable range (the same grid as page 8's); its speed in brackets.",
+                                   60), fontsize=7.2, va="bottom")
     return fig
 
 

@@ -37,6 +37,8 @@ class DesignSummary:
     steady_depth_error: float = float("nan")  # m, under a heave force of 1 % of the weight
     offset_force: float = float("nan")  # N
     tolerance: dict | None = None  # the disturbance tolerance (None: not computed)
+    response: tuple | None = None  # (t s, theta deg, z m, delta deg) after the standard disturbance, linear, at U0
+    margins: dict | None = None  # the upper and lower ends' distance from U0, percent
 
     def to_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "K": list(self.K),
@@ -79,7 +81,11 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
         if iv is not None and c.u_ratio in (lo, hi):
             bounds.append({"u_ratio": c.u_ratio, "side": "lower" if c.u_ratio == lo else "upper",
                            "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
+    from .search import linear_response
+
     peak = peak_response(design, K, STANDARD_DISTURBANCE)
+    lr = linear_response(design, K, STANDARD_DISTURBANCE, n=800)
+    response = None if lr is None else (lr[0], np.degrees(lr[1][0]), lr[1][3], np.degrees(lr[2]))
     force = OFFSET_FRACTION_OF_WEIGHT * reduced_model(design).W
     frac = bmap.region_I_fraction()
     tol = None
@@ -94,7 +100,9 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
                          stability_reason=cs.stability.reason, region_I_fraction=frac, bounds=tuple(bounds),
                          peak_deflection_deg=float(np.degrees(peak[0])), controller_type=design.controller_type,
                          peak_depth_error=peak[1], steady_depth_error=steady_depth_offset(design, K, force),
-                         offset_force=force, tolerance=tol)
+                         offset_force=force, tolerance=tol, response=response,
+                         margins=None if iv is None else {"below_pct": None if iv[0] is None else 100 * (1 - iv[0]),
+                                                          "above_pct": None if iv[1] is None else 100 * (iv[1] - 1)})
 
 
 @dataclass(frozen=True)

@@ -24,29 +24,56 @@ from ..errors import InputError
 from ..linear import closed_loop_matrix
 from .lmi import Constraints, LMIProblem, certified_deflection, certify_fixed_gain
 
-__all__ = ["OptimizationResult", "optimize", "default_constraints", "peak_deflection",
+__all__ = ["linear_response", "OptimizationResult", "optimize", "default_constraints", "peak_deflection",
            "nominal_ok", "write_design"]
 
 
-def peak_response(design: Design, K, x0, *, duration: float | None = None, n: int = 4000) -> tuple[float, float]:
-    """Peak |delta| (rad) and peak |z| (m) of the linear closed loop at U0 from x0."""
+def linear_response(design: Design, K, x0, *, duration: float | None = None, n: int = 4000):
+    """The linear closed loop at U0 from x0, sampled exactly (matrix exponential).
+
+    Parameters
+    ----------
+    design : Design
+    K : array_like
+        Gains (delta = -K x, SI; 4, or 5 with integral action).
+    x0 : array_like
+        Initial state (theta rad, w m/s, q rad/s, z m); an integral state starts at 0.
+    duration : float, optional
+        Length (s); default ten times the slowest time constant, at most 5000 s.
+    n : int
+        Steps.
+
+    Returns
+    -------
+    (t, x, delta) or None
+        Times (s), states (n_states, n + 1) and plane angle delta = -K x (rad); None
+        when the loop is not stable at U0.
+    """
     from scipy.linalg import expm
 
     m = reduced_model(design)
     A = closed_loop_matrix(m, K, design.U0)
     slow = -np.max(np.linalg.eigvals(A).real)
     if slow <= 0:
-        return np.inf, np.inf
+        return None
     T = duration or min(10.0 / slow, 5000.0)
     E = expm(A * (T / n))
     K = np.asarray(K, dtype=float)
-    x = np.zeros(len(K))
-    x[:len(x0)] = x0  # an integral state starts at 0
-    pd, pz = abs(K @ x), abs(x[3])
-    for _ in range(n):
-        x = E @ x
-        pd, pz = max(pd, abs(K @ x)), max(pz, abs(x[3]))
-    return float(pd), float(pz)
+    X = np.zeros((len(K), n + 1))
+    X[:len(x0), 0] = x0
+    for k in range(n):
+        X[:, k + 1] = E @ X[:, k]
+    return np.linspace(0.0, T, n + 1), X, -(K @ X)
+
+
+def peak_response(design: Design, K, x0, *, duration: float | None = None, n: int = 4000) -> tuple[float, float]:
+    """Peak |delta| (rad) and peak |z| (m) of the linear closed loop at U0 from x0
+    (:func:`linear_response`; inf when the loop is not stable at U0)."""
+    r = linear_response(design, K, x0, duration=duration, n=n)
+    if r is None:
+        return np.inf, np.inf
+    _, X, delta = r
+    return float(np.max(np.abs(delta))), float(np.max(np.abs(X[3])))
 
 
 def steady_depth_offset(design: Design, K, force: float) -> float:
