@@ -230,3 +230,42 @@ def test_tune_without_a_display_says_so_even_where_matplotlib_fell_back_to_agg(c
     r = cli("tune")
     one_line(r, "no display")
     assert "python3-tk" not in r.err
+
+
+def test_deeply_nested_toml_is_one_line(cli, tmp_path):
+    """Issue 20 item 6: about 500 levels of nesting gave RecursionError in every command."""
+    head = 'vehicle = "suboff"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n'
+    for body in ("x = " + "[" * 600 + "]" * 600 + "\n", "[" + ".".join(["a"] * 500) + "]\n"):
+        p = tmp_path / "deep.toml"
+        p.write_text(head + body)
+        one_line(cli("crossings", p), "nested")
+    one_line(cli("crossings", "--set", "T_C=" + "[" * 600 + "]" * 600), "nested")
+
+
+def test_compare_of_a_design_unstable_at_U0_writes_strict_json(cli, tmp_path):
+    """Issue 20 item 8: explicit gains unstable at U0 gave peak_deflection_deg = inf and
+    the JSON write crashed."""
+    import json
+
+    p = tmp_path / "bad.toml"
+    p.write_text('vehicle = "suboff"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n[controller]\nK = [1.0, 2.0, 3.0, 4.0]\n')
+    out = tmp_path / "c.json"
+    r = cli("compare", p, "--json", out)
+    assert r.code == 0, r.err
+
+    def no_constant(name):
+        raise AssertionError(f"non-strict JSON: {name}")
+
+    s = json.loads(out.read_text(), parse_constant=no_constant)["summaries"][0]
+    assert s["stable_interval"] is None and s["peak_deflection_deg"] is None
+
+
+def test_report_table_without_rows_is_typeset(tmp_path):
+    """Issue 20 item 8: an empty Table 2 (no crossing in the window) raised IndexError."""
+    from matplotlib.figure import Figure
+
+    import workbench.report as rep
+
+    fig = Figure(figsize=rep.PAGE)
+    rep._table(fig, [0.1, 0.1, 0.5, 0.2], ["a", "b"], [])
+    assert rep.overflowing_texts(fig) == []

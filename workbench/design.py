@@ -368,10 +368,16 @@ def parse_override(text: str) -> tuple[str, Any]:
     if key not in DESIGN_KEYS:
         raise InputError(f"unknown design key; allowed: {', '.join(DESIGN_KEYS)}",
                          source="--set", key=key)
+    from .vehicles._toml import MAX_DEPTH, _depth
+
     try:
         value = tomllib.loads(f"v = {val}")["v"]
     except tomllib.TOMLDecodeError:
         value = val
+    except RecursionError:
+        raise InputError(f"nested more deeply than {MAX_DEPTH} levels", source="--set", key=key) from None
+    if _depth(value) > MAX_DEPTH:
+        raise InputError(f"nested more deeply than {MAX_DEPTH} levels", source="--set", key=key)
     return key, value
 
 

@@ -332,6 +332,8 @@ def _table(fig, rect, header, rows, *, col_widths=None, fontsize=8.0, title=None
     ax.set_axis_off()
     if title:
         ax.set_title(title, fontsize=fontsize + 1.5, loc="left", fontweight="bold", pad=4)
+    if not rows:  # matplotlib cannot typeset a table without a body row
+        rows = [["(none)"] + [""] * (len(header) - 1)]
     n = len(rows) + 1
     t = ax.table(cellText=[list(map(str, r)) for r in rows], colLabels=header, loc="upper left",
                  colWidths=col_widths, cellLoc="left", colLoc="left", bbox=[0, 1 - (row_height or 1 / n) * n, 1,

@@ -47,8 +47,9 @@ class DesignSummary:
                 "stable_interval_status": self.stability_status,
                 "stable_interval_reason": self.stability_reason,
                 "region_I_fraction": self.region_I_fraction, "bounding_crossings": list(self.bounds),
-                "peak_deflection_deg": self.peak_deflection_deg,
+                "peak_deflection_deg": _num(self.peak_deflection_deg),
                 "controller_type": self.controller_type,
+                "margins_pct": self.margins,
                 "peak_depth_error": _num(self.peak_depth_error),
                 "steady_depth_error": _num(self.steady_depth_error),
                 "offset_force": _num(self.offset_force), "tolerance": self.tolerance}

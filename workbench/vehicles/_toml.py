@@ -46,11 +46,38 @@ def read_toml(path: Path) -> dict[str, Any]:
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror}", source=str(path)) from None
     try:
-        return tomllib.loads(text.decode("utf-8"))
+        data = tomllib.loads(text.decode("utf-8"))
     except UnicodeDecodeError:
         raise InputError("not UTF-8 text", source=str(path)) from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"invalid TOML: {exc}", source=str(path)) from None
+    except RecursionError:
+        raise InputError(f"nested more than Python can parse; a design or vehicle file nests at most "
+                         f"{MAX_DEPTH} levels", source=str(path)) from None
+    depth = _depth(data)
+    if depth > MAX_DEPTH:
+        raise InputError(f"nested {depth} levels deep; a design or vehicle file nests at most {MAX_DEPTH}",
+                         source=str(path))
+    return data
+
+
+#: The deepest nesting of tables and arrays a design, vehicle or sweep file may have.
+MAX_DEPTH = 8
+
+
+def _depth(obj, level: int = 0) -> int:
+    """How deeply tables and arrays nest (iteratively: no recursion limit)."""
+    deepest, stack = level, [(obj, level)]
+    while stack:
+        o, k = stack.pop()
+        deepest = max(deepest, k)
+        if deepest > MAX_DEPTH:
+            return deepest
+        if isinstance(o, dict):
+            stack.extend((v, k + 1) for v in o.values())
+        elif isinstance(o, list):
+            stack.extend((v, k + 1) for v in o)
+    return deepest
 
 
 def check_keys(table: dict, allowed, required, *, source: str, prefix: str = "") -> None:
