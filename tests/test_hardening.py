@@ -269,3 +269,52 @@ def test_report_table_without_rows_is_typeset(tmp_path):
     fig = Figure(figsize=rep.PAGE)
     rep._table(fig, [0.1, 0.1, 0.5, 0.2], ["a", "b"], [])
     assert rep.overflowing_texts(fig) == []
+
+
+def test_outputs_are_all_or_nothing_with_a_full_device_or_stdout(tmp_path):
+    """Issue 20 item 5: `eig -o e.png --json /dev/full` exited 2 but wrote e.png; `eig
+    --json - -o e2.png > /dev/full` exited 1 and left e2.png."""
+    import os
+    import subprocess
+    import sys
+
+    if not os.path.exists("/dev/full"):
+        pytest.skip("no /dev/full")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    png = tmp_path / "e.png"
+    r = subprocess.run([sys.executable, "-m", "workbench", "eig", "--json", "/dev/full", "-o", str(png)],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 2 and not png.exists() and "No space" in r.stderr
+    png2 = tmp_path / "e2.png"
+    with open("/dev/full", "w") as full:
+        r = subprocess.run([sys.executable, "-m", "workbench", "eig", "--json", "-", "-o", str(png2)],
+                           stdout=full, stderr=subprocess.PIPE, text=True, env=env)
+    assert r.returncode == 2 and not png2.exists() and "standard output" in r.stderr
+
+
+def test_paths_and_streams_are_refused_before_the_work(cli, tmp_path):
+    """Issue 20 item 14: `-o -` for a figure or the report, a name over 255 bytes (it
+    failed after the computation), a FIFO with no reader (it blocked forever)."""
+    import os
+
+    one_line(cli("eig", "-o", "-"), "only for --json")
+    one_line(cli("report", "-o", "-"), "only for --json")
+    one_line(cli("eig", "-o", tmp_path / ("x" * 300 + ".png")), "at most 200")
+    fifo = tmp_path / "f"
+    os.mkfifo(fifo)
+    one_line(cli("eig", "--json", fifo), "FIFO with no reader")
+
+
+def test_a_closed_pipe_ends_quietly():
+    """Issue 20 item 14: `workbench crossings --json - | head -1` exited 1."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    p = subprocess.Popen([sys.executable, "-m", "workbench", "map", "--json", "-"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, env=env)
+    p.stdout.read(10)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 0 and "Traceback" not in err and "internal error" not in err

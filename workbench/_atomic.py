@@ -153,6 +153,10 @@ def transaction() -> Iterator[None]:
         raise
     finally:
         _CURRENT.reset(token)
+    # special targets (a pipe, a device) first: their writes cannot be undone but can
+    # fail (a full disk, /dev/full), and then no regular file has been replaced yet;
+    # the renames of the regular files, which hardly fail, come last
+    pending.sort(key=lambda s: not (s.special or _is_special(s.path)))
     for k, s in enumerate(pending):
         try:
             s.commit()

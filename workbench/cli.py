@@ -282,11 +282,23 @@ def safe_file_name(name: str, *, limit: int = 120) -> str:
     return safe or "design"
 
 
+#: The longest output file name accepted (bytes): the staged temporary name adds to it,
+#: and file systems allow 255.
+MAX_NAME_BYTES = 200
+
+
 def _check_output(path: str | None, *, option: str, formats=None, make_folder: bool = False) -> Path | None:
     """Refuse an output path before any work is done."""
-    if path is None or path == "-":
+    if path is None:
         return None
+    if path == "-":
+        if option == "--json":
+            return None
+        raise InputError("'-' (standard output) is only for --json; give a file name", source=option, value=path)
     p = Path(path)
+    if len(p.name.encode()) > MAX_NAME_BYTES:
+        raise InputError(f"the file name is {len(p.name.encode())} bytes; at most {MAX_NAME_BYTES}", source=option,
+                         value=path if len(path) < 80 else path[:77] + "...")
     if make_folder and not p.parent.exists():
         p.parent.mkdir(parents=True, exist_ok=True)
     if formats and p.suffix.lower() not in formats:
@@ -302,6 +314,14 @@ def _check_output(path: str | None, *, option: str, formats=None, make_folder: b
     if _is_special(p):  # /dev/null, a terminal, a pipe: written directly
         if not os.access(p, os.W_OK):
             raise InputError("is not writable", source=option, value=path)
+        import stat
+
+        if stat.S_ISFIFO(p.stat().st_mode):  # a FIFO nobody reads would block the write forever
+            try:
+                os.close(os.open(p, os.O_WRONLY | os.O_NONBLOCK))
+            except OSError:
+                raise InputError("is a FIFO with no reader (the write would wait forever)", source=option,
+                                 value=path) from None
         return p
     why = probe_writable(parent)
     if why:
@@ -777,10 +797,18 @@ def main(argv: list[str] | None = None) -> int:
             obj = _COMMANDS[args.command](args, design)
             if json_path and json_path != "-":
                 _emit_json(obj, json_path)
+            if json_path == "-":  # before the files are committed: a full stdout leaves none
+                try:
+                    _emit_json(obj, json_path)
+                    sys.stdout.flush()
+                except BrokenPipeError:
+                    raise
+                except OSError as exc:
+                    from .errors import OutputError
+
+                    raise OutputError("standard output", exc) from None
         for note in _NOTES:
             print(note)
-        if json_path == "-":
-            _emit_json(obj, json_path)
     except InputError as exc:
         if exc.source is None and design is not None:  # e.g. uncontrollable: name the file
             exc = InputError(exc.reason, source=f"{design.source} (vehicle {design.vehicle.path})",
@@ -790,6 +818,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("workbench: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `workbench ... | head`: the reader has gone, quietly
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except Exception as exc:  # a bug: still one line, and a way to see the traceback
         if os.environ.get("WORKBENCH_DEBUG"):
             raise
