@@ -177,3 +177,29 @@ def test_crossings_agree_with_brute_force_scan(chunk):
         for c in missed:
             fine, _ = brute_force_crossings(d, cs.K, max(lo, c.u_ratio - 2 * h), min(hi, c.u_ratio + 2 * h), n=4000)
             assert any(abs(c.u_ratio - u) < 1e-8 and k == c.kind for u, k in fine), (d.to_dict(), c)
+
+
+@pytest.mark.parametrize("sets, window, want", [
+    (["U0=9.000248", "T_C=1.261701", "z_GB=0.008026", "alpha=0.2414"], [0.0099, 7.7135], [(0.0383, 0.0611),
+                                                                                          (0.12406, 0.2491)]),
+    (["U0=3.691", "z_GB=0.00445", "T_C=0.5455"], [0.019, 7.97], [(0.06951, 0.1032), (0.16743, 0.2337)]),
+])
+def test_integral_action_keeps_its_hopf_crossings_in_a_wide_window(sets, window, want):
+    """Issue 20 item 1: with integral action and a window reaching close to U = 0 the
+    companion roots of the window-shifted polynomial were lost in the cluster of roots
+    at u = 0: the Hopf crossings vanished and the stable interval was not resolved (a
+    sweep reported P(stable) = 0 where it is 1).  The answer must not depend on the
+    window, and the eigenvalues say so directly."""
+    from workbench.analysis.eigen import closed_loop_eigenvalues
+
+    base = load_design(None, sets + ['controller.type="integral"'])
+    wide = base.with_(map={"u_ratio": window})
+    cs = find_crossings(wide)
+    hopf = [(c.u_ratio, c.omega) for c in cs.crossings if c.kind == "hopf"]
+    for u, w in want:
+        assert any(abs(u - a) < 1e-4 and abs(w - b) < 1e-3 for a, b in hopf), (u, w, hopf)
+    narrow = find_crossings(base.with_(map={"u_ratio": [0.05, 2.0]}))
+    iv, ivn = cs.stable_interval(), narrow.stable_interval()
+    assert iv is not None and ivn is not None and iv[0] == pytest.approx(ivn[0], abs=1e-9)
+    for u in np.linspace(iv[0] + 1e-3, min(iv[1] or 2.0, 2.0) - 1e-3, 25):
+        assert np.max(closed_loop_eigenvalues(wide, u).real) < 0

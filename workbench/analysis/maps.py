@@ -592,6 +592,8 @@ def _follow_ends(bounds, T: np.ndarray, refined, window: tuple[float, float], su
             Tb = Te + (dT if Te > Tn else -dT)
             if not T[0] <= Tb <= T[-1]:
                 continue
+            if not ulo < ue + (ue - un) * (Tb - Te) / (Te - Tn) < uhi:
+                continue  # heading out through the side: _extend_ends solves that exactly
             Ts = np.linspace(Te, Tb, sub + 2)[1:-1]
             rT, ru, rw, rd, rh = refined(Ts)
             want = b.kind == "hopf"
@@ -689,13 +691,16 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
     ulo, uhi = window
     dT = float(T[1] - T[0]) if len(T) > 1 else 0.0
 
-    def f(kind, u, t):
-        c = peval(coeffs_at(np.array([t]))[0], u)  # c_i(u), i = 0..n
+    def f_at(C, k, kind, u):
+        c = peval(C[k], u)  # c_i(u), i = 0..n
         if kind == "pitchfork":
             return c[0]
         if len(c) == 5:
             return c[1] * c[2] * c[3] - c[1] ** 2 - c[0] * c[3] ** 2
         return float(hurwitz_values(c[:-1, None], len(c) - 2)[0])
+
+    def f(kind, u, t):
+        return f_at(coeffs_at(np.array([t])), 0, kind, u)
 
     out = []
     for b in bounds:
@@ -709,7 +714,8 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
             Tn, un = arrays["T_C"][nxt], arrays["u_ratio"][nxt]
             if Te == Tn:
                 continue
-            step = min(dT, abs(Te - Tn))  # an end followed on sub-levels steps as finely
+            on_level = bool(np.any(np.abs(T - Te) <= 1e-12 * max(1.0, abs(Te))))
+            step = dT if on_level else min(dT, abs(Te - Tn))  # an end followed on sub-levels steps as finely
             Tb = Te + (step if Te > Tn else -step)
             if not T[0] <= Tb <= T[-1]:
                 continue
@@ -726,29 +732,33 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
                 continue
             pts = []
             we = arrays["omega"][end]
+            ts = np.linspace(Te, Tb, 17)
+            C17 = coeffs_at(ts)  # the 17 sub-levels' coefficients at once, for every column
             for uc in list(np.linspace(ue, edge, columns + 2)[1:-1]) + [edge]:
                 # the first sign change from the end's level (sub-levels: another curve may
                 # cross the same column between the two levels, and two changes cancel)
-                ts = np.linspace(Te, Tb, 17)
-                fs = [f(b.kind, uc, x) for x in ts]
+                fs = [f_at(C17, k, b.kind, uc) for k in range(17)]
                 ch = [i for i in range(16) if np.sign(fs[i]) * np.sign(fs[i + 1]) < 0]
-                if not ch:
+                found = None
+                for i in ch:  # from the end's level on: the first change that is this curve's
+                    (ta, fa), (tb, fb) = sorted(((ts[i], fs[i]), (ts[i + 1], fs[i + 1])))
+                    t = _illinois_scalar(lambda x, uc=uc: float(f(b.kind, uc, x)), float(ta), float(tb),
+                                         float(fa), float(fb), 1e-13)
+                    # a hair toward the end's level, past the solve's 1e-13: the crossing then
+                    # lies just inside the window (not on its edge), where find_crossings sees it
+                    t += np.sign(Te - t) * 1e-12 * max(1.0, abs(t))
+                    c = peval(coeffs_at(np.array([t]))[0], uc)
+                    w = 0.0
+                    if b.kind == "hopf":
+                        w2 = float(hopf_omega2(c[:-1, None])[0])
+                        if not w2 > 0 or not 0.7 * we < np.sqrt(w2) < 1.3 * we:
+                            continue  # no crossing, or another curve's (another frequency)
+                        w = float(np.sqrt(w2))
+                    found = (float(t), float(uc), w)
                     break
-                i = ch[0]
-                (ta, fa), (tb, fb) = sorted(((ts[i], fs[i]), (ts[i + 1], fs[i + 1])))
-                t = _illinois_scalar(lambda x, uc=uc: float(f(b.kind, uc, x)), float(ta), float(tb), float(fa),
-                                     float(fb), 1e-13)
-                # a hair toward the end's level, past the solve's 1e-13: the crossing then lies
-                # just inside the window (not on its edge), where find_crossings sees it too
-                t += np.sign(Te - t) * 1e-12 * max(1.0, abs(t))
-                c = peval(coeffs_at(np.array([t]))[0], uc)
-                w = 0.0
-                if b.kind == "hopf":
-                    w2 = float(hopf_omega2(c[:-1, None])[0])
-                    if not w2 > 0 or not 0.7 * we < np.sqrt(w2) < 1.3 * we:
-                        break  # no crossing, or another curve's (another frequency)
-                    w = float(np.sqrt(w2))
-                pts.append((float(t), float(uc), w))
+                if found is None:
+                    break
+                pts.append(found)
             if len(pts) != columns + 1 or (columns and np.any(np.diff([p[0] for p in pts]) * (Tb - Te) < 0)):
                 continue  # not one curve running on to the edge between the levels
             tr = arrays["transversality"][end]  # the nearest known value (drawing only)
@@ -784,6 +794,40 @@ def _defining_value(coeffs_at, kind: str, u: float, t: float) -> float:
     else:
         val = hurwitz_values(c[:-1, None], len(c) - 2)[0]
     return complex(val) if np.iscomplexobj(c) else float(val)
+
+
+def _tip_newton(coeffs_at, u1: float, u2: float, t_in: float, t_out: float):
+    """The turning point (u, T_C') of a Hopf curve between its two points (u1, u2) on
+    level t_in, by Newton's method on H = 0, dH/du = 0 (H the Hurwitz polynomial in u at
+    T_C'; its u-derivatives exact, its T_C'-derivatives by central differences, which
+    slow the convergence a little but do not move the solution); None when Newton
+    leaves the cell or does not converge (the caller then bisects)."""
+    from .charpoly import hurwitz_h, hurwitz_poly, pder, peval
+
+    def polys(Ts):
+        c = coeffs_at(np.asarray(Ts, dtype=float))
+        n = c.shape[-2] - 1
+        return hurwitz_h(c) if n == 4 else hurwitz_poly(c, n - 1)
+
+    u, t = 0.5 * (u1 + u2), t_in
+    lo_t, hi_t = min(t_in, t_out), max(t_in, t_out)
+    for _ in range(30):
+        h = 1e-6 * max(1.0, abs(t))
+        Hm, H0, Hp = polys([t - h, t, t + h])
+        d0, dm, dp = pder(H0), pder(Hm), pder(Hp)
+        F = np.array([peval(H0, u), peval(d0, u)])
+        J = np.array([[peval(d0, u), (peval(Hp, u) - peval(Hm, u)) / (2 * h)],
+                      [peval(pder(d0), u), (peval(dp, u) - peval(dm, u)) / (2 * h)]])
+        try:
+            du, dt = np.linalg.solve(J, -F)
+        except np.linalg.LinAlgError:
+            return None
+        u, t = u + du, t + dt
+        if not (min(u1, u2) <= u <= max(u1, u2) and lo_t - 1e-12 <= t <= hi_t + 1e-12):
+            return None
+        if abs(du) <= 1e-15 * max(1.0, abs(u)) and abs(dt) <= 1e-15 * max(1.0, abs(t)):
+            return float(u), float(t)
+    return (float(u), float(t)) if abs(du) <= 1e-12 and abs(dt) <= 1e-12 * max(1.0, abs(t)) else None
 
 
 def _insert_turning_points(bounds, T: np.ndarray, coeffs_at) -> tuple[Boundary, ...]:
@@ -838,6 +882,13 @@ def _insert_turning_points(bounds, T: np.ndarray, coeffs_at) -> tuple[Boundary, 
                 t = t_of(u) if t is None else t
                 return None if t is None else _defining_value(coeffs_at, "hopf", complex(u, 1e-30), t).imag
 
+            tip = _tip_newton(coeffs_at, u1, u2, t_in, t_out)
+            if tip is not None:
+                u_star, t_star = tip
+                w2 = float(hopf_omega2(peval(coeffs_at(np.array([t_star]))[0], u_star)[:-1, None])[0])
+                if w2 > 0:
+                    inserts.append((i + 1, t_star, u_star, float(np.sqrt(w2))))
+                    continue
             s1, s2 = slope(u1, t_in), slope(u2, t_in)  # the two level points lie on the curve
             if s1 is None or s2 is None or not s1 * s2 < 0:
                 continue
@@ -944,7 +995,10 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
 
     tracks = _boundaries(T, b, uhi - ulo, refined)
     for _ in range(2):  # a joined track's new end is followed once more
+        before = len(tracks)
         tracks = _join_followed(_follow_ends(tracks, T, refined, (ulo, uhi)), T, (ulo, uhi))
+        if len(tracks) == before:
+            break
     bounds = _insert_turning_points(_extend_ends(tracks, T, coeffs_at, (ulo, uhi)), T, coeffs_at)
     if l1:
         bounds = _with_l1(design, bounds)

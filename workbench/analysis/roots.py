@@ -207,13 +207,33 @@ def _shift(c: np.ndarray, centre: float, half: float) -> np.ndarray:
     return out
 
 
-def _candidates(ct: np.ndarray, im_tol: float) -> np.ndarray:
-    """Real parts of the roots of each row (in t) near [-1, 1]; NaN-padded, sorted."""
+def _pieces(lo: float, hi: float) -> list[tuple[float, float]]:
+    """[lo, hi] cut geometrically (each piece from a to at most 2a), so that u = 0 lies
+    at least one half-width outside every piece: for rows with a cluster at u = 0."""
+    if lo <= 0:
+        return [(lo, hi)]
+    out, a = [], lo
+    while a < hi:
+        b = min(hi, 2.0 * a)
+        out.append((a, b))
+        a = b
+    return out
+
+
+def _candidates(ct: np.ndarray, im_tol: float, t0: float | None = None):
+    """Real parts of the roots of each row (in t) near [-1, 1]; NaN-padded, sorted.
+
+    With ``t0`` (the image of u = 0) also, per row, whether its roots crowd around t0
+    as a spread-out cluster: two or more complex roots within 0.5 of it.  A root of
+    high multiplicity at u = 0 (B(U) ~ U^2, more so with integral action) comes out of
+    the companion matrix as a ring of radius ~ eps^(1/m), which can swallow the real
+    roots beside it: such rows are solved again on geometric pieces."""
     n, m = ct.shape
     scale = np.max(np.abs(ct), axis=1, keepdims=True)
     scale[scale == 0] = 1.0
     c = ct / scale
     out = np.full((n, max(m - 1, 1)), np.nan)
+    cluster = np.zeros(n, dtype=bool)
     nz = np.abs(c) > 1e-14
     deg = np.where(nz.any(axis=1), m - 1 - np.argmax(nz[:, ::-1], axis=1), 0)
     for d in np.unique(deg):
@@ -227,10 +247,16 @@ def _candidates(ct: np.ndarray, im_tol: float) -> np.ndarray:
         r = np.linalg.eigvals(comp)
         keep = (np.abs(r.imag) <= im_tol) & (np.abs(r.real) <= 1.0 + 1e-9)
         out[rows, :d] = np.where(keep, r.real, np.nan)
-    return np.sort(out, axis=1)
+        if t0 is not None and d >= 2:
+            near = (np.abs(r - t0) < 0.5) & (np.abs(r.imag) > im_tol)
+            cluster[rows] = near.sum(axis=1) >= 2
+    if t0 is None:
+        return np.sort(out, axis=1)
+    return np.sort(out, axis=1), cluster
 
 
-def root_candidates(coeffs: np.ndarray, lo: float, hi: float, *, im_tol: float = 1e-3) -> np.ndarray:
+def root_candidates(coeffs: np.ndarray, lo: float, hi: float, *, im_tol: float = 1e-3,
+                    _split: bool = True) -> np.ndarray:
     """Every place in [lo, hi] where a polynomial may change sign, for each row.
 
     The real parts of all (nearly) real roots in u, NaN-padded and sorted per row
@@ -239,11 +265,27 @@ def root_candidates(coeffs: np.ndarray, lo: float, hi: float, *, im_tol: float =
     """
     coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
     centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-    return centre + half * _candidates(_shift(coeffs, centre, half), im_tol)
+    ct = _shift(coeffs, centre, half)
+    split = _split and lo > 0 and len(_pieces(lo, hi)) > 1
+    cand, cluster = _candidates(ct, im_tol, -centre / half)
+    out = centre + half * cand
+    bad = np.nonzero(cluster)[0] if split else []
+    if len(bad):  # those rows again on geometric pieces; their candidates join the others
+        extra = [np.concatenate([root_candidates(coeffs[bad], a, b, im_tol=im_tol, _split=False)[k] for a, b in
+                                 _pieces(lo, hi)] + [[lo + 1e-12 * (hi - lo)]]) for k in range(len(bad))]
+        width = max(out.shape[1], max(len(e) for e in extra))
+        full = np.full((out.shape[0], width), np.nan)
+        full[:, :out.shape[1]] = out
+        for k, i in enumerate(bad):
+            e = np.sort(extra[k][np.isfinite(extra[k])])
+            full[i] = np.nan
+            full[i, :len(e)] = e
+        out = full
+    return out
 
 
 def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float = 2e-7,
-                      im_tol: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+                      im_tol: float = 1e-3, _split: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Every root of each polynomial in (lo, hi) at which it changes sign.
 
     Parameters
@@ -271,7 +313,34 @@ def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float 
     coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
     centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     ct = _shift(coeffs, centre, half)
-    cand = _candidates(ct, im_tol)  # a complex pair gives its real part twice
+    split = _split and lo > 0 and len(_pieces(lo, hi)) > 1
+    cand, cluster = _candidates(ct, im_tol, -centre / half)  # a complex pair gives its real part twice
+    bad = np.nonzero(cluster)[0] if split else []
+    if len(bad):
+        # rows with a cluster at u = 0: solved piece by piece (u = 0 well outside each),
+        # the others as usual; a root on a piece's edge is found once
+        good = np.setdiff1d(np.arange(coeffs.shape[0]), bad)
+        rr, uu = [], []
+        if len(good):
+            r0, u0 = sign_change_roots(coeffs[good], lo, hi, merge=merge, im_tol=im_tol, _split=False)
+            rr.append(good[r0])
+            uu.append(u0)
+        for a, b in _pieces(lo, hi):
+            r1, u1 = sign_change_roots(coeffs[bad], a, b, merge=merge, im_tol=im_tol, _split=False)
+            rr.append(bad[r1])
+            uu.append(u1)
+        for i in bad:  # a sign change exactly at a piece's edge: look across it
+            for a, b in _pieces(lo, hi)[1:]:
+                va, vb = peval(coeffs[i], a * (1 - 1e-13)), peval(coeffs[i], a * (1 + 1e-13))
+                if va * vb < 0 or va == 0.0:
+                    rr.append(np.array([i]))
+                    uu.append(np.array([a]))
+        r_all, u_all = np.concatenate(rr), np.concatenate(uu)
+        order = np.lexsort((u_all, r_all))
+        r_all, u_all = r_all[order], u_all[order]
+        keep = np.ones(len(u_all), dtype=bool)
+        keep[1:] = ~((np.diff(r_all) == 0) & (np.diff(u_all) <= 1e-12 * (hi - lo)))
+        return r_all[keep], u_all[keep]
     n, k = cand.shape
     count = np.sum(~np.isnan(cand), axis=1)
     # sample points: -1, midpoints between successive candidates, +1.  The midpoint of
