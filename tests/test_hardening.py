@@ -318,3 +318,33 @@ def test_a_closed_pipe_ends_quietly():
     p.stdout.close()
     err = p.stderr.read().decode()
     assert p.wait(timeout=120) == 0 and "Traceback" not in err and "internal error" not in err
+
+
+def test_messages_name_the_real_source(cli, tmp_path):
+    """Issue 20 item 16: `vehicle = "."` said ".: is a directory" without the design file
+    or key; `--set x_GB=0.1` was blamed on "built-in"; --save-direct errors said --save;
+    a FIFO as the sweep spec said "no such file"."""
+    import os
+
+    p = tmp_path / "d.toml"
+    p.write_text('vehicle = "."\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n')
+    r = cli("crossings", p)
+    one_line(r, "is a directory")
+    assert str(p) in r.err and "key 'vehicle'" in r.err
+    one_line(cli("crossings", "--set", "x_GB=0.1"), "--set: key 'x_GB'")
+    one_line(cli("optimize", "--save-direct", tmp_path / "x.txt"), "--save-direct")
+    fifo = tmp_path / "spec"
+    os.mkfifo(fifo)
+    one_line(cli("sweep", fifo), "not a regular file")
+
+
+def test_a_process_pool_forks_no_more_workers_than_items():
+    """Issue 20 item 16: --workers 300 forked 300 processes for 4 cases."""
+    from workbench.synthesis.executors import ProcessExecutor
+
+    ex = ProcessExecutor(300)
+    try:
+        assert sorted(r for _, r in ex.map_unordered(abs, [-1, -2, -3])) == [1, 2, 3]
+        assert ex._pool._max_workers == 3
+    finally:
+        ex.close()

@@ -569,8 +569,8 @@ def _cmd_optimize(args, design) -> dict:
 
     from .synthesis.search import default_constraints, optimize, write_design
 
-    for opt in (args.save, args.save_direct):
-        _check_output(opt, option="--save", formats=(".toml",))
+    for opt, name in ((args.save, "--save"), (args.save_direct, "--save-direct")):
+        _check_output(opt, option=name, formats=(".toml",))
     if not 0 < args.lower < 1:
         raise InputError("must be between 0 and 1 (U_lo / U0)", source="--lower", value=args.lower)
     x0 = _parse_disturbance(args.disturbance)
@@ -701,9 +701,11 @@ def _run_sweep(spec_path: str, *, option: str, store_path=None, workers=None, sc
     from .synthesis.store import SweepStore
     from .synthesis.sweep import case_rows, load_spec, run_sweep, summarize, write_csv
 
-    if not Path(spec_path).is_file():
-        raise InputError("is a folder, not a sweep specification" if Path(spec_path).is_dir() else
-                         "no such file (a sweep specification TOML)", source=option)
+    sp = Path(spec_path)
+    if not sp.is_file():
+        raise InputError("is a folder, not a sweep specification" if sp.is_dir() else
+                         "is not a regular file (a FIFO, socket or device); give a sweep specification TOML"
+                         if sp.exists() else "no such file (a sweep specification TOML)", source=option)
     spec = load_spec(spec_path)
     store_path = Path(store_path) if store_path else Path(spec_path).with_suffix(".sqlite")
     if store_path.is_dir() or not (store_path.parent if str(store_path.parent) else Path(".")).is_dir():

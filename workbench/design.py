@@ -204,6 +204,12 @@ class Design:
     lqr: LQRWeights | None = None
     integral: bool = False  # integral action on depth: a fifth state, five poles at -1/T_C
     provenance: tuple = ()  # explicit gains: (key, value) pairs of [controller.provenance]
+    #: The keys given by ``--set`` (errors found later name ``--set`` for them, not the file).
+    overridden: frozenset = field(default=frozenset(), compare=False)
+
+    def source_of(self, key: str) -> str:
+        """Where the value of ``key`` came from: ``"--set"`` or the design file."""
+        return "--set" if key in self.overridden else self.source
 
     @property
     def controller_type(self) -> str:
@@ -491,6 +497,9 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
         except InputError as exc:
             if exc.source is None:
                 raise InputError(exc.reason, source=src("vehicle"), key="vehicle", value=spec) from None
+            if exc.key is None:  # the file itself (missing, a folder, unreadable): name the design's key
+                raise InputError(f"{exc.source}: {exc.reason}", source=src("vehicle"), key="vehicle",
+                                 value=spec) from None
             raise
 
     def num(key, default=None, *, lo=None, lo_open=True, hi=None, what=""):
@@ -556,7 +565,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
                   report_studies=tuple(studies),
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
-                  source=source)
+                  source=source, overridden=frozenset(overridden))
 
 
 def _toml_value(v) -> str:

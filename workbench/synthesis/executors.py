@@ -59,12 +59,17 @@ class ProcessExecutor:
 
         n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
         self.workers = int(workers or n)
-        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context("spawn")
-        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_die_with_parent)
+        self._ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context("spawn")
+        self._pool_class = ProcessPoolExecutor
+        self._pool = None  # made at the first map, with no more workers than work items
 
     def map_unordered(self, fn, items):
         from concurrent.futures import as_completed
 
+        items = list(items)
+        if self._pool is None:
+            self._pool = self._pool_class(max_workers=max(1, min(self.workers, len(items))), mp_context=self._ctx,
+                                          initializer=_die_with_parent)
         futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
         try:
             for f in as_completed(futures):
@@ -74,7 +79,8 @@ class ProcessExecutor:
                 f.cancel()
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 def parse_scheduler_address(address: str) -> tuple[str, str, int]:
