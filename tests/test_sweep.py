@@ -461,3 +461,17 @@ def test_careless_sweep_arguments_are_one_line(cli, tmp_path, args, words):
     r = cli(*[a.format(tmp=tmp_path, spec=spec) for a in args])
     assert r.code == 2 and words in r.err and len(r.err.strip().splitlines()) == 1
     assert not (tmp_path / "r.pdf").exists() and not (tmp_path / "s.sqlite").exists()
+
+
+def test_a_huge_grid_is_counted_before_it_is_built(cli, tmp_path):
+    """Issue 20 item 11: three parameters of 10,000 levels each built the whole product
+    (3.8 GB, then MemoryError) before counting."""
+    import time
+
+    p = tmp_path / "huge.toml"
+    p.write_text("[parameters]\nz_GB = { range = [0.01, 0.1], levels = 10000 }\n"
+                 "T_C = { range = [3.0, 8.0], levels = 10000 }\nalpha = { range = [0.0, 1.0], levels = 10000 }\n")
+    t0 = time.perf_counter()
+    r = cli("sweep", p, "--quiet")
+    assert r.code == 2 and "cases" in r.err and "at most" in r.err, r.err
+    assert time.perf_counter() - t0 < 30 and not p.with_suffix(".sqlite").exists()

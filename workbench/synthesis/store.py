@@ -48,7 +48,17 @@ class SweepStore:
     def __init__(self, path):
         self.path = Path(path)
         self._conn = sqlite3.connect(str(self.path), timeout=60.0, isolation_level=None)
-        self._conn.execute("PRAGMA journal_mode=WAL")
+        self._conn.execute("PRAGMA busy_timeout=60000")
+        for attempt in range(50):  # several processes creating one store at once: WAL waits its turn
+            try:
+                self._conn.execute("PRAGMA journal_mode=WAL")
+                break
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) or attempt == 49:
+                    raise
+                import time
+
+                time.sleep(0.02 * (attempt + 1))
         self._conn.execute("PRAGMA synchronous=NORMAL")  # safe against a killed process
         with self._conn:
             self._conn.execute("BEGIN")

@@ -317,7 +317,9 @@ def load_spec(path) -> SweepSpec:
     spec = SweepSpec(name=name, source=src, base=base, seed=int(seed), parameters=params, sampling=sampling,
                      points=int(points), draws=int(draws), method=method, bands=bands, outputs=outputs,
                      worst_case_starts=int(starts), text=path.read_text(encoding="utf-8", errors="replace"))
-    n = len(spec.design_points()) * (1 + spec.draws if method != "sobol" else 1 + spec.draws * (len(bands) + 2))
+    # counted before anything is built (a product of three 10,000-level axes is 10^12 points)
+    n_points = (math.prod(len(v) for _, v in params) if sampling == "grid" else int(points)) if params else 1
+    n = n_points * (1 + spec.draws if method != "sobol" else 1 + spec.draws * (len(bands) + 2))
     if n > MAX_CASES:
         raise InputError(f"asks for {n} cases; at most {MAX_CASES} per sweep", source=src, key="parameters")
     _check_band_corners(spec)
