@@ -288,3 +288,46 @@ def test_a_two_design_report_is_a_real_comparison(tmp_path):
     for words in ("gains K", "poles at U0", "below U0", "above U0", "smallest pitch upset", "pitch (deg)",
                   "depth z (m)", "plane (deg)", "-0.1334", "+4.8 %"):
         assert words in cp, words
+
+
+def test_a_killed_report_leaves_no_workers(tmp_path):
+    """Issue 20 item 13: a SIGKILLed `workbench report` left its two workers computing,
+    then sleeping forever; they now die with it (PR_SET_PDEATHSIG, as the sweep's)."""
+    import os
+    import signal
+    import sys
+    import time
+    from pathlib import Path as P
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("Linux only (PR_SET_PDEATHSIG)")
+    env = {k: v for k, v in os.environ.items() if k != "WORKBENCH_SERIAL"}
+    env["PYTHONPATH"] = str(P(__file__).resolve().parents[1])
+    proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", "--quiet", "-o", str(tmp_path / "r.pdf")],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def children(pid):
+        out = set()
+        for task in P(f"/proc/{pid}/task").glob("*"):
+            with contextlib.suppress(OSError):
+                out |= {int(c) for c in (task / "children").read_text().split()}
+        return out
+
+    import contextlib
+
+    kids, t0 = set(), time.time()
+    while len(kids) < 2 and time.time() - t0 < 60 and proc.poll() is None:
+        time.sleep(0.2)
+        kids = children(proc.pid)
+    if len(kids) < 2:
+        proc.kill()
+        pytest.skip("the report ran on one process here")
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    t0 = time.time()
+    alive = kids
+    while alive and time.time() - t0 < 20:
+        time.sleep(0.2)
+        alive = {k for k in alive if P(f"/proc/{k}").exists() and "Z" not in
+                 (P(f"/proc/{k}/stat").read_text().split()[2] if P(f"/proc/{k}/stat").exists() else "Z")}
+    assert not alive, alive

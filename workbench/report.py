@@ -234,7 +234,9 @@ class _Pool:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
-        self.pool = ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("fork"))
+        from .synthesis.executors import _die_with_parent  # the sweep's: a killed report leaves no workers
+
+        self.pool = ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("fork"), initializer=_die_with_parent)
 
     def submit(self, f, *args):
         return self.pool.submit(f, *args)
