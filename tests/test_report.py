@@ -22,6 +22,26 @@ def report(tmp_path_factory):
     return path, verdict
 
 
+@pytest.fixture(scope="module")
+def two_report(tmp_path_factory):
+    """One quick report of the baseline and the LQR, built once for the comparison
+    tests, with every page's figure kept (for the checks on their artists)."""
+    from pathlib import Path
+
+    import workbench.report as rep
+
+    designs = Path(__file__).parent.parent / "designs"
+    ds = [load_design(designs / "suboff-baseline.toml"), load_design(designs / "suboff-lqr.toml")]
+    path = tmp_path_factory.mktemp("two") / "two.pdf"
+    figs, keep = [], rep.plots.quantize_figure
+    rep.plots.quantize_figure = lambda fig, *a, **k: (figs.append(fig), keep(fig, *a, **k))[1]
+    try:
+        build_report(ds, path, quick=True, progress=False)
+    finally:
+        rep.plots.quantize_figure = keep
+    return ds, path, figs
+
+
 def _texts(path):
     return [p.extract_text() for p in pypdf.PdfReader(str(path)).pages]
 
@@ -196,16 +216,11 @@ def test_plotted_bytes_do_not_depend_on_the_last_bits(tmp_path):
     assert write("c.pdf", y * (1 + 1e-3), 1.5) != ref
 
 
-def test_a_report_of_several_designs_compares_them(tmp_path):
+def test_a_report_of_several_designs_compares_them(two_report):
     """Issue 11: given several designs (here the paper's pole placement and an LQR),
     the report adds a comparison page after the map, with each controller type and
     the standing depth error."""
-    from pathlib import Path
-
-    designs = Path(__file__).parent.parent / "designs"
-    ds = [load_design(designs / "suboff-baseline.toml"), load_design(designs / "suboff-lqr.toml")]
-    path = tmp_path / "two.pdf"
-    build_report(ds, path, quick=True, progress=False)
+    _, path, _ = two_report
     texts = [t.replace("\n", " ") for t in _texts(path)]
     assert len(texts) == len(PAGE_TITLES) + 1
     page = texts[2]
@@ -226,7 +241,7 @@ def test_pages_drawn_in_page_order_give_the_same_report(report, tmp_path, monkey
     assert _texts(path) == _texts(report[0])
 
 
-def test_no_text_is_cut_on_any_page(tmp_path, monkeypatch):
+def test_no_text_is_cut_on_any_page(two_report, monkeypatch):
     """Issue 19 item 15: table cells ran under their neighbours ("supercritica", "peak
     plane (") and lines off the page (page 10's last line).  Every table cell fits its
     cell and every text lies on the page, on every page of a two-design report; the
@@ -234,13 +249,7 @@ def test_no_text_is_cut_on_any_page(tmp_path, monkeypatch):
     import workbench.report as rep
     from matplotlib.figure import Figure
 
-    figs = []
-    keep = rep.plots.quantize_figure
-    monkeypatch.setattr(rep.plots, "quantize_figure", lambda fig, *a, **k: (figs.append(fig), keep(fig))[1])
-    from conftest import DESIGNS
-
-    designs = [load_design(DESIGNS / "suboff-baseline.toml"), load_design(DESIGNS / "suboff-lqr.toml")]
-    build_report(designs, tmp_path / "two.pdf", quick=True, progress=False)
+    _, _, figs = two_report
     assert len(figs) == len(PAGE_TITLES) + 1
     for fig in figs:
         assert rep.overflowing_texts(fig) == [], fig.texts[0].get_text()
@@ -263,25 +272,22 @@ def test_page_1_has_a_title_block_and_the_map_and_locus_zoom_on_the_design_point
     assert "zoom on the crossing at U/U0 1.0478" in texts[3]
 
 
-def test_a_two_design_report_is_a_real_comparison(tmp_path):
+def test_a_two_design_report_is_a_real_comparison(two_report):
     """Issue 19 item 17: the LQR's P was hidden under the baseline's, its design point
     drawn at T_C' 5.2 instead of 4.75, the caption spoke of shading that was not there,
     and the comparison page had no gains, poles, margins, responses or tolerance."""
-    from conftest import DESIGNS
     from matplotlib.figure import Figure
 
     from workbench import plots
     from workbench.synthesis.compare import compare
 
-    designs = [load_design(DESIGNS / "suboff-baseline.toml"), load_design(DESIGNS / "suboff-lqr.toml")]
+    designs, path, _ = two_report
     cmp = compare(designs, levels=60)
     ax = plots.plot_comparison(cmp, ax=Figure().add_subplot())
     stars = [ln for ln in ax.lines if ln.get_marker() == "*"]
     assert sorted(float(ln.get_ydata()[0]) for ln in stars) == [d.T_C for d in designs]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any("every design" in t for t in labels) and any(t.startswith("suboff-lqr") for t in labels)
-    path = tmp_path / "two.pdf"
-    build_report(designs, path, quick=True, progress=False)
     texts = [t.replace("\n", " ") for t in _texts(path)]
     mp, cp = texts[1], texts[2]
     assert "no region shading" in mp and "Regions are shaded" not in mp
