@@ -348,3 +348,26 @@ def test_a_process_pool_forks_no_more_workers_than_items():
         assert ex._pool._max_workers == 3
     finally:
         ex.close()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--set", "controller.type=\"lqr\"", "--set", "controller.theta_max_deg=1e-200"], "from 1e-6 to 1e6"),
+    (["--set", "delta_sat=1e-150"], "from 0.0001 to pi/2"),
+])
+def test_bounds_make_every_admitted_value_computable(cli, args, words):
+    """Issue 20 item 7: theta_max_deg = 1e-200 gave ZeroDivisionError, delta_sat = 1e-150
+    NaN in l1: bounds must make every admitted value computable, not only finite."""
+    one_line(cli("crossings", *args), words)
+
+
+def test_a_huge_integer_in_provenance_and_a_vanishing_density_are_one_line(cli, tmp_path):
+    from importlib import resources
+
+    p = tmp_path / "d.toml"
+    p.write_text('vehicle = "suboff"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n[controller]\nK = [0.35, -2.2, 3.4, 0.0003]\n'
+                 "[controller.provenance]\ncertified = [" + "9" * 400 + ", 1.0]\n")
+    one_line(cli("crossings", p), "controller.provenance.certified")
+    text = (resources.files("workbench.vehicles") / "presets" / "suboff.toml").read_text()
+    v = tmp_path / "v.toml"
+    v.write_text(text.replace("value = 998.1", "value = 5e-324"))
+    one_line(cli("crossings", "--set", f"vehicle={v}"), "constants.rho")

@@ -99,6 +99,9 @@ U0_RANGE = (0.1, 25.0)          # m/s
 T_C_RANGE = (0.01, 1.0e4)       # dimensionless T_C'
 PLANE_SCALE_RANGE = (0.01, 100.0)
 U_RATIO_MAX = 10.0
+#: The smallest plane saturation angle (rad): below it tanh(delta / delta_sat) and the
+#: normal forms' 1/delta_sat^2 terms overflow.
+DELTA_SAT_MIN = 1e-4
 
 from .constants import MAP_LEVELS, MAP_T_C, MAP_U_RATIO, REPORT_STUDIES  # noqa: E402
 
@@ -457,8 +460,8 @@ def _lqr_weights(ctl: dict, *, src, delta_sat: float) -> LQRWeights:
     maxima = {"theta_max_deg": 5.0, "z_max": 1.0, "delta_max_deg": math.degrees(delta_sat)}
     for k in rule_keys:
         v = as_float(ctl[k], source=src(f"controller.{k}"), key=f"controller.{k}")
-        if not 0 < v <= 1e6:
-            raise InputError("must be > 0 (the largest acceptable excursion) and <= 1e6",
+        if not 1e-6 <= v <= 1e6:  # 1/max^2 stays a finite weight the Riccati solver can take
+            raise InputError("must be from 1e-6 to 1e6 (the largest acceptable excursion)",
                              source=src(f"controller.{k}"), key=f"controller.{k}", value=ctl[k])
         maxima[k] = v
     inv2 = lambda v: 1.0 / (v * v)  # noqa: E731
@@ -530,8 +533,8 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
                              key="x_GB", value=raw["x_GB"])
         raise InputError(f"x_G - x_B = {x_GB:g} m from the vehicle data must be within +-L/2 = "
                          f"{0.5 * vehicle.L:g} m", source=vehicle.path, key="mass.x_G")
-    delta_sat = num("delta_sat", vehicle.delta_sat, lo=0.0, hi=math.pi / 2,
-                    what="> 0 and <= pi/2 (rad)")
+    delta_sat = num("delta_sat", vehicle.delta_sat, lo=DELTA_SAT_MIN, lo_open=False, hi=math.pi / 2,
+                    what=f"from {DELTA_SAT_MIN:g} to pi/2 (rad)")
     C_D = num("C_D", vehicle.C_D, lo=0.0, lo_open=False, hi=10.0, what=">= 0 and <= 10")
     plane_scale = num("plane_scale", 1.0, lo=PLANE_SCALE_RANGE[0], lo_open=False, hi=PLANE_SCALE_RANGE[1],
                       what=f"from {PLANE_SCALE_RANGE[0]:g} to {PLANE_SCALE_RANGE[1]:g}")
@@ -592,8 +595,14 @@ def _provenance(table, *, src: str) -> tuple:
         if PROVENANCE_KEYS[k] is str:
             out.append((k, as_str(v, source=src, key=key)))
         else:
+            def finite(x):
+                try:
+                    return math.isfinite(float(x))
+                except OverflowError:  # an integer too large for a float
+                    return False
+
             ok = isinstance(v, list) and len(v) == 2 and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)
+                isinstance(x, (int, float)) and not isinstance(x, bool) and finite(x) for x in v)
             if not ok or v[0] > v[1]:
                 raise InputError("must be [lo, hi] (U/U0, finite, lo <= hi)", source=src, key=key, value=v)
             out.append((k, (float(v[0]), float(v[1]))))

@@ -293,9 +293,12 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
         as_str(v, source=source, key=f"references.{k}")
 
     L, rho, g = (q("constants", k) for k in ("L", "rho", "g"))
-    for k, v, hi, unit in (("L", L, 1000.0, "m"), ("rho", rho, 1.0e4, "kg/m^3"), ("g", g, 100.0, "m/s^2")):
-        if not 0 < v <= hi:
-            raise InputError(f"must be > 0 and <= {hi:g} ({unit})", source=source,
+    # bounds that keep every derived quantity computable (a density of 5e-324 kg/m^3
+    # gave a division by zero): from a gas to the densest liquids, a model to a ship
+    for k, v, lo, hi, unit in (("L", L, 0.01, 1000.0, "m"), ("rho", rho, 0.01, 1.0e4, "kg/m^3"),
+                               ("g", g, 0.01, 100.0, "m/s^2")):
+        if not lo <= v <= hi:
+            raise InputError(f"must be from {lo:g} to {hi:g} ({unit})", source=source,
                              key=f"constants.{k}", value=v)
 
     mass = data["mass"]
