@@ -352,7 +352,7 @@ def test_a_process_pool_forks_no_more_workers_than_items():
 
 @pytest.mark.parametrize("args, words", [
     (["--set", "controller.type=\"lqr\"", "--set", "controller.theta_max_deg=1e-200"], "from 1e-6 to 1e6"),
-    (["--set", "delta_sat=1e-150"], "from 0.0001 to pi/2"),
+    (["--set", "delta_sat=1e-150"], "at least 0.0001"),
 ])
 def test_bounds_make_every_admitted_value_computable(cli, args, words):
     """Issue 20 item 7: theta_max_deg = 1e-200 gave ZeroDivisionError, delta_sat = 1e-150

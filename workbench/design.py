@@ -534,7 +534,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
         raise InputError(f"x_G - x_B = {x_GB:g} m from the vehicle data must be within +-L/2 = "
                          f"{0.5 * vehicle.L:g} m", source=vehicle.path, key="mass.x_G")
     delta_sat = num("delta_sat", vehicle.delta_sat, lo=DELTA_SAT_MIN, lo_open=False, hi=math.pi / 2,
-                    what=f"from {DELTA_SAT_MIN:g} to pi/2 (rad)")
+                    what=f"> 0 and <= pi/2 (rad), at least {DELTA_SAT_MIN:g}")
     C_D = num("C_D", vehicle.C_D, lo=0.0, lo_open=False, hi=10.0, what=">= 0 and <= 10")
     plane_scale = num("plane_scale", 1.0, lo=PLANE_SCALE_RANGE[0], lo_open=False, hi=PLANE_SCALE_RANGE[1],
                       what=f"from {PLANE_SCALE_RANGE[0]:g} to {PLANE_SCALE_RANGE[1]:g}")

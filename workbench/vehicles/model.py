@@ -298,7 +298,7 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
     for k, v, lo, hi, unit in (("L", L, 0.01, 1000.0, "m"), ("rho", rho, 0.01, 1.0e4, "kg/m^3"),
                                ("g", g, 0.01, 100.0, "m/s^2")):
         if not lo <= v <= hi:
-            raise InputError(f"must be from {lo:g} to {hi:g} ({unit})", source=source,
+            raise InputError(f"must be > 0 and <= {hi:g} ({unit}), at least {lo:g}", source=source,
                              key=f"constants.{k}", value=v)
 
     mass = data["mass"]
