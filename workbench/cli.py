@@ -791,7 +791,8 @@ def main(argv: list[str] | None = None) -> int:
             _check_out_dir(args.out_dir)
         from .design import load_design
 
-        design = None if args.command in ("compare", "report", "sweep", "keys") else load_design(args.design, args.overrides)
+        several = ("compare", "report", "sweep", "keys")  # no single design, or their own
+        design = None if args.command in several else load_design(args.design, args.overrides)
         _NOTES.clear()
         # every output of a command is committed together, or none; the tuner is
         # interactive, and its buttons write when clicked, so it runs outside

@@ -26,7 +26,8 @@ from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .linear import dimensionless_parts, system_matrices
 
-__all__ = ["closed_loop_ss", "checked_gains", "design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw",
+__all__ = ["closed_loop_ss",
+           "checked_gains", "design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw",
            "desired_coefficients", "ackermann_rows", "ackermann_gains", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 

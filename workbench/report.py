@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import os
 import platform
-import sys
 import textwrap
 from dataclasses import dataclass, field, replace
 from pathlib import Path
