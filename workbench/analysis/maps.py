@@ -613,14 +613,20 @@ def _follow_ends(bounds, T: np.ndarray, refined, window: tuple[float, float], su
                     break
                 pts.append((float(t), float(ru[k]), float(rw[k]), float(rd[k].real)))
                 (tp, up), (tq, uq), wq = (tq, uq), (float(t), float(ru[k])), float(rw[k])
-            for t, u_, w_, tr in pts:
-                for key, v in zip(("T_C", "u_ratio", "omega", "transversality"), (t, u_, w_, tr), strict=True):
-                    if end == 0:
-                        arrays[key].insert(0, v)
-                    else:
-                        arrays[key].append(v)
+            _add_at_end(arrays, end, pts)
         out.append(replace(b, **{k: _frozen(np.array(v)) for k, v in arrays.items()}))
     return tuple(out)
+
+
+def _add_at_end(arrays: dict, end: int, pts) -> None:
+    """Append (end -1) or prepend (end 0) points (T_C, u_ratio, omega, transversality),
+    each further from the curve than the last, to a curve's columns."""
+    for p in pts:
+        for key, v in zip(("T_C", "u_ratio", "omega", "transversality"), p, strict=True):
+            if end == 0:
+                arrays[key].insert(0, v)
+            else:
+                arrays[key].append(v)
 
 
 def _join_followed(bounds, T: np.ndarray, window: tuple[float, float]) -> tuple[Boundary, ...]:
@@ -762,12 +768,7 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
             if len(pts) != columns + 1 or (columns and np.any(np.diff([p[0] for p in pts]) * (Tb - Te) < 0)):
                 continue  # not one curve running on to the edge between the levels
             tr = arrays["transversality"][end]  # the nearest known value (drawing only)
-            for t, uc, w in pts:
-                for k, v in zip(("T_C", "u_ratio", "omega", "transversality"), (t, uc, w, tr)):
-                    if end == 0:
-                        arrays[k].insert(0, v)
-                    else:
-                        arrays[k].append(v)
+            _add_at_end(arrays, end, [(t, uc, w, tr) for t, uc, w in pts])
         out.append(replace(b, **{k: _frozen(np.array(v)) for k, v in arrays.items()}))
     return tuple(out)
 
