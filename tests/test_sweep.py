@@ -475,3 +475,44 @@ def test_a_huge_grid_is_counted_before_it_is_built(cli, tmp_path):
     r = cli("sweep", p, "--quiet")
     assert r.code == 2 and "cases" in r.err and "at most" in r.err, r.err
     assert time.perf_counter() - t0 < 30 and not p.with_suffix(".sqlite").exists()
+
+
+def test_another_sqlite_file_as_store_is_one_line(cli, tmp_path):
+    """Issue 20 item 12: --store at another SQLite file said "no such column: key"."""
+    other = tmp_path / "other.sqlite"
+    con = sqlite3.connect(other)
+    con.execute("CREATE TABLE cases (id INTEGER, name TEXT)")
+    con.commit()
+    con.close()
+    p = _spec(tmp_path, UNC.format(draws=2, method="lhs", crit="false", starts=0))
+    r = cli("sweep", p, "--store", other, "--quiet")
+    assert r.code == 2 and "is not a sweep store" in r.err and "columns" in r.err
+    assert len(r.err.strip().splitlines()) == 1
+
+
+def test_a_full_disk_during_a_sweep_is_one_line_and_the_store_stays_whole(tmp_path, monkeypatch):
+    """Issue 20 item 12: disk full during a sweep gave OperationalError, exit 1."""
+    from workbench.errors import OutputError
+
+    with SweepStore(tmp_path / "s.sqlite") as st:
+        st.put([("a", {"x": 1}, {"y": 2}, True, 0.1)])
+        real = st._conn
+
+        class Full:
+            def __getattr__(self, name):
+                return getattr(real, name)
+
+            def __enter__(self):
+                return real.__enter__()
+
+            def __exit__(self, *a):
+                return real.__exit__(*a)
+
+            def executemany(self, *a):
+                raise sqlite3.OperationalError("database or disk is full")
+
+        st._conn = Full()
+        with pytest.raises(OutputError, match="disk is full"):
+            st.put([("b", {"x": 2}, {"y": 3}, True, 0.1)])
+        st._conn = real
+        assert set(st.get(["a", "b"])) == {"a"}

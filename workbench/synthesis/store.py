@@ -36,6 +36,11 @@ CREATE TABLE IF NOT EXISTS extras (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 """
 
 
+#: The columns of each table, as created above (checked on opening a file).
+_COLUMNS = {"meta": ["k", "v"], "cases": ["key", "inputs", "result", "ok", "seconds", "created"],
+            "extras": ["key", "value"]}
+
+
 class SweepStore:
     """An SQLite file of finished cases, keyed by the hash of their inputs.
 
@@ -64,6 +69,10 @@ class SweepStore:
             self._conn.execute("BEGIN")
             for stmt in filter(None, (s.strip() for s in _TABLES.split(";"))):
                 self._conn.execute(stmt)
+            for table, cols in _COLUMNS.items():  # another SQLite file's tables of these names
+                have = [r[1] for r in self._conn.execute(f"PRAGMA table_info({table})")]
+                if have != cols:
+                    raise ValueError(f"its table '{table}' has the columns {have}, not a sweep store's {cols}")
             row = self._conn.execute("SELECT v FROM meta WHERE k = 'schema'").fetchone()
             if row is None:
                 self._conn.execute("INSERT INTO meta VALUES ('schema', ?)", (str(STORE_SCHEMA),))
@@ -96,11 +105,17 @@ class SweepStore:
         stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         data = [(k, json.dumps(i, sort_keys=True, allow_nan=False), json.dumps(r, sort_keys=True, allow_nan=False),
                  int(bool(ok)), float(s), stamp) for k, i, r, ok, s in rows]
-        with self._conn:
-            self._conn.execute("BEGIN IMMEDIATE")
-            before = self._conn.total_changes
-            self._conn.executemany("INSERT OR IGNORE INTO cases VALUES (?, ?, ?, ?, ?, ?)", data)
-            return self._conn.total_changes - before
+        try:
+            with self._conn:
+                self._conn.execute("BEGIN IMMEDIATE")
+                before = self._conn.total_changes
+                self._conn.executemany("INSERT OR IGNORE INTO cases VALUES (?, ?, ?, ?, ?, ?)", data)
+        except sqlite3.OperationalError as exc:  # a full disk: this chunk is rolled back, the rest is whole
+            from ..errors import OutputError
+
+            raise OutputError(f"{self.path} (the sweep store: every case stored before is kept; rerun to "
+                              "resume)", exc) from None
+        return self._conn.total_changes - before
 
     def get(self, keys) -> dict:
         """{key: (inputs, result)} for the stored ones among ``keys``."""
