@@ -812,6 +812,7 @@ def _tip_newton(coeffs_at, u1: float, u2: float, t_in: float, t_out: float):
 
     u, t = 0.5 * (u1 + u2), t_in
     lo_t, hi_t = min(t_in, t_out), max(t_in, t_out)
+    last = np.inf
     for _ in range(30):
         h = 1e-6 * max(1.0, abs(t))
         Hm, H0, Hp = polys([t - h, t, t + h])
@@ -826,9 +827,12 @@ def _tip_newton(coeffs_at, u1: float, u2: float, t_in: float, t_out: float):
         u, t = u + du, t + dt
         if not (min(u1, u2) <= u <= max(u1, u2) and lo_t - 1e-12 <= t <= hi_t + 1e-12):
             return None
-        if abs(du) <= 1e-15 * max(1.0, abs(u)) and abs(dt) <= 1e-15 * max(1.0, abs(t)):
+        step = max(abs(du) / max(1.0, abs(u)), abs(dt) / max(1.0, abs(t)))
+        # converged: the step is at the rounding level, or has stopped shrinking below 1e-12
+        if step <= 4e-16 or (step < 1e-12 and step >= 0.5 * last):
             return float(u), float(t)
-    return (float(u), float(t)) if abs(du) <= 1e-12 and abs(dt) <= 1e-12 * max(1.0, abs(t)) else None
+        last = step
+    return (float(u), float(t)) if last < 1e-12 else None
 
 
 def _insert_turning_points(bounds, T: np.ndarray, coeffs_at) -> tuple[Boundary, ...]:

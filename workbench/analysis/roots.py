@@ -207,6 +207,10 @@ def _shift(c: np.ndarray, centre: float, half: float) -> np.ndarray:
     return out
 
 
+#: Complex roots about u = 0 that make a ring of rounding (see :func:`_candidates`).
+RING_ROOTS = 5
+
+
 def _pieces(lo: float, hi: float) -> list[tuple[float, float]]:
     """[lo, hi] cut geometrically (each piece from a to at most 2a), so that u = 0 lies
     at least one half-width outside every piece: for rows with a cluster at u = 0."""
@@ -223,8 +227,9 @@ def _pieces(lo: float, hi: float) -> list[tuple[float, float]]:
 def _candidates(ct: np.ndarray, im_tol: float, t0: float | None = None):
     """Real parts of the roots of each row (in t) near [-1, 1]; NaN-padded, sorted.
 
-    With ``t0`` (the image of u = 0) also, per row, whether its roots crowd around t0
-    as a spread-out cluster: two or more complex roots within 0.5 of it.  A root of
+    With ``t0`` (the image of u = 0) also, per row, the radius (in t) of the ring its
+    roots make around t0, 0 where there is none (a ring: RING_ROOTS or more complex
+    roots within 0.5 of it).  A root of
     high multiplicity at u = 0 (B(U) ~ U^2, more so with integral action) comes out of
     the companion matrix as a ring of radius ~ eps^(1/m), which can swallow the real
     roots beside it: such rows are solved again on geometric pieces."""
@@ -233,7 +238,7 @@ def _candidates(ct: np.ndarray, im_tol: float, t0: float | None = None):
     scale[scale == 0] = 1.0
     c = ct / scale
     out = np.full((n, max(m - 1, 1)), np.nan)
-    cluster = np.zeros(n, dtype=bool)
+    cluster = np.zeros(n)  # the ring's radius about t0 (t units; 0: no ring)
     nz = np.abs(c) > 1e-14
     deg = np.where(nz.any(axis=1), m - 1 - np.argmax(nz[:, ::-1], axis=1), 0)
     for d in np.unique(deg):
@@ -249,7 +254,11 @@ def _candidates(ct: np.ndarray, im_tol: float, t0: float | None = None):
         out[rows, :d] = np.where(keep, r.real, np.nan)
         if t0 is not None and d >= 2:
             near = (np.abs(r - t0) < 0.5) & (np.abs(r.imag) > im_tol)
-            cluster[rows] = near.sum(axis=1) >= 2
+            far = np.max(np.where(near, np.abs(r - t0), 0.0), axis=1)
+            # a ring of rounding: five or more complex roots (genuine complex roots near
+            # u = 0 come as a pair or two; a root of multiplicity m at u = 0 gives m)
+            ring = near.sum(axis=1) >= RING_ROOTS
+            cluster[rows] = np.where(ring, far, 0.0)
     if t0 is None:
         return np.sort(out, axis=1)
     return np.sort(out, axis=1), cluster
@@ -267,21 +276,31 @@ def root_candidates(coeffs: np.ndarray, lo: float, hi: float, *, im_tol: float =
     centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     ct = _shift(coeffs, centre, half)
     split = _split and lo > 0 and len(_pieces(lo, hi)) > 1
-    cand, cluster = _candidates(ct, im_tol, -centre / half)
+    cand, ring = _candidates(ct, im_tol, -centre / half)
     out = centre + half * cand
-    bad = np.nonzero(cluster)[0] if split else []
-    if len(bad):  # those rows again on geometric pieces; their candidates join the others
-        extra = [np.concatenate([root_candidates(coeffs[bad], a, b, im_tol=im_tol, _split=False)[k] for a, b in
-                                 _pieces(lo, hi)] + [[lo + 1e-12 * (hi - lo)]]) for k in range(len(bad))]
+    bad = np.nonzero(ring > 0)[0] if split else []
+    if len(bad):  # those rows again near u = 0 on geometric pieces; the rest as found
+        u_s = _safe_end(lo, hi, half * float(np.max(ring[bad])))
+        extra = []
+        for k, i in enumerate(bad):
+            parts = [out[i][np.isfinite(out[i]) & (out[i] > u_s)], [u_s, lo + 1e-12 * (hi - lo)]]
+            parts += [root_candidates(coeffs[[i]], a, b, im_tol=im_tol, _split=False)[0] for a, b in _pieces(lo, u_s)]
+            e = np.concatenate(parts)
+            extra.append(np.sort(e[np.isfinite(e)]))
         width = max(out.shape[1], max(len(e) for e in extra))
         full = np.full((out.shape[0], width), np.nan)
         full[:, :out.shape[1]] = out
         for k, i in enumerate(bad):
-            e = np.sort(extra[k][np.isfinite(extra[k])])
             full[i] = np.nan
-            full[i, :len(e)] = e
+            full[i, :len(extra[k])] = extra[k]
         out = full
     return out
+
+
+def _safe_end(lo: float, hi: float, radius_u: float) -> float:
+    """Where a ring of roots of radius ``radius_u`` about u = 0 no longer disturbs the
+    roots of the whole window: four radii out (at least 2 lo, at most hi)."""
+    return float(min(hi, max(2.0 * lo, 4.0 * radius_u)))
 
 
 def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float = 2e-7,
@@ -314,23 +333,22 @@ def sign_change_roots(coeffs: np.ndarray, lo: float, hi: float, *, merge: float 
     centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     ct = _shift(coeffs, centre, half)
     split = _split and lo > 0 and len(_pieces(lo, hi)) > 1
-    cand, cluster = _candidates(ct, im_tol, -centre / half)  # a complex pair gives its real part twice
-    bad = np.nonzero(cluster)[0] if split else []
+    cand, ring = _candidates(ct, im_tol, -centre / half)  # a complex pair gives its real part twice
+    bad = np.nonzero(ring > 0)[0] if split else []
     if len(bad):
-        # rows with a cluster at u = 0: solved piece by piece (u = 0 well outside each),
-        # the others as usual; a root on a piece's edge is found once
-        good = np.setdiff1d(np.arange(coeffs.shape[0]), bad)
-        rr, uu = [], []
-        if len(good):
-            r0, u0 = sign_change_roots(coeffs[good], lo, hi, merge=merge, im_tol=im_tol, _split=False)
-            rr.append(good[r0])
-            uu.append(u0)
-        for a, b in _pieces(lo, hi):
+        # rows with a ring of roots about u = 0: near it solved piece by piece (u = 0 well
+        # outside each piece), beyond it as found on the whole window
+        u_s = _safe_end(lo, hi, half * float(np.max(ring[bad])))
+        r0, u0 = sign_change_roots(coeffs, lo, hi, merge=merge, im_tol=im_tol, _split=False)
+        keep0 = ~np.isin(r0, bad) | (u0 > u_s)
+        rr, uu = [r0[keep0]], [u0[keep0]]
+        pieces = _pieces(lo, u_s)
+        for a, b in pieces:
             r1, u1 = sign_change_roots(coeffs[bad], a, b, merge=merge, im_tol=im_tol, _split=False)
             rr.append(bad[r1])
             uu.append(u1)
         for i in bad:  # a sign change exactly at a piece's edge: look across it
-            for a, b in _pieces(lo, hi)[1:]:
+            for a in [p[0] for p in pieces[1:]] + ([u_s] if u_s < hi else []):
                 va, vb = peval(coeffs[i], a * (1 - 1e-13)), peval(coeffs[i], a * (1 + 1e-13))
                 if va * vb < 0 or va == 0.0:
                     rr.append(np.array([i]))
