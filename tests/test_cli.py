@@ -232,3 +232,13 @@ def test_the_readmes_fig_14_example_shows_the_loss_region(cli, tmp_path):
     from workbench.design import load_design
 
     assert "plane_scale = 0.1" in design_title(load_design(None, ["plane_scale=0.1"]))
+
+
+def test_the_package_depends_on_cvxpy_base_not_on_cvxpys_bundled_solvers():
+    """Issue 19 item 23: `pip install .` pulled SCS (152 MB), a solver the project never
+    uses; it now depends on cvxpy-base and Clarabel (the LMI search's solver)."""
+    import tomllib
+
+    deps = tomllib.loads((DESIGNS.parent / "pyproject.toml").read_text())["project"]["dependencies"]
+    names = [d.split(">")[0].split("<")[0].split("=")[0].strip() for d in deps]
+    assert "cvxpy-base" in names and "clarabel" in names and "cvxpy" not in names

@@ -337,3 +337,12 @@ def test_a_killed_report_leaves_no_workers(tmp_path):
         alive = {k for k in alive if P(f"/proc/{k}").exists() and "Z" not in
                  (P(f"/proc/{k}/stat").read_text().split()[2] if P(f"/proc/{k}/stat").exists() else "Z")}
     assert not alive, alive
+
+
+def test_table_footnote_and_branch_start_follow_the_data(report):
+    """Issue 19 items 5 and 7: the footnote omitted that the paper's d is unstable too;
+    page 7's branch started at 1.6507 (its first computed cycle) while the Hopf point
+    is 1.6503 on pages 1 and 5."""
+    texts = [t.replace("\n", " ") for t in _texts(report[0])]
+    assert "b, c, d, e have an eigenvalue with positive real part" in texts[4]
+    assert "from the Hopf point at U/U0 = 1.6503" in texts[6] and "1.6503" in texts[0]
