@@ -119,7 +119,7 @@ def reduced_model(design: Design, *, allow_trim: bool = False) -> ReducedModel:
     if design.x_GB != 0.0 and not allow_trim:
         raise InputError("x_GB != 0 trims the vehicle at a pitch angle: the level-flight analysis "
                          "does not apply; use 'workbench study trim' (Section 5.3)",
-                         source=design.source_of("x_GB") if hasattr(design, "source_of") else design.source,
+                         source=design.source_of("x_GB"),
                          key="x_GB", value=design.x_GB)
     h, L = v.half_rho, v.L
     m, I_y = v.m, v.I_y

@@ -136,7 +136,7 @@ def _task_amplitude(d, quick):
                               duration=1500.0 if quick else 3000.0)
 
 
-def _task_tolerance(d, quick, hi):
+def _task_tolerance(d, quick):
     """The simulations only; the unstable cycles come from the amplitude task's branches.
     The speeds are :func:`~.analysis.tolerance.tolerance_speeds` over the stable ranges
     (U0 included, clustered toward each end), as for ``workbench tolerance``."""
@@ -272,18 +272,17 @@ def _start(designs, quick: bool, ex) -> ReportData:
     data = ReportData(designs=designs, quick=quick)
     data.cs, data.nfs = with_normal_forms(find_crossings(d))
     data.speed = speed_margins(d, data.cs)
-    hi = data.speed.hi
     # longest first, so that the two workers finish together; the map is computed here
     # meanwhile, and the histories (which need it) go last
     sub = data._pending
     sub["amplitude"] = ex.submit(_task_amplitude, d, quick)
-    sub["tolerance"] = ex.submit(_task_tolerance, d, quick, hi)
+    sub["tolerance"] = ex.submit(_task_tolerance, d, quick)
     sub["margins"] = ex.submit(_task_tc_margins, d, "below")
     sub["margins:above"] = ex.submit(_task_tc_margins, d, "above")
     sub["sensitivity"] = ex.submit(_task_sensitivity, d)
     sub["tables"] = ex.submit(_task_tables, d, quick)
     for k, x in enumerate(designs[1:], start=1):  # the comparison page's tolerance of the others
-        sub[f"compare_tolerance:{k}"] = ex.submit(_task_tolerance, x, quick, None)
+        sub[f"compare_tolerance:{k}"] = ex.submit(_task_tolerance, x, quick)
     data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
                                  codim2=True, strips=True) for x in designs]
     if len(designs) > 1:

@@ -698,15 +698,10 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
     dT = float(T[1] - T[0]) if len(T) > 1 else 0.0
 
     def f_at(C, k, kind, u):
-        c = peval(C[k], u)  # c_i(u), i = 0..n
-        if kind == "pitchfork":
-            return c[0]
-        if len(c) == 5:
-            return c[1] * c[2] * c[3] - c[1] ** 2 - c[0] * c[3] ** 2
-        return float(hurwitz_values(c[:-1, None], len(c) - 2)[0])
+        return _defining_from(C[k], kind, u)
 
     def f(kind, u, t):
-        return f_at(coeffs_at(np.array([t])), 0, kind, u)
+        return _defining_value(coeffs_at, kind, u, t)
 
     out = []
     for b in bounds:
@@ -776,9 +771,15 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
 def _defining_value(coeffs_at, kind: str, u: float, t: float) -> float:
     """The defining function of a boundary at (U/U0 = u, T_C' = t): c0 (pitchfork) or
     the Hurwitz determinant whose zero is a Hopf crossing."""
+    return _defining_from(coeffs_at(np.array([t]))[0], kind, u)
+
+
+def _defining_from(coeffs: np.ndarray, kind: str, u):
+    """:func:`_defining_value` from one level's coefficients c_i(u) (array (n + 1, deg));
+    a complex ``u`` (a complex step) gives a complex value."""
     from .charpoly import peval
 
-    c = peval(coeffs_at(np.array([t]))[0], u)  # c_i(u), i = 0..n
+    c = peval(coeffs, u)  # c_i(u), i = 0..n
     if kind == "pitchfork":
         val = c[0]
     elif len(c) == 5:
