@@ -371,3 +371,37 @@ def test_a_huge_integer_in_provenance_and_a_vanishing_density_are_one_line(cli, 
     v = tmp_path / "v.toml"
     v.write_text(text.replace("value = 998.1", "value = 5e-324"))
     one_line(cli("crossings", "--set", f"vehicle={v}"), "constants.rho")
+
+
+def test_a_slow_integral_autopilot_on_a_stiff_hull_gives_exact_stable_ranges(cli, tmp_path):
+    """Issue 20 item 2: NPS AUV, z_GB = 2.13 m, T_C' = 2903.88, integral action (gains
+    down to 6.5e-20) accepted omega^2 = inf, printed 18 RuntimeWarnings and failed writing
+    JSON.  Now: no warning, strict JSON, and every range it calls stable is stable by an
+    exact Routh-Hurwitz test on the float matrix, every gap between them unstable."""
+    import warnings
+
+    import numpy as np
+
+    from exact import matrix_is_hurwitz
+    from workbench import closed_loop_matrix, design_gains, load_design, reduced_model
+
+    over = ["z_GB=2.13", "T_C=2903.88", "controller.type=integral"]
+    out = tmp_path / "c.json"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = cli("crossings", DESIGNS / "npsauv-baseline.toml", *[a for o in over for a in ("--set", o)],
+                "--json", out)
+    assert r.code == 0, r.err
+    import json
+
+    data = json.loads(out.read_text(), parse_constant=lambda c: pytest.fail(c))
+    d = load_design(DESIGNS / "npsauv-baseline.toml", over)
+    m, K = reduced_model(d), design_gains(d)
+    ranges = [tuple(x) for x in data["stable_ranges"]]
+    assert ranges, data
+    edges = sorted({e for rg in ranges for e in rg} | {0.05, 2.0})
+    for a, b in zip(edges[:-1], edges[1:]):
+        mid = 0.5 * (a + b)
+        claimed = any(lo <= mid <= hi for lo, hi in ranges)
+        assert matrix_is_hurwitz(closed_loop_matrix(m, K, mid * d.U0)) == claimed, (a, b, claimed)
+    assert np.isfinite([c["omega"] for c in data["crossings"]]).all()

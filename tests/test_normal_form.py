@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from workbench.analysis.crossings import find_crossings
 from workbench.analysis.maps import bifurcation_map
-from workbench.analysis.normal_form import (first_lyapunov, normal_forms, paper_K,
-                                            pitchfork_normal_form)
+from workbench.analysis.normal_form import (
+    first_lyapunov,
+    normal_forms,
+    paper_K,
+    pitchfork_normal_form,
+)
 from workbench.design import load_design
 from workbench.nonlinear import closed_loop
 
@@ -230,3 +235,33 @@ def test_lyapunov_coefficients_of_the_bautin_normal_form(b2):
     l1, l2 = lyapunov_coefficients(f, np.array([[0.0, -w], [w, 0.0]]), w)
     assert l1 == pytest.approx(2 * b2 / w, abs=1e-14)
     assert l2 == pytest.approx(-4 / w, rel=1e-12)
+
+
+BT_NPSAUV_T_C = 9.256449283366859  # workbench map designs/codim2-bt-npsauv.toml (key codim2, BT)
+
+
+@pytest.mark.parametrize("rel, resolved", [(1e-12, False), (-1e-12, False), (-1e-9, False),
+                                           (-1e-7, True), (-1e-5, True), (-1e-3, True)])
+def test_a_hopf_point_within_rounding_of_bogdanov_takens_has_no_normal_form_and_no_error(rel, resolved):
+    """Issue 20 item 8: explicit gains on the NPS AUV beside its BT point (omega0 ~1e-9
+    rad/s) gave a LinAlgError in the normal form.  Where the crossing's omega0 and
+    eig(J) disagree (the pair is not resolved) the Hopf point says so and has no l1;
+    where they agree, K + Q = omega0 l1 / 4 still holds (docs/conventions.md)."""
+    import json
+
+    from workbench.control_law import design_gains
+
+    d = load_design(ROOT / "designs" / "codim2-bt-npsauv.toml")
+    K = design_gains(d, BT_NPSAUV_T_C * (1 + rel))
+    cs, nfs = normal_forms(d, K=K)
+    hopf = [n for n in nfs if n.crossing.kind == "hopf" and abs(n.crossing.u_ratio - 0.1522) < 1e-3]
+    assert len(hopf) == 1, [n.crossing for n in nfs]
+    nf = hopf[0]
+    assert nf.resolved == resolved, nf.text()
+    json.dumps([n.to_dict() for n in nfs], allow_nan=False)
+    assert "Traceback" not in cs.text()
+    if resolved:
+        assert nf.K_paper + nf.Q_paper == pytest.approx(nf.omega0 * nf.l1 / 4, rel=1e-6)
+    else:
+        assert nf.crossing.l1 is None and nf.crossing.criticality is None
+        assert "Bogdanov-Takens" in nf.text()

@@ -812,7 +812,7 @@ def _l1_page(data: ReportData, number: int) -> Figure:
         c = nf.crossing
         if c.kind != "hopf":
             continue
-        Rx = abs(nf.d2) / (nf.omega0 * abs(nf.l1)) if nf.l1 and nf.d2 is not None else None
+        Rx = abs(nf.d2) / (nf.omega0 * abs(nf.l1)) if nf.resolved and nf.l1 and nf.d2 else None
         th = nf.amplitudes(np.array([Rx]))["theta_deg"][0] if Rx else None
         rows.append([f"{c.u_ratio:.4f}", _fmt(nf.l1, ".3g"), _fmt(nf.d2, ".3g"), nf.criticality or "-",
                      nf.criticality_with_drag or "-", "-" if th is None else f"{float(np.ravel(th)[0]):.2g} deg"])

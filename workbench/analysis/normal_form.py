@@ -307,6 +307,12 @@ class HopfNormalForm:
         return self.crossing.omega
 
     @property
+    def resolved(self) -> bool:
+        """False at a Hopf crossing double precision cannot tell from a Bogdanov-Takens
+        point (:func:`pair_resolved`): l1, d2 and K are then NaN (None in ``to_dict``)."""
+        return bool(np.isfinite(self.l1))
+
+    @property
     def period(self) -> float:
         """Predicted period 2 pi / omega0 (s)."""
         return 2 * np.pi / self.crossing.omega
@@ -362,6 +368,8 @@ class HopfNormalForm:
         a = self.amplitudes(1.0)
         trans = abs(self.crossing.transversality)
         out = {"period": self.period}
+        if not self.resolved:
+            return out
         if self.l1 != 0:
             k = np.sqrt(trans / (self.omega0 * abs(self.l1)))
             side = "above" if (self.crossing.transversality > 0) == (self.l1 < 0) else "below"
@@ -377,17 +385,43 @@ class HopfNormalForm:
     def text(self) -> str:
         """The Hopf point, l1, d2 and the small-cycle law in one line."""
         c = self.crossing
+        if not self.resolved:
+            return (f"Hopf at U/U0 = {c.u_ratio:.6f} (omega0 {c.omega:.4g} rad/s): not resolved, omega0 is "
+                    "within rounding of 0 (a Bogdanov-Takens point), no normal form")
         return (f"Hopf at U/U0 = {c.u_ratio:.6f} (omega0 {c.omega:.4g} rad/s, period {self.period:.3g} s): "
                 f"l1 = {self.l1:.4g} ({self.criticality}), d2 = {self.d2:.4g} "
                 f"({self.criticality_with_drag} with drag); paper's K = {self.K_paper:.4g}")
 
     def to_dict(self) -> dict:
-        return {**self.crossing.to_dict(), "l1": self.l1, "d2": self.d2,
-                "amplitude_laws": self.amplitude_laws(),
-                "K_paper": self.K_paper, "K_paper_dropped_quadratic": self.Q_paper,
+        def num(v):
+            return float(v) if np.isfinite(v) else None
+
+        return {**self.crossing.to_dict(), "l1": num(self.l1), "d2": num(self.d2),
+                "amplitude_laws": self.amplitude_laws(), "resolved": self.resolved,
+                "K_paper": num(self.K_paper), "K_paper_dropped_quadratic": num(self.Q_paper),
                 "K_paper_scaling": K_PAPER_SCALING, "criticality": self.criticality,
                 "criticality_with_drag": self.criticality_with_drag, "period": self.period,
                 "eigenvector_abs": np.abs(self.q).tolist()}
+
+
+OMEGA_AGREEMENT = 1e-3  # relative: the crossing's omega0 (from c1/c3) against eig(J)
+
+
+def pair_resolved(J: np.ndarray, omega: float) -> bool:
+    """Whether double precision resolves J's critical pair +-i omega0 (rad/s).
+
+    Two independent computations of omega0 must agree to ``OMEGA_AGREEMENT``: the
+    crossing's, from the characteristic polynomial (omega0^2 = c1/c3), and the
+    imaginary part of the eigenvalue of J nearest i omega0.  Close to a Bogdanov-Takens
+    point the pair splits from a double zero like sqrt(distance): below about 1e-8 rad/s
+    the eigenvalues carry rounding of the size of omega0 itself (on the NPS AUV at
+    T_C' 1e-12 from its BT point, eig(J) gives a real pair +-1.1e-10 where the
+    polynomial says +-9.5e-10 i), and the eigenvectors a normal form needs do not exist.
+    """
+    lam = np.linalg.eigvals(J)
+    k = int(np.argmin(np.abs(lam - 1j * omega)))
+    w = abs(float(lam[k].imag))
+    return bool(omega > 0 and np.isfinite(omega) and abs(w - omega) <= OMEGA_AGREEMENT * omega)
 
 
 def hopf_normal_form(design: Design, crossing: Crossing, K) -> HopfNormalForm:
@@ -396,10 +430,15 @@ def hopf_normal_form(design: Design, crossing: Crossing, K) -> HopfNormalForm:
     J, B, C = cl.taylor()
     l1, q, p = first_lyapunov(J[None], B[None], C[None], np.array([crossing.omega]))
     q, p = q[0], p[0]
-    Kp, Qp = paper_K(J, B, C, crossing.omega, q)
-    d2 = drag_d2(cl, q, p) if design.C_D > 0 else 0.0
     from dataclasses import replace
 
+    if not pair_resolved(J, crossing.omega):
+        # a Bogdanov-Takens point within rounding: no Hopf normal form to compute
+        cr = replace(crossing, l1=None, criticality=None, d2=None)
+        return HopfNormalForm(crossing=cr, l1=np.nan, d2=np.nan, K_paper=np.nan, Q_paper=np.nan,
+                              q=q, p=p, U0=design.U0)
+    Kp, Qp = paper_K(J, B, C, crossing.omega, q)
+    d2 = drag_d2(cl, q, p) if design.C_D > 0 else 0.0
     cr = replace(crossing, l1=float(l1[0]), criticality=criticality_label(float(l1[0])), d2=d2)
     return HopfNormalForm(crossing=cr, l1=float(l1[0]), d2=d2, K_paper=Kp, Q_paper=Qp,
                           q=q, p=p, U0=design.U0)
