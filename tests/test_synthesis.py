@@ -86,19 +86,33 @@ def test_pitchfork_speed_does_not_move_under_any_gain():
 
 
 def test_solver_is_clarabel_and_status_is_checked(monkeypatch):
+    """Issue 20 item 9: any status but optimal / optimal_inaccurate is a solver failure
+    (RuntimeError, counted by optimize as not certified); an inaccurate answer is kept
+    only if it verifies, and none of cvxpy's warnings reaches the user."""
+    import warnings
+
     assert lmi.SOLVER == "CLARABEL"
     d = load_design()
     prob = LMIProblem(reduced_model(d), default_constraints(d))
-    import cvxpy as cp
+    real_solve = prob.problem.solve
 
-    def inaccurate(*a, **k):
-        prob.problem._status = "optimal_inaccurate"
+    def with_status(status, warn=False):
+        def solve(*a, **k):
+            real_solve(*a, **k)
+            if warn:
+                warnings.warn("Solution may be inaccurate.", UserWarning)
+            prob.problem._status = status
+        return solve
 
-    monkeypatch.setattr(prob.problem, "solve", inaccurate)
     monkeypatch.setattr(type(prob.problem), "status", property(lambda self: self._status))
-    with pytest.raises(RuntimeError, match="optimal_inaccurate"):
+    monkeypatch.setattr(prob.problem, "solve", with_status("unbounded"))
+    with pytest.raises(RuntimeError, match="unbounded"):
         prob.solve(0.8, 1.05)
-    del cp
+    monkeypatch.setattr(prob.problem, "solve", with_status("optimal_inaccurate", warn=True))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cert = prob.solve(0.8, 1.05)
+    assert cert is not None and cert.status == "optimal_inaccurate" and cert.worst_margin < 0
 
 
 def test_violated_certificate_is_rejected(monkeypatch):
@@ -231,3 +245,18 @@ def test_verification_data_use_the_designs_own_gains(baseline_result, tmp_path):
     amp = amplitude_response(d, n_sim=0, orbit_steps=0)
     # the Hopf point that closes the optimised design's verified interval is there
     assert any(abs(h["u_ratio"] - baseline_result.verified[1]) < 1e-9 for h in amp.hopf)
+
+
+def test_optimize_on_a_design_where_clarabel_breaks_down_is_quiet_and_certified(cli):
+    """Issue 20 item 9: NPS AUV at z_GB = 0.19802 ended with "solver status
+    'optimal_inaccurate'" and cvxpy's raw warning; five of its twelve solves were
+    Clarabel NumericalErrors.  Now each is retried, every answer verified, no warning."""
+    from conftest import DESIGNS
+
+    r = cli("optimize", DESIGNS / "npsauv-baseline.toml", "--set", "z_GB=0.19802", "--no-direct", "--json", "-")
+    assert r.code == 0, r.err
+    assert r.err == "", r.err
+    data = r.json()
+    assert data["solver_failures"] == 0 and data["solver_status"] in ("optimal", "optimal_inaccurate")
+    lo, hi = data["certified"]
+    assert data["verified"][0] <= lo < 1 < hi <= data["verified"][1]

@@ -40,6 +40,36 @@ __all__ = ["Constraints", "Certificate", "LMIProblem", "certify_fixed_gain", "ce
 
 SOLVER = "CLARABEL"
 
+# statuses whose answer is worth checking: every answer is then verified with the numbers
+# (eigenvalues of each LMI), so "optimal_inaccurate" is kept only when it verifies
+CANDIDATE_STATUSES = ("optimal", "optimal_inaccurate")
+INFEASIBLE_STATUSES = ("infeasible", "infeasible_inaccurate")
+RETRY_OPTIONS = {"static_regularization_constant": 1e-6}  # Clarabel's default is 1e-8
+
+
+def solve_quietly(problem) -> str:
+    """Solve a cvxpy problem with :data:`SOLVER`; return its status.
+
+    The solver's own warnings (cvxpy's "Solution may be inaccurate") are not shown: the
+    caller checks the status and verifies the answer.  Clarabel's NumericalError (its
+    KKT factorisation breaks down on nearly infeasible LMIs) is retried once with a
+    hundred times its default static regularisation, which on the NPS AUV at z_GB 0.198
+    turns all five such failures of a search into answers; a solver that fails again
+    gives the status ``"solver_error"``."""
+    import warnings
+
+    import cvxpy as cp
+
+    for opts in ({}, RETRY_OPTIONS):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)
+                problem.solve(solver=SOLVER, **opts)
+        except cp.error.SolverError:
+            continue
+        return str(problem.status)
+    return "solver_error"
+
 
 @dataclass(frozen=True)
 class Constraints:
@@ -171,21 +201,11 @@ class LMIProblem:
         RuntimeError
             If the solver fails (neither a solution nor a proof of infeasibility).
         """
-        import cvxpy as cp
-
-        import warnings
-
         self._set(lo, hi)
-        try:
-            with warnings.catch_warnings():  # the status is checked below, not by a warning
-                warnings.simplefilter("ignore", UserWarning)
-                self.problem.solve(solver=SOLVER)
-        except cp.error.SolverError as exc:
-            raise RuntimeError(f"LMI solver {SOLVER} failed: {exc}") from None
-        status = self.problem.status
-        if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        status = solve_quietly(self.problem)
+        if status in INFEASIBLE_STATUSES:
             return None
-        if status != cp.OPTIMAL:
+        if status not in CANDIDATE_STATUSES or self.P.value is None or self.Y.value is None:
             raise RuntimeError(f"LMI solver {SOLVER} ended with status {status!r}")
         P, Yv = self.P.value, self.Y.value
         worst = self.check(P, Yv, lo, hi)
@@ -217,11 +237,7 @@ def certify_fixed_gain(model: ReducedModel, K, lo: float, hi: float, *, n_pieces
             mats.append(Acl)
             cons.append(Acl @ P + P @ Acl.T + 2 * eps * P << -1e-6 * np.eye(4))
         prob = cp.Problem(cp.Minimize(cp.trace(P)), cons)
-        try:
-            prob.solve(solver=SOLVER)
-        except cp.error.SolverError:
-            return False
-        if prob.status != cp.OPTIMAL:
+        if solve_quietly(prob) not in CANDIDATE_STATUSES or P.value is None:
             return False
         Pv = P.value
         if np.linalg.eigvalsh(Pv).min() <= 0:
@@ -232,12 +248,19 @@ def certify_fixed_gain(model: ReducedModel, K, lo: float, hi: float, *, n_pieces
     return True
 
 
-def certified_deflection(model: ReducedModel, K, disturbance) -> float:
+def certified_deflection(model: ReducedModel, K, disturbance) -> float | None:
     """Smallest plane-deflection bound (rad) that the invariant-ellipsoid certificate
     proves for a fixed gain at U0: min delta_max such that P > 0 with
     He(A_cl P) <= 0, x0 in {x' P^-1 x <= 1} and |K x| <= delta_max on that ellipsoid.
     The same kind of certificate as the search's, so that a bound can be compared
-    between the pole-placement and the optimised gains."""
+    between the pole-placement and the optimised gains.
+
+    Returns
+    -------
+    float or None
+        The bound (rad), or None where no certificate verifies: the solver found none
+        (any status but optimal / optimal_inaccurate) or its answer fails the check
+        with the numbers."""
     import cvxpy as cp
 
     t, A0h, A1h, bh = dimensionless_parts(model)
@@ -249,13 +272,18 @@ def certified_deflection(model: ReducedModel, K, disturbance) -> float:
     cons = [Acl @ P + P @ Acl.T << 0, cp.bmat([[np.eye(1), x0.T], [x0, P]]) >> 0,
             cp.bmat([[cp.reshape(s, (1, 1), order="C"), Kh @ P], [(Kh @ P).T, P]]) >> 0]
     prob = cp.Problem(cp.Minimize(s), cons)
-    prob.solve(solver=SOLVER)
-    if prob.status != cp.OPTIMAL:
-        raise RuntimeError(f"certified_deflection: solver status {prob.status!r}")
+    if solve_quietly(prob) not in CANDIDATE_STATUSES or P.value is None or s.value is None:
+        return None
     Pv = P.value
-    # verify: a slightly larger bound must hold with the numbers
+    # verify with the numbers: P > 0, He(A_cl P) <= 0, x0 inside, and a slightly larger
+    # bound holds on the ellipsoid
     bound = float(np.sqrt(max(s.value, 0.0)))
     M = np.block([[np.array([[bound**2 * (1 + 1e-6)]]), Kh @ Pv], [(Kh @ Pv).T, Pv]])
-    if np.linalg.eigvalsh(M).min() < -1e-8 * np.abs(M).max():
-        raise RuntimeError("certified_deflection: the certificate does not verify")
+    X = np.block([[np.eye(1), x0.T], [x0, Pv]])
+    scale = max(np.abs(Pv).max(), 1.0)
+    tol = 1e-8 * max(np.abs(M).max(), scale)
+    if (np.linalg.eigvalsh(M).min() < -tol or np.linalg.eigvalsh(X).min() < -tol
+            or np.linalg.eigvalsh(Pv).min() <= 0
+            or np.linalg.eigvalsh(Acl @ Pv + Pv @ Acl.T).max() > 1e-8 * scale * max(np.abs(Acl).max(), 1.0)):
+        return None
     return bound

@@ -157,6 +157,7 @@ class OptimizationResult:
     solver_failures: int = 0
     peak_deflection: float = float("nan")
     bisection_steps: int = 0
+    solver_status: str = "optimal"  # of the certificate kept; "optimal_inaccurate" only if it verified
 
     def text(self) -> str:
         """The search in a few lines: constraints, the three gain sets and their intervals,
@@ -174,6 +175,12 @@ class OptimizationResult:
                                                                  f"verified U/U0 [{ppv[0]:.4f}, {ppv[1]:.4f}]"))
         lines.append(f"LMI search       K = {fmt(self.K)}  certified [{self.certified[0]:.4f}, "
                      f"{self.certified[1]:.4f}], verified [{self.verified[0]:.4f}, {self.verified[1]:.4f}]")
+        if self.solver_status != "optimal":
+            lines.append(f"  (solver status {self.solver_status!r}: the certificate was kept because every "
+                         "LMI holds with the numbers)")
+        if self.solver_failures:
+            lines.append(f"  ({self.solver_failures} of {self.bisection_steps} solves ended without an answer "
+                         "and counted as not certified)")
         if self.direct_search:
             ds = self.direct_search
             lines.append(f"direct search    K = {fmt(ds['K'])}  verified [{ds['verified'][0]:.4f}, "
@@ -207,7 +214,7 @@ class OptimizationResult:
                 "direct_search": self.direct_search,
                 "pdl_certified": list(self.pdl_certified) if self.pdl_certified else None,
                 "edge_simulations": self.edge_simulations, "solver": "CLARABEL",
-                "solver_failures": self.solver_failures,
+                "solver_failures": self.solver_failures, "solver_status": self.solver_status,
                 "peak_deflection_deg": float(np.degrees(self.peak_deflection)),
                 "bisection_steps": self.bisection_steps,
                 "margin_above_U0": {"lmi_verified": self.margin_above(),
@@ -261,10 +268,14 @@ def _direct_search(design: Design, cons: Constraints, starts, hi_cap: float, max
         return None
     K = best.x / t
     return {"K": K.tolist(), "verified": list(_verified(design, K)),
-            "certified_deflection_deg": float(np.degrees(certified_deflection(
-                reduced_model(design), K, cons.disturbance))),
+            "certified_deflection_deg": _degrees(certified_deflection(reduced_model(design), K, cons.disturbance)),
             "peak_deflection_deg": float(np.degrees(peak_deflection(design, K, x0))),
             "evaluations": int(best.nfev)}
+
+
+def _degrees(rad: float | None) -> float | None:
+    """rad -> deg, None (no verified certificate) kept as None (null in JSON)."""
+    return None if rad is None else float(np.degrees(rad))
 
 
 def optimize(design: Design, constraints: Constraints | None = None, *, tol: float = 1e-3,
@@ -348,7 +359,7 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
     v0 = _verified(design, K0)
     pp = {"K": K0.tolist(), "verified": None if v0 is None else list(v0), "T_C": design.T_C,
           "peak_deflection_deg": float(np.degrees(peak_deflection(design, K0, cons.disturbance))),
-          "certified_deflection_deg": float(np.degrees(certified_deflection(m, K0, cons.disturbance)))}
+          "certified_deflection_deg": _degrees(certified_deflection(m, K0, cons.disturbance))}
     edges = []
     if simulate_edges:
         from ..analysis.simulate import simulate
@@ -375,7 +386,7 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
                               direct_search=ds, pdl_certified=pdl_iv, edge_simulations=edges,
                               solver_failures=failures,
                               peak_deflection=peak_deflection(design, K, cons.disturbance),
-                              bisection_steps=steps)
+                              bisection_steps=steps, solver_status=best.status)
 
 
 def provenance(result: OptimizationResult, which: str = "lmi") -> tuple:
