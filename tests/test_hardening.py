@@ -405,3 +405,50 @@ def test_a_slow_integral_autopilot_on_a_stiff_hull_gives_exact_stable_ranges(cli
         claimed = any(lo <= mid <= hi for lo, hi in ranges)
         assert matrix_is_hurwitz(closed_loop_matrix(m, K, mid * d.U0)) == claimed, (a, b, claimed)
     assert np.isfinite([c["omega"] for c in data["crossings"]]).all()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["simulate", "--duration", "1e6"], ["--duration", "at most 100,000"]),
+    (["simulate", "--disturbance", "w=1e300"], ["--disturbance", "w / U = 1"]),
+    (["simulate", "--disturbance", "q=5"], ["--disturbance", "q L / U = 1"]),
+    (["tolerance", "--set", "T_C=0.01", "--speeds", "1", "--duration", "20"], ["--set", "T_C", "raise T_C'"]),
+])
+def test_valid_but_extreme_inputs_are_bounded_before_the_work(cli, args, words):
+    """Issue 20 item 15: simulate --duration 1e6 and --disturbance w=1e300 ran for
+    minutes; tolerance at T_C' = 0.01 (the allowed minimum) took over 120 s.  Each is
+    now refused in one line before any integration, saying what is allowed."""
+    t = time.perf_counter()
+    one_line(cli(*args), *words)
+    assert time.perf_counter() - t < 30  # not a timing test: a refusal computes nothing
+
+
+def test_stiff_gains_are_integrated_by_lsoda_and_agree_with_dop853(monkeypatch):
+    """Issue 20 item 15: T_C' = 0.01 puts eigenvalues at -1400 1/s; DOP853 then steps at
+    its stability limit (verify --quick took 702 s).  The run switches to LSODA with the
+    exact Jacobian, and its answer is DOP853's: final states agree to 1e-6."""
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    from workbench import load_design, simulate
+    from workbench.nonlinear import closed_loop
+
+    d = load_design(None, ["T_C=0.03"])
+    r = simulate(d, 0.5, duration=100.0, max_extend=1.0)
+    assert r.to_dict()["method"]["integrator"] == "scipy solve_ivp LSODA"
+    cl = closed_loop(d, 0.5)
+    ref = solve_ivp(cl.rhs, (0, r.t[-1]), np.array(r.x0), method="DOP853", rtol=1e-9,
+                    atol=[1e-12, 1e-12, 1e-13, 1e-10], max_step=r.to_dict()["method"]["max_step"])
+    assert np.allclose(r.x[:, -1], ref.y[:, -1], rtol=1e-6, atol=1e-8)
+    # a fixed run length asked by a caller (verify, the report) is shortened, and says so
+    import importlib
+
+    sim_module = importlib.import_module("workbench.analysis.simulate")
+
+    monkeypatch.setattr(sim_module, "MAX_STEPS", 3000)  # the same logic, smaller budgets
+    monkeypatch.setattr(sim_module, "MAX_EVALUATIONS", 20_000)
+    s = simulate(d, 0.5, duration=1e6, max_extend=1.0, shorten=True)
+    method = s.to_dict()["method"]
+    assert method["shortened_from"] == 1e6 and s.t_end < 3000 * method["max_step"]
+    # and the work of any run is bounded: it stops cleanly where the budget runs out
+    assert "work budget of 20,000" in method["stopped"] and "stopped at t" in s.text()
+    assert s.outcome != "converged"

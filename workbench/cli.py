@@ -410,9 +410,11 @@ def _cmd_simulate(args, design) -> dict:
         r = simulate(design, args.u_ratio, T_C=args.tc, x0=x0, duration=args.duration,
                      drag=not args.no_drag, depth_limit=args.depth_limit)
     except InputError as exc:
-        if exc.key != "duration":
-            raise
-        raise InputError(exc.reason, source="--duration", value=args.duration) from None
+        if exc.key == "duration":
+            raise InputError(exc.reason, source="--duration", value=args.duration) from None
+        if exc.key == "x0":
+            raise InputError(exc.reason, source="--disturbance", value=args.disturbance) from None
+        raise
     _show(args, r.text(), lambda: r.plot().figure)
     return r.to_dict(series=args.series)
 
@@ -814,8 +816,11 @@ def main(argv: list[str] | None = None) -> int:
             print(note)
     except InputError as exc:
         if exc.source is None and design is not None:  # e.g. uncontrollable: name the file
-            exc = InputError(exc.reason, source=f"{design.source} (vehicle {design.vehicle.path})",
-                             key=exc.key, value=exc.value)
+            from .design import DESIGN_KEYS
+
+            src = (design.source_of(exc.key) if exc.key in DESIGN_KEYS and exc.key in design.overridden
+                   else f"{design.source} (vehicle {design.vehicle.path})")
+            exc = InputError(exc.reason, source=src, key=exc.key, value=exc.value)
         print(f"workbench: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -182,7 +182,7 @@ def _task_histories(d, quick, cs, bmap):
     if hi is not None:
         points.append((f"beyond the upper limit {hi:.3f}", min(hi + 0.05, d.u_ratio_range[1]), d.T_C,
                        "0.05 U0 past the upper limit"))
-    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration, max_extend=1.0), why)
+    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration, max_extend=1.0, shorten=True), why)
             for label, u, T, why in points]
 
 

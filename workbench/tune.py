@@ -538,7 +538,7 @@ class Tuner:
         self.click_marker.set_data([u_ratio], [T_C])
         K = family_gains(d, [T_C])[0]
         if not self.background:
-            r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0)
+            r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0, shorten=True)
             self._show_simulation(d, u_ratio, T_C, r)
             return r
         from concurrent.futures import ThreadPoolExecutor
@@ -550,7 +550,7 @@ class Tuner:
         self._redraw()
         self.fig.canvas.flush_events()
         pool = ThreadPoolExecutor(max_workers=1)
-        fut = pool.submit(simulate, d, u_ratio, K=K, duration=self.duration, max_extend=1.0)
+        fut = pool.submit(simulate, d, u_ratio, K=K, duration=self.duration, max_extend=1.0, shorten=True)
         pool.shutdown(wait=False)
         self._pending = ("simulation", fut, (d, u_ratio, T_C))
         self._start_polling()

@@ -3,7 +3,11 @@
 Integration: scipy ``solve_ivp`` with the explicit Runge-Kutta method DOP853 (order 8,
 dense output), rtol 1e-9 and atol scaled per state, and ``max_step`` of a twentieth of
 the shortest closed-loop oscillation period at the run's speed (at most 5 s) so that
-no oscillation or event is stepped over.  (The seed paper used an Adams-Bashforth
+no oscillation or event is stepped over.  Stiff gains (|lambda|max max_step > 30, as
+near T_C' = 0.01) are integrated by LSODA with the exact Jacobian instead.  A run is
+at most 100,000 steps of max_step (``MAX_STEPS``), and its initial state one the model
+describes (incidence w / U and q L / U at most 1, |theta| < 90 deg, |z| inside the
+depth limit): other requests are refused.  (The seed paper used an Adams-Bashforth
 scheme.)  Terminal events end a departing run cleanly: |theta| reaching 90 deg, or the
 depth error |z| reaching ``depth_limit`` (default 100 m).
 
@@ -101,7 +105,8 @@ class SimulationResult:
         extra = f", period {self.period:.2f} s" if self.period else ""
         return "\n".join([
             f"{self.design.name}: U/U0 = {self.u_ratio:g}, T_C' = {T_C:g}, x0 = {x0}, {self.t_end:.0f} s simulated",
-            f"outcome: {self.outcome}{extra}" + (f" ({self.departure})" if self.departure else ""),
+            f"outcome: {self.outcome}{extra}" + (f" ({self.departure})" if self.departure else "")
+            + (f" (stopped {self.method['stopped']})" if "stopped" in self.method else ""),
             f"amplitude (half peak-to-peak, settled part): theta {a['theta_deg']:.4g} deg, "
             f"w {a['w']:.4g} m/s, z {a['z']:.4g} m"])
 
@@ -174,12 +179,25 @@ def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005, settled: float
 
 #: The fewest sample steps a run must span to be classified at all.
 MIN_SAMPLES = 10
+# the work of one run: at least duration / max_step steps; 100,000 is about a minute
+# on a 2-core VM (the baseline's 2000 s is 400 steps)
+MAX_STEPS = 100_000
+# and at most this many evaluations of the vector field (DOP853 makes 12 a step; LSODA
+# on a saturating stiff loop several per second of simulated time): about a minute
+MAX_EVALUATIONS = 600_000
+# |lambda|max * max_step above which the run is integrated by LSODA instead of DOP853
+# (whose stability region ends near |lambda| h = 3.3): the baseline's is 0.7
+STIFFNESS = 30.0
+# the disturbance must be one the model describes: an incidence w / U or q L / U of
+# at most 1 (45 deg), |theta| < 90 deg, |z| inside the depth limit
+MAX_INCIDENCE = 1.0
 
 
 def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
              x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = 2000.0,
              drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,
-             max_extend: float = 4.0, sample_dt: float | None = None) -> SimulationResult:
+             max_extend: float = 4.0, sample_dt: float | None = None,
+             shorten: bool = False) -> SimulationResult:
     """Simulate the nonlinear closed loop at U = u_ratio U0 and classify the outcome.
 
     Parameters
@@ -202,6 +220,12 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         |z| (m) beyond which the run counts as departed.
     rtol : float
         Relative tolerance of the integrator.
+    shorten : bool
+        A ``duration`` beyond the step budget (``MAX_STEPS`` steps of ``max_step``) is
+        shortened to it, and the result's ``method["shortened_from"]`` says so, instead
+        of being refused.  For callers with a fixed run length in seconds (verify, the
+        report, the tuner), whose gains may oscillate a hundred times faster than the
+        baseline's.
     max_extend : float
         The longest run, in multiples of ``duration``.
     sample_dt : float, optional
@@ -220,6 +244,13 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     if x0.shape != (n,) or not np.all(np.isfinite(x0)):
         raise InputError(f"must be {n} finite numbers (theta, w, q, z{', z_I' if n == 5 else ''})",
                          key="x0", value=x0.tolist())
+    U, L = float(u_ratio) * design.U0, cl.model.L
+    limits = [(0, "theta", np.pi / 2, "rad (90 deg)"), (1, "w", MAX_INCIDENCE * U, "m/s (w / U = 1)"),
+              (2, "q", MAX_INCIDENCE * U / L, "rad/s (q L / U = 1)"), (3, "z", depth_limit, "m (the depth limit)")]
+    for i, name, top, unit in limits:
+        if not abs(x0[i]) < top:
+            raise InputError(f"|{name}| must be below {top:.4g} {unit} at U = {U:.4g} m/s", key="x0",
+                             value=x0.tolist())
     ev = np.linalg.eigvals(cl.jacobian(np.zeros(n)))
     # "converged" needs an equilibrium to converge to: a direct test, not a trend alone
     eq_stable = bool(cl.k0 == 0.0 and np.max(ev.real) < 0)
@@ -229,6 +260,16 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     if duration < MIN_SAMPLES * dt:  # nothing could be classified from fewer samples
         raise InputError(f"must be at least {MIN_SAMPLES * dt:.3g} s ({MIN_SAMPLES} sample steps of {dt:.3g} s)",
                          key="duration", value=duration)
+    asked = duration
+    if duration > MAX_STEPS * max_step and shorten:
+        duration = MAX_STEPS * max_step
+    if duration > MAX_STEPS * max_step * (1 + 1e-12):
+        raise InputError(f"asks for {duration / max_step:.3g} integration steps of at most {max_step:.3g} s "
+                         f"(a twentieth of the shortest period), at most {MAX_STEPS:,}: at most "
+                         f"{MAX_STEPS * max_step:.4g} s", key="duration", value=duration)
+    # stiff gains (T_C' near its minimum 0.01 puts eigenvalues at -1400 1/s): an explicit
+    # method's step would be set by stability, not accuracy; LSODA switches to BDF there
+    stiff = float(np.max(np.abs(ev))) * max_step > STIFFNESS
 
     def theta_event(t, x):
         return THETA_LIMIT - abs(x[0])
@@ -236,11 +277,30 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     def depth_event(t, x):
         return depth_limit - abs(x[3])
 
-    theta_event.terminal = depth_event.terminal = True
+    # the work budget: past MAX_EVALUATIONS evaluations of the vector field the run
+    # stops (cleanly, where it is) at the time the budget ran out
+    spent = {"n": 0, "t_stop": np.inf}
+
+    def rhs(t, x):
+        spent["n"] += 1
+        if spent["n"] > MAX_EVALUATIONS and not np.isfinite(spent["t_stop"]):
+            spent["t_stop"] = t
+        return cl.rhs(t, x)
+
+    def budget_event(t, x):
+        return min(spent["t_stop"], 1e300) - t
+
+    theta_event.terminal = depth_event.terminal = budget_event.terminal = True
     atol = np.array([1e-12, 1e-12, 1e-13, 1e-10, 1e-9][:n])
-    method = {"integrator": "scipy solve_ivp DOP853", "rtol": rtol, "atol": atol.tolist(),
+    solver = "LSODA" if stiff else "DOP853"
+    extra = {"jac": lambda t, x: cl.jacobian(x)} if stiff else {}
+    method = {"integrator": f"scipy solve_ivp {solver}", "rtol": rtol, "atol": atol.tolist(),
               "max_step": max_step, "sample_dt": dt, "drag": drag,
               "events": f"|theta| = 90 deg, |z| = {depth_limit:g} m"}
+    if duration < asked:
+        method["shortened_from"] = asked
+    # extended while growing or not settled, but never past the step budget
+    t_max = min(max_extend * duration, max(duration, MAX_STEPS * max_step))
     t_end, y0, t0 = duration, x0, 0.0
     ts, xs = [], []
     departure = None
@@ -249,8 +309,8 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
             # a run that blows up makes the integrator's error norm non-finite: that is
             # reported below as a departure, not printed as a warning
             warnings.simplefilter("ignore", RuntimeWarning)
-            sol = solve_ivp(cl.rhs, (t0, t_end), y0, method="DOP853", rtol=rtol, atol=atol,
-                            max_step=max_step, events=[theta_event, depth_event], dense_output=True)
+            sol = solve_ivp(rhs, (t0, t_end), y0, method=solver, rtol=rtol, atol=atol, max_step=max_step,
+                            events=[theta_event, depth_event, budget_event], dense_output=True, **extra)
         if sol.status == 0 and not np.all(np.isfinite(sol.y[:, -1])):
             departure = f"the state became non-finite (diverged) by t = {sol.t[-1]:.1f} s"
             good = np.nonzero(np.all(np.isfinite(sol.y), axis=0))[0]
@@ -258,6 +318,10 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         elif sol.status < 0:
             departure = f"integration failed: {sol.message}"
             t_stop = sol.t[-1]
+        elif sol.status == 1 and len(sol.t_events[2]) and not (len(sol.t_events[0]) or len(sol.t_events[1])):
+            t_stop = float(sol.t_events[2][0])
+            method["stopped"] = (f"at t = {t_stop:.0f} s of {t_end:.0f} s: the work budget of {MAX_EVALUATIONS:,} "
+                                 "evaluations of the vector field ran out")
         elif sol.status == 1:
             which = "theta" if len(sol.t_events[0]) else "depth"
             t_stop = float(sol.t_events[0][0] if which == "theta" else sol.t_events[1][0])
@@ -276,15 +340,19 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         outcome, period, amp, growth, settled = classify(t_all, x_all)
         if outcome == "converged" and not eq_stable:
             outcome = "not_settled"  # decaying, but not to the equilibrium: it is unstable here
+        if "stopped" in method:  # judged on what was integrated, as a shorter run would be
+            if outcome == "growing":
+                outcome = "not_settled"
+            break
         if outcome not in ("growing", "not_settled"):
             break
-        if t_end >= max_extend * duration:
+        if t_end >= t_max:
             if outcome == "not_settled":  # reported as such: its amplitude is no cycle's
                 break
             departure = (f"oscillation still growing by {100 * growth:.2g} % per cycle at t = {t_end:.0f} s"
                          if growth is not None else f"motion still growing at t = {t_end:.0f} s")
             break
-        t0, y0, t_end = t_end, sol.y[:, -1], min(2 * t_end, max_extend * duration)
+        t0, y0, t_end = t_end, sol.y[:, -1], min(2 * t_end, t_max)
     t_all, x_all = np.concatenate(ts), np.concatenate(xs, axis=1)
     if departure:
         outcome = "departed"

@@ -23,12 +23,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design import Design
+from ..errors import InputError
 from .crossings import find_crossings
-from .ensemble import integrate_ensemble
+from .ensemble import integrate_ensemble, stable_step
 
 __all__ = ["TolerancePoint", "DisturbanceTolerance", "disturbance_tolerance", "tolerance_speeds", "smallest_text"]
 
 THETA_GRID_DEG = np.array([0.25, 0.5, 1, 2, 3, 5, 7.5, 10, 15, 20, 30, 45, 60, 80])
+# the work of the ensemble: RK4 steps per run (every run of a stage advances together).
+# The baseline needs 9,700 (8000 s at 0.83 s); 100,000 is about two minutes of this VM
+MAX_STEPS = 100_000
 W_GRID = np.array([0.01, 0.02, 0.03, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0])
 
 
@@ -278,6 +282,12 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
         # captured), within 4 x the requested duration
         D = float(np.clip(5.0 / max(sigma.min(), 1e-12), duration, 4 * duration))
         duration = D
+        dt = stable_step(field, u)
+        if D / dt > MAX_STEPS:
+            raise InputError(
+                f"the tolerance runs ({D:g} s at RK4 steps of {dt:.3g} s, set by the fastest closed-loop "
+                f"eigenvalue) need {D / dt:.3g} steps, at most {MAX_STEPS:,}: these gains are too fast "
+                "for the ensemble; raise T_C'", key="T_C", value=float(cs.T_C))
         th, ww = _smallest_not_rejected(field, u, sigma, [(np.radians(THETA_GRID_DEG), 0), (W_GRID, 1)], D,
                                         rounds=rounds, progress=progress)
     cyc = [None] * len(u)

@@ -157,7 +157,7 @@ def eigen_tables(design: Design, T_C: float | None = None, points: dict | None =
         Tp = 2 * np.pi / pair.imag if pair is not None else None
         meas, outcome = None, None
         if simulate_points:
-            sim = simulate(design, u, K=cs.K, duration=duration, max_extend=1.0)
+            sim = simulate(design, u, K=cs.K, duration=duration, max_extend=1.0, shorten=True)
             outcome = sim.outcome
             meas = sim.period or _oscillation_period(sim.t, sim.x[0])
         rows.append(TableRow(label, float(u), tuple(complex(e) for e in ev), Tp,
@@ -171,7 +171,7 @@ def eigen_tables(design: Design, T_C: float | None = None, points: dict | None =
             if simulate_points and c.kind == "hopf":
                 key = round(c.u_ratio, 12)
                 if key not in runs_at:
-                    sim = simulate(design, c.u_ratio, K=cs.K, duration=duration, max_extend=1.0)
+                    sim = simulate(design, c.u_ratio, K=cs.K, duration=duration, max_extend=1.0, shorten=True)
                     runs_at[key] = sim.period or _oscillation_period(sim.t, sim.x[0])
                 meas_c = runs_at[key]
             crit.append(TableRow(label, c.u_ratio, tuple(complex(e) for e in evc), per,
@@ -305,7 +305,7 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
                                "stable": p.stable})
     sims = []
     for us in (np.linspace(lo, hi, n_sim) if n_sim else []):
-        r = simulate(design, us, K=cs.K, duration=duration)
+        r = simulate(design, us, K=cs.K, duration=duration, shorten=True)
         sims.append({"u_ratio": float(us), "outcome": r.outcome, "theta_deg": r.amplitude["theta_deg"],
                      "period": r.period})
     return AmplitudeResponse(design=design, T_C=T_C, equilibria=tuple(segs), predictions=preds,

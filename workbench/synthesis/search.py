@@ -365,7 +365,7 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
         from ..analysis.simulate import simulate
 
         for u in (verified[0] + 0.01 * (1 - verified[0]), verified[1] - 0.01 * (verified[1] - 1)):
-            r = simulate(design, u, K=K, duration=2000.0)
+            r = simulate(design, u, K=K, duration=2000.0, shorten=True)
             edges.append({"u_ratio": float(u), "outcome": r.outcome,
                           "theta_deg": r.amplitude["theta_deg"]})
     pdl_iv = None

@@ -578,7 +578,7 @@ def _analyse(d: Design, outputs: dict, K, nominal: Design) -> dict:
     if outputs.get("simulate"):
         from ..analysis.simulate import simulate
 
-        res["simulations"] = [{"u_ratio": u, "outcome": simulate(d, u, K=K, duration=600.0, max_extend=1.0).outcome}
+        res["simulations"] = [{"u_ratio": u, "outcome": simulate(d, u, K=K, duration=600.0, max_extend=1.0, shorten=True).outcome}
                               for u in outputs["simulate"]]
     return res
 
