@@ -22,6 +22,19 @@ from functools import lru_cache
 
 import numpy as np
 
+from ._checks import (
+    SPEED,
+    T_C_PRIME,
+    checked,
+    finite_array,
+    gains,
+    is_design,
+    is_model,
+    one_of,
+    optional,
+    real,
+    weights,
+)
 from .dynamics import ReducedModel
 from .errors import UncontrollableError
 from .linear import dimensionless_parts, system_matrices
@@ -67,6 +80,7 @@ class ControlLaw:
                 "coefficients": list(self.coefficients)}
 
 
+@checked(T_C_prime=finite_array(lo=0.01, hi=1.0e4), U0=SPEED, L=real(0.01, 1000.0, unit='m'), n=one_of(4, 5))
 def desired_coefficients(T_C_prime, U0: float, L: float, n: int = 4) -> np.ndarray:
     """Coefficients [1, 4a, 6a^2, 4a^3, a^4] of (s + a)^4 with a = U0 / (L T_C') (1/s)
     (of (s + a)^n for ``n`` states: 5 with integral action).
@@ -172,6 +186,7 @@ def gains_for_polynomials(model: ReducedModel, coefficients, U0: float | None = 
     return c @ R[::-1]
 
 
+@checked(model=is_model, T_C_prime=optional(T_C_PRIME), coefficients=optional(finite_array((4, 5))), U0=optional(SPEED))
 def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
                    coefficients=None, U0: float | None = None) -> ControlLaw:
     """The paper's controller: all four poles at -1/T_C at U0 (or a given polynomial).
@@ -199,6 +214,7 @@ def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
                       coefficients=tuple(float(c) for c in coefficients), T_C=T_C_prime)
 
 
+@checked(model=is_model, Q=weights, R=real(0.0, lo_open=True), U0=optional(SPEED), scale=finite_array(lo=0.0, lo_open=True))
 def lqr_gains(model: ReducedModel, Q, R: float, U0: float | None = None, *, scale=1.0) -> np.ndarray:
     """LQR gains at U0: K = R^-1 B^T P with P the stabilising solution of the Riccati
     equation A^T P + P A - P B R^-1 B^T P + Q = 0 (as python-control's ``lqr``).
@@ -262,6 +278,7 @@ def checked_gains(design, K) -> np.ndarray:
     return K
 
 
+@checked(design=is_design, T_C_prime=optional(T_C_PRIME))
 def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:
     """The gains a design uses: its explicit ``[controller] K`` or its LQR if it has one
     and no T_C' is asked for, else pole placement of all four poles at -1/T_C at U0.
@@ -298,6 +315,7 @@ def nominal_poles(design) -> np.ndarray:
     return np.array(sorted(p, key=lambda z: (z.real, z.imag)))
 
 
+@checked(design=is_design, T_C_levels=finite_array(lo=0.01, hi=1.0e4))
 def family_gains(design, T_C_levels) -> np.ndarray:
     """Gains (n, 4) of the design's family over ``T_C_levels`` (T_C', the rows of a map).
 
@@ -325,6 +343,7 @@ def family_gains(design, T_C_levels) -> np.ndarray:
     return gains_for_polynomials(model, coeffs)
 
 
+@checked(design=is_design, U=optional(SPEED), K=optional(gains()), T_C=optional(T_C_PRIME))
 def closed_loop_ss(design, U: float | None = None, *, K=None, T_C: float | None = None):
     """The linear closed loop x' = (A(U) - B(U) K) x + e_w d_w as a python-control
     :class:`control.StateSpace`.

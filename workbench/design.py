@@ -54,6 +54,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ._checks import checked, optional, path_like, strings
 from .errors import InputError
 from .vehicles import Vehicle, load_vehicle
 from .vehicles._toml import as_float, as_str, check_keys, read_toml
@@ -341,6 +342,7 @@ class Design:
         }
 
 
+@checked(overrides=optional(strings))
 def default_design(overrides: list[str] | None = None) -> Design:
     """The built-in baseline design, with ``KEY=VALUE`` overrides applied."""
     raw = dict(BASELINE)
@@ -348,6 +350,7 @@ def default_design(overrides: list[str] | None = None) -> Design:
     return _build(raw, source="built-in", overridden=over, base=Path.cwd())
 
 
+@checked(path=optional(path_like), overrides=optional(strings))
 def load_design(path: str | Path | None = None, overrides: list[str] | None = None) -> Design:
     """Load a design file; ``None`` gives the built-in baseline.
 

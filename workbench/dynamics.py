@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from ._checks import checked, flag, is_design
 from .design import Design
 from .errors import InputError
 
@@ -100,6 +101,7 @@ class ReducedModel:
         return asdict(self)
 
 
+@checked(design=is_design, allow_trim=flag)
 def reduced_model(design: Design, *, allow_trim: bool = False) -> ReducedModel:
     """Reduced coefficients of ``design`` (eqns 6-8 and 13).
 

@@ -17,6 +17,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._checks import (
+    SPEED,
+    checked,
+    design_or_model,
+    finite_array,
+    is_model,
+    one_of,
+    optional,
+)
 from .dynamics import ReducedModel
 
 __all__ = ["STATE_NAMES", "plant_parts", "dimensionless_parts", "system_matrices", "closed_loop_matrix", "plant"]
@@ -81,6 +90,7 @@ def dimensionless_parts(model: ReducedModel, U0: float | None = None):
     return t, A0h, A1h, bh
 
 
+@checked(model=is_model, U=finite_array(lo=0.0, lo_open=True, hi=250.0), n=one_of(4, 5))
 def system_matrices(model: ReducedModel, U, n: int = 4):
     """A(U) (4x4) and B(U) (4x1) of eqns (9)-(12) of the plant ``model`` (a
     :class:`~workbench.dynamics.ReducedModel`) at speed U (m/s).
@@ -95,6 +105,7 @@ def system_matrices(model: ReducedModel, U, n: int = 4):
     return A, B
 
 
+@checked(model=is_model, K=finite_array((4, 5)), U=finite_array(lo=0.0, lo_open=True, hi=250.0))
 def closed_loop_matrix(model: ReducedModel, K, U):
     """A(U) - B(U) K (1/s) for gains ``K`` (delta = -K x) of the plant ``model``
     (a :class:`~workbench.dynamics.ReducedModel`).
@@ -108,6 +119,7 @@ def closed_loop_matrix(model: ReducedModel, K, U):
     return A - B * K[..., None, :]
 
 
+@checked(model_or_design=design_or_model, U=optional(SPEED), n=optional(one_of(4, 5)))
 def plant(model_or_design, U: float | None = None, *, n: int | None = None):
     """A python-control :class:`control.StateSpace` of eqns (9)-(12) at speed U.
 

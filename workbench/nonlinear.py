@@ -33,6 +33,7 @@ from itertools import product
 
 import numpy as np
 
+from ._checks import SPEED, T_C_PRIME, checked, flag, gains, is_design, optional
 from .design import Design
 from .dynamics import ReducedModel, reduced_model
 from .jets import Jet, JetOps, NumpyOps
@@ -359,6 +360,7 @@ def directional_derivatives(p: ReducedModel, U, K, delta_sat: float, V):
     return 2 * c[2], 6 * c[3]
 
 
+@checked(design=is_design, U=optional(SPEED), K=optional(gains()), T_C=optional(T_C_PRIME), drag=flag)
 def closed_loop_system(design: Design, U: float | None = None, *, K=None, T_C: float | None = None,
                        drag: bool = True):
     """The nonlinear closed loop (the full model, eqns 1-4 with saturation and drag) at

@@ -36,13 +36,16 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_pdf import PdfPages
-from matplotlib.figure import Figure  # pages are Figures, not pyplot: no backend is changed
+from matplotlib.figure import (
+    Figure,  # pages are Figures, not pyplot: no backend is changed
+)
 
-from .progress import Progress  # noqa: F401 - the report's bar (and the name the tests use)
 from . import __version__, plots
+from ._checks import checked, designs, flag, path_like
 from ._format import eigenvalue_text, eigenvalues_text
 from .analysis.margins import KNOT
 from .design import Design
+from .progress import Progress  # noqa: F401 - the report's bar (and the name the tests use)
 
 __all__ = ["build_report", "PAGES", "PAGE_TITLES", "verdict", "compute", "ReportData"]
 
@@ -233,7 +236,9 @@ class _Pool:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
-        from .synthesis.executors import _die_with_parent  # the sweep's: a killed report leaves no workers
+        from .synthesis.executors import (
+            _die_with_parent,  # the sweep's: a killed report leaves no workers
+        )
 
         self.pool = ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("fork"), initializer=_die_with_parent)
 
@@ -1184,6 +1189,7 @@ _DRAW_RANK = {_table_page: 1, _differences_page: 1, _time_history_page: 2, _ampl
 _STUDY_RANK = 5
 
 
+@checked(designs=designs, path=path_like, quick=flag, progress=flag)
 def build_report(designs, path, *, quick: bool = False, progress: bool = True, sweep=None):
     """Write the PDF report of ``designs`` (the first is reported in detail) to ``path``.
 

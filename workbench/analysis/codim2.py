@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import checked, flag, instance, integer, is_design, real
 from ..control_law import family_gains
 from ..design import Design
 from ..dynamics import reduced_model
@@ -271,6 +272,7 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
     return tuple(sorted(out, key=lambda p: (p.kind, p.u_ratio)))
 
 
+@checked(design=is_design, bmap=instance('.analysis.maps:BifurcationMap'))
 def codim2_points(design: Design, bmap) -> tuple:
     """Every codimension-2 point of the map ``bmap`` of ``design``: GH on its Hopf
     curves (``bmap`` must carry l1), then BT, ZH, HH."""
@@ -322,6 +324,7 @@ def _folds_at(design, T: float, u_near: float, drag: bool, max_amplitude_deg: fl
             if k == "LPC"]
 
 
+@checked(design=is_design, bmap=instance('.analysis.maps:BifurcationMap'), drag=flag, max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), max_levels=integer(1, 20000))
 def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: float = 60.0,
                 max_levels: int = 30, gh_points=None, progress=None) -> tuple:
     """The fold-of-cycles curve from each GH point of the map (see :class:`FoldCurve`).

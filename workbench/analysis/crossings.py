@@ -19,11 +19,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._checks import T_C_PRIME, checked, gains, is_design, optional, real_range
 from ..control_law import design_gains, desired_coefficients, gains_for_polynomials
 from ..design import Design
 from ..dynamics import ReducedModel, reduced_model
-from .charpoly import (charpoly_basis, charpoly_magnitudes, hopf_omega2, hurwitz_h, hurwitz_poly, hurwitz_values,
-                       pder, peval)
+from .charpoly import (
+    charpoly_basis,
+    charpoly_magnitudes,
+    hopf_omega2,
+    hurwitz_h,
+    hurwitz_poly,
+    hurwitz_values,
+    pder,
+    peval,
+)
 from .roots import horner, refine_sign_change, row_lists, sign_change_roots
 from .stability import StableInterval, hurwitz_status, stability_pieces, stable_interval
 
@@ -253,6 +262,7 @@ def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
                   dlam=np.concatenate([dl_p, dl_h])[order])
 
 
+@checked(design=is_design, T_C=optional(T_C_PRIME), K=optional(gains()), u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')))
 def find_crossings(design: Design, T_C: float | None = None, K=None, *,
                    u_ratio_range: tuple[float, float] | None = None) -> CrossingSet:
     """Every crossing of the imaginary axis in the design's U/U0 range.

@@ -20,6 +20,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import (
+    T_C_PRIME,
+    U_RATIO,
+    checked,
+    flag,
+    gains,
+    is_design,
+    optional,
+    real,
+    real_range,
+)
 from ..design import Design
 from .collocation import ContinuationSettings, Orbit, continue_from_hopf, orbit_at
 from .crossings import find_crossings
@@ -190,6 +201,7 @@ def _state_scale(design, omega: float, n: int) -> np.ndarray:
     return np.array(sc[:n])
 
 
+@checked(design=is_design, T_C=optional(T_C_PRIME), drag=flag, max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), K=optional(gains()))
 def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = True,
                    max_amplitude_deg: float = 60.0, settings: ContinuationSettings | None = None,
                    K=None, hopf_filter=None) -> CycleBranches:
@@ -274,6 +286,7 @@ def hopf_points_in_T_C(design: Design, u_ratio: float, T_C_range: tuple[float, f
     return out
 
 
+@checked(design=is_design, u_ratio=U_RATIO, drag=flag, max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), T_C_range=optional(real_range(0.01, 1.0e4, "T_C'")))
 def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, max_amplitude_deg: float = 60.0,
                           settings: ContinuationSettings | None = None,
                           T_C_range: tuple[float, float] | None = None) -> CycleBranches:

@@ -6,10 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import T_C_PRIME, checked, finite_array, gains, is_design, optional
+from ..control_law import design_gains
 from ..design import Design
 from ..dynamics import reduced_model
 from ..linear import closed_loop_matrix
-from ..control_law import design_gains
 from .roots import bisect_change
 
 __all__ = ["EigenSweep", "eigen_sweep", "closed_loop_eigenvalues", "classify_unstable", "PointEigenvalues",
@@ -35,6 +36,7 @@ def classify_unstable(eigenvalues: np.ndarray, im_tol: float = 1e-9):
     return n_real, n_pairs
 
 
+@checked(design=is_design, u_ratio=finite_array(lo=0.0, lo_open=True, hi=10.0), T_C=optional(T_C_PRIME), K=optional(gains()))
 def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K=None) -> np.ndarray:
     """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0; shape u_ratio.shape + (4,).
 
@@ -159,6 +161,7 @@ class EigenSweep:
         return plots.ResultPlot.of(plots.plot_root_locus(self, ax=ax))
 
 
+@checked(design=is_design, u_ratio=optional(finite_array(lo=0.0, lo_open=True, hi=10.0)), T_C=optional(T_C_PRIME), K=optional(gains()))
 def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) -> EigenSweep:
     """Eigenvalues along U/U0 (default: 400 points over the design's range).
 

@@ -25,12 +25,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._checks import (
+    checked,
+    flag,
+    grid_or_flag,
+    integer,
+    is_design,
+    optional,
+    real_range,
+    reals,
+    text,
+)
 from ..constants import REGION_GRID
+from ..control_law import family_gains
 from ..design import Design
 from ..dynamics import reduced_model
 from ..linear import closed_loop_matrix
 from .charpoly import charpoly_basis, hopf_omega2, hurwitz_values
-from ..control_law import family_gains
 from .crossings import crossings_batch
 from .eigen import _frozen, classify_unstable
 from .roots import bisect_change
@@ -952,6 +963,7 @@ def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
     return RegionGrid(u_ratio=_frozen(u), T_C=_frozen(T), n_real=_frozen(nr), n_pairs=_frozen(npairs))
 
 
+@checked(design=is_design, levels=optional(integer(2, 20000)), T_C_range=optional(real_range(0.01, 1.0e4, "T_C'")), u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')), regions=grid_or_flag, l1=flag, codim2=flag, strips=flag, strip_halvings=integer(0, 60))
 def bifurcation_map(design: Design, *, levels: int | None = None,
                     T_C_range: tuple[float, float] | None = None,
                     u_ratio_range: tuple[float, float] | None = None,
@@ -1052,6 +1064,7 @@ class MapFamily:
         return plots.ResultPlot.of(plots.plot_family(self, ax=ax, **kwargs))
 
 
+@checked(design=is_design, parameter=text, values=reals(min_len=1, max_len=200))
 def map_family(design: Design, parameter: str, values, **kwargs) -> MapFamily:
     """Maps of ``design`` with ``parameter`` (one of FAMILY_PARAMETERS) set to each of
     ``values``; ``kwargs`` go to :func:`bifurcation_map`."""

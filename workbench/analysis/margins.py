@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .._checks import checked, instance, integer, is_design, optional, real, strings
 from ..design import Design
 from .crossings import find_crossings
 
@@ -70,6 +71,7 @@ class SpeedMargins:
         return "; ".join(parts)
 
 
+@checked(design=is_design, cs=optional(instance('.analysis.crossings:CrossingSet')))
 def speed_margins(design: Design, cs=None) -> SpeedMargins:
     """The speed margins of the design at its own gains (``cs``: its crossings, if known)."""
     cs = cs or find_crossings(design)
@@ -158,6 +160,7 @@ def _same(a, b, tol=0.02) -> bool:
                for x, y in zip(a, b))
 
 
+@checked(design=is_design, factor=real(1.0, 100.0, lo_open=True), n=integer(2, 1000), rtol=real(1e-12, 0.1, lo_open=True), sides=strings)
 def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float = 1e-5,
                sides: tuple[str, ...] = ("below", "above")) -> TCMargins:
     """The nearest T_C' below and above the design's where the stable interval around
@@ -283,6 +286,7 @@ class Sensitivity:
         return out
 
 
+@checked(design=is_design, rel=real(0.0, 0.9, lo_open=True), coefficients=strings)
 def coefficient_sensitivity(design: Design, rel: float = 0.10, coefficients=COEFFICIENTS) -> Sensitivity:
     """The stable interval of ``design`` (its nominal gains) with each of
     ``coefficients`` (Vehicle attributes) scaled by (1 - band) and (1 + band), one at a

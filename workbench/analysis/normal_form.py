@@ -42,10 +42,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import T_C_PRIME, checked, gains, is_design, optional
 from ..design import Design
 from ..dynamics import reduced_model
-from ..nonlinear import ClosedLoop, closed_loop, directional_derivatives
 from ..linear import closed_loop_matrix
+from ..nonlinear import ClosedLoop, closed_loop, directional_derivatives
 from .crossings import Crossing, find_crossings
 
 __all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_normal_form", "pitchfork_normal_form",
@@ -194,8 +195,8 @@ def lyapunov_coefficients(f, J, omega: float) -> tuple[float, float]:
 def model_lyapunov_coefficients(design: Design, U: float, K, omega: float) -> tuple[float, float]:
     """l1 and l2 of the model without cross-flow drag at a Hopf point: speed U (m/s),
     gains K (4, or 5 with integral action), frequency omega (rad/s).  See :func:`lyapunov_coefficients`."""
-    from ..nonlinear import smooth_rhs
     from ..jets import JetOps
+    from ..nonlinear import smooth_rhs
 
     model = reduced_model(design)
     K = np.asarray(K, dtype=float)
@@ -522,6 +523,7 @@ def with_normal_forms(cs):
     return replace(cs, crossings=tuple(nf.crossing for nf in nfs)), nfs
 
 
+@checked(design=is_design, T_C=optional(T_C_PRIME), K=optional(gains()))
 def normal_forms(design: Design, T_C: float | None = None, K=None):
     """Normal forms at every crossing of the design (Hopf and pitchfork), in u order,
     for its own gains, a pole placement at ``T_C`` (T_C') or explicit gains ``K``."""

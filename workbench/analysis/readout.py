@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import T_C_PRIME, U_RATIO, checked, is_design
 from .._format import eigenvalue_text
 from ..control_law import family_gains
 from ..design import Design
@@ -67,6 +68,7 @@ class PointReadout:
         return "\n".join(lines)
 
 
+@checked(design=is_design, u_ratio=U_RATIO, T_C=T_C_PRIME)
 def point_readout(design: Design, u_ratio: float, T_C: float) -> PointReadout:
     """The readout at (``u_ratio`` = U/U0, ``T_C`` = T_C') for the design's gain
     family (see the module)."""

@@ -29,11 +29,21 @@ even while z is still drifting back.
 from __future__ import annotations
 
 import warnings
-
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._checks import (
+    T_C_PRIME,
+    U_RATIO,
+    checked,
+    finite_array,
+    flag,
+    gains,
+    is_design,
+    optional,
+    real,
+)
 from ..constants import STANDARD_HEAVE_DISTURBANCE
 from ..design import Design
 from ..nonlinear import ClosedLoop, closed_loop
@@ -193,6 +203,7 @@ STIFFNESS = 30.0
 MAX_INCIDENCE = 1.0
 
 
+@checked(design=is_design, u_ratio=U_RATIO, T_C=optional(T_C_PRIME), K=optional(gains()), x0=optional(finite_array((4, 5))), disturbance_w=real(), duration=real(0.0, lo_open=True, unit='s'), drag=flag, depth_limit=real(0.0, lo_open=True, unit='m'), rtol=real(1e-13, 1e-3), max_extend=real(1.0, 100.0), sample_dt=optional(real(0.0, 100.0, lo_open=True, unit='s')), shorten=flag)
 def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
              x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = 2000.0,
              drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,

@@ -6,16 +6,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import checked, designs, flag, grid_or_flag, integer, optional
+from .._format import complex_text
+from ..analysis.crossings import find_crossings
 from ..analysis.maps import BifurcationMap, bifurcation_map
 from ..analysis.normal_form import with_normal_forms
-from ..analysis.crossings import find_crossings
-from .._format import complex_text
 from ..control_law import design_gains, nominal_poles
 from ..design import Design
 
 __all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
 
-from ..constants import OFFSET_FRACTION_OF_WEIGHT, REGION_GRID_COARSE, STANDARD_DISTURBANCE  # noqa: E402
+from ..constants import (  # noqa: E402
+    OFFSET_FRACTION_OF_WEIGHT,
+    REGION_GRID_COARSE,
+    STANDARD_DISTURBANCE,
+)
 
 
 @dataclass(frozen=True)
@@ -153,6 +158,7 @@ def _tol_text(t: dict) -> str:
     return smallest_text(t)
 
 
+@checked(designs=designs, levels=optional(integer(2, 20000)), regions=grid_or_flag, tolerance=flag)
 def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, tolerance: bool = False,
             progress=None) -> Comparison:
     """Maps and summaries of several designs (in the first design's map window).

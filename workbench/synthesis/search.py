@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._checks import checked, flag, instance, is_design, optional, real
 from ..analysis.crossings import find_crossings, gains_for_levels
 from ..design import Design
 from ..dynamics import reduced_model
@@ -278,6 +279,7 @@ def _degrees(rad: float | None) -> float | None:
     return None if rad is None else float(np.degrees(rad))
 
 
+@checked(design=is_design, constraints=optional(instance('.synthesis.lmi:Constraints')), tol=real(1e-6, 0.5, unit='U/U0'), hi_max=optional(real(1.0, 10.0, lo_open=True, unit='U/U0')), direct=flag, simulate_edges=flag, pdl=flag)
 def optimize(design: Design, constraints: Constraints | None = None, *, tol: float = 1e-3,
              hi_max: float | None = None, direct: bool = True, simulate_edges: bool = True,
              pdl: bool = True) -> OptimizationResult:
@@ -417,9 +419,8 @@ def provenance(result: OptimizationResult, which: str = "lmi") -> tuple:
 
 def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str:
     """Write the optimised gains as a design file that every command accepts."""
-    from pathlib import Path
-
     from dataclasses import replace
+    from pathlib import Path
 
     d = result.design
     K = result.K if which == "lmi" else result.direct_search["K"]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import checked, integer, is_design, optional, text
 from ..analysis.crossings import find_crossings
 from ..analysis.maps import MapFamily, bifurcation_map
 from ..constants import REGION_GRID_STUDY
@@ -85,6 +86,7 @@ class TrimStudy:
 TRIM_VALUES = (0.0, 0.005, 0.01, 0.02)
 
 
+@checked(design=is_design, name=text, levels=optional(integer(2, 20000)))
 def run_study(design: Design, name: str, *, levels: int | None = None):
     """Run the study ``name`` (one of :data:`STUDIES`, or ``"trim"``) on (a copy of)
     ``design``, with maps of ``levels`` T_C' levels (default: the design's)."""

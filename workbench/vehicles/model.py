@@ -24,6 +24,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .._checks import checked, optional, path_like
 from ..errors import InputError
 from ._toml import as_float, as_str, check_keys, read_toml
 from .hull import Hull
@@ -215,6 +216,7 @@ def _resolve(spec: str | Path, base: Path | None) -> tuple[Path, str]:
     return p, str(p)
 
 
+@checked(spec=path_like, base=optional(path_like))
 def load_vehicle(spec: str | Path = "suboff", *, base: Path | None = None) -> Vehicle:
     """Load a vehicle by preset name (``"suboff"``, ``"npsauv"``) or TOML path.
 

@@ -1,0 +1,342 @@
+"""Argument checks for the public Python API: the same refusals as the CLI's.
+
+A function of ``workbench.__all__`` that is given a value it cannot use raises
+:class:`~workbench.errors.InputError` naming the function, the argument, the value and
+what is allowed, before any work: never a LinAlgError, TypeError or IndexError from
+deep inside numpy, never a hang on NaN, never a silent answer for a reversed range.
+
+Each public function declares its checks with :func:`checked`::
+
+    @checked(design=is_design, T_C=optional(real(0.01, 1e4)), K=optional(gains()))
+    def find_crossings(design, T_C=None, K=None): ...
+
+A check is a function ``(value) -> value`` (possibly converted, e.g. to a float) that
+raises ``ValueError`` with what is allowed; :func:`checked` turns that into the
+InputError.  Arguments without a check are passed through unchanged.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import math
+import numbers
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["checked", "finite_array", "T_C_PRIME", "U_RATIO", "SPEED", "is_design", "is_model", "optional", "real", "integer", "flag", "gains", "real_range",
+           "one_of", "reals", "text", "matrix", "design_or_model"]
+
+
+def checked(**checks: Callable[[Any], Any]):
+    """Decorate a public function with argument checks (see the module docstring)."""
+
+    def wrap(fn):
+        sig = inspect.signature(fn)
+        unknown = set(checks) - set(sig.parameters)
+        if unknown:  # a check for a parameter the function does not have is a bug here
+            raise TypeError(f"{fn.__name__}: checks for unknown parameters {sorted(unknown)}")
+
+        @functools.wraps(fn)
+        def inner(*args, **kwargs):
+            try:
+                bound = sig.bind(*args, **kwargs)
+            except TypeError as exc:
+                raise InputError(str(exc), source=f"workbench.{fn.__name__}") from None
+            for name, check in checks.items():
+                if name in bound.arguments:
+                    value = bound.arguments[name]
+                    try:
+                        bound.arguments[name] = check(value)
+                    except (ValueError, TypeError) as exc:
+                        raise InputError(str(exc), source=f"workbench.{fn.__name__}", key=name,
+                                         value=_shown(value)) from None
+            return fn(*bound.args, **bound.kwargs)
+
+        return inner
+
+    return wrap
+
+
+def _shown(value):
+    """The value as the message shows it (short, whatever its type)."""
+    r = repr(value)
+    return value if len(r) <= 60 else r[:57] + "..."
+
+
+def optional(check):
+    """None, or a value passing ``check``."""
+
+    def c(v):
+        return None if v is None else check(v)
+
+    return c
+
+
+def _number(v) -> float:
+    if isinstance(v, np.ndarray) and v.ndim == 0 and v.dtype.kind in "fiu":
+        v = v[()]
+    if isinstance(v, bool) or not isinstance(v, numbers.Real | np.floating | np.integer):
+        raise TypeError(f"must be a real number, not {type(v).__name__}")
+    try:
+        x = float(v)
+    except OverflowError:
+        raise ValueError("must be a finite number") from None
+    if not math.isfinite(x):
+        raise ValueError("must be a finite number")
+    return x
+
+
+def real(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False, unit: str = ""):
+    """A finite real number in [lo, hi] (or (lo, hi] with ``lo_open``), as a float."""
+    what = (f"a number {'>' if lo_open else '>='} {lo:g}" if hi is None else
+            f"a number from {lo:g} to {hi:g}" if lo is not None else f"a number <= {hi:g}") if (
+        lo is not None or hi is not None) else "a finite number"
+    what += f" ({unit})" if unit else ""
+
+    def c(v):
+        x = _number(v)
+        if lo is not None and (x < lo or (lo_open and x == lo)):
+            raise ValueError(f"must be {what}")
+        if hi is not None and x > hi:
+            raise ValueError(f"must be {what}")
+        return x
+
+    return c
+
+
+def integer(lo: int, hi: int):
+    """An integer (int or integral numpy integer, not bool or float) in [lo, hi]."""
+
+    def c(v):
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral | np.integer):
+            raise TypeError(f"must be an integer from {lo} to {hi}, not {type(v).__name__}")
+        if not lo <= int(v) <= hi:
+            raise ValueError(f"must be an integer from {lo} to {hi}")
+        return int(v)
+
+    return c
+
+
+def flag(v):
+    """True or False (numpy bools too), nothing else."""
+    if isinstance(v, bool | np.bool_):
+        return bool(v)
+    raise TypeError(f"must be True or False, not {type(v).__name__}")
+
+
+def text(v):
+    """A string."""
+    if not isinstance(v, str):
+        raise TypeError(f"must be a string, not {type(v).__name__}")
+    return v
+
+
+def one_of(*choices):
+    """One of ``choices``."""
+
+    def c(v):
+        if not isinstance(v, str | int | float) or v not in choices:
+            raise ValueError(f"must be one of {', '.join(map(repr, choices))}")
+        return v
+
+    return c
+
+
+def _array(v, what: str) -> np.ndarray:
+    if isinstance(v, str | bytes | dict) or v is None:
+        raise TypeError(f"must be {what}, not {type(v).__name__}")
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise TypeError(f"must be {what}") from None
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"must be {what}")
+    return a
+
+
+def gains(n: tuple[int, ...] = (4, 5)):
+    """Gains delta = -K x: a flat sequence of 4 (or 5, with integral action) finite numbers."""
+    what = " or ".join(map(str, n)) + " finite gains (delta = -K x, SI)"
+
+    def c(v):
+        a = _array(v, what)
+        if a.ndim != 1 or a.shape[0] not in n:
+            raise ValueError(f"must be {what}")
+        return a
+
+    return c
+
+
+def reals(lo: float | None = None, hi: float | None = None, *, min_len: int = 1, max_len: int = 100_000):
+    """A number or a sequence of finite numbers in [lo, hi], as a 1-d float array (a
+    scalar stays a 0-d array)."""
+    span = ("" if lo is None and hi is None else f" from {lo:g}" if hi is None else
+            f" from {lo:g} to {hi:g}" if lo is not None else f" up to {hi:g}")
+    what = f"finite numbers{span}"
+
+    def c(v):
+        a = _array(v, what)
+        if a.ndim > 1 or (a.ndim == 1 and not min_len <= a.size <= max_len):
+            raise ValueError(f"must be a number or a flat list of {min_len} to {max_len:,} {what}")
+        if (lo is not None and np.any(a < lo)) or (hi is not None and np.any(a > hi)):
+            raise ValueError(f"must be {what}")
+        return a if a.ndim else float(a)
+
+    return c
+
+
+def matrix(shape: tuple[int, int]):
+    """A finite real matrix of the given shape."""
+    what = f"a finite {shape[0]} x {shape[1]} matrix"
+
+    def c(v):
+        a = _array(v, what)
+        if a.ndim == 0:
+            a = np.diag(np.full(shape[0], float(a)))
+        elif a.ndim == 1 and a.shape[0] == shape[0] and shape[0] == shape[1]:
+            a = np.diag(a)
+        if a.shape != shape:
+            raise ValueError(f"must be {what} (or its diagonal)")
+        return a
+
+    return c
+
+
+def real_range(lo: float, hi: float, unit: str = ""):
+    """(a, b) with lo <= a < b <= hi, as a tuple of floats."""
+    what = f"(low, high) with {lo:g} <= low < high <= {hi:g}" + (f" ({unit})" if unit else "")
+
+    def c(v):
+        a = _array(v, what)
+        if a.shape != (2,) or not (lo <= a[0] < a[1] <= hi):
+            raise ValueError(f"must be {what}")
+        return (float(a[0]), float(a[1]))
+
+    return c
+
+
+def is_design(v):
+    """A :class:`~workbench.design.Design` (from :func:`workbench.load_design`)."""
+    from .design import Design
+
+    if not isinstance(v, Design):
+        raise TypeError(f"must be a Design (workbench.load_design), not {type(v).__name__}")
+    return v
+
+
+def is_model(v):
+    """A :class:`~workbench.dynamics.ReducedModel` (from :func:`workbench.reduced_model`)."""
+    from .dynamics import ReducedModel
+
+    if not isinstance(v, ReducedModel):
+        raise TypeError(f"must be a ReducedModel (workbench.reduced_model), not {type(v).__name__}")
+    return v
+
+
+def design_or_model(v):
+    """A Design or a ReducedModel."""
+    from .design import Design
+    from .dynamics import ReducedModel
+
+    if not isinstance(v, Design | ReducedModel):
+        raise TypeError(f"must be a Design or a ReducedModel, not {type(v).__name__}")
+    return v
+
+
+def finite_array(last: tuple[int, ...] | None = None, *, lo: float | None = None, lo_open: bool = False,
+                 hi: float | None = None):
+    """Any-shaped finite real array (last axis of a length in ``last``), bounded."""
+    what = "finite numbers" + (f" ({' or '.join(map(str, last))} along the last axis)" if last else "")
+    if lo is not None:
+        what += f", {'>' if lo_open else '>='} {lo:g}"
+    if hi is not None:
+        what += f", <= {hi:g}"
+
+    def c(v):
+        a = _array(v, what)
+        if last is not None and (a.ndim == 0 or a.shape[-1] not in last):
+            raise ValueError(f"must be {what}")
+        if lo is not None and np.any((a <= lo) if lo_open else (a < lo)):
+            raise ValueError(f"must be {what}")
+        if hi is not None and np.any(a > hi):
+            raise ValueError(f"must be {what}")
+        return v
+
+    return c
+
+
+#: T_C' as a design file allows it (dimensionless)
+T_C_PRIME = real(0.01, 1.0e4, unit="dimensionless T_C'")
+#: U/U0 as the CLI allows it
+U_RATIO = real(0.0, 10.0, lo_open=True, unit="U/U0")
+#: a speed U (m/s): up to 10 x the largest U0
+SPEED = real(0.0, 250.0, lo_open=True, unit="m/s")
+
+
+def designs(v):
+    """A non-empty sequence of Designs."""
+    from .design import Design
+
+    if isinstance(v, Design | str | bytes) or not hasattr(v, "__iter__"):
+        raise TypeError(f"must be a sequence of Designs, not {type(v).__name__}")
+    out = list(v)
+    if not out or not all(isinstance(x, Design) for x in out):
+        raise ValueError("must be a non-empty sequence of Designs (workbench.load_design)")
+    return out
+
+
+def path_like(v):
+    """A file path (str or os.PathLike)."""
+    import os
+
+    if not isinstance(v, str | os.PathLike) or (isinstance(v, str) and not v):
+        raise TypeError(f"must be a path (str or pathlib.Path), not {type(v).__name__}")
+    return v
+
+
+def strings(v):
+    """A sequence of strings (not one string)."""
+    if isinstance(v, str | bytes) or not hasattr(v, "__iter__"):
+        raise TypeError(f"must be a list of strings, not {type(v).__name__}")
+    out = list(v)
+    if not all(isinstance(x, str) for x in out):
+        raise TypeError("must be a list of strings")
+    return out
+
+
+def weights(v):
+    """LQR weights: n (diagonal) or n x n, n = 4 or 5, finite."""
+    a = _array(v, "4 or 5 finite weights or a 4 x 4 / 5 x 5 matrix")
+    if not ((a.ndim == 1 and a.shape[0] in (4, 5)) or (a.ndim == 2 and a.shape[0] == a.shape[1]
+                                                         and a.shape[0] in (4, 5))):
+        raise ValueError("must be 4 or 5 finite weights or a 4 x 4 / 5 x 5 matrix")
+    return v
+
+
+def grid_or_flag(v):
+    """False/True, or a grid (n_T, n_u) of two integers from 2 to 2000."""
+    if isinstance(v, bool | np.bool_):
+        return bool(v)
+    if isinstance(v, str | bytes) or not hasattr(v, "__len__") or len(v) != 2:
+        raise TypeError("must be False, True or a grid (n_T, n_u) of two integers")
+    return tuple(integer(2, 2000)(x) for x in v)
+
+
+def instance(cls_path: str):
+    """An instance of the class at ``module:Name`` (imported when checked)."""
+
+    def c(v):
+        import importlib
+
+        mod, name = cls_path.split(":")
+        cls = getattr(importlib.import_module(mod, __package__), name)
+        if not isinstance(v, cls):
+            raise TypeError(f"must be a {name}, not {type(v).__name__}")
+        return v
+
+    return c
