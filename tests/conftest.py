@@ -18,6 +18,16 @@ from workbench.design import load_design
 from workbench.dynamics import reduced_model
 
 ROOT = Path(__file__).resolve().parents[1]
+
+#: Hypothesis example counts are multiplied by this: 1 in the suite, 20 for the fuzz
+#: campaign run by hand (``WORKBENCH_FUZZ_SCALE=20 python -m pytest tests/test_fuzz.py
+#: tests/test_api_checks.py tests/test_oracle.py tests/test_design.py``).
+FUZZ_SCALE = int(os.environ.get("WORKBENCH_FUZZ_SCALE", "1"))
+
+
+def examples(n: int) -> int:
+    """``n`` hypothesis examples, times :data:`FUZZ_SCALE`."""
+    return n * FUZZ_SCALE
 DESIGNS = ROOT / "designs"
 
 

@@ -22,6 +22,8 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
+from conftest import examples  # noqa: E402
+
 # arguments that take objects of the library's own making (checked where they are used)
 UNCHECKED = {"progress", "settings", "branches", "hopf_filter", "gh_points", "sweep", "kwargs"}
 # values no argument of the API accepts
@@ -140,7 +142,7 @@ junk = st.one_of(numbers, st.text(max_size=5), st.none(), st.booleans(), st.list
                  st.sampled_from(BAD))
 
 
-@settings(max_examples=120, deadline=None, derandomize=True, database=None,
+@settings(max_examples=examples(120), deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(case=st.sampled_from(cases()), value=junk)
 def test_any_value_of_any_argument_is_an_answer_or_an_input_error(valid, case, value):

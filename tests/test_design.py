@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import DESIGNS
+from conftest import DESIGNS, examples
 from workbench.design import DESIGN_KEYS, load_design
 from workbench.errors import InputError
 
@@ -130,7 +130,7 @@ def _equal_designs(a, b):
     assert da == db and a.vehicle.path == b.vehicle.path
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(name=_TEXT, desc=_TEXT, U0=st.floats(0.1, 25.0), z_GB=st.floats(1e-4, 2.0), T_C=st.floats(0.01, 1e4),
        alpha=st.floats(0.0, 1.0), C_D=st.floats(0.0, 10.0), ctl=st.sampled_from(["pole", "K", "lqr", "integral"]),
        studies=st.lists(st.sampled_from(["speed", "trim", "planes"]), max_size=2, unique=True))

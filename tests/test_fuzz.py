@@ -23,6 +23,8 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
+from conftest import examples  # noqa: E402
+
 from workbench.cli import main  # noqa: E402
 from workbench.design import DESIGN_KEYS  # noqa: E402
 
@@ -30,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SUBOFF = (ROOT / "workbench" / "vehicles" / "presets" / "suboff.toml").read_text()
 BASELINE = (ROOT / "designs" / "suboff-baseline.toml").read_text()
 
-FUZZ = settings(max_examples=60, deadline=None, derandomize=True, database=None,
+FUZZ = settings(max_examples=examples(60), deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
@@ -60,8 +62,10 @@ def check(args: list[str], outputs: list[Path] = ()) -> int:
         for p in outputs:
             assert not p.exists(), (args, p)
         assert not [q for p in outputs for q in p.parent.glob(f".{p.name}.*.tmp")], args
-    elif "--json" in args and args[args.index("--json") + 1] == "-":
-        _strict(out)
+    else:  # a successful run prints no warning (glyphs, overflow, solver chatter)
+        assert "Warning" not in err and "warning" not in err, (args, err)
+        if "--json" in args and args[args.index("--json") + 1] == "-":
+            _strict(out)
     return code
 
 
@@ -112,7 +116,7 @@ def test_eig_and_crossings_never_crash(over, tc, u):
     check(["eig", *set_args(over), *extra, *(["--u-ratio", u] if u is not None else []), "--json", "-"])
 
 
-@settings(FUZZ, max_examples=25)
+@settings(FUZZ, max_examples=examples(25))
 @given(over=overrides, regions=st.booleans())
 def test_map_never_crashes_and_writes_all_or_nothing(over, regions, tmp_path_factory):
     d = tmp_path_factory.mktemp("map")
@@ -125,7 +129,7 @@ def test_map_never_crashes_and_writes_all_or_nothing(over, regions, tmp_path_fac
         _strict(js.read_text())
 
 
-@settings(FUZZ, max_examples=20)
+@settings(FUZZ, max_examples=examples(20))
 @given(over=overrides, u=st.sampled_from(["0.3", "0.9", "1.05", "1.5"]) | option_numbers, dist=st.sampled_from(
     ["w=0.03", "theta=0.1,z=1", "w=", "x=1", "theta=2", "w=nan", "q=1e300", "z=1e3", ""]),
     duration=st.sampled_from(["50", "200", "0", "-1", "1e9", "nan", "abc"]))
@@ -142,7 +146,7 @@ bad_override = st.tuples(st.sampled_from(["U0", "T_C", "z_GB", "plane_scale", "m
                                           "nosuch", "9" * 400])).map(lambda kv: f"{kv[0]}={kv[1]}")
 
 
-@settings(FUZZ, max_examples=30)
+@settings(FUZZ, max_examples=examples(30))
 @given(cmd=st.sampled_from(["report", "verify", "optimize", "compare", "study", "tune"]), bad=bad_override)
 def test_slow_commands_refuse_bad_input_at_once(cmd, bad, tmp_path_factory):
     d = tmp_path_factory.mktemp(cmd)
@@ -184,7 +188,7 @@ def mutate(text: str, data) -> str:
     return "\n".join(lines) + "\n"
 
 
-@settings(FUZZ, max_examples=60)
+@settings(FUZZ, max_examples=examples(60))
 @given(data=st.data())
 def test_mutated_design_files_never_crash(data, tmp_path_factory):
     d = tmp_path_factory.mktemp("design")
@@ -193,7 +197,7 @@ def test_mutated_design_files_never_crash(data, tmp_path_factory):
     check(["crossings", f, "--json", "-"])
 
 
-@settings(FUZZ, max_examples=60)
+@settings(FUZZ, max_examples=examples(60))
 @given(data=st.data())
 def test_mutated_vehicle_files_never_crash(data, tmp_path_factory):
     d = tmp_path_factory.mktemp("vehicle")
@@ -263,7 +267,7 @@ def sweep_specs(draw):
     return text
 
 
-@settings(FUZZ, max_examples=40)
+@settings(FUZZ, max_examples=examples(40))
 @given(text=sweep_specs())
 def test_sweep_specs_never_crash(text, tmp_path_factory):
     d = tmp_path_factory.mktemp("sweep")

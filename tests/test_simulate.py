@@ -235,8 +235,9 @@ def test_verify_needs_an_existing_folder(cli, tmp_path):
 
 
 def test_immediate_departure_is_reported_not_raised():
-    """At 60 U0 the loop departs within a second: no trend to judge, still a clean result."""
-    r = simulate(load_design(), 60.0, duration=50)
+    """At 10 U0 (the largest U/U0 allowed) the loop departs within 5 s: no trend to
+    judge, still a clean result."""
+    r = simulate(load_design(), 10.0, duration=50)
     assert r.outcome == "departed" and r.departure and r.t[-1] == pytest.approx(r.t_end)
     assert r.t_end < 5.0
 
