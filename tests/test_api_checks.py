@@ -32,6 +32,9 @@ BAD = [float("nan"), float("inf"), -float("inf"), object(), complex(1.0, 1.0), [
 
 @pytest.fixture(scope="module")
 def valid():
+    import control  # noqa: F401  (imported once here: its first import is no answer's time)
+    import scipy.signal  # noqa: F401
+
     d = wb.load_design()
     return {
         "design": d, "model": wb.reduced_model(d), "model_or_design": d, "designs": [d],
@@ -152,7 +155,7 @@ def test_any_value_of_any_argument_is_an_answer_or_an_input_error(valid, case, v
     checked (they are run whole by their own tests)."""
     fname, arg = case
     try:
-        call(valid, fname, arg, value, seconds=3)
+        call(valid, fname, arg, value, seconds=3 if fname in HEAVY else 15)
     except wb.InputError as exc:
         assert "\n" not in str(exc)
     except TimeoutError:

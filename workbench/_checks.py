@@ -173,8 +173,8 @@ def gains(n: tuple[int, ...] = (4, 5)):
 
 
 def reals(lo: float | None = None, hi: float | None = None, *, min_len: int = 1, max_len: int = 100_000):
-    """A number or a sequence of finite numbers in [lo, hi], as a 1-d float array (a
-    scalar stays a 0-d array)."""
+    """A number or a sequence of finite numbers in [lo, hi], as a list of floats (a
+    number is a list of one)."""
     span = ("" if lo is None and hi is None else f" from {lo:g}" if hi is None else
             f" from {lo:g} to {hi:g}" if lo is not None else f" up to {hi:g}")
     what = f"finite numbers{span}"
@@ -185,7 +185,7 @@ def reals(lo: float | None = None, hi: float | None = None, *, min_len: int = 1,
             raise ValueError(f"must be a number or a flat list of {min_len} to {max_len:,} {what}")
         if (lo is not None and np.any(a < lo)) or (hi is not None and np.any(a > hi)):
             raise ValueError(f"must be {what}")
-        return a if a.ndim else float(a)
+        return [float(x) for x in np.atleast_1d(a)]
 
     return c
 

@@ -8,7 +8,11 @@ from __future__ import annotations
 
 __all__ = ["STANDARD_HEAVE_DISTURBANCE", "STANDARD_DISTURBANCE", "MAP_U_RATIO", "MAP_T_C", "MAP_LEVELS",
            "REPORT_STUDIES", "KNOT", "OFFSET_FRACTION_OF_WEIGHT", "REGION_GRID", "REGION_GRID_COARSE",
-           "REGION_GRID_STUDY"]
+           "REGION_GRID_STUDY", "DELTA_SAT_MIN"]
+
+#: The smallest plane saturation angle (rad) a vehicle or design may give: below it the
+#: saturated loop's normal forms lose every digit (1e-150 gave NaN in l1).
+DELTA_SAT_MIN = 1e-4
 
 #: The seed paper's standard disturbance: an initial heave velocity of 0.03 m/s.
 STANDARD_HEAVE_DISTURBANCE = 0.03

@@ -204,7 +204,10 @@ def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
     U0 = model.U0 if U0 is None else U0
     if coefficients is None:
         if T_C_prime is None:
-            raise ValueError("give T_C_prime or coefficients")
+            from .errors import InputError
+
+            raise InputError("give T_C_prime or coefficients", source="workbench.pole_placement",
+                             key="T_C_prime", value=None)
         coefficients = desired_coefficients(T_C_prime, U0, model.L)
     else:
         coefficients = np.asarray(coefficients, dtype=float)

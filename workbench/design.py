@@ -102,7 +102,7 @@ PLANE_SCALE_RANGE = (0.01, 100.0)
 U_RATIO_MAX = 10.0
 #: The smallest plane saturation angle (rad): below it tanh(delta / delta_sat) and the
 #: normal forms' 1/delta_sat^2 terms overflow.
-DELTA_SAT_MIN = 1e-4
+from .constants import DELTA_SAT_MIN  # noqa: E402  (re-exported: its old home)
 
 from .constants import MAP_LEVELS, MAP_T_C, MAP_U_RATIO, REPORT_STUDIES  # noqa: E402
 
@@ -256,7 +256,7 @@ class Design:
         raw["vehicle"] = self.vehicle_spec
         raw.update(changes)
         keep = None if "vehicle" in changes else self.vehicle
-        return _build(raw, source=self.source, overridden=set(changes), base=Path.cwd(),
+        return _build(raw, source=self.source, overridden=set(changes), base=Path.cwd(), overrides_by="Design.with_",
                       vehicle=keep)
 
     def to_toml(self, header: str = "", *, path: str | Path | None = None) -> str:
@@ -491,8 +491,8 @@ def _apply_overrides(raw: dict, overrides: list[str]) -> set[str]:
 
 
 def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
-           vehicle: Vehicle | None = None) -> Design:
-    src = lambda k: "--set" if k in overridden else source  # noqa: E731
+           vehicle: Vehicle | None = None, overrides_by: str = "--set") -> Design:
+    src = lambda k: overrides_by if k in overridden else source  # noqa: E731
     check_keys(raw, _TOP_KEYS, _REQUIRED, source=source)
     name = as_str(raw.get("name", DEFAULT_NAME), source=src("name"), key="name")
     desc = as_str(raw.get("description", ""), source=src("description"), key="description")

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import T_C_PRIME, checked, finite_array, gains, is_design, optional
+from .._checks import T_C_PRIME, checked, finite_array, gains, is_design, optional, reals
 from ..control_law import design_gains
 from ..design import Design
 from ..dynamics import reduced_model
@@ -161,7 +161,7 @@ class EigenSweep:
         return plots.ResultPlot.of(plots.plot_root_locus(self, ax=ax))
 
 
-@checked(design=is_design, u_ratio=optional(finite_array(lo=0.0, lo_open=True, hi=10.0)), T_C=optional(T_C_PRIME), K=optional(gains()))
+@checked(design=is_design, u_ratio=optional(reals(1e-9, 10.0, min_len=2)), T_C=optional(T_C_PRIME), K=optional(gains()))
 def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) -> EigenSweep:
     """Eigenvalues along U/U0 (default: 400 points over the design's range).
 

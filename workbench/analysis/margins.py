@@ -181,7 +181,10 @@ def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float 
     """
     bad = [x for x in sides if x not in ("below", "above")]
     if bad or not sides:
-        raise ValueError(f"sides must be 'below' and/or 'above', not {sides!r}")
+        from ..errors import InputError
+
+        raise InputError("must be 'below' and/or 'above'", source="workbench.tc_margins", key="sides",
+                         value=list(sides))
     T0 = design.T_C
     lo_lim = max(design.T_C_range[0], T0 / factor) if design.T_C_range[0] < T0 else T0 / factor
     hi_lim = T0 * factor

@@ -192,6 +192,7 @@ MIN_SAMPLES = 10
 # the work of one run: at least duration / max_step steps; 100,000 is about a minute
 # on a 2-core VM (the baseline's 2000 s is 400 steps)
 MAX_STEPS = 100_000
+MAX_SAMPLES = 1_000_000  # points of the returned time series (before any extension)
 # and at most this many evaluations of the vector field (DOP853 makes 12 a step; LSODA
 # on a saturating stiff loop several per second of simulated time): about a minute
 MAX_EVALUATIONS = 600_000
@@ -203,7 +204,7 @@ STIFFNESS = 30.0
 MAX_INCIDENCE = 1.0
 
 
-@checked(design=is_design, u_ratio=U_RATIO, T_C=optional(T_C_PRIME), K=optional(gains()), x0=optional(finite_array((4, 5))), disturbance_w=real(), duration=real(0.0, lo_open=True, unit='s'), drag=flag, depth_limit=real(0.0, lo_open=True, unit='m'), rtol=real(1e-13, 1e-3), max_extend=real(1.0, 100.0), sample_dt=optional(real(0.0, 100.0, lo_open=True, unit='s')), shorten=flag)
+@checked(design=is_design, u_ratio=U_RATIO, T_C=optional(T_C_PRIME), K=optional(gains()), x0=optional(finite_array((4, 5))), disturbance_w=real(), duration=real(0.0, lo_open=True, unit='s'), drag=flag, depth_limit=real(0.0, lo_open=True, unit='m'), rtol=real(1e-13, 1e-3), max_extend=real(1.0, 100.0), sample_dt=optional(real(1e-3, 100.0, unit='s')), shorten=flag)
 def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
              x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = 2000.0,
              drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,
@@ -274,6 +275,9 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     asked = duration
     if duration > MAX_STEPS * max_step and shorten:
         duration = MAX_STEPS * max_step
+    if sample_dt is not None and duration / sample_dt > MAX_SAMPLES:
+        raise InputError(f"gives {duration / sample_dt:.3g} samples of the run, at most {MAX_SAMPLES:,}",
+                         key="sample_dt", value=sample_dt)
     if duration > MAX_STEPS * max_step * (1 + 1e-12):
         raise InputError(f"asks for {duration / max_step:.3g} integration steps of at most {max_step:.3g} s "
                          f"(a twentieth of the shortest period), at most {MAX_STEPS:,}: at most "

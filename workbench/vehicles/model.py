@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from .._checks import checked, optional, path_like
+from ..constants import DELTA_SAT_MIN
 from ..errors import InputError
 from ._toml import as_float, as_str, check_keys, read_toml
 from .hull import Hull
@@ -326,9 +327,9 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
     C_D, delta_sat = q("defaults", "C_D"), q("defaults", "delta_sat")
     if not 0 <= C_D <= 10:
         raise InputError("must be >= 0 and <= 10", source=source, key="defaults.C_D", value=C_D)
-    if not 0 < delta_sat <= 1.5707963267948966:
-        raise InputError("must be > 0 and <= pi/2 (rad)", source=source, key="defaults.delta_sat",
-                         value=delta_sat)
+    if not DELTA_SAT_MIN <= delta_sat <= 1.5707963267948966:
+        raise InputError(f"must be > 0 and <= pi/2 (rad), at least {DELTA_SAT_MIN:g}", source=source,
+                         key="defaults.delta_sat", value=delta_sat)
     for k, v_ in (("stern_planes.Z_delta", Z_ds), ("stern_planes.M_delta", M_ds),
                   ("bow_planes.Z_delta", Z_db), ("bow_planes.M_delta", M_db),
                   ("mass.m_prime", m_prime), ("mass.Iy_prime", Iy_prime)):
@@ -383,11 +384,20 @@ def _one_of(mass: dict, dim: str, prime: str, to_prime, q, source: str) -> float
     return to_prime(value) if key == dim else value
 
 
+HULL_SIZE_MAX = 1000.0  # m: no hull station or beam farther from the origin
+
+
 def _parse_hull(h: dict, *, source: str, prov: dict) -> Hull:
     profile = h["profile"]
     if profile == "groves1989":
         check_keys(h, {"profile", "x_nose"}, {"x_nose"}, source=source, prefix="hull.")
         x_nose = _quantity(h["x_nose"], source=source, key="hull.x_nose", prov=prov)
+        from .hull import _GROVES_BREAKS_FT, FT
+
+        length = _GROVES_BREAKS_FT[-1] * FT
+        if not 0.0 < x_nose < length:  # the origin (the centre of buoyancy) is on the hull
+            raise InputError(f"must be between 0 and the profile's length {length:.4g} m (the nose ahead of "
+                             "the origin, the tail behind it)", source=source, key="hull.x_nose", value=x_nose)
         return Hull("groves1989", x_nose=x_nose, n_per_piece=32)
     if profile == "table":
         check_keys(h, {"profile", "x", "b", "source", "assumed", "note"}, {"x", "b"},
@@ -407,6 +417,9 @@ def _parse_hull(h: dict, *, source: str, prov: dict) -> Hull:
                              key="hull.x", value=xs)
         if any(v < 0 for v in b):
             raise InputError("beams must be >= 0 (m)", source=source, key="hull.b", value=bs)
+        if any(abs(v) > HULL_SIZE_MAX for v in x + b):
+            raise InputError(f"stations and beams must be within {HULL_SIZE_MAX:g} m of the origin",
+                             source=source, key="hull", value=[xs, bs])
         src = h.get("source")
         if not src and h.get("assumed") is not True:
             raise InputError("has no provenance: give source = \"...\" or assumed = true",
