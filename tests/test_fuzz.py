@@ -20,10 +20,9 @@ from pathlib import Path
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
+from conftest import examples  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
-
-from conftest import examples  # noqa: E402
 
 from workbench.cli import main  # noqa: E402
 from workbench.design import DESIGN_KEYS  # noqa: E402
