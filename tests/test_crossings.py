@@ -203,3 +203,25 @@ def test_integral_action_keeps_its_hopf_crossings_in_a_wide_window(sets, window,
     assert iv is not None and ivn is not None and iv[0] == pytest.approx(ivn[0], abs=1e-9)
     for u in np.linspace(iv[0] + 1e-3, min(iv[1] or 2.0, 2.0) - 1e-3, 25):
         assert np.max(closed_loop_eigenvalues(wide, u).real) < 0
+
+
+def test_a_slow_integral_autopilot_keeps_its_hopf_crossing_and_its_frequency():
+    """Issue 20 campaign (oracle test at 20x): SUBOFF at U0 0.25 m/s, z_GB 1 m,
+    alpha 1, T_C' 10^4, integral action.  omega^2 = (c4 c1 - c0) / (c4 c3 - c2) is a
+    ratio of two cancellations there (c0, c1 ~ 1e-21): it came out 1/0, a crossing with
+    omega = inf and RuntimeWarnings.  The Hopf point is at U/U0 0.8331174, and its
+    omega is the eigenvalues' (1.2507 rad/s), with no warning."""
+    import warnings
+
+    from workbench.analysis.eigen import closed_loop_eigenvalues
+
+    d = load_design(None, ["U0=0.25", "z_GB=1.0", "T_C=10000.0", "alpha=1.0", 'controller.type="integral"',
+                           "map.u_ratio=[0.1, 2.0]"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cs = find_crossings(d)
+    hopf = [c for c in cs.crossings if c.kind == "hopf"]
+    assert len(hopf) == 1 and hopf[0].u_ratio == pytest.approx(0.8331174, abs=1e-6)
+    ev = closed_loop_eigenvalues(d, hopf[0].u_ratio)
+    k = np.argmin(np.abs(ev.real) + np.where(ev.imag > 0.1, 0, np.inf))
+    assert hopf[0].omega == pytest.approx(ev[k].imag, rel=1e-6) and hopf[0].transversality > 0

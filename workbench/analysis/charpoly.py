@@ -281,9 +281,25 @@ def hopf_omega2(cv: np.ndarray) -> np.ndarray:
     """omega^2 of the imaginary pair at a Hopf point (Delta_(n-1) = 0), from c values
     (n, ...): c1/c3 for n = 4, (c4 c1 - c0)/(c4 c3 - c2) for n = 5."""
     n = cv.shape[0]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         if n == 4:
             return cv[1] / cv[3]
         if n == 5:
-            return (cv[4] * cv[1] - cv[0]) / (cv[4] * cv[3] - cv[2])
+            # x = omega^2 is the common root of Im p(i w) / w = x^2 - c3 x + c1 and
+            # Re p(i w) = c4 x^2 - c2 x + c0.  Eliminating x^2 gives (c4 c1 - c0) / (c4 c3 - c2),
+            # a ratio of two cancellations: with a slow integral (c0, c1 ~ 1e-21 beside
+            # c2 ~ 0.03) both are below rounding and it came out 0/0 or 1/0 (omega = inf).
+            # So: the two roots of the first quadratic, each computed without cancellation,
+            # and the one the second quadratic vanishes at (relative to its terms).
+            c0, c1, c2, c3, c4 = cv[0], cv[1], cv[2], cv[3], cv[4]
+            disc = c3 * c3 - 4.0 * c1
+            q = 0.5 * (c3 + np.copysign(np.sqrt(np.where(disc >= 0, disc, np.nan)), c3))
+            x = np.stack([q, c1 / q])
+
+            def rel(x):
+                return np.abs(c4 * x * x - c2 * x + c0) / (np.abs(c4) * x * x + np.abs(c2 * x) + np.abs(c0))
+
+            r = rel(x)
+            pick = np.where(np.nan_to_num(r[1], nan=np.inf) < np.nan_to_num(r[0], nan=np.inf), 1, 0)
+            return np.where(pick == 1, x[1], x[0])
     raise ValueError("4 or 5 states")
