@@ -153,27 +153,22 @@ def test_vehicle_without_bow_planes_refuses_alpha(tmp_path):
         load_design(None, [f"vehicle={p}", "alpha=0.5"])
 
 
-def test_a_hull_nose_far_from_the_origin_is_one_line(cli, tmp_path):
-    """Issue 20 campaign (20x fuzz): x_nose = 7.2e16 m gave "need at least one array to
-    concatenate" (exit 1) building the hull's quadrature nodes."""
+@pytest.mark.parametrize("old, new, words", [
+    # x_nose = 7.2e16 m gave "need at least one array to concatenate" (exit 1) building
+    # the hull's quadrature nodes
+    ("x_nose = { value = 2.01296", "x_nose = { value = 7.2e16", ["hull.x_nose", "4.356"]),
+    # defaults.delta_sat = 1.8e-303 gave NaN in the JSON (exit 1); a design's delta_sat
+    # was already bounded below by 1e-4
+    ("delta_sat = { value = 0.4", "delta_sat = { value = 1.8e-303", ["defaults.delta_sat", "0.0001"]),
+])
+def test_vehicle_values_the_20x_campaign_found_are_one_line(cli, tmp_path, old, new, words):
+    """Issue 20 campaign (20x fuzz): mutated vehicle files that were internal errors."""
     from importlib import resources
 
     text = (resources.files("workbench.vehicles") / "presets" / "suboff.toml").read_text()
-    (tmp_path / "v.toml").write_text(text.replace("x_nose = { value = 2.01296", "x_nose = { value = 7.2e16"))
+    assert old in text
+    (tmp_path / "v.toml").write_text(text.replace(old, new))
     d = tmp_path / "d.toml"
     d.write_text('vehicle = "v.toml"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n')
     r = cli("crossings", d)
-    assert r.code == 2 and r.err.count("\n") == 1 and "hull.x_nose" in r.err and "4.356" in r.err, r.err
-
-
-def test_a_vanishing_saturation_angle_in_a_vehicle_file_is_one_line(cli, tmp_path):
-    """Issue 20 campaign (20x fuzz): a vehicle's defaults.delta_sat = 1.8e-303 gave NaN
-    in the JSON (exit 1); a design's delta_sat was already bounded below by 1e-4."""
-    from importlib import resources
-
-    text = (resources.files("workbench.vehicles") / "presets" / "suboff.toml").read_text()
-    (tmp_path / "v.toml").write_text(text.replace("delta_sat = { value = 0.4", "delta_sat = { value = 1.8e-303"))
-    d = tmp_path / "d.toml"
-    d.write_text('vehicle = "v.toml"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n')
-    r = cli("crossings", d)
-    assert r.code == 2 and r.err.count("\n") == 1 and "defaults.delta_sat" in r.err and "0.0001" in r.err, r.err
+    assert r.code == 2 and r.err.count("\n") == 1 and all(w in r.err for w in words), r.err

@@ -5,7 +5,9 @@ A function of ``workbench.__all__`` that is given a value it cannot use raises
 what is allowed, before any work: never a LinAlgError, TypeError or IndexError from
 deep inside numpy, never a hang on NaN, never a silent answer for a reversed range.
 
-Each public function declares its checks with :func:`checked`::
+Only calls from outside the package are checked (the package's own calls, in inner
+loops, pass straight through).  Each public function declares its checks with
+:func:`checked`::
 
     @checked(design=is_design, T_C=optional(real(0.01, 1e4)), K=optional(gains()))
     def find_crossings(design, T_C=None, K=None): ...
@@ -21,6 +23,7 @@ import functools
 import inspect
 import math
 import numbers
+import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -29,11 +32,21 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["checked", "finite_array", "T_C_PRIME", "U_RATIO", "SPEED", "is_design", "is_model", "optional", "real", "integer", "flag", "gains", "real_range",
-           "one_of", "reals", "text", "matrix", "design_or_model"]
+           "one_of", "reals", "text", "design_or_model", "designs",
+           "path_like", "strings", "weights", "grid_or_flag", "instance"]
+
+
+#: Callers whose module name starts so are the package itself: their calls are not
+#: checked again (closed_loop_matrix is called in the exact core's inner loops, where a
+#: check would triple its cost; the CLI checks its input where it reads it).
+_INSIDE = "workbench."
 
 
 def checked(**checks: Callable[[Any], Any]):
-    """Decorate a public function with argument checks (see the module docstring)."""
+    """Decorate a public function with argument checks (see the module docstring).
+
+    The checks guard the boundary: a call from a module of the package itself goes
+    straight through (see ``_INSIDE``)."""
 
     def wrap(fn):
         sig = inspect.signature(fn)
@@ -41,21 +54,38 @@ def checked(**checks: Callable[[Any], Any]):
         if unknown:  # a check for a parameter the function does not have is a bug here
             raise TypeError(f"{fn.__name__}: checks for unknown parameters {sorted(unknown)}")
 
+        params = sig.parameters
+        positional = [n for n, p in params.items() if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+        required = {n for n, p in params.items() if p.default is p.empty
+                    and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
+        open_ended = any(p.kind == p.VAR_POSITIONAL for p in params.values())
+        any_keyword = any(p.kind == p.VAR_KEYWORD for p in params.values())
+        where = f"workbench.{fn.__name__}"
+
+        def check(name, value):
+            try:
+                return checks[name](value)
+            except (ValueError, TypeError) as exc:
+                raise InputError(str(exc), source=where, key=name, value=_shown(value)) from None
+
         @functools.wraps(fn)
         def inner(*args, **kwargs):
-            try:
-                bound = sig.bind(*args, **kwargs)
-            except TypeError as exc:
-                raise InputError(str(exc), source=f"workbench.{fn.__name__}") from None
-            for name, check in checks.items():
-                if name in bound.arguments:
-                    value = bound.arguments[name]
-                    try:
-                        bound.arguments[name] = check(value)
-                    except (ValueError, TypeError) as exc:
-                        raise InputError(str(exc), source=f"workbench.{fn.__name__}", key=name,
-                                         value=_shown(value)) from None
-            return fn(*bound.args, **bound.kwargs)
+            if sys._getframe(1).f_globals.get("__name__", "").startswith(_INSIDE):
+                return fn(*args, **kwargs)  # a call from inside the package: checked at its boundary
+            # the arguments are matched by hand (inspect.Signature.bind costs more than
+            # the call of a small function such as closed_loop_matrix); only a call
+            # with the wrong arguments goes to bind, for its message
+            given = positional[:len(args)]
+            if ((len(args) > len(positional) and not open_ended) or not required <= {*given, *kwargs}
+                    or any(k in given or (k not in params and not any_keyword) for k in kwargs)):
+                try:
+                    sig.bind(*args, **kwargs)
+                except TypeError as exc:
+                    raise InputError(str(exc), source=where) from None
+            args = tuple(check(n, a) if n in checks else a for n, a in zip(given, args)) + args[len(given):]
+            for k in checks.keys() & kwargs.keys():
+                kwargs[k] = check(k, kwargs[k])
+            return fn(*args, **kwargs)
 
         return inner
 
@@ -154,7 +184,7 @@ def _array(v, what: str) -> np.ndarray:
         a = np.asarray(v, dtype=float)
     except (TypeError, ValueError, OverflowError):
         raise TypeError(f"must be {what}") from None
-    if not np.all(np.isfinite(a)):
+    if a.size and not (math.isfinite(a.min()) and math.isfinite(a.max())):  # NaN propagates through both
         raise ValueError(f"must be {what}")
     return a
 
@@ -190,23 +220,6 @@ def reals(lo: float | None = None, hi: float | None = None, *, min_len: int = 1,
     return c
 
 
-def matrix(shape: tuple[int, int]):
-    """A finite real matrix of the given shape."""
-    what = f"a finite {shape[0]} x {shape[1]} matrix"
-
-    def c(v):
-        a = _array(v, what)
-        if a.ndim == 0:
-            a = np.diag(np.full(shape[0], float(a)))
-        elif a.ndim == 1 and a.shape[0] == shape[0] and shape[0] == shape[1]:
-            a = np.diag(a)
-        if a.shape != shape:
-            raise ValueError(f"must be {what} (or its diagonal)")
-        return a
-
-    return c
-
-
 def real_range(lo: float, hi: float, unit: str = ""):
     """(a, b) with lo <= a < b <= hi, as a tuple of floats."""
     what = f"(low, high) with {lo:g} <= low < high <= {hi:g}" + (f" ({unit})" if unit else "")
@@ -220,30 +233,31 @@ def real_range(lo: float, hi: float, unit: str = ""):
     return c
 
 
+@functools.cache
+def _cls(module: str, name: str) -> type:
+    """A class of the package, imported when first checked (the checks sit below it)."""
+    import importlib
+
+    return getattr(importlib.import_module(module, __package__), name)
+
+
 def is_design(v):
     """A :class:`~workbench.design.Design` (from :func:`workbench.load_design`)."""
-    from .design import Design
-
-    if not isinstance(v, Design):
+    if not isinstance(v, _cls(".design", "Design")):
         raise TypeError(f"must be a Design (workbench.load_design), not {type(v).__name__}")
     return v
 
 
 def is_model(v):
     """A :class:`~workbench.dynamics.ReducedModel` (from :func:`workbench.reduced_model`)."""
-    from .dynamics import ReducedModel
-
-    if not isinstance(v, ReducedModel):
+    if not isinstance(v, _cls(".dynamics", "ReducedModel")):
         raise TypeError(f"must be a ReducedModel (workbench.reduced_model), not {type(v).__name__}")
     return v
 
 
 def design_or_model(v):
     """A Design or a ReducedModel."""
-    from .design import Design
-    from .dynamics import ReducedModel
-
-    if not isinstance(v, Design | ReducedModel):
+    if not isinstance(v, _cls(".design", "Design") | _cls(".dynamics", "ReducedModel")):
         raise TypeError(f"must be a Design or a ReducedModel, not {type(v).__name__}")
     return v
 
@@ -258,12 +272,17 @@ def finite_array(last: tuple[int, ...] | None = None, *, lo: float | None = None
         what += f", <= {hi:g}"
 
     def c(v):
+        if last is None and isinstance(v, float | int) and not isinstance(v, bool):  # a number: no numpy
+            if not (math.isfinite(v) and (lo is None or (v > lo if lo_open else v >= lo))
+                    and (hi is None or v <= hi)):
+                raise ValueError(f"must be {what}")
+            return v
         a = _array(v, what)
         if last is not None and (a.ndim == 0 or a.shape[-1] not in last):
             raise ValueError(f"must be {what}")
-        if lo is not None and np.any((a <= lo) if lo_open else (a < lo)):
+        if a.size and lo is not None and ((a.min() <= lo) if lo_open else (a.min() < lo)):
             raise ValueError(f"must be {what}")
-        if hi is not None and np.any(a > hi):
+        if a.size and hi is not None and a.max() > hi:
             raise ValueError(f"must be {what}")
         return v
 
@@ -280,8 +299,7 @@ SPEED = real(0.0, 250.0, lo_open=True, unit="m/s")
 
 def designs(v):
     """A non-empty sequence of Designs."""
-    from .design import Design
-
+    Design = _cls(".design", "Design")
     if isinstance(v, Design | str | bytes) or not hasattr(v, "__iter__"):
         raise TypeError(f"must be a sequence of Designs, not {type(v).__name__}")
     out = list(v)
@@ -330,12 +348,10 @@ def grid_or_flag(v):
 def instance(cls_path: str):
     """An instance of the class at ``module:Name`` (imported when checked)."""
 
-    def c(v):
-        import importlib
+    mod, name = cls_path.split(":")
 
-        mod, name = cls_path.split(":")
-        cls = getattr(importlib.import_module(mod, __package__), name)
-        if not isinstance(v, cls):
+    def c(v):
+        if not isinstance(v, _cls(mod, name)):
             raise TypeError(f"must be a {name}, not {type(v).__name__}")
         return v
 

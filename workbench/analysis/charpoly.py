@@ -299,7 +299,6 @@ def hopf_omega2(cv: np.ndarray) -> np.ndarray:
             def rel(x):
                 return np.abs(c4 * x * x - c2 * x + c0) / (np.abs(c4) * x * x + np.abs(c2 * x) + np.abs(c0))
 
-            r = rel(x)
-            pick = np.where(np.nan_to_num(r[1], nan=np.inf) < np.nan_to_num(r[0], nan=np.inf), 1, 0)
-            return np.where(pick == 1, x[1], x[0])
+            r = np.nan_to_num(rel(x), nan=np.inf)
+            return np.where(r[1] < r[0], x[1], x[0])
     raise ValueError("4 or 5 states")

@@ -249,8 +249,8 @@ def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
     ch = c[rows_h]
     u_h = _polish_hopf(ch, u_h, 2e-8 * (hi - lo))
     w2 = hopf_omega2(np.stack([peval(ch[:, i, :], u_h) for i in range(n)]))
-    # H = 0 with c1/c3 <= 0: roots +-a, not a crossing; nor where omega^2 is not finite
-    # (five states: c4 c3 - c2 = 0 with c4 c1 - c0 != 0, so p(i w) = 0 has no root)
+    # H = 0 with omega^2 <= 0: roots +-a, not a crossing; nor where omega^2 is not finite
+    # (NaN where Im p(i w) = 0 has no real root omega^2)
     real_pair = ~((w2 > 0) & np.isfinite(w2))
     rows_h, u_h, w = rows_h[~real_pair], u_h[~real_pair], np.sqrt(w2[~real_pair])
     dl_h = _dlambda(c[rows_h], u_h, 1j * w)

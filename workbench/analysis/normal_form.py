@@ -412,7 +412,7 @@ def pair_resolved(J: np.ndarray, omega: float) -> bool:
     """Whether double precision resolves J's critical pair +-i omega0 (rad/s).
 
     Two independent computations of omega0 must agree to ``OMEGA_AGREEMENT``: the
-    crossing's, from the characteristic polynomial (omega0^2 = c1/c3), and the
+    crossing's, from the characteristic polynomial (:func:`.charpoly.hopf_omega2`), and the
     imaginary part of the eigenvalue of J nearest i omega0.  Close to a Bogdanov-Takens
     point the pair splits from a double zero like sqrt(distance): below about 1e-8 rad/s
     the eigenvalues carry rounding of the size of omega0 itself (on the NPS AUV at
