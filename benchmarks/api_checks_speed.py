@@ -16,7 +16,7 @@ def main() -> None:
     if len(sys.argv) > 1:
         sys.path.insert(0, sys.argv[1])
     import workbench as wb
-    from workbench import linear
+    from workbench.model import plant as linear
 
     d = wb.load_design()
     m, K = wb.reduced_model(d), wb.design_gains(d)

@@ -40,9 +40,9 @@ def main():
         cyc = best(exe + ["cycles", "--tc", "10", "--json", str(Path(d) / "c.json")])
     print(f"imports {imp:.2f} s; report {rep:.2f} s = {rep / imp:.1f}x; verify {ver:.2f} s; cycles {cyc:.2f} s")
 
-    from workbench.analysis.ensemble import integrate_ensemble
-    from workbench.design import load_design
-    from workbench.vectorfield import dive_plane_field
+    from workbench.model.design import load_design
+    from workbench.model.vectorfield import dive_plane_field
+    from workbench.numerics.ensemble import integrate_ensemble
 
     F = dive_plane_field(load_design())
     N = 1000

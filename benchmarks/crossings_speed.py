@@ -9,8 +9,8 @@ from __future__ import annotations
 import dataclasses
 import time
 
-from workbench.analysis.crossings import find_crossings
-from workbench.design import load_design
+from workbench.linear.crossings import find_crossings
+from workbench.model.design import load_design
 
 
 def main() -> None:

@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from workbench.analysis.cycles import cycle_branches
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.control_law import design_gains
+from workbench.bifurcation.cycles import cycle_branches
+from workbench.model.control_law import design_gains
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
 
 T_C = 10.0
 
@@ -46,8 +46,8 @@ def ours(repeat: int = 3):
     fold = [p for k, p in b.special if k == "LPC"]
     t1 = min(times)
     # one branch alone (the first), timed the same way
-    from workbench.analysis.collocation import continue_from_hopf
-    from workbench.vectorfield import dive_plane_field
+    from workbench.model.vectorfield import dive_plane_field
+    from workbench.numerics.collocation import continue_from_hopf
 
     F = dive_plane_field(d, T_C=T_C, drag=False)
     scale = np.array([0.15, 0.1 * d.U0, 0.15 * b.hopf_omega, 10 * d.U0 / b.hopf_omega])

@@ -17,11 +17,11 @@ import time
 
 import numpy as np
 
-from workbench.analysis.maps import bifurcation_map
-from workbench.control_law import desired_coefficients
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.linear import system_matrices
+from workbench.linear.maps import bifurcation_map
+from workbench.model.control_law import desired_coefficients
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import system_matrices
 
 
 def best_of(fn, n=7):

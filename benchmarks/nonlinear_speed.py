@@ -11,12 +11,12 @@ import time
 
 import numpy as np
 
-from workbench.analysis.crossings import gains_for_levels
-from workbench.analysis.maps import bifurcation_map
-from workbench.analysis.normal_form import hopf_l1_batch
-from workbench.analysis.simulate import simulate
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
+from workbench.bifurcation.normal_form import hopf_l1_batch
+from workbench.linear.crossings import gains_for_levels
+from workbench.linear.maps import bifurcation_map
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.timedomain.simulate import simulate
 
 
 def best_of(fn, n=5):

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 
-from workbench.design import load_design
+from workbench.model.design import load_design
 from workbench.synthesis.search import optimize
 
 

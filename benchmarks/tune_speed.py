@@ -26,8 +26,8 @@ def main():
     matplotlib.use(backend)
     import matplotlib.pyplot as plt
 
-    from workbench.design import load_design
-    from workbench.tune import Tuner
+    from workbench.model.design import load_design
+    from workbench.presentation.tune import Tuner
 
     t = Tuner(load_design())
     plt.show(block=False)

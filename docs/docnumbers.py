@@ -75,7 +75,7 @@ def _controllers():
 @cache
 def _integral_cycles():
     import workbench as wb
-    from workbench.analysis.cycles import cycle_branches
+    from workbench.bifurcation.cycles import cycle_branches
 
     d = wb.load_design(ROOT / "designs" / "suboff-integral.toml")
     return cycle_branches(d, max_amplitude_deg=80.0)
@@ -84,7 +84,7 @@ def _integral_cycles():
 @cache
 def _folds_tc10():
     import workbench as wb
-    from workbench.analysis.cycles import cycle_branches
+    from workbench.bifurcation.cycles import cycle_branches
 
     d = wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"])
     return cycle_branches(d, drag=False)
@@ -104,8 +104,8 @@ def _drag_laws():
     """The baseline's H1 cycle at T_C' = 10 (supercritical): simulated amplitude against
     the drag-extended law, the paper's square-root law, and without drag."""
     import workbench as wb
-    from workbench.analysis.normal_form import normal_forms
-    from workbench.analysis.simulate import simulate
+    from workbench.bifurcation.normal_form import normal_forms
+    from workbench.timedomain.simulate import simulate
 
     d = wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"])
     cs, nfs = normal_forms(d)
@@ -195,7 +195,7 @@ def numbers() -> dict[str, str]:
     n["opt_exact_hi"] = f"{o['verified'][1]:.3f}"
 
     import workbench as wb
-    from workbench.analysis.maps import bifurcation_map
+    from workbench.linear.maps import bifurcation_map
 
     gh = sorted((p for p in bifurcation_map(d, codim2=True).codim2 if p.kind == "GH"), key=lambda p: p.u_ratio)
     for k, p in enumerate(gh[:2], start=1):
@@ -226,14 +226,14 @@ def vehicles_md() -> str:
     from importlib import resources
 
     lines = ["# Vehicles: every value and its source", "",
-             "Written by `docs/docnumbers.py` from the preset files in `workbench/vehicles/presets/`; a test "
+             "Written by `docs/docnumbers.py` from the preset files in `workbench/model/vehicles/presets/`; a test "
              "checks that it is current.  A value marked **assumed** is in no source: it is the project's "
              "documented choice, and a design can override it.  Coefficients are in the prime system on the "
              "vehicle's length L (forces by 1/2 rho U^2 L^2, moments by 1/2 rho U^2 L^3, with the matching "
              "powers of U and L for rates and accelerations).  The sign of every moment follows M = -x Z "
              "(docs/conventions.md).", ""]
     for name in ("suboff", "npsauv"):
-        data = tomllib.loads((resources.files("workbench.vehicles") / "presets" / f"{name}.toml").read_text())
+        data = tomllib.loads((resources.files("workbench.model.vehicles") / "presets" / f"{name}.toml").read_text())
         v = data["vehicle"]
         lines += [f"## `{name}`: {v.get('title', name)}", ""]
         if v.get("notes"):

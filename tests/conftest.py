@@ -13,9 +13,9 @@ import pytest
 # either side of midnight still have the same bytes (the reproducible-builds convention)
 os.environ.setdefault("SOURCE_DATE_EPOCH", "1797292800")  # 2026-12-15
 
-from workbench.control_law import CONTROLLABILITY_LIMIT, controllability_condition
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
+from workbench.model.control_law import CONTROLLABILITY_LIMIT, controllability_condition
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -61,7 +61,7 @@ class CLIResult:
 @pytest.fixture
 def cli(capsys):
     """Run ``workbench ARGS`` in-process; returns exit code, stdout, stderr."""
-    from workbench.cli import main
+    from workbench.presentation.cli import main
 
     def run(*args: str) -> CLIResult:
         try:

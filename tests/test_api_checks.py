@@ -19,9 +19,10 @@ import pytest
 import workbench as wb
 
 hypothesis = pytest.importorskip("hypothesis")
-from conftest import examples  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
+
+from conftest import examples  # noqa: E402
 
 # arguments that take objects of the library's own making (checked where they are used)
 UNCHECKED = {"progress", "settings", "branches", "hopf_filter", "gh_points", "sweep", "kwargs"}

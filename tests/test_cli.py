@@ -6,7 +6,6 @@ import json
 import os
 import subprocess
 import sys
-
 from pathlib import Path
 
 import pytest
@@ -144,7 +143,7 @@ COMMANDS_WITH_OUTPUT = ["eig", "simulate", "cycles", "tolerance", "verify", "opt
 
 @pytest.mark.parametrize("command", COMMANDS_WITH_OUTPUT)
 def test_every_command_writes_with_o_and_output_and_shows_examples(command):
-    from workbench.cli import _parser
+    from workbench.presentation.cli import _parser
 
     sub = _parser()._subparsers._group_actions[0].choices[command]
     opts = {o for a in sub._actions for o in a.option_strings}
@@ -156,7 +155,7 @@ def test_every_command_writes_with_o_and_output_and_shows_examples(command):
 
 
 def test_keys_lists_every_design_key_with_unit_default_and_bounds(cli):
-    from workbench.design import DESIGN_KEYS
+    from workbench.model.design import DESIGN_KEYS
 
     r = cli("keys", "--json", "-")
     assert r.code == 0
@@ -175,7 +174,7 @@ def test_simulate_defaults_to_U0_as_eig_does(cli):
 @pytest.mark.parametrize("name", ["../../x", "/tmp/abs", "a/b", "..", "", "x" * 400])
 def test_report_default_path_never_leaves_reports(cli, tmp_path, monkeypatch, name):
     """Issue 20 item 4: ``report --set name=../../x`` wrote outside reports/."""
-    import workbench.report as wr
+    import workbench.presentation.report as wr
 
     seen = []
     monkeypatch.chdir(tmp_path)
@@ -205,7 +204,7 @@ def test_long_commands_show_one_progress_bar_on_a_terminal_and_nothing_when_pipe
         monkeypatch.setattr(sys, "stderr", plain)
         assert cli(*args).code == 0
         assert plain.getvalue() == "", args
-    import workbench.report as rep
+    import workbench.presentation.report as rep
     import workbench.synthesis.sweep as sw
     from workbench.progress import Progress
 
@@ -227,9 +226,8 @@ def test_the_readmes_fig_14_example_shows_the_loss_region(cli, tmp_path):
     loss = json.loads((tmp_path / "m.json").read_text())["dynamic_loss"]
     lost = sum(map(sum, loss["not_rejected"]))
     assert lost >= 5 and (tmp_path / "fig14.png").stat().st_size > 0
-    from workbench.plots import design_title
-
-    from workbench.design import load_design
+    from workbench.model.design import load_design
+    from workbench.presentation.plots import design_title
 
     assert "plane_scale = 0.1" in design_title(load_design(None, ["plane_scale=0.1"]))
 

@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.analysis.collocation import ContinuationSettings, continue_from_hopf
-from workbench.design import load_design
-from workbench.nonlinear import closed_loop
-from workbench.vectorfield import dive_plane_field
+from workbench.model.design import load_design
+from workbench.model.nonlinear import closed_loop
+from workbench.model.vectorfield import dive_plane_field
+from workbench.numerics.collocation import ContinuationSettings, continue_from_hopf
 
 
 class Bautin:
@@ -91,7 +91,7 @@ def test_vector_field_and_jacobian_equal_the_closed_loop(over):
 
 @pytest.fixture(scope="module")
 def no_drag():
-    from workbench.analysis.cycles import cycle_branches
+    from workbench.bifurcation.cycles import cycle_branches
 
     return cycle_branches(load_design(), 10.0, drag=False)
 
@@ -117,7 +117,7 @@ def test_fold_of_h1_cycles_without_drag_as_auto_reports(no_drag):
 
 
 def test_dive_plane_fold_is_mesh_independent(no_drag):
-    from workbench.analysis.cycles import cycle_branches
+    from workbench.bifurcation.cycles import cycle_branches
 
     fine = cycle_branches(load_design(), 10.0, drag=False, settings=ContinuationSettings(ntst=48))
     u24 = [p.u_ratio for k, p in no_drag.branches[0].special if k == "LPC"][0]
@@ -127,7 +127,7 @@ def test_dive_plane_fold_is_mesh_independent(no_drag):
 
 @pytest.fixture(scope="module")
 def with_drag():
-    from workbench.analysis.cycles import cycle_branches
+    from workbench.bifurcation.cycles import cycle_branches
 
     return cycle_branches(load_design(), 10.0)
 
@@ -146,7 +146,7 @@ def test_collocation_orbit_equals_a_long_simulation(with_drag):
     """A stable cycle of the bridge against DOP853 over 4000 s (amplitude and period to
     0.5 %).  Depth is not compared: the slow depth mode (multiplier 0.9985 per period)
     has not settled in the simulation."""
-    from workbench.analysis.simulate import simulate
+    from workbench.timedomain.simulate import simulate
 
     b = with_drag.branches[0]
     p = min(b.points, key=lambda q: abs(q.u_ratio - 0.6))
@@ -211,12 +211,12 @@ def test_generalized_hopf_points_of_the_baseline():
     the last digit printed give or take one).  Each GH point is solved for on the exact Hopf
     curve: there l1 vanishes, and a step of 1e-6 in T_C' along the curve changes its
     sign; the map JSON lists them."""
-    from workbench.analysis.codim2 import _hopf_at
-    from workbench.analysis.charpoly import charpoly_basis
-    from workbench.analysis.maps import bifurcation_map
-    from workbench.analysis.normal_form import hopf_l1_batch
-    from workbench.control_law import family_gains
-    from workbench.dynamics import reduced_model
+    from workbench.bifurcation.codim2 import _hopf_at
+    from workbench.bifurcation.normal_form import hopf_l1_batch
+    from workbench.linear.charpoly import charpoly_basis
+    from workbench.linear.maps import bifurcation_map
+    from workbench.model.control_law import family_gains
+    from workbench.model.dynamics import reduced_model
 
     d = load_design()
     m = bifurcation_map(d, codim2=True)
@@ -240,8 +240,8 @@ def test_fold_curve_starts_at_its_generalized_hopf_point():
     Bautin scenario): traced from the baseline's first GH point in the model without
     drag, its fold amplitude grows from 0 as T_C' moves away, and at T_C' = 10 it passes
     the fold that the branch at that level has (U/U0 = 0.518303)."""
-    from workbench.analysis.codim2 import fold_curves
-    from workbench.analysis.maps import bifurcation_map
+    from workbench.bifurcation.codim2 import fold_curves
+    from workbench.linear.maps import bifurcation_map
 
     d = load_design()
     m = bifurcation_map(d, codim2=True)
@@ -260,7 +260,7 @@ def test_drag_extended_amplitude_law_holds_only_for_small_cycles(with_drag):
     on H1 at T_C' = 10: within 3.1 % below 1 deg (the error grows about linearly with
     the amplitude, 0.5 % at 0.2 deg), off by 55 % near 10 deg (the issue says about
     60 %)."""
-    from workbench.analysis.normal_form import HopfNormalForm, normal_forms
+    from workbench.bifurcation.normal_form import HopfNormalForm, normal_forms
 
     _, nfs = normal_forms(load_design(), T_C=10.0)
     nf = [n for n in nfs if isinstance(n, HopfNormalForm)][0]
@@ -285,12 +285,12 @@ def test_l2_at_the_baseline_gh_points_is_what_the_cycle_branch_shows():
     Kuznetsov's fifth-order formula, with its sign: negative at the faster GH point
     (the fold of cycles lies toward smaller T_C', where H1 is subcritical), positive
     at the slower (toward larger T_C')."""
-    from workbench.analysis.cycles import cycle_branches
-    from workbench.analysis.maps import bifurcation_map
-    from workbench.analysis.normal_form import _critical_vectors
-    from workbench.control_law import family_gains
-    from workbench.dynamics import reduced_model
-    from workbench.linear import closed_loop_matrix
+    from workbench.bifurcation.cycles import cycle_branches
+    from workbench.bifurcation.normal_form import _critical_vectors
+    from workbench.linear.maps import bifurcation_map
+    from workbench.model.control_law import family_gains
+    from workbench.model.dynamics import reduced_model
+    from workbench.model.plant import closed_loop_matrix
 
     d = load_design()
     m = bifurcation_map(d, codim2=True)
@@ -321,8 +321,8 @@ def test_l2_at_the_baseline_gh_points_is_what_the_cycle_branch_shows():
 def test_fold_curves_leave_each_gh_point_on_the_side_l2_gives():
     """From each GH point of the baseline the traced curve of folds of cycles starts at
     zero amplitude and moves into T_C' on the side fold_side (from l2) names."""
-    from workbench.analysis.codim2 import fold_curves
-    from workbench.analysis.maps import bifurcation_map
+    from workbench.bifurcation.codim2 import fold_curves
+    from workbench.linear.maps import bifurcation_map
 
     d = load_design()
     m = bifurcation_map(d, codim2=True)
@@ -354,9 +354,9 @@ def test_equilibrium_codim2_points_solve_their_defining_systems(kind):
     same point to 1e-9."""
     from pathlib import Path
 
-    from workbench.analysis.codim2 import equilibrium_codim2_points
-    from workbench.analysis.crossings import find_crossings
-    from workbench.analysis.maps import bifurcation_map
+    from workbench.bifurcation.codim2 import equilibrium_codim2_points
+    from workbench.linear.crossings import find_crossings
+    from workbench.linear.maps import bifurcation_map
 
     name, over = CODIM2_CASES[kind]
     d = load_design(Path(__file__).parent.parent / "designs" / name).with_(**over)
@@ -391,7 +391,7 @@ def test_equilibrium_codim2_points_solve_their_defining_systems(kind):
 def test_the_baseline_has_no_bt_zh_or_hh_point_in_its_window():
     """The SUBOFF baseline's map: GH points only (its Hopf curves meet neither the real
     crossing nor each other inside U/U0 0.05-2, T_C' 0.5-30)."""
-    from workbench.analysis.maps import bifurcation_map
+    from workbench.linear.maps import bifurcation_map
 
     m = bifurcation_map(load_design(), codim2=True)
     assert sorted(p.kind for p in m.codim2) == ["GH", "GH"]
@@ -401,7 +401,7 @@ def test_branches_in_t_c_and_in_u_meet_at_the_same_cycles():
     """Continuation in T_C' at U/U0 = 0.515 and in U/U0 at T_C' = 10 (no drag) pass
     through the same two cycles at (0.515, 10): pitch amplitude to 1e-5 relative,
     period to 1e-9, the same stability.  The Hopf point along T_C' is H = 0 to 1e-13."""
-    from workbench.analysis.cycles import cycle_branches, cycle_branches_in_T_C
+    from workbench.bifurcation.cycles import cycle_branches, cycle_branches_in_T_C
 
     d = load_design()
     u = 0.515
@@ -463,7 +463,7 @@ def test_branch_ends_at_a_homoclinic_approach():
 def test_lagrange_basis_is_exact_for_polynomials_of_its_degree(ncol):
     """The basis on ncol + 1 equidistant nodes reproduces any polynomial of degree ncol
     and its derivative to rounding, at random points and at the nodes themselves."""
-    from workbench.analysis.collocation import _lagrange
+    from workbench.numerics.collocation import _lagrange
 
     rng = np.random.default_rng(ncol)
     nodes = np.linspace(0.0, 1.0, ncol + 1)

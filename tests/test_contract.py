@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
+
 from contract.commands import GOLDEN, ROOT, cases, differences, fingerprint, run
 
 WANT = json.loads(GOLDEN.read_text())

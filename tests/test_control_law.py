@@ -7,15 +7,15 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from workbench.errors import UncontrollableError
+from workbench.linear.crossings import find_crossings
+from workbench.model.control_law import controllability_condition, desired_coefficients, pole_placement
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import closed_loop_matrix, system_matrices
+
 from conftest import random_designs
 from exact import EPS, exact_charpoly, term_scale
-from workbench.analysis.crossings import find_crossings
-from workbench.control_law import controllability_condition, desired_coefficients, pole_placement
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.errors import UncontrollableError
-from workbench.linear import closed_loop_matrix, system_matrices
-
 
 DESIGNS = [load_design(), load_design(None, ["vehicle=npsauv", "U0=1.5", "z_GB=0.061"])] + random_designs(40, seed=7)
 

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workbench.control_law import design_gains, family_gains, lqr_gains, nominal_poles
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.linear import closed_loop_matrix, system_matrices
+from workbench.model.control_law import design_gains, family_gains, lqr_gains, nominal_poles
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import closed_loop_matrix, system_matrices
 
 DESIGNS = Path(__file__).parent.parent / "designs"
 
@@ -52,8 +52,8 @@ def test_lqr_family_passes_through_the_design_and_slows_with_T_C():
 def _scan(name: str, n: int):
     """The design's exact crossings, and where the number of unstable eigenvalues
     changes on n speeds (a dense direct scan)."""
-    from workbench.analysis.crossings import find_crossings
-    from workbench.analysis.eigen import closed_loop_eigenvalues
+    from workbench.linear.crossings import find_crossings
+    from workbench.linear.eigen import closed_loop_eigenvalues
 
     d = load_design(DESIGNS / name)
     cs = find_crossings(d)
@@ -141,7 +141,7 @@ def test_integral_action_places_five_poles_exactly():
     bound of its coefficients, and on control.acker."""
     from math import comb
 
-    from workbench.linear import system_matrices
+    from workbench.model.plant import system_matrices
 
     control = pytest.importorskip("control")
     d = load_design(DESIGNS / "suboff-integral.toml")
@@ -165,7 +165,7 @@ def test_five_state_crossings_agree_with_a_dense_eigenvalue_scan():
     Delta_4 for Hopf points, Lienard-Chipart for the verified interval) against the
     number of unstable eigenvalues on 8000 speeds, and omega at each Hopf point
     against the eigenvalues there."""
-    from workbench.analysis.eigen import closed_loop_eigenvalues
+    from workbench.linear.eigen import closed_loop_eigenvalues
 
     d, cs, u, n_unstable, changes = _scan("suboff-integral.toml", 8000)
     assert len(changes) == len(cs.crossings) == 3
@@ -208,7 +208,7 @@ def test_compare_gives_the_disturbance_tolerance_of_each_design(cli, tmp_path):
     included: the nonlinear model takes the fifth state)."""
     import json
 
-    from workbench.analysis.tolerance import disturbance_tolerance
+    from workbench.timedomain.tolerance import disturbance_tolerance
 
     out = tmp_path / "c.json"
     r = cli("compare", DESIGNS / "suboff-integral.toml", "--tolerance", "--json", out)

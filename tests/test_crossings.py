@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from workbench.linear.crossings import find_crossings, gains_for_levels
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import closed_loop_matrix
+
 from conftest import random_designs
-from workbench.analysis.crossings import find_crossings, gains_for_levels
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.linear import closed_loop_matrix
 
 KNOT = 1852.0 / 3600.0
 
@@ -190,7 +191,7 @@ def test_integral_action_keeps_its_hopf_crossings_in_a_wide_window(sets, window,
     at u = 0: the Hopf crossings vanished and the stable interval was not resolved (a
     sweep reported P(stable) = 0 where it is 1).  The answer must not depend on the
     window, and the eigenvalues say so directly."""
-    from workbench.analysis.eigen import closed_loop_eigenvalues
+    from workbench.linear.eigen import closed_loop_eigenvalues
 
     base = load_design(None, sets + ['controller.type="integral"'])
     wide = base.with_(map={"u_ratio": window})
@@ -213,7 +214,7 @@ def test_a_slow_integral_autopilot_keeps_its_hopf_crossing_and_its_frequency():
     omega is the eigenvalues' (1.2507 rad/s), with no warning."""
     import warnings
 
-    from workbench.analysis.eigen import closed_loop_eigenvalues
+    from workbench.linear.eigen import closed_loop_eigenvalues
 
     d = load_design(None, ["U0=0.25", "z_GB=1.0", "T_C=10000.0", "alpha=1.0", 'controller.type="integral"',
                            "map.u_ratio=[0.1, 2.0]"])

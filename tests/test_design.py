@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from conftest import DESIGNS, examples
-from workbench.design import DESIGN_KEYS, load_design
 from workbench.errors import InputError
+from workbench.model.design import DESIGN_KEYS, load_design
+
+from conftest import DESIGNS, examples
 
 
 def test_builtin_baseline_equals_designs_file():
@@ -102,7 +103,7 @@ def test_all_override_keys_documented():
 
 
 def test_vehicle_path_relative_to_design(tmp_path):
-    src = (DESIGNS.parent / "workbench" / "vehicles" / "presets" / "npsauv.toml").read_text()
+    src = (DESIGNS.parent / "workbench" / "model" / "vehicles" / "presets" / "npsauv.toml").read_text()
     (tmp_path / "v").mkdir()
     (tmp_path / "v" / "auv.toml").write_text(src)
     p = tmp_path / "d.toml"
@@ -141,7 +142,7 @@ def test_to_toml_round_trips_every_field(tmp_path, name, desc, U0, z_GB, T_C, al
                                 C_D=C_D)
     from dataclasses import replace
 
-    from workbench.design import LQRWeights
+    from workbench.model.design import LQRWeights
 
     if ctl == "K":
         d = replace(d, K=(0.5, -1.25, 3.0, 0.01), provenance=(("from", 'a "quoted" \\ path'),
@@ -163,17 +164,17 @@ def test_optimize_style_save_into_another_folder_keeps_the_vehicle(tmp_path):
     design is written to, so the copy analyses the same vehicle."""
     import shutil
 
-    from workbench.vehicles.model import preset_names  # noqa: F401
+    from workbench.model.vehicles.vehicle import preset_names  # noqa: F401
 
     src = tmp_path / "a"
     (src / "veh").mkdir(parents=True)
-    import workbench.vehicles as wv
+    import workbench.model.vehicles as wv
 
     preset = wv.load_vehicle("npsauv").path
     assert preset.startswith("preset:")
     from importlib import resources
 
-    shutil.copy(resources.files("workbench.vehicles") / "presets" / "npsauv.toml", src / "veh" / "auv.toml")
+    shutil.copy(resources.files("workbench.model.vehicles") / "presets" / "npsauv.toml", src / "veh" / "auv.toml")
     (src / "d.toml").write_text('vehicle = "veh/auv.toml"\nU0 = 1.5\nz_GB = 0.05\nT_C = 4.0\n')
     d = load_design(src / "d.toml")
     out = tmp_path / "b" / "c" / "copy.toml"

@@ -20,15 +20,16 @@ from pathlib import Path
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
-from conftest import examples  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from workbench.cli import main  # noqa: E402
-from workbench.design import DESIGN_KEYS  # noqa: E402
+from workbench.model.design import DESIGN_KEYS
+from workbench.presentation.cli import main
+
+from conftest import examples  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-SUBOFF = (ROOT / "workbench" / "vehicles" / "presets" / "suboff.toml").read_text()
+SUBOFF = (ROOT / "workbench" / "model" / "vehicles" / "presets" / "suboff.toml").read_text()
 BASELINE = (ROOT / "designs" / "suboff-baseline.toml").read_text()
 
 FUZZ = settings(max_examples=examples(60), deadline=None, derandomize=True, database=None,

@@ -13,8 +13,8 @@ import pytest
 
 from conftest import DESIGNS, ROOT
 
-NPSAUV = (ROOT / "workbench" / "vehicles" / "presets" / "npsauv.toml").read_text()
-SUBOFF = (ROOT / "workbench" / "vehicles" / "presets" / "suboff.toml").read_text()
+NPSAUV = (ROOT / "workbench" / "model" / "vehicles" / "presets" / "npsauv.toml").read_text()
+SUBOFF = (ROOT / "workbench" / "model" / "vehicles" / "presets" / "suboff.toml").read_text()
 
 
 def one_line(r, *words):
@@ -74,8 +74,8 @@ def test_vehicle_with_cg_far_from_cb_names_the_vehicle_file(cli, tmp_path):
 
 
 def test_uncontrollable_plant_names_the_file(cli, tmp_path):
-    from workbench.analysis.crossings import find_crossings
-    from workbench.design import load_design
+    from workbench.linear.crossings import find_crossings
+    from workbench.model.design import load_design
 
     U_p = find_crossings(load_design()).crossings[0].U
     d = tmp_path / "d.toml"
@@ -181,8 +181,8 @@ def test_non_regular_input_files_are_refused(cli, tmp_path):
 
 
 def test_report_bytes_do_not_depend_on_how_the_path_was_given(tmp_path, monkeypatch):
-    from workbench.design import load_design
-    from workbench.report import file_label
+    from workbench.model.design import load_design
+    from workbench.presentation.report import file_label
 
     rel = os.path.relpath(DESIGNS / "suboff-high-zgb.toml")
     a, b = load_design(rel), load_design(DESIGNS / "suboff-high-zgb.toml")
@@ -190,7 +190,7 @@ def test_report_bytes_do_not_depend_on_how_the_path_was_given(tmp_path, monkeypa
 
 
 def test_tune_names_what_is_missing(cli, monkeypatch):
-    import workbench.cli as wcli
+    import workbench.presentation.cli as wcli
 
     monkeypatch.setattr("matplotlib.get_backend", lambda: "TkAgg")
     monkeypatch.delenv("DISPLAY", raising=False)
@@ -206,7 +206,7 @@ def test_tune_names_what_is_missing(cli, monkeypatch):
 def test_the_tuner_writes_when_its_buttons_are_clicked(cli, tmp_path, monkeypatch):
     """Other commands commit their outputs together at the end; the interactive tuner's
     'Save design' must write at the click, not when the window closes."""
-    import workbench.cli as wcli
+    import workbench.presentation.cli as wcli
     from workbench._atomic import atomic_write
 
     out = tmp_path / "saved.toml"
@@ -264,7 +264,7 @@ def test_report_table_without_rows_is_typeset(tmp_path):
     """Issue 20 item 8: an empty Table 2 (no crossing in the window) raised IndexError."""
     from matplotlib.figure import Figure
 
-    import workbench.report as rep
+    import workbench.presentation.report as rep
 
     fig = Figure(figsize=rep.PAGE)
     rep._table(fig, [0.1, 0.1, 0.5, 0.2], ["a", "b"], [])
@@ -367,7 +367,7 @@ def test_a_huge_integer_in_provenance_and_a_vanishing_density_are_one_line(cli, 
     p.write_text('vehicle = "suboff"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n[controller]\nK = [0.35, -2.2, 3.4, 0.0003]\n'
                  "[controller.provenance]\ncertified = [" + "9" * 400 + ", 1.0]\n")
     one_line(cli("crossings", p), "controller.provenance.certified")
-    text = (resources.files("workbench.vehicles") / "presets" / "suboff.toml").read_text()
+    text = (resources.files("workbench.model.vehicles") / "presets" / "suboff.toml").read_text()
     v = tmp_path / "v.toml"
     v.write_text(text.replace("value = 998.1", "value = 5e-324"))
     one_line(cli("crossings", "--set", f"vehicle={v}"), "constants.rho")
@@ -382,8 +382,9 @@ def test_a_slow_integral_autopilot_on_a_stiff_hull_gives_exact_stable_ranges(cli
 
     import numpy as np
 
-    from exact import matrix_is_hurwitz
     from workbench import closed_loop_matrix, design_gains, load_design, reduced_model
+
+    from exact import matrix_is_hurwitz
 
     over = ["z_GB=2.13", "T_C=2903.88", "controller.type=integral"]
     out = tmp_path / "c.json"
@@ -430,7 +431,7 @@ def test_stiff_gains_are_integrated_by_lsoda_and_agree_with_dop853(monkeypatch):
     from scipy.integrate import solve_ivp
 
     from workbench import load_design, simulate
-    from workbench.nonlinear import closed_loop
+    from workbench.model.nonlinear import closed_loop
 
     d = load_design(None, ["T_C=0.03"])
     r = simulate(d, 0.5, duration=100.0, max_extend=1.0)

@@ -16,16 +16,22 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from workbench.analysis.crossings import find_crossings
-from workbench.analysis.normal_form import (first_lyapunov, hopf_l1_batch, lyapunov_coefficients, normal_forms,
-                                            paper_K)
-from workbench.analysis.orbits import periodic_orbit
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.jets import JetOps
-from workbench.linear import closed_loop_matrix
-from workbench.nonlinear import closed_loop, smooth_rhs
-from workbench.vectorfield import dive_plane_field
+from workbench.bifurcation.normal_form import (
+    first_lyapunov,
+    hopf_l1_batch,
+    lyapunov_coefficients,
+    normal_forms,
+    paper_K,
+)
+from workbench.linear.crossings import find_crossings
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.nonlinear import closed_loop, smooth_rhs
+from workbench.model.plant import closed_loop_matrix
+from workbench.model.vectorfield import dive_plane_field
+from workbench.numerics.jets import JetOps
+
+from shooting import periodic_orbit
 
 DESIGNS = Path(__file__).parent.parent / "designs"
 
@@ -91,7 +97,7 @@ def test_collocation_cycle_is_the_shooting_orbit(integral):
     """A cycle of the integral loop's first branch (collocation, pseudo-arclength) is
     the periodic orbit found by shooting from its start: period to 1e-6 relative,
     pitch amplitude to 1e-4; both say it is unstable (it bounds the basin)."""
-    from workbench.analysis.cycles import cycle_branches
+    from workbench.bifurcation.cycles import cycle_branches
 
     cb = cycle_branches(integral, max_amplitude_deg=20.0)
     br = cb.branches[0]
@@ -137,7 +143,7 @@ def test_nonlinear_commands_take_the_integral_state(cli, tmp_path, command):
 
 
 def test_simulation_of_the_integral_loop_converges_inside_its_stable_range(integral):
-    from workbench.analysis.simulate import simulate
+    from workbench.timedomain.simulate import simulate
 
     r = simulate(integral, 0.9, duration=600.0)
     assert r.outcome == "converged" and r.x.shape[0] == 5
@@ -149,8 +155,8 @@ def test_trim_with_integral_action_is_held_by_the_integral_state(integral):
     """Section 5.3 with x_GB = 0.01 m: the integral state z_I0 holds the trim plane
     angle (k0 = 0, z = 0 at the equilibrium), the equilibrium is one of the full model,
     and the five closed-loop poles about it are the requested polynomial (s + 1/T_C)^5."""
-    from workbench.analysis.trim import _cl, trim
-    from workbench.control_law import desired_coefficients
+    from workbench.linear.trim import _cl, trim
+    from workbench.model.control_law import desired_coefficients
 
     d = integral.with_(x_GB=0.01)
     tr = trim(d)
@@ -166,7 +172,7 @@ def test_trim_with_integral_action_is_held_by_the_integral_state(integral):
 def test_level_trim_crossings_of_the_integral_loop_are_the_exact_crossings(integral):
     """x_GB = 0: the trim analysis (equilibrium continued along U, eigenvalue counts,
     bisection) finds the exact crossings of the level loop to 1e-6."""
-    from workbench.analysis.trim import trim, trim_crossings
+    from workbench.linear.trim import trim, trim_crossings
 
     tr = trim(integral)
     found, _ = trim_crossings(integral, tr, np.linspace(*integral.u_ratio_range, 200))

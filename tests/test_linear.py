@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import DESIGNS
 
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.linear import STATE_NAMES, closed_loop_matrix, plant, system_matrices
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import STATE_NAMES, closed_loop_matrix, plant, system_matrices
+
+from conftest import DESIGNS
 
 
 def test_signs_from_first_principles(baseline):
@@ -38,7 +39,7 @@ def test_bow_planes_add_pitching_moment():
 def test_rho_cancels_g_does_not(tmp_path):
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "workbench/vehicles/presets/suboff.toml").read_text()
+    text = (Path(__file__).resolve().parents[1] / "workbench/model/vehicles/presets/suboff.toml").read_text()
     (tmp_path / "salt.toml").write_text(text.replace("value = 998.1,", "value = 1025.0,"))
     (tmp_path / "moon.toml").write_text(text.replace("value = 9.81,", "value = 1.62,"))
     keys = ("a11", "a12", "a13", "a21", "a22", "a23", "b11", "b12", "b21", "b22")

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.analysis.crossings import find_crossings
-from workbench.analysis.eigen import closed_loop_eigenvalues
-from workbench.analysis.maps import bifurcation_map, map_family, region_label
-from workbench.design import load_design
+from workbench.linear.crossings import find_crossings
+from workbench.linear.eigen import closed_loop_eigenvalues
+from workbench.linear.maps import bifurcation_map, map_family, region_label
+from workbench.model.design import load_design
 
 
 @pytest.fixture(scope="module")
@@ -130,7 +130,7 @@ def test_map_plot_content(bmap):
                 if sel is not None and sel.any():
                     crit = "supercritical" if np.all(b.l1[sel] < 0) else "subcritical"
                     assert np.all(np.sign(b.l1[sel]) == np.sign(b.l1[sel][0]))
-                    from workbench.plots import CRITICALITY_COLOURS
+                    from workbench.presentation.plots import CRITICALITY_COLOURS
 
                     assert p.get_color() == CRITICALITY_COLOURS[crit]
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
@@ -146,9 +146,9 @@ def test_near_horizontal_boundaries_reach_the_window_edge():
     """Issue 10: H2 left the map in mid-air at (1.87, 2.42), between two levels, because it
     is nearly horizontal there.  Its end is now solved on the edge U/U0 = 2: H = 0 at
     (2, T_C') exactly, and just above that T_C' the crossing is inside the window."""
-    from workbench.analysis.crossings import find_crossings
-    from workbench.analysis.maps import bifurcation_map
-    from workbench.design import load_design
+    from workbench.linear.crossings import find_crossings
+    from workbench.linear.maps import bifurcation_map
+    from workbench.model.design import load_design
 
     d = load_design()
     m = bifurcation_map(d)
@@ -166,7 +166,7 @@ def test_region_strips_read_between_levels_follow_the_direct_eigenvalue_test():
     levels (and regions that end between levels collapsed to zero width) agree with
     the direct eigenvalue test on those rows better than the nearer level does, and
     on the levels themselves they are the strips."""
-    from workbench.analysis.maps import bifurcation_map, region_codes, region_grid
+    from workbench.linear.maps import bifurcation_map, region_codes, region_grid
 
     d = load_design()
     m = bifurcation_map(d, levels=64, strips=True, strip_halvings=12, l1=False)
@@ -186,7 +186,7 @@ def test_a_flattening_curve_reaches_the_edge_on_a_coarse_map_as_on_a_fine_one():
     """H2 flattens below the design point and leaves through U/U0 = 2 between two of
     the tuner's 64 levels: it is carried to the edge, column by column, where the
     400-level map ends it (T_C' 2.378), not left in mid-air at U/U0 1.34."""
-    from workbench.analysis.maps import bifurcation_map
+    from workbench.linear.maps import bifurcation_map
 
     d = load_design()
     ends = []
@@ -204,7 +204,7 @@ def test_tracker_keeps_two_crossing_curves_apart():
     """The map tracker on synthetic points: two straight curves that cross, in U/U0 and
     in frequency at the same level, stay two tracks through the crossing, each point on
     its own curve: only the linear prediction in (u, log omega) tells them apart."""
-    from workbench.analysis.maps import _track
+    from workbench.linear.maps import _track
 
     n = 20
     T = np.arange(n)
@@ -222,7 +222,7 @@ def test_tracker_keeps_two_crossing_curves_apart():
 def test_tracker_starts_a_new_track_where_a_curve_jumps():
     """A point beyond the gate (a curve that ends, another that begins elsewhere) starts a
     track of its own instead of joining the nearest one."""
-    from workbench.analysis.maps import _track
+    from workbench.linear.maps import _track
 
     level = np.array([0, 1, 2, 3, 4])
     u = np.array([0.5, 0.51, 0.52, 1.5, 1.51])
@@ -236,11 +236,11 @@ def test_hopf_curve_tip_is_the_exact_turning_point_on_fine_and_coarse_maps():
     (the margins table's) is 4.827594 at U/U0 0.70979.  Checked directly: just below the
     inserted T_C' the defining function has no sign change near the tip, just above it
     has two, one on each side of the tip's U/U0."""
-    from workbench.analysis.margins import tc_margins
-    from workbench.analysis.maps import _defining_value
-    from workbench.analysis.charpoly import charpoly_basis
-    from workbench.control_law import family_gains
-    from workbench.dynamics import reduced_model
+    from workbench.linear.charpoly import charpoly_basis
+    from workbench.linear.maps import _defining_value
+    from workbench.linear.margins import tc_margins
+    from workbench.model.control_law import family_gains
+    from workbench.model.dynamics import reduced_model
 
     d = load_design()
     tips = []
@@ -272,9 +272,9 @@ def test_region_I_fraction_is_one_computation_for_compare_study_and_map():
     """Issue 19 item 7: region I of the baseline was 23.8 % (compare), 23.6 % (report) and
     23.5 % (study), three computations on three grids.  Now one (exact widths at the
     crossings on the map's levels); checked against an independent eigenvalue grid."""
-    from workbench.analysis.maps import region_grid
+    from workbench.linear.maps import region_grid
+    from workbench.paper.studies import run_study
     from workbench.synthesis.compare import compare
-    from workbench.synthesis.studies import run_study
 
     d = load_design()
     f_map = bifurcation_map(d, strips=True).region_I_fraction()
@@ -305,10 +305,10 @@ def test_region_edges_without_a_curve_are_marked_and_change_no_stability():
     """Issue 19 item 4: a region edge with no curve (II/III right of H2) is where two
     unstable real eigenvalues meet into an unstable pair: drawn and explained in the
     legend; on both sides of it the direct test finds the loop unstable."""
-    from workbench.dynamics import reduced_model
-    from workbench.control_law import family_gains
-    from workbench.linear import closed_loop_matrix
-    from workbench.plots import plot_map
+    from workbench.model.control_law import family_gains
+    from workbench.model.dynamics import reduced_model
+    from workbench.model.plant import closed_loop_matrix
+    from workbench.presentation.plots import plot_map
 
     d = load_design(None, ["U0=3.99"])
     m = bifurcation_map(d, strips=True)

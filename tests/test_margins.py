@@ -7,10 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from workbench.analysis.crossings import find_crossings
-from workbench.analysis.margins import KNOT, coefficient_sensitivity, speed_margins, tc_margins
-from workbench.control_law import design_gains, family_gains
-from workbench.design import load_design
+from workbench.linear.crossings import find_crossings
+from workbench.linear.margins import KNOT, coefficient_sensitivity, speed_margins, tc_margins
+from workbench.model.control_law import design_gains, family_gains
+from workbench.model.design import load_design
 
 
 def test_speed_margins_of_the_baseline_in_m_per_s_and_knots():
@@ -45,7 +45,7 @@ def test_coefficient_sensitivity_finds_what_the_direct_test_finds():
     the report said "M_w +10 % ... within Roddy's 4-10 %" while the file's band for M_w
     is 5 %).  With M_w scaled by 1.05 and the nominal gains U0 is unstable: the
     eigenvalues there say so directly.  A vehicle without bands falls back to +-10 %."""
-    from workbench.analysis.eigen import closed_loop_eigenvalues
+    from workbench.linear.eigen import closed_loop_eigenvalues
 
     d = load_design()
     s = coefficient_sensitivity(d)

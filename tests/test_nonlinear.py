@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from workbench.model.design import load_design
+from workbench.model.nonlinear import closed_loop
+from workbench.model.plant import closed_loop_matrix
+
 from conftest import random_designs
-from workbench.design import load_design
-from workbench.nonlinear import closed_loop
-from workbench.linear import closed_loop_matrix
 
 DESIGNS = [load_design(), load_design(None, ["vehicle=npsauv", "U0=1.5", "z_GB=0.061", "alpha=0.4"])] \
     + random_designs(4, seed=11)

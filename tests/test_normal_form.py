@@ -4,18 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import ROOT
 
-from workbench.analysis.crossings import find_crossings
-from workbench.analysis.maps import bifurcation_map
-from workbench.analysis.normal_form import (
-    first_lyapunov,
-    normal_forms,
-    paper_K,
-    pitchfork_normal_form,
-)
-from workbench.design import load_design
-from workbench.nonlinear import closed_loop
+from workbench.bifurcation.normal_form import first_lyapunov, normal_forms, paper_K, pitchfork_normal_form
+from workbench.linear.crossings import find_crossings
+from workbench.linear.maps import bifurcation_map
+from workbench.model.design import load_design
+from workbench.model.nonlinear import closed_loop
+
+from conftest import ROOT
 
 
 def embedded_planar(omega, f2, g2, f3, g3, stable=(-1.0, -2.0)):
@@ -114,8 +110,8 @@ def test_paper_K_plus_dropped_quadratic_is_l1(over):
     quadratic average Q it drops, K + Q = omega0 l1 / 4 with T = [Im q, Re q, ...]."""
     d = load_design(None, over)
     bmap = bifurcation_map(d, levels=24)
-    from workbench.analysis.crossings import gains_for_levels
-    from workbench.dynamics import reduced_model
+    from workbench.linear.crossings import gains_for_levels
+    from workbench.model.dynamics import reduced_model
 
     model = reduced_model(d)
     n_agree = n_checked = 0
@@ -173,10 +169,10 @@ def test_pitchfork_branch_matches_full_equilibria():
 
 def test_fast_l1_equals_tensor_l1_on_a_map():
     """hopf_l1_batch (polarized directional jets) against first_lyapunov (full tensors)."""
-    from workbench.analysis.normal_form import hopf_l1_batch
-    from workbench.control_law import family_gains
-    from workbench.dynamics import reduced_model
-    from workbench.nonlinear import taylor_tensors
+    from workbench.bifurcation.normal_form import hopf_l1_batch
+    from workbench.model.control_law import family_gains
+    from workbench.model.dynamics import reduced_model
+    from workbench.model.nonlinear import taylor_tensors
 
     d = load_design(None, ["z_GB=0.06"])
     bmap = bifurcation_map(d, levels=30, l1=False)
@@ -194,7 +190,7 @@ def test_fast_l1_equals_tensor_l1_on_a_map():
 def test_jets_of_order_five_give_the_derivatives_of_tanh_and_sin():
     """d^k tanh / dx^k at x = 0.3 for k <= 5 (closed forms from the recursion
     P_(k+1) = (1 - t^2) P_k'), and sin's cycle, from one jet of order 5."""
-    from workbench.jets import Jet, JetOps
+    from workbench.numerics.jets import Jet, JetOps
 
     x = 0.3
     t = np.tanh(x)
@@ -209,7 +205,7 @@ def test_jets_of_order_five_give_the_derivatives_of_tanh_and_sin():
 
 def test_multilinear_forms_by_polarization_equal_the_symmetric_derivative():
     """D^3 of x0^2 x1 is 2 (a0 b0 c1 + a0 c0 b1 + b0 c0 a1); complex vectors allowed."""
-    from workbench.jets import multilinear
+    from workbench.numerics.jets import multilinear
 
     rng = np.random.default_rng(3)
     a, b, c = (rng.normal(size=2) + 1j * rng.normal(size=2) for _ in range(3))
@@ -222,7 +218,7 @@ def test_lyapunov_coefficients_of_the_bautin_normal_form(b2):
     """z' = (i omega) z + b2 z|z|^2 - z|z|^4 in Cartesian form.  With x = w q + conj(w q)
     and ||q|| = 1, z = sqrt(2) w, so c1 = 2 b2 and c2 = -4: l1 = 2 b2 / omega and
     l2 = -4 / omega exactly (Kuznetsov's normalization, which l1 here shares)."""
-    from workbench.analysis.normal_form import lyapunov_coefficients
+    from workbench.bifurcation.normal_form import lyapunov_coefficients
 
     w = 1.7
 
@@ -249,7 +245,7 @@ def test_a_hopf_point_within_rounding_of_bogdanov_takens_has_no_normal_form_and_
     where they agree, K + Q = omega0 l1 / 4 still holds (docs/conventions.md)."""
     import json
 
-    from workbench.control_law import design_gains
+    from workbench.model.control_law import design_gains
 
     d = load_design(ROOT / "designs" / "codim2-bt-npsauv.toml")
     K = design_gains(d, BT_NPSAUV_T_C * (1 + rel))

@@ -16,19 +16,14 @@ import numpy as np
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
-from conftest import examples  # noqa: E402
-from exact import matrix_is_hurwitz  # noqa: E402
 from hypothesis import HealthCheck, assume, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from workbench import (  # noqa: E402
-    InputError,
-    closed_loop_matrix,
-    design_gains,
-    find_crossings,
-    load_design,
-)
-from workbench.dynamics import reduced_model  # noqa: E402
+from workbench import InputError, closed_loop_matrix, design_gains, find_crossings, load_design
+from workbench.model.dynamics import reduced_model
+
+from conftest import examples  # noqa: E402
+from exact import matrix_is_hurwitz  # noqa: E402
 
 EXAMPLES = 15  # per controller type
 

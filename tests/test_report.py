@@ -8,8 +8,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from workbench.design import load_design
-from workbench.report import PAGE_TITLES, build_report
+from workbench.model.design import load_design
+from workbench.presentation.report import PAGE_TITLES, build_report
 
 pypdf = pytest.importorskip("pypdf")
 
@@ -28,7 +28,7 @@ def two_report(tmp_path_factory):
     tests, with every page's figure kept (for the checks on their artists)."""
     from pathlib import Path
 
-    import workbench.report as rep
+    import workbench.presentation.report as rep
 
     designs = Path(__file__).parent.parent / "designs"
     ds = [load_design(designs / "suboff-baseline.toml"), load_design(designs / "suboff-lqr.toml")]
@@ -121,7 +121,7 @@ def test_interrupted_report_leaves_previous_file(tmp_path, monkeypatch, serial):
     it arrives as an error) leaves the previous report untouched and no temporary file."""
     path = tmp_path / "r.pdf"
     path.write_bytes(b"previous report")
-    import workbench.report as rep
+    import workbench.presentation.report as rep
 
     monkeypatch.setenv("WORKBENCH_SERIAL", serial)
     monkeypatch.setattr(rep, "_task_amplitude", _interrupt if serial == "1" else _fail)
@@ -165,7 +165,7 @@ def test_progress_bar_only_on_a_terminal(capsys, monkeypatch):
     import io
     import sys
 
-    from workbench.report import Progress
+    from workbench.presentation.report import Progress
 
     class TTY(io.StringIO):
         def isatty(self):
@@ -195,7 +195,7 @@ def test_plotted_bytes_do_not_depend_on_the_last_bits(tmp_path):
     visible change (1e-3) still changes them."""
     from matplotlib.figure import Figure
 
-    from workbench.plots import save_figure
+    from workbench.presentation.plots import save_figure
 
     rng = np.random.default_rng(13)
     x = np.linspace(0.2, 2.0, 400)
@@ -232,7 +232,7 @@ def test_pages_drawn_in_page_order_give_the_same_report(report, tmp_path, monkey
     """Page 1 is drawn last and moved to the front of the file's page list; where a
     matplotlib has no such list the pages are drawn in order.  Both files show the
     same pages in the same order."""
-    import workbench.report as rep
+    import workbench.presentation.report as rep
 
     monkeypatch.setattr(rep, "_page_list", lambda pdf: None)
     d = load_design(None, ["report.studies=['planes']"])
@@ -246,8 +246,9 @@ def test_no_text_is_cut_on_any_page(two_report, monkeypatch):
     plane (") and lines off the page (page 10's last line).  Every table cell fits its
     cell and every text lies on the page, on every page of a two-design report; the
     checker itself finds a cell that does not fit."""
-    import workbench.report as rep
     from matplotlib.figure import Figure
+
+    import workbench.presentation.report as rep
 
     _, _, figs = two_report
     assert len(figs) == len(PAGE_TITLES) + 1
@@ -278,7 +279,7 @@ def test_a_two_design_report_is_a_real_comparison(two_report):
     and the comparison page had no gains, poles, margins, responses or tolerance."""
     from matplotlib.figure import Figure
 
-    from workbench import plots
+    from workbench.presentation import plots
     from workbench.synthesis.compare import compare
 
     designs, path, _ = two_report

@@ -15,20 +15,21 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
+from workbench.model.design import load_design
+from workbench.presentation.plots import ResultPlot
+
 from conftest import DESIGNS  # noqa: E402
-from workbench.design import load_design  # noqa: E402
-from workbench.plots import ResultPlot  # noqa: E402
 
 
 def _results():
-    from workbench.analysis.crossings import find_crossings
-    from workbench.analysis.cycles import cycle_branches
-    from workbench.analysis.eigen import eigen_sweep, eigenvalues_at
-    from workbench.analysis.loss import dynamic_loss
-    from workbench.analysis.maps import bifurcation_map, map_family
-    from workbench.analysis.simulate import simulate
-    from workbench.analysis.trim import trim_map
+    from workbench.bifurcation.cycles import cycle_branches
+    from workbench.linear.crossings import find_crossings
+    from workbench.linear.eigen import eigen_sweep, eigenvalues_at
+    from workbench.linear.maps import bifurcation_map, map_family
+    from workbench.linear.trim import trim_map
     from workbench.synthesis.compare import compare
+    from workbench.timedomain.loss import dynamic_loss
+    from workbench.timedomain.simulate import simulate
 
     d = load_design()
     integral = load_design(DESIGNS / "suboff-integral.toml")
@@ -66,7 +67,7 @@ def test_every_result_has_to_dict_text_and_plot(name):
 
 
 def test_a_result_draws_into_the_axes_it_is_given():
-    from workbench.analysis.eigen import eigenvalues_at
+    from workbench.linear.eigen import eigenvalues_at
 
     fig, ax = plt.subplots()
     try:
@@ -79,9 +80,9 @@ def test_a_result_draws_into_the_axes_it_is_given():
 
 @pytest.mark.parametrize("command", [["eig", "--u-ratio", "1.2"], ["crossings"]])
 def test_the_cli_prints_the_results_text(cli, command):
-    from workbench.analysis.crossings import find_crossings
-    from workbench.analysis.eigen import eigenvalues_at
-    from workbench.analysis.normal_form import with_normal_forms
+    from workbench.bifurcation.normal_form import with_normal_forms
+    from workbench.linear.crossings import find_crossings
+    from workbench.linear.eigen import eigenvalues_at
 
     r = cli(command[0], DESIGNS / "suboff-integral.toml", *command[1:])
     assert r.code == 0, r.err

@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.analysis.charpoly import charpoly_basis, closed_loop_coefficients, peval
-from workbench.analysis.roots import sign_change_roots
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.linear import closed_loop_matrix
+from workbench.linear.charpoly import charpoly_basis, closed_loop_coefficients, peval
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import closed_loop_matrix
+from workbench.numerics.roots import sign_change_roots
 
 
 def _poly(roots, scale=1.0):
@@ -93,7 +93,7 @@ def test_bracketed_refinement_finds_each_root_to_rounding_in_few_steps(scalar):
     """refine_sign_change against the known roots of random polynomials: each root to
     1e-14, never out of its bracket; on plain floats (the Illinois method) in far fewer
     evaluations than the 50-odd that the vectorised bisection takes."""
-    from workbench.analysis.roots import horner, refine_sign_change
+    from workbench.numerics.roots import horner, refine_sign_change
 
     rng = np.random.default_rng(2)
     roots = np.sort(rng.uniform(-2, 2, 5))

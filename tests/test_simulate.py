@@ -7,10 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from workbench.analysis.normal_form import normal_forms
-from workbench.analysis.orbits import orbit_branch, periodic_orbit
-from workbench.analysis.simulate import simulate
-from workbench.design import load_design
+from workbench.bifurcation.normal_form import normal_forms
+from workbench.model.design import load_design
+from workbench.timedomain.simulate import simulate
+
+from shooting import orbit_branch, periodic_orbit
 
 
 @pytest.fixture(scope="module")
@@ -256,7 +257,7 @@ def test_slow_approach_near_a_hopf_point_is_not_settled():
     run decays, but the equilibrium is unstable there: it is approaching a small cycle,
     not converging, and after 8000 s it has still not settled.  Reported as such,
     never as "converged" or as a "limit_cycle" whose amplitude is not the cycle's."""
-    from workbench.analysis.crossings import find_crossings
+    from workbench.linear.crossings import find_crossings
 
     d = load_design()
     u_h = [c for c in find_crossings(d, 10.0).crossings if c.kind == "hopf"][0].u_ratio

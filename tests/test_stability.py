@@ -15,13 +15,14 @@ import dataclasses
 import numpy as np
 import pytest
 
+from workbench.linear.crossings import find_crossings
+from workbench.linear.maps import bifurcation_map
+from workbench.model.control_law import CONTROLLABILITY_LIMIT, controllability_condition, design_gains
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import closed_loop_matrix
+
 from exact import matrix_is_hurwitz
-from workbench.analysis.crossings import find_crossings
-from workbench.analysis.maps import bifurcation_map
-from workbench.control_law import CONTROLLABILITY_LIMIT, controllability_condition, design_gains
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.linear import closed_loop_matrix
 
 
 def _exactly_stable(model, K, design, u) -> bool:
@@ -130,7 +131,7 @@ def test_map_boundaries_bound_the_exactly_stable_region(window):
     d = load_design(None, [f"map.T_C=[{window[0]}, {window[1]}]"])
     m = bifurcation_map(d, levels=12, l1=False)
     model = reduced_model(d)
-    from workbench.control_law import family_gains
+    from workbench.model.control_law import family_gains
 
     u = np.linspace(*m.u_ratio_range, 61)
     misses = []
@@ -146,8 +147,8 @@ def test_map_boundaries_bound_the_exactly_stable_region(window):
 @pytest.mark.parametrize("window", [(0.05, 5.0), (5.0, 60.0), (60.0, 5000.0)])
 def test_map_region_I_is_exactly_stable(window):
     """The map's shading: a cell is region I exactly when the exact test says stable."""
-    from workbench.analysis.maps import region_grid
-    from workbench.control_law import family_gains
+    from workbench.linear.maps import region_grid
+    from workbench.model.control_law import family_gains
 
     d = load_design(None, [f"map.T_C=[{window[0]}, {window[1]}]"])
     g = region_grid(d, np.linspace(0.05, 2.0, 30), np.geomspace(*window, 20))

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.design import load_design
-from workbench.synthesis.studies import run_study
+from workbench.model.design import load_design
+from workbench.paper.studies import run_study
 
 
 @pytest.fixture(scope="module")

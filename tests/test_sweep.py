@@ -17,14 +17,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workbench.analysis.crossings import find_crossings
-from workbench.analysis.eigen import closed_loop_eigenvalues
-from workbench.control_law import design_gains
-from workbench.design import load_design
+from workbench.linear.crossings import find_crossings
+from workbench.linear.eigen import closed_loop_eigenvalues
+from workbench.model.control_law import design_gains
+from workbench.model.design import load_design
 from workbench.synthesis.executors import ProcessExecutor, SerialExecutor
 from workbench.synthesis.store import SweepStore
-from workbench.synthesis.sweep import (case_rows, load_spec, perturbed, run_sweep, summarize, to_pandas,
-                                       write_csv)
+from workbench.synthesis.sweep import case_rows, load_spec, perturbed, run_sweep, summarize, to_pandas, write_csv
 
 ROOT = Path(__file__).parent.parent
 
@@ -385,9 +384,9 @@ def test_retuned_gains_place_every_draw_at_minus_one_over_T_C(tmp_path):
     """gains = "retuned": each draw's autopilot is designed on its own coefficients, so
     every draw is stable at U0 with its poles at -1/T_C there (a 4-fold root, checked on
     the characteristic polynomial); with the nominal gains some draws are not stable."""
-    from workbench.control_law import desired_coefficients
-    from workbench.dynamics import reduced_model
-    from workbench.linear import closed_loop_matrix
+    from workbench.model.control_law import desired_coefficients
+    from workbench.model.dynamics import reduced_model
+    from workbench.model.plant import closed_loop_matrix
 
     text = UNC.format(draws=30, method="lhs", crit="false", starts=0)
     spec_r = load_spec(_spec(tmp_path, text.replace("[outputs]", 'gains = "retuned"\n[outputs]'), "r.toml"))
@@ -408,7 +407,7 @@ def test_retuned_gains_place_every_draw_at_minus_one_over_T_C(tmp_path):
 def test_tolerance_and_simulation_outputs(tmp_path):
     """The optional nonlinear outputs: the nominal case's disturbance tolerance is the
     single design's (same speeds), and a simulation inside the stable range converges."""
-    from workbench.analysis.tolerance import disturbance_tolerance
+    from workbench.timedomain.tolerance import disturbance_tolerance
 
     p = _spec(tmp_path, """
 [uncertainty]

@@ -7,14 +7,15 @@ import json
 import numpy as np
 import pytest
 
-from conftest import DESIGNS, random_designs
-from workbench.analysis.crossings import find_crossings
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.linear import closed_loop_matrix
+from workbench.linear.crossings import find_crossings
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import closed_loop_matrix
 from workbench.synthesis import lmi
 from workbench.synthesis.lmi import LMIProblem
 from workbench.synthesis.search import default_constraints, nominal_ok, optimize, peak_deflection
+
+from conftest import DESIGNS, random_designs
 
 
 @pytest.fixture(scope="module")
@@ -152,7 +153,7 @@ def test_optimized_design_works_with_every_command(cli, tmp_path, baseline_resul
 
 
 def test_map_family_of_explicit_gains_passes_through_the_design(baseline_result, tmp_path):
-    from workbench.control_law import family_gains
+    from workbench.model.control_law import family_gains
     from workbench.synthesis.search import write_design
 
     path = tmp_path / "opt.toml"
@@ -232,7 +233,7 @@ def test_compare_cli(cli, tmp_path, baseline_result):
 
 
 def test_verification_data_use_the_designs_own_gains(baseline_result, tmp_path):
-    from workbench.analysis.verification import amplitude_response, eigen_tables
+    from workbench.paper.verification import amplitude_response, eigen_tables
     from workbench.synthesis.search import write_design
 
     path = tmp_path / "opt.toml"

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.analysis.ensemble import integrate_ensemble
-from workbench.analysis.simulate import simulate
-from workbench.design import load_design
-from workbench.vectorfield import dive_plane_field
+from workbench.model.design import load_design
+from workbench.model.vectorfield import dive_plane_field
+from workbench.numerics.ensemble import integrate_ensemble
+from workbench.timedomain.simulate import simulate
 
 
 def test_ensemble_equals_dop853():
@@ -23,7 +23,7 @@ def test_ensemble_equals_dop853():
     r = integrate_ensemble(F, X0, u, 100.0)
     from scipy.integrate import solve_ivp
 
-    from workbench.nonlinear import closed_loop
+    from workbench.model.nonlinear import closed_loop
 
     for k, ui in enumerate(u):
         cl = closed_loop(d, ui)
@@ -45,7 +45,7 @@ def test_departures_end_cleanly_and_separately():
 
 @pytest.fixture(scope="module")
 def near_h2():
-    from workbench.analysis.tolerance import disturbance_tolerance
+    from workbench.timedomain.tolerance import disturbance_tolerance
 
     return disturbance_tolerance(load_design(), u_ratios=[0.9836])
 
@@ -82,10 +82,10 @@ def test_dynamic_loss_cells_are_stable_and_really_not_rejected():
     """Fig. 14 with 0.1x plane effectiveness: every cell marked lost is linearly stable
     (direct eigenvalue test), and a reference DOP853 run of the 0.03 m/s disturbance
     there does not converge; a cell marked rejected converges."""
-    from workbench.analysis.loss import dynamic_loss
-    from workbench.control_law import family_gains
-    from workbench.dynamics import reduced_model
-    from workbench.linear import closed_loop_matrix
+    from workbench.model.control_law import family_gains
+    from workbench.model.dynamics import reduced_model
+    from workbench.model.plant import closed_loop_matrix
+    from workbench.timedomain.loss import dynamic_loss
 
     d = load_design(None, ["plane_scale=0.1"])
     L = dynamic_loss(d, n_u=40, n_T=16)
@@ -106,7 +106,7 @@ def test_dynamic_loss_cells_are_stable_and_really_not_rejected():
 def test_tolerance_speeds_include_U0_and_cluster_toward_both_ends():
     """Issue 19 item 2: the default grid ended at U/U0 0.9836 (12 speeds), never reaching
     U0 nor the last 2.5 % before the boundary at 1.0478."""
-    from workbench.analysis.tolerance import tolerance_speeds
+    from workbench.timedomain.tolerance import tolerance_speeds
 
     a, b = 0.2128, 1.0478
     u = tolerance_speeds([(a, b)], 12)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.analysis.crossings import find_crossings
-from workbench.analysis.trim import _equilibrium, trim, trim_crossings
-from workbench.design import load_design
-from workbench.dynamics import reduced_model
-from workbench.nonlinear import ClosedLoop
+from workbench.linear.crossings import find_crossings
+from workbench.linear.trim import _equilibrium, trim, trim_crossings
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.nonlinear import ClosedLoop
 
 
 def test_zero_trim_reproduces_the_level_crossings():

@@ -10,10 +10,10 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.backend_bases import MouseEvent  # noqa: E402
 
-from workbench.analysis.maps import bifurcation_map  # noqa: E402
-from workbench.control_law import family_gains  # noqa: E402
-from workbench.design import load_design  # noqa: E402
-from workbench.tune import Tuner  # noqa: E402
+from workbench.linear.maps import bifurcation_map
+from workbench.model.control_law import family_gains
+from workbench.model.design import load_design
+from workbench.presentation.tune import Tuner
 
 
 @pytest.fixture
@@ -73,7 +73,7 @@ def test_saved_design_reproduces_the_shown_state(tuner):
 def test_an_invalid_state_is_reported_not_raised(tuner, monkeypatch):
     """An InputError from the analysis (U0 at the reversal speed makes the plant
     uncontrollable) is said in red, and the shown design stays the last valid one."""
-    import workbench.tune as tune
+    import workbench.presentation.tune as tune
     from workbench.errors import InputError
 
     def refuse(*a, **k):
@@ -117,7 +117,7 @@ def test_a_slider_move_clears_the_old_response(tuner):
 
 
 def test_readout_of_a_clicked_point_is_the_direct_eigenvalue_test(tuner):
-    from workbench.analysis.eigen import closed_loop_eigenvalues
+    from workbench.linear.eigen import closed_loop_eigenvalues
 
     tuner.simulate_at(0.9, 6.0)
     r = tuner.readout
@@ -397,7 +397,6 @@ def test_the_tuner_takes_every_controller_type(name, tmp_path):
     from pathlib import Path
 
     import matplotlib.pyplot as plt
-
     from matplotlib.figure import Figure
 
     d = load_design(Path(__file__).parent.parent / "designs" / name)

@@ -7,10 +7,10 @@ from pathlib import Path
 import pytest
 
 from workbench.errors import InputError
-from workbench.vehicles import load_vehicle, preset_names
-from workbench.vehicles.hull import FT
+from workbench.model.vehicles import load_vehicle, preset_names
+from workbench.model.vehicles.hull import FT
 
-PRESET_DIR = Path(__file__).resolve().parents[1] / "workbench" / "vehicles" / "presets"
+PRESET_DIR = Path(__file__).resolve().parents[1] / "workbench" / "model" / "vehicles" / "presets"
 
 
 def test_presets_shipped():
@@ -146,7 +146,7 @@ def test_vehicle_without_bow_planes_refuses_alpha(tmp_path):
     end = text.index("[hull]")
     p = tmp_path / "nobow.toml"
     p.write_text(text[:start] + text[end:])
-    from workbench.design import load_design
+    from workbench.model.design import load_design
 
     assert load_design(None, [f"vehicle={p}"]).alpha == 0.0
     with pytest.raises(InputError, match="no bow planes"):
@@ -165,7 +165,7 @@ def test_vehicle_values_the_20x_campaign_found_are_one_line(cli, tmp_path, old, 
     """Issue 20 campaign (20x fuzz): mutated vehicle files that were internal errors."""
     from importlib import resources
 
-    text = (resources.files("workbench.vehicles") / "presets" / "suboff.toml").read_text()
+    text = (resources.files("workbench.model.vehicles") / "presets" / "suboff.toml").read_text()
     assert old in text
     (tmp_path / "v.toml").write_text(text.replace(old, new))
     d = tmp_path / "d.toml"

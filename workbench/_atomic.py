@@ -28,7 +28,7 @@ import zlib
 from pathlib import Path
 from typing import Callable, Iterator
 
-from .errors import OutputError
+from workbench.errors import OutputError
 
 __all__ = ["atomic_write", "transaction", "probe_writable"]
 

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from workbench.errors import InputError
 
 __all__ = ["checked", "finite_array", "T_C_PRIME", "U_RATIO", "SPEED", "is_design", "is_model", "optional", "real", "integer", "flag", "gains", "real_range",
            "one_of", "reals", "text", "design_or_model", "designs",
@@ -243,21 +243,21 @@ def _cls(module: str, name: str) -> type:
 
 def is_design(v):
     """A :class:`~workbench.design.Design` (from :func:`workbench.load_design`)."""
-    if not isinstance(v, _cls(".design", "Design")):
+    if not isinstance(v, _cls(".model.design", "Design")):
         raise TypeError(f"must be a Design (workbench.load_design), not {type(v).__name__}")
     return v
 
 
 def is_model(v):
     """A :class:`~workbench.dynamics.ReducedModel` (from :func:`workbench.reduced_model`)."""
-    if not isinstance(v, _cls(".dynamics", "ReducedModel")):
+    if not isinstance(v, _cls(".model.dynamics", "ReducedModel")):
         raise TypeError(f"must be a ReducedModel (workbench.reduced_model), not {type(v).__name__}")
     return v
 
 
 def design_or_model(v):
     """A Design or a ReducedModel."""
-    if not isinstance(v, _cls(".design", "Design") | _cls(".dynamics", "ReducedModel")):
+    if not isinstance(v, _cls(".model.design", "Design") | _cls(".model.dynamics", "ReducedModel")):
         raise TypeError(f"must be a Design or a ReducedModel, not {type(v).__name__}")
     return v
 
@@ -299,7 +299,7 @@ SPEED = real(0.0, 250.0, lo_open=True, unit="m/s")
 
 def designs(v):
     """A non-empty sequence of Designs."""
-    Design = _cls(".design", "Design")
+    Design = _cls(".model.design", "Design")
     if isinstance(v, Design | str | bytes) or not hasattr(v, "__iter__"):
         raise TypeError(f"must be a sequence of Designs, not {type(v).__name__}")
     out = list(v)

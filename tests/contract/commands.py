@@ -57,7 +57,7 @@ def cases() -> list[tuple[str, list[str]]]:
 
 def run(argv: list[str], path: Path) -> int:
     """Run one command with ``--json path``; returns the exit status."""
-    from workbench.cli import main
+    from workbench.presentation.cli import main
 
     return main([*argv, "--json", str(path)])
 

@@ -1,1 +1,2 @@
-"""Linear analysis of the closed loop along the speed U: eigenvalues, crossings, maps."""
+"""Moved: the modules of ``workbench.analysis`` now live in the rooms ``numerics``, ``linear``,
+``bifurcation``, ``timedomain`` and ``paper`` (issue 21); these paths are kept for one release."""

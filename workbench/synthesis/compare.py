@@ -6,21 +6,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import checked, designs, flag, grid_or_flag, integer, optional
-from .._format import complex_text
-from ..analysis.crossings import find_crossings
-from ..analysis.maps import BifurcationMap, bifurcation_map
-from ..analysis.normal_form import with_normal_forms
-from ..control_law import design_gains, nominal_poles
-from ..design import Design
+from workbench._checks import checked, designs, flag, grid_or_flag, integer, optional
+from workbench._format import complex_text
+from workbench.bifurcation.normal_form import with_normal_forms
+from workbench.linear.crossings import find_crossings
+from workbench.linear.maps import BifurcationMap, bifurcation_map
+from workbench.model.control_law import design_gains, nominal_poles
+from workbench.model.design import Design
 
 __all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
 
-from ..constants import (  # noqa: E402
-    OFFSET_FRACTION_OF_WEIGHT,
-    REGION_GRID_COARSE,
-    STANDARD_DISTURBANCE,
-)
+from workbench.constants import OFFSET_FRACTION_OF_WEIGHT, REGION_GRID_COARSE, STANDARD_DISTURBANCE
 
 
 @dataclass(frozen=True)
@@ -74,8 +70,8 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
     its stable speeds (:func:`..analysis.tolerance.disturbance_tolerance`, U0 and
     ``COMPARE_TOLERANCE_SPEEDS`` speeds clustered toward the ends of the stable ranges,
     no cycle continuation: a few seconds per design)."""
-    from ..dynamics import reduced_model
-    from .search import peak_response, steady_depth_offset
+    from workbench.model.dynamics import reduced_model
+    from workbench.synthesis.search import peak_response, steady_depth_offset
 
     K = design_gains(design)
     poles = nominal_poles(design)
@@ -87,7 +83,7 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
         if iv is not None and c.u_ratio in (lo, hi):
             bounds.append({"u_ratio": c.u_ratio, "side": "lower" if c.u_ratio == lo else "upper",
                            "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
-    from .search import linear_response
+    from workbench.synthesis.search import linear_response
 
     peak = peak_response(design, K, STANDARD_DISTURBANCE)
     lr = linear_response(design, K, STANDARD_DISTURBANCE, n=800)
@@ -96,7 +92,7 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
     frac = bmap.region_I_fraction()
     tol = None
     if tolerance and iv is not None:
-        from ..analysis.tolerance import disturbance_tolerance
+        from workbench.timedomain.tolerance import disturbance_tolerance
 
         t = disturbance_tolerance(design, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=1000.0, cycles=False, K=K)
         tol = {**t.smallest(), "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
@@ -143,7 +139,7 @@ class Comparison:
         return "\n".join(rows)
 
     def plot(self, ax=None):
-        from .. import plots
+        from workbench.presentation import plots
 
         return plots.ResultPlot.of(plots.plot_comparison(self, ax=ax))
 
@@ -153,7 +149,7 @@ def _f(v):
 
 
 def _tol_text(t: dict) -> str:
-    from ..analysis.tolerance import smallest_text
+    from workbench.timedomain.tolerance import smallest_text
 
     return smallest_text(t)
 

@@ -97,7 +97,7 @@ def parse_scheduler_address(address: str) -> tuple[str, str, int]:
     tuple of (str, str, int)
         Protocol, host name or address, and TCP port (1-65535).
     """
-    from ..errors import InputError
+    from workbench.errors import InputError
 
     def bad(why):
         return InputError(f"{why}; expected tcp://HOST:PORT (or tls://HOST:PORT), e.g. tcp://127.0.0.1:8786",
@@ -140,7 +140,7 @@ class DaskExecutor:
     def __init__(self, address: str, *, timeout: float | None = None):
         import socket
 
-        from ..errors import InputError
+        from workbench.errors import InputError
 
         _, host, port = parse_scheduler_address(address)
         try:

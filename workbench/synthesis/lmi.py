@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics import ReducedModel
-from ..linear import dimensionless_parts
+from workbench.model.dynamics import ReducedModel
+from workbench.model.plant import dimensionless_parts
 
 __all__ = ["Constraints", "Certificate", "LMIProblem", "certify_fixed_gain", "certified_deflection",
            "SOLVER"]

@@ -17,13 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import checked, flag, instance, is_design, optional, real
-from ..analysis.crossings import find_crossings, gains_for_levels
-from ..design import Design
-from ..dynamics import reduced_model
-from ..errors import InputError
-from ..linear import closed_loop_matrix
-from .lmi import Constraints, LMIProblem, certified_deflection, certify_fixed_gain
+from workbench._checks import checked, flag, instance, is_design, optional, real
+from workbench.errors import InputError
+from workbench.linear.crossings import find_crossings, gains_for_levels
+from workbench.model.design import Design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import closed_loop_matrix
+from workbench.synthesis.lmi import Constraints, LMIProblem, certified_deflection, certify_fixed_gain
 
 __all__ = ["linear_response", "OptimizationResult", "optimize", "default_constraints", "peak_deflection",
            "nominal_ok", "write_design"]
@@ -200,7 +200,7 @@ class OptimizationResult:
 
     def plot(self, ax=None):
         """The stable U/U0 intervals of pole placement, LMI and direct search (a ResultPlot)."""
-        from .. import plots
+        from workbench.presentation import plots
 
         return plots.ResultPlot.of(plots.plot_optimization(self, ax=ax))
 
@@ -364,7 +364,7 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
           "certified_deflection_deg": _degrees(certified_deflection(m, K0, cons.disturbance))}
     edges = []
     if simulate_edges:
-        from ..analysis.simulate import simulate
+        from workbench.timedomain.simulate import simulate
 
         for u in (verified[0] + 0.01 * (1 - verified[0]), verified[1] - 0.01 * (verified[1] - 1)):
             r = simulate(design, u, K=K, duration=2000.0, shorten=True)
@@ -399,7 +399,7 @@ def provenance(result: OptimizationResult, which: str = "lmi") -> tuple:
     import hashlib
     from pathlib import Path
 
-    from .. import __version__
+    from workbench import __version__
 
     d = result.design
     iv = result.verified if which == "lmi" else result.direct_search["verified"]
@@ -433,7 +433,7 @@ def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str
                   description=f"{d.description or d.name}, gains from the robust gain search",
                   provenance=provenance(result, which))
     text = out.to_toml(header, path=path)
-    from .._atomic import atomic_write
+    from workbench._atomic import atomic_write
 
     atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
     return text

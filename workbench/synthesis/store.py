@@ -111,7 +111,7 @@ class SweepStore:
                 before = self._conn.total_changes
                 self._conn.executemany("INSERT OR IGNORE INTO cases VALUES (?, ?, ?, ?, ?, ?)", data)
         except sqlite3.OperationalError as exc:  # a full disk: this chunk is rolled back, the rest is whole
-            from ..errors import OutputError
+            from workbench.errors import OutputError
 
             raise OutputError(f"{self.path} (the sweep store: every case stored before is kept; rerun to "
                               "resume)", exc) from None

@@ -59,9 +59,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..design import Design, load_design
-from .._format import strict_json
-from ..errors import InputError
+from workbench._format import strict_json
+from workbench.errors import InputError
+from workbench.model.design import Design, load_design
 
 __all__ = ["SweepSpec", "SweepCase", "SweepSummary", "load_spec", "run_sweep", "summarize", "evaluate_case",
            "SWEEP_PARAMETERS", "COEFFICIENTS"]
@@ -125,7 +125,7 @@ class SweepSpec:
     def fingerprint(self) -> dict:
         """What every case's key depends on besides its own inputs: the resolved base
         design (with the vehicle file's hash), the outputs asked for and the version."""
-        from .. import __version__
+        from workbench import __version__
 
         base = self.base.to_dict()
         base.pop("source", None)
@@ -248,7 +248,7 @@ def _case_key(fingerprint: dict, case: SweepCase) -> str:
 def load_spec(path) -> SweepSpec:
     """Read and check a sweep specification; every problem is one :class:`InputError`
     (file, key, value, what is allowed) raised before any case runs."""
-    from ..vehicles._toml import check_keys, read_toml
+    from workbench.model.vehicles._toml import check_keys, read_toml
 
     path = Path(path)
     raw = read_toml(path)
@@ -327,7 +327,7 @@ def load_spec(path) -> SweepSpec:
 
 
 def _table(raw, key, allowed, src) -> dict:
-    from ..vehicles._toml import check_keys
+    from workbench.model.vehicles._toml import check_keys
 
     t = raw.get(key, {})
     if not isinstance(t, dict):
@@ -365,7 +365,7 @@ def _parameters(table, sampling, base: Design, src) -> tuple:
                 raise InputError("has a value twice", source=src, key=key, value=v)
             ends = (min(vals), max(vals))
         elif isinstance(v, dict):
-            from ..vehicles._toml import check_keys
+            from workbench.model.vehicles._toml import check_keys
 
             check_keys(v, {"range", "levels"}, ("range",), source=src, prefix=key + ".")
             r = v["range"]
@@ -466,8 +466,8 @@ def _check_band_corners(spec: SweepSpec) -> None:
     at a time, the others nominal) the mass matrix must stay positive definite, the
     planes must control the vehicle at U0, and the closed loop (with the nominal gains)
     must be stable at some speed of the window.  One line, before any case runs."""
-    from ..control_law import CONTROLLABILITY_LIMIT, controllability_condition
-    from ..dynamics import reduced_model
+    from workbench.model.control_law import CONTROLLABILITY_LIMIT, controllability_condition
+    from workbench.model.dynamics import reduced_model
 
     base = spec.base
     try:
@@ -490,7 +490,7 @@ def _check_band_corners(spec: SweepSpec) -> None:
                 raise InputError(f"{where} makes the vehicle uncontrollable at U0 (condition number of the "
                                  f"controllability matrix {cond:.3g})", source=spec.source,
                                  key=f"uncertainty.bands.{k}", value=b)
-            from ..analysis.crossings import find_crossings
+            from workbench.linear.crossings import find_crossings
 
             cs = find_crossings(d, K=K)
             if not cs.stable_ranges:
@@ -522,7 +522,7 @@ def perturbed(design: Design, multipliers: dict) -> Design:
 def nominal_gains(base: Design, params: dict | None = None) -> np.ndarray:
     """The gains of a design point, designed on the nominal vehicle (the design's own
     controller: pole placement at -1/T_C, LQR, integral action or explicit gains)."""
-    from ..control_law import design_gains
+    from workbench.model.control_law import design_gains
 
     return design_gains(design_point(base, params))
 
@@ -543,7 +543,7 @@ def evaluate_case(base: Design, outputs: dict, case: SweepCase, point=None) -> t
         nominal, K = point if point is not None else _point(base, case.params, outputs)
         d = perturbed(nominal, dict(case.multipliers))
         if K is None:  # gains = "retuned": those this vehicle's own coefficients give
-            from ..control_law import design_gains
+            from workbench.model.control_law import design_gains
 
             K, nominal = design_gains(d), d
         res = _analyse(d, outputs, K, nominal)
@@ -558,7 +558,7 @@ def evaluate_case(base: Design, outputs: dict, case: SweepCase, point=None) -> t
 
 
 def _analyse(d: Design, outputs: dict, K, nominal: Design) -> dict:
-    from ..analysis.crossings import find_crossings
+    from workbench.linear.crossings import find_crossings
 
     cs = find_crossings(d, K=K)
     iv = cs.stability
@@ -571,12 +571,12 @@ def _analyse(d: Design, outputs: dict, K, nominal: Design) -> dict:
     if outputs.get("region"):
         res["region"] = _region(d, nominal, outputs["region"])
     if outputs.get("tolerance") and iv.ok:
-        from ..analysis.tolerance import disturbance_tolerance
+        from workbench.timedomain.tolerance import disturbance_tolerance
 
         s = disturbance_tolerance(d, n_speeds=outputs["tolerance"], duration=1000.0, K=K, cycles=False).smallest()
         res["tolerance"] = {k: s[k] for k in ("min_theta_deg", "min_w", "limits")}
     if outputs.get("simulate"):
-        from ..analysis.simulate import simulate
+        from workbench.timedomain.simulate import simulate
 
         res["simulations"] = [{"u_ratio": u, "outcome": simulate(d, u, K=K, duration=600.0, max_extend=1.0, shorten=True).outcome}
                               for u in outputs["simulate"]]
@@ -585,7 +585,7 @@ def _analyse(d: Design, outputs: dict, K, nominal: Design) -> dict:
 
 def _bounding(d: Design, cs) -> dict:
     """Kind and criticality of the two crossings that bound the stable interval."""
-    from ..analysis.normal_form import criticality_label, hopf_l1_batch, pitchfork_normal_form
+    from workbench.bifurcation.normal_form import criticality_label, hopf_l1_batch, pitchfork_normal_form
 
     out = {}
     for side, u in (("lo", cs.stability.lo), ("hi", cs.stability.hi)):
@@ -605,8 +605,8 @@ def _bounding(d: Design, cs) -> dict:
 def _region(d: Design, nominal: Design, levels: int) -> dict:
     """The stable part of the map window at ``levels`` T_C' levels (geometric spacing),
     each level flown with the gains its T_C' gives on the nominal vehicle."""
-    from ..analysis.maps import region_strips
-    from ..control_law import family_gains
+    from workbench.linear.maps import region_strips
+    from workbench.model.control_law import family_gains
 
     lo, hi = d.T_C_range
     T = np.geomspace(lo, hi, levels)
@@ -622,7 +622,7 @@ def _region(d: Design, nominal: Design, levels: int) -> dict:
 def _point(base: Design, params: tuple, outputs: dict) -> tuple:
     """(nominal design, nominal gains) of a design point; gains None when each draw is
     retuned."""
-    from ..control_law import design_gains
+    from workbench.model.control_law import design_gains
 
     nominal = design_point(base, dict(params))
     return nominal, (None if outputs.get("gains") == "retuned" else design_gains(nominal))
@@ -681,7 +681,7 @@ def run_sweep(spec: SweepSpec, store, executor, *, progress: bool = False) -> Sw
     todo = [c for c in cases if c.key not in have]
     size = chunk_size(len(todo), executor.workers, spec.outputs)
     items = [(spec.base, spec.outputs, todo[i:i + size]) for i in range(0, len(todo), size)]
-    from ..progress import Progress
+    from workbench.progress import Progress
 
     bar = Progress(len(todo), progress, unit="cases")
     errors = 0
@@ -827,7 +827,7 @@ class SweepSummary:
     def plot(self, ax=None):
         """Probability of stability over U/U0 (or over U/U0 and T_C' with region data)
         and the tornado chart of the coefficients (a ResultPlot)."""
-        from .. import plots
+        from workbench.presentation import plots
 
         return plots.ResultPlot.of(plots.plot_sweep(self, axes=ax))
 
@@ -995,7 +995,7 @@ def worst_case(spec: SweepSpec, store, point: int, params: dict, draws, *, execu
     it tries analysed exactly.  The smallest margin found (by the search or among the
     draws) is reported with its multipliers and its exact interval: the worst case
     *found*, not a guarantee.  Cached in the store's extras."""
-    from .executors import SerialExecutor
+    from workbench.synthesis.executors import SerialExecutor
 
     window = spec.base.u_ratio_range
     names = list(spec.coefficients)
@@ -1076,7 +1076,7 @@ def write_csv(rows: list[dict], path) -> None:
     import csv
     import io
 
-    from .._atomic import atomic_write
+    from workbench._atomic import atomic_write
 
     cols: list[str] = []
     for r in rows:

@@ -1,6 +1,4 @@
-"""Vehicle data: loading, validation and hull geometry (the bottom layer)."""
+"""Moved to :mod:`workbench.model.vehicles` (issue 21); this path is kept for one release."""
 
-from .hull import Hull
-from .model import HYDRO_KEYS, Provenance, Vehicle, load_vehicle, preset_names
-
-__all__ = ["Hull", "HYDRO_KEYS", "Provenance", "Vehicle", "load_vehicle", "preset_names"]
+from workbench.model.vehicles import *  # noqa: F403
+from workbench.model.vehicles import __all__  # noqa: F401

@@ -1,4 +1,7 @@
-"""Periodic orbits of the full nonlinear model by shooting, continued in U.
+"""The earlier shooting solver for periodic orbits, kept in the tests as an independent
+cross-check of the collocation continuation (it was `workbench/analysis/orbits.py`).
+
+Periodic orbits of the full nonlinear model by shooting, continued in U.
 
 Unknowns: the initial theta, w, z and the period T, with the phase fixed by q(0) = 0
 (the orbit starts at an extremum of pitch); equations: phi_T(x0) = x0, scaled by each state's swing.  Solved by Newton's method
@@ -18,9 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..design import Design
-from ..nonlinear import closed_loop
-from .normal_form import HopfNormalForm
+from workbench.bifurcation.normal_form import HopfNormalForm
+from workbench.model.design import Design
+from workbench.model.nonlinear import closed_loop
 
 __all__ = ["PeriodicOrbit", "periodic_orbit", "orbit_branch"]
 

@@ -17,16 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._checks import (
-    SPEED,
-    checked,
-    design_or_model,
-    finite_array,
-    is_model,
-    one_of,
-    optional,
-)
-from .dynamics import ReducedModel
+from workbench._checks import SPEED, checked, design_or_model, finite_array, is_model, one_of, optional
+from workbench.model.dynamics import ReducedModel
 
 __all__ = ["STATE_NAMES", "plant_parts", "dimensionless_parts", "system_matrices", "closed_loop_matrix", "plant"]
 
@@ -141,8 +133,8 @@ def plant(model_or_design, U: float | None = None, *, n: int | None = None):
     """
     import control  # lazy: importing python-control costs ~1 s
 
-    from .design import Design
-    from .dynamics import reduced_model
+    from workbench.model.design import Design
+    from workbench.model.dynamics import reduced_model
 
     is_design = isinstance(model_or_design, Design)
     model = reduced_model(model_or_design) if is_design else model_or_design

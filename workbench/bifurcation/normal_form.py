@@ -1,0 +1,530 @@
+"""Normal forms at the crossings: Hopf (l1, d2, the paper's K) and pitchfork.
+
+Hopf.  With A q = i omega0 q, A^T p = -i omega0 p, ||q||_2 = 1 and <p, q> = conj(p)^T q
+= 1, the first Lyapunov coefficient (Kuznetsov's invariant formula, docs/conventions.md) is
+
+    l1 = 1/(2 omega0) Re <p, C(q,q,conj q) - 2 B(q, A^-1 B(q,conj q))
+                             + B(conj q, (2 i omega0 I - A)^-1 B(q,q))>,
+
+computed on the third-order model (no cross-flow drag).  On x ~ 2 Re(z q e^{i omega0 t}),
+|z| = R, the averaged amplitude equation is
+
+    R' = mu R + d2 R^2 + omega0 l1 R^3,
+
+where mu = Re(lambda) and d2, beyond the paper, is the cycle average of the cross-flow
+drag's projection, d2 = <Re(<p, D(2 Re(q e^{i phi}))> e^{-i phi})>_phi.  D is homogeneous
+of degree 2 (|v| v) and does not average to zero, so at small amplitude it outweighs
+the cubic term.  Without drag (d2 = 0) the small cycle has R^2 = -mu / (omega0 l1).
+(an earlier conventions page wrote |z|^2 = -mu / l1; with its own l1, the R' equation above, which
+the simulations confirm, gives the factor omega0.)
+
+The paper's K (eqns 29-51): with T = [Im q, Re q, basis of the stable subspace],
+||q||_2 = 1, the system in z = T^-1 x is reduced to its centre manifold (a quadratic
+z_s = h(z_c), solved from the homological equation, eqns 32-36) and the cubic
+coefficients r_ij of the reduced equations give K = (3 r11 + r13 + r22 + 3 r24) / 8.
+The averaging of eqn (48)-(50) drops the quadratic terms p_ij of the reduced equations,
+whose second-order average (the 1/(16 omega0) term of the Guckenheimer-Holmes
+formula) the full coefficient keeps:  K + Q = omega0 l1 / 4  with this scaling of T.
+So K and l1 agree in sign whenever |Q| < |K| (in particular when z_G -> 0, since the
+only quadratic terms of the model are the z_G q^2 and z_G w q terms), and can disagree
+where the quadratic terms dominate.
+
+Pitchfork.  At the reversal speed A r = 0, l^T A = 0, l^T r = 1; on the centre manifold
+y' = mu y + e2 y|y| + a3 y^3 with a3 = (1/6) l^T [C(r,r,r) + 3 B(r, w2)] (the paper's
+cubic coefficient; B(r, r) = 0 since r has no pitch rate) and e2 = l^T D(r) the
+cross-flow drag.  a3 < 0: supercritical (stable secondary equilibria where the level
+flight is unstable); a3 > 0: subcritical.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workbench._checks import T_C_PRIME, checked, gains, is_design, optional
+from workbench.linear.crossings import Crossing, find_crossings
+from workbench.model.design import Design
+from workbench.model.dynamics import reduced_model
+from workbench.model.nonlinear import ClosedLoop, closed_loop, directional_derivatives
+from workbench.model.plant import closed_loop_matrix
+
+__all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_normal_form", "pitchfork_normal_form",
+           "first_lyapunov", "hopf_l1_batch", "paper_K", "drag_d2", "normal_forms",
+           "criticality_label", "lyapunov_coefficients", "model_lyapunov_coefficients"]
+
+
+def criticality_label(value: float | None) -> str | None:
+    if value is None or not np.isfinite(value) or value == 0:
+        return None
+    return "supercritical" if value < 0 else "subcritical"
+
+
+def _critical_vectors(J: np.ndarray, omega: np.ndarray):
+    """q, p (batched): A q = i w q, ||q|| = 1, A^T p = -i w p, <p, q> = 1."""
+    lam, V = np.linalg.eig(J)
+    k = np.argmin(np.abs(lam - 1j * omega[:, None]), axis=1)
+    q = np.take_along_axis(V, k[:, None, None], axis=2)[..., 0]
+    big = np.argmax(np.abs(q), axis=1)
+    ph = np.take_along_axis(q, big[:, None], axis=1)
+    q = q * (np.abs(ph) / ph) / np.linalg.norm(q, axis=1, keepdims=True)  # largest entry real
+    lamT, W = np.linalg.eig(np.transpose(J, (0, 2, 1)))
+    kT = np.argmin(np.abs(lamT + 1j * omega[:, None]), axis=1)
+    p = np.take_along_axis(W, kT[:, None, None], axis=2)[..., 0]
+    s = np.sum(np.conj(p) * q, axis=1)
+    p = p / np.conj(s)[:, None]
+    return q, p
+
+
+def _B(B, x, y):
+    return np.einsum("nijk,nj,nk->ni", B, x, y)
+
+
+def _C(C, x, y, z):
+    return np.einsum("nijkl,nj,nk,nl->ni", C, x, y, z)
+
+
+def first_lyapunov(J, B, C, omega, q=None, p=None):
+    """l1 (docs/conventions.md normalization) for batched (J, B, C, omega); also returns q, p."""
+    J, B, C = np.asarray(J), np.asarray(B), np.asarray(C)
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    if q is None:
+        q, p = _critical_vectors(J, omega)
+    qb = np.conj(q)
+    h11 = np.linalg.solve(J.astype(complex), _B(B, q, qb)[..., None])[..., 0]
+    M = 2j * omega[:, None, None] * np.eye(J.shape[-1]) - J
+    h20 = np.linalg.solve(M, _B(B, q, q)[..., None])[..., 0]
+    v = _C(C, q, q, qb) - 2 * _B(B, q, h11) + _B(B, qb, h20)
+    l1 = np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
+    return l1, q, p
+
+
+def hopf_l1_batch(design: Design, U, K, omega) -> np.ndarray:
+    """l1 at many Hopf points at once (speeds U (m/s), gains K (N, n), omega0 (rad/s);
+    n = 4, or 5 with integral action on depth).
+
+    The same formula as :func:`first_lyapunov`, but B and C are only evaluated on the
+    vectors the formula needs, by polarization of directional jets (10 complex
+    directions per point instead of the 292 real ones of the full tensors).
+    """
+    U = np.atleast_1d(np.asarray(U, dtype=float))
+    if len(U) == 0:
+        return np.zeros(0)
+    model = reduced_model(design)
+    K = np.asarray(K, dtype=float)
+    omega = np.asarray(omega, dtype=float)
+    J = closed_loop_matrix(model, K, U)  # the Jacobian at the equilibrium
+    q, p = _critical_vectors(J, omega)
+    qb = np.conj(q)
+    V1 = np.stack([q + qb, q - qb, q, 2 * q + qb, 2 * q - qb, qb], axis=1)
+    D2, D3 = directional_derivatives(model, U, K, design.delta_sat, V1)
+    Bqqb = (D2[:, 0] - D2[:, 1]) / 4
+    Bqq = D2[:, 2]
+    Cqqqb = (D3[:, 3] - D3[:, 4] - 2 * D3[:, 5]) / 24
+    h11 = np.linalg.solve(J.astype(complex), Bqqb[..., None])[..., 0]
+    h20 = np.linalg.solve(2j * omega[:, None, None] * np.eye(J.shape[-1]) - J, Bqq[..., None])[..., 0]
+    V2 = np.stack([q + h11, q - h11, qb + h20, qb - h20], axis=1)
+    E2, _ = directional_derivatives(model, U, K, design.delta_sat, V2)
+    v = Cqqqb - 2 * (E2[:, 0] - E2[:, 1]) / 4 + (E2[:, 2] - E2[:, 3]) / 4
+    return np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
+
+
+def lyapunov_coefficients(f, J, omega: float) -> tuple[float, float]:
+    """l1 and l2 at a Hopf point of x' = f(x) (Kuznetsov 1999, the ODE case of the
+    generalized-Hopf normal form; the same normalization as :func:`first_lyapunov`).
+
+    With x = w q + conj(w q) + ..., the normal form is
+    w' = i omega w + c1 w |w|^2 + c2 w |w|^4 + ..., and l1 = Re c1 / omega,
+    l2 = Re c2 / omega: the small cycles satisfy mu / omega + l1 R^2 + l2 R^4 = 0, so at
+    a generalized Hopf point (l1 = 0) the fold of cycles lies on the side of the Hopf
+    curve where l1 has the sign opposite to l2.  The formula for c2 is the one at a GH
+    point (it drops terms in Re c1).
+
+    Parameters
+    ----------
+    f : callable
+        The smooth right-hand side on a list of n jets, with f(0) = 0 (see
+        :func:`workbench.jets.multilinear`); derivatives up to order 5 are taken.
+    J : array (n, n)
+        Its Jacobian at 0, with the simple pair +-i omega.
+    omega : float
+        The Hopf frequency (rad/s).
+
+    Returns
+    -------
+    (l1, l2) : floats (1/s scaled as :func:`first_lyapunov`)
+    """
+    from workbench.numerics.jets import multilinear
+
+    J = np.asarray(J, dtype=float)
+    n = J.shape[0]
+    q, p = _critical_vectors(J[None], np.array([float(omega)]))
+    q, p = q[0], p[0]
+    qb = np.conj(q)
+    I = np.eye(n)
+    iw = 1j * omega
+
+    def M(*v):
+        return multilinear(f, v)
+
+    def dot(a):
+        return np.sum(np.conj(p) * a)
+
+    h20 = np.linalg.solve(2 * iw * I - J, M(q, q))
+    h11 = -np.linalg.solve(J.astype(complex), M(q, qb))
+    c1 = 0.5 * dot(M(qb, h20) + 2 * M(q, h11) + M(q, q, qb))
+    h30 = np.linalg.solve(3 * iw * I - J, 3 * M(q, h20) + M(q, q, q))
+    # (i omega - A) h21 = r - 2 c1 q with <p, h21> = 0: a bordered system
+    r21 = M(q, q, qb) + M(qb, h20) + 2 * M(q, h11) - 2 * c1 * q
+    bord = np.zeros((n + 1, n + 1), dtype=complex)
+    bord[:n, :n], bord[:n, n], bord[n, :n] = iw * I - J, q, np.conj(p)
+    h21 = np.linalg.solve(bord, np.concatenate([r21, [0.0]]))[:n]
+    h20b, h21b = np.conj(h20), np.conj(h21)
+    h31 = np.linalg.solve(2 * iw * I - J, M(qb, h30) + 3 * M(q, h21) + 3 * M(h20, h11) + 3 * M(q, qb, h20)
+                          + 3 * M(q, q, h11) + M(q, q, q, qb) - 6 * c1 * h20)
+    h22 = -np.linalg.solve(J.astype(complex), 2 * M(qb, h21) + 2 * M(h11, h11) + 2 * M(q, h21b) + M(h20, h20b)
+                           + M(qb, qb, h20) + M(q, q, h20b) + 4 * M(q, qb, h11) + M(q, q, qb, qb)
+                           - 8 * c1.real * h11)
+    c2 = dot(6 * M(h11, h21) + 3 * M(h21b, h20) + M(h20b, h30) + 3 * M(q, h22) + 2 * M(qb, h31)
+             + 6 * M(qb, h20, h11) + 6 * M(q, h11, h11) + 3 * M(q, h20, h20b) + 6 * M(q, qb, h21)
+             + 3 * M(q, q, h21b) + M(qb, qb, h30) + 6 * M(q, q, qb, h11) + 3 * M(q, qb, qb, h20)
+             + M(q, q, q, h20b) + M(q, q, q, qb, qb)) / 12
+    return float(c1.real / omega), float(c2.real / omega)
+
+
+def model_lyapunov_coefficients(design: Design, U: float, K, omega: float) -> tuple[float, float]:
+    """l1 and l2 of the model without cross-flow drag at a Hopf point: speed U (m/s),
+    gains K (4, or 5 with integral action), frequency omega (rad/s).  See :func:`lyapunov_coefficients`."""
+    from workbench.model.nonlinear import smooth_rhs
+    from workbench.numerics.jets import JetOps
+
+    model = reduced_model(design)
+    K = np.asarray(K, dtype=float)
+    J = closed_loop_matrix(model, K[None], np.array([float(U)]))[0]
+
+    def f(x):
+        return smooth_rhs(x, float(U), list(K), model, design.delta_sat, JetOps)
+
+    return lyapunov_coefficients(f, J, omega)
+
+
+def drag_d2(cl: ClosedLoop, q: np.ndarray, p: np.ndarray, n_phi: int = 720) -> float:
+    """d2: cycle average of Re(<p, D(2 Re(q e^{i phi}))> e^{-i phi}), same scaling as l1."""
+    phi = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
+    x = 2 * np.real(q[:, None] * np.exp(1j * phi)[None, :])
+    wd, qd = cl.drag_accelerations(x[1], x[2])
+    D = np.zeros((len(q), n_phi))
+    D[1], D[2] = wd, qd
+    proj = np.conj(p) @ D
+    return float(np.mean(np.real(proj * np.exp(-1j * phi))))
+
+
+def paper_K(J, B, C, omega: float, q: np.ndarray):
+    """The paper's averaged coefficient K (eqn 51) and the quadratic term Q it drops.
+
+    Returns
+    -------
+    K : float
+        (3 r11 + r13 + r22 + 3 r24) / 8 with T = [Im q, Re q, stable basis], ||q|| = 1.
+    Q : float
+        The Guckenheimer-Holmes quadratic term of the reduced equations; K + Q is the
+        full averaged cubic coefficient, equal to omega0 l1 / 4 in these coordinates.
+    """
+    lam, V = np.linalg.eig(J)
+    k = int(np.argmin(np.abs(lam - 1j * omega)))
+    kc = int(np.argmin(np.abs(lam + 1j * omega)))  # the critical pair's conjugate
+    others = [i for i in range(len(lam)) if i not in (k, kc)]  # the stable eigenvalues
+    cols = []
+    for i in others:  # real Jordan basis: a real vector, or [Im v, Re v] of a complex pair
+        if abs(np.imag(lam[i])) <= 1e-12:
+            cols.append(np.real(V[:, i]))
+        elif np.imag(lam[i]) > 0:
+            cols += [np.imag(V[:, i]), np.real(V[:, i])]
+    Ts = np.column_stack(cols)
+    T = np.column_stack([np.imag(q), np.real(q), Ts])
+    Ti = np.linalg.inv(T)
+    S = (Ti @ J @ T)[2:, 2:]
+    Bz = np.einsum("ia,abc,bj,ck->ijk", Ti, B, T, T)
+    Cz = np.einsum("ia,abcd,bj,ck,dl->ijkl", Ti, C, T, T, T)
+    # quadratic part of the stable equations on z_c, monomials (z1^2, z1 z2, z2^2)
+    Qs = 0.5 * np.stack([Bz[2:, 0, 0], Bz[2:, 0, 1] + Bz[2:, 1, 0], Bz[2:, 1, 1]])  # (3, 2)
+    L = np.array([[0.0, omega, 0.0], [-2 * omega, 0.0, 2 * omega], [0.0, -omega, 0.0]])
+    ns = S.shape[0]
+    H = np.linalg.solve(np.kron(np.eye(ns), L) - np.kron(S, np.eye(3)), Qs.T.ravel()).reshape(ns, 3).T
+    # reduced centre equations evaluated on the unit circle, fitted by monomials
+    phis = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    zc = np.stack([np.cos(phis), np.sin(phis)])  # (2, m)
+    mono2 = np.stack([zc[0] ** 2, zc[0] * zc[1], zc[1] ** 2])
+    h = H.T @ mono2  # (2 stable, m)
+    quad = 0.5 * np.einsum("ijk,jm,km->im", Bz[:2, :2, :2], zc, zc)
+    zc_full = np.vstack([zc, np.zeros_like(h)])
+    hz = np.vstack([np.zeros_like(zc), h])
+    cubic = (0.5 * (np.einsum("ijk,jm,km->im", Bz[:2], zc_full, hz)
+                    + np.einsum("ijk,jm,km->im", Bz[:2], hz, zc_full))
+             + np.einsum("ijkl,jm,km,lm->im", Cz[:2], zc_full, zc_full, zc_full) / 6.0)
+    mono3 = np.stack([zc[0] ** 3, zc[0] ** 2 * zc[1], zc[0] * zc[1] ** 2, zc[1] ** 3])
+    r = np.linalg.lstsq(mono3.T, cubic.T, rcond=None)[0].T  # (2, 4): r1j, r2j
+    pq = np.linalg.lstsq(mono2.T, quad.T, rcond=None)[0].T  # (2, 3): p1j, p2j
+    K = (3 * r[0, 0] + r[0, 2] + r[1, 1] + 3 * r[1, 3]) / 8
+    fxx, fxy, fyy = 2 * pq[0, 0], pq[0, 1], 2 * pq[0, 2]
+    gxx, gxy, gyy = 2 * pq[1, 0], pq[1, 1], 2 * pq[1, 2]
+    Qgh = (fxy * (fxx + fyy) - gxy * (gxx + gyy) - fxx * gxx + fyy * gyy) / (16 * omega)
+    return float(K), float(Qgh)
+
+
+K_PAPER_SCALING = ("T = [Im q, Re q, basis of the stable subspace] with A q = i omega0 q and "
+                   "||q||_2 = 1; K + Q = omega0 l1 / 4 in these coordinates")
+
+
+@dataclass(frozen=True)
+class HopfNormalForm:
+    """The Hopf bifurcation at one crossing.
+
+    Attributes
+    ----------
+    crossing : Crossing
+    l1 : float
+        First Lyapunov coefficient (docs/conventions.md normalization), without drag.
+    d2 : float
+        Cross-flow drag term of the averaged amplitude equation (1/s per unit R).
+    K_paper, Q_paper : float
+        The paper's K (eqn 51) and the quadratic-term average it drops.
+    q, p : ndarray (n,) complex
+        Critical eigenvectors (||q|| = 1, <p, q> = 1), state order theta, w, q, z
+        (and z_I, the integral of the depth error, with integral action).
+    """
+
+    crossing: Crossing
+    l1: float
+    d2: float
+    K_paper: float
+    Q_paper: float
+    q: np.ndarray
+    p: np.ndarray
+    U0: float
+
+    @property
+    def omega0(self) -> float:
+        return self.crossing.omega
+
+    @property
+    def resolved(self) -> bool:
+        """False at a Hopf crossing double precision cannot tell from a Bogdanov-Takens
+        point (:func:`pair_resolved`): l1, d2 and K are then NaN (None in ``to_dict``)."""
+        return bool(np.isfinite(self.l1))
+
+    @property
+    def period(self) -> float:
+        """Predicted period 2 pi / omega0 (s)."""
+        return 2 * np.pi / self.crossing.omega
+
+    @property
+    def criticality(self) -> str | None:
+        """From the sign of l1 (the paper's definition, without drag)."""
+        return criticality_label(self.l1)
+
+    @property
+    def criticality_with_drag(self) -> str | None:
+        """Stability of the small cycle with the drag term: d2 decides at small R."""
+        return criticality_label(self.d2) if self.d2 != 0 else self.criticality
+
+    def mu(self, u_ratio) -> np.ndarray:
+        """Linear estimate of Re(lambda) (1/s) at U/U0 = u_ratio."""
+        return self.crossing.transversality * (np.asarray(u_ratio, dtype=float) - self.crossing.u_ratio)
+
+    def radius(self, u_ratio, *, drag: bool = True, mu=None) -> np.ndarray:
+        """Predicted cycle radii R (|z|) at u_ratio: array (..., 2) of [stable, unstable]
+        roots of mu + d2 R + omega0 l1 R^2 = 0 (NaN where none); without drag the
+        paper's R^2 = -mu / (omega0 l1)."""
+        mu = self.mu(u_ratio) if mu is None else np.asarray(mu, dtype=float)
+        a, b = self.omega0 * self.l1, (self.d2 if drag else 0.0)
+        disc = b * b - 4 * a * mu
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sq = np.sqrt(disc)
+            r1, r2 = (-b + sq) / (2 * a), (-b - sq) / (2 * a)
+        roots = np.stack(np.broadcast_arrays(r1, r2), axis=-1)
+        roots = np.where(np.isfinite(roots) & (roots > 0), roots, np.nan)
+        # a root R is stable where d/dR of (mu R + b R^2 + a R^3) / R = b R + 2 a R^2 < 0
+        slope = b * roots + 2 * a * roots**2
+        with np.errstate(invalid="ignore"):
+            stable = np.nanmax(np.where(slope < 0, roots, np.nan), axis=-1, initial=-np.inf)
+            unstable = np.nanmax(np.where(slope > 0, roots, np.nan), axis=-1, initial=-np.inf)
+        return np.stack([np.where(np.isfinite(stable), stable, np.nan),
+                         np.where(np.isfinite(unstable), unstable, np.nan)], axis=-1)
+
+    def amplitudes(self, R) -> dict:
+        """Half peak-to-peak amplitudes of theta (deg), w (m/s), z (m) for cycle radius R."""
+        R = np.asarray(R, dtype=float)
+        a = 2 * np.abs(self.q)
+        return {"theta_deg": np.degrees(a[0] * R), "w": a[1] * R, "q": a[2] * R, "z": a[3] * R}
+
+    def amplitude_laws(self) -> dict:
+        """Small-cycle amplitude laws in physical units.
+
+        ``side``: where the small cycle lives ("above"/"below" U_C in U).  Paper (no
+        drag): amplitude = coefficient * sqrt(|U/U0 - U_C/U0|); with drag, to first
+        order: amplitude = coefficient * |U/U0 - U_C/U0|.  Amplitudes are half
+        peak-to-peak: theta in deg, w in m/s, z in m.
+        """
+        a = self.amplitudes(1.0)
+        trans = abs(self.crossing.transversality)
+        out = {"period": self.period}
+        if not self.resolved:
+            return out
+        if self.l1 != 0:
+            k = np.sqrt(trans / (self.omega0 * abs(self.l1)))
+            side = "above" if (self.crossing.transversality > 0) == (self.l1 < 0) else "below"
+            out["paper_sqrt"] = {"side": side, "stable": self.l1 < 0,
+                                 **{n: float(v * k) for n, v in a.items() if n != "q"}}
+        if self.d2 != 0:
+            k = trans / abs(self.d2)
+            side = "above" if (self.crossing.transversality > 0) == (self.d2 < 0) else "below"
+            out["drag_linear"] = {"side": side, "stable": self.d2 < 0,
+                                  **{n: float(v * k) for n, v in a.items() if n != "q"}}
+        return out
+
+    def text(self) -> str:
+        """The Hopf point, l1, d2 and the small-cycle law in one line."""
+        c = self.crossing
+        if not self.resolved:
+            return (f"Hopf at U/U0 = {c.u_ratio:.6f} (omega0 {c.omega:.4g} rad/s): not resolved, omega0 is "
+                    "within rounding of 0 (a Bogdanov-Takens point), no normal form")
+        return (f"Hopf at U/U0 = {c.u_ratio:.6f} (omega0 {c.omega:.4g} rad/s, period {self.period:.3g} s): "
+                f"l1 = {self.l1:.4g} ({self.criticality}), d2 = {self.d2:.4g} "
+                f"({self.criticality_with_drag} with drag); paper's K = {self.K_paper:.4g}")
+
+    def to_dict(self) -> dict:
+        def num(v):
+            return float(v) if np.isfinite(v) else None
+
+        return {**self.crossing.to_dict(), "l1": num(self.l1), "d2": num(self.d2),
+                "amplitude_laws": self.amplitude_laws(), "resolved": self.resolved,
+                "K_paper": num(self.K_paper), "K_paper_dropped_quadratic": num(self.Q_paper),
+                "K_paper_scaling": K_PAPER_SCALING, "criticality": self.criticality,
+                "criticality_with_drag": self.criticality_with_drag, "period": self.period,
+                "eigenvector_abs": np.abs(self.q).tolist()}
+
+
+OMEGA_AGREEMENT = 1e-3  # relative: the crossing's omega0 (from c1/c3) against eig(J)
+
+
+def pair_resolved(J: np.ndarray, omega: float) -> bool:
+    """Whether double precision resolves J's critical pair +-i omega0 (rad/s).
+
+    Two independent computations of omega0 must agree to ``OMEGA_AGREEMENT``: the
+    crossing's, from the characteristic polynomial (:func:`.charpoly.hopf_omega2`), and the
+    imaginary part of the eigenvalue of J nearest i omega0.  Close to a Bogdanov-Takens
+    point the pair splits from a double zero like sqrt(distance): below about 1e-8 rad/s
+    the eigenvalues carry rounding of the size of omega0 itself (on the NPS AUV at
+    T_C' 1e-12 from its BT point, eig(J) gives a real pair +-1.1e-10 where the
+    polynomial says +-9.5e-10 i), and the eigenvectors a normal form needs do not exist.
+    """
+    lam = np.linalg.eigvals(J)
+    k = int(np.argmin(np.abs(lam - 1j * omega)))
+    w = abs(float(lam[k].imag))
+    return bool(omega > 0 and np.isfinite(omega) and abs(w - omega) <= OMEGA_AGREEMENT * omega)
+
+
+def hopf_normal_form(design: Design, crossing: Crossing, K) -> HopfNormalForm:
+    """Normal form at a Hopf crossing of the closed loop with gains K."""
+    cl = closed_loop(design, crossing.u_ratio, K=K)
+    J, B, C = cl.taylor()
+    l1, q, p = first_lyapunov(J[None], B[None], C[None], np.array([crossing.omega]))
+    q, p = q[0], p[0]
+    from dataclasses import replace
+
+    if not pair_resolved(J, crossing.omega):
+        # a Bogdanov-Takens point within rounding: no Hopf normal form to compute
+        cr = replace(crossing, l1=None, criticality=None, d2=None)
+        return HopfNormalForm(crossing=cr, l1=np.nan, d2=np.nan, K_paper=np.nan, Q_paper=np.nan,
+                              q=q, p=p, U0=design.U0)
+    Kp, Qp = paper_K(J, B, C, crossing.omega, q)
+    d2 = drag_d2(cl, q, p) if design.C_D > 0 else 0.0
+    cr = replace(crossing, l1=float(l1[0]), criticality=criticality_label(float(l1[0])), d2=d2)
+    return HopfNormalForm(crossing=cr, l1=float(l1[0]), d2=d2, K_paper=Kp, Q_paper=Qp,
+                          q=q, p=p, U0=design.U0)
+
+
+@dataclass(frozen=True)
+class PitchforkNormalForm:
+    """The stern-plane-reversal pitchfork: y' = mu y + e2 y|y| + a3 y^3, x ~ y r.
+
+    r is the null vector of A scaled so that its pitch component is 1: y is the pitch
+    angle (rad) of the secondary equilibrium; a3 (1/(s rad^2)), e2 (1/(s rad)).
+    """
+
+    crossing: Crossing
+    a3: float
+    e2: float
+    a2: float
+    r: np.ndarray
+
+    @property
+    def criticality(self) -> str | None:
+        """The paper's: from the cubic coefficient a3."""
+        return criticality_label(self.a3)
+
+    def branch(self, u_ratio, *, drag: bool = False) -> np.ndarray:
+        """Secondary equilibria y(u) >= 0 (NaN where none); x = +-y r."""
+        mu = self.crossing.transversality * (np.asarray(u_ratio, dtype=float) - self.crossing.u_ratio)
+        if not drag:
+            with np.errstate(invalid="ignore"):
+                y2 = -mu / self.a3
+            return np.where(y2 > 0, np.sqrt(np.abs(y2)), np.nan)
+        # the root of a3 y^2 + e2 y + mu = 0 that starts from 0 at mu = 0 (stable form)
+        a, b = self.a3, self.e2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            qq = -0.5 * (b + np.copysign(np.sqrt(b * b - 4 * a * mu), b))
+            y = mu / qq
+        return np.where(y > 0, y, np.nan)
+
+    def text(self) -> str:
+        """The reversal pitchfork and its cubic coefficient in one line."""
+        return (f"pitchfork at U/U0 = {self.crossing.u_ratio:.6f}: a3 = {self.a3:.4g} ({self.criticality}), "
+                f"e2 = {self.e2:.4g}, a2 = {self.a2:.3g}")
+
+    def to_dict(self) -> dict:
+        return {**self.crossing.to_dict(), "a3": self.a3, "e2": self.e2, "a2": self.a2,
+                "criticality": self.criticality, "eigenvector": self.r.tolist()}
+
+
+def pitchfork_normal_form(design: Design, crossing: Crossing, K) -> PitchforkNormalForm:
+    """Cubic coefficient on the one-dimensional centre manifold at the reversal speed."""
+    cl = closed_loop(design, crossing.u_ratio, K=K)
+    J, B, C = cl.taylor()
+    w, V = np.linalg.eig(J)
+    r = np.real(V[:, np.argmin(np.abs(w))])
+    r = r / r[0]  # y is the pitch angle (rad) of the secondary equilibrium
+    wl, Vl = np.linalg.eig(J.T)
+    l = np.real(Vl[:, np.argmin(np.abs(wl))])
+    l = l / (l @ r)
+    Brr = np.einsum("ijk,j,k->i", B, r, r)
+    a2 = 0.5 * float(l @ Brr)
+    rhs = -(Brr - (l @ Brr) * r)
+    w2 = np.linalg.lstsq(np.vstack([J, l]), np.concatenate([rhs, [0.0]]), rcond=None)[0]
+    a3 = float(l @ (np.einsum("ijkl,j,k,l->i", C, r, r, r) + 3 * np.einsum("ijk,j,k->i", B, r, w2))) / 6
+    wd, qd = cl.drag_accelerations(r[1], r[2])
+    e2 = float(l[1] * wd + l[2] * qd)
+    from dataclasses import replace
+
+    cr = replace(crossing, criticality=criticality_label(a3), a3=a3)
+    return PitchforkNormalForm(crossing=cr, a3=a3, e2=e2, a2=a2, r=r)
+
+
+def with_normal_forms(cs):
+    """The CrossingSet with l1, d2 and criticality filled in at every crossing.
+
+    The integral state of an autopilot with integral action is part of the closed
+    loop, so its five-state normal forms are computed the same way."""
+    from dataclasses import replace
+
+    nfs = [hopf_normal_form(cs.design, c, cs.K) if c.kind == "hopf"
+           else pitchfork_normal_form(cs.design, c, cs.K) for c in cs.crossings]
+    return replace(cs, crossings=tuple(nf.crossing for nf in nfs)), nfs
+
+
+@checked(design=is_design, T_C=optional(T_C_PRIME), K=optional(gains()))
+def normal_forms(design: Design, T_C: float | None = None, K=None):
+    """Normal forms at every crossing of the design (Hopf and pitchfork), in u order,
+    for its own gains, a pole placement at ``T_C`` (T_C') or explicit gains ``K``."""
+    return with_normal_forms(find_crossings(design, T_C=T_C, K=K))

@@ -1,0 +1,275 @@
+"""The full closed-loop vector field, its exact Jacobian and its speed derivative,
+evaluated on many states at once (issue 9: the inner loops of collocation and of
+ensembles of simulations).
+
+For states X of shape (n, N) (n = 4: theta, w, q, z; n = 5 adds z_I, the integral of
+the depth error, z_I' = z, for an autopilot with integral action; N points) and the speed
+ratio u = U/U0 the field is eqns (1)-(4) with the control law delta = -K x + k0
+saturated by eqn (21) and the cross-flow drag over the hull (see
+:mod:`workbench.nonlinear`, whose ``smooth_rhs`` stays the source of the Taylor jets
+and normal forms).  Everything is numpy broadcasting: no Python loop over points.
+Derivatives are written out by hand from
+
+    Z = U q (m + Z_q) + m z_G q^2 + U w Z_w + U^2 Z_delta delta' + Z_cf
+    M = U q (M_q - m x_G) - m z_G w q + U w M_w - x_GB W cos(theta) - z_GB W sin(theta)
+        + U^2 M_delta delta' + M_cf
+    (w_dot, q_dot) = mass-matrix solve of (Z, M);  theta_dot = q;
+    z_dot = w cos(theta) - U sin(theta)
+
+with delta' = s tanh((k0 - K x) / s), d delta'/dx = -(1 - tanh^2) K, and the drag
+Z_cf = -sum k_i v_i |v_i|, M_cf = sum k_i x_i v_i |v_i|, v_i = w - x_i q (whose
+derivative 2 k_i |v_i| is continuous).  The sums are the hull quadrature's, evaluated
+exactly from prefix sums of k_i x_i^m: v changes sign at most once along the hull.  Tests check them against finite differences
+and against :meth:`workbench.nonlinear.ClosedLoop.rhs`.
+
+A :class:`VectorField` is the interface the continuation engine uses; any system with
+``n``, ``f``, ``jac`` and ``dfdp`` (the Bautin normal form of the tests, a five-state
+loop with integral action is this same class with five gains) plugs in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from workbench.model.design import Design
+from workbench.model.dynamics import ReducedModel, reduced_model
+
+__all__ = ["VectorField", "DivePlaneField", "GainFamilyField", "dive_plane_field", "gain_family_field"]
+
+
+class VectorField(Protocol):
+    """x' = f(x, p) for states X (n, N) and a scalar parameter p."""
+
+    n: int
+
+    def f(self, X: np.ndarray, p: float) -> np.ndarray:
+        """(n, N) right-hand sides."""
+
+    def jac(self, X: np.ndarray, p: float) -> np.ndarray:
+        """(N, n, n) Jacobians d f / d x."""
+
+    def dfdp(self, X: np.ndarray, p: float) -> np.ndarray:
+        """(n, N) derivatives d f / d p."""
+
+
+@dataclass(frozen=True)
+class DivePlaneField:
+    """The dive-plane closed loop, parameter p = u = U/U0.
+
+    Attributes
+    ----------
+    model : ReducedModel
+    K : ndarray (4,) or (5,)
+        Gains (delta = -K x), designed at U0; five with integral action on depth, the
+        fifth state z_I (m s) obeying z_I' = z.
+    delta_sat : float
+        Saturation angle of eqn (21) (rad).
+    drag : bool
+        Include the cross-flow drag.
+    k0 : float
+        Feedforward plane angle (rad).
+    """
+
+    model: ReducedModel
+    K: np.ndarray
+    delta_sat: float
+    x_nodes: np.ndarray
+    k_nodes: np.ndarray
+    drag: bool = True
+    k0: float = 0.0
+    n: int = field(default=4, init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "n", int(np.asarray(self.K).shape[0]))
+
+    @property
+    def U0(self) -> float:
+        return self.model.U0
+
+    def _parts(self, X, u, K=None):
+        p = self.model
+        th, w, q, z = X[:4]
+        U = u * p.U0
+        if K is None:
+            delta = self.k0 - np.tensordot(self.K, X, axes=(0, 0))
+        else:  # one gain vector per state: K (n, N)
+            delta = self.k0 - np.einsum("in,in->n", K, X)
+        s = self.delta_sat
+        tnh = np.tanh(delta / s)
+        ds = s * tnh
+        st, ct = np.sin(th), np.cos(th)
+        Z = U * q * (p.m + p.Z_q) + q * q * (p.m * p.z_G) + U * w * p.Z_w + U * U * p.Z_delta * ds
+        M = (U * q * (p.M_q - p.m * p.x_G) - w * q * (p.m * p.z_G) + U * w * p.M_w
+             - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + U * U * p.M_delta * ds)
+        return th, w, q, z, U, tnh, ds, st, ct, Z, M
+
+    def _signed_moments(self, w, q):
+        """Q_m = sum_i k_i s_i x_i^m, m = 0..3, with s_i = sign(w - x_i q).
+
+        v = w - x q is linear in x, so it changes sign at most once along the sorted
+        nodes, at x = w/q: with prefix sums of k x^m the quadrature sums of v|v| (and
+        of its derivatives) are exact in O(log nodes) per state instead of O(nodes)."""
+        x, P = self.x_nodes, self._prefix  # P (4, nodes + 1)
+        S = P[:, -1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = np.where(q != 0, w / np.where(q != 0, q, 1.0), 0.0)
+        jp = np.searchsorted(x, c, side="left")   # q > 0: v > 0 for x < c
+        jn = np.searchsorted(x, c, side="right")  # q < 0: v > 0 for x > c
+        Qpos = 2 * P[:, jp] - S[:, None]
+        Qneg = S[:, None] - 2 * P[:, jn]
+        Qzero = np.sign(w)[None, :] * S[:, None]
+        return np.where(q > 0, Qpos, np.where(q < 0, Qneg, Qzero))
+
+    def _drag(self, w, q):
+        """(Q, Z_cf, M_cf): the cross-flow drag force and moment for states w, q (N,)."""
+        w, q = np.asarray(w, dtype=float), np.asarray(q, dtype=float)
+        Q = self._signed_moments(w.ravel(), q.ravel()).reshape((4,) + w.shape)
+        sv2 = w * w * Q[0] - 2 * w * q * Q[1] + q * q * Q[2]   # sum k s v^2 = sum k v|v|
+        xsv2 = w * w * Q[1] - 2 * w * q * Q[2] + q * q * Q[3]  # sum k x v|v|
+        return Q, -sv2, xsv2
+
+    @property
+    def _prefix(self) -> np.ndarray:
+        P = self.__dict__.get("_prefix_cache")
+        if P is None:
+            x, k = self.x_nodes, self.k_nodes
+            P = np.concatenate([np.zeros((4, 1)), np.cumsum(np.stack([k * x**m for m in range(4)]), axis=1)],
+                               axis=1)
+            object.__setattr__(self, "_prefix_cache", P)
+        return P
+
+    def f(self, X: np.ndarray, u, K=None) -> np.ndarray:
+        """Right-hand sides (n, N); ``u`` a scalar or one speed ratio per state, ``K``
+        optionally one gain vector per state (n, N) instead of the field's own."""
+        X = np.asarray(X, dtype=float)
+        p = self.model
+        th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u, K)
+        if self.drag:
+            _, Zc, Mc = self._drag(w, q)
+            Z, M = Z + Zc, M + Mc
+        wd, qd = p.solve_accelerations(Z, M)
+        rows = [q, wd, qd, w * ct - U * st]
+        if self.n == 5:
+            rows.append(z)  # z_I' = z
+        return np.stack(rows)
+
+    def jac(self, X: np.ndarray, u: float) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        p = self.model
+        th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
+        N, n = X.shape[1], self.n
+        dds = -(1.0 - tnh * tnh)[:, None] * self.K[None, :]  # (N, n): d delta'/dx
+        dZ = (U * U * p.Z_delta) * dds
+        dM = (U * U * p.M_delta) * dds
+        dZ[:, 1] += U * p.Z_w
+        dZ[:, 2] += U * (p.m + p.Z_q) + 2 * q * (p.m * p.z_G)
+        dM[:, 0] += st * (p.x_GB * p.W) - ct * (p.z_GB * p.W)
+        dM[:, 1] += -q * (p.m * p.z_G) + U * p.M_w
+        dM[:, 2] += U * (p.M_q - p.m * p.x_G) - w * (p.m * p.z_G)
+        if self.drag:  # d(k v|v|)/dv = 2 k |v| = 2 k s v
+            Q, _, _ = self._drag(w, q)
+            dZ[:, 1] += -2 * (w * Q[0] - q * Q[1])
+            dZ[:, 2] += 2 * (w * Q[1] - q * Q[2])
+            dM[:, 1] += 2 * (w * Q[1] - q * Q[2])
+            dM[:, 2] += -2 * (w * Q[2] - q * Q[3])
+        J = np.zeros((N, n, n))
+        J[:, 0, 2] = 1.0
+        J[:, 1, :], J[:, 2, :] = p.solve_accelerations(dZ, dM)
+        J[:, 3, 0] = -w * st - U * ct
+        J[:, 3, 1] = ct
+        if n == 5:
+            J[:, 4, 3] = 1.0
+        return J
+
+    def dfdp(self, X: np.ndarray, u: float) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        p = self.model
+        th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
+        dZ = q * (p.m + p.Z_q) + w * p.Z_w + 2 * U * p.Z_delta * ds
+        dM = q * (p.M_q - p.m * p.x_G) + w * p.M_w + 2 * U * p.M_delta * ds
+        U0 = p.U0  # d/du = U0 d/dU
+        wd, qd = p.solve_accelerations(dZ, dM)
+        rows = [np.zeros_like(q), wd, qd, -st]
+        if self.n == 5:
+            rows.append(np.zeros_like(q))
+        return U0 * np.stack(rows)
+
+
+def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: bool = True,
+                     k0: float = 0.0) -> DivePlaneField:
+    """The vector field of a design's closed loop (its gains, or pole placement at T_C')."""
+    from workbench.model.control_law import checked_gains, design_gains
+
+    model = reduced_model(design)
+    K = checked_gains(design, design_gains(design, T_C) if K is None else K)
+    x, wb = design.vehicle.hull.quadrature()
+    kd = 0.5 * design.vehicle.rho * design.C_D * wb
+    order = np.argsort(x, kind="stable")  # the drag sums need the nodes sorted
+    return DivePlaneField(model=model, K=np.asarray(K, dtype=float), delta_sat=design.delta_sat,
+                          x_nodes=np.asarray(x, dtype=float)[order], k_nodes=np.asarray(kd, dtype=float)[order],
+                          drag=drag, k0=k0)
+
+
+@dataclass(frozen=True)
+class GainFamilyField:
+    """The dive-plane closed loop at a fixed speed, parameter p = T_C' of the gain family.
+
+    For continuation in T_C' (a cycle branch at fixed U/U0, the second parameter of
+    the map): f(x, T_C') is :class:`DivePlaneField` with the gains K(T_C') of the
+    design's family (:func:`workbench.control_law.family_gains`).  d f / d T_C' goes
+    through the saturated plane angle only: d delta' / d T_C' = -(1 - tanh^2) (dK/dT_C' . x),
+    with dK/dT_C' by a central difference of the (smooth) gain family.
+
+    Attributes
+    ----------
+    base : DivePlaneField
+    u : float
+        Speed ratio U/U0 (fixed).
+    gains : callable
+        T_C' -> K (n,).
+    """
+
+    base: DivePlaneField
+    u: float
+    gains: object
+    n: int = field(default=4, init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "n", self.base.n)
+
+    def _at(self, T: float) -> DivePlaneField:
+        from dataclasses import replace
+
+        return replace(self.base, K=np.asarray(self.gains(T), dtype=float))
+
+    def f(self, X: np.ndarray, T: float) -> np.ndarray:
+        return self._at(T).f(X, self.u)
+
+    def jac(self, X: np.ndarray, T: float) -> np.ndarray:
+        return self._at(T).jac(X, self.u)
+
+    def dfdp(self, X: np.ndarray, T: float) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        h = 1e-4 * max(abs(T), 1e-3)
+        dK = (np.asarray(self.gains(T + h)) - np.asarray(self.gains(T - h))) / (2 * h)
+        b = self._at(T)
+        p = b.model
+        U = self.u * p.U0
+        delta = b.k0 - np.tensordot(b.K, X, axes=(0, 0))
+        tnh = np.tanh(delta / b.delta_sat)
+        d = -(1.0 - tnh * tnh) * np.tensordot(dK, X, axes=(0, 0))
+        dZ, dM = U * U * p.Z_delta * d, U * U * p.M_delta * d
+        zero = np.zeros_like(d)
+        wd, qd = p.solve_accelerations(dZ, dM)
+        return np.stack([zero, wd, qd, zero] + [zero] * (b.n - 4))
+
+
+def gain_family_field(design: Design, u_ratio: float, *, drag: bool = True) -> GainFamilyField:
+    """The closed loop at U/U0 = ``u_ratio`` as a field in T_C' (see :class:`GainFamilyField`)."""
+    from workbench.model.control_law import family_gains
+
+    return GainFamilyField(base=dive_plane_field(design, K=family_gains(design, [design.T_C])[0], drag=drag),
+                           u=float(u_ratio), gains=lambda T: family_gains(design, [T])[0])

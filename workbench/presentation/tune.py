@@ -1,0 +1,670 @@
+"""Interactive tuning of alpha, z_GB, T_C' and U0 on the live bifurcation map.
+
+A matplotlib figure in the manner of python-control's ``sisotool``: sliders (with
+steps, and a box beside each for a typed value) for the bow-to-stern plane ratio
+alpha, the metacentric height z_GB (cm), the time constant T_C' and the nominal speed
+U0 (m/s); the map (regions with exact edges, boundaries coloured by criticality)
+redraws on every move, with the design point, which can be dragged along T_C', and
+its stable speed interval in U/U0, m/s and knots.  A click on the map gives a readout
+of that point (eigenvalues, damping, region, nearest boundary) and simulates the
+nonlinear closed loop there; the response panel is cleared as soon as the design
+changes, so nothing stale stays on screen.  Reset and Undo buttons; keys 1-4 select a
+slider, - and + nudge it by one step, ctrl+z undoes, escape resets.  Save design
+writes a design file (asking before it overwrites one), Write report a quick report.
+
+Redraws blit: every artist that changes is drawn over a cached background, so a
+slider move costs the recomputation and the changed artists, not a full redraw
+(measured under TkAgg on a real X server: ``benchmarks/tune_speed.py``).  On an
+interactive backend the simulation runs on a worker thread and the report in a
+separate process, with a busy message, so the window never freezes; headless (Agg,
+the tests) both run at once.  Works in any interactive backend, in Jupyter with
+ipympl (``%matplotlib widget``), and headless under Agg.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from pathlib import Path
+
+import numpy as np
+from matplotlib.widgets import Button, Slider, TextBox
+
+from workbench.errors import InputError
+from workbench.linear.crossings import find_crossings
+from workbench.linear.maps import bifurcation_map
+from workbench.linear.readout import point_readout
+from workbench.model.control_law import family_gains
+from workbench.model.design import Design
+from workbench.timedomain.simulate import simulate
+
+__all__ = ["Tuner"]
+
+from workbench.constants import KNOT
+
+COLOURS = {"error": "#a00000", "ok": "#1a6b1a", "busy": "#a05a00", "": "black"}
+_NON_INTERACTIVE = ("backend_agg", "backend_pdf", "backend_svg", "backend_ps", "backend_pgf",
+                    "backend_cairo", "backend_template", "backend_bases")
+
+
+def _notebook_backend() -> bool:
+    """True under ipympl (``%matplotlib widget``) or another Jupyter backend."""
+    import matplotlib
+
+    name = str(matplotlib.get_backend()).lower()
+    return "ipympl" in name or name in ("widget", "nbagg") or "backend_nbagg" in name
+
+
+def _interactive(fig) -> bool:
+    """True on a backend with an event loop (Tk, Qt, ipympl, ...), False on Agg & co."""
+    return type(fig.canvas).__module__.rsplit(".", 1)[-1] not in _NON_INTERACTIVE
+
+
+class Tuner:
+    """The tuner window.
+
+    Parameters
+    ----------
+    design : Design
+        Starting design (also what Reset returns to).
+    fig : matplotlib Figure, optional
+        Figure to draw in (default: a new pyplot figure, 10 x 6.4 in; 9 x 6 in under
+        ipympl, which fits JupyterLab's cell beside its file browser).
+    levels : int
+        T_C' levels of the live map (fewer than a report's, for speed).
+    save_path, report_path : path, optional
+        Where the buttons write (default designs/NAME-tuned.toml, reports/NAME-tuned.pdf).
+    duration : float
+        Length of a simulation started by a click (s).
+    background : bool, optional
+        Run simulations and reports off the event loop (default: on interactive
+        backends).
+    """
+
+    #: key, label, lo, hi, step, scale (slider value = scale x design value)
+    SLIDERS = (("alpha", "alpha", 0.0, 1.0, 0.01, 1.0), ("z_GB", "z_GB (cm)", 0.5, 25.0, 0.1, 100.0),
+               ("T_C", "T_C'", 0.5, 30.0, 0.01, 1.0), ("U0", "U0 (m/s)", 0.3, 6.0, 0.01, 1.0))
+
+    def __init__(self, design: Design, fig=None, *, levels: int = 64, save_path=None,
+                 report_path=None, duration: float = 1000.0, background: bool | None = None):
+        import matplotlib.pyplot as plt
+
+        self.base = design
+        self.design = design
+        self.levels = levels
+        self.duration = duration
+        self.save_path = Path(save_path or Path("designs") / f"{design.name}-tuned.toml")
+        self.report_path = Path(report_path or Path("reports") / f"{design.name}-tuned.pdf")
+        notebook = fig is None and _notebook_backend()
+        self.fig = fig or plt.figure(figsize=(9.0, 6.0) if notebook else (10.0, 6.4))
+        f = self.fig
+        if notebook:  # ipympl: a cell is about 930 px wide beside JupyterLab's file browser
+            for name, value in (("header_visible", False), ("toolbar_position", "top"),
+                                ("toolbar_visible", "fade-in-fade-out"), ("resizable", False)):
+                with contextlib.suppress(Exception):
+                    setattr(f.canvas, name, value)
+        self.background = _interactive(f) if background is None else bool(background)
+        # matplotlib holds widget callbacks weakly: the figure keeps its tuner alive, so
+        # ``Tuner(design)`` works without the caller keeping a reference.
+        f._workbench_tuner = self
+        self.ax_map = f.add_axes([0.07, 0.36, 0.47, 0.57])
+        self.ax_resp = f.add_axes([0.62, 0.67, 0.35, 0.26])
+        self.ax_info = f.add_axes([0.60, 0.08, 0.39, 0.52])
+        self.ax_info.axis("off")
+        self.sliders: dict[str, Slider] = {}
+        self.boxes: dict[str, TextBox] = {}
+        for k, (key, label, lo, hi, step, scale) in enumerate(self.SLIDERS):
+            ax = f.add_axes([0.14, 0.245 - 0.05 * k, 0.30, 0.03])
+            init = getattr(design, key) * scale
+            if key == "alpha" and not design.vehicle.has_bow_planes:
+                hi = lo + step  # no bow planes: alpha stays 0
+            s = Slider(ax, label, lo, hi, valinit=float(np.clip(init, lo, hi)), valstep=step)
+            s.drawon = False  # the tuner blits; a slider must not ask for full redraws
+            s.on_changed(lambda _v, key=key: self._changed(key))
+            self.sliders[key] = s
+            tb = TextBox(f.add_axes([0.50, 0.245 - 0.05 * k, 0.06, 0.03]), "", initial="")
+            tb.on_submit(lambda text, key=key: self._typed(key, text))
+            self.boxes[key] = tb
+        f.text(0.50, 0.285, "type a value", fontsize=7, color="0.35")
+        self.buttons = {}
+        for name, rect, cb in (("Reset", [0.07, 0.025, 0.09, 0.045], lambda _e: self.reset()),
+                               ("Undo", [0.17, 0.025, 0.09, 0.045], lambda _e: self.undo()),
+                               ("Save design", [0.62, 0.025, 0.15, 0.045], lambda _e: self.save()),
+                               ("Write report", [0.80, 0.025, 0.17, 0.045], lambda _e: self.write_report())):
+            b = Button(f.add_axes(rect), name)
+            b.on_clicked(cb)
+            self.buttons[name] = b
+        self.cids = [f.canvas.mpl_connect("button_press_event", self._pressed),
+                     f.canvas.mpl_connect("motion_notify_event", self._moved),
+                     f.canvas.mpl_connect("button_release_event", self._released),
+                     f.canvas.mpl_connect("key_press_event", self._key),
+                     f.canvas.mpl_connect("draw_event", self._on_draw)]
+        self.message, self.message_kind = "", ""
+        self.bmap = None
+        self.strips = None
+        self.interval = (None, None)
+        self.interval_reason = None
+        self.last_click = None
+        self.last_simulation = None
+        self.readout = None
+        self.active = "T_C"
+        self.history: list[dict] = []
+        self._last_push = (None, 0.0)
+        self._dragging = False
+        self._applying = False
+        self._bg = None
+        self._pending = None  # (kind, future or process, extra)
+        self._confirm = None  # (path, time) of a save that would overwrite
+        self._timer = None
+        self.update()
+
+    # -- state --------------------------------------------------------------------
+    def _values(self) -> dict:
+        out = {}
+        for key, _label, lo, hi, step, scale in self.SLIDERS:
+            v = float(self.sliders[key].val)
+            decimals = max(0, int(round(-np.log10(step))))
+            out[key] = round(round(v / step) * step, decimals) / scale
+        if not self.base.vehicle.has_bow_planes:
+            out["alpha"] = 0.0
+        return out
+
+    def current(self) -> Design:
+        """The design the sliders show, with values on the slider steps (what Save writes)."""
+        vals = {k: round(v, 6) for k, v in self._values().items()}
+        return self.base.with_(**vals)
+
+    def _changed(self, key: str) -> None:
+        if self._applying:
+            return
+        self.active = key
+        self.update(pushed_by=key)
+
+    def set(self, **values) -> None:
+        """Move sliders programmatically, in design units (z_GB in m), e.g.
+        ``tuner.set(alpha=0.5, z_GB=0.06)``; one update."""
+        self._apply(values)
+        self.update(pushed_by="set")
+
+    def _apply(self, values: dict) -> None:
+        scale = {k: sc for k, _l, _lo, _hi, _s, sc in self.SLIDERS}
+        self._applying = True
+        try:
+            for k, v in values.items():
+                self.sliders[k].set_val(float(v) * scale[k])
+        finally:
+            self._applying = False
+
+    def reset(self) -> None:
+        """Back to the starting design."""
+        self.set(**{k: getattr(self.base, k) for k in self.sliders})
+        self._say("reset to the starting design", "ok")
+
+    def undo(self) -> None:
+        """Back to the state before the last change."""
+        if len(self.history) < 2:
+            self._say("nothing to undo", "")
+            return
+        self.history.pop()
+        state = self.history[-1]
+        self._apply(state)
+        self.update(pushed_by=None)
+        self._say("undone", "ok")
+
+    def _push(self, key) -> None:
+        state = {k: getattr(self.design, k) for k in self.sliders}
+        if self.history and self.history[-1] == state:
+            return
+        now = time.monotonic()
+        last_key, last_t = self._last_push
+        if key in self.sliders and key == last_key and now - last_t < 1.0 and len(self.history) > 1:
+            self.history[-1] = state  # one drag is one step of the history
+        else:
+            self.history.append(state)
+        self._last_push = (key, now)
+
+    # -- computing and drawing --------------------------------------------------------
+    def _setup_map(self) -> None:
+        """Create the map's artists once; ``update`` only changes their data."""
+        from matplotlib.collections import LineCollection
+        from matplotlib.patches import Patch
+
+        from workbench.presentation import plots
+
+        d, ax = self.design, self.ax_map
+        from matplotlib.colors import to_rgba
+
+        self._lut = (255 * np.array([to_rgba(plots.REGION_COLOURS[r]) for r in plots.REGION_ORDER])).astype(np.uint8)
+        T = self.bmap.T_C_levels
+        self.strip_u = np.linspace(*d.u_ratio_range, 800)
+        # the regions as an RGBA image (no colour mapping per draw): strips with exact edges
+        # read on 800 columns (1/800 of the window at most across a boundary) and on four
+        # rows a level, their edges interpolated between levels (no staircase one level high)
+        self.strip_T = np.linspace(T[0], T[-1], 4 * (len(T) - 1) + 1) if len(T) > 1 else np.asarray(T)
+        h = (T[-1] - T[0]) / max(len(self.strip_T) - 1, 1)
+        self.strips = ax.imshow(self._lut[np.zeros((len(self.strip_T), len(self.strip_u)), dtype=int)],
+                                origin="lower", aspect="auto", interpolation="none", zorder=0,
+                                extent=(d.u_ratio_range[0], d.u_ratio_range[1], T[0] - h / 2, T[-1] + h / 2))
+        self.lc = {crit: LineCollection([], colors=plots.CRITICALITY_COLOURS[crit], linewidths=1.8,
+                                        label=plots.CRITICALITY_TEXT[crit] + ("" if crit else " (no l1: linear only)"))
+                   for crit in ("supercritical", "subcritical", None)}
+        for lc in self.lc.values():
+            ax.add_collection(lc)
+        (self.pitchfork_line,) = ax.plot([], [], color="black", ls="--", lw=1.6, label="P pitchfork")
+        (self.interval_line,) = ax.plot([], [], color="gold", lw=3, alpha=0.9, gid="stable-interval",
+                                        label="stable interval at T_C'")
+        (self.point,) = ax.plot([], [], marker="*", ms=14, color="gold", mec="black", ls="none",
+                                label="design point (drag it along T_C')", picker=True)
+        (self.click_marker,) = ax.plot([], [], "o", mfc="none", mec="black", ms=9, ls="none",
+                                       label="clicked point")
+        self.labels: list = []
+        ax.set_xlim(*d.u_ratio_range)
+        ax.set_ylim(*d.T_C_range)
+        ax.set_xlabel("speed ratio U / U0")
+        ax.set_ylabel("control time constant T_C'")
+        self.map_title = ax.set_title(f"{d.vehicle.name}: the map at the slider values", fontsize=9.5)
+        handles = [self.lc["supercritical"], self.lc["subcritical"], self.pitchfork_line,
+                   self.interval_line, self.point]
+        handles += [Patch(facecolor=plots.REGION_COLOURS[r], edgecolor="0.5", label=plots.REGION_TEXT[r])
+                    for r in plots.REGION_ORDER]
+        self.ax_info.legend(handles=handles, loc="lower left", fontsize=7, frameon=False, ncol=2,
+                            bbox_to_anchor=(0.0, 0.0))
+        self.info_text = self.ax_info.text(0.0, 1.0, "", va="top", fontsize=8.5, family="monospace")
+        self.help_text = self.ax_info.text(0.0, 0.52, "click the map: readout and simulation;\n"
+                                           "drag the star along T_C'; keys: 1-4 select a slider,\n"
+                                           "- and + one step, ctrl+z undo, escape reset",
+                                           va="top", fontsize=7.5, color="0.35")
+        self.msg_text = self.ax_info.text(0.0, 0.36, "", va="top", fontsize=8.5, wrap=True)
+        self.resp_line, = self.ax_resp.plot([], [], lw=0.9, color="#1f5fb4", gid="response")
+        self.resp_title = self.ax_resp.set_title("click the map to simulate a point", fontsize=8.5)
+        self.ax_resp.set_xlabel("time (s)", fontsize=8)
+        self.ax_resp.set_ylabel("theta (deg)", fontsize=8)
+        self.ax_resp.tick_params(labelsize=7)
+        self.ax_resp.grid(True, lw=0.3)
+        for a in self._animated():
+            a.set_animated(True)
+
+    def _animated(self) -> list:
+        """Every artist that changes between redraws (drawn over the cached background)."""
+        arts = [self.strips, *self.lc.values(), self.pitchfork_line, self.interval_line, self.point,
+                self.click_marker, self.info_text, self.msg_text, self.resp_line, *self.labels]
+        for key, s in self.sliders.items():
+            arts += [s.poly, s.valtext, getattr(s, "_handle", None)]
+        return [a for a in arts if a is not None]
+
+    def update(self, pushed_by="set") -> None:
+        """Recompute the map for the slider values and redraw the changed artists."""
+        t0 = time.perf_counter()
+        try:
+            d = self.current()
+            bmap = bifurcation_map(d, levels=self.levels, strips=True, strip_halvings=12)
+            cs = find_crossings(d)
+        except InputError as exc:  # e.g. U0 at the reversal speed: say so, keep the old map
+            self._say(str(exc), "error")
+            return
+        first = self.strips is None
+        changed = first or any(getattr(d, k) != getattr(self.design, k) for k in self.sliders)
+        self.design, self.bmap = d, bmap
+        if first:
+            self._setup_map()
+        self._push(pushed_by)
+        self.interval = cs.stable_interval()
+        self.interval_reason = cs.stability.reason
+        self.strips.set_data(self._lut[bmap.strips.sample(self.strip_u, self.strip_T)])
+        segs = {"supercritical": [], "subcritical": [], None: []}
+        pf_u, pf_T = [], []
+        for t in self.labels:
+            t.remove()
+        self.labels = []
+        for b in bmap.boundaries:
+            if b.kind == "pitchfork":
+                pf_u, pf_T = list(b.u_ratio), list(b.T_C)
+            else:
+                pts = np.column_stack([b.u_ratio, b.T_C])
+                if b.l1 is None:  # a map computed without l1: criticality unknown
+                    segs[None] += [pts[k:k + 2] for k in range(len(pts) - 1)]
+                else:
+                    crit = np.where(b.l1[1:] < 0, "supercritical", "subcritical")
+                    for k in range(len(pts) - 1):
+                        segs[crit[k]].append(pts[k:k + 2])
+            i = int(np.argmax(b.T_C))
+            lab = self.ax_map.annotate(b.label, (b.u_ratio[i], b.T_C[i]), xytext=(3, -11),
+                                       textcoords="offset points", fontsize=9, fontweight="bold",
+                                       clip_on=True, animated=True)
+            self.labels.append(lab)
+        for crit, lc in self.lc.items():
+            lc.set_segments(segs[crit])
+        self.pitchfork_line.set_data(pf_u, pf_T)
+        if self.interval is None:
+            self.interval_line.set_data([], [])
+        else:
+            lo, hi = self.interval
+            lo = d.u_ratio_range[0] if lo is None else lo
+            hi = d.u_ratio_range[1] if hi is None else hi
+            self.interval_line.set_data([lo, hi], [d.T_C, d.T_C])
+        self.point.set_data([1.0], [d.T_C])
+        self._mark_active()
+        if changed and not first:  # nothing from the old design stays on screen
+            self._clear_response("click the map to simulate a point")
+            self.message, self.message_kind = "", ""
+        self._info()
+        t1 = time.perf_counter()
+        self._redraw()
+        self.timing = {"compute": t1 - t0, "draw": time.perf_counter() - t1}  # s, for the benchmark
+
+    def _set_static(self, text_artist, value: str) -> None:
+        """Change a text drawn in the cached background: only then is a full redraw due."""
+        if text_artist.get_text() != value:
+            text_artist.set_text(value)
+            self._bg = None
+
+    def _mark_active(self) -> None:
+        """The selected slider's label in bold (a static artist: a full redraw if it changes)."""
+        changed = False
+        for key, s in self.sliders.items():
+            w = "bold" if key == self.active else "normal"
+            if s.label.get_fontweight() != w:
+                s.label.set_fontweight(w)
+                changed = True
+        if changed:
+            self._bg = None
+
+    def _clear_response(self, title: str) -> None:
+        self.resp_line.set_data([], [])
+        self._set_static(self.resp_title, title)
+        self.click_marker.set_data([], [])
+        self.last_click, self.last_simulation, self.readout = None, None, None
+
+    def _wrap(self, lines: list[str]) -> list[str]:
+        """Lines folded to the width of the text panel (monospace, about 0.6 em a
+        character), continued with a deeper indent."""
+        import textwrap
+
+        width_px = self.ax_info.get_position().width * self.fig.get_figwidth() * self.fig.dpi
+        chars = max(30, int(width_px / (0.6 * self.info_text.get_fontsize() * self.fig.dpi / 72.0)))
+        out = []
+        for line in lines:
+            indent = " " * (len(line) - len(line.lstrip()))
+            out += textwrap.wrap(line, chars, subsequent_indent=indent + "  ", drop_whitespace=True) or [""]
+        return out
+
+    def _info(self) -> None:
+        d = self.design
+        if self.interval is None:
+            where = f"no stable interval ({self.interval_reason})"
+        else:
+            lo, hi = self.interval
+
+            def end(u):
+                return "edge" if u is None else f"{u:.4f} ({u * d.U0:.2f} m/s, {u * d.U0 / KNOT:.1f} kn)"
+
+            where = f"stable for U/U0 from {end(lo)}\n  to {end(hi)}"
+        lines = [f"T_C' = {d.T_C:.3g}, U0 = {d.U0:.3g} m/s ({d.U0 / KNOT:.2f} kn):", f"  {where}"]
+        if self.readout is not None:
+            lines += ["", "clicked point:"] + ["  " + x for x in self.readout.text().splitlines()]
+        self.info_text.set_text("\n".join(self._wrap(lines)))
+        if self.help_text.get_visible() != (self.readout is None):  # a static artist: full redraw
+            self.help_text.set_visible(self.readout is None)
+            self._bg = None
+        self.msg_text.set_text(self.message)
+        self.msg_text.set_color(COLOURS.get(self.message_kind, "black"))
+
+    def _say(self, text: str, kind: str = "") -> None:
+        self.message, self.message_kind = text, kind
+        if self.bmap is not None:
+            self._info()
+            self._redraw()
+
+    # -- blitting -------------------------------------------------------------------
+    def _on_draw(self, event) -> None:
+        """After a full draw (first show, resize, savefig): cache the background of the
+        screen canvas and draw the animated artists with the draw's renderer (so a saved
+        figure has them too)."""
+        if self.bmap is None:
+            return
+        canvas = self.fig.canvas
+        renderer = event.renderer if event is not None else None
+        try:
+            screen = renderer is canvas.get_renderer()
+        except Exception:  # canvases without a renderer of their own
+            screen = False
+        if screen and getattr(canvas, "supports_blit", False):
+            self._bg = canvas.copy_from_bbox(self.fig.bbox)
+        if renderer is not None:
+            for a in self._animated():
+                if a.get_visible():
+                    a.draw(renderer)
+
+    def _redraw(self) -> None:
+        canvas = self.fig.canvas
+        if self._bg is None or not getattr(canvas, "supports_blit", False):
+            canvas.draw_idle()
+            return
+        canvas.restore_region(self._bg)
+        for a in self._animated():
+            if a.get_visible():
+                self.fig.draw_artist(a)
+        canvas.blit(self.fig.bbox)
+
+    # -- events ---------------------------------------------------------------------
+    def _near_point(self, event) -> bool:
+        if event.x is None:
+            return False
+        px, py = self.ax_map.transData.transform((1.0, self.design.T_C))
+        return (event.x - px) ** 2 + (event.y - py) ** 2 < 12 ** 2
+
+    def _pressed(self, event) -> None:
+        self._slider_drag = next((k for k, sl in self.sliders.items() if event.inaxes is sl.ax), None)
+        if event.inaxes is not self.ax_map or event.xdata is None:
+            return
+        if self._near_point(event):
+            self._dragging = True
+            return
+        self.simulate_at(float(event.xdata), float(event.ydata))
+
+    def _moved(self, event) -> None:
+        if not self._dragging or event.inaxes is not self.ax_map or event.ydata is None:
+            return
+        self.active = "T_C"
+        self.sliders["T_C"].set_val(float(np.clip(event.ydata, *self.design.T_C_range)))
+
+    def _released(self, event) -> None:
+        """End a drag where the mouse was let go.  A browser backend (ipympl) may drop
+        the last motion events of a drag while a frame is on its way, and matplotlib's
+        Slider ignores the release's position: without this the slider (or the design
+        point) would stay where the last delivered motion left it."""
+        key, self._slider_drag = getattr(self, "_slider_drag", None), None
+        if self._dragging:
+            self._dragging = False
+            if event.inaxes is self.ax_map and event.ydata is not None:
+                T = float(np.clip(event.ydata, *self.design.T_C_range))
+                if abs(T - self.sliders["T_C"].val) > 1e-9:
+                    self.active = "T_C"
+                    self.sliders["T_C"].set_val(T)
+            return
+        if key is None:
+            return
+        sl = self.sliders[key]
+        _k, _label, lo, hi, step, _scale = next(x for x in self.SLIDERS if x[0] == key)
+        x = float(sl.ax.transData.inverted().transform((event.x, event.y))[0])
+        v = float(np.clip(lo + round((x - lo) / step) * step, lo, hi))
+        if abs(v - sl.val) > 0.5 * step:
+            sl.set_val(v)
+
+    def _key(self, event) -> None:
+        if any(tb.capturekeystrokes for tb in self.boxes.values()):
+            return  # the keys are being typed into a box
+        k = event.key or ""
+        names = [key for key, *_ in self.SLIDERS]
+        if k in ("1", "2", "3", "4"):
+            self.active = names[int(k) - 1]
+            self.update(pushed_by=None)
+        elif k in ("-", "+", "=", "shift+left", "shift+right"):
+            step = dict((key, st) for key, _l, _lo, _hi, st, _sc in self.SLIDERS)[self.active]
+            s = self.sliders[self.active]
+            sign = -1 if k in ("-", "shift+left") else 1
+            s.set_val(float(np.clip(s.val + sign * step, s.valmin, s.valmax)))
+        elif k in ("ctrl+z", "cmd+z"):
+            self.undo()
+        elif k == "escape":
+            self.reset()
+
+    def _typed(self, key: str, text: str) -> None:
+        if self._applying or not text.strip():
+            return
+        _k, label, lo, hi, step, scale = next(s for s in self.SLIDERS if s[0] == key)
+        try:
+            v = float(text)
+        except ValueError:
+            v = None
+        if v is None or not np.isfinite(v) or not lo <= v <= hi:
+            self._say(f"{label}: {text.strip()!r} is not a number from {lo:g} to {hi:g}", "error")
+            return
+        self.active = key
+        self.sliders[key].set_val(v)
+        self._applying = True
+        try:
+            self.boxes[key].set_val("")
+        finally:
+            self._applying = False
+
+    # -- actions ----------------------------------------------------------------------
+    def simulate_at(self, u_ratio: float, T_C: float):
+        """Readout of (U/U0, T_C') and a simulation of the closed loop there; returns the
+        simulation (None while it runs in the background)."""
+        d = self.design
+        self.readout = point_readout(d, u_ratio, T_C)
+        self.last_click = (u_ratio, T_C)
+        self.click_marker.set_data([u_ratio], [T_C])
+        K = family_gains(d, [T_C])[0]
+        if not self.background:
+            r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0, shorten=True)
+            self._show_simulation(d, u_ratio, T_C, r)
+            return r
+        from concurrent.futures import ThreadPoolExecutor
+
+        # show the readout and the busy state first, then start the run
+        self.resp_line.set_data([], [])
+        self._set_static(self.resp_title, f"simulating U/U0 = {u_ratio:.3f}, T_C' = {T_C:.3g} ...")
+        self._info()
+        self._redraw()
+        self.fig.canvas.flush_events()
+        pool = ThreadPoolExecutor(max_workers=1)
+        fut = pool.submit(simulate, d, u_ratio, K=K, duration=self.duration, max_extend=1.0, shorten=True)
+        pool.shutdown(wait=False)
+        self._pending = ("simulation", fut, (d, u_ratio, T_C))
+        self._start_polling()
+        return None
+
+    def _show_simulation(self, d, u_ratio, T_C, r) -> None:
+        if d is not self.design:  # the design moved on while it ran: do not show it
+            return
+        self.last_simulation = r
+        self.resp_line.set_data(r.t, np.degrees(r.x[0]))
+        ax = self.ax_resp
+        ax.set_xlim(float(r.t[0]), float(r.t[-1]) if len(r.t) > 1 else 1.0)
+        y = np.degrees(r.x[0])
+        span = float(np.max(np.abs(y))) if len(y) else 1.0
+        ax.set_ylim(-1.05 * span - 1e-9, 1.05 * span + 1e-9)
+        extra = f", period {r.period:.1f} s" if r.period else ""
+        self.resp_title.set_text(f"U/U0 = {u_ratio:.3f}, T_C' = {T_C:.3g}: {r.outcome.replace('_', ' ')}{extra}")
+        self._info()
+        self.fig.canvas.draw_idle()  # new axis limits and ticks: one full redraw, then blits again
+
+    def _start_polling(self) -> None:
+        if self._timer is None:
+            self._timer = self.fig.canvas.new_timer(interval=60)
+            self._timer.add_callback(self._poll)
+        self._timer.start()
+
+    def _poll(self) -> None:
+        if self._pending is None:
+            self._timer.stop()
+            return
+        kind, job, extra = self._pending
+        if kind == "simulation" and job.done():
+            self._pending = None
+            try:
+                self._show_simulation(*extra, job.result())
+            except Exception as exc:  # a simulation that fails says so, on screen
+                self._say(f"simulation failed: {exc}", "error")
+        elif kind == "report" and job.poll() is not None:
+            self._pending = None
+            path, tmpdir = extra
+            err = job.stderr.read().decode(errors="replace").strip().splitlines() if job.stderr else []
+            tmpdir.cleanup()
+            if job.returncode == 0:
+                self._say(f"report written to {path}", "ok")
+            else:
+                self._say(f"report failed: {err[-1] if err else 'exit status ' + str(job.returncode)}", "error")
+
+    def wait(self, timeout: float = 600.0) -> None:
+        """Finish a background simulation or report now (for scripts and tests)."""
+        t0 = time.monotonic()
+        while self._pending is not None and time.monotonic() - t0 < timeout:
+            kind, job, _ = self._pending
+            if kind == "simulation":
+                job.result(timeout=timeout)
+            else:
+                job.wait(timeout=timeout)
+            self._poll()
+
+    def _description(self, d: Design) -> str:
+        planes = "stern planes only" if d.alpha == 0 else f"bow and stern planes, alpha = {d.alpha:g}"
+        return (f"{self.base.name} tuned with workbench tune: {planes}, z_GB = {100 * d.z_GB:g} cm, "
+                f"T_C' = {d.T_C:g}, U0 = {d.U0:g} m/s")
+
+    def save(self, path=None, *, overwrite: bool = False) -> Path | None:
+        """Write the current design as a design file (loads back to the shown state).
+
+        An existing file is not replaced unless ``overwrite`` (from the button: a second
+        click within 10 s); returns None when it was not written."""
+        from dataclasses import replace
+
+        from workbench._atomic import atomic_write
+
+        path = Path(path or self.save_path)
+        if path.exists() and not overwrite:
+            c = self._confirm
+            if not (c and c[0] == path and time.monotonic() - c[1] < 10.0):
+                self._confirm = (path, time.monotonic())
+                self._say(f"{path} exists: press Save design again within 10 s to overwrite it", "busy")
+                return None
+        self._confirm = None
+        path.parent.mkdir(parents=True, exist_ok=True)
+        d = replace(self.design, name=f"{self.base.name}-tuned", description=self._description(self.design))
+        text = d.to_toml(f"Tuned with `workbench tune` from {self.base.source}.", path=path)
+        atomic_write(path, lambda tmp: Path(tmp).write_text(text))
+        self._say(f"design written to {path}", "ok")
+        return path
+
+    def write_report(self, path=None) -> Path | None:
+        """Write a quick report of the current design (in a separate process on an
+        interactive backend; returns None then, and the message says when it is done)."""
+        path = Path(path or self.report_path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not self.background:
+            from workbench.presentation.report import build_report
+
+            build_report([self.design], path, quick=True, progress=False)
+            self._say(f"report written to {path}", "ok")
+            return path
+        if self._pending is not None and self._pending[0] == "report":
+            self._say("a report is already being written", "busy")
+            return None
+        import subprocess
+        import sys
+        import tempfile
+        from dataclasses import replace
+
+        tmpdir = tempfile.TemporaryDirectory(prefix="workbench-tune-")
+        src = Path(tmpdir.name) / f"{self.base.name}-tuned.toml"
+        d = replace(self.design, name=f"{self.base.name}-tuned", description=self._description(self.design))
+        src.write_text(d.to_toml())
+        proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", str(src), "--quick", "--quiet",
+                                 "-o", str(path.resolve())], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                cwd=str(Path.cwd()))
+        self._pending = ("report", proc, (path, tmpdir))
+        self._say(f"writing the report to {path} (about 10 s; the window stays usable) ...", "busy")
+        self._start_polling()
+        return None
