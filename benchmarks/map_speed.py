@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from workbench.linear.maps import bifurcation_map
+from workbench.bifurcation.maps import bifurcation_map
 from workbench.model.control_law import desired_coefficients
 from workbench.model.design import load_design
 from workbench.model.dynamics import reduced_model

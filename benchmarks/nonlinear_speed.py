@@ -11,9 +11,9 @@ import time
 
 import numpy as np
 
+from workbench.bifurcation.maps import bifurcation_map
 from workbench.bifurcation.normal_form import hopf_l1_batch
 from workbench.linear.crossings import gains_for_levels
-from workbench.linear.maps import bifurcation_map
 from workbench.model.design import load_design
 from workbench.model.dynamics import reduced_model
 from workbench.timedomain.simulate import simulate

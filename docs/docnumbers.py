@@ -195,7 +195,7 @@ def numbers() -> dict[str, str]:
     n["opt_exact_hi"] = f"{o['verified'][1]:.3f}"
 
     import workbench as wb
-    from workbench.linear.maps import bifurcation_map
+    from workbench.bifurcation.maps import bifurcation_map
 
     gh = sorted((p for p in bifurcation_map(d, codim2=True).codim2 if p.kind == "GH"), key=lambda p: p.u_ratio)
     for k, p in enumerate(gh[:2], start=1):

@@ -212,9 +212,9 @@ def test_generalized_hopf_points_of_the_baseline():
     curve: there l1 vanishes, and a step of 1e-6 in T_C' along the curve changes its
     sign; the map JSON lists them."""
     from workbench.bifurcation.codim2 import _hopf_at
+    from workbench.bifurcation.maps import bifurcation_map
     from workbench.bifurcation.normal_form import hopf_l1_batch
     from workbench.linear.charpoly import charpoly_basis
-    from workbench.linear.maps import bifurcation_map
     from workbench.model.control_law import family_gains
     from workbench.model.dynamics import reduced_model
 
@@ -241,7 +241,7 @@ def test_fold_curve_starts_at_its_generalized_hopf_point():
     drag, its fold amplitude grows from 0 as T_C' moves away, and at T_C' = 10 it passes
     the fold that the branch at that level has (U/U0 = 0.518303)."""
     from workbench.bifurcation.codim2 import fold_curves
-    from workbench.linear.maps import bifurcation_map
+    from workbench.bifurcation.maps import bifurcation_map
 
     d = load_design()
     m = bifurcation_map(d, codim2=True)
@@ -286,8 +286,8 @@ def test_l2_at_the_baseline_gh_points_is_what_the_cycle_branch_shows():
     (the fold of cycles lies toward smaller T_C', where H1 is subcritical), positive
     at the slower (toward larger T_C')."""
     from workbench.bifurcation.cycles import cycle_branches
+    from workbench.bifurcation.maps import bifurcation_map
     from workbench.bifurcation.normal_form import _critical_vectors
-    from workbench.linear.maps import bifurcation_map
     from workbench.model.control_law import family_gains
     from workbench.model.dynamics import reduced_model
     from workbench.model.plant import closed_loop_matrix
@@ -322,7 +322,7 @@ def test_fold_curves_leave_each_gh_point_on_the_side_l2_gives():
     """From each GH point of the baseline the traced curve of folds of cycles starts at
     zero amplitude and moves into T_C' on the side fold_side (from l2) names."""
     from workbench.bifurcation.codim2 import fold_curves
-    from workbench.linear.maps import bifurcation_map
+    from workbench.bifurcation.maps import bifurcation_map
 
     d = load_design()
     m = bifurcation_map(d, codim2=True)
@@ -355,8 +355,8 @@ def test_equilibrium_codim2_points_solve_their_defining_systems(kind):
     from pathlib import Path
 
     from workbench.bifurcation.codim2 import equilibrium_codim2_points
+    from workbench.bifurcation.maps import bifurcation_map
     from workbench.linear.crossings import find_crossings
-    from workbench.linear.maps import bifurcation_map
 
     name, over = CODIM2_CASES[kind]
     d = load_design(Path(__file__).parent.parent / "designs" / name).with_(**over)
@@ -391,7 +391,7 @@ def test_equilibrium_codim2_points_solve_their_defining_systems(kind):
 def test_the_baseline_has_no_bt_zh_or_hh_point_in_its_window():
     """The SUBOFF baseline's map: GH points only (its Hopf curves meet neither the real
     crossing nor each other inside U/U0 0.05-2, T_C' 0.5-30)."""
-    from workbench.linear.maps import bifurcation_map
+    from workbench.bifurcation.maps import bifurcation_map
 
     m = bifurcation_map(load_design(), codim2=True)
     assert sorted(p.kind for p in m.codim2) == ["GH", "GH"]

@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from workbench.bifurcation.maps import bifurcation_map, map_family
 from workbench.linear.crossings import find_crossings
 from workbench.linear.eigen import closed_loop_eigenvalues
-from workbench.linear.maps import bifurcation_map, map_family, region_label
+from workbench.linear.maps import region_label
 from workbench.model.design import load_design
 
 
@@ -146,8 +147,8 @@ def test_near_horizontal_boundaries_reach_the_window_edge():
     """Issue 10: H2 left the map in mid-air at (1.87, 2.42), between two levels, because it
     is nearly horizontal there.  Its end is now solved on the edge U/U0 = 2: H = 0 at
     (2, T_C') exactly, and just above that T_C' the crossing is inside the window."""
+    from workbench.bifurcation.maps import bifurcation_map
     from workbench.linear.crossings import find_crossings
-    from workbench.linear.maps import bifurcation_map
     from workbench.model.design import load_design
 
     d = load_design()
@@ -166,7 +167,8 @@ def test_region_strips_read_between_levels_follow_the_direct_eigenvalue_test():
     levels (and regions that end between levels collapsed to zero width) agree with
     the direct eigenvalue test on those rows better than the nearer level does, and
     on the levels themselves they are the strips."""
-    from workbench.linear.maps import bifurcation_map, region_codes, region_grid
+    from workbench.bifurcation.maps import bifurcation_map
+    from workbench.linear.maps import region_codes, region_grid
 
     d = load_design()
     m = bifurcation_map(d, levels=64, strips=True, strip_halvings=12, l1=False)
@@ -186,7 +188,7 @@ def test_a_flattening_curve_reaches_the_edge_on_a_coarse_map_as_on_a_fine_one():
     """H2 flattens below the design point and leaves through U/U0 = 2 between two of
     the tuner's 64 levels: it is carried to the edge, column by column, where the
     400-level map ends it (T_C' 2.378), not left in mid-air at U/U0 1.34."""
-    from workbench.linear.maps import bifurcation_map
+    from workbench.bifurcation.maps import bifurcation_map
 
     d = load_design()
     ends = []

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from workbench.bifurcation.maps import bifurcation_map
 from workbench.bifurcation.normal_form import first_lyapunov, normal_forms, paper_K, pitchfork_normal_form
 from workbench.linear.crossings import find_crossings
-from workbench.linear.maps import bifurcation_map
 from workbench.model.design import load_design
 from workbench.model.nonlinear import closed_loop
 

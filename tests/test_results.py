@@ -23,9 +23,9 @@ from conftest import DESIGNS  # noqa: E402
 
 def _results():
     from workbench.bifurcation.cycles import cycle_branches
+    from workbench.bifurcation.maps import bifurcation_map, map_family
     from workbench.linear.crossings import find_crossings
     from workbench.linear.eigen import eigen_sweep, eigenvalues_at
-    from workbench.linear.maps import bifurcation_map, map_family
     from workbench.linear.trim import trim_map
     from workbench.synthesis.compare import compare
     from workbench.timedomain.loss import dynamic_loss

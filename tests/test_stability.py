@@ -15,8 +15,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from workbench.bifurcation.maps import bifurcation_map
 from workbench.linear.crossings import find_crossings
-from workbench.linear.maps import bifurcation_map
 from workbench.model.control_law import CONTROLLABILITY_LIMIT, controllability_condition, design_gains
 from workbench.model.design import load_design
 from workbench.model.dynamics import reduced_model

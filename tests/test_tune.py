@@ -10,7 +10,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.backend_bases import MouseEvent  # noqa: E402
 
-from workbench.linear.maps import bifurcation_map
+from workbench.bifurcation.maps import bifurcation_map
 from workbench.model.control_law import family_gains
 from workbench.model.design import load_design
 from workbench.presentation.tune import Tuner

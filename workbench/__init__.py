@@ -31,7 +31,7 @@ _EXPORTS = {
     "find_crossings": "linear.crossings", "Crossing": "linear.crossings",
     "CrossingSet": "linear.crossings",
     "eigen_sweep": "linear.eigen", "closed_loop_eigenvalues": "linear.eigen",
-    "bifurcation_map": "linear.maps", "map_family": "linear.maps",
+    "bifurcation_map": "bifurcation.maps", "map_family": "bifurcation.maps",
     "BifurcationMap": "linear.maps",
     "design_gains": "model.control_law", "family_gains": "model.control_law", "lqr_gains": "model.control_law",
     "normal_forms": "bifurcation.normal_form", "simulate": "timedomain.simulate",

@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench._checks import checked, flag, grid_or_flag, integer, is_design, optional, real_range, reals, text
 from workbench.constants import REGION_GRID
 from workbench.linear.charpoly import charpoly_basis, hopf_omega2, hurwitz_values
 from workbench.linear.crossings import crossings_batch
@@ -36,8 +35,8 @@ from workbench.model.dynamics import reduced_model
 from workbench.model.plant import closed_loop_matrix
 from workbench.numerics.roots import bisect_change
 
-__all__ = ["Boundary", "RegionGrid", "BifurcationMap", "MapFamily", "bifurcation_map",
-           "region_grid", "map_family", "region_label", "FAMILY_PARAMETERS"]
+__all__ = ["Boundary", "RegionGrid", "BifurcationMap", "MapFamily", "linear_map",
+           "region_grid", "region_label", "FAMILY_PARAMETERS"]
 
 FAMILY_PARAMETERS = ("U0", "z_GB", "alpha", "plane_scale", "C_D", "delta_sat")
 
@@ -334,7 +333,7 @@ class BifurcationMap:
     u_ratio_range: tuple[float, float]
     boundaries: tuple[Boundary, ...]
     regions: RegionGrid | None = None
-    codim2: tuple = ()  # codimension-2 points (analysis/codim2.py): GH, BT, ZH, HH
+    codim2: tuple = ()  # codimension-2 points (bifurcation/codim2.py): GH, BT, ZH, HH
     strips: RegionStrips | None = None  # regions with exact edges in U/U0 (for drawing)
 
     def region_I_fraction(self) -> float:
@@ -919,28 +918,6 @@ def _insert_turning_points(bounds, T: np.ndarray, coeffs_at) -> tuple[Boundary, 
     return tuple(out)
 
 
-def _with_l1(design: Design, bounds) -> tuple[Boundary, ...]:
-    from dataclasses import replace
-
-    from workbench.bifurcation.normal_form import hopf_l1_batch
-
-    hopf = [b for b in bounds if b.kind == "hopf"]
-    if not hopf:
-        return bounds
-    T = np.concatenate([b.T_C for b in hopf])
-    l1 = hopf_l1_batch(design, np.concatenate([b.u_ratio for b in hopf]) * design.U0,
-                       family_gains(design, T), np.concatenate([b.omega for b in hopf]))
-    out, k = [], 0
-    for b in bounds:
-        if b.kind == "hopf":
-            n = len(b.T_C)
-            out.append(replace(b, l1=_frozen(l1[k:k + n])))
-            k += n
-        else:
-            out.append(b)
-    return tuple(out)
-
-
 def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
     """Classify each cell of the grid u_ratio x T_C by its unstable eigenvalues."""
     model = reduced_model(design)
@@ -953,29 +930,26 @@ def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
     return RegionGrid(u_ratio=_frozen(u), T_C=_frozen(T), n_real=_frozen(nr), n_pairs=_frozen(npairs))
 
 
-@checked(design=is_design, levels=optional(integer(2, 20000)), T_C_range=optional(real_range(0.01, 1.0e4, "T_C'")), u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')), regions=grid_or_flag, l1=flag, codim2=flag, strips=flag, strip_halvings=integer(0, 60))
-def bifurcation_map(design: Design, *, levels: int | None = None,
-                    T_C_range: tuple[float, float] | None = None,
-                    u_ratio_range: tuple[float, float] | None = None,
-                    regions: bool | tuple[int, int] = False, l1: bool = True,
-                    codim2: bool = False, strips: bool = False, strip_halvings: int = 24) -> BifurcationMap:
-    """The two-parameter bifurcation map of a design (T_C' against U/U0).
+def linear_map(design: Design, *, levels: int | None = None,
+               T_C_range: tuple[float, float] | None = None,
+               u_ratio_range: tuple[float, float] | None = None,
+               regions: bool | tuple[int, int] = False, strips: bool = False,
+               strip_halvings: int = 24) -> BifurcationMap:
+    """The linear part of a design's bifurcation map (T_C' against U/U0): every crossing
+    on every level joined into curves, without the nonlinear decorations (the Hopf
+    points' l1 and the codimension-2 points are added by
+    :func:`workbench.bifurcation.maps.bifurcation_map`).
 
     Parameters
     ----------
     design : Design
+        The design; its gain family gives the rows (:func:`~workbench.model.control_law.family_gains`).
     levels : int, optional
         Number of T_C' levels (default: the design's, 400).
     T_C_range, u_ratio_range : (float, float), optional
-        Map window (default: the design's).
+        Map window in T_C' (dimensionless) and U/U0 (default: the design's).
     regions : bool or (n_T, n_u)
         Also classify regions on a grid (default shape ``constants.REGION_GRID``, (200, 320)).
-    l1 : bool
-        Compute the first Lyapunov coefficient at every Hopf point (the paper's Fig. 4).
-    codim2 : bool
-        Also solve for the codimension-2 points: generalized Hopf on the Hopf curves
-        (needs ``l1``), Bogdanov-Takens, zero-Hopf and double Hopf (about 0.2 s); off by
-        default so that the tuner's redraws and the studies do not pay for it.
     strips : bool
         Also classify the regions as strips with exact edges in U/U0 on the map's
         levels (:func:`region_strips`; what the figures shade), the edges that are not
@@ -1008,23 +982,14 @@ def bifurcation_map(design: Design, *, levels: int | None = None,
         if len(tracks) == before:
             break
     bounds = _insert_turning_points(_extend_ends(tracks, T, coeffs_at, (ulo, uhi)), T, coeffs_at)
-    if l1:
-        bounds = _with_l1(design, bounds)
     grid = None
     if regions:
         nt, nu = REGION_GRID if regions is True else regions
         grid = region_grid(design, np.linspace(ulo, uhi, nu), np.linspace(tlo, thi, nt))
-    result = BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
-                            boundaries=bounds, regions=grid,
-                            strips=region_strips(design, T, (ulo, uhi), batch=b, halvings=strip_halvings)
-                            if strips else None)
-    if l1 and codim2:  # each point solved for on its defining system, then confirmed
-        from dataclasses import replace
-
-        from workbench.bifurcation.codim2 import codim2_points
-
-        result = replace(result, codim2=codim2_points(design, result))
-    return result
+    return BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
+                          boundaries=bounds, regions=grid,
+                          strips=region_strips(design, T, (ulo, uhi), batch=b, halvings=strip_halvings)
+                          if strips else None)
 
 
 @dataclass(frozen=True)
@@ -1052,16 +1017,3 @@ class MapFamily:
         from workbench.presentation import plots
 
         return plots.ResultPlot.of(plots.plot_family(self, ax=ax, **kwargs))
-
-
-@checked(design=is_design, parameter=text, values=reals(min_len=1, max_len=200))
-def map_family(design: Design, parameter: str, values, **kwargs) -> MapFamily:
-    """Maps of ``design`` with ``parameter`` (one of FAMILY_PARAMETERS) set to each of
-    ``values``; ``kwargs`` go to :func:`bifurcation_map`."""
-    from workbench.errors import InputError
-
-    if parameter not in FAMILY_PARAMETERS:
-        raise InputError(f"cannot vary this parameter; allowed: {', '.join(FAMILY_PARAMETERS)}",
-                         source="--family", key=parameter)
-    maps = tuple(bifurcation_map(design.with_(**{parameter: v}), **kwargs) for v in values)
-    return MapFamily(parameter=parameter, values=tuple(values), maps=maps)

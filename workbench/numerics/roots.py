@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from workbench.linear.charpoly import peval
+from workbench.numerics.polynomials import peval
 
 __all__ = ["sign_change_roots", "root_candidates", "bisect_change", "refine_sign_change"]
 

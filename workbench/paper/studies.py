@@ -13,10 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench._checks import checked, integer, is_design, optional, text
+from workbench.bifurcation.maps import bifurcation_map
 from workbench.constants import REGION_GRID_STUDY
 from workbench.errors import InputError
 from workbench.linear.crossings import find_crossings
-from workbench.linear.maps import MapFamily, bifurcation_map
+from workbench.linear.maps import MapFamily
 from workbench.model.design import Design
 
 __all__ = ["STUDIES", "Study", "run_study"]

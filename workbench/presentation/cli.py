@@ -436,8 +436,8 @@ def _figure(make, path):
 def _cmd_verify(args, design) -> dict:
     import json as _json
 
+    from workbench.bifurcation.maps import bifurcation_map
     from workbench.linear.eigen import eigen_sweep
-    from workbench.linear.maps import bifurcation_map
     from workbench.paper.verification import amplitude_response, eigen_tables
     from workbench.presentation.plots import plot_l1
 
@@ -533,7 +533,8 @@ def _parse_family(text: str) -> tuple[str, list[float]]:
 
 
 def _cmd_map(args, design) -> dict:
-    from workbench.linear.maps import MapFamily, bifurcation_map, map_family
+    from workbench.bifurcation.maps import bifurcation_map, map_family
+    from workbench.linear.maps import MapFamily
 
     family = _parse_family(args.family) if args.family else None
     if family:

@@ -265,10 +265,10 @@ def _executor():
 def _start(designs, quick: bool, ex) -> ReportData:
     """The quick analyses here, the long ones submitted to ``ex``: the report draws
     pages while the rest is computed (:meth:`ReportData.wait`)."""
+    from workbench.bifurcation.maps import bifurcation_map
     from workbench.bifurcation.normal_form import with_normal_forms
     from workbench.linear.crossings import find_crossings
     from workbench.linear.eigen import eigen_sweep
-    from workbench.linear.maps import bifurcation_map
     from workbench.linear.margins import speed_margins
 
     designs = list(designs)

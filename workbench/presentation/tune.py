@@ -30,9 +30,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.widgets import Button, Slider, TextBox
 
+from workbench.bifurcation.maps import bifurcation_map
 from workbench.errors import InputError
 from workbench.linear.crossings import find_crossings
-from workbench.linear.maps import bifurcation_map
 from workbench.linear.readout import point_readout
 from workbench.model.control_law import family_gains
 from workbench.model.design import Design

@@ -8,9 +8,10 @@ import numpy as np
 
 from workbench._checks import checked, designs, flag, grid_or_flag, integer, optional
 from workbench._format import complex_text
+from workbench.bifurcation.maps import bifurcation_map
 from workbench.bifurcation.normal_form import with_normal_forms
 from workbench.linear.crossings import find_crossings
-from workbench.linear.maps import BifurcationMap, bifurcation_map
+from workbench.linear.maps import BifurcationMap
 from workbench.model.control_law import design_gains, nominal_poles
 from workbench.model.design import Design
 

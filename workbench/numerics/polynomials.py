@@ -1,0 +1,177 @@
+"""Polynomial and Hurwitz algebra on stacked coefficient arrays (model-free).
+
+Polynomials are arrays of coefficients, lowest power first along the last axis, so a
+whole map's polynomials (one per T_C' level) are multiplied, evaluated and
+differentiated at once.  The Hurwitz determinants Delta_k of a monic degree-n
+polynomial are expanded once into monomials of its coefficients
+(:func:`hurwitz_monomials`); with Lienard-Chipart (:func:`lienard_chipart`) they decide
+stability, with first-order rounding bounds (:func:`hurwitz_values`).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from itertools import permutations
+
+import numpy as np
+
+__all__ = ["pmul", "peval", "pder", "hurwitz_h", "hurwitz_monomials", "lienard_chipart", "hurwitz_values",
+           "hurwitz_poly", "hopf_omega2", "permutation_sign"]
+
+
+def permutation_sign(perm) -> int:
+    """The sign (+1 or -1) of a permutation of ``range(len(perm))``, by transpositions."""
+    s, p = 1, list(perm)
+    for i in range(len(p)):
+        while p[i] != i:
+            j = p[i]
+            p[i], p[j] = p[j], p[i]
+            s = -s
+    return s
+
+
+# -- batched univariate polynomial helpers (coefficients low to high, last axis) ------
+
+def pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Products of stacked polynomials (coefficients ascending along the last axis)."""
+    n = a.shape[-1] + b.shape[-1] - 1
+    out = np.zeros(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]) + (n,))
+    for i in range(a.shape[-1]):
+        out[..., i:i + b.shape[-1]] += a[..., i:i + 1] * b
+    return out
+
+
+def peval(c: np.ndarray, x) -> np.ndarray:
+    """Evaluate stacked polynomials c[..., k] x^k by Horner (x broadcasts with c[..., 0])."""
+    x = np.asarray(x)
+    out = np.zeros(np.broadcast_shapes(c.shape[:-1], x.shape), dtype=np.result_type(c, x))
+    for k in range(c.shape[-1] - 1, -1, -1):
+        out = out * x + c[..., k]
+    return out
+
+
+def pder(c: np.ndarray) -> np.ndarray:
+    """Derivative of stacked polynomials."""
+    return c[..., 1:] * np.arange(1, c.shape[-1])
+
+
+def hurwitz_h(c: np.ndarray) -> np.ndarray:
+    """H(u) = c1 c2 c3 - c1^2 - c0 c3^2 for stacked closed-loop coefficients c[..., i, j]."""
+    c0, c1, c2, c3 = (c[..., i, :] for i in range(4))
+    return pmul(pmul(c1, c2), c3) - np.pad(pmul(c1, c1), [(0, 0)] * (c.ndim - 2) + [(0, 6)]) \
+        - pmul(c0, pmul(c3, c3))
+
+
+# -- Hurwitz determinants for n states (4, or 5 with integral action) ------------------
+
+@lru_cache(maxsize=8)
+def hurwitz_monomials(n: int, k: int) -> tuple:
+    """The Hurwitz determinant Delta_k of the monic degree-n polynomial
+    s^n + c_(n-1) s^(n-1) + ... + c_0, expanded in the c_i: a tuple of (coefficient,
+    exponents of c_0..c_(n-1)).  Entry (i, j) of the Hurwitz matrix is a_(2j - i)
+    (1-based), a_m = c_(n-m), a_0 = 1."""
+    def a(m):
+        if m < 0 or m > n:
+            return None  # zero
+        e = [0] * n
+        if m > 0:
+            e[n - m] = 1
+        return tuple(e)
+
+    terms: dict = {}
+    for perm in permutations(range(k)):
+        exps = [0] * n
+        ok = True
+        for i, j in enumerate(perm):
+            mono = a(2 * (j + 1) - (i + 1))
+            if mono is None:
+                ok = False
+                break
+            exps = [x + y for x, y in zip(exps, mono)]
+        if ok:
+            key = tuple(exps)
+            terms[key] = terms.get(key, 0) + permutation_sign(perm)
+    return tuple((c, e) for e, c in sorted(terms.items()) if c != 0)
+
+
+def lienard_chipart(n: int) -> tuple[int, ...]:
+    """The Hurwitz determinants that, with c_0..c_(n-1) > 0, decide stability
+    (Lienard-Chipart): Delta_(n-1), Delta_(n-3), ... down to Delta_2."""
+    return tuple(k for k in range(n - 1, 1, -2))
+
+
+def hurwitz_values(cv: np.ndarray, k: int, err: np.ndarray | None = None):
+    """Delta_k from the values c_i (array (n, m) or (n,)) and, with ``err`` (the
+    c_i's rounding bounds, same shape), a first-order bound on its error plus the
+    rounding of its own evaluation."""
+    n = cv.shape[0]
+    val = np.zeros(cv.shape[1:])
+    bound = np.zeros(cv.shape[1:])
+    size = np.zeros(cv.shape[1:])
+    av = np.abs(cv)
+    for coef, exps in hurwitz_monomials(n, k):
+        t = np.full(cv.shape[1:], float(coef))
+        ta = np.full(cv.shape[1:], abs(float(coef)))
+        for i, p in enumerate(exps):
+            if p:
+                t = t * cv[i] ** p
+                ta = ta * av[i] ** p
+        val = val + t
+        size = size + ta
+        if err is not None:
+            for i, p in enumerate(exps):
+                if p:
+                    d = abs(float(coef)) * p * av[i] ** (p - 1)
+                    for j, q in enumerate(exps):
+                        if q and j != i:
+                            d = d * av[j] ** q
+                    bound = bound + d * err[i]
+    if err is None:
+        return val
+    return val, bound + 4 * k * float(np.finfo(float).eps) * size
+
+
+def hurwitz_poly(c: np.ndarray, k: int) -> np.ndarray:
+    """Delta_k(u) as a polynomial in u, for stacked coefficients c[..., i, j] (i the power
+    of s, monic, j the power of u)."""
+    n = c.shape[-2] - 1
+    out = None
+    for coef, exps in hurwitz_monomials(n, k):
+        t = np.full(c.shape[:-2] + (1,), float(coef))
+        for i, p in enumerate(exps):
+            for _ in range(p):
+                t = pmul(t, c[..., i, :])
+        if out is None:
+            out = t
+        else:
+            m = max(out.shape[-1], t.shape[-1])
+            pad = [(0, 0)] * (out.ndim - 1)
+            out = np.pad(out, pad + [(0, m - out.shape[-1])]) + np.pad(t, pad + [(0, m - t.shape[-1])])
+    return out
+
+
+def hopf_omega2(cv: np.ndarray) -> np.ndarray:
+    """omega^2 of the imaginary pair at a Hopf point (Delta_(n-1) = 0), from c values
+    (n, ...): c1/c3 for n = 4, (c4 c1 - c0)/(c4 c3 - c2) for n = 5."""
+    n = cv.shape[0]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if n == 4:
+            return cv[1] / cv[3]
+        if n == 5:
+            # x = omega^2 is the common root of Im p(i w) / w = x^2 - c3 x + c1 and
+            # Re p(i w) = c4 x^2 - c2 x + c0.  Eliminating x^2 gives (c4 c1 - c0) / (c4 c3 - c2),
+            # a ratio of two cancellations: with a slow integral (c0, c1 ~ 1e-21 beside
+            # c2 ~ 0.03) both are below rounding and it came out 0/0 or 1/0 (omega = inf).
+            # So: the two roots of the first quadratic, each computed without cancellation,
+            # and the one the second quadratic vanishes at (relative to its terms).
+            c0, c1, c2, c3, c4 = cv[0], cv[1], cv[2], cv[3], cv[4]
+            disc = c3 * c3 - 4.0 * c1
+            q = 0.5 * (c3 + np.copysign(np.sqrt(np.where(disc >= 0, disc, np.nan)), c3))
+            x = np.stack([q, c1 / q])
+
+            def rel(x):
+                return np.abs(c4 * x * x - c2 * x + c0) / (np.abs(c4) * x * x + np.abs(c2 * x) + np.abs(c0))
+
+            r = np.nan_to_num(rel(x), nan=np.inf)
+            return np.where(r[1] < r[0], x[1], x[0])
+    raise ValueError("4 or 5 states")
