@@ -79,7 +79,7 @@ def main():
     t_map = best_of(lambda: bifurcation_map(d, l1=False))
     t_map_l1 = best_of(lambda: bifurcation_map(d))
     bmap = bifurcation_map(d, l1=False)
-    ours = [(T, u) for b in bmap.boundaries for T, u in zip(b.T_C, b.u_ratio)
+    ours = [(T, u) for b in bmap.boundaries for T, u in zip(b.T_C, b.u_ratio, strict=True)
             if np.any(np.isclose(bmap.T_C_levels, T, rtol=0, atol=1e-12))]
     print(f"default map: {len(bmap.T_C_levels)} levels, {len(ours)} crossings, best {1e3 * t_map:.1f} ms "
           f"(with l1 at every Hopf point: {1e3 * t_map_l1:.1f} ms)")

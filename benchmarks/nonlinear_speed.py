@@ -47,7 +47,7 @@ def main():
           f"(map with l1: {1e3 * t_map_l1:.0f} ms)")
     for u, T_C, what in ((1.0, None, "converging"), (0.52, 10.0, "limit cycle"),
                          (1.03, None, "slowly converging near U0")):
-        t = best_of(lambda: simulate(d, u, T_C=T_C, duration=2000.0, max_extend=1.0), n=3)
+        t = best_of(lambda u=u, T_C=T_C: simulate(d, u, T_C=T_C, duration=2000.0, max_extend=1.0), n=3)
         r = simulate(d, u, T_C=T_C, duration=2000.0, max_extend=1.0)
         print(f"2000 s simulation, U/U0 = {u:g} ({what}, {r.outcome}): {t:.2f} s")
 

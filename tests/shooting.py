@@ -4,9 +4,10 @@ cross-check of the collocation continuation (it was `workbench/analysis/orbits.p
 Periodic orbits of the full nonlinear model by shooting, continued in U.
 
 Unknowns: the initial theta, w, z and the period T, with the phase fixed by q(0) = 0
-(the orbit starts at an extremum of pitch); equations: phi_T(x0) = x0, scaled by each state's swing.  Solved by Newton's method
-with a forward-difference Jacobian and a backtracking line search, each evaluation one
-DOP853 integration over a period (rtol 1e-11).  Floquet multipliers are the eigenvalues of the monodromy matrix, from
+(the orbit starts at an extremum of pitch); equations: phi_T(x0) = x0, scaled by each
+state's swing.  Solved by Newton's method with a forward-difference Jacobian and a
+backtracking line search, each evaluation one DOP853 integration over a period (rtol
+1e-11).  Floquet multipliers are the eigenvalues of the monodromy matrix, from
 the variational equations with the exact Jacobian; the trivial multiplier is the one whose eigenvector is the flow
 direction f(x0) (the slow depth mode gives a second multiplier near 1).  An orbit is
 stable when all other multipliers lie inside the unit circle.

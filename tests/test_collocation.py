@@ -300,7 +300,7 @@ def test_l2_at_the_baseline_gh_points_is_what_the_cycle_branch_shows():
     for g in gh:
         K = family_gains(d, [g.T_C])
 
-        def mu(u):
+        def mu(u, K=K, g=g):
             lam = np.linalg.eigvals(closed_loop_matrix(model, K, np.array([u * d.U0]))[0])
             return lam[np.argmin(np.abs(lam - 1j * g.omega))].real
 
@@ -308,7 +308,7 @@ def test_l2_at_the_baseline_gh_points_is_what_the_cycle_branch_shows():
         J = closed_loop_matrix(model, K, np.array([g.u_ratio * d.U0]))
         q, _ = _critical_vectors(J, np.array([g.omega]))
         (b,) = cycle_branches(d, g.T_C, drag=False, max_amplitude_deg=4,
-                              hopf_filter=lambda c: abs(c.u_ratio - g.u_ratio) < 1e-6).branches
+                              hopf_filter=lambda c, g=g: abs(c.u_ratio - g.u_ratio) < 1e-6).branches
         a = b.arrays()
         A = np.radians(a["theta_deg"])
         sel = (A > np.radians(0.5)) & (A < np.radians(3.0))
@@ -412,7 +412,7 @@ def test_branches_in_t_c_and_in_u_meet_at_the_same_cycles():
     bU = min(cbU.branches, key=lambda b: abs(b.hopf_u_ratio - 0.5088))
     a, b = bU.at(u), bT.at(10.0)
     assert len(a) == len(b) == 2
-    for p, q in zip(a, b):
+    for p, q in zip(a, b, strict=True):
         assert q.amplitude["theta_deg"] == pytest.approx(p.amplitude["theta_deg"], rel=1e-5)
         assert q.period == pytest.approx(p.period, rel=1e-9)
         assert q.stable == p.stable and q.T_C == pytest.approx(10.0, abs=1e-12)

@@ -39,12 +39,13 @@ def _pole_placement_error(design, K=None):
     a = design.U0 / (design.vehicle.L * design.T_C)
     target = [1, 4 * a, 6 * a**2, 4 * a**3, a**4]
     got = exact_charpoly(closed_loop_matrix(m, K, design.U0))
-    err = np.array([abs(float(g - Fraction(t))) for g, t in zip(got, target)])
+    err = np.array([abs(float(g - Fraction(t))) for g, t in zip(got, target, strict=True)])
     scale = term_scale(np.abs(A) + np.abs(B) * np.abs(K)[None, :])
     return err, 4 * EPS * controllability_condition(m) * scale
 
 
-@pytest.mark.parametrize("design", DESIGNS, ids=lambda d: f"{d.vehicle.name}-U0={d.U0:.3g}-zGB={d.z_GB:.3g}-a={d.alpha:.2g}-Tc={d.T_C:.3g}")
+@pytest.mark.parametrize("design", DESIGNS, ids=lambda d: (f"{d.vehicle.name}-U0={d.U0:.3g}-zGB={d.z_GB:.3g}"
+                                                          f"-a={d.alpha:.2g}-Tc={d.T_C:.3g}"))
 def test_closed_loop_polynomial_at_U0_is_four_fold_pole(design):
     err, bound = _pole_placement_error(design)
     assert np.all(err <= bound), (err, bound)

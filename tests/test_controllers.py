@@ -68,7 +68,7 @@ def test_lqr_crossings_agree_with_a_dense_eigenvalue_scan():
     on 4000 speeds agree (the same core serves every controller type)."""
     d, cs, u, n_unstable, changes = _scan("suboff-lqr.toml", 4000)
     assert len(changes) == len(cs.crossings)
-    for c, x in zip(cs.crossings, changes):
+    for c, x in zip(cs.crossings, changes, strict=True):
         assert abs(c.u_ratio - x) < 2 * (u[1] - u[0])
     assert cs.stable_interval() == (pytest.approx(0.21284, abs=1e-5), None)
 
@@ -169,7 +169,7 @@ def test_five_state_crossings_agree_with_a_dense_eigenvalue_scan():
 
     d, cs, u, n_unstable, changes = _scan("suboff-integral.toml", 8000)
     assert len(changes) == len(cs.crossings) == 3
-    for c, x in zip(cs.crossings, changes):
+    for c, x in zip(cs.crossings, changes, strict=True):
         assert abs(c.u_ratio - x) < 2 * (u[1] - u[0])
         lam = closed_loop_eigenvalues(d, c.u_ratio, K=np.array(cs.K))
         assert np.min(np.abs(lam - 1j * c.omega)) < 1e-7

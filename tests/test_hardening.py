@@ -401,7 +401,7 @@ def test_a_slow_integral_autopilot_on_a_stiff_hull_gives_exact_stable_ranges(cli
     ranges = [tuple(x) for x in data["stable_ranges"]]
     assert ranges, data
     edges = sorted({e for rg in ranges for e in rg} | {0.05, 2.0})
-    for a, b in zip(edges[:-1], edges[1:]):
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
         mid = 0.5 * (a + b)
         claimed = any(lo <= mid <= hi for lo, hi in ranges)
         assert matrix_is_hurwitz(closed_loop_matrix(m, K, mid * d.U0)) == claimed, (a, b, claimed)

@@ -82,7 +82,7 @@ def test_l1_of_the_integral_loop_by_three_formulas(integral):
         J, B, C = cl.taylor()
         l1_full, q, p = first_lyapunov(J[None], B[None], C[None], np.array([c.omega]))
         l1_dir = hopf_l1_batch(integral, np.array([cl.U]), K[None], np.array([c.omega]))
-        l1_gen, _ = lyapunov_coefficients(lambda x: smooth_rhs(x, cl.U, list(K), m, integral.delta_sat, JetOps),
+        l1_gen, _ = lyapunov_coefficients(lambda x, cl=cl: smooth_rhs(x, cl.U, list(K), m, integral.delta_sat, JetOps),
                                           J, c.omega)
         scale = max(abs(l1_full[0]), 1e-300)
         assert abs(l1_dir[0] - l1_full[0]) < 1e-9 * scale

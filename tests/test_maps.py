@@ -94,7 +94,7 @@ def test_plane_scale_leaves_map_unchanged():
     a = bifurcation_map(load_design(), levels=60)
     b = bifurcation_map(load_design(None, ["plane_scale=0.1"]), levels=60)
     assert [x.label for x in a.boundaries] == [x.label for x in b.boundaries]
-    for x, y in zip(a.boundaries, b.boundaries):
+    for x, y in zip(a.boundaries, b.boundaries, strict=True):
         np.testing.assert_allclose(x.u_ratio, y.u_ratio, rtol=1e-9)
 
 
@@ -317,7 +317,7 @@ def test_region_edges_without_a_curve_are_marked_and_change_no_stability():
     su, sT = m.strips.split_u, m.strips.split_T
     assert len(su) > 10
     model = reduced_model(d)
-    for u, T in list(zip(su, sT))[::7]:
+    for u, T in list(zip(su, sT, strict=True))[::7]:
         K = family_gains(d, [T])[0]
         for du in (-1e-6, 1e-6):
             ev = np.linalg.eigvals(closed_loop_matrix(model, K, (u + du) * d.U0))

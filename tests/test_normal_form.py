@@ -118,7 +118,7 @@ def test_paper_K_plus_dropped_quadratic_is_l1(over):
     for b in bmap.boundaries:
         if b.kind != "hopf":
             continue
-        for T, u, w, l1 in zip(b.T_C, b.u_ratio, b.omega, b.l1):
+        for T, u, w, l1 in zip(b.T_C, b.u_ratio, b.omega, b.l1, strict=True):
             K = gains_for_levels(model, [T])[0]
             J, B, C = closed_loop(d, u, K=K).taylor()
             Kp, Q = paper_K(J, B, C, w, first_lyapunov(J[None], B[None], C[None], np.array([w]))[1][0])
@@ -160,7 +160,7 @@ def test_pitchfork_branch_matches_full_equilibria():
         y = float(nf.branch(u, drag=True))
         assert np.isfinite(y) and y > 0
         cl = closed_loop(d, u, K=cs.K)
-        x_eq = fsolve(lambda x: cl.rhs(0, x), y * nf.r, xtol=1e-13)
+        x_eq = fsolve(lambda x, cl=cl: cl.rhs(0, x), y * nf.r, xtol=1e-13)
         assert np.max(np.abs(cl.rhs(0, x_eq))) < 1e-10
         assert abs(x_eq[0]) == pytest.approx(y, rel=0.1)
     # on the other side there is no small secondary equilibrium

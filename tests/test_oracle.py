@@ -60,7 +60,7 @@ def check_against_oracle(d):
     ranges = [(a, b) for a, b in cs.stable_ranges]
     ends = sorted({e for r in ranges for e in r} | {lo, hi})
     pts = list(np.geomspace(lo, hi, 24)[1:-1]) + [1.0]
-    for a, b in zip(ends[:-1], ends[1:]):  # each piece, clustered toward its ends
+    for a, b in zip(ends[:-1], ends[1:], strict=True):  # each piece, clustered toward its ends
         x = np.cos(np.linspace(0, np.pi, 7))[1:-1]
         pts += list(0.5 * (a + b) + 0.5 * (b - a) * x)
     for u in pts:

@@ -53,7 +53,7 @@ def test_report_has_every_section_numbered_from_the_registry(report):
     texts = _texts(path)
     assert len(texts) == len(PAGE_TITLES) + 1
     wanted = list(PAGE_TITLES[:-1]) + ["Parameter study", PAGE_TITLES[-1]]
-    for n, (page, title) in enumerate(zip(texts, wanted), start=1):
+    for n, (page, title) in enumerate(zip(texts, wanted, strict=True), start=1):
         flat = page.replace("\n", " ")
         assert f"{n}. {title}" in flat, title
 

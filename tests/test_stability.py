@@ -135,10 +135,10 @@ def test_map_boundaries_bound_the_exactly_stable_region(window):
 
     u = np.linspace(*m.u_ratio_range, 61)
     misses = []
-    for T, K in zip(m.T_C_levels, family_gains(d, m.T_C_levels)):
+    for T, K in zip(m.T_C_levels, family_gains(d, m.T_C_levels), strict=True):
         pts = np.concatenate([b.u_ratio[np.isclose(b.T_C, T, rtol=0, atol=0)] for b in m.boundaries])
         st = [_exactly_stable(model, K, d, x) for x in u]
-        for a, b, sa, sb in zip(u[:-1], u[1:], st[:-1], st[1:]):
+        for a, b, sa, sb in zip(u[:-1], u[1:], st[:-1], st[1:], strict=True):
             if sa != sb and not np.any((pts > a) & (pts < b)):
                 misses.append((float(T), float(a), float(b)))
     assert not misses, misses

@@ -39,7 +39,7 @@ def test_papoulias_fig9_reversal_vanishes_with_bow_planes(design):
 def test_papoulias_fig14_maps_identical_criticality_not(design):
     st = run_study(design, "planes", levels=60)
     a, b = st.family.maps
-    for x, y in zip(a.boundaries, b.boundaries):
+    for x, y in zip(a.boundaries, b.boundaries, strict=True):
         np.testing.assert_allclose(x.u_ratio, y.u_ratio, rtol=1e-9)
     sa = np.concatenate([x.l1 for x in a.boundaries if x.kind == "hopf"])
     sb = np.concatenate([x.l1 for x in b.boundaries if x.kind == "hopf"])

@@ -101,7 +101,7 @@ def test_solver_is_clarabel_and_status_is_checked(monkeypatch):
         def solve(*a, **k):
             real_solve(*a, **k)
             if warn:
-                warnings.warn("Solution may be inaccurate.", UserWarning)
+                warnings.warn("Solution may be inaccurate.", UserWarning, stacklevel=2)
             prob.problem._status = status
         return solve
 

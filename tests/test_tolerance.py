@@ -92,7 +92,7 @@ def test_dynamic_loss_cells_are_stable_and_really_not_rejected():
     it, iu = np.nonzero(L.lost)
     assert len(it) >= 1
     m = reduced_model(d)
-    for i, j in zip(it, iu):
+    for i, j in zip(it, iu, strict=True):
         K = family_gains(d, [L.T_C[i]])[0]
         assert np.max(np.linalg.eigvals(closed_loop_matrix(m, K, L.u_ratio[j] * d.U0)).real) < 0
     i, j = it[-1], iu[-1]

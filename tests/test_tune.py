@@ -66,7 +66,7 @@ def test_saved_design_reproduces_the_shown_state(tuner):
     d = load_design(path)
     assert (d.alpha, d.z_GB, d.T_C, d.U0) == pytest.approx((0.3, 0.09, 6.0, 3.5))
     m = bifurcation_map(d, levels=tuner.levels)
-    for a, b in zip(m.boundaries, tuner.bmap.boundaries):
+    for a, b in zip(m.boundaries, tuner.bmap.boundaries, strict=True):
         np.testing.assert_allclose(a.u_ratio, b.u_ratio)
 
 

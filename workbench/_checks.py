@@ -31,8 +31,8 @@ import numpy as np
 
 from workbench.errors import InputError
 
-__all__ = ["checked", "finite_array", "T_C_PRIME", "U_RATIO", "SPEED", "is_design", "is_model", "optional", "real", "integer", "flag", "gains", "real_range",
-           "one_of", "reals", "text", "design_or_model", "designs",
+__all__ = ["checked", "finite_array", "T_C_PRIME", "U_RATIO", "SPEED", "is_design", "is_model", "optional", "real",
+           "integer", "flag", "gains", "real_range", "one_of", "reals", "text", "design_or_model", "designs",
            "path_like", "strings", "weights", "grid_or_flag", "instance"]
 
 
@@ -82,7 +82,8 @@ def checked(**checks: Callable[[Any], Any]):
                     sig.bind(*args, **kwargs)
                 except TypeError as exc:
                     raise InputError(str(exc), source=where) from None
-            args = tuple(check(n, a) if n in checks else a for n, a in zip(given, args)) + args[len(given):]
+            args = tuple(check(n, a) if n in checks else a for n,
+                         a in zip(given, args, strict=False)) + args[len(given):]
             for k in checks.keys() & kwargs.keys():
                 kwargs[k] = check(k, kwargs[k])
             return fn(*args, **kwargs)

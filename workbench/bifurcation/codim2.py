@@ -134,7 +134,7 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
                 continue
             guess = {"u": float(b.u_ratio[i]), "w": float(b.omega[i])}
 
-            def l1_of(T):
+            def l1_of(T, guess=guess):
                 h = _hopf_at(design, P0, PK, T, guess["u"], guess["w"], lo, hi)
                 if h is None:
                     raise ValueError("the Hopf curve leaves the window")
@@ -238,11 +238,11 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
             corners = np.stack([F[:-1, :-1, k], F[1:, :-1, k], F[:-1, 1:, k], F[1:, 1:, k]])
             cells &= (corners.max(axis=0) > 0) & (corners.min(axis=0) < 0)
         found = []
-        for i, j in zip(*np.nonzero(cells)):
+        for i, j in zip(*np.nonzero(cells), strict=True):
             x0 = np.array([0.5 * (ug[j] + ug[j + 1]), np.log(0.5 * (Tg[i] + Tg[i + 1]))])
             scale = np.abs(_defining(kind, cg[i, j])) + np.abs(_defining(kind, cg[i + 1, j + 1])) + 1e-300
 
-            def fun(x):
+            def fun(x, kind=kind, scale=scale):
                 c = _coefficients(design, P0, PK, [np.exp(x[1])], [x[0]])[0, 0]
                 return _defining(kind, c) / scale
 
@@ -305,7 +305,7 @@ class FoldCurve:
                 "from": {"kind": "GH", "u_ratio": self.gh.u_ratio, "T_C": self.gh.T_C},
                 "points": [{"T_C": float(t), "u_ratio": float(u), "omega": float(2 * np.pi / p) if p > 0 else None,
                             "l1": None, "theta_deg": float(a), "period": float(p)}
-                           for t, u, a, p in zip(self.T_C, self.u_ratio, self.theta_deg, self.period)]}
+                           for t, u, a, p in zip(self.T_C, self.u_ratio, self.theta_deg, self.period, strict=True)]}
 
 
 def _folds_at(design, T: float, u_near: float, drag: bool, max_amplitude_deg: float):
@@ -324,7 +324,8 @@ def _folds_at(design, T: float, u_near: float, drag: bool, max_amplitude_deg: fl
             if k == "LPC"]
 
 
-@checked(design=is_design, bmap=instance('.linear.maps:BifurcationMap'), drag=flag, max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), max_levels=integer(1, 20000))
+@checked(design=is_design, bmap=instance('.linear.maps:BifurcationMap'), drag=flag,
+         max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), max_levels=integer(1, 20000))
 def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: float = 60.0,
                 max_levels: int = 30, gh_points=None, progress=None) -> tuple:
     """The fold-of-cycles curve from each GH point of the map (see :class:`FoldCurve`).

@@ -191,7 +191,8 @@ def _state_scale(design, omega: float, n: int) -> np.ndarray:
     return np.array(sc[:n])
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), drag=flag, max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), K=optional(gains()))
+@checked(design=is_design, T_C=optional(T_C_PRIME), drag=flag,
+         max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), K=optional(gains()))
 def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = True,
                    max_amplitude_deg: float = 60.0, settings: ContinuationSettings | None = None,
                    K=None, hopf_filter=None) -> CycleBranches:
@@ -232,7 +233,7 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
         if run.end.startswith("hopf"):
             reached.append(min(others, key=lambda h: abs(h - run.orbits[-1].p)))
         pts = tuple(_point(o, mu, st, ac) for o, mu, st, ac in
-                    zip(run.orbits, run.multipliers, run.stable, run.accurate))
+                    zip(run.orbits, run.multipliers, run.stable, run.accurate, strict=True))
         special = tuple((sp_.kind, _point(sp_.orbit, sp_.multipliers, run.stable[min(sp_.index + 1, len(pts) - 1)]))
                         for sp_ in run.special)
         out.append(CycleBranch(hopf_u_ratio=c.u_ratio, hopf_omega=c.omega, points=pts, special=special,
@@ -276,7 +277,8 @@ def hopf_points_in_T_C(design: Design, u_ratio: float, T_C_range: tuple[float, f
     return out
 
 
-@checked(design=is_design, u_ratio=U_RATIO, drag=flag, max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), T_C_range=optional(real_range(0.01, 1.0e4, "T_C'")))
+@checked(design=is_design, u_ratio=U_RATIO, drag=flag, max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'),
+         T_C_range=optional(real_range(0.01, 1.0e4, "T_C'")))
 def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, max_amplitude_deg: float = 60.0,
                           settings: ContinuationSettings | None = None,
                           T_C_range: tuple[float, float] | None = None) -> CycleBranches:
@@ -321,7 +323,7 @@ def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, 
         b = CycleBranch(hopf_u_ratio=float(u_ratio), hopf_omega=w, points=(), special=(), end=run.end,
                         _field=field, _scale=scale, hopf_T_C=T, parameter="T_C")
         pts = tuple(b._wrap(o, mu, st, ac) for o, mu, st, ac in
-                    zip(run.orbits, run.multipliers, run.stable, run.accurate))
+                    zip(run.orbits, run.multipliers, run.stable, run.accurate, strict=True))
         special = tuple((sp_.kind, b._wrap(sp_.orbit, sp_.multipliers,
                                            run.stable[min(sp_.index + 1, len(pts) - 1)], True))
                         for sp_ in run.special)

@@ -161,7 +161,7 @@ def lyapunov_coefficients(f, J, omega: float) -> tuple[float, float]:
     q, p = _critical_vectors(J[None], np.array([float(omega)]))
     q, p = q[0], p[0]
     qb = np.conj(q)
-    I = np.eye(n)
+    eye = np.eye(n)
     iw = 1j * omega
 
     def M(*v):
@@ -170,17 +170,17 @@ def lyapunov_coefficients(f, J, omega: float) -> tuple[float, float]:
     def dot(a):
         return np.sum(np.conj(p) * a)
 
-    h20 = np.linalg.solve(2 * iw * I - J, M(q, q))
+    h20 = np.linalg.solve(2 * iw * eye - J, M(q, q))
     h11 = -np.linalg.solve(J.astype(complex), M(q, qb))
     c1 = 0.5 * dot(M(qb, h20) + 2 * M(q, h11) + M(q, q, qb))
-    h30 = np.linalg.solve(3 * iw * I - J, 3 * M(q, h20) + M(q, q, q))
+    h30 = np.linalg.solve(3 * iw * eye - J, 3 * M(q, h20) + M(q, q, q))
     # (i omega - A) h21 = r - 2 c1 q with <p, h21> = 0: a bordered system
     r21 = M(q, q, qb) + M(qb, h20) + 2 * M(q, h11) - 2 * c1 * q
     bord = np.zeros((n + 1, n + 1), dtype=complex)
-    bord[:n, :n], bord[:n, n], bord[n, :n] = iw * I - J, q, np.conj(p)
+    bord[:n, :n], bord[:n, n], bord[n, :n] = iw * eye - J, q, np.conj(p)
     h21 = np.linalg.solve(bord, np.concatenate([r21, [0.0]]))[:n]
     h20b, h21b = np.conj(h20), np.conj(h21)
-    h31 = np.linalg.solve(2 * iw * I - J, M(qb, h30) + 3 * M(q, h21) + 3 * M(h20, h11) + 3 * M(q, qb, h20)
+    h31 = np.linalg.solve(2 * iw * eye - J, M(qb, h30) + 3 * M(q, h21) + 3 * M(h20, h11) + 3 * M(q, qb, h20)
                           + 3 * M(q, q, h11) + M(q, q, q, qb) - 6 * c1 * h20)
     h22 = -np.linalg.solve(J.astype(complex), 2 * M(qb, h21) + 2 * M(h11, h11) + 2 * M(q, h21b) + M(h20, h20b)
                            + M(qb, qb, h20) + M(q, q, h20b) + 4 * M(q, qb, h11) + M(q, q, qb, qb)
@@ -496,15 +496,15 @@ def pitchfork_normal_form(design: Design, crossing: Crossing, K) -> PitchforkNor
     r = np.real(V[:, np.argmin(np.abs(w))])
     r = r / r[0]  # y is the pitch angle (rad) of the secondary equilibrium
     wl, Vl = np.linalg.eig(J.T)
-    l = np.real(Vl[:, np.argmin(np.abs(wl))])
-    l = l / (l @ r)
+    left = np.real(Vl[:, np.argmin(np.abs(wl))])
+    left = left / (left @ r)
     Brr = np.einsum("ijk,j,k->i", B, r, r)
-    a2 = 0.5 * float(l @ Brr)
-    rhs = -(Brr - (l @ Brr) * r)
-    w2 = np.linalg.lstsq(np.vstack([J, l]), np.concatenate([rhs, [0.0]]), rcond=None)[0]
-    a3 = float(l @ (np.einsum("ijkl,j,k,l->i", C, r, r, r) + 3 * np.einsum("ijk,j,k->i", B, r, w2))) / 6
+    a2 = 0.5 * float(left @ Brr)
+    rhs = -(Brr - (left @ Brr) * r)
+    w2 = np.linalg.lstsq(np.vstack([J, left]), np.concatenate([rhs, [0.0]]), rcond=None)[0]
+    a3 = float(left @ (np.einsum("ijkl,j,k,l->i", C, r, r, r) + 3 * np.einsum("ijk,j,k->i", B, r, w2))) / 6
     wd, qd = cl.drag_accelerations(r[1], r[2])
-    e2 = float(l[1] * wd + l[2] * qd)
+    e2 = float(left[1] * wd + left[2] * qd)
     from dataclasses import replace
 
     cr = replace(crossing, criticality=criticality_label(a3), a3=a3)

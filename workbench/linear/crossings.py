@@ -264,7 +264,8 @@ def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
                   dlam=np.concatenate([dl_p, dl_h])[order])
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), K=optional(gains()), u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')))
+@checked(design=is_design, T_C=optional(T_C_PRIME), K=optional(gains()),
+         u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')))
 def find_crossings(design: Design, T_C: float | None = None, K=None, *,
                    u_ratio_range: tuple[float, float] | None = None) -> CrossingSet:
     """Every crossing of the imaginary axis in the design's U/U0 range.
@@ -295,7 +296,7 @@ def find_crossings(design: Design, T_C: float | None = None, K=None, *,
     out = tuple(Crossing(u_ratio=float(u), U=float(u * design.U0),
                          kind="hopf" if h else "pitchfork", omega=float(w),
                          transversality=float(d.real), d_omega=float(d.imag) if h else 0.0)
-                for u, h, w, d in zip(b.u, b.hopf, b.omega, b.dlam))
+                for u, h, w, d in zip(b.u, b.hopf, b.omega, b.dlam, strict=True))
     mag = charpoly_magnitudes(model, Kv)
     pieces = stability_pieces(c[0], mag, lo, hi)
     at_U0 = int(hurwitz_status(c[0], mag, [1.0])[0])

@@ -36,7 +36,8 @@ def classify_unstable(eigenvalues: np.ndarray, im_tol: float = 1e-9):
     return n_real, n_pairs
 
 
-@checked(design=is_design, u_ratio=finite_array(lo=0.0, lo_open=True, hi=10.0), T_C=optional(T_C_PRIME), K=optional(gains()))
+@checked(design=is_design, u_ratio=finite_array(lo=0.0, lo_open=True, hi=10.0), T_C=optional(T_C_PRIME),
+         K=optional(gains()))
 def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K=None) -> np.ndarray:
     """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0; shape u_ratio.shape + (4,).
 
@@ -138,7 +139,7 @@ class EigenSweep:
     def to_dict(self) -> dict:
         return {"T_C": self.T_C, "K": list(self.K), "u_ratio": self.u_ratio.tolist(),
                 "break_points": [{"u_ratio": u, "lambda": float(lam.real)}
-                                 for u, lam in zip(self.break_u, self.break_points)],
+                                 for u, lam in zip(self.break_u, self.break_points, strict=True)],
                 "eigenvalues": [[{"re": float(e.real), "im": float(e.imag)} for e in row]
                                 for row in self.eigenvalues], "units": "1/s"}
 
@@ -151,7 +152,7 @@ class EigenSweep:
                  ("  unstable at " + f"{len(unstable)} of them (U/U0 {unstable.min():.4g}-{unstable.max():.4g})")
                  if len(unstable) else "  stable at every speed of the sweep"]
         lines += [f"  a pair meets the real axis at U/U0 = {u:.5f} (lambda = {complex(lam).real:.4g} 1/s)"
-                  for u, lam in zip(self.break_u, self.break_points)]
+                  for u, lam in zip(self.break_u, self.break_points, strict=True)]
         return "\n".join(lines)
 
     def plot(self, ax=None):
@@ -199,7 +200,7 @@ def _break_points(model, K, u, ev, U0):
     bu, bl = [], []
     for i in np.nonzero(np.diff(nr))[0]:
         na = nr[i]
-        a, b = bisect_change(lambda m: _n_real(np.linalg.eigvals(closed_loop_matrix(model, K, m * U0))) == na,
+        a, b = bisect_change(lambda m, na=na: _n_real(np.linalg.eigvals(closed_loop_matrix(model, K, m * U0))) == na,
                              u[i], u[i + 1], steps=50, rtol=0.0)
         a, b = float(a), float(b)
         e = np.linalg.eigvals(closed_loop_matrix(model, K, b * U0))

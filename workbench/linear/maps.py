@@ -22,6 +22,7 @@ III-V without defining each, ``III`` one pair, ``IV`` one pair and a real diverg
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 import numpy as np
 
@@ -77,10 +78,10 @@ class Boundary:
     def to_dict(self) -> dict:
         l1 = [None] * len(self.T_C) if self.l1 is None else [float(v) for v in self.l1]
         return {"label": self.label, "kind": self.kind,
-                "points": [{"T_C": float(t), "u_ratio": float(u), "omega": float(w), "l1": l,
+                "points": [{"T_C": float(t), "u_ratio": float(u), "omega": float(w), "l1": lyap,
                             "transversality": float(d)}
-                           for t, u, w, d, l in zip(self.T_C, self.u_ratio, self.omega,
-                                                    self.transversality, l1)]}
+                           for t, u, w, d, lyap in zip(self.T_C, self.u_ratio, self.omega,
+                                                    self.transversality, l1, strict=True)]}
 
 
 @dataclass(frozen=True)
@@ -205,7 +206,7 @@ class RegionStrips:
                 k = np.minimum(np.sum(edges[:, :, None] < u[None, None, :], axis=1), len(codes) - 1)
                 out[sel] = codes[k]
             else:
-                for i, fi in zip(sel, f):
+                for i, fi in zip(sel, f, strict=True):
                     s = a if fi < 0.5 else b
                     if len(s):
                         out[i] = read(self.u_hi[s], self.code[s])
@@ -297,7 +298,7 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
     if len(a):
         a, c = bisect_change(lambda m: codes(rr, m) == ca, a, c, steps=halvings, rtol=0.0)
     split = {}
-    for k, (i, j) in enumerate(zip(*change)):
+    for k, (i, j) in enumerate(zip(*change, strict=True)):
         split.setdefault(int(i), []).append((int(j), 0.5 * (a[k] + c[k])))
     for i in range(len(rows)):
         e = [lo[i]]
@@ -524,7 +525,7 @@ def _join_folds(tracks: list[list[int]], P: _Points, n_levels: int) -> list[list
                     groups.setdefault(lv, []).append(k)
             for lv, ks in groups.items():
                 ks = sorted(ks, key=lambda k: P.u[tracks[k][end]])
-                for k1, k2 in zip(ks, ks[1:]):
+                for k1, k2 in pairwise(ks):
                     p1, p2 = tracks[k1][end], tracks[k2][end]
                     between = np.sum((P.level == lv) & (P.hopf == P.hopf[p1])
                                      & (P.u > P.u[p1]) & (P.u < P.u[p2]))
@@ -743,7 +744,7 @@ def _extend_ends(bounds, T: np.ndarray, coeffs_at, window: tuple[float, float]) 
                 found = None
                 for i in ch:  # from the end's level on: the first change that is this curve's
                     (ta, fa), (tb, fb) = sorted(((ts[i], fs[i]), (ts[i + 1], fs[i + 1])))
-                    t = _illinois_scalar(lambda x, uc=uc: float(f(b.kind, uc, x)), float(ta), float(tb),
+                    t = _illinois_scalar(lambda x, uc=uc, b=b: float(f(b.kind, uc, x)), float(ta), float(tb),
                                          float(fa), float(fb), 1e-13)
                     # a hair toward the end's level, past the solve's 1e-13: the crossing then
                     # lies just inside the window (not on its edge), where find_crossings sees it

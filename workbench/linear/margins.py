@@ -157,10 +157,11 @@ def _same(a, b, tol=0.02) -> bool:
     if a is None or b is None:
         return a is None and b is None
     return all((x is None and y is None) or (x is not None and y is not None and abs(x - y) < tol)
-               for x, y in zip(a, b))
+               for x, y in zip(a, b, strict=True))
 
 
-@checked(design=is_design, factor=real(1.0, 100.0, lo_open=True), n=integer(2, 1000), rtol=real(1e-12, 0.1, lo_open=True), sides=strings)
+@checked(design=is_design, factor=real(1.0, 100.0, lo_open=True), n=integer(2, 1000),
+         rtol=real(1e-12, 0.1, lo_open=True), sides=strings)
 def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float = 1e-5,
                sides: tuple[str, ...] = ("below", "above")) -> TCMargins:
     """The nearest T_C' below and above the design's where the stable interval around

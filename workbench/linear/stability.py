@@ -50,7 +50,7 @@ def _values_and_bounds(c: np.ndarray, mag: np.ndarray, u: np.ndarray):
     if n != 4:
         v = peval(c[:n, None, :], u[None, :])  # all conditions' coefficients at once
         e = GAMMA * _EPS * peval(mag[:n, None, :], np.abs(u)[None, :])
-        dv, de = zip(*(hurwitz_values(v, k, e) for k in lienard_chipart(n)))
+        dv, de = zip(*(hurwitz_values(v, k, e) for k in lienard_chipart(n)), strict=True)
         return np.vstack([v, np.stack(dv)]), np.vstack([e, np.stack(de)])
     v = peval(c[:4, None, :], u[None, :])
     e = GAMMA * _EPS * peval(mag[:4, None, :], np.abs(u)[None, :])

@@ -217,7 +217,7 @@ def trim_crossings(design: Design, tr: Trim, u_grid=None):
         where = bisect_on(u[i], u[i + 1], guesses[i], lambda nm, na=na: nm == na)
         kind = {1: "pitchfork", 2: "hopf"}.get(abs(N[i + 1] - N[i]), "multiple")
         out.append((where, kind))
-    return out, list(zip(u.tolist(), N))
+    return out, list(zip(u.tolist(), N, strict=True))
 
 
 @dataclass(frozen=True)

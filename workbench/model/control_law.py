@@ -217,7 +217,8 @@ def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
                       coefficients=tuple(float(c) for c in coefficients), T_C=T_C_prime)
 
 
-@checked(model=is_model, Q=weights, R=real(0.0, lo_open=True), U0=optional(SPEED), scale=finite_array(lo=0.0, lo_open=True))
+@checked(model=is_model, Q=weights, R=real(0.0, lo_open=True), U0=optional(SPEED),
+         scale=finite_array(lo=0.0, lo_open=True))
 def lqr_gains(model: ReducedModel, Q, R: float, U0: float | None = None, *, scale=1.0) -> np.ndarray:
     """LQR gains at U0: K = R^-1 B^T P with P the stabilising solution of the Riccati
     equation A^T P + P A - P B R^-1 B^T P + Q = 0 (as python-control's ``lqr``).

@@ -281,8 +281,8 @@ def _directions(n: int = 4):
     triples = list(product(range(n), repeat=3))
     d2 = [e[j] + e[k] for j, k in pairs] + [e[j] - e[k] for j, k in pairs]
     d3 = []
-    for j, k, l in triples:
-        d3 += [e[j] + e[k] + e[l], e[j] + e[k] - e[l], e[j] - e[k] + e[l], e[j] - e[k] - e[l]]
+    for j, k, h in triples:
+        d3 += [e[j] + e[k] + e[h], e[j] + e[k] - e[h], e[j] - e[k] + e[h], e[j] - e[k] - e[h]]
     return pairs, triples, np.array([*e, *d2, *d3])
 
 
@@ -323,9 +323,9 @@ def taylor_tensors(p: ReducedModel, U, K, delta_sat: float):
         B[:, :, j, k] = (D2[:, ns + idx] - D2[:, ns + m + idx]) / 4
     C = np.empty((N, ns, ns, ns, ns))
     base = ns + 2 * m
-    for idx, (j, k, l) in enumerate(triples):
+    for idx, (j, k, h) in enumerate(triples):
         d = D3[:, base + 4 * idx: base + 4 * idx + 4]
-        C[:, :, j, k, l] = (d[:, 0] - d[:, 1] - d[:, 2] + d[:, 3]) / 24
+        C[:, :, j, k, h] = (d[:, 0] - d[:, 1] - d[:, 2] + d[:, 3]) / 24
     return J, B, C
 
 

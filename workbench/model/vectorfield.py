@@ -19,8 +19,9 @@ Derivatives are written out by hand from
 with delta' = s tanh((k0 - K x) / s), d delta'/dx = -(1 - tanh^2) K, and the drag
 Z_cf = -sum k_i v_i |v_i|, M_cf = sum k_i x_i v_i |v_i|, v_i = w - x_i q (whose
 derivative 2 k_i |v_i| is continuous).  The sums are the hull quadrature's, evaluated
-exactly from prefix sums of k_i x_i^m: v changes sign at most once along the hull.  Tests check them against finite differences
-and against :meth:`workbench.nonlinear.ClosedLoop.rhs`.
+exactly from prefix sums of k_i x_i^m: v changes sign at most once along the hull.  Tests
+check them against finite differences and against
+:meth:`workbench.model.nonlinear.ClosedLoop.rhs`.
 
 A :class:`VectorField` is the interface the continuation engine uses; any system with
 ``n``, ``f``, ``jac`` and ``dfdp`` (the Bautin normal form of the tests, a five-state

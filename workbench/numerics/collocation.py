@@ -258,8 +258,8 @@ class _System:
         fc = self.F.f(flat, p).reshape(n, N, C)
         fp = self.F.dfdp(flat, p).reshape(n, N, C)
         h = self.mesh.h
-        j, c, i, k, l = self._jj, self._cc, self._ii, self._kk, self._ll
-        vals = self.D[c, k] / h[j] * (i == l) - T * self.A[c, k] * J[j, c, i, l]
+        j, c, i, k, ll = self._jj, self._cc, self._ii, self._kk, self._ll
+        vals = self.D[c, k] / h[j] * (i == ll) - T * self.A[c, k] * J[j, c, i, ll]
         # T and p columns
         vT = (-fc).ravel()
         vp = (-T * fp).ravel()

@@ -87,7 +87,7 @@ def hurwitz_monomials(n: int, k: int) -> tuple:
             if mono is None:
                 ok = False
                 break
-            exps = [x + y for x, y in zip(exps, mono)]
+            exps = [x + y for x, y in zip(exps, mono, strict=True)]
         if ok:
             key = tuple(exps)
             terms[key] = terms.get(key, 0) + permutation_sign(perm)

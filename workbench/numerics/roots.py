@@ -282,7 +282,7 @@ def root_candidates(coeffs: np.ndarray, lo: float, hi: float, *, im_tol: float =
     if len(bad):  # those rows again near u = 0 on geometric pieces; the rest as found
         u_s = _safe_end(lo, hi, half * float(np.max(ring[bad])))
         extra = []
-        for k, i in enumerate(bad):
+        for i in bad:
             parts = [out[i][np.isfinite(out[i]) & (out[i] > u_s)], [u_s, lo + 1e-12 * (hi - lo)]]
             parts += [root_candidates(coeffs[[i]], a, b, im_tol=im_tol, _split=False)[0] for a, b in _pieces(lo, u_s)]
             e = np.concatenate(parts)

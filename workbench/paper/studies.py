@@ -53,7 +53,8 @@ class Study:
             f = lambda v: "-" if v is None else f"{v:.4f}"  # noqa: E731
             kt = "-" if r["reversal_speed_kt"] is None else f"{r['reversal_speed_kt']:.2f} kt"
             where = ("no stable interval" if r["stable_interval"] is None else f"stable U/U0 [{f(lo)}, {f(hi)}]")
-            lines.append(f"  {self.family.parameter} = {r['value']:g}: reversal {kt}, {where} at T_C' = {r['T_C']:g}, region I {100 * r['region_I_fraction']:.1f} %,"
+            lines.append(f"  {self.family.parameter} = {r['value']:g}: reversal {kt}, {where} at T_C' = {r['T_C']:g}, "
+                         f"region I {100 * r['region_I_fraction']:.1f} %,"
                          f" Hopf points super/sub {r['hopf_supercritical']}/{r['hopf_subcritical']}")
         return "\n".join(lines)
 

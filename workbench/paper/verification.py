@@ -128,7 +128,8 @@ class EigenTables:
         return "\n".join(lines)
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), points=optional(instance('builtins:dict')), duration=real(0.0, 20000.0, lo_open=True, unit='s'), simulate_points=flag)
+@checked(design=is_design, T_C=optional(T_C_PRIME), points=optional(instance('builtins:dict')),
+         duration=real(0.0, 20000.0, lo_open=True, unit='s'), simulate_points=flag)
 def eigen_tables(design: Design, T_C: float | None = None, points: dict | None = None, *,
                  duration: float = 1000.0, simulate_points: bool = True) -> EigenTables:
     """Eigenvalues, predicted and simulated periods at chosen points and at the exact
@@ -225,7 +226,9 @@ class AmplitudeResponse:
         return plots.ResultPlot.of(plots.plot_amplitude_response(self, ax=ax))
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')), n_sim=integer(0, 200), orbit_steps=integer(0, 200), window=real(0.0, 1.0, lo_open=True, unit='U/U0'), duration=real(0.0, 20000.0, lo_open=True, unit='s'))
+@checked(design=is_design, T_C=optional(T_C_PRIME), u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')),
+         n_sim=integer(0, 200), orbit_steps=integer(0, 200), window=real(0.0, 1.0, lo_open=True, unit='U/U0'),
+         duration=real(0.0, 20000.0, lo_open=True, unit='s'))
 def amplitude_response(design: Design, T_C: float | None = None, *,
                        u_ratio_range: tuple[float, float] | None = None, n_sim: int = 10,
                        orbit_steps: int = 6, window: float = 0.06, duration: float = 3000.0,
@@ -327,7 +330,7 @@ def cycling_point(design: Design, bmap) -> tuple[float, float] | None:
     for b in bmap.boundaries:
         if b.kind != "hopf" or b.l1 is None:
             continue
-        for T, u, tr, l1 in zip(b.T_C, b.u_ratio, b.transversality, b.l1):
+        for T, u, tr, l1 in zip(b.T_C, b.u_ratio, b.transversality, b.l1, strict=True):
             if l1 >= 0:
                 continue
             dist = abs(u - 1.0) + abs(T - design.T_C) / max(design.T_C, 1.0)

@@ -773,8 +773,9 @@ def _cmd_study(args, design) -> dict:
     return st.to_dict()
 
 
-_COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig, "crossings": _cmd_crossings, "map": _cmd_map,
-             "simulate": _cmd_simulate, "verify": _cmd_verify, "cycles": _cmd_cycles, "tolerance": _cmd_tolerance, "optimize": _cmd_optimize,
+_COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig,
+             "crossings": _cmd_crossings, "map": _cmd_map, "simulate": _cmd_simulate, "verify": _cmd_verify,
+             "cycles": _cmd_cycles, "tolerance": _cmd_tolerance, "optimize": _cmd_optimize,
              "compare": _cmd_compare, "sweep": _cmd_sweep, "keys": _cmd_keys}
 
 

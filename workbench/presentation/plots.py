@@ -77,7 +77,7 @@ def _runs(sign: np.ndarray):
     cuts = np.nonzero(np.diff(sign) != 0)[0]
     starts = np.r_[0, cuts]
     ends = np.r_[cuts, len(sign) - 1]
-    return [(int(a), int(b)) for a, b in zip(starts, ends)]
+    return [(int(a), int(b)) for a, b in zip(starts, ends, strict=True)]
 
 
 def _draw_hopf(ax, b, colour_by_criticality: bool, fallback: str):
@@ -230,7 +230,7 @@ def plot_family(family, ax=None, *, title: str | None = None):
     ax = _axes(ax)
     styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (3, 1)))
     colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
-    for n, (v, m) in enumerate(zip(family.values, family.maps)):
+    for n, (v, m) in enumerate(zip(family.values, family.maps, strict=True)):
         for j, b in enumerate(m.boundaries):
             ax.plot(b.u_ratio, b.T_C, ls=styles[n % len(styles)], color=colours[n % len(colours)],
                     lw=1.5, label=f"{family.parameter} = {v:g}" if j == 0 else None)
@@ -317,7 +317,7 @@ def plot_criticality_panels(family):
     n = len(family.maps)
     fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.6), layout="constrained", sharey=True)
     axes = np.atleast_1d(axes)
-    for ax, v, m in zip(axes, family.values, family.maps):
+    for ax, v, m in zip(axes, family.values, family.maps, strict=True):
         plot_map(m, ax=ax, legend=False, title=f"{family.parameter} = {v:g}")
     handles = [plt.Line2D([], [], color=CRITICALITY_COLOURS[k], lw=2, label=CRITICALITY_TEXT[k])
                for k in ("supercritical", "subcritical")]
@@ -335,7 +335,7 @@ def plot_trim_map(tm, ax=None):
         for kind, mk in markers.items():
             sel = [(u, T) for T, u, k in pts if k == kind]
             if sel:
-                u, T = zip(*sel)
+                u, T = zip(*sel, strict=True)
                 ax.plot(u, T, mk, ms=3.5, color=colours[n % len(colours)], ls="none", gid=f"{xg}:{kind}",
                         label=f"x_GB = {xg:g} m, {kind}")
     d = tm.design
@@ -571,7 +571,7 @@ def _envelope(t, y, n: int = 2000):
         return t, y
     edges = np.linspace(0, len(t), n + 1).astype(int)
     idx = []
-    for a, b in zip(edges[:-1], edges[1:]):
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
         seg = y[a:b]
         i, j = a + int(np.argmin(seg)), a + int(np.argmax(seg))
         idx += sorted((i, j))
@@ -585,7 +585,7 @@ def plot_time_history(sim, axes=None):
         fig, axes = plt.subplots(4, 1, figsize=(7.5, 7.0), sharex=True, layout="constrained")
     series = [(np.degrees(sim.x[0]), "theta (deg)"), (sim.x[1], "w (m/s)"), (sim.x[3], "z (m)"),
               (np.degrees(sim.delta), "delta' (deg)")]
-    for ax, (y, lab) in zip(axes, series):
+    for ax, (y, lab) in zip(axes, series, strict=True):
         ax.plot(*_envelope(sim.t, y), lw=0.9, color="#1f5fb4")
         ax.set_ylabel(lab)
         ax.grid(True, lw=0.3)
@@ -847,7 +847,8 @@ def strip_polygons(strips) -> tuple[list, list]:
     lo_edge = np.concatenate([[T[0] - h[0] / 2], T[:-1] + h / 2])
     hi_edge = np.concatenate([T[:-1] + h / 2, [T[-1] + h[-1] / 2]])
     a, b = lo_edge[strips.row], hi_edge[strips.row]
-    verts = [[(u0, t0), (u1, t0), (u1, t1), (u0, t1)] for u0, u1, t0, t1 in zip(strips.u_lo, strips.u_hi, a, b)]
+    verts = [[(u0, t0), (u1, t0), (u1, t1), (u0, t1)] for u0, u1, t0,
+             t1 in zip(strips.u_lo, strips.u_hi, a, b, strict=True)]
     colours = [REGION_COLOURS[REGION_ORDER[c]] for c in strips.code]
     return verts, colours
 

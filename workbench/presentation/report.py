@@ -21,9 +21,9 @@ builder), so their numbers and the progress total follow by themselves:
 The quick analyses run first in this process; the long ones (simulations,
 continuation, margins) run on two worker processes where the machine has them, and
 each page is drawn as soon as what it shows is ready (page 1, which summarises
-everything, is drawn last and put first).  The drawing computes nothing.  The file is byte-identical for the same inputs and versions (no
-timestamps in the PDF metadata, plotted coordinates rounded to 4 significant digits)
-and written atomically.
+everything, is drawn last and put first).  The drawing computes nothing.  The file is
+byte-identical for the same inputs and versions (no timestamps in the PDF metadata,
+plotted coordinates rounded to 4 significant digits) and written atomically.
 """
 
 from __future__ import annotations
@@ -186,8 +186,8 @@ def _task_histories(d, quick, cs, bmap):
     if hi is not None:
         points.append((f"beyond the upper limit {hi:.3f}", min(hi + 0.05, d.u_ratio_range[1]), d.T_C,
                        "0.05 U0 past the upper limit"))
-    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration, max_extend=1.0, shorten=True), why)
-            for label, u, T, why in points]
+    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration, max_extend=1.0, shorten=True),
+             why) for label, u, T, why in points]
 
 
 def _task_tc_margins(d, side):
@@ -292,7 +292,7 @@ def _start(designs, quick: bool, ex) -> ReportData:
     if len(designs) > 1:
         from workbench.synthesis.compare import summarize
 
-        data.summaries = tuple(summarize(x, m) for x, m in zip(designs, data.maps))
+        data.summaries = tuple(summarize(x, m) for x, m in zip(designs, data.maps, strict=True))
     data.sweep = eigen_sweep(d, np.linspace(*d.u_ratio_range, 2400))
     sub["histories"] = ex.submit(_task_histories, d, quick, data.cs, data.maps[0])
     for name in getattr(d, "report_studies", ()) or ():
@@ -633,7 +633,7 @@ def _summary_page(data: ReportData, number: int) -> Figure:
     _table(fig, [0.04, 0.25, 0.25, 0.26], ["design", "value"], drows, col_widths=[0.45, 0.55], fontsize=7.5,
            title=f"Design {d.name}")
     units = ("rad/rad", "rad per m/s", "rad per rad/s", "rad/m", "rad per m s")
-    grows = [[f"K_{n}", f"{k:.6g}", u] for n, k, u in zip(("theta", "w", "q", "z", "z_I"), K, units)]
+    grows = [[f"K_{n}", f"{k:.6g}", u] for n, k, u in zip(("theta", "w", "q", "z", "z_I"), K, units, strict=False)]
     ptxt = [eigenvalue_text(p) for p in poles if complex(p).imag >= 0]
     if len(set(ptxt)) == 1 and len(poles) > 1:
         grows.append(["poles at U0", f"{ptxt[0]} ({len(poles)}-fold)", "1/s"])
@@ -749,7 +749,7 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
     """Several designs side by side (only when the report is given several)."""
     fig = _page("Comparison of the designs", number)
     rows = []
-    for s, x in zip(data.summaries, data.designs):
+    for s, x in zip(data.summaries, data.designs, strict=True):
         if s.stable_interval is None:
             iv, speeds = "none", s.stability_reason or ""
         else:
@@ -919,7 +919,7 @@ def _time_history_page(data: ReportData, number: int) -> Figure:
     fig = _page(PAGES[5][0], number)
     hs = data.wait("histories").histories
     gs = fig.add_gridspec(4, len(hs), left=0.07, right=0.98, top=0.84, bottom=0.13, hspace=0.35, wspace=0.3)
-    for j, (label, u, T, r, why) in enumerate(hs):
+    for j, (label, u, T, r, _why) in enumerate(hs):
         axes = [fig.add_subplot(gs[i, j]) for i in range(4)]
         plots.plot_time_history(r, axes=axes)
         extra = f", period {r.period:.1f} s" if r.period else ""
@@ -1139,7 +1139,7 @@ def _study_page(st, number: int) -> Figure:
     if st.name == "trim":
         st.plot(ax=fig.add_axes([0.07, 0.25, 0.62, 0.62]))
     elif st.name == "planes":
-        for k, (v, m) in enumerate(zip(st.family.values, st.family.maps)):
+        for k, (v, m) in enumerate(zip(st.family.values, st.family.maps, strict=True)):
             ax = fig.add_axes([0.06 + k * 0.47, 0.25, 0.42, 0.62])
             plots.plot_map(m, ax=ax, legend=False, title=f"{st.family.parameter} = {v:g}")
     else:
@@ -1268,7 +1268,7 @@ def _write_pdf(data: ReportData, pages, ranks, path: Path, prog) -> None:
                 prog.step(title[:40])
                 pdf.savefig(plots.quantize_figure(build(data, i + 1)))
             if plist is not None:
-                shown = dict(zip(order, list(plist)))
+                shown = dict(zip(order, list(plist), strict=False))
                 plist[:] = [shown[i] for i in range(len(pages))]
 
     atomic_write(path, write)

@@ -161,7 +161,7 @@ class Tuner:
     # -- state --------------------------------------------------------------------
     def _values(self) -> dict:
         out = {}
-        for key, _label, lo, hi, step, scale in self.SLIDERS:
+        for key, _label, _lo, _hi, step, scale in self.SLIDERS:
             v = float(self.sliders[key].val)
             decimals = max(0, int(round(-np.log10(step))))
             out[key] = round(round(v / step) * step, decimals) / scale
@@ -288,7 +288,7 @@ class Tuner:
         """Every artist that changes between redraws (drawn over the cached background)."""
         arts = [self.strips, *self.lc.values(), self.pitchfork_line, self.interval_line, self.point,
                 self.click_marker, self.info_text, self.msg_text, self.resp_line, *self.labels]
-        for key, s in self.sliders.items():
+        for s in self.sliders.values():
             arts += [s.poly, s.valtext, getattr(s, "_handle", None)]
         return [a for a in arts if a is not None]
 

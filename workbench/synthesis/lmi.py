@@ -140,18 +140,18 @@ class LMIProblem:
         self.P, self.Y = P, Y
         self.u = [cp.Parameter() for _ in range(3)]
         self.v = [cp.Parameter() for _ in range(3)]
-        I = np.eye(n)
+        eye = np.eye(n)
         lmis = []
         for k in range(3):
             M = self.A0h @ P + self.u[k] * (self.A1h @ P) - self.v[k] * (self.bh @ Y)
             L = M + M.T + 2 * eps * P
-            lmis.append(L << -margin * I)
+            lmis.append(L << -margin * eye)
         Mn = (self.A0h + self.A1h) @ P - self.bh @ Y
         sig = cons.decay_min * tau
-        lmis.append(Mn + Mn.T + 2 * sig * P << -margin * I)
+        lmis.append(Mn + Mn.T + 2 * sig * P << -margin * eye)
         if cons.decay_max is not None:
             smax = cons.decay_max * tau
-            lmis.append(-(Mn + Mn.T) - 2 * smax * P << -margin * I)
+            lmis.append(-(Mn + Mn.T) - 2 * smax * P << -margin * eye)
         if cons.damping_deg is not None:
             ph = np.radians(cons.damping_deg)
             s, c = np.sin(ph), np.cos(ph)
@@ -160,7 +160,7 @@ class LMIProblem:
         x0 = (np.asarray(cons.disturbance, dtype=float) / t)[:, None]
         lmis.append(cp.bmat([[np.eye(1), x0.T], [x0, P]]) >> margin * np.eye(n + 1))
         lmis.append(cp.bmat([[np.array([[cons.delta_max**2]]), Y], [Y.T, P]]) >> margin * np.eye(n + 1))
-        lmis.append(P >> margin * I)
+        lmis.append(P >> margin * eye)
         self.problem = cp.Problem(cp.Minimize(0), lmis)
 
     def _set(self, lo: float, hi: float):
@@ -227,7 +227,7 @@ def certify_fixed_gain(model: ReducedModel, K, lo: float, hi: float, *, n_pieces
     t, A0h, A1h, bh = dimensionless_parts(model)
     Kh = (np.asarray(K, dtype=float) * t)[None, :]
     edges = np.linspace(lo, hi, n_pieces + 1)
-    for a, c in zip(edges[:-1], edges[1:]):
+    for a, c in zip(edges[:-1], edges[1:], strict=True):
         P = cp.Variable((4, 4), symmetric=True)
         verts = [(a, a * a), (c, c * c), (0.5 * (a + c), a * c)]
         cons = [P >> np.eye(4)]

@@ -279,7 +279,9 @@ def _degrees(rad: float | None) -> float | None:
     return None if rad is None else float(np.degrees(rad))
 
 
-@checked(design=is_design, constraints=optional(instance('.synthesis.lmi:Constraints')), tol=real(1e-6, 0.5, unit='U/U0'), hi_max=optional(real(1.0, 10.0, lo_open=True, unit='U/U0')), direct=flag, simulate_edges=flag, pdl=flag)
+@checked(design=is_design, constraints=optional(instance('.synthesis.lmi:Constraints')),
+         tol=real(1e-6, 0.5, unit='U/U0'), hi_max=optional(real(1.0, 10.0, lo_open=True, unit='U/U0')), direct=flag,
+         simulate_edges=flag, pdl=flag)
 def optimize(design: Design, constraints: Constraints | None = None, *, tol: float = 1e-3,
              hi_max: float | None = None, direct: bool = True, simulate_edges: bool = True,
              pdl: bool = True) -> OptimizationResult:

@@ -143,11 +143,11 @@ class SweepSpec:
             from itertools import product
 
             axes = [list(v) for _, v in self.parameters]
-            return [dict(zip(names, combo)) for combo in product(*axes)]
+            return [dict(zip(names, combo, strict=True)) for combo in product(*axes)]
         lo = np.array([v[0] for _, v in self.parameters], dtype=float)
         hi = np.array([v[1] for _, v in self.parameters], dtype=float)
         x = latin_hypercube(self.points, len(names), np.random.default_rng([self.seed, 1]))
-        return [dict(zip(names, (lo + row * (hi - lo)).tolist())) for row in x]
+        return [dict(zip(names, (lo + row * (hi - lo)).tolist(), strict=True)) for row in x]
 
     def draw_multipliers(self) -> np.ndarray:
         """(draws + 1, n_coefficients) multipliers: row 0 the nominal vehicle, then the
@@ -189,7 +189,7 @@ class SweepSpec:
         for p, params in enumerate(self.design_points()):
             for j, row in enumerate(mult):
                 c = SweepCase(point=p, draw=j, params=tuple(sorted(params.items())),
-                              multipliers=tuple(zip(self.coefficients, (float(x) for x in row))))
+                              multipliers=tuple(zip(self.coefficients, (float(x) for x in row), strict=True)))
                 out.append(replace(c, key=_case_key(fp, c)))
         return out
 
@@ -216,7 +216,7 @@ def _ranks(x: np.ndarray) -> np.ndarray:
     xs = x[order]
     start = np.r_[0, np.nonzero(np.diff(xs))[0] + 1]
     end = np.r_[start[1:], len(x)]
-    for a, b in zip(start, end):
+    for a, b in zip(start, end, strict=True):
         if b - a > 1:
             r[order[a:b]] = 0.5 * (a + 1 + b)
     return r
@@ -578,8 +578,9 @@ def _analyse(d: Design, outputs: dict, K, nominal: Design) -> dict:
     if outputs.get("simulate"):
         from workbench.timedomain.simulate import simulate
 
-        res["simulations"] = [{"u_ratio": u, "outcome": simulate(d, u, K=K, duration=600.0, max_extend=1.0, shorten=True).outcome}
-                              for u in outputs["simulate"]]
+        res["simulations"] = [
+            {"u_ratio": u, "outcome": simulate(d, u, K=K, duration=600.0, max_extend=1.0, shorten=True).outcome}
+            for u in outputs["simulate"]]
     return res
 
 
@@ -611,8 +612,8 @@ def _region(d: Design, nominal: Design, levels: int) -> dict:
     lo, hi = d.T_C_range
     T = np.geomspace(lo, hi, levels)
     strips = region_strips(d, T, d.u_ratio_range, gains=family_gains(nominal, T))
-    stable = [[(a, b) for a, b, r, c in zip(strips.u_lo, strips.u_hi, strips.row, strips.code) if r == i and c == 0]
-              for i in range(levels)]
+    edges = list(zip(strips.u_lo, strips.u_hi, strips.row, strips.code, strict=True))
+    stable = [[(a, b) for a, b, r, c in edges if r == i and c == 0] for i in range(levels)]
     width = d.u_ratio_range[1] - d.u_ratio_range[0]
     frac = [sum(b - a for a, b in row) / width for row in stable]
     return {"T_C": T.tolist(), "stable": [[[float(a), float(b)] for a, b in row] for row in stable],
@@ -974,16 +975,16 @@ def _worst_job(payload) -> dict:
         x = np.clip(x, lo_b, hi_b)
         key = tuple(np.round(x, 15))
         if key not in seen:
-            _, _, res, _, _ = evaluate_case(base, mode, SweepCase(0, 0, ptuple, tuple(zip(names, x.tolist()))),
-                                            point)
+            case = SweepCase(0, 0, ptuple, tuple(zip(names, x.tolist(), strict=True)))
+            _, _, res, _, _ = evaluate_case(base, mode, case, point)
             seen[key] = (_margins(res, window)[0 if side == "hi" else 1], res)
         return seen[key][0]
 
-    r = minimize(margin, np.asarray(x0, float), method="Powell", bounds=list(zip(lo_b, hi_b)),
+    r = minimize(margin, np.asarray(x0, float), method="Powell", bounds=list(zip(lo_b, hi_b, strict=True)),
                  options={"maxfev": maxfev, "xtol": 1e-3, "ftol": 1e-9})
     x = np.clip(r.x, lo_b, hi_b)
     m = margin(x)
-    return {"side": side, "margin": float(m), "multipliers": dict(zip(names, x.tolist())),
+    return {"side": side, "margin": float(m), "multipliers": dict(zip(names, x.tolist(), strict=True)),
             "result": seen[tuple(np.round(x, 15))][1], "evaluations": len(seen)}
 
 

@@ -194,7 +194,10 @@ STIFFNESS = 30.0
 MAX_INCIDENCE = 1.0
 
 
-@checked(design=is_design, u_ratio=U_RATIO, T_C=optional(T_C_PRIME), K=optional(gains()), x0=optional(finite_array((4, 5))), disturbance_w=real(), duration=real(0.0, lo_open=True, unit='s'), drag=flag, depth_limit=real(0.0, lo_open=True, unit='m'), rtol=real(1e-13, 1e-3), max_extend=real(1.0, 100.0), sample_dt=optional(real(1e-3, 100.0, unit='s')), shorten=flag)
+@checked(design=is_design, u_ratio=U_RATIO, T_C=optional(T_C_PRIME), K=optional(gains()),
+         x0=optional(finite_array((4, 5))), disturbance_w=real(), duration=real(0.0, lo_open=True, unit='s'), drag=flag,
+         depth_limit=real(0.0, lo_open=True, unit='m'), rtol=real(1e-13, 1e-3), max_extend=real(1.0, 100.0),
+         sample_dt=optional(real(1e-3, 100.0, unit='s')), shorten=flag)
 def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
              x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = 2000.0,
              drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,

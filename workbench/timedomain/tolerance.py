@@ -225,7 +225,9 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
     return out
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), n_speeds=integer(1, 200), duration=real(0.0, 20000.0, lo_open=True, unit='s'), cycles=flag, K=optional(gains()), u_ratios=optional(finite_array(lo=0.0, lo_open=True, hi=10.0)), rounds=integer(0, 12))
+@checked(design=is_design, T_C=optional(T_C_PRIME), n_speeds=integer(1, 200),
+         duration=real(0.0, 20000.0, lo_open=True, unit='s'), cycles=flag, K=optional(gains()),
+         u_ratios=optional(finite_array(lo=0.0, lo_open=True, hi=10.0)), rounds=integer(0, 12))
 def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds: int = 12,
                           duration: float = 2000.0, cycles: bool = True, K=None,
                           u_ratios=None, rounds: int = 6, branches=None, progress=None) -> DisturbanceTolerance:

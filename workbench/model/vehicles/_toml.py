@@ -110,7 +110,8 @@ def as_float(value: Any, *, source: str, key: str) -> float:
     except OverflowError:
         v = math.inf
     if not math.isfinite(v):
-        shown = value if not isinstance(value, int) or abs(value) < 10**30 else f"{str(value)[:12]}... ({len(str(value))} digits)"
+        shown = (value if not isinstance(value, int) or abs(value) < 10**30
+                 else f"{str(value)[:12]}... ({len(str(value))} digits)")
         raise InputError("must be a finite number of at most about 1.8e308", source=source, key=key,
                          value=shown)
     return v

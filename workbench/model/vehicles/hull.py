@@ -138,7 +138,7 @@ class Hull:
             br = list(self.x)
             grade = [(False, False)] * (len(br) - 1)
         xs, ws = [], []
-        for (a, b), (ga, gb) in zip(zip(br[:-1], br[1:]), grade):
+        for (a, b), (ga, gb) in zip(zip(br[:-1], br[1:], strict=True), grade, strict=True):
             if b > a:
                 xk, wk = _graded_gauss(a, b, self.n_per_piece, ga, gb)
                 xs.append(xk)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from importlib import resources
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -412,7 +413,7 @@ def _parse_hull(h: dict, *, source: str, prov: dict) -> Hull:
         if len(x) != len(b):
             raise InputError(f"hull.x has {len(x)} stations but hull.b has {len(b)} beams",
                              source=source, key="hull")
-        if any(x2 <= x1 for x1, x2 in zip(x, x[1:])):
+        if any(x2 <= x1 for x1, x2 in pairwise(x)):
             raise InputError("stations must increase strictly (tail first, m)", source=source,
                              key="hull.x", value=xs)
         if any(v < 0 for v in b):
