@@ -9,7 +9,7 @@ import pytest
 from workbench.bifurcation.maps import bifurcation_map, map_family
 from workbench.linear.crossings import find_crossings
 from workbench.linear.eigen import closed_loop_eigenvalues
-from workbench.linear.maps import region_label
+from workbench.linear.regions import region_label
 from workbench.model.design import load_design
 
 
@@ -168,7 +168,7 @@ def test_region_strips_read_between_levels_follow_the_direct_eigenvalue_test():
     the direct eigenvalue test on those rows better than the nearer level does, and
     on the levels themselves they are the strips."""
     from workbench.bifurcation.maps import bifurcation_map
-    from workbench.linear.maps import region_codes, region_grid
+    from workbench.linear.regions import region_codes, region_grid
 
     d = load_design()
     m = bifurcation_map(d, levels=64, strips=True, strip_halvings=12, l1=False)
@@ -206,7 +206,7 @@ def test_tracker_keeps_two_crossing_curves_apart():
     """The map tracker on synthetic points: two straight curves that cross, in U/U0 and
     in frequency at the same level, stay two tracks through the crossing, each point on
     its own curve: only the linear prediction in (u, log omega) tells them apart."""
-    from workbench.linear.maps import _track
+    from workbench.linear.curves import _track
 
     n = 20
     T = np.arange(n)
@@ -224,7 +224,7 @@ def test_tracker_keeps_two_crossing_curves_apart():
 def test_tracker_starts_a_new_track_where_a_curve_jumps():
     """A point beyond the gate (a curve that ends, another that begins elsewhere) starts a
     track of its own instead of joining the nearest one."""
-    from workbench.linear.maps import _track
+    from workbench.linear.curves import _track
 
     level = np.array([0, 1, 2, 3, 4])
     u = np.array([0.5, 0.51, 0.52, 1.5, 1.51])
@@ -239,7 +239,7 @@ def test_hopf_curve_tip_is_the_exact_turning_point_on_fine_and_coarse_maps():
     inserted T_C' the defining function has no sign change near the tip, just above it
     has two, one on each side of the tip's U/U0."""
     from workbench.linear.charpoly import charpoly_basis
-    from workbench.linear.maps import _defining_value
+    from workbench.linear.curves import _defining_value
     from workbench.linear.margins import tc_margins
     from workbench.model.control_law import family_gains
     from workbench.model.dynamics import reduced_model
@@ -274,7 +274,7 @@ def test_region_I_fraction_is_one_computation_for_compare_study_and_map():
     """Issue 19 item 7: region I of the baseline was 23.8 % (compare), 23.6 % (report) and
     23.5 % (study), three computations on three grids.  Now one (exact widths at the
     crossings on the map's levels); checked against an independent eigenvalue grid."""
-    from workbench.linear.maps import region_grid
+    from workbench.linear.regions import region_grid
     from workbench.paper.studies import run_study
     from workbench.synthesis.compare import compare
 

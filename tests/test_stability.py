@@ -147,7 +147,7 @@ def test_map_boundaries_bound_the_exactly_stable_region(window):
 @pytest.mark.parametrize("window", [(0.05, 5.0), (5.0, 60.0), (60.0, 5000.0)])
 def test_map_region_I_is_exactly_stable(window):
     """The map's shading: a cell is region I exactly when the exact test says stable."""
-    from workbench.linear.maps import region_grid
+    from workbench.linear.regions import region_grid
     from workbench.model.control_law import family_gains
 
     d = load_design(None, [f"map.T_C=[{window[0]}, {window[1]}]"])

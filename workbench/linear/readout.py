@@ -16,7 +16,7 @@ from workbench._checks import T_C_PRIME, U_RATIO, checked, is_design
 from workbench._format import eigenvalue_text
 from workbench.linear.crossings import find_crossings
 from workbench.linear.eigen import classify_unstable, closed_loop_eigenvalues
-from workbench.linear.maps import region_label
+from workbench.linear.regions import region_label
 from workbench.model.control_law import family_gains
 from workbench.model.design import Design
 

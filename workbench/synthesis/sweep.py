@@ -606,7 +606,7 @@ def _bounding(d: Design, cs) -> dict:
 def _region(d: Design, nominal: Design, levels: int) -> dict:
     """The stable part of the map window at ``levels`` T_C' levels (geometric spacing),
     each level flown with the gains its T_C' gives on the nominal vehicle."""
-    from workbench.linear.maps import region_strips
+    from workbench.linear.regions import region_strips
     from workbench.model.control_law import family_gains
 
     lo, hi = d.T_C_range

@@ -1,0 +1,290 @@
+"""The regions of a map: which eigenvalues are unstable where (the paper's regions I-V).
+
+A region is labelled by (number of unstable real eigenvalues, number of unstable
+complex pairs): ``I`` stable; ``II`` real divergence only; ``III`` one pair; ``IV`` one
+pair and a real divergence; ``V`` two pairs.  :func:`region_grid` classifies the cells
+of a grid by the eigenvalues themselves; :func:`region_strips` gives each map level's
+regions as strips with exact edges in U/U0 (the crossings, and between them the edges
+found by bisection on the eigenvalue count), which is what the figures shade.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from workbench.linear.charpoly import charpoly_basis
+from workbench.linear.crossings import crossings_batch
+from workbench.linear.eigen import _frozen, classify_unstable
+from workbench.model.control_law import family_gains
+from workbench.model.design import Design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import closed_loop_matrix
+from workbench.numerics.roots import bisect_change
+
+__all__ = ["region_label", "RegionGrid", "REGION_CODES", "region_codes", "RegionStrips", "region_strips",
+           "region_grid"]
+
+
+def region_label(n_real: int, n_pairs: int) -> str:
+    """The region label of (unstable real eigenvalues, unstable complex pairs)."""
+    if n_pairs == 0:
+        return "I" if n_real == 0 else "II"
+    if n_pairs == 1:
+        return "III" if n_real == 0 else "IV"
+    return "V"
+
+
+
+@dataclass(frozen=True)
+class RegionGrid:
+    """Region classification on a grid of (U/U0, T_C').
+
+    Attributes
+    ----------
+    u_ratio : ndarray (nu,)
+    T_C : ndarray (nt,)
+    n_real, n_pairs : ndarray (nt, nu) of int
+        Unstable real eigenvalues and unstable complex pairs in each cell.
+    """
+
+    u_ratio: np.ndarray
+    T_C: np.ndarray
+    n_real: np.ndarray
+    n_pairs: np.ndarray
+
+    @property
+    def labels(self) -> np.ndarray:
+        """Region labels (nt, nu) of str."""
+        f = np.vectorize(region_label, otypes=[object])
+        return f(self.n_real, self.n_pairs)
+
+    def stable_fraction(self) -> float:
+        """Fraction of the map window in region I."""
+        return float(np.mean((self.n_real == 0) & (self.n_pairs == 0)))
+
+    def to_dict(self) -> dict:
+        return {"u_ratio": self.u_ratio.tolist(), "T_C": self.T_C.tolist(),
+                "n_real": self.n_real.tolist(), "n_pairs": self.n_pairs.tolist()}
+
+
+REGION_CODES = ("I", "II", "III", "IV", "V")
+
+
+def region_codes(n_real, n_pairs) -> np.ndarray:
+    """Index into REGION_CODES of (unstable reals, unstable pairs), vectorised."""
+    n_real, n_pairs = np.asarray(n_real), np.asarray(n_pairs)
+    return np.where(n_pairs == 0, np.where(n_real == 0, 0, 1),
+                    np.where(n_pairs == 1, np.where(n_real == 0, 2, 3), 4))
+
+
+@dataclass(frozen=True)
+class RegionStrips:
+    """Regions as strips along U/U0, one row per T_C' level, with exact edges in U/U0.
+
+    Along a row the region can only change where an eigenvalue crosses the imaginary
+    axis (an exact crossing) or where two unstable real eigenvalues meet into a pair
+    (found by bisection between samples of the direct eigenvalue test), so each strip
+    runs exactly from crossing to crossing: the shading follows the exact curves, with
+    the staircase only in T_C' (one level high).
+
+    Attributes
+    ----------
+    T_C : ndarray (levels,)
+    row : ndarray (n,) of int
+        The level of each strip.
+    u_lo, u_hi : ndarray (n,)
+    code : ndarray (n,) of int
+        Index into REGION_CODES.
+    """
+
+    T_C: np.ndarray
+    row: np.ndarray
+    u_lo: np.ndarray
+    u_hi: np.ndarray
+    code: np.ndarray
+    #: The edges that are no crossing (two unstable real eigenvalues meeting into an
+    #: unstable pair: the region changes, stability does not), as (U/U0, T_C') points.
+    split_u: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    split_T: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def labels(self) -> np.ndarray:
+        return np.array(REGION_CODES, dtype=object)[self.code]
+
+    def sample(self, u_ratio, T_C=None) -> np.ndarray:
+        """Region codes at the given U/U0, without a new eigenvalue test (for an image).
+
+        Parameters
+        ----------
+        u_ratio : array_like (m,)
+            U/U0 of the columns.
+        T_C : array_like (k,), optional
+            T_C' of the rows (default: the levels themselves).  Between two levels whose
+            strips have the same regions in the same order, the edges are interpolated
+            linearly in T_C', so that a shallow boundary is drawn as a slope, not as a
+            staircase one level high; elsewhere (a region appears or ends between the
+            levels) the nearer level is used.
+
+        Returns
+        -------
+        ndarray (k, m) of int
+            Indices into REGION_CODES.
+        """
+        u = np.asarray(u_ratio, dtype=float)
+        L = len(self.T_C)
+        rows = [np.nonzero(self.row == r)[0] for r in range(L)]
+
+        def read(edges, codes):
+            k = np.clip(np.searchsorted(edges, u, side="left"), 0, len(codes) - 1)
+            return codes[k]
+
+        if T_C is None:
+            return np.stack([read(self.u_hi[s], self.code[s]) if len(s) else np.zeros(len(u), int)
+                             for s in rows]) if L else np.zeros((0, len(u)), int)
+        T = np.asarray(T_C, dtype=float)
+        out = np.zeros((len(T), len(u)), dtype=int)
+        j = np.clip(np.searchsorted(self.T_C, T, side="right") - 1, 0, max(L - 2, 0))
+        for r in np.unique(j):  # one alignment per pair of levels, all its rows at once
+            a, b = rows[r], rows[min(r + 1, L - 1)]
+            span = self.T_C[min(r + 1, L - 1)] - self.T_C[r]
+            sel = np.nonzero(j == r)[0]
+            f = np.zeros(len(sel)) if span <= 0 else np.clip((T[sel] - self.T_C[r]) / span, 0.0, 1.0)
+            pair = _aligned(self.u_hi[a], self.code[a], self.u_hi[b], self.code[b],
+                            float(self.u_lo[a][0]) if len(a) else 0.0)
+            if pair is not None:
+                ea, eb, codes = pair
+                edges = (1 - f)[:, None] * ea[None, :] + f[:, None] * eb[None, :]  # (rows, strips)
+                k = np.minimum(np.sum(edges[:, :, None] < u[None, None, :], axis=1), len(codes) - 1)
+                out[sel] = codes[k]
+            else:
+                for i, fi in zip(sel, f, strict=True):
+                    s = a if fi < 0.5 else b
+                    if len(s):
+                        out[i] = read(self.u_hi[s], self.code[s])
+        return out
+
+    def area_fraction(self, code: int = 0) -> float:
+        """Fraction of the window (by U/U0 length, rows equally weighted) in a region."""
+        width = self.u_hi - self.u_lo
+        tot = np.bincount(self.row, weights=width, minlength=len(self.T_C))
+        part = np.bincount(self.row, weights=np.where(self.code == code, width, 0.0), minlength=len(self.T_C))
+        return float(np.sum(part) / np.sum(tot))
+
+
+def _aligned(ea, ca, eb, cb, ulo: float):
+    """Two levels' strips (upper edges e, codes c) as one sequence of strips, or None.
+
+    The same regions in the same order: as they are.  One level with one strip more
+    (a region that ends between the levels): that strip given zero width in the other,
+    where its neighbours meet there (or, if its two neighbours are one region there, at
+    the middle of the strip).  Otherwise None (the caller uses the nearer level)."""
+    ca, cb = list(ca), list(cb)
+    if len(ca) == len(cb):
+        return (ea, eb, np.asarray(ca)) if ca == cb and len(ca) else None
+    flip = len(ca) < len(cb)
+    if flip:
+        ea, ca, eb, cb = eb, cb, ea, ca
+    n = len(ca)
+    lo_a = np.concatenate([[ulo], ea[:-1]])
+    new = None
+    if n == len(cb) + 1:
+        for k in range(n):
+            if ca[:k] + ca[k + 1:] == cb and (k in (0, n - 1) or ca[k - 1] != ca[k + 1]):
+                p = eb[k - 1] if k > 0 else ulo
+                new = np.concatenate([eb[:k], [p], eb[k:]])
+                break
+    elif n == len(cb) + 2:
+        for k in range(1, n - 1):
+            if ca[k - 1] == ca[k + 1] and ca[:k] + ca[k + 2:] == cb:
+                p = 0.5 * (lo_a[k] + ea[k])
+                new = np.concatenate([eb[:k - 1], [p, p], eb[k - 1:]])
+                break
+    if new is None:
+        return None
+    return (new, ea, np.asarray(ca)) if flip else (ea, new, np.asarray(ca))
+
+    def area_fraction(self, code: int = 0) -> float:
+        """Fraction of the window (by U/U0 length, rows equally weighted) in a region."""
+        width = self.u_hi - self.u_lo
+        tot = np.bincount(self.row, weights=width, minlength=len(self.T_C))
+        part = np.bincount(self.row, weights=np.where(self.code == code, width, 0.0), minlength=len(self.T_C))
+        return float(np.sum(part) / np.sum(tot))
+
+
+def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5,
+                  halvings: int = 24, batch=None, gains=None) -> RegionStrips:
+    """The regions of the map as :class:`RegionStrips` on the given T_C' levels; an edge
+    not at a crossing is located to (strip width / samples) / 2^halvings.  ``batch``:
+    the crossings of exactly these levels, if already computed (:func:`crossings_batch`).
+    ``gains`` (levels, n): the gains of each level instead of the design's own family
+    (a sweep's perturbed vehicle flown with the gains designed for the nominal one)."""
+    model = reduced_model(design)
+    ulo, uhi = u_ratio_range
+    T = np.asarray(T_C_levels, dtype=float)
+    P0, PK = charpoly_basis(model, design.n_states)
+    K = family_gains(design, T) if gains is None else np.asarray(gains, dtype=float)
+    b = batch if batch is not None else crossings_batch(P0 + np.tensordot(K, PK, axes=(1, 0)), ulo, uhi)
+    rows, lo, hi = [], [], []
+    for r in range(len(T)):
+        cuts = np.sort(b.u[b.rows == r])
+        edges = np.concatenate([[ulo], cuts[(cuts > ulo) & (cuts < uhi)], [uhi]])
+        rows.append(np.full(len(edges) - 1, r))
+        lo.append(edges[:-1])
+        hi.append(edges[1:])
+    rows, lo, hi = np.concatenate(rows), np.concatenate(lo), np.concatenate(hi)
+
+    def codes(rr, uu):
+        ev = np.linalg.eigvals(closed_loop_matrix(model, K[rr], uu * design.U0))
+        return region_codes(*classify_unstable(ev))
+
+    frac = (np.arange(samples) + 0.5) / samples
+    us = lo[:, None] + (hi - lo)[:, None] * frac[None, :]
+    cs = codes(np.repeat(rows, samples), us.ravel()).reshape(len(rows), samples)
+    out_r, out_lo, out_hi, out_c = [], [], [], []
+    change = np.nonzero(cs[:, 1:] != cs[:, :-1])
+    # bisect every change between neighbouring samples at once
+    a, c = us[change[0], change[1]], us[change[0], change[1] + 1]
+    ca = cs[change[0], change[1]]
+    rr = rows[change[0]]
+    if len(a):
+        a, c = bisect_change(lambda m: codes(rr, m) == ca, a, c, steps=halvings, rtol=0.0)
+    split = {}
+    for k, (i, j) in enumerate(zip(*change, strict=True)):
+        split.setdefault(int(i), []).append((int(j), 0.5 * (a[k] + c[k])))
+    for i in range(len(rows)):
+        e = [lo[i]]
+        cc = [cs[i, 0]]
+        for j, x in sorted(split.get(i, [])):
+            e.append(x)
+            cc.append(cs[i, j + 1])
+        e.append(hi[i])
+        for k in range(len(cc)):
+            if out_r and out_r[-1] == rows[i] and out_c[-1] == cc[k] and out_hi[-1] == e[k]:
+                out_hi[-1] = e[k + 1]  # merge neighbours of one region
+                continue
+            out_r.append(int(rows[i]))
+            out_lo.append(float(e[k]))
+            out_hi.append(float(e[k + 1]))
+            out_c.append(int(cc[k]))
+    su, sT = [], []
+    for i, pts in split.items():
+        for _j, x in pts:
+            su.append(float(x))
+            sT.append(float(T[rows[i]]))
+    return RegionStrips(T_C=_frozen(T), row=_frozen(np.array(out_r, dtype=int)), u_lo=_frozen(np.array(out_lo)),
+                        u_hi=_frozen(np.array(out_hi)), code=_frozen(np.array(out_c, dtype=int)),
+                        split_u=_frozen(np.array(su)), split_T=_frozen(np.array(sT)))
+
+
+def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
+    """Classify each cell of the grid u_ratio x T_C by its unstable eigenvalues."""
+    model = reduced_model(design)
+    u = np.asarray(u_ratio, dtype=float)
+    T = np.asarray(T_C, dtype=float)
+    K = family_gains(design, T)  # (nt, 4)
+    Acl = closed_loop_matrix(model, K[:, None, :], u[None, :] * design.U0)
+    ev = np.linalg.eigvals(Acl)  # (nt, nu, 4)
+    nr, npairs = classify_unstable(ev)
+    return RegionGrid(u_ratio=_frozen(u), T_C=_frozen(T), n_real=_frozen(nr), n_pairs=_frozen(npairs))
