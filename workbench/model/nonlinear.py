@@ -185,16 +185,6 @@ class ClosedLoop:
             out[2] += qd
         return np.array(out)
 
-    def rhs_batch(self, x: np.ndarray) -> np.ndarray:
-        """dx/dt for states stacked along the first axis: x shape (n, ...)."""
-        out = np.array(smooth_rhs(tuple(x), self.U, self.K, self.model, self.design.delta_sat,
-                                  k0=self.k0))
-        if self.drag:
-            wd, qd = self.drag_accelerations(x[1], x[2])
-            out[1] += wd
-            out[2] += qd
-        return out
-
     def plane_angle(self, x) -> np.ndarray:
         """Stern-plane angle delta' (rad) after saturation, for states x (n, ...)."""
         x = np.asarray(x, dtype=float)

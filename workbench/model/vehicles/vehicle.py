@@ -50,10 +50,6 @@ class Provenance:
     unit: str | None = None
     note: str | None = None
 
-    def describe(self) -> str:
-        s = "ASSUMED" if self.assumed else (self.source or "")
-        return f"{s} ({self.note})" if self.note else s
-
 
 @dataclass(frozen=True)
 class Vehicle:
