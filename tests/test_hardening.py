@@ -264,7 +264,7 @@ def test_report_table_without_rows_is_typeset(tmp_path):
     """Issue 20 item 8: an empty Table 2 (no crossing in the window) raised IndexError."""
     from matplotlib.figure import Figure
 
-    import workbench.presentation.report as rep
+    import workbench.presentation.report.layout as rep
 
     fig = Figure(figsize=rep.PAGE)
     rep._table(fig, [0.1, 0.1, 0.5, 0.2], ["a", "b"], [])

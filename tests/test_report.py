@@ -121,10 +121,10 @@ def test_interrupted_report_leaves_previous_file(tmp_path, monkeypatch, serial):
     it arrives as an error) leaves the previous report untouched and no temporary file."""
     path = tmp_path / "r.pdf"
     path.write_bytes(b"previous report")
-    import workbench.presentation.report as rep
+    import workbench.presentation.report.analyses as rep_analyses
 
     monkeypatch.setenv("WORKBENCH_SERIAL", serial)
-    monkeypatch.setattr(rep, "_task_amplitude", _interrupt if serial == "1" else _fail)
+    monkeypatch.setattr(rep_analyses, "_task_amplitude", _interrupt if serial == "1" else _fail)
     with pytest.raises(KeyboardInterrupt if serial == "1" else RuntimeError):
         build_report([load_design()], path, quick=True, progress=False)
     assert path.read_bytes() == b"previous report"
@@ -232,9 +232,9 @@ def test_pages_drawn_in_page_order_give_the_same_report(report, tmp_path, monkey
     """Page 1 is drawn last and moved to the front of the file's page list; where a
     matplotlib has no such list the pages are drawn in order.  Both files show the
     same pages in the same order."""
-    import workbench.presentation.report as rep
+    import workbench.presentation.report.pdf as rep_pdf
 
-    monkeypatch.setattr(rep, "_page_list", lambda pdf: None)
+    monkeypatch.setattr(rep_pdf, "_page_list", lambda pdf: None)
     d = load_design(None, ["report.studies=['planes']"])
     path = tmp_path / "in-order.pdf"
     build_report([d], path, quick=True, progress=False)
@@ -248,7 +248,7 @@ def test_no_text_is_cut_on_any_page(two_report, monkeypatch):
     checker itself finds a cell that does not fit."""
     from matplotlib.figure import Figure
 
-    import workbench.presentation.report as rep
+    import workbench.presentation.report.layout as rep
 
     _, _, figs = two_report
     assert len(figs) == len(PAGE_TITLES) + 1

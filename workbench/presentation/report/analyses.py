@@ -1,0 +1,273 @@
+"""The report's analyses: everything its pages show, computed before any page is drawn
+(the quick ones here, the long ones on two worker processes where the machine has them)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from workbench.model.design import Design
+from workbench.progress import Progress  # noqa: F401 - the report's bar (and the name the tests use)
+
+# ----------------------------------------------------------------------------------------
+# analysis: everything the pages show, computed before any page is drawn
+
+
+@dataclass
+class ReportData:
+    """The results a report draws (see :func:`compute`)."""
+
+    designs: list
+    quick: bool
+    cs: object = None
+    nfs: tuple = ()
+    speed: object = None
+    tc: object = None
+    sensitivity: object = None
+    maps: list = field(default_factory=list)
+    sweep: object = None
+    tables: object = None
+    histories: list = field(default_factory=list)  # (label, u, T, SimulationResult, why)
+    amplitude: object = None
+    tolerance: object = None
+    studies: list = field(default_factory=list)
+    summaries: tuple = ()  # several designs: their comparison rows (synthesis.compare)
+    compare_tolerance: dict = field(default_factory=dict)  # design name -> DisturbanceTolerance.smallest()
+    pages: dict = field(default_factory=dict)  # page title -> its number in this report
+    _pending: dict = field(default_factory=dict, repr=False)  # task name -> Future
+
+    @property
+    def design(self) -> Design:
+        return self.designs[0]
+
+    def wait(self, *names: str) -> "ReportData":
+        """Wait for the named long analyses (all, by default) and fill their fields.
+
+        Names: ``tables``, ``amplitude``, ``tolerance`` (its unstable cycles come from
+        the amplitude's branches), ``margins`` (``tc``, the T_C' margins),
+        ``sensitivity``, ``histories``, ``studies``.
+        """
+        names = names or ("tables", "amplitude", "tolerance", "margins", "sensitivity", "histories", "studies",
+                          "compare_tolerance")
+        for name in names:
+            if name == "studies":
+                keys = [k for k in self._pending if k.startswith("study:")]
+                if keys:
+                    self.studies = [self._pending.pop(k).result() for k in keys]
+                continue
+            if name == "compare_tolerance":  # the first design's is page 8's own
+                if self.tolerance is not None and not self.compare_tolerance:
+                    self.compare_tolerance[self.design.name] = self.tolerance.smallest()
+                for k in [k for k in self._pending if k.startswith("compare_tolerance:")]:
+                    i = int(k.split(":")[1])
+                    self.compare_tolerance[self.designs[i].name] = self._pending.pop(k).result().smallest()
+                continue
+            if name not in self._pending:
+                continue
+            if name == "tolerance":
+                self.wait("amplitude")
+            r = self._pending.pop(name).result()
+            if name == "tolerance":
+                self.tolerance = _with_cycles(r, self.amplitude.branches)
+            elif name == "margins":  # T_C' below and above: two tasks
+                above = self._pending.pop("margins:above").result()
+                self.tc = replace(r, above=above.above)
+            elif name == "sensitivity":
+                self.sensitivity = r
+            else:
+                setattr(self, name, r)
+        return self
+
+    def page(self, title: str) -> str:
+        """"page N" for the page of that title (its number follows the registry)."""
+        return f"page {self.pages.get(title, '?')}"
+
+
+def _task_tables(d, quick):
+    from workbench.paper.verification import eigen_tables
+
+    return eigen_tables(d, duration=600.0 if quick else 1000.0)
+
+
+def _task_amplitude(d, quick):
+    from workbench.paper.verification import amplitude_response
+
+    return amplitude_response(d, n_sim=3 if quick else 6, orbit_steps=2 if quick else 4,
+                              duration=1500.0 if quick else 3000.0)
+
+
+def _task_tolerance(d, quick):
+    """The simulations only; the unstable cycles come from the amplitude task's branches.
+    The speeds are :func:`~.analysis.tolerance.tolerance_speeds` over the stable ranges
+    (U0 included, clustered toward each end), as for ``workbench tolerance``."""
+    from workbench.timedomain.tolerance import disturbance_tolerance
+
+    return disturbance_tolerance(d, n_speeds=6 if quick else 8, duration=1000.0, rounds=3, cycles=False)
+
+
+def _with_cycles(tol, branches):
+    """The tolerance with each speed's smallest unstable cycle from the continued branches."""
+    from dataclasses import replace
+
+    pts = []
+    for p in tol.points:
+        amps = [q.amplitude["theta_deg"] for b in branches.branches for q in b.at(p.u_ratio) if not q.stable]
+        pts.append(replace(p, unstable_cycle_theta_deg=min(amps) if amps else None))
+    return replace(tol, points=tuple(pts))
+
+
+def _task_histories(d, quick, cs, bmap):
+    from workbench.model.control_law import family_gains
+    from workbench.paper.verification import cycling_point
+    from workbench.timedomain.simulate import simulate
+
+    duration = 800.0 if quick else 2000.0
+    lo, hi = cs.stable_interval() or (None, None)
+    points = [("the design point", 1.0, d.T_C,
+               "U0 at the design T_C'")]
+    cyc = cycling_point(d, bmap)
+    if cyc is not None:
+        sup = [c for c in cs.crossings if c.kind == "hopf" and c.criticality == "supercritical"]
+        if abs(cyc[1] - d.T_C) < 1e-9:
+            why = "just past the supercritical Hopf point at the design T_C'"
+        elif not sup:
+            why = (f"at the design T_C' = {d.T_C:g} no Hopf crossing is supercritical, so the nearest point of the "
+                   "map past a supercritical Hopf boundary with only one unstable pair is used")
+        else:
+            why = (f"at the design T_C' = {d.T_C:g} the supercritical Hopf point(s) at U/U0 "
+                   f"{', '.join(f'{c.u_ratio:.4f}' for c in sup)} lie where another eigenvalue is already "
+                   "unstable (no stable small cycle), so the nearest point of the map past a supercritical "
+                   "Hopf boundary with only one unstable pair is used")
+        points.append(("past the nearest supercritical Hopf point", cyc[0], cyc[1], why))
+    if hi is not None:
+        points.append((f"beyond the upper limit {hi:.3f}", min(hi + 0.05, d.u_ratio_range[1]), d.T_C,
+                       "0.05 U0 past the upper limit"))
+    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration, max_extend=1.0, shorten=True),
+             why) for label, u, T, why in points]
+
+
+def _task_tc_margins(d, side):
+    from workbench.linear.margins import tc_margins
+
+    return tc_margins(d, sides=(side,))
+
+
+def _task_sensitivity(d):
+    from workbench.linear.margins import coefficient_sensitivity
+
+    return coefficient_sensitivity(d)
+
+
+def _task_study(d, name, quick):
+    from workbench.paper.studies import run_study
+
+    return run_study(d, name, levels=120 if quick else None)
+
+
+class _Now:
+    """The executor interface, run in this process at submission (WORKBENCH_SERIAL=1,
+    one core, or no fork)."""
+
+    def submit(self, f, *args):
+        from concurrent.futures import Future
+
+        fut = Future()
+        try:
+            fut.set_result(f(*args))
+        except Exception as e:  # noqa: BLE001 - handed to whoever waits, as a pool would
+            fut.set_exception(e)
+        return fut
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+class _Pool:
+    """Two forked worker processes; on an error or an interruption the tasks not yet
+    started are cancelled instead of being waited for."""
+
+    def __init__(self):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        from workbench.synthesis.executors import _die_with_parent
+
+        self.pool = ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("fork"), initializer=_die_with_parent)
+
+    def submit(self, f, *args):
+        return self.pool.submit(f, *args)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, typ, *exc):
+        self.pool.shutdown(wait=True, cancel_futures=typ is not None)
+        return False
+
+
+def _executor():
+    """Two forked processes where the machine has them; this process otherwise (the
+    results are the same either way: every task is deterministic)."""
+    import multiprocessing as mp
+
+    serial = (os.environ.get("WORKBENCH_SERIAL") == "1" or (os.cpu_count() or 1) < 2
+              or "fork" not in mp.get_all_start_methods())
+    return _Now() if serial else _Pool()
+
+
+def _start(designs, quick: bool, ex) -> ReportData:
+    """The quick analyses here, the long ones submitted to ``ex``: the report draws
+    pages while the rest is computed (:meth:`ReportData.wait`)."""
+    from workbench.bifurcation.maps import bifurcation_map
+    from workbench.bifurcation.normal_form import with_normal_forms
+    from workbench.linear.crossings import find_crossings
+    from workbench.linear.eigen import eigen_sweep
+    from workbench.linear.margins import speed_margins
+
+    designs = list(designs)
+    d = designs[0]
+    data = ReportData(designs=designs, quick=quick)
+    data.cs, data.nfs = with_normal_forms(find_crossings(d))
+    data.speed = speed_margins(d, data.cs)
+    # longest first, so that the two workers finish together; the map is computed here
+    # meanwhile, and the histories (which need it) go last
+    sub = data._pending
+    sub["amplitude"] = ex.submit(_task_amplitude, d, quick)
+    sub["tolerance"] = ex.submit(_task_tolerance, d, quick)
+    sub["margins"] = ex.submit(_task_tc_margins, d, "below")
+    sub["margins:above"] = ex.submit(_task_tc_margins, d, "above")
+    sub["sensitivity"] = ex.submit(_task_sensitivity, d)
+    sub["tables"] = ex.submit(_task_tables, d, quick)
+    for k, x in enumerate(designs[1:], start=1):  # the comparison page's tolerance of the others
+        sub[f"compare_tolerance:{k}"] = ex.submit(_task_tolerance, x, quick)
+    data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
+                                 codim2=True, strips=True) for x in designs]
+    if len(designs) > 1:
+        from workbench.synthesis.compare import summarize
+
+        data.summaries = tuple(summarize(x, m) for x, m in zip(designs, data.maps, strict=True))
+    data.sweep = eigen_sweep(d, np.linspace(*d.u_ratio_range, 2400))
+    sub["histories"] = ex.submit(_task_histories, d, quick, data.cs, data.maps[0])
+    for name in getattr(d, "report_studies", ()) or ():
+        sub[f"study:{name}"] = ex.submit(_task_study, d, name, quick)
+    return data
+
+
+def compute(designs, *, quick: bool = False) -> ReportData:
+    """Every result the report shows, for ``designs`` (the first in detail).
+
+    Parameters
+    ----------
+    designs : sequence of Design
+    quick : bool
+        Shorter simulations.
+    """
+    with _executor() as ex:
+        data = _start(designs, quick, ex)
+        data.wait()
+    return data
