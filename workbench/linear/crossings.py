@@ -34,6 +34,7 @@ from workbench.linear.stability import StableInterval, hurwitz_status, stability
 from workbench.model.control_law import design_gains, desired_coefficients, gains_for_polynomials
 from workbench.model.design import Design
 from workbench.model.dynamics import ReducedModel, reduced_model
+from workbench.numerics.polynomials import delta3_quartic
 from workbench.numerics.roots import horner, refine_sign_change, row_lists, sign_change_roots
 
 __all__ = ["Crossing", "CrossingSet", "find_crossings", "crossings_batch", "gains_for_levels"]
@@ -201,7 +202,7 @@ def _direct_h(ch: np.ndarray, u: np.ndarray) -> np.ndarray:
     n = ch.shape[1] - 1
     if n == 4:
         c0, c1, c2, c3 = (peval(ch[:, i, :], u) for i in range(4))
-        return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
+        return delta3_quartic(c0, c1, c2, c3)
     cv = np.stack([peval(ch[:, i, :], u) for i in range(n)])
     return hurwitz_values(cv, n - 1)
 
@@ -229,8 +230,7 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
         def scalar(i, x):
             cv = [horner(rows(i)[k], x) for k in range(n)]
             if n == 4:
-                c0, c1, c2, c3 = cv
-                return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
+                return delta3_quartic(*cv)
             return float(hurwitz_values(np.array(cv)[:, None], n - 1)[0])
 
         a, b = refine_sign_change(lambda m: _direct_h(c_ok, m), a[ok], b[ok], fa[ok], fb[ok], scalar=scalar,

@@ -445,6 +445,7 @@ def _defining_from(coeffs: np.ndarray, kind: str, u):
     if kind == "pitchfork":
         val = c[0]
     elif len(c) == 5:
+        # delta3_quartic's terms associated as c0 (c3^2): the map's points keep their last bits
         val = c[1] * c[2] * c[3] - c[1] ** 2 - c[0] * c[3] ** 2
     elif np.iscomplexobj(c):  # a complex step in u: the same monomials, complex arithmetic
         from workbench.linear.charpoly import hurwitz_monomials

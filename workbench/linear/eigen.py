@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench._checks import T_C_PRIME, checked, finite_array, gains, is_design, optional, reals
+from workbench.constants import IMAG_ZERO
 from workbench.model.control_law import design_gains
 from workbench.model.design import Design
 from workbench.model.dynamics import reduced_model
@@ -23,7 +24,7 @@ def _frozen(a) -> np.ndarray:
     return a
 
 
-def classify_unstable(eigenvalues: np.ndarray, im_tol: float = 1e-9):
+def classify_unstable(eigenvalues: np.ndarray, im_tol: float = IMAG_ZERO):
     """(n_real, n_pairs): unstable real eigenvalues and unstable complex pairs.
 
     ``eigenvalues`` has shape (..., 4); counts are over the last axis.
@@ -188,7 +189,7 @@ def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) 
                       K=tuple(float(k) for k in K), break_u=bu, break_points=bl)
 
 
-def _n_real(ev, tol=1e-9):
+def _n_real(ev, tol=IMAG_ZERO):
     return np.sum(np.abs(ev.imag) <= tol * np.maximum(1.0, np.abs(ev)), axis=-1)
 
 

@@ -22,7 +22,7 @@ from workbench.model.design import Design
 
 __all__ = ["PointReadout", "point_readout"]
 
-from workbench.constants import KNOT
+from workbench.constants import IMAG_ZERO, KNOT
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ class PointReadout:
         """(eigenvalue, damping ratio zeta, natural frequency omega_n rad/s) per pair."""
         out = []
         for e in self.eigenvalues:
-            if e.imag > 1e-9:
+            if e.imag > IMAG_ZERO:
                 wn = abs(e)
                 out.append((e, -e.real / wn, wn))
         return out

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.linear.charpoly import hurwitz_h, hurwitz_poly, hurwitz_values, lienard_chipart, pder, peval
+from workbench.numerics.polynomials import delta3_quartic
 from workbench.numerics.roots import bisect_change, root_candidates, sign_change_roots
 
 __all__ = ["STABLE", "UNSTABLE", "UNRESOLVED", "StabilityPieces", "StableInterval",
@@ -57,7 +58,7 @@ def _values_and_bounds(c: np.ndarray, mag: np.ndarray, u: np.ndarray):
     c0, c1, c2, c3 = v
     e0, e1, e2, e3 = e
     a0, a1, a2, a3 = np.abs(v)
-    H = c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
+    H = delta3_quartic(c0, c1, c2, c3)
     eH = ((a2 * a3 + 2 * a1) * e1 + a1 * a3 * e2 + (a1 * a2 + 2 * a0 * a3) * e3 + a3 * a3 * e0
           + 4 * _EPS * (a1 * a2 * a3 + a1 * a1 + a0 * a3 * a3))
     return np.vstack([v, H[None]]), np.vstack([e, eH[None]])

@@ -38,6 +38,7 @@ from workbench._checks import (
 from workbench.errors import UncontrollableError
 from workbench.model.dynamics import ReducedModel
 from workbench.model.plant import dimensionless_parts, system_matrices
+from workbench.numerics.linalg import SINGULAR_CONDITION, controllability_matrix
 
 __all__ = ["closed_loop_ss",
            "checked_gains", "design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw",
@@ -103,7 +104,7 @@ def controllability_condition(model: ReducedModel, U0: float | None = None) -> f
     U0 = model.U0 if U0 is None else U0
     _, A0h, A1h, bh = dimensionless_parts(model, U0)
     Ah, Bh = A0h + A1h, bh[:, 0]
-    C = np.column_stack([np.linalg.matrix_power(Ah, k) @ Bh for k in range(4)])
+    C = controllability_matrix(Ah, Bh)
     return float(np.linalg.cond(C))
 
 
@@ -128,8 +129,8 @@ def _ackermann_rows(model: ReducedModel, U0: float, n: int = 4) -> np.ndarray:
             f"controllability matrix {cond:.3g} > {CONTROLLABILITY_LIMIT:.0e}); U0 is at or near "
             f"the stern-plane reversal speed: choose another U0, z_GB or alpha", key="U0", value=U0)
     A, B = system_matrices(model, U0, n)
-    C = np.column_stack([np.linalg.matrix_power(A, k) @ B[:, 0] for k in range(n)])
-    if n == 5 and np.linalg.cond(C) > 1e16:
+    C = controllability_matrix(A, B[:, 0])
+    if n == 5 and np.linalg.cond(C) > SINGULAR_CONDITION:
         raise UncontrollableError(f"the plant with integral action is uncontrollable at U0 = {U0:g} m/s "
                                   "(the planes cannot hold a depth there)", key="U0", value=U0)
     en = np.zeros(n)
@@ -150,13 +151,13 @@ def ackermann_gains(A, B, coefficients) -> np.ndarray:
     Raises
     ------
     UncontrollableError
-        If (A, B) is uncontrollable (condition number of C above 1e16).
+        If (A, B) is uncontrollable (condition number of C above ``SINGULAR_CONDITION``, 1e16).
     """
     A = np.asarray(A, dtype=float)
     n = A.shape[0]
     b = np.asarray(B, dtype=float).reshape(n)
-    C = np.column_stack([np.linalg.matrix_power(A, k) @ b for k in range(n)])
-    if np.linalg.cond(C) > 1e16:
+    C = controllability_matrix(A, b)
+    if np.linalg.cond(C) > SINGULAR_CONDITION:
         raise UncontrollableError("the plant is uncontrollable about this equilibrium (the planes cannot "
                                   "place its poles)", key="controller")
     c = np.asarray(coefficients, dtype=float)

@@ -107,6 +107,7 @@ from workbench.constants import (  # noqa: E402  (DELTA_SAT_MIN re-exported: its
     MAP_LEVELS,
     MAP_T_C,
     MAP_U_RATIO,
+    PAPER_T_C,
     REPORT_STUDIES,
 )
 
@@ -115,7 +116,7 @@ from workbench.constants import (  # noqa: E402  (DELTA_SAT_MIN re-exported: its
 BASELINE: dict[str, Any] = {
     "name": DEFAULT_NAME,
     "description": "DARPA SUBOFF at 2.7 m/s, stern planes only, T_C' = 4.75 (the seed paper's Fig. 2)",
-    "vehicle": "suboff", "U0": 2.7, "z_GB": 0.03, "alpha": 0.0, "T_C": 4.75,
+    "vehicle": "suboff", "U0": 2.7, "z_GB": 0.03, "alpha": 0.0, "T_C": PAPER_T_C,
 }
 
 

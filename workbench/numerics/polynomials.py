@@ -16,7 +16,7 @@ from itertools import permutations
 import numpy as np
 
 __all__ = ["pmul", "peval", "pder", "hurwitz_h", "hurwitz_monomials", "lienard_chipart", "hurwitz_values",
-           "hurwitz_poly", "hopf_omega2", "permutation_sign"]
+           "hurwitz_poly", "hopf_omega2", "permutation_sign", "delta3_quartic"]
 
 
 def permutation_sign(perm) -> int:
@@ -60,6 +60,12 @@ def hurwitz_h(c: np.ndarray) -> np.ndarray:
     c0, c1, c2, c3 = (c[..., i, :] for i in range(4))
     return pmul(pmul(c1, c2), c3) - np.pad(pmul(c1, c1), [(0, 0)] * (c.ndim - 2) + [(0, 6)]) \
         - pmul(c0, pmul(c3, c3))
+
+
+def delta3_quartic(c0, c1, c2, c3):
+    """Delta_3 = c1 c2 c3 - c1^2 - c0 c3^2 of the monic quartic s^4 + c3 s^3 + ... + c0,
+    on floats, arrays or complex values (the Hopf condition of a four-state loop)."""
+    return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
 
 
 # -- Hurwitz determinants for n states (4, or 5 with integral action) ------------------

@@ -18,6 +18,7 @@ import numpy as np
 from workbench._checks import T_C_PRIME, checked, flag, instance, integer, is_design, optional, real, real_range
 from workbench._format import complex_text
 from workbench.bifurcation.normal_form import HopfNormalForm, normal_forms
+from workbench.constants import IMAG_ZERO, RUN_DURATION
 from workbench.linear.eigen import closed_loop_eigenvalues
 from workbench.model.design import Design
 from workbench.timedomain.simulate import _extrema, simulate
@@ -51,7 +52,7 @@ PAPER_TABLE2 = {
 
 
 def _critical_pair(ev: np.ndarray) -> complex | None:
-    cplx = ev[ev.imag > 1e-9]
+    cplx = ev[ev.imag > IMAG_ZERO]
     return complex(cplx[np.argmax(cplx.real)]) if len(cplx) else None
 
 
@@ -131,7 +132,7 @@ class EigenTables:
 @checked(design=is_design, T_C=optional(T_C_PRIME), points=optional(instance('builtins:dict')),
          duration=real(0.0, 20000.0, lo_open=True, unit='s'), simulate_points=flag)
 def eigen_tables(design: Design, T_C: float | None = None, points: dict | None = None, *,
-                 duration: float = 1000.0, simulate_points: bool = True) -> EigenTables:
+                 duration: float = RUN_DURATION, simulate_points: bool = True) -> EigenTables:
     """Eigenvalues, predicted and simulated periods at chosen points and at the exact
     bifurcation points nearest them (the paper's Tables 1 and 2).
 

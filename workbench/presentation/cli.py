@@ -18,6 +18,8 @@ import os
 import sys
 from pathlib import Path
 
+from workbench.constants import SIMULATION_DURATION
+from workbench.constants import STANDARD_HEAVE_DISTURBANCE as W0  # m/s, the paper's
 from workbench.errors import InputError
 
 __all__ = ["main"]
@@ -132,11 +134,11 @@ def _parser() -> argparse.ArgumentParser:
     s_.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), default=1.0, metavar="R",
                     help="speed ratio U/U0 (default 1, as for eig)")
     _tc(s_)
-    s_.add_argument("--disturbance", default="w=0.03", metavar="STATE=VALUE[,...]",
-                    help="initial disturbance, e.g. w=0.03 (m/s, the paper's) or theta=0.1,z=1 "
+    s_.add_argument("--disturbance", default=f"w={W0:g}", metavar="STATE=VALUE[,...]",
+                    help=f"initial disturbance, e.g. w={W0:g} (m/s, the paper's) or theta=0.1,z=1 "
                          "(theta in rad, q in rad/s, z in m)")
-    s_.add_argument("--duration", type=_float("--duration"), default=2000.0, metavar="S",
-                    help="length of the run in s (default 2000; extended while still growing)")
+    s_.add_argument("--duration", type=_float("--duration"), default=SIMULATION_DURATION, metavar="S",
+                    help=f"length of the run in s (default {SIMULATION_DURATION:g}; extended while still growing)")
     s_.add_argument("--depth-limit", type=_float("--depth-limit"), default=100.0, metavar="M",
                     help="|z| in m beyond which the run counts as departed (default 100)")
     s_.add_argument("--no-drag", action="store_true", help="leave out the cross-flow drag")
@@ -157,8 +159,8 @@ def _parser() -> argparse.ArgumentParser:
     _common(to)
     _tc(to)
     to.add_argument("--speeds", type=int, default=12, metavar="N", help="speeds sampled (default 12, 1-60)")
-    to.add_argument("--duration", type=_float("--duration", 20000.0), default=2000.0, metavar="S",
-                    help="length of each run in s (default 2000)")
+    to.add_argument("--duration", type=_float("--duration", 20000.0), default=SIMULATION_DURATION, metavar="S",
+                    help=f"length of each run in s (default {SIMULATION_DURATION:g})")
     _out(to, "write the tolerance figure")
 
     v = sub.add_parser("verify", help="the paper's verification tables and figures for a design")
@@ -180,8 +182,8 @@ def _parser() -> argparse.ArgumentParser:
     o.add_argument("--delta-max", type=_float("--delta-max", 89.0), metavar="DEG",
                    help="plane deflection bound for the disturbance (deg; default: the "
                         "saturation angle delta_sat)")
-    o.add_argument("--disturbance", default="w=0.03", metavar="STATE=VALUE[,...]",
-                   help="disturbance state defining the ellipsoid (default w=0.03 m/s)")
+    o.add_argument("--disturbance", default=f"w={W0:g}", metavar="STATE=VALUE[,...]",
+                   help=f"disturbance state defining the ellipsoid (default w={W0:g} m/s)")
     o.add_argument("--save", metavar="PATH", help="write the optimised design (gains explicit) here")
     o.add_argument("--save-direct", metavar="PATH", help="write the direct-search design here")
     _out(o, "write the stable speed ranges of the search")
@@ -252,7 +254,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="also trace the curves of folds of cycles (LPC) from every generalized Hopf point, "
                         "in the model without drag (about 20 s)")
     m.add_argument("--loss", action="store_true",
-                   help="also simulate the standard 0.03 m/s heave disturbance in every linearly stable "
+                   help=f"also simulate the standard {W0:g} m/s heave disturbance in every linearly stable "
                         "cell and hatch where it is not rejected (the paper's Fig. 14; about 20 s)")
     return p
 
@@ -443,9 +445,12 @@ def _cmd_verify(args, design) -> dict:
 
     out = Path(args.out_dir)
     T_C = design.T_C if args.tc is None else args.tc
-    tables = eigen_tables(design, T_C=args.tc, duration=600.0 if args.quick else 1000.0)
-    amp = amplitude_response(design, T_C=args.tc, n_sim=4 if args.quick else 10,
-                             orbit_steps=3 if args.quick else 6)
+    from workbench.constants import VERIFY_FULL, VERIFY_QUICK
+
+    s = VERIFY_QUICK if args.quick else VERIFY_FULL
+    tables = eigen_tables(design, T_C=args.tc, duration=s.table_duration)
+    amp = amplitude_response(design, T_C=args.tc, n_sim=s.amplitude_speeds, orbit_steps=s.amplitude_orbit_steps,
+                             duration=s.amplitude_duration)
     sweep = eigen_sweep(design, T_C=args.tc)
     bmap = bifurcation_map(design)
     files = {"tables.json": tables.to_dict(), "amplitude.json": amp.to_dict(),

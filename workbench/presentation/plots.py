@@ -16,6 +16,8 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 
+from workbench.constants import STANDARD_HEAVE_DISTURBANCE
+
 __all__ = ["ResultPlot", "plot_sweep", "plot_eigenvalues", "plot_dynamic_loss", "plot_optimization", "plot_map",
            "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus",
            "plot_time_history", "plot_l1", "plot_amplitude_response", "plot_cycle_branches", "plot_tolerance",
@@ -307,7 +309,7 @@ def plot_responses(summaries, axes):
         ax.set_ylabel(lab, fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=7)
-    axes[-1].set_xlabel("time after the 0.03 m/s heave disturbance, at U0 (s)", fontsize=8)
+    axes[-1].set_xlabel(f"time after the {STANDARD_HEAVE_DISTURBANCE:g} m/s heave disturbance, at U0 (s)", fontsize=8)
     axes[0].legend(fontsize=7, loc="upper right")
     return axes
 

@@ -40,7 +40,7 @@ from workbench.timedomain.simulate import simulate
 
 __all__ = ["Tuner"]
 
-from workbench.constants import KNOT
+from workbench.constants import KNOT, RUN_DURATION
 
 COLOURS = {"error": "#a00000", "ok": "#1a6b1a", "busy": "#a05a00", "": "black"}
 _NON_INTERACTIVE = ("backend_agg", "backend_pdf", "backend_svg", "backend_ps", "backend_pgf",
@@ -86,7 +86,7 @@ class Tuner:
                ("T_C", "T_C'", 0.5, 30.0, 0.01, 1.0), ("U0", "U0 (m/s)", 0.3, 6.0, 0.01, 1.0))
 
     def __init__(self, design: Design, fig=None, *, levels: int = 64, save_path=None,
-                 report_path=None, duration: float = 1000.0, background: bool | None = None):
+                 report_path=None, duration: float = RUN_DURATION, background: bool | None = None):
         import matplotlib.pyplot as plt
 
         self.base = design

@@ -17,7 +17,7 @@ from workbench.model.design import Design
 
 __all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
 
-from workbench.constants import OFFSET_FRACTION_OF_WEIGHT, REGION_GRID_COARSE, STANDARD_DISTURBANCE
+from workbench.constants import OFFSET_FRACTION_OF_WEIGHT, REGION_GRID_COARSE, RUN_DURATION, STANDARD_DISTURBANCE
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
     if tolerance and iv is not None:
         from workbench.timedomain.tolerance import disturbance_tolerance
 
-        t = disturbance_tolerance(design, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=1000.0, cycles=False, K=K)
+        t = disturbance_tolerance(design, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=RUN_DURATION, cycles=False, K=K)
         tol = {**t.smallest(), "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
                          nominal_poles=tuple(complex(p) for p in poles),

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench._checks import checked, flag, instance, is_design, optional, real
+from workbench.constants import SIMULATION_DURATION
 from workbench.errors import InputError
 from workbench.linear.crossings import find_crossings, gains_for_levels
 from workbench.model.design import Design
@@ -369,7 +370,7 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
         from workbench.timedomain.simulate import simulate
 
         for u in (verified[0] + 0.01 * (1 - verified[0]), verified[1] - 0.01 * (verified[1] - 1)):
-            r = simulate(design, u, K=K, duration=2000.0, shorten=True)
+            r = simulate(design, u, K=K, duration=SIMULATION_DURATION, shorten=True)
             edges.append({"u_ratio": float(u), "outcome": r.outcome,
                           "theta_deg": r.amplitude["theta_deg"]})
     pdl_iv = None

@@ -23,7 +23,7 @@ from workbench.numerics.ensemble import integrate_ensemble, step_for
 
 __all__ = ["DynamicLoss", "dynamic_loss", "STANDARD_HEAVE_DISTURBANCE"]
 
-from workbench.constants import STANDARD_HEAVE_DISTURBANCE  # m/s, the seed paper's
+from workbench.constants import SIMULATION_DURATION, STANDARD_HEAVE_DISTURBANCE  # m/s, the seed paper's
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ class DynamicLoss:
         return plots.ResultPlot.of(plots.plot_dynamic_loss(self, ax=ax))
 
 
-def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: float = 2000.0,
+def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: float = SIMULATION_DURATION,
                  disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, u_ratio_range=None,
                  T_C_range=None, progress=None) -> DynamicLoss:
     """Where the standard heave disturbance is not rejected although the loop is

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench._checks import T_C_PRIME, U_RATIO, checked, finite_array, flag, gains, is_design, optional, real
-from workbench.constants import STANDARD_HEAVE_DISTURBANCE
+from workbench.constants import IMAG_ZERO, SIMULATION_DURATION, STANDARD_HEAVE_DISTURBANCE
 from workbench.model.design import Design
 from workbench.model.nonlinear import ClosedLoop, closed_loop
 
@@ -199,7 +199,7 @@ MAX_INCIDENCE = 1.0
          depth_limit=real(0.0, lo_open=True, unit='m'), rtol=real(1e-13, 1e-3), max_extend=real(1.0, 100.0),
          sample_dt=optional(real(1e-3, 100.0, unit='s')), shorten=flag)
 def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
-             x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = 2000.0,
+             x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = SIMULATION_DURATION,
              drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,
              max_extend: float = 4.0, sample_dt: float | None = None,
              shorten: bool = False) -> SimulationResult:
@@ -259,7 +259,7 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     ev = np.linalg.eigvals(cl.jacobian(np.zeros(n)))
     # "converged" needs an equilibrium to converge to: a direct test, not a trend alone
     eq_stable = bool(cl.k0 == 0.0 and np.max(ev.real) < 0)
-    wmax = float(np.max(np.abs(ev.imag))) if np.any(np.abs(ev.imag) > 1e-9) else 0.0
+    wmax = float(np.max(np.abs(ev.imag))) if np.any(np.abs(ev.imag) > IMAG_ZERO) else 0.0
     max_step = min(5.0, 2 * np.pi / wmax / 20) if wmax > 0 else 5.0
     dt = sample_dt or min(1.0, max_step / 2)
     if duration < MIN_SAMPLES * dt:  # nothing could be classified from fewer samples

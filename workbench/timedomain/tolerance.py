@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench._checks import T_C_PRIME, checked, finite_array, flag, gains, integer, is_design, optional, real
+from workbench.constants import SIMULATION_DURATION
 from workbench.errors import InputError
 from workbench.linear.crossings import find_crossings
 from workbench.model.design import Design
@@ -229,7 +230,7 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
          duration=real(0.0, 20000.0, lo_open=True, unit='s'), cycles=flag, K=optional(gains()),
          u_ratios=optional(finite_array(lo=0.0, lo_open=True, hi=10.0)), rounds=integer(0, 12))
 def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds: int = 12,
-                          duration: float = 2000.0, cycles: bool = True, K=None,
+                          duration: float = SIMULATION_DURATION, cycles: bool = True, K=None,
                           u_ratios=None, rounds: int = 6, branches=None, progress=None) -> DisturbanceTolerance:
     """The disturbance tolerance along U/U0 at T_C' (see the module docstring).
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from workbench.constants import REPORT_FULL, REPORT_QUICK, RUN_DURATION, RunSettings
 from workbench.model.design import Design
 from workbench.progress import Progress  # noqa: F401 - the report's bar (and the name the tests use)
 
@@ -85,17 +86,23 @@ class ReportData:
         return f"page {self.pages.get(title, '?')}"
 
 
+def settings(quick: bool) -> RunSettings:
+    """The run settings of the quick or the full report."""
+    return REPORT_QUICK if quick else REPORT_FULL
+
+
 def _task_tables(d, quick):
     from workbench.paper.verification import eigen_tables
 
-    return eigen_tables(d, duration=600.0 if quick else 1000.0)
+    return eigen_tables(d, duration=settings(quick).table_duration)
 
 
 def _task_amplitude(d, quick):
     from workbench.paper.verification import amplitude_response
 
-    return amplitude_response(d, n_sim=3 if quick else 6, orbit_steps=2 if quick else 4,
-                              duration=1500.0 if quick else 3000.0)
+    s = settings(quick)
+    return amplitude_response(d, n_sim=s.amplitude_speeds, orbit_steps=s.amplitude_orbit_steps,
+                              duration=s.amplitude_duration)
 
 
 def _task_tolerance(d, quick):
@@ -104,7 +111,8 @@ def _task_tolerance(d, quick):
     (U0 included, clustered toward each end), as for ``workbench tolerance``."""
     from workbench.timedomain.tolerance import disturbance_tolerance
 
-    return disturbance_tolerance(d, n_speeds=6 if quick else 8, duration=1000.0, rounds=3, cycles=False)
+    return disturbance_tolerance(d, n_speeds=settings(quick).tolerance_speeds, duration=RUN_DURATION, rounds=3,
+                                 cycles=False)
 
 
 def _with_cycles(tol, branches):
@@ -123,14 +131,14 @@ def _task_histories(d, quick, cs, bmap):
     from workbench.paper.verification import cycling_point
     from workbench.timedomain.simulate import simulate
 
-    duration = 800.0 if quick else 2000.0
+    duration = settings(quick).history_duration
     lo, hi = cs.stable_interval() or (None, None)
     points = [("the design point", 1.0, d.T_C,
                "U0 at the design T_C'")]
     cyc = cycling_point(d, bmap)
     if cyc is not None:
         sup = [c for c in cs.crossings if c.kind == "hopf" and c.criticality == "supercritical"]
-        if abs(cyc[1] - d.T_C) < 1e-9:
+        if abs(cyc[1] - d.T_C) < 1e-9:  # the cycling point is on the design's own level
             why = "just past the supercritical Hopf point at the design T_C'"
         elif not sup:
             why = (f"at the design T_C' = {d.T_C:g} no Hopf crossing is supercritical, so the nearest point of the "
@@ -163,7 +171,7 @@ def _task_sensitivity(d):
 def _task_study(d, name, quick):
     from workbench.paper.studies import run_study
 
-    return run_study(d, name, levels=120 if quick else None)
+    return run_study(d, name, levels=settings(quick).study_levels)
 
 
 class _Now:

@@ -15,8 +15,9 @@ from matplotlib.figure import (
 
 from workbench import __version__
 from workbench._format import eigenvalue_text, eigenvalues_text
+from workbench.constants import IMAG_ZERO, PAPER_T_C
 from workbench.presentation import plots
-from workbench.presentation.report.analyses import ReportData
+from workbench.presentation.report.analyses import ReportData, settings
 from workbench.presentation.report.layout import (
     TITLES,
     _controller_text,
@@ -51,7 +52,7 @@ def _table_page(data: ReportData, number: int) -> Figure:
            ["pt", "U/U0", "eigenvalues, this model (1/s)", "T' meas.", "T' pred.", "this model",
             "eigenvalues, paper", "paper T' meas./pred."], rows,
            col_widths=[0.03, 0.05, 0.3, 0.065, 0.065, 0.15, 0.23, 0.11], fontsize=7.2,
-           title="Table 1: the paper's points (T_C' = 4.75 there; here the design's gains)")
+           title=f"Table 1: the paper's points (T_C' = {PAPER_T_C:g} there; here the design's gains)")
     rows2 = []
     for r in t.critical:
         paper = PAPER_TABLE2.get(r.label)
@@ -177,7 +178,7 @@ def _differences_page(data: ReportData, number: int) -> Figure:
         paper = PAPER_TABLE1.get(r.label)
         if paper is None:
             continue
-        ours = max((e for e in r.eigenvalues if np.imag(e) > 1e-9), key=lambda e: np.real(e), default=None)
+        ours = max((e for e in r.eigenvalues if np.imag(e) > IMAG_ZERO), key=lambda e: np.real(e), default=None)
         theirs = max((e for e in paper[0] if np.imag(e) > 0), key=lambda e: np.real(e), default=None)
         ratio = None if ours is None or theirs is None else np.imag(ours) / np.imag(theirs)
         if ratio is not None and r.u_ratio < 1.0:
@@ -247,6 +248,7 @@ def _methods_page(data: ReportData, number: int) -> Figure:
             return "not installed"
 
     designs, quick = data.designs, data.quick
+    rs = settings(quick)
     fig = _page(TITLES['methods'], number)
     items = [
         "Model: vertical-plane heave and pitch (eqns 1-4), neutrally buoyant, speed U held constant; reduced "
@@ -270,12 +272,10 @@ def _methods_page(data: ReportData, number: int) -> Figure:
         "Margins: T_C' events by bisection to 1e-5 on the direct stable interval; coefficient sensitivity by "
         "scaling one hydrodynamic derivative at a time by 1 -+ its band in the vehicle file with the nominal "
         f"gains ({data.sensitivity.bands_text() if data.sensitivity is not None else '-'}).",
-        (f"Settings: quick report (Table 1 runs of 600 s, time histories of 800 s, 3 simulated speeds on "
-         f"{data.page(TITLES['amplitude'])}; U0 and 6 speeds clustered toward the ends of the stable range, "
-         f"each bracket cut into eight in one run, on {data.page(TITLES['tolerance'])})." if quick else
-         f"Settings: full report (Table 1 runs of 1000 s, time histories of 2000 s, 6 simulated speeds on "
-         f"{data.page(TITLES['amplitude'])}; U0 and 8 speeds clustered toward the ends of the stable range, "
-         f"each bracket cut into eight in one run, on {data.page(TITLES['tolerance'])})."),
+        (f"Settings: {'quick' if quick else 'full'} report (Table 1 runs of {rs.table_duration:g} s, time histories "
+         f"of {rs.history_duration:g} s, {rs.amplitude_speeds} simulated speeds on "
+         f"{data.page(TITLES['amplitude'])}; U0 and {rs.tolerance_speeds} speeds clustered toward the ends of the "
+         f"stable range, each bracket cut into eight in one run, on {data.page(TITLES['tolerance'])})."),
         f"Versions: workbench {__version__}, Python {platform.python_version()}, numpy {v('numpy')}, scipy "
         f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
         "Inputs: " + "; ".join(f"{x.name} from {file_label(x.source)}" for x in designs) + ".",

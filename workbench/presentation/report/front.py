@@ -9,6 +9,7 @@ from matplotlib.figure import (
 )
 
 from workbench._format import eigenvalue_text
+from workbench.constants import PAPER_T_C
 from workbench.linear.margins import KNOT
 from workbench.presentation import plots
 from workbench.presentation.report.analyses import ReportData
@@ -148,8 +149,8 @@ def _map_page(data: ReportData, number: int) -> Figure:
     ax = fig.add_axes([0.07, 0.09, 0.55, 0.80] if single else [0.07, 0.09 + 0.02 * len(designs) + 0.05,
                                                                 0.55, 0.80 - 0.02 * len(designs) - 0.05])
     if single:
-        plots.plot_map(bmaps[0], ax=ax, points={k: (u, 4.75) for k, u in PAPER_POINTS.items()},
-                       points_label="the paper's points a-e (T_C' = 4.75)")
+        plots.plot_map(bmaps[0], ax=ax, points={k: (u, PAPER_T_C) for k, u in PAPER_POINTS.items()},
+                       points_label=f"the paper's points a-e (T_C' = {PAPER_T_C:g})")
         _map_zoom(fig, data, bmaps[0])
     else:
         from workbench.synthesis.compare import Comparison

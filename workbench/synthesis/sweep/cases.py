@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench.constants import RUN_DURATION
 from workbench.errors import InputError
 from workbench.model.design import Design
 from workbench.synthesis.sweep.spec import SweepCase, SweepSpec, design_point, perturbed
@@ -60,7 +61,7 @@ def _analyse(d: Design, outputs: dict, K, nominal: Design) -> dict:
     if outputs.get("tolerance") and iv.ok:
         from workbench.timedomain.tolerance import disturbance_tolerance
 
-        s = disturbance_tolerance(d, n_speeds=outputs["tolerance"], duration=1000.0, K=K, cycles=False).smallest()
+        s = disturbance_tolerance(d, n_speeds=outputs["tolerance"], duration=RUN_DURATION, K=K, cycles=False).smallest()
         res["tolerance"] = {k: s[k] for k in ("min_theta_deg", "min_w", "limits")}
     if outputs.get("simulate"):
         from workbench.timedomain.simulate import simulate
