@@ -142,15 +142,16 @@ def test_to_toml_round_trips_every_field(tmp_path, name, desc, U0, z_GB, T_C, al
                                 C_D=C_D)
     from dataclasses import replace
 
+    from workbench.model.controllers import LQR, Explicit, Integral
     from workbench.model.design import LQRWeights
 
     if ctl == "K":
-        d = replace(d, K=(0.5, -1.25, 3.0, 0.01), provenance=(("from", 'a "quoted" \\ path'),
-                                                               ("certified", (0.5, 1.5))))
+        d = replace(d, controller=Explicit(K=(0.5, -1.25, 3.0, 0.01),
+                                           provenance=(("from", 'a "quoted" \\ path'), ("certified", (0.5, 1.5)))))
     elif ctl == "lqr":
-        d = replace(d, lqr=LQRWeights(Q=(1.0, 0.0, 2.5, 3.0), R=10.0))
+        d = replace(d, controller=LQR(LQRWeights(Q=(1.0, 0.0, 2.5, 3.0), R=10.0)))
     elif ctl == "integral":
-        d = replace(d, integral=True)
+        d = replace(d, controller=Integral())
     d = replace(d, report_studies=tuple(studies))
     path = tmp_path / "x.toml"
     path.write_text(d.to_toml("a header\nwith two lines", path=path), encoding="utf-8")

@@ -18,6 +18,7 @@ import pytest
 from workbench.bifurcation.maps import bifurcation_map
 from workbench.linear.crossings import find_crossings
 from workbench.model.control_law import CONTROLLABILITY_LIMIT, controllability_condition, design_gains
+from workbench.model.controllers import Explicit
 from workbench.model.design import load_design
 from workbench.model.dynamics import reduced_model
 from workbench.model.plant import closed_loop_matrix
@@ -42,7 +43,7 @@ def _random_cases(n: int, seed: int):
             continue
         if rng.random() < 0.35:  # explicit gains: the placement, perturbed (often unstable)
             K = design_gains(d) * np.exp(rng.normal(0.0, 0.6, 4)) * np.where(rng.random(4) < 0.1, -1, 1)
-            d = dataclasses.replace(d, K=tuple(float(k) for k in K))
+            d = dataclasses.replace(d, controller=Explicit(K=tuple(float(k) for k in K)))
         out.append(d)
     return out
 

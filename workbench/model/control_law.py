@@ -285,67 +285,88 @@ def checked_gains(design, K) -> np.ndarray:
 
 @checked(design=is_design, T_C_prime=optional(T_C_PRIME))
 def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:
-    """The gains a design uses: its explicit ``[controller] K`` or its LQR if it has one
-    and no T_C' is asked for, else pole placement of all four poles at -1/T_C at U0.
-    With ``T_C_prime`` and a controller of its own, the member of its family at that
-    T_C' (see :func:`family_gains`)."""
+    """The gains a design flies with, from its controller (``design.controller``).
+
+    Parameters
+    ----------
+    design : Design
+        The design; its controller says how the gains are found.
+    T_C_prime : float, optional
+        Another T_C' (dimensionless) than the design's: the member of a computed
+        controller's family at that T_C' (pole placement for explicit gains, which
+        belong to no other T_C'; see :class:`~workbench.model.controllers.Explicit`).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_states,)
+        K (SI, delta = -K x; theta rad, w m/s, q rad/s, z m[, z_I m s]).
+    """
     from workbench.model.dynamics import reduced_model
 
-    if T_C_prime is None and design.K is not None:
-        return np.array(design.K, dtype=float)
+    c = design.controller
+    if T_C_prime is None and isinstance(c, _explicit()):
+        return c.gains(None, design.U0, design.T_C)  # the numbers themselves: no model needed
     model = reduced_model(design)
-    if getattr(design, "lqr", None) is not None or getattr(design, "integral", False):
-        T = design.T_C if T_C_prime is None else T_C_prime
-        return family_gains(design, [T])[0]
-    T = design.T_C if T_C_prime is None else T_C_prime
-    return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
+    if T_C_prime is None:
+        return c.gains(model, design.U0, design.T_C)
+    return c.gains_at(model, design.U0, design.T_C, T_C_prime)
+
+
+def _explicit():
+    from workbench.model.controllers import Explicit
+
+    return Explicit
 
 
 def nominal_poles(design) -> np.ndarray:
-    """The closed-loop poles at U0 (1/s), sorted by real then imaginary part.
+    """The closed-loop poles at U0, sorted by real then imaginary part.
 
-    For pole placement these are the poles the design asks for, all four at -1/T_C:
-    the eigenvalues of A - B K computed in floating point scatter around a four-fold
-    root by about eps^(1/4) (a few per cent here), which says nothing about the design
-    (the tests check the closed-loop polynomial itself).  Explicit gains: eigenvalues.
+    For pole placement (with or without integral action) these are the poles the design
+    asks for, all at -1/T_C: the eigenvalues of A - B K computed in floating point
+    scatter around a four-fold root by about eps^(1/4) (a few per cent here), which says
+    nothing about the design (the tests check the closed-loop polynomial itself).
+    Explicit gains and LQR: the eigenvalues.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        One pole per state (1/s).
     """
     from workbench.model.dynamics import reduced_model
-    from workbench.model.plant import closed_loop_matrix
 
-    model = reduced_model(design)
-    if design.K is None and getattr(design, "lqr", None) is None:
-        n = 5 if getattr(design, "integral", False) else 4
-        return np.full(n, -design.U0 / (model.L * design.T_C), dtype=complex)
-    p = np.linalg.eigvals(closed_loop_matrix(model, design_gains(design), design.U0))
-    return np.array(sorted(p, key=lambda z: (z.real, z.imag)))
+    return design.controller.nominal_poles(reduced_model(design), design.U0, design.T_C)
 
 
 @checked(design=is_design, T_C_levels=finite_array(lo=0.01, hi=1.0e4))
 def family_gains(design, T_C_levels) -> np.ndarray:
-    """Gains (n, 4) of the design's family over ``T_C_levels`` (T_C', the rows of a map).
+    """The design's controller family over ``T_C_levels``: the rows of a map.
 
-    Pole placement: all four poles at -1/T_C.  A design with explicit gains keeps its
-    own nominal pole pattern, scaled in time: the poles at U0 are p_i T_C(design)/T_C',
-    so the family passes through the design's gains at its own T_C'.  An LQR design
-    scales its plane-angle weight: R (T_C'/T_C(design))^4 (a costlier plane slows the
-    loop, as a larger T_C' does), passing through the design's own LQR at its T_C'.
+    Pole placement: all poles at -1/T_C (five with integral action).  Explicit gains
+    keep their own nominal pole pattern, scaled in time: the poles at U0 are
+    p_i T_C(design)/T_C', so the family passes through the design's gains at its own
+    T_C'.  An LQR scales its plane-angle weight: R (T_C'/T_C(design))^4, passing
+    through the design's own LQR at its T_C'.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    T_C_levels : array_like of float
+        T_C' values (dimensionless), 0.01 to 1e4.
+
+    Returns
+    -------
+    numpy.ndarray, shape (len(T_C_levels), n_states)
+        One row of gains (SI) per level.
     """
     from workbench.model.dynamics import reduced_model
 
-    model = reduced_model(design)
-    T = np.asarray(T_C_levels, dtype=float)
-    lqr = getattr(design, "lqr", None)
-    if lqr is not None:
-        return lqr_gains(model, lqr.Q, lqr.R, design.U0, scale=(T / design.T_C) ** 4)
-    if getattr(design, "integral", False):  # five poles at -1/T_C, the fifth on the integral of z
-        return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L, 5))
-    if design.K is None:
-        return gains_for_polynomials(model, desired_coefficients(T, design.U0, model.L))
-    from workbench.model.plant import closed_loop_matrix
-
-    p0 = np.linalg.eigvals(closed_loop_matrix(model, design.K, design.U0))
-    coeffs = np.array([np.real(np.poly(p0 * design.T_C / t)) for t in T])
-    return gains_for_polynomials(model, coeffs)
+    return design.controller.family(reduced_model(design), design.U0, design.T_C, T_C_levels)
 
 
 @checked(design=is_design, U=optional(SPEED), K=optional(gains()), T_C=optional(T_C_PRIME))

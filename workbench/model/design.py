@@ -56,6 +56,8 @@ from typing import Any
 
 from workbench._checks import checked, optional, path_like, strings
 from workbench.errors import InputError
+from workbench.model import controllers
+from workbench.model.controllers import PROVENANCE_KEYS, LQRWeights  # noqa: F401  (re-exported: their old home)
 from workbench.model.vehicles import Vehicle, load_vehicle
 from workbench.model.vehicles._toml import as_float, as_str, check_keys, read_toml
 
@@ -68,32 +70,13 @@ _TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_
              "delta_sat", "C_D", "plane_scale", "map", "controller", "report"}
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
-_CONTROLLER_KEYS = {"type", "K", "Q", "R", "theta_max_deg", "w_max", "q_max_deg", "z_max", "delta_max_deg",
-                    "provenance"}
-#: Keys of ``[controller.provenance]``: where explicit gains came from (written by
-#: ``workbench optimize --save``), each with its type.
-PROVENANCE_KEYS = {"method": str, "from": str, "from_sha256": str, "workbench": str, "date": str,
-                   "certified": list, "verified": list, "objective": str}
-CONTROLLER_TYPES = ("pole_placement", "explicit", "lqr", "integral")
+_CONTROLLER_KEYS = controllers.KEYS
+CONTROLLER_TYPES = tuple(controllers.TYPES)
 DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report"})) + (
     "map.u_ratio", "map.T_C", "map.levels", "report.studies") + tuple(
     f"controller.{k}" for k in sorted(_CONTROLLER_KEYS))
 
 
-@dataclass(frozen=True)
-class LQRWeights:
-    """LQR weights J = int (x^T Q x + R delta^2) dt for x = (theta, w, q, z) in SI.
-
-    ``rule`` says where they came from: "Q, R" (given) or "bryson" (from the largest
-    acceptable excursions in ``maxima``, Q_ii = 1/max_i^2, R = 1/delta_max^2)."""
-
-    Q: tuple[float, float, float, float]
-    R: float
-    rule: str = field(default="Q, R", compare=False)
-    maxima: tuple = field(default=(), compare=False)
-
-    def to_dict(self) -> dict:
-        return {"Q": list(self.Q), "R": self.R, "rule": self.rule, "maxima": dict(self.maxima)}
 #: Physically sensible bounds of the design parameters (see the table above).  Outside
 #: them the gains overflow or the closed loop is degenerate in double precision.
 U0_RANGE = (0.1, 25.0)          # m/s
@@ -153,17 +136,7 @@ def key_table() -> tuple[tuple[str, str, str, str, str], ...]:
         "report.studies": ("--", "[]", "list from " + ", ".join(REPORT_STUDIES), "extra report pages"),
         "controller.type": ("--", "pole_placement (explicit if K is given)", ", ".join(CONTROLLER_TYPES),
                             "the kind of autopilot"),
-        "controller.K": ("SI", "--", "4 finite gains, |K| <= 1e12, K[3] != 0",
-                         "explicit gains, delta = -K x with x = (theta, w, q, z)"),
-        "controller.Q": ("SI", "--", "4 weights from 0 to 1e12, Q[3] > 0", "LQR state weights (with R)"),
-        "controller.R": ("1/rad^2", "--", "1e-12 to 1e12", "LQR input weight (with Q)"),
-        "controller.theta_max_deg": ("deg", "5", "> 0, <= 1e6", "Bryson's rule: largest acceptable pitch"),
-        "controller.w_max": ("m/s", "not weighted", "> 0, <= 1e6", "Bryson's rule: largest heave velocity"),
-        "controller.q_max_deg": ("deg/s", "not weighted", "> 0, <= 1e6", "Bryson's rule: largest pitch rate"),
-        "controller.z_max": ("m", "1", "> 0, <= 1e6", "Bryson's rule: largest depth error"),
-        "controller.delta_max_deg": ("deg", "delta_sat", "> 0, <= 1e6", "Bryson's rule: largest plane angle"),
-        "controller.provenance": ("--", "--", "table: " + ", ".join(sorted(PROVENANCE_KEYS)),
-                                  "where explicit gains came from (written by optimize --save)"),
+        **{f"controller.{k}": row for cls in controllers.TYPES.values() for k, row in cls.KEYS.items()},
     }
     return tuple((k, *rows[k]) for k in DESIGN_KEYS)
 
@@ -208,11 +181,9 @@ class Design:
     levels: int = MAP_LEVELS
     description: str = ""
     source: str = "built-in"
-    K: tuple[float, float, float, float] | None = None
+    #: the depth autopilot, one of :data:`workbench.model.controllers.TYPES` (its values)
+    controller: controllers.Controller = field(default_factory=controllers.PolePlacement)
     report_studies: tuple[str, ...] = ()
-    lqr: LQRWeights | None = None
-    integral: bool = False  # integral action on depth: a fifth state, five poles at -1/T_C
-    provenance: tuple = ()  # explicit gains: (key, value) pairs of [controller.provenance]
     #: The keys given by ``--set`` (errors found later name ``--set`` for them, not the file).
     overridden: frozenset = field(default=frozenset(), compare=False)
 
@@ -222,17 +193,33 @@ class Design:
 
     @property
     def controller_type(self) -> str:
-        """"lqr", "explicit", "integral" or "pole_placement"."""
-        if self.lqr is not None:
-            return "lqr"
-        if self.K is not None:
-            return "explicit"
-        return "integral" if self.integral else "pole_placement"
+        """The ``[controller] type``: "pole_placement", "explicit", "lqr" or "integral"."""
+        return self.controller.TYPE
 
     @property
     def n_states(self) -> int:
         """States of the closed loop: 4 (theta, w, q, z), 5 with integral action (z_I)."""
-        return 5 if self.integral else 4
+        return self.controller.n_states
+
+    @property
+    def K(self) -> tuple | None:
+        """Explicit gains (SI, delta = -K x), or None for a controller that computes its own."""
+        return self.controller.K if isinstance(self.controller, controllers.Explicit) else None
+
+    @property
+    def lqr(self) -> controllers.LQRWeights | None:
+        """An LQR controller's weights, or None."""
+        return self.controller.weights if isinstance(self.controller, controllers.LQR) else None
+
+    @property
+    def integral(self) -> bool:
+        """Integral action on depth (a fifth state z_I)."""
+        return self.n_states == 5
+
+    @property
+    def provenance(self) -> tuple:
+        """Explicit gains' ``[controller.provenance]`` as (key, value) pairs; () otherwise."""
+        return getattr(self.controller, "provenance", ())
 
     @property
     def T_C_seconds(self) -> float:
@@ -246,16 +233,11 @@ class Design:
         """
         raw = self.to_dict()
         raw.pop("source")
-        K = raw.pop("K")
-        ctl = raw.pop("controller")
-        if K is not None:
-            raw["controller"] = {"K": K}
-            if "provenance" in ctl:
-                raw["controller"]["provenance"] = ctl["provenance"]
-        elif ctl["type"] == "lqr":
-            raw["controller"] = {"type": "lqr", "Q": ctl["Q"], "R": ctl["R"]}
-        elif ctl["type"] == "integral":
-            raw["controller"] = {"type": "integral"}
+        raw.pop("K")
+        raw.pop("controller")
+        ctl = self.controller.table()
+        if ctl:
+            raw["controller"] = ctl
         if not raw["report"]["studies"]:
             raw.pop("report")
         raw["vehicle"] = self.vehicle_spec
@@ -292,15 +274,7 @@ class Design:
             "T_C": self.T_C, "x_GB": self.x_GB, "delta_sat": self.delta_sat, "C_D": self.C_D,
             "plane_scale": self.plane_scale,
         }
-        ctl: dict[str, Any] = {}
-        if self.K is not None:
-            ctl = {"K": [float(k) for k in self.K]}
-            if self.provenance:
-                ctl["provenance"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.provenance}
-        elif self.integral:
-            ctl = {"type": "integral"}
-        elif self.lqr is not None:
-            ctl = {"type": "lqr", "Q": [float(q) for q in self.lqr.Q], "R": float(self.lqr.R)}
+        ctl = self.controller.table()
         if ctl:
             raw["controller"] = ctl
         if self.report_studies:
@@ -341,9 +315,7 @@ class Design:
                     "levels": self.levels},
             "K": None if self.K is None else list(self.K),
             "report": {"studies": list(self.report_studies)},
-            "controller": {"type": self.controller_type, **(self.lqr.to_dict() if self.lqr else {}),
-                           **({"provenance": {k: (list(v) if isinstance(v, tuple) else v)
-                                              for k, v in self.provenance}} if self.provenance else {})},
+            "controller": self.controller.to_dict(),
         }
 
 
@@ -396,87 +368,6 @@ def parse_override(text: str) -> tuple[str, Any]:
     if _depth(value) > MAX_DEPTH:
         raise InputError(f"nested more deeply than {MAX_DEPTH} levels", source="--set", key=key)
     return key, value
-
-
-def _controller(ctl, *, source: str, src, delta_sat: float):
-    """(K, LQRWeights) from the [controller] table, every key checked."""
-    if not isinstance(ctl, dict):
-        raise InputError("must be a table", source=source, key="controller")
-    check_keys(ctl, _CONTROLLER_KEYS, (), source=source, prefix="controller.")
-    kind = ctl.get("type", "explicit" if "K" in ctl else "pole_placement")
-    if kind not in CONTROLLER_TYPES:
-        raise InputError(f"must be one of {', '.join(CONTROLLER_TYPES)}", source=src("controller.type"),
-                         key="controller.type", value=kind)
-    allowed = {"pole_placement": {"type"}, "explicit": {"type", "K", "provenance"}, "integral": {"type"},
-               "lqr": _CONTROLLER_KEYS - {"K", "provenance"}}[kind]
-    extra = sorted(set(ctl) - allowed)
-    if extra:
-        raise InputError(f"does not apply to {'an' if kind[0] in 'aeiou' else 'a'} {kind} controller (its keys: "
-                         f"{', '.join(sorted(allowed))})",
-                         source=src(f"controller.{extra[0]}"), key=f"controller.{extra[0]}", value=ctl[extra[0]])
-    K = None
-    if kind == "explicit":
-        if "K" not in ctl:
-            raise InputError("an explicit controller needs its gains K = [theta, w, q, z]",
-                             source=source, key="controller.K")
-        ksrc = src("controller.K")
-        Kraw = ctl["K"]
-        if not isinstance(Kraw, list) or len(Kraw) != 4:
-            raise InputError("must be a list of 4 gains [theta, w, q, z] (delta = -K x, SI)",
-                             source=ksrc, key="controller.K", value=Kraw)
-        K = tuple(as_float(v, source=ksrc, key="controller.K") for v in Kraw)
-        if K[3] == 0.0:
-            raise InputError("the depth gain K[3] must not be 0: without depth feedback the closed "
-                             "loop keeps an eigenvalue at 0 at every speed (z enters no other "
-                             "equation)", source=ksrc, key="controller.K", value=Kraw)
-        if max(abs(k) for k in K) > 1e12:
-            raise InputError("gains must be at most 1e12 in magnitude (SI)", source=ksrc,
-                             key="controller.K", value=Kraw)
-    lqr = None
-    if kind == "lqr":
-        lqr = _lqr_weights(ctl, src=src, delta_sat=delta_sat)
-    return K, lqr, kind == "integral"
-
-
-def _lqr_weights(ctl: dict, *, src, delta_sat: float) -> LQRWeights:
-    given = [k for k in ("Q", "R") if k in ctl]
-    rule_keys = [k for k in ("theta_max_deg", "w_max", "q_max_deg", "z_max", "delta_max_deg") if k in ctl]
-    if given and rule_keys:
-        raise InputError("give either Q and R or Bryson's maxima, not both", source=src(f"controller.{given[0]}"),
-                         key=f"controller.{given[0]}", value=ctl[given[0]])
-    if given:
-        if len(given) < 2:
-            missing = ({"Q", "R"} - set(given)).pop()
-            raise InputError("Q and R go together", source=src(f"controller.{missing}"), key=f"controller.{missing}")
-        qsrc = src("controller.Q")
-        Q = ctl["Q"]
-        if not isinstance(Q, list) or len(Q) != 4:
-            raise InputError("must be a list of 4 diagonal weights [theta, w, q, z] >= 0 (SI)", source=qsrc,
-                             key="controller.Q", value=Q)
-        Q = tuple(as_float(v, source=qsrc, key="controller.Q") for v in Q)
-        if any(q < 0 or q > 1e12 for q in Q):
-            raise InputError("weights must be from 0 to 1e12", source=qsrc, key="controller.Q", value=ctl["Q"])
-        if Q[3] == 0.0:
-            raise InputError("the depth weight Q[3] must be > 0: an unweighted depth leaves the closed loop "
-                             "an eigenvalue at 0 (the LQR has no stabilising solution)", source=qsrc,
-                             key="controller.Q", value=ctl["Q"])
-        R = as_float(ctl["R"], source=src("controller.R"), key="controller.R")
-        if not 1e-12 <= R <= 1e12:
-            raise InputError("must be from 1e-12 to 1e12 (1/rad^2)", source=src("controller.R"),
-                             key="controller.R", value=ctl["R"])
-        return LQRWeights(Q=Q, R=R)
-    maxima = {"theta_max_deg": 5.0, "z_max": 1.0, "delta_max_deg": math.degrees(delta_sat)}
-    for k in rule_keys:
-        v = as_float(ctl[k], source=src(f"controller.{k}"), key=f"controller.{k}")
-        if not 1e-6 <= v <= 1e6:  # 1/max^2 stays a finite weight the Riccati solver can take
-            raise InputError("must be from 1e-6 to 1e6 (the largest acceptable excursion)",
-                             source=src(f"controller.{k}"), key=f"controller.{k}", value=ctl[k])
-        maxima[k] = v
-    inv2 = lambda v: 1.0 / (v * v)  # noqa: E731
-    Q = (inv2(math.radians(maxima["theta_max_deg"])), inv2(maxima["w_max"]) if "w_max" in maxima else 0.0,
-         inv2(math.radians(maxima["q_max_deg"])) if "q_max_deg" in maxima else 0.0, inv2(maxima["z_max"]))
-    return LQRWeights(Q=Q, R=inv2(math.radians(maxima["delta_max_deg"])), rule="bryson",
-                      maxima=tuple(sorted(maxima.items())))
 
 
 def _apply_overrides(raw: dict, overrides: list[str]) -> set[str]:
@@ -559,9 +450,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
     if isinstance(levels, bool) or not isinstance(levels, int) or not 2 <= levels <= 20000:
         raise InputError("must be a whole number from 2 to 20000", source=msrc("levels"),
                          key="map.levels", value=levels)
-    K, lqr, integral = _controller(raw.get("controller", {}), source=source, src=src, delta_sat=delta_sat)
-    provenance = _provenance(raw.get("controller", {}).get("provenance") if isinstance(raw.get("controller"), dict)
-                             else None, src=src("controller.provenance"))
+    controller = controllers.from_table(raw.get("controller", {}), source=source, src=src, delta_sat=delta_sat)
     rep = raw.get("report", {})
     if not isinstance(rep, dict):
         raise InputError("must be a table", source=source, key="report")
@@ -571,8 +460,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
     if not isinstance(studies, list) or any(s_ not in REPORT_STUDIES for s_ in studies):
         raise InputError(f"must be a list of study names from {', '.join(REPORT_STUDIES)}",
                          source=rsrc, key="report.studies", value=studies)
-    return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, K=K, lqr=lqr,
-                  integral=integral, provenance=provenance,
+    return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, controller=controller,
                   report_studies=tuple(studies),
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
@@ -586,35 +474,6 @@ def _toml_value(v) -> str:
 
         return json.dumps(v)  # JSON's escapes are TOML's basic-string escapes
     return "[" + ", ".join(repr(float(x)) for x in v) + "]"
-
-
-def _provenance(table, *, src: str) -> tuple:
-    """The (key, value) pairs of ``[controller.provenance]``, every key and type checked
-    (strings; ``certified`` and ``verified`` are [lo, hi] ranges of U/U0)."""
-    if table is None:
-        return ()
-    if not isinstance(table, dict):
-        raise InputError("must be a table", source=src, key="controller.provenance", value=table)
-    check_keys(table, set(PROVENANCE_KEYS), (), source=src, prefix="controller.provenance.")
-    out = []
-    for k in sorted(table):
-        v = table[k]
-        key = f"controller.provenance.{k}"
-        if PROVENANCE_KEYS[k] is str:
-            out.append((k, as_str(v, source=src, key=key)))
-        else:
-            def finite(x):
-                try:
-                    return math.isfinite(float(x))
-                except OverflowError:  # an integer too large for a float
-                    return False
-
-            ok = isinstance(v, list) and len(v) == 2 and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and finite(x) for x in v)
-            if not ok or v[0] > v[1]:
-                raise InputError("must be [lo, hi] (U/U0, finite, lo <= hi)", source=src, key=key, value=v)
-            out.append((k, (float(v[0]), float(v[1]))))
-    return tuple(out)
 
 
 def _range(value: Any, *, source: str, key: str, hi: float, lo: float = 0.0) -> tuple[float, float]:

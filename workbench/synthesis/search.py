@@ -432,9 +432,11 @@ def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str
               f"from {d.source}.  Verified stable for U/U0 in [{iv[0]:.6g}, {iv[1]:.6g}] (exact crossings);\n"
               f"LMI-certified for [{result.certified[0]:.6g}, {result.certified[1]:.6g}].  T_C is the nominal\n"
               f"decay floor the search used (poles at U0 decay at least as fast as 1/T_C).")
-    out = replace(d, name=f"{d.name}-optimized", K=tuple(float(k) for k in K),
-                  description=f"{d.description or d.name}, gains from the robust gain search",
-                  provenance=provenance(result, which))
+    from workbench.model.controllers import Explicit
+
+    out = replace(d, name=f"{d.name}-optimized",
+                  controller=Explicit(K=tuple(float(k) for k in K), provenance=provenance(result, which)),
+                  description=f"{d.description or d.name}, gains from the robust gain search")
     text = out.to_toml(header, path=path)
     from workbench._atomic import atomic_write
 

@@ -248,25 +248,7 @@ def verdict(design: Design, cs) -> str:
 
 def _controller_text(d: Design) -> str:
     """What kind of controller a design has, in a few words."""
-    if d.controller_type == "lqr":
-        w = d.lqr
-        if w.rule == "bryson":
-            m = dict(w.maxima)
-            parts = [f"theta {m['theta_max_deg']:g} deg", f"z {m['z_max']:g} m"]
-            parts += [f"w {m['w_max']:g} m/s"] if "w_max" in m else []
-            parts += [f"q {m['q_max_deg']:g} deg/s"] if "q_max_deg" in m else []
-            return f"LQR, Bryson's rule ({', '.join(parts)}, plane {m['delta_max_deg']:.3g} deg)"
-        return "LQR with the file's Q and R"
-    if d.controller_type == "explicit":
-        p = dict(d.provenance)
-        if "method" in p:
-            how = {"lmi": "LMI search", "direct_search": "direct search"}.get(p["method"], p["method"])
-            cert = f", certified U/U0 {p['certified'][0]:.3g}-{p['certified'][1]:.3g}" if "certified" in p else ""
-            return f"explicit, from workbench optimize ({how}{cert})"
-        return "explicit, from the file"
-    if d.controller_type == "integral":
-        return "integral action, 5 poles at -1/T_C"
-    return "pole placement at -1/T_C"
+    return d.controller.text()
 
 
 def _margin_sentence(data: ReportData) -> str:
