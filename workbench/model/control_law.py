@@ -83,10 +83,25 @@ class ControlLaw:
 
 @checked(T_C_prime=finite_array(lo=0.01, hi=1.0e4), U0=SPEED, L=real(0.01, 1000.0, unit='m'), n=one_of(4, 5))
 def desired_coefficients(T_C_prime, U0: float, L: float, n: int = 4) -> np.ndarray:
-    """Coefficients [1, 4a, 6a^2, 4a^3, a^4] of (s + a)^4 with a = U0 / (L T_C') (1/s)
-    (of (s + a)^n for ``n`` states: 5 with integral action).
+    """Coefficients of (s + a)^n with a = U0 / (L T_C') (1/s): all n poles at -1/T_C.
 
-    ``T_C_prime`` may be an array; the result then has shape (m, n + 1).
+    [1, 4a, 6a^2, 4a^3, a^4] for four states; (s + a)^5 with integral action.
+
+    Parameters
+    ----------
+    T_C_prime : float or array_like
+        Dimensionless time constant(s) T_C'.
+    U0 : float
+        Design speed (m/s).
+    L : float
+        Vehicle length (m).
+    n : int
+        Number of poles (4, or 5 with integral action).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n + 1,) or (m, n + 1)
+        Monic coefficients, highest power first (eqn 15); one row per T_C' of an array.
     """
     from math import comb
 
@@ -98,8 +113,20 @@ def controllability_condition(model: ReducedModel, U0: float | None = None) -> f
     """Condition number of the dimensionless controllability matrix at U0.
 
     The states are scaled by (1, U0, U0/L, L) and time by L/U0 so that the number does
-    not depend on the units; it is infinite at the stern-plane reversal speed, where
-    the plant loses controllability.
+    not depend on the units; it is infinite at the stern-plane reversal speed, where the
+    plant loses controllability.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    U0 : float, optional
+        Speed (m/s); default the model's.
+
+    Returns
+    -------
+    float
+        cond(C) in the 2-norm (dimensionless); compare with ``CONTROLLABILITY_LIMIT``.
     """
     U0 = model.U0 if U0 is None else U0
     _, A0h, A1h, bh = dimensionless_parts(model, U0)
@@ -109,7 +136,22 @@ def controllability_condition(model: ReducedModel, U0: float | None = None) -> f
 
 
 def ackermann_rows(model: ReducedModel, U0: float | None = None, n: int = 4) -> np.ndarray:
-    """Rows R_k = e_4^T C^-1 A^k, k = 0..4, of Ackermann's formula at U0; shape (5, 4).
+    """Rows R_k = e_n^T C^-1 A^k, k = 0..n, of Ackermann's formula at U0.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    U0 : float, optional
+        Design speed (m/s); default the model's.
+    n : int
+        States (4, or 5 with integral action).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n + 1, n)
+        The rows (read-only: cached and shared); K = sum_k alpha_k R_k for the desired
+        polynomial's coefficients alpha_k.
 
     Raises
     ------
@@ -142,11 +184,25 @@ def _ackermann_rows(model: ReducedModel, U0: float, n: int = 4) -> np.ndarray:
 
 
 def ackermann_gains(A, B, coefficients) -> np.ndarray:
-    """Ackermann's formula for one input: K = e_n^T C^-1 phi(A), with C the
-    controllability matrix of (A, B) and phi the monic desired polynomial
-    ``coefficients`` [1, a_{n-1}, ..., a_0] (eqn 15), so that eig(A - B K) are its
-    roots.  Used where the plant is not the level one (the trimmed equilibrium of
-    Section 5.3); it places a repeated pole, which ``control.place`` refuses.
+    """Ackermann's formula for one input: K = e_n^T C^-1 phi(A), so that eig(A - B K) are phi's roots.
+
+    C is the controllability matrix of (A, B) and phi the monic desired polynomial (eqn 15).
+    Used where the plant is not the level one (the trimmed equilibrium of Section 5.3); it
+    places a repeated pole, which ``control.place`` refuses.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix (1/s).
+    B : array_like, shape (n,) or (n, 1)
+        Input column (per rad of plane angle).
+    coefficients : array_like, shape (n + 1,)
+        The desired polynomial [1, a_(n-1), ..., a_0], highest power first.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The gains (SI, delta = -K x).
 
     Raises
     ------
@@ -172,12 +228,17 @@ def gains_for_polynomials(model: ReducedModel, coefficients, U0: float | None = 
 
     Parameters
     ----------
-    coefficients : array_like, shape (5,) or (n, 5)
-        Monic desired polynomials [1, alpha_3, alpha_2, alpha_1, alpha_0] (eqn 15).
+    model : ReducedModel
+        The plant.
+    coefficients : array_like, shape (n + 1,) or (m, n + 1)
+        Monic desired polynomials [1, alpha_(n-1), ..., alpha_0] (eqn 15), n = 4 or 5.
+    U0 : float, optional
+        Design speed (m/s); default the model's.
 
     Returns
     -------
-    numpy.ndarray, shape (4,) or (n, 4)
+    numpy.ndarray, shape (n,) or (m, n)
+        The gains (SI), one row per polynomial.
     """
     c = np.asarray(coefficients, dtype=float)
     R = ackermann_rows(model, U0, c.shape[-1] - 1)
@@ -195,12 +256,18 @@ def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
     Parameters
     ----------
     model : ReducedModel
+        The plant.
     T_C_prime : float, optional
         Dimensionless time constant T_C' = T_C U0 / L.
     coefficients : array_like, optional
         A general monic desired polynomial (eqn 15) instead of (s + 1/T_C)^4.
     U0 : float, optional
         Design speed (m/s); default ``model.U0``.
+
+    Returns
+    -------
+    ControlLaw
+        The gains with the speed and T_C' they were placed for.
     """
     U0 = model.U0 if U0 is None else U0
     if coefficients is None:
@@ -221,21 +288,27 @@ def pole_placement(model: ReducedModel, T_C_prime: float | None = None, *,
 @checked(model=is_model, Q=weights, R=real(0.0, lo_open=True), U0=optional(SPEED),
          scale=finite_array(lo=0.0, lo_open=True))
 def lqr_gains(model: ReducedModel, Q, R: float, U0: float | None = None, *, scale=1.0) -> np.ndarray:
-    """LQR gains at U0: K = R^-1 B^T P with P the stabilising solution of the Riccati
-    equation A^T P + P A - P B R^-1 B^T P + Q = 0 (as python-control's ``lqr``).
+    """LQR gains at U0: K = R^-1 B^T P, P the stabilising solution of the Riccati equation.
+
+    A^T P + P A - P B R^-1 B^T P + Q = 0, as python-control's ``lqr``.
 
     Parameters
     ----------
     model : ReducedModel
         The plant.
-    U0 : float, optional
-        Design speed (m/s; default the model's).
     Q : array_like (4,) or (4, 4)
         State weight (diagonal, or a matrix), SI units of (theta, w, q, z).
     R : float
         Plane-angle weight (1/rad^2).
+    U0 : float, optional
+        Design speed (m/s; default the model's).
     scale : float or array (n,)
         Multiplies R (a family of designs, one gain row per value).
+
+    Returns
+    -------
+    numpy.ndarray, shape (4,) or (n, 4)
+        The gains (SI), one row per value of ``scale`` when it is an array.
 
     Raises
     ------
@@ -252,10 +325,33 @@ def lqr_gains(model: ReducedModel, Q, R: float, U0: float | None = None, *, scal
 
 
 def riccati_gains(A, B, Q, R: float, *, U0: float | None = None) -> np.ndarray:
-    """K = R^-1 B^T P for the stabilising solution P of A^T P + P A - P B R^-1 B^T P + Q = 0
-    (single input): the one Riccati solve behind every LQR gain (design speed, map
-    rows, trim).  ``Q`` is a diagonal (n,) or a matrix; ``U0`` (m/s) only names the
-    speed in the error."""
+    """K = R^-1 B^T P for the stabilising solution P of A^T P + P A - P B R^-1 B^T P + Q = 0.
+
+    The one Riccati solve behind every LQR gain (design speed, map rows, trim), single input.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix (1/s).
+    B : array_like, shape (n, 1)
+        Input matrix (per rad of plane angle).
+    Q : array_like, shape (n,) or (n, n)
+        State weight, a diagonal or a matrix (SI).
+    R : float
+        Input weight (1/rad^2).
+    U0 : float, optional
+        Only names the speed (m/s) in the error.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The gains (SI, delta = -K x).
+
+    Raises
+    ------
+    UncontrollableError
+        Where no stabilising solution exists.
+    """
     from scipy.linalg import solve_continuous_are
 
     Q = np.asarray(Q, dtype=float)
@@ -272,8 +368,25 @@ def riccati_gains(A, B, Q, R: float, *, U0: float | None = None) -> np.ndarray:
 
 
 def checked_gains(design, K) -> np.ndarray:
-    """``K`` as an array, refused in one line unless it has one gain per state of the
-    design (4, or 5 with integral action)."""
+    """``K`` as an array, refused in one line unless it has one gain per state of the design.
+
+    Parameters
+    ----------
+    design : Design
+        The design (4 states, or 5 with integral action).
+    K : array_like
+        Gains (SI, delta = -K x).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_states,)
+        The gains as floats.
+
+    Raises
+    ------
+    InputError
+        If the number of gains is not the design's number of states.
+    """
     from workbench.errors import InputError
 
     K = np.asarray(K, dtype=float).ravel()
@@ -371,24 +484,25 @@ def family_gains(design, T_C_levels) -> np.ndarray:
 
 @checked(design=is_design, U=optional(SPEED), K=optional(gains()), T_C=optional(T_C_PRIME))
 def closed_loop_ss(design, U: float | None = None, *, K=None, T_C: float | None = None):
-    """The linear closed loop x' = (A(U) - B(U) K) x + e_w d_w as a python-control
-    :class:`control.StateSpace`.
+    """The linear closed loop x' = (A(U) - B(U) K) x + e_w d_w as a python-control :class:`control.StateSpace`.
 
     Parameters
     ----------
     design : Design
+        The design (its plant and, unless ``K`` is given, its gains).
     U : float, optional
         Speed (m/s); default U0.
     K : array_like, optional
         Gains (delta = -K x, SI; 4, or 5 with integral action); default the design's.
     T_C : float, optional
-        T_C' of the design's controller family instead of its own.
+        T_C' (dimensionless) of the design's controller family instead of its own.
 
     Returns
     -------
     control.StateSpace
         States and outputs ``theta, w, q, z`` (and ``z_I``); input ``d_w``, a heave
-        acceleration (m/s^2) added to w', the same input as :func:`..nonlinear.closed_loop_system`.
+        acceleration (m/s^2) added to w', the same input as
+        :func:`workbench.model.nonlinear.closed_loop_system`.
     """
     import control
 

@@ -321,7 +321,18 @@ class Design:
 
 @checked(overrides=optional(strings))
 def default_design(overrides: list[str] | None = None) -> Design:
-    """The built-in baseline design, with ``KEY=VALUE`` overrides applied."""
+    """The built-in baseline design (the seed paper's Fig. 2), with overrides applied.
+
+    Parameters
+    ----------
+    overrides : list of str, optional
+        ``"KEY=VALUE"`` strings, as for :func:`load_design`.
+
+    Returns
+    -------
+    Design
+        The baseline design.
+    """
     raw = dict(BASELINE)
     over = _apply_overrides(raw, overrides or [])
     return _build(raw, source="built-in", overridden=over, base=Path.cwd())
@@ -338,6 +349,16 @@ def load_design(path: str | Path | None = None, overrides: list[str] | None = No
     overrides : list of str, optional
         ``"KEY=VALUE"`` strings (the CLI's ``--set``); VALUE is read as a TOML value
         (``0.12``, ``[0.1, 2.0]``) or else as a string (``vehicle=npsauv``).
+
+    Returns
+    -------
+    Design
+        The validated design, its vehicle loaded.
+
+    Raises
+    ------
+    InputError
+        On the first key or value that is not allowed (file, key, value, what is allowed).
     """
     if path is None:
         return default_design(overrides)
@@ -349,7 +370,23 @@ def load_design(path: str | Path | None = None, overrides: list[str] | None = No
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """Split ``"KEY=VALUE"`` into a known key and a typed value."""
+    """Split ``"KEY=VALUE"`` into a known key and a typed value.
+
+    Parameters
+    ----------
+    text : str
+        One ``--set`` argument.
+
+    Returns
+    -------
+    (str, object)
+        The key and its value, read as TOML (a number, list or table) or else as a string.
+
+    Raises
+    ------
+    InputError
+        If there is no ``=`` or the key is not a design key.
+    """
     if "=" not in text:
         raise InputError("expected KEY=VALUE", source="--set", value=text)
     key, _, val = text.partition("=")

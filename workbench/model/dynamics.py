@@ -107,10 +107,17 @@ def reduced_model(design: Design, *, allow_trim: bool = False) -> ReducedModel:
 
     Parameters
     ----------
+    design : Design
+        The design: its vehicle's coefficients, z_GB, alpha, plane_scale and delta_sat.
     allow_trim : bool
         Accept x_GB != 0.  The linear analysis about x = 0 (maps, exact crossings) is
         only valid for the level case; the trimmed case (Section 5.3) goes through
-        :mod:`workbench.analysis.trim`, which linearises about the pitched equilibrium.
+        :mod:`workbench.linear.trim`, which linearises about the pitched equilibrium.
+
+    Returns
+    -------
+    ReducedModel
+        The coefficients a_ij, b_ij, c_i of the plant and the vehicle's length L (m).
 
     Raises
     ------

@@ -51,7 +51,7 @@ class MathOps:
 
 
 def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0):
-    """Right-hand side without the cross-flow drag.
+    """Right-hand side without the cross-flow drag (eqns 1-4 with the control law, eqn 14).
 
     Parameters
     ----------
@@ -63,15 +63,18 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
     K : sequence of the same length as x
         Gains, delta = -K x.
     p : ReducedModel
+        The plant's reduced coefficients.
     delta_sat : float
         Saturation angle (rad) of eqn (21).
     ops : namespace with sin, cos, tanh
+        The functions for ``x``'s kind: numpy's, or the jets' (:mod:`workbench.numerics.jets`).
     k0 : float
         Feedforward plane angle (rad) of eqn (55), delta = -K x + k0 (trim, Section 5.3).
 
     Returns
     -------
-    list of 4 or 5: theta_dot, w_dot, q_dot, z_dot (and z_I_dot = z)
+    list of 4 or 5
+        theta_dot, w_dot, q_dot, z_dot (and z_I_dot = z), of ``x``'s kind.
     """
     theta, w, q, z = x[:4]
     delta = k0 - (theta * K[0] + w * K[1] + q * K[2] + z * K[3])
@@ -251,8 +254,26 @@ class ClosedLoop:
 
 def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = None,
                 drag: bool = True) -> ClosedLoop:
-    """The nonlinear closed loop at U = u_ratio U0 with the design's gains (or K, or
-    pole placement at T_C')."""
+    """The nonlinear closed loop at U = u_ratio U0 with the design's gains (or K, or pole placement at T_C').
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    u_ratio : float
+        Speed ratio U/U0.
+    K : array_like, optional
+        Gains (SI, delta = -K x; 4, or 5 with integral action); default the design's.
+    T_C : float, optional
+        T_C' (dimensionless) of the design's family instead of its own gains.
+    drag : bool
+        Include the cross-flow drag.
+
+    Returns
+    -------
+    ClosedLoop
+        Its right-hand side, plane angle, Jacobian and Taylor coefficients.
+    """
     from workbench.model.control_law import checked_gains, design_gains
 
     model = reduced_model(design)

@@ -36,8 +36,19 @@ def with_integral_state(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.nd
 def plant_parts(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(A0, A1, b) with A(U) = A0 + U A1 and B(U) = U^2 b[:, None].
 
-    ``n = 5`` appends the integral of the depth error, z_I' = z (m s): the plant of an
-    autopilot with integral action on depth (its fifth gain acts on z_I)."""
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant's reduced coefficients.
+    n : int
+        States: 4, or 5, which appends the integral of the depth error, z_I' = z (m s):
+        the plant of an autopilot with integral action on depth (its fifth gain acts on z_I).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, numpy.ndarray)
+        A0 (n, n) in 1/s, A1 (n, n) in 1/m, and b (n,): B's units divided by (m/s)^2.
+    """
     if n == 5:
         A0_, A1_, b_ = plant_parts(model)
         A0, b = with_integral_state(A0_, b_)
@@ -60,8 +71,17 @@ def plant_parts(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray
 
 
 def dimensionless_parts(model: ReducedModel, U0: float | None = None):
-    """The plant in dimensionless form about U0: states scaled by t = (1, U0, U0/L, L)
-    (x = diag(t) x_hat), time by L/U0, speed as u = U/U0.
+    """The plant in dimensionless form about U0.
+
+    States are scaled by t = (1, U0, U0/L, L) (x = diag(t) x_hat), time by L/U0, speed as
+    u = U/U0.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant's reduced coefficients.
+    U0 : float, optional
+        Design speed (m/s); default the model's.
 
     Returns
     -------
@@ -84,11 +104,22 @@ def dimensionless_parts(model: ReducedModel, U0: float | None = None):
 
 @checked(model=is_model, U=finite_array(lo=0.0, lo_open=True, hi=250.0), n=one_of(4, 5))
 def system_matrices(model: ReducedModel, U, n: int = 4):
-    """A(U) (4x4) and B(U) (4x1) of eqns (9)-(12) of the plant ``model`` (a
-    :class:`~workbench.dynamics.ReducedModel`) at speed U (m/s).
+    """A(U) and B(U) of eqns (9)-(12) of the plant at speed U.
 
-    ``U`` may be an array; then the results are stacked, shapes (m, 4, 4), (m, 4, 1).
-    ``n = 5``: with the integral of the depth error as a fifth state.
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant (:class:`~workbench.model.dynamics.ReducedModel`).
+    U : float or array_like
+        Speed(s) (m/s).
+    n : int
+        States: 4, or 5 with the integral of the depth error as a fifth state.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        A (n, n) in 1/s and B (n, 1) per rad of plane angle, stacked (m, n, n), (m, n, 1)
+        for an array of speeds.
     """
     A0, A1, b = plant_parts(model, n)
     U = np.asarray(U, dtype=float)
@@ -99,12 +130,21 @@ def system_matrices(model: ReducedModel, U, n: int = 4):
 
 @checked(model=is_model, K=finite_array((4, 5)), U=finite_array(lo=0.0, lo_open=True, hi=250.0))
 def closed_loop_matrix(model: ReducedModel, K, U):
-    """A(U) - B(U) K (1/s) for gains ``K`` (delta = -K x) of the plant ``model``
-    (a :class:`~workbench.dynamics.ReducedModel`).
+    """A(U) - B(U) K (1/s) for gains ``K`` (delta = -K x) of the plant ``model``.
 
-    ``U`` (m/s) and ``K`` (shape (..., n), n = 4, or 5 with integral action on depth)
-    broadcast against each other: the result has shape
-    ``broadcast(U.shape, K.shape[:-1]) + (n, n)``.
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant (:class:`~workbench.model.dynamics.ReducedModel`).
+    K : array_like, shape (..., n)
+        Gains (SI), n = 4, or 5 with integral action on depth.
+    U : float or array_like
+        Speed(s) (m/s); broadcasts against ``K.shape[:-1]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape broadcast(U.shape, K.shape[:-1]) + (n, n)
+        The closed-loop matrices (1/s).
     """
     K = np.asarray(K, dtype=float)
     A, B = system_matrices(model, U, K.shape[-1])

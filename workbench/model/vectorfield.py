@@ -201,7 +201,26 @@ class DivePlaneField:
 
 def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: bool = True,
                      k0: float = 0.0) -> DivePlaneField:
-    """The vector field of a design's closed loop (its gains, or pole placement at T_C')."""
+    """The vector field of a design's closed loop (its gains, or pole placement at T_C').
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    K : array_like, optional
+        Gains (SI, delta = -K x); default the design's.
+    T_C : float, optional
+        T_C' (dimensionless) of the design's family instead of its own gains.
+    drag : bool
+        Include the cross-flow drag.
+    k0 : float
+        Feedforward plane angle (rad), delta = -K x + k0 (trim, Section 5.3).
+
+    Returns
+    -------
+    DivePlaneField
+        f(X, u) and its exact Jacobian on arrays of states, u = U/U0 the parameter.
+    """
     from workbench.model.control_law import checked_gains, design_gains
 
     model = reduced_model(design)
@@ -269,7 +288,22 @@ class GainFamilyField:
 
 
 def gain_family_field(design: Design, u_ratio: float, *, drag: bool = True) -> GainFamilyField:
-    """The closed loop at U/U0 = ``u_ratio`` as a field in T_C' (see :class:`GainFamilyField`)."""
+    """The closed loop at U/U0 = ``u_ratio`` as a field in T_C' (see :class:`GainFamilyField`).
+
+    Parameters
+    ----------
+    design : Design
+        The design; its gain family gives the gains at each T_C'.
+    u_ratio : float
+        The fixed speed ratio U/U0.
+    drag : bool
+        Include the cross-flow drag.
+
+    Returns
+    -------
+    GainFamilyField
+        f(X, T_C') with the gains of the design's family at each T_C'.
+    """
     from workbench.model.control_law import family_gains
 
     return GainFamilyField(base=dive_plane_field(design, K=family_gains(design, [design.T_C])[0], drag=drag),

@@ -367,16 +367,21 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
                        other_hopf=()) -> BranchRun:
     """Follow the branch of periodic orbits born at a Hopf point.
 
+    The branch leaves the Hopf point along the critical eigenvector's cycle (the tangent
+    of the branch there is pure amplitude), so it has one direction.
+
     Parameters
     ----------
     field : VectorField
+        The vector field f(x, p) and its derivatives.
     p_hopf : float
         Parameter value of the Hopf point (the equilibrium is x = 0).
     omega : float
         Its frequency (rad per time unit of the field).
     scale : array (n,)
         Typical size of each state (the norm of the arclength condition uses x / scale).
-    settings : ContinuationSettings
+    settings : ContinuationSettings, optional
+        Mesh, tolerances and step control (default ``ContinuationSettings()``).
     p_range : (lo, hi)
         The window; the branch ends at its edge.
     stop_amplitude : callable(Orbit) -> bool, optional
@@ -384,8 +389,11 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
     other_hopf : sequence of float
         Parameter values of other Hopf points, where a branch may end (a bridge).
 
-    The branch leaves the Hopf point along the critical eigenvector's cycle (the
-    tangent of the branch there is pure amplitude), so it has one direction.
+    Returns
+    -------
+    BranchRun
+        The orbits, their Floquet multipliers and stability, the special points (LPC, PD,
+        NS) and why the branch ended.
     """
     s = settings or ContinuationSettings()
     scale = np.asarray(scale, dtype=float)
@@ -594,10 +602,28 @@ def _locate_fold(sysm: _System, Y_prev, tangent, ds, ref_dX, s: ContinuationSett
 
 
 def orbit_at(field, orbit: Orbit, p: float, *, scale, settings: ContinuationSettings | None = None):
-    """The orbit at parameter value exactly ``p``, corrected from a nearby ``orbit``
-    (natural-parameter Newton: the arclength condition replaced by p fixed).
+    """The orbit at parameter value exactly ``p``, corrected from a nearby ``orbit``.
 
-    Returns (Orbit, multipliers, stable) or None if Newton's method fails.
+    Natural-parameter Newton: the arclength condition is replaced by p fixed.
+
+    Parameters
+    ----------
+    field : VectorField
+        The vector field.
+    orbit : Orbit
+        A nearby orbit (the initial guess).
+    p : float
+        The parameter value wanted.
+    scale : array (n,)
+        Typical size of each state.
+    settings : ContinuationSettings, optional
+        Mesh and tolerances (default ``ContinuationSettings()``).
+
+    Returns
+    -------
+    (Orbit, numpy.ndarray, bool) or None
+        The orbit, its Floquet multipliers and whether it is stable; None if Newton's
+        method fails.
     """
     s = settings or ContinuationSettings()
     sysm = _System(field, orbit.mesh, np.asarray(scale, dtype=float), orbit.T)

@@ -65,8 +65,24 @@ class EnsembleResult:
 
 
 def step_for(ev, *, factor: float = 1.5, max_dt: float = 2.0, per_period: int = 24) -> np.ndarray:
-    """RK4 steps (s) for linearisations with eigenvalues ``ev`` (..., n): |lambda| dt <=
-    ``factor`` and at most 1/``per_period`` of the shortest period, at most ``max_dt``."""
+    """RK4 steps for linearisations with eigenvalues ``ev``.
+
+    Parameters
+    ----------
+    ev : numpy.ndarray, shape (..., n)
+        Eigenvalues (1/s).
+    factor : float
+        The largest |lambda| dt (RK4's stability region reaches 2.78 on the real axis).
+    max_dt : float
+        The largest step (s).
+    per_period : int
+        Steps per shortest period at least.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        The step (s) of each linearisation.
+    """
     ev = np.asarray(ev)
     lam = np.max(np.abs(ev), axis=-1)
     wmax = np.max(np.abs(ev.imag), axis=-1)
@@ -77,7 +93,22 @@ def step_for(ev, *, factor: float = 1.5, max_dt: float = 2.0, per_period: int = 
 
 
 def stable_step(field, u, **kwargs) -> float:
-    """A step for RK4 from the linearisation at x = 0 at the speed ratios ``u``."""
+    """A step for RK4 from the linearisation at x = 0 at the speed ratios ``u``.
+
+    Parameters
+    ----------
+    field : DivePlaneField
+        The field (its Jacobian at x = 0 gives the eigenvalues).
+    u : array_like
+        Speed ratios U/U0 of the runs.
+    **kwargs
+        Passed to :func:`step_for` (``factor``, ``max_dt``, ``per_period``).
+
+    Returns
+    -------
+    float
+        The smallest of the runs' steps (s).
+    """
     u = np.unique(np.atleast_1d(np.asarray(u, dtype=float)))
     ev = np.stack([np.linalg.eigvals(field.jac(np.zeros((field.n, 1)), float(ui))[0]) for ui in u])
     return float(np.min(step_for(ev, **kwargs)))
@@ -85,7 +116,7 @@ def stable_step(field, u, **kwargs) -> float:
 
 def integrate_ensemble(field, X0, u, duration: float, *, dt: float | None = None,
                        depth_limit: float = 100.0, K=None) -> EnsembleResult:
-    """Integrate x' = f(x, u_i) from X0[:, i] for every i, over ``duration`` seconds.
+    """Integrate x' = f(x, u_i) from X0[:, i] for every i over ``duration`` (RK4, all runs at once).
 
     Parameters
     ----------
@@ -104,6 +135,11 @@ def integrate_ensemble(field, X0, u, duration: float, *, dt: float | None = None
     K : array (4, N), optional
         One gain vector per run (a map's rows); default the field's gains.  Give ``dt``
         with it (the default step is computed for the field's gains).
+
+    Returns
+    -------
+    EnsembleResult
+        Whether each run departed and when, its end state, its last swings of theta, the step.
     """
     X = np.array(X0, dtype=float)
     u = np.broadcast_to(np.asarray(u, dtype=float), X.shape[1:]).copy()

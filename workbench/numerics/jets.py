@@ -20,7 +20,13 @@ ORDER = 3
 
 
 class Jet:
-    """A truncated power series in t (order ``len(c) - 1``) with array coefficients."""
+    """A truncated power series in t (order ``len(c) - 1``) with array coefficients.
+
+    Parameters
+    ----------
+    c : sequence of numpy.ndarray or float
+        The Taylor coefficients c_0, c_1, ... (the series is sum_k c_k t^k).
+    """
 
     __slots__ = ("c",)
     __array_priority__ = 100

@@ -20,7 +20,18 @@ __all__ = ["pmul", "peval", "pder", "hurwitz_h", "hurwitz_monomials", "lienard_c
 
 
 def permutation_sign(perm) -> int:
-    """The sign (+1 or -1) of a permutation of ``range(len(perm))``, by transpositions."""
+    """The sign of a permutation, by counting transpositions.
+
+    Parameters
+    ----------
+    perm : sequence of int
+        A permutation of ``range(len(perm))``.
+
+    Returns
+    -------
+    int
+        +1 for an even permutation, -1 for an odd one.
+    """
     s, p = 1, list(perm)
     for i in range(len(p)):
         while p[i] != i:
@@ -33,7 +44,18 @@ def permutation_sign(perm) -> int:
 # -- batched univariate polynomial helpers (coefficients low to high, last axis) ------
 
 def pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Products of stacked polynomials (coefficients ascending along the last axis)."""
+    """Products of stacked polynomials.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        Coefficients ascending along the last axis; the other axes broadcast.
+
+    Returns
+    -------
+    numpy.ndarray
+        The coefficients of a b, of length ``a.shape[-1] + b.shape[-1] - 1``.
+    """
     n = a.shape[-1] + b.shape[-1] - 1
     out = np.zeros(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]) + (n,))
     for i in range(a.shape[-1]):
@@ -42,7 +64,20 @@ def pmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def peval(c: np.ndarray, x) -> np.ndarray:
-    """Evaluate stacked polynomials c[..., k] x^k by Horner (x broadcasts with c[..., 0])."""
+    """Stacked polynomials evaluated by Horner's rule.
+
+    Parameters
+    ----------
+    c : numpy.ndarray
+        Coefficients c[..., k] of x^k, ascending along the last axis.
+    x : float, complex or array_like
+        Where to evaluate; broadcasts with ``c[..., 0]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        sum_k c[..., k] x^k, real or complex as ``c`` and ``x`` are.
+    """
     x = np.asarray(x)
     out = np.zeros(np.broadcast_shapes(c.shape[:-1], x.shape), dtype=np.result_type(c, x))
     for k in range(c.shape[-1] - 1, -1, -1):
@@ -51,20 +86,55 @@ def peval(c: np.ndarray, x) -> np.ndarray:
 
 
 def pder(c: np.ndarray) -> np.ndarray:
-    """Derivative of stacked polynomials."""
+    """Derivatives of stacked polynomials.
+
+    Parameters
+    ----------
+    c : numpy.ndarray
+        Coefficients ascending along the last axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        The coefficients of dc/dx, one fewer along the last axis.
+    """
     return c[..., 1:] * np.arange(1, c.shape[-1])
 
 
 def hurwitz_h(c: np.ndarray) -> np.ndarray:
-    """H(u) = c1 c2 c3 - c1^2 - c0 c3^2 for stacked closed-loop coefficients c[..., i, j]."""
+    """The Hopf polynomial H(u) = c1 c2 c3 - c1^2 - c0 c3^2 of a quartic loop.
+
+    Parameters
+    ----------
+    c : numpy.ndarray, shape (..., 4 or 5, deg)
+        Stacked closed-loop coefficients: c[..., i, j] is the coefficient of s^i u^j
+        (u = U/U0).
+
+    Returns
+    -------
+    numpy.ndarray
+        H's coefficients in u, ascending along the last axis.
+    """
     c0, c1, c2, c3 = (c[..., i, :] for i in range(4))
     return pmul(pmul(c1, c2), c3) - np.pad(pmul(c1, c1), [(0, 0)] * (c.ndim - 2) + [(0, 6)]) \
         - pmul(c0, pmul(c3, c3))
 
 
 def delta3_quartic(c0, c1, c2, c3):
-    """Delta_3 = c1 c2 c3 - c1^2 - c0 c3^2 of the monic quartic s^4 + c3 s^3 + ... + c0,
-    on floats, arrays or complex values (the Hopf condition of a four-state loop)."""
+    """Delta_3 = c1 c2 c3 - c1^2 - c0 c3^2 of the monic quartic s^4 + c3 s^3 + ... + c0.
+
+    The Hopf condition of a four-state loop, on floats, arrays or complex values.
+
+    Parameters
+    ----------
+    c0, c1, c2, c3 : float, complex or numpy.ndarray
+        The quartic's coefficients (their units are powers of 1/s).
+
+    Returns
+    -------
+    float, complex or numpy.ndarray
+        Delta_3, in the broadcast shape of the inputs.
+    """
     return c1 * c2 * c3 - c1 * c1 - c0 * c3 * c3
 
 
@@ -72,10 +142,23 @@ def delta3_quartic(c0, c1, c2, c3):
 
 @lru_cache(maxsize=8)
 def hurwitz_monomials(n: int, k: int) -> tuple:
-    """The Hurwitz determinant Delta_k of the monic degree-n polynomial
-    s^n + c_(n-1) s^(n-1) + ... + c_0, expanded in the c_i: a tuple of (coefficient,
-    exponents of c_0..c_(n-1)).  Entry (i, j) of the Hurwitz matrix is a_(2j - i)
-    (1-based), a_m = c_(n-m), a_0 = 1."""
+    """The Hurwitz determinant Delta_k of a monic polynomial, expanded in its coefficients.
+
+    For s^n + c_(n-1) s^(n-1) + ... + c_0, entry (i, j) of the Hurwitz matrix is
+    a_(2j - i) (1-based), with a_m = c_(n-m) and a_0 = 1.
+
+    Parameters
+    ----------
+    n : int
+        Degree of the polynomial (4, or 5 with integral action).
+    k : int
+        Order of the determinant, 1 to n.
+
+    Returns
+    -------
+    tuple of (int, tuple of int)
+        (coefficient, exponents of c_0..c_(n-1)) for each monomial of Delta_k.
+    """
     def a(m):
         if m < 0 or m > n:
             return None  # zero
@@ -101,15 +184,40 @@ def hurwitz_monomials(n: int, k: int) -> tuple:
 
 
 def lienard_chipart(n: int) -> tuple[int, ...]:
-    """The Hurwitz determinants that, with c_0..c_(n-1) > 0, decide stability
-    (Lienard-Chipart): Delta_(n-1), Delta_(n-3), ... down to Delta_2."""
+    """The Hurwitz determinants that decide stability with positive coefficients (Lienard-Chipart).
+
+    Parameters
+    ----------
+    n : int
+        Degree of the polynomial.
+
+    Returns
+    -------
+    tuple of int
+        The orders k of Delta_(n-1), Delta_(n-3), ... down to Delta_2: with
+        c_0..c_(n-1) > 0, the polynomial is Hurwitz if and only if these are positive.
+    """
     return tuple(k for k in range(n - 1, 1, -2))
 
 
 def hurwitz_values(cv: np.ndarray, k: int, err: np.ndarray | None = None):
-    """Delta_k from the values c_i (array (n, m) or (n,)) and, with ``err`` (the
-    c_i's rounding bounds, same shape), a first-order bound on its error plus the
-    rounding of its own evaluation."""
+    """Delta_k from coefficient values, with an optional bound on its rounding error.
+
+    Parameters
+    ----------
+    cv : numpy.ndarray, shape (n, ...) or (n,)
+        The values c_0..c_(n-1) of a monic degree-n polynomial.
+    k : int
+        Order of the determinant.
+    err : numpy.ndarray, optional
+        Bounds on the rounding errors of ``cv`` (same shape).
+
+    Returns
+    -------
+    numpy.ndarray or (numpy.ndarray, numpy.ndarray)
+        Delta_k; with ``err``, also a first-order bound on its error plus the rounding
+        of its own evaluation.
+    """
     n = cv.shape[0]
     val = np.zeros(cv.shape[1:])
     bound = np.zeros(cv.shape[1:])
@@ -138,8 +246,20 @@ def hurwitz_values(cv: np.ndarray, k: int, err: np.ndarray | None = None):
 
 
 def hurwitz_poly(c: np.ndarray, k: int) -> np.ndarray:
-    """Delta_k(u) as a polynomial in u, for stacked coefficients c[..., i, j] (i the power
-    of s, monic, j the power of u)."""
+    """Delta_k(u) as a polynomial in u.
+
+    Parameters
+    ----------
+    c : numpy.ndarray, shape (..., n + 1, deg)
+        Stacked coefficients: c[..., i, j] multiplies s^i u^j (monic in s).
+    k : int
+        Order of the determinant.
+
+    Returns
+    -------
+    numpy.ndarray
+        Delta_k's coefficients in u, ascending along the last axis.
+    """
     n = c.shape[-2] - 1
     out = None
     for coef, exps in hurwitz_monomials(n, k):
@@ -157,8 +277,22 @@ def hurwitz_poly(c: np.ndarray, k: int) -> np.ndarray:
 
 
 def hopf_omega2(cv: np.ndarray) -> np.ndarray:
-    """omega^2 of the imaginary pair at a Hopf point (Delta_(n-1) = 0), from c values
-    (n, ...): c1/c3 for n = 4, (c4 c1 - c0)/(c4 c3 - c2) for n = 5."""
+    """omega^2 of the imaginary pair at a Hopf point (Delta_(n-1) = 0).
+
+    c1/c3 for four states; for five, the root of x^2 - c3 x + c1 (computed without
+    cancellation) at which c4 x^2 - c2 x + c0 vanishes, since the eliminated form
+    (c4 c1 - c0)/(c4 c3 - c2) is a ratio of two cancellations for a slow integral.
+
+    Parameters
+    ----------
+    cv : numpy.ndarray, shape (n, ...)
+        The coefficient values c_0..c_(n-1) at the Hopf points.
+
+    Returns
+    -------
+    numpy.ndarray
+        omega^2 (rad^2/s^2); not positive or not finite where there is no crossing pair.
+    """
     n = cv.shape[0]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         if n == 4:

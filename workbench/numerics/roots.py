@@ -268,9 +268,24 @@ def root_candidates(coeffs: np.ndarray, lo: float, hi: float, *, im_tol: float =
                     _split: bool = True) -> np.ndarray:
     """Every place in [lo, hi] where a polynomial may change sign, for each row.
 
-    The real parts of all (nearly) real roots in u, NaN-padded and sorted per row
-    (shape (n, m - 1)).  Between two neighbouring candidates a polynomial keeps its
-    sign, so testing one interior point decides the sign on the whole piece.
+    Between two neighbouring candidates a polynomial keeps its sign, so testing one
+    interior point decides the sign on the whole piece.
+
+    Parameters
+    ----------
+    coeffs : numpy.ndarray, shape (n, m)
+        n polynomials in u, coefficients ascending.
+    lo, hi : float
+        The interval (U/U0 for the closed-loop polynomials).
+    im_tol : float
+        A root whose imaginary part is at most this (relative to the interval) counts
+        as real.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, m - 1)
+        The real parts of all (nearly) real roots in [lo, hi], sorted per row and padded
+        with NaN.
     """
     coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
     centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)

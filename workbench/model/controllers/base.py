@@ -49,7 +49,18 @@ class Controller(Protocol):
 
 
 def article(word: str) -> str:
-    """"a" or "an" before ``word``."""
+    """"a" or "an" before ``word``.
+
+    Parameters
+    ----------
+    word : str
+        The word that follows.
+
+    Returns
+    -------
+    str
+        "an" before a vowel, else "a".
+    """
     return "an" if word[0] in "aeiou" else "a"
 
 

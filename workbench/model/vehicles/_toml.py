@@ -20,6 +20,21 @@ def read_toml(path: Path) -> dict[str, Any]:
     """Read a TOML file, turning every failure into a one-line :class:`InputError`.
 
     Only regular files are read: a FIFO or a device would block or never end.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    dict
+        Its tables and values.
+
+    Raises
+    ------
+    InputError
+        A missing, unreadable or non-regular file, or invalid TOML (with its line).
     """
     import stat
 
@@ -81,7 +96,31 @@ def _depth(obj, level: int = 0) -> int:
 
 
 def check_keys(table: dict, allowed, required, *, source: str, prefix: str = "") -> None:
-    """Refuse unknown keys (typos) and missing required keys of one table."""
+    """Refuse unknown keys (typos) and missing required keys of one table.
+
+    Parameters
+    ----------
+    table : dict
+        The table.
+    allowed : set of str
+        Its allowed keys.
+    required : iterable of str
+        Keys it must have.
+    source : str
+        The file (for the error).
+    prefix : str
+        The table's dotted prefix, e.g. ``"controller."`` (for the error).
+
+    Returns
+    -------
+    None
+        Returns only if every key is allowed and every required key is there.
+
+    Raises
+    ------
+    InputError
+        Naming the first unknown or missing key (with the closest allowed key).
+    """
     for key in table:
         if key not in allowed:
             hint = _closest(key, allowed)
@@ -101,7 +140,27 @@ def _closest(key: str, allowed) -> str | None:
 
 
 def as_float(value: Any, *, source: str, key: str) -> float:
-    """A finite real number (TOML int or float; booleans and NaN/inf refused)."""
+    """A finite real number (TOML int or float; booleans and NaN/inf refused).
+
+    Parameters
+    ----------
+    value : object
+        The TOML value.
+    source : str
+        The file (for the error).
+    key : str
+        The dotted key (for the error).
+
+    Returns
+    -------
+    float
+        The number.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not a finite real number.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"must be a number, got {type(value).__name__}", source=source,
                          key=key, value=value)
@@ -118,6 +177,27 @@ def as_float(value: Any, *, source: str, key: str) -> float:
 
 
 def as_str(value: Any, *, source: str, key: str) -> str:
+    """A string value.
+
+    Parameters
+    ----------
+    value : object
+        The TOML value.
+    source : str
+        The file (for the error).
+    key : str
+        The dotted key (for the error).
+
+    Returns
+    -------
+    str
+        The string.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not a string.
+    """
     if not isinstance(value, str):
         raise InputError(f"must be a string, got {type(value).__name__}", source=source,
                          key=key, value=value)

@@ -195,7 +195,13 @@ _REQUIRED_SECTIONS = ("vehicle", "constants", "mass", "hydrodynamics", "stern_pl
 
 
 def preset_names() -> list[str]:
-    """Names of the vehicles shipped with the package."""
+    """Names of the vehicles shipped with the package.
+
+    Returns
+    -------
+    list of str
+        The preset names, sorted (``npsauv``, ``suboff``).
+    """
     d = resources.files("workbench.model.vehicles") / "presets"
     return sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml"))
 
@@ -224,6 +230,11 @@ def load_vehicle(spec: str | Path = "suboff", *, base: Path | None = None) -> Ve
         Preset name or path to a vehicle TOML file.
     base : Path, optional
         Directory that a relative path is taken from (the design file's folder).
+
+    Returns
+    -------
+    Vehicle
+        The vehicle's data with the provenance of every value.
 
     Raises
     ------
