@@ -119,17 +119,23 @@ def _permanents(model: ReducedModel, n: int = 4):
 
 
 def charpoly_basis(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray]:
-    """p_0 and the four gain directions p_j - p_0 of p(s, u; K) (cached per model,
-    read-only: a tuner move or a map recomputes them only when the model changes).
+    """p_0 and the gain directions p_j - p_0 of p(s, u; K), cached per model and read-only.
+
+    A tuner move or a map recomputes them only when the model changes.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    n : int
+        States: 4, or 5 with integral action on depth.
 
     Returns
     -------
     P0 : ndarray, shape (5, 7)
-        P0[i, j] is the coefficient of s^i u^j of det(s I - A(u U0)).
+        P0[i, j] is the coefficient of s^i u^j of det(s I - A(u U0)) (shape (6, 9) for n = 5).
     PK : ndarray, shape (4, 5, 7)
-        PK[k] is the change in those coefficients per unit gain K_k.
-    n : int
-        States: 4, or 5 with integral action on depth (then shapes (6, 9) and (5, 6, 9)).
+        PK[k] is the change in those coefficients per unit gain K_k (shape (5, 6, 9) for n = 5).
     """
     return _basis(model, n)
 
@@ -137,12 +143,23 @@ def charpoly_basis(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndar
 def charpoly_magnitudes(model: ReducedModel, K) -> np.ndarray:
     """A bound on the rounding error of each coefficient of p(s, u; K), over eps.
 
-    Shape (5, 7) (or (n, 5, 7) for stacked gains), like the coefficients: M[i, j] is
-    the sum of |terms| (products of plant entries and gains, a permanent of absolute
-    values) that :func:`closed_loop_coefficients` adds up to the coefficient of s^i u^j,
-    counting the gain directions p(e_k) - p_0 it is assembled from.  A coefficient
+    M[i, j] is the sum of |terms| (products of plant entries and gains, a permanent of
+    absolute values) that :func:`closed_loop_coefficients` adds up to the coefficient of
+    s^i u^j, counting the gain directions p(e_k) - p_0 it is assembled from.  A coefficient
     evaluated at u >= 0 is then known to about eps * sum_j M[i, j] u^j, which is what
     :mod:`.stability` uses to say when a sign cannot be trusted.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    K : array_like, shape (n,) or (m, n)
+        Gains (SI).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n + 1, deg) or (m, n + 1, deg), like the coefficients.
     """
     Ka = np.abs(np.asarray(K, dtype=float))
     perm0, permK = _permanents(model, Ka.shape[-1])
@@ -150,9 +167,19 @@ def charpoly_magnitudes(model: ReducedModel, K) -> np.ndarray:
 
 
 def closed_loop_coefficients(model: ReducedModel, K) -> np.ndarray:
-    """c[..., i, j]: coefficient of s^i u^j of the closed-loop polynomial for gains K.
+    """c[..., i, j]: the coefficient of s^i u^j of the closed-loop polynomial for gains K.
 
-    ``K`` has shape (4,) or (n, 4); the result (5, 7) or (n, 5, 7).
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    K : array_like, shape (n,) or (m, n)
+        Gains (SI, delta = -K x).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (5, 7) or (m, 5, 7) for four states ((6, 9), (m, 6, 9) for five); u = U/U0.
     """
     K = np.asarray(K, dtype=float)
     P0, PK = charpoly_basis(model, K.shape[-1])

@@ -181,7 +181,20 @@ class _Batch:
 
 
 def gains_for_levels(model: ReducedModel, T_C_prime) -> np.ndarray:
-    """Pole-placement gains (n, 4) for an array of T_C' at the design speed."""
+    """Pole-placement gains for an array of T_C' at the design speed.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    T_C_prime : array_like of float
+        Dimensionless time constants T_C'.
+
+    Returns
+    -------
+    numpy.ndarray, shape (len(T_C_prime), 4)
+        Gains (SI), all four poles at -1/T_C at U0.
+    """
     return gains_for_polynomials(model, desired_coefficients(T_C_prime, model.U0, model.L))
 
 
@@ -240,7 +253,22 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
 
 
 def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
-    """Crossings of many closed loops at once; c has shape (n, 5, m) (from charpoly)."""
+    """Crossings of many closed loops at once (all the levels of a map).
+
+    Parameters
+    ----------
+    c : numpy.ndarray, shape (m, n + 1, deg)
+        Closed-loop coefficients c[k, i, j] of s^i u^j, one loop per row (from charpoly).
+    lo, hi : float
+        The U/U0 window.
+
+    Returns
+    -------
+    _Batch
+        Flat arrays over every crossing found: ``rows`` (the loop), ``u`` (U/U0),
+        ``omega`` (rad/s, 0 for a pitchfork), ``dlam`` (the crossing speed dRe/du) and
+        ``hopf`` (True for a complex pair).
+    """
     rows_p, u_p = sign_change_roots(c[:, 0, :], lo, hi)
     n = c.shape[1] - 1
     H = hurwitz_h(c) if n == 4 else hurwitz_poly(c, n - 1)
@@ -273,18 +301,20 @@ def find_crossings(design: Design, T_C: float | None = None, K=None, *,
     Parameters
     ----------
     design : Design
+        The design (its plant and its controller's gains).
     T_C : float, optional
-        Dimensionless time constant T_C' of the pole placement (default: the design's
-        gains: its explicit ``controller.K`` or pole placement at its T_C').
+        Dimensionless time constant T_C' of the design's controller family (default: the
+        design's own gains).
     K : array_like, optional
-        Explicit gains (delta = -K x).
+        Explicit gains (delta = -K x, SI).
     u_ratio_range : (float, float), optional
         Range of U/U0 (default: the design's map range).
 
     Returns
     -------
     CrossingSet
-        Sorted by u_ratio; each crossing labelled pitchfork or Hopf by what crosses.
+        Sorted by u_ratio; each crossing labelled pitchfork or Hopf by what crosses, and
+        the stable intervals decided by the direct Hurwitz test.
     """
     model = reduced_model(design)
     Kv = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)

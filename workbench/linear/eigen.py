@@ -27,7 +27,17 @@ def _frozen(a) -> np.ndarray:
 def classify_unstable(eigenvalues: np.ndarray, im_tol: float = IMAG_ZERO):
     """(n_real, n_pairs): unstable real eigenvalues and unstable complex pairs.
 
-    ``eigenvalues`` has shape (..., 4); counts are over the last axis.
+    Parameters
+    ----------
+    eigenvalues : numpy.ndarray, shape (..., n)
+        Eigenvalues (1/s); counts are over the last axis.
+    im_tol : float
+        An imaginary part (rad/s) at most this counts as real (``constants.IMAG_ZERO``).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Integer counts, shape (...) each.
     """
     ev = np.asarray(eigenvalues)
     unstable = ev.real > 0
@@ -40,17 +50,24 @@ def classify_unstable(eigenvalues: np.ndarray, im_tol: float = IMAG_ZERO):
 @checked(design=is_design, u_ratio=finite_array(lo=0.0, lo_open=True, hi=10.0), T_C=optional(T_C_PRIME),
          K=optional(gains()))
 def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K=None) -> np.ndarray:
-    """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0; shape u_ratio.shape + (4,).
+    """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0.
 
     Parameters
     ----------
     design : Design
+        The design (its plant and its controller's gains).
     u_ratio : float or array
         U/U0.
     T_C : float, optional
-        T_C' of a pole placement to use instead of the design's own gains.
+        T_C' of the design's controller family instead of its own gains.
     K : array_like (4,), optional
-        Explicit gains (delta = -K x, SI)."""
+        Explicit gains (delta = -K x, SI).
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        Shape u_ratio.shape + (n_states,).
+    """
     model = reduced_model(design)
     K = design_gains(design, T_C) if K is None else K
     u = np.asarray(u_ratio, dtype=float)
@@ -108,8 +125,26 @@ class PointEigenvalues:
 
 
 def eigenvalues_at(design: Design, u_ratio: float, T_C: float | None = None, K=None) -> PointEigenvalues:
-    """The closed-loop eigenvalues at U = u_ratio U0 with the design's gains, a member
-    of its family at ``T_C`` (T_C'), or explicit gains ``K``."""
+    """The closed-loop eigenvalues at U = u_ratio U0.
+
+    With the design's gains, a member of its family at ``T_C``, or explicit gains ``K``.
+
+    Parameters
+    ----------
+    design : Design
+        The design (its plant and its controller's gains).
+    u_ratio : float
+        U/U0.
+    T_C : float, optional
+        T_C' of the design's controller family instead of its own gains.
+    K : array_like, optional
+        Explicit gains (delta = -K x, SI).
+
+    Returns
+    -------
+    PointEigenvalues
+        The eigenvalues (1/s) with their damping and periods.
+    """
     K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
     ev = closed_loop_eigenvalues(design, u_ratio, K=K)
     ev = _frozen(ev[np.lexsort((ev.imag, ev.real))])
@@ -170,12 +205,19 @@ def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) 
     Parameters
     ----------
     design : Design
+        The design (its plant and its controller's gains).
     u_ratio : array_like, optional
         The speeds U/U0.
     T_C : float, optional
-        T_C' of a pole placement instead of the design's gains.
+        T_C' of the design's controller family instead of its own gains.
     K : array_like (4,), optional
-        Explicit gains (delta = -K x, SI)."""
+        Explicit gains (delta = -K x, SI).
+
+    Returns
+    -------
+    EigenSweep
+        The eigenvalues (1/s) at each speed and the break points of the root locus.
+    """
     model = reduced_model(design)
     K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
     T_C = design.T_C if T_C is None else float(T_C)

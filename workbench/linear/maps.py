@@ -129,9 +129,10 @@ def linear_map(design: Design, *, levels: int | None = None,
                u_ratio_range: tuple[float, float] | None = None,
                regions: bool | tuple[int, int] = False, strips: bool = False,
                strip_halvings: int = 24) -> BifurcationMap:
-    """The linear part of a design's bifurcation map (T_C' against U/U0): every crossing
-    on every level joined into curves, without the nonlinear decorations (the Hopf
-    points' l1 and the codimension-2 points are added by
+    """The linear part of a design's bifurcation map (T_C' against U/U0).
+
+    Every crossing on every level joined into curves, without the nonlinear decorations
+    (the Hopf points' l1 and the codimension-2 points are added by
     :func:`workbench.bifurcation.maps.bifurcation_map`).
 
     Parameters
@@ -145,9 +146,15 @@ def linear_map(design: Design, *, levels: int | None = None,
     regions : bool or (n_T, n_u)
         Also classify regions on a grid (default shape ``constants.REGION_GRID``, (200, 320)).
     strips : bool
-        Also classify the regions as strips with exact edges in U/U0 on the map's
-        levels (:func:`region_strips`; what the figures shade), the edges that are not
-        crossings located with ``strip_halvings`` bisections.
+        Also classify the regions as strips with exact edges in U/U0 on the map's levels
+        (:func:`~workbench.linear.regions.region_strips`; what the figures shade).
+    strip_halvings : int
+        Bisections of each strip edge that is not a crossing.
+
+    Returns
+    -------
+    BifurcationMap
+        The boundaries (``l1`` None on every Hopf curve), regions and strips as asked.
     """
     model = reduced_model(design)
     levels = design.levels if levels is None else int(levels)

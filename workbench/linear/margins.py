@@ -73,7 +73,20 @@ class SpeedMargins:
 
 @checked(design=is_design, cs=optional(instance('.linear.crossings:CrossingSet')))
 def speed_margins(design: Design, cs=None) -> SpeedMargins:
-    """The speed margins of the design at its own gains (``cs``: its crossings, if known)."""
+    """The speed margins of the design at its own gains.
+
+    Parameters
+    ----------
+    design : Design
+        The design (its plant and its controller's gains).
+    cs : CrossingSet, optional
+        Its crossings, if already found.
+
+    Returns
+    -------
+    SpeedMargins
+        The stable interval around U0 (U/U0 and m/s) and its distances from U0.
+    """
     cs = cs or find_crossings(design)
     st = cs.stability
     if not st.ok:
@@ -164,12 +177,12 @@ def _same(a, b, tol=0.02) -> bool:
          rtol=real(1e-12, 0.1, lo_open=True), sides=strings)
 def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float = 1e-5,
                sides: tuple[str, ...] = ("below", "above")) -> TCMargins:
-    """The nearest T_C' below and above the design's where the stable interval around
-    U0 is lost or jumps (see :class:`TCEvent`).
+    """The nearest T_C' below and above the design's where the stable interval around U0 is lost or jumps.
 
     Parameters
     ----------
     design : Design
+        The design (its plant and its controller's gains).
     factor : float
         Search T_C' / factor .. T_C' x factor.
     n : int
@@ -179,6 +192,11 @@ def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float 
     sides : tuple of "below", "above"
         The sides to search (the other is reported as None; the report searches the
         two on two processes and joins them).
+
+    Returns
+    -------
+    TCMargins
+        The design's T_C' and the event (:class:`TCEvent`) found on each side searched.
     """
     bad = [x for x in sides if x not in ("below", "above")]
     if bad or not sides:
@@ -292,13 +310,15 @@ class Sensitivity:
 
 @checked(design=is_design, rel=real(0.0, 0.9, lo_open=True), coefficients=strings)
 def coefficient_sensitivity(design: Design, rel: float = 0.10, coefficients=COEFFICIENTS) -> Sensitivity:
-    """The stable interval of ``design`` (its nominal gains) with each of
-    ``coefficients`` (Vehicle attributes) scaled by (1 - band) and (1 + band), one at a
-    time.
+    """The stable interval with each hydrodynamic coefficient moved to the ends of its band.
+
+    Each of ``coefficients`` (Vehicle attributes) is scaled by (1 - band) and (1 + band),
+    one at a time, with the design's nominal gains.
 
     Parameters
     ----------
     design : Design
+        The design (its plant and its controller's gains).
     rel : float
         The relative half-width for a coefficient the vehicle file gives no band.
     coefficients : sequence of str
@@ -307,6 +327,7 @@ def coefficient_sensitivity(design: Design, rel: float = 0.10, coefficients=COEF
     Returns
     -------
     Sensitivity
+        Each coefficient's band and the stable interval at either end of it.
     """
     from workbench.model.control_law import design_gains
 

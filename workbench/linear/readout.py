@@ -70,8 +70,23 @@ class PointReadout:
 
 @checked(design=is_design, u_ratio=U_RATIO, T_C=T_C_PRIME)
 def point_readout(design: Design, u_ratio: float, T_C: float) -> PointReadout:
-    """The readout at (``u_ratio`` = U/U0, ``T_C`` = T_C') for the design's gain
-    family (see the module)."""
+    """The tuner's readout at one point of the map, for the design's gain family.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    u_ratio : float
+        U/U0.
+    T_C : float
+        T_C' (dimensionless).
+
+    Returns
+    -------
+    PointReadout
+        The point's region, its eigenvalues (1/s; damping and natural frequency per pair)
+        and the nearest crossing along U/U0 with its kind and criticality.
+    """
     K = family_gains(design, [T_C])[0]
     ev = closed_loop_eigenvalues(design, u_ratio, K=K)
     ev = ev[np.lexsort((ev.imag, ev.real))]

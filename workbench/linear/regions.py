@@ -28,7 +28,20 @@ __all__ = ["region_label", "RegionGrid", "REGION_CODES", "region_codes", "Region
 
 
 def region_label(n_real: int, n_pairs: int) -> str:
-    """The region label of (unstable real eigenvalues, unstable complex pairs)."""
+    """The region label of (unstable real eigenvalues, unstable complex pairs).
+
+    Parameters
+    ----------
+    n_real : int
+        Unstable real eigenvalues.
+    n_pairs : int
+        Unstable complex pairs.
+
+    Returns
+    -------
+    str
+        "I" (stable) to "V", as in the module docstring.
+    """
     if n_pairs == 0:
         return "I" if n_real == 0 else "II"
     if n_pairs == 1:
@@ -73,7 +86,18 @@ REGION_CODES = ("I", "II", "III", "IV", "V")
 
 
 def region_codes(n_real, n_pairs) -> np.ndarray:
-    """Index into REGION_CODES of (unstable reals, unstable pairs), vectorised."""
+    """Index into REGION_CODES of (unstable reals, unstable pairs), vectorised.
+
+    Parameters
+    ----------
+    n_real, n_pairs : array_like of int
+        The counts, of one shape.
+
+    Returns
+    -------
+    numpy.ndarray of int
+        0 for region I up to 4 for V.
+    """
     n_real, n_pairs = np.asarray(n_real), np.asarray(n_pairs)
     return np.where(n_pairs == 0, np.where(n_real == 0, 0, 1),
                     np.where(n_pairs == 1, np.where(n_real == 0, 2, 3), 4))
@@ -215,11 +239,33 @@ def _aligned(ea, ca, eb, cb, ulo: float):
 
 def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5,
                   halvings: int = 24, batch=None, gains=None) -> RegionStrips:
-    """The regions of the map as :class:`RegionStrips` on the given T_C' levels; an edge
-    not at a crossing is located to (strip width / samples) / 2^halvings.  ``batch``:
-    the crossings of exactly these levels, if already computed (:func:`crossings_batch`).
-    ``gains`` (levels, n): the gains of each level instead of the design's own family
-    (a sweep's perturbed vehicle flown with the gains designed for the nominal one)."""
+    """The regions of the map as strips with exact edges in U/U0 on the given T_C' levels.
+
+    An edge not at a crossing is located to (strip width / samples) / 2^halvings.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    T_C_levels : array_like of float
+        The levels (T_C', dimensionless).
+    u_ratio_range : (float, float)
+        The U/U0 window.
+    samples : int
+        Probes of the eigenvalue count per piece between crossings.
+    halvings : int
+        Bisections of an edge that is not a crossing.
+    batch : _Batch, optional
+        The crossings of exactly these levels, if already computed (:func:`crossings_batch`).
+    gains : array_like, shape (levels, n), optional
+        The gains of each level instead of the design's own family (a sweep's perturbed
+        vehicle flown with the gains designed for the nominal one).
+
+    Returns
+    -------
+    RegionStrips
+        One strip per region piece: its level, U/U0 ends and region code.
+    """
     model = reduced_model(design)
     ulo, uhi = u_ratio_range
     T = np.asarray(T_C_levels, dtype=float)
@@ -279,7 +325,22 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
 
 
 def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
-    """Classify each cell of the grid u_ratio x T_C by its unstable eigenvalues."""
+    """Classify each cell of the grid u_ratio x T_C by its unstable eigenvalues.
+
+    Parameters
+    ----------
+    design : Design
+        The design (its gain family gives the rows).
+    u_ratio : array_like of float
+        The grid's U/U0 values.
+    T_C : array_like of float
+        The grid's T_C' values.
+
+    Returns
+    -------
+    RegionGrid
+        The counts of unstable real eigenvalues and complex pairs in each cell.
+    """
     model = reduced_model(design)
     u = np.asarray(u_ratio, dtype=float)
     T = np.asarray(T_C, dtype=float)

@@ -75,6 +75,11 @@ def hurwitz_status(c: np.ndarray, mag: np.ndarray, u) -> np.ndarray:
         Their term magnitudes (:func:`.charpoly.charpoly_magnitudes`).
     u : array_like
         Speed ratios U/U0.
+
+    Returns
+    -------
+    numpy.ndarray of int
+        1 (stable), -1 (unstable) or 0 (a condition's sign is within its rounding bound).
     """
     v, e = _values_and_bounds(c, mag, np.atleast_1d(u))
     stable = np.all(v > e, axis=0)
@@ -181,6 +186,22 @@ def stability_pieces(c: np.ndarray, mag: np.ndarray, lo: float, hi: float, *,
        and becomes a cut.
     3. Each piece is tested at its midpoint; a stable piece whose ends are not known
        to 1e-3 of its width is unresolved.
+
+    Parameters
+    ----------
+    c : ndarray, shape (n + 1, m)
+        Closed-loop coefficients c[i, j] of s^i u^j.
+    mag : ndarray, shape (n + 1, m)
+        Their term magnitudes (rounding bounds over eps).
+    lo, hi : float
+        The U/U0 range.
+    resolution : float
+        Cuts closer than this fraction of the range are one.
+
+    Returns
+    -------
+    StabilityPieces
+        The cuts and the status of every piece between them.
     """
     polys = _condition_polys(c)
     tol = resolution * (hi - lo)
@@ -272,12 +293,18 @@ def stable_interval(pieces: StabilityPieces, crossings_u, *, at_U0: int,
     Parameters
     ----------
     pieces : StabilityPieces
+        The range cut and tested (:func:`stability_pieces`).
     crossings_u : array_like
         U/U0 of the labelled crossings (pitchfork and Hopf).
     at_U0 : int
         The direct test at u = 1 (STABLE, UNSTABLE or UNRESOLVED).
     rtol : float
         How close (relative to the range) a piece edge must be to a labelled crossing.
+
+    Returns
+    -------
+    StableInterval
+        The interval's ends in U/U0 (None: open to the range's edge), or why there is none.
     """
     e, st = pieces.edges, pieces.status
     lo_r, hi_r = float(e[0]), float(e[-1])

@@ -80,9 +80,23 @@ def _open_loop(design, U, x, delta):
 def trim(design: Design, T_C: float | None = None) -> Trim:
     """Trim equilibrium at U0 (eqns 56-60), gains about it and the feedforward (eqn 61).
 
-    With integral action on depth (five states) the integral state holds the trim
-    plane angle instead of a feedforward: k0 = 0 and the equilibrium has z = 0 and
-    z_I = z_I0, the five poles placed about it at -1/T_C."""
+    With integral action on depth (five states) the integral state holds the trim plane
+    angle instead of a feedforward: k0 = 0 and the equilibrium has z = 0 and z_I = z_I0,
+    the five poles placed about it at -1/T_C.
+
+    Parameters
+    ----------
+    design : Design
+        A design with x_GB != 0 (the trim offset, m).
+    T_C : float, optional
+        T_C' of the placement about the equilibrium (default the design's).
+
+    Returns
+    -------
+    Trim
+        theta0 (rad), w0 (m/s) and the plane angle delta0 (rad) at trim, the gains about it
+        with their A, B, and the feedforward k0 (rad) or the integral state z_I0 (m s).
+    """
     from scipy.optimize import fsolve
 
     U0 = design.U0
@@ -171,7 +185,22 @@ def _n_unstable(design, U, K, k0, guess):
 
 
 def trim_crossings(design: Design, tr: Trim, u_grid=None):
-    """Crossings along U/U0 of the trimmed closed loop: list of (u, kind)."""
+    """Crossings along U/U0 of the trimmed closed loop.
+
+    Parameters
+    ----------
+    design : Design
+        The trimmed design.
+    tr : Trim
+        Its trim (:func:`trim`).
+    u_grid : array_like, optional
+        The U/U0 grid the eigenvalues are sampled on (default 160 points over the design's range).
+
+    Returns
+    -------
+    list of (float, str)
+        (U/U0, "pitchfork" or "hopf") of each crossing, located by bisection.
+    """
     lo, hi = design.u_ratio_range
     u = np.linspace(lo, hi, 160) if u_grid is None else np.asarray(u_grid)
     # continue the equilibrium from U0 outwards
@@ -256,8 +285,24 @@ class TrimMap:
 
 
 def trim_map(design: Design, x_GB_values, *, levels: int = 24, n_u: int = 120) -> TrimMap:
-    """Crossings of the trimmed closed loop for several ``x_GB_values`` (m) over
-    ``levels`` T_C' levels, each along ``n_u`` speeds."""
+    """Crossings of the trimmed closed loop for several trim offsets over T_C' (the paper's Fig. 15).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    x_GB_values : sequence of float
+        Trim offsets x_G - x_B (m).
+    levels : int
+        T_C' levels over the design's map range.
+    n_u : int
+        Speeds per level.
+
+    Returns
+    -------
+    TrimMap
+        The crossing points of each offset.
+    """
     T = np.linspace(*design.T_C_range, levels)
     points, trims = {}, {}
     for xg in x_GB_values:
