@@ -115,9 +115,23 @@ def _hopf_at(design, P0, PK, T: float, u_guess: float, w_guess: float, lo: float
 
 
 def generalized_hopf_points(design: Design, bmap) -> tuple:
-    """Every GH point on the Hopf boundaries of a map (which must carry l1); l1 = 0 is
-    solved along T_C' by the Illinois method on plain floats (no scipy.optimize import on
-    the CLI's map path)."""
+    """Every GH point (l1 = 0) on the Hopf boundaries of a map.
+
+    l1 = 0 is solved along T_C' by the Illinois method on plain floats (no
+    scipy.optimize import on the CLI's map path).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    bmap : BifurcationMap
+        Its map, which must carry l1 on its Hopf curves.
+
+    Returns
+    -------
+    tuple of Codim2Point
+        One per sign change of l1, with l2 and the side the folds of cycles lie on.
+    """
     from workbench.bifurcation.normal_form import hopf_l1_batch, model_lyapunov_coefficients
 
     model = reduced_model(design)
@@ -207,6 +221,7 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
     Parameters
     ----------
     design : Design
+        The design.
     bmap : BifurcationMap
         Gives the window (U/U0 range and T_C' levels).
     grid : (n_T, n_u)
@@ -216,9 +231,10 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
 
     Returns
     -------
-    tuple of Codim2Point, sorted by kind and U/U0.  Empty for a loop with integral
-    action: the defining functions above are those of a quartic (the GH points of
-    :func:`generalized_hopf_points` are found for any number of states).
+    tuple of Codim2Point
+        Sorted by kind and U/U0.  Empty for a loop with integral action: the defining
+        functions above are those of a quartic (the GH points of
+        :func:`generalized_hopf_points` are found for any number of states).
     """
     if design.n_states != 4:
         return ()
@@ -274,8 +290,20 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
 
 @checked(design=is_design, bmap=instance('.linear.maps:BifurcationMap'))
 def codim2_points(design: Design, bmap) -> tuple:
-    """Every codimension-2 point of the map ``bmap`` of ``design``: GH on its Hopf
-    curves (``bmap`` must carry l1), then BT, ZH, HH."""
+    """Every codimension-2 point of a map: GH on its Hopf curves, then BT, ZH, HH.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    bmap : BifurcationMap
+        Its map, which must carry l1.
+
+    Returns
+    -------
+    tuple of Codim2Point
+        The GH points, then the equilibria's BT, ZH and HH points.
+    """
     return generalized_hopf_points(design, bmap) + equilibrium_codim2_points(design, bmap)
 
 
@@ -330,9 +358,14 @@ def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: 
                 max_levels: int = 30, gh_points=None, progress=None) -> tuple:
     """The fold-of-cycles curve from each GH point of the map (see :class:`FoldCurve`).
 
+    ``drag`` is False by default: l1, and so the GH points, belong to the model without
+    the cross-flow drag; with it, small cycles follow the drag term and (for the SUBOFF
+    baseline) the H1 branches have no folds at all near the GH points.
+
     Parameters
     ----------
     design : Design
+        The design.
     bmap : BifurcationMap
         The map (with its codim-2 points, unless ``gh_points`` are given).
     drag : bool
@@ -346,9 +379,11 @@ def fold_curves(design: Design, bmap, *, drag: bool = False, max_amplitude_deg: 
     progress : workbench.progress.Progress, optional
         Told of each curve as it starts.
 
-    ``drag`` False by default: l1, and so the GH points, belong to the model without
-    the cross-flow drag; with it, small cycles follow the drag term and (for the
-    SUBOFF baseline) the H1 branches have no folds at all near the GH points.
+    Returns
+    -------
+    tuple of FoldCurve
+        One curve per GH point: its exact folds level by level in T_C' (U/U0, T_C',
+        amplitude in deg, period in s).
     """
     tlo, thi = float(bmap.T_C_levels[0]), float(bmap.T_C_levels[-1])
     out = []

@@ -201,17 +201,24 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
     Parameters
     ----------
     design : Design
+        The design.
     T_C : float, optional
-        T_C' of the pole placement (default: the design's gains).
+        T_C' of the design's controller family (default: the design's own gains).
     drag : bool
         Keep the cross-flow drag (the full model).
     max_amplitude_deg : float
         A branch ends when its pitch amplitude (half peak-to-peak, deg) exceeds this.
     settings : ContinuationSettings, optional
+        Mesh, tolerances and step control of the continuation.
     K : array_like, optional
-        Explicit gains.
+        Explicit gains (SI).
     hopf_filter : callable(Crossing) -> bool, optional
         Start branches only from the Hopf crossings it accepts.
+
+    Returns
+    -------
+    CycleBranches
+        One branch per Hopf point, through its folds, with Floquet multipliers and stability.
     """
     from workbench.model.vectorfield import dive_plane_field
 
@@ -244,11 +251,28 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
 
 def hopf_points_in_T_C(design: Design, u_ratio: float, T_C_range: tuple[float, float] | None = None,
                        n_grid: int = 800) -> list[tuple[float, float]]:
-    """Every Hopf crossing along T_C' at a fixed U/U0: (T_C', omega (rad/s)) pairs.
+    """Every Hopf crossing along T_C' at a fixed U/U0.
 
-    H = Delta_(n-1) (the Hopf condition) is evaluated from the exact c_i on a
-    geometric grid of T_C' (the family's gains are smooth in T_C'); each sign change
-    with omega^2 > 0 (charpoly.hopf_omega2) is solved by Brent's method to 1e-13 relative."""
+    H = Delta_(n-1) (the Hopf condition) is evaluated from the exact c_i on a geometric
+    grid of T_C' (the family's gains are smooth in T_C'); each sign change with
+    omega^2 > 0 (``hopf_omega2``) is solved by Brent's method to 1e-13 relative.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    u_ratio : float
+        The fixed U/U0.
+    T_C_range : (lo, hi), optional
+        The T_C' window (default: the design's map range).
+    n_grid : int
+        Points of the geometric grid.
+
+    Returns
+    -------
+    list of (float, float)
+        (T_C', omega in rad/s) of each Hopf point.
+    """
     from scipy.optimize import brentq
 
     from workbench.linear.charpoly import charpoly_basis, hopf_omega2, hurwitz_values, peval
@@ -284,9 +308,16 @@ def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, 
                           T_C_range: tuple[float, float] | None = None) -> CycleBranches:
     """Continue the limit cycles in T_C' at a fixed U/U0, from every Hopf point along T_C'.
 
+    The same engine and ends as :func:`cycle_branches`, on
+    :class:`workbench.model.vectorfield.GainFamilyField` (the design's gain family, the
+    rows of the map): where :func:`cycle_branches` answers "which cycles at this
+    controller as the speed changes", this answers "which cycles at this speed as the
+    controller is slowed down or sped up".
+
     Parameters
     ----------
     design : Design
+        The design.
     u_ratio : float
         The fixed U/U0.
     drag : bool
@@ -294,14 +325,14 @@ def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, 
     max_amplitude_deg : float
         A branch ends when its pitch amplitude (deg) exceeds this.
     settings : ContinuationSettings, optional
+        Mesh, tolerances and step control of the continuation.
     T_C_range : (lo, hi), optional
         The T_C' window (default: the design's map range).
 
-    The same engine and ends as :func:`cycle_branches`, on
-    :class:`workbench.vectorfield.GainFamilyField` (the design's gain family, the rows
-    of the map): where :func:`cycle_branches` answers "which cycles at this controller
-    as the speed changes", this answers "which cycles at this speed as the controller is
-    slowed down or sped up".
+    Returns
+    -------
+    CycleBranches
+        One branch per Hopf point along T_C'.
     """
     from workbench.model.vectorfield import gain_family_field
 

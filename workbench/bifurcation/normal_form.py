@@ -55,6 +55,18 @@ __all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_n
 
 
 def criticality_label(value: float | None) -> str | None:
+    """"supercritical" for a negative coefficient, "subcritical" for a positive one.
+
+    Parameters
+    ----------
+    value : float or None
+        l1 (Hopf) or a3 (pitchfork).
+
+    Returns
+    -------
+    str or None
+        None where the value is missing, zero or not finite (undecided).
+    """
     if value is None or not np.isfinite(value) or value == 0:
         return None
     return "supercritical" if value < 0 else "subcritical"
@@ -85,7 +97,27 @@ def _C(C, x, y, z):
 
 
 def first_lyapunov(J, B, C, omega, q=None, p=None):
-    """l1 (docs/conventions.md normalization) for batched (J, B, C, omega); also returns q, p."""
+    """The first Lyapunov coefficient l1 for batched Taylor tensors.
+
+    Parameters
+    ----------
+    J : numpy.ndarray, shape (N, n, n)
+        Jacobians at the equilibrium (1/s).
+    B : numpy.ndarray, shape (N, n, n, n)
+        Second-order tensors of the right-hand side.
+    C : numpy.ndarray, shape (N, n, n, n, n)
+        Third-order tensors.
+    omega : numpy.ndarray, shape (N,)
+        The frequencies of the critical pairs (rad/s).
+    q, p : numpy.ndarray, optional
+        The critical eigenvectors (A q = i w q, A^T p = -i w p, <p, q> = 1); computed if
+        not given.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, numpy.ndarray)
+        l1 (docs/conventions.md normalization), q and p.
+    """
     J, B, C = np.asarray(J), np.asarray(B), np.asarray(C)
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     if q is None:
@@ -100,12 +132,27 @@ def first_lyapunov(J, B, C, omega, q=None, p=None):
 
 
 def hopf_l1_batch(design: Design, U, K, omega) -> np.ndarray:
-    """l1 at many Hopf points at once (speeds U (m/s), gains K (N, n), omega0 (rad/s);
-    n = 4, or 5 with integral action on depth).
+    """l1 at many Hopf points at once.
 
     The same formula as :func:`first_lyapunov`, but B and C are only evaluated on the
-    vectors the formula needs, by polarization of directional jets (10 complex
-    directions per point instead of the 292 real ones of the full tensors).
+    vectors the formula needs, by polarization of directional jets (10 complex directions
+    per point instead of the 292 real ones of the full tensors).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    U : array_like, shape (N,)
+        Speeds (m/s).
+    K : array_like, shape (N, n)
+        Gains (SI); n = 4, or 5 with integral action on depth.
+    omega : array_like, shape (N,)
+        Frequencies omega0 (rad/s) of the Hopf points.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+        l1 at each point (NaN where the critical pair cannot be resolved).
     """
     U = np.atleast_1d(np.asarray(U, dtype=float))
     if len(U) == 0:
@@ -193,8 +240,24 @@ def lyapunov_coefficients(f, J, omega: float) -> tuple[float, float]:
 
 
 def model_lyapunov_coefficients(design: Design, U: float, K, omega: float) -> tuple[float, float]:
-    """l1 and l2 of the model without cross-flow drag at a Hopf point: speed U (m/s),
-    gains K (4, or 5 with integral action), frequency omega (rad/s).  See :func:`lyapunov_coefficients`."""
+    """l1 and l2 of the model without cross-flow drag at a Hopf point (see :func:`lyapunov_coefficients`).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    U : float
+        Speed (m/s).
+    K : array_like
+        Gains (SI; 4, or 5 with integral action).
+    omega : float
+        Frequency omega0 (rad/s).
+
+    Returns
+    -------
+    (float, float)
+        l1 and l2 (the second Lyapunov coefficient, which decides a generalized Hopf point).
+    """
     from workbench.model.nonlinear import smooth_rhs
     from workbench.numerics.jets import JetOps
 
@@ -209,7 +272,22 @@ def model_lyapunov_coefficients(design: Design, U: float, K, omega: float) -> tu
 
 
 def drag_d2(cl: ClosedLoop, q: np.ndarray, p: np.ndarray, n_phi: int = 720) -> float:
-    """d2: cycle average of Re(<p, D(2 Re(q e^{i phi}))> e^{-i phi}), same scaling as l1."""
+    """The drag term d2: cycle average of Re(<p, D(2 Re(q e^{i phi}))> e^{-i phi}), scaled as l1.
+
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The closed loop at the Hopf point (its cross-flow drag D).
+    q, p : numpy.ndarray, shape (n,)
+        The critical eigenvectors (as for :func:`first_lyapunov`).
+    n_phi : int
+        Points of the average over the cycle's phase.
+
+    Returns
+    -------
+    float
+        d2 (the amplitude equation's quadratic drag coefficient).
+    """
     phi = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
     x = 2 * np.real(q[:, None] * np.exp(1j * phi)[None, :])
     wd, qd = cl.drag_accelerations(x[1], x[2])
@@ -221,6 +299,19 @@ def drag_d2(cl: ClosedLoop, q: np.ndarray, p: np.ndarray, n_phi: int = 720) -> f
 
 def paper_K(J, B, C, omega: float, q: np.ndarray):
     """The paper's averaged coefficient K (eqn 51) and the quadratic term Q it drops.
+
+    Parameters
+    ----------
+    J : numpy.ndarray, shape (n, n)
+        Jacobian at the Hopf point (1/s).
+    B : numpy.ndarray, shape (n, n, n)
+        Second-order tensor of the right-hand side.
+    C : numpy.ndarray, shape (n, n, n, n)
+        Third-order tensor.
+    omega : float
+        The frequency omega0 (rad/s).
+    q : numpy.ndarray, shape (n,)
+        The critical eigenvector, ||q|| = 1.
 
     Returns
     -------
@@ -426,7 +517,24 @@ def pair_resolved(J: np.ndarray, omega: float) -> bool:
 
 
 def hopf_normal_form(design: Design, crossing: Crossing, K) -> HopfNormalForm:
-    """Normal form at a Hopf crossing of the closed loop with gains K."""
+    """Normal form at a Hopf crossing of the closed loop with gains K.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    crossing : Crossing
+        A Hopf crossing (its U/U0 and omega, rad/s).
+    K : array_like
+        The gains (SI) the crossing was found with.
+
+    Returns
+    -------
+    HopfNormalForm
+        l1 (docs/conventions.md normalization), the drag term d2, the paper's K and Q
+        (eqn 51) and the criticality; NaN coefficients and ``resolved`` False where the
+        pair cannot be told from a Bogdanov-Takens point.
+    """
     cl = closed_loop(design, crossing.u_ratio, K=K)
     J, B, C = cl.taylor()
     l1, q, p = first_lyapunov(J[None], B[None], C[None], np.array([crossing.omega]))
@@ -489,7 +597,24 @@ class PitchforkNormalForm:
 
 
 def pitchfork_normal_form(design: Design, crossing: Crossing, K) -> PitchforkNormalForm:
-    """Cubic coefficient on the one-dimensional centre manifold at the reversal speed."""
+    """Cubic coefficient on the one-dimensional centre manifold at the reversal speed.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    crossing : Crossing
+        A pitchfork crossing (a real eigenvalue through 0).
+    K : array_like
+        The gains (SI) the crossing was found with.
+
+    Returns
+    -------
+    PitchforkNormalForm
+        a3 (1/(s rad^2)) and the drag term e2 (1/(s rad)) of y' = mu y + e2 y|y| + a3 y^3,
+        y the pitch (rad) of the secondary equilibrium along the null vector r; a2 and
+        the criticality.
+    """
     cl = closed_loop(design, crossing.u_ratio, K=K)
     J, B, C = cl.taylor()
     w, V = np.linalg.eig(J)
@@ -514,8 +639,20 @@ def pitchfork_normal_form(design: Design, crossing: Crossing, K) -> PitchforkNor
 def with_normal_forms(cs):
     """The CrossingSet with l1, d2 and criticality filled in at every crossing.
 
-    The integral state of an autopilot with integral action is part of the closed
-    loop, so its five-state normal forms are computed the same way."""
+    The integral state of an autopilot with integral action is part of the closed loop,
+    so its five-state normal forms are computed the same way.
+
+    Parameters
+    ----------
+    cs : CrossingSet
+        The crossings of one design and its gains.
+
+    Returns
+    -------
+    (CrossingSet, list)
+        The crossings with their normal-form coefficients, and the normal form of each
+        (:class:`HopfNormalForm` or :class:`PitchforkNormalForm`), in u order.
+    """
     from dataclasses import replace
 
     nfs = [hopf_normal_form(cs.design, c, cs.K) if c.kind == "hopf"
@@ -525,6 +662,20 @@ def with_normal_forms(cs):
 
 @checked(design=is_design, T_C=optional(T_C_PRIME), K=optional(gains()))
 def normal_forms(design: Design, T_C: float | None = None, K=None):
-    """Normal forms at every crossing of the design (Hopf and pitchfork), in u order,
-    for its own gains, a pole placement at ``T_C`` (T_C') or explicit gains ``K``."""
+    """Normal forms at every crossing of the design (Hopf and pitchfork), in u order.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    T_C : float, optional
+        T_C' of the design's controller family instead of its own gains.
+    K : array_like, optional
+        Explicit gains (SI, delta = -K x).
+
+    Returns
+    -------
+    (CrossingSet, list)
+        As :func:`with_normal_forms`.
+    """
     return with_normal_forms(find_crossings(design, T_C=T_C, K=K))
