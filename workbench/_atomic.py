@@ -131,6 +131,23 @@ def atomic_write(path: str | Path, write: Callable[[str], None]) -> None:
     """Call ``write(tmp_path)`` and move the result to ``path`` atomically.
 
     Inside :func:`transaction` the move waits until the transaction commits.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    write : callable(str) -> None
+        Writes the whole file to the temporary path it is given.
+
+    Returns
+    -------
+    None
+        The file is in place (or, in a transaction, will be at its commit).
+
+    Raises
+    ------
+    OutputError
+        When the file cannot be written; nothing is left behind.
     """
     staged = _Staged(Path(path), write)
     pending = _CURRENT.get()
@@ -142,7 +159,13 @@ def atomic_write(path: str | Path, write: Callable[[str], None]) -> None:
 
 @contextlib.contextmanager
 def transaction() -> Iterator[None]:
-    """Commit every :func:`atomic_write` of the block together, or none if it fails."""
+    """Commit every :func:`atomic_write` of the block together, or none if it fails.
+
+    Returns
+    -------
+    contextmanager
+        Use as ``with transaction(): ...``.
+    """
     pending: list[_Staged] = []
     token = _CURRENT.set(pending)
     try:
@@ -167,8 +190,20 @@ def transaction() -> Iterator[None]:
 
 
 def probe_writable(folder: str | Path) -> str | None:
-    """Why a file cannot be created in ``folder``, or None if it can (tried for real:
-    ``os.access`` says yes to root on a read-only file system or in /proc)."""
+    """Why a file cannot be created in ``folder``, or None if it can.
+
+    Tried for real: ``os.access`` says yes to root on a read-only file system or in /proc.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder.
+
+    Returns
+    -------
+    str or None
+        The reason, or None.
+    """
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".workbench-probe.{os.getpid()}.", suffix=".tmp", dir=folder)
     except OSError as exc:

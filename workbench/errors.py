@@ -46,15 +46,31 @@ class InputError(ValueError):
 class UncontrollableError(InputError):
     """The plant is (numerically) uncontrollable at the design speed, so no gain exists.
 
-    Parameters as :class:`InputError`: ``reason`` (what is wrong and what to do),
-    ``source``, ``key`` and ``value``."""
+    Parameters
+    ----------
+    reason : str
+        What is wrong and what to do.
+    source : str, optional
+        The file or option the value came from.
+    key : str, optional
+        The key.
+    value : object, optional
+        The value.
+    """
 
 
 class OutputError(InputError):
     """An output file that cannot be written (full disk, vanished folder, ...).
 
-    Reported like bad input: one line naming the file, exit status 2, and no output
-    of the command is left behind.
+    Reported like bad input: one line naming the file, exit status 2, and no output of
+    the command is left behind.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    exc : BaseException
+        The error that stopped the write.
     """
 
     def __init__(self, path, exc: BaseException) -> None:

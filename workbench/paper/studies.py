@@ -90,8 +90,29 @@ TRIM_VALUES = (0.0, 0.005, 0.01, 0.02)
 
 @checked(design=is_design, name=text, levels=optional(integer(2, 20000)))
 def run_study(design: Design, name: str, *, levels: int | None = None):
-    """Run the study ``name`` (one of :data:`STUDIES`, or ``"trim"``) on (a copy of)
-    ``design``, with maps of ``levels`` T_C' levels (default: the design's)."""
+    """Run one of the paper's Section 5 parameter studies on (a copy of) the design.
+
+    Parameters
+    ----------
+    design : Design
+        The design the study starts from.
+    name : str
+        One of :data:`STUDIES` (speed, metacentric, bowplanes, lowspeed, planes) or
+        ``"trim"``.
+    levels : int, optional
+        T_C' levels of each map (default: the design's).
+
+    Returns
+    -------
+    Study or TrimStudy
+        The members' maps and the rows of the study's table (reversal speed, stable
+        interval, region I fraction, criticality), or the trim study's crossing points.
+
+    Raises
+    ------
+    InputError
+        For an unknown study name.
+    """
     if name == "trim":
         from workbench.linear.trim import trim_map
 

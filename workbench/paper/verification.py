@@ -139,14 +139,21 @@ def eigen_tables(design: Design, T_C: float | None = None, points: dict | None =
     Parameters
     ----------
     design : Design
+        The design.
     T_C : float, optional
-        T_C' of a pole placement (default: the design's own gains).
+        T_C' of the design's controller family (default: the design's own gains).
     points : dict, optional
         {label: U/U0} (default: the paper's points a-e).
     duration : float
         Length of each simulation (s).
     simulate_points : bool
         Simulate each point (the measured period).
+
+    Returns
+    -------
+    EigenTables
+        Table 1 (the chosen points) and Table 2 (the bifurcation points): eigenvalues
+        (1/s), predicted and measured periods (s).
     """
     cs, nfs = normal_forms(design, T_C=T_C)  # T_C None: the design's own gains
     T_C = design.T_C if T_C is None else T_C
@@ -239,8 +246,9 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
     Parameters
     ----------
     design : Design
+        The design.
     T_C : float, optional
-        T_C' of the pole placement (default: the design's own gains).
+        T_C' of the design's controller family (default: the design's own gains).
     duration : float
         Length of each simulation (s).
     u_ratio_range : (lo, hi), optional
@@ -256,6 +264,12 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
         point (:func:`.cycles.cycle_branches`, collocation and pseudo-arclength).
     window : float
         Half-width (in U/U0) of the normal-form prediction around each Hopf point.
+
+    Returns
+    -------
+    AmplitudeResponse
+        Equilibria, the normal forms' predicted amplitudes, the continued cycle branches
+        and the simulated amplitudes (pitch in deg) along U/U0.
     """
     cs, nfs = normal_forms(design, T_C=T_C)  # T_C None: the design's own gains
     T_C = design.T_C if T_C is None else T_C
@@ -321,9 +335,24 @@ def amplitude_response(design: Design, T_C: float | None = None, *,
 
 
 def cycling_point(design: Design, bmap) -> tuple[float, float] | None:
-    """(U/U0, T_C') just past the supercritical Hopf point nearest the design point
-    beyond which exactly one oscillatory pair is unstable: where a small limit cycle
-    is expected (a direct eigenvalue test, not the map's regions)."""
+    """Where a small limit cycle is expected: just past the nearest supercritical Hopf point.
+
+    The point of the map just past the supercritical Hopf point nearest the design
+    point, beyond which exactly one oscillatory pair is unstable (a direct eigenvalue
+    test, not the map's regions).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    bmap : BifurcationMap
+        Its map, with l1 on the Hopf curves.
+
+    Returns
+    -------
+    (float, float) or None
+        (U/U0, T_C') of the point, or None if the map has no such Hopf point.
+    """
     from workbench.linear.eigen import classify_unstable
     from workbench.model.control_law import family_gains
 

@@ -785,7 +785,18 @@ _COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``workbench`` console script; returns the exit status."""
+    """Entry point of the ``workbench`` console script.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0, or 2 for bad input (one line on standard error).
+    """
     parser = _parser()
     args = parser.parse_args(argv)
     design = None

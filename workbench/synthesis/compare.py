@@ -66,13 +66,30 @@ COMPARE_TOLERANCE_SPEEDS = 8
 
 
 def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) -> DesignSummary:
-    """The comparison row of ``design`` (its map ``bmap`` gives the region I fraction).
-    With ``tolerance``, also the smallest pitch and heave disturbance not rejected over
-    its stable speeds (:func:`..analysis.tolerance.disturbance_tolerance`, U0 and
-    ``COMPARE_TOLERANCE_SPEEDS`` speeds clustered toward the ends of the stable ranges,
-    no cycle continuation: a few seconds per design)."""
+    """The comparison row of one design.
+
+    With ``tolerance``, also the smallest pitch and heave disturbance not rejected over its
+    stable speeds (:func:`workbench.timedomain.tolerance.disturbance_tolerance`, U0 and
+    ``COMPARE_TOLERANCE_SPEEDS`` speeds clustered toward the ends of the stable ranges, no
+    cycle continuation: a few seconds per design).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    bmap : BifurcationMap
+        Its map (gives the region I fraction).
+    tolerance : bool
+        Also the disturbance tolerance.
+
+    Returns
+    -------
+    DesignSummary
+        Stable interval, margins, poles, gains, peak plane angle, steady depth error and
+        region I fraction.
+    """
+    from workbench.linear.responses import peak_response, steady_depth_offset
     from workbench.model.dynamics import reduced_model
-    from workbench.synthesis.search import peak_response, steady_depth_offset
 
     K = design_gains(design)
     poles = nominal_poles(design)
@@ -84,7 +101,7 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
         if iv is not None and c.u_ratio in (lo, hi):
             bounds.append({"u_ratio": c.u_ratio, "side": "lower" if c.u_ratio == lo else "upper",
                            "kind": c.kind, "criticality": c.criticality, "l1": c.l1, "d2": c.d2})
-    from workbench.synthesis.search import linear_response
+    from workbench.linear.responses import linear_response
 
     peak = peak_response(design, K, STANDARD_DISTURBANCE)
     lr = linear_response(design, K, STANDARD_DISTURBANCE, n=800)
@@ -163,6 +180,7 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
     Parameters
     ----------
     designs : sequence of Design
+        The designs, the first giving the window.
     levels : int, optional
         T_C' levels of each map (default: the first design's).
     regions : (n_T, n_u) or False
@@ -175,6 +193,7 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
     Returns
     -------
     Comparison
+        The maps and one :class:`DesignSummary` per design.
     """
     designs = tuple(designs)
     d0 = designs[0]

@@ -48,8 +48,13 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the workers
 
 
 class ProcessExecutor:
-    """Local worker processes (``concurrent.futures``), ``workers`` of them (default:
-    the CPUs this process may use)."""
+    """Local worker processes (``concurrent.futures``).
+
+    Parameters
+    ----------
+    workers : int, optional
+        How many (default: the CPUs this process may use).
+    """
 
     name = "processes"
 
@@ -127,12 +132,20 @@ def parse_scheduler_address(address: str) -> tuple[str, str, int]:
 
 
 class DaskExecutor:
-    """A Dask distributed cluster at ``address`` (``tcp://host:port``).  Its workers
-    need this same workbench installed.
+    """A Dask distributed cluster at ``address`` (``tcp://host:port``).
 
-    The address is checked before anything connects, the TCP port is probed with a
-    timeout, and anything that then fails in Dask's handshake (a port that is not a
-    Dask scheduler) is one :class:`InputError`, not Dask's traceback."""
+    Its workers need this same workbench installed.  The address is checked before
+    anything connects, the TCP port is probed with a timeout, and anything that then
+    fails in Dask's handshake (a port that is not a Dask scheduler) is one
+    :class:`InputError`, not Dask's traceback.
+
+    Parameters
+    ----------
+    address : str
+        The scheduler's address.
+    timeout : float, optional
+        Seconds to wait for the connection (default ``connect_timeout``).
+    """
 
     name = "dask"
     connect_timeout = 10.0  # s to wait for the scheduler
@@ -192,8 +205,20 @@ class DaskExecutor:
 
 
 def make_executor(*, workers: int | None = None, scheduler: str | None = None):
-    """The executor for the CLI's options: Dask with a scheduler address, serial for
-    ``workers == 1``, else local processes."""
+    """The executor for the CLI's options.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Local processes (1: serial, in this process).
+    scheduler : str, optional
+        A Dask scheduler address instead.
+
+    Returns
+    -------
+    SerialExecutor, ProcessExecutor or DaskExecutor
+        Dask with a scheduler address, serial for ``workers == 1``, else local processes.
+    """
     if scheduler:
         return DaskExecutor(scheduler)
     if workers == 1:

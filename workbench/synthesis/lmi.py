@@ -123,8 +123,22 @@ def _he(M):
 
 
 class LMIProblem:
-    """The LMI feasibility problem for one model and constraints, compiled once
-    (cvxpy parameters for the interval's vertices) and re-solved during bisection."""
+    """The LMI feasibility problem for one model and constraints, compiled once.
+
+    cvxpy parameters stand for the interval's vertices, so the bisection re-solves the
+    same problem.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    cons : Constraints
+        Pole region, deflection bound and disturbance.
+    eps : float
+        The decay margin of the Lyapunov inequality (in the plant's dimensionless time).
+    margin : float
+        Strictness of every LMI (the smallest eigenvalue it must clear).
+    """
 
     def __init__(self, model: ReducedModel, cons: Constraints, *, eps: float = 1e-4,
                  margin: float = 1e-6):
@@ -218,10 +232,29 @@ class LMIProblem:
 
 def certify_fixed_gain(model: ReducedModel, K, lo: float, hi: float, *, n_pieces: int = 8,
                        eps: float = 1e-6) -> bool:
-    """Parameter-dependent certificate for a fixed gain: on each of ``n_pieces``
-    sub-intervals of [lo, hi] a Lyapunov matrix P_i > 0 with
-    He(A_cl(u) P_i) + 2 eps P_i < 0 at the sub-interval's three vertices.  True if every
-    piece is feasible and verified."""
+    """Parameter-dependent certificate for a fixed gain.
+
+    On each of ``n_pieces`` sub-intervals of [lo, hi] a Lyapunov matrix P_i > 0 with
+    He(A_cl(u) P_i) + 2 eps P_i < 0 at the sub-interval's three vertices.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    K : array_like
+        The gains (SI).
+    lo, hi : float
+        The interval of U/U0.
+    n_pieces : int
+        Sub-intervals, one Lyapunov matrix each.
+    eps : float
+        The decay margin.
+
+    Returns
+    -------
+    bool
+        True if every piece is feasible and its certificate verified with the numbers.
+    """
     import cvxpy as cp
 
     t, A0h, A1h, bh = dimensionless_parts(model)
@@ -249,18 +282,28 @@ def certify_fixed_gain(model: ReducedModel, K, lo: float, hi: float, *, n_pieces
 
 
 def certified_deflection(model: ReducedModel, K, disturbance) -> float | None:
-    """Smallest plane-deflection bound (rad) that the invariant-ellipsoid certificate
-    proves for a fixed gain at U0: min delta_max such that P > 0 with
-    He(A_cl P) <= 0, x0 in {x' P^-1 x <= 1} and |K x| <= delta_max on that ellipsoid.
-    The same kind of certificate as the search's, so that a bound can be compared
-    between the pole-placement and the optimised gains.
+    """Smallest plane-deflection bound that the invariant-ellipsoid certificate proves for a fixed gain at U0.
+
+    min delta_max such that P > 0 with He(A_cl P) <= 0, x0 in {x' P^-1 x <= 1} and
+    |K x| <= delta_max on that ellipsoid: the same kind of certificate as the search's, so
+    that a bound can be compared between the pole-placement and the optimised gains.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    K : array_like
+        The gains (SI).
+    disturbance : array_like
+        The initial state x0 (theta rad, w m/s, q rad/s, z m).
 
     Returns
     -------
     float or None
         The bound (rad), or None where no certificate verifies: the solver found none
         (any status but optimal / optimal_inaccurate) or its answer fails the check
-        with the numbers."""
+        with the numbers.
+    """
     import cvxpy as cp
 
     t, A0h, A1h, bh = dimensionless_parts(model)

@@ -21,6 +21,12 @@ from workbench._checks import checked, flag, instance, is_design, optional, real
 from workbench.constants import SIMULATION_DURATION
 from workbench.errors import InputError
 from workbench.linear.crossings import find_crossings, gains_for_levels
+from workbench.linear.responses import (  # noqa: F401  (re-exported: their old home)
+    linear_response,
+    peak_deflection,
+    peak_response,
+    steady_depth_offset,
+)
 from workbench.model.design import Design
 from workbench.model.dynamics import reduced_model
 from workbench.model.plant import closed_loop_matrix
@@ -30,93 +36,25 @@ __all__ = ["linear_response", "OptimizationResult", "optimize", "default_constra
            "nominal_ok", "write_design"]
 
 
-def linear_response(design: Design, K, x0, *, duration: float | None = None, n: int = 4000):
-    """The linear closed loop at U0 from x0, sampled exactly (matrix exponential).
+def nominal_ok(design: Design, K, cons: Constraints, tol: float = 1e-9) -> bool:
+    """Nominal poles at U0 inside the required region (exact eigenvalues).
 
     Parameters
     ----------
     design : Design
+        The design (its plant at U0).
     K : array_like
-        Gains (delta = -K x, SI; 4, or 5 with integral action).
-    x0 : array_like
-        Initial state (theta rad, w m/s, q rad/s, z m); an integral state starts at 0.
-    duration : float, optional
-        Length (s); default ten times the slowest time constant, at most 5000 s.
-    n : int
-        Steps.
+        Gains (SI).
+    cons : Constraints
+        The pole region.
+    tol : float
+        Slack (1/s) on the decay limits.
 
     Returns
     -------
-    (t, x, delta) or None
-        Times (s), states (n_states, n + 1) and plane angle delta = -K x (rad); None
-        when the loop is not stable at U0.
+    bool
+        True if every pole lies in the region.
     """
-    from scipy.linalg import expm
-
-    m = reduced_model(design)
-    A = closed_loop_matrix(m, K, design.U0)
-    slow = -np.max(np.linalg.eigvals(A).real)
-    if slow <= 0:
-        return None
-    T = duration or min(10.0 / slow, 5000.0)
-    E = expm(A * (T / n))
-    K = np.asarray(K, dtype=float)
-    X = np.zeros((len(K), n + 1))
-    X[:len(x0), 0] = x0
-    for k in range(n):
-        X[:, k + 1] = E @ X[:, k]
-    return np.linspace(0.0, T, n + 1), X, -(K @ X)
-
-
-def peak_response(design: Design, K, x0, *, duration: float | None = None, n: int = 4000) -> tuple[float, float]:
-    """Peak |delta| (rad) and peak |z| (m) of the linear closed loop at U0 from x0
-    (:func:`linear_response`; inf when the loop is not stable at U0)."""
-    r = linear_response(design, K, x0, duration=duration, n=n)
-    if r is None:
-        return np.inf, np.inf
-    _, X, delta = r
-    return float(np.max(np.abs(delta))), float(np.max(np.abs(X[3])))
-
-
-def steady_depth_offset(design: Design, K, force: float) -> float:
-    """Standing depth error (m, + down) of the linear closed loop at U0 under a constant
-    heave force ``force`` (N, + down): x_ss = -(A - B K)^-1 e F, with e the force's
-    input direction through the mass matrix.  Nonzero for any four-state feedback
-    (only integral action on depth removes it); inf if the loop is unstable at U0."""
-    m = reduced_model(design)
-    A = closed_loop_matrix(m, K, design.U0)
-    if np.max(np.linalg.eigvals(A).real) >= 0:
-        return float("inf")
-    w_dot, q_dot = m.solve_accelerations(force, 0.0)
-    e = np.zeros(A.shape[0])
-    e[1], e[2] = w_dot, q_dot
-    return float(-np.linalg.solve(A, e)[3])
-
-
-def peak_deflection(design: Design, K, x0, *, duration: float | None = None, n: int = 4000) -> float:
-    """Peak |delta| (rad) of the linear closed loop at U0 from the state x0."""
-    from scipy.linalg import expm
-
-    m = reduced_model(design)
-    A = closed_loop_matrix(m, K, design.U0)
-    ev = np.linalg.eigvals(A)
-    slow = -np.max(ev.real)
-    if slow <= 0:
-        return np.inf
-    T = duration or min(10.0 / slow, 5000.0)
-    dt = T / n
-    E = expm(A * dt)
-    x = np.asarray(x0, dtype=float)
-    K = np.asarray(K, dtype=float)
-    peak = abs(K @ x)
-    for _ in range(n):
-        x = E @ x
-        peak = max(peak, abs(K @ x))
-    return float(peak)
-
-
-def nominal_ok(design: Design, K, cons: Constraints, tol: float = 1e-9) -> bool:
-    """Nominal poles at U0 inside the required region (exact eigenvalues)."""
     ev = np.linalg.eigvals(closed_loop_matrix(reduced_model(design), K, design.U0))
     ok = np.all(ev.real <= -cons.decay_min * (1 - 1e-6) + tol)
     if cons.decay_max is not None:
@@ -130,11 +68,34 @@ def nominal_ok(design: Design, K, cons: Constraints, tol: float = 1e-9) -> bool:
 def default_constraints(design: Design, *, lower: float = 0.8, decay_max_factor: float = 2.0,
                         damping_deg: float | None = None, delta_max: float | None = None,
                         disturbance=(0.0, 0.03, 0.0, 0.0)) -> Constraints:
-    """The pole-placement design's nominal decay rate 1/T_C as the floor, poles no
-    faster than ``decay_max_factor`` times that, and as the plane-deflection bound (by
-    default) the saturation angle delta_sat: for the disturbance the planes stay in
-    their linear range, a bound that the pole-placement design meets too (its
-    certified and simulated peaks are reported beside the optimised design's)."""
+    """The constraints of a gain search, from the pole-placement design.
+
+    The design's nominal decay rate 1/T_C is the floor, poles are no faster than
+    ``decay_max_factor`` times that, and the plane-deflection bound is (by default) the
+    saturation angle delta_sat: for the disturbance the planes stay in their linear range,
+    a bound that the pole-placement design meets too (its certified and simulated peaks
+    are reported beside the optimised design's).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    lower : float
+        The lower end of the interval to certify (U/U0).
+    decay_max_factor : float
+        The fastest allowed decay, in multiples of 1/T_C.
+    damping_deg : float, optional
+        A cone of poles (deg from the negative real axis); default none.
+    delta_max : float, optional
+        The plane-deflection bound (rad); default the design's delta_sat.
+    disturbance : sequence of float
+        The initial state (theta rad, w m/s, q rad/s, z m) the bound applies to.
+
+    Returns
+    -------
+    Constraints
+        The constraints in SI units.
+    """
     sigma = design.U0 / (design.vehicle.L * design.T_C)
     if delta_max is None:
         delta_max = design.delta_sat
@@ -286,12 +247,14 @@ def _degrees(rad: float | None) -> float | None:
 def optimize(design: Design, constraints: Constraints | None = None, *, tol: float = 1e-3,
              hi_max: float | None = None, direct: bool = True, simulate_edges: bool = True,
              pdl: bool = True) -> OptimizationResult:
-    """Maximise u_hi of the certified interval [lower, u_hi] by bisection, then verify
-    (four-state gains; a design with integral action is refused).
+    """Maximise u_hi of the certified interval [lower, u_hi] by bisection, then verify.
+
+    Four-state gains; a design with integral action is refused.
 
     Parameters
     ----------
     design : Design
+        The design whose pole placement is the starting point.
     constraints : Constraints, optional
         Lower speed, pole region, plane deflection (default: :func:`default_constraints`).
     tol : float
@@ -304,6 +267,12 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
         Simulate the nonlinear loop at the ends of the interval.
     pdl : bool
         Try a parameter-dependent (piecewise) Lyapunov certificate as well.
+
+    Returns
+    -------
+    OptimizationResult
+        The certified and the verified intervals (U/U0), the gains, the solver status and
+        the checks behind them.
 
     Raises
     ------
@@ -421,7 +390,22 @@ def provenance(result: OptimizationResult, which: str = "lmi") -> tuple:
 
 
 def write_design(result: OptimizationResult, path, *, which: str = "lmi") -> str:
-    """Write the optimised gains as a design file that every command accepts."""
+    """Write the optimised gains as a design file that every command accepts.
+
+    Parameters
+    ----------
+    result : OptimizationResult
+        The search's result.
+    path : str or Path
+        The design file to write (atomically).
+    which : {"lmi", "direct"}
+        The LMI gains or the direct search's.
+
+    Returns
+    -------
+    str
+        The path written.
+    """
     from dataclasses import replace
     from pathlib import Path
 

@@ -67,9 +67,34 @@ class DynamicLoss:
 def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: float = SIMULATION_DURATION,
                  disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, u_ratio_range=None,
                  T_C_range=None, progress=None) -> DynamicLoss:
-    """Where the standard heave disturbance is not rejected although the loop is
-    linearly stable, on an n_T x n_u grid of the design's map window (``progress``, a
-    :class:`workbench.progress.Progress`, is told of each ensemble)."""
+    """Where the standard heave disturbance is not rejected although the loop is linearly stable.
+
+    On an n_T x n_u grid of the design's map window, every linearly stable cell is
+    simulated (all at once, :func:`workbench.numerics.ensemble.integrate_ensemble`).
+
+    Parameters
+    ----------
+    design : Design
+        The design (its gain family gives the rows).
+    n_u : int
+        Speeds U/U0 of the grid.
+    n_T : int
+        T_C' levels of the grid.
+    duration : float
+        Length of each run (s).
+    disturbance_w : float
+        The initial heave velocity (m/s).
+    u_ratio_range, T_C_range : (float, float), optional
+        The window (default the design's map window).
+    progress : workbench.progress.Progress, optional
+        Told of each ensemble.
+
+    Returns
+    -------
+    DynamicLoss
+        The status of every cell: 0 linearly unstable, 1 stable and the disturbance
+        rejected, 2 stable but not rejected (the dynamic loss of stability).
+    """
     from workbench.model.vectorfield import dive_plane_field
 
     model = reduced_model(design)

@@ -131,11 +131,26 @@ SETTLED_PER_CYCLE = 1e-4
 
 
 def classify(t: np.ndarray, x: np.ndarray, *, tol: float = 0.005, settled: float = SETTLED_PER_CYCLE):
-    """(outcome, period, amplitude, growth_per_cycle, settled_from) of a finished run.
+    """The outcome of a finished run, judged on its last 40 % (see the module docstring).
 
-    ``outcome`` is ``"converged"``, ``"limit_cycle"``, ``"not_settled"`` or
-    ``"growing"`` (the caller decides whether a growing or unsettled run goes on, and
-    whether a growing one counts as departed).
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (m,)
+        Times (s).
+    x : numpy.ndarray, shape (n, m)
+        States theta (rad), w (m/s), q (rad/s), z (m) (and z_I).
+    tol : float
+        Decay per cycle of the pitch envelope beyond which the run has converged.
+    settled : float
+        Change per cycle of the envelope below which an oscillation is a limit cycle.
+
+    Returns
+    -------
+    (str, float or None, dict, float or None, float)
+        The outcome (``"converged"``, ``"limit_cycle"``, ``"not_settled"`` or
+        ``"growing"``: the caller decides whether a growing or unsettled run goes on, and
+        whether a growing one counts as departed), the period (s), the amplitudes (theta
+        deg, w m/s, z m), the growth per cycle and the time (s) the judged window starts.
     """
     n = len(t)
     if n < 8:  # a run this short (an immediate departure) has no trend to judge
@@ -208,14 +223,19 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     Parameters
     ----------
     design : Design
+        The design (its model, saturation and drag).
     u_ratio : float
         U / U0.
-    T_C, K
-        Pole-placement T_C' (default the design's) or explicit gains.
+    T_C : float, optional
+        T_C' of the design's controller family instead of its own gains.
+    K : array_like, optional
+        Explicit gains (SI, delta = -K x).
     x0 : array_like (4,) or (5,), optional
         Initial state theta (rad), w (m/s), q (rad/s), z (m) (and z_I (m s), the
         integral of the depth error, with integral action); default a heave-velocity
-        disturbance ``disturbance_w`` (m/s), the paper's 0.03 m/s.
+        disturbance ``disturbance_w``.
+    disturbance_w : float
+        The initial heave velocity (m/s) when ``x0`` is not given: the paper's 0.03 m/s.
     duration : float
         Length of the run (s); extended up to ``max_extend`` times while the
         oscillation is still growing.
@@ -225,16 +245,22 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         |z| (m) beyond which the run counts as departed.
     rtol : float
         Relative tolerance of the integrator.
+    max_extend : float
+        The longest run, in multiples of ``duration``.
+    sample_dt : float, optional
+        Spacing of the returned time series (s; default from the shortest period).
     shorten : bool
         A ``duration`` beyond the step budget (``MAX_STEPS`` steps of ``max_step``) is
         shortened to it, and the result's ``method["shortened_from"]`` says so, instead
         of being refused.  For callers with a fixed run length in seconds (verify, the
         report, the tuner), whose gains may oscillate a hundred times faster than the
         baseline's.
-    max_extend : float
-        The longest run, in multiples of ``duration``.
-    sample_dt : float, optional
-        Spacing of the returned time series (s; default from the shortest period).
+
+    Returns
+    -------
+    SimulationResult
+        The outcome, period (s), amplitudes, growth per cycle, the time series and the
+        integrator used.
     """
     from scipy.integrate import solve_ivp
 

@@ -236,6 +236,10 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
 
     Parameters
     ----------
+    design : Design
+        The design.
+    T_C : float, optional
+        T_C' of the design's controller family instead of its own gains.
     n_speeds : int
         Speeds sampled across the stable ranges of U/U0, clustered toward their ends
         (:func:`tolerance_speeds`); U0 is always added when it is stable, and each end
@@ -262,6 +266,8 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
     Returns
     -------
     DisturbanceTolerance
+        At each speed, the smallest pitch (deg) and heave (m/s) disturbance not rejected
+        and the smallest unstable cycle's amplitude.
     """
     from workbench.model.vectorfield import dive_plane_field
 
