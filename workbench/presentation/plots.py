@@ -121,22 +121,35 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     Parameters
     ----------
     bmap : BifurcationMap
-    ax : matplotlib Axes, optional
+        The map.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
     regions : bool
         Shade regions I-V (computed on a grid if the map has none).
     design_point : bool
         Mark (U/U0 = 1, T_C' of the design).
+    legend : bool
+        Draw the legend.
+    title : str, optional
+        The Axes' title (default: the design's name, U0, z_GB, alpha and T_C').
     folds : sequence of FoldCurve
         Curves of folds of cycles (LPC) to draw, dotted.
     points : dict, optional
         {name: (U/U0, T_C')} to mark and label (the paper's points a-e), with
         ``points_label`` in the legend.
+    points_label : str, optional
+        The legend entry of ``points``.
     loss : DynamicLoss, optional
         Hatch the cells where the standard disturbance is not rejected although the
         loop is linearly stable (the paper's Fig. 14).
     criticality : bool
         Colour Hopf boundaries by the sign of l1 (the paper's Fig. 4 convention) when
         the map carries l1; each line's ``gid`` is its boundary's label.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
     """
     ax = _axes(ax)
     d = bmap.design
@@ -228,7 +241,22 @@ def _label_curve(ax, b, colour) -> None:
 
 
 def plot_family(family, ax=None, *, title: str | None = None):
-    """Boundaries of several maps overlaid, one line style per member, with a legend."""
+    """Boundaries of several maps overlaid, one line style per member, with a legend.
+
+    Parameters
+    ----------
+    family : MapFamily
+        The members' maps.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+    title : str, optional
+        The Axes' title (default: the design's name and the varied parameter).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (3, 1)))
     colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
@@ -248,7 +276,20 @@ def plot_family(family, ax=None, *, title: str | None = None):
 
 def plot_comparison(cmp, ax=None):
     """Boundaries of several designs overlaid, one style per design, design points and
-    stable intervals marked, with a legend."""
+    stable intervals marked, with a legend.
+
+    Parameters
+    ----------
+    cmp : Comparison
+        The designs' maps and summaries.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     styles = ("-", "--", ":", "-.", (0, (5, 1, 1, 1)), (0, (3, 1)))
     colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
@@ -315,7 +356,18 @@ def plot_responses(summaries, axes):
 
 
 def plot_criticality_panels(family):
-    """One map per member, boundaries coloured by criticality, side by side (Fig. 14)."""
+    """One map per member, boundaries coloured by criticality, side by side (Fig. 14).
+
+    Parameters
+    ----------
+    family : MapFamily
+        The members' maps, with l1.
+
+    Returns
+    -------
+    numpy.ndarray of matplotlib.axes.Axes
+        One Axes per member.
+    """
     n = len(family.maps)
     fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.6), layout="constrained", sharey=True)
     axes = np.atleast_1d(axes)
@@ -328,7 +380,20 @@ def plot_criticality_panels(family):
 
 
 def plot_trim_map(tm, ax=None):
-    """Crossing points of trimmed designs in the (U/U0, T_C') plane (Fig. 15)."""
+    """Crossing points of trimmed designs in the (U/U0, T_C') plane (Fig. 15).
+
+    Parameters
+    ----------
+    tm : TrimMap
+        The trimmed designs' crossing points.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
     markers = {"hopf": "o", "fold": "s", "pitchfork": "^", "multiple": "x"}
@@ -351,7 +416,20 @@ def plot_trim_map(tm, ax=None):
 
 
 def plot_eigenvalues(pe, ax=None):
-    """Closed-loop eigenvalues at one speed in the complex plane; the Axes."""
+    """Closed-loop eigenvalues at one speed in the complex plane; the Axes.
+
+    Parameters
+    ----------
+    pe : PointEigenvalues
+        The eigenvalues (1/s) at one speed.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     ev = np.asarray(pe.eigenvalues)
     ax.axvline(0.0, color="0.6", lw=0.8)
@@ -403,7 +481,20 @@ def design_title(d, extra: str = "", width: int = 90) -> str:
 def plot_dynamic_loss(loss, ax=None):
     """Where the linearly stable loop does not reject the standard disturbance: cells
     (U/U0, T_C') unstable (grey), rejected (white) and not rejected (red); the Axes.
-    When no cell is lost the figure says so."""
+    When no cell is lost the figure says so.
+
+    Parameters
+    ----------
+    loss : DynamicLoss
+        The cells' status.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     cmap = ListedColormap(["#bdbdbd", "#ffffff", "#f4b6b6"])
     ax.pcolormesh(loss.u_ratio, loss.T_C, loss.status, cmap=cmap, norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5], 3),
@@ -425,7 +516,20 @@ def plot_dynamic_loss(loss, ax=None):
 
 def plot_optimization(r, ax=None):
     """The stable U/U0 intervals of the gain search: pole placement (verified), LMI
-    (certified and verified) and the direct search (verified); the Axes."""
+    (certified and verified) and the direct search (verified); the Axes.
+
+    Parameters
+    ----------
+    r : OptimizationResult
+        The gain search's result.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     rows = [("pole placement, verified", r.pole_placement.get("verified"), "#7f7f7f"),
             ("LMI, certified", r.certified, "#9ecae1"), ("LMI, verified", r.verified, "#1f5fb4")]
@@ -446,7 +550,20 @@ def plot_optimization(r, ax=None):
 def plot_sweep(summary, axes=None):
     """Two panels: the probability of stability (over U/U0 for each design point, or over
     U/U0 and T_C' with region data) and the tornado chart of the coefficients (Spearman
-    rank correlation with the margins above and below U0); the two Axes."""
+    rank correlation with the margins above and below U0); the two Axes.
+
+    Parameters
+    ----------
+    summary : SweepSummary
+        A sweep's robust answers.
+    axes : sequence of two Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    numpy.ndarray of matplotlib.axes.Axes
+        The two Axes.
+    """
     if axes is None:
         fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.8), layout="constrained",
                                  gridspec_kw={"width_ratios": [1.5, 1.0]})
@@ -498,7 +615,26 @@ def plot_root_locus(sweep, ax=None, *, design_poles=(), crossings=(), colorbar: 
     """Closed-loop eigenvalues along U/U0 (the paper's Fig. 6), coloured by U/U0.
 
     ``design_poles``: the poles at U0 (1/s), starred; ``crossings``: (kind, omega, u)
-    of the axis crossings, circled on the axis."""
+    of the axis crossings, circled on the axis.
+
+    Parameters
+    ----------
+    sweep : EigenSweep
+        The eigenvalues along U/U0.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+    design_poles : sequence of complex
+        The poles at U0 (1/s), starred.
+    crossings : sequence of (str, float, float)
+        (kind, omega rad/s, U/U0) of the axis crossings, circled on the axis.
+    colorbar : bool
+        Add a colour bar of U/U0.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     u = np.repeat(sweep.u_ratio, sweep.eigenvalues.shape[1])
     ev = sweep.eigenvalues.ravel()
@@ -534,7 +670,20 @@ def plot_root_locus(sweep, ax=None, *, design_poles=(), crossings=(), colorbar: 
 
 def plot_l1(bmap, ax=None):
     """First Lyapunov coefficient along each Hopf boundary against T_C' (the paper's
-    Fig. 4); symmetric-log scale, negative = supercritical."""
+    Fig. 4); symmetric-log scale, negative = supercritical.
+
+    Parameters
+    ----------
+    bmap : BifurcationMap
+        A map with l1 on its Hopf curves.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     k = 0
     for b in bmap.boundaries:
@@ -582,7 +731,20 @@ def _envelope(t, y, n: int = 2000):
 
 
 def plot_time_history(sim, axes=None):
-    """theta (deg), w (m/s), z (m) and the plane angle (deg) against time; the Axes."""
+    """theta (deg), w (m/s), z (m) and the plane angle (deg) against time; the Axes.
+
+    Parameters
+    ----------
+    sim : SimulationResult
+        A run with its time series.
+    axes : sequence of Axes, optional
+        One per panel (default a new figure).
+
+    Returns
+    -------
+    sequence of matplotlib.axes.Axes
+        The panels.
+    """
     if axes is None:
         fig, axes = plt.subplots(4, 1, figsize=(7.5, 7.0), sharex=True, layout="constrained")
     series = [(np.degrees(sim.x[0]), "theta (deg)"), (sim.x[1], "w (m/s)"), (sim.x[3], "z (m)"),
@@ -604,7 +766,20 @@ def plot_time_history(sim, axes=None):
 
 def plot_amplitude_response(resp, ax=None):
     """Pitch amplitude against U/U0 (the paper's Fig. 5): equilibria, cycles from
-    simulation and from the orbit solver, and the normal-form predictions."""
+    simulation and from the orbit solver, and the normal-form predictions.
+
+    Parameters
+    ----------
+    resp : AmplitudeResponse
+        The amplitude response (Fig. 5).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     for seg in resp.equilibria:
         ax.plot(seg["u_ratio"], np.zeros(len(seg["u_ratio"])), color="black",
@@ -655,7 +830,20 @@ def plot_amplitude_response(resp, ax=None):
 
 def plot_cycle_branches(cb, ax=None):
     """Limit-cycle branches: pitch amplitude against U/U0, stable solid, unstable dashed,
-    folds (LPC), period doublings (PD) and torus points (NS) marked; the Axes."""
+    folds (LPC), period doublings (PD) and torus points (NS) marked; the Axes.
+
+    Parameters
+    ----------
+    cb : CycleBranches
+        The continued branches.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#17becf")
     marks = {"LPC": ("o", "fold of cycles (LPC)"), "PD": ("s", "period doubling (PD)"),
@@ -691,7 +879,20 @@ def plot_cycle_branches(cb, ax=None):
 
 def plot_tolerance(tol, ax=None):
     """The smallest disturbance not rejected along U/U0: pitch (deg, left axis) and
-    heave velocity (m/s, right axis), with the unstable cycle's amplitude; the Axes."""
+    heave velocity (m/s, right axis), with the unstable cycle's amplitude; the Axes.
+
+    Parameters
+    ----------
+    tol : DisturbanceTolerance
+        The tolerance along U/U0.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
     ax = _axes(ax)
     u = np.array([p.u_ratio for p in tol.points])
     th = np.array([np.nan if p.theta_deg is None else p.theta_deg for p in tol.points])
@@ -756,7 +957,19 @@ def quantize_figure(fig, digits: int = PLOT_DIGITS):
     not on their last bits, so the same design gives the same PDF on another CPU or
     BLAS kernel unless a value lies within about 1e-9 of a rounding boundary.  Lines,
     scatter offsets and colour values, polygons and annotation anchors are rounded;
-    autoscaled limits are recomputed from the rounded data.  Returns ``fig``.
+    autoscaled limits are recomputed from the rounded data.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure, changed in place.
+    digits : int
+        Significant digits kept.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
     """
     from matplotlib.collections import Collection
     from matplotlib.lines import Line2D
@@ -818,6 +1031,18 @@ def save_figure(fig, path: str | Path) -> None:
     """Write a figure atomically (a temporary file in the same folder, then rename).
 
     PDF and PNG metadata carry no timestamps, so the same inputs give the same bytes.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or Path
+        The file; its suffix picks the format (pdf, png, svg).
+
+    Returns
+    -------
+    None
+        The file is written (or nothing is, on an error).
     """
     from workbench._atomic import atomic_write
 
