@@ -131,7 +131,7 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
     legend : bool
         Draw the legend.
     title : str, optional
-        The Axes' title (default: the design's name, U0, z_GB, alpha and T_C').
+        The Axes' title (default: the design's name and every parameter that differs from its defaults).
     folds : sequence of FoldCurve
         Curves of folds of cycles (LPC) to draw, dotted.
     points : dict, optional
