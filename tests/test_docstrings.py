@@ -48,13 +48,6 @@ import importlib  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Public objects whose docstrings still lack a numpydoc Parameters or Returns section
-#: (issue 21): each is an expected failure, strict, so documenting one fails the test
-#: until its line is removed here.  The list only shrinks.
-DEBT = {line.split("#")[0].strip() for line in (ROOT / "tests" / "docstring_debt.txt").read_text().splitlines()
-        if line.split("#")[0].strip()}
-
-
 def _modules() -> list[str]:
     out = []
     for p in sorted((ROOT / "workbench").rglob("*.py")):
@@ -113,17 +106,11 @@ PUBLIC_ALL = _public()
 
 
 @pytest.mark.parametrize("name", PUBLIC_ALL)
-def test_numpydoc_parameters_and_returns(name, request):
+def test_numpydoc_parameters_and_returns(name):
     pytest.importorskip("numpydoc", reason="numpydoc is in the [test] extra")
-    if name in DEBT:
-        request.applymarker(pytest.mark.xfail(strict=True, reason="docstring debt (tests/docstring_debt.txt)"))
     module, _, attr = name.rpartition(".")
     problems = numpydoc_problems(getattr(importlib.import_module(module), attr))
     assert not problems, f"{name}: " + "; ".join(problems)
-
-
-def test_the_docstring_debt_names_only_public_objects():
-    assert DEBT <= set(PUBLIC_ALL), sorted(DEBT - set(PUBLIC_ALL))
 
 
 def test_the_numpydoc_check_can_fail():

@@ -46,7 +46,18 @@ def checked(**checks: Callable[[Any], Any]):
     """Decorate a public function with argument checks (see the module docstring).
 
     The checks guard the boundary: a call from a module of the package itself goes
-    straight through (see ``_INSIDE``)."""
+    straight through (see ``_INSIDE``).
+
+    Parameters
+    ----------
+    **checks : callable
+        One check per argument name (a function of this module, or a factory's result).
+
+    Returns
+    -------
+    callable
+        The decorator.
+    """
 
     def wrap(fn):
         sig = inspect.signature(fn)
@@ -100,7 +111,19 @@ def _shown(value):
 
 
 def optional(check):
-    """None, or a value passing ``check``."""
+    """None, or a value passing ``check``.
+
+    Parameters
+    ----------
+    check : callable
+        The check of a value that is given.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
 
     def c(v):
         return None if v is None else check(v)
@@ -123,7 +146,23 @@ def _number(v) -> float:
 
 
 def real(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False, unit: str = ""):
-    """A finite real number in [lo, hi] (or (lo, hi] with ``lo_open``), as a float."""
+    """A finite real number in [lo, hi] (or (lo, hi] with ``lo_open``), as a float.
+
+    Parameters
+    ----------
+    lo, hi : float, optional
+        The bounds (in the argument's unit).
+    lo_open : bool
+        Exclude ``lo`` itself.
+    unit : str
+        The unit, named in the error.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
     what = (f"a number {'>' if lo_open else '>='} {lo:g}" if hi is None else
             f"a number from {lo:g} to {hi:g}" if lo is not None else f"a number <= {hi:g}") if (
         lo is not None or hi is not None) else "a finite number"
@@ -141,7 +180,19 @@ def real(lo: float | None = None, hi: float | None = None, *, lo_open: bool = Fa
 
 
 def integer(lo: int, hi: int):
-    """An integer (int or integral numpy integer, not bool or float) in [lo, hi]."""
+    """An integer (int or integral numpy integer, not bool or float) in [lo, hi].
+
+    Parameters
+    ----------
+    lo, hi : int
+        The bounds.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
 
     def c(v):
         if isinstance(v, bool) or not isinstance(v, numbers.Integral | np.integer):
@@ -154,21 +205,67 @@ def integer(lo: int, hi: int):
 
 
 def flag(v):
-    """True or False (numpy bools too), nothing else."""
+    """True or False (numpy bools too), nothing else.
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    bool
+        The value.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     if isinstance(v, bool | np.bool_):
         return bool(v)
     raise TypeError(f"must be True or False, not {type(v).__name__}")
 
 
 def text(v):
-    """A string."""
+    """A string.
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    str
+        The value.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     if not isinstance(v, str):
         raise TypeError(f"must be a string, not {type(v).__name__}")
     return v
 
 
 def one_of(*choices):
-    """One of ``choices``."""
+    """One of ``choices``.
+
+    Parameters
+    ----------
+    *choices : object
+        The allowed values.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
 
     def c(v):
         if not isinstance(v, str | int | float) or v not in choices:
@@ -191,7 +288,19 @@ def _array(v, what: str) -> np.ndarray:
 
 
 def gains(n: tuple[int, ...] = (4, 5)):
-    """Gains delta = -K x: a flat sequence of 4 (or 5, with integral action) finite numbers."""
+    """Gains delta = -K x: a flat sequence of 4 (or 5, with integral action) finite numbers.
+
+    Parameters
+    ----------
+    n : tuple of int
+        The allowed numbers of gains.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
     what = " or ".join(map(str, n)) + " finite gains (delta = -K x, SI)"
 
     def c(v):
@@ -204,8 +313,21 @@ def gains(n: tuple[int, ...] = (4, 5)):
 
 
 def reals(lo: float | None = None, hi: float | None = None, *, min_len: int = 1, max_len: int = 100_000):
-    """A number or a sequence of finite numbers in [lo, hi], as a list of floats (a
-    number is a list of one)."""
+    """A number or a sequence of finite numbers in [lo, hi], as a list of floats (a number is a list of one).
+
+    Parameters
+    ----------
+    lo, hi : float, optional
+        Bounds of every number.
+    min_len, max_len : int
+        Allowed lengths.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
     span = ("" if lo is None and hi is None else f" from {lo:g}" if hi is None else
             f" from {lo:g} to {hi:g}" if lo is not None else f" up to {hi:g}")
     what = f"finite numbers{span}"
@@ -222,7 +344,21 @@ def reals(lo: float | None = None, hi: float | None = None, *, min_len: int = 1,
 
 
 def real_range(lo: float, hi: float, unit: str = ""):
-    """(a, b) with lo <= a < b <= hi, as a tuple of floats."""
+    """(a, b) with lo <= a < b <= hi, as a tuple of floats.
+
+    Parameters
+    ----------
+    lo, hi : float
+        The bounds.
+    unit : str
+        The unit, named in the error.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
     what = f"(low, high) with {lo:g} <= low < high <= {hi:g}" + (f" ({unit})" if unit else "")
 
     def c(v):
@@ -243,21 +379,72 @@ def _cls(module: str, name: str) -> type:
 
 
 def is_design(v):
-    """A :class:`~workbench.design.Design` (from :func:`workbench.load_design`)."""
+    """A :class:`~workbench.model.design.Design` (from :func:`workbench.load_design`).
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    Design
+        The value.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     if not isinstance(v, _cls(".model.design", "Design")):
         raise TypeError(f"must be a Design (workbench.load_design), not {type(v).__name__}")
     return v
 
 
 def is_model(v):
-    """A :class:`~workbench.dynamics.ReducedModel` (from :func:`workbench.reduced_model`)."""
+    """A :class:`~workbench.model.dynamics.ReducedModel` (from :func:`workbench.reduced_model`).
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    ReducedModel
+        The value.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     if not isinstance(v, _cls(".model.dynamics", "ReducedModel")):
         raise TypeError(f"must be a ReducedModel (workbench.reduced_model), not {type(v).__name__}")
     return v
 
 
 def design_or_model(v):
-    """A Design or a ReducedModel."""
+    """A Design or a ReducedModel.
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    Design or ReducedModel
+        The value.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     if not isinstance(v, _cls(".model.design", "Design") | _cls(".model.dynamics", "ReducedModel")):
         raise TypeError(f"must be a Design or a ReducedModel, not {type(v).__name__}")
     return v
@@ -265,7 +452,23 @@ def design_or_model(v):
 
 def finite_array(last: tuple[int, ...] | None = None, *, lo: float | None = None, lo_open: bool = False,
                  hi: float | None = None):
-    """Any-shaped finite real array (last axis of a length in ``last``), bounded."""
+    """Any-shaped finite real array (last axis of a length in ``last``), bounded.
+
+    Parameters
+    ----------
+    last : tuple of int, optional
+        Allowed lengths of the last axis.
+    lo, hi : float, optional
+        Bounds of every element.
+    lo_open : bool
+        Exclude ``lo`` itself.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
     what = "finite numbers" + (f" ({' or '.join(map(str, last))} along the last axis)" if last else "")
     if lo is not None:
         what += f", {'>' if lo_open else '>='} {lo:g}"
@@ -298,8 +501,52 @@ U_RATIO = real(0.0, 10.0, lo_open=True, unit="U/U0")
 SPEED = real(0.0, 250.0, lo_open=True, unit="m/s")
 
 
+def _named_check(check, what: str):
+    """Give one of the ready-made checks its docstring (they are values of ``__all__``)."""
+    check.__doc__ = f"""{what}, as a float.
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    float
+        The value.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed.
+    """
+    return check
+
+
+_named_check(T_C_PRIME, "T_C' (dimensionless), from 0.01 to 1e4")
+_named_check(U_RATIO, "A speed ratio U/U0 in (0, 10]")
+_named_check(SPEED, "A speed in (0, 250] m/s")
+
+
 def designs(v):
-    """A non-empty sequence of Designs."""
+    """A non-empty sequence of Designs.
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    list of Design
+        The designs.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     Design = _cls(".model.design", "Design")
     if isinstance(v, Design | str | bytes) or not hasattr(v, "__iter__"):
         raise TypeError(f"must be a sequence of Designs, not {type(v).__name__}")
@@ -310,7 +557,24 @@ def designs(v):
 
 
 def path_like(v):
-    """A file path (str or os.PathLike)."""
+    """A file path (str or os.PathLike).
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    str or os.PathLike
+        The value.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     import os
 
     if not isinstance(v, str | os.PathLike) or (isinstance(v, str) and not v):
@@ -319,7 +583,24 @@ def path_like(v):
 
 
 def strings(v):
-    """A sequence of strings (not one string)."""
+    """A sequence of strings (not one string).
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    list of str
+        The strings.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     if isinstance(v, str | bytes) or not hasattr(v, "__iter__"):
         raise TypeError(f"must be a list of strings, not {type(v).__name__}")
     out = list(v)
@@ -329,7 +610,24 @@ def strings(v):
 
 
 def weights(v):
-    """LQR weights: n (diagonal) or n x n, n = 4 or 5, finite."""
+    """LQR weights: n (diagonal) or n x n, n = 4 or 5, finite.
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    numpy.ndarray
+        The weights.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     a = _array(v, "4 or 5 finite weights or a 4 x 4 / 5 x 5 matrix")
     if not ((a.ndim == 1 and a.shape[0] in (4, 5)) or (a.ndim == 2 and a.shape[0] == a.shape[1]
                                                          and a.shape[0] in (4, 5))):
@@ -338,7 +636,24 @@ def weights(v):
 
 
 def grid_or_flag(v):
-    """False/True, or a grid (n_T, n_u) of two integers from 2 to 2000."""
+    """False/True, or a grid (n_T, n_u) of two integers from 2 to 2000.
+
+    Parameters
+    ----------
+    v : object
+        The argument's value.
+
+    Returns
+    -------
+    bool or (int, int)
+        The value.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Saying what is allowed; :func:`checked` turns it into an InputError naming the
+        function, the argument and the value.
+    """
     if isinstance(v, bool | np.bool_):
         return bool(v)
     if isinstance(v, str | bytes) or not hasattr(v, "__len__") or len(v) != 2:
@@ -347,7 +662,19 @@ def grid_or_flag(v):
 
 
 def instance(cls_path: str):
-    """An instance of the class at ``module:Name`` (imported when checked)."""
+    """An instance of the class at ``module:Name`` (imported when checked).
+
+    Parameters
+    ----------
+    cls_path : str
+        ``module:Name``, the module relative to the package.
+
+    Returns
+    -------
+    callable
+        The check: it takes the argument's value and returns it (converted), or raises
+        TypeError or ValueError saying what is allowed.
+    """
 
     mod, name = cls_path.split(":")
 
