@@ -48,6 +48,8 @@ import importlib  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
 def _modules() -> list[str]:
     out = []
     for p in sorted((ROOT / "workbench").rglob("*.py")):
