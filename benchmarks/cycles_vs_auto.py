@@ -47,7 +47,7 @@ def ours(repeat: int = 3):
     t1 = min(times)
     # one branch alone (the first), timed the same way
     from workbench.model.vectorfield import dive_plane_field
-    from workbench.numerics.collocation import continue_from_hopf
+    from workbench.numerics.continuation import continue_from_hopf
 
     F = dive_plane_field(d, T_C=T_C, drag=False)
     scale = np.array([0.15, 0.1 * d.U0, 0.15 * b.hopf_omega, 10 * d.U0 / b.hopf_omega])

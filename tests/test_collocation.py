@@ -11,7 +11,7 @@ import pytest
 from workbench.model.design import load_design
 from workbench.model.nonlinear import closed_loop
 from workbench.model.vectorfield import dive_plane_field
-from workbench.numerics.collocation import ContinuationSettings, continue_from_hopf
+from workbench.numerics.continuation import ContinuationSettings, continue_from_hopf
 
 
 class Bautin:

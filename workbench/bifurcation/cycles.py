@@ -23,7 +23,8 @@ import numpy as np
 from workbench._checks import T_C_PRIME, U_RATIO, checked, flag, gains, is_design, optional, real, real_range
 from workbench.linear.crossings import find_crossings
 from workbench.model.design import Design
-from workbench.numerics.collocation import ContinuationSettings, Orbit, continue_from_hopf, orbit_at
+from workbench.numerics.collocation import Orbit
+from workbench.numerics.continuation import ContinuationSettings, continue_from_hopf, orbit_at
 
 __all__ = ["CyclePoint", "CycleBranch", "CycleBranches", "cycle_branches", "cycle_branches_in_T_C",
            "hopf_points_in_T_C"]

@@ -33,14 +33,12 @@ The method of AUTO-07p (Doedel et al.) and MatCont, on a :class:`~workbench.vect
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-__all__ = ["Mesh", "Orbit", "ContinuationSettings", "continue_from_hopf", "BranchRun", "SpecialPoint",
-           "orbit_at"]
+__all__ = ["Mesh", "Orbit", "evaluate", "floquet"]
 
 
 def _lagrange(nodes: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -111,7 +109,22 @@ def _basis(ncol: int):
 
 
 def evaluate(X: np.ndarray, mesh: Mesh, times: np.ndarray) -> np.ndarray:
-    """The piecewise polynomial with node values X (n, NTST*NCOL) at ``times`` in [0, 1]."""
+    """The piecewise polynomial with node values X at ``times`` in [0, 1].
+
+    Parameters
+    ----------
+    X : numpy.ndarray, shape (n, NTST * NCOL)
+        The node values of an orbit (the periodic last node is the first).
+    mesh : Mesh
+        Its mesh.
+    times : array_like
+        Scaled times (fractions of the period; taken modulo 1).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, len(times))
+        The orbit's states there.
+    """
     times = np.mod(np.asarray(times, dtype=float), 1.0)
     j = np.clip(np.searchsorted(mesh.t, times, side="right") - 1, 0, mesh.ntst - 1)
     zeta = (times - mesh.t[j]) / mesh.h[j]
@@ -138,46 +151,6 @@ class Orbit:
         """Half peak-to-peak of each state over one period."""
         s = self.sample(m)
         return 0.5 * (s.max(axis=1) - s.min(axis=1))
-
-
-@dataclass(frozen=True)
-class ContinuationSettings:
-    """Settings of a branch (AUTO's NTST, NCOL, DS, DSMIN, DSMAX, NMX, EPSL)."""
-
-    ntst: int = 24
-    ncol: int = 4
-    ds: float = 0.004
-    ds_min: float = 1e-7
-    ds_max: float = 0.1
-    max_steps: int = 400
-    newton_tol: float = 1e-9
-    max_newton: int = 10
-    adapt_every: int = 4
-    start_amplitude: float = 0.004  # of the scaled state, in the arclength norm
-    period_growth: float = 25.0     # end: T above this times the Hopf period
-
-
-@dataclass(frozen=True)
-class SpecialPoint:
-    kind: str  # "LPC", "PD", "NS"
-    index: int  # the point after which it lies
-    orbit: Orbit
-    multipliers: np.ndarray
-
-
-@dataclass
-class BranchRun:
-    """What continue_from_hopf returns: the orbits, their multipliers and stability,
-    the special points and how the branch ended."""
-
-    orbits: list = field(default_factory=list)
-    multipliers: list = field(default_factory=list)
-    stable: list = field(default_factory=list)
-    accurate: list = field(default_factory=list)  # multipliers to be trusted (trivial one = 1)
-    special: list = field(default_factory=list)
-    end: str = ""
-    newton_steps: int = 0
-    last_dp: float = 0.0  # the tangent's dp at the last orbit (sign change: a fold)
 
 
 class _System:
@@ -324,12 +297,26 @@ def _adapted(mesh: Mesh, X: np.ndarray) -> Mesh:
 def floquet(G: np.ndarray, f0: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """Floquet multipliers from the interval maps G, the trivial one first.
 
-    The plain product G[-1] ... G[0] loses every multiplier small beside the largest
-    (a strongly unstable mode gives 1e15 and more, and then even the trivial one comes
-    out as 1.7 or -144).  Then the multipliers are the finite eigenvalues of the cyclic
-    pencil  G_N x_{N-1} = mu x_0,  G_j x_{j-1} = x_j  (Fairgrieve & Jepson 1991), by the
-    QZ algorithm, which is backward stable on the well-scaled blocks.  The trivial
-    multiplier is the one whose eigenvector is the flow direction f(x(0)).
+    The plain product G[-1] ... G[0] loses every multiplier small beside the largest (a
+    strongly unstable mode gives 1e15 and more, and then even the trivial one comes out as
+    1.7 or -144).  Then the multipliers are the finite eigenvalues of the cyclic pencil
+    G_N x_{N-1} = mu x_0,  G_j x_{j-1} = x_j  (Fairgrieve & Jepson 1991), by the QZ
+    algorithm, which is backward stable on the well-scaled blocks.  The trivial multiplier
+    is the one whose eigenvector is the flow direction f(x(0)).
+
+    Parameters
+    ----------
+    G : numpy.ndarray, shape (NTST, n, n)
+        Each mesh interval's map from its first node to its last.
+    f0 : numpy.ndarray, shape (n,)
+        The flow direction at x(0).
+    scale : numpy.ndarray, shape (n,)
+        Typical size of each state.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape (n,)
+        The multipliers, the trivial one (near 1) first.
     """
     N, n, _ = G.shape
     M = np.eye(n)
@@ -362,281 +349,14 @@ def floquet(G: np.ndarray, f0: np.ndarray, scale: np.ndarray) -> np.ndarray:
     return mu[order]
 
 
-def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: ContinuationSettings | None = None,
-                       p_range: tuple[float, float] = (-np.inf, np.inf), stop_amplitude=None,
-                       other_hopf=()) -> BranchRun:
-    """Follow the branch of periodic orbits born at a Hopf point.
+def __getattr__(name: str):
+    """The continuation's names (:mod:`.continuation`), still importable from here."""
+    if name in _CONTINUATION:
+        from workbench.numerics import continuation
 
-    The branch leaves the Hopf point along the critical eigenvector's cycle (the tangent
-    of the branch there is pure amplitude), so it has one direction.
-
-    Parameters
-    ----------
-    field : VectorField
-        The vector field f(x, p) and its derivatives.
-    p_hopf : float
-        Parameter value of the Hopf point (the equilibrium is x = 0).
-    omega : float
-        Its frequency (rad per time unit of the field).
-    scale : array (n,)
-        Typical size of each state (the norm of the arclength condition uses x / scale).
-    settings : ContinuationSettings, optional
-        Mesh, tolerances and step control (default ``ContinuationSettings()``).
-    p_range : (lo, hi)
-        The window; the branch ends at its edge.
-    stop_amplitude : callable(Orbit) -> bool, optional
-        True where the branch has reached its largest wanted amplitude.
-    other_hopf : sequence of float
-        Parameter values of other Hopf points, where a branch may end (a bridge).
-
-    Returns
-    -------
-    BranchRun
-        The orbits, their Floquet multipliers and stability, the special points (LPC, PD,
-        NS) and why the branch ended.
-    """
-    s = settings or ContinuationSettings()
-    scale = np.asarray(scale, dtype=float)
-    n = field.n
-    A0 = field.jac(np.zeros((n, 1)), p_hopf)[0]
-    ev, V = np.linalg.eig(A0)
-    k = int(np.argmin(np.abs(ev - 1j * omega)))
-    q = V[:, k]
-    mesh = Mesh.uniform(s.ntst, s.ncol)
-    T0 = 2 * np.pi / omega
-    sysm = _System(field, mesh, scale, T0)
-    times = mesh.node_times()
-    Xt = np.real(q[:, None] * np.exp(2j * np.pi * times)[None, :])
-    tangent = sysm.pack(Xt, 0.0, 0.0)
-    tangent /= np.sqrt(sysm.dot(tangent, tangent))
-    Y_prev = sysm.pack(np.zeros_like(Xt), T0, p_hopf)
-    run = BranchRun()
-    ds = s.start_amplitude
-    ref_dX = sysm.at_gauss(Xt)[1]
-    amp0 = amp_prev = None
-    p_lo, p_hi = p_range
-    while len(run.orbits) < s.max_steps:
-        Y = Y_prev + ds * tangent
-        ok, Y, J, its = _newton(sysm, Y, ref_dX, Y_prev, tangent, ds, s)
-        run.newton_steps += its
-        if not ok:
-            if ds / 2 < s.ds_min:
-                run.end = "no_convergence: Newton's method failed at the smallest step"
-                break
-            ds /= 2
-            continue
-        # new tangent: solve J z = e_last (J's last row is the old tangent)
-        e = np.zeros(sysm.size)
-        e[-1] = 1.0
-        z = _lu(J).solve(e)
-        z /= np.sqrt(sysm.dot(z, z))
-        X, T, p = sysm.split(Y)
-        orbit = Orbit(X=X, T=float(T), p=float(p), mesh=sysm.mesh)
-        mu = floquet(sysm.transfer(Y), field.f(X[:, :1], p)[:, 0], scale)
-        nontriv = mu[1:]
-        # the trivial multiplier is 1 exactly; far from it, the others are not to be trusted
-        # (a strongly unstable cycle: multipliers beyond 1e15 swamp the rest)
-        accurate = bool(np.isfinite(mu[0]) and abs(mu[0] - 1.0) < 1e-3)
-        stable = accurate and bool(np.all(np.abs(nontriv) < 1.0))
-        amp = float(np.max(orbit.half_swing(64) / scale))
-        if amp0 is None:
-            amp0 = amp
-        # special points between the previous orbit and this one
-        if run.orbits:
-            prev_t = run.last_dp
-            tiny = min(amp_prev, amp) < 5 * amp0  # near a Hopf point dp ~ 0: no fold there
-            if np.sign(prev_t) != np.sign(z[-1]) and prev_t != 0 and not tiny:
-                lpc = _locate_fold(sysm, Y_prev, tangent, ds, ref_dX, s)
-                if lpc is not None:
-                    Xf, Tf, pf = sysm.split(lpc[0])
-                    of = Orbit(X=Xf, T=float(Tf), p=float(pf), mesh=sysm.mesh)
-                    if float(np.max(of.half_swing(64) / scale)) > 5 * amp0:  # not a Hopf end
-                        run.special.append(SpecialPoint("LPC", len(run.orbits) - 1, of, lpc[1]))
-            kind = _crossing_kind(run.multipliers[-1][1:], nontriv) if accurate and run.accurate[-1] else None
-            if kind is not None:
-                run.special.append(SpecialPoint(kind, len(run.orbits) - 1, orbit, mu))
-        run.orbits.append(orbit)
-        run.multipliers.append(mu)
-        run.stable.append(stable)
-        run.accurate.append(accurate)
-        run.last_dp = z[-1]
-        amp_prev = amp
-        # ends
-        if stop_amplitude is not None and stop_amplitude(orbit):
-            run.end = "amplitude_limit"
-            break
-        if not p_lo <= p <= p_hi:
-            run.end = "window_edge"
-            break
-        if T > s.period_growth * T0:
-            run.end = "period_growth: the period grows without bound (a homoclinic approach)"
-            break
-        if len(run.orbits) > 3 and amp < max(10 * amp0, 0.03):
-            near = [h for h in other_hopf if abs(h - p) < 0.01 * max(1.0, abs(h))]
-            if near:
-                run.end = f"hopf: the branch returns to the equilibrium at the Hopf point p = {near[0]:.6g}"
-                break
-            if amp < 2 * amp0 and abs(p - p_hopf) < 1e-3 * max(1.0, abs(p_hopf)):
-                run.end = "returned to the starting Hopf point"
-                break
-        lpcs = [sp_ for sp_ in run.special if sp_.kind == "LPC"]
-        if len(lpcs) >= 2 and any(abs(a.orbit.p - lpcs[-1].orbit.p) < 1e-7 * max(1.0, abs(a.orbit.p))
-                                  and abs(a.orbit.T - lpcs[-1].orbit.T) < 1e-6 * a.orbit.T for a in lpcs[:-1]):
-            run.end = "closed: the branch comes back onto itself"
-            break
-        # step size
-        if its <= 3:
-            ds = min(ds * 1.4, s.ds_max)
-        elif its >= 6:
-            ds = max(ds * 0.6, s.ds_min)
-        # small cycles: steps no longer than the amplitude, so that no step jumps across
-        # a Hopf point onto the equilibrium
-        ds = min(ds, max(amp, s.start_amplitude))
-        # adapt mesh, carry on
-        Y_prev, tangent = Y, z
-        if s.adapt_every and len(run.orbits) % s.adapt_every == 0:
-            new = _adapted(sysm.mesh, X)
-            Y_prev, tangent = sysm.remesh(Y_prev, tangent, new)
-            tangent /= np.sqrt(sysm.dot(tangent, tangent))
-        ref_dX = sysm.at_gauss(sysm.split(Y_prev)[0])[1]
-    else:
-        run.end = "max_steps"
-    return run
+        return getattr(continuation, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def _crossing_kind(before: np.ndarray, after: np.ndarray) -> str | None:
-    """PD or NS if a non-trivial multiplier crossed the unit circle between two orbits.
-
-    Only the number of multipliers outside the circle is compared (huge multipliers of
-    strongly unstable modes flicker between real and complex in floating point, which
-    is no bifurcation); the one that crossed is the one nearest the circle.  A real
-    positive one crossing is a fold or a branch point, which the tangent detects.
-    """
-    if int(np.sum(np.abs(before) > 1.0)) == int(np.sum(np.abs(after) > 1.0)):
-        return None
-    m = after[np.argmin(np.abs(np.abs(after) - 1.0))]
-    if abs(abs(m) - 1.0) > 0.3:
-        return None
-    if abs(m.imag) > 1e-6 * abs(m):
-        return "NS"
-    return "PD" if m.real < 0 else None
-
-
-def _lu(J):
-    """SuperLU with the minimum-degree ordering of J^T + J: the collocation matrix is
-    nearly symmetric in structure, and this ordering keeps the fill-in (and the time)
-    about five times below the default."""
-    return spla.splu(J, permc_spec="MMD_AT_PLUS_A")
-
-
-def _newton(sysm: _System, Y, ref_dX, Y0, tangent, ds, s: ContinuationSettings):
-    """Newton's method; the factorisation is kept while the corrections shrink fast
-    (the chord method), and refreshed when they do not.  Returns (ok, Y, J, iterations)
-    with J the Jacobian at the solution."""
-    lu, last = None, np.inf
-    for it in range(1, s.max_newton + 1):
-        R = sysm.residual(Y, ref_dX, Y0, tangent, ds)
-        if lu is None:
-            J, _ = sysm.jacobian(Y, ref_dX, tangent)
-            try:
-                lu = _lu(J)
-            except RuntimeError:  # singular
-                return False, Y, None, it
-        dY = lu.solve(-R)
-        if not np.all(np.isfinite(dY)):
-            return False, Y, None, it
-        Y = Y + dY
-        size = np.sqrt(sysm.dot(dY, dY))
-        if size < s.newton_tol * (1.0 + np.sqrt(sysm.dot(Y, Y))):
-            J, _ = sysm.jacobian(Y, ref_dX, tangent)
-            return True, Y, J, it
-        if size > 0.3 * last:
-            lu = None  # slow convergence: a fresh Jacobian next time
-        last = size
-    return False, Y, None, s.max_newton
-
-
-def _locate_fold(sysm: _System, Y_prev, tangent, ds, ref_dX, s: ContinuationSettings):
-    """The fold between Y_prev and the step ds: where the tangent's dp vanishes (secant on ds)."""
-    e = np.zeros(sysm.size)
-    e[-1] = 1.0
-
-    def at(step):
-        ok, Y, J, _ = _newton(sysm, Y_prev + step * tangent, ref_dX, Y_prev, tangent, step, s)
-        if not ok:
-            return None
-        z = _lu(J).solve(e)
-        z /= np.sqrt(sysm.dot(z, z))
-        return Y, z
-
-    a, b = 0.0, ds
-    fa = tangent[-1]
-    rb = at(b)
-    if rb is None:
-        return None
-    fb = rb[1][-1]
-    best = rb
-    for _ in range(40):
-        if fb == fa:
-            break
-        c = b - fb * (b - a) / (fb - fa)
-        if not (min(a, b) < c < max(a, b)):
-            c = 0.5 * (a + b)
-        rc = at(c)
-        if rc is None:
-            break
-        fc = rc[1][-1]
-        best = rc
-        if abs(fc) < 1e-10:
-            break
-        if np.sign(fc) == np.sign(fa):
-            a, fa = c, fc
-        else:
-            b, fb = c, fc
-        if abs(b - a) < 1e-12:
-            break
-    Y, _ = best
-    X, T, p = sysm.split(Y)
-    mu = floquet(sysm.transfer(Y), sysm.F.f(X[:, :1], p)[:, 0], sysm.scale)
-    return Y, mu
-
-
-def orbit_at(field, orbit: Orbit, p: float, *, scale, settings: ContinuationSettings | None = None):
-    """The orbit at parameter value exactly ``p``, corrected from a nearby ``orbit``.
-
-    Natural-parameter Newton: the arclength condition is replaced by p fixed.
-
-    Parameters
-    ----------
-    field : VectorField
-        The vector field.
-    orbit : Orbit
-        A nearby orbit (the initial guess).
-    p : float
-        The parameter value wanted.
-    scale : array (n,)
-        Typical size of each state.
-    settings : ContinuationSettings, optional
-        Mesh and tolerances (default ``ContinuationSettings()``).
-
-    Returns
-    -------
-    (Orbit, numpy.ndarray, bool) or None
-        The orbit, its Floquet multipliers and whether it is stable; None if Newton's
-        method fails.
-    """
-    s = settings or ContinuationSettings()
-    sysm = _System(field, orbit.mesh, np.asarray(scale, dtype=float), orbit.T)
-    Y0 = sysm.pack(orbit.X, orbit.T, orbit.p)
-    e = np.zeros(sysm.size)
-    e[-1] = 1.0  # W[-1] = 1: <Y - Y0, e>_W = p - p0
-    ref_dX = sysm.at_gauss(orbit.X)[1]
-    Y = Y0.copy()
-    Y[-1] = p
-    ok, Y, J, _ = _newton(sysm, Y, ref_dX, Y0, e, p - orbit.p, s)
-    if not ok:
-        return None
-    X, T, pp = sysm.split(Y)
-    mu = floquet(sysm.transfer(Y), field.f(X[:, :1], pp)[:, 0], sysm.scale)
-    accurate = bool(np.isfinite(mu[0]) and abs(mu[0] - 1.0) < 1e-3)
-    return Orbit(X=X, T=float(T), p=float(pp), mesh=orbit.mesh), mu, accurate and bool(np.all(np.abs(mu[1:]) < 1.0))
+_CONTINUATION = ("ContinuationSettings", "SpecialPoint", "BranchRun", "continue_from_hopf", "orbit_at", "_newton",
+                 "_locate_fold", "_crossing_kind", "_lu")
