@@ -35,6 +35,7 @@ import numpy as np
 
 from workbench._checks import T_C_PRIME, U_RATIO, checked, finite_array, flag, gains, is_design, optional, real
 from workbench.constants import IMAG_ZERO, SIMULATION_DURATION, STANDARD_HEAVE_DISTURBANCE
+from workbench.errors import InputError
 from workbench.model.design import Design
 from workbench.model.nonlinear import ClosedLoop, closed_loop
 
@@ -264,43 +265,18 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     """
     from scipy.integrate import solve_ivp
 
-    from workbench.errors import InputError
 
     for name, val in (("u_ratio", u_ratio), ("duration", duration), ("depth_limit", depth_limit)):
         if not np.isfinite(val) or val <= 0:
             raise InputError("must be a finite number > 0", key=name, value=val)
     cl: ClosedLoop = closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag)
     n = cl.n
-    x0 = np.array([0.0, disturbance_w] + [0.0] * (n - 2) if x0 is None else x0, dtype=float)
-    if x0.shape != (n,) or not np.all(np.isfinite(x0)):
-        raise InputError(f"must be {n} finite numbers (theta, w, q, z{', z_I' if n == 5 else ''})",
-                         key="x0", value=x0.tolist())
-    U, L = float(u_ratio) * design.U0, cl.model.L
-    limits = [(0, "theta", np.pi / 2, "rad (90 deg)"), (1, "w", MAX_INCIDENCE * U, "m/s (w / U = 1)"),
-              (2, "q", MAX_INCIDENCE * U / L, "rad/s (q L / U = 1)"), (3, "z", depth_limit, "m (the depth limit)")]
-    for i, name, top, unit in limits:
-        if not abs(x0[i]) < top:
-            raise InputError(f"|{name}| must be below {top:.4g} {unit} at U = {U:.4g} m/s", key="x0",
-                             value=x0.tolist())
+    x0 = _start(cl, x0, disturbance_w, float(u_ratio) * design.U0, depth_limit)
     ev = np.linalg.eigvals(cl.jacobian(np.zeros(n)))
     # "converged" needs an equilibrium to converge to: a direct test, not a trend alone
     eq_stable = bool(cl.k0 == 0.0 and np.max(ev.real) < 0)
-    wmax = float(np.max(np.abs(ev.imag))) if np.any(np.abs(ev.imag) > IMAG_ZERO) else 0.0
-    max_step = min(5.0, 2 * np.pi / wmax / 20) if wmax > 0 else 5.0
-    dt = sample_dt or min(1.0, max_step / 2)
-    if duration < MIN_SAMPLES * dt:  # nothing could be classified from fewer samples
-        raise InputError(f"must be at least {MIN_SAMPLES * dt:.3g} s ({MIN_SAMPLES} sample steps of {dt:.3g} s)",
-                         key="duration", value=duration)
     asked = duration
-    if duration > MAX_STEPS * max_step and shorten:
-        duration = MAX_STEPS * max_step
-    if sample_dt is not None and duration / sample_dt > MAX_SAMPLES:
-        raise InputError(f"gives {duration / sample_dt:.3g} samples of the run, at most {MAX_SAMPLES:,}",
-                         key="sample_dt", value=sample_dt)
-    if duration > MAX_STEPS * max_step * (1 + 1e-12):
-        raise InputError(f"asks for {duration / max_step:.3g} integration steps of at most {max_step:.3g} s "
-                         f"(a twentieth of the shortest period), at most {MAX_STEPS:,}: at most "
-                         f"{MAX_STEPS * max_step:.4g} s", key="duration", value=duration)
+    max_step, dt, duration = _steps(ev, duration, sample_dt, shorten)
     # stiff gains (T_C' near its minimum 0.01 puts eigenvalues at -1400 1/s): an explicit
     # method's step would be set by stability, not accuracy; LSODA switches to BDF there
     stiff = float(np.max(np.abs(ev))) * max_step > STIFFNESS
@@ -345,24 +321,9 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
             warnings.simplefilter("ignore", RuntimeWarning)
             sol = solve_ivp(rhs, (t0, t_end), y0, method=solver, rtol=rtol, atol=atol, max_step=max_step,
                             events=[theta_event, depth_event, budget_event], dense_output=True, **extra)
-        if sol.status == 0 and not np.all(np.isfinite(sol.y[:, -1])):
-            departure = f"the state became non-finite (diverged) by t = {sol.t[-1]:.1f} s"
-            good = np.nonzero(np.all(np.isfinite(sol.y), axis=0))[0]
-            t_stop = float(sol.t[good[-1]]) if len(good) else t0
-        elif sol.status < 0:
-            departure = f"integration failed: {sol.message}"
-            t_stop = sol.t[-1]
-        elif sol.status == 1 and len(sol.t_events[2]) and not (len(sol.t_events[0]) or len(sol.t_events[1])):
-            t_stop = float(sol.t_events[2][0])
-            method["stopped"] = (f"at t = {t_stop:.0f} s of {t_end:.0f} s: the work budget of {MAX_EVALUATIONS:,} "
-                                 "evaluations of the vector field ran out")
-        elif sol.status == 1:
-            which = "theta" if len(sol.t_events[0]) else "depth"
-            t_stop = float(sol.t_events[0][0] if which == "theta" else sol.t_events[1][0])
-            departure = ("|theta| reached 90 deg" if which == "theta"
-                         else f"|z| reached {depth_limit:g} m") + f" at t = {t_stop:.1f} s"
-        else:
-            t_stop = t_end
+        t_stop, departure, stopped = _ending(sol, t0, t_end, depth_limit)
+        if stopped:
+            method["stopped"] = stopped
         tt = np.arange(t0, t_stop, dt) if t_stop > t0 else np.array([t0])
         if departure and t_stop > tt[-1]:
             tt = np.append(tt, t_stop)  # the series ends at the departure
@@ -401,3 +362,62 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
                             period=period, amplitude=amp, t_end=float(t_all[-1]),
                             growth_per_cycle=growth, departure=departure, settled_from=settled,
                             method=method, T_C=None if T_C is None else float(T_C))
+
+
+def _start(cl: ClosedLoop, x0, disturbance_w: float, U: float, depth_limit: float) -> np.ndarray:
+    """The initial state, checked: n finite numbers, each below the model's limits at U (m/s)."""
+    n = cl.n
+    x0 = np.array([0.0, disturbance_w] + [0.0] * (n - 2) if x0 is None else x0, dtype=float)
+    if x0.shape != (n,) or not np.all(np.isfinite(x0)):
+        raise InputError(f"must be {n} finite numbers (theta, w, q, z{', z_I' if n == 5 else ''})",
+                         key="x0", value=x0.tolist())
+    L = cl.model.L
+    limits = [(0, "theta", np.pi / 2, "rad (90 deg)"), (1, "w", MAX_INCIDENCE * U, "m/s (w / U = 1)"),
+              (2, "q", MAX_INCIDENCE * U / L, "rad/s (q L / U = 1)"), (3, "z", depth_limit, "m (the depth limit)")]
+    for i, name, top, unit in limits:
+        if not abs(x0[i]) < top:
+            raise InputError(f"|{name}| must be below {top:.4g} {unit} at U = {U:.4g} m/s", key="x0",
+                             value=x0.tolist())
+    return x0
+
+
+def _steps(ev: np.ndarray, duration: float, sample_dt: float | None, shorten: bool) -> tuple[float, float, float]:
+    """(largest step, sample spacing, run length) in s for the linearisation's eigenvalues
+    ``ev``: a twentieth of the shortest period, within the step and sample budgets."""
+    wmax = float(np.max(np.abs(ev.imag))) if np.any(np.abs(ev.imag) > IMAG_ZERO) else 0.0
+    max_step = min(5.0, 2 * np.pi / wmax / 20) if wmax > 0 else 5.0
+    dt = sample_dt or min(1.0, max_step / 2)
+    if duration < MIN_SAMPLES * dt:  # nothing could be classified from fewer samples
+        raise InputError(f"must be at least {MIN_SAMPLES * dt:.3g} s ({MIN_SAMPLES} sample steps of {dt:.3g} s)",
+                         key="duration", value=duration)
+    if duration > MAX_STEPS * max_step and shorten:
+        duration = MAX_STEPS * max_step
+    if sample_dt is not None and duration / sample_dt > MAX_SAMPLES:
+        raise InputError(f"gives {duration / sample_dt:.3g} samples of the run, at most {MAX_SAMPLES:,}",
+                         key="sample_dt", value=sample_dt)
+    if duration > MAX_STEPS * max_step * (1 + 1e-12):
+        raise InputError(f"asks for {duration / max_step:.3g} integration steps of at most {max_step:.3g} s "
+                         f"(a twentieth of the shortest period), at most {MAX_STEPS:,}: at most "
+                         f"{MAX_STEPS * max_step:.4g} s", key="duration", value=duration)
+    return max_step, dt, duration
+
+
+def _ending(sol, t0: float, t_end: float, depth_limit: float) -> tuple[float, str | None, str | None]:
+    """(where the piece of the run stops (s), why the boat departed or None, why the run
+    was stopped or None) from ``solve_ivp``'s result and its three events."""
+    if sol.status == 0 and not np.all(np.isfinite(sol.y[:, -1])):
+        good = np.nonzero(np.all(np.isfinite(sol.y), axis=0))[0]
+        return (float(sol.t[good[-1]]) if len(good) else t0,
+                f"the state became non-finite (diverged) by t = {sol.t[-1]:.1f} s", None)
+    if sol.status < 0:
+        return sol.t[-1], f"integration failed: {sol.message}", None
+    if sol.status == 1 and len(sol.t_events[2]) and not (len(sol.t_events[0]) or len(sol.t_events[1])):
+        t_stop = float(sol.t_events[2][0])
+        return t_stop, None, (f"at t = {t_stop:.0f} s of {t_end:.0f} s: the work budget of {MAX_EVALUATIONS:,} "
+                              "evaluations of the vector field ran out")
+    if sol.status == 1:
+        which = "theta" if len(sol.t_events[0]) else "depth"
+        t_stop = float(sol.t_events[0][0] if which == "theta" else sol.t_events[1][0])
+        return t_stop, ("|theta| reached 90 deg" if which == "theta"
+                        else f"|z| reached {depth_limit:g} m") + f" at t = {t_stop:.1f} s", None
+    return t_end, None, None
