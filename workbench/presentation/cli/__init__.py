@@ -12,20 +12,11 @@ neither python-control nor matplotlib, so they start in about the time numpy doe
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 import sys
 
 from workbench.errors import InputError
-from workbench.presentation.cli.analyses import (
-    _cmd_crossings,
-    _cmd_cycles,
-    _cmd_eig,
-    _cmd_map,
-    _cmd_simulate,
-    _cmd_study,
-    _cmd_tolerance,
-    _cmd_verify,
-)
 from workbench.presentation.cli.outputs import (  # noqa: F401  (safe_file_name, MAX_NAME_BYTES: the report's)
     _NOTES,
     FIGURE_FORMATS,
@@ -36,24 +27,34 @@ from workbench.presentation.cli.outputs import (  # noqa: F401  (safe_file_name,
     safe_file_name,
 )
 from workbench.presentation.cli.parser import _parser
-from workbench.presentation.cli.workflows import (  # noqa: F401  (_GUI_HELP, _gui_problem: the tests')
-    _GUI_HELP,
-    _cmd_compare,
-    _cmd_keys,
-    _cmd_optimize,
-    _cmd_report,
-    _cmd_sweep,
-    _cmd_tune,
-    _gui_problem,
-)
 
 __all__ = ["main"]
 
 
-_COMMANDS = {"tune": _cmd_tune, "report": _cmd_report, "study": _cmd_study, "eig": _cmd_eig,
-             "crossings": _cmd_crossings, "map": _cmd_map, "simulate": _cmd_simulate, "verify": _cmd_verify,
-             "cycles": _cmd_cycles, "tolerance": _cmd_tolerance, "optimize": _cmd_optimize,
-             "compare": _cmd_compare, "sweep": _cmd_sweep, "keys": _cmd_keys}
+#: Each command's function as (module of this package, name), imported when it runs, so
+#: that ``workbench crossings`` imports no other command's module.
+_COMMANDS = {name: ("analyses", f"_cmd_{name}") for name in
+             ("eig", "crossings", "simulate", "verify", "cycles", "tolerance", "map", "study")}
+_COMMANDS.update({name: ("workflows", f"_cmd_{name}") for name in
+                  ("optimize", "compare", "report", "tune", "sweep", "keys")})
+
+
+def _command(name: str):
+    """The function of command ``name`` (a callable put in the table is used as it is)."""
+    entry = _COMMANDS[name]
+    if callable(entry):
+        return entry
+    module, attr = entry
+    return getattr(importlib.import_module(f"{__name__}.{module}"), attr)
+
+
+def __getattr__(name: str):
+    """The workflows' GUI checks, still importable from here."""
+    if name in ("_gui_problem", "_GUI_HELP"):
+        from workbench.presentation.cli import workflows
+
+        return getattr(workflows, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -89,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         # every output of a command is committed together, or none; the tuner is
         # interactive, and its buttons write when clicked, so it runs outside
         with transaction() if args.command != "tune" else contextlib.nullcontext():
-            obj = _COMMANDS[args.command](args, design)
+            obj = _command(args.command)(args, design)
             if json_path and json_path != "-":
                 _emit_json(obj, json_path)
             if json_path == "-":  # before the files are committed: a full stdout leaves none

@@ -83,7 +83,7 @@ def _cmd_verify(args, design) -> dict:
 
     out = Path(args.out_dir)
     T_C = design.T_C if args.tc is None else args.tc
-    from workbench.constants import VERIFY_FULL, VERIFY_QUICK
+    from workbench.paper.settings import VERIFY_FULL, VERIFY_QUICK
 
     s = VERIFY_QUICK if args.quick else VERIFY_FULL
     tables = eigen_tables(design, T_C=args.tc, duration=s.table_duration)

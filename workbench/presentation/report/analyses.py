@@ -8,8 +8,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from workbench.constants import REPORT_FULL, REPORT_QUICK, RUN_DURATION, RunSettings
+from workbench.constants import RUN_DURATION
 from workbench.model.design import Design
+from workbench.paper.settings import REPORT_FULL, REPORT_QUICK, RunSettings
 from workbench.progress import Progress  # noqa: F401 - the report's bar (and the name the tests use)
 
 # ----------------------------------------------------------------------------------------
