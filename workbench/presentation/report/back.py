@@ -241,11 +241,13 @@ def _methods_page(data: ReportData, number: int) -> Figure:
 
     data.wait("sensitivity")  # the bands each coefficient was moved by
 
-    def v(name):
-        try:
-            return version(name)
-        except PackageNotFoundError:
-            return "not installed"
+    def v(*names):  # the first distribution installed: cvxpy comes as "cvxpy-base" too
+        for name in names:
+            try:
+                return version(name)
+            except PackageNotFoundError:
+                continue
+        return "not installed"
 
     designs, quick = data.designs, data.quick
     rs = settings(quick)
@@ -277,7 +279,7 @@ def _methods_page(data: ReportData, number: int) -> Figure:
          f"{data.page(TITLES['amplitude'])}; U0 and {rs.tolerance_speeds} speeds clustered toward the ends of the "
          f"stable range, each bracket cut into eight in one run, on {data.page(TITLES['tolerance'])})."),
         f"Versions: workbench {__version__}, Python {platform.python_version()}, numpy {v('numpy')}, scipy "
-        f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy')}.",
+        f"{v('scipy')}, matplotlib {v('matplotlib')}, python-control {v('control')}, cvxpy {v('cvxpy', 'cvxpy-base')}.",
         "Inputs: " + "; ".join(f"{x.name} from {file_label(x.source)}" for x in designs) + ".",
         "Reproduce: workbench report " + " ".join(Path(x.source).name for x in designs if x.source != "built-in")
         + (" --quick" if quick else "") + " with the resolved parameters listed on page 1 (pass any that differ "
