@@ -515,3 +515,34 @@ def test_a_full_disk_during_a_sweep_is_one_line_and_the_store_stays_whole(tmp_pa
             st.put([("b", {"x": 2}, {"y": 3}, True, 0.1)])
         st._conn = real
         assert set(st.get(["a", "b"])) == {"a"}
+
+
+def _square(x):
+    return x * x
+
+
+def _fail(x):
+    raise ValueError(f"bad {x}")
+
+
+def test_the_report_and_the_sweep_share_one_executor_interface():
+    """submit (a Future) beside map_unordered, on the serial and the process executor:
+    the report's long analyses run on these, an exception reaches whoever waits, and a
+    block left by an error cancels what has not started."""
+    import time
+
+    from workbench.presentation.report.analyses import _executor
+
+    assert isinstance(_executor(), (SerialExecutor, ProcessExecutor))
+    for make in (SerialExecutor, lambda: ProcessExecutor(2)):
+        with make() as ex:
+            assert ex.submit(_square, 7).result() == 49
+            with pytest.raises(ValueError, match="bad 3"):
+                ex.submit(_fail, 3).result()
+            assert sorted(ex.map_unordered(_square, [1, 2, 3])) == [(0, 1), (1, 4), (2, 9)]
+    ex = ProcessExecutor(1)
+    with pytest.raises(KeyboardInterrupt), ex:
+        first = ex.submit(time.sleep, 0.5)
+        later = [ex.submit(_square, k) for k in range(20)]
+        raise KeyboardInterrupt
+    assert first.done() and all(f.cancelled() for f in later[1:])

@@ -1,8 +1,10 @@
 """Where the cases of a sweep run: one interface, three engines (issue 12).
 
 An executor takes a function and a list of work items (chunks of cases) and yields
-``(index, result)`` pairs as the items finish, in any order.  The function and the
-items are plain picklable objects, so the same call runs
+``(index, result)`` pairs as the items finish, in any order (``map_unordered``); the
+local two also take single tasks (``submit``, a ``concurrent.futures.Future``), which is
+how the report runs its long analyses.  The function and the items are plain picklable
+objects, so the same call runs
 
 - here, one item after the other (:class:`SerialExecutor`),
 - on local processes, all cores by default (:class:`ProcessExecutor`), or
@@ -19,8 +21,21 @@ import sys
 __all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "parse_scheduler_address"]
 
 
-class SerialExecutor:
-    """Every item here, in order (for tests, debugging and tiny sweeps)."""
+class _Closing:
+    """``with executor:`` closes it at the end (cancelling what has not started when
+    the block ends by an error or an interruption)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, typ, *exc) -> bool:
+        self.close(cancel=typ is not None)
+        return False
+
+
+class SerialExecutor(_Closing):
+    """Every item here, in order (for tests, debugging, tiny sweeps and machines with
+    one core)."""
 
     name = "serial"
     workers = 1
@@ -29,7 +44,18 @@ class SerialExecutor:
         for i, item in enumerate(items):
             yield i, fn(item)
 
-    def close(self) -> None:
+    def submit(self, fn, *args):
+        """Run ``fn(*args)`` now; its result (or its exception) in a finished Future."""
+        from concurrent.futures import Future
+
+        fut = Future()
+        try:
+            fut.set_result(fn(*args))
+        except Exception as e:  # noqa: BLE001 - handed to whoever waits, as a pool would
+            fut.set_exception(e)
+        return fut
+
+    def close(self, cancel: bool = True) -> None:
         pass
 
 
@@ -47,7 +73,7 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the workers
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
-class ProcessExecutor:
+class ProcessExecutor(_Closing):
     """Local worker processes (``concurrent.futures``).
 
     Parameters
@@ -68,14 +94,18 @@ class ProcessExecutor:
         self._pool_class = ProcessPoolExecutor
         self._pool = None  # made at the first map, with no more workers than work items
 
+    def _started(self, n_items: int):
+        if self._pool is None:
+            self._pool = self._pool_class(max_workers=max(1, min(self.workers, n_items)), mp_context=self._ctx,
+                                          initializer=_die_with_parent)
+        return self._pool
+
     def map_unordered(self, fn, items):
         from concurrent.futures import as_completed
 
         items = list(items)
-        if self._pool is None:
-            self._pool = self._pool_class(max_workers=max(1, min(self.workers, len(items))), mp_context=self._ctx,
-                                          initializer=_die_with_parent)
-        futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
+        pool = self._started(len(items))
+        futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
         try:
             for f in as_completed(futures):
                 yield futures[f], f.result()
@@ -83,9 +113,13 @@ class ProcessExecutor:
             for f in futures:
                 f.cancel()
 
-    def close(self) -> None:
+    def submit(self, fn, *args):
+        """Start ``fn(*args)`` on a worker; a Future of its result."""
+        return self._started(self.workers).submit(fn, *args)
+
+    def close(self, cancel: bool = True) -> None:
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool.shutdown(wait=True, cancel_futures=cancel)
 
 
 def parse_scheduler_address(address: str) -> tuple[str, str, int]:
@@ -131,7 +165,7 @@ def parse_scheduler_address(address: str) -> tuple[str, str, int]:
     return proto, host, int(port_text)
 
 
-class DaskExecutor:
+class DaskExecutor(_Closing):
     """A Dask distributed cluster at ``address`` (``tcp://host:port``).
 
     Its workers need this same workbench installed.  The address is checked before
@@ -200,7 +234,7 @@ class DaskExecutor:
             if left:
                 self._client.cancel(left)
 
-    def close(self) -> None:
+    def close(self, cancel: bool = True) -> None:
         self._client.close()
 
 

@@ -25,6 +25,8 @@ class ReportData:
     quick: bool
     cs: object = None
     nfs: tuple = ()
+    gains: tuple = ()  # the first design's gains (design_gains) and closed-loop poles at U0
+    poles: tuple = ()
     speed: object = None
     tc: object = None
     sensitivity: object = None
@@ -175,58 +177,17 @@ def _task_study(d, name, quick):
     return run_study(d, name, levels=settings(quick).study_levels)
 
 
-class _Now:
-    """The executor interface, run in this process at submission (WORKBENCH_SERIAL=1,
-    one core, or no fork)."""
-
-    def submit(self, f, *args):
-        from concurrent.futures import Future
-
-        fut = Future()
-        try:
-            fut.set_result(f(*args))
-        except Exception as e:  # noqa: BLE001 - handed to whoever waits, as a pool would
-            fut.set_exception(e)
-        return fut
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-
-class _Pool:
-    """Two forked worker processes; on an error or an interruption the tasks not yet
-    started are cancelled instead of being waited for."""
-
-    def __init__(self):
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        from workbench.synthesis.executors import _die_with_parent
-
-        self.pool = ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("fork"), initializer=_die_with_parent)
-
-    def submit(self, f, *args):
-        return self.pool.submit(f, *args)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, typ, *exc):
-        self.pool.shutdown(wait=True, cancel_futures=typ is not None)
-        return False
-
-
 def _executor():
-    """Two forked processes where the machine has them; this process otherwise (the
-    results are the same either way: every task is deterministic)."""
+    """Two forked worker processes where the machine has them; this process otherwise
+    (the results are the same either way: every task is deterministic).  On an error or
+    an interruption the tasks not yet started are cancelled, not waited for."""
     import multiprocessing as mp
+
+    from workbench.synthesis.executors import ProcessExecutor, SerialExecutor
 
     serial = (os.environ.get("WORKBENCH_SERIAL") == "1" or (os.cpu_count() or 1) < 2
               or "fork" not in mp.get_all_start_methods())
-    return _Now() if serial else _Pool()
+    return SerialExecutor() if serial else ProcessExecutor(workers=2)
 
 
 def _start(designs, quick: bool, ex) -> ReportData:
@@ -237,11 +198,13 @@ def _start(designs, quick: bool, ex) -> ReportData:
     from workbench.linear.crossings import find_crossings
     from workbench.linear.eigen import eigen_sweep
     from workbench.linear.margins import speed_margins
+    from workbench.model.control_law import design_gains, nominal_poles
 
     designs = list(designs)
     d = designs[0]
     data = ReportData(designs=designs, quick=quick)
     data.cs, data.nfs = with_normal_forms(find_crossings(d))
+    data.gains, data.poles = tuple(design_gains(d)), tuple(nominal_poles(d))
     data.speed = speed_margins(d, data.cs)
     # longest first, so that the two workers finish together; the map is computed here
     # meanwhile, and the histories (which need it) go last
