@@ -58,7 +58,7 @@ from workbench.model.nonlinear import closed_loop
 
 __all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_normal_form", "pitchfork_normal_form",
            "first_lyapunov", "hopf_l1_batch", "paper_K", "drag_d2", "normal_forms",
-           "criticality_label", "lyapunov_coefficients", "model_lyapunov_coefficients"]
+           "criticality_label", "criticality_runs", "lyapunov_coefficients", "model_lyapunov_coefficients"]
 
 
 def criticality_label(value: float | None) -> str | None:
@@ -77,6 +77,31 @@ def criticality_label(value: float | None) -> str | None:
     if value is None or not np.isfinite(value) or value == 0:
         return None
     return "supercritical" if value < 0 else "subcritical"
+
+
+def criticality_runs(l1) -> list[tuple[int, int, str | None]]:
+    """A curve's points in runs of one criticality, as a map draws a Hopf boundary.
+
+    Parameters
+    ----------
+    l1 : array_like, shape (n,)
+        The first Lyapunov coefficient at each point of the curve (1/s).
+
+    Returns
+    -------
+    list of (i, j, criticality)
+        Index ranges ``i..j`` (inclusive; consecutive runs share their end point, so
+        the drawn curve has no gap) and :func:`criticality_label` of the run's points
+        after the first (the first is the previous run's last); None where l1 is zero
+        or not finite (undecided).
+    """
+    l1 = np.asarray(l1, dtype=float)
+    with np.errstate(invalid="ignore"):
+        code = np.where(np.isfinite(l1), np.sign(l1), 0.0)
+    cuts = np.nonzero(np.diff(code) != 0)[0]
+    starts, ends = np.r_[0, cuts], np.r_[cuts, len(code) - 1]
+    return [(int(i), int(j), criticality_label(float(code[min(j, i + 1)])))
+            for i, j in zip(starts, ends, strict=True)]
 
 
 K_PAPER_SCALING = ("T = [Im q, Re q, basis of the stable subspace] with A q = i omega0 q and "
@@ -164,6 +189,21 @@ class HopfNormalForm:
         R = np.asarray(R, dtype=float)
         a = 2 * np.abs(self.q)
         return {"theta_deg": np.degrees(a[0] * R), "w": a[1] * R, "q": a[2] * R, "z": a[3] * R}
+
+    def drag_crossover(self) -> float | None:
+        """The pitch amplitude (deg, half peak-to-peak) at which the drag term equals the
+        cubic one, |d2| R^2 = omega0 |l1| R^3: drag decides the criticality of smaller
+        cycles, l1 of larger ones.
+
+        Returns
+        -------
+        float or None
+            theta amplitude (deg); None when the point is not resolved or l1 or d2 is 0.
+        """
+        if not (self.resolved and self.l1 and self.d2):
+            return None
+        R = abs(self.d2) / (self.omega0 * abs(self.l1))
+        return float(np.ravel(self.amplitudes(np.array([R]))["theta_deg"])[0])
 
     def amplitude_laws(self) -> dict:
         """Small-cycle amplitude laws in physical units.

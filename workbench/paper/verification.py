@@ -23,7 +23,8 @@ from workbench.linear.eigen import closed_loop_eigenvalues
 from workbench.model.design import Design
 from workbench.timedomain.simulate import _extrema, simulate
 
-__all__ = ["TableRow", "EigenTables", "eigen_tables", "AmplitudeResponse", "amplitude_response",
+__all__ = ["TableRow", "EigenTables", "PairComparison", "eigen_tables", "paper_frequency_marks",
+           "AmplitudeResponse", "amplitude_response",
            "PAPER_POINTS", "PAPER_TABLE1", "PAPER_TABLE2", "cycling_point"]
 
 #: The seed paper's points a-e of Fig. 2 (U/U0), at its T_C' = 4.75.
@@ -95,6 +96,43 @@ class TableRow:
 
 
 @dataclass(frozen=True)
+class PairComparison:
+    """The critical pair (the oscillatory pair of largest real part, 1/s) at one of the
+    paper's points: the paper's Table 1 and this model's."""
+
+    label: str
+    u_ratio: float
+    paper_pair: complex | None
+    our_pair: complex | None
+    paper_stable: bool  #: the paper's pair has a negative real part (or there is none)
+    stable: bool  #: every eigenvalue of this model at the point has a negative real part
+
+    @property
+    def im_ratio(self) -> float | None:
+        """This model's oscillation frequency over the paper's (None without both pairs)."""
+        if self.our_pair is None or self.paper_pair is None:
+            return None
+        return float(np.imag(self.our_pair) / np.imag(self.paper_pair))
+
+
+def paper_frequency_marks() -> dict:
+    """The frequencies of the paper's critical pairs at its points.
+
+    Returns
+    -------
+    dict
+        label -> (U/U0, Im of the paper's critical pair in rad/s), for the points of
+        Table 1 that have an oscillatory pair.
+    """
+    marks = {}
+    for label, (evs, _m, _p) in PAPER_TABLE1.items():
+        cp = [e for e in evs if np.imag(e) > 0]
+        if cp:
+            marks[label] = (PAPER_POINTS[label], float(np.imag(max(cp, key=np.real))))
+    return marks
+
+
+@dataclass(frozen=True)
 class EigenTables:
     """The Table 1 / Table 2 analogue of a design."""
 
@@ -102,6 +140,27 @@ class EigenTables:
     T_C: float
     points: tuple[TableRow, ...]
     critical: tuple[TableRow, ...]
+
+    def paper_comparison(self) -> tuple[PairComparison, ...]:
+        """The critical pair at each of the paper's Table 1 points, the paper's beside
+        this model's (the report's page of differences).
+
+        Returns
+        -------
+        tuple of PairComparison
+            One per row of Table 1 that the paper prints, in the rows' order.
+        """
+        out = []
+        for r in self.points:
+            paper = PAPER_TABLE1.get(r.label)
+            if paper is None:
+                continue
+            ours = max((e for e in r.eigenvalues if np.imag(e) > IMAG_ZERO), key=lambda e: np.real(e), default=None)
+            theirs = max((e for e in paper[0] if np.imag(e) > 0), key=lambda e: np.real(e), default=None)
+            out.append(PairComparison(label=r.label, u_ratio=r.u_ratio, paper_pair=theirs, our_pair=ours,
+                                      paper_stable=not (theirs is not None and np.real(theirs) > 0),
+                                      stable=all(np.real(e) < 0 for e in r.eigenvalues)))
+        return tuple(out)
 
     def to_dict(self) -> dict:
         return {"design": self.design.to_dict(), "T_C": self.T_C,

@@ -15,7 +15,7 @@ from matplotlib.figure import (
 
 from workbench import __version__
 from workbench._format import eigenvalue_text, eigenvalues_text
-from workbench.constants import IMAG_ZERO, PAPER_T_C
+from workbench.constants import PAPER_T_C
 from workbench.presentation import plots
 from workbench.presentation.report.analyses import ReportData, settings
 from workbench.presentation.report.layout import (
@@ -168,36 +168,20 @@ def _tolerance_page(data: ReportData, number: int) -> Figure:
 
 
 def _differences_page(data: ReportData, number: int) -> Figure:
-    from workbench.paper.verification import PAPER_TABLE1
+    from workbench.paper.verification import paper_frequency_marks
 
     fig = _page(TITLES['differences'], number)
     d = data.design
-    t = data.wait("tables").tables
-    rows, ratios = [], []
-    for r in t.points:
-        paper = PAPER_TABLE1.get(r.label)
-        if paper is None:
-            continue
-        ours = max((e for e in r.eigenvalues if np.imag(e) > IMAG_ZERO), key=lambda e: np.real(e), default=None)
-        theirs = max((e for e in paper[0] if np.imag(e) > 0), key=lambda e: np.real(e), default=None)
-        ratio = None if ours is None or theirs is None else np.imag(ours) / np.imag(theirs)
-        if ratio is not None and r.u_ratio < 1.0:
-            ratios.append(ratio)
-        rows.append([r.label, f"{r.u_ratio:.2f}", "-" if theirs is None else eigenvalue_text(theirs),
-                     "-" if ours is None else eigenvalue_text(ours), _fmt(ratio, ".2f"),
-                     "unstable" if theirs is not None and np.real(theirs) > 0 else "stable",
-                     "stable" if all(np.real(e) < 0 for e in r.eigenvalues) else "unstable"])
+    comparison = data.wait("tables").tables.paper_comparison()
+    ratios = [c.im_ratio for c in comparison if c.im_ratio is not None and c.u_ratio < 1.0]
+    rows = [[c.label, f"{c.u_ratio:.2f}", "-" if c.paper_pair is None else eigenvalue_text(c.paper_pair),
+             "-" if c.our_pair is None else eigenvalue_text(c.our_pair), _fmt(c.im_ratio, ".2f"),
+             "stable" if c.paper_stable else "unstable", "stable" if c.stable else "unstable"] for c in comparison]
     _table(fig, [0.04, 0.55, 0.55, 0.3], ["pt", "U/U0", "paper's critical pair", "this model's", "Im ratio",
                                            "paper", "this model"], rows,
            col_widths=[0.05, 0.08, 0.24, 0.24, 0.11, 0.14, 0.14], fontsize=7.6,
            title="The critical pair at the paper's points (1/s)")
-    marks = {}
-    for label, (evs, _m, _p) in PAPER_TABLE1.items():
-        cp = [e for e in evs if np.imag(e) > 0]
-        if cp:
-            from workbench.paper.verification import PAPER_POINTS
-
-            marks[label] = (PAPER_POINTS[label], float(np.imag(max(cp, key=np.real))))
+    marks = paper_frequency_marks()
     ax = fig.add_axes([0.66, 0.55, 0.31, 0.33])
     plots.plot_frequencies(data.sweep, marks, ax=ax)
     ax.set_title("oscillatory frequencies along U/U0 (design gains)", fontsize=8.5)

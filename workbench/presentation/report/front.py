@@ -34,18 +34,22 @@ from workbench.progress import Progress  # noqa: F401 - the report's bar (and th
 
 
 def _summary_page(data: ReportData, number: int) -> Figure:
-    from workbench.model.control_law import design_gains, nominal_poles
-
     data.wait("margins", "sensitivity", "tolerance")
     d = data.design
-    cs = data.cs
-    v = d.vehicle
     fig = _page(TITLES['summary'], number)
     _title_block(fig, data)
-    fig.text(0.04, 0.91, _wrap(verdict(d, cs), 150), fontsize=10.5, va="top", color=BLUE)
+    fig.text(0.04, 0.91, _wrap(verdict(d, data.cs), 150), fontsize=10.5, va="top", color=BLUE)
     fig.text(0.04, 0.855, _wrap(_margin_sentence(data), 175), fontsize=9, va="top", color="#7f1f1f")
+    _table(fig, [0.04, 0.555, 0.58, 0.215], ["margin", "value", "speed / effect", "change", "what"],
+           _margin_rows(data), col_widths=[0.19, 0.17, 0.33, 0.1, 0.21], fontsize=7.2, title="Margins")
+    _design_tables(fig, data)
+    fig.text(0.65, 0.79, "\n".join(_sources_lines(data)), fontsize=7.6, va="top")
+    return fig
 
-    # margins
+
+def _margin_rows(data: ReportData) -> list[list[str]]:
+    """The summary's margins table: speed limits, T_C' margins, upsets, coefficient bands."""
+    d = data.design
     rows = []
     sp = data.speed
     for name, u, kind in (("lower speed limit", sp.lo, sp.lo_kind), ("upper speed limit", sp.hi, sp.hi_kind)):
@@ -82,12 +86,13 @@ def _summary_page(data: ReportData, number: int) -> Figure:
         lost = data.sensitivity.lost()
         rows.append(["coefficient bands", ", ".join(c for c, _ in top) + " most",
                      ("U0 unstable with " + ", ".join(lost)) if lost else "U0 stays stable", "", "one at a time"])
-    _table(fig, [0.04, 0.555, 0.58, 0.215], ["margin", "value", "speed / effect", "change", "what"],
-           rows, col_widths=[0.19, 0.17, 0.33, 0.1, 0.21], fontsize=7.2, title="Margins")
+    return rows
 
-    # design and gains
-    K = design_gains(d)
-    poles = nominal_poles(d)
+
+def _design_tables(fig, data: ReportData) -> None:
+    """The summary's design, gains and crossings tables."""
+    d = data.design
+    K, poles = data.gains, data.poles
     drows = [["U0", f"{d.U0:g} m/s ({d.U0 / KNOT:.2f} kn)"], ["z_GB", f"{100 * d.z_GB:g} cm"],
              ["alpha (bow/stern)", f"{d.alpha:g}"], ["T_C'", f"{d.T_C:g} (T_C = {d.T_C_seconds:.3f} s)"],
              ["x_GB", f"{d.x_GB:g} m"], ["delta_sat", f"{np.degrees(d.delta_sat):.1f} deg"],
@@ -107,12 +112,17 @@ def _summary_page(data: ReportData, number: int) -> Figure:
            col_widths=[0.3, 0.45, 0.25], fontsize=7.5, title="Gains, delta = -K x: " + _controller_text(d))
 
     crows = [[f"{c.u_ratio:.5f}", _speed(c.u_ratio, d.U0), c.kind, f"{c.omega:.4f}", _fmt(c.l1, ".3g"),
-              _fmt(c.d2, ".3g"), c.criticality or "-"] for c in cs.crossings]
+              _fmt(c.d2, ".3g"), c.criticality or "-"] for c in data.cs.crossings]
     _table(fig, [0.04, 0.03, 0.58, 0.03 * (len(crows) + 1) + 0.02],
            ["U/U0", "speed", "kind", "omega (rad/s)", "l1", "d2", "criticality"], crows,
            col_widths=[0.1, 0.24, 0.12, 0.13, 0.11, 0.11, 0.19], fontsize=7.5,
            title="Crossings of the imaginary axis at the design T_C'")
 
+
+def _sources_lines(data: ReportData) -> list[str]:
+    """The summary's right column: the vehicle, its sources and the assumptions."""
+    d = data.design
+    v = d.vehicle
     src = [_wrap(f"Vehicle: {v.title}", 62), _wrap(f"data: {file_label(v.path)}", 62),
            f"L = {v.L:g} m, m = {v.m:.1f} kg, I_y = {v.I_y:.1f} kg m^2, G_v = {v.stability_index:.6f}",
            _wrap(f"Design file: {file_label(d.source)}", 62), "", "Sources of the vehicle data:"]
@@ -136,8 +146,7 @@ def _summary_page(data: ReportData, number: int) -> Figure:
         src.append(f"Also in this report (their boundaries on {data.page(TITLES['map'])}):")
         for x in data.designs[1:]:
             src.append(f"  {x.name} ({file_label(x.source)})")
-    fig.text(0.65, 0.79, "\n".join(src), fontsize=7.6, va="top")
-    return fig
+    return src
 
 
 def _map_page(data: ReportData, number: int) -> Figure:
@@ -278,10 +287,9 @@ def _l1_page(data: ReportData, number: int) -> Figure:
         c = nf.crossing
         if c.kind != "hopf":
             continue
-        Rx = abs(nf.d2) / (nf.omega0 * abs(nf.l1)) if nf.resolved and nf.l1 and nf.d2 else None
-        th = nf.amplitudes(np.array([Rx]))["theta_deg"][0] if Rx else None
+        th = nf.drag_crossover()
         rows.append([f"{c.u_ratio:.4f}", _fmt(nf.l1, ".3g"), _fmt(nf.d2, ".3g"), nf.criticality or "-",
-                     nf.criticality_with_drag or "-", "-" if th is None else f"{float(np.ravel(th)[0]):.2g} deg"])
+                     nf.criticality_with_drag or "-", "-" if th is None else f"{th:.2g} deg"])
     if rows:
         _table(fig, [0.66, 0.62, 0.31, 0.035 * (len(rows) + 1)],
                ["U/U0", "l1", "d2", "by l1", "with drag", "drag = cubic at"], rows,
@@ -296,12 +304,10 @@ def _l1_page(data: ReportData, number: int) -> Figure:
 
 
 def _locus_page(data: ReportData, number: int) -> Figure:
-    from workbench.model.control_law import nominal_poles
-
     fig = _page(TITLES['locus'], number)
     ax = fig.add_axes([0.07, 0.09, 0.62, 0.79])
     crossings = [(c.kind, c.omega, c.u_ratio) for c in data.cs.crossings]
-    plots.plot_root_locus(data.sweep, ax=ax, design_poles=nominal_poles(data.design), crossings=crossings)
+    plots.plot_root_locus(data.sweep, ax=ax, design_poles=np.array(data.poles), crossings=crossings)
     # an inset on the crossing nearest U0: at full scale a pair crossing at omega 0.055
     # rad/s cannot be told from the origin
     near = min(data.cs.crossings, key=lambda c: abs(c.u_ratio - 1.0), default=None)
