@@ -264,3 +264,18 @@ def test_a_hopf_point_within_rounding_of_bogdanov_takens_has_no_normal_form_and_
     elif not nf.resolved:  # within rounding: which eigenvalues come out depends on the BLAS
         assert nf.crossing.l1 is None and nf.crossing.criticality is None
         assert "Bogdanov-Takens" in nf.text()
+
+
+def test_criticality_runs_cover_the_curve_with_one_label_each():
+    from workbench.bifurcation.normal_form import criticality_label, criticality_runs
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        l1 = rng.choice([-1.0, 2.0, 0.0, np.nan], size=int(rng.integers(1, 12)))
+        runs = criticality_runs(l1)
+        assert runs[0][0] == 0 and runs[-1][1] == len(l1) - 1
+        for (_, j, _), (i2, _, _) in zip(runs[:-1], runs[1:], strict=True):
+            assert i2 == j  # consecutive runs share a point: no gap in the drawn curve
+        for i, j, crit in runs:
+            for k in range(i + 1 if j > i else i, j + 1):
+                assert criticality_label(l1[k] if np.isfinite(l1[k]) else None) == crit

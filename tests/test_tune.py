@@ -414,3 +414,30 @@ def test_the_tuner_takes_every_controller_type(name, tmp_path):
         assert load_design(t.save(tmp_path / "t.toml")).controller_type == d.controller_type
     finally:
         plt.close(t.fig)
+
+
+def test_the_tuner_colours_hopf_curves_as_the_map_figure_does(tuner):
+    """One rule for criticality (bifurcation.normal_form.criticality_runs): every
+    segment the tuner draws in a criticality's colour lies on a line that plot_map draws
+    in that colour, and no segment is coloured in both."""
+    import matplotlib.pyplot as plt
+
+    from workbench.presentation import plots
+
+    tuner.set(alpha=0.5, T_C=8.0)
+    fig, ax = plt.subplots()
+    plots.plot_map(tuner.bmap, ax=ax)
+    colour_of = {v: k for k, v in plots.CRITICALITY_COLOURS.items()}
+    drawn = {k: set() for k in colour_of.values()}
+    for ln in ax.get_lines():
+        crit = colour_of.get(matplotlib.colors.to_hex(ln.get_color()))
+        if crit is not None or ln.get_color() in plots.CRITICALITY_COLOURS.values():
+            pts = np.column_stack([ln.get_xdata(), ln.get_ydata()])
+            drawn[crit] |= {tuple(np.round(np.r_[a, b], 12)) for a, b in zip(pts[:-1], pts[1:], strict=True)}
+    plt.close(fig)
+    n = 0
+    for crit in ("supercritical", "subcritical"):
+        mine = {tuple(np.round(s.ravel(), 12)) for s in _segments(tuner, crit)}
+        n += len(mine)
+        assert mine == drawn[crit], crit
+    assert n > 0 and not drawn["supercritical"] & drawn["subcritical"]

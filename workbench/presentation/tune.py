@@ -31,6 +31,7 @@ import numpy as np
 from matplotlib.widgets import Button, Slider, TextBox
 
 from workbench.bifurcation.maps import bifurcation_map
+from workbench.bifurcation.normal_form import criticality_runs
 from workbench.constants import KNOT, RUN_DURATION
 from workbench.errors import InputError
 from workbench.linear.crossings import find_crossings
@@ -320,10 +321,9 @@ class Tuner(TunerOutputs):
                 pts = np.column_stack([b.u_ratio, b.T_C])
                 if b.l1 is None:  # a map computed without l1: criticality unknown
                     segs[None] += [pts[k:k + 2] for k in range(len(pts) - 1)]
-                else:
-                    crit = np.where(b.l1[1:] < 0, "supercritical", "subcritical")
-                    for k in range(len(pts) - 1):
-                        segs[crit[k]].append(pts[k:k + 2])
+                else:  # the runs of plots.plot_map
+                    for i, j, crit in criticality_runs(b.l1):
+                        segs[crit] += [pts[k:k + 2] for k in range(i, j)]
             i = int(np.argmax(b.T_C))
             lab = self.ax_map.annotate(b.label, (b.u_ratio[i], b.T_C[i]), xytext=(3, -11),
                                        textcoords="offset points", fontsize=9, fontweight="bold",

@@ -84,19 +84,20 @@ def _runs(sign: np.ndarray):
 
 
 def _draw_hopf(ax, b, colour_by_criticality: bool, fallback: str):
-    """Draw a Hopf boundary; with l1 known, coloured by criticality run by run."""
+    """Draw a Hopf boundary; with l1 known, coloured by criticality run by run
+    (:func:`~workbench.bifurcation.normal_form.criticality_runs`, as the tuner)."""
+    from workbench.bifurcation.normal_form import criticality_label, criticality_runs
+
     if not colour_by_criticality or b.l1 is None:
         (ln,) = ax.plot(b.u_ratio, b.T_C, color=fallback, lw=1.8, label=f"{b.label} Hopf", gid=b.label)
         return [ln], fallback
-    sign = np.sign(b.l1)
     lines = []
-    for i, j in _runs(sign):
-        crit = "supercritical" if sign[min(j, i + 1)] < 0 else "subcritical"
+    for i, j, crit in criticality_runs(b.l1):
         (ln,) = ax.plot(b.u_ratio[i:j + 1], b.T_C[i:j + 1], color=CRITICALITY_COLOURS[crit],
                         lw=1.8, gid=b.label)
         ln.set_label("_" + CRITICALITY_TEXT[crit])
         lines.append(ln)
-    top = CRITICALITY_COLOURS["supercritical" if b.l1[int(np.argmax(b.T_C))] < 0 else "subcritical"]
+    top = CRITICALITY_COLOURS[criticality_label(b.l1[int(np.argmax(b.T_C))])]
     return lines, top
 
 
