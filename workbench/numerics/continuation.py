@@ -89,24 +89,11 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
     """
     s = settings or ContinuationSettings()
     scale = np.asarray(scale, dtype=float)
-    n = field.n
-    A0 = field.jac(np.zeros((n, 1)), p_hopf)[0]
-    ev, V = np.linalg.eig(A0)
-    k = int(np.argmin(np.abs(ev - 1j * omega)))
-    q = V[:, k]
-    mesh = Mesh.uniform(s.ntst, s.ncol)
     T0 = 2 * np.pi / omega
-    sysm = _System(field, mesh, scale, T0)
-    times = mesh.node_times()
-    Xt = np.real(q[:, None] * np.exp(2j * np.pi * times)[None, :])
-    tangent = sysm.pack(Xt, 0.0, 0.0)
-    tangent /= np.sqrt(sysm.dot(tangent, tangent))
-    Y_prev = sysm.pack(np.zeros_like(Xt), T0, p_hopf)
+    sysm, Y_prev, tangent, ref_dX = _leaving_hopf(field, p_hopf, omega, scale, s)
     run = BranchRun()
     ds = s.start_amplitude
-    ref_dX = sysm.at_gauss(Xt)[1]
     amp0 = amp_prev = None
-    p_lo, p_hi = p_range
     while len(run.orbits) < s.max_steps:
         Y = Y_prev + ds * tangent
         ok, Y, J, its = _newton(sysm, Y, ref_dX, Y_prev, tangent, ds, s)
@@ -153,28 +140,10 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
         run.accurate.append(accurate)
         run.last_dp = z[-1]
         amp_prev = amp
-        # ends
-        if stop_amplitude is not None and stop_amplitude(orbit):
-            run.end = "amplitude_limit"
-            break
-        if not p_lo <= p <= p_hi:
-            run.end = "window_edge"
-            break
-        if T > s.period_growth * T0:
-            run.end = "period_growth: the period grows without bound (a homoclinic approach)"
-            break
-        if len(run.orbits) > 3 and amp < max(10 * amp0, 0.03):
-            near = [h for h in other_hopf if abs(h - p) < 0.01 * max(1.0, abs(h))]
-            if near:
-                run.end = f"hopf: the branch returns to the equilibrium at the Hopf point p = {near[0]:.6g}"
-                break
-            if amp < 2 * amp0 and abs(p - p_hopf) < 1e-3 * max(1.0, abs(p_hopf)):
-                run.end = "returned to the starting Hopf point"
-                break
-        lpcs = [sp_ for sp_ in run.special if sp_.kind == "LPC"]
-        if len(lpcs) >= 2 and any(abs(a.orbit.p - lpcs[-1].orbit.p) < 1e-7 * max(1.0, abs(a.orbit.p))
-                                  and abs(a.orbit.T - lpcs[-1].orbit.T) < 1e-6 * a.orbit.T for a in lpcs[:-1]):
-            run.end = "closed: the branch comes back onto itself"
+        end = _branch_end(run, orbit, amp, amp0, T0, p_hopf, s, p_range=p_range, stop_amplitude=stop_amplitude,
+                          other_hopf=other_hopf)
+        if end is not None:
+            run.end = end
             break
         # step size
         if its <= 3:
@@ -194,6 +163,45 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
     else:
         run.end = "max_steps"
     return run
+
+
+def _leaving_hopf(field, p_hopf: float, omega: float, scale: np.ndarray, s: ContinuationSettings):
+    """The collocation system at the Hopf point, the equilibrium as the first point and
+    the critical eigenvector's cycle as the tangent: (system, Y, tangent, reference
+    derivative of the phase condition)."""
+    n = field.n
+    ev, V = np.linalg.eig(field.jac(np.zeros((n, 1)), p_hopf)[0])
+    q = V[:, int(np.argmin(np.abs(ev - 1j * omega)))]
+    mesh = Mesh.uniform(s.ntst, s.ncol)
+    T0 = 2 * np.pi / omega
+    sysm = _System(field, mesh, scale, T0)
+    Xt = np.real(q[:, None] * np.exp(2j * np.pi * mesh.node_times())[None, :])
+    tangent = sysm.pack(Xt, 0.0, 0.0)
+    tangent /= np.sqrt(sysm.dot(tangent, tangent))
+    return sysm, sysm.pack(np.zeros_like(Xt), T0, p_hopf), tangent, sysm.at_gauss(Xt)[1]
+
+
+def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float, p_hopf: float,
+                s: ContinuationSettings, *, p_range, stop_amplitude, other_hopf) -> str | None:
+    """Why the branch ends at its newest orbit (of scaled amplitude ``amp``), or None."""
+    p, T = orbit.p, orbit.T
+    if stop_amplitude is not None and stop_amplitude(orbit):
+        return "amplitude_limit"
+    if not p_range[0] <= p <= p_range[1]:
+        return "window_edge"
+    if T > s.period_growth * T0:
+        return "period_growth: the period grows without bound (a homoclinic approach)"
+    if len(run.orbits) > 3 and amp < max(10 * amp0, 0.03):
+        near = [h for h in other_hopf if abs(h - p) < 0.01 * max(1.0, abs(h))]
+        if near:
+            return f"hopf: the branch returns to the equilibrium at the Hopf point p = {near[0]:.6g}"
+        if amp < 2 * amp0 and abs(p - p_hopf) < 1e-3 * max(1.0, abs(p_hopf)):
+            return "returned to the starting Hopf point"
+    lpcs = [sp_ for sp_ in run.special if sp_.kind == "LPC"]
+    if len(lpcs) >= 2 and any(abs(a.orbit.p - lpcs[-1].orbit.p) < 1e-7 * max(1.0, abs(a.orbit.p))
+                              and abs(a.orbit.T - lpcs[-1].orbit.T) < 1e-6 * a.orbit.T for a in lpcs[:-1]):
+        return "closed: the branch comes back onto itself"
+    return None
 
 
 def _crossing_kind(before: np.ndarray, after: np.ndarray) -> str | None:

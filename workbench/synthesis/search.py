@@ -334,26 +334,8 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
     pp = {"K": K0.tolist(), "verified": None if v0 is None else list(v0), "T_C": design.T_C,
           "peak_deflection_deg": float(np.degrees(peak_deflection(design, K0, cons.disturbance))),
           "certified_deflection_deg": _degrees(certified_deflection(m, K0, cons.disturbance))}
-    edges = []
-    if simulate_edges:
-        from workbench.timedomain.simulate import simulate
-
-        for u in (verified[0] + 0.01 * (1 - verified[0]), verified[1] - 0.01 * (verified[1] - 1)):
-            r = simulate(design, u, K=K, duration=SIMULATION_DURATION, shorten=True)
-            edges.append({"u_ratio": float(u), "outcome": r.outcome,
-                          "theta_deg": r.amplitude["theta_deg"]})
-    pdl_iv = None
-    if pdl:
-        # bisect the largest [lower, hi] the piecewise certificate proves for this gain
-        a, b = best.interval[1], verified[1]
-        if certify_fixed_gain(m, K, cons.lower, a, n_pieces=16):
-            pdl_iv = (cons.lower, a)
-            while b - a > 10 * tol:
-                mid = 0.5 * (a + b)
-                if certify_fixed_gain(m, K, cons.lower, mid, n_pieces=16):
-                    a, pdl_iv = mid, (cons.lower, mid)
-                else:
-                    b = mid
+    edges = _edge_simulations(design, K, verified) if simulate_edges else []
+    pdl_iv = _pdl_interval(m, K, cons.lower, best.interval[1], verified[1], tol) if pdl else None
     ds = _direct_search(design, cons, [K0, K], hi_max) if direct else None
     return OptimizationResult(design=design, constraints=cons, K=tuple(float(k) for k in K),
                               certified=best.interval, verified=verified, pole_placement=pp,
@@ -361,6 +343,34 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
                               solver_failures=failures,
                               peak_deflection=peak_deflection(design, K, cons.disturbance),
                               bisection_steps=steps, solver_status=best.status)
+
+
+def _edge_simulations(design: Design, K, verified) -> list[dict]:
+    """The nonlinear loop simulated just inside each end of the verified interval (1 %
+    of the way from the end to U0)."""
+    from workbench.timedomain.simulate import simulate
+
+    edges = []
+    for u in (verified[0] + 0.01 * (1 - verified[0]), verified[1] - 0.01 * (verified[1] - 1)):
+        r = simulate(design, u, K=K, duration=SIMULATION_DURATION, shorten=True)
+        edges.append({"u_ratio": float(u), "outcome": r.outcome, "theta_deg": r.amplitude["theta_deg"]})
+    return edges
+
+
+def _pdl_interval(m, K, lower: float, a: float, b: float, tol: float) -> tuple[float, float] | None:
+    """The largest [lower, hi] with hi in [a, b] that the piecewise (parameter-dependent)
+    Lyapunov certificate proves for the gains K, by bisection to 10 ``tol``; None when it
+    does not prove [lower, a]."""
+    if not certify_fixed_gain(m, K, lower, a, n_pieces=16):
+        return None
+    iv = (lower, a)
+    while b - a > 10 * tol:
+        mid = 0.5 * (a + b)
+        if certify_fixed_gain(m, K, lower, mid, n_pieces=16):
+            a, iv = mid, (lower, mid)
+        else:
+            b = mid
+    return iv
 
 
 def provenance(result: OptimizationResult, which: str = "lmi") -> tuple:

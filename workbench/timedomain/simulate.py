@@ -263,9 +263,6 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         The outcome, period (s), amplitudes, growth per cycle, the time series and the
         integrator used.
     """
-    from scipy.integrate import solve_ivp
-
-
     for name, val in (("u_ratio", u_ratio), ("duration", duration), ("depth_limit", depth_limit)):
         if not np.isfinite(val) or val <= 0:
             raise InputError("must be a finite number > 0", key=name, value=val)
@@ -277,6 +274,33 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     eq_stable = bool(cl.k0 == 0.0 and np.max(ev.real) < 0)
     asked = duration
     max_step, dt, duration = _steps(ev, duration, sample_dt, shorten)
+    method, solve = _integrator(cl, ev, max_step, dt, depth_limit, rtol, drag)
+    if duration < asked:
+        method["shortened_from"] = asked
+    # extended while growing or not settled, but never past the step budget
+    t_max = min(max_extend * duration, max(duration, MAX_STEPS * max_step))
+    t_all, x_all, outcome, period, amp, growth, settled, departure = _run(solve, x0, duration, t_max, dt, depth_limit,
+                                                                         eq_stable, method)
+    delta = cl.plane_angle(x_all)
+    frozen = [np.array(a) for a in (t_all, x_all, delta)]
+    for a in frozen:
+        a.setflags(write=False)
+    return SimulationResult(design=design, u_ratio=float(u_ratio), K=cl.K, x0=tuple(x0.tolist()),
+                            t=frozen[0], x=frozen[1], delta=frozen[2], outcome=outcome,
+                            period=period, amplitude=amp, t_end=float(t_all[-1]),
+                            growth_per_cycle=growth, departure=departure, settled_from=settled,
+                            method=method, T_C=None if T_C is None else float(T_C))
+
+
+def _integrator(cl: ClosedLoop, ev: np.ndarray, max_step: float, dt: float, depth_limit: float, rtol: float,
+                drag: bool):
+    """The integrator for a run: its description (the result's ``method``) and a
+    function ``solve(t0, t_end, y0)`` with the events |theta| = 90 deg, |z| =
+    ``depth_limit`` m and the work budget (past ``MAX_EVALUATIONS`` evaluations of the
+    vector field the run stops, cleanly, where it is)."""
+    from scipy.integrate import solve_ivp
+
+    n = cl.n
     # stiff gains (T_C' near its minimum 0.01 puts eigenvalues at -1400 1/s): an explicit
     # method's step would be set by stability, not accuracy; LSODA switches to BDF there
     stiff = float(np.max(np.abs(ev))) * max_step > STIFFNESS
@@ -287,8 +311,6 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     def depth_event(t, x):
         return depth_limit - abs(x[3])
 
-    # the work budget: past MAX_EVALUATIONS evaluations of the vector field the run
-    # stops (cleanly, where it is) at the time the budget ran out
     spent = {"n": 0, "t_stop": np.inf}
 
     def rhs(t, x):
@@ -307,20 +329,30 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     method = {"integrator": f"scipy solve_ivp {solver}", "rtol": rtol, "atol": atol.tolist(),
               "max_step": max_step, "sample_dt": dt, "drag": drag,
               "events": f"|theta| = 90 deg, |z| = {depth_limit:g} m"}
-    if duration < asked:
-        method["shortened_from"] = asked
-    # extended while growing or not settled, but never past the step budget
-    t_max = min(max_extend * duration, max(duration, MAX_STEPS * max_step))
+
+    def solve(t0, t_end, y0):
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # a run that blows up makes the integrator's error norm non-finite: that is
+            # reported as a departure, not printed as a warning
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return solve_ivp(rhs, (t0, t_end), y0, method=solver, rtol=rtol, atol=atol, max_step=max_step,
+                             events=[theta_event, depth_event, budget_event], dense_output=True, **extra)
+
+    return method, solve
+
+
+def _run(solve, x0: np.ndarray, duration: float, t_max: float, dt: float, depth_limit: float, eq_stable: bool,
+         method: dict):
+    """Integrate from ``x0`` for ``duration`` s, doubling the run up to ``t_max`` s while
+    the motion is growing or has not settled, and classify it.
+
+    Returns (t, x, outcome, period, amplitude, growth, settled_from, departure); writes
+    ``method["stopped"]`` where the work budget stopped the run."""
     t_end, y0, t0 = duration, x0, 0.0
     ts, xs = [], []
     departure = None
     while True:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            # a run that blows up makes the integrator's error norm non-finite: that is
-            # reported below as a departure, not printed as a warning
-            warnings.simplefilter("ignore", RuntimeWarning)
-            sol = solve_ivp(rhs, (t0, t_end), y0, method=solver, rtol=rtol, atol=atol, max_step=max_step,
-                            events=[theta_event, depth_event, budget_event], dense_output=True, **extra)
+        sol = solve(t0, t_end, y0)
         t_stop, departure, stopped = _ending(sol, t0, t_end, depth_limit)
         if stopped:
             method["stopped"] = stopped
@@ -353,15 +385,7 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
         outcome = "departed"
         _, period, amp, growth, settled = classify(t_all, x_all)
         period = None
-    delta = cl.plane_angle(x_all)
-    frozen = [np.array(a) for a in (t_all, x_all, delta)]
-    for a in frozen:
-        a.setflags(write=False)
-    return SimulationResult(design=design, u_ratio=float(u_ratio), K=cl.K, x0=tuple(x0.tolist()),
-                            t=frozen[0], x=frozen[1], delta=frozen[2], outcome=outcome,
-                            period=period, amplitude=amp, t_end=float(t_all[-1]),
-                            growth_per_cycle=growth, departure=departure, settled_from=settled,
-                            method=method, T_C=None if T_C is None else float(T_C))
+    return t_all, x_all, outcome, period, amp, growth, settled, departure
 
 
 def _start(cl: ClosedLoop, x0, disturbance_w: float, U: float, depth_limit: float) -> np.ndarray:

@@ -276,7 +276,9 @@ def _entry_provenance(entry: dict, *, source: str, key: str, unit=None) -> Prove
     return Provenance(src, assumed, unit, note)
 
 
-def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
+def _check_tables(data: dict, *, source: str) -> None:
+    """Every table of a vehicle file is known, the required ones are there, and each
+    has only its allowed keys (and its required ones)."""
     for sec in data:
         if sec not in _SECTIONS:
             raise InputError(f"unknown table; allowed: {', '.join(_SECTIONS)}", source=source, key=sec)
@@ -289,6 +291,24 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
                 raise InputError("must be a table", source=source, key=sec)
             if allowed is not None:
                 check_keys(data[sec], allowed, required, source=source, prefix=sec + ".")
+
+
+def _check_sizes(values: dict, hull, L: float, *, source: str) -> None:
+    """Prime values at most 10 in magnitude (a dimensional value typed as prime is
+    caught here) and a hull within +-2 L of the origin."""
+    for k, v_ in values.items():
+        if abs(v_) > 10.0:
+            raise InputError("a prime value must be at most 10 in magnitude (is it dimensional, or "
+                             "m and I_y far from neutral buoyancy?)", source=source, key=k, value=v_)
+    if (abs(hull.x_front) > 2 * L or abs(hull.x_tail) > 2 * L or hull.length > 2 * L
+            or hull.planform_area() > L * L):
+        raise InputError(f"the hull must lie within +-2 L = {2 * L:g} m of the origin, with a "
+                         f"planform area below L^2", source=source,
+                         key="hull")
+
+
+def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
+    _check_tables(data, source=source)
     prov: dict[str, Provenance] = {}
     q = lambda sec, k: _quantity(data[sec][k], source=source, key=f"{sec}.{k}", prov=prov)  # noqa: E731
 
@@ -338,17 +358,9 @@ def _parse_vehicle(data: dict, *, source: str, label: str) -> Vehicle:
     if not DELTA_SAT_MIN <= delta_sat <= 1.5707963267948966:
         raise InputError(f"must be > 0 and <= pi/2 (rad), at least {DELTA_SAT_MIN:g}", source=source,
                          key="defaults.delta_sat", value=delta_sat)
-    for k, v_ in (("stern_planes.Z_delta", Z_ds), ("stern_planes.M_delta", M_ds),
-                  ("bow_planes.Z_delta", Z_db), ("bow_planes.M_delta", M_db),
-                  ("mass.m_prime", m_prime), ("mass.Iy_prime", Iy_prime)):
-        if abs(v_) > 10.0:
-            raise InputError("a prime value must be at most 10 in magnitude (is it dimensional, or "
-                             "m and I_y far from neutral buoyancy?)", source=source, key=k, value=v_)
-    if (abs(hull.x_front) > 2 * L or abs(hull.x_tail) > 2 * L or hull.length > 2 * L
-            or hull.planform_area() > L * L):
-        raise InputError(f"the hull must lie within +-2 L = {2 * L:g} m of the origin, with a "
-                         f"planform area below L^2", source=source,
-                         key="hull")
+    _check_sizes({"stern_planes.Z_delta": Z_ds, "stern_planes.M_delta": M_ds, "bow_planes.Z_delta": Z_db,
+                  "bow_planes.M_delta": M_db, "mass.m_prime": m_prime, "mass.Iy_prime": Iy_prime}, hull, L,
+                 source=source)
 
     bands = _parse_bands(data.get("uncertainty", {}), source=source, prov=prov)
     v = Vehicle(name=name, title=title, L=L, rho=rho, g=g, m_prime=m_prime, Iy_prime=Iy_prime,
