@@ -172,3 +172,30 @@ def test_vehicle_values_the_20x_campaign_found_are_one_line(cli, tmp_path, old, 
     d.write_text('vehicle = "v.toml"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n')
     r = cli("crossings", d)
     assert r.code == 2 and r.err.count("\n") == 1 and all(w in r.err for w in words), r.err
+
+
+def test_one_list_and_one_code_perturb_the_coefficients():
+    """vehicles.BAND_ATTRIBUTES is the list; Vehicle.scaled the code (the sweep's
+    perturbed() and the sensitivity use it), and it checks the mass matrix."""
+    from dataclasses import replace
+
+    from workbench.linear.margins import COEFFICIENTS as SENSITIVITY
+    from workbench.model.design import load_design
+    from workbench.model.vehicles.vehicle import BAND_ATTRIBUTES, BAND_KEYS
+    from workbench.synthesis.sweep import COEFFICIENTS as SWEEP
+    from workbench.synthesis.sweep.spec import perturbed
+
+    assert tuple(BAND_ATTRIBUTES) == BAND_KEYS and SWEEP is BAND_ATTRIBUTES
+    assert set(SENSITIVITY) <= set(BAND_ATTRIBUTES.values())
+    d = load_design()
+    v = d.vehicle
+    w = v.scaled({"Z_delta": 1.1, "M_w": 0.9})
+    assert w.Z_ds == v.Z_ds * 1.1 and w.M_w == v.M_w * 0.9 and w.M_ds == v.M_ds
+    assert v.scaled({"Z_ds": 1.1}) == replace(v, Z_ds=v.Z_ds * 1.1)  # attribute names too
+    assert v.scaled({"Z_w": 1.0}) is v
+    assert perturbed(d, {"Z_delta": 1.1}).vehicle == v.scaled({"Z_delta": 1.1})
+    f = (v.m_prime + 1.0) / v.Z_wdot  # m' - Z'_wdot = -1: no longer positive definite
+    with pytest.raises(InputError, match="mass matrix"):
+        v.scaled({"Z_wdot": f})
+    with pytest.raises(InputError, match="unknown coefficient"):
+        v.scaled({"x_G": 1.1})

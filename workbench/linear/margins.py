@@ -22,13 +22,16 @@ import numpy as np
 from workbench._checks import checked, instance, integer, is_design, optional, real, strings
 from workbench.linear.crossings import find_crossings
 from workbench.model.design import Design
+from workbench.model.vehicles.vehicle import BAND_ATTRIBUTES
 
 __all__ = ["KNOT", "SpeedMargins", "TCMargins", "Sensitivity", "speed_margins", "tc_margins",
            "coefficient_sensitivity", "COEFFICIENTS"]
 
 from workbench.constants import KNOT  # m/s per knot (re-exported)
 
-#: the hydrodynamic derivatives the sensitivity varies (prime, Vehicle attributes)
+#: The hydrodynamic derivatives the one-at-a-time sensitivity varies (Vehicle attributes;
+#: the report's table): a choice among the vehicle's perturbable coefficients
+#: (``vehicles.BAND_ATTRIBUTES``), which a test checks.
 COEFFICIENTS = ("Z_w", "M_w", "Z_q", "M_q", "Z_wdot", "M_qdot", "Z_ds", "M_ds")
 
 
@@ -240,7 +243,7 @@ def tc_margins(design: Design, *, factor: float = 3.0, n: int = 16, rtol: float 
 
 
 #: Vehicle attribute -> the name of its band in the vehicle file's [uncertainty] table.
-_BAND_NAME = {"Z_ds": "Z_delta", "M_ds": "M_delta"}
+_BAND_NAME = {a: k for k, a in BAND_ATTRIBUTES.items()}
 
 
 @dataclass(frozen=True)
@@ -351,7 +354,7 @@ def coefficient_sensitivity(design: Design, rel: float = 0.10, coefficients=COEF
     for c, b, _ in bands:
         pair = []
         for s in (1 - b, 1 + b):
-            d = replace(design, vehicle=replace(v, **{c: getattr(v, c) * s}))
+            d = replace(design, vehicle=v.scaled({c: s}))
             pair.append(iv(d))
         rows.append((c, pair[0], pair[1]))
     return Sensitivity(rel=rel, nominal=iv(design), rows=tuple(rows), bands=tuple(bands))

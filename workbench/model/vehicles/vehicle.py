@@ -31,13 +31,17 @@ from workbench.errors import InputError
 from workbench.model.vehicles._toml import as_float, as_str, check_keys, read_toml
 from workbench.model.vehicles.hull import Hull
 
-__all__ = ["Vehicle", "Provenance", "load_vehicle", "preset_names", "HYDRO_KEYS", "BAND_KEYS"]
+__all__ = ["Vehicle", "Provenance", "load_vehicle", "preset_names", "HYDRO_KEYS", "BAND_KEYS", "BAND_ATTRIBUTES"]
 
 HYDRO_KEYS = ("Z_w", "M_w", "Z_q", "M_q", "Z_wdot", "M_wdot", "Z_qdot", "M_qdot")
 _PLANE_KEYS = ("Z_delta", "M_delta")
 _QTY_KEYS = {"value", "unit", "source", "assumed", "note"}
 #: Coefficients that may carry an uncertainty band ([uncertainty] table).
 BAND_KEYS = HYDRO_KEYS + ("Z_delta", "M_delta", "m_prime", "Iy_prime")
+#: The one list of perturbable coefficients: each band's name (as in the file's
+#: [uncertainty] table and a sweep's) -> the Vehicle attribute it scales.
+BAND_ATTRIBUTES = {**{k: k for k in HYDRO_KEYS}, "Z_delta": "Z_ds", "M_delta": "M_ds", "m_prime": "m_prime",
+                   "Iy_prime": "Iy_prime"}
 _BAND_ENTRY_KEYS = {"band", "source", "assumed", "note"}
 
 
@@ -166,6 +170,43 @@ class Vehicle:
         """The rigid-body plus added mass matrix is positive definite (m' - Z'_wdot > 0,
         I_y' - M'_qdot > 0 and its determinant D_v' > 0)."""
         return self.m_prime - self.Z_wdot > 0 and self.Iy_prime - self.M_qdot > 0 and self.D_v_prime() > 0
+
+    def scaled(self, multipliers: dict) -> "Vehicle":
+        """This vehicle with coefficients multiplied: the one perturbation code of the
+        sweep, the coefficient sensitivity and the robustness analyses.
+
+        Parameters
+        ----------
+        multipliers : dict
+            Band name (:data:`BAND_ATTRIBUTES`' keys, e.g. ``"Z_delta"``) or Vehicle
+            attribute (e.g. ``"Z_ds"``) -> factor (dimensionless).
+
+        Returns
+        -------
+        Vehicle
+            The scaled vehicle (this one when every factor is 1).
+
+        Raises
+        ------
+        InputError
+            An unknown name, or a mass matrix that is no longer positive definite.
+        """
+        from dataclasses import replace
+
+        if all(f == 1.0 for f in multipliers.values()):
+            return self
+        attrs = set(BAND_ATTRIBUTES.values())
+        changes = {}
+        for k, f in multipliers.items():
+            a = BAND_ATTRIBUTES.get(k, k)
+            if a not in attrs:
+                raise InputError(f"unknown coefficient; allowed: {', '.join(BAND_ATTRIBUTES)}", key=k)
+            changes[a] = getattr(self, a) * f
+        v = replace(self, **changes)
+        if not v.mass_matrix_ok:
+            raise InputError("the mass matrix is not positive definite", key="uncertainty",
+                             value={k: float(f) for k, f in multipliers.items()})
+        return v
 
     def assumptions(self) -> dict[str, Provenance]:
         """The values that no source gives (``assumed = true``)."""

@@ -13,16 +13,16 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.model.design import Design, load_design
+from workbench.model.vehicles.vehicle import BAND_ATTRIBUTES
 
 #: Design parameters a sweep may vary (design-file keys).  T_C' is also the parameter of
 #: every controller's family (pole placement's time constant, an LQR's plane weight
 #: scaled by (T_C'/T_C)^4, integral action's five poles).  x_GB is not among them: a
 #: trimmed vehicle needs the trim analysis of Section 5.3, not the level one.
 SWEEP_PARAMETERS = ("U0", "z_GB", "alpha", "T_C", "delta_sat", "C_D", "plane_scale")
-#: Coefficients that may carry a band, with the Vehicle attribute each scales.
-COEFFICIENTS = {"Z_w": "Z_w", "M_w": "M_w", "Z_q": "Z_q", "M_q": "M_q", "Z_wdot": "Z_wdot",
-                "M_wdot": "M_wdot", "Z_qdot": "Z_qdot", "M_qdot": "M_qdot", "Z_delta": "Z_ds",
-                "M_delta": "M_ds", "m_prime": "m_prime", "Iy_prime": "Iy_prime"}
+#: Coefficients that may carry a band, with the Vehicle attribute each scales (the
+#: vehicle's own list).
+COEFFICIENTS = BAND_ATTRIBUTES
 
 _TOP = {"name", "design", "seed", "parameters", "sampling", "uncertainty", "outputs", "worst_case"}
 _SAMPLING = {"method", "points"}
@@ -434,11 +434,7 @@ def perturbed(design: Design, multipliers: dict) -> Design:
     coefficients."""
     if not multipliers or all(f == 1.0 for f in multipliers.values()):
         return design
-    v = design.vehicle
-    v = replace(v, **{COEFFICIENTS[k]: getattr(v, COEFFICIENTS[k]) * f for k, f in multipliers.items()})
-    if not v.mass_matrix_ok:
-        raise InputError("the mass matrix is not positive definite", key="uncertainty")
-    return replace(design, vehicle=v)
+    return replace(design, vehicle=design.vehicle.scaled(multipliers))
 
 
 def nominal_gains(base: Design, params: dict | None = None) -> np.ndarray:
