@@ -2,21 +2,19 @@
 ``(value) -> value`` (possibly converted, e.g. to a float) that raises ``TypeError`` or
 ``ValueError`` saying what is allowed.  Factories (:func:`real`, :func:`integer`, ...)
 build a check from bounds; the ready-made ones (``T_C_PRIME``, ``U_RATIO``, ``SPEED``)
-are the design keys' own bounds.
+are the design keys' own bounds.  The checks of the package's own objects (a Design,
+a Loop, a ReducedModel, an instance of a class) are in :mod:`workbench._argobjects`.
 """
 
 from __future__ import annotations
 
-import functools
-import importlib
 import math
 import numbers
 
 import numpy as np
 
-__all__ = ["finite_array", "T_C_PRIME", "U_RATIO", "SPEED", "is_design", "is_model", "optional", "real", "integer",
-           "flag", "gains", "real_range", "one_of", "reals", "text", "design_or_model", "designs", "path_like",
-           "strings", "weights", "grid_or_flag", "instance"]
+__all__ = ["finite_array", "T_C_PRIME", "U_RATIO", "SPEED", "optional", "real", "integer", "flag", "gains",
+           "real_range", "one_of", "reals", "text", "path_like", "strings", "weights", "grid_or_flag"]
 
 
 def optional(check):
@@ -279,85 +277,6 @@ def real_range(lo: float, hi: float, unit: str = ""):
     return c
 
 
-@functools.cache
-def _cls(module: str, name: str) -> type:
-    """A class of the package, imported when first checked (the checks sit below it)."""
-
-    return getattr(importlib.import_module(module, __package__), name)
-
-
-def is_design(v):
-    """A :class:`~workbench.model.design.Design` (from :func:`workbench.load_design`).
-
-    Parameters
-    ----------
-    v : object
-        The argument's value.
-
-    Returns
-    -------
-    Design
-        The value.
-
-    Raises
-    ------
-    TypeError, ValueError
-        Saying what is allowed; :func:`checked` turns it into an InputError naming the
-        function, the argument and the value.
-    """
-    if not isinstance(v, _cls(".model.design", "Design")):
-        raise TypeError(f"must be a Design (workbench.load_design), not {type(v).__name__}")
-    return v
-
-
-def is_model(v):
-    """A :class:`~workbench.model.dynamics.ReducedModel` (from :func:`workbench.reduced_model`).
-
-    Parameters
-    ----------
-    v : object
-        The argument's value.
-
-    Returns
-    -------
-    ReducedModel
-        The value.
-
-    Raises
-    ------
-    TypeError, ValueError
-        Saying what is allowed; :func:`checked` turns it into an InputError naming the
-        function, the argument and the value.
-    """
-    if not isinstance(v, _cls(".model.dynamics", "ReducedModel")):
-        raise TypeError(f"must be a ReducedModel (workbench.reduced_model), not {type(v).__name__}")
-    return v
-
-
-def design_or_model(v):
-    """A Design or a ReducedModel.
-
-    Parameters
-    ----------
-    v : object
-        The argument's value.
-
-    Returns
-    -------
-    Design or ReducedModel
-        The value.
-
-    Raises
-    ------
-    TypeError, ValueError
-        Saying what is allowed; :func:`checked` turns it into an InputError naming the
-        function, the argument and the value.
-    """
-    if not isinstance(v, _cls(".model.design", "Design") | _cls(".model.dynamics", "ReducedModel")):
-        raise TypeError(f"must be a Design or a ReducedModel, not {type(v).__name__}")
-    return v
-
-
 def finite_array(last: tuple[int, ...] | None = None, *, lo: float | None = None, lo_open: bool = False,
                  hi: float | None = None):
     """Any-shaped finite real array (last axis of a length in ``last``), bounded.
@@ -434,34 +353,6 @@ def _named_check(check, what: str):
 _named_check(T_C_PRIME, "T_C' (dimensionless), from 0.01 to 1e4")
 _named_check(U_RATIO, "A speed ratio U/U0 in (0, 10]")
 _named_check(SPEED, "A speed in (0, 250] m/s")
-
-
-def designs(v):
-    """A non-empty sequence of Designs.
-
-    Parameters
-    ----------
-    v : object
-        The argument's value.
-
-    Returns
-    -------
-    list of Design
-        The designs.
-
-    Raises
-    ------
-    TypeError, ValueError
-        Saying what is allowed; :func:`checked` turns it into an InputError naming the
-        function, the argument and the value.
-    """
-    Design = _cls(".model.design", "Design")
-    if isinstance(v, Design | str | bytes) or not hasattr(v, "__iter__"):
-        raise TypeError(f"must be a sequence of Designs, not {type(v).__name__}")
-    out = list(v)
-    if not out or not all(isinstance(x, Design) for x in out):
-        raise ValueError("must be a non-empty sequence of Designs (workbench.load_design)")
-    return out
 
 
 def path_like(v):
@@ -567,28 +458,3 @@ def grid_or_flag(v):
     if isinstance(v, str | bytes) or not hasattr(v, "__len__") or len(v) != 2:
         raise TypeError("must be False, True or a grid (n_T, n_u) of two integers")
     return tuple(integer(2, 2000)(x) for x in v)
-
-
-def instance(cls_path: str):
-    """An instance of the class at ``module:Name`` (imported when checked).
-
-    Parameters
-    ----------
-    cls_path : str
-        ``module:Name``, the module relative to the package.
-
-    Returns
-    -------
-    callable
-        The check: it takes the argument's value and returns it (converted), or raises
-        TypeError or ValueError saying what is allowed.
-    """
-
-    mod, name = cls_path.split(":")
-
-    def c(v):
-        if not isinstance(v, _cls(mod, name)):
-            raise TypeError(f"must be a {name}, not {type(v).__name__}")
-        return v
-
-    return c

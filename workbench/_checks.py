@@ -25,20 +25,23 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
+from workbench._argobjects import (  # noqa: F401  (the checks, importable from here)
+    design_or_loop,
+    design_or_model,
+    designs,
+    instance,
+    is_design,
+    is_model,
+)
 from workbench._argtypes import (  # noqa: F401  (the checks, importable from here)
     SPEED,
     T_C_PRIME,
     U_RATIO,
-    design_or_model,
-    designs,
     finite_array,
     flag,
     gains,
     grid_or_flag,
-    instance,
     integer,
-    is_design,
-    is_model,
     one_of,
     optional,
     path_like,
@@ -52,8 +55,8 @@ from workbench._argtypes import (  # noqa: F401  (the checks, importable from he
 from workbench.errors import InputError
 
 __all__ = ["checked", "finite_array", "T_C_PRIME", "U_RATIO", "SPEED", "is_design", "is_model", "optional", "real",
-           "integer", "flag", "gains", "real_range", "one_of", "reals", "text", "design_or_model", "designs",
-           "path_like", "strings", "weights", "grid_or_flag", "instance"]
+           "integer", "flag", "gains", "real_range", "one_of", "reals", "text", "design_or_model", "design_or_loop",
+           "designs", "path_like", "strings", "weights", "grid_or_flag", "instance"]
 
 
 #: Callers whose module name starts so are the package itself: their calls are not
