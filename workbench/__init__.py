@@ -23,7 +23,7 @@ _EXPORTS = {
     "InputError": "errors", "UncontrollableError": "errors",
     "Vehicle": "model.vehicles", "load_vehicle": "model.vehicles", "preset_names": "model.vehicles",
     "Design": "model.design", "load_design": "model.design", "default_design": "model.design",
-    "ReducedModel": "model.dynamics", "reduced_model": "model.dynamics",
+    "ReducedModel": "model.dynamics", "reduced_model": "model.dynamics", "Loop": "model.loop",
     "plant": "model.plant", "system_matrices": "model.plant", "closed_loop_matrix": "model.plant",
     "closed_loop": ("model.nonlinear", "closed_loop_system"), "closed_loop_ss": "model.control_law",
     "ControlLaw": "model.control_law", "pole_placement": "model.control_law",

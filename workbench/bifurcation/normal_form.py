@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench._checks import T_C_PRIME, checked, gains, is_design, optional
+from workbench._checks import T_C_PRIME, checked, design_or_loop, gains, optional
 from workbench.bifurcation.lyapunov import (  # noqa: F401  (re-exported: their old home)
     _critical_vectors,
     drag_d2,
@@ -54,6 +54,7 @@ from workbench.bifurcation.lyapunov import (  # noqa: F401  (re-exported: their 
 )
 from workbench.linear.crossings import Crossing, find_crossings
 from workbench.model.design import Design
+from workbench.model.loop import Loop
 from workbench.model.nonlinear import closed_loop
 
 __all__ = ["with_normal_forms", "HopfNormalForm", "PitchforkNormalForm", "hopf_normal_form", "pitchfork_normal_form",
@@ -416,14 +417,14 @@ def with_normal_forms(cs):
     return replace(cs, crossings=tuple(nf.crossing for nf in nfs)), nfs
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), K=optional(gains()))
-def normal_forms(design: Design, T_C: float | None = None, K=None):
+@checked(design=design_or_loop, T_C=optional(T_C_PRIME), K=optional(gains()))
+def normal_forms(design: Design | Loop, T_C: float | None = None, K=None):
     """Normal forms at every crossing of the design (Hopf and pitchfork), in u order.
 
     Parameters
     ----------
-    design : Design
-        The design.
+    design : Design or Loop
+        The design, or its loop built once (:class:`~workbench.model.loop.Loop`).
     T_C : float, optional
         T_C' of the design's controller family instead of its own gains.
     K : array_like, optional

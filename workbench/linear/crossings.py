@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench._checks import T_C_PRIME, checked, gains, is_design, optional, real_range
+from workbench._checks import T_C_PRIME, checked, design_or_loop, gains, optional, real_range
 from workbench.linear.charpoly import (
     charpoly_basis,
     charpoly_magnitudes,
@@ -31,9 +31,10 @@ from workbench.linear.charpoly import (
     peval,
 )
 from workbench.linear.stability import StableInterval, hurwitz_status, stability_pieces, stable_interval
-from workbench.model.control_law import design_gains, desired_coefficients, gains_for_polynomials
+from workbench.model.control_law import desired_coefficients, gains_for_polynomials
 from workbench.model.design import Design
-from workbench.model.dynamics import ReducedModel, reduced_model
+from workbench.model.dynamics import ReducedModel
+from workbench.model.loop import Loop, as_loop
 from workbench.numerics.polynomials import delta3_quartic
 from workbench.numerics.roots import horner, refine_sign_change, row_lists, sign_change_roots
 
@@ -292,16 +293,17 @@ def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
                   dlam=np.concatenate([dl_p, dl_h])[order])
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), K=optional(gains()),
+@checked(design=design_or_loop, T_C=optional(T_C_PRIME), K=optional(gains()),
          u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')))
-def find_crossings(design: Design, T_C: float | None = None, K=None, *,
+def find_crossings(design: Design | Loop, T_C: float | None = None, K=None, *,
                    u_ratio_range: tuple[float, float] | None = None) -> CrossingSet:
     """Every crossing of the imaginary axis in the design's U/U0 range.
 
     Parameters
     ----------
-    design : Design
-        The design (its plant and its controller's gains).
+    design : Design or Loop
+        The design (its plant and its controller's gains), or its loop built once
+        (:class:`~workbench.model.loop.Loop`).
     T_C : float, optional
         Dimensionless time constant T_C' of the design's controller family (default: the
         design's own gains).
@@ -316,9 +318,8 @@ def find_crossings(design: Design, T_C: float | None = None, K=None, *,
         Sorted by u_ratio; each crossing labelled pitchfork or Hopf by what crosses, and
         the stable intervals decided by the direct Hurwitz test.
     """
-    model = reduced_model(design)
-    Kv = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
-    T_C = design.T_C if T_C is None else float(T_C)
+    lp = as_loop(design, T_C, K)
+    design, model, Kv, T_C = lp.design, lp.model, lp.gains, lp.T_C
     lo, hi = u_ratio_range or design.u_ratio_range
     P0, PK = charpoly_basis(model, len(Kv))
     c = (P0 + np.tensordot(Kv, PK, axes=(0, 0)))[None]

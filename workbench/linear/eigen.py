@@ -6,11 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench._checks import T_C_PRIME, checked, finite_array, gains, is_design, optional, reals
+from workbench._checks import T_C_PRIME, checked, design_or_loop, finite_array, gains, optional, reals
 from workbench.constants import IMAG_ZERO
-from workbench.model.control_law import design_gains
 from workbench.model.design import Design
-from workbench.model.dynamics import reduced_model
+from workbench.model.loop import Loop, as_loop
 from workbench.model.plant import closed_loop_matrix
 from workbench.numerics.roots import bisect_change
 
@@ -47,15 +46,16 @@ def classify_unstable(eigenvalues: np.ndarray, im_tol: float = IMAG_ZERO):
     return n_real, n_pairs
 
 
-@checked(design=is_design, u_ratio=finite_array(lo=0.0, lo_open=True, hi=10.0), T_C=optional(T_C_PRIME),
+@checked(design=design_or_loop, u_ratio=finite_array(lo=0.0, lo_open=True, hi=10.0), T_C=optional(T_C_PRIME),
          K=optional(gains()))
-def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K=None) -> np.ndarray:
+def closed_loop_eigenvalues(design: Design | Loop, u_ratio, T_C: float | None = None, K=None) -> np.ndarray:
     """Eigenvalues (1/s) of A(U) - B(U) K at U = u_ratio U0.
 
     Parameters
     ----------
-    design : Design
-        The design (its plant and its controller's gains).
+    design : Design or Loop
+        The design (its plant and its controller's gains), or its loop built once
+        (:class:`~workbench.model.loop.Loop`).
     u_ratio : float or array
         U/U0.
     T_C : float, optional
@@ -68,10 +68,9 @@ def closed_loop_eigenvalues(design: Design, u_ratio, T_C: float | None = None, K
     numpy.ndarray of complex
         Shape u_ratio.shape + (n_states,).
     """
-    model = reduced_model(design)
-    K = design_gains(design, T_C) if K is None else K
+    lp = as_loop(design, T_C, K)
     u = np.asarray(u_ratio, dtype=float)
-    return np.linalg.eigvals(closed_loop_matrix(model, K, u * design.U0))
+    return np.linalg.eigvals(closed_loop_matrix(lp.model, lp.gains, u * lp.design.U0))
 
 
 @dataclass(frozen=True)
@@ -124,15 +123,16 @@ class PointEigenvalues:
         return plots.ResultPlot.of(plots.plot_eigenvalues(self, ax=ax))
 
 
-def eigenvalues_at(design: Design, u_ratio: float, T_C: float | None = None, K=None) -> PointEigenvalues:
+def eigenvalues_at(design: Design | Loop, u_ratio: float, T_C: float | None = None, K=None) -> PointEigenvalues:
     """The closed-loop eigenvalues at U = u_ratio U0.
 
     With the design's gains, a member of its family at ``T_C``, or explicit gains ``K``.
 
     Parameters
     ----------
-    design : Design
-        The design (its plant and its controller's gains).
+    design : Design or Loop
+        The design (its plant and its controller's gains), or its loop built once
+        (:class:`~workbench.model.loop.Loop`).
     u_ratio : float
         U/U0.
     T_C : float, optional
@@ -145,11 +145,10 @@ def eigenvalues_at(design: Design, u_ratio: float, T_C: float | None = None, K=N
     PointEigenvalues
         The eigenvalues (1/s) with their damping and periods.
     """
-    K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
-    ev = closed_loop_eigenvalues(design, u_ratio, K=K)
+    lp = as_loop(design, T_C, K)
+    ev = closed_loop_eigenvalues(lp, u_ratio)
     ev = _frozen(ev[np.lexsort((ev.imag, ev.real))])
-    return PointEigenvalues(design=design, u_ratio=float(u_ratio), T_C=design.T_C if T_C is None else float(T_C),
-                            K=tuple(float(k) for k in K), eigenvalues=ev)
+    return PointEigenvalues(design=lp.design, u_ratio=float(u_ratio), T_C=lp.T_C, K=lp.K, eigenvalues=ev)
 
 
 @dataclass(frozen=True)
@@ -198,14 +197,16 @@ class EigenSweep:
         return plots.ResultPlot.of(plots.plot_root_locus(self, ax=ax))
 
 
-@checked(design=is_design, u_ratio=optional(reals(1e-9, 10.0, min_len=2)), T_C=optional(T_C_PRIME), K=optional(gains()))
-def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) -> EigenSweep:
+@checked(design=design_or_loop, u_ratio=optional(reals(1e-9, 10.0, min_len=2)), T_C=optional(T_C_PRIME),
+         K=optional(gains()))
+def eigen_sweep(design: Design | Loop, u_ratio=None, T_C: float | None = None, K=None) -> EigenSweep:
     """Eigenvalues along U/U0 (default: 400 points over the design's range).
 
     Parameters
     ----------
-    design : Design
-        The design (its plant and its controller's gains).
+    design : Design or Loop
+        The design (its plant and its controller's gains), or its loop built once
+        (:class:`~workbench.model.loop.Loop`).
     u_ratio : array_like, optional
         The speeds U/U0.
     T_C : float, optional
@@ -218,9 +219,8 @@ def eigen_sweep(design: Design, u_ratio=None, T_C: float | None = None, K=None) 
     EigenSweep
         The eigenvalues (1/s) at each speed and the break points of the root locus.
     """
-    model = reduced_model(design)
-    K = design_gains(design, T_C) if K is None else np.asarray(K, dtype=float)
-    T_C = design.T_C if T_C is None else float(T_C)
+    lp = as_loop(design, T_C, K)
+    design, model, K, T_C = lp.design, lp.model, lp.gains, lp.T_C
     if u_ratio is None:
         u_ratio = np.linspace(*design.u_ratio_range, 400)
     u = np.asarray(u_ratio, dtype=float)

@@ -26,6 +26,7 @@ from workbench._checks import (
     SPEED,
     T_C_PRIME,
     checked,
+    design_or_loop,
     finite_array,
     gains,
     is_design,
@@ -41,7 +42,8 @@ from workbench.model.plant import dimensionless_parts, system_matrices
 from workbench.numerics.linalg import SINGULAR_CONDITION, controllability_matrix
 
 __all__ = ["closed_loop_ss",
-           "checked_gains", "design_gains", "family_gains", "lqr_gains", "riccati_gains", "nominal_poles", "ControlLaw",
+           "checked_gains", "design_gains", "gains_with_model", "family_gains", "lqr_gains", "riccati_gains",
+           "nominal_poles", "ControlLaw",
            "desired_coefficients", "ackermann_rows", "ackermann_gains", "gains_for_polynomials",
            "pole_placement", "controllability_condition", "CONTROLLABILITY_LIMIT"]
 
@@ -416,10 +418,30 @@ def design_gains(design, T_C_prime: float | None = None) -> np.ndarray:
     """
     from workbench.model.dynamics import reduced_model
 
+    if T_C_prime is None and isinstance(design.controller, _explicit()):
+        return gains_with_model(design, None, None)  # the numbers themselves: no model needed
+    return gains_with_model(design, reduced_model(design), T_C_prime)
+
+
+def gains_with_model(design, model, T_C_prime: float | None = None) -> np.ndarray:
+    """:func:`design_gains` with the design's reduced model already built (a
+    :class:`~workbench.model.loop.Loop` builds it once).
+
+    Parameters
+    ----------
+    design : Design
+        The design; its controller says how the gains are found.
+    model : ReducedModel or None
+        ``reduced_model(design)`` (None only for explicit gains at the design's T_C').
+    T_C_prime : float, optional
+        Another T_C' (dimensionless): the member of the controller's family there.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_states,)
+        K (SI, delta = -K x).
+    """
     c = design.controller
-    if T_C_prime is None and isinstance(c, _explicit()):
-        return c.gains(None, design.U0, design.T_C)  # the numbers themselves: no model needed
-    model = reduced_model(design)
     if T_C_prime is None:
         return c.gains(model, design.U0, design.T_C)
     return c.gains_at(model, design.U0, design.T_C, T_C_prime)
@@ -482,14 +504,15 @@ def family_gains(design, T_C_levels) -> np.ndarray:
     return design.controller.family(reduced_model(design), design.U0, design.T_C, T_C_levels)
 
 
-@checked(design=is_design, U=optional(SPEED), K=optional(gains()), T_C=optional(T_C_PRIME))
+@checked(design=design_or_loop, U=optional(SPEED), K=optional(gains()), T_C=optional(T_C_PRIME))
 def closed_loop_ss(design, U: float | None = None, *, K=None, T_C: float | None = None):
     """The linear closed loop x' = (A(U) - B(U) K) x + e_w d_w as a python-control :class:`control.StateSpace`.
 
     Parameters
     ----------
-    design : Design
-        The design (its plant and, unless ``K`` is given, its gains).
+    design : Design or Loop
+        The design (its plant and, unless ``K`` is given, its gains), or its loop
+        built once (:class:`~workbench.model.loop.Loop`).
     U : float, optional
         Speed (m/s); default U0.
     K : array_like, optional
@@ -506,13 +529,12 @@ def closed_loop_ss(design, U: float | None = None, *, K=None, T_C: float | None 
     """
     import control
 
-    from workbench.model.dynamics import reduced_model
+    from workbench.model.loop import as_loop
     from workbench.model.plant import STATE_NAMES, closed_loop_matrix
 
-    model = reduced_model(design)
-    K = checked_gains(design, design_gains(design, T_C) if K is None else K)
-    n = len(K)
-    A = closed_loop_matrix(model, K, design.U0 if U is None else U)
+    lp = as_loop(design, T_C, K)
+    n = lp.n_states
+    A = closed_loop_matrix(lp.model, lp.gains, lp.design.U0 if U is None else U)
     B = np.zeros((n, 1))
     B[1, 0] = 1.0
     names = list(STATE_NAMES) + (["z_I"] if n == 5 else [])

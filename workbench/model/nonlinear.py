@@ -33,9 +33,10 @@ from itertools import product
 
 import numpy as np
 
-from workbench._checks import SPEED, T_C_PRIME, checked, flag, gains, is_design, optional
+from workbench._checks import SPEED, T_C_PRIME, checked, design_or_loop, flag, gains, optional
 from workbench.model.design import Design
-from workbench.model.dynamics import ReducedModel, reduced_model
+from workbench.model.dynamics import ReducedModel
+from workbench.model.loop import Loop, as_loop
 from workbench.numerics.jets import Jet, JetOps, NumpyOps
 
 __all__ = ["ClosedLoop", "closed_loop", "taylor_tensors", "directional_derivatives", "MathOps",
@@ -252,14 +253,14 @@ class ClosedLoop:
                              outputs=self.state_names, name="dive_plane_closed_loop")
 
 
-def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = None,
+def closed_loop(design: Design | Loop, u_ratio: float, K=None, *, T_C: float | None = None,
                 drag: bool = True) -> ClosedLoop:
     """The nonlinear closed loop at U = u_ratio U0 with the design's gains (or K, or pole placement at T_C').
 
     Parameters
     ----------
-    design : Design
-        The design.
+    design : Design or Loop
+        The design, or its loop built once (:class:`~workbench.model.loop.Loop`).
     u_ratio : float
         Speed ratio U/U0.
     K : array_like, optional
@@ -274,14 +275,8 @@ def closed_loop(design: Design, u_ratio: float, K=None, *, T_C: float | None = N
     ClosedLoop
         Its right-hand side, plane angle, Jacobian and Taylor coefficients.
     """
-    from workbench.model.control_law import checked_gains, design_gains
-
-    model = reduced_model(design)
-    if K is None:
-        K = design_gains(design, T_C)
-    K = checked_gains(design, K)
-    return ClosedLoop(design=design, model=model, U=float(u_ratio) * design.U0,
-                      K=tuple(float(k) for k in K), drag=drag)
+    lp = as_loop(design, T_C, K)
+    return ClosedLoop(design=lp.design, model=lp.model, U=float(u_ratio) * lp.design.U0, K=lp.K, drag=drag)
 
 
 @lru_cache(maxsize=None)
@@ -371,15 +366,16 @@ def directional_derivatives(p: ReducedModel, U, K, delta_sat: float, V):
     return 2 * c[2], 6 * c[3]
 
 
-@checked(design=is_design, U=optional(SPEED), K=optional(gains()), T_C=optional(T_C_PRIME), drag=flag)
-def closed_loop_system(design: Design, U: float | None = None, *, K=None, T_C: float | None = None,
+@checked(design=design_or_loop, U=optional(SPEED), K=optional(gains()), T_C=optional(T_C_PRIME), drag=flag)
+def closed_loop_system(design: Design | Loop, U: float | None = None, *, K=None, T_C: float | None = None,
                        drag: bool = True):
     """The nonlinear closed loop (the full model, eqns 1-4 with saturation and drag) at
     speed U as a python-control ``NonlinearIOSystem`` (``wb.closed_loop``).
 
     Parameters
     ----------
-    design : Design
+    design : Design or Loop
+        The design, or its loop built once (:class:`~workbench.model.loop.Loop`).
     U : float, optional
         Speed (m/s); default U0.
     K : array_like, optional
@@ -394,5 +390,6 @@ def closed_loop_system(design: Design, U: float | None = None, *, K=None, T_C: f
     control.NonlinearIOSystem
         States and outputs ``theta, w, q, z`` (and ``z_I``), input ``d_w`` (m/s^2).
     """
-    u_ratio = 1.0 if U is None else float(U) / design.U0
-    return closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag).nlsys()
+    lp = as_loop(design, T_C, K)
+    u_ratio = 1.0 if U is None else float(U) / lp.design.U0
+    return closed_loop(lp, u_ratio, drag=drag).nlsys()

@@ -36,7 +36,8 @@ from typing import Protocol
 import numpy as np
 
 from workbench.model.design import Design
-from workbench.model.dynamics import ReducedModel, reduced_model
+from workbench.model.dynamics import ReducedModel
+from workbench.model.loop import Loop
 
 __all__ = ["VectorField", "DivePlaneField", "GainFamilyField", "dive_plane_field", "gain_family_field"]
 
@@ -199,14 +200,14 @@ class DivePlaneField:
         return U0 * np.stack(rows)
 
 
-def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: bool = True,
+def dive_plane_field(design: Design | Loop, K=None, *, T_C: float | None = None, drag: bool = True,
                      k0: float = 0.0) -> DivePlaneField:
     """The vector field of a design's closed loop (its gains, or pole placement at T_C').
 
     Parameters
     ----------
-    design : Design
-        The design.
+    design : Design or Loop
+        The design, or its loop built once (:class:`~workbench.model.loop.Loop`).
     K : array_like, optional
         Gains (SI, delta = -K x); default the design's.
     T_C : float, optional
@@ -221,10 +222,10 @@ def dive_plane_field(design: Design, K=None, *, T_C: float | None = None, drag: 
     DivePlaneField
         f(X, u) and its exact Jacobian on arrays of states, u = U/U0 the parameter.
     """
-    from workbench.model.control_law import checked_gains, design_gains
+    from workbench.model.loop import as_loop
 
-    model = reduced_model(design)
-    K = checked_gains(design, design_gains(design, T_C) if K is None else K)
+    lp = as_loop(design, T_C, K)
+    design, model, K = lp.design, lp.model, lp.gains
     x, wb = design.vehicle.hull.quadrature()
     kd = 0.5 * design.vehicle.rho * design.C_D * wb
     order = np.argsort(x, kind="stable")  # the drag sums need the nodes sorted

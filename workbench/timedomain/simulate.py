@@ -33,10 +33,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench._checks import T_C_PRIME, U_RATIO, checked, finite_array, flag, gains, is_design, optional, real
+from workbench._checks import T_C_PRIME, U_RATIO, checked, design_or_loop, finite_array, flag, gains, optional, real
 from workbench.constants import IMAG_ZERO, SIMULATION_DURATION, STANDARD_HEAVE_DISTURBANCE
 from workbench.errors import InputError
 from workbench.model.design import Design
+from workbench.model.loop import Loop, as_loop
 from workbench.model.nonlinear import ClosedLoop, closed_loop
 
 __all__ = ["SimulationResult", "simulate", "classify"]
@@ -210,11 +211,11 @@ STIFFNESS = 30.0
 MAX_INCIDENCE = 1.0
 
 
-@checked(design=is_design, u_ratio=U_RATIO, T_C=optional(T_C_PRIME), K=optional(gains()),
+@checked(design=design_or_loop, u_ratio=U_RATIO, T_C=optional(T_C_PRIME), K=optional(gains()),
          x0=optional(finite_array((4, 5))), disturbance_w=real(), duration=real(0.0, lo_open=True, unit='s'), drag=flag,
          depth_limit=real(0.0, lo_open=True, unit='m'), rtol=real(1e-13, 1e-3), max_extend=real(1.0, 100.0),
          sample_dt=optional(real(1e-3, 100.0, unit='s')), shorten=flag)
-def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None,
+def simulate(design: Design | Loop, u_ratio: float, *, T_C: float | None = None, K=None,
              x0=None, disturbance_w: float = STANDARD_HEAVE_DISTURBANCE, duration: float = SIMULATION_DURATION,
              drag: bool = True, depth_limit: float = 100.0, rtol: float = 1e-9,
              max_extend: float = 4.0, sample_dt: float | None = None,
@@ -223,8 +224,9 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
 
     Parameters
     ----------
-    design : Design
-        The design (its model, saturation and drag).
+    design : Design or Loop
+        The design (its model, saturation and drag), or its loop built once
+        (:class:`~workbench.model.loop.Loop`).
     u_ratio : float
         U / U0.
     T_C : float, optional
@@ -266,7 +268,9 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
     for name, val in (("u_ratio", u_ratio), ("duration", duration), ("depth_limit", depth_limit)):
         if not np.isfinite(val) or val <= 0:
             raise InputError("must be a finite number > 0", key=name, value=val)
-    cl: ClosedLoop = closed_loop(design, u_ratio, K=K, T_C=T_C, drag=drag)
+    lp = as_loop(design, T_C, K)
+    design = lp.design
+    cl: ClosedLoop = closed_loop(lp, u_ratio, drag=drag)
     n = cl.n
     x0 = _start(cl, x0, disturbance_w, float(u_ratio) * design.U0, depth_limit)
     ev = np.linalg.eigvals(cl.jacobian(np.zeros(n)))
@@ -289,7 +293,8 @@ def simulate(design: Design, u_ratio: float, *, T_C: float | None = None, K=None
                             t=frozen[0], x=frozen[1], delta=frozen[2], outcome=outcome,
                             period=period, amplitude=amp, t_end=float(t_all[-1]),
                             growth_per_cycle=growth, departure=departure, settled_from=settled,
-                            method=method, T_C=None if T_C is None else float(T_C))
+                            method=method, T_C=float(T_C) if T_C is not None else
+                            (lp.T_C if lp.T_C != design.T_C else None))
 
 
 def _integrator(cl: ClosedLoop, ev: np.ndarray, max_step: float, dt: float, depth_limit: float, rtol: float,

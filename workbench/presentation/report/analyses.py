@@ -198,13 +198,14 @@ def _start(designs, quick: bool, ex) -> ReportData:
     from workbench.linear.crossings import find_crossings
     from workbench.linear.eigen import eigen_sweep
     from workbench.linear.margins import speed_margins
-    from workbench.model.control_law import design_gains, nominal_poles
+    from workbench.model.loop import Loop
 
     designs = list(designs)
     d = designs[0]
     data = ReportData(designs=designs, quick=quick)
-    data.cs, data.nfs = with_normal_forms(find_crossings(d))
-    data.gains, data.poles = tuple(design_gains(d)), tuple(nominal_poles(d))
+    lp = Loop.of(d)  # the model and the gains, built once for the quick analyses
+    data.cs, data.nfs = with_normal_forms(find_crossings(lp))
+    data.gains, data.poles = lp.K, tuple(lp.nominal_poles())
     data.speed = speed_margins(d, data.cs)
     # longest first, so that the two workers finish together; the map is computed here
     # meanwhile, and the histories (which need it) go last
@@ -223,7 +224,7 @@ def _start(designs, quick: bool, ex) -> ReportData:
         from workbench.synthesis.compare import summarize
 
         data.summaries = tuple(summarize(x, m) for x, m in zip(designs, data.maps, strict=True))
-    data.sweep = eigen_sweep(d, np.linspace(*d.u_ratio_range, 2400))
+    data.sweep = eigen_sweep(lp, np.linspace(*d.u_ratio_range, 2400))
     sub["histories"] = ex.submit(_task_histories, d, quick, data.cs, data.maps[0])
     for name in getattr(d, "report_studies", ()) or ():
         sub[f"study:{name}"] = ex.submit(_task_study, d, name, quick)
