@@ -125,6 +125,16 @@ def _drag_laws():
     return out
 
 
+@cache
+def _robust():
+    """The robustness proof over Roddy's bands: the paper's baseline and the LQR design."""
+    import workbench as wb
+    from workbench.linear.robust import robust_interval
+
+    return {name: robust_interval(wb.load_design(ROOT / "designs" / f"{name}.toml"))
+            for name in ("suboff-baseline", "suboff-lqr")}
+
+
 def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     p = k / n
     c = (p + z * z / (2 * n)) / (1 + z * z / n)
@@ -209,6 +219,21 @@ def numbers() -> dict[str, str]:
         n[f"{kind.lower()}_pt"] = fmt.format(p.u_ratio, p.T_C)
     cs10 = wb.find_crossings(wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"]))
     n["h1_tc10_u"] = f"{min(c.u_ratio for c in cs10.crossings if c.kind == 'hopf'):.3f}"
+
+    rb = _robust()
+    base, lqr = rb["suboff-baseline"], rb["suboff-lqr"]
+    n["robust_n"] = str(len(base.box))
+    c = base.counterexample
+    n["robust_base"] = base.status.replace("_", " ").replace("U0", "U0")
+    n["robust_base_eig"] = f"{c['max_real_eig']:.3f} 1/s"
+    box = {k: (a, b) for k, a, b in base.box}
+    vertex = all(v in box[k] for k, v in c["multipliers"].items())
+    n["robust_base_where"] = ("a vertex of the box (every coefficient at one end of its band)" if vertex
+                              else "a vehicle inside the box")
+    n["robust_lqr_lo"], n["robust_lqr_hi"] = f"{lqr.proven_interval[0]:.4f}", f"{lqr.proven_interval[1]:.2f}"
+    n["robust_lqr_worst"] = f"{lqr.worst_found[0]:.4f}"
+    n["robust_lqr_nominal"] = f"{lqr.nominal_interval[0]:.4f}"
+    n["robust_lqr_cells"] = str(lqr.cells)
 
     dl = _drag_laws()
     r = dl["ratio_drag"]

@@ -1,4 +1,4 @@
-"""The analysis commands: eig, crossings, simulate, verify, cycles, tolerance, map and study."""
+"""The analysis commands: eig, crossings, simulate, verify, cycles, tolerance, robust, map and study."""
 
 from __future__ import annotations
 
@@ -131,6 +131,27 @@ def _cmd_tolerance(args, design) -> dict:
         tol = disturbance_tolerance(design, args.tc, n_speeds=args.speeds, duration=args.duration, progress=bar)
     _show(args, tol.text(), lambda: tol.plot().figure)
     return tol.to_dict()
+
+
+def _cmd_robust(args, design) -> dict:
+    from workbench.linear.robust import robust_interval
+    from workbench.model.vehicles.vehicle import BAND_KEYS
+
+    names = None
+    if args.coefficients is not None:
+        names = [x.strip() for x in args.coefficients.split(",") if x.strip()]
+        for k in names:
+            if k not in BAND_KEYS:
+                raise InputError(f"unknown coefficient; allowed: {', '.join(BAND_KEYS)}", source="--coefficients",
+                                 value=k)
+        if not names or len(set(names)) != len(names):
+            raise InputError("give each band name once, separated by commas", source="--coefficients",
+                             value=args.coefficients)
+    if not 1 <= args.max_cells <= 10_000_000:
+        raise InputError("must be a whole number from 1 to 10000000", source="--max-cells", value=args.max_cells)
+    r = robust_interval(design, coefficients=names, scale=args.scale, max_cells=args.max_cells)
+    _show(args, r.text(), lambda: r.plot().figure)
+    return r.to_dict()
 
 
 def _parse_family(text: str) -> tuple[str, list[float]]:

@@ -57,6 +57,19 @@ def _out(p: argparse.ArgumentParser, what: str, *, dest: str = "figure", old: st
     p.add_argument(*names, dest=dest, metavar=kw.pop("metavar", "PATH"), help=f"{what} {formats}".strip(), **kw)
 
 
+def _robust(r: argparse.ArgumentParser) -> None:
+    """The options of ``workbench robust``."""
+    _common(r)
+    r.add_argument("--coefficients", metavar="NAMES",
+                   help="comma-separated band names to vary (default: every coefficient the vehicle file gives "
+                        "a band), e.g. M_w,M_q")
+    r.add_argument("--scale", type=_float("--scale", 10.0), default=1.0, metavar="S",
+                   help="multiply every band by S (default 1: the vehicle file's bands)")
+    r.add_argument("--max-cells", type=int, default=200_000, metavar="N",
+                   help="the proof's budget of cells for each end (default 200000)")
+    _out(r, "write the proven interval")
+
+
 _EXAMPLES = {
     "eig": ["workbench eig --u-ratio 1.03", "workbench eig designs/suboff-lqr.toml --tc 6 -o eig.png"],
     "crossings": ["workbench crossings", "workbench crossings designs/suboff-high-zgb.toml --tc 10 --json -"],
@@ -64,6 +77,8 @@ _EXAMPLES = {
                  "workbench simulate --disturbance theta=0.1,z=1 --duration 4000"],
     "cycles": ["workbench cycles --tc 10 -o cycles.png", "workbench cycles --along-tc 0.6"],
     "tolerance": ["workbench tolerance -o tolerance.png", "workbench tolerance --speeds 30 --json -"],
+    "robust": ["workbench robust designs/suboff-lqr.toml -o robust.png",
+               "workbench robust --coefficients M_w,M_q --scale 0.5 --json -"],
     "verify": ["workbench verify -o reports/", "workbench verify --quick -o /tmp/v"],
     "optimize": ["workbench optimize --save designs/suboff-optimized.toml"],
     "compare": ["workbench compare designs/suboff-baseline.toml designs/suboff-lqr.toml --tolerance"],
@@ -143,6 +158,9 @@ def _parser() -> argparse.ArgumentParser:
     to.add_argument("--duration", type=_float("--duration", 20000.0), default=SIMULATION_DURATION, metavar="S",
                     help=f"length of each run in s (default {SIMULATION_DURATION:g})")
     _out(to, "write the tolerance figure")
+
+    _robust(sub.add_parser("robust", help="the speed interval on which every vehicle within the coefficient "
+                                          "bands is stable, proven"))
 
     v = sub.add_parser("verify", help="the paper's verification tables and figures for a design")
     _common(v)

@@ -45,11 +45,12 @@ from workbench.presentation.plots.responses import (  # noqa: F401
 from workbench.presentation.plots.synthesis import (  # noqa: F401
     plot_optimization,
     plot_responses,
+    plot_robust,
     plot_stable_intervals,
     plot_sweep,
 )
 
-__all__ = ["ResultPlot", "plot_sweep", "plot_eigenvalues", "plot_dynamic_loss", "plot_optimization", "plot_map",
-           "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus",
+__all__ = ["ResultPlot", "plot_sweep", "plot_eigenvalues", "plot_dynamic_loss", "plot_optimization", "plot_robust",
+           "plot_map", "plot_family", "plot_comparison", "plot_criticality_panels", "plot_trim_map", "plot_root_locus",
            "plot_time_history", "plot_l1", "plot_amplitude_response", "plot_cycle_branches", "plot_tolerance",
            "quantize_figure", "save_figure", "REGION_COLOURS", "CRITICALITY_COLOURS"]

@@ -149,3 +149,48 @@ def plot_responses(summaries, axes):
     axes[-1].set_xlabel(f"time after the {STANDARD_HEAVE_DISTURBANCE:g} m/s heave disturbance, at U0 (s)", fontsize=8)
     axes[0].legend(fontsize=7, loc="upper right")
     return axes
+
+
+def plot_robust(r, ax=None):
+    """The robustness proof along U/U0: the nominal vehicle's stable interval, the
+    interval proven for every vehicle of the coefficient box, the worst ends found by
+    search (vehicles of the box unstable just outside) and, when U0 is not robust, the
+    counterexample's speed; the Axes.
+
+    Parameters
+    ----------
+    r : RobustStability
+        The result of :func:`workbench.linear.robust.robust_interval`.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
+    ax = _axes(ax)
+    rows = [("nominal vehicle", r.nominal_interval, "#7f7f7f"),
+            ("every vehicle of the box (proven)", r.proven_interval, "#2ca02c")]
+    for k, (label, iv, colour) in enumerate(rows):
+        if iv is not None:
+            ax.plot([iv[0], iv[1]], [k, k], color=colour, lw=8, solid_capstyle="butt", label=label)
+    if r.worst_found is not None:
+        for u in r.worst_found:
+            if u not in r.u_ratio_range:
+                ax.plot([u, u], [0.7, 1.3], color="#d62728", lw=1.6)
+        ax.plot([], [], color="#d62728", lw=1.6, label="worst vehicles found (unstable beyond)")
+    if r.counterexample is not None:
+        ax.plot([r.counterexample["u_ratio"]], [1], "x", color="#d62728", ms=10, mew=2,
+                label="an unstable vehicle of the box")
+    ax.axvline(1.0, color="0.4", lw=0.8, ls=":")
+    ax.set_yticks(range(len(rows)), [row[0] for row in rows])
+    ax.set_ylim(-0.7, len(rows) - 0.3)
+    ax.set_xlim(*r.u_ratio_range)
+    ax.set_xlabel("speed ratio U / U0")
+    names = ", ".join(n for n, _, _ in r.box)
+    ax.set_title(f"{r.design.name}: robust stability over the bands of {len(r.box)} coefficients "
+                 f"({r.status.replace('_', ' ')})\n{names}", fontsize=9)
+    ax.legend(fontsize=7.5, loc="lower right")
+    ax.grid(True, axis="x", lw=0.3)
+    return ax

@@ -1,0 +1,181 @@
+"""linear.robust: the proven speed interval over the coefficient bands (issue 22).
+
+Every claim is checked against the exact test: the Routh-Hurwitz status of the
+closed-loop polynomial of the vehicle in question (the exact core's own test), and its
+eigenvalues."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from workbench.errors import InputError
+from workbench.linear.charpoly import charpoly_basis, charpoly_magnitudes
+from workbench.linear.crossings import find_crossings
+from workbench.linear.robust import cell_bounds, charpoly, pencil, robust_interval
+from workbench.linear.stability import STABLE, UNSTABLE, hurwitz_status
+from workbench.model.control_law import design_gains
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.numerics.intervals import Dual, Interval
+
+DESIGNS = Path(__file__).resolve().parents[1] / "designs"
+FEW = ["M_w", "M_q", "Z_delta", "M_delta"]
+
+
+@pytest.fixture(scope="module")
+def lqr():
+    return load_design(DESIGNS / "suboff-lqr.toml")
+
+
+@pytest.fixture(scope="module")
+def lqr_few(lqr):
+    """The LQR design proven over four coefficients' bands."""
+    return robust_interval(lqr, coefficients=FEW)
+
+
+def _exact_status(design, K, names, mu, u) -> int:
+    """The exact core's Hurwitz status of the vehicle ``mu`` at U/U0 = u (1 stable, -1
+    unstable, 0 unresolved)."""
+    d = replace(design, vehicle=design.vehicle.scaled(dict(zip(names, mu, strict=True))))
+    m = reduced_model(d)
+    P0, PK = charpoly_basis(m, len(K))
+    c = P0 + np.tensordot(K, PK, axes=(0, 0))
+    return int(hurwitz_status(c, charpoly_magnitudes(m, K), [u])[0])
+
+
+def test_the_pencil_is_the_exact_cores_characteristic_polynomial(lqr):
+    K = design_gains(lqr)
+    names = [k for k, _ in lqr.vehicle.bands]
+    pc = pencil(lqr, names, K)
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        mu = rng.uniform(0.8, 1.2, len(names))
+        u = rng.uniform(0.1, 2.0)
+        a = charpoly(pc, Dual(Interval.of(np.array([u]))), [Dual(Interval.of(np.array([x]))) for x in mu])
+        got = np.array([x.value.lo[0] for x in a])
+        d = replace(lqr, vehicle=lqr.vehicle.scaled(dict(zip(names, mu, strict=True))))
+        P0, PK = charpoly_basis(reduced_model(d), 4)
+        ref = (P0 + np.tensordot(K, PK, axes=(0, 0))) @ u ** np.arange(P0.shape[1])
+        np.testing.assert_allclose(got / got[-1], ref, rtol=1e-11, atol=1e-14 * np.abs(ref).max())
+        assert got[-1] == pytest.approx(reduced_model(d).D_v, rel=1e-12)  # the leading coefficient is D_v
+
+
+_LQR = load_design(DESIGNS / "suboff-lqr.toml")
+_LQR_FEW = (_LQR, design_gains(_LQR), pencil(_LQR, FEW, design_gains(_LQR)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(0.5, 1.5), min_size=4, max_size=4), st.floats(0.15, 2.0), st.floats(0.0, 0.05))
+def test_the_enclosures_never_contradict_the_exact_test(mu, u, w):
+    """A cell around a vehicle in or out of the box: where every condition's lower bound
+    is positive the exact test says stable; where one's upper bound is negative, unstable."""
+    lqr, K, pc = _LQR_FEW
+    lo = np.r_[u, np.array(mu) * (1 - w)][:, None]
+    hi = np.r_[u * (1 + w), np.array(mu) * (1 + w)][:, None]
+    b = cell_bounds(pc, lo, hi)
+    exact = _exact_status(lqr, K, FEW, list(np.array(mu) * (1 + w / 2)), u * (1 + w / 2))
+    if np.all(b[0] > 0):
+        assert exact == STABLE
+    if np.any(b[1] < 0):
+        assert exact == UNSTABLE
+
+
+def test_every_vehicle_in_the_box_is_stable_on_the_proven_interval(lqr, lqr_few):
+    r = lqr_few
+    assert r.status == "proven"
+    lo, hi = r.proven_interval
+    K = np.array(r.K)
+    rng = np.random.default_rng(11)
+    box = np.array([[a, b] for _, a, b in r.box])
+    for _ in range(200):
+        mu = rng.uniform(box[:, 0], box[:, 1])
+        if rng.uniform() < 0.3:  # the vertices are where the worst vehicles are
+            mu = np.where(rng.uniform(size=len(mu)) < 0.5, box[:, 0], box[:, 1])
+        u = rng.uniform(lo, hi) if rng.uniform() < 0.7 else (lo + 1e-9 if rng.uniform() < 0.5 else hi - 1e-9)
+        assert _exact_status(lqr, K, FEW, mu, u) == STABLE, (mu, u)
+
+
+def test_the_worst_vehicles_found_are_unstable_just_outside(lqr, lqr_few):
+    r = lqr_few
+    K = np.array(r.K)
+    names = [n for n, _, _ in r.box]
+    assert r.worst_found[0] <= r.proven_interval[0] and r.proven_interval[1] <= r.worst_found[1]
+    assert r.gap <= 0.005  # the issue's target
+    mu = [r.worst_vehicles["lower"][n] for n in names]
+    assert _exact_status(lqr, K, names, mu, r.worst_found[0] - 1e-6) == UNSTABLE
+
+
+def test_a_box_of_one_point_gives_the_nominal_interval(lqr):
+    r = robust_interval(lqr, coefficients=FEW, scale=0.0, gap=1e-10)
+    nominal = find_crossings(lqr).stable_interval()
+    assert r.status == "proven"
+    assert r.proven_interval[0] == pytest.approx(nominal[0], abs=1e-9)
+    assert r.proven_interval[0] >= nominal[0]  # sound: never wider than the truth
+    assert r.proven_interval[1] == lqr.u_ratio_range[1] and nominal[1] is None  # stable to the window's edge
+
+
+def test_the_papers_baseline_is_not_robust_at_U0_and_the_counterexample_is_real():
+    d = load_design()
+    r = robust_interval(d)
+    assert r.status == "not_robust_at_U0" and r.proven_interval is None
+    c = r.counterexample
+    names = list(c["multipliers"])
+    mu = list(c["multipliers"].values())
+    box = {n: (a, b) for n, a, b in r.box}
+    assert all(box[n][0] <= m <= box[n][1] for n, m in zip(names, mu, strict=True))  # a vehicle of the box
+    K = design_gains(d)
+    assert _exact_status(d, K, names, mu, 1.0) == UNSTABLE and c["max_real_eig"] > 0
+    from workbench.linear.eigen import closed_loop_eigenvalues
+
+    v = replace(d, vehicle=d.vehicle.scaled(dict(zip(names, mu, strict=True))))
+    assert np.max(closed_loop_eigenvalues(v, 1.0, K=K).real) == pytest.approx(c["max_real_eig"], rel=1e-6)
+
+
+def test_one_coefficient_against_a_dense_scan(lqr):
+    """The box of Z_delta alone: the robust lower end is the largest reversal speed over
+    the band; a dense scan of the band brackets it with the proof."""
+    r = robust_interval(lqr, coefficients=["Z_delta"])
+    K = design_gains(lqr)
+    (name, a, b), = r.box
+    scan = []
+    for x in np.linspace(a, b, 61):
+        v = replace(lqr, vehicle=lqr.vehicle.scaled({name: x}))
+        scan.append(find_crossings(v, K=K).stable_interval()[0])
+    worst = max(scan)
+    assert r.worst_found[0] <= worst + 1e-12 <= r.proven_interval[0] + 1e-12
+    assert r.proven_interval[0] - worst <= r.gap + 1e-6
+
+
+def test_the_result_is_strict_json_with_the_contracts_keys(lqr_few):
+    d = lqr_few.to_dict()
+    json.dumps(d, allow_nan=False)
+    for k in ("design", "box", "u_ratio_range", "status", "proven_interval", "worst_found", "counterexample",
+              "cells", "elapsed_s"):
+        assert k in d
+    assert d["cells"] > 0 and d["elapsed_s"] > 0 and d["box"]["M_w"] == [0.95, 1.05]
+
+
+def test_bad_boxes_are_refused_in_one_line(lqr):
+    with pytest.raises(InputError, match="no uncertainty band"):
+        robust_interval(lqr, coefficients=["Iy_prime"])
+    with pytest.raises(InputError, match="multiplier positive"):
+        robust_interval(lqr, scale=11.0)
+
+
+def test_the_cli_writes_the_json_and_refuses_bad_input(cli, tmp_path):
+    out, fig = tmp_path / "r.json", tmp_path / "r.png"
+    r = cli("robust", str(DESIGNS / "suboff-lqr.toml"), "--coefficients", "M_w,M_q", "--json", str(out), "-o", str(fig))
+    assert r.code == 0, r.err
+    assert json.loads(out.read_text())["status"] == "proven"
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for bad in (["--coefficients", "X_w"], ["--coefficients", "M_w,M_w"], ["--scale", "-1"], ["--max-cells", "0"]):
+        r = cli("robust", *bad, "--json", str(tmp_path / "bad.json"))
+        assert r.code == 2 and "Traceback" not in r.err and len(r.err.strip().splitlines()) == 1, bad
+        assert not (tmp_path / "bad.json").exists()
