@@ -3,6 +3,8 @@ eigenvalue counts, and region I against the exact Hurwitz test."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -25,10 +27,9 @@ def test_labels_and_codes_agree():
             assert REGION_CODES[int(region_codes(nr, npair))] == region_label(nr, npair)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: an edge that is no crossing (two unstable reals meeting "
-                   "into a pair) is found only between the strip's probes, so a short sub-piece next to a "
-                   "crossing (T_C' 6, U/U0 1.022-1.04: III shown as II) can be missed")
 def test_strips_read_the_direct_eigenvalue_count_away_from_their_edges(baseline):
+    """A short sub-piece next to a crossing (T_C' 6, U/U0 1.022-1.04: III, once shown as II)
+    is found by the probes close to each strip's end."""
     T = np.linspace(1.0, 12.0, 23)
     window = (0.2, 2.0)
     st = region_strips(baseline, T, window)
@@ -56,3 +57,17 @@ def test_region_I_is_where_the_exact_hurwitz_test_says_stable(baseline):
         decided = status != 0
         in_I = (grid.n_real[i] == 0) & (grid.n_pairs[i] == 0)
         np.testing.assert_array_equal(in_I[decided], (status == STABLE)[decided])
+
+
+DESIGNS = Path(__file__).resolve().parents[1] / "designs"
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in DESIGNS.glob("*.toml")))
+def test_every_shipped_designs_strips_agree_with_the_direct_count(name):
+    d = load_design(DESIGNS / f"{name}.toml")
+    T = np.linspace(*d.T_C_range, 12)
+    st = region_strips(d, T, d.u_ratio_range)
+    u = np.sort(np.random.default_rng(1).uniform(*d.u_ratio_range, 400))
+    grid = region_grid(d, u, T)
+    far = np.min(np.abs(u[None, :] - np.r_[st.u_lo, st.u_hi][:, None]), axis=0) > 1e-6
+    np.testing.assert_array_equal(st.sample(u, T)[:, far], region_codes(grid.n_real, grid.n_pairs)[:, far])

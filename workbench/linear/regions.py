@@ -237,6 +237,10 @@ def _aligned(ea, ca, eb, cb, ulo: float):
         return float(np.sum(part) / np.sum(tot))
 
 
+#: Probes of each strip's region close to its ends, as fractions of its width.
+END_PROBES = np.array([1e-4, 1e-3, 1e-2])
+
+
 def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5,
                   halvings: int = 24, batch=None, gains=None) -> RegionStrips:
     """The regions of the map as strips with exact edges in U/U0 on the given T_C' levels.
@@ -285,9 +289,12 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
         ev = np.linalg.eigvals(closed_loop_matrix(model, K[rr], uu * design.U0))
         return region_codes(*classify_unstable(ev))
 
-    frac = (np.arange(samples) + 0.5) / samples
+    # uniform probes, and probes close to each end: a region change that is no crossing
+    # (two unstable reals meeting into a pair) happens soon after a crossing where the
+    # pair is born slow (small omega), in a sub-piece that uniform probes step over
+    frac = np.unique(np.r_[(np.arange(samples) + 0.5) / samples, END_PROBES, 1.0 - END_PROBES])
     us = lo[:, None] + (hi - lo)[:, None] * frac[None, :]
-    cs = codes(np.repeat(rows, samples), us.ravel()).reshape(len(rows), samples)
+    cs = codes(np.repeat(rows, len(frac)), us.ravel()).reshape(len(rows), len(frac))
     out_r, out_lo, out_hi, out_c = [], [], [], []
     change = np.nonzero(cs[:, 1:] != cs[:, :-1])
     # bisect every change between neighbouring samples at once
