@@ -84,13 +84,16 @@ def test_report_pages_say_what_a_reviewer_asks(report):
     Table 2 names the pitchfork; the differences page gives numbers; the tolerance
     page is there; the amplitude legend names the departed runs."""
     texts = [t.replace("\n", " ") for t in _texts(report[0])]
-    tables, diff, tol = texts[4], texts[8], texts[7]
+    from workbench.presentation.report import TITLES
+
+    at = {key: texts[PAGE_TITLES.index(TITLES[key])] for key in ("table", "differences", "tolerance", "histories")}
+    tables, diff, tol = at["table"], at["differences"], at["tolerance"]
     for words in ("0.4938", "stable, converged", "pitchfork", "paper T'", "T' meas."):
         assert words in tables, words
     assert "no Hopf crossing below U0" in diff and "times the paper's Table 1 values" in diff
     assert "Region V" in diff and "Roddy (1990)" in diff
     assert "dynamic loss of stability" in tol and "heave" in tol
-    assert "supercritical" in texts[5] and "Grey band" in texts[5]
+    assert "supercritical" in at["histories"] and "Grey band" in at["histories"]
 
 
 def test_methods_page_names_versions_and_tolerances(report):

@@ -179,3 +179,76 @@ def test_the_cli_writes_the_json_and_refuses_bad_input(cli, tmp_path):
         r = cli("robust", *bad, "--json", str(tmp_path / "bad.json"))
         assert r.code == 2 and "Traceback" not in r.err and len(r.err.strip().splitlines()) == 1, bad
         assert not (tmp_path / "bad.json").exists()
+
+
+def test_compare_states_the_proof_per_design(cli):
+    r = cli("compare", str(DESIGNS / "suboff-baseline.toml"), "--robust", "--json", "-")
+    assert r.code == 0, r.err
+    rob = json.loads(r.out)["summaries"][0]["robust"]
+    assert rob["status"] == "not_robust_at_U0" and rob["counterexample"]["max_real_eig"] > 0
+    plain = cli("compare", str(DESIGNS / "suboff-baseline.toml"), "--json", "-")
+    assert json.loads(plain.out)["summaries"][0]["robust"] is None  # the key is there, not computed
+
+
+@pytest.mark.parametrize("per_u", [False, True])
+def test_a_decay_is_proven_on_the_shifted_polynomial(lqr, per_u):
+    """--decay: every pole of every vehicle of the box left of -sigma (or -sigma U/U0) on
+    the proven interval, by eigenvalues; the nominal vehicle's own limit lies outside."""
+    from workbench.linear.eigen import closed_loop_eigenvalues
+
+    sigma = 0.02
+    r = robust_interval(lqr, coefficients=["M_w", "M_q"], decay=sigma, decay_per_u=per_u)
+    assert r.status == "proven" and r.to_dict()["decay"] == {"sigma": sigma, "per_u_ratio": per_u}
+    lo, hi = r.proven_interval
+    assert r.nominal_interval[0] <= lo and r.gap <= 0.005
+    K = np.array(r.K)
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        mu = np.where(rng.uniform(size=2) < 0.5, [0.95, 0.9], [1.05, 1.1])
+        u = rng.uniform(lo, min(hi, 1.5))
+        v = replace(lqr, vehicle=lqr.vehicle.scaled({"M_w": mu[0], "M_q": mu[1]}))
+        assert np.max(closed_loop_eigenvalues(v, u, K=K).real) < -sigma * (u if per_u else 1.0)
+
+
+def test_the_sweep_states_the_proof_beside_the_samples(tmp_path):
+    """A sweep over the LQR design's bands: every drawn vehicle stable at a speed of the
+    proven interval is what the proof promises; the summary carries the proof."""
+    from workbench.synthesis.executors import SerialExecutor
+    from workbench.synthesis.store import SweepStore
+    from workbench.synthesis.sweep import load_spec, run_sweep, summarize
+
+    p = tmp_path / "s.toml"
+    p.write_text(f'name = "lqr-unc"\ndesign = "{DESIGNS / "suboff-lqr.toml"}"\nseed = 1\n'
+                 '[uncertainty]\ndraws = 12\nmethod = "lhs"\ncoefficients = ["M_w", "M_q"]\n[worst_case]\nstarts = 0\n')
+    spec = load_spec(p)
+    with SweepStore(tmp_path / "s.sqlite") as st:
+        run_sweep(spec, st, SerialExecutor())
+        s = summarize(spec, st)
+    pt = s.points[0]
+    assert pt.proven["status"] == "proven"
+    lo, hi = pt.proven["proven_interval"]
+    inside = (s.u_ratio > lo) & (s.u_ratio < hi)
+    assert np.all(pt.p_stable[inside] == 1.0)  # no sampled vehicle contradicts the proof
+    assert "proven over the box" in s.text()
+
+
+def test_every_controller_type_is_proven_with_its_own_gains(lqr, lqr_few):
+    """Explicit gains equal to the LQR's give the LQR's proof; integral action (five
+    states) is proven with its fifth gain, and its answer agrees with the exact test."""
+    from workbench.model.controllers import Explicit
+
+    ex = replace(lqr, controller=Explicit(K=tuple(design_gains(lqr))))
+    r = robust_interval(ex, coefficients=FEW)
+    assert r.proven_interval == lqr_few.proven_interval and r.K == lqr_few.K
+    integral = load_design(DESIGNS / "suboff-integral.toml")
+    ri = robust_interval(integral, coefficients=["M_w"], scale=0.2)
+    K = design_gains(integral)
+    assert len(ri.K) == 5
+    if ri.status == "proven":
+        lo, hi = ri.proven_interval
+        for u in np.linspace(lo, hi, 9)[1:-1]:
+            for m in (1 - 0.01, 1 + 0.01):
+                assert _exact_status(integral, K, ["M_w"], [m], u) == STABLE
+    else:
+        c = ri.counterexample
+        assert _exact_status(integral, K, ["M_w"], [c["multipliers"]["M_w"]], c["u_ratio"]) == UNSTABLE

@@ -41,6 +41,7 @@ class DesignSummary:
     tolerance: dict | None = None  # the disturbance tolerance (None: not computed)
     response: tuple | None = None  # (t s, theta deg, z m, delta deg) after the standard disturbance, linear, at U0
     margins: dict | None = None  # the upper and lower ends' distance from U0, percent
+    robust: dict | None = None  # the robustness proof over the coefficient bands (None: not computed)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "K": list(self.K),
@@ -54,7 +55,7 @@ class DesignSummary:
                 "margins_pct": self.margins,
                 "peak_depth_error": _num(self.peak_depth_error),
                 "steady_depth_error": _num(self.steady_depth_error),
-                "offset_force": _num(self.offset_force), "tolerance": self.tolerance}
+                "offset_force": _num(self.offset_force), "tolerance": self.tolerance, "robust": self.robust}
 
 
 def _num(v):
@@ -65,7 +66,7 @@ def _num(v):
 COMPARE_TOLERANCE_SPEEDS = 8
 
 
-def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) -> DesignSummary:
+def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False, robust: bool = False) -> DesignSummary:
     """The comparison row of one design.
 
     With ``tolerance``, also the smallest pitch and heave disturbance not rejected over its
@@ -81,6 +82,9 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
         Its map (gives the region I fraction).
     tolerance : bool
         Also the disturbance tolerance.
+    robust : bool
+        Also the robustness proof over the vehicle file's coefficient bands
+        (:func:`workbench.linear.robust.robust_interval`: seconds).
 
     Returns
     -------
@@ -114,7 +118,8 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
 
         t = disturbance_tolerance(design, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=RUN_DURATION, cycles=False, K=K)
         tol = {**t.smallest(), "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
-    return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K),
+    rob = _robust(design) if robust else None
+    return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K), robust=rob,
                          nominal_poles=tuple(complex(p) for p in poles),
                          stable_interval=iv, stability_status=cs.stability.status,
                          stability_reason=cs.stability.reason, region_I_fraction=frac, bounds=tuple(bounds),
@@ -123,6 +128,18 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False) 
                          offset_force=force, tolerance=tol, response=response,
                          margins=None if iv is None else {"below_pct": None if iv[0] is None else 100 * (1 - iv[0]),
                                                           "above_pct": None if iv[1] is None else 100 * (iv[1] - 1)})
+
+
+def _robust(design: Design) -> dict:
+    """The proof's answer for a summary: status, proven interval, worst found, gap (or why none)."""
+    from workbench.errors import InputError
+    from workbench.linear.robust import robust_interval
+
+    try:
+        r = robust_interval(design).to_dict()
+    except InputError as e:
+        return {"status": "no_proof", "reason": str(e)}
+    return {k: r[k] for k in ("status", "proven_interval", "worst_found", "gap", "counterexample", "box")}
 
 
 @dataclass(frozen=True)
@@ -153,7 +170,8 @@ class Comparison:
                         f"under a heave force of 1 % of the weight ({s.offset_force:.0f} N): "
                         + (f"{abs(s.steady_depth_error):.2g} m (integral action)" if s.controller_type == "integral"
                            else f"{s.steady_depth_error:.3g} m (no integral action)")
-                        + ("" if s.tolerance is None else "\n  disturbance " + _tol_text(s.tolerance)))
+                        + ("" if s.tolerance is None else "\n  disturbance " + _tol_text(s.tolerance))
+                        + ("" if s.robust is None else "\n  coefficient bands: " + _robust_text(s.robust)))
         return "\n".join(rows)
 
     def plot(self, ax=None):
@@ -166,15 +184,25 @@ def _f(v):
     return "-" if v is None else f"{v:.4f}"
 
 
+def _robust_text(r: dict) -> str:
+    if r["status"] == "proven":
+        (a, b), (c, d) = r["proven_interval"], r["worst_found"]
+        return f"every vehicle of the box stable for U/U0 in [{a:.4f}, {b:.4f}] (proven; found unstable beyond " \
+               f"[{c:.4f}, {d:.4f}])"
+    if r["status"] == "not_robust_at_U0":
+        return "not robust at U0 (a vehicle of the box is unstable there)"
+    return r.get("reason") or r["status"].replace("_", " ")
+
+
 def _tol_text(t: dict) -> str:
     from workbench.timedomain.tolerance import smallest_text
 
     return smallest_text(t)
 
 
-@checked(designs=designs, levels=optional(integer(2, 20000)), regions=grid_or_flag, tolerance=flag)
+@checked(designs=designs, levels=optional(integer(2, 20000)), regions=grid_or_flag, tolerance=flag, robust=flag)
 def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, tolerance: bool = False,
-            progress=None) -> Comparison:
+            robust: bool = False, progress=None) -> Comparison:
     """Maps and summaries of several designs (in the first design's map window).
 
     Parameters
@@ -187,6 +215,8 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
         The region grid of each map (its region I fraction is in the summary).
     tolerance : bool
         Also each design's disturbance tolerance (nonlinear ensembles; seconds each).
+    robust : bool
+        Also each design's robustness proof over its coefficient bands (seconds each).
     progress : workbench.progress.Progress, optional
         Told of each design as it is summarised.
 
@@ -205,5 +235,5 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
     for d, m in zip(designs, maps, strict=True):
         if progress is not None:
             progress.step(d.name + (" (tolerance)" if tolerance else ""))
-        summaries.append(summarize(d, m, tolerance=tolerance))
+        summaries.append(summarize(d, m, tolerance=tolerance, robust=robust))
     return Comparison(designs=designs, maps=maps, summaries=tuple(summaries))

@@ -61,6 +61,36 @@ def _vehicle_interval(design: Design, K, names, mu, window) -> tuple[float, floa
     return (window[0] if iv[0] is None else iv[0], window[1] if iv[1] is None else iv[1])
 
 
+def _shifted_interval(pc: Pencil, mu, window, n: int = 400) -> tuple[float, float] | None:
+    """The interval around U0 (U/U0) where every eigenvalue of the (shifted) pencil of the
+    vehicle ``mu`` has a negative real part: a grid of ``n`` speeds, each end bisected to
+    1e-10 on the eigenvalues (the decay mode, where the exact crossings do not apply)."""
+    mu = np.asarray(mu, dtype=float)[:, None]
+
+    def ok(u):
+        u = np.atleast_1d(u)
+        return max_real_eigenvalue(pc, u, np.repeat(mu, len(u), axis=1)) < 0
+
+    if not ok(1.0)[0]:
+        return None
+    ends = []
+    for edge in window:
+        g = np.linspace(1.0, edge, n)
+        good = ok(g)
+        if good.all():
+            ends.append(edge)
+            continue
+        j = int(np.argmin(good))
+        a, b = g[j - 1], g[j]
+        for _ in range(60):
+            if abs(b - a) < 1e-10:
+                break
+            m = 0.5 * (a + b)
+            a, b = (m, b) if ok(m)[0] else (a, m)
+        ends.append(float(a))
+    return (ends[0], ends[1])
+
+
 def _vertices(lo: np.ndarray, hi: np.ndarray, limit: int = 4096, seed: int = 0) -> np.ndarray:
     """The box's vertices (d, 2^d), or ``limit`` of them drawn at random (with the
     one-coefficient vertices) when there are more."""
@@ -96,7 +126,7 @@ class _Worst:
             self.hi, self.hi_mu = float(iv[1]), np.array(mu, dtype=float)
 
 
-def _search(design: Design, K, pc: Pencil, box_lo, box_hi, window, worst: _Worst, rounds: int = 1) -> None:
+def _search(interval_of, pc: Pencil, box_lo, box_hi, window, worst: _Worst, rounds: int = 1) -> None:
     """Search the box for the vehicles with the narrowest stable interval around U0: the
     vertices first (by eigenvalues on a grid of speeds, the most promising refined
     exactly), then coordinate by coordinate from the worst ones."""
@@ -108,7 +138,7 @@ def _search(design: Design, K, pc: Pencil, box_lo, box_hi, window, worst: _Worst
         unstable = (max_real_eigenvalue(pc, u, mu) > 0).reshape(len(grid), nv)
         first = np.where(unstable.any(axis=0), np.argmax(unstable, axis=0), len(grid))
         for j in np.argsort(first, kind="stable")[:6]:
-            iv = _vehicle_interval(design, K, pc.names, V[:, j], window)
+            iv = interval_of(V[:, j])
             if iv is not None:
                 worst.offer(iv, V[:, j])
     for _ in range(rounds):  # coordinate search from each end's worst vehicle
@@ -124,7 +154,7 @@ def _search(design: Design, K, pc: Pencil, box_lo, box_hi, window, worst: _Worst
                         continue
                     mu = mu0.copy()
                     mu[k] = x
-                    iv = _vehicle_interval(design, K, pc.names, mu, window)
+                    iv = interval_of(mu)
                     if iv is not None:
                         worst.offer(iv, mu)
 
@@ -166,6 +196,9 @@ class RobustStability:
         Wall time (s).
     reason : str or None
         Why a result is ``not_resolved``.
+    decay : (float, bool) or None
+        With a decay: (sigma in 1/s, whether it grows as U/U0); "stable" then means every
+        pole has a real part below -sigma.
     """
 
     design: Design
@@ -181,6 +214,7 @@ class RobustStability:
     cells: int
     elapsed_s: float
     reason: str | None = None
+    decay: tuple | None = None
 
     @property
     def gap(self) -> float | None:
@@ -199,16 +233,21 @@ class RobustStability:
                 "proven_interval": pair(self.proven_interval), "worst_found": pair(self.worst_found),
                 "counterexample": self.counterexample, "cells": self.cells, "elapsed_s": self.elapsed_s,
                 "gap": self.gap, "nominal_interval": pair(self.nominal_interval),
-                "worst_vehicles": self.worst_vehicles, "K": list(self.K), "reason": self.reason}
+                "worst_vehicles": self.worst_vehicles, "K": list(self.K), "reason": self.reason,
+                "decay": None if self.decay is None else {"sigma": self.decay[0], "per_u_ratio": self.decay[1]}}
 
     def text(self) -> str:
         """The answer in a few lines."""
         names = ", ".join(f"{n} x[{lo:.4g}, {hi:.4g}]" for n, lo, hi in self.box)
         head = f"{self.design.name}: every vehicle with {names}"
+        stable = "is stable"
+        if self.decay is not None:
+            sigma, per_u = self.decay
+            stable = f"has every pole's real part below -{sigma:g}{' U/U0' if per_u else ''} 1/s"
         if self.status == "proven":
             lo, hi = self.proven_interval
             wl, wh = self.worst_found
-            return (f"{head}\n  is stable for {lo:.4f} < U/U0 < {hi:.4f} (proven; {self.cells} cells, "
+            return (f"{head}\n  {stable} for {lo:.4f} < U/U0 < {hi:.4f} (proven; {self.cells} cells, "
                     f"{self.elapsed_s:.1f} s)\n  vehicles of the box found unstable below {wl:.4f} and above "
                     f"{wh:.4f} (gap {self.gap:.4f})")
         if self.status == "not_robust_at_U0":
@@ -236,7 +275,8 @@ class RobustStability:
 
 
 def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_ratio_range=None,
-                    max_cells: int = 200_000, gap: float = 0.0005) -> RobustStability:
+                    max_cells: int = 200_000, gap: float = 0.0005, decay: float = 0.0,
+                    decay_per_u: bool = False, bands: dict | None = None) -> RobustStability:
     """The speed interval around U0 on which every vehicle of the coefficient box is stable.
 
     The box: each banded coefficient of the vehicle file (or ``coefficients``) times a
@@ -257,6 +297,12 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
         The proof's budget of cells per end.
     gap : float
         How far inside the worst end found each proof aims (U/U0).
+    decay : float
+        Prove instead that every pole has a real part below -decay (1/s; 0: stability).
+    decay_per_u : bool
+        The decay grows with the speed: decay U/U0 (1/s).
+    bands : dict, optional
+        Band name -> relative half-width, instead of the vehicle file's (a sweep's own).
 
     Returns
     -------
@@ -271,7 +317,7 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
     t0 = time.perf_counter()
     lp = Loop.of(design)
     K = lp.gains
-    bands = dict(design.vehicle.bands)
+    bands = dict(design.vehicle.bands) if bands is None else {k: float(v) for k, v in bands.items()}
     names = tuple(k for k, b in bands.items() if b > 0) if coefficients is None else tuple(coefficients)
     for k in names:
         if bands.get(k, 0.0) <= 0:
@@ -286,13 +332,26 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
                          f"{max(bands[k] for k in names):g})", key="scale", value=scale)
     box_lo, box_hi = 1.0 - band, 1.0 + band
     box = tuple((k, float(a), float(b)) for k, a, b in zip(names, box_lo, box_hi, strict=True))
-    pc = pencil(design, names, K)
-    nominal = find_crossings(lp, u_ratio_range=window).stable_interval()
-    if nominal is not None:  # an end at the window's edge is the edge
-        nominal = (window[0] if nominal[0] is None else nominal[0], window[1] if nominal[1] is None else nominal[1])
+    if not (np.isfinite(decay) and decay >= 0):
+        raise InputError("must be a finite number >= 0 (1/s)", key="decay", value=decay)
+    pc = pencil(design, names, K, decay=decay, decay_per_u=decay_per_u)
+
+    def interval_of(mu):  # a vehicle's interval: exact crossings, or the shifted eigenvalues with a decay
+        if decay:
+            return _shifted_interval(pc, mu, window)
+        return _vehicle_interval(design, K, names, mu, window)
+
+    if decay:
+        nominal = interval_of(np.ones(len(names)))
+    else:
+        nominal = find_crossings(lp, u_ratio_range=window).stable_interval()
+        if nominal is not None:  # an end at the window's edge is the edge
+            nominal = (window[0] if nominal[0] is None else nominal[0],
+                       window[1] if nominal[1] is None else nominal[1])
 
     def done(status, **kw):
         return RobustStability(design=design, box=box, u_ratio_range=window, status=status, K=tuple(lp.K),
+                               decay=(float(decay), bool(decay_per_u)) if decay else None,
                                nominal_interval=nominal, elapsed_s=round(time.perf_counter() - t0, 3), **kw)
 
     cells = 0
@@ -315,31 +374,42 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
     worst = _Worst(lo=window[0], lo_mu=None, hi=window[1], hi_mu=None)
     if nominal is not None:
         worst.offer(nominal, np.ones(len(names)))
-    _search(design, K, pc, box_lo, box_hi, window, worst)
+    _search(interval_of, pc, box_lo, box_hi, window, worst)
     proven = []
     for side in (1, -1):
-        for _ in range(4):  # a counterexample the search missed moves the end, and the proof again
-            end = worst.hi if side > 0 else worst.lo
-            edge = end == (window[1] if side > 0 else window[0])
-            target = end if edge else (end - gap if side > 0 else end + gap)
-            target = max(target, 1.0) if side > 0 else min(target, 1.0)
-            lo = np.r_[1.0 if side > 0 else target, box_lo]
-            hi = np.r_[target if side > 0 else 1.0, box_hi]
-            s = branch_and_bound(pc, lo, hi, side=side, max_cells=max_cells)
-            cells += s.cells
-            if not s.counterexamples.shape[1]:
-                break
-            for x in s.counterexamples.T[:8]:
-                iv = _vehicle_interval(design, K, names, x[1:], window)
-                if iv is not None:
-                    worst.offer(iv, x[1:])
-        proven.append(s.proven_to)
+        to, n = _prove_side(pc, side, worst, window, box_lo, box_hi, gap, max_cells, interval_of)
+        proven.append(to)
+        cells += n
     wv = {}
     for end, mu in (("lower", worst.lo_mu), ("upper", worst.hi_mu)):
         if mu is not None and not np.all(mu == 1.0):
             wv[end] = {k: float(x) for k, x in zip(names, mu, strict=True)}
     return done("proven", proven_interval=(proven[1], proven[0]), worst_found=(worst.lo, worst.hi),
                 counterexample=None, worst_vehicles=wv, cells=cells)
+
+
+def _prove_side(pc: Pencil, side: int, worst: _Worst, window, box_lo, box_hi, gap: float, max_cells: int,
+                interval_of) -> tuple[float, int]:
+    """Prove one side from U0 toward the worst end found (``gap`` inside it); a
+    counterexample the search missed moves that end, and the proof runs again.
+    Returns (how far it is proven in U/U0, cells bounded)."""
+    cells = 0
+    for _ in range(4):
+        end = worst.hi if side > 0 else worst.lo
+        edge = end == (window[1] if side > 0 else window[0])
+        target = end if edge else (end - gap if side > 0 else end + gap)
+        target = max(target, 1.0) if side > 0 else min(target, 1.0)
+        lo = np.r_[1.0 if side > 0 else target, box_lo]
+        hi = np.r_[target if side > 0 else 1.0, box_hi]
+        s = branch_and_bound(pc, lo, hi, side=side, max_cells=max_cells)
+        cells += s.cells
+        if not s.counterexamples.shape[1]:
+            break
+        for x in s.counterexamples.T[:8]:
+            iv = interval_of(x[1:])
+            if iv is not None:
+                worst.offer(iv, x[1:])
+    return s.proven_to, cells
 
 
 def _counterexample(pc: Pencil, names, mu: np.ndarray, u: float) -> dict:
@@ -351,5 +421,9 @@ def _counterexample(pc: Pencil, names, mu: np.ndarray, u: float) -> dict:
     x = mu[:, j]
     pts = [Dual(Interval.of(np.array([u])))] + [Dual(Interval.of(np.array([v]))) for v in x]
     neg = any(float(c.value.hi[0]) < 0 for c in conditions(charpoly(pc, pts[0], pts[1:])))
+    E, N = matrices(pc, np.array([u]), x[:, None])
+    ev = np.linalg.eigvals(np.linalg.solve(E[0], N[0]))
+    ev = ev[np.lexsort((-ev.imag, -ev.real))]
     return {"multipliers": {k: float(v) for k, v in zip(names, x, strict=True)}, "u_ratio": float(u),
-            "max_real_eig": float(re[j]), "verified": bool(neg and re[j] > 0)}
+            "max_real_eig": float(re[j]), "verified": bool(neg and re[j] > 0),
+            "eigenvalues": [{"re": float(e.real), "im": float(e.imag)} for e in ev]}

@@ -39,9 +39,13 @@ class Pencil:
     N: dict
 
 
-def pencil(design: Design, names, K) -> Pencil:
+def pencil(design: Design, names, K, *, decay: float = 0.0, decay_per_u: bool = False) -> Pencil:
     """The closed loop E x' = N(U) x of ``design`` with fixed gains ``K``, its entries
     affine in the multipliers of the coefficients ``names``.
+
+    With a ``decay`` sigma the pencil is shifted, N + sigma E: its eigenvalues are the
+    loop's plus sigma, so "stable" means every pole of the loop has a real part below
+    -sigma (the Hurwitz test on p(s - sigma)).
 
     Parameters
     ----------
@@ -52,6 +56,11 @@ def pencil(design: Design, names, K) -> Pencil:
         other coefficient keeps its nominal value.
     K : array_like
         Gains (SI, delta = -K x): 4, or 5 with integral action.
+    decay : float
+        sigma (1/s): the decay every pole must have (0: stability).
+    decay_per_u : bool
+        sigma grows with the speed: sigma U/U0 (every mode settles within the same
+        distance travelled).
 
     Returns
     -------
@@ -94,6 +103,9 @@ def pencil(design: Design, names, K) -> Pencil:
         if K[j] != 0.0:
             N[(1, j)] = N.get((1, j), []) + times(Z_d, -K[j] * U0**2, 2)
             N[(2, j)] = N.get((2, j), []) + times(M_d, -K[j] * U0**2, 2)
+    if decay:
+        for key, terms in E.items():
+            N[key] = N.get(key, []) + times(terms, float(decay), 1 if decay_per_u else 0)
     return Pencil(n=n, names=names, E=E, N=N)
 
 

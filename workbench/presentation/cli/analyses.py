@@ -149,7 +149,10 @@ def _cmd_robust(args, design) -> dict:
                              value=args.coefficients)
     if not 1 <= args.max_cells <= 10_000_000:
         raise InputError("must be a whole number from 1 to 10000000", source="--max-cells", value=args.max_cells)
-    r = robust_interval(design, coefficients=names, scale=args.scale, max_cells=args.max_cells)
+    if args.decay_per_length and args.decay is None:
+        raise InputError("needs --decay SIGMA (1/s at U0)", source="--decay-per-length", value=True)
+    r = robust_interval(design, coefficients=names, scale=args.scale, max_cells=args.max_cells,
+                        decay=args.decay or 0.0, decay_per_u=args.decay_per_length)
     _show(args, r.text(), lambda: r.plot().figure)
     return r.to_dict()
 

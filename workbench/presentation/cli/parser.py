@@ -65,6 +65,10 @@ def _robust(r: argparse.ArgumentParser) -> None:
                         "a band), e.g. M_w,M_q")
     r.add_argument("--scale", type=_float("--scale", 10.0), default=1.0, metavar="S",
                    help="multiply every band by S (default 1: the vehicle file's bands)")
+    r.add_argument("--decay", type=_float("--decay", 100.0), metavar="SIGMA",
+                   help="prove instead that every pole has a real part below -SIGMA (1/s)")
+    r.add_argument("--decay-per-length", action="store_true",
+                   help="with --decay: SIGMA grows as U/U0 (every mode settles within the same distance travelled)")
     r.add_argument("--max-cells", type=int, default=200_000, metavar="N",
                    help="the proof's budget of cells for each end (default 200000)")
     _out(r, "write the proven interval")
@@ -196,6 +200,9 @@ def _parser() -> argparse.ArgumentParser:
     _out(c2, "write the overlaid maps")
     c2.add_argument("--tolerance", action="store_true",
                     help="also the disturbance each design survives (nonlinear; a few seconds per design)")
+    c2.add_argument("--robust", action="store_true",
+                    help="also the speed interval proven for every vehicle within the coefficient bands (seconds "
+                         "per design)")
 
     rp = sub.add_parser("report", help="the PDF design report (the main job)")
     rp.add_argument("designs", nargs="*", metavar="DESIGN",

@@ -30,6 +30,7 @@ class ReportData:
     speed: object = None
     tc: object = None
     sensitivity: object = None
+    robust: object = None  # the robustness proof over the coefficient bands (linear.robust)
     maps: list = field(default_factory=list)
     sweep: object = None
     tables: object = None
@@ -51,10 +52,10 @@ class ReportData:
 
         Names: ``tables``, ``amplitude``, ``tolerance`` (its unstable cycles come from
         the amplitude's branches), ``margins`` (``tc``, the T_C' margins),
-        ``sensitivity``, ``histories``, ``studies``.
+        ``sensitivity``, ``robust``, ``histories``, ``studies``.
         """
-        names = names or ("tables", "amplitude", "tolerance", "margins", "sensitivity", "histories", "studies",
-                          "compare_tolerance")
+        names = names or ("tables", "amplitude", "tolerance", "margins", "sensitivity", "robust", "histories",
+                          "studies", "compare_tolerance")
         for name in names:
             if name == "studies":
                 keys = [k for k in self._pending if k.startswith("study:")]
@@ -80,6 +81,8 @@ class ReportData:
                 self.tc = replace(r, above=above.above)
             elif name == "sensitivity":
                 self.sensitivity = r
+            elif name == "robust":
+                self.robust = r
             else:
                 setattr(self, name, r)
         return self
@@ -171,6 +174,18 @@ def _task_sensitivity(d):
     return coefficient_sensitivity(d)
 
 
+def _task_robust(d):
+    """The robustness proof over the vehicle file's bands, or the one line saying why
+    there is none (no bands)."""
+    from workbench.errors import InputError
+    from workbench.linear.robust import robust_interval
+
+    try:
+        return robust_interval(d)
+    except InputError as e:
+        return str(e)
+
+
 def _task_study(d, name, quick):
     from workbench.paper.studies import run_study
 
@@ -215,6 +230,7 @@ def _start(designs, quick: bool, ex) -> ReportData:
     sub["margins"] = ex.submit(_task_tc_margins, d, "below")
     sub["margins:above"] = ex.submit(_task_tc_margins, d, "above")
     sub["sensitivity"] = ex.submit(_task_sensitivity, d)
+    sub["robust"] = ex.submit(_task_robust, d)
     sub["tables"] = ex.submit(_task_tables, d, quick)
     for k, x in enumerate(designs[1:], start=1):  # the comparison page's tolerance of the others
         sub[f"compare_tolerance:{k}"] = ex.submit(_task_tolerance, x, quick)

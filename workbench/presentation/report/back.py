@@ -167,6 +167,49 @@ def _tolerance_page(data: ReportData, number: int) -> Figure:
     return fig
 
 
+def _robust_page(data: ReportData, number: int) -> Figure:
+    fig = _page(TITLES['robust'], number)
+    r = data.wait("robust").robust
+    if isinstance(r, str) or r is None:
+        fig.text(0.07, 0.85, _wrap(f"No proof: {r or 'the vehicle file gives no uncertainty band'}.", 120),
+                 fontsize=10, va="top")
+        return fig
+    plots.plot_robust(r, ax=fig.add_axes([0.22, 0.62, 0.42, 0.25]))
+    box = [[n, f"{100 * (hi - lo) / 2:.1f} %", f"{lo:.4g}", f"{hi:.4g}"] for n, lo, hi in r.box]
+    _table(fig, [0.70, 0.86 - 0.03 * (len(box) + 1), 0.27, 0.03 * (len(box) + 1)],
+           ["coefficient", "band", "lowest", "highest"], box, col_widths=[0.34, 0.2, 0.23, 0.23], fontsize=7.2,
+           title="The box: multipliers of the nominal values")
+    lines = []
+    if r.status == "proven":
+        lo, hi = r.proven_interval
+        wl, wh = r.worst_found
+        lines += [f"Every vehicle of the box is stable for {lo:.4f} < U/U0 < {hi:.4f} ({_speed(lo, data.design.U0)} "
+                  f"to {_speed(hi, data.design.U0)}): proven, {r.cells} cells.",
+                  f"Vehicles of the box found unstable below U/U0 {wl:.4f} and above {wh:.4f} (an end at the "
+                  f"window's edge, U/U0 {r.u_ratio_range[0]:g}-{r.u_ratio_range[1]:g}, is the edge): the true "
+                  f"robust interval lies between; the gap is {r.gap:.4f}."]
+        for end, m in r.worst_vehicles.items():
+            lines.append(f"The {end} worst vehicle: " + ", ".join(f"{k} {100 * (v - 1):+.1f} %"
+                                                               for k, v in m.items() if v != 1.0) + ".")
+    elif r.status == "not_robust_at_U0":
+        c = r.counterexample
+        lines += ["U0 itself is not robustly stable.  A vehicle of the box, unstable at U0: "
+                  + ", ".join(f"{k} {100 * (v - 1):+.1f} %" for k, v in c["multipliers"].items() if v != 1.0) + ".",
+                  "Its eigenvalues at U0 (1/s): " + ", ".join(
+                      eigenvalue_text(complex(e["re"], e["im"])) for e in c["eigenvalues"] if e["im"] >= 0)
+                  + (" (checked by the eigenvalues and by the rigorous Hurwitz conditions)." if c["verified"] else ".")]
+    else:
+        lines.append(f"Not resolved: {r.reason}.")
+    lines += ["", "What is proven: for every U/U0 in the interval and every vehicle whose banded coefficients "
+              "lie in the box (independently), all coefficients of det(s E - N) and its Lienard-Chipart Hurwitz "
+              "minors are positive, so every eigenvalue has a negative real part.  The loop is the linear one "
+              "about level flight with the gains designed for the nominal vehicle; x_G is fixed in metres and "
+              "W = m g.  Method: branch and bound with the mean-value form in interval arithmetic rounded "
+              "outward (docs/robust.md)."]
+    fig.text(0.07, 0.54, "\n".join(_wrap(x, 110) for x in lines), fontsize=8.5, va="top", linespacing=1.45)
+    return fig
+
+
 def _differences_page(data: ReportData, number: int) -> Figure:
     from workbench.paper.verification import paper_frequency_marks
 

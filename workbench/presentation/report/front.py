@@ -34,7 +34,7 @@ from workbench.progress import Progress  # noqa: F401 - the report's bar (and th
 
 
 def _summary_page(data: ReportData, number: int) -> Figure:
-    data.wait("margins", "sensitivity", "tolerance")
+    data.wait("margins", "sensitivity", "tolerance", "robust")
     d = data.design
     fig = _page(TITLES['summary'], number)
     _title_block(fig, data)
@@ -86,6 +86,21 @@ def _margin_rows(data: ReportData) -> list[list[str]]:
         lost = data.sensitivity.lost()
         rows.append(["coefficient bands", ", ".join(c for c, _ in top) + " most",
                      ("U0 unstable with " + ", ".join(lost)) if lost else "U0 stays stable", "", "one at a time"])
+    r = data.robust
+    if r is not None and not isinstance(r, str):
+        where = data.page(TITLES['robust'])
+        if r.status == "proven":
+            lo, hi = r.proven_interval
+            rows.append(["coefficient box", "proven robust", f"for {lo:.4f} < U/U0 < {hi:.4f}",
+                         f"gap {r.gap:.4f}", where])
+        elif r.status == "not_robust_at_U0":
+            m = r.counterexample["multipliers"]
+            top = sorted(m, key=lambda k: -abs(m[k] - 1.0))[:2]
+            rows.append(["coefficient box", "not robust at U0",
+                         ", ".join(f"{k} {100 * (m[k] - 1):+.0f} %" for k in top) + (" ..." if len(m) > 2 else ""),
+                         "", where])
+        else:
+            rows.append(["coefficient box", "not resolved", "", "", where])
     return rows
 
 

@@ -31,6 +31,7 @@ TITLES = {
     "histories": "Time histories",
     "amplitude": "Amplitude response: cycle branches through their folds",
     "tolerance": "Disturbance tolerance: the dynamic loss of stability",
+    "robust": "Robust stability over the coefficient bands, proven",
     "differences": "Where this model differs from the paper",
     "methods": "How the numbers were computed",
 }

@@ -15,6 +15,7 @@ from workbench.presentation.report.back import (
     _amplitude_page,
     _differences_page,
     _methods_page,
+    _robust_page,
     _study_page,
     _sweep_page,
     _table_page,
@@ -36,6 +37,7 @@ PAGES = tuple((TITLES[key], build) for key, build in (
     ("histories", _time_history_page),
     ("amplitude", _amplitude_page),
     ("tolerance", _tolerance_page),
+    ("robust", _robust_page),
     ("differences", _differences_page),
     ("methods", _methods_page),
 ))
@@ -44,7 +46,7 @@ PAGE_TITLES = tuple(t for t, _ in PAGES)
 #: The order the pages are drawn in (not the order the file shows): first those whose
 #: analyses are ready first, and page 1, which summarises them all, last.
 _DRAW_RANK = {_table_page: 1, _differences_page: 1, _time_history_page: 2, _amplitude_page: 3,
-              _tolerance_page: 4, _summary_page: 9}
+              _tolerance_page: 4, _robust_page: 4, _summary_page: 9}
 _STUDY_RANK = 5
 
 

@@ -92,6 +92,7 @@ class PointSummary:
     worst: dict | None = None
     region_I: dict | None = None
     p_map: np.ndarray | None = None  # (levels, n_u) share stable over (T_C', U/U0), region data
+    proven: dict | None = None  # the robustness proof over the sweep's box (linear.robust), beside the samples
 
     def to_dict(self) -> dict:
         return strict_json({"point": self.point, "params": self.params, "cases": self.cases, "statuses": self.statuses,
@@ -99,7 +100,7 @@ class PointSummary:
                        "lo_quantiles": self.lo_quantiles, "hi_quantiles": self.hi_quantiles,
                        "p_stable": self.p_stable.tolist(), "sensitivity": self.sensitivity, "sobol": self.sobol,
                        "worst_case": self.worst, "region_I_fraction": self.region_I,
-                       "p_map": None if self.p_map is None else self.p_map.tolist()})
+                       "p_map": None if self.p_map is None else self.p_map.tolist(), "proven": self.proven})
 
 
 @dataclass(frozen=True)
@@ -141,6 +142,8 @@ class SweepSummary:
             nom_t = (f"nominal stable {_end(nom.get('lo'), 'lo')}-{_end(nom.get('hi'), 'hi')}"
                      if nom.get("status") == "stable" else f"nominal {nom.get('status')}")
             lines.append(f"  {head}: {nom_t}; P(stable at U0) = {p.p_stable_U0:.3f}")
+            if p.proven:
+                lines.append("    proven over the box (every vehicle, workbench robust): " + _proven_text(p.proven))
             if p.hi_quantiles:
                 q = p.hi_quantiles
                 lines.append(f"    upper end U/U0: 5 % {_q(q, '5')}, median {_q(q, '50')}, 95 % {_q(q, '95')}; "
@@ -188,6 +191,36 @@ def _worst_text(side: str, w: dict, sens: dict | None = None, p_unstable: float 
     what = str(w.get("status")).replace("_", " ")
     share = f", as {100 * p_unstable:.3g} % of the draws are" if p_unstable > 0 else ""
     return f"{what}{share}; one such vehicle: {where}"
+
+
+def _proven_text(r: dict) -> str:
+    if r["status"] == "proven":
+        a, b = r["proven_interval"]
+        return f"stable for {a:.4f} < U/U0 < {b:.4f} (vehicles found unstable beyond {r['worst_found'][0]:.4f}, " \
+               f"{r['worst_found'][1]:.4f})"
+    if r["status"] == "not_robust_at_U0":
+        return "not robust at U0 (a vehicle of the box is unstable there)"
+    return r.get("reason") or r["status"].replace("_", " ")
+
+
+#: The proof runs beside the samples for sweeps of at most this many design points.
+MAX_PROVEN_POINTS = 8
+
+
+def _proof(spec: SweepSpec, params: dict) -> dict | None:
+    """The robustness proof of one design point over the sweep's box, or None (retuned
+    gains: not covered by the proof)."""
+    from workbench.errors import InputError
+    from workbench.linear.robust import robust_interval
+    from workbench.synthesis.sweep.spec import design_point
+
+    if spec.outputs.get("gains", "nominal") != "nominal":
+        return None
+    try:
+        r = robust_interval(design_point(spec.base, params), bands=dict(spec.bands)).to_dict()
+    except InputError as e:
+        return {"status": "no_proof", "reason": str(e)}
+    return {k: r[k] for k in ("status", "proven_interval", "worst_found", "gap", "counterexample", "cells")}
 
 
 def _end(v, side):
@@ -249,10 +282,11 @@ def summarize(spec: SweepSpec, store, *, run: SweepRun | None = None, executor=N
         worst = None
         if spec.worst_case_starts and spec.draws > 0 and spec.bands:
             worst = worst_case(spec, store, p, params, draws, executor=executor)
+        proven = _proof(spec, params) if spec.draws > 0 and spec.bands and len(points) <= MAX_PROVEN_POINTS else None
         out.append(PointSummary(point=p, params=dict(params), cases=len(rows), statuses=statuses, p_stable_U0=p_u0,
                                 nominal={k: nominal.get(k) for k in ("status", "lo", "hi")},
                                 lo_quantiles=qd(los), hi_quantiles=qd(his), p_stable=inside.mean(axis=0),
-                                sensitivity=sens, sobol=sob, worst=worst, region_I=reg, p_map=pmap))
+                                sensitivity=sens, sobol=sob, worst=worst, region_I=reg, p_map=pmap, proven=proven))
     return SweepSummary(spec=spec, u_ratio=u, points=tuple(out), run=run,
                         missing=len(cases) - len(got), T_C_levels=T_levels)
 
