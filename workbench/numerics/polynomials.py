@@ -140,12 +140,14 @@ def delta3_quartic(c0, c1, c2, c3):
 
 # -- Hurwitz determinants for n states (4, or 5 with integral action) ------------------
 
-@lru_cache(maxsize=8)
-def hurwitz_monomials(n: int, k: int) -> tuple:
-    """The Hurwitz determinant Delta_k of a monic polynomial, expanded in its coefficients.
+@lru_cache(maxsize=16)
+def hurwitz_monomials(n: int, k: int, monic: bool = True) -> tuple:
+    """The Hurwitz determinant Delta_k of a polynomial, expanded in its coefficients.
 
     For s^n + c_(n-1) s^(n-1) + ... + c_0, entry (i, j) of the Hurwitz matrix is
-    a_(2j - i) (1-based), with a_m = c_(n-m) and a_0 = 1.
+    a_(2j - i) (1-based), with a_m = c_(n-m) and a_0 = 1.  With ``monic`` False the
+    leading coefficient c_n is a variable too (a_0 = c_n): the minors of the robustness
+    proof's det(s E - N), whose leading coefficient is the mass matrix's determinant.
 
     Parameters
     ----------
@@ -153,23 +155,27 @@ def hurwitz_monomials(n: int, k: int) -> tuple:
         Degree of the polynomial (4, or 5 with integral action).
     k : int
         Order of the determinant, 1 to n.
+    monic : bool
+        c_n = 1 (the exponents cover c_0..c_(n-1)); else c_n is a variable (c_0..c_n).
 
     Returns
     -------
     tuple of (int, tuple of int)
-        (coefficient, exponents of c_0..c_(n-1)) for each monomial of Delta_k.
+        (coefficient, exponents of c_0..c_(n-1), or c_0..c_n) for each monomial of Delta_k.
     """
+    width = n if monic else n + 1
+
     def a(m):
         if m < 0 or m > n:
             return None  # zero
-        e = [0] * n
-        if m > 0:
+        e = [0] * width
+        if m > 0 or not monic:
             e[n - m] = 1
         return tuple(e)
 
     terms: dict = {}
     for perm in permutations(range(k)):
-        exps = [0] * n
+        exps = [0] * width
         ok = True
         for i, j in enumerate(perm):
             mono = a(2 * (j + 1) - (i + 1))

@@ -11,7 +11,7 @@ import numpy as np
 
 from workbench.model.design import Design
 from workbench.numerics.intervals import Dual, Interval
-from workbench.numerics.polynomials import permutation_sign
+from workbench.numerics.polynomials import hurwitz_monomials, permutation_sign
 
 __all__ = ["Pencil", "pencil", "charpoly", "conditions", "matrices", "max_real_eigenvalue"]
 
@@ -180,24 +180,16 @@ def charpoly(pc: Pencil, u, mu) -> list:
 
 
 def _hurwitz_minor(a: list, k: int):
-    """Delta_k of a_n s^n + ... + a_0 (entry (i, j), 1-based, is a_(n - 2j + i))."""
-    n = len(a) - 1
-
-    def b(m):
-        return a[n - m] if 0 <= m <= n else None
-
+    """Delta_k of a_n s^n + ... + a_0, the leading coefficient a variable
+    (:func:`~workbench.numerics.polynomials.hurwitz_monomials` with ``monic=False``)."""
     out = None
-    for perm in permutations(range(k)):
+    for coef, exps in hurwitz_monomials(len(a) - 1, k, monic=False):
         prod = None
-        for i, j in enumerate(perm):
-            x = b(2 * (j + 1) - (i + 1))
-            if x is None:
-                prod = None
-                break
-            prod = x if prod is None else prod * x
-        else:
-            t = prod if permutation_sign(perm) > 0 else -prod
-            out = t if out is None else out + t
+        for x, e in zip(a, exps, strict=True):
+            for _ in range(e):
+                prod = x if prod is None else prod * x
+        t = prod * float(coef)
+        out = t if out is None else out + t
     return out
 
 
