@@ -126,6 +126,15 @@ def _drag_laws():
 
 
 @cache
+def _sampled_share():
+    """20,000 vehicles drawn independently and uniformly in the baseline's box, at U0."""
+    import workbench as wb
+    from workbench.linear.robust import sampled_share
+
+    return sampled_share(wb.load_design(ROOT / "designs" / "suboff-baseline.toml"), draws=20_000, seed=0)
+
+
+@cache
 def _robust():
     """The robustness proof over Roddy's bands: the paper's baseline and the LQR design."""
     import workbench as wb
@@ -135,15 +144,10 @@ def _robust():
             for name in ("suboff-baseline", "suboff-lqr")}
 
 
-def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    p = k / n
-    c = (p + z * z / (2 * n)) / (1 + z * z / n)
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return c - h, c + h
-
-
 def numbers() -> dict[str, str]:
     """Every NAME of the docs' markers and its text."""
+    from workbench.numerics.statistics import wilson_interval
+
     n: dict[str, str] = {}
     d, cs = _baseline()
     lo, hi = cs.stable_interval()
@@ -155,10 +159,15 @@ def numbers() -> dict[str, str]:
     pt = s["points"][0]
     draws = s["spec"]["draws"]
     k = round(pt["p_stable_U0"] * draws)
-    a, b = _wilson(k, draws)
+    a, b = wilson_interval(k, draws)
     n["sweep_draws"] = str(draws)
     n["sweep_p_U0"] = f"{100 * pt['p_stable_U0']:.2f} %"
     n["sweep_p_U0_ci"] = f"{100 * a:.0f}-{100 * b:.0f} %"
+    sh = _sampled_share()
+    n["sample_draws"] = f"{sh.draws:,}"
+    n["sample_share"] = f"{100 * sh.share:.1f} +- {100 * sh.to_dict()['standard_error']:.1f} %"
+    c0, c1 = sh.to_dict()["ci95"]
+    n["sample_ci"] = f"{100 * c0:.1f}-{100 * c1:.1f} %"
     rho = sorted(((c, v["hi"]) for c, v in pt["sensitivity"].items() if v.get("hi") is not None),
                  key=lambda t: -abs(t[1]))
     n["sweep_rho1_name"], n["sweep_rho1"] = rho[0][0], f"{rho[0][1]:.2f}"

@@ -350,3 +350,14 @@ def test_table_footnote_and_branch_start_follow_the_data(report):
     texts = [t.replace("\n", " ") for t in _texts(report[0])]
     assert "b, c, d, e have an eigenvalue with positive real part" in texts[4]
     assert "from the Hopf point at U/U0 = 1.6503" in texts[6] and "1.6503" in texts[0]
+
+
+def test_the_robust_page_claims_a_proof_only_when_there_is_one(report):
+    """The baseline is not robust at U0: its page shows the counterexample and says what
+    that shows; it claims no proven interval, and the figure's row is not labelled proven."""
+    from workbench.presentation.report import TITLES
+
+    texts = [t.replace("\n", " ") for t in _texts(report[0])]
+    page = texts[PAGE_TITLES.index(TITLES["robust"])]
+    assert "not robustly stable" in page and "What is shown" in page
+    assert "What is proven" not in page and "(proven)" not in page

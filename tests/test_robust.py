@@ -252,3 +252,61 @@ def test_every_controller_type_is_proven_with_its_own_gains(lqr, lqr_few):
     else:
         c = ri.counterexample
         assert _exact_status(integral, K, ["M_w"], [c["multipliers"]["M_w"]], c["u_ratio"]) == UNSTABLE
+
+
+def _tiny_sweep(folder, gains="nominal"):
+    folder.mkdir(exist_ok=True)
+    p = folder / "tiny.toml"
+    p.write_text(f'name = "tiny"\ndesign = "{DESIGNS / "suboff-lqr.toml"}"\nseed = 3\n[uncertainty]\ndraws = 16\n'
+                 f'coefficients = ["M_w", "M_q"]\ngains = "{gains}"\n[outputs]\ncriticality = false\n'
+                 '[worst_case]\nstarts = 0\n')
+    return p
+
+
+def test_robust_beside_a_sweep_draws_the_sampled_share_and_agrees_with_it(cli, tmp_path):
+    """``robust --sweep``: the proof over the sweep's own box, its P(stable) beside it;
+    no sampled vehicle is unstable on the proven interval (the proof and the samples
+    answer the same question); the figure is written."""
+    spec, out, fig = _tiny_sweep(tmp_path), tmp_path / "r.json", tmp_path / "r.png"
+    r = cli("robust", "--sweep", str(spec), "--quiet", "--json", str(out), "-o", str(fig))
+    assert r.code == 0, r.err
+    d = json.loads(out.read_text())
+    assert d["status"] == "proven" and set(d["box"]) == {"M_w", "M_q"}
+    sm = d["sampled"]
+    assert sm["spec"] == "tiny" and sm["draws"] == 16 and len(sm["u_ratio"]) == len(sm["p_stable"])
+    u, p = np.array(sm["u_ratio"]), np.array(sm["p_stable"])
+    lo, hi = d["proven_interval"]
+    assert np.all(p[(u >= lo) & (u <= hi)] == 1.0)
+    assert sm["p_stable_U0_ci"][0] <= sm["p_stable_U0"] <= sm["p_stable_U0_ci"][1]
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "sampled (sweep tiny, 16 draws)" in r.out
+
+
+def test_robust_beside_a_sweep_refuses_what_does_not_fit(cli, tmp_path):
+    spec = _tiny_sweep(tmp_path)
+    for bad in (["--sweep", str(spec), str(DESIGNS / "suboff-lqr.toml")], ["--sweep", str(spec), "--scale", "0.5"],
+                ["--sweep", str(spec), "--coefficients", "M_w"], ["--sweep", str(spec), "--point", "3"],
+                ["--point", "1"], ["--sweep", str(_tiny_sweep(tmp_path / "retuned", gains="retuned"))],
+                ["--sweep", str(tmp_path / "missing.toml")]):
+        r = cli("robust", *bad, "--json", str(tmp_path / "bad.json"))
+        assert r.code == 2 and "Traceback" not in r.err and len(r.err.strip().splitlines()) == 1, (bad, r.err)
+        assert not (tmp_path / "bad.json").exists()
+
+
+def test_the_sampled_share_is_decided_by_the_exact_conditions_and_agrees_with_eigenvalues():
+    """20,000 uniform draws of the baseline's box at U0 (the README's sampled figure):
+    the exact conditions decide every draw, and the eigenvalues agree draw by draw."""
+    from workbench.linear.robust import max_real_eigenvalue, sampled_share
+    from workbench.model.loop import Loop
+
+    d = load_design(DESIGNS / "suboff-baseline.toml")
+    s = sampled_share(d, draws=20_000, seed=0)
+    assert s.undecided == 0 and s.stable + s.unstable == s.draws
+    names = [n for n, _, _ in s.box]
+    lo, hi = np.array([a for _, a, _ in s.box]), np.array([b for _, _, b in s.box])
+    mu = np.random.default_rng(0).uniform(lo[:, None], hi[:, None], (len(names), s.draws))
+    re = max_real_eigenvalue(pencil(d, names, Loop.of(d).gains), np.ones(s.draws), mu)
+    assert int((re < 0).sum()) == s.stable
+    # the issue's 20,000 independent draws: 78.2 +- 0.3 %; a different seed stays within 4 standard errors
+    assert abs(s.share - 0.782) < 4 * s.to_dict()["standard_error"]
+    assert json.loads(json.dumps(s.to_dict(), allow_nan=False))["draws"] == 20_000

@@ -40,7 +40,7 @@ from workbench.model.design import Design
 from workbench.numerics.intervals import Dual, Interval
 
 __all__ = ["Pencil", "pencil", "charpoly", "conditions", "cell_bounds", "Search", "branch_and_bound", "matrices",
-           "max_real_eigenvalue", "RobustStability", "robust_interval"]
+           "max_real_eigenvalue", "RobustStability", "robust_interval", "SampledShare", "sampled_share"]
 
 
 # ----------------------------------------------------------------------------------------
@@ -199,6 +199,10 @@ class RobustStability:
     decay : (float, bool) or None
         With a decay: (sigma in 1/s, whether it grows as U/U0); "stable" then means every
         pole has a real part below -sigma.
+    sampled : dict or None
+        A sweep's sampled answer over the same box, beside the proof (:meth:`with_sampled`):
+        ``spec``, ``draws``, ``u_ratio`` (U/U0 grid), ``p_stable`` (share of the draws stable
+        at each), ``p_stable_U0`` and its 95 % Wilson interval ``p_stable_U0_ci``.
     """
 
     design: Design
@@ -215,6 +219,7 @@ class RobustStability:
     elapsed_s: float
     reason: str | None = None
     decay: tuple | None = None
+    sampled: dict | None = None
 
     @property
     def gap(self) -> float | None:
@@ -234,10 +239,46 @@ class RobustStability:
                 "counterexample": self.counterexample, "cells": self.cells, "elapsed_s": self.elapsed_s,
                 "gap": self.gap, "nominal_interval": pair(self.nominal_interval),
                 "worst_vehicles": self.worst_vehicles, "K": list(self.K), "reason": self.reason,
-                "decay": None if self.decay is None else {"sigma": self.decay[0], "per_u_ratio": self.decay[1]}}
+                "decay": None if self.decay is None else {"sigma": self.decay[0], "per_u_ratio": self.decay[1]},
+                "sampled": self.sampled}
+
+    def with_sampled(self, summary, point: int = 0) -> RobustStability:
+        """This result with a sweep's sampled P(stable) beside it.
+
+        Parameters
+        ----------
+        summary : SweepSummary
+            A sweep over the same design point and box (:func:`workbench.synthesis.sweep.summarize`).
+        point : int
+            Which of the sweep's design points.
+
+        Returns
+        -------
+        RobustStability
+        """
+        from dataclasses import replace
+
+        from workbench.numerics.statistics import wilson_interval
+
+        p = next(q for q in summary.points if q.point == point)
+        n = max(p.cases - 1, 1) if summary.spec.draws > 0 else p.cases
+        lo, hi = wilson_interval(round(p.p_stable_U0 * n), n)
+        return replace(self, sampled={"spec": summary.spec.name, "point": point, "draws": int(n),
+                                      "u_ratio": [float(x) for x in summary.u_ratio],
+                                      "p_stable": [float(x) for x in p.p_stable],
+                                      "p_stable_U0": float(p.p_stable_U0), "p_stable_U0_ci": [lo, hi]})
 
     def text(self) -> str:
         """The answer in a few lines."""
+        body = self._text()
+        if self.sampled is not None:
+            sm = self.sampled
+            lo, hi = sm["p_stable_U0_ci"]
+            body += (f"\n  sampled (sweep {sm['spec']}, {sm['draws']} draws): {100 * sm['p_stable_U0']:.1f} % stable "
+                     f"at U0 (95 % {100 * lo:.1f}-{100 * hi:.1f} %)")
+        return body
+
+    def _text(self) -> str:
         names = ", ".join(f"{n} x[{lo:.4g}, {hi:.4g}]" for n, lo, hi in self.box)
         head = f"{self.design.name}: every vehicle with {names}"
         stable = "is stable"
@@ -272,6 +313,113 @@ class RobustStability:
         from workbench.presentation import plots
 
         return plots.ResultPlot.of(plots.plot_robust(self, **kwargs))
+
+
+def _box(design: Design, coefficients, scale: float, bands: dict | None):
+    """(names, lower multipliers, upper multipliers) of the coefficient box, checked."""
+    from workbench.errors import InputError
+
+    bands = dict(design.vehicle.bands) if bands is None else {k: float(v) for k, v in bands.items()}
+    names = tuple(k for k, b in bands.items() if b > 0) if coefficients is None else tuple(coefficients)
+    for k in names:
+        if bands.get(k, 0.0) <= 0:
+            raise InputError(f"has no uncertainty band in the vehicle file; banded: {', '.join(bands) or 'none'}",
+                             key="coefficients", value=k)
+    if not names:
+        raise InputError("the vehicle file gives no uncertainty band", key="uncertainty")
+    band = np.array([bands[k] for k in names]) * float(scale)
+    if not (np.isfinite(scale) and scale >= 0 and np.all(band < 1.0)):
+        raise InputError(f"must keep every multiplier positive: scale x band < 1 (the widest band is "
+                         f"{max(bands[k] for k in names):g})", key="scale", value=scale)
+    return names, 1.0 - band, 1.0 + band
+
+
+@dataclass(frozen=True)
+class SampledShare:
+    """The share of random vehicles of the coefficient box stable at one speed
+    (:func:`sampled_share`): the sampled answer beside the proof.
+
+    Attributes
+    ----------
+    design : str
+    u_ratio : float
+        The speed (U/U0).
+    draws, stable, unstable, undecided : int
+        Vehicles drawn, and how many the exact conditions call stable, unstable, or
+        cannot decide (a condition's rounding bound straddles zero).
+    box : tuple of (str, float, float)
+        The coefficients and their multipliers' ends.
+    seed : int
+    """
+
+    design: str
+    u_ratio: float
+    draws: int
+    stable: int
+    unstable: int
+    undecided: int
+    box: tuple
+    seed: int
+
+    @property
+    def share(self) -> float:
+        """The stable share (0-1)."""
+        return self.stable / self.draws
+
+    def to_dict(self) -> dict:
+        """Strict-JSON fields; shares 0-1."""
+        from workbench.numerics.statistics import standard_error, wilson_interval
+
+        return {"design": self.design, "u_ratio": self.u_ratio, "draws": self.draws, "stable": self.stable,
+                "unstable": self.unstable, "undecided": self.undecided, "share": self.share,
+                "standard_error": standard_error(self.stable, self.draws),
+                "ci95": list(wilson_interval(self.stable, self.draws)), "seed": self.seed,
+                "box": {n: [lo, hi] for n, lo, hi in self.box}}
+
+    def text(self) -> str:
+        """One line."""
+        d = self.to_dict()
+        return (f"{self.design}: {100 * self.share:.1f} +- {100 * d['standard_error']:.1f} % of {self.draws} "
+                f"vehicles drawn uniformly in the box are stable at U/U0 {self.u_ratio:g} (95 % "
+                f"{100 * d['ci95'][0]:.1f}-{100 * d['ci95'][1]:.1f} %; {self.undecided} undecided)")
+
+
+def sampled_share(design: Design, *, draws: int = 20_000, seed: int = 0, u_ratio: float = 1.0,
+                  coefficients=None, scale: float = 1.0, bands: dict | None = None) -> SampledShare:
+    """How many vehicles drawn independently and uniformly in the coefficient box are
+    stable at one speed, each decided by the exact conditions at its point (the
+    Hurwitz conditions of :func:`conditions` in outward-rounded interval arithmetic),
+    all draws in one vectorised evaluation.
+
+    Parameters
+    ----------
+    design : Design
+        The nominal design; every vehicle flies its gains.
+    draws : int
+        Vehicles to draw.
+    seed : int
+        Of the random generator (numpy's default).
+    u_ratio : float
+        The speed (U/U0).
+    coefficients, scale, bands
+        The box, as in :func:`robust_interval`.
+
+    Returns
+    -------
+    SampledShare
+    """
+    from workbench.model.loop import Loop
+
+    names, lo, hi = _box(design, coefficients, scale, bands)
+    mu = np.random.default_rng(seed).uniform(lo[:, None], hi[:, None], (len(names), int(draws)))
+    pc = pencil(design, names, Loop.of(design).gains)
+    u = Interval.of(np.full(int(draws), float(u_ratio)))
+    conds = [c.value if isinstance(c, Dual) else c for c in conditions(charpoly(pc, u, [Interval.of(m) for m in mu]))]
+    good = np.all([c.lo > 0 for c in conds], axis=0)
+    bad = np.any([c.hi < 0 for c in conds], axis=0)
+    return SampledShare(design=design.name, u_ratio=float(u_ratio), draws=int(draws), stable=int(good.sum()),
+                        unstable=int(bad.sum()), undecided=int(draws - good.sum() - bad.sum()),
+                        box=tuple((k, float(a), float(b)) for k, a, b in zip(names, lo, hi, strict=True)), seed=seed)
 
 
 def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_ratio_range=None,
@@ -317,20 +465,8 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
     t0 = time.perf_counter()
     lp = Loop.of(design)
     K = lp.gains
-    bands = dict(design.vehicle.bands) if bands is None else {k: float(v) for k, v in bands.items()}
-    names = tuple(k for k, b in bands.items() if b > 0) if coefficients is None else tuple(coefficients)
-    for k in names:
-        if bands.get(k, 0.0) <= 0:
-            raise InputError(f"has no uncertainty band in the vehicle file; banded: {', '.join(bands) or 'none'}",
-                             key="coefficients", value=k)
-    if not names:
-        raise InputError("the vehicle file gives no uncertainty band", key="uncertainty")
+    names, box_lo, box_hi = _box(design, coefficients, scale, bands)
     window = tuple(float(x) for x in (u_ratio_range or design.u_ratio_range))
-    band = np.array([bands[k] for k in names]) * float(scale)
-    if not (np.isfinite(scale) and scale >= 0 and np.all(band < 1.0)):
-        raise InputError(f"must keep every multiplier positive: scale x band < 1 (the widest band is "
-                         f"{max(bands[k] for k in names):g})", key="scale", value=scale)
-    box_lo, box_hi = 1.0 - band, 1.0 + band
     box = tuple((k, float(a), float(b)) for k, a, b in zip(names, box_lo, box_hi, strict=True))
     if not (np.isfinite(decay) and decay >= 0):
         raise InputError("must be a finite number >= 0 (1/s)", key="decay", value=decay)

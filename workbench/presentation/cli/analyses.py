@@ -151,10 +151,46 @@ def _cmd_robust(args, design) -> dict:
         raise InputError("must be a whole number from 1 to 10000000", source="--max-cells", value=args.max_cells)
     if args.decay_per_length and args.decay is None:
         raise InputError("needs --decay SIGMA (1/s at U0)", source="--decay-per-length", value=True)
-    r = robust_interval(design, coefficients=names, scale=args.scale, max_cells=args.max_cells,
-                        decay=args.decay or 0.0, decay_per_u=args.decay_per_length)
+    if args.sweep is None:
+        if args.point != 0:
+            raise InputError("needs --sweep SPEC (the design point of a sweep)", source="--point", value=args.point)
+        r = robust_interval(design, coefficients=names, scale=1.0 if args.scale is None else args.scale,
+                            max_cells=args.max_cells, decay=args.decay or 0.0, decay_per_u=args.decay_per_length)
+    else:
+        r = _robust_beside_sweep(args, names)
     _show(args, r.text(), lambda: r.plot().figure)
     return r.to_dict()
+
+
+def _robust_beside_sweep(args, names):
+    """``robust --sweep SPEC``: the proof over the sweep's box at one of its design
+    points, with the sweep's sampled P(stable) beside it."""
+    from workbench.linear.robust import robust_interval
+    from workbench.presentation.cli.workflows import _run_sweep
+    from workbench.synthesis.sweep import design_point, load_spec
+
+    for given, option in ((args.design, "DESIGN"), (args.overrides, "--set"), (names, "--coefficients"),
+                          (args.scale, "--scale"), (args.decay, "--decay")):
+        if given:
+            raise InputError("with --sweep the design, its box and the question are the sweep's; give one or the "
+                             "other", source=option, value=given if not isinstance(given, list) else " ".join(given))
+    spec = load_spec(args.sweep) if Path(args.sweep).is_file() else None
+    if spec is not None:
+        if spec.outputs.get("gains", "nominal") != "nominal":
+            raise InputError("the sweep retunes the gains for each draw (gains = \"retuned\"); the proof covers "
+                             "the nominal vehicle's gains flown by every vehicle", source=args.sweep,
+                             key="uncertainty.gains", value=spec.outputs.get("gains"))
+        if not spec.bands:
+            raise InputError("the sweep varies no coefficient (no band)", source=args.sweep, key="uncertainty")
+        n_points = len(spec.design_points())
+        if not 0 <= args.point < n_points:
+            raise InputError(f"must be a design point of the sweep, 0 to {n_points - 1}", source="--point",
+                             value=args.point)
+    summary, _ = _run_sweep(args.sweep, option="--sweep", progress=not args.quiet and args.json_path != "-")
+    spec = summary.spec
+    d = design_point(spec.base, spec.design_points()[args.point])
+    r = robust_interval(d, bands=dict(spec.bands), max_cells=args.max_cells)
+    return r.with_sampled(summary, args.point)
 
 
 def _parse_family(text: str) -> tuple[str, list[float]]:

@@ -63,8 +63,14 @@ def _robust(r: argparse.ArgumentParser) -> None:
     r.add_argument("--coefficients", metavar="NAMES",
                    help="comma-separated band names to vary (default: every coefficient the vehicle file gives "
                         "a band), e.g. M_w,M_q")
-    r.add_argument("--scale", type=_float("--scale", 10.0), default=1.0, metavar="S",
+    r.add_argument("--scale", type=_float("--scale", 10.0), metavar="S",
                    help="multiply every band by S (default 1: the vehicle file's bands)")
+    r.add_argument("--sweep", metavar="SPEC",
+                   help="a sweep specification TOML: run (or resume) it and draw its sampled P(stable) beside the "
+                        "proof; the design and the box are then the sweep's")
+    r.add_argument("--point", type=int, default=0, metavar="N",
+                   help="with --sweep: which of the sweep's design points (default 0, the first)")
+    r.add_argument("--quiet", action="store_true", help="with --sweep: no progress bar")
     r.add_argument("--decay", type=_float("--decay", 100.0), metavar="SIGMA",
                    help="prove instead that every pole has a real part below -SIGMA (1/s)")
     r.add_argument("--decay-per-length", action="store_true",
@@ -82,7 +88,8 @@ _EXAMPLES = {
     "cycles": ["workbench cycles --tc 10 -o cycles.png", "workbench cycles --along-tc 0.6"],
     "tolerance": ["workbench tolerance -o tolerance.png", "workbench tolerance --speeds 30 --json -"],
     "robust": ["workbench robust designs/suboff-lqr.toml -o robust.png",
-               "workbench robust --coefficients M_w,M_q --scale 0.5 --json -"],
+               "workbench robust --coefficients M_w,M_q --scale 0.5 --json -",
+               "workbench robust --sweep designs/sweeps/suboff-uncertainty.toml -o robust.png"],
     "verify": ["workbench verify -o reports/", "workbench verify --quick -o /tmp/v"],
     "optimize": ["workbench optimize --save designs/suboff-optimized.toml"],
     "compare": ["workbench compare designs/suboff-baseline.toml designs/suboff-lqr.toml --tolerance"],

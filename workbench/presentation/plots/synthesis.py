@@ -170,8 +170,10 @@ def plot_robust(r, ax=None):
         The Axes drawn on.
     """
     ax = _axes(ax)
-    rows = [("nominal vehicle", r.nominal_interval, "#7f7f7f"),
-            ("every vehicle of the box (proven)", r.proven_interval, "#2ca02c")]
+    box_label = {"proven": "every vehicle of the box (proven)",
+                 "not_robust_at_U0": "every vehicle of the box:\nnot robust at U0",
+                 }.get(r.status, "every vehicle of the box:\nnot resolved")
+    rows = [("nominal vehicle", r.nominal_interval, "#7f7f7f"), (box_label, r.proven_interval, "#2ca02c")]
     for k, (label, iv, colour) in enumerate(rows):
         if iv is not None:
             ax.plot([iv[0], iv[1]], [k, k], color=colour, lw=8, solid_capstyle="butt", label=label)
@@ -184,6 +186,13 @@ def plot_robust(r, ax=None):
         ax.plot([r.counterexample["u_ratio"]], [1], "x", color="#d62728", ms=10, mew=2,
                 label="an unstable vehicle of the box")
     ax.axvline(1.0, color="0.4", lw=0.8, ls=":")
+    if r.sampled is not None:  # a sweep's sampled share on a second axis, 0-1 over the rows
+        sm = r.sampled
+        tw = ax.twinx()
+        tw.plot(sm["u_ratio"], sm["p_stable"], color="#1f77b4", lw=1.2)
+        tw.set_ylim(-0.05, 1.05)
+        tw.set_ylabel(f"P(stable), {sm['draws']} draws of sweep {sm['spec']}", fontsize=8, color="#1f77b4")
+        ax.plot([], [], color="#1f77b4", lw=1.2, label=f"sampled share stable (sweep {sm['spec']})")
     ax.set_yticks(range(len(rows)), [row[0] for row in rows])
     ax.set_ylim(-0.7, len(rows) - 0.3)
     ax.set_xlim(*r.u_ratio_range)

@@ -200,12 +200,20 @@ def _robust_page(data: ReportData, number: int) -> Figure:
                   + (" (checked by the eigenvalues and by the rigorous Hurwitz conditions)." if c["verified"] else ".")]
     else:
         lines.append(f"Not resolved: {r.reason}.")
-    lines += ["", "What is proven: for every U/U0 in the interval and every vehicle whose banded coefficients "
-              "lie in the box (independently), all coefficients of det(s E - N) and its Lienard-Chipart Hurwitz "
-              "minors are positive, so every eigenvalue has a negative real part.  The loop is the linear one "
-              "about level flight with the gains designed for the nominal vehicle; x_G is fixed in metres and "
-              "W = m g.  Method: branch and bound with the mean-value form in interval arithmetic rounded "
-              "outward (docs/robust.md)."]
+    assumed = ("The loop is the linear one about level flight with the gains designed for the nominal vehicle; "
+               "the banded coefficients vary independently; x_G is fixed in metres and W = m g.")
+    method = ("Method: branch and bound with the mean-value form in interval arithmetic rounded outward "
+              "(docs/robust.md).")
+    if r.status == "proven":
+        lines += ["", "What is proven: for every U/U0 in the interval and every vehicle whose banded coefficients "
+                  "lie in the box, all coefficients of det(s E - N) and its Lienard-Chipart Hurwitz minors are "
+                  f"positive, so every eigenvalue has a negative real part.  {assumed}  {method}"]
+    elif r.status == "not_robust_at_U0":
+        lines += ["", "What is shown: no speed interval around U0 holds for the whole box, because the vehicle "
+                  "above is in the box and unstable at U0 itself.  Nothing is claimed for the other vehicles; "
+                  f"a narrower box (workbench robust --scale S) may be robust.  {assumed}"]
+    else:
+        lines += ["", f"Nothing is proven: the proof stopped before it could decide U0.  {assumed}  {method}"]
     fig.text(0.07, 0.54, "\n".join(_wrap(x, 110) for x in lines), fontsize=8.5, va="top", linespacing=1.45)
     return fig
 

@@ -263,8 +263,8 @@ def summarize(spec: SweepSpec, store, *, run: SweepRun | None = None, executor=N
         qd = lambda a: {f"{100 * q:g}": float(np.quantile(a, q)) for q in QUANTILES} if len(a) else {}  # noqa: E731
         inside = np.zeros((len(draws), n_u), bool)
         for i, (_, r) in enumerate(draws):
-            for a, b in r.get("stable_ranges", []):
-                inside[i] |= (u > a) & (u < b)
+            for a, b in r.get("stable_ranges", []):  # a crossing is not stable; the window's edge is
+                inside[i] |= ((u >= a) if a <= window[0] else (u > a)) & ((u <= b) if b >= window[1] else (u < b))
         sens = _sensitivity(spec, draws, window)
         sob = _sobol(spec, draws, window) if spec.method == "sobol" else None
         reg, pmap = None, None
