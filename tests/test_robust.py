@@ -138,6 +138,20 @@ def test_the_papers_baseline_is_not_robust_at_U0_and_the_counterexample_is_real(
     assert np.max(closed_loop_eigenvalues(v, 1.0, K=K).real) == pytest.approx(c["max_real_eig"], rel=1e-6)
 
 
+def test_a_box_so_wide_that_U0_is_unstable_gives_an_unstable_counterexample(lqr):
+    """The LQR design, proven over the file's bands, is not robust when they are eight
+    times as wide: the counterexample lies in the box and is unstable by the exact core's
+    test and by its eigenvalues."""
+    r = robust_interval(lqr, scale=8.0)
+    assert r.status == "not_robust_at_U0" and r.proven_interval is None
+    c = r.counterexample
+    names, mu = list(c["multipliers"]), list(c["multipliers"].values())
+    box = {n: (a, b) for n, a, b in r.box}
+    assert all(box[n][0] <= m <= box[n][1] for n, m in zip(names, mu, strict=True))
+    assert c["verified"] and _exact_status(lqr, np.array(r.K), names, mu, c["u_ratio"]) == UNSTABLE
+    assert max(e["re"] for e in c["eigenvalues"]) == pytest.approx(c["max_real_eig"], rel=1e-9) and c["max_real_eig"] > 0
+
+
 def test_one_coefficient_against_a_dense_scan(lqr):
     """The box of Z_delta alone: the robust lower end is the largest reversal speed over
     the band; a dense scan of the band brackets it with the proof."""
