@@ -149,7 +149,8 @@ def test_a_box_so_wide_that_U0_is_unstable_gives_an_unstable_counterexample(lqr)
     box = {n: (a, b) for n, a, b in r.box}
     assert all(box[n][0] <= m <= box[n][1] for n, m in zip(names, mu, strict=True))
     assert c["verified"] and _exact_status(lqr, np.array(r.K), names, mu, c["u_ratio"]) == UNSTABLE
-    assert max(e["re"] for e in c["eigenvalues"]) == pytest.approx(c["max_real_eig"], rel=1e-9) and c["max_real_eig"] > 0
+    assert max(e["re"] for e in c["eigenvalues"]) == pytest.approx(c["max_real_eig"], rel=1e-9)
+    assert c["max_real_eig"] > 0
 
 
 def test_one_coefficient_against_a_dense_scan(lqr):

@@ -273,17 +273,17 @@ def pair_resolved(J: np.ndarray, omega: float) -> bool:
     return bool(omega > 0 and np.isfinite(omega) and abs(w - omega) <= OMEGA_AGREEMENT * omega)
 
 
-def hopf_normal_form(design: Design, crossing: Crossing, K) -> HopfNormalForm:
+def hopf_normal_form(design: Design | Loop, crossing: Crossing, K=None) -> HopfNormalForm:
     """Normal form at a Hopf crossing of the closed loop with gains K.
 
     Parameters
     ----------
-    design : Design
-        The design.
+    design : Design or Loop
+        The design, or its loop (a schedule's gains frozen at the crossing, Loop.frozen).
     crossing : Crossing
         A Hopf crossing (its U/U0 and omega, rad/s).
-    K : array_like
-        The gains (SI) the crossing was found with.
+    K : array_like, optional
+        The gains (SI) the crossing was found with (default: the design's or loop's).
 
     Returns
     -------
@@ -302,12 +302,12 @@ def hopf_normal_form(design: Design, crossing: Crossing, K) -> HopfNormalForm:
         # a Bogdanov-Takens point within rounding: no Hopf normal form to compute
         cr = replace(crossing, l1=None, criticality=None, d2=None)
         return HopfNormalForm(crossing=cr, l1=np.nan, d2=np.nan, K_paper=np.nan, Q_paper=np.nan,
-                              q=q, p=p, U0=design.U0)
+                              q=q, p=p, U0=cl.design.U0)
     Kp, Qp = paper_K(J, B, C, crossing.omega, q)
-    d2 = drag_d2(cl, q, p) if design.C_D > 0 else 0.0
+    d2 = drag_d2(cl, q, p) if cl.design.C_D > 0 else 0.0
     cr = replace(crossing, l1=float(l1[0]), criticality=criticality_label(float(l1[0])), d2=d2)
     return HopfNormalForm(crossing=cr, l1=float(l1[0]), d2=d2, K_paper=Kp, Q_paper=Qp,
-                          q=q, p=p, U0=design.U0)
+                          q=q, p=p, U0=cl.design.U0)
 
 
 @dataclass(frozen=True)
@@ -353,17 +353,17 @@ class PitchforkNormalForm:
                 "criticality": self.criticality, "eigenvector": self.r.tolist()}
 
 
-def pitchfork_normal_form(design: Design, crossing: Crossing, K) -> PitchforkNormalForm:
+def pitchfork_normal_form(design: Design | Loop, crossing: Crossing, K=None) -> PitchforkNormalForm:
     """Cubic coefficient on the one-dimensional centre manifold at the reversal speed.
 
     Parameters
     ----------
-    design : Design
-        The design.
+    design : Design or Loop
+        The design, or its loop (a schedule's gains frozen at the crossing, Loop.frozen).
     crossing : Crossing
         A pitchfork crossing (a real eigenvalue through 0).
-    K : array_like
-        The gains (SI) the crossing was found with.
+    K : array_like, optional
+        The gains (SI) the crossing was found with (default: the design's or loop's).
 
     Returns
     -------
@@ -412,8 +412,16 @@ def with_normal_forms(cs):
     """
     from dataclasses import replace
 
-    nfs = [hopf_normal_form(cs.design, c, cs.K) if c.kind == "hopf"
-           else pitchfork_normal_form(cs.design, c, cs.K) for c in cs.crossings]
+    from workbench.model.controllers import Scheduled
+
+    ctl = cs.design.controller
+    if isinstance(ctl, Scheduled) and not ctl.fixed:  # a schedule: the frozen gains K(u_c) at each crossing
+        lp = Loop.of(cs.design)
+        args = [(lp.frozen(c.u_ratio), None) for c in cs.crossings]
+    else:
+        args = [(cs.design, cs.K)] * len(cs.crossings)
+    nfs = [hopf_normal_form(d, c, K) if c.kind == "hopf" else pitchfork_normal_form(d, c, K)
+           for (d, K), c in zip(args, cs.crossings, strict=True)]
     return replace(cs, crossings=tuple(nf.crossing for nf in nfs)), nfs
 
 

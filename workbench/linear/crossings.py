@@ -21,6 +21,7 @@ import numpy as np
 
 from workbench._checks import T_C_PRIME, checked, design_or_loop, gains, optional, real_range
 from workbench.linear.charpoly import (
+    affine_gain_coefficients,
     charpoly_basis,
     charpoly_magnitudes,
     hopf_omega2,
@@ -30,7 +31,14 @@ from workbench.linear.charpoly import (
     pder,
     peval,
 )
-from workbench.linear.stability import StableInterval, hurwitz_status, stability_pieces, stable_interval
+from workbench.linear.stability import (
+    UNRESOLVED,
+    StabilityPieces,
+    StableInterval,
+    hurwitz_status,
+    stability_pieces,
+    stable_interval,
+)
 from workbench.model.control_law import desired_coefficients, gains_for_polynomials
 from workbench.model.design import Design
 from workbench.model.dynamics import ReducedModel
@@ -319,19 +327,40 @@ def find_crossings(design: Design | Loop, T_C: float | None = None, K=None, *,
         the stable intervals decided by the direct Hurwitz test.
     """
     lp = as_loop(design, T_C, K)
-    design, model, Kv, T_C = lp.design, lp.model, lp.gains, lp.T_C
+    design, T_C = lp.design, lp.T_C
     lo, hi = u_ratio_range or design.u_ratio_range
-    P0, PK = charpoly_basis(model, len(Kv))
-    c = (P0 + np.tensordot(Kv, PK, axes=(0, 0)))[None]
-    b = crossings_batch(c, lo, hi)
-    out = tuple(Crossing(u_ratio=float(u), U=float(u * design.U0),
-                         kind="hopf" if h else "pitchfork", omega=float(w),
-                         transversality=float(d.real), d_omega=float(d.imag) if h else 0.0)
-                for u, h, w, d in zip(b.u, b.hopf, b.omega, b.dlam, strict=True))
-    mag = charpoly_magnitudes(model, Kv)
-    pieces = stability_pieces(c[0], mag, lo, hi)
-    at_U0 = int(hurwitz_status(c[0], mag, [1.0])[0])
-    iv = stable_interval(pieces, [x.u_ratio for x in out], at_U0=at_U0)
-    return CrossingSet(design=design, T_C=T_C, K=tuple(float(k) for k in Kv), crossings=out,
+    out, at_U0, edges, status = [], None, [np.array([lo])], []
+    for a, b, c, mag in _polynomial_pieces(lp, lo, hi):
+        bt = crossings_batch(c[None], a, b)
+        for u, h, w, d in zip(bt.u, bt.hopf, bt.omega, bt.dlam, strict=True):
+            if out and abs(u - out[-1].u_ratio) <= 1e-12 * (hi - lo) and out[-1].kind == ("hopf" if h else "pitchfork"):
+                continue  # the same crossing at a knot, found on both of its pieces
+            out.append(Crossing(u_ratio=float(u), U=float(u * design.U0), kind="hopf" if h else "pitchfork",
+                                omega=float(w), transversality=float(d.real), d_omega=float(d.imag) if h else 0.0))
+        pc = stability_pieces(c, mag, a, b)
+        edges.append(pc.edges[1:])
+        status.append(pc.status)
+        if a <= 1.0 <= b and at_U0 is None:
+            at_U0 = int(hurwitz_status(c, mag, [1.0])[0])
+    pieces = StabilityPieces(edges=np.concatenate(edges), status=np.concatenate(status).astype(np.int8))
+    iv = stable_interval(pieces, [x.u_ratio for x in out], at_U0=UNRESOLVED if at_U0 is None else at_U0)
+    return CrossingSet(design=design, T_C=T_C, K=tuple(float(k) for k in lp.K), crossings=tuple(out),
                        u_ratio_range=(lo, hi), stability=iv,
                        stable_ranges=tuple(pieces.stable_ranges()))
+
+
+def _polynomial_pieces(lp: Loop, lo: float, hi: float):
+    """(a, b, c, mag) for each piece of [lo, hi] on which the closed-loop polynomial is
+    one polynomial in u: the whole range for fixed gains, each piece of a gain schedule
+    (K affine in u there) otherwise; c[i, j] is the coefficient of s^i u^j and mag its
+    rounding bounds."""
+    if lp.schedule is None:
+        Kv = lp.gains
+        P0, PK = charpoly_basis(lp.model, len(Kv))
+        return [(lo, hi, P0 + np.tensordot(Kv, PK, axes=(0, 0)), charpoly_magnitudes(lp.model, Kv))]
+    out = []
+    for p in lp.schedule.pieces():
+        a, b = max(lo, p.lo), min(hi, p.hi)
+        if b > a:
+            out.append((a, b, *affine_gain_coefficients(lp.model, p.K0, p.K1)))
+    return out

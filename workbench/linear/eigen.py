@@ -70,7 +70,7 @@ def closed_loop_eigenvalues(design: Design | Loop, u_ratio, T_C: float | None = 
     """
     lp = as_loop(design, T_C, K)
     u = np.asarray(u_ratio, dtype=float)
-    return np.linalg.eigvals(closed_loop_matrix(lp.model, lp.gains, u * lp.design.U0))
+    return np.linalg.eigvals(closed_loop_matrix(lp.model, lp.gains_at_u(u), u * lp.design.U0))
 
 
 @dataclass(frozen=True)
@@ -145,7 +145,7 @@ def eigenvalues_at(design: Design | Loop, u_ratio: float, T_C: float | None = No
     PointEigenvalues
         The eigenvalues (1/s) with their damping and periods.
     """
-    lp = as_loop(design, T_C, K)
+    lp = as_loop(design, T_C, K).frozen(u_ratio)  # a schedule's gains at this speed
     ev = closed_loop_eigenvalues(lp, u_ratio)
     ev = _frozen(ev[np.lexsort((ev.imag, ev.real))])
     return PointEigenvalues(design=lp.design, u_ratio=float(u_ratio), T_C=lp.T_C, K=lp.K, eigenvalues=ev)
@@ -220,33 +220,37 @@ def eigen_sweep(design: Design | Loop, u_ratio=None, T_C: float | None = None, K
         The eigenvalues (1/s) at each speed and the break points of the root locus.
     """
     lp = as_loop(design, T_C, K)
-    design, model, K, T_C = lp.design, lp.model, lp.gains, lp.T_C
+    design, model, T_C = lp.design, lp.model, lp.T_C
     if u_ratio is None:
         u_ratio = np.linspace(*design.u_ratio_range, 400)
     u = np.asarray(u_ratio, dtype=float)
-    ev = np.linalg.eigvals(closed_loop_matrix(model, K, u * design.U0))
+    ev = np.linalg.eigvals(closed_loop_matrix(model, lp.gains_at_u(u), u * design.U0))
     ev = np.take_along_axis(ev, np.argsort(ev.real, axis=-1, kind="stable"), axis=-1)
-    bu, bl = _break_points(model, K, u, ev, design.U0)
+    bu, bl = _break_points(model, lp.gains_at_u, u, ev, design.U0)
     return EigenSweep(u_ratio=_frozen(u), eigenvalues=_frozen(ev), T_C=T_C,
-                      K=tuple(float(k) for k in K), break_u=bu, break_points=bl)
+                      K=tuple(float(k) for k in lp.K), break_u=bu, break_points=bl)
 
 
 def _n_real(ev, tol=IMAG_ZERO):
     return np.sum(np.abs(ev.imag) <= tol * np.maximum(1.0, np.abs(ev)), axis=-1)
 
 
-def _break_points(model, K, u, ev, U0):
+def _break_points(model, K_of, u, ev, U0):
     """Speeds where a complex pair meets the real axis (break-in or break-away), located
     by bisection on the number of real eigenvalues between sweep samples; the double
-    real eigenvalue there is returned with its u."""
+    real eigenvalue there is returned with its u.  ``K_of(u)``: the gains at U/U0 = u."""
     nr = _n_real(ev)
     bu, bl = [], []
+
+    def eig(m):
+        m = np.asarray(m, dtype=float)
+        return np.linalg.eigvals(closed_loop_matrix(model, K_of(m), m * U0))
+
     for i in np.nonzero(np.diff(nr))[0]:
         na = nr[i]
-        a, b = bisect_change(lambda m, na=na: _n_real(np.linalg.eigvals(closed_loop_matrix(model, K, m * U0))) == na,
-                             u[i], u[i + 1], steps=50, rtol=0.0)
+        a, b = bisect_change(lambda m, na=na: _n_real(eig(m)) == na, u[i], u[i + 1], steps=50, rtol=0.0)
         a, b = float(a), float(b)
-        e = np.linalg.eigvals(closed_loop_matrix(model, K, b * U0))
+        e = eig(b)
         # the meeting pair: the two eigenvalues closest to each other
         d = np.abs(e[:, None] - e[None, :]) + np.eye(len(e)) * 1e300
         j, k = np.unravel_index(np.argmin(d), d.shape)

@@ -136,9 +136,23 @@ def key_table() -> tuple[tuple[str, str, str, str, str], ...]:
         "report.studies": ("--", "[]", "list from " + ", ".join(REPORT_STUDIES), "extra report pages"),
         "controller.type": ("--", "pole_placement (explicit if K is given)", ", ".join(CONTROLLER_TYPES),
                             "the kind of autopilot"),
-        **{f"controller.{k}": row for cls in controllers.TYPES.values() for k, row in cls.KEYS.items()},
+        **_controller_key_rows(),
     }
     return tuple((k, *rows[k]) for k in DESIGN_KEYS)
+
+
+def _controller_key_rows() -> dict:
+    """The rows of every controller type's own keys; a key two types share (K, provenance)
+    gets one row whose allowed values and meaning say both."""
+    rows: dict = {}
+    for cls in controllers.TYPES.values():
+        for k, row in cls.KEYS.items():
+            key = f"controller.{k}"
+            if key in rows:
+                old = rows[key]
+                row = (old[0], old[1], f"{old[2]}; {row[2]}", f"{old[3]}; {row[3]}")
+            rows[key] = row
+    return rows
 
 
 def keys_text() -> str:

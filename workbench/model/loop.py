@@ -41,12 +41,18 @@ class Loop:
         The T_C' (dimensionless) the gains belong to: the design's own, or the family
         member's that :meth:`at` or ``T_C`` asked for (a label only when explicit gains
         ``K`` were given).
+    schedule : Scheduled or None
+        The design's gain schedule when its controller is scheduled on speed (more than
+        one knot); ``K`` is then the gains at U0, for display, and every analysis that
+        takes a schedule flies :meth:`gains_at_u`.  An analysis that takes fixed gains
+        refuses such a loop (:attr:`gains`).
     """
 
     design: Design
     model: ReducedModel
     K: tuple
     T_C: float
+    schedule: object = None
 
     @classmethod
     def of(cls, design: "Design | Loop", T_C: float | None = None, K=None) -> "Loop":
@@ -74,6 +80,7 @@ class Loop:
             the level-flight loop does not apply).
         """
         from workbench.model.control_law import checked_gains, gains_with_model
+        from workbench.model.controllers import Scheduled
 
         if isinstance(design, Loop):
             if T_C is None and K is None:
@@ -81,14 +88,65 @@ class Loop:
             model, design = design.model, design.design
         else:
             model = reduced_model(design)
+        c = design.controller
+        if isinstance(c, Scheduled) and not c.fixed:
+            if T_C is not None or K is not None:
+                c._refuse("a member of the T_C' family or explicit gains K")
+            return cls(design=design, model=model, K=tuple(float(k) for k in c.gains_at_u(1.0)), T_C=design.T_C,
+                       schedule=c)
         Kv = gains_with_model(design, model, T_C) if K is None else checked_gains(design, K)
         return cls(design=design, model=model, K=tuple(float(k) for k in Kv),
                    T_C=design.T_C if T_C is None else float(T_C))
 
     @property
     def gains(self) -> np.ndarray:
-        """K as an array (SI), shape (n_states,)."""
+        """K as an array (SI), shape (n_states,): fixed gains.
+
+        Raises
+        ------
+        InputError
+            For a loop scheduled on speed (use :meth:`gains_at_u`): an analysis that asks
+            for fixed gains does not take a schedule.
+        """
+        if self.schedule is not None:
+            self.schedule._refuse("this analysis")
         return np.array(self.K)
+
+    def gains_at_u(self, u) -> np.ndarray:
+        """The gains at each speed ratio: the schedule's, or the fixed gains.
+
+        Parameters
+        ----------
+        u : float or array_like
+            U/U0.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape u.shape + (n_states,) for a schedule; the fixed gains, shape
+            (n_states,), otherwise (they broadcast against u).
+        """
+        if self.schedule is not None:
+            return self.schedule.gains_at_u(u)
+        return np.array(self.K)
+
+    def frozen(self, u: float) -> "Loop":
+        """The loop with the gains fixed at their value at U/U0 = u (a frozen-speed
+        analysis: normal forms, a fixed-speed simulation).
+
+        Parameters
+        ----------
+        u : float
+            U/U0.
+
+        Returns
+        -------
+        Loop
+        """
+        if self.schedule is None:
+            return self
+        return Loop(design=self.design, model=self.model, K=tuple(float(k) for k in self.gains_at_u(float(u))),
+                    T_C=self.T_C)
 
     @property
     def n_states(self) -> int:

@@ -275,7 +275,7 @@ def closed_loop(design: Design | Loop, u_ratio: float, K=None, *, T_C: float | N
     ClosedLoop
         Its right-hand side, plane angle, Jacobian and Taylor coefficients.
     """
-    lp = as_loop(design, T_C, K)
+    lp = as_loop(design, T_C, K).frozen(u_ratio)  # a schedule flies its gains at this speed
     return ClosedLoop(design=lp.design, model=lp.model, U=float(u_ratio) * lp.design.U0, K=lp.K, drag=drag)
 
 

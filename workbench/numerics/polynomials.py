@@ -116,7 +116,7 @@ def hurwitz_h(c: np.ndarray) -> np.ndarray:
         H's coefficients in u, ascending along the last axis.
     """
     c0, c1, c2, c3 = (c[..., i, :] for i in range(4))
-    return pmul(pmul(c1, c2), c3) - np.pad(pmul(c1, c1), [(0, 0)] * (c.ndim - 2) + [(0, 6)]) \
+    return pmul(pmul(c1, c2), c3) - np.pad(pmul(c1, c1), [(0, 0)] * (c.ndim - 2) + [(0, c.shape[-1] - 1)]) \
         - pmul(c0, pmul(c3, c3))
 
 

@@ -15,14 +15,15 @@ from workbench.model.controllers.explicit import PROVENANCE_KEYS, Explicit
 from workbench.model.controllers.integral import Integral
 from workbench.model.controllers.lqr import LQR, LQRWeights
 from workbench.model.controllers.pole_placement import PolePlacement
+from workbench.model.controllers.scheduled import GainPiece, Scheduled
 from workbench.model.vehicles._toml import check_keys
 
-__all__ = ["Controller", "PolePlacement", "Explicit", "LQR", "LQRWeights", "Integral", "TYPES", "KEYS",
-           "PROVENANCE_KEYS", "from_table"]
+__all__ = ["Controller", "PolePlacement", "Explicit", "LQR", "LQRWeights", "Integral", "Scheduled", "GainPiece",
+           "TYPES", "KEYS", "PROVENANCE_KEYS", "from_table"]
 
 #: The table of controller types: ``[controller] type`` -> its class, in the order
 #: ``workbench keys`` lists them.
-TYPES = {cls.TYPE: cls for cls in (PolePlacement, Explicit, LQR, Integral)}
+TYPES = {cls.TYPE: cls for cls in (PolePlacement, Explicit, LQR, Integral, Scheduled)}
 
 #: Every key of a ``[controller]`` table: ``type`` and each type's own.
 KEYS = {"type", *(k for cls in TYPES.values() for k in cls.KEYS)}

@@ -1,0 +1,159 @@
+"""Gains scheduled on speed (issue 23): the controller type, its exact crossings piece
+by piece against a dense eigenvalue scan, a schedule of one knot against fixed gains,
+and the analyses that take fixed gains refusing a schedule in one line."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from workbench.errors import InputError
+from workbench.linear.crossings import find_crossings
+from workbench.linear.eigen import closed_loop_eigenvalues, eigenvalues_at
+from workbench.model.control_law import design_gains, desired_coefficients, gains_for_polynomials
+from workbench.model.controllers import Scheduled
+from workbench.model.design import load_design
+from workbench.model.dynamics import reduced_model
+from workbench.model.loop import Loop
+
+from conftest import DESIGNS, examples
+
+
+def _knot_gains(d, knots, T_C=None):
+    """Pole placement at each knot's own speed: four poles at -(U/U0) / T_C (the same
+    T_C' in boat lengths at every speed)."""
+    m = reduced_model(d)
+    T = d.T_C if T_C is None else T_C
+    return tuple(tuple(float(k) for k in gains_for_polynomials(m, desired_coefficients(T, u * d.U0, m.L),
+                                                                 U0=u * d.U0)) for u in knots)
+
+
+@pytest.fixture(scope="module")
+def baseline():
+    return load_design(DESIGNS / "suboff-baseline.toml")
+
+
+@pytest.fixture(scope="module")
+def scheduled(baseline):
+    knots = (0.35, 0.6, 1.0, 1.5, 2.0)
+    return replace(baseline, controller=Scheduled(u_ratio=knots, K=_knot_gains(baseline, knots)))
+
+
+def test_the_schedule_is_linear_between_knots_and_constant_outside(scheduled):
+    s = scheduled.controller
+    K = np.array(s.K)
+    assert np.allclose(s.gains_at_u(np.array(s.u_ratio)), K, rtol=0, atol=0)
+    assert np.allclose(s.gains_at_u(0.8), 0.5 * (K[1] + K[2]), rtol=1e-14)
+    assert np.array_equal(s.gains_at_u(0.1), K[0]) and np.array_equal(s.gains_at_u(3.0), K[-1])
+    for p in s.pieces():  # each piece reproduces the interpolation
+        u = np.clip(np.linspace(p.lo if np.isfinite(p.lo) else 0.05, p.hi if np.isfinite(p.hi) else 3, 7), 0.05, 3)
+        assert np.allclose(p.K0 + u[:, None] * p.K1, s.gains_at_u(u), rtol=1e-12, atol=1e-15)
+
+
+def test_a_schedule_of_one_knot_is_the_fixed_gain_design(baseline):
+    K = design_gains(baseline)
+    one = replace(baseline, controller=Scheduled(u_ratio=(1.0,), K=(tuple(float(k) for k in K),)))
+    a, b = find_crossings(one), find_crossings(baseline)
+    assert a.stable_interval() == b.stable_interval()
+    assert [c.u_ratio for c in a.crossings] == [c.u_ratio for c in b.crossings]
+    assert np.array_equal(closed_loop_eigenvalues(one, 0.7), closed_loop_eigenvalues(baseline, 0.7))
+
+
+def _scan_changes(d, n=40001):
+    u = np.linspace(*d.u_ratio_range, n)
+    st_ = np.all(closed_loop_eigenvalues(d, u).real < 0, axis=1)
+    i = np.nonzero(st_[1:] != st_[:-1])[0]
+    return u, 0.5 * (u[i] + u[i + 1])
+
+
+def test_crossings_of_a_schedule_equal_a_dense_eigenvalue_scan(scheduled):
+    """Every change of stability along a 40,001-point eigenvalue scan is an exact
+    crossing (to the grid spacing), and every crossing that changes the stability is
+    such a change; the stable interval's ends are among them."""
+    cs = find_crossings(scheduled)
+    u, changes = _scan_changes(scheduled)
+    h = u[1] - u[0]
+    ends = sorted({e for r in cs.stable_ranges for e in r} - set(scheduled.u_ratio_range))
+    assert len(changes) == len(ends) and np.all(np.abs(np.array(ends) - changes) < h)
+    cu = np.array([c.u_ratio for c in cs.crossings])
+    assert all(np.min(np.abs(cu - e)) < 1e-9 for e in ends)
+    lo, hi = cs.stable_interval()
+    assert lo < 1.0 < hi and np.all(closed_loop_eigenvalues(scheduled, np.linspace(lo, hi, 50)[1:-1]).real < 0)
+
+
+@settings(max_examples=examples(12), deadline=None)
+@given(st.lists(st.floats(0.7, 1.3), min_size=12, max_size=12), st.floats(3.0, 8.0))
+def test_crossings_of_random_schedules_equal_the_scan(scales, T_C):
+    """Random schedules (the knot designs' gains scaled by 0.7-1.3 each): the exact
+    crossings still equal the dense scan."""
+    d = load_design(DESIGNS / "suboff-baseline.toml")
+    knots = (0.4, 1.0, 1.7)
+    K = np.array(_knot_gains(d, knots, T_C)) * np.array(scales).reshape(3, 4)
+    K[:, 3] = np.abs(K[:, 3])
+    ds = replace(d, controller=Scheduled(u_ratio=knots, K=tuple(tuple(map(float, r)) for r in K)))
+    cs = find_crossings(ds)
+    u, changes = _scan_changes(ds, 20001)
+    ends = np.array(sorted({e for r in cs.stable_ranges for e in r} - set(ds.u_ratio_range)))
+    assert len(changes) == len(ends) and np.all(np.abs(ends - changes) < u[1] - u[0])
+
+
+def test_eigenvalues_of_a_schedule_use_the_gains_at_that_speed(scheduled):
+    s = scheduled.controller
+    pe = eigenvalues_at(scheduled, 0.8)
+    assert np.allclose(pe.K, s.gains_at_u(0.8), rtol=1e-15)
+    fixed = replace(scheduled, controller=Scheduled(u_ratio=(1.0,), K=(tuple(s.gains_at_u(0.8)),)))
+    assert np.allclose(np.sort_complex(pe.eigenvalues), np.sort_complex(closed_loop_eigenvalues(fixed, 0.8)))
+
+
+def test_normal_forms_of_a_schedule_freeze_the_gains_at_each_crossing(scheduled):
+    from workbench.bifurcation.normal_form import hopf_normal_form, normal_forms
+
+    cs, nfs = normal_forms(scheduled)
+    c = next(x for x in cs.crossings if x.kind == "hopf" and x.u_ratio > 0.5)
+    frozen = Loop.of(scheduled).frozen(c.u_ratio)
+    assert hopf_normal_form(frozen, c).l1 == pytest.approx(c.l1, rel=1e-12)
+
+
+def test_the_design_file_reads_back_and_bad_schedules_are_refused(tmp_path, scheduled, cli):
+    from workbench.model.design import load_design as load
+
+    text = (DESIGNS / "suboff-baseline.toml").read_text()
+    t = scheduled.controller.table()
+    good = tmp_path / "s.toml"
+    good.write_text(text + f'\n[controller]\ntype = "scheduled"\nu_ratio = {list(t["u_ratio"])}\nK = {t["K"]}\n')
+    assert load(good).controller == scheduled.controller
+    bad = {
+        "decreasing": 'u_ratio = [1.0, 0.5]\nK = [[1, 1, 1, 1e-4], [1, 1, 1, 1e-4]]',
+        "rows": 'u_ratio = [0.5, 1.0]\nK = [[1, 1, 1, 1e-4]]',
+        "short row": 'u_ratio = [0.5, 1.0]\nK = [[1, 1, 1, 1e-4], [1, 1, 1]]',
+        "no depth": 'u_ratio = [1.0]\nK = [[1, 1, 1, 0]]',
+        "no K": 'u_ratio = [1.0]',
+        "text": 'u_ratio = ["fast"]\nK = [[1, 1, 1, 1e-4]]',
+        "zero": 'u_ratio = [0.0, 1.0]\nK = [[1, 1, 1, 1e-4], [1, 1, 1, 1e-4]]',
+    }
+    for name, body in bad.items():
+        p = tmp_path / f"bad-{name.replace(' ', '_')}.toml"
+        p.write_text(text + f'\n[controller]\ntype = "scheduled"\n{body}\n')
+        with pytest.raises(InputError):
+            load(p)
+        r = cli("crossings", str(p))
+        assert r.code == 2 and "Traceback" not in r.err and len(r.err.strip().splitlines()) == 1, (name, r.err)
+
+
+def test_analyses_that_take_fixed_gains_refuse_a_schedule_in_one_line(tmp_path, scheduled, cli):
+    text = (DESIGNS / "suboff-baseline.toml").read_text()
+    t = scheduled.controller.table()
+    p = tmp_path / "s.toml"
+    p.write_text(text + f'\n[controller]\ntype = "scheduled"\nu_ratio = {list(t["u_ratio"])}\nK = {t["K"]}\n')
+    for args in (["map"], ["cycles"], ["tolerance"], ["crossings", "--tc", "6"]):
+        out = tmp_path / "o.json"
+        r = cli(*args[:1], str(p), *args[1:], "--json", str(out))
+        assert r.code == 2 and "scheduled on speed" in r.err and len(r.err.strip().splitlines()) == 1, (args, r.err)
+        assert not out.exists()
+    r = cli("crossings", str(p), "--json", "-")
+    assert r.code == 0, r.err
+    assert r.json()["design"]["controller"]["type"] == "scheduled"
