@@ -157,3 +157,45 @@ def test_analyses_that_take_fixed_gains_refuse_a_schedule_in_one_line(tmp_path, 
     r = cli("crossings", str(p), "--json", "-")
     assert r.code == 0, r.err
     assert r.json()["design"]["controller"]["type"] == "scheduled"
+
+
+@pytest.fixture(scope="module")
+def lqr_schedule():
+    """The LQR design's gains, scaled by 1 + 0.2 (U/U0 - 1) at three knots."""
+    d = load_design(DESIGNS / "suboff-lqr.toml")
+    K = design_gains(d)
+    knots = (0.5, 1.0, 1.5)
+    return d, replace(d, controller=Scheduled(u_ratio=knots, K=tuple(tuple(float(k) for k in K * (1 + 0.2 * (u - 1)))
+                                                                       for u in knots)))
+
+
+def test_the_robustness_proof_of_one_knot_is_that_of_the_fixed_gains(lqr_schedule):
+    from workbench.linear.robust import robust_interval
+
+    d, _ = lqr_schedule
+    one = replace(d, controller=Scheduled(u_ratio=(1.0,), K=(tuple(float(k) for k in design_gains(d)),)))
+    a, b = (robust_interval(x, coefficients=["M_w", "M_q"]) for x in (one, d))
+    assert a.proven_interval == b.proven_interval and a.worst_found == b.worst_found
+
+
+def test_the_robustness_proof_of_a_schedule_holds_piece_by_piece(lqr_schedule):
+    """Over the pieces of a schedule: a box of one point gives the exact nominal interval
+    (to 1e-9), and 200 vehicles of the box at speeds of the proven interval, across the
+    knots, are stable by the eigenvalues of their own loop with the gains of that speed."""
+    from workbench.linear.robust import robust_interval
+
+    _, s = lqr_schedule
+    names = ["M_w", "M_q", "Z_delta", "M_delta"]
+    point = robust_interval(s, coefficients=names, scale=0.0, gap=1e-10)
+    nominal = find_crossings(s).stable_interval()
+    assert point.proven_interval[0] == pytest.approx(nominal[0], abs=1e-9)
+    r = robust_interval(s, coefficients=names)
+    assert r.status == "proven" and r.gap <= 0.005
+    lo, hi = r.proven_interval
+    rng = np.random.default_rng(7)
+    box = {n: (a, b) for n, a, b in r.box}
+    for i in range(200):
+        u = float(rng.uniform(lo, hi)) if i % 4 else float(rng.choice([0.5, 1.0, 1.5, lo, hi]))
+        mu = {n: float(rng.uniform(*box[n]) if i % 3 else box[n][rng.integers(2)]) for n in names}
+        v = replace(s, vehicle=s.vehicle.scaled(mu))
+        assert np.max(closed_loop_eigenvalues(v, u).real) < 0, (u, mu)

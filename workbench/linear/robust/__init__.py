@@ -36,11 +36,13 @@ import numpy as np
 
 from workbench.linear.robust.bound import Search, branch_and_bound, cell_bounds
 from workbench.linear.robust.pencil import Pencil, charpoly, conditions, matrices, max_real_eigenvalue, pencil
+from workbench.linear.robust.pieces import PencilPieces, pencil_pieces
 from workbench.model.design import Design
 from workbench.numerics.intervals import Dual, Interval
 
 __all__ = ["Pencil", "pencil", "charpoly", "conditions", "cell_bounds", "Search", "branch_and_bound", "matrices",
-           "max_real_eigenvalue", "RobustStability", "robust_interval", "SampledShare", "sampled_share"]
+           "max_real_eigenvalue", "RobustStability", "robust_interval", "SampledShare", "sampled_share", "PencilPieces",
+           "pencil_pieces"]
 
 
 # ----------------------------------------------------------------------------------------
@@ -49,7 +51,8 @@ __all__ = ["Pencil", "pencil", "charpoly", "conditions", "cell_bounds", "Search"
 
 def _vehicle_interval(design: Design, K, names, mu, window) -> tuple[float, float] | None:
     """The exact stable interval around U0 (U/U0, ends at the window's edges) of the
-    vehicle with multipliers ``mu``, flown with the gains K; None if unstable at U0."""
+    vehicle with multipliers ``mu``, flown with the gains K (None: the design's own, a
+    schedule); None if unstable at U0."""
     from dataclasses import replace
 
     from workbench.linear.crossings import find_crossings
@@ -61,7 +64,7 @@ def _vehicle_interval(design: Design, K, names, mu, window) -> tuple[float, floa
     return (window[0] if iv[0] is None else iv[0], window[1] if iv[1] is None else iv[1])
 
 
-def _shifted_interval(pc: Pencil, mu, window, n: int = 400) -> tuple[float, float] | None:
+def _shifted_interval(pcs: PencilPieces, mu, window, n: int = 400) -> tuple[float, float] | None:
     """The interval around U0 (U/U0) where every eigenvalue of the (shifted) pencil of the
     vehicle ``mu`` has a negative real part: a grid of ``n`` speeds, each end bisected to
     1e-10 on the eigenvalues (the decay mode, where the exact crossings do not apply)."""
@@ -69,7 +72,7 @@ def _shifted_interval(pc: Pencil, mu, window, n: int = 400) -> tuple[float, floa
 
     def ok(u):
         u = np.atleast_1d(u)
-        return max_real_eigenvalue(pc, u, np.repeat(mu, len(u), axis=1)) < 0
+        return pcs.max_real_eigenvalue(u, np.repeat(mu, len(u), axis=1)) < 0
 
     if not ok(1.0)[0]:
         return None
@@ -126,7 +129,7 @@ class _Worst:
             self.hi, self.hi_mu = float(iv[1]), np.array(mu, dtype=float)
 
 
-def _search(interval_of, pc: Pencil, box_lo, box_hi, window, worst: _Worst, rounds: int = 1) -> None:
+def _search(interval_of, pcs: PencilPieces, box_lo, box_hi, window, worst: _Worst, rounds: int = 1) -> None:
     """Search the box for the vehicles with the narrowest stable interval around U0: the
     vertices first (by eigenvalues on a grid of speeds, the most promising refined
     exactly), then coordinate by coordinate from the worst ones."""
@@ -135,7 +138,7 @@ def _search(interval_of, pc: Pencil, box_lo, box_hi, window, worst: _Worst, roun
     for grid in (np.linspace(1.0, window[1], 97)[1:], np.linspace(1.0, window[0], 97)[1:]):
         u = np.repeat(grid, nv)
         mu = np.tile(V, len(grid))
-        unstable = (max_real_eigenvalue(pc, u, mu) > 0).reshape(len(grid), nv)
+        unstable = (pcs.max_real_eigenvalue(u, mu) > 0).reshape(len(grid), nv)
         first = np.where(unstable.any(axis=0), np.argmax(unstable, axis=0), len(grid))
         for j in np.argsort(first, kind="stable")[:6]:
             iv = interval_of(V[:, j])
@@ -412,7 +415,7 @@ def sampled_share(design: Design, *, draws: int = 20_000, seed: int = 0, u_ratio
 
     names, lo, hi = _box(design, coefficients, scale, bands)
     mu = np.random.default_rng(seed).uniform(lo[:, None], hi[:, None], (len(names), int(draws)))
-    pc = pencil(design, names, Loop.of(design).gains)
+    pc = pencil_pieces(Loop.of(design), names).at(float(u_ratio))
     u = Interval.of(np.full(int(draws), float(u_ratio)))
     conds = [c.value if isinstance(c, Dual) else c for c in conditions(charpoly(pc, u, [Interval.of(m) for m in mu]))]
     good = np.all([c.lo > 0 for c in conds], axis=0)
@@ -464,17 +467,17 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
 
     t0 = time.perf_counter()
     lp = Loop.of(design)
-    K = lp.gains
+    K = None if lp.schedule is not None else lp.gains  # a schedule: each vehicle flies the design's schedule
     names, box_lo, box_hi = _box(design, coefficients, scale, bands)
     window = tuple(float(x) for x in (u_ratio_range or design.u_ratio_range))
     box = tuple((k, float(a), float(b)) for k, a, b in zip(names, box_lo, box_hi, strict=True))
     if not (np.isfinite(decay) and decay >= 0):
         raise InputError("must be a finite number >= 0 (1/s)", key="decay", value=decay)
-    pc = pencil(design, names, K, decay=decay, decay_per_u=decay_per_u)
+    pcs = pencil_pieces(lp, names, decay=decay, decay_per_u=decay_per_u)
 
     def interval_of(mu):  # a vehicle's interval: exact crossings, or the shifted eigenvalues with a decay
         if decay:
-            return _shifted_interval(pc, mu, window)
+            return _shifted_interval(pcs, mu, window)
         return _vehicle_interval(design, K, names, mu, window)
 
     if decay:
@@ -493,10 +496,10 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
     cells = 0
     # U0 first: the vertices by eigenvalues, then the proof over the box at U0
     V = _vertices(box_lo, box_hi)
-    re = max_real_eigenvalue(pc, np.ones(V.shape[1]), V)
+    re = pcs.max_real_eigenvalue(np.ones(V.shape[1]), V)
     cand = V[:, [int(np.argmax(re))]] if np.max(re) > 0 else None
     if cand is None:
-        s0 = branch_and_bound(pc, np.r_[1.0, box_lo], np.r_[1.0, box_hi], max_cells=max_cells)
+        s0 = pcs.prove(np.r_[1.0, box_lo], np.r_[1.0, box_hi], max_cells=max_cells)
         cells += s0.cells
         if s0.counterexamples.shape[1]:
             cand = s0.counterexamples[1:]
@@ -504,16 +507,16 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
             return done("not_resolved", proven_interval=None, worst_found=None, counterexample=None,
                         worst_vehicles={}, cells=cells, reason=f"the proof at U0 did not finish in {max_cells} cells")
     if cand is not None:
-        cex = _counterexample(pc, names, cand, 1.0)
+        cex = _counterexample(pcs.at(1.0), names, cand, 1.0)
         return done("not_robust_at_U0", proven_interval=None, worst_found=None, counterexample=cex,
                     worst_vehicles={}, cells=cells)
     worst = _Worst(lo=window[0], lo_mu=None, hi=window[1], hi_mu=None)
     if nominal is not None:
         worst.offer(nominal, np.ones(len(names)))
-    _search(interval_of, pc, box_lo, box_hi, window, worst)
+    _search(interval_of, pcs, box_lo, box_hi, window, worst)
     proven = []
     for side in (1, -1):
-        to, n = _prove_side(pc, side, worst, window, box_lo, box_hi, gap, max_cells, interval_of)
+        to, n = _prove_side(pcs, side, worst, window, box_lo, box_hi, gap, max_cells, interval_of)
         proven.append(to)
         cells += n
     wv = {}
@@ -524,7 +527,7 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
                 counterexample=None, worst_vehicles=wv, cells=cells)
 
 
-def _prove_side(pc: Pencil, side: int, worst: _Worst, window, box_lo, box_hi, gap: float, max_cells: int,
+def _prove_side(pcs: PencilPieces, side: int, worst: _Worst, window, box_lo, box_hi, gap: float, max_cells: int,
                 interval_of) -> tuple[float, int]:
     """Prove one side from U0 toward the worst end found (``gap`` inside it); a
     counterexample the search missed moves that end, and the proof runs again.
@@ -537,7 +540,7 @@ def _prove_side(pc: Pencil, side: int, worst: _Worst, window, box_lo, box_hi, ga
         target = max(target, 1.0) if side > 0 else min(target, 1.0)
         lo = np.r_[1.0 if side > 0 else target, box_lo]
         hi = np.r_[target if side > 0 else 1.0, box_hi]
-        s = branch_and_bound(pc, lo, hi, side=side, max_cells=max_cells)
+        s = pcs.prove(lo, hi, side=side, max_cells=max_cells)
         cells += s.cells
         if not s.counterexamples.shape[1]:
             break

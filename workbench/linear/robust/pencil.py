@@ -39,7 +39,7 @@ class Pencil:
     N: dict
 
 
-def pencil(design: Design, names, K, *, decay: float = 0.0, decay_per_u: bool = False) -> Pencil:
+def pencil(design: Design, names, K, *, K1=None, decay: float = 0.0, decay_per_u: bool = False) -> Pencil:
     """The closed loop E x' = N(U) x of ``design`` with fixed gains ``K``, its entries
     affine in the multipliers of the coefficients ``names``.
 
@@ -56,6 +56,8 @@ def pencil(design: Design, names, K, *, decay: float = 0.0, decay_per_u: bool = 
         other coefficient keeps its nominal value.
     K : array_like
         Gains (SI, delta = -K x): 4, or 5 with integral action.
+    K1 : array_like, optional
+        Their slope per unit U/U0 (one piece of a gain schedule: K + u K1); default 0.
     decay : float
         sigma (1/s): the decay every pole must have (0: stability).
     decay_per_u : bool
@@ -72,6 +74,7 @@ def pencil(design: Design, names, K, *, decay: float = 0.0, decay_per_u: bool = 
     h, L, U0 = v.half_rho, v.L, design.U0
     x_G, z_GB, s, alpha = v.x_B + design.x_GB, design.z_GB, design.plane_scale, design.alpha
     K = np.asarray(K, dtype=float)
+    K1 = np.zeros_like(K) if K1 is None else np.asarray(K1, dtype=float)
     n = len(K)
 
     def c(name, value):  # a nominal coefficient, scaled by its multiplier if it is a variable
@@ -99,10 +102,11 @@ def pencil(design: Design, names, K, *, decay: float = 0.0, decay_per_u: bool = 
     if n == 5:
         E[(4, 4)] = [(0, -1, 1.0)]
         N[(4, 3)] = [(0, -1, 1.0)]
-    for j in range(n):  # the planes: - (Z_delta, M_delta) U^2 K_j in column j
-        if K[j] != 0.0:
-            N[(1, j)] = N.get((1, j), []) + times(Z_d, -K[j] * U0**2, 2)
-            N[(2, j)] = N.get((2, j), []) + times(M_d, -K[j] * U0**2, 2)
+    for j in range(n):  # the planes: - (Z_delta, M_delta) U^2 (K_j + u K1_j) in column j
+        for power, k in ((2, K[j]), (3, K1[j])):
+            if k != 0.0:
+                N[(1, j)] = N.get((1, j), []) + times(Z_d, -k * U0**2, power)
+                N[(2, j)] = N.get((2, j), []) + times(M_d, -k * U0**2, power)
     if decay:
         for key, terms in E.items():
             N[key] = N.get(key, []) + times(terms, float(decay), 1 if decay_per_u else 0)
