@@ -60,8 +60,10 @@ def _cmd_simulate(args, design) -> dict:
     if abs(x0[3]) >= args.depth_limit:
         raise InputError(f"initial |z| must be below the depth limit {args.depth_limit:g} m",
                          source="--disturbance", value=args.disturbance)
+    if args.speed_profile is not None:
+        return _fly(args, design, x0)
     try:
-        r = simulate(design, args.u_ratio, T_C=args.tc, x0=x0, duration=args.duration,
+        r = simulate(design, 1.0 if args.u_ratio is None else args.u_ratio, T_C=args.tc, x0=x0, duration=args.duration,
                      drag=not args.no_drag, depth_limit=args.depth_limit)
     except InputError as exc:
         if exc.key == "duration":
@@ -69,6 +71,20 @@ def _cmd_simulate(args, design) -> dict:
         if exc.key == "x0":
             raise InputError(exc.reason, source="--disturbance", value=args.disturbance) from None
         raise
+    _show(args, r.text(), lambda: r.plot().figure)
+    return r.to_dict(series=args.series)
+
+
+def _fly(args, design, x0) -> dict:
+    """``simulate --speed-profile``: the nonlinear model through the speed changes."""
+    from workbench.timedomain.profile import fly_profile, parse_speed_profile
+
+    for given, option in ((args.u_ratio, "--u-ratio"), (args.tc, "--tc")):
+        if given is not None:
+            raise InputError("a speed profile sets the speed, and flies the design's own gains; give one or the "
+                             "other", source=option, value=given)
+    profile = parse_speed_profile(args.speed_profile, design.U0)
+    r = fly_profile(design, profile, x0=x0, hold=args.duration, drag=not args.no_drag, depth_limit=args.depth_limit)
     _show(args, r.text(), lambda: r.plot().figure)
     return r.to_dict(series=args.series)
 

@@ -138,8 +138,12 @@ def _parser() -> argparse.ArgumentParser:
 
     s_ = sub.add_parser("simulate", help="nonlinear simulation at one speed ratio")
     _common(s_)
-    s_.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), default=1.0, metavar="R",
+    s_.add_argument("--u-ratio", type=_float("--u-ratio", 10.0), metavar="R",
                     help="speed ratio U/U0 (default 1, as for eig)")
+    s_.add_argument("--speed-profile", metavar="FROM:TO:RATE[,...]",
+                    help="fly through speed changes instead of at one speed: segments from U/U0 to U/U0 at RATE "
+                         "m/s^2 (TO:RATE continues from the last), e.g. 0.35:2.0:0.05,0.35:0.05; --duration is "
+                         "then the time held at the last speed")
     _tc(s_)
     s_.add_argument("--disturbance", default=f"w={W0:g}", metavar="STATE=VALUE[,...]",
                     help=f"initial disturbance, e.g. w={W0:g} (m/s, the paper's) or theta=0.1,z=1 "

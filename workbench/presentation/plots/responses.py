@@ -136,6 +136,42 @@ def plot_time_history(sim, axes=None):
     return axes
 
 
+def plot_profile(run, axes=None):
+    """A flight through a speed profile: U/U0, pitch (deg), depth error (m) and the plane
+    angle (deg, with the saturation) against time; the Axes.
+
+    Parameters
+    ----------
+    run : ProfileRun
+        The flight (:func:`workbench.timedomain.profile.fly_profile`).
+    axes : sequence of 4 Axes, optional
+        One per panel (default a new figure).
+
+    Returns
+    -------
+    sequence of matplotlib.axes.Axes
+        The panels.
+    """
+    if axes is None:
+        fig, axes = plt.subplots(4, 1, figsize=(7.5, 7.5), sharex=True, layout="constrained")
+    series = [(run.u_ratio, "U / U0"), (np.degrees(run.x[0]), "theta (deg)"), (run.x[3], "z (m)"),
+              (np.degrees(run.delta), "delta' (deg)")]
+    for ax, (y, lab) in zip(axes, series, strict=True):
+        ax.plot(run.t, y, lw=0.9, color="#1f5fb4")
+        ax.set_ylabel(lab)
+        ax.grid(True, lw=0.3)
+    sat = np.degrees(run.design.delta_sat)
+    for s in (sat, -sat):
+        axes[3].axhline(s, color="#d62728", lw=0.8, ls="--")
+    for ax in axes:
+        ax.axvspan(run.profile.duration, run.t[-1], color="0.93", zorder=0)
+    axes[-1].set_xlabel("time (s)")
+    gains = "scheduled gains" if run.scheduled else "fixed gains"
+    axes[0].set_title(f"{run.design.name} through a speed profile ({gains}): {run.outcome.replace('_', ' ')}"
+                      + (f" ({run.departure})" if run.departure else ""), fontsize=10)
+    return axes
+
+
 def plot_amplitude_response(resp, ax=None):
     """Pitch amplitude against U/U0 (the paper's Fig. 5): equilibria, cycles from
     simulation and from the orbit solver, and the normal-form predictions.
