@@ -16,7 +16,7 @@ from itertools import permutations
 import numpy as np
 
 __all__ = ["pmul", "peval", "pder", "hurwitz_h", "hurwitz_monomials", "lienard_chipart", "hurwitz_values",
-           "hurwitz_poly", "hopf_omega2", "permutation_sign", "delta3_quartic"]
+           "hurwitz_poly", "hopf_omega2", "permutation_sign", "delta3_quartic", "bernstein_coefficients"]
 
 
 def permutation_sign(perm) -> int:
@@ -321,3 +321,38 @@ def hopf_omega2(cv: np.ndarray) -> np.ndarray:
             r = np.nan_to_num(rel(x), nan=np.inf)
             return np.where(r[1] < r[0], x[1], x[0])
     raise ValueError("4 or 5 states")
+
+
+def bernstein_coefficients(a: list) -> list:
+    """The Bernstein coefficients on [0, 1] of the polynomial sum_j a_j t^j.
+
+    p(t) = sum_i b_i C(n, i) t^i (1 - t)^(n - i) with b_i = sum_(j <= i) C(i, j) / C(n, j) a_j:
+    a convex combination of the b_i at every t in [0, 1], so a matrix polynomial whose
+    every Bernstein coefficient is negative definite is negative definite on all of
+    [0, 1] (the sufficient test the scheduled synthesis imposes as LMIs).  The a_j may
+    be numbers, arrays or linear expressions (cvxpy's): only sums and products by
+    numbers are taken.
+
+    Parameters
+    ----------
+    a : list
+        Monomial coefficients a_0..a_n (None for a zero one).
+
+    Returns
+    -------
+    list
+        b_0..b_n.
+    """
+    from math import comb
+
+    n = len(a) - 1
+    out = []
+    for i in range(n + 1):
+        b = None
+        for j in range(i + 1):
+            if a[j] is None:
+                continue
+            t = a[j] * (comb(i, j) / comb(n, j))
+            b = t if b is None else b + t
+        out.append(b)
+    return out

@@ -17,7 +17,8 @@ __all__ = ["Explicit", "PROVENANCE_KEYS"]
 #: Keys of ``[controller.provenance]``: where explicit gains came from (written by
 #: ``workbench optimize --save``), each with its type.
 PROVENANCE_KEYS = {"method": str, "from": str, "from_sha256": str, "workbench": str, "date": str,
-                   "certified": list, "verified": list, "objective": str}
+                   "certified": list, "verified": list, "objective": str, "rate_m_s2": float, "box": str,
+                   "decay_per_length": float}
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,10 @@ def _provenance(table, *, src: str) -> tuple:
         key = f"controller.provenance.{k}"
         if PROVENANCE_KEYS[k] is str:
             out.append((k, as_str(v, source=src, key=key)))
+        elif PROVENANCE_KEYS[k] is float:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v) or v < 0:
+                raise InputError("must be a finite number >= 0", source=src, key=key, value=v)
+            out.append((k, float(v)))
         else:
             ok = isinstance(v, list) and len(v) == 2 and all(
                 isinstance(x, (int, float)) and not isinstance(x, bool) and _finite(x) for x in v)

@@ -25,6 +25,11 @@ def _cmd_optimize(args, design) -> dict:
 
     for opt, name in ((args.save, "--save"), (args.save_direct, "--save-direct")):
         _check_output(opt, option=name, formats=(".toml",))
+    if args.schedule:
+        return _optimize_schedule(args, design)
+    if args.robust:
+        raise InputError("needs --schedule (the fixed-gain search is robust over speed, not the coefficients)",
+                         source="--robust", value=True)
     if not 0 < args.lower < 1:
         raise InputError("must be between 0 and 1 (U_lo / U0)", source="--lower", value=args.lower)
     x0 = _parse_disturbance(args.disturbance)
@@ -44,6 +49,40 @@ def _cmd_optimize(args, design) -> dict:
     if args.save and args.json_path != "-":
         _after_commit(f"optimised design written to {args.save}")
     return r.to_dict()
+
+
+def _optimize_schedule(args, design) -> dict:
+    """``optimize --schedule``: a scheduled autopilot over the envelope, certified and verified."""
+    import math
+
+    from workbench.synthesis.schedule import ScheduleRequirements, design_schedule, write_schedule
+
+    if args.save_direct:
+        raise InputError("the scheduled synthesis has no direct search", source="--save-direct", value=args.save_direct)
+    try:
+        lo, hi = (float(x) for x in args.envelope.split(","))
+    except ValueError:
+        raise InputError("expected LO,HI (U/U0), e.g. 0.35,2.0", source="--envelope", value=args.envelope) from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < 1 < hi <= 10):
+        raise InputError("must hold U0: 0 < LO < 1 < HI <= 10 (U/U0)", source="--envelope", value=args.envelope)
+    x0 = _parse_disturbance(args.disturbance)
+    if not any(x0):
+        raise InputError("the disturbance must not be zero", source="--disturbance", value=args.disturbance)
+    req = ScheduleRequirements(envelope=(lo, hi), decay_per_length=args.decay_per_length,
+                               damping_deg=75.0 if args.damping is None else args.damping,
+                               delta_max=design.delta_sat if args.delta_max is None else math.radians(args.delta_max),
+                               disturbance=tuple(float(v) for v in x0), rate=args.rate, robust=args.robust)
+    if args.robust and not any(b > 0 for _, b in design.vehicle.bands):
+        raise InputError("the vehicle file gives no coefficient band to be robust to", source="--robust", value=True)
+    r = design_schedule(design, req)
+    saved = bool(args.save and r.certified)
+    if saved:
+        write_schedule(r, args.save)
+    _show(args, r.text(), lambda: r.plot().figure)
+    if args.save and args.json_path != "-":
+        _after_commit(f"scheduled design written to {args.save}" if saved else
+                      f"no schedule was certified: nothing written to {args.save}")
+    return {**r.to_dict(), "saved": args.save if saved else None}
 
 
 def _cmd_compare(args, _design) -> dict:

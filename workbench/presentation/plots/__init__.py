@@ -47,6 +47,7 @@ from workbench.presentation.plots.synthesis import (  # noqa: F401
     plot_optimization,
     plot_responses,
     plot_robust,
+    plot_schedule,
     plot_stable_intervals,
     plot_sweep,
 )

@@ -203,3 +203,49 @@ def plot_robust(r, ax=None):
     ax.legend(fontsize=7.5, loc="lower right")
     ax.grid(True, axis="x", lw=0.3)
     return ax
+
+
+def plot_schedule(r, axes=None):
+    """A scheduled autopilot: each gain along U/U0 (relative to its value at U0, knots
+    marked) and the nominal loop's slowest decay against the requirement; the Axes.
+
+    Parameters
+    ----------
+    r : ScheduleResult
+        The result of :func:`workbench.synthesis.schedule.design_schedule`.
+    axes : sequence of 2 Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    sequence of matplotlib.axes.Axes
+        The two panels.
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        _, axes = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True, layout="constrained")
+    lo, hi = r.requirements.envelope
+    if r.knots:
+        K = np.array(r.K)
+        k1 = np.array([np.interp(1.0, r.knots, K[:, j]) for j in range(K.shape[1])])
+        for j, name in enumerate(["K_theta", "K_w", "K_q", "K_z"]):
+            axes[0].plot(r.knots, K[:, j] / k1[j], marker="o", ms=4, lw=1.1, label=f"{name} / {name}(U0)")
+        axes[0].legend(fontsize=7.5, ncol=2)
+    axes[0].set_ylabel("gain / gain at U0")
+    axes[0].grid(True, lw=0.3)
+    axes[1].plot(r.u_ratio, r.decay, color="#1f5fb4", lw=1.2, label="slowest decay, nominal loop")
+    axes[1].plot(r.u_ratio, r.decay_required, color="#d62728", lw=1.0, ls="--",
+                 label=f"required: {r.requirements.decay_per_length:g} (U/U0) / T_C")
+    axes[1].set_ylabel("decay (1/s)")
+    axes[1].set_xlabel("speed ratio U / U0")
+    axes[1].set_xlim(lo, hi)
+    axes[1].grid(True, lw=0.3)
+    axes[1].legend(fontsize=7.5)
+    for ax in axes:
+        for u in r.knots:
+            ax.axvline(u, color="0.75", lw=0.6, zorder=0)
+    ok = r.verification.get("passed") if r.verification else None
+    axes[0].set_title(f"{r.design.name}: gains scheduled on speed ({len(r.knots)} knots; "
+                      f"{'verified' if ok else 'not verified' if ok is not None else 'not checked'})", fontsize=10)
+    return axes
