@@ -114,3 +114,20 @@ def test_the_shipped_robust_schedule_is_what_its_provenance_says():
     assert p["status"] == "proven" and p["proven_interval"] == [0.35, 2.0]
     assert rate_certificate(reduced_model(d), d.controller.u_ratio, np.array(d.controller.K), (0.35, 2.0),
                             rate_max=0.05) == 0.05
+
+
+def test_compare_puts_the_schedule_beside_fixed_gains_across_the_envelope(cli):
+    """compare --envelope: the paper's fixed gains depart above 1.05 U0 and on the ramp;
+    the shipped schedule converges at every speed and returns from the ramp; the
+    schedule has no map (no T_C' family) and says so with nulls, not NaN."""
+    r = cli("compare", str(DESIGNS / "suboff-baseline.toml"), str(DESIGNS / "suboff-scheduled.toml"), "--envelope",
+            "--json", "-")
+    assert r.code == 0, r.err
+    d = json.loads(r.out)
+    base, sch = d["summaries"]
+    assert d["maps"][1] is None and sch["region_I_fraction"] is None and sch["controller_type"] == "scheduled"
+    assert base["envelope"]["ramp"]["outcome"] == "departed"
+    assert sch["envelope"]["ramp"]["outcome"] == "returned"
+    assert all(row["outcome"] == "converged" and row["decay"] > 0 for row in sch["envelope"]["speeds"])
+    assert [row["u_ratio"] for row in sch["envelope"]["speeds"]] == [0.35, 0.5, 1.0, 1.5, 2.0]
+    assert any(row["outcome"] == "departed" for row in base["envelope"]["speeds"])

@@ -12,7 +12,6 @@ from workbench.bifurcation.maps import bifurcation_map
 from workbench.bifurcation.normal_form import with_normal_forms
 from workbench.linear.crossings import find_crossings
 from workbench.linear.maps import BifurcationMap
-from workbench.model.control_law import design_gains, nominal_poles
 from workbench.model.design import Design
 
 __all__ = ["DesignSummary", "Comparison", "compare", "summarize"]
@@ -42,6 +41,7 @@ class DesignSummary:
     response: tuple | None = None  # (t s, theta deg, z m, delta deg) after the standard disturbance, linear, at U0
     margins: dict | None = None  # the upper and lower ends' distance from U0, percent
     robust: dict | None = None  # the robustness proof over the coefficient bands (None: not computed)
+    envelope: dict | None = None  # across the speed envelope (None: not computed)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "K": list(self.K),
@@ -49,13 +49,14 @@ class DesignSummary:
                 "stable_interval": None if self.stable_interval is None else list(self.stable_interval),
                 "stable_interval_status": self.stability_status,
                 "stable_interval_reason": self.stability_reason,
-                "region_I_fraction": self.region_I_fraction, "bounding_crossings": list(self.bounds),
+                "region_I_fraction": _num(self.region_I_fraction), "bounding_crossings": list(self.bounds),
                 "peak_deflection_deg": _num(self.peak_deflection_deg),
                 "controller_type": self.controller_type,
                 "margins_pct": self.margins,
                 "peak_depth_error": _num(self.peak_depth_error),
                 "steady_depth_error": _num(self.steady_depth_error),
-                "offset_force": _num(self.offset_force), "tolerance": self.tolerance, "robust": self.robust}
+                "offset_force": _num(self.offset_force), "tolerance": self.tolerance, "robust": self.robust,
+                "envelope": self.envelope}
 
 
 def _num(v):
@@ -66,7 +67,8 @@ def _num(v):
 COMPARE_TOLERANCE_SPEEDS = 8
 
 
-def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False, robust: bool = False) -> DesignSummary:
+def summarize(design: Design, bmap: BifurcationMap | None, *, tolerance: bool = False, robust: bool = False,
+              envelope: bool = False) -> DesignSummary:
     """The comparison row of one design.
 
     With ``tolerance``, also the smallest pitch and heave disturbance not rejected over its
@@ -78,13 +80,17 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False, 
     ----------
     design : Design
         The design.
-    bmap : BifurcationMap
-        Its map (gives the region I fraction).
+    bmap : BifurcationMap or None
+        Its map (gives the region I fraction); None for a gain schedule, whose family
+        over T_C' is not defined.
     tolerance : bool
         Also the disturbance tolerance.
     robust : bool
         Also the robustness proof over the vehicle file's coefficient bands
         (:func:`workbench.linear.robust.robust_interval`: seconds).
+    envelope : bool
+        Also :func:`envelope_summary` (decay and simulated disturbances across the speed
+        envelope, and a speed ramp).
 
     Returns
     -------
@@ -94,10 +100,12 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False, 
     """
     from workbench.linear.responses import peak_response, steady_depth_offset
     from workbench.model.dynamics import reduced_model
+    from workbench.model.loop import Loop
 
-    K = design_gains(design)
-    poles = nominal_poles(design)
-    cs, nfs = with_normal_forms(find_crossings(design, K=K))
+    lp = Loop.of(design)
+    K = np.array(lp.K)  # a schedule's gains at U0: the responses below are at U0
+    poles = lp.nominal_poles()
+    cs, nfs = with_normal_forms(find_crossings(lp))
     iv = cs.stable_interval()
     lo, hi = (None, None) if iv is None else iv
     bounds = []
@@ -111,15 +119,18 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False, 
     lr = linear_response(design, K, STANDARD_DISTURBANCE, n=800)
     response = None if lr is None else (lr[0], np.degrees(lr[1][0]), lr[1][3], np.degrees(lr[2]))
     force = OFFSET_FRACTION_OF_WEIGHT * reduced_model(design).W
-    frac = bmap.region_I_fraction()
+    frac = float("nan") if bmap is None else bmap.region_I_fraction()
     tol = None
-    if tolerance and iv is not None:
+    if tolerance and lp.schedule is not None:
+        tol = {"status": "not_computed", "reason": "the disturbance tolerance takes fixed gains"}
+    elif tolerance and iv is not None:
         from workbench.timedomain.tolerance import disturbance_tolerance
 
         t = disturbance_tolerance(design, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=RUN_DURATION, cycles=False, K=K)
         tol = {**t.smallest(), "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
     rob = _robust(design) if robust else None
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K), robust=rob,
+                         envelope=envelope_summary(design) if envelope else None,
                          nominal_poles=tuple(complex(p) for p in poles),
                          stable_interval=iv, stability_status=cs.stability.status,
                          stability_reason=cs.stability.reason, region_I_fraction=frac, bounds=tuple(bounds),
@@ -128,6 +139,49 @@ def summarize(design: Design, bmap: BifurcationMap, *, tolerance: bool = False, 
                          offset_force=force, tolerance=tol, response=response,
                          margins=None if iv is None else {"below_pct": None if iv[0] is None else 100 * (1 - iv[0]),
                                                           "above_pct": None if iv[1] is None else 100 * (iv[1] - 1)})
+
+
+#: The speeds (U/U0) and the ramp of ``compare --envelope``.
+ENVELOPE_SPEEDS = (0.35, 0.5, 1.0, 1.5, 2.0)
+ENVELOPE_RAMP = "0.35:2.0:0.05,0.35:0.05"
+
+
+def envelope_summary(design: Design, speeds=ENVELOPE_SPEEDS, ramp: str = ENVELOPE_RAMP) -> dict:
+    """The design across the speed envelope: at each speed the slowest decay (1/s, from
+    the eigenvalues with the gains of that speed) and the standard heave disturbance
+    (0.03 m/s) simulated by the nonlinear model (outcome, largest plane angle in deg and
+    depth error in m); and a speed ramp flown (:func:`~workbench.timedomain.profile.fly_profile`).
+
+    Parameters
+    ----------
+    design : Design
+        The design (fixed or scheduled gains).
+    speeds : sequence of float
+        U/U0.
+    ramp : str
+        The speed profile flown.
+
+    Returns
+    -------
+    dict
+        {"speeds": [{"u_ratio", "decay", "outcome", "peak_deflection_deg", "peak_depth_error"}],
+        "ramp": {"profile", "outcome", "extremes"}}
+    """
+    from workbench.linear.eigen import closed_loop_eigenvalues
+    from workbench.timedomain.profile import fly_profile
+    from workbench.timedomain.simulate import simulate
+
+    rows = []
+    for u in speeds:
+        decay = -float(np.max(closed_loop_eigenvalues(design, float(u)).real))
+        s = simulate(design, float(u), duration=RUN_DURATION, shorten=True)
+        rows.append({"u_ratio": float(u), "decay": decay, "outcome": s.outcome,
+                     "peak_deflection_deg": float(np.degrees(np.max(np.abs(s.delta)))),
+                     "peak_depth_error": float(np.max(np.abs(s.x[3])))})
+    r = fly_profile(design, ramp, hold=600.0, sample_dt=1.0)
+    return {"speeds": rows, "ramp": {"profile": ramp, "outcome": r.outcome, "extremes": r.extremes(),
+                                     "departure": r.departure},
+            "units": "u_ratio U/U0; decay 1/s (> 0 stable); deflection deg; depth error m"}
 
 
 def _robust(design: Design) -> dict:
@@ -151,7 +205,7 @@ class Comparison:
     def to_dict(self) -> dict:
         return {"designs": [d.to_dict() for d in self.designs],
                 "summaries": [s.to_dict() for s in self.summaries],
-                "maps": [m.to_dict() for m in self.maps]}
+                "maps": [None if m is None else m.to_dict() for m in self.maps]}
 
     def text(self) -> str:
         rows = []
@@ -164,20 +218,29 @@ class Comparison:
                         + (f"  no stable interval: {s.stability_reason}\n" if s.stable_interval is None else
                            f"  stable for U/U0 in [{_f(s.stable_interval[0])}, {_f(s.stable_interval[1])}]; "
                            f"bounded by {crit or 'nothing in range'}\n")
-                        + f"  region I: {100 * s.region_I_fraction:.1f} % of the map window; "
+                        + ("  region I: - (no T_C' family for a schedule); " if not np.isfinite(s.region_I_fraction)
+                           else f"  region I: {100 * s.region_I_fraction:.1f} % of the map window; ")
+                        +
                         f"peak plane deflection for w0 = 0.03 m/s: {s.peak_deflection_deg:.3g} deg\n"
                         f"  peak depth error for w0 = 0.03 m/s: {s.peak_depth_error:.3g} m; standing depth error "
                         f"under a heave force of 1 % of the weight ({s.offset_force:.0f} N): "
                         + (f"{abs(s.steady_depth_error):.2g} m (integral action)" if s.controller_type == "integral"
                            else f"{s.steady_depth_error:.3g} m (no integral action)")
                         + ("" if s.tolerance is None else "\n  disturbance " + _tol_text(s.tolerance))
-                        + ("" if s.robust is None else "\n  coefficient bands: " + _robust_text(s.robust)))
+                        + ("" if s.robust is None else "\n  coefficient bands: " + _robust_text(s.robust))
+                        + ("" if s.envelope is None else "\n" + _envelope_text(s.envelope)))
         return "\n".join(rows)
 
     def plot(self, ax=None):
         from workbench.presentation import plots
 
         return plots.ResultPlot.of(plots.plot_comparison(self, ax=ax))
+
+
+def _scheduled(d: Design) -> bool:
+    from workbench.model.controllers import Scheduled
+
+    return isinstance(d.controller, Scheduled) and not d.controller.fixed
 
 
 def _f(v):
@@ -194,15 +257,27 @@ def _robust_text(r: dict) -> str:
     return r.get("reason") or r["status"].replace("_", " ")
 
 
+def _envelope_text(e: dict) -> str:
+    cells = [f"{r['u_ratio']:g}: decay {r['decay']:.3g} 1/s, {r['outcome'].replace('_', ' ')}, plane "
+             f"{r['peak_deflection_deg']:.3g} deg" for r in e["speeds"]]
+    rp = e["ramp"]
+    return ("  across the envelope (U/U0): " + "; ".join(cells)
+            + f"\n  ramp {rp['profile']} (m/s^2): {rp['outcome'].replace('_', ' ')}"
+            + (f" ({rp['departure']})" if rp["departure"] else f", depth error up to {rp['extremes']['z_m']:.3g} m"))
+
+
 def _tol_text(t: dict) -> str:
     from workbench.timedomain.tolerance import smallest_text
 
+    if t.get("status") == "not_computed":
+        return f"tolerance: not computed ({t['reason']})"
     return smallest_text(t)
 
 
-@checked(designs=designs, levels=optional(integer(2, 20000)), regions=grid_or_flag, tolerance=flag, robust=flag)
+@checked(designs=designs, levels=optional(integer(2, 20000)), regions=grid_or_flag, tolerance=flag, robust=flag,
+         envelope=flag)
 def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, tolerance: bool = False,
-            robust: bool = False, progress=None) -> Comparison:
+            robust: bool = False, envelope: bool = False, progress=None) -> Comparison:
     """Maps and summaries of several designs (in the first design's map window).
 
     Parameters
@@ -217,6 +292,8 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
         Also each design's disturbance tolerance (nonlinear ensembles; seconds each).
     robust : bool
         Also each design's robustness proof over its coefficient bands (seconds each).
+    envelope : bool
+        Also each design across the speed envelope (:func:`envelope_summary`).
     progress : workbench.progress.Progress, optional
         Told of each design as it is summarised.
 
@@ -227,13 +304,14 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
     """
     designs = tuple(designs)
     d0 = designs[0]
-    maps = tuple(bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range,
-                                 u_ratio_range=d0.u_ratio_range, regions=regions) for d in designs)
+    maps = tuple(None if _scheduled(d) else  # a schedule has no family over T_C': no map
+                 bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range, u_ratio_range=d0.u_ratio_range,
+                                 regions=regions) for d in designs)
     if progress is not None:
         progress.begin(len(designs), "designs")
     summaries = []
     for d, m in zip(designs, maps, strict=True):
         if progress is not None:
             progress.step(d.name + (" (tolerance)" if tolerance else ""))
-        summaries.append(summarize(d, m, tolerance=tolerance, robust=robust))
+        summaries.append(summarize(d, m, tolerance=tolerance, robust=robust, envelope=envelope))
     return Comparison(designs=designs, maps=maps, summaries=tuple(summaries))

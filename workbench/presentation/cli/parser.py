@@ -228,6 +228,9 @@ def _parser() -> argparse.ArgumentParser:
     c2.add_argument("--robust", action="store_true",
                     help="also the speed interval proven for every vehicle within the coefficient bands (seconds "
                          "per design)")
+    c2.add_argument("--envelope", action="store_true",
+                    help="also across the speed envelope: decay, the standard disturbance simulated at 0.35, 0.5, "
+                         "1, 1.5 and 2 U0, and a ramp 0.35 -> 2 -> 0.35 U0 at 0.05 m/s^2 (about 20 s per design)")
 
     rp = sub.add_parser("report", help="the PDF design report (the main job)")
     rp.add_argument("designs", nargs="*", metavar="DESIGN",

@@ -92,7 +92,7 @@ def _cmd_compare(args, _design) -> dict:
     _check_output(args.figure, option="--figure", formats=FIGURE_FORMATS)
     designs = [load_design(p, args.overrides) for p in args.designs]
     with _progress() as bar:
-        cmp = compare(designs, tolerance=args.tolerance, robust=args.robust, progress=bar)
+        cmp = compare(designs, tolerance=args.tolerance, robust=args.robust, envelope=args.envelope, progress=bar)
     _show(args, cmp.text(), lambda: cmp.plot().figure)
     return cmp.to_dict()
 

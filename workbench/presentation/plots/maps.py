@@ -201,14 +201,15 @@ def plot_comparison(cmp, ax=None):
     colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
     # the reversal speed (a pitchfork) does not depend on the gains: where every design
     # has the same one it is drawn once, named so, instead of one line hiding another
-    pf = [[float(np.median(b.u_ratio)) for b in m.boundaries if b.kind == "pitchfork"] for m in cmp.maps]
-    shared = len(cmp.maps) > 1 and all(len(p) == len(pf[0]) and np.allclose(p, pf[0], rtol=0, atol=1e-9)
+    maps = [m for m in cmp.maps if m is not None]  # a schedule has no map
+    pf = [[float(np.median(b.u_ratio)) for b in m.boundaries if b.kind == "pitchfork"] for m in maps]
+    shared = len(maps) > 1 and all(len(p) == len(pf[0]) and np.allclose(p, pf[0], rtol=0, atol=1e-9)
                                        for p in pf)
     n_designs = len(cmp.designs)
     for n, (d, m, s) in enumerate(zip(cmp.designs, cmp.maps, cmp.summaries, strict=True)):
         col, ls = colours[n % len(colours)], styles[n % len(styles)]
         first = True
-        for b in m.boundaries:
+        for b in (() if m is None else m.boundaries):
             if b.kind == "pitchfork" and shared:
                 if n == 0:
                     ax.plot(b.u_ratio, b.T_C, ls="--", color="black", lw=1.6, gid=f"all:{b.label}",
@@ -218,22 +219,27 @@ def plot_comparison(cmp, ax=None):
                     label=d.name if first else None)
             first = False
         if first:  # no curve of its own in the window: still in the legend, and why
-            ax.plot([], [], ls=ls, color=col, lw=1.5, label=f"{d.name} (no boundary in the window"
-                    + (" but the shared P)" if shared else ")"))
+            why = ("gains scheduled on speed: no T_C' family" if m is None else
+                   "no boundary in the window" + (" but the shared P" if shared else ""))
+            ax.plot([], [], ls=ls, color=col, lw=1.5, label=f"{d.name} ({why})")
         if s.stable_interval is None:  # unstable at U0 or not resolved: no bar
             ax.plot([1.0], [d.T_C], marker="X", ms=10, color=col, mec="black", ls="none")
             continue
         lo, hi = s.stable_interval
-        lo = m.u_ratio_range[0] if lo is None else lo
-        hi = m.u_ratio_range[1] if hi is None else hi
+        window = d.u_ratio_range if m is None else m.u_ratio_range
+        lo = window[0] if lo is None else lo
+        hi = window[1] if hi is None else hi
         # every bar on its design's own T_C' (widths decreasing, so each shows over the last)
         ax.plot([lo, hi], [d.T_C] * 2, color=col, lw=3 + 3 * (n_designs - 1 - n), alpha=0.45,
                 solid_capstyle="butt", gid=f"{d.name}:stable")
         ax.plot([1.0], [d.T_C], marker="*", ms=12, color=col, mec="black", ls="none", zorder=5)
-    m0 = cmp.maps[0]
     ax.plot([], [], color="0.5", lw=4, alpha=0.35, label="stable interval at the design T_C'")
-    ax.set_xlim(*m0.u_ratio_range)
-    ax.set_ylim(m0.T_C_levels[0], m0.T_C_levels[-1])
+    if maps:
+        ax.set_xlim(*maps[0].u_ratio_range)
+        ax.set_ylim(maps[0].T_C_levels[0], maps[0].T_C_levels[-1])
+    else:
+        ax.set_xlim(*cmp.designs[0].u_ratio_range)
+        ax.set_ylim(*cmp.designs[0].T_C_range)
     ax.set_xlabel("speed ratio U / U0")
     ax.set_ylabel("control time constant T_C' = T_C U0 / L")
     ax.set_title("design comparison: bifurcation boundaries", fontsize=10)
