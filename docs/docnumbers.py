@@ -25,7 +25,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ("README.md", "docs/nonlinear.md", "docs/synthesis.md", "docs/architecture.md", "docs/json.md",
-        "docs/conventions.md")
+        "docs/conventions.md", "docs/scheduling.md")
 MARKER = re.compile(r"<!--n:([A-Za-z0-9_]+)-->(.*?)<!--/n-->", re.S)
 
 
@@ -126,6 +126,27 @@ def _drag_laws():
 
 
 @cache
+def _schedules():
+    """The shipped schedule and the LQR across the envelope 0.35-2.0 U0: decay at 0.35 U0
+    (1/s) against the requirement, and the rate certificates (ceiling 100 m/s^2)."""
+    import workbench as wb
+    from workbench.linear.eigen import closed_loop_eigenvalues
+    from workbench.model.dynamics import reduced_model
+    from workbench.synthesis.rate import rate_certificate
+
+    lqr = wb.load_design(ROOT / "designs" / "suboff-lqr.toml")
+    sch = wb.load_design(ROOT / "designs" / "suboff-scheduled.toml")
+    env = (0.35, 2.0)
+    out = {"lqr_decay": -float(np.max(closed_loop_eigenvalues(lqr, 0.35).real)),
+           "need": 0.8 * 0.35 * lqr.U0 / (lqr.T_C * lqr.vehicle.L),
+           "lqr_rate": rate_certificate(reduced_model(lqr), [1.0], [wb.design_gains(lqr)], env, rate_max=100.0),
+           "sched_rate": rate_certificate(reduced_model(sch), sch.controller.u_ratio, np.array(sch.controller.K), env,
+                                          rate_max=100.0),
+           "knots": len(sch.controller.u_ratio)}
+    return out
+
+
+@cache
 def _sampled_share():
     """20,000 vehicles drawn independently and uniformly in the baseline's box, at U0."""
     import workbench as wb
@@ -163,6 +184,13 @@ def numbers() -> dict[str, str]:
     n["sweep_draws"] = str(draws)
     n["sweep_p_U0"] = f"{100 * pt['p_stable_U0']:.2f} %"
     n["sweep_p_U0_ci"] = f"{100 * a:.0f}-{100 * b:.0f} %"
+    sc = _schedules()
+    n["lqr_decay_035"] = f"{sc['lqr_decay']:.4f} 1/s"
+    n["req_decay_035"] = f"{sc['need']:.4f} 1/s"
+    n["lqr_rate"] = (f"at least {sc['lqr_rate']:g} m/s^2" if sc["lqr_rate"] >= 100.0 else
+                     f"{sc['lqr_rate']:.3g} m/s^2")
+    n["sched_rate"] = f"{sc['sched_rate']:.3g} m/s^2"
+    n["sched_knots"] = str(sc["knots"])
     sh = _sampled_share()
     n["sample_draws"] = f"{sh.draws:,}"
     n["sample_share"] = f"{100 * sh.share:.1f} +- {100 * sh.to_dict()['standard_error']:.1f} %"

@@ -62,7 +62,11 @@ def test_region_I_is_where_the_exact_hurwitz_test_says_stable(baseline):
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 
-@pytest.mark.parametrize("name", sorted(p.stem for p in DESIGNS.glob("*.toml")))
+#: the shipped designs with a T_C' family (a gain schedule has none, so no map or strips)
+MAPPED = sorted(p.stem for p in DESIGNS.glob("*.toml") if 'type = "scheduled"' not in p.read_text())
+
+
+@pytest.mark.parametrize("name", MAPPED)
 def test_every_shipped_designs_strips_agree_with_the_direct_count(name):
     d = load_design(DESIGNS / f"{name}.toml")
     T = np.linspace(*d.T_C_range, 12)

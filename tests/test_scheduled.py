@@ -149,11 +149,13 @@ def test_analyses_that_take_fixed_gains_refuse_a_schedule_in_one_line(tmp_path, 
     t = scheduled.controller.table()
     p = tmp_path / "s.toml"
     p.write_text(text + f'\n[controller]\ntype = "scheduled"\nu_ratio = {list(t["u_ratio"])}\nK = {t["K"]}\n')
-    for args in (["map"], ["cycles"], ["tolerance"], ["crossings", "--tc", "6"]):
+    for args in (["map"], ["report"], ["crossings", "--tc", "6"], ["eig", "--tc", "6"]):
         out = tmp_path / "o.json"
-        r = cli(*args[:1], str(p), *args[1:], "--json", str(out))
+        pdf = tmp_path / "r.pdf"
+        extra = ["-o", str(pdf)] if args[0] == "report" else ["--json", str(out)]
+        r = cli(*args[:1], str(p), *args[1:], *extra)
         assert r.code == 2 and "scheduled on speed" in r.err and len(r.err.strip().splitlines()) == 1, (args, r.err)
-        assert not out.exists()
+        assert not out.exists() and not pdf.exists()
     r = cli("crossings", str(p), "--json", "-")
     assert r.code == 0, r.err
     assert r.json()["design"]["controller"]["type"] == "scheduled"
@@ -199,3 +201,63 @@ def test_the_robustness_proof_of_a_schedule_holds_piece_by_piece(lqr_schedule):
         mu = {n: float(rng.uniform(*box[n]) if i % 3 else box[n][rng.integers(2)]) for n in names}
         v = replace(s, vehicle=s.vehicle.scaled(mu))
         assert np.max(closed_loop_eigenvalues(v, u).real) < 0, (u, mu)
+
+
+def test_the_vector_field_of_a_schedule_flies_the_gains_of_each_speed(scheduled):
+    """The field's f at each state's own speed equals the fixed-gain field with the gains
+    of that speed; its Jacobian and d f/du (which carries dK/du) match central
+    differences inside a piece."""
+    from workbench.model.vectorfield import dive_plane_field
+
+    f = dive_plane_field(scheduled)
+    rng = np.random.default_rng(3)
+    X = rng.normal(scale=[0.05, 0.05, 0.02, 1.0], size=(6, 4)).T
+    u = np.array([0.4, 0.7, 0.9, 1.2, 1.7, 1.9])
+    s = scheduled.controller
+    for j in range(len(u)):
+        one = Scheduled(u_ratio=(1.0,), K=(tuple(s.gains_at_u(u[j])),))
+        fixed = dive_plane_field(replace(scheduled, controller=one))
+        assert np.allclose(f.f(X[:, [j]], u[j]), fixed.f(X[:, [j]], u[j]), rtol=1e-13, atol=1e-15)
+    x, uu, h = X[:, [2]], 0.8, 1e-6
+    J = f.jac(x, uu)[0]
+    Jn = np.stack([(f.f(x + h * e[:, None], uu) - f.f(x - h * e[:, None], uu))[:, 0] / (2 * h) for e in np.eye(4)],
+                  axis=1)
+    assert np.allclose(J, Jn, rtol=1e-6, atol=1e-9)
+    dp = (f.f(x, uu + h) - f.f(x, uu - h))[:, 0] / (2 * h)
+    assert np.allclose(f.dfdp(x, uu)[:, 0], dp, rtol=1e-6, atol=1e-10)
+
+
+def test_cycles_of_a_schedule_are_periodic_orbits_of_the_frozen_loop(scheduled):
+    """Cycles continued from the schedule's Hopf point at 1.302 U0: each orbit, flown for
+    one period by the scalar nonlinear model with the gains frozen at its own speed (an
+    independent integration, not the collocation's field), comes back to its start."""
+    from scipy.integrate import solve_ivp
+
+    from workbench.bifurcation.cycles import cycle_branches
+    from workbench.model.nonlinear import closed_loop
+
+    cb = cycle_branches(scheduled, max_amplitude_deg=5.0, hopf_filter=lambda c: abs(c.u_ratio - 1.302) < 1e-3)
+    assert len(cb.branches) == 1
+    pts = cb.branches[0].points
+    for p in (pts[len(pts) // 3], pts[-1]):
+        cl = closed_loop(Loop.of(scheduled).frozen(p.u_ratio), p.u_ratio)
+        x0 = np.array(p.x0)
+        sol = solve_ivp(cl.rhs, (0.0, p.period), x0, method="DOP853", rtol=1e-11, atol=1e-13)
+        scale = np.array([0.01, 0.01, 0.001, 1.0])
+        assert np.max(np.abs(sol.y[:, -1] - x0) / scale) < 1e-4, (p.u_ratio, sol.y[:, -1] - x0)
+
+
+def test_the_tolerance_of_a_schedule_at_a_speed_is_that_of_its_frozen_gains(scheduled):
+    """The disturbance tolerance at U/U0 1.06 of the schedule equals that of fixed gains
+    equal to the schedule's there: the ensemble flies each speed's own gains."""
+    from workbench.timedomain.tolerance import disturbance_tolerance
+
+    u = 1.06
+    s = scheduled.controller
+    frozen = replace(scheduled, controller=Scheduled(u_ratio=(1.0,), K=(tuple(float(k) for k in s.gains_at_u(u)),)))
+    a = disturbance_tolerance(scheduled, u_ratios=[u], duration=300.0, cycles=False, rounds=2)
+    b = disturbance_tolerance(frozen, u_ratios=[u], duration=300.0, cycles=False, rounds=2)
+    pa = [p for p in a.points if not p.at_boundary]
+    pb = [p for p in b.points if not p.at_boundary]
+    assert len(pa) == len(pb) == 1 and pa[0].theta_deg == pb[0].theta_deg and pa[0].w == pb[0].w
+    assert pa[0].theta_deg is not None

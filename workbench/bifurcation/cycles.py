@@ -20,7 +20,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench._checks import T_C_PRIME, U_RATIO, checked, flag, gains, is_design, optional, real, real_range
+from workbench._checks import (
+    T_C_PRIME,
+    U_RATIO,
+    checked,
+    design_or_loop,
+    flag,
+    gains,
+    is_design,
+    optional,
+    real,
+    real_range,
+)
 from workbench.linear.crossings import find_crossings
 from workbench.model.design import Design
 from workbench.numerics.collocation import Orbit
@@ -192,7 +203,7 @@ def _state_scale(design, omega: float, n: int) -> np.ndarray:
     return np.array(sc[:n])
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), drag=flag,
+@checked(design=design_or_loop, T_C=optional(T_C_PRIME), drag=flag,
          max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit='deg'), K=optional(gains()))
 def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = True,
                    max_amplitude_deg: float = 60.0, settings: ContinuationSettings | None = None,
@@ -221,10 +232,13 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
     CycleBranches
         One branch per Hopf point, through its folds, with Floquet multipliers and stability.
     """
+    from workbench.model.loop import as_loop
     from workbench.model.vectorfield import dive_plane_field
 
-    cs = find_crossings(design, T_C, K=K)
-    field = dive_plane_field(design, K=np.array(cs.K), drag=drag)
+    lp = as_loop(design, T_C, K)  # a schedule's field flies the gains of each speed
+    design = lp.design
+    cs = find_crossings(lp)
+    field = dive_plane_field(lp, drag=drag)
     hopf = [c for c in cs.crossings if c.kind == "hopf" and c.omega > 0]
     starts = [c for c in hopf if hopf_filter is None or hopf_filter(c)]
     reached: list[float] = []

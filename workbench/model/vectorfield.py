@@ -73,6 +73,9 @@ class DivePlaneField:
         Include the cross-flow drag.
     k0 : float
         Feedforward plane angle (rad).
+    schedule : Scheduled or None
+        A gain schedule: the gains are then K(u) at the state's own speed (``K`` is their
+        value at U0, for display), and ``dfdp`` carries dK/du.
     """
 
     model: ReducedModel
@@ -82,6 +85,7 @@ class DivePlaneField:
     k_nodes: np.ndarray
     drag: bool = True
     k0: float = 0.0
+    schedule: object = None
     n: int = field(default=4, init=False)
 
     def __post_init__(self):
@@ -91,10 +95,30 @@ class DivePlaneField:
     def U0(self) -> float:
         return self.model.U0
 
+    def _gains(self, u, N: int):
+        """The gains (N, n) at the speed ratio(s) u of N states (a schedule's), or None
+        for the field's fixed gains."""
+        if self.schedule is None:
+            return None
+        Ku = self.schedule.gains_at_u(np.broadcast_to(np.asarray(u, dtype=float), (N,)))
+        return Ku.T
+
+    def _slope(self, u, N: int) -> np.ndarray:
+        """dK/du (n, N) of the schedule at u (the slope of the piece holding u; 0 outside
+        the knots; at a knot the piece above)."""
+        uu = np.broadcast_to(np.asarray(u, dtype=float), (N,))
+        out = np.zeros((self.n, N))
+        for pc in self.schedule.pieces():
+            sel = (uu >= pc.lo) & (uu < pc.hi)
+            out[:, sel] = pc.K1[:, None]
+        return out
+
     def _parts(self, X, u, K=None):
         p = self.model
         th, w, q, z = X[:4]
         U = u * p.U0
+        if K is None and self.schedule is not None:
+            K = self._gains(u, X.shape[1])
         if K is None:
             delta = self.k0 - np.tensordot(self.K, X, axes=(0, 0))
         else:  # one gain vector per state: K (n, N)
@@ -163,7 +187,8 @@ class DivePlaneField:
         p = self.model
         th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
         N, n = X.shape[1], self.n
-        dds = -(1.0 - tnh * tnh)[:, None] * self.K[None, :]  # (N, n): d delta'/dx
+        Kx = self.K[None, :] if self.schedule is None else self._gains(u, N).T  # (1 or N, n)
+        dds = -(1.0 - tnh * tnh)[:, None] * Kx  # (N, n): d delta'/dx
         dZ = (U * U * p.Z_delta) * dds
         dM = (U * U * p.M_delta) * dds
         dZ[:, 1] += U * p.Z_w
@@ -193,6 +218,10 @@ class DivePlaneField:
         dZ = q * (p.m + p.Z_q) + w * p.Z_w + 2 * U * p.Z_delta * ds
         dM = q * (p.M_q - p.m * p.x_G) + w * p.M_w + 2 * U * p.M_delta * ds
         U0 = p.U0  # d/du = U0 d/dU
+        if self.schedule is not None:  # the gains move with u: d delta'/du = -(1 - tanh^2) dK/du . x
+            dds = -(1.0 - tnh * tnh) * np.einsum("in,in->n", self._slope(u, X.shape[1]), X)
+            dZ = dZ + (U * p.Z_delta / U0) * U * dds
+            dM = dM + (U * p.M_delta / U0) * U * dds
         wd, qd = p.solve_accelerations(dZ, dM)
         rows = [np.zeros_like(q), wd, qd, -st]
         if self.n == 5:
@@ -225,13 +254,14 @@ def dive_plane_field(design: Design | Loop, K=None, *, T_C: float | None = None,
     from workbench.model.loop import as_loop
 
     lp = as_loop(design, T_C, K)
-    design, model, K = lp.design, lp.model, lp.gains
+    design, model = lp.design, lp.model
+    K = lp.K if lp.schedule is not None else lp.gains
     x, wb = design.vehicle.hull.quadrature()
     kd = 0.5 * design.vehicle.rho * design.C_D * wb
     order = np.argsort(x, kind="stable")  # the drag sums need the nodes sorted
     return DivePlaneField(model=model, K=np.asarray(K, dtype=float), delta_sat=design.delta_sat,
                           x_nodes=np.asarray(x, dtype=float)[order], k_nodes=np.asarray(kd, dtype=float)[order],
-                          drag=drag, k0=k0)
+                          drag=drag, k0=k0, schedule=lp.schedule)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench._checks import T_C_PRIME, checked, finite_array, flag, gains, integer, is_design, optional, real
+from workbench._checks import (
+    T_C_PRIME,
+    checked,
+    design_or_loop,
+    finite_array,
+    flag,
+    gains,
+    integer,
+    optional,
+    real,
+)
 from workbench.constants import SIMULATION_DURATION
 from workbench.errors import InputError
 from workbench.linear.crossings import find_crossings
@@ -226,7 +236,7 @@ def _smallest_not_rejected(field, u: np.ndarray, sigma: np.ndarray, searches, du
     return out
 
 
-@checked(design=is_design, T_C=optional(T_C_PRIME), n_speeds=integer(1, 200),
+@checked(design=design_or_loop, T_C=optional(T_C_PRIME), n_speeds=integer(1, 200),
          duration=real(0.0, 20000.0, lo_open=True, unit='s'), cycles=flag, K=optional(gains()),
          u_ratios=optional(finite_array(lo=0.0, lo_open=True, hi=10.0)), rounds=integer(0, 12))
 def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds: int = 12,
@@ -269,10 +279,13 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
         At each speed, the smallest pitch (deg) and heave (m/s) disturbance not rejected
         and the smallest unstable cycle's amplitude.
     """
+    from workbench.model.loop import as_loop
     from workbench.model.vectorfield import dive_plane_field
 
-    cs = find_crossings(design, T_C, K=K)
-    field = dive_plane_field(design, K=np.array(cs.K))
+    lp = as_loop(design, T_C, K)  # a schedule's field flies the gains of each speed
+    design = lp.design
+    cs = find_crossings(lp)
+    field = dive_plane_field(lp)
     ranges = [r for r in cs.stable_ranges if r[1] - r[0] > 1e-3]
     u = tolerance_speeds(ranges, n_speeds)
     if u_ratios is not None:
@@ -307,7 +320,7 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
 
         if progress is not None:
             progress.step("unstable cycles")
-        cb = branches if branches is not None else cycle_branches(design, K=np.array(cs.K), max_amplitude_deg=80.0)
+        cb = branches if branches is not None else cycle_branches(lp, max_amplitude_deg=80.0)
         for i, ui in enumerate(u):
             amps = [p.amplitude["theta_deg"] for b in cb.branches for p in b.at(float(ui)) if not p.stable]
             cyc[i] = min(amps) if amps else None

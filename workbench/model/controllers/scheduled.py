@@ -163,8 +163,8 @@ class Scheduled:
 
     def _refuse(self, what: str):
         raise InputError(f"the controller is scheduled on speed ({len(self.u_ratio)} knots) and {what} needs "
-                         "fixed gains; crossings, eig, robust and simulate take a schedule", key="controller.type",
-                         value=self.TYPE)
+                         "fixed gains; crossings, eig, simulate, cycles, tolerance, robust and compare take a "
+                         "schedule", key="controller.type", value=self.TYPE)
 
     def gains(self, model, U0: float, T_C: float) -> np.ndarray:
         if not self.fixed:
