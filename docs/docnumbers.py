@@ -138,7 +138,7 @@ def _schedules():
     sch = wb.load_design(ROOT / "designs" / "suboff-scheduled.toml")
     env = (0.35, 2.0)
     out = {"lqr_decay": -float(np.max(closed_loop_eigenvalues(lqr, 0.35).real)),
-           "need": 0.8 * 0.35 * lqr.U0 / (lqr.T_C * lqr.vehicle.L),
+           "need": 0.8 * 0.35 * sch.U0 / (sch.T_C * sch.vehicle.L),  # the schedule's requirement
            "lqr_rate": rate_certificate(reduced_model(lqr), [1.0], [wb.design_gains(lqr)], env, rate_max=100.0),
            "sched_rate": rate_certificate(reduced_model(sch), sch.controller.u_ratio, np.array(sch.controller.K), env,
                                           rate_max=100.0),

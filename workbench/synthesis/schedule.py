@@ -15,7 +15,7 @@ definite is negative definite on the whole cell (a convex combination of them), 
 cell's Bernstein coefficients are imposed: a sufficient condition at *every* speed of
 the cell, not at sample points.  The ellipsoid {x' Q^-1 x <= 1} holds the standard
 disturbance and bounds |K(u) x| by the deflection limit there (affine in t: the two
-knots suffice).  With ``robust``, the same LMIs hold for a set of vehicles of the
+knots suffice).  With ``robust``, the decay LMIs hold for a set of vehicles of the
 coefficient box (the nominal, the one-coefficient vertices and the vertices the
 robustness proof reports), each with its own plant.
 
@@ -127,7 +127,8 @@ def cell_lmi(plants: list, a: float, b: float, req: ScheduleRequirements, T_C: f
     Parameters
     ----------
     plants : list of (A0h, A1h, bh)
-        The dimensionless plants the LMIs must hold for (the nominal first).
+        The dimensionless plants the decay LMIs must hold for, the nominal first (the
+        damping cone is imposed on it alone).
     a, b : float
         The cell (U/U0).
     req : ScheduleRequirements
@@ -162,9 +163,9 @@ def cell_lmi(plants: list, a: float, b: float, req: ScheduleRequirements, T_C: f
     cone = None if req.damping_deg is None else (np.sin(np.radians(req.damping_deg)),
                                                  np.cos(np.radians(req.damping_deg)))
     cons = [Q >> margin * eye, s <= req.delta_max ** 2]
-    for A0h, A1h, bh in plants:
+    for i, (A0h, A1h, bh) in enumerate(plants):  # the damping cone for the nominal plant (the first)
         G = _monomials_G(A0h, A1h, bh, a, h, Q, Y["a"], Y["b"])
-        for M in _region_coefficients(G, Q, a, h, sigma1, cone):
+        for M in _region_coefficients(G, Q, a, h, sigma1, cone if i == 0 else None):
             cons.append(M << -margin * np.eye(M.shape[0]))
     x0 = (np.asarray(req.disturbance, dtype=float) / t_scale)[:, None]
     cons.append(cp.bmat([[np.eye(1), x0.T], [x0, Q]]) >> 0)
@@ -179,9 +180,9 @@ def cell_lmi(plants: list, a: float, b: float, req: ScheduleRequirements, T_C: f
               (np.asarray(fixed[k]) * t_scale)[None, :] @ Qv) for k in ("a", "b")}
     # verify with the numbers: every Bernstein coefficient negative definite, Q > 0
     worst = -np.linalg.eigvalsh(Qv).min()
-    for A0h, A1h, bh in plants:
+    for i, (A0h, A1h, bh) in enumerate(plants):
         G = _monomials_G(A0h, A1h, bh, a, h, Qv, Yv["a"], Yv["b"])
-        for M in _numeric_region(G, Qv, a, h, sigma1, cone):
+        for M in _numeric_region(G, Qv, a, h, sigma1, cone if i == 0 else None):
             worst = max(worst, float(np.linalg.eigvalsh(0.5 * (M + M.T)).max()))
     if not worst < 0:
         return None
@@ -501,7 +502,7 @@ def write_schedule(result: ScheduleResult, path) -> str:
               + ("verified: exact crossings, the decay proof, a rate certificate of "
                  f"{v['rate_m_s2']:.3g} m/s^2, simulations." if v.get("passed") else "not verified."))
     ctl = d.controller
-    out = replace(d, name=f"{d.name.removesuffix('-scheduled')}-scheduled",
+    out = replace(d, name=Path(path).stem,
                   controller=Scheduled(u_ratio=ctl.u_ratio, K=ctl.K, provenance=tuple(sorted(prov.items()))),
                   description=f"{d.description or d.name}, gains scheduled on speed")
     text = out.to_toml(header, path=path)

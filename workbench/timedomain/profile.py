@@ -315,7 +315,7 @@ def fly_profile(design: Design | Loop, profile: SpeedProfile | str, *, x0=None, 
     from workbench.linear.eigen import closed_loop_eigenvalues
 
     fastest = float(np.max(np.abs(closed_loop_eigenvalues(lp, us))))
-    max_step = min(0.5 / max(fastest, 1e-6), 10.0, sample_dt * 4)
+    max_step = min(2.0 / max(fastest, 1e-6), 10.0, sample_dt * 4)  # within DOP853 stability, not over a kink
 
     def depart(t, x):
         return depth_limit - abs(x[3])
