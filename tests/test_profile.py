@@ -7,6 +7,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from workbench.errors import InputError
 from workbench.model.controllers import Scheduled
@@ -15,7 +17,7 @@ from workbench.model.loop import Loop
 from workbench.timedomain.profile import _profile_rhs, fly_profile, parse_speed_profile
 from workbench.timedomain.simulate import simulate
 
-from conftest import DESIGNS
+from conftest import DESIGNS, examples
 
 
 @pytest.fixture(scope="module")
@@ -108,3 +110,21 @@ def test_the_cli_flies_a_profile_and_refuses_what_does_not_fit(cli, tmp_path):
         r = cli("simulate", *bad, "--json", str(tmp_path / "bad.json"))
         assert r.code == 2 and "Traceback" not in r.err and len(r.err.strip().splitlines()) == 1, (bad, r.err)
         assert not (tmp_path / "bad.json").exists()
+
+
+@settings(max_examples=examples(200), deadline=None)
+@given(st.text(alphabet="0123456789.:,-+eainf ", max_size=40))
+def test_fuzzed_profiles_are_parsed_or_refused_in_one_line(text):
+    try:
+        p = parse_speed_profile(text, 2.7)
+    except InputError as e:
+        assert "\n" not in str(e)
+        return
+    assert p.duration > 0 and all(0 < a <= 10 and 0 < b <= 10 for a, b, _ in p.segments)
+
+
+def test_a_flight_longer_than_the_step_budget_is_refused_before_any_work(cli, tmp_path):
+    r = cli("simulate", str(DESIGNS / "suboff-lqr.toml"), "--speed-profile", "1.0:2.0:1e-6", "--json",
+            str(tmp_path / "p.json"))
+    assert r.code == 2 and "--speed-profile" in r.err and "steps" in r.err and len(r.err.strip().splitlines()) == 1
+    assert not (tmp_path / "p.json").exists()

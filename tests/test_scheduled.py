@@ -261,3 +261,23 @@ def test_the_tolerance_of_a_schedule_at_a_speed_is_that_of_its_frozen_gains(sche
     pb = [p for p in b.points if not p.at_boundary]
     assert len(pa) == len(pb) == 1 and pa[0].theta_deg == pb[0].theta_deg and pa[0].w == pb[0].w
     assert pa[0].theta_deg is not None
+
+
+_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-5, 5), st.text(max_size=3),
+                    st.booleans(), st.none())
+
+
+@settings(max_examples=examples(200), deadline=None)
+@given(st.one_of(st.lists(_values, max_size=5), _values),
+       st.one_of(st.lists(st.one_of(st.lists(_values, max_size=6), _values), max_size=5), _values))
+def test_fuzzed_schedule_tables_are_read_or_refused_in_one_line(u, K):
+    """Any [controller] table of type scheduled: a Scheduled value, or one InputError line."""
+    from workbench.model.controllers import from_table
+
+    try:
+        c = from_table({"type": "scheduled", "u_ratio": u, "K": K}, source="f.toml", src=lambda k: "f.toml",
+                       delta_sat=0.4)
+    except InputError as e:
+        assert "\n" not in str(e)
+        return
+    assert isinstance(c, Scheduled) and len(c.K) == len(c.u_ratio) and all(np.isfinite(np.array(c.K)).ravel())

@@ -207,8 +207,15 @@ class Design:
 
     @property
     def controller_type(self) -> str:
-        """The ``[controller] type``: "pole_placement", "explicit", "lqr" or "integral"."""
+        """The ``[controller] type``: "pole_placement", "explicit", "lqr", "integral" or "scheduled"."""
         return self.controller.TYPE
+
+    @property
+    def gain_schedule(self):
+        """The controller when it is scheduled on speed (more than one knot), else None:
+        such a design has no family over T_C' (no map)."""
+        c = self.controller
+        return c if isinstance(c, controllers.Scheduled) and not c.fixed else None
 
     @property
     def n_states(self) -> int:

@@ -237,12 +237,6 @@ class Comparison:
         return plots.ResultPlot.of(plots.plot_comparison(self, ax=ax))
 
 
-def _scheduled(d: Design) -> bool:
-    from workbench.model.controllers import Scheduled
-
-    return isinstance(d.controller, Scheduled) and not d.controller.fixed
-
-
 def _f(v):
     return "-" if v is None else f"{v:.4f}"
 
@@ -304,7 +298,7 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
     """
     designs = tuple(designs)
     d0 = designs[0]
-    maps = tuple(None if _scheduled(d) else  # a schedule has no family over T_C': no map
+    maps = tuple(None if d.gain_schedule is not None else  # a schedule has no family over T_C': no map
                  bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range, u_ratio_range=d0.u_ratio_range,
                                  regions=regions) for d in designs)
     if progress is not None:

@@ -27,6 +27,7 @@ from workbench.errors import InputError
 from workbench.model.design import Design
 from workbench.model.loop import Loop, as_loop
 from workbench.model.nonlinear import MathOps, closed_loop, smooth_rhs
+from workbench.timedomain.simulate import MAX_STEPS
 
 __all__ = ["SpeedProfile", "ProfileRun", "parse_speed_profile", "fly_profile"]
 
@@ -316,6 +317,11 @@ def fly_profile(design: Design | Loop, profile: SpeedProfile | str, *, x0=None, 
 
     fastest = float(np.max(np.abs(closed_loop_eigenvalues(lp, us))))
     max_step = min(2.0 / max(fastest, 1e-6), 10.0, sample_dt * 4)  # within DOP853 stability, not over a kink
+    if T / max_step > MAX_STEPS:  # the work is bounded, as a simulation's is
+        raise InputError(f"the flight ({profile.duration:.4g} s of profile and {hold:g} s held, at steps of at most "
+                         f"{max_step:.3g} s set by the fastest closed-loop eigenvalue) needs {T / max_step:.3g} "
+                         f"steps, at most {MAX_STEPS:,}: shorten the profile (raise its rates) or the hold",
+                         key="profile", value=profile.to_dict()["segments"])
 
     def depart(t, x):
         return depth_limit - abs(x[3])

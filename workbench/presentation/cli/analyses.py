@@ -84,7 +84,15 @@ def _fly(args, design, x0) -> dict:
             raise InputError("a speed profile sets the speed, and flies the design's own gains; give one or the "
                              "other", source=option, value=given)
     profile = parse_speed_profile(args.speed_profile, design.U0)
-    r = fly_profile(design, profile, x0=x0, hold=args.duration, drag=not args.no_drag, depth_limit=args.depth_limit)
+    try:
+        r = fly_profile(design, profile, x0=x0, hold=args.duration, drag=not args.no_drag,
+                        depth_limit=args.depth_limit)
+    except InputError as exc:
+        where = {"profile": ("--speed-profile", args.speed_profile), "hold": ("--duration", args.duration),
+                 "x0": ("--disturbance", args.disturbance)}.get(exc.key)
+        if where is None:
+            raise
+        raise InputError(exc.reason, source=where[0], value=where[1]) from None
     _show(args, r.text(), lambda: r.plot().figure)
     return r.to_dict(series=args.series)
 

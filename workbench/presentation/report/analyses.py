@@ -40,6 +40,7 @@ class ReportData:
     studies: list = field(default_factory=list)
     summaries: tuple = ()  # several designs: their comparison rows (synthesis.compare)
     compare_tolerance: dict = field(default_factory=dict)  # design name -> DisturbanceTolerance.smallest()
+    envelopes: dict = field(default_factory=dict)  # several designs: design name -> compare.envelope_summary
     pages: dict = field(default_factory=dict)  # page title -> its number in this report
     _pending: dict = field(default_factory=dict, repr=False)  # task name -> Future
 
@@ -55,8 +56,12 @@ class ReportData:
         ``sensitivity``, ``robust``, ``histories``, ``studies``.
         """
         names = names or ("tables", "amplitude", "tolerance", "margins", "sensitivity", "robust", "histories",
-                          "studies", "compare_tolerance")
+                          "studies", "compare_tolerance", "envelopes")
         for name in names:
+            if name == "envelopes":
+                for k in [k for k in self._pending if k.startswith("envelope:")]:
+                    self.envelopes[self.designs[int(k.split(":")[1])].name] = self._pending.pop(k).result()
+                continue
             if name == "studies":
                 keys = [k for k in self._pending if k.startswith("study:")]
                 if keys:
@@ -119,6 +124,13 @@ def _task_tolerance(d, quick):
 
     return disturbance_tolerance(d, n_speeds=settings(quick).tolerance_speeds, duration=RUN_DURATION, rounds=3,
                                  cycles=False)
+
+
+def _task_envelope(d):
+    """The design across the speed envelope (the comparison's envelope page)."""
+    from workbench.synthesis.compare import envelope_summary
+
+    return envelope_summary(d)
 
 
 def _with_cycles(tol, branches):
@@ -210,6 +222,7 @@ def _start(designs, quick: bool, ex) -> ReportData:
     pages while the rest is computed (:meth:`ReportData.wait`)."""
     from workbench.bifurcation.maps import bifurcation_map
     from workbench.bifurcation.normal_form import with_normal_forms
+    from workbench.errors import InputError
     from workbench.linear.crossings import find_crossings
     from workbench.linear.eigen import eigen_sweep
     from workbench.linear.margins import speed_margins
@@ -217,6 +230,10 @@ def _start(designs, quick: bool, ex) -> ReportData:
 
     designs = list(designs)
     d = designs[0]
+    if d.gain_schedule is not None:
+        raise InputError("the report's first design is reported in detail on its map, and a schedule has no T_C' "
+                         "family; give a fixed-gain design first and the schedule after it (it is then compared)",
+                         key="controller.type", value=d.controller_type)
     data = ReportData(designs=designs, quick=quick)
     lp = Loop.of(d)  # the model and the gains, built once for the quick analyses
     data.cs, data.nfs = with_normal_forms(find_crossings(lp))
@@ -234,8 +251,12 @@ def _start(designs, quick: bool, ex) -> ReportData:
     sub["tables"] = ex.submit(_task_tables, d, quick)
     for k, x in enumerate(designs[1:], start=1):  # the comparison page's tolerance of the others
         sub[f"compare_tolerance:{k}"] = ex.submit(_task_tolerance, x, quick)
-    data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range,
-                                 codim2=True, strips=True) for x in designs]
+    if len(designs) > 1:  # the envelope page
+        for k, x in enumerate(designs):
+            sub[f"envelope:{k}"] = ex.submit(_task_envelope, x)
+    data.maps = [None if x.gain_schedule is not None else  # a schedule has no T_C' family: no map
+                 bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range, codim2=True, strips=True)
+                 for x in designs]
     if len(designs) > 1:
         from workbench.synthesis.compare import summarize
 

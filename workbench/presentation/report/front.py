@@ -186,8 +186,9 @@ def _map_page(data: ReportData, number: int) -> Figure:
             lo, hi = s.stable_interval or (None, None)
             where = ("no stable interval" if s.stable_interval is None else
                      f"stable U/U0 [{_fmt(lo, '.4f')}, {_fmt(hi, '.4f')}]")
-            lines.append(f"{s.name}: {where}, "
-                         f"region I {100 * s.region_I_fraction:.1f} %, peak plane {s.peak_deflection_deg:.2f} deg")
+            reg = ("no T_C' family (scheduled on speed)" if not np.isfinite(s.region_I_fraction) else
+                   f"region I {100 * s.region_I_fraction:.1f} %")
+            lines.append(f"{s.name}: {where}, {reg}, peak plane {s.peak_deflection_deg:.2f} deg")
         fig.text(0.07, 0.02, "\n".join(lines), fontsize=8, va="bottom")
     notes = []
     for p in bmaps[0].codim2:
@@ -247,7 +248,8 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
         closed = "; ".join(f"{b['side'][:2]}: {short.get(b['criticality'], '')} {b['kind']}".replace("  ", " ")
                            for b in s.bounds)
         rows.append([s.name, s.controller_type.replace("_", " "), iv, speeds, closed or "-",
-                     f"{100 * s.region_I_fraction:.1f} %", f"{s.peak_deflection_deg:.2f}",
+                     "-" if not np.isfinite(s.region_I_fraction) else f"{100 * s.region_I_fraction:.1f} %",
+                     f"{s.peak_deflection_deg:.2f}",
                      "-" if not np.isfinite(s.peak_depth_error) else f"{s.peak_depth_error:.3g}",
                      "-" if not np.isfinite(s.steady_depth_error) else f"{s.steady_depth_error:.3g}"])
     _table(fig, [0.03, 0.86 - 0.06 * (len(rows) + 1), 0.94, 0.06 * (len(rows) + 1)],
@@ -291,6 +293,49 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
     fig.text(0.64, y3 + 0.01, _wrap("Smallest pitch upset: over U0 and speeds clustered toward the ends of each "
                                    "design's stable range (the same grid as page 8's); its speed in brackets.",
                                    60), fontsize=7.2, va="bottom")
+    return fig
+
+
+def _envelope_page(data: ReportData, number: int) -> Figure:
+    """Several designs across the speed envelope: decay and the standard disturbance at
+    each speed, and a speed ramp (``compare --envelope``'s numbers)."""
+    fig = _page(TITLES["envelope"], number)
+    data.wait("envelopes")
+    envs = [(x, data.envelopes[x.name]) for x in data.designs if x.name in data.envelopes]
+    if not envs:
+        return fig
+    speeds = [r["u_ratio"] for r in envs[0][1]["speeds"]]
+    head = ["design", "controller"] + [f"{u:g} U0" for u in speeds]
+    widths = [0.16, 0.1] + [0.74 / len(speeds)] * len(speeds)
+    short = {"converged": "", "departed": " departed", "not_settled": " not settled"}
+    decay = [[x.name, x.controller_type.replace("_", " ")] + [f"{r['decay']:.3g}" for r in e["speeds"]]
+             for x, e in envs]
+    plane = [[x.name, x.controller_type.replace("_", " ")]
+             + [f"{r['peak_deflection_deg']:.2f}{short.get(r['outcome'], ' ' + r['outcome'])}" for r in e["speeds"]]
+             for x, e in envs]
+    h = 0.05 * (len(envs) + 1)
+    _table(fig, [0.03, 0.84 - h, 0.94, h], head, decay, col_widths=widths, fontsize=7.4,
+           title="Slowest decay (1/s; negative: unstable), from the eigenvalues with each speed's own gains")
+    y = 0.84 - h - 0.09
+    _table(fig, [0.03, y - h, 0.94, h], head, plane, col_widths=widths, fontsize=7.4,
+           title="Largest plane angle (deg) after the standard 0.03 m/s heave disturbance, nonlinear model")
+    y -= h + 0.09
+    ramp = []
+    for x, e in envs:
+        rp = e["ramp"]
+        ramp.append([x.name, rp["outcome"].replace("_", " "), rp["departure"] or "-",
+                     f"{rp['extremes']['theta_deg']:.3g}", f"{rp['extremes']['z_m']:.3g}",
+                     f"{rp['extremes']['delta_deg']:.3g}"])
+    _table(fig, [0.03, y - h, 0.94, h], ["design", "ramp", "departure", "largest pitch (deg)",
+                                         "largest depth error (m)", "largest plane (deg)"], ramp,
+           col_widths=[0.16, 0.1, 0.32, 0.14, 0.14, 0.14], fontsize=7.4,
+           title=f"A speed ramp {envs[0][1]['ramp']['profile'].replace(',', ', then ')} (U/U0:U/U0:m/s^2), "
+                 "then 600 s held")
+    fig.text(0.03, y - h - 0.05, _wrap(
+        "The decay and the disturbances are frozen-speed numbers at each speed; the ramp is the nonlinear model "
+        "flown through the speed change with the gains of each instant (a schedule's, or the fixed ones) and the "
+        "surge acceleration's pitching moment.  A frozen-speed analysis proves nothing for a changing speed; "
+        "docs/scheduling.md says which design carries a rate certificate.", 190), fontsize=8, va="top")
     return fig
 
 

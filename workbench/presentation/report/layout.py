@@ -25,6 +25,7 @@ TITLES = {
     "summary": "Design summary",
     "map": "Bifurcation map",
     "comparison": "Comparison of the designs",
+    "envelope": "The designs across the speed envelope",
     "l1": "First Lyapunov coefficient and the drag term",
     "locus": "Root locus in U",
     "table": "Eigenvalues at the paper's points and at the bifurcations nearest them",

@@ -22,7 +22,14 @@ from workbench.presentation.report.back import (
     _time_history_page,
     _tolerance_page,
 )
-from workbench.presentation.report.front import _comparison_page, _l1_page, _locus_page, _map_page, _summary_page
+from workbench.presentation.report.front import (
+    _comparison_page,
+    _envelope_page,
+    _l1_page,
+    _locus_page,
+    _map_page,
+    _summary_page,
+)
 from workbench.presentation.report.layout import TITLES, verdict
 from workbench.progress import Progress  # noqa: F401 - the report's bar (and the name the tests use)
 
@@ -46,7 +53,7 @@ PAGE_TITLES = tuple(t for t, _ in PAGES)
 #: The order the pages are drawn in (not the order the file shows): first those whose
 #: analyses are ready first, and page 1, which summarises them all, last.
 _DRAW_RANK = {_table_page: 1, _differences_page: 1, _time_history_page: 2, _amplitude_page: 3,
-              _tolerance_page: 4, _robust_page: 4, _summary_page: 9}
+              _tolerance_page: 4, _robust_page: 4, _envelope_page: 4, _summary_page: 9}
 _STUDY_RANK = 5
 
 
@@ -78,6 +85,7 @@ def build_report(designs, path, *, quick: bool = False, progress: bool = True, s
     pages = list(PAGES[:-1])
     if len(designs) > 1:
         pages.insert(2, (TITLES["comparison"], _comparison_page))
+        pages.insert(3, (TITLES["envelope"], _envelope_page))
     ranks = [_DRAW_RANK.get(build, 0) for _, build in pages]
     for k, name in enumerate(studies):
         pages.append((f"Parameter study: {name}",
