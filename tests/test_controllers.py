@@ -202,19 +202,21 @@ def test_integral_action_is_refused_cleanly_by_the_four_state_lmi_search(cli, tm
     assert not (tmp_path / "r.pdf").exists()
 
 
-def test_compare_gives_the_disturbance_tolerance_of_each_design(cli, tmp_path):
+def test_compare_gives_the_disturbance_tolerance_of_each_design(cli, tmp_path, monkeypatch):
     """compare --tolerance: each design's smallest pitch disturbance not rejected is the
     minimum that disturbance_tolerance finds over the same speeds (integral action
     included: the nonlinear model takes the fifth state)."""
     import json
 
+    import workbench.synthesis.compare as cmp_mod
     from workbench.timedomain.tolerance import disturbance_tolerance
 
+    monkeypatch.setattr(cmp_mod, "COMPARE_TOLERANCE_SPEEDS", 3)  # fewer speeds: the same code path
     out = tmp_path / "c.json"
     r = cli("compare", DESIGNS / "suboff-integral.toml", "--tolerance", "--json", out)
     assert r.code == 0, r.err
     s = json.loads(out.read_text())["summaries"][0]
-    from workbench.synthesis.compare import COMPARE_TOLERANCE_SPEEDS
+    COMPARE_TOLERANCE_SPEEDS = cmp_mod.COMPARE_TOLERANCE_SPEEDS
 
     d = load_design(DESIGNS / "suboff-integral.toml")
     t = disturbance_tolerance(d, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=1000.0, cycles=False)

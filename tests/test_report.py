@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -103,13 +104,6 @@ def test_methods_page_names_versions_and_tolerances(report):
         assert words in last, words
 
 
-def test_report_bytes_are_reproducible(report, tmp_path):
-    d = load_design(None, ["report.studies=['planes']"])
-    again = tmp_path / "again.pdf"
-    build_report([d], again, quick=True, progress=False)
-    assert again.read_bytes() == report[0].read_bytes()
-
-
 def _interrupt(*a, **k):
     raise KeyboardInterrupt
 
@@ -135,6 +129,8 @@ def test_interrupted_report_leaves_previous_file(tmp_path, monkeypatch, serial):
 
 
 def test_report_bytes_are_the_same_computed_on_one_process_or_two(report, tmp_path, monkeypatch):
+    """A second build, on one process, has the bytes of the first, on two: the report is
+    reproducible, and does not depend on where its analyses ran."""
     monkeypatch.setenv("WORKBENCH_SERIAL", "1")
     d = load_design(None, ["report.studies=['planes']"])
     serial = tmp_path / "serial.pdf"
@@ -143,6 +139,15 @@ def test_report_bytes_are_the_same_computed_on_one_process_or_two(report, tmp_pa
 
 
 def test_report_cli_default_writes_into_reports(cli, tmp_path, monkeypatch):
+    """The CLI's default output path, reports/<design>.pdf, and its verdict line (the
+    report itself is built by the other tests: here a stand-in writes the file)."""
+    import workbench.presentation.report as rep
+
+    def build(designs, path, **kw):
+        Path(path).write_bytes(b"%PDF-1.4 stand-in")
+        return path, f"{designs[0].name}: stable for the stand-in"
+
+    monkeypatch.setattr(rep, "build_report", build)
     monkeypatch.chdir(tmp_path)
     r = cli("report", "--quick", "--quiet")
     assert r.code == 0 and (tmp_path / "reports" / "suboff-baseline.pdf").exists()
@@ -225,10 +230,14 @@ def test_a_report_of_several_designs_compares_them(two_report):
     the standing depth error."""
     _, path, _ = two_report
     texts = [t.replace("\n", " ") for t in _texts(path)]
-    assert len(texts) == len(PAGE_TITLES) + 1
+    assert len(texts) == len(PAGE_TITLES) + 2  # the comparison and the envelope pages
     page = texts[2]
     assert "3. Comparison of the designs" in page and "pole placement" in page and "lqr" in page
     assert "standing depth" in page
+    env = texts[3]
+    assert "4. The designs across the speed envelope" in env
+    for words in ("0.35 U0", "2 U0", "departed", "returned", "Slowest decay", "speed ramp"):
+        assert words in env, words
 
 
 def test_pages_drawn_in_page_order_give_the_same_report(report, tmp_path, monkeypatch):
@@ -254,7 +263,7 @@ def test_no_text_is_cut_on_any_page(two_report, monkeypatch):
     import workbench.presentation.report.layout as rep
 
     _, _, figs = two_report
-    assert len(figs) == len(PAGE_TITLES) + 1
+    assert len(figs) == len(PAGE_TITLES) + 2
     for fig in figs:
         assert rep.overflowing_texts(fig) == [], fig.texts[0].get_text()
     fig = Figure(figsize=rep.PAGE)
@@ -361,3 +370,14 @@ def test_the_robust_page_claims_a_proof_only_when_there_is_one(report):
     page = texts[PAGE_TITLES.index(TITLES["robust"])]
     assert "not robustly stable" in page and "What is shown" in page
     assert "What is proven" not in page and "(proven)" not in page
+
+
+def test_a_schedule_is_compared_in_a_report_but_not_reported_first(cli, tmp_path):
+    """A scheduled design has no T_C' family (no map): as the first design of a report it
+    is refused in one line and nothing is written; the comparison code takes it beside
+    a fixed-gain design (tests/test_schedule_synthesis.py checks compare's numbers)."""
+    out = tmp_path / "r.pdf"
+    designs = Path(__file__).parent.parent / "designs"
+    r = cli("report", str(designs / "suboff-scheduled.toml"), "--quick", "-o", str(out))
+    assert r.code == 2 and "first design" in r.err and len(r.err.strip().splitlines()) == 1
+    assert not out.exists()

@@ -154,7 +154,8 @@ def test_analyses_that_take_fixed_gains_refuse_a_schedule_in_one_line(tmp_path, 
         pdf = tmp_path / "r.pdf"
         extra = ["-o", str(pdf)] if args[0] == "report" else ["--json", str(out)]
         r = cli(*args[:1], str(p), *args[1:], *extra)
-        assert r.code == 2 and "scheduled on speed" in r.err and len(r.err.strip().splitlines()) == 1, (args, r.err)
+        said = "first design" if args[0] == "report" else "scheduled on speed"
+        assert r.code == 2 and said in r.err and len(r.err.strip().splitlines()) == 1, (args, r.err)
         assert not out.exists() and not pdf.exists()
     r = cli("crossings", str(p), "--json", "-")
     assert r.code == 0, r.err

@@ -87,8 +87,9 @@ def test_dynamic_loss_cells_are_stable_and_really_not_rejected():
     from workbench.model.plant import closed_loop_matrix
     from workbench.timedomain.loss import dynamic_loss
 
-    d = load_design(None, ["plane_scale=0.1"])
-    L = dynamic_loss(d, n_u=40, n_T=16)
+    # Fig. 14's window (the README's command), where the lost cells are
+    d = load_design(None, ["plane_scale=0.1", "map.u_ratio=[0.98,1.01]", "map.T_C=[18.0,30.0]"])
+    L = dynamic_loss(d, n_u=12, n_T=6)
     it, iu = np.nonzero(L.lost)
     assert len(it) >= 1
     m = reduced_model(d)

@@ -273,7 +273,8 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
             ("none to 80 deg" if tol["min_theta_deg"] is None else f"{tol['min_theta_deg']:.1f} deg") +
             ("" if tol["at_u_ratio_theta"] is None else f" at {tol['at_u_ratio_theta']:.3f}") +
             ("" if not tol["U0_sampled"] or tol["at_U0_theta_deg"] is None else f"; U0 {tol['at_U0_theta_deg']:.1f}"))
-        g_rows.append([s.name, "[" + ", ".join(f"{k:.4g}" for k in s.K) + "]", ", ".join(poles[:3]),
+        g_rows.append([s.name, "[" + ", ".join(f"{k:.4g}" for k in s.K) + "]"
+                       + (" at U0" if x.gain_schedule is not None else ""), ", ".join(poles[:3]),
                        "-" if mg.get("below_pct") is None else f"-{mg['below_pct']:.1f} %",
                        ("to the edge" if s.stable_interval is not None else "-") if mg.get("above_pct") is None
                        else f"+{mg['above_pct']:.1f} %", tol_txt])
