@@ -196,7 +196,12 @@ def test_saved_gains_carry_their_provenance(baseline_result, tmp_path):
         load_design(tmp_path / "bad2.toml")
 
 
-def test_optimize_cli_contract(cli, tmp_path):
+def test_optimize_cli_contract(cli, tmp_path, baseline_result, monkeypatch):
+    """The command's JSON keys and its saved design, on the search's result (the
+    fixture's: the search itself is tested above)."""
+    import workbench.synthesis.search as search
+
+    monkeypatch.setattr(search, "optimize", lambda *a, **k: baseline_result)
     out, save = tmp_path / "o.json", tmp_path / "o.toml"
     r = cli("optimize", "--no-direct", "--json", out, "--save", save)
     assert r.code == 0 and save.exists()
