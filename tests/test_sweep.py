@@ -545,4 +545,8 @@ def test_the_report_and_the_sweep_share_one_executor_interface():
         first = ex.submit(time.sleep, 0.5)
         later = [ex.submit(_square, k) for k in range(20)]
         raise KeyboardInterrupt
-    assert first.done() and all(f.cancelled() for f in later[1:])
+    # concurrent.futures marks a call running when it moves it to the workers' queue
+    # (room for workers + 1 calls beside the one a worker holds), so up to two of the
+    # later calls may have started; every other one was cancelled, none left pending
+    started = [f for f in later if not f.cancelled()]
+    assert first.done() and len(started) <= 2 and all(f.done() for f in started)
