@@ -62,8 +62,8 @@ def test_region_I_is_where_the_exact_hurwitz_test_says_stable(baseline):
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
 
 
-#: the shipped designs with a T_C' family (a gain schedule has none, so no map or strips)
-MAPPED = sorted(p.stem for p in DESIGNS.glob("*.toml") if 'type = "scheduled"' not in p.read_text())
+#: every shipped design (a schedule's rows are its knots' family)
+MAPPED = sorted(p.stem for p in DESIGNS.glob("*.toml"))
 
 
 @pytest.mark.parametrize("name", MAPPED)

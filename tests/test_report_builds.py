@@ -158,15 +158,22 @@ def test_a_killed_report_leaves_no_workers(tmp_path):
     assert not alive, alive
 
 
-def test_a_schedule_is_compared_in_a_report_but_not_reported_first(cli, tmp_path):
-    """A scheduled design has no T_C' family (no map): as the first design of a report it
-    is refused in one line and nothing is written; the comparison code takes it beside
-    a fixed-gain design (tests/test_schedule_synthesis.py checks compare's numbers)."""
+def test_a_schedule_is_reported_first_on_its_own_map(cli, tmp_path):
+    """A scheduled design's map has the knots' family as its rows, so a report of it
+    alone is a whole report: its map page marks the knots, page 1 names the schedule
+    and its speed interval is that of the exact crossings."""
+    from workbench.linear.crossings import find_crossings
+
     out = tmp_path / "r.pdf"
-    designs = Path(__file__).parent.parent / "designs"
-    r = cli("report", str(designs / "suboff-scheduled.toml"), "--quick", "-o", str(out))
-    assert r.code == 2 and "first design" in r.err and len(r.err.strip().splitlines()) == 1
-    assert not out.exists()
+    d = load_design(Path(__file__).parent.parent / "designs" / "suboff-scheduled.toml")
+    r = cli("report", str(Path(__file__).parent.parent / "designs" / "suboff-scheduled.toml"), "--quick", "--quiet",
+            "-o", str(out))
+    assert r.code == 0, r.err
+    texts = [t.replace("\n", " ") for t in _texts(out)]
+    lo, hi = find_crossings(d).stable_interval()
+    assert hi is None and f"stable for {lo:.4f} < U/U0" in texts[0]
+    assert "scheduled on speed, 4 knots" in texts[0]
+    assert any("knots of the gain schedule" in t for t in texts[1:3])
 
 
 def _texts(path):

@@ -118,14 +118,14 @@ def test_the_shipped_robust_schedule_is_what_its_provenance_says():
 
 def test_compare_puts_the_schedule_beside_fixed_gains_across_the_envelope(cli):
     """compare --envelope: the paper's fixed gains depart above 1.05 U0 and on the ramp;
-    the shipped schedule converges at every speed and returns from the ramp; the
-    schedule has no map (no T_C' family) and says so with nulls, not NaN."""
+    the shipped schedule converges at every speed and returns from the ramp; its map
+    (the knots' family) gives it a region I like the others."""
     r = cli("compare", str(DESIGNS / "suboff-baseline.toml"), str(DESIGNS / "suboff-scheduled.toml"), "--envelope",
             "--json", "-")
     assert r.code == 0, r.err
     d = json.loads(r.out)
     base, sch = d["summaries"]
-    assert d["maps"][1] is None and sch["region_I_fraction"] is None and sch["controller_type"] == "scheduled"
+    assert d["maps"][1]["boundaries"] and 0 < sch["region_I_fraction"] <= 1 and sch["controller_type"] == "scheduled"
     assert base["envelope"]["ramp"]["outcome"] == "departed"
     assert sch["envelope"]["ramp"]["outcome"] == "returned"
     assert all(row["outcome"] == "converged" and row["decay"] > 0 for row in sch["envelope"]["speeds"])

@@ -144,22 +144,25 @@ def test_the_design_file_reads_back_and_bad_schedules_are_refused(tmp_path, sche
         assert r.code == 2 and "Traceback" not in r.err and len(r.err.strip().splitlines()) == 1, (name, r.err)
 
 
-def test_analyses_that_take_fixed_gains_refuse_a_schedule_in_one_line(tmp_path, scheduled, cli):
+def test_map_and_tc_take_a_schedule(tmp_path, scheduled, cli):
+    """map, crossings --tc and eig --tc fly the member of the knots' family (the map's
+    row at that T_C')."""
+    from workbench.model.loop import family_member
+
     text = (DESIGNS / "suboff-baseline.toml").read_text()
     t = scheduled.controller.table()
     p = tmp_path / "s.toml"
     p.write_text(text + f'\n[controller]\ntype = "scheduled"\nu_ratio = {list(t["u_ratio"])}\nK = {t["K"]}\n')
-    for args in (["map"], ["report"], ["crossings", "--tc", "6"], ["eig", "--tc", "6"]):
-        out = tmp_path / "o.json"
-        pdf = tmp_path / "r.pdf"
-        extra = ["-o", str(pdf)] if args[0] == "report" else ["--json", str(out)]
-        r = cli(*args[:1], str(p), *args[1:], *extra)
-        said = "first design" if args[0] == "report" else "scheduled on speed"
-        assert r.code == 2 and said in r.err and len(r.err.strip().splitlines()) == 1, (args, r.err)
-        assert not out.exists() and not pdf.exists()
-    r = cli("crossings", str(p), "--json", "-")
+    r = cli("crossings", str(p), "--tc", "9", "--json", "-")
     assert r.code == 0, r.err
+    want = find_crossings(family_member(load_design(p), 9.0))
+    assert [c["u_ratio"] for c in r.json()["crossings"]] == [c.u_ratio for c in want.crossings]
     assert r.json()["design"]["controller"]["type"] == "scheduled"
+    r = cli("eig", str(p), "--tc", "9", "--u-ratio", "0.8", "--json", "-")
+    assert r.code == 0, r.err
+    r = cli("map", str(p), "--json", "-")
+    assert r.code == 0, r.err
+    assert {b["kind"] for b in r.json()["boundaries"]} >= {"pitchfork"}
 
 
 @pytest.fixture(scope="module")
@@ -282,3 +285,110 @@ def test_fuzzed_schedule_tables_are_read_or_refused_in_one_line(u, K):
         assert "\n" not in str(e)
         return
     assert isinstance(c, Scheduled) and len(c.K) == len(c.u_ratio) and all(np.isfinite(np.array(c.K)).ravel())
+
+
+# -- the map of a schedule ---------------------------------------------------------------
+
+def test_the_knot_family_passes_through_the_schedule_and_scales_its_poles(scheduled):
+    """At the design's own T_C' the family's knot gains are the schedule's; at another
+    T_C' the closed-loop poles at each knot's speed are the schedule's scaled by
+    T_C(design) / T_C'."""
+    from workbench.model.plant import closed_loop_matrix
+
+    d, s = scheduled, scheduled.controller
+    m = reduced_model(d)
+    Kk = s.knot_family(m, d.U0, d.T_C, [d.T_C, 2.5 * d.T_C])
+    assert np.allclose(Kk[0], np.array(s.K), rtol=1e-9, atol=1e-12)
+    for u, K_own, K_slow in zip(s.u_ratio, s.K, Kk[1], strict=True):
+        # the characteristic polynomials (this fixture's poles are four-fold: their
+        # floating-point eigenvalues scatter by eps^(1/4))
+        p = np.poly(closed_loop_matrix(m, np.array(K_own), u * d.U0)).real
+        q = np.poly(closed_loop_matrix(m, K_slow, u * d.U0)).real
+        assert np.allclose(q, p / 2.5 ** np.arange(5), rtol=1e-8, atol=0), (u, q, p)
+
+
+def test_a_one_knot_schedules_map_is_the_fixed_gains_map(baseline):
+    """The map of a schedule of one knot is that of its gains given as explicit gains."""
+    from workbench.linear.maps import linear_map
+    from workbench.model.controllers import Explicit
+
+    K = tuple(float(k) for k in design_gains(baseline))
+    one = replace(baseline, controller=Scheduled(u_ratio=(1.0,), K=(K,)))
+    fixed = replace(baseline, controller=Explicit(K=K))
+    a, b = linear_map(one, levels=40), linear_map(fixed, levels=40)
+    assert [x.label for x in a.boundaries] == [x.label for x in b.boundaries]
+    for x, y in zip(a.boundaries, b.boundaries, strict=True):
+        assert np.array_equal(x.u_ratio, y.u_ratio) and np.array_equal(x.T_C, y.T_C)
+
+
+@pytest.fixture(scope="module")
+def shipped_map():
+    from workbench.bifurcation.maps import bifurcation_map
+
+    d = load_design(DESIGNS / "suboff-scheduled.toml")
+    return d, bifurcation_map(d, levels=60, strips=True, codim2=True)
+
+
+def test_the_map_of_a_schedule_is_its_members_crossings_level_by_level(shipped_map):
+    """On each level of the shipped schedule's map the boundary points are the exact
+    crossings of the family's member there (find_crossings, itself checked against an
+    eigenvalue scan above), and the stable strips are its stable ranges."""
+    from workbench.model.loop import family_member
+
+    d, bmap = shipped_map
+    for k in (0, 15, 30, 45, 59):
+        T = float(bmap.T_C_levels[k])
+        cs = find_crossings(family_member(d, T))
+        want = sorted(c.u_ratio for c in cs.crossings)
+        got = sorted(float(u) for b in bmap.boundaries for t, u in zip(b.T_C, b.u_ratio, strict=True) if t == T)
+        assert len(got) == len(want) and np.allclose(got, want, rtol=0, atol=1e-9), (T, got, want)
+        st = bmap.strips
+        mine = [(float(a), float(b)) for a, b, r, c in zip(st.u_lo, st.u_hi, st.row, st.code, strict=True)
+                if r == k and c == 0]
+        assert len(mine) == len(cs.stable_ranges)
+        assert np.allclose(mine, [(a, b) for a, b in cs.stable_ranges], rtol=0, atol=1e-6), (T, mine)
+
+
+def test_every_point_of_a_schedules_map_is_on_the_imaginary_axis(shipped_map):
+    """The direct test at every boundary point: an eigenvalue of A - B K(T_C', U/U0)
+    (the member's gains at that speed) lies on the axis, at 0 on the pitchfork and at
+    +-i omega on a Hopf curve; the codimension-2 points pass the same test."""
+    from workbench.model.family import family_gains_at
+    from workbench.model.plant import closed_loop_matrix
+
+    d, bmap = shipped_map
+    m = reduced_model(d)
+    for b in bmap.boundaries:
+        K = family_gains_at(d, b.T_C, b.u_ratio)
+        ev = np.linalg.eigvals(closed_loop_matrix(m, K, b.u_ratio * d.U0))
+        target = 1j * np.asarray(b.omega)
+        miss = np.min(np.abs(ev - target[:, None]), axis=1)
+        assert np.all(miss < 1e-6 * np.maximum(1.0, np.max(np.abs(ev), axis=1))), (b.label, miss.max())
+    for p in bmap.codim2:
+        K = family_gains_at(d, p.T_C, p.u_ratio)
+        ev = np.linalg.eigvals(closed_loop_matrix(m, K, p.u_ratio * d.U0))
+        assert np.min(np.abs(ev.real)) < 1e-6, p
+
+
+def test_a_schedules_curves_are_joined_across_its_knots(shipped_map):
+    """The gains are continuous at a knot, so a curve does not end there: no boundary
+    of the map ends at an interior knot inside the T_C' window."""
+    d, bmap = shipped_map
+    knots = [k for k in d.controller.u_ratio if d.u_ratio_range[0] < k < d.u_ratio_range[1]]
+    T0, T1 = float(bmap.T_C_levels[0]), float(bmap.T_C_levels[-1])
+    for b in bmap.boundaries:
+        for e in (0, -1):
+            inside = T0 < b.T_C[e] < T1
+            assert not (inside and min(abs(b.u_ratio[e] - k) for k in knots) < 1e-9), (b.label, e)
+
+
+def test_the_map_figure_marks_a_schedules_knots(shipped_map):
+    from matplotlib.figure import Figure
+
+    from workbench.presentation import plots
+
+    d, bmap = shipped_map
+    ax = plots.plot_map(bmap, ax=Figure().add_subplot())
+    (ticks,) = [ln for ln in ax.lines if ln.get_gid() == "knots"]
+    assert list(ticks.get_xdata()) == list(d.controller.u_ratio)
+    assert "knots of the gain schedule" in " ".join(t.get_text() for t in ax.get_legend().get_texts())

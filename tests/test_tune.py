@@ -390,10 +390,11 @@ def test_the_tuner_in_a_real_tk_window_under_xvfb(tmp_path):
     assert load_design(tmp_path / "tuned.toml").T_C == pytest.approx(float(T_after), abs=0.011)
 
 
-@pytest.mark.parametrize("name", ["suboff-lqr.toml", "suboff-integral.toml"])
+@pytest.mark.parametrize("name", ["suboff-lqr.toml", "suboff-integral.toml", "suboff-scheduled.toml"])
 def test_the_tuner_takes_every_controller_type(name, tmp_path):
-    """LQR and integral-action designs tune along their own T_C' family, simulate
-    (five states with integral action) and colour their Hopf curves by criticality."""
+    """LQR, integral-action and scheduled designs tune along their own T_C' family,
+    simulate (five states with integral action) and colour their Hopf curves by
+    criticality; a schedule's knots stand on the speed axis."""
     from pathlib import Path
 
     import matplotlib.pyplot as plt
@@ -412,6 +413,9 @@ def test_the_tuner_takes_every_controller_type(name, tmp_path):
         assert (len(t.lc["supercritical"].get_segments()) + len(t.lc["subcritical"].get_segments()) > 0) == bool(hopf)
         assert not t.lc[None].get_segments()
         assert load_design(t.save(tmp_path / "t.toml")).controller_type == d.controller_type
+        if d.gain_schedule is not None:
+            assert list(t.knots.get_xdata()) == list(d.controller.u_ratio)
+            assert any("knots of the gain schedule" in x.get_text() for x in t.ax_info.get_legend().get_texts())
     finally:
         plt.close(t.fig)
 

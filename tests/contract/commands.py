@@ -47,10 +47,7 @@ def cases() -> list[tuple[str, list[str]]]:
     """Every compared command: (golden file stem, argv without ``--json``), run from the checkout."""
     out = []
     for design in DESIGNS:
-        scheduled = 'type = "scheduled"' in (ROOT / "designs" / design).read_text()
         for name, argv in FAST:
-            if scheduled and name == "map":  # a schedule has no T_C' family: map refuses it
-                continue
             out.append((f"{Path(design).stem}.{name}", _fill(argv, design)))
     for design, name, argv in SLOW:
         out.append((f"{Path(design).stem}.{name}", _fill(argv, design)))

@@ -42,10 +42,10 @@ import numpy as np
 
 from workbench._checks import checked, flag, instance, integer, is_design, real
 from workbench.linear.charpoly import charpoly_basis
-from workbench.linear.crossings import crossings_batch
-from workbench.model.control_law import family_gains
+from workbench.linear.crossings import family_crossings
 from workbench.model.design import Design
 from workbench.model.dynamics import reduced_model
+from workbench.model.family import family_gains_at
 from workbench.numerics.roots import _illinois_scalar
 
 __all__ = ["Codim2Point", "generalized_hopf_points", "equilibrium_codim2_points", "codim2_points",
@@ -104,8 +104,7 @@ class Codim2Point:
 
 def _hopf_at(design, P0, PK, T: float, u_guess: float, w_guess: float, lo: float, hi: float):
     """The exact Hopf crossing at T_C' = T nearest (u_guess, w_guess), or None."""
-    c = P0 + np.tensordot(family_gains(design, [T]), PK, axes=(1, 0))
-    b = crossings_batch(c, lo, hi)
+    b = family_crossings(design, [T], lo, hi)
     k = np.nonzero(b.hopf)[0]
     if len(k) == 0:
         return None
@@ -153,7 +152,7 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
                 if h is None:
                     raise ValueError("the Hopf curve leaves the window")
                 guess["u"], guess["w"] = h
-                K = family_gains(design, [T])
+                K = family_gains_at(design, [T], [h[0]])
                 return float(hopf_l1_batch(design, [h[0] * design.U0], K, [h[1]])[0])
 
             try:
@@ -164,7 +163,7 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
             except ValueError:
                 continue
             u, w = _hopf_at(design, P0, PK, T, guess["u"], guess["w"], lo, hi)
-            _, l2 = model_lyapunov_coefficients(design, u * design.U0, family_gains(design, [T])[0], w)
+            _, l2 = model_lyapunov_coefficients(design, u * design.U0, family_gains_at(design, T, u), w)
             out.append(Codim2Point(kind="GH", u_ratio=u, T_C=float(T), omega=w, boundary=b.label,
                                    l1_left=fa, l1_right=fb, l2=l2, T_C_left=Ta, T_C_right=Tb))
     return tuple(sorted(out, key=lambda p: (p.boundary, p.T_C)))
@@ -172,11 +171,17 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
 
 
 def _coefficients(design, P0, PK, T, u) -> np.ndarray:
-    """c_i(u, T_C') of the monic closed-loop polynomial: array (len(T), len(u), 5)."""
+    """c_i(u, T_C') of the monic closed-loop polynomial: array (len(T), len(u), 5).
+
+    The gains of each point are frozen there (a schedule's depend on u), so
+    c(u) = P0(u) + sum_k K_k(T_C', u) PK_k(u)."""
     from workbench.linear.charpoly import peval
 
-    c = P0 + np.tensordot(family_gains(design, np.atleast_1d(T)), PK, axes=(1, 0))  # (nT, 5, m)
-    return peval(c[:, None, :, :], np.asarray(u, dtype=float)[None, :, None])
+    u = np.asarray(u, dtype=float)
+    K = family_gains_at(design, np.atleast_1d(T)[:, None], u[None, :])  # (nT, nu, n)
+    P0u = peval(P0, u[:, None])  # (nu, 5)
+    PKu = peval(PK, u[:, None, None])  # (nu, n, 5)
+    return P0u[None] + np.einsum("tuk,uki->tui", K, PKu)
 
 
 def _defining(kind: str, c: np.ndarray) -> np.ndarray:
@@ -204,7 +209,7 @@ def _confirmed(design, kind: str, u: float, T: float, omega: float, omega2: floa
     """The direct test: the eigenvalues of A - B K at (u, T_C') are those of the point."""
     from workbench.model.plant import closed_loop_matrix
 
-    K = family_gains(design, [T])
+    K = family_gains_at(design, [T], [u])
     lam = np.linalg.eigvals(closed_loop_matrix(reduced_model(design), K, np.array([u * design.U0]))[0])
     tol = 1e-5 * max(1.0, float(np.max(np.abs(lam))))
     near = lambda s: np.min(np.abs(lam - s)) < tol  # noqa: E731

@@ -15,8 +15,8 @@ import numpy as np
 from workbench._checks import checked, flag, grid_or_flag, integer, is_design, optional, real_range, reals, text
 from workbench.linear.eigen import _frozen
 from workbench.linear.maps import FAMILY_PARAMETERS, BifurcationMap, Boundary, MapFamily, linear_map
-from workbench.model.control_law import family_gains
 from workbench.model.design import Design
+from workbench.model.family import family_gains_at
 
 __all__ = ["bifurcation_map", "map_family", "with_l1"]
 
@@ -42,8 +42,10 @@ def with_l1(bmap: BifurcationMap) -> BifurcationMap:
     if not hopf:
         return bmap
     T = np.concatenate([b.T_C for b in hopf])
-    l1 = hopf_l1_batch(design, np.concatenate([b.u_ratio for b in hopf]) * design.U0,
-                       family_gains(design, T), np.concatenate([b.omega for b in hopf]))
+    u = np.concatenate([b.u_ratio for b in hopf])
+    # the gains of each point (a schedule's frozen at the point's speed: l1 is a property
+    # of the vector field at the critical parameter)
+    l1 = hopf_l1_batch(design, u * design.U0, family_gains_at(design, T, u), np.concatenate([b.omega for b in hopf]))
     out: list[Boundary] = []
     k = 0
     for b in bounds:

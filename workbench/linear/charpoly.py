@@ -174,26 +174,26 @@ def affine_gain_coefficients(model: ReducedModel, K0, K1) -> tuple[np.ndarray, n
     ----------
     model : ReducedModel
         The plant.
-    K0, K1 : array_like, shape (n,)
-        Gains (SI) and their slope per unit U/U0.
+    K0, K1 : array_like, shape (..., n)
+        Gains (SI) and their slope per unit U/U0 (one row per level of a map, or one).
 
     Returns
     -------
-    c : numpy.ndarray, shape (n + 1, deg + 1)
-        c[i, j]: the coefficient of s^i u^j.
+    c : numpy.ndarray, shape (..., n + 1, deg + 1)
+        c[..., i, j]: the coefficient of s^i u^j.
     mag : numpy.ndarray, like c
         Term magnitudes (rounding bounds over eps), as :func:`charpoly_magnitudes`.
     """
-    K0, K1 = np.asarray(K0, dtype=float), np.asarray(K1, dtype=float)
+    K0, K1 = np.broadcast_arrays(np.asarray(K0, dtype=float), np.asarray(K1, dtype=float))
     n = K0.shape[-1]
     P0, PK = charpoly_basis(model, n)
     perm0, permK = _permanents(model, n)
-    c = np.zeros((P0.shape[0], P0.shape[1] + 1))
+    c = np.zeros(K0.shape[:-1] + (P0.shape[0], P0.shape[1] + 1))
     mag = np.zeros_like(c)
-    c[:, :-1] = P0 + np.tensordot(K0, PK, axes=(0, 0))
-    c[:, 1:] += np.tensordot(K1, PK, axes=(0, 0))
-    mag[:, :-1] = perm0 + np.tensordot(np.abs(K0), permK + perm0, axes=(0, 0))
-    mag[:, 1:] += np.tensordot(np.abs(K1), permK + perm0, axes=(0, 0))
+    c[..., :-1] = P0 + np.tensordot(K0, PK, axes=(-1, 0))
+    c[..., 1:] += np.tensordot(K1, PK, axes=(-1, 0))
+    mag[..., :-1] = perm0 + np.tensordot(np.abs(K0), permK + perm0, axes=(-1, 0))
+    mag[..., 1:] += np.tensordot(np.abs(K1), permK + perm0, axes=(-1, 0))
     return c, mag
 
 

@@ -301,6 +301,71 @@ def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
                   dlam=np.concatenate([dl_p, dl_h])[order])
 
 
+def family_coefficient_pieces(design: Design, T_C_levels, lo: float, hi: float):
+    """The closed-loop coefficients of a design's family over T_C', piece by piece in U/U0.
+
+    Parameters
+    ----------
+    design : Design
+        The design (fixed gains: one piece; a schedule: one per piece of [lo, hi]
+        between its knots, :func:`~workbench.model.control_law.family_pieces`).
+    T_C_levels : array_like of float
+        T_C' (dimensionless).
+    lo, hi : float
+        The U/U0 window.
+
+    Returns
+    -------
+    list of (a, b, c)
+        Each piece's ends (U/U0) and c[k, i, j], the coefficient of s^i u^j for level k.
+    """
+    from workbench.model.dynamics import reduced_model
+    from workbench.model.family import family_pieces
+
+    model = reduced_model(design)
+    T = np.atleast_1d(np.asarray(T_C_levels, dtype=float))
+    pieces = family_pieces(design, T)
+    if len(pieces) == 1:
+        P0, PK = charpoly_basis(model, design.n_states)
+        return [(lo, hi, P0 + np.tensordot(pieces[0][2], PK, axes=(1, 0)))]
+    out = []
+    for a, b, K0, K1 in pieces:
+        a, b = max(lo, a), min(hi, b)
+        if b > a:
+            out.append((a, b, affine_gain_coefficients(model, K0, K1)[0]))
+    return out
+
+
+def family_crossings(design: Design, T_C_levels, lo: float, hi: float) -> _Batch:
+    """Every crossing of a design's family on each T_C' level in [lo, hi], all levels at
+    once (:func:`crossings_batch` on each piece of a schedule; a crossing at a knot,
+    found on both of its pieces, counted once).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    T_C_levels : array_like of float
+        T_C' (dimensionless).
+    lo, hi : float
+        The U/U0 window.
+
+    Returns
+    -------
+    _Batch
+        As :func:`crossings_batch`, rows indexing ``T_C_levels``.
+    """
+    parts = [crossings_batch(c, a, b) for a, b, c in family_coefficient_pieces(design, T_C_levels, lo, hi)]
+    if len(parts) == 1:
+        return parts[0]
+    cat = {k: np.concatenate([getattr(p, k) for p in parts]) for k in ("rows", "u", "hopf", "omega", "dlam")}
+    order = np.lexsort((cat["u"], cat["rows"]))
+    cat = {k: v[order] for k, v in cat.items()}
+    same = np.r_[False, (np.diff(cat["rows"]) == 0) & (np.abs(np.diff(cat["u"])) <= 1e-12 * (hi - lo))
+                 & (cat["hopf"][1:] == cat["hopf"][:-1])]
+    return _Batch(**{k: v[~same] for k, v in cat.items()})
+
+
 @checked(design=design_or_loop, T_C=optional(T_C_PRIME), K=optional(gains()),
          u_ratio_range=optional(real_range(1e-6, 10.0, 'U/U0')))
 def find_crossings(design: Design | Loop, T_C: float | None = None, K=None, *,

@@ -25,8 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench.constants import REGION_GRID
-from workbench.linear.charpoly import charpoly_basis
-from workbench.linear.crossings import crossings_batch
+from workbench.linear.crossings import crossings_batch, family_coefficient_pieces, family_crossings
 from workbench.linear.curves import (
     Boundary,
     _boundaries,
@@ -45,9 +44,7 @@ from workbench.linear.regions import (  # noqa: F401  (re-exported: their old ho
     region_label,
     region_strips,
 )
-from workbench.model.control_law import family_gains
 from workbench.model.design import Design
-from workbench.model.dynamics import reduced_model
 
 __all__ = ["Boundary", "RegionGrid", "BifurcationMap", "MapFamily", "linear_map",
            "region_grid", "region_label", "FAMILY_PARAMETERS"]
@@ -156,33 +153,22 @@ def linear_map(design: Design, *, levels: int | None = None,
     BifurcationMap
         The boundaries (``l1`` None on every Hopf curve), regions and strips as asked.
     """
-    model = reduced_model(design)
     levels = design.levels if levels is None else int(levels)
     tlo, thi = T_C_range or design.T_C_range
     ulo, uhi = u_ratio_range or design.u_ratio_range
-    P0, PK = charpoly_basis(model, design.n_states)
-
-    def crossings_at(T):
-        c = P0 + np.tensordot(family_gains(design, T), PK, axes=(1, 0))
-        return crossings_batch(c, ulo, uhi)
-
     T = np.linspace(tlo, thi, levels)
-    b = crossings_at(T)
+    b = family_crossings(design, T, ulo, uhi)
+    pieces = [(a, bb) for a, bb, _ in family_coefficient_pieces(design, T[:1], ulo, uhi)]
+    parts = []
+    for i, (a, bb) in enumerate(pieces):
+        def coeffs_at(Ts, i=i):
+            return family_coefficient_pieces(design, Ts, ulo, uhi)[i][2]
 
-    def refined(Ts):
-        r = crossings_at(Ts)
-        return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
+        def crossings_at(Ts, a=a, bb=bb, coeffs_at=coeffs_at):
+            return crossings_batch(coeffs_at(Ts), a, bb)
 
-    def coeffs_at(Ts):
-        return P0 + np.tensordot(family_gains(design, Ts), PK, axes=(1, 0))
-
-    tracks = _boundaries(T, b, uhi - ulo, refined)
-    for _ in range(2):  # a joined track's new end is followed once more
-        before = len(tracks)
-        tracks = _join_followed(_follow_ends(tracks, T, refined, (ulo, uhi)), T, (ulo, uhi))
-        if len(tracks) == before:
-            break
-    bounds = _insert_turning_points(_extend_ends(tracks, T, coeffs_at, (ulo, uhi)), T, coeffs_at)
+        parts.append(_curves(T, crossings_at(T) if len(pieces) > 1 else b, crossings_at, coeffs_at, (a, bb)))
+    bounds = parts[0] if len(parts) == 1 else _join_at_knots(parts, [a for a, _ in pieces[1:]], uhi - ulo)
     grid = None
     if regions:
         nt, nu = REGION_GRID if regions is True else regions
@@ -191,6 +177,61 @@ def linear_map(design: Design, *, levels: int | None = None,
                           boundaries=bounds, regions=grid,
                           strips=region_strips(design, T, (ulo, uhi), batch=b, halvings=strip_halvings)
                           if strips else None)
+
+
+def _curves(T: np.ndarray, b, crossings_at, coeffs_at, window: tuple[float, float]) -> tuple[Boundary, ...]:
+    """The crossings of every level joined into curves on one window in U/U0 on which
+    each level's closed-loop polynomial is one polynomial in u."""
+    def refined(Ts):
+        r = crossings_at(Ts)
+        return Ts[r.rows], r.u, r.omega, r.dlam, r.hopf
+
+    tracks = _boundaries(T, b, window[1] - window[0], refined)
+    for _ in range(2):  # a joined track's new end is followed once more
+        before = len(tracks)
+        tracks = _join_followed(_follow_ends(tracks, T, refined, window), T, window)
+        if len(tracks) == before:
+            break
+    return _insert_turning_points(_extend_ends(tracks, T, coeffs_at, window), T, coeffs_at)
+
+
+def _join_at_knots(parts, knots, span: float) -> tuple[Boundary, ...]:
+    """The curves of a schedule's pieces joined where they meet at a knot (the gains,
+    and so the closed-loop polynomial, are continuous there: a curve's end on one side
+    and the next piece's end at the same T_C' are one point), then labelled by their
+    median speed as :func:`~workbench.linear.curves._boundaries` does."""
+    keys = ("T_C", "u_ratio", "omega", "transversality")
+    items = [{k: list(getattr(b, k)) for k in keys} | {"kind": b.kind, "piece": i}
+             for i, part in enumerate(parts) for b in part]
+
+    def end_at(it, end, knot):
+        return abs(it["u_ratio"][end] - knot) <= 1e-9 * max(1.0, span)
+
+    for i, knot in enumerate(knots):
+        for a in [it for it in items if it["piece"] == i]:
+            for end in (0, -1):
+                if a not in items or not end_at(a, end, knot):
+                    continue
+                Ta, wa = a["T_C"][end], a["omega"][end]
+                for c in [it for it in items if it["piece"] == i + 1 and it["kind"] == a["kind"]]:
+                    cend = next((e for e in (0, -1) if end_at(c, e, knot)
+                                 and abs(c["T_C"][e] - Ta) <= 1e-7 * max(1.0, abs(Ta))
+                                 and abs(c["omega"][e] - wa) <= 1e-3 * max(wa, 1e-9)), None)
+                    if cend is None:
+                        continue
+                    head = {k: (a[k] if end == -1 else a[k][::-1]) for k in keys}
+                    tail = {k: (c[k] if cend == 0 else c[k][::-1]) for k in keys}
+                    a.update({k: head[k] + tail[k][1:] for k in keys})
+                    a["piece"] = i + 1  # the joined curve continues on the next piece
+                    items.remove(c)
+                    break
+    out = []
+    for kind in ("pitchfork", "hopf"):
+        mine = sorted((it for it in items if it["kind"] == kind), key=lambda it: float(np.median(it["u_ratio"])))
+        for n, it in enumerate(mine, start=1):
+            label = ("P" if n == 1 else f"P{n}") if kind == "pitchfork" else f"H{n}"
+            out.append(Boundary(label=label, kind=kind, **{k: _frozen(np.array(it[k])) for k in keys}))
+    return tuple(out)
 
 
 @dataclass(frozen=True)

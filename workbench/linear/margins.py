@@ -163,10 +163,9 @@ def _iv(iv) -> str:
 
 
 def _interval(design: Design, T: float):
-    from workbench.model.control_law import family_gains
+    from workbench.model.loop import family_member
 
-    cs = find_crossings(design, K=family_gains(design, [T])[0])
-    return cs.stable_interval()
+    return find_crossings(family_member(design, T)).stable_interval()
 
 
 def _same(a, b, tol=0.02) -> bool:
@@ -334,7 +333,9 @@ def coefficient_sensitivity(design: Design, rel: float = 0.10, coefficients=COEF
     """
     from workbench.model.control_law import design_gains
 
-    K = design_gains(design)  # the gains stay those designed on the nominal coefficients
+    # the gains stay those designed on the nominal coefficients (a schedule is the
+    # design's own controller, kept by every scaled design)
+    K = None if design.gain_schedule is not None else design_gains(design)
 
     def iv(d):
         return find_crossings(d, K=K).stable_interval()

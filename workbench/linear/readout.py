@@ -17,8 +17,8 @@ from workbench._format import eigenvalue_text
 from workbench.linear.crossings import find_crossings
 from workbench.linear.eigen import classify_unstable, closed_loop_eigenvalues
 from workbench.linear.regions import region_label
-from workbench.model.control_law import family_gains
 from workbench.model.design import Design
+from workbench.model.loop import family_member
 
 __all__ = ["PointReadout", "point_readout"]
 
@@ -87,11 +87,11 @@ def point_readout(design: Design, u_ratio: float, T_C: float) -> PointReadout:
         The point's region, its eigenvalues (1/s; damping and natural frequency per pair)
         and the nearest crossing along U/U0 with its kind and criticality.
     """
-    K = family_gains(design, [T_C])[0]
-    ev = closed_loop_eigenvalues(design, u_ratio, K=K)
+    lp = family_member(design, T_C)  # the map's row (a schedule's member: a schedule)
+    ev = closed_loop_eigenvalues(lp, u_ratio)
     ev = ev[np.lexsort((ev.imag, ev.real))]
     nr, npair = classify_unstable(ev)
-    cs = find_crossings(design, K=K)
+    cs = find_crossings(lp)
     near = min(cs.crossings, key=lambda c: abs(c.u_ratio - u_ratio), default=None)
     return PointReadout(u_ratio=float(u_ratio), T_C=float(T_C), U0=design.U0,
                         eigenvalues=tuple(complex(e) for e in ev), region=region_label(int(nr), int(npair)),

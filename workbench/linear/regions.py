@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench.linear.charpoly import charpoly_basis
-from workbench.linear.crossings import crossings_batch
+from workbench.linear.crossings import crossings_batch, family_crossings
 from workbench.linear.eigen import _frozen, classify_unstable
-from workbench.model.control_law import family_gains
 from workbench.model.design import Design
 from workbench.model.dynamics import reduced_model
+from workbench.model.family import family_gains_at
 from workbench.model.plant import closed_loop_matrix
 from workbench.numerics.roots import bisect_change
 
@@ -273,9 +273,18 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
     model = reduced_model(design)
     ulo, uhi = u_ratio_range
     T = np.asarray(T_C_levels, dtype=float)
-    P0, PK = charpoly_basis(model, design.n_states)
-    K = family_gains(design, T) if gains is None else np.asarray(gains, dtype=float)
-    b = batch if batch is not None else crossings_batch(P0 + np.tensordot(K, PK, axes=(1, 0)), ulo, uhi)
+    if gains is None:
+        b = batch if batch is not None else family_crossings(design, T, ulo, uhi)
+
+        def gains_of(rr, uu):  # a schedule's gains depend on the speed as well
+            return family_gains_at(design, T[rr], uu)
+    else:
+        K = np.asarray(gains, dtype=float)
+        P0, PK = charpoly_basis(model, design.n_states)
+        b = batch if batch is not None else crossings_batch(P0 + np.tensordot(K, PK, axes=(1, 0)), ulo, uhi)
+
+        def gains_of(rr, uu):
+            return K[rr]
     rows, lo, hi = [], [], []
     for r in range(len(T)):
         cuts = np.sort(b.u[b.rows == r])
@@ -286,7 +295,7 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
     rows, lo, hi = np.concatenate(rows), np.concatenate(lo), np.concatenate(hi)
 
     def codes(rr, uu):
-        ev = np.linalg.eigvals(closed_loop_matrix(model, K[rr], uu * design.U0))
+        ev = np.linalg.eigvals(closed_loop_matrix(model, gains_of(rr, uu), uu * design.U0))
         return region_codes(*classify_unstable(ev))
 
     # uniform probes, and probes close to each end: a region change that is no crossing
@@ -351,8 +360,8 @@ def region_grid(design: Design, u_ratio, T_C) -> RegionGrid:
     model = reduced_model(design)
     u = np.asarray(u_ratio, dtype=float)
     T = np.asarray(T_C, dtype=float)
-    K = family_gains(design, T)  # (nt, 4)
-    Acl = closed_loop_matrix(model, K[:, None, :], u[None, :] * design.U0)
+    K = family_gains_at(design, T[:, None], u[None, :])  # (nt, nu, n)
+    Acl = closed_loop_matrix(model, K, u[None, :] * design.U0)
     ev = np.linalg.eigvals(Acl)  # (nt, nu, 4)
     nr, npairs = classify_unstable(ev)
     return RegionGrid(u_ratio=_frozen(u), T_C=_frozen(T), n_real=_frozen(nr), n_pairs=_frozen(npairs))

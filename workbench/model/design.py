@@ -213,7 +213,7 @@ class Design:
     @property
     def gain_schedule(self):
         """The controller when it is scheduled on speed (more than one knot), else None:
-        such a design has no family over T_C' (no map)."""
+        its map's family over T_C' scales each knot's poles in time (:meth:`Scheduled.knot_family`)."""
         c = self.controller
         return c if isinstance(c, controllers.Scheduled) and not c.fixed else None
 

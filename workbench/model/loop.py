@@ -22,7 +22,7 @@ import numpy as np
 from workbench.model.design import Design
 from workbench.model.dynamics import ReducedModel, reduced_model
 
-__all__ = ["Loop", "as_loop"]
+__all__ = ["Loop", "as_loop", "family_member"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,7 +43,9 @@ class Loop:
         ``K`` were given).
     schedule : Scheduled or None
         The design's gain schedule when its controller is scheduled on speed (more than
-        one knot); ``K`` is then the gains at U0, for display, and every analysis that
+        one knot; at another ``T_C`` the member of its knots' family,
+        :meth:`~workbench.model.controllers.Scheduled.knot_family`); ``K`` is then the
+        gains at U0, for display, and every analysis that
         takes a schedule flies :meth:`gains_at_u`.  An analysis that takes fixed gains
         refuses such a loop (:attr:`gains`).
     """
@@ -89,11 +91,14 @@ class Loop:
         else:
             model = reduced_model(design)
         c = design.controller
-        if isinstance(c, Scheduled) and not c.fixed:
-            if T_C is not None or K is not None:
-                c._refuse("a member of the T_C' family or explicit gains K")
-            return cls(design=design, model=model, K=tuple(float(k) for k in c.gains_at_u(1.0)), T_C=design.T_C,
-                       schedule=c)
+        if isinstance(c, Scheduled) and not c.fixed and K is None:  # explicit K: those gains, fixed
+            if T_C is not None:  # the member of the knots' family (the map's row at T_C')
+                from dataclasses import replace
+
+                Kk = c.knot_family(model, design.U0, design.T_C, [T_C])[0]
+                c = replace(c, K=tuple(tuple(float(k) for k in row) for row in Kk), provenance=())
+            return cls(design=design, model=model, K=tuple(float(k) for k in c.gains_at_u(1.0)),
+                       T_C=design.T_C if T_C is None else float(T_C), schedule=c)
         Kv = gains_with_model(design, model, T_C) if K is None else checked_gains(design, K)
         return cls(design=design, model=model, K=tuple(float(k) for k in Kv),
                    T_C=design.T_C if T_C is None else float(T_C))
@@ -200,3 +205,31 @@ def as_loop(design: "Design | Loop", T_C: float | None = None, K=None) -> Loop:
     Loop
     """
     return Loop.of(design, T_C, K)
+
+
+def family_member(design: "Design", T_C: float) -> Loop:
+    """The loop of a map's row: the design's gain family at T_C' (dimensionless).
+
+    :func:`~workbench.model.control_law.family_gains` for fixed gains (explicit gains:
+    their poles scaled in time, as the map draws them), the member of the knots' family
+    for a schedule (:meth:`~workbench.model.controllers.Scheduled.knot_family`).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    T_C : float
+        T_C' of the row.
+
+    Returns
+    -------
+    Loop
+        Its gains labelled with ``T_C``.
+    """
+    from dataclasses import replace
+
+    from workbench.model.control_law import family_gains
+
+    if design.gain_schedule is not None:
+        return Loop.of(design, T_C=T_C)
+    return replace(Loop.of(design, K=family_gains(design, [T_C])[0]), T_C=float(T_C))

@@ -413,7 +413,7 @@ def cycling_point(design: Design, bmap) -> tuple[float, float] | None:
         (U/U0, T_C') of the point, or None if the map has no such Hopf point.
     """
     from workbench.linear.eigen import classify_unstable
-    from workbench.model.control_law import family_gains
+    from workbench.model.family import family_gains_at
 
     best = None
     for b in bmap.boundaries:
@@ -425,7 +425,7 @@ def cycling_point(design: Design, bmap) -> tuple[float, float] | None:
             dist = abs(u - 1.0) + abs(T - design.T_C) / max(design.T_C, 1.0)
             if best is None or dist < best[0]:
                 up = u + 0.01 * np.sign(tr)
-                K = family_gains(design, [T])[0]
+                K = family_gains_at(design, T, up)  # a schedule's frozen at that speed
                 nr, npair = classify_unstable(closed_loop_eigenvalues(design, up, K=K))
                 if nr == 0 and npair == 1:
                     best = (dist, float(up), float(T))

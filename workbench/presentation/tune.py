@@ -256,13 +256,14 @@ class Tuner(TunerOutputs):
         (self.click_marker,) = ax.plot([], [], "o", mfc="none", mec="black", ms=9, ls="none",
                                        label="clicked point")
         self.labels: list = []
+        self.knots = plots.mark_knots(ax, d)  # a schedule's knots: static (the sliders do not move them)
         ax.set_xlim(*d.u_ratio_range)
         ax.set_ylim(*d.T_C_range)
         ax.set_xlabel("speed ratio U / U0")
         ax.set_ylabel("control time constant T_C'")
         self.map_title = ax.set_title(f"{d.vehicle.name}: the map at the slider values", fontsize=9.5)
         handles = [self.lc["supercritical"], self.lc["subcritical"], self.pitchfork_line,
-                   self.interval_line, self.point]
+                   self.interval_line, self.point] + ([self.knots] if self.knots is not None else [])
         handles += [Patch(facecolor=plots.REGION_COLOURS[r], edgecolor="0.5", label=plots.REGION_TEXT[r])
                     for r in plots.REGION_ORDER]
         self.ax_info.legend(handles=handles, loc="lower left", fontsize=7, frameon=False, ncol=2,

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from workbench.linear.readout import point_readout
-from workbench.model.control_law import family_gains
 from workbench.model.design import Design
+from workbench.model.family import family_gains_at
 from workbench.timedomain.simulate import simulate
 
 __all__ = ["TunerOutputs"]
@@ -27,7 +27,7 @@ class TunerOutputs:
         self.readout = point_readout(d, u_ratio, T_C)
         self.last_click = (u_ratio, T_C)
         self.click_marker.set_data([u_ratio], [T_C])
-        K = family_gains(d, [T_C])[0]
+        K = family_gains_at(d, T_C, u_ratio)  # a schedule's frozen at that speed
         if not self.background:
             r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0, shorten=True)
             self._show_simulation(d, u_ratio, T_C, r)

@@ -121,12 +121,11 @@ def summarize(design: Design, bmap: BifurcationMap | None, *, tolerance: bool = 
     force = OFFSET_FRACTION_OF_WEIGHT * reduced_model(design).W
     frac = float("nan") if bmap is None else bmap.region_I_fraction()
     tol = None
-    if tolerance and lp.schedule is not None:
-        tol = {"status": "not_computed", "reason": "the disturbance tolerance takes fixed gains"}
-    elif tolerance and iv is not None:
+    if tolerance and iv is not None:
         from workbench.timedomain.tolerance import disturbance_tolerance
 
-        t = disturbance_tolerance(design, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=RUN_DURATION, cycles=False, K=K)
+        t = disturbance_tolerance(design, n_speeds=COMPARE_TOLERANCE_SPEEDS, duration=RUN_DURATION, cycles=False,
+                                  K=None if lp.schedule is not None else K)  # a schedule flies its own gains
         tol = {**t.smallest(), "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
     rob = _robust(design) if robust else None
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K), robust=rob,
@@ -218,7 +217,7 @@ class Comparison:
                         + (f"  no stable interval: {s.stability_reason}\n" if s.stable_interval is None else
                            f"  stable for U/U0 in [{_f(s.stable_interval[0])}, {_f(s.stable_interval[1])}]; "
                            f"bounded by {crit or 'nothing in range'}\n")
-                        + ("  region I: - (no T_C' family for a schedule); " if not np.isfinite(s.region_I_fraction)
+                        + ("  region I: - (no map); " if not np.isfinite(s.region_I_fraction)
                            else f"  region I: {100 * s.region_I_fraction:.1f} % of the map window; ")
                         +
                         f"peak plane deflection for w0 = 0.03 m/s: {s.peak_deflection_deg:.3g} deg\n"
@@ -298,8 +297,7 @@ def compare(designs, *, levels: int | None = None, regions=REGION_GRID_COARSE, t
     """
     designs = tuple(designs)
     d0 = designs[0]
-    maps = tuple(None if d.gain_schedule is not None else  # a schedule has no family over T_C': no map
-                 bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range, u_ratio_range=d0.u_ratio_range,
+    maps = tuple(bifurcation_map(d, levels=levels, T_C_range=d0.T_C_range, u_ratio_range=d0.u_ratio_range,
                                  regions=regions) for d in designs)
     if progress is not None:
         progress.begin(len(designs), "designs")

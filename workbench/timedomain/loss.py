@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.model.control_law import family_gains
 from workbench.model.design import Design
 from workbench.model.dynamics import reduced_model
+from workbench.model.family import family_gains_at
 from workbench.model.plant import closed_loop_matrix
 from workbench.numerics.ensemble import integrate_ensemble, step_for
 
@@ -102,8 +102,8 @@ def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: floa
     tlo, thi = T_C_range or design.T_C_range
     u = np.linspace(ulo, uhi, n_u)
     T = np.linspace(tlo, thi, n_T)
-    K = family_gains(design, T)  # (nT, n)
-    ev = np.linalg.eigvals(closed_loop_matrix(model, K[:, None, :], u[None, :] * design.U0))
+    K = family_gains_at(design, T[:, None], u[None, :])  # (nT, nu, n): a schedule's at each cell's speed
+    ev = np.linalg.eigvals(closed_loop_matrix(model, K, u[None, :] * design.U0))
     stable = np.max(ev.real, axis=-1) < 0
     status = np.zeros((n_T, n_u), dtype=np.int8)
     it, iu = np.nonzero(stable)
@@ -112,14 +112,14 @@ def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: floa
         sigma = -np.max(e.real, axis=-1)
         dt = step_for(e)
         bins = np.floor(np.log2(dt))  # one ensemble per power-of-two step
-        field = dive_plane_field(design, K=K[0])
+        field = dive_plane_field(design, K=K[0, 0])
         if progress is not None:
             progress.begin(len(np.unique(bins)), "disturbance runs")
         for b in np.unique(bins):
             sel = np.nonzero(bins == b)[0]
             X0 = np.zeros((field.n, len(sel)))
             X0[1] = disturbance_w
-            r = integrate_ensemble(field, X0, u[iu[sel]], duration, dt=float(2.0 ** b), K=K[it[sel]].T)
+            r = integrate_ensemble(field, X0, u[iu[sel]], duration, dt=float(2.0 ** b), K=K[it[sel], iu[sel]].T)
             back = r.returned(sigma[sel])
             status[it[sel], iu[sel]] = np.where(back, 1, 2)
             if progress is not None:

@@ -57,9 +57,10 @@ class Scheduled:
         ``[controller.provenance]``: where the schedule came from (written by
         ``workbench optimize --schedule --save``).
 
-    A schedule of one knot is fixed gains.  The map's family over T_C' and the analyses
-    that take fixed gains only (cycles, tolerance, ...) refuse a schedule of several
-    knots in one line rather than fly its gains at U0.
+    A schedule of one knot is fixed gains.  The map's rows are the knots' family over
+    T_C' (:meth:`knot_family`); an analysis that needs one row of gains for every speed
+    (a sweep's nominal gains) refuses a schedule of several knots in one line rather
+    than fly its gains at U0.
     """
 
     u_ratio: tuple
@@ -163,8 +164,7 @@ class Scheduled:
 
     def _refuse(self, what: str):
         raise InputError(f"the controller is scheduled on speed ({len(self.u_ratio)} knots) and {what} needs "
-                         "fixed gains; crossings, eig, simulate, cycles, tolerance, robust and compare take a "
-                         "schedule", key="controller.type", value=self.TYPE)
+                         "fixed gains (one row K for every speed)", key="controller.type", value=self.TYPE)
 
     def gains(self, model, U0: float, T_C: float) -> np.ndarray:
         if not self.fixed:
@@ -172,10 +172,53 @@ class Scheduled:
         return np.array(self.K[0], dtype=float)
 
     def gains_at(self, model, U0: float, T_C: float, T_C_other: float) -> np.ndarray:
-        self._refuse("a member of the T_C' family (--tc)")
+        self._refuse("design_gains at another T_C' (a schedule's member there is a schedule: Loop.of(design, T_C))")
 
     def family(self, model, U0: float, T_C: float, T_C_levels) -> np.ndarray:
-        self._refuse("the map's family over T_C'")
+        if not self.fixed:
+            self._refuse("one row of gains per T_C' (the map takes the knots' family, knot_family)")
+        from workbench.model.controllers.explicit import Explicit
+
+        return Explicit(K=tuple(self.K[0])).family(model, U0, T_C, T_C_levels)
+
+    def knot_family(self, model, U0: float, T_C: float, T_C_levels) -> np.ndarray:
+        """The schedule's family over T_C': the gains at each knot for each level.
+
+        At knot u_k the closed loop's poles p_i (at U = u_k U0, with the knot's gains) are
+        scaled in time, p_i T_C / T_C', and placed there again (Ackermann at u_k U0); the
+        gains stay linear in U/U0 between the knots.  The family passes through the
+        schedule itself at the design's own T_C'.  A schedule of one knot is fixed gains:
+        its family is theirs (:meth:`Explicit.family`).
+
+        Parameters
+        ----------
+        model : ReducedModel
+            The plant.
+        U0 : float
+            Design speed (m/s).
+        T_C : float
+            The design's own T_C' (dimensionless).
+        T_C_levels : array_like of float
+            The levels (T_C', dimensionless).
+
+        Returns
+        -------
+        numpy.ndarray, shape (levels, knots, n_states)
+            Gains (SI) at each knot of each level's schedule.
+        """
+        from workbench.model.control_law import ackermann_rows
+        from workbench.model.plant import closed_loop_matrix
+
+        T = np.atleast_1d(np.asarray(T_C_levels, dtype=float))
+        if self.fixed:
+            return self.family(model, U0, T_C, T)[:, None, :]
+        n = self.n_states
+        powers = (T_C / T)[:, None] ** np.arange(n + 1)  # the coefficient of s^(n-k) scales by r^k
+        out = np.empty((len(T), len(self.u_ratio), n))
+        for k, (u, K) in enumerate(zip(self.u_ratio, self.K, strict=True)):
+            p = np.linalg.eigvals(closed_loop_matrix(model, np.asarray(K, dtype=float), u * U0))
+            out[:, k, :] = (np.real(np.poly(p))[None, :] * powers) @ ackermann_rows(model, u * U0, n)[::-1]
+        return out
 
     def nominal_poles(self, model, U0: float, T_C: float) -> np.ndarray:
         from workbench.model.plant import closed_loop_matrix

@@ -19,6 +19,7 @@ from workbench.presentation.plots.base import (  # noqa: F401
     ResultPlot,
     add_region_strips,
     design_title,
+    mark_knots,
     mark_points,
     quantize_figure,
     save_figure,

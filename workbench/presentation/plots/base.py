@@ -341,3 +341,29 @@ def add_region_strips(ax, strips):
     pc = PolyCollection(verts, facecolors=colours, edgecolors="face", linewidths=0.3, zorder=0, rasterized=True)
     ax.add_collection(pc)
     return pc
+
+
+def mark_knots(ax, design):
+    """A scheduled design's knots as ticks on the speed axis (triangles standing on it,
+    labelled once); nothing for fixed gains.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        An Axes whose x axis is U/U0.
+    design : Design
+        The design.
+
+    Returns
+    -------
+    matplotlib.lines.Line2D or None
+        The ticks (for a legend), or None.
+    """
+    sched = design.gain_schedule
+    if sched is None:
+        return None
+    knots = list(sched.u_ratio)
+    (ln,) = ax.plot(knots, [0.0] * len(knots), marker="^", ms=9, color="#333333", mec="white", ls="none",
+                    transform=ax.get_xaxis_transform(), clip_on=False, zorder=7, gid="knots",
+                    label=f"knots of the gain schedule (U/U0 {', '.join(f'{k:g}' for k in knots)})")
+    return ln

@@ -23,6 +23,7 @@ from workbench.presentation.plots.base import (
     _region_index,
     add_region_strips,
     design_title,
+    mark_knots,
     mark_points,
 )
 
@@ -117,19 +118,7 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
                         label="fold of cycles (LPC, no drag)" if n == 0 else None)
         if n == 0:
             handles.append(ln)
-    for kind, marker, text in CODIM2_MARKS:
-        pts = [p for p in getattr(bmap, "codim2", ()) if p.kind == kind]
-        if pts:
-            (pt,) = ax.plot([p.u_ratio for p in pts], [p.T_C for p in pts], marker=marker, ms=6, color="white",
-                            mec="black", ls="none", zorder=6, label=text)
-            handles.append(pt)
-    if design_point:
-        (pt,) = ax.plot([1.0], [d.T_C], marker="*", ms=13, color="gold", mec="black", ls="none",
-                        label=f"design point (T_C' = {d.T_C:g})", zorder=5)
-        handles.append(pt)
-    if points:
-        mark_points(ax, points, label=points_label)
-        handles.append(ax.lines[-1])
+    handles += _marks(ax, bmap, design_point, points, points_label)
     ax.set_xlim(ulo, uhi)
     ax.set_ylim(T[0], T[-1])
     ax.set_xlabel("speed ratio U / U0")
@@ -144,6 +133,27 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
                   frameon=False, borderaxespad=0.0)
     return ax
+
+
+def _marks(ax, bmap, design_point: bool, points, points_label) -> list:
+    """The map's points: codimension-2 points, the design point, given points and a
+    schedule's knots; their legend handles."""
+    d, handles = bmap.design, []
+    for kind, marker, text in CODIM2_MARKS:
+        pts = [p for p in getattr(bmap, "codim2", ()) if p.kind == kind]
+        if pts:
+            (pt,) = ax.plot([p.u_ratio for p in pts], [p.T_C for p in pts], marker=marker, ms=6, color="white",
+                            mec="black", ls="none", zorder=6, label=text)
+            handles.append(pt)
+    if design_point:
+        (pt,) = ax.plot([1.0], [d.T_C], marker="*", ms=13, color="gold", mec="black", ls="none",
+                        label=f"design point (T_C' = {d.T_C:g})", zorder=5)
+        handles.append(pt)
+    if points:
+        mark_points(ax, points, label=points_label)
+        handles.append(ax.lines[-1])
+    knots = mark_knots(ax, d)
+    return handles + ([knots] if knots is not None else [])
 
 
 def plot_family(family, ax=None, *, title: str | None = None):
@@ -201,7 +211,7 @@ def plot_comparison(cmp, ax=None):
     colours = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
     # the reversal speed (a pitchfork) does not depend on the gains: where every design
     # has the same one it is drawn once, named so, instead of one line hiding another
-    maps = [m for m in cmp.maps if m is not None]  # a schedule has no map
+    maps = [m for m in cmp.maps if m is not None]
     pf = [[float(np.median(b.u_ratio)) for b in m.boundaries if b.kind == "pitchfork"] for m in maps]
     shared = len(maps) > 1 and all(len(p) == len(pf[0]) and np.allclose(p, pf[0], rtol=0, atol=1e-9)
                                        for p in pf)
@@ -219,7 +229,7 @@ def plot_comparison(cmp, ax=None):
                     label=d.name if first else None)
             first = False
         if first:  # no curve of its own in the window: still in the legend, and why
-            why = ("gains scheduled on speed: no T_C' family" if m is None else
+            why = ("no map" if m is None else
                    "no boundary in the window" + (" but the shared P" if shared else ""))
             ax.plot([], [], ls=ls, color=col, lw=1.5, label=f"{d.name} ({why})")
         if s.stable_interval is None:  # unstable at U0 or not resolved: no bar

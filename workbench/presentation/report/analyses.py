@@ -145,7 +145,7 @@ def _with_cycles(tol, branches):
 
 
 def _task_histories(d, quick, cs, bmap):
-    from workbench.model.control_law import family_gains
+    from workbench.model.family import family_gains_at
     from workbench.paper.verification import cycling_point
     from workbench.timedomain.simulate import simulate
 
@@ -170,7 +170,7 @@ def _task_histories(d, quick, cs, bmap):
     if hi is not None:
         points.append((f"beyond the upper limit {hi:.3f}", min(hi + 0.05, d.u_ratio_range[1]), d.T_C,
                        "0.05 U0 past the upper limit"))
-    return [(label, u, T, simulate(d, u, K=family_gains(d, [T])[0], duration=duration, max_extend=1.0, shorten=True),
+    return [(label, u, T, simulate(d, u, K=family_gains_at(d, T, u), duration=duration, max_extend=1.0, shorten=True),
              why) for label, u, T, why in points]
 
 
@@ -222,7 +222,6 @@ def _start(designs, quick: bool, ex) -> ReportData:
     pages while the rest is computed (:meth:`ReportData.wait`)."""
     from workbench.bifurcation.maps import bifurcation_map
     from workbench.bifurcation.normal_form import with_normal_forms
-    from workbench.errors import InputError
     from workbench.linear.crossings import find_crossings
     from workbench.linear.eigen import eigen_sweep
     from workbench.linear.margins import speed_margins
@@ -230,10 +229,6 @@ def _start(designs, quick: bool, ex) -> ReportData:
 
     designs = list(designs)
     d = designs[0]
-    if d.gain_schedule is not None:
-        raise InputError("the report's first design is reported in detail on its map, and a schedule has no T_C' "
-                         "family; give a fixed-gain design first and the schedule after it (it is then compared)",
-                         key="controller.type", value=d.controller_type)
     data = ReportData(designs=designs, quick=quick)
     lp = Loop.of(d)  # the model and the gains, built once for the quick analyses
     data.cs, data.nfs = with_normal_forms(find_crossings(lp))
@@ -254,8 +249,7 @@ def _start(designs, quick: bool, ex) -> ReportData:
     if len(designs) > 1:  # the envelope page
         for k, x in enumerate(designs):
             sub[f"envelope:{k}"] = ex.submit(_task_envelope, x)
-    data.maps = [None if x.gain_schedule is not None else  # a schedule has no T_C' family: no map
-                 bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range, codim2=True, strips=True)
+    data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range, codim2=True, strips=True)
                  for x in designs]
     if len(designs) > 1:
         from workbench.synthesis.compare import summarize

@@ -186,7 +186,7 @@ def _map_page(data: ReportData, number: int) -> Figure:
             lo, hi = s.stable_interval or (None, None)
             where = ("no stable interval" if s.stable_interval is None else
                      f"stable U/U0 [{_fmt(lo, '.4f')}, {_fmt(hi, '.4f')}]")
-            reg = ("no T_C' family (scheduled on speed)" if not np.isfinite(s.region_I_fraction) else
+            reg = ("no map" if not np.isfinite(s.region_I_fraction) else
                    f"region I {100 * s.region_I_fraction:.1f} %")
             lines.append(f"{s.name}: {where}, {reg}, peak plane {s.peak_deflection_deg:.2f} deg")
         fig.text(0.07, 0.02, "\n".join(lines), fontsize=8, va="bottom")

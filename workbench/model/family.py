@@ -1,0 +1,91 @@
+"""A design's gain family over T_C' at each speed: the rows of a map, for fixed gains
+(:func:`~workbench.model.control_law.family_gains`, one row per T_C') and for a gain
+schedule, whose gains depend on U/U0 as well (the knots' family,
+:meth:`~workbench.model.controllers.Scheduled.knot_family`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.model.control_law import family_gains
+
+__all__ = ["family_gains_at", "family_pieces"]
+
+
+def _scheduled(design):
+    """The design's schedule of several knots, or None (fixed gains)."""
+    from workbench.model.controllers import Scheduled
+
+    c = design.controller
+    return c if isinstance(c, Scheduled) and not c.fixed else None
+
+
+def family_gains_at(design, T_C_levels, u_ratio) -> np.ndarray:
+    """The gains of the design's family at pairs (T_C', U/U0): what a map's point flies.
+
+    Fixed gains do not depend on the speed (:func:`family_gains`); a schedule's family
+    is linear in U/U0 between its knots
+    (:meth:`~workbench.model.controllers.Scheduled.knot_family`).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    T_C_levels : array_like of float
+        T_C' (dimensionless).
+    u_ratio : array_like of float
+        U/U0, broadcast against ``T_C_levels``.
+
+    Returns
+    -------
+    numpy.ndarray, shape broadcast(T_C_levels, u_ratio).shape + (n_states,)
+        Gains (SI, delta = -K x).
+    """
+    from workbench.model.dynamics import reduced_model
+
+    T, u = np.broadcast_arrays(np.asarray(T_C_levels, dtype=float), np.asarray(u_ratio, dtype=float))
+    levels, where = np.unique(T.ravel(), return_inverse=True)
+    sched = _scheduled(design)
+    if sched is None:
+        return family_gains(design, levels)[where].reshape(T.shape + (design.n_states,))
+    knots = np.asarray(sched.u_ratio)
+    Kk = sched.knot_family(reduced_model(design), design.U0, design.T_C, levels)  # (levels, knots, n)
+    uu = np.clip(u.ravel(), knots[0], knots[-1])
+    j = np.clip(np.searchsorted(knots, uu, side="right") - 1, 0, len(knots) - 2)
+    w = ((uu - knots[j]) / (knots[j + 1] - knots[j]))[:, None]
+    K = (1.0 - w) * Kk[where, j] + w * Kk[where, j + 1]
+    return K.reshape(T.shape + (design.n_states,))
+
+
+def family_pieces(design, T_C_levels) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
+    """The design's family over T_C' as pieces in U/U0 on which the gains are affine:
+    K(u) = K0 + u K1 for lo <= u <= hi.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    T_C_levels : array_like of float
+        T_C' (dimensionless).
+
+    Returns
+    -------
+    list of (lo, hi, K0, K1)
+        lo, hi in U/U0 (-inf / inf at the outer ends); K0, K1 of shape (levels, n_states)
+        in SI and SI per unit U/U0.  One piece, K1 = 0, for fixed gains.
+    """
+    from workbench.model.dynamics import reduced_model
+
+    T = np.atleast_1d(np.asarray(T_C_levels, dtype=float))
+    sched = _scheduled(design)
+    if sched is None:
+        K = family_gains(design, T)
+        return [(-np.inf, np.inf, K, np.zeros_like(K))]
+    knots = np.asarray(sched.u_ratio)
+    Kk = sched.knot_family(reduced_model(design), design.U0, design.T_C, T)
+    out = [(-np.inf, float(knots[0]), Kk[:, 0], np.zeros_like(Kk[:, 0]))]
+    for i in range(len(knots) - 1):
+        slope = (Kk[:, i + 1] - Kk[:, i]) / (knots[i + 1] - knots[i])
+        out.append((float(knots[i]), float(knots[i + 1]), Kk[:, i] - knots[i] * slope, slope))
+    out.append((float(knots[-1]), np.inf, Kk[:, -1], np.zeros_like(Kk[:, -1])))
+    return out
