@@ -136,8 +136,12 @@ def _schedules():
 
     lqr = wb.load_design(ROOT / "designs" / "suboff-lqr.toml")
     sch = wb.load_design(ROOT / "designs" / "suboff-scheduled.toml")
+    rob = wb.load_design(ROOT / "designs" / "suboff-robust.toml")
     env = (0.35, 2.0)
     out = {"lqr_decay": -float(np.max(closed_loop_eigenvalues(lqr, 0.35).real)),
+           "robust_decay": -float(np.max(closed_loop_eigenvalues(rob, 0.35).real)),
+           "robust_rate": rate_certificate(reduced_model(rob), [1.0], [wb.design_gains(rob)], env, rate_max=100.0),
+           "robust_Kq": float(wb.design_gains(rob)[2]), "sched_Kq": float(sch.controller.gains_at_u(1.0)[2]),
            "need": 0.8 * 0.35 * sch.U0 / (sch.T_C * sch.vehicle.L),  # the schedule's requirement
            "lqr_rate": rate_certificate(reduced_model(lqr), [1.0], [wb.design_gains(lqr)], env, rate_max=100.0),
            "sched_rate": rate_certificate(reduced_model(sch), sch.controller.u_ratio, np.array(sch.controller.K), env,
@@ -191,6 +195,12 @@ def numbers() -> dict[str, str]:
                      f"{sc['lqr_rate']:.3g} m/s^2")
     n["sched_rate"] = f"{sc['sched_rate']:.3g} m/s^2"
     n["sched_knots"] = str(sc["knots"])
+    n["robust_decay_035"] = f"{sc['robust_decay']:.4f} 1/s"
+    n["robust_rate"] = (f"at least {sc['robust_rate']:g} m/s^2" if sc["robust_rate"] >= 100.0 else
+                        f"{sc['robust_rate']:.3g} m/s^2")
+    n["robust_Kq"] = f"{sc['robust_Kq']:.3g}"
+    n["sched_Kq"] = f"{sc['sched_Kq']:.3g}"
+    n["Kq_ratio"] = f"{sc['robust_Kq'] / sc['sched_Kq']:.0f}"
     sh = _sampled_share()
     n["sample_draws"] = f"{sh.draws:,}"
     n["sample_share"] = f"{100 * sh.share:.1f} +- {100 * sh.to_dict()['standard_error']:.1f} %"

@@ -131,3 +131,82 @@ def test_compare_puts_the_schedule_beside_fixed_gains_across_the_envelope(cli):
     assert all(row["outcome"] == "converged" and row["decay"] > 0 for row in sch["envelope"]["speeds"])
     assert [row["u_ratio"] for row in sch["envelope"]["speeds"]] == [0.35, 0.5, 1.0, 1.5, 2.0]
     assert any(row["outcome"] == "departed" for row in base["envelope"]["speeds"])
+
+
+def test_a_schedule_that_a_speed_change_destabilises_is_not_certified_for_that_rate():
+    """Two gain rows at knots 0.99 and 1.01 U0, each placed at U0 on lightly damped
+    poles of very different frequencies: every frozen speed between them is stable
+    (exact crossings), but sweeping the speed to and fro between the knots at
+    0.027 m/s^2 (each way in 2 s) makes the loop grow: the monodromy of the linear loop
+    with U(t) prescribed, integrated over one period, has a multiplier outside the unit
+    circle.  The rate certificate must then be below 0.027 m/s^2 (a Lyapunov function
+    would contradict the growth); it certifies some smaller rate (not a trivial 0)."""
+    from dataclasses import replace
+
+    from scipy.integrate import solve_ivp
+
+    from workbench.linear.crossings import find_crossings
+    from workbench.model.control_law import gains_for_polynomials
+    from workbench.model.controllers import Scheduled
+    from workbench.model.plant import closed_loop_matrix
+    from workbench.synthesis.rate import rate_certificate
+
+    d = load_design(DESIGNS / "suboff-baseline.toml")
+    m = reduced_model(d)
+    poles = ([-0.0166 + 0.2394j, -0.0166 - 0.2394j, -0.3072, -0.0763],
+             [-0.0114 + 0.9886j, -0.0114 - 0.9886j, -0.3917, -0.0575])
+    K = np.array([gains_for_polynomials(m, np.real(np.poly(p))) for p in poles])
+    knots = (0.99, 1.01)
+    s = replace(d, controller=Scheduled(u_ratio=knots, K=tuple(tuple(float(k) for k in row) for row in K)))
+    lo, hi = find_crossings(s).stable_interval()
+    assert lo < knots[0] and hi > knots[1]  # every frozen speed of the sweep is stable
+    half = 2.0  # s each way
+    rate = (knots[1] - knots[0]) * d.U0 / half  # m/s^2
+
+    def A(t):
+        ph = (t % (2 * half)) / half
+        u = knots[0] + (knots[1] - knots[0]) * (ph if ph <= 1 else 2 - ph)
+        return closed_loop_matrix(m, s.controller.gains_at_u(u), u * d.U0)
+
+    run = solve_ivp(lambda t, y: (A(t) @ y.reshape(4, 4)).ravel(), (0.0, 2 * half), np.eye(4).ravel(),
+                    rtol=1e-10, atol=1e-12, max_step=0.01)
+    multiplier = np.max(np.abs(np.linalg.eigvals(run.y[:, -1].reshape(4, 4))))
+    assert multiplier > 1.2  # 1.55 per period: the swept loop grows
+    certified = rate_certificate(m, knots, K, knots, rate_max=rate)
+    assert 0.0 < certified < rate, certified
+
+
+def test_fixed_gains_by_the_same_lmis_meet_the_decay_at_every_speed(baseline):
+    """ScheduleRequirements(fixed_gains=True): one gain row and one Lyapunov matrix for
+    the whole envelope.  Checked with the numbers: the Lyapunov inequality
+    He(A_cl(u) Q) + 2 sigma(u) Q < 0 and the eigenvalues left of -sigma(u) at speeds
+    that include U0 and cluster toward both ends of the envelope."""
+    from workbench.linear.eigen import closed_loop_eigenvalues
+    from workbench.model.controllers import Explicit
+
+    req = ScheduleRequirements(delta_max=baseline.delta_sat, fixed_gains=True)
+    r = design_schedule(baseline, req, verify=False)
+    assert r.certified and isinstance(r.design.controller, Explicit) and r.knots == (1.0,)
+    t, A0h, A1h, bh = dimensionless_parts(reduced_model(baseline))
+    c = cell_lmi([(A0h, A1h, bh)], 0.35, 2.0, req, baseline.T_C, t, same_gains=True)
+    assert np.allclose(c["a"], c["b"]) and np.allclose(c["a"], r.K[0], rtol=1e-6)
+    x = 0.5 - 0.5 * np.cos(np.linspace(0, np.pi, 41))  # Chebyshev: clustered toward the ends
+    u = np.unique(np.r_[0.35 + 1.65 * x, 1.0])
+    sigma1 = req.decay_per_length / baseline.T_C
+    Kh = np.asarray(r.K[0]) * t
+    for uu in u:
+        A = A0h + uu * A1h - uu * uu * bh @ Kh[None, :]
+        M = A @ c["Q"] + c["Q"] @ A.T + 2 * sigma1 * uu * c["Q"]
+        assert np.linalg.eigvalsh(0.5 * (M + M.T)).max() < 0, uu
+    need = req.decay_per_length * u * baseline.U0 / (baseline.T_C * baseline.vehicle.L)
+    assert np.all(-np.max(closed_loop_eigenvalues(r.design, u).real, axis=1) >= need)
+
+
+def test_optimize_refuses_a_ramp_it_could_not_fly_before_any_synthesis(cli):
+    """The verification flies 0.35 -> 2 -> 0.35 U0 at --rate: a rate whose ramp no
+    simulation can fly is refused in one line, before the LMIs run (it was refused only
+    after them)."""
+    for rate, said in (("1e-9", "the rate must be from 1e-6"), ("1e-5", "steps can fly")):
+        r = cli("optimize", "--robust", "--rate", rate, "--json", "-")
+        assert r.code == 2 and said in r.err and len(r.err.strip().splitlines()) == 1, (rate, r.err)
+        assert "Traceback" not in r.err and not r.out.strip()

@@ -76,6 +76,9 @@ class ScheduleRequirements:
         for the whole box.
     min_width : float
         The narrowest cell (U/U0) a failing cell is split down to.
+    fixed_gains : bool
+        One gain row for the whole envelope (robust fixed gains: one cell, one Lyapunov
+        matrix for every speed) instead of a schedule.
     """
 
     envelope: tuple = (0.35, 2.0)
@@ -86,12 +89,13 @@ class ScheduleRequirements:
     rate: float = 0.05
     robust: bool = False
     min_width: float = 0.02
+    fixed_gains: bool = False
 
     def to_dict(self) -> dict:
         return {"envelope": list(self.envelope), "decay_per_length": self.decay_per_length,
                 "damping_deg": self.damping_deg, "delta_max_deg": float(np.degrees(self.delta_max)),
                 "disturbance": list(self.disturbance), "rate_m_s2": self.rate, "robust": self.robust,
-                "min_width": self.min_width}
+                "min_width": self.min_width, "fixed_gains": self.fixed_gains}
 
 
 def _he(M):
@@ -121,7 +125,7 @@ def _region_coefficients(G: list, Q, a: float, h: float, sigma1: float, cone):
 
 
 def cell_lmi(plants: list, a: float, b: float, req: ScheduleRequirements, T_C: float, t_scale: np.ndarray,
-             fixed: dict | None = None, margin: float = 1e-7):
+             fixed: dict | None = None, margin: float = 1e-7, same_gains: bool = False):
     """Solve the LMIs of one cell [a, b] (U/U0); the knot gains (SI) or None.
 
     Parameters
@@ -141,6 +145,9 @@ def cell_lmi(plants: list, a: float, b: float, req: ScheduleRequirements, T_C: f
         {"a" or "b": gains (SI)} already fixed at that knot.
     margin : float
         How strictly each LMI must hold.
+    same_gains : bool
+        One gain row for the whole cell (fixed gains, with one Lyapunov matrix Q for
+        every speed of it: quadratic stability).
 
     Returns
     -------
@@ -157,6 +164,8 @@ def cell_lmi(plants: list, a: float, b: float, req: ScheduleRequirements, T_C: f
     Q = cp.Variable((n, n), symmetric=True)
     Y = {k: (np.asarray(fixed[k], dtype=float) * t_scale)[None, :] @ Q if k in fixed else cp.Variable((1, n))
          for k in ("a", "b")}
+    if same_gains:
+        Y["b"] = Y["a"]
     s = cp.Variable()
     h = b - a
     sigma1 = req.decay_per_length / T_C
@@ -178,6 +187,8 @@ def cell_lmi(plants: list, a: float, b: float, req: ScheduleRequirements, T_C: f
     Qv = Q.value
     Yv = {k: (Y[k].value if not isinstance(Y[k], np.ndarray) and k not in fixed else
               (np.asarray(fixed[k]) * t_scale)[None, :] @ Qv) for k in ("a", "b")}
+    if same_gains:
+        Yv["b"] = Yv["a"]
     # verify with the numbers: every Bernstein coefficient negative definite, Q > 0
     worst = -np.linalg.eigvalsh(Qv).min()
     for i, (A0h, A1h, bh) in enumerate(plants):
@@ -252,10 +263,20 @@ class ScheduleResult:
     def text(self) -> str:
         v = self.verification
         lo, hi = self.requirements.envelope
-        lines = [f"{self.design.name}: a schedule of {len(self.knots)} knots over U/U0 {lo:g}-{hi:g} "
-                 f"({'certified' if self.certified else 'NOT certified'} by LMIs on every cell; "
-                 f"{self.elapsed_s:.1f} s)",
-                 "  knots U/U0: " + ", ".join(f"{u:.4g}" for u in self.knots)]
+        fixed = self.requirements.fixed_gains
+        what = "robust fixed gains" if fixed and self.requirements.robust else (
+            "fixed gains" if fixed else f"a schedule of {len(self.knots)} knots")
+        lines = [f"{self.design.name}: {what} over U/U0 {lo:g}-{hi:g} "
+                 f"({'certified' if self.certified else 'NOT certified'} by LMIs on every "
+                 f"{'speed' if fixed else 'cell'}; {self.elapsed_s:.1f} s)"]
+        if not self.certified:
+            lines.append("  no gains met every LMI: relax --decay-per-length, --damping or --delta-max, or narrow "
+                         "--envelope" + ("" if fixed else " (the cells were split down to "
+                                         f"{self.requirements.min_width:g} U/U0)"))
+        elif fixed:
+            lines.append("  K = [" + ", ".join(f"{k:.5g}" for k in self.K[0]) + "] (SI, delta = -K x)")
+        else:
+            lines.append("  knots U/U0: " + ", ".join(f"{u:.4g}" for u in self.knots))
         if v:
             lines += [f"  exact crossings (nominal): {v['crossings']}",
                       f"  decay >= {self.requirements.decay_per_length:g} (U/U0)/T_C proven: {v['decay_proof']}",
@@ -309,6 +330,10 @@ def _synthesize(design: Design, req: ScheduleRequirements, plants: list, log: li
     certified even at ``min_width``."""
     t_scale = dimensionless_parts(reduced_model(design))[0]
     lo, hi = req.envelope
+    if req.fixed_gains:  # one row for every speed: no knot to split at
+        r = cell_lmi(plants, lo, hi, req, design.T_C, t_scale, same_gains=True)
+        log.append({"cell": [lo, hi], "feasible": r is not None})
+        return None if r is None else {1.0: r["a"]}
     gains: dict[float, np.ndarray] = {}
     for side in (1, -1):
         todo = [(1.0, hi)] if side > 0 else [(lo, 1.0)]
@@ -386,11 +411,21 @@ def design_schedule(design: Design, req: ScheduleRequirements | None = None, *, 
 
 
 def _scheduled_design(design: Design, gains: dict) -> Design:
-    from workbench.model.controllers import Scheduled
+    from workbench.model.controllers import Explicit, Scheduled
 
+    if len(gains) == 1:  # robust fixed gains
+        return replace(design, controller=Explicit(K=tuple(float(k) for k in next(iter(gains.values())))))
     knots = tuple(sorted(gains))
     return replace(design, controller=Scheduled(u_ratio=knots, K=tuple(tuple(float(k) for k in gains[u])
                                                                        for u in knots)))
+
+
+def _knots(ds: Design) -> tuple[tuple, tuple]:
+    """(knots, gains at the knots) of a designed loop: fixed gains are one knot at U0."""
+    c = ds.controller
+    if hasattr(c, "u_ratio"):
+        return tuple(c.u_ratio), tuple(c.K)
+    return (1.0,), (tuple(c.K),)
 
 
 def _decay_proof(ds: Design, req: ScheduleRequirements) -> dict:
@@ -402,7 +437,25 @@ def _decay_proof(ds: Design, req: ScheduleRequirements) -> dict:
     return r.to_dict()
 
 
+def ramp_profile(req: ScheduleRequirements) -> str:
+    """The verification's speed ramp: the envelope's lower end to its upper and back at
+    the requirement's rate (``--speed-profile`` text).
+
+    Parameters
+    ----------
+    req : ScheduleRequirements
+        The requirements (envelope U/U0, rate m/s^2).
+
+    Returns
+    -------
+    str
+    """
+    lo, hi = req.envelope
+    return f"{lo}:{hi}:{req.rate},{lo}:{req.rate}"
+
+
 def _verify(ds: Design, req: ScheduleRequirements, proof: dict | None = None) -> dict:
+    from workbench.errors import InputError
     from workbench.linear.crossings import find_crossings
     from workbench.timedomain.profile import fly_profile
     from workbench.timedomain.simulate import simulate
@@ -413,15 +466,18 @@ def _verify(ds: Design, req: ScheduleRequirements, proof: dict | None = None) ->
     crossings_ok = iv is not None and iv[0] is None and iv[1] is None
     proof = proof or _decay_proof(ds, req)
     decay_ok = proof["status"] == "proven" and proof["proven_interval"] == [lo, hi]
-    ctl = ds.controller
+    knots, K = _knots(ds)
     rate_max = max(1.0, 4 * req.rate)
-    rate = rate_certificate(reduced_model(ds), ctl.u_ratio, np.array(ctl.K), req.envelope, rate_max=rate_max)
+    rate = rate_certificate(reduced_model(ds), knots, np.array(K), req.envelope, rate_max=rate_max)
     speeds = sorted({u for u in (lo, 0.5, 1.0, 1.5, hi) if lo <= u <= hi})
     defl = {}
     for u in speeds:
         s = simulate(ds, float(u), x0=np.array(req.disturbance, dtype=float), duration=600.0, shorten=True)
         defl[f"{u:g}"] = float(np.degrees(np.max(np.abs(s.delta))))
-    ramp = fly_profile(ds, f"{lo}:{hi}:{req.rate},{lo}:{req.rate}", hold=600.0, sample_dt=1.0)
+    try:
+        ramp_outcome = fly_profile(ds, ramp_profile(req), hold=600.0, sample_dt=1.0).outcome
+    except InputError as exc:  # a flight too long for the step budget: said, not a lost result
+        ramp_outcome = f"not flown ({exc.reason})"
     deflection_ok = max(defl.values()) <= np.degrees(ds.delta_sat)
     return {"crossings": "stable over the envelope" if crossings_ok else f"NOT stable over the envelope ({iv})",
             "crossings_ok": crossings_ok,
@@ -431,9 +487,9 @@ def _verify(ds: Design, req: ScheduleRequirements, proof: dict | None = None) ->
             "decay_ok": decay_ok, "decay_proof_cells": proof["cells"],
             "rate_m_s2": rate, "rate_ok": rate >= req.rate, "rate_tried_m_s2": rate_max,
             "deflection": defl, "deflection_ok": bool(deflection_ok),
-            "ramp": ramp.outcome, "ramp_ok": ramp.outcome == "returned",
+            "ramp": ramp_outcome, "ramp_ok": ramp_outcome == "returned",
             "passed": bool(crossings_ok and decay_ok and rate >= req.rate and deflection_ok
-                           and ramp.outcome == "returned")}
+                           and ramp_outcome == "returned")}
 
 
 def _result(design, req, gains, certified, ver, log, t0) -> ScheduleResult:
@@ -448,7 +504,8 @@ def _result(design, req, gains, certified, ver, log, t0) -> ScheduleResult:
                               elapsed_s=round(time.perf_counter() - t0, 3))
     ds = _scheduled_design(design, gains)
     decay = -np.max(closed_loop_eigenvalues(ds, u).real, axis=1)
-    return ScheduleResult(design=ds, requirements=req, knots=ds.controller.u_ratio, K=ds.controller.K,
+    knots, K = _knots(ds)
+    return ScheduleResult(design=ds, requirements=req, knots=knots, K=K,
                           certified=certified, verification=ver, u_ratio=u, decay=decay, decay_required=need,
                           cells=tuple(log), elapsed_s=round(time.perf_counter() - t0, 3))
 
@@ -479,11 +536,11 @@ def write_schedule(result: ScheduleResult, path) -> str:
     from workbench.model.controllers import Scheduled
 
     if not result.certified:
-        raise InputError("no schedule was certified, so none is written", key="--save", value=str(path))
+        raise InputError("no gains were certified, so none are written", key="--save", value=str(path))
     d, req, v = result.design, result.requirements, result.verification
     lo, hi = req.envelope
     src = Path(str(d.source))
-    prov = {"method": "lmi_schedule", "workbench": __version__,
+    prov = {"method": "lmi_fixed_gains" if req.fixed_gains else "lmi_schedule", "workbench": __version__,
             "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d"),
             "objective": "smallest plane deflection bound with the decay and damping LMIs on every cell",
             "from": _relative(src, Path(path)) if src.is_file() else str(d.source),
@@ -496,15 +553,22 @@ def write_schedule(result: ScheduleResult, path) -> str:
         prov["rate_m_s2"] = float(v["rate_m_s2"])
         if v["passed"]:
             prov["verified"] = (float(lo), float(hi))
-    header = (f"Scheduled by `workbench optimize --schedule` from {d.source}: gains at {len(result.knots)} knots of\n"
-              f"U/U0, linear between.  LMI-certified at every frozen speed of U/U0 {lo:g}-{hi:g} (decay >= "
+    what = (f"Fixed gains by LMIs over the envelope{' (`workbench optimize --robust`)' if req.robust else ''} from "
+            f"{d.source}:\none gain row for every speed" if req.fixed_gains else
+            f"Scheduled by `workbench optimize --schedule` from {d.source}: gains at {len(result.knots)} knots of\n"
+            "U/U0, linear between")
+    header = (f"{what}.  LMI-certified at every frozen speed of U/U0 {lo:g}-{hi:g} (decay >= "
               f"{req.decay_per_length:g} (U/U0)/T_C{', for vehicles of the box' if req.robust else ''});\n"
               + ("verified: exact crossings, the decay proof, a rate certificate of "
                  f"{v['rate_m_s2']:.3g} m/s^2, simulations." if v.get("passed") else "not verified."))
-    ctl = d.controller
-    out = replace(d, name=Path(path).stem,
-                  controller=Scheduled(u_ratio=ctl.u_ratio, K=ctl.K, provenance=tuple(sorted(prov.items()))),
-                  description=f"{d.description or d.name}, gains scheduled on speed")
+    ctl, prov_t = d.controller, tuple(sorted(prov.items()))
+    if req.fixed_gains:
+        out = replace(d, name=Path(path).stem, controller=replace(ctl, provenance=prov_t),
+                      description=f"{d.description or d.name}, {'robust ' if req.robust else ''}fixed gains by LMIs "
+                                  f"over U/U0 {lo:g}-{hi:g}")
+    else:
+        out = replace(d, name=Path(path).stem, controller=Scheduled(u_ratio=ctl.u_ratio, K=ctl.K, provenance=prov_t),
+                      description=f"{d.description or d.name}, gains scheduled on speed")
     text = out.to_toml(header, path=path)
     atomic_write(Path(path), lambda tmp: Path(tmp).write_text(text))
     return text

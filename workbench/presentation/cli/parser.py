@@ -92,7 +92,8 @@ _EXAMPLES = {
                "workbench robust --sweep designs/sweeps/suboff-uncertainty.toml -o robust.png"],
     "verify": ["workbench verify -o reports/", "workbench verify --quick -o /tmp/v"],
     "optimize": ["workbench optimize --save designs/suboff-optimized.toml",
-                 "workbench optimize --schedule --robust --save designs/suboff-scheduled.toml"],
+                 "workbench optimize --schedule --robust --save designs/suboff-scheduled.toml",
+                 "workbench optimize --robust --save designs/suboff-robust.toml"],
     "compare": ["workbench compare designs/suboff-baseline.toml designs/suboff-lqr.toml --tolerance"],
     "report": ["workbench report", "workbench report designs/suboff-baseline.toml designs/suboff-lqr.toml -o two.pdf"],
     "tune": ["workbench tune", "workbench tune designs/suboff-slow.toml"],
@@ -207,14 +208,15 @@ def _parser() -> argparse.ArgumentParser:
                    help="design gains scheduled on speed over --envelope instead (LMIs on every speed cell, then "
                         "verified: exact crossings, the decay proof, a rate certificate, simulated ramps)")
     o.add_argument("--robust", action="store_true",
-                   help="with --schedule: for the vehicle file's coefficient bands too (and the decay proven for "
-                        "the whole box)")
+                   help="for the vehicle file's coefficient bands too (and the decay proven for the whole box); "
+                        "without --schedule: one row of fixed gains for the whole --envelope, by the same LMIs")
     o.add_argument("--rate", type=_float("--rate", 10.0), default=0.05, metavar="R",
-                   help="with --schedule: the rate of speed change (m/s^2) to certify and fly (default 0.05)")
+                   help="with --schedule or --robust: the rate of speed change (m/s^2) to certify and fly "
+                        "(default 0.05)")
     o.add_argument("--envelope", default="0.35,2.0", metavar="LO,HI",
-                   help="with --schedule: the speed envelope in U/U0 (default 0.35,2.0; must hold 1)")
+                   help="with --schedule or --robust: the speed envelope in U/U0 (default 0.35,2.0; must hold 1)")
     o.add_argument("--decay-per-length", type=_float("--decay-per-length", 100.0), default=0.8, metavar="F",
-                   help="with --schedule: every pole left of -F (U/U0)/T_C (default 0.8: each mode settles "
+                   help="with --schedule or --robust: every pole left of -F (U/U0)/T_C (default 0.8: each mode settles "
                         "within 1.25 T_C' boat lengths)")
 
     c2 = sub.add_parser("compare", help="overlay and tabulate several designs")

@@ -25,11 +25,8 @@ def _cmd_optimize(args, design) -> dict:
 
     for opt, name in ((args.save, "--save"), (args.save_direct, "--save-direct")):
         _check_output(opt, option=name, formats=(".toml",))
-    if args.schedule:
+    if args.schedule or args.robust:  # --robust alone: fixed gains over the envelope, for the box
         return _optimize_schedule(args, design)
-    if args.robust:
-        raise InputError("needs --schedule (the fixed-gain search is robust over speed, not the coefficients)",
-                         source="--robust", value=True)
     if not 0 < args.lower < 1:
         raise InputError("must be between 0 and 1 (U_lo / U0)", source="--lower", value=args.lower)
     x0 = _parse_disturbance(args.disturbance)
@@ -55,10 +52,11 @@ def _optimize_schedule(args, design) -> dict:
     """``optimize --schedule``: a scheduled autopilot over the envelope, certified and verified."""
     import math
 
-    from workbench.synthesis.schedule import ScheduleRequirements, design_schedule, write_schedule
+    from workbench.synthesis.schedule import ScheduleRequirements, design_schedule, ramp_profile, write_schedule
+    from workbench.timedomain.profile import parse_speed_profile
 
     if args.save_direct:
-        raise InputError("the scheduled synthesis has no direct search", source="--save-direct", value=args.save_direct)
+        raise InputError("the envelope synthesis has no direct search", source="--save-direct", value=args.save_direct)
     try:
         lo, hi = (float(x) for x in args.envelope.split(","))
     except ValueError:
@@ -71,7 +69,16 @@ def _optimize_schedule(args, design) -> dict:
     req = ScheduleRequirements(envelope=(lo, hi), decay_per_length=args.decay_per_length,
                                damping_deg=75.0 if args.damping is None else args.damping,
                                delta_max=design.delta_sat if args.delta_max is None else math.radians(args.delta_max),
-                               disturbance=tuple(float(v) for v in x0), rate=args.rate, robust=args.robust)
+                               disturbance=tuple(float(v) for v in x0), rate=args.rate, robust=args.robust,
+                               fixed_gains=not args.schedule)
+    ramp = parse_speed_profile(ramp_profile(req), design.U0, source="--rate")  # the ramp it will fly, checked now
+    from workbench.timedomain.simulate import MAX_STEPS
+
+    if (ramp.duration + 600.0) / 4.0 > MAX_STEPS:  # the verification's steps are at most 4 s
+        raise InputError(f"the verification's ramp {lo:g} -> {hi:g} -> {lo:g} U0 at this rate lasts "
+                         f"{ramp.duration:.3g} s, more than {MAX_STEPS:,} steps can fly: at least "
+                         f"{2 * (hi - lo) * design.U0 / (4.0 * MAX_STEPS - 600.0):.2g} m/s^2", source="--rate",
+                         value=args.rate)
     if args.robust and not any(b > 0 for _, b in design.vehicle.bands):
         raise InputError("the vehicle file gives no coefficient band to be robust to", source="--robust", value=True)
     r = design_schedule(design, req)
@@ -80,8 +87,9 @@ def _optimize_schedule(args, design) -> dict:
         write_schedule(r, args.save)
     _show(args, r.text(), lambda: r.plot().figure)
     if args.save and args.json_path != "-":
-        _after_commit(f"scheduled design written to {args.save}" if saved else
-                      f"no schedule was certified: nothing written to {args.save}")
+        what = "scheduled design" if args.schedule else "fixed-gain design"
+        _after_commit(f"{what} written to {args.save}" if saved else
+                      f"no gains were certified: nothing written to {args.save}")
     return {**r.to_dict(), "saved": args.save if saved else None}
 
 
