@@ -58,6 +58,9 @@ def test_report_cli_bad_output(cli, tmp_path):
     assert r.code == 2 and "unsupported format" in r.err
     r = cli("report", "--set", "report.studies=['nope']")
     assert r.code == 2 and "report.studies" in r.err
+    r = cli("report", *["designs/suboff-baseline.toml"] * 5, "-o", tmp_path / "five.pdf")
+    assert r.code == 2 and "at most 4 designs" in r.err and len(r.err.strip().splitlines()) == 1
+    assert not (tmp_path / "five.pdf").exists()
 
 
 def test_progress_bar_only_on_a_terminal(capsys, monkeypatch):

@@ -18,23 +18,26 @@ def two_report(tmp_path_factory):
 
     import workbench.presentation.report as rep
 
+    import workbench.presentation.report.pdf as pdf
+
     designs = Path(__file__).parent.parent / "designs"
     ds = [load_design(designs / "suboff-baseline.toml"), load_design(designs / "suboff-lqr.toml")]
     path = tmp_path_factory.mktemp("two") / "two.pdf"
-    figs, keep = [], rep.plots.quantize_figure
+    figs, keep, start, data = [], rep.plots.quantize_figure, pdf._start, []
     rep.plots.quantize_figure = lambda fig, *a, **k: (figs.append(fig), keep(fig, *a, **k))[1]
+    pdf._start = lambda *a, **k: (data.append(start(*a, **k)), data[-1])[1]
     try:
         build_report(ds, path, quick=True, progress=False)
     finally:
-        rep.plots.quantize_figure = keep
-    return ds, path, figs
+        rep.plots.quantize_figure, pdf._start = keep, start
+    return ds, path, figs, data[0]
 
 
 def test_a_report_of_several_designs_compares_them(two_report):
     """Issue 11: given several designs (here the paper's pole placement and an LQR),
     the report adds a comparison page after the map, with each controller type and
     the standing depth error."""
-    _, path, _ = two_report
+    _, path, _, _ = two_report
     texts = [t.replace("\n", " ") for t in _texts(path)]
     assert len(texts) == len(PAGE_TITLES) + 2  # the comparison and the envelope pages
     page = texts[2]
@@ -55,7 +58,7 @@ def test_no_text_is_cut_on_any_page(two_report, monkeypatch):
 
     import workbench.presentation.report.layout as rep
 
-    _, _, figs = two_report
+    _, _, figs, _ = two_report
     assert len(figs) == len(PAGE_TITLES) + 2
     for fig in figs:
         assert rep.overflowing_texts(fig) == [], fig.texts[0].get_text()
@@ -74,7 +77,7 @@ def test_a_two_design_report_is_a_real_comparison(two_report):
     from workbench.presentation import plots
     from workbench.synthesis.compare import compare
 
-    designs, path, _ = two_report
+    designs, path, _, _ = two_report
     cmp = compare(designs, levels=60)
     ax = plots.plot_comparison(cmp, ax=Figure().add_subplot())
     stars = [ln for ln in ax.lines if ln.get_marker() == "*"]
@@ -87,6 +90,29 @@ def test_a_two_design_report_is_a_real_comparison(two_report):
     for words in ("gains K", "poles at U0", "below U0", "above U0", "smallest pitch upset", "pitch (deg)",
                   "depth z (m)", "plane (deg)", "-0.1334", "+4.8 %"):
         assert words in cp, words
+
+
+def test_four_designs_fit_the_comparison_and_envelope_pages(two_report):
+    """A report compares up to 4 designs (the issue's pole placement, LQR, robust fixed
+    gains and schedule; more are refused): with four, every cell of the comparison and
+    envelope pages still holds its text (four once drew the envelope page's rows over
+    each other and failed on the comparison page) and every axes has room."""
+    from dataclasses import replace
+
+    import workbench.presentation.report.front as front
+    import workbench.presentation.report.layout as lay
+    from workbench.presentation.cli.workflows import MAX_REPORT_DESIGNS
+
+    _, _, _, data = two_report
+    n = MAX_REPORT_DESIGNS // 2
+    six = replace(data, designs=list(data.designs) * n, summaries=tuple(data.summaries) * n)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    for fig in (front._comparison_page(six, 3), front._envelope_page(six, 4)):
+        FigureCanvasAgg(fig).draw()  # laid out as the report draws it (legends placed)
+        bad = lay.overflowing_texts(fig)
+        assert not bad, "; ".join(bad)
+        assert all(ax.get_position().height > 0.03 for ax in fig.axes), fig.texts[0].get_text()
 
 
 def _texts(path):

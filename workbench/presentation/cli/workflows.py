@@ -18,6 +18,9 @@ from workbench.presentation.cli.outputs import (
 )
 
 
+#: The most designs a report compares (its comparison and envelope pages).
+MAX_REPORT_DESIGNS = 4
+
 def _cmd_optimize(args, design) -> dict:
     import math
 
@@ -108,6 +111,9 @@ def _cmd_compare(args, _design) -> dict:
 def _cmd_report(args, _design) -> dict:
     from workbench.model.design import load_design
 
+    if len(args.designs) > MAX_REPORT_DESIGNS:
+        raise InputError(f"a report compares at most {MAX_REPORT_DESIGNS} designs (its comparison pages have room "
+                         f"for no more); got {len(args.designs)}", source="report", key="DESIGN")
     designs = [load_design(p, args.overrides) for p in args.designs] if args.designs else \
         [load_design(None, args.overrides)]
     if args.output:

@@ -252,12 +252,13 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
                      f"{s.peak_deflection_deg:.2f}",
                      "-" if not np.isfinite(s.peak_depth_error) else f"{s.peak_depth_error:.3g}",
                      "-" if not np.isfinite(s.steady_depth_error) else f"{s.steady_depth_error:.3g}"])
-    _table(fig, [0.03, 0.86 - 0.06 * (len(rows) + 1), 0.94, 0.06 * (len(rows) + 1)],
+    r1 = min(0.06, 0.2 / (len(rows) + 1))  # row heights that leave the figures their room (up to 4 designs)
+    _table(fig, [0.03, 0.86 - r1 * (len(rows) + 1), 0.94, r1 * (len(rows) + 1)],
            ["design", "controller", "stable U/U0", "speeds", "closed by", "region I", "peak plane (deg)",
             "peak depth (m)", "standing depth (m)"], rows,
            col_widths=[0.13, 0.09, 0.1, 0.19, 0.21, 0.06, 0.07, 0.07, 0.08], fontsize=7.2,
            title="The numbers that matter, per design (the map page overlays their boundaries)")
-    fig.text(0.03, 0.86 - 0.06 * (len(rows) + 1) - 0.05, _wrap(
+    fig.text(0.03, 0.86 - r1 * (len(rows) + 1) - 0.05, _wrap(
         "Peak plane angle and depth: the linear closed loop at U0 after the standard 0.03 m/s heave disturbance.  "
         "Standing depth: the steady depth error under a constant heave force of 1 % of the weight (a buoyancy or "
         "trim error); nonzero for every four-state feedback, zero only with integral action on depth.", 190),
@@ -278,13 +279,14 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
                        "-" if mg.get("below_pct") is None else f"-{mg['below_pct']:.1f} %",
                        ("to the edge" if s.stable_interval is not None else "-") if mg.get("above_pct") is None
                        else f"+{mg['above_pct']:.1f} %", tol_txt])
-    y2 = 0.86 - 0.06 * (len(rows) + 1) - 0.13
-    _table(fig, [0.03, y2 - 0.05 * (len(g_rows) + 1), 0.94, 0.05 * (len(g_rows) + 1)],
+    y2 = 0.86 - r1 * (len(rows) + 1) - 0.13
+    r2 = min(0.05, 0.16 / (len(g_rows) + 1))
+    _table(fig, [0.03, y2 - r2 * (len(g_rows) + 1), 0.94, r2 * (len(g_rows) + 1)],
            ["design", "gains K (SI; theta, w, q, z[, z_I])", "poles at U0 (1/s)", "below U0", "above U0",
             "smallest pitch upset not rejected (U/U0)"], g_rows,
            col_widths=[0.13, 0.27, 0.2, 0.07, 0.07, 0.26], fontsize=7.2,
            title="Gains, poles, speed margins and the disturbance each design survives")
-    y3 = y2 - 0.05 * (len(g_rows) + 1) - 0.06
+    y3 = y2 - r2 * (len(g_rows) + 1) - 0.06
     axes = [fig.add_axes([0.07, y3 - (k + 1) * (y3 - 0.07) / 3 + 0.012, 0.5, (y3 - 0.07) / 3 - 0.03])
             for k in range(3)]
     plots.plot_responses(data.summaries, axes)
@@ -314,7 +316,7 @@ def _envelope_page(data: ReportData, number: int) -> Figure:
     plane = [[x.name, x.controller_type.replace("_", " ")]
              + [f"{r['peak_deflection_deg']:.2f}{short.get(r['outcome'], ' ' + r['outcome'])}" for r in e["speeds"]]
              for x, e in envs]
-    h = 0.05 * (len(envs) + 1)
+    h = min(0.05, 0.165 / (len(envs) + 1)) * (len(envs) + 1)  # three tables on the page (up to 4 designs)
     _table(fig, [0.03, 0.84 - h, 0.94, h], head, decay, col_widths=widths, fontsize=7.4,
            title="Slowest decay (1/s; negative: unstable), from the eigenvalues with each speed's own gains")
     y = 0.84 - h - 0.09

@@ -123,8 +123,9 @@ def _fit_table(fig, ax, table, fontsize: float) -> None:
 
 
 def overflowing_texts(fig) -> list[str]:
-    """Every text of a page that does not fit: a table cell wider than its cell, or
-    any text (a line, a title, a label) reaching beyond the page.  Empty when all fit.
+    """Every text of a page that does not fit: a table cell's text wider or taller than
+    its cell, or any text (a line, a title, a label) reaching beyond the page.  Empty
+    when all fit.
 
     Parameters
     ----------
@@ -148,6 +149,9 @@ def overflowing_texts(fig) -> list[str]:
                 need, have = _cell_room(ax, t, k, r)
                 if need > have + 0.5:
                     out.append(f"cell {k}: {cell.get_text().get_text()!r}")
+                tall = cell.get_text().get_window_extent(r).height
+                if tall > cell.get_height() * ax.get_window_extent(r).height + 0.5:  # rows drawn over each other
+                    out.append(f"cell {k} (too low for its text): {cell.get_text().get_text()!r}")
     drawn = list(fig.texts)
     for ax in fig.axes:
         drawn += [ax.title, ax._left_title, ax._right_title] + [t for t in ax.texts if not t.get_clip_on()]
