@@ -17,7 +17,6 @@ def two_report(tmp_path_factory):
     tests, with every page's figure kept (for the checks on their artists)."""
 
     import workbench.presentation.report as rep
-
     import workbench.presentation.report.pdf as pdf
 
     designs = Path(__file__).parent.parent / "designs"

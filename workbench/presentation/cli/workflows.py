@@ -17,7 +17,6 @@ from workbench.presentation.cli.outputs import (
     safe_file_name,
 )
 
-
 #: The most designs a report compares (its comparison and envelope pages).
 MAX_REPORT_DESIGNS = 4
 
