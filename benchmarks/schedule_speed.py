@@ -1,7 +1,8 @@
 """The scheduled synthesis's speed (issue 23): ``workbench optimize --schedule`` on the
 paper's baseline as a whole process, without (target <= 20 s) and with ``--robust``
-(target <= 120 s on 2 cores), each with its verification (exact crossings, the decay
-proof, the rate certificate, the simulations); and a speed ramp flown alone.
+(target <= 120 s on 2 cores), and robust fixed gains by the same LMIs (``optimize
+--robust``), each with its verification (exact crossings, the decay proof, the rate
+certificate, the simulations); and a speed ramp flown alone.
 
     python benchmarks/schedule_speed.py
 """
@@ -29,8 +30,10 @@ def process(*args: str) -> tuple[float, dict]:
 
 def main() -> None:
     base = str(ROOT / "designs" / "suboff-baseline.toml")
-    for label, extra in (("optimize --schedule", []), ("optimize --schedule --robust", ["--robust"])):
-        t, d = process("optimize", base, "--schedule", *extra)
+    for label, extra in (("optimize --schedule", ["--schedule"]), ("optimize --schedule --robust",
+                                                                   ["--schedule", "--robust"]),
+                         ("optimize --robust (fixed gains)", ["--robust"])):
+        t, d = process("optimize", base, *extra)
         v = d["verification"]
         print(f"{label:34s} {t:7.1f} s  {len(d['knots'])} knots  certified {d['certified']}  "
               f"verified {v.get('passed')}  rate {v.get('rate_m_s2')} m/s^2  (in-process {d['elapsed_s']:.1f} s)")
