@@ -21,6 +21,43 @@ PROVENANCE_KEYS = {"method": str, "from": str, "from_sha256": str, "workbench": 
                    "decay_per_length": float}
 
 
+def gain_row(raw, *, sizes: tuple, source: str, shape: str) -> tuple:
+    """One row of gains from a design file, checked: a list of ``sizes`` numbers, the
+    depth gain K[3] not 0, every gain at most 1e12 in magnitude (SI).
+
+    Parameters
+    ----------
+    raw : object
+        The file's value.
+    sizes : tuple of int
+        The lengths allowed.
+    source : str
+        Where it came from (for errors).
+    shape : str
+        What is allowed, for the error line ("a list of 4 gains ...").
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    InputError
+        One line naming the file, the key, the value and what is allowed.
+    """
+    if not isinstance(raw, list) or len(raw) not in sizes:
+        raise InputError(f"must be {shape}", source=source, key="controller.K", value=raw)
+    K = tuple(as_float(v, source=source, key="controller.K") for v in raw)
+    if K[3] == 0.0:
+        raise InputError("the depth gain K[3] must not be 0: without depth feedback the closed loop keeps an "
+                         "eigenvalue at 0 at every speed (z enters no other equation)", source=source,
+                         key="controller.K", value=raw)
+    if max(abs(k) for k in K) > 1e12:
+        raise InputError("gains must be at most 1e12 in magnitude (SI)", source=source, key="controller.K",
+                         value=raw)
+    return K
+
+
 @dataclass(frozen=True)
 class Explicit:
     """Gains given as numbers, delta = -K x (SI).
@@ -60,19 +97,8 @@ class Explicit:
         if "K" not in ctl:
             raise InputError("an explicit controller needs its gains K = [theta, w, q, z]",
                              source=source, key="controller.K")
-        ksrc = src("controller.K")
-        Kraw = ctl["K"]
-        if not isinstance(Kraw, list) or len(Kraw) != 4:
-            raise InputError("must be a list of 4 gains [theta, w, q, z] (delta = -K x, SI)",
-                             source=ksrc, key="controller.K", value=Kraw)
-        K = tuple(as_float(v, source=ksrc, key="controller.K") for v in Kraw)
-        if K[3] == 0.0:
-            raise InputError("the depth gain K[3] must not be 0: without depth feedback the closed "
-                             "loop keeps an eigenvalue at 0 at every speed (z enters no other "
-                             "equation)", source=ksrc, key="controller.K", value=Kraw)
-        if max(abs(k) for k in K) > 1e12:
-            raise InputError("gains must be at most 1e12 in magnitude (SI)", source=ksrc,
-                             key="controller.K", value=Kraw)
+        K = gain_row(ctl["K"], sizes=(4,), source=src("controller.K"),
+                     shape="a list of 4 gains [theta, w, q, z] (delta = -K x, SI)")
         return cls(K=K, provenance=_provenance(ctl.get("provenance"), src=src("controller.provenance")))
 
     def gains(self, model, U0: float, T_C: float) -> np.ndarray:

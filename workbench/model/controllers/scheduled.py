@@ -16,7 +16,7 @@ import numpy as np
 
 from workbench.errors import InputError
 from workbench.model.controllers.base import sorted_eigenvalues
-from workbench.model.controllers.explicit import _provenance
+from workbench.model.controllers.explicit import _provenance, gain_row
 from workbench.model.vehicles._toml import as_float
 
 __all__ = ["Scheduled", "GainPiece"]
@@ -104,19 +104,10 @@ class Scheduled:
         if not isinstance(raw_K, list) or len(raw_K) != len(u):
             raise InputError(f"must be a list of {len(u)} gain rows, one per knot of u_ratio", source=ksrc,
                              key="controller.K", value=raw_K)
-        rows = []
-        for row in raw_K:
-            if not isinstance(row, list) or len(row) not in (4, 5) or len(row) != len(raw_K[0]):
-                raise InputError("each row must hold the 4 gains [theta, w, q, z] (5 with z_I), the same "
-                                 "number in every row", source=ksrc, key="controller.K", value=row)
-            k = tuple(as_float(v, source=ksrc, key="controller.K") for v in row)
-            if k[3] == 0.0:
-                raise InputError("the depth gain K[3] must not be 0 at any knot (without depth feedback the "
-                                 "loop keeps an eigenvalue at 0)", source=ksrc, key="controller.K", value=row)
-            if max(abs(x) for x in k) > 1e12:
-                raise InputError("gains must be at most 1e12 in magnitude (SI)", source=ksrc,
-                                 key="controller.K", value=row)
-            rows.append(k)
+        first = len(raw_K[0]) if isinstance(raw_K[0], list) and len(raw_K[0]) in (4, 5) else 4
+        rows = [gain_row(row, sizes=(first,), source=ksrc,
+                         shape=f"a row of {first} gains [theta, w, q, z{', z_I' if first == 5 else ''}] (4, or 5 "
+                               "with z_I, the same number in every row)") for row in raw_K]
         return cls(u_ratio=u, K=tuple(rows), provenance=_provenance(ctl.get("provenance"),
                                                                      src=src("controller.provenance")))
 
