@@ -308,7 +308,7 @@ def family_coefficient_pieces(design: Design, T_C_levels, lo: float, hi: float):
     ----------
     design : Design
         The design (fixed gains: one piece; a schedule: one per piece of [lo, hi]
-        between its knots, :func:`~workbench.model.control_law.family_pieces`).
+        between its knots, :func:`~workbench.model.family.family_pieces`).
     T_C_levels : array_like of float
         T_C' (dimensionless).
     lo, hi : float

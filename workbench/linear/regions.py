@@ -237,8 +237,62 @@ def _aligned(ea, ca, eb, cb, ulo: float):
         return float(np.sum(part) / np.sum(tot))
 
 
+#: Unstable eigenvalues this close (relative to the largest |lambda|) may meet between
+#: two probes: a change of their pattern there is probed more finely.
+NEAR_DOUBLE = 0.3
+
 #: Probes of each strip's region close to its ends, as fractions of its width.
 END_PROBES = np.array([1e-4, 1e-3, 1e-2])
+
+
+def _pattern(ev: np.ndarray) -> np.ndarray:
+    """Each probe's unstable eigenvalues in order of real part, as a number: bit k set
+    when the k-th (one per complex pair) is real, plus 64 per unstable eigenvalue; -1
+    where no two of them are near a double root (closer than NEAR_DOUBLE of the
+    largest |lambda|).
+
+    Between two probes of the same region a different pattern (the unstable real passed
+    from the largest real part to the smallest, say) means the eigenvalues met on the
+    way: a pair split into two reals and one of them joined another (a region change
+    that is no crossing, in a bubble the probes stepped over).
+
+    Parameters
+    ----------
+    ev : numpy.ndarray, shape (m, n)
+        Eigenvalues (1/s).
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (m,)
+    """
+    one = (ev.real > 0) & (ev.imag >= 0)  # one eigenvalue of each unstable pair
+    key = np.where(one, ev.real, np.inf)
+    order = np.argsort(key, axis=1)
+    real = np.take_along_axis(one & (ev.imag == 0), order, axis=1)
+    code = (real * (2 ** np.arange(ev.shape[1]))).sum(axis=1) + 64 * one.sum(axis=1)
+    # and how near a double root: the smallest 2|Im| of an unstable pair, or gap between
+    # unstable reals, over the largest |lambda| (far from one, a real passes a pair's
+    # real part without meeting it)
+    unstable = ev.real > 0
+    pair = np.where(unstable & (ev.imag > 0), 2.0 * ev.imag, np.inf).min(axis=1)
+    re = np.sort(np.where(unstable & (ev.imag == 0), ev.real, np.inf), axis=1)
+    with np.errstate(invalid="ignore"):  # inf - inf where fewer than two are unstable
+        gap = np.diff(re, axis=1)
+    gap = np.where(np.isfinite(gap), gap, np.inf).min(axis=1)
+    near = np.minimum(pair, gap) / (np.abs(ev).max(axis=1) + 1e-300)
+    return np.where(near < NEAR_DOUBLE, code, -1)
+
+
+def _bubble_cuts(rows: np.ndarray, us: np.ndarray, cs: np.ndarray, pattern: np.ndarray) -> dict:
+    """Extra cuts between neighbouring probes of the same region whose unstable
+    eigenvalues' pattern differs (:func:`_pattern`): 16 sub-strips there, each then
+    probed as a strip is.  {level: [U/U0, ...]}."""
+    out: dict = {}
+    odd = ((cs[:, 1:] == cs[:, :-1]) & (pattern[:, 1:] != pattern[:, :-1])
+           & (pattern[:, 1:] >= 0) & (pattern[:, :-1] >= 0))
+    for i, j in zip(*np.nonzero(odd), strict=True):
+        out.setdefault(int(rows[i]), []).extend(np.linspace(us[i, j], us[i, j + 1], 18)[1:-1].tolist())
+    return out
 
 
 def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5,
@@ -285,25 +339,40 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
 
         def gains_of(rr, uu):
             return K[rr]
-    rows, lo, hi = [], [], []
-    for r in range(len(T)):
-        cuts = np.sort(b.u[b.rows == r])
-        edges = np.concatenate([[ulo], cuts[(cuts > ulo) & (cuts < uhi)], [uhi]])
-        rows.append(np.full(len(edges) - 1, r))
-        lo.append(edges[:-1])
-        hi.append(edges[1:])
-    rows, lo, hi = np.concatenate(rows), np.concatenate(lo), np.concatenate(hi)
+    def strips(extra, levels=None):
+        rows, lo, hi = [], [], []
+        for r in range(len(T)) if levels is None else levels:
+            cuts = np.sort(np.r_[b.u[b.rows == r], extra.get(r, [])])
+            edges = np.concatenate([[ulo], cuts[(cuts > ulo) & (cuts < uhi)], [uhi]])
+            rows.append(np.full(len(edges) - 1, r))
+            lo.append(edges[:-1])
+            hi.append(edges[1:])
+        return np.concatenate(rows), np.concatenate(lo), np.concatenate(hi)
+
+    def probe(rr, uu):
+        ev = np.linalg.eigvals(closed_loop_matrix(model, gains_of(rr, uu), uu * design.U0))
+        return region_codes(*classify_unstable(ev)), _pattern(ev)
 
     def codes(rr, uu):
-        ev = np.linalg.eigvals(closed_loop_matrix(model, gains_of(rr, uu), uu * design.U0))
-        return region_codes(*classify_unstable(ev))
+        return probe(rr, uu)[0]
 
     # uniform probes, and probes close to each end: a region change that is no crossing
     # (two unstable reals meeting into a pair) happens soon after a crossing where the
     # pair is born slow (small omega), in a sub-piece that uniform probes step over
     frac = np.unique(np.r_[(np.arange(samples) + 0.5) / samples, END_PROBES, 1.0 - END_PROBES])
+    rows, lo, hi = strips({})
     us = lo[:, None] + (hi - lo)[:, None] * frac[None, :]
-    cs = codes(np.repeat(rows, len(frac)), us.ravel()).reshape(len(rows), len(frac))
+    cs, pat = (a.reshape(len(rows), len(frac)) for a in probe(np.repeat(rows, len(frac)), us.ravel()))
+    extra = _bubble_cuts(rows, us, cs, pat)
+    if extra:  # unstable eigenvalues that met between two probes of the same region:
+        # those levels cut there and probed again, the others kept
+        keep = ~np.isin(rows, list(extra))
+        r2, lo2, hi2 = strips(extra, sorted(extra))
+        us2 = lo2[:, None] + (hi2 - lo2)[:, None] * frac[None, :]
+        cs2 = codes(np.repeat(r2, len(frac)), us2.ravel()).reshape(len(r2), len(frac))
+        order = np.argsort(np.r_[rows[keep], r2], kind="stable")
+        rows, lo, hi = (np.r_[a[keep], b2][order] for a, b2 in ((rows, r2), (lo, lo2), (hi, hi2)))
+        us, cs = np.r_[us[keep], us2][order], np.r_[cs[keep], cs2][order]
     out_r, out_lo, out_hi, out_c = [], [], [], []
     change = np.nonzero(cs[:, 1:] != cs[:, :-1])
     # bisect every change between neighbouring samples at once
