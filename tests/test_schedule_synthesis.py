@@ -87,7 +87,8 @@ def test_the_saved_schedule_reads_back_with_its_provenance(nominal, tmp_path, cl
 
 def test_optimize_schedule_refuses_bad_input_in_one_line(cli, tmp_path):
     for bad in (["--schedule", "--envelope", "1.0,2.0"], ["--schedule", "--envelope", "a,b"],
-                ["--robust", "--envelope", "0.5,0.9"], ["--schedule", "--rate", "-1"], ["--schedule", "--save", str(tmp_path / "x.txt")],
+                ["--robust", "--envelope", "0.5,0.9"], ["--schedule", "--rate", "-1"],
+                ["--schedule", "--save", str(tmp_path / "x.txt")],
                 ["--schedule", "--envelope", "0.5,2,3"]):
         r = cli("optimize", *bad, "--json", str(tmp_path / "bad.json"))
         assert r.code == 2 and "Traceback" not in r.err and len(r.err.strip().splitlines()) == 1, (bad, r.err)
