@@ -6,6 +6,15 @@ pair and a real divergence; ``V`` two pairs.  :func:`region_grid` classifies the
 of a grid by the eigenvalues themselves; :func:`region_strips` gives each map level's
 regions as strips with exact edges in U/U0 (the crossings, and between them the edges
 found by bisection on the eigenvalue count), which is what the figures shade.
+
+Only the crossings change stability, so region I's edges are exact.  The other edges
+(two unstable reals meeting into a pair) are found between probes: uniform ones, ones
+close to each strip's ends, and, where the unstable eigenvalues' order changes between
+two probes of one region while two of them are near a double root, 16 sub-strips
+(a bubble of another region narrower than the probes' spacing).  A bubble that leaves
+no such trace (a pair that splits and joins again in the same place between two
+probes) can still be missed: it changes which unstable region is drawn, never whether
+a point is stable.
 """
 
 from __future__ import annotations
