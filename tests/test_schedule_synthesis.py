@@ -211,3 +211,22 @@ def test_optimize_refuses_a_ramp_it_could_not_fly_before_any_synthesis(cli):
         r = cli("optimize", "--robust", "--rate", rate, "--json", "-")
         assert r.code == 2 and said in r.err and len(r.err.strip().splitlines()) == 1, (rate, r.err)
         assert "Traceback" not in r.err and not r.out.strip()
+
+
+def test_the_envelopes_worst_decay_and_damping_are_over_speeds_that_include_the_ends_and_U0():
+    """envelope_worst: the slowest decay and the smallest damping over Chebyshev speeds
+    of the envelope (clustered toward both ends) with U0; checked against a direct
+    eigenvalue scan 10 times as dense.  The LQR's slowest decay is at the envelope's low
+    end, 0.0349 1/s (docs/scheduling.md prints 4 digits)."""
+    from workbench.linear.eigen import closed_loop_eigenvalues
+    from workbench.synthesis.compare import ENVELOPE_WORST_POINTS, envelope_worst
+
+    lqr = load_design(DESIGNS / "suboff-lqr.toml")
+    w = envelope_worst(lqr, (0.35, 2.0))
+    assert w["decay_at"] == 0.35 and round(w["decay"], 4) == 0.0349
+    assert w["over"]["points"] >= ENVELOPE_WORST_POINTS
+    u = np.linspace(0.35, 2.0, 10 * ENVELOPE_WORST_POINTS)
+    ev = closed_loop_eigenvalues(lqr, u)
+    assert w["decay"] <= np.min(-np.max(ev.real, axis=1)) + 1e-12
+    zeta = np.where(np.abs(ev.imag) > 0, -ev.real / np.abs(ev), np.inf).min(axis=1)
+    assert w["damping"] == pytest.approx(np.min(zeta), abs=2e-3)

@@ -171,6 +171,7 @@ def envelope_summary(design: Design, speeds=ENVELOPE_SPEEDS, ramp: str = ENVELOP
     from workbench.timedomain.simulate import simulate
 
     rows = []
+    worst = envelope_worst(design, (min(speeds), max(speeds)))
     for u in speeds:
         decay = -float(np.max(closed_loop_eigenvalues(design, float(u)).real))
         s = simulate(design, float(u), duration=RUN_DURATION, shorten=True)
@@ -179,8 +180,48 @@ def envelope_summary(design: Design, speeds=ENVELOPE_SPEEDS, ramp: str = ENVELOP
                      "peak_depth_error": float(np.max(np.abs(s.x[3])))})
     r = fly_profile(design, ramp, hold=600.0, sample_dt=1.0)
     return {"speeds": rows, "ramp": {"profile": ramp, "outcome": r.outcome, "extremes": r.extremes(),
-                                     "departure": r.departure},
-            "units": "u_ratio U/U0; decay 1/s (> 0 stable); deflection deg; depth error m"}
+                                     "departure": r.departure}, "worst": worst,
+            "units": "u_ratio U/U0; decay 1/s (> 0 stable); damping ratio; deflection deg; depth error m"}
+
+
+#: Speeds of the envelope's worst decay and damping: Chebyshev points (clustered toward
+#: both ends), the design speed and the table's speeds.
+ENVELOPE_WORST_POINTS = 161
+
+
+def envelope_worst(design: Design, envelope: tuple[float, float]) -> dict:
+    """The slowest decay and the smallest damping ratio over the envelope, from the
+    eigenvalues with each speed's own gains.
+
+    Parameters
+    ----------
+    design : Design
+        The design (fixed or scheduled gains).
+    envelope : (float, float)
+        U/U0.
+
+    Returns
+    -------
+    dict
+        {"decay" (1/s; the largest real part negated), "decay_at", "damping" (the
+        smallest -Re/|lambda| of a complex pair; null without one), "damping_at" (U/U0),
+        "over": {"u_ratio", "points", "spacing"}}.
+    """
+    from workbench.linear.eigen import closed_loop_eigenvalues
+
+    lo, hi = envelope
+    x = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, ENVELOPE_WORST_POINTS))
+    u = np.unique(np.r_[lo + (hi - lo) * x, [1.0] if lo <= 1.0 <= hi else [], ENVELOPE_SPEEDS])
+    u = u[(u >= lo) & (u <= hi)]
+    ev = closed_loop_eigenvalues(design, u)
+    decay = -np.max(ev.real, axis=1)
+    zeta = np.where(np.abs(ev.imag) > 0, -ev.real / np.maximum(np.abs(ev), 1e-300), np.inf).min(axis=1)
+    i, j = int(np.argmin(decay)), int(np.argmin(zeta))
+    return {"decay": float(decay[i]), "decay_at": float(u[i]),
+            "damping": float(zeta[j]) if np.isfinite(zeta[j]) else None,
+            "damping_at": float(u[j]) if np.isfinite(zeta[j]) else None,
+            "over": {"u_ratio": [float(lo), float(hi)], "points": int(len(u)),
+                     "spacing": "Chebyshev, clustered toward both ends; U0 and the table's speeds included"}}
 
 
 def _robust(design: Design) -> dict:
@@ -253,8 +294,12 @@ def _robust_text(r: dict) -> str:
 def _envelope_text(e: dict) -> str:
     cells = [f"{r['u_ratio']:g}: decay {r['decay']:.3g} 1/s, {r['outcome'].replace('_', ' ')}, plane "
              f"{r['peak_deflection_deg']:.3g} deg" for r in e["speeds"]]
-    rp = e["ramp"]
+    rp, w = e["ramp"], e["worst"]
+    damp = "no complex pair" if w["damping"] is None else f"{w['damping']:.3g} at {w['damping_at']:.4g}"
     return ("  across the envelope (U/U0): " + "; ".join(cells)
+            + f"\n  over U/U0 {w['over']['u_ratio'][0]:g}-{w['over']['u_ratio'][1]:g} ({w['over']['points']} speeds, "
+              f"clustered toward the ends, U0 included): slowest decay {w['decay']:.3g} 1/s at "
+              f"{w['decay_at']:.4g}, smallest damping {damp}"
             + f"\n  ramp {rp['profile']} (m/s^2): {rp['outcome'].replace('_', ' ')}"
             + (f" ({rp['departure']})" if rp["departure"] else f", depth error up to {rp['extremes']['z_m']:.3g} m"))
 

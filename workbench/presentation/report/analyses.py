@@ -126,11 +126,13 @@ def _task_tolerance(d, quick):
                                  cycles=False)
 
 
-def _task_envelope(d):
-    """The design across the speed envelope (the comparison's envelope page)."""
-    from workbench.synthesis.compare import envelope_summary
+def _task_envelope(d, robust: bool = False):
+    """The design across the speed envelope (the comparison's envelope page), with the
+    robustness proof over its bands for a design compared with the first (whose own
+    proof is its robust page's)."""
+    from workbench.synthesis.compare import _robust, envelope_summary
 
-    return envelope_summary(d)
+    return {**envelope_summary(d), **({"robust": _robust(d)} if robust else {})}
 
 
 def _with_cycles(tol, branches):
@@ -248,7 +250,7 @@ def _start(designs, quick: bool, ex) -> ReportData:
         sub[f"compare_tolerance:{k}"] = ex.submit(_task_tolerance, x, quick)
     if len(designs) > 1:  # the envelope page
         for k, x in enumerate(designs):
-            sub[f"envelope:{k}"] = ex.submit(_task_envelope, x)
+            sub[f"envelope:{k}"] = ex.submit(_task_envelope, x, k > 0)
     data.maps = [bifurcation_map(x, T_C_range=d.T_C_range, u_ratio_range=d.u_ratio_range, codim2=True, strips=True)
                  for x in designs]
     if len(designs) > 1:

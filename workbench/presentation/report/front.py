@@ -299,6 +299,26 @@ def _comparison_page(data: ReportData, number: int) -> Figure:
     return fig
 
 
+def _proof_dict(r) -> dict:
+    """The robustness proof's answer as compare gives it (or why there is none)."""
+    if r is None:
+        return {"status": "not_computed"}
+    if isinstance(r, str):
+        return {"status": "no_proof", "reason": r}
+    return r.to_dict()
+
+
+def _proven_text(p: dict | None) -> str:
+    """A proof's cell: the proven interval, or what stands in for it."""
+    if not p:
+        return "-"
+    if p.get("status") == "proven" and p.get("proven_interval"):
+        lo, hi = p["proven_interval"]
+        return f"{lo:.4f}-{hi:.4f}"
+    return {"not_robust_at_U0": "not at U0", "no_proof": "no bands"}.get(p.get("status"),
+                                                                          str(p.get("status")).replace("_", " "))
+
+
 def _envelope_page(data: ReportData, number: int) -> Figure:
     """Several designs across the speed envelope: decay and the standard disturbance at
     each speed, and a speed ramp (``compare --envelope``'s numbers)."""
@@ -323,18 +343,27 @@ def _envelope_page(data: ReportData, number: int) -> Figure:
     _table(fig, [0.03, y - h, 0.94, h], head, plane, col_widths=widths, fontsize=7.4,
            title="Largest plane angle (deg) after the standard 0.03 m/s heave disturbance, nonlinear model")
     y -= h + 0.09
+    data.wait("robust")
     ramp = []
-    for x, e in envs:
-        rp = e["ramp"]
-        ramp.append([x.name, rp["outcome"].replace("_", " "), rp["departure"] or "-",
+    for k, (x, e) in enumerate(envs):
+        rp, w = e["ramp"], e["worst"]
+        proof = _proof_dict(data.robust) if k == 0 else e.get("robust")
+        ramp.append([x.name, f"{w['decay']:.3g} at {w['decay_at']:.3g}",
+                     "-" if w["damping"] is None else f"{w['damping']:.3g} at {w['damping_at']:.3g}",
+                     _proven_text(proof), rp["outcome"].replace("_", " "), rp["departure"] or "-",
                      f"{rp['extremes']['theta_deg']:.3g}", f"{rp['extremes']['z_m']:.3g}",
                      f"{rp['extremes']['delta_deg']:.3g}"])
-    _table(fig, [0.03, y - h, 0.94, h], ["design", "ramp", "departure", "largest pitch (deg)",
+    over = envs[0][1]["worst"]["over"]
+    _table(fig, [0.03, y - h, 0.94, h], ["design", "slowest decay (1/s at U/U0)", "smallest damping (at U/U0)",
+                                         "proven for the box (U/U0)", "ramp", "departure", "largest pitch (deg)",
                                          "largest depth error (m)", "largest plane (deg)"], ramp,
-           col_widths=[0.16, 0.1, 0.32, 0.14, 0.14, 0.14], fontsize=7.4,
-           title=f"A speed ramp {envs[0][1]['ramp']['profile'].replace(',', ', then ')} (U/U0:U/U0:m/s^2), "
-                 "then 600 s held")
+           col_widths=[0.14, 0.11, 0.11, 0.14, 0.08, 0.16, 0.08, 0.09, 0.09], fontsize=7.4,
+           title=f"Worst over U/U0 {over['u_ratio'][0]:g}-{over['u_ratio'][1]:g} ({over['points']} speeds, clustered "
+                 "toward the ends, U0 included), the box's proof, and a speed ramp")
     fig.text(0.03, y - h - 0.05, _wrap(
+        f"The ramp: {envs[0][1]['ramp']['profile'].replace(',', ', then ')} (U/U0:U/U0:m/s^2), then 600 s held.  "
+        "The proof: every vehicle of the coefficient box (the vehicle file's bands) stable on that interval "
+        "(robustness proof, the first design's on its own page).  "
         "The decay and the disturbances are frozen-speed numbers at each speed; the ramp is the nonlinear model "
         "flown through the speed change with the gains of each instant (a schedule's, or the fixed ones) and the "
         "surge acceleration's pitching moment.  A frozen-speed analysis proves nothing for a changing speed; "
