@@ -304,6 +304,20 @@ def _bubble_cuts(rows: np.ndarray, us: np.ndarray, cs: np.ndarray, pattern: np.n
     return out
 
 
+def _strips(b, levels, window: tuple[float, float], extra: dict):
+    """(level, lo, hi) of each strip of the given levels: the window cut at the level's
+    crossings (``b``) and at its ``extra`` cuts."""
+    ulo, uhi = window
+    rows, lo, hi = [], [], []
+    for r in levels:
+        cuts = np.sort(np.r_[b.u[b.rows == r], extra.get(r, [])])
+        edges = np.concatenate([[ulo], cuts[(cuts > ulo) & (cuts < uhi)], [uhi]])
+        rows.append(np.full(len(edges) - 1, r))
+        lo.append(edges[:-1])
+        hi.append(edges[1:])
+    return np.concatenate(rows), np.concatenate(lo), np.concatenate(hi)
+
+
 def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5,
                   halvings: int = 24, batch=None, gains=None) -> RegionStrips:
     """The regions of the map as strips with exact edges in U/U0 on the given T_C' levels.
@@ -348,16 +362,6 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
 
         def gains_of(rr, uu):
             return K[rr]
-    def strips(extra, levels=None):
-        rows, lo, hi = [], [], []
-        for r in range(len(T)) if levels is None else levels:
-            cuts = np.sort(np.r_[b.u[b.rows == r], extra.get(r, [])])
-            edges = np.concatenate([[ulo], cuts[(cuts > ulo) & (cuts < uhi)], [uhi]])
-            rows.append(np.full(len(edges) - 1, r))
-            lo.append(edges[:-1])
-            hi.append(edges[1:])
-        return np.concatenate(rows), np.concatenate(lo), np.concatenate(hi)
-
     def probe(rr, uu):
         ev = np.linalg.eigvals(closed_loop_matrix(model, gains_of(rr, uu), uu * design.U0))
         return region_codes(*classify_unstable(ev)), _pattern(ev)
@@ -369,14 +373,14 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
     # (two unstable reals meeting into a pair) happens soon after a crossing where the
     # pair is born slow (small omega), in a sub-piece that uniform probes step over
     frac = np.unique(np.r_[(np.arange(samples) + 0.5) / samples, END_PROBES, 1.0 - END_PROBES])
-    rows, lo, hi = strips({})
+    rows, lo, hi = _strips(b, range(len(T)), (ulo, uhi), {})
     us = lo[:, None] + (hi - lo)[:, None] * frac[None, :]
     cs, pat = (a.reshape(len(rows), len(frac)) for a in probe(np.repeat(rows, len(frac)), us.ravel()))
     extra = _bubble_cuts(rows, us, cs, pat)
     if extra:  # unstable eigenvalues that met between two probes of the same region:
         # those levels cut there and probed again, the others kept
         keep = ~np.isin(rows, list(extra))
-        r2, lo2, hi2 = strips(extra, sorted(extra))
+        r2, lo2, hi2 = _strips(b, sorted(extra), (ulo, uhi), extra)
         us2 = lo2[:, None] + (hi2 - lo2)[:, None] * frac[None, :]
         cs2 = codes(np.repeat(r2, len(frac)), us2.ravel()).reshape(len(r2), len(frac))
         order = np.argsort(np.r_[rows[keep], r2], kind="stable")
