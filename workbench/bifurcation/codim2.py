@@ -102,7 +102,7 @@ class Codim2Point:
         return f"BT: {where}"
 
 
-def _hopf_at(design, P0, PK, T: float, u_guess: float, w_guess: float, lo: float, hi: float):
+def _hopf_at(design, T: float, u_guess: float, w_guess: float, lo: float, hi: float):
     """The exact Hopf crossing at T_C' = T nearest (u_guess, w_guess), or None."""
     b = family_crossings(design, [T], lo, hi)
     k = np.nonzero(b.hopf)[0]
@@ -133,8 +133,6 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
     """
     from workbench.bifurcation.normal_form import hopf_l1_batch, model_lyapunov_coefficients
 
-    model = reduced_model(design)
-    P0, PK = charpoly_basis(model, design.n_states)
     lo, hi = bmap.u_ratio_range
     out = []
     for b in bmap.boundaries:
@@ -148,7 +146,7 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
             guess = {"u": float(b.u_ratio[i]), "w": float(b.omega[i])}
 
             def l1_of(T, guess=guess):
-                h = _hopf_at(design, P0, PK, T, guess["u"], guess["w"], lo, hi)
+                h = _hopf_at(design, T, guess["u"], guess["w"], lo, hi)
                 if h is None:
                     raise ValueError("the Hopf curve leaves the window")
                 guess["u"], guess["w"] = h
@@ -162,7 +160,7 @@ def generalized_hopf_points(design: Design, bmap) -> tuple:
                 T = _illinois_scalar(l1_of, Ta, Tb, fa, fb, 1e-12)
             except ValueError:
                 continue
-            u, w = _hopf_at(design, P0, PK, T, guess["u"], guess["w"], lo, hi)
+            u, w = _hopf_at(design, T, guess["u"], guess["w"], lo, hi)
             _, l2 = model_lyapunov_coefficients(design, u * design.U0, family_gains_at(design, T, u), w)
             out.append(Codim2Point(kind="GH", u_ratio=u, T_C=float(T), omega=w, boundary=b.label,
                                    l1_left=fa, l1_right=fb, l2=l2, T_C_left=Ta, T_C_right=Tb))

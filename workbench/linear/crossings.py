@@ -301,7 +301,7 @@ def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
                   dlam=np.concatenate([dl_p, dl_h])[order])
 
 
-def family_coefficient_pieces(design: Design, T_C_levels, lo: float, hi: float):
+def family_coefficient_pieces(design: Design, T_C_levels, lo: float, hi: float, only: int | None = None):
     """The closed-loop coefficients of a design's family over T_C', piece by piece in U/U0.
 
     Parameters
@@ -313,6 +313,9 @@ def family_coefficient_pieces(design: Design, T_C_levels, lo: float, hi: float):
         T_C' (dimensionless).
     lo, hi : float
         The U/U0 window.
+    only : int, optional
+        Only this piece's coefficients (by its place among the pieces in the window; the
+        others' are None): what a map's tracker asks for on one piece.
 
     Returns
     -------
@@ -332,7 +335,8 @@ def family_coefficient_pieces(design: Design, T_C_levels, lo: float, hi: float):
     for a, b, K0, K1 in pieces:
         a, b = max(lo, a), min(hi, b)
         if b > a:
-            out.append((a, b, affine_gain_coefficients(model, K0, K1)[0]))
+            keep = only is None or only == len(out)
+            out.append((a, b, affine_gain_coefficients(model, K0, K1)[0] if keep else None))
     return out
 
 

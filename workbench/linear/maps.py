@@ -158,11 +158,11 @@ def linear_map(design: Design, *, levels: int | None = None,
     ulo, uhi = u_ratio_range or design.u_ratio_range
     T = np.linspace(tlo, thi, levels)
     b = family_crossings(design, T, ulo, uhi)
-    pieces = [(a, bb) for a, bb, _ in family_coefficient_pieces(design, T[:1], ulo, uhi)]
+    pieces = [(a, bb) for a, bb, _ in family_coefficient_pieces(design, T[:1], ulo, uhi, only=-1)]
     parts = []
     for i, (a, bb) in enumerate(pieces):
         def coeffs_at(Ts, i=i):
-            return family_coefficient_pieces(design, Ts, ulo, uhi)[i][2]
+            return family_coefficient_pieces(design, Ts, ulo, uhi, only=i)[i][2]
 
         def crossings_at(Ts, a=a, bb=bb, coeffs_at=coeffs_at):
             return crossings_batch(coeffs_at(Ts), a, bb)

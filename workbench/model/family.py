@@ -12,14 +12,6 @@ from workbench.model.control_law import family_gains
 __all__ = ["family_gains_at", "family_pieces"]
 
 
-def _scheduled(design):
-    """The design's schedule of several knots, or None (fixed gains)."""
-    from workbench.model.controllers import Scheduled
-
-    c = design.controller
-    return c if isinstance(c, Scheduled) and not c.fixed else None
-
-
 def family_gains_at(design, T_C_levels, u_ratio) -> np.ndarray:
     """The gains of the design's family at pairs (T_C', U/U0): what a map's point flies.
 
@@ -45,7 +37,7 @@ def family_gains_at(design, T_C_levels, u_ratio) -> np.ndarray:
 
     T, u = np.broadcast_arrays(np.asarray(T_C_levels, dtype=float), np.asarray(u_ratio, dtype=float))
     levels, where = np.unique(T.ravel(), return_inverse=True)
-    sched = _scheduled(design)
+    sched = design.gain_schedule
     if sched is None:
         return family_gains(design, levels)[where].reshape(T.shape + (design.n_states,))
     knots = np.asarray(sched.u_ratio)
@@ -77,15 +69,10 @@ def family_pieces(design, T_C_levels) -> list[tuple[float, float, np.ndarray, np
     from workbench.model.dynamics import reduced_model
 
     T = np.atleast_1d(np.asarray(T_C_levels, dtype=float))
-    sched = _scheduled(design)
+    sched = design.gain_schedule
     if sched is None:
         K = family_gains(design, T)
         return [(-np.inf, np.inf, K, np.zeros_like(K))]
-    knots = np.asarray(sched.u_ratio)
-    Kk = sched.knot_family(reduced_model(design), design.U0, design.T_C, T)
-    out = [(-np.inf, float(knots[0]), Kk[:, 0], np.zeros_like(Kk[:, 0]))]
-    for i in range(len(knots) - 1):
-        slope = (Kk[:, i + 1] - Kk[:, i]) / (knots[i + 1] - knots[i])
-        out.append((float(knots[i]), float(knots[i + 1]), Kk[:, i] - knots[i] * slope, slope))
-    out.append((float(knots[-1]), np.inf, Kk[:, -1], np.zeros_like(Kk[:, -1])))
-    return out
+    from workbench.model.controllers.scheduled import affine_pieces
+
+    return affine_pieces(sched.u_ratio, sched.knot_family(reduced_model(design), design.U0, design.T_C, T))

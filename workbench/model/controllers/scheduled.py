@@ -19,10 +19,37 @@ from workbench.model.controllers.base import sorted_eigenvalues
 from workbench.model.controllers.explicit import _provenance, gain_row
 from workbench.model.vehicles._toml import as_float
 
-__all__ = ["Scheduled", "GainPiece"]
+__all__ = ["Scheduled", "GainPiece", "affine_pieces"]
 
 #: The most knots a schedule may have.
 MAX_KNOTS = 64
+
+
+def affine_pieces(knots, K: np.ndarray) -> list[tuple[float, float, np.ndarray, np.ndarray]]:
+    """The pieces K0 + u K1 of gains given at knots, linear between them and constant
+    outside (for one schedule, or for each level of a family at once).
+
+    Parameters
+    ----------
+    knots : sequence of float
+        U/U0, increasing.
+    K : numpy.ndarray, shape (..., len(knots), n)
+        The gains at the knots (SI).
+
+    Returns
+    -------
+    list of (lo, hi, K0, K1)
+        In increasing u, the first from -inf, the last to inf; K0, K1 of shape (..., n).
+    """
+    knots = np.asarray(knots, dtype=float)
+    K = np.asarray(K, dtype=float)
+    first, last = K[..., 0, :], K[..., -1, :]
+    out = [(-np.inf, float(knots[0]), first, np.zeros_like(first))]
+    for i in range(len(knots) - 1):
+        slope = (K[..., i + 1, :] - K[..., i, :]) / (knots[i + 1] - knots[i])
+        out.append((float(knots[i]), float(knots[i + 1]), K[..., i, :] - knots[i] * slope, slope))
+    out.append((float(knots[-1]), np.inf, last, np.zeros_like(last)))
+    return [p for p in out if p[1] > p[0]]
 
 
 @dataclass(frozen=True)
@@ -140,15 +167,7 @@ class Scheduled:
         tuple of GainPiece
             In increasing u; the first starts at -inf, the last ends at inf.
         """
-        knots = np.asarray(self.u_ratio)
-        K = np.asarray(self.K, dtype=float)
-        zero = np.zeros(K.shape[1])
-        out = [GainPiece(-np.inf, float(knots[0]), K[0], zero)]
-        for i in range(len(knots) - 1):
-            slope = (K[i + 1] - K[i]) / (knots[i + 1] - knots[i])
-            out.append(GainPiece(float(knots[i]), float(knots[i + 1]), K[i] - knots[i] * slope, slope))
-        out.append(GainPiece(float(knots[-1]), np.inf, K[-1], zero))
-        return tuple(p for p in out if p.hi > p.lo)
+        return tuple(GainPiece(*p) for p in affine_pieces(self.u_ratio, np.asarray(self.K, dtype=float)))
 
     # ------------------------------------------------------------------------------
     # the controller protocol
