@@ -392,3 +392,5 @@ def test_the_map_figure_marks_a_schedules_knots(shipped_map):
     (ticks,) = [ln for ln in ax.lines if ln.get_gid() == "knots"]
     assert list(ticks.get_xdata()) == list(d.controller.u_ratio)
     assert "knots of the gain schedule" in " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    # clipped to the x limits (the report's zoom drew the knots outside it, beside the page's map)
+    assert ticks.get_clip_on() and ticks.get_clip_box() is not None

@@ -363,7 +363,12 @@ def mark_knots(ax, design):
     if sched is None:
         return None
     knots = list(sched.u_ratio)
+    from matplotlib.transforms import Bbox, TransformedBbox
+
     (ln,) = ax.plot(knots, [0.0] * len(knots), marker="^", ms=9, color="#333333", mec="white", ls="none",
-                    transform=ax.get_xaxis_transform(), clip_on=False, zorder=7, gid="knots",
+                    transform=ax.get_xaxis_transform(), zorder=7, gid="knots",
                     label=f"knots of the gain schedule (U/U0 {', '.join(f'{k:g}' for k in knots)})")
+    # clipped to the x limits whatever they are set to later (a zoom), but not at the
+    # bottom spine the triangles stand on
+    ln.set_clip_box(TransformedBbox(Bbox([[-0.01, -0.1], [1.01, 1.0]]), ax.transAxes))
     return ln
