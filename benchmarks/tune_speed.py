@@ -5,6 +5,7 @@ Run by hand, on a real interactive backend:
     xvfb-run -a python benchmarks/tune_speed.py            # TkAgg on an X server
     xvfb-run -a python benchmarks/tune_speed.py --qt       # QtAgg (needs PyQt6)
     python benchmarks/tune_speed.py --agg                  # headless, for comparison
+    xvfb-run -a python benchmarks/tune_speed.py designs/suboff-scheduled.toml   # another design
 
 Each move is timed from the slider's new value to the moment the window system has
 been given the new pixels (the blit done and the toolkit's pending events flushed):
@@ -29,7 +30,8 @@ def main():
     from workbench.model.design import load_design
     from workbench.presentation.tune import Tuner
 
-    t = Tuner(load_design())
+    paths = [a for a in sys.argv[1:] if not a.startswith("--")]
+    t = Tuner(load_design(paths[0] if paths else None))
     plt.show(block=False)
     canvas = t.fig.canvas
     for _ in range(4):  # let the window map and settle (its first resize redraws everything)

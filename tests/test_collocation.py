@@ -214,9 +214,7 @@ def test_generalized_hopf_points_of_the_baseline():
     from workbench.bifurcation.codim2 import _hopf_at
     from workbench.bifurcation.maps import bifurcation_map
     from workbench.bifurcation.normal_form import hopf_l1_batch
-    from workbench.linear.charpoly import charpoly_basis
     from workbench.model.control_law import family_gains
-    from workbench.model.dynamics import reduced_model
 
     d = load_design()
     m = bifurcation_map(d, codim2=True)
@@ -224,11 +222,10 @@ def test_generalized_hopf_points_of_the_baseline():
     assert [p.boundary for p in gh] == ["H1", "H1"]
     assert gh[0].u_ratio == pytest.approx(0.5796, abs=1e-4) and gh[0].T_C == pytest.approx(5.854, abs=5e-4)
     assert gh[1].u_ratio == pytest.approx(0.8610, abs=1e-4) and gh[1].T_C == pytest.approx(5.657, abs=5e-4)
-    P0, PK = charpoly_basis(reduced_model(d))
     for p in gh:
         signs = []
         for T in (p.T_C - 1e-6, p.T_C + 1e-6):
-            u, w = _hopf_at(d, P0, PK, T, p.u_ratio, p.omega, *m.u_ratio_range)
+            u, w = _hopf_at(d, T, p.u_ratio, p.omega, *m.u_ratio_range)
             signs.append(np.sign(hopf_l1_batch(d, [u * d.U0], family_gains(d, [T]), [w])[0]))
         assert signs[0] == -signs[1]
     js = m.to_dict()["codim2"]
