@@ -10,6 +10,7 @@ core (crossings, verified intervals, the robustness proof) covers it piece by pi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any, ClassVar
 
 import numpy as np
@@ -50,6 +51,21 @@ def affine_pieces(knots, K: np.ndarray) -> list[tuple[float, float, np.ndarray, 
         out.append((float(knots[i]), float(knots[i + 1]), K[..., i, :] - knots[i] * slope, slope))
     out.append((float(knots[-1]), np.inf, last, np.zeros_like(last)))
     return [p for p in out if p[1] > p[0]]
+
+
+@lru_cache(maxsize=64)
+def _knot_polynomials(u_ratio: tuple, K: tuple, model, U0: float) -> tuple:
+    """The closed loop's characteristic polynomial at each knot's speed with that knot's
+    gains (one per knot, highest power first): what a map's every level rescales, so
+    computed once per schedule and plant."""
+    from workbench.model.plant import closed_loop_matrix
+
+    out = []
+    for u, k in zip(u_ratio, K, strict=True):
+        c = np.real(np.poly(np.linalg.eigvals(closed_loop_matrix(model, np.asarray(k, dtype=float), u * U0))))
+        c.setflags(write=False)
+        out.append(c)
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -217,7 +233,6 @@ class Scheduled:
             Gains (SI) at each knot of each level's schedule.
         """
         from workbench.model.control_law import ackermann_rows
-        from workbench.model.plant import closed_loop_matrix
 
         T = np.atleast_1d(np.asarray(T_C_levels, dtype=float))
         if self.fixed:
@@ -225,9 +240,9 @@ class Scheduled:
         n = self.n_states
         powers = (T_C / T)[:, None] ** np.arange(n + 1)  # the coefficient of s^(n-k) scales by r^k
         out = np.empty((len(T), len(self.u_ratio), n))
-        for k, (u, K) in enumerate(zip(self.u_ratio, self.K, strict=True)):
-            p = np.linalg.eigvals(closed_loop_matrix(model, np.asarray(K, dtype=float), u * U0))
-            out[:, k, :] = (np.real(np.poly(p))[None, :] * powers) @ ackermann_rows(model, u * U0, n)[::-1]
+        for k, (u, c) in enumerate(zip(self.u_ratio, _knot_polynomials(self.u_ratio, self.K, model, float(U0)),
+                                       strict=True)):
+            out[:, k, :] = (c[None, :] * powers) @ ackermann_rows(model, u * U0, n)[::-1]
         return out
 
     def nominal_poles(self, model, U0: float, T_C: float) -> np.ndarray:
