@@ -67,4 +67,13 @@ def test_suboff_integral_spurious_ns_start_is_refused_not_continued():
     o, sc, _ = starts[0]
     run = continue_fold(two_parameter_field(d, drag=False), _refined(o), T, scale=sc, condition="torus",
                         p1_range=d.u_ratio_range, p2_range=d.T_C_range)
-    assert run.points == [] and run.end.startswith(("neutral_saddle", "not_ns")), run.end
+    # refused by the multipliers' check, or (where the branch's steps put the start
+    # elsewhere on this ill-conditioned stretch) not even corrected: never continued
+    assert run.points == [] and run.end.startswith(("neutral_saddle", "not_ns", "no_convergence")), run.end
+    # the direct test the refusal rests on: no pair of the start's multipliers is on the circle
+    from workbench.model.vectorfield import dive_plane_field
+    from workbench.numerics.continuation import orbit_at
+
+    _, mu, _ = orbit_at(dive_plane_field(d, T_C=T, drag=False), o, o.p, scale=sc)
+    pairs = mu[1:][np.abs(mu[1:].imag) > 1e-6 * np.abs(mu[1:])]
+    assert len(pairs) == 0 or np.min(np.abs(np.abs(pairs) - 1.0)) > 0.1

@@ -86,6 +86,11 @@ class Mesh:
     def uniform(ntst: int, ncol: int) -> "Mesh":
         return Mesh(t=np.linspace(0.0, 1.0, ntst + 1), ncol=ncol)
 
+    @cached_property
+    def _samplers(self) -> dict:
+        """:func:`evaluate`'s basis values and node indices at m equally spaced times, by m."""
+        return {}
+
     def basis(self):
         """(A, D, w, zeta): basis values and derivatives at the Gauss points, weights."""
         return _basis(self.ncol)
@@ -131,13 +136,18 @@ def evaluate(X: np.ndarray, mesh: Mesh, times: np.ndarray) -> np.ndarray:
     numpy.ndarray, shape (n, len(times))
         The orbit's states there.
     """
+    L, idx = _evaluation_basis(mesh, times)
+    return np.einsum("tk,ntk->nt", L, X[:, idx])
+
+
+def _evaluation_basis(mesh: Mesh, times):
+    """The Lagrange basis values (len(times), NCOL + 1) at ``times`` and the node indices
+    of the intervals they fall in, the same shape."""
     times = np.mod(np.asarray(times, dtype=float), 1.0)
     j = np.clip(np.searchsorted(mesh.t, times, side="right") - 1, 0, mesh.ntst - 1)
     zeta = (times - mesh.t[j]) / mesh.h[j]
     nodes = np.linspace(0.0, 1.0, mesh.ncol + 1)
-    L = _lagrange(nodes, zeta, derivative=False)  # (len(times), NCOL + 1)
-    idx = mesh.node_index()[j]  # (len(times), NCOL + 1)
-    return np.einsum("tk,ntk->nt", L, X[:, idx])
+    return _lagrange(nodes, zeta, derivative=False), mesh.node_index()[j]
 
 
 @dataclass(frozen=True)
@@ -151,7 +161,11 @@ class Orbit:
 
     def sample(self, m: int = 400) -> np.ndarray:
         """States at m equally spaced times over one period: (n, m)."""
-        return evaluate(self.X, self.mesh, np.arange(m) / m)
+        cache = self.mesh._samplers
+        if m not in cache:
+            cache[m] = _evaluation_basis(self.mesh, np.arange(m) / m)
+        L, idx = cache[m]
+        return np.einsum("tk,ntk->nt", L, self.X[:, idx])
 
     def half_swing(self, m: int = 400) -> np.ndarray:
         """Half peak-to-peak of each state over one period."""
@@ -182,22 +196,28 @@ class _System:
         self._rows = ((jj * C + cc) * n + ii).ravel()
         self._cols = (self.idx[jj, kk] * n + ll).ravel()
         self._jj, self._cc, self._ii, self._kk, self._ll = (a.ravel() for a in (jj, cc, ii, kk, ll))
-        # the whole pattern, in the order jacobian() lists its values, and its CSC form
-        nc = n * N * C
-        rT = np.transpose(np.arange(nc).reshape(N, C, n), (2, 0, 1)).ravel()
-        rows = np.concatenate([self._rows, rT, rT, np.full(n * self.nn, nc), np.full(self.size, nc + 1)])
-        cols = np.concatenate([self._cols, np.full(nc, self.size - 2), np.full(nc, self.size - 1),
-                               np.arange(n * self.nn), np.arange(self.size)])
-        pattern = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
-                                shape=(self.size, self.size))
-        pattern.sort_indices()
-        self._perm = pattern.data.astype(np.int64) - 1
-        self._indices, self._indptr = pattern.indices.copy(), pattern.indptr.copy()
+        self._csc = None  # the sparse pattern, built by jacobian() when first asked
         w = np.empty(self.size)
         w[: n * self.nn] = np.tile(1.0 / self.scale**2, self.nn) / self.nn
         w[-2] = 1.0 / self.T_scale**2
         w[-1] = 1.0
         self.W = w
+
+    def _pattern(self):
+        """The whole Jacobian's pattern in the order :meth:`jacobian` lists its values,
+        and its CSC form: (permutation, indices, indptr)."""
+        if self._csc is None:
+            n, N, C = self.n, self.mesh.ntst, self.mesh.ncol
+            nc = n * N * C
+            rT = np.transpose(np.arange(nc).reshape(N, C, n), (2, 0, 1)).ravel()
+            rows = np.concatenate([self._rows, rT, rT, np.full(n * self.nn, nc), np.full(self.size, nc + 1)])
+            cols = np.concatenate([self._cols, np.full(nc, self.size - 2), np.full(nc, self.size - 1),
+                                   np.arange(n * self.nn), np.arange(self.size)])
+            pattern = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
+                                    shape=(self.size, self.size))
+            pattern.sort_indices()
+            self._csc = (pattern.data.astype(np.int64) - 1, pattern.indices.copy(), pattern.indptr.copy())
+        return self._csc
 
     # -- unpacking -------------------------------------------------------------
     def split(self, Y):
@@ -248,8 +268,38 @@ class _System:
         contrib = np.einsum("jck,njc->jkn", coef, ref_dX)  # (N, C+1, n)
         np.add.at(phase_row.reshape(self.nn, n), self.idx.ravel(), contrib.reshape(-1, n))
         arc_row = self.W * tangent
-        data = np.concatenate([vals, vT, vp, phase_row, arc_row])[self._perm]
-        return sp.csc_matrix((data, self._indices, self._indptr), shape=(self.size, self.size)), J
+        perm, indices, indptr = self._pattern()
+        data = np.concatenate([vals, vT, vp, phase_row, arc_row])[perm]
+        return sp.csc_matrix((data, indices, indptr), shape=(self.size, self.size)), J
+
+    def interval_blocks(self, X, T, J):
+        """Each interval's collocation block in its own nodes: (NTST, NCOL n, (NCOL+1) n),
+        rows (c, i), columns (k, l)."""
+        n, N, C = self.n, self.mesh.ntst, self.mesh.ncol
+        eye = np.eye(n)
+        B = (self.D[None, :, None, :, None] / self.mesh.h[:, None, None, None, None] * eye[None, None, :, None, :]
+             - T * self.A[None, :, None, :, None] * J[:, :, :, None, :])  # (N, C, n, C+1, n)
+        return B.reshape(N, C * n, (C + 1) * n)
+
+    def condensed(self, Y, ref_dX, tangent) -> "_Condensed":
+        """The Jacobian of :meth:`residual` at Y, factorised by condensation of parameters
+        (:class:`_Condensed`; the same matrix as :meth:`jacobian`'s)."""
+        X, T, p = self.split(Y)
+        n, N, C = self.n, self.mesh.ntst, self.mesh.ncol
+        Xc, _ = self.at_gauss(X)
+        flat = Xc.reshape(n, -1)
+        J = self.F.jac(flat, p).reshape(N, C, n, n)
+        fc = self.F.f(flat, p).reshape(n, N, C)
+        fp = self.F.dfdp(flat, p).reshape(n, N, C)
+        B = self.interval_blocks(X, T, J)
+        cols = np.stack([np.transpose(-fc, (1, 2, 0)).reshape(N, C * n),
+                         np.transpose(-T * fp, (1, 2, 0)).reshape(N, C * n)], axis=2)  # (N, C n, 2)
+        coef = (self.wq[None, :] * self.mesh.h[:, None])[:, :, None] * self.A[None, :, :]  # (N, C, C+1)
+        contrib = np.einsum("jck,njc->jkn", coef, ref_dX)  # (N, C+1, n): each interval's share
+        phase = np.zeros((self.nn, n))
+        np.add.at(phase, self.idx.ravel(), contrib.reshape(-1, n))
+        rows = np.stack([np.concatenate([phase.ravel(), [0.0, 0.0]]), self.W * tangent])
+        return _Condensed(B, cols, rows, n, N, C, J)
 
     def transfer(self, Y, J=None) -> np.ndarray:
         """Each interval's linearised map from its first node to its last (condensation
@@ -259,12 +309,7 @@ class _System:
         if J is None:
             Xc, _ = self.at_gauss(X)
             J = self.F.jac(Xc.reshape(n, -1), p).reshape(N, C, n, n)
-        h = self.mesh.h
-        # block of interval j: rows (c, i), cols (k, l)
-        eye = np.eye(n)
-        B = (self.D[None, :, None, :, None] / h[:, None, None, None, None] * eye[None, None, :, None, :]
-             - T * self.A[None, :, None, :, None] * J[:, :, :, None, :])  # (N, C, n, C+1, n)
-        B = B.reshape(N, C * n, (C + 1) * n)
+        B = self.interval_blocks(X, T, J)
         return -np.linalg.solve(B[:, :, n:], B[:, :, :n])[:, -n:, :]  # (N, n, n): end <- start
 
     def remesh(self, Y, tangent, new: Mesh):
@@ -277,6 +322,93 @@ class _System:
         self.mesh = new
         self._setup()
         return self.pack(Xn, T, p), self.pack(Xtn, Tt, pt)
+
+
+class _Condensed:
+    """The collocation system's Jacobian factorised by condensation of parameters
+    (AUTO's method, in the form of :meth:`_System.transfer`): each mesh interval's NCOL n
+    equations are solved for its interior and last node values in terms of its first
+    node, T and p (one batched LU of the NTST square blocks).  That leaves the continuity
+    of the mesh nodes, x_j+1 = Gamma_j x_j + ..., and the phase and arclength rows, whose
+    interior entries are eliminated the same way: a dense system of NTST n + 2 unknowns,
+    factorised by LU.  The same solution as the sparse LU of :meth:`_System.jacobian`,
+    in a fraction of its time, and the interval maps Gamma_j come free (``transfer``).
+
+    Parameters
+    ----------
+    B : numpy.ndarray, shape (NTST, NCOL n, (NCOL+1) n)
+        Each interval's block in its nodes (:meth:`_System.interval_blocks`).
+    cols : numpy.ndarray, shape (NTST, NCOL n, 2)
+        Each interval's entries in the T and p columns.
+    rows : numpy.ndarray, shape (2, NTST NCOL n + 2)
+        The phase and arclength rows.
+    n, N, C : int
+        States, mesh intervals, collocation points per interval.
+    J : numpy.ndarray, shape (NTST, NCOL, n, n)
+        The vector field's Jacobian at the collocation points.
+    """
+
+    def __init__(self, B, cols, rows, n: int, N: int, C: int, J):
+        import scipy.linalg as sl
+
+        self._sl = sl
+        self.n, self.N, self.C, self.J = n, N, C, J
+        Cn = C * n
+        rhs = np.concatenate([B[:, :, :n], cols, np.broadcast_to(np.eye(Cn), (N, Cn, Cn))], axis=2)
+        try:
+            sol = np.linalg.solve(B[:, :, n:], rhs)  # (N, C n, n + 2 + C n)
+        except np.linalg.LinAlgError as exc:
+            raise RuntimeError("singular interval block") from exc
+        self.S = sol[:, :, : n + 2]  # [interior; last] = w - S [x_j, T, p]
+        self.Binv = sol[:, :, n + 2:]
+        size = N * n + 2
+        M = np.zeros((size, size))
+        j = np.arange(N)
+        r = j[:, None] * n + np.arange(n)[None, :]  # (N, n): interval j's continuity rows
+        nxt = ((j[:, None] + 1) % N) * n + np.arange(n)[None, :]
+        last = self.S[:, Cn - n:, :]  # (N, n, n + 2)
+        M[r, nxt] = 1.0
+        np.add.at(M, (r[:, :, None], r[:, None, :]), last[:, :, :n])
+        M[r, N * n] = last[:, :, n]
+        M[r, N * n + 1] = last[:, :, n + 1]
+        # dense rows: their entries on interior nodes eliminated through S
+        nodes = rows[:, : N * Cn].reshape(2, N, C, n)
+        self.rows_inner = nodes[:, :, 1:, :].reshape(2, N, Cn - n)
+        dense = np.zeros((2, size))
+        dense[:, : N * n] = nodes[:, :, 0, :].reshape(2, N * n)
+        dense[:, N * n:] = rows[:, -2:]
+        shift = -np.einsum("rjm,jmb->rjb", self.rows_inner, self.S[:, : Cn - n, :])  # (2, N, n + 2)
+        dense[:, : N * n] += shift[:, :, :n].reshape(2, N * n)
+        dense[:, N * n:] += shift[:, :, n:].sum(axis=1)
+        M[N * n:, :] = dense
+        self.lu = sl.lu_factor(M, check_finite=False)
+        if not np.all(np.isfinite(self.lu[0])) or np.any(np.diag(self.lu[0]) == 0):
+            raise RuntimeError("singular reduced system")
+
+    @property
+    def transfer(self) -> np.ndarray:
+        """Each interval's map from its first node to its last (NTST, n, n), as
+        :meth:`_System.transfer` gives it."""
+        return -self.S[:, -self.n:, : self.n]
+
+    def solve(self, rhs) -> np.ndarray:
+        """The solution of J x = rhs, in :meth:`_System.pack`'s order."""
+        n, N, C = self.n, self.N, self.C
+        Cn = C * n
+        w = np.einsum("jab,jb->ja", self.Binv, np.asarray(rhs[: N * Cn], dtype=float).reshape(N, Cn))
+        red = np.empty(N * n + 2)
+        red[: N * n] = w[:, Cn - n:].ravel()
+        red[N * n:] = rhs[-2:] - np.einsum("rjm,jm->r", self.rows_inner, w[:, : Cn - n])
+        z = self._sl.lu_solve(self.lu, red, check_finite=False)
+        x = z[: N * n].reshape(N, n)
+        b = np.concatenate([x, np.broadcast_to(z[N * n:], (N, 2))], axis=1)
+        u = w[:, : Cn - n] - np.einsum("jab,jb->ja", self.S[:, : Cn - n, :], b)
+        out = np.empty(N * Cn + 2)
+        nodes = out[: N * Cn].reshape(N, C, n)
+        nodes[:, 0, :] = x
+        nodes[:, 1:, :] = u.reshape(N, C - 1, n)
+        out[-2:] = z[N * n:]
+        return out
 
 
 def _adapted(mesh: Mesh, X: np.ndarray) -> Mesh:

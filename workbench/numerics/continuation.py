@@ -134,10 +134,9 @@ def continue_cycle(field, orbit: Orbit, *, scale, direction: float = 1.0, settin
     ref_dX = sysm.at_gauss(o.X)[1]
     guess = np.zeros(sysm.size)
     guess[-1] = direction
-    J, _ = sysm.jacobian(Y, ref_dX, guess)
     e = np.zeros(sysm.size)
     e[-1] = 1.0
-    z = _lu(J).solve(e)
+    z = _factor(sysm, Y, ref_dX, guess).solve(e)
     z /= np.sqrt(sysm.dot(z, z))
     tangent = z if z[-1] * direction >= 0 else -z
     return _follow(field, sysm, Y, tangent, ref_dX, s, scale, T0=o.T, p_hopf=None, ds=s.ds,
@@ -153,7 +152,7 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
     amp0 = amp_prev = None
     while len(run.orbits) < s.max_steps:
         Y = Y_prev + ds * tangent
-        ok, Y, J, its = _newton(sysm, Y, ref_dX, Y_prev, tangent, ds, s)
+        ok, Y, J, its = _newton(sysm, Y, ref_dX, Y_prev, tangent, ds, s, exact=False)
         run.newton_steps += its
         if not ok:
             if ds / 2 < s.ds_min:
@@ -164,7 +163,7 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
         # new tangent: solve J z = e_last (J's last row is the old tangent)
         e = np.zeros(sysm.size)
         e[-1] = 1.0
-        z = _lu(J).solve(e)
+        z = J.solve(e)
         z /= np.sqrt(sysm.dot(z, z))
         X, T, p = sysm.split(Y)
         orbit = Orbit(X=X, T=float(T), p=float(p), mesh=sysm.mesh)
@@ -287,17 +286,41 @@ def _lu(J):
     return spla.splu(J, permc_spec="MMD_AT_PLUS_A")
 
 
-def _newton(sysm: _System, Y, ref_dX, Y0, tangent, ds, s: ContinuationSettings):
+class _Sparse:
+    """The fallback of :func:`_factor`: the sparse LU of the whole collocation matrix."""
+
+    def __init__(self, sysm: _System, Y, ref_dX, tangent):
+        A, J = sysm.jacobian(Y, ref_dX, tangent)
+        self.lu = _lu(A)
+        self.transfer = sysm.transfer(Y, J)
+
+    def solve(self, rhs):
+        return self.lu.solve(rhs)
+
+
+def _factor(sysm: _System, Y, ref_dX, tangent):
+    """The collocation system's Jacobian at Y, factorised: by condensation of parameters
+    (:class:`~workbench.numerics.collocation._Condensed`), or, where an interval's block
+    is singular, by SuperLU on the whole matrix.  Either has ``solve(rhs)`` and the
+    interval maps ``transfer``.  Raises RuntimeError where the matrix is singular."""
+    try:
+        return sysm.condensed(Y, ref_dX, tangent)
+    except RuntimeError:
+        return _Sparse(sysm, Y, ref_dX, tangent)
+
+
+def _newton(sysm: _System, Y, ref_dX, Y0, tangent, ds, s: ContinuationSettings, exact: bool = True):
     """Newton's method; the factorisation is kept while the corrections shrink fast
     (the chord method), and refreshed when they do not.  Returns (ok, Y, J, iterations)
-    with J the Jacobian at the solution."""
+    with J the factorised Jacobian (:func:`_factor`) at the solution, or with ``exact``
+    False the last one Newton's method used (a tangent from it is good to the size of
+    the last corrections, enough for a predictor; a fold is located with exact ones)."""
     lu, last = None, np.inf
     for it in range(1, s.max_newton + 1):
         R = sysm.residual(Y, ref_dX, Y0, tangent, ds)
         if lu is None:
-            J, _ = sysm.jacobian(Y, ref_dX, tangent)
             try:
-                lu = _lu(J)
+                lu = _factor(sysm, Y, ref_dX, tangent)
             except RuntimeError:  # singular
                 return False, Y, None, it
         dY = lu.solve(-R)
@@ -306,8 +329,12 @@ def _newton(sysm: _System, Y, ref_dX, Y0, tangent, ds, s: ContinuationSettings):
         Y = Y + dY
         size = np.sqrt(sysm.dot(dY, dY))
         if size < s.newton_tol * (1.0 + np.sqrt(sysm.dot(Y, Y))):
-            J, _ = sysm.jacobian(Y, ref_dX, tangent)
-            return True, Y, J, it
+            if not exact:
+                return True, Y, lu, it
+            try:
+                return True, Y, _factor(sysm, Y, ref_dX, tangent), it
+            except RuntimeError:
+                return False, Y, None, it
         if size > 0.3 * last:
             lu = None  # slow convergence: a fresh Jacobian next time
         last = size
@@ -323,7 +350,7 @@ def _locate_fold(sysm: _System, Y_prev, tangent, ds, ref_dX, s: ContinuationSett
         ok, Y, J, _ = _newton(sysm, Y_prev + step * tangent, ref_dX, Y_prev, tangent, step, s)
         if not ok:
             return None
-        z = _lu(J).solve(e)
+        z = J.solve(e)
         z /= np.sqrt(sysm.dot(z, z))
         return Y, z
 
@@ -395,6 +422,6 @@ def orbit_at(field, orbit: Orbit, p: float, *, scale, settings: ContinuationSett
     if not ok:
         return None
     X, T, pp = sysm.split(Y)
-    mu = floquet(sysm.transfer(Y), field.f(X[:, :1], pp)[:, 0], sysm.scale)
+    mu = floquet(J.transfer, field.f(X[:, :1], pp)[:, 0], sysm.scale)
     accurate = bool(np.isfinite(mu[0]) and abs(mu[0] - 1.0) < 1e-3)
     return Orbit(X=X, T=float(T), p=float(pp), mesh=orbit.mesh), mu, accurate and bool(np.all(np.abs(mu[1:]) < 1.0))
