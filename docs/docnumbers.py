@@ -304,6 +304,14 @@ def numbers() -> dict[str, str]:
         dd = wb.load_design(ROOT / "designs" / f)
         p = [q for q in bifurcation_map(dd, codim2=True).codim2 if q.kind == kind][0]
         n[f"{kind.lower()}_pt"] = fmt.format(p.u_ratio, p.T_C)
+        c = p.unfolding.coefficients
+        if kind == "BT":
+            n["bt_b"] = f"{c['b']:.2e}"
+        elif kind == "ZH":
+            n["zh_nf"] = f"g011 = {c['g011']:.4f}, Re g110 = {c['g110']:.5f}"
+        else:
+            n["hh_nf"] = (f"{p.unfolding.case}: p11 = {c['p11']:.2e}, p12 = {c['p12']:.2e}, p21 = {c['p21']:.2e}, "
+                          f"p22 = {c['p22']:.3f}; theta = {c['theta']:.2e}, delta = {c['delta']:.3f}")
     cs10 = wb.find_crossings(wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"]))
     n["h1_tc10_u"] = f"{min(c.u_ratio for c in cs10.crossings if c.kind == 'hopf'):.3f}"
 

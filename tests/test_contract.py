@@ -33,3 +33,6 @@ def test_the_contract_comparison_can_fail():
     assert differences(renamed, want)
     assert differences(fingerprint(list(range(60))), fingerprint(list(range(59))))
     assert not differences(want, want)
+    added = json.loads(json.dumps(want))
+    added["design"]["new_key"] = 1.0  # an extension: the contract allows added keys
+    assert not differences(added, want)

@@ -246,13 +246,15 @@ def test_map_folds_writes_the_curves_and_their_codim2_points_into_the_maps_json(
     assert "LPC1" in r.out
 
 
-def test_map_folds_refuses_a_gain_schedule_in_one_line(cli):
+@pytest.mark.parametrize("flag", ["--folds", "--atlas"])
+def test_map_folds_refuses_a_gain_schedule_in_one_line(cli, flag):
     """A schedule's gains depend on U/U0 within each T_C' row: the two-parameter field is
-    written for fixed gains at each T_C', so `map --folds` says so and exits 2."""
+    written for fixed gains at each T_C', so `map --folds` (or `--atlas`) says so, naming
+    the flag given, and exits 2."""
     from pathlib import Path
 
-    r = cli("map", Path(__file__).parents[1] / "designs" / "suboff-scheduled.toml", "--folds")
-    assert r.code == 2 and len(r.err.strip().splitlines()) == 1 and "--folds" in r.err
+    r = cli("map", Path(__file__).parents[1] / "designs" / "suboff-scheduled.toml", flag)
+    assert r.code == 2 and len(r.err.strip().splitlines()) == 1 and f"{flag}:" in r.err
 
 
 def test_report_folds_draws_the_curves_and_names_their_ends_on_the_map_page(tmp_path, monkeypatch):

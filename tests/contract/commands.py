@@ -91,9 +91,11 @@ def fingerprint(value):
 
 def differences(got, want, where: str = "", rtol: float = RTOL) -> list[str]:
     """Where two fingerprints differ: keys, lengths, strings exactly; numbers to ``rtol``
-    (a sum to ``rtol`` times its list's absolute sum)."""
+    (a sum to ``rtol`` times its list's absolute sum).  A key ``got`` has beyond
+    ``want``'s is an extension, which the contract allows (keys are only ever added);
+    a missing or renamed one is a difference."""
     if isinstance(want, dict):
-        if not isinstance(got, dict) or set(got) != set(want):
+        if not isinstance(got, dict) or not set(want) <= set(got):
             return [f"{where}: keys {sorted(got) if isinstance(got, dict) else got!r} != {sorted(want)}"]
         out = []
         for k in want:

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench._checks import checked, flag, instance, integer, is_design, real
+from workbench.bifurcation.unfolding import model_unfolding
 from workbench.linear.charpoly import charpoly_basis
 from workbench.linear.crossings import family_crossings
 from workbench.model.design import Design
@@ -70,6 +71,7 @@ class Codim2Point:
     omega2: float | None = None
     T_C_left: float | None = None  # GH: the map levels the sign change was bracketed by
     T_C_right: float | None = None
+    unfolding: object | None = None  # BT, ZH, HH: the normal form there (bifurcation/unfolding.py)
 
     @property
     def fold_side(self) -> float:
@@ -87,6 +89,8 @@ class Codim2Point:
                "l2": self.l2 if self.l2 is None or np.isfinite(self.l2) else None}
         if self.kind == "HH":
             out["omega2"] = self.omega2
+        if self.unfolding is not None:
+            out["normal_form"] = self.unfolding.to_dict()
         return out
 
     def text(self) -> str:
@@ -100,6 +104,10 @@ class Codim2Point:
         if self.kind == "ZH":
             return f"ZH: {where}, omega = {self.omega:.6f} rad/s"
         return f"BT: {where}"
+
+    def details(self) -> str:
+        """:meth:`text` and, for BT, ZH and HH, the normal form's coefficients."""
+        return self.text() + (f"\n    {self.unfolding.text()}" if self.unfolding is not None else "")
 
 
 def _hopf_at(design, T: float, u_guess: float, w_guess: float, lo: float, hi: float):
@@ -287,7 +295,9 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
             if not _confirmed(design, kind, u, T, omega, omega2):
                 continue
             found.append((u, T))
-            out.append(Codim2Point(kind=kind, u_ratio=u, T_C=T, omega=omega, boundary="", omega2=omega2))
+            unf = model_unfolding(design, kind, u, T, omega, omega2)
+            out.append(Codim2Point(kind=kind, u_ratio=u, T_C=T, omega=omega, boundary="", omega2=omega2,
+                                   unfolding=unf))
     return tuple(sorted(out, key=lambda p: (p.kind, p.u_ratio)))
 
 

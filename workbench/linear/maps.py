@@ -105,7 +105,7 @@ class BifurcationMap:
             lines.append(f"  {b.label:<4} {b.kind:<9} U/U0 {np.min(b.u_ratio):.4f}-{np.max(b.u_ratio):.4f}, "
                          f"T_C' {np.min(b.T_C):.4g}-{np.max(b.T_C):.4g}, {len(b.T_C)} points")
         for p in self.codim2:
-            lines.append("  " + p.text())
+            lines.append("  " + p.details())
         return "\n".join(lines)
 
     def plot(self, ax=None, **kwargs):

@@ -240,13 +240,14 @@ def _cmd_map(args, design) -> dict:
     from workbench.linear.maps import MapFamily
 
     family = _parse_family(args.family) if args.family else None
+    flag = "--atlas" if getattr(args, "atlas", False) else "--folds"  # the name the user gave, in errors
     if getattr(args, "atlas", False):
         args.folds = True
     if args.folds_drag and not args.folds:
         raise InputError("goes with --folds", source="--folds-drag")
     if args.folds and design.gain_schedule is not None:
         raise InputError("fold curves are continued in (U/U0, T_C') for fixed gains at each T_C'; "
-                         "this design is a gain schedule", source="--folds")
+                         "this design is a gain schedule", source=flag)
     if family:
         fam = map_family(design, family[0], family[1], regions=bool(args.regions), strips=bool(args.figure))
         result, obj = fam, fam.to_dict()
@@ -256,7 +257,7 @@ def _cmd_map(args, design) -> dict:
     folds = ()
     if args.folds:
         if family:
-            raise InputError("goes with a single map, not with --family", source="--folds")
+            raise InputError("goes with a single map, not with --family", source=flag)
         from workbench.bifurcation.atlas import fold_atlas
         from workbench.synthesis.executors import make_executor
 

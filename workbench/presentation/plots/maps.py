@@ -168,6 +168,7 @@ def _marks(ax, bmap, design_point: bool, points, points_label) -> list:
             (pt,) = ax.plot([p.u_ratio for p in pts], [p.T_C for p in pts], marker=marker, ms=6, color="white",
                             mec="black", ls="none", zorder=6, label=text)
             handles.append(pt)
+    handles += _predicted_tori(ax, bmap)
     if design_point:
         (pt,) = ax.plot([1.0], [d.T_C], marker="*", ms=13, color="gold", mec="black", ls="none",
                         label=f"design point (T_C' = {d.T_C:g})", zorder=5)
@@ -177,6 +178,24 @@ def _marks(ax, bmap, design_point: bool, points, points_label) -> list:
         handles.append(ax.lines[-1])
     knots = mark_knots(ax, d)
     return handles + ([knots] if knots is not None else [])
+
+
+def _predicted_tori(ax, bmap) -> list:
+    """At each double-Hopf point, the two torus curves its normal form predicts: short
+    dotted segments along their directions (a twentieth of the window)."""
+    pts = [p for p in getattr(bmap, "codim2", ()) if getattr(p, "unfolding", None) is not None
+           and p.unfolding.torus_directions]
+    if not pts:
+        return []
+    du = float(np.subtract(*bmap.u_ratio_range[::-1]))
+    dT = float(bmap.T_C_levels[-1] - bmap.T_C_levels[0])
+    line = None
+    for p in pts:
+        for a, b in p.unfolding.torus_directions:
+            t = 0.05 / max(np.hypot(a / du, b / dT), 1e-300)
+            (line,) = ax.plot([p.u_ratio, p.u_ratio + t * a], [p.T_C, p.T_C + t * b], ls=":", lw=1.6,
+                              color="tab:green", zorder=5, label="torus curves predicted at HH (normal form)")
+    return [line]
 
 
 def plot_family(family, ax=None, *, title: str | None = None):

@@ -1,0 +1,157 @@
+"""Normal-form coefficients at BT, ZH and HH points (issue 24, item 5).
+
+Each formula is checked on a system whose normal form is known by construction
+(Kuznetsov, Elements of Applied Bifurcation Theory, 3rd ed., Sec. 8.7), seen through a
+random rotation of the state so that no coordinate is special; the double-Hopf
+coefficients are cross-checked on the model against the first Lyapunov coefficients of
+the two Hopf curves through the point, computed by the map's own code.  The model's BT
+and ZH points have a structural zero (the zero eigenvalue is the pitchfork's), which the
+report states instead of a generic unfolding.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from workbench.bifurcation.unfolding import bt_coefficients, hh_coefficients, model_unfolding, zh_coefficients
+
+
+def _rotation(n: int, seed: int) -> np.ndarray:
+    Q, _ = np.linalg.qr(np.random.default_rng(seed).standard_normal((n, n)))
+    return Q
+
+
+def _rotated(g, Q):
+    """f(x) = Q^T g(Q x) on lists of jets (or floats)."""
+    n = Q.shape[0]
+
+    def f(x):
+        y = [sum(Q[i, j] * x[j] for j in range(n)) for i in range(n)]
+        gy = g(y)
+        return [sum(Q[j, i] * gy[j] for j in range(n)) for i in range(n)]
+
+    return f
+
+
+def _jacobian(f, n: int) -> np.ndarray:
+    from workbench.numerics.jets import multilinear
+
+    return np.real(np.stack([multilinear(f, [np.eye(n)[k]]) for k in range(n)], axis=1))
+
+
+def test_bt_coefficients_of_a_rotated_normal_form_kuznetsov_8_7():
+    a, b = 0.7, -1.3
+
+    def g(x):  # w0' = w1, w1' = a w0^2 + b w0 w1, a stable mode driven by w0^2
+        return [x[1], a * x[0] * x[0] + b * x[0] * x[1], -2.0 * x[2] + x[0] * x[0]]
+
+    f = _rotated(g, _rotation(3, 1))
+    unf = bt_coefficients(f, _jacobian(f, 3))
+    # ||q0|| = 1 and q0 . q1 = 0 hold in the rotated frame too; q0 = +-e0 flips both signs
+    assert abs(unf.coefficients["a"]) == pytest.approx(a, rel=1e-10)
+    assert unf.coefficients["b"] * np.sign(unf.coefficients["a"]) == pytest.approx(b, rel=1e-10)
+    assert unf.generic and unf.case == "ab < 0"
+
+
+def test_bt_with_no_quadratic_term_in_the_zero_direction_is_not_generic():
+    def g(x):  # a = 0: the only quadratic term involves w1
+        return [x[1], 0.5 * x[0] * x[1] + x[1] * x[1], -x[2]]
+
+    f = _rotated(g, _rotation(3, 2))
+    unf = bt_coefficients(f, _jacobian(f, 3))
+    assert not unf.generic and unf.coefficients["a"] == 0.0
+    assert abs(unf.coefficients["b"]) == pytest.approx(0.5, rel=1e-10)
+    assert "a = 0" in unf.note
+
+
+def test_zh_coefficients_of_a_rotated_normal_form_kuznetsov_8_7():
+    G, C, A, omega = -0.8, 0.45, 0.3 - 0.2j, 1.7
+
+    def g(x):  # xi' = G/2 xi^2 + C |z|^2, z' = i omega z + A xi z, z = x1 + i x2
+        xi, u, v = x[0], x[1], x[2]
+        return [0.5 * G * xi * xi + C * (u * u + v * v),
+                -omega * v + A.real * xi * u - A.imag * xi * v,
+                omega * u + A.imag * xi * u + A.real * xi * v,
+                -3.0 * x[3] + u * v]
+
+    f = _rotated(g, _rotation(4, 3))
+    unf = zh_coefficients(f, _jacobian(f, 4), omega)
+    c = unf.coefficients
+    # unit q1 = (1, -i)/sqrt 2 makes z = sqrt 2 w1, so |z|^2 = 2 |w1|^2: g011 = 2 C
+    assert abs(c["g200"]) == pytest.approx(abs(G), rel=1e-10)
+    assert c["g011"] * np.sign(c["g200"]) * np.sign(G) == pytest.approx(2 * C, rel=1e-10)
+    assert c["g110"] * np.sign(c["g200"]) * np.sign(G) == pytest.approx(A.real, rel=1e-10)
+    assert unf.generic and unf.case == "s = -1"
+
+
+def test_hh_coefficients_of_a_rotated_normal_form_with_a_centre_manifold_term():
+    """z_k' = i w_k z_k + z_k (c_k1 |z1|^2 + c_k2 |z2|^2), and z1 also driven by a
+    stable mode s' = -lam s + |z1|^2 through k z1 s: on the centre manifold s = |z1|^2 /
+    lam, so with z = sqrt 2 w the normal form has p11 = 2 c11 + 2 k / lam, p12 = 2 c12,
+    p21 = 2 c21, p22 = 2 c22."""
+    w1, w2 = 1.0, 2.3
+    c11, c12, c21, c22 = -0.5, 0.8, -1.1, -0.25
+    k, lam = 0.6, 1.5
+
+    def g(x):
+        x1, y1, x2, y2, s = x
+        r1, r2 = x1 * x1 + y1 * y1, x2 * x2 + y2 * y2
+        a1 = c11 * r1 + c12 * r2 + k * s
+        a2 = c21 * r1 + c22 * r2
+        return [-w1 * y1 + a1 * x1, w1 * x1 + a1 * y1, -w2 * y2 + a2 * x2, w2 * x2 + a2 * y2, -lam * s + r1]
+
+    f = _rotated(g, _rotation(5, 4))
+    unf = hh_coefficients(f, _jacobian(f, 5), w1, w2)
+    c = unf.coefficients
+    assert c["p11"] == pytest.approx(2 * c11 + 2 * k / lam, rel=1e-10)
+    assert c["p12"] == pytest.approx(2 * c12, rel=1e-10)
+    assert c["p21"] == pytest.approx(2 * c21, rel=1e-10)
+    assert c["p22"] == pytest.approx(2 * c22, rel=1e-10)
+    assert c["theta"] == pytest.approx(c12 / c22, rel=1e-10)
+    assert c["delta"] == pytest.approx(c21 / (c11 + k / lam), rel=1e-10)
+    assert unf.case == "simple"
+
+
+def _point(path: str, kind: str):
+    from workbench.bifurcation.codim2 import equilibrium_codim2_points
+    from workbench.bifurcation.maps import bifurcation_map
+    from workbench.model.design import load_design
+
+    d = load_design(path)
+    pts = [p for p in equilibrium_codim2_points(d, bifurcation_map(d, l1=False)) if p.kind == kind]
+    assert pts, f"no {kind} point in {path}'s window"
+    return d, pts[0]
+
+
+def test_model_hh_coefficients_equal_the_two_hopf_curves_first_lyapunov_coefficients():
+    """p11 / omega1 and p22 / omega2 are l1 of the two Hopf curves through the HH point
+    (designs/codim2-hh-suboff.toml), which the map computes by its own code (the batched
+    polarization of hopf_l1_batch): the two agree to rounding."""
+    from workbench.bifurcation.lyapunov import hopf_l1_batch
+    from workbench.model.family import family_gains_at
+
+    d, p = _point("designs/codim2-hh-suboff.toml", "HH")
+    unf = model_unfolding(d, "HH", p.u_ratio, p.T_C, p.omega, p.omega2)
+    K = family_gains_at(d, [p.T_C, p.T_C], [p.u_ratio, p.u_ratio])
+    l1 = hopf_l1_batch(d, [p.u_ratio * d.U0] * 2, K, [p.omega, p.omega2])
+    assert unf.coefficients["p11"] / p.omega == pytest.approx(l1[0], rel=1e-6)
+    assert unf.coefficients["p22"] / p.omega2 == pytest.approx(l1[1], rel=1e-6)
+    assert unf.case in ("simple", "difficult") and len(unf.torus_directions) == 2
+    json.dumps(unf.to_dict(), allow_nan=False)
+
+
+@pytest.mark.parametrize("path, kind", [("designs/codim2-bt-npsauv.toml", "BT"),
+                                        ("designs/codim2-zh-suboff-slow.toml", "ZH")])
+def test_model_bt_and_zh_points_lie_on_the_pitchfork_and_are_not_generic(path, kind):
+    """The zero eigenvector at the model's BT and ZH points has no pitch rate (it is the
+    pitchfork's), and every quadratic term of the model holds the pitch rate: a = 0 and
+    g200 = 0 exactly, so the generic unfoldings (and the BT homoclinic curve) do not
+    apply, and the report says so."""
+    d, p = _point(path, kind)
+    unf = model_unfolding(d, kind, p.u_ratio, p.T_C, p.omega)
+    assert not unf.generic and "pitchfork" in unf.note
+    assert unf.coefficients["a" if kind == "BT" else "g200"] == 0.0
+    json.dumps(unf.to_dict(), allow_nan=False)
