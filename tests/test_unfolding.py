@@ -155,3 +155,41 @@ def test_model_bt_and_zh_points_lie_on_the_pitchfork_and_are_not_generic(path, k
     assert not unf.generic and "pitchfork" in unf.note
     assert unf.coefficients["a" if kind == "BT" else "g200"] == 0.0
     json.dumps(unf.to_dict(), allow_nan=False)
+
+
+def test_hh_torus_direction_is_the_tangent_of_the_continued_torus_curve_coupled_oscillators():
+    """Two coupled Hopf oscillators (``numerics.textbook.CoupledOscillators``) have a double
+    Hopf point at mu = nu = 0 and an exact torus curve nu = b mu + c mu^2 (mu > 0, where the
+    first cycle exists).  The normal form at the point (p11 = -2, p21 = -2 b, so delta = b)
+    predicts its direction; the torus points that ``fold_at`` corrects at small mu leave
+    that line quadratically, by c mu^2: the prediction is the continued curve's tangent."""
+    from workbench.bifurcation.unfolding import _torus_directions
+    from workbench.numerics.collocation import Mesh
+    from workbench.numerics.fold_continuation import fold_at
+    from workbench.numerics.textbook import CoupledOscillators
+
+    F = CoupledOscillators(b=0.7, c=-1.0, d=0.1)
+
+    def g(x):  # the same field at nu = mu = 0, on jets
+        x1, y1, x2, y2 = x
+        r1, r2 = x1 * x1 + y1 * y1, x2 * x2 + y2 * y2
+        a = -F.b * r1 - F.c * r1 * r1
+        w = F.d * r1 + F.w2
+        return [-F.w1 * y1 - r1 * x1, F.w1 * x1 - r1 * y1, a * x2 - w * y2 - r2 * x2, w * x2 + a * y2 - r2 * y2]
+
+    J = F.jac(np.zeros((4, 1)), (0.0, 0.0))[0]
+    unf = hh_coefficients(g, J, F.w1, F.w2)
+    c = unf.coefficients
+    assert (c["p11"], c["p12"], c["p21"], c["p22"]) == pytest.approx((-2.0, 0.0, -2 * F.b, -2.0), abs=1e-12)
+    assert unf.case == "simple" and c["delta"] == pytest.approx(F.b, rel=1e-12)
+
+    def mu_of(x):  # the real parts of the two pairs at (p1, p2) = (nu, mu)
+        lam = np.linalg.eigvals(F.jac(np.zeros((4, 1)), x)[0])
+        return [float(lam[np.argmin(np.abs(lam - 1j * w))].real) for w in (F.w1, F.w2)]
+
+    d_nu, d_mu = _torus_directions(mu_of, np.zeros(2), unf, np.array([1e-6, 1e-6]))[0]
+    assert d_mu > 0 and d_nu / d_mu == pytest.approx(F.b, rel=1e-8)
+    for mu in (0.04, 0.02, 0.01):
+        pt = fold_at(F, F.cycle(mu, F.b * mu, Mesh.uniform(20, 4)), mu, mu, scale=np.ones(4), condition="torus")
+        off = pt.orbit.p - d_nu / d_mu * mu  # the continued curve against the predicted line
+        assert off / mu**2 == pytest.approx(F.c, rel=1e-5)
