@@ -330,6 +330,19 @@ def numbers() -> dict[str, str]:
     n["robust_lqr_nominal"] = f"{lqr.nominal_interval[0]:.4f}"
     n["robust_lqr_cells"] = str(lqr.cells)
 
+    from workbench.linear.loop_margins import loop_margins
+
+    lm = loop_margins(d)
+    n["lm_disk_u0"] = f"{lm.at_U0('disk'):.3f}"
+    n["lm_dgm_u0"] = f"{lm.at_U0('disk_gain_db'):.2f} dB"
+    n["lm_dpm_u0"] = f"{lm.at_U0('disk_phase_deg'):.1f} deg"
+    (dip, dip_u), = lm.dips("disk")
+    n["lm_dip"] = f"{dip:.4f} at U/U0 = {dip_u:.3f}"
+    lq = loop_margins(wb.load_design(ROOT / "designs" / "suboff-lqr.toml"))
+    n["lm_lqr_dgm_u0"] = f"{lq.at_U0('disk_gain_db'):.1f} dB"
+    w = lq.worst("disk_gain_db")
+    n["lm_lqr_worst"] = f"{w[0]:.1f} dB at U/U0 = {w[1]:.3f}"
+
     dl = _drag_laws()
     r = dl["ratio_drag"]
     n["drag_match"] = f"{100 * min(abs(x - 1) for x in r):.0f}-{100 * max(abs(x - 1) for x in r):.0f} %"

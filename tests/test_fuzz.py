@@ -138,6 +138,12 @@ def test_simulate_never_crashes(over, u, dist, duration):
            "--json", "-"])
 
 
+@settings(FUZZ, max_examples=examples(10))
+@given(over=overrides, speeds=st.sampled_from(["8", "40", "7", "4001", "x", "-3", "1e3"]))
+def test_margins_never_crashes(over, speeds):
+    check(["margins", *set_args(over), "--speeds", speeds, "--json", "-"])
+
+
 # -- slow commands: their input checks (bad values fail before any work) --------------
 
 bad_override = st.tuples(st.sampled_from(["U0", "T_C", "z_GB", "plane_scale", "map.T_C",

@@ -42,6 +42,7 @@ class DesignSummary:
     margins: dict | None = None  # the upper and lower ends' distance from U0, percent
     robust: dict | None = None  # the robustness proof over the coefficient bands (None: not computed)
     envelope: dict | None = None  # across the speed envelope (None: not computed)
+    loop_margins: dict | None = None  # at the plane input: at U0, the worst over the interval, the dips
 
     def to_dict(self) -> dict:
         return {"name": self.name, "source": self.source, "K": list(self.K),
@@ -56,7 +57,7 @@ class DesignSummary:
                 "peak_depth_error": _num(self.peak_depth_error),
                 "steady_depth_error": _num(self.steady_depth_error),
                 "offset_force": _num(self.offset_force), "tolerance": self.tolerance, "robust": self.robust,
-                "envelope": self.envelope}
+                "envelope": self.envelope, "loop_margins": self.loop_margins}
 
 
 def _num(v):
@@ -128,7 +129,12 @@ def summarize(design: Design, bmap: BifurcationMap | None, *, tolerance: bool = 
                                   K=None if lp.schedule is not None else K)  # a schedule flies its own gains
         tol = {**t.smallest(), "speeds": [p.u_ratio for p in t.points], "duration": t.duration}
     rob = _robust(design) if robust else None
+    from workbench.linear.loop_margins import loop_margins
+
+    lm = loop_margins(design).to_dict()
+    lmd = {k: lm[k] for k in ("at_U0", "worst", "dips", "worst_over", "units")}
     return DesignSummary(name=design.name, source=design.source, K=tuple(float(k) for k in K), robust=rob,
+                         loop_margins=lmd,
                          envelope=envelope_summary(design) if envelope else None,
                          nominal_poles=tuple(complex(p) for p in poles),
                          stable_interval=iv, stability_status=cs.stability.status,
@@ -266,6 +272,7 @@ class Comparison:
                         f"under a heave force of 1 % of the weight ({s.offset_force:.0f} N): "
                         + (f"{abs(s.steady_depth_error):.2g} m (integral action)" if s.controller_type == "integral"
                            else f"{s.steady_depth_error:.3g} m (no integral action)")
+                        + ("" if s.loop_margins is None else "\n  " + _loop_margins_text(s.loop_margins))
                         + ("" if s.tolerance is None else "\n  disturbance " + _tol_text(s.tolerance))
                         + ("" if s.robust is None else "\n  coefficient bands: " + _robust_text(s.robust))
                         + ("" if s.envelope is None else "\n" + _envelope_text(s.envelope)))
@@ -275,6 +282,19 @@ class Comparison:
         from workbench.presentation import plots
 
         return plots.ResultPlot.of(plots.plot_comparison(self, ax=ax))
+
+
+def _loop_margins_text(m: dict) -> str:
+    a = m["at_U0"]
+    if a["disk"] is None:
+        return "loop margins at the plane input: - (unstable at U0)"
+    dips = m["dips"]["disk"]
+    dip = "" if not dips else "; disk margin dips to " + ", ".join(
+        f"{x['value']:.4f} at U/U0 {x['u_ratio']:.4f}" for x in dips)
+    g = "inf" if a["gain_db"] is None else f"{a['gain_db']:.2f} dB"
+    p = "inf" if a["phase_deg"] is None else f"{a['phase_deg']:.1f} deg"
+    return (f"loop margins at the plane input, at U0: disk {a['disk']:.3f} ({a['disk_gain_db']:.2f} dB, "
+            f"{a['disk_phase_deg']:.1f} deg); gain {g}, phase {p}{dip}")
 
 
 def _f(v):

@@ -34,7 +34,8 @@ __all__ = ["main"]
 #: Each command's function as (module of this package, name), imported when it runs, so
 #: that ``workbench crossings`` imports no other command's module.
 _COMMANDS = {name: ("analyses", f"_cmd_{name}") for name in
-             ("eig", "crossings", "simulate", "verify", "cycles", "tolerance", "robust", "map", "study")}
+             ("eig", "crossings", "simulate", "verify", "cycles", "tolerance", "margins", "robust", "map",
+              "study")}
 _COMMANDS.update({name: ("workflows", f"_cmd_{name}") for name in
                   ("optimize", "compare", "report", "tune", "sweep", "keys")})
 

@@ -157,6 +157,16 @@ def _cmd_tolerance(args, design) -> dict:
     return tol.to_dict()
 
 
+def _cmd_margins(args, design) -> dict:
+    from workbench.linear.loop_margins import loop_margins
+
+    if not 8 <= args.speeds <= 4000:
+        raise InputError("must be a whole number from 8 to 4000", source="--speeds", value=args.speeds)
+    lm = loop_margins(design, n_interval=args.speeds)
+    _show(args, lm.text(), lambda: lm.plot().figure)
+    return lm.to_dict()
+
+
 def _cmd_robust(args, design) -> dict:
     from workbench.linear.robust import robust_interval
     from workbench.model.vehicles.vehicle import BAND_KEYS

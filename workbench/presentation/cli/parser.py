@@ -87,6 +87,7 @@ _EXAMPLES = {
                  "workbench simulate --disturbance theta=0.1,z=1 --duration 4000"],
     "cycles": ["workbench cycles --tc 10 -o cycles.png", "workbench cycles --along-tc 0.6"],
     "tolerance": ["workbench tolerance -o tolerance.png", "workbench tolerance --speeds 30 --json -"],
+    "margins": ["workbench margins -o margins.png", "workbench margins designs/suboff-lqr.toml --json -"],
     "robust": ["workbench robust designs/suboff-lqr.toml -o robust.png",
                "workbench robust --coefficients M_w,M_q --scale 0.5 --json -",
                "workbench robust --sweep designs/sweeps/suboff-uncertainty.toml -o robust.png"],
@@ -175,6 +176,12 @@ def _parser() -> argparse.ArgumentParser:
     to.add_argument("--duration", type=_float("--duration", 20000.0), default=SIMULATION_DURATION, metavar="S",
                     help=f"length of each run in s (default {SIMULATION_DURATION:g})")
     _out(to, "write the tolerance figure")
+
+    mg = sub.add_parser("margins", help="disk, gain and phase margins at the plane input along U/U0")
+    _common(mg)
+    mg.add_argument("--speeds", type=int, default=160, metavar="N",
+                    help="Chebyshev points across the stable interval around U0 (default 160, 8-4000)")
+    _out(mg, "write the margins figure")
 
     _robust(sub.add_parser("robust", help="the speed interval on which every vehicle within the coefficient "
                                           "bands is stable, proven"))

@@ -41,6 +41,7 @@ from workbench.presentation.plots.responses import (  # noqa: F401
     plot_cycle_branches,
     plot_eigenvalues,
     plot_frequencies,
+    plot_loop_margins,
     plot_profile,
     plot_root_locus,
     plot_time_history,

@@ -349,3 +349,45 @@ def plot_frequencies(sweep, marks: dict | None = None, ax=None, *, mark_label: s
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
     return ax
+
+
+def plot_loop_margins(lm, ax=None):
+    """Loop margins at the plane input along U/U0: the disk-based and classical gain
+    margins (dB, left axis) and phase margins (deg, right axis), the stable interval
+    around U0 shaded; the Axes.
+
+    Parameters
+    ----------
+    lm : LoopMargins
+        The margins along U/U0.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The Axes drawn on.
+    """
+    ax = _axes(ax)
+    u, v = lm.u_ratio, lm.values
+    lo = lm.lo if lm.lo is not None else float(u[0])
+    hi = lm.hi if lm.hi is not None else float(u[-1])
+    if np.any(lm.in_interval):
+        ax.axvspan(lo, hi, color="#e8f1e0", zorder=0, label="stable interval around U0")
+    ax.plot(u, v["disk_gain_db"], "-", color="#1f5fb4", label="disk gain margin (dB)")
+    ax.plot(u, v["gain_db"], "--", color="#1f5fb4", label="gain margin (dB)")
+    ax.axvline(1.0, color="0.5", lw=0.8, ls=":")
+    ax.set_xlabel("U/U0")
+    ax.set_ylabel("gain margin (dB)")
+    ax.set_ylim(bottom=0.0)
+    ax2 = ax.twinx()
+    ax2.plot(u, v["disk_phase_deg"], "-", color="#d62728", label="disk phase margin (deg)")
+    ax2.plot(u, v["phase_deg"], "--", color="#d62728", label="phase margin (deg)")
+    ax2.set_ylabel("phase margin (deg)")
+    ax2.set_ylim(0.0, 180.0)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="best")
+    ax.set_title(f"{lm.design.name}: loop margins at the plane input", fontsize=10)
+    ax.grid(alpha=0.3)
+    return ax

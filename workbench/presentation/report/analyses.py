@@ -28,6 +28,7 @@ class ReportData:
     gains: tuple = ()  # the first design's gains (design_gains) and closed-loop poles at U0
     poles: tuple = ()
     speed: object = None
+    loop_margins: object = None  # the first design's loop margins at the plane input (linear.loop_margins)
     tc: object = None
     sensitivity: object = None
     robust: object = None  # the robustness proof over the coefficient bands (linear.robust)
@@ -235,6 +236,7 @@ def _start(designs, quick: bool, ex, folds: bool = False) -> ReportData:
     from workbench.bifurcation.normal_form import with_normal_forms
     from workbench.linear.crossings import find_crossings
     from workbench.linear.eigen import eigen_sweep
+    from workbench.linear.loop_margins import loop_margins
     from workbench.linear.margins import speed_margins
     from workbench.model.loop import Loop
 
@@ -245,6 +247,7 @@ def _start(designs, quick: bool, ex, folds: bool = False) -> ReportData:
     data.cs, data.nfs = with_normal_forms(find_crossings(lp))
     data.gains, data.poles = lp.K, tuple(lp.nominal_poles())
     data.speed = speed_margins(d, data.cs)
+    data.loop_margins = loop_margins(d)
     # longest first, so that the two workers finish together; the map is computed here
     # meanwhile, and the histories (which need it) go last
     sub = data._pending

@@ -57,6 +57,16 @@ def _margin_rows(data: ReportData) -> list[list[str]]:
             continue
         rows.append([name, "edge" if u is None else f"{u:.4f}", "-" if u is None else _speed(u, d.U0),
                      "-" if u is None else f"{100 * (u - 1):+.1f} %", kind or "-"])
+    lm = data.loop_margins
+    if lm is not None and np.isfinite(lm.at_U0("disk")):
+        rows.append(["loop margins at U0", f"disk {lm.at_U0('disk'):.3f}",
+                     f"{lm.at_U0('disk_gain_db'):.2f} dB, {lm.at_U0('disk_phase_deg'):.1f} deg (disk); "
+                     f"{lm.at_U0('gain_db'):.2f} dB, {lm.at_U0('phase_deg'):.1f} deg", "", "plane input"])
+        dips = lm.dips("disk")
+        if dips:
+            val, u = min(dips)
+            rows.append(["loop margin dip", f"disk {val:.4f}", f"at U/U0 {u:.4f} ({_speed(u, d.U0)})", "",
+                         "inside the stable range"])
     tc = data.tc
     if tc is not None:
         for name, e in (("T_C' below", tc.below), ("T_C' above", tc.above)):
