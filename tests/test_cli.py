@@ -137,8 +137,8 @@ def test_console_entry_point_module():
 
 # -- issue 19 item 18: one output option, examples, `workbench keys`; issue 20 item 4
 
-COMMANDS_WITH_OUTPUT = ["eig", "simulate", "cycles", "tolerance", "margins", "robust", "verify", "optimize", "compare", "report",
-                        "sweep", "study", "map"]
+COMMANDS_WITH_OUTPUT = ["eig", "simulate", "cycles", "tolerance", "margins", "robust", "verify", "optimize", "compare",
+                        "report", "sweep", "study", "map"]
 
 
 @pytest.mark.parametrize("command", COMMANDS_WITH_OUTPUT)
