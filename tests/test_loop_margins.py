@@ -119,3 +119,19 @@ def test_baseline_disk_margin_dips_inside_the_interval_and_the_dip_is_the_dense_
     scan = margins_at(*loop_polynomials(Loop.of(d), uu))["disk"]
     assert val <= scan.min() * (1 + 1e-9) and val == pytest.approx(scan.min(), rel=1e-3)
     assert lm.worst("disk")[0] <= val  # the approach to the Hopf end goes lower still
+
+
+def test_lqr_design_has_the_guaranteed_lqr_margins_at_U0_safonov_athans():
+    """Full-state LQR at its design point has an infinite upper gain margin, a lower one
+    of at least a factor 1/2 (-6 dB) and a phase margin of at least 60 deg (Safonov and
+    Athans 1977; Anderson and Moore, Optimal Control, Sec. 6.2): the loop at the plane
+    input of designs/suboff-lqr.toml at U0 is that loop."""
+    lm = loop_margins(load_design("designs/suboff-lqr.toml"), n_interval=16, n_window=11)
+    assert np.isinf(lm.at_U0("gain_up_db"))
+    assert lm.at_U0("gain_down_db") <= -20 * np.log10(2.0)
+    assert lm.at_U0("phase_deg") >= 60.0
+    # |1 + L| >= 1 (Kalman's inequality) gives |S| <= 1, so |S - 1/2| <= 3/2: alpha >= 2/3
+    assert lm.at_U0("disk") >= 2.0 / 3.0
+    D, N = loop_polynomials(Loop.of(load_design("designs/suboff-lqr.toml")), [1.0])
+    w = np.logspace(-4, 2, 2001)
+    assert np.all(np.abs(np.polyval(D[0, ::-1] + N[0, ::-1], 1j * w) / np.polyval(D[0, ::-1], 1j * w)) >= 1 - 1e-9)

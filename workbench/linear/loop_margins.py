@@ -108,18 +108,26 @@ def _abs2_in_x(c):
 
 
 def _real_nonneg_roots(poly: np.ndarray, tol: float = 1e-7) -> list[np.ndarray]:
-    """The real roots >= 0 of each polynomial of a stack (coefficients low to high)."""
-    out = []
-    for p in poly:
-        nz = np.nonzero(np.abs(p) > 1e-300)[0]
-        if len(nz) == 0:
-            out.append(np.zeros(0))
+    """The real roots >= 0 of each polynomial of a stack (coefficients low to high): the
+    eigenvalues of the companion matrices, batched over the polynomials of each degree."""
+    poly = np.asarray(poly, dtype=float)
+    m, k = poly.shape
+    nz = np.abs(poly) > 1e-300
+    deg = np.where(nz.any(axis=1), k - 1 - np.argmax(nz[:, ::-1], axis=1), 0)
+    out: list[np.ndarray] = [np.zeros(0)] * m
+    for d in np.unique(deg):
+        rows = np.nonzero(deg == d)[0]
+        if d < 1:
             continue
-        p = p[: nz[-1] + 1]
-        r = np.roots(p[::-1]) if len(p) > 1 else np.zeros(0)
-        keep = np.abs(r.imag) <= tol * np.maximum(1.0, np.abs(r))
-        rr = r.real[keep]
-        out.append(np.sort(rr[rr >= 0]))
+        p = poly[rows, : d + 1]
+        C = np.zeros((len(rows), d, d))
+        C[:, 0, :] = -p[:, d - 1::-1] / p[:, d:d + 1]  # the monic polynomial's coefficients, high to low
+        C[:, np.arange(1, d), np.arange(d - 1)] = 1.0
+        r = np.linalg.eigvals(C)
+        for j, i in enumerate(rows):
+            keep = np.abs(r[j].imag) <= tol * np.maximum(1.0, np.abs(r[j]))
+            rr = r[j].real[keep]
+            out[i] = np.sort(rr[rr >= 0])
     return out
 
 
@@ -378,7 +386,12 @@ def loop_margins(design: Design, *, n_interval: int = 160, n_window: int = 121) 
     for k, v in vals.items():
         vals[k] = np.where(stable, v, np.nan)
     inside = inside & stable
-    dips = {k: _dips(loop, u, inside, vals[k], k) for k in LoopMargins.KEYS if k != "gain_down_db"}
+    dips = {k: _dips(loop, u, inside, vals[k], k) for k in ("disk", "gain_db", "gain_up_db", "phase_deg")}
+    # the disk-based gain and phase margins increase with alpha: their dips are alpha's
+    at = {k: np.array([x[1] for x in dips["disk"]]) for k in ("disk_gain_db", "disk_phase_deg")}
+    for k, where in at.items():
+        vk = margins_at(*loop_polynomials(loop, where))[k] if len(where) else ()
+        dips[k] = tuple((float(a), float(b)) for a, b in zip(vk, where, strict=True))
     return LoopMargins(design=design, u_ratio=u, stable=stable, in_interval=inside, lo=lo, hi=hi, values=vals,
                        interior_dips=dips)
 
