@@ -248,25 +248,34 @@ class _System:
         arc = self.dot(Y - Y0, tangent) - ds
         return np.concatenate([np.transpose(R, (1, 2, 0)).ravel(), [phase, arc]])
 
-    def jacobian(self, Y, ref_dX, tangent):
+    def _terms(self, Y):
+        """(X, T, p, J, f, f_p) at the collocation points: J (NTST, NCOL, n, n), f and
+        f_p (n, NTST, NCOL)."""
         X, T, p = self.split(Y)
         n, N, C = self.n, self.mesh.ntst, self.mesh.ncol
-        Xc, _ = self.at_gauss(X)
-        flat = Xc.reshape(n, -1)
-        J = self.F.jac(flat, p).reshape(N, C, n, n)
-        fc = self.F.f(flat, p).reshape(n, N, C)
-        fp = self.F.dfdp(flat, p).reshape(n, N, C)
+        flat = self.at_gauss(X)[0].reshape(n, -1)
+        return (X, T, p, self.F.jac(flat, p).reshape(N, C, n, n), self.F.f(flat, p).reshape(n, N, C),
+                self.F.dfdp(flat, p).reshape(n, N, C))
+
+    def _phase_row(self, ref_dX) -> np.ndarray:
+        """The phase condition's derivative in the node values, (NTST NCOL, n): d/dX of
+        sum_jc wq h A[c, k] X[:, node] . ref_dX."""
+        n = self.n
+        coef = (self.wq[None, :] * self.mesh.h[:, None])[:, :, None] * self.A[None, :, :]  # (N, C, C+1)
+        contrib = np.einsum("jck,njc->jkn", coef, ref_dX)  # (N, C+1, n): each interval's share
+        row = np.zeros((self.nn, n))
+        np.add.at(row, self.idx.ravel(), contrib.reshape(-1, n))
+        return row
+
+    def jacobian(self, Y, ref_dX, tangent):
+        X, T, p, J, fc, fp = self._terms(Y)
         h = self.mesh.h
         j, c, i, k, ll = self._jj, self._cc, self._ii, self._kk, self._ll
         vals = self.D[c, k] / h[j] * (i == ll) - T * self.A[c, k] * J[j, c, i, ll]
         # T and p columns
         vT = (-fc).ravel()
         vp = (-T * fp).ravel()
-        # phase row: d/dX of sum_jc wq h A[c,k] X[:, node] . ref_dX
-        coef = (self.wq[None, :] * h[:, None])[:, :, None] * self.A[None, :, :]  # (N, C, C+1)
-        phase_row = np.zeros(self.n * self.nn)
-        contrib = np.einsum("jck,njc->jkn", coef, ref_dX)  # (N, C+1, n)
-        np.add.at(phase_row.reshape(self.nn, n), self.idx.ravel(), contrib.reshape(-1, n))
+        phase_row = self._phase_row(ref_dX).ravel()
         arc_row = self.W * tangent
         perm, indices, indptr = self._pattern()
         data = np.concatenate([vals, vT, vp, phase_row, arc_row])[perm]
@@ -284,21 +293,12 @@ class _System:
     def condensed(self, Y, ref_dX, tangent) -> "_Condensed":
         """The Jacobian of :meth:`residual` at Y, factorised by condensation of parameters
         (:class:`_Condensed`; the same matrix as :meth:`jacobian`'s)."""
-        X, T, p = self.split(Y)
+        X, T, p, J, fc, fp = self._terms(Y)
         n, N, C = self.n, self.mesh.ntst, self.mesh.ncol
-        Xc, _ = self.at_gauss(X)
-        flat = Xc.reshape(n, -1)
-        J = self.F.jac(flat, p).reshape(N, C, n, n)
-        fc = self.F.f(flat, p).reshape(n, N, C)
-        fp = self.F.dfdp(flat, p).reshape(n, N, C)
         B = self.interval_blocks(X, T, J)
         cols = np.stack([np.transpose(-fc, (1, 2, 0)).reshape(N, C * n),
                          np.transpose(-T * fp, (1, 2, 0)).reshape(N, C * n)], axis=2)  # (N, C n, 2)
-        coef = (self.wq[None, :] * self.mesh.h[:, None])[:, :, None] * self.A[None, :, :]  # (N, C, C+1)
-        contrib = np.einsum("jck,njc->jkn", coef, ref_dX)  # (N, C+1, n): each interval's share
-        phase = np.zeros((self.nn, n))
-        np.add.at(phase, self.idx.ravel(), contrib.reshape(-1, n))
-        rows = np.stack([np.concatenate([phase.ravel(), [0.0, 0.0]]), self.W * tangent])
+        rows = np.stack([np.concatenate([self._phase_row(ref_dX).ravel(), [0.0, 0.0]]), self.W * tangent])
         return _Condensed(B, cols, rows, n, N, C, J)
 
     def transfer(self, Y, J=None) -> np.ndarray:

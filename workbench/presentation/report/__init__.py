@@ -14,9 +14,11 @@ builder), so their numbers and the progress total follow by themselves:
 6. Time histories at a stable, a cycling and a departing point.
 7. Amplitude response: whole cycle branches through their folds, simulations on top.
 8. Disturbance tolerance along U/U0 (the paper's dynamic loss of stability).
-9. Where this model differs from the paper, with numbers.
-10. The parameter studies the design asks for (``[report] studies = [...]``).
-11. How every number was computed: methods, settings, versions.
+9. Loop margins at the plane input along U/U0 (disk, gain and phase).
+10. Robust stability over the coefficient bands, proven.
+11. Where this model differs from the paper, with numbers.
+12. The parameter studies the design asks for (``[report] studies = [...]``).
+13. How every number was computed: methods, settings, versions.
 
 The quick analyses run first in this process; the long ones (simulations,
 continuation, margins) run on two worker processes where the machine has them, and

@@ -167,6 +167,38 @@ def _tolerance_page(data: ReportData, number: int) -> Figure:
     return fig
 
 
+def _loop_margins_page(data: ReportData, number: int) -> Figure:
+    fig = _page(TITLES['loop_margins'], number)
+    lm = data.loop_margins
+    plots.plot_loop_margins(lm, ax=fig.add_axes([0.07, 0.12, 0.5, 0.74]))
+    d = data.design
+    names = (("disk", "disk margin alpha", "{:.3f}"), ("disk_gain_db", "disk gain margin", "{:.2f} dB"),
+             ("disk_phase_deg", "disk phase margin", "{:.1f} deg"), ("gain_db", "gain margin", "{:.2f} dB"),
+             ("phase_deg", "phase margin", "{:.1f} deg"))
+    rows = []
+    for key, label, fmt in names:
+        at0, worst = lm.at_U0(key), lm.worst(key)
+        dips = lm.dips(key)
+        rows.append([label, fmt.format(at0) if np.isfinite(at0) else "-",
+                     "-" if worst is None else f"{fmt.format(worst[0])} at {worst[1]:.4f}",
+                     "; ".join(f"{fmt.format(v)} at {u:.4f}" for v, u in dips) or "none"])
+    _table(fig, [0.62, 0.60, 0.36, 0.24], ["margin", "at U0", "smallest (U/U0)", "interior dips (U/U0)"], rows,
+           col_widths=[0.28, 0.16, 0.28, 0.28], fontsize=7.2, title="At the plane input, loop broken at the command")
+    span = (f"{'the edge' if lm.lo is None else format(lm.lo, '.4f')} to "
+            f"{'the edge' if lm.hi is None else format(lm.hi, '.4f')}")
+    fig.text(0.62, 0.56, _wrap(
+        f"L(s) = K (sI - A(U))^-1 B(U), the gains {'scheduled on' if d.gain_schedule is not None else 'fixed over'} "
+        f"the speed, wherever the closed loop is stable by its own eigenvalues (the stable interval around U0 is "
+        f"U/U0 {span}, shaded).  Disk margin: balanced skew, 1 / max |S - 1/2| over all frequencies, with its gain "
+        "and phase margins as python-control's disk_margins states them; gain and phase margins: the classical "
+        "ones, the gain margin the smaller of the upper and lower in size.  Each is the exact extremum over "
+        "frequency, from the roots of polynomials in omega.  Smallest: over the speeds sampled inside the "
+        "interval (U0 and Chebyshev points toward both ends) and the refined interior dips.  The margins vanish "
+        "at an end closed by a Hopf crossing; at the reversal-speed pitchfork they do not, since no change of "
+        "gain or phase at the planes moves that root.", 62), fontsize=8, va="top")
+    return fig
+
+
 def _robust_page(data: ReportData, number: int) -> Figure:
     fig = _page(TITLES['robust'], number)
     r = data.wait("robust").robust

@@ -32,6 +32,7 @@ TITLES = {
     "histories": "Time histories",
     "amplitude": "Amplitude response: cycle branches through their folds",
     "tolerance": "Disturbance tolerance: the dynamic loss of stability",
+    "loop_margins": "Loop margins at the plane input along the speed",
     "robust": "Robust stability over the coefficient bands, proven",
     "differences": "Where this model differs from the paper",
     "methods": "How the numbers were computed",

@@ -14,6 +14,7 @@ from workbench.presentation.report.analyses import ReportData, _executor, _start
 from workbench.presentation.report.back import (
     _amplitude_page,
     _differences_page,
+    _loop_margins_page,
     _methods_page,
     _robust_page,
     _study_page,
@@ -44,6 +45,7 @@ PAGES = tuple((TITLES[key], build) for key, build in (
     ("histories", _time_history_page),
     ("amplitude", _amplitude_page),
     ("tolerance", _tolerance_page),
+    ("loop_margins", _loop_margins_page),
     ("robust", _robust_page),
     ("differences", _differences_page),
     ("methods", _methods_page),
@@ -52,7 +54,7 @@ PAGE_TITLES = tuple(t for t, _ in PAGES)
 
 #: The order the pages are drawn in (not the order the file shows): first those whose
 #: analyses are ready first, and page 1, which summarises them all, last.
-_DRAW_RANK = {_table_page: 1, _differences_page: 1, _time_history_page: 2, _amplitude_page: 3,
+_DRAW_RANK = {_table_page: 1, _differences_page: 1, _loop_margins_page: 1, _time_history_page: 2, _amplitude_page: 3,
               _tolerance_page: 4, _robust_page: 4, _envelope_page: 4, _summary_page: 9}
 _STUDY_RANK = 5
 
