@@ -191,26 +191,13 @@ def margins_at(D: np.ndarray, N: np.ndarray) -> dict:
         ok = den > 1e-14 * max(1.0, float(np.abs(D2[i]).max()))
         L = _peval(real[i], w)[ok] / den[ok]
         neg = L < 0
-        g = -1.0 / L[neg]
-        wn = w[ok][neg]
-        above, below = g > 1.0, g < 1.0
-        if np.any(above):
-            j = np.argmin(g[above])
-            up[i] = 20 * np.log10(g[above][j])
-            wu = wn[above][j]
-        else:
-            wu = np.nan
-        if np.any(below):
-            j = np.argmax(g[below])
-            down[i] = 20 * np.log10(g[below][j])
-            wd = wn[below][j]
-        else:
-            wd = np.nan
+        db, wn = 20 * np.log10(-1.0 / L[neg]), w[ok][neg]  # the gain factors that reach the axis, in dB
+        (up[i], wu), (down[i], wd) = _nearest(db, wn, 1.0), _nearest(db, wn, -1.0)
         gw[i] = wu if up[i] <= -down[i] else wd
     gain = np.minimum(up, -down)
     # phase margin: |N|^2 = |D|^2
     N2 = _abs2_in_x(N)
-    proots = _real_nonneg_roots(_pad(N2, D2.shape[-1]) - D2)
+    proots = _real_nonneg_roots(N2 - D2)  # N has D's length (its s^n coefficient zero)
     pm, pw = np.full(m, np.inf), np.full(m, np.nan)
     for i in range(m):
         w = np.sqrt(proots[i])
@@ -226,10 +213,14 @@ def margins_at(D: np.ndarray, N: np.ndarray) -> dict:
             "phase_deg": pm, "phase_omega": pw}
 
 
-def _pad(a, k):
-    out = np.zeros(a.shape[:-1] + (k,))
-    out[..., : a.shape[-1]] = a
-    return out
+def _nearest(db: np.ndarray, w: np.ndarray, side: float) -> tuple[float, float]:
+    """The gain margin on one side of 1 (dB, ``side`` +1 above, -1 below) and its
+    frequency: the factor nearest 1 on that side; (side * inf, nan) where there is none."""
+    sel = side * db > 0
+    if not np.any(sel):
+        return side * np.inf, np.nan
+    j = int(np.argmin(side * db[sel]))
+    return float(db[sel][j]), float(w[sel][j])
 
 
 def _speeds(lo: float | None, hi: float | None, window: tuple[float, float], n_interval: int, n_window: int):

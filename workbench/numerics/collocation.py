@@ -37,6 +37,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import scipy.linalg as sl
 import scipy.sparse as sp
 
 __all__ = ["Mesh", "Orbit", "evaluate", "floquet"]
@@ -349,9 +350,6 @@ class _Condensed:
     """
 
     def __init__(self, B, cols, rows, n: int, N: int, C: int, J):
-        import scipy.linalg as sl
-
-        self._sl = sl
         self.n, self.N, self.C, self.J = n, N, C, J
         Cn = C * n
         rhs = np.concatenate([B[:, :, :n], cols, np.broadcast_to(np.eye(Cn), (N, Cn, Cn))], axis=2)
@@ -399,7 +397,7 @@ class _Condensed:
         red = np.empty(N * n + 2)
         red[: N * n] = w[:, Cn - n:].ravel()
         red[N * n:] = rhs[-2:] - np.einsum("rjm,jm->r", self.rows_inner, w[:, : Cn - n])
-        z = self._sl.lu_solve(self.lu, red, check_finite=False)
+        z = sl.lu_solve(self.lu, red, check_finite=False)
         x = z[: N * n].reshape(N, n)
         b = np.concatenate([x, np.broadcast_to(z[N * n:], (N, 2))], axis=1)
         u = w[:, : Cn - n] - np.einsum("jab,jb->ja", self.S[:, : Cn - n, :], b)

@@ -318,9 +318,7 @@ def plot_tolerance(tol, ax=None):
     ax2 = ax.twinx()
     ax2.plot(u, w, "d:", color="#2ca02c", label="heave disturbance not rejected (m/s)")
     ax2.set_ylabel("heave velocity (m/s)")
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="best")
+    _twin_legend(ax, ax2)
     ax.set_title(f"{tol.design.name}: disturbance tolerance at T_C' = {tol.T_C:g}", fontsize=10)
     ax.grid(alpha=0.3)
     return ax
@@ -349,6 +347,13 @@ def plot_frequencies(sweep, marks: dict | None = None, ax=None, *, mark_label: s
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
     return ax
+
+
+def _twin_legend(ax, ax2) -> None:
+    """One legend on ``ax`` for its lines and those of its twin ``ax2``."""
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="best")
 
 
 def plot_loop_margins(lm, ax=None):
@@ -385,9 +390,7 @@ def plot_loop_margins(lm, ax=None):
     ax2.plot(u, v["phase_deg"], "--", color="#d62728", label="phase margin (deg)")
     ax2.set_ylabel("phase margin (deg)")
     ax2.set_ylim(0.0, 180.0)
-    h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="best")
+    _twin_legend(ax, ax2)
     ax.set_title(f"{lm.design.name}: loop margins at the plane input", fontsize=10)
     ax.grid(alpha=0.3)
     return ax

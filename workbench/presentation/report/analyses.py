@@ -247,7 +247,6 @@ def _start(designs, quick: bool, ex, folds: bool = False) -> ReportData:
     data.cs, data.nfs = with_normal_forms(find_crossings(lp))
     data.gains, data.poles = lp.K, tuple(lp.nominal_poles())
     data.speed = speed_margins(d, data.cs)
-    data.loop_margins = loop_margins(d)
     # longest first, so that the two workers finish together; the map is computed here
     # meanwhile, and the histories (which need it) go last
     sub = data._pending
@@ -275,6 +274,7 @@ def _start(designs, quick: bool, ex, folds: bool = False) -> ReportData:
     sub["histories"] = ex.submit(_task_histories, d, quick, data.cs, data.maps[0])
     for name in getattr(d, "report_studies", ()) or ():
         sub[f"study:{name}"] = ex.submit(_task_study, d, name, quick)
+    data.loop_margins = loop_margins(d)  # here while the workers run the long tasks
     return data
 
 
