@@ -192,7 +192,8 @@ def _loop_margins_page(data: ReportData, number: int) -> Figure:
         f"U/U0 {span}, shaded).  Disk margin: balanced skew, 1 / max |S - 1/2| over all frequencies, with its gain "
         "and phase margins as python-control's disk_margins states them; gain and phase margins: the classical "
         "ones, the gain margin the smaller of the upper and lower in size.  Each is the exact extremum over "
-        "frequency, from the roots of polynomials in omega.  Smallest: over the speeds sampled inside the "
+        "frequency, from the roots of polynomials in omega; a classical margin jumps where the crossover "
+        "nearest instability changes.  Smallest: over the speeds sampled inside the "
         "interval (U0 and Chebyshev points toward both ends) and the refined interior dips.  The margins vanish "
         "at an end closed by a Hopf crossing; at the reversal-speed pitchfork they do not, since no change of "
         "gain or phase at the planes moves that root.", 62), fontsize=8, va="top")

@@ -61,7 +61,8 @@ def _margin_rows(data: ReportData) -> list[list[str]]:
     if lm is not None and np.isfinite(lm.at_U0("disk")):
         rows.append(["loop margins at U0", f"disk {lm.at_U0('disk'):.3f}",
                      f"{lm.at_U0('disk_gain_db'):.2f} dB, {lm.at_U0('disk_phase_deg'):.1f} deg (disk); "
-                     f"{lm.at_U0('gain_db'):.2f} dB, {lm.at_U0('phase_deg'):.1f} deg", "", "plane input"])
+                     f"{lm.at_U0('gain_db'):.2f} dB, {lm.at_U0('phase_deg'):.1f} deg", "",
+                     data.page(TITLES['loop_margins'])])
         dips = lm.dips("disk")
         if dips:
             val, u = min(dips)
