@@ -243,8 +243,8 @@ def equilibrium_codim2_points(design: Design, bmap, *, grid: tuple[int, int] = (
     Returns
     -------
     tuple of Codim2Point
-        Sorted by kind and U/U0.  Empty for a loop with integral action: the defining
-        functions above are those of a quartic (the GH points of
+        Sorted by kind and U/U0.  Empty for a loop with integral action or a plane servo:
+        the defining functions above are those of a quartic (the GH points of
         :func:`generalized_hopf_points` are found for any number of states).
     """
     if design.n_states != 4:

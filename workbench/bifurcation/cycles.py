@@ -294,7 +294,7 @@ def hopf_points_in_T_C(design: Design, u_ratio: float, T_C_range: tuple[float, f
     from workbench.model.control_law import family_gains
     from workbench.model.dynamics import reduced_model
 
-    n = design.n_states
+    n = design.n_gains
     P0, PK = charpoly_basis(reduced_model(design), n)
     lo, hi = T_C_range or design.T_C_range
 

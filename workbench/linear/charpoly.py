@@ -14,6 +14,16 @@ axis is then a real root of a univariate polynomial in u:
 - a complex pair through +-i omega (Hopf):  H(u) = c_1 c_2 c_3 - c_1^2 - c_0 c_3^2 = 0
   with omega^2 = c_1 / c_3 > 0  (the Hurwitz determinant Delta_3 of the quartic;
   H = 0 with c_1/c_3 < 0 is a pair of real roots +-a, not a crossing).
+
+A plane servo with lag T_a (delta' = (delta_c - delta) / T_a, the model's ``T_a > 0``)
+adds the plane angle as a state.  Expanding det [[s I - A, -B], [K / T_a, s + 1 / T_a]]
+along its last row gives the servo loop's monic polynomial
+
+    p_servo(s, u; K) = s det(s I - A) + p(s, u; K) / T_a,
+
+one degree higher in s, the same degree in u, and still linear in K: :func:`charpoly_basis`
+returns that basis for such a model, so every analysis built on it (crossings, maps,
+verified intervals, margins) takes the servo without knowing of it.
 """
 
 from __future__ import annotations
@@ -105,17 +115,33 @@ def _entries_array(model: ReducedModel, Ks: np.ndarray) -> np.ndarray:
     return E
 
 
+def _with_servo(P0: np.ndarray, PK: np.ndarray, T_a: float) -> tuple[np.ndarray, np.ndarray]:
+    """The basis of s P0 + (P0 + sum_k K_k PK_k) / T_a (the servo loop; module docstring),
+    one s-degree higher.  On term magnitudes it gives a bound of the servo loop's."""
+    P0s = np.zeros((P0.shape[0] + 1, P0.shape[1]))
+    P0s[1:] += P0
+    P0s[:-1] += P0 / T_a
+    PKs = np.zeros((PK.shape[0], PK.shape[1] + 1, PK.shape[2]))
+    PKs[:, :-1] = PK / T_a
+    return P0s, PKs
+
+
 @lru_cache(maxsize=64)
 def _basis(model: ReducedModel, n: int = 4):
     D = _det_bivariate_batch(_entries_array(model, np.vstack([np.zeros(n), np.eye(n)])))
     P0, PK = D[0].copy(), D[1:] - D[0]
+    if model.T_a > 0:
+        P0, PK = _with_servo(P0, PK, model.T_a)
     return _readonly(P0, PK)
 
 
 @lru_cache(maxsize=64)
 def _permanents(model: ReducedModel, n: int = 4):
     D = _det_bivariate_batch(np.abs(_entries_array(model, np.vstack([np.zeros(n), np.eye(n)]))), permanent=True)
-    return _readonly(D[0].copy(), D[1:].copy())
+    P0, PK = D[0].copy(), D[1:].copy()
+    if model.T_a > 0:
+        P0, PK = _with_servo(P0, PK, model.T_a)
+    return _readonly(P0, PK)
 
 
 def charpoly_basis(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray]:
@@ -128,14 +154,17 @@ def charpoly_basis(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndar
     model : ReducedModel
         The plant.
     n : int
-        States: 4, or 5 with integral action on depth.
+        Gains: 4, or 5 with integral action on depth.
 
     Returns
     -------
     P0 : ndarray, shape (5, 7)
         P0[i, j] is the coefficient of s^i u^j of det(s I - A(u U0)) (shape (6, 9) for n = 5).
+        With a servo (``model.T_a > 0``) the servo loop's basis (module docstring): one
+        more row in s, shape (6, 7) or (7, 9).
     PK : ndarray, shape (4, 5, 7)
-        PK[k] is the change in those coefficients per unit gain K_k (shape (5, 6, 9) for n = 5).
+        PK[k] is the change in those coefficients per unit gain K_k (shape (5, 6, 9) for n = 5;
+        one more row in s with a servo).
     """
     return _basis(model, n)
 

@@ -329,7 +329,7 @@ def family_coefficient_pieces(design: Design, T_C_levels, lo: float, hi: float, 
     T = np.atleast_1d(np.asarray(T_C_levels, dtype=float))
     pieces = family_pieces(design, T)
     if len(pieces) == 1:
-        P0, PK = charpoly_basis(model, design.n_states)
+        P0, PK = charpoly_basis(model, design.n_gains)
         return [(lo, hi, P0 + np.tensordot(pieces[0][2], PK, axes=(1, 0)))]
     out = []
     for a, b, K0, K1 in pieces:

@@ -74,7 +74,7 @@ def loop_polynomials(loop: Loop, u) -> tuple[np.ndarray, np.ndarray]:
         D (m, n + 1), monic, and N (m, n + 1) (its s^n coefficient is zero).
     """
     u = np.atleast_1d(np.asarray(u, dtype=float))
-    n = loop.n_states
+    n = loop.n_gains
     P0, PK = charpoly_basis(loop.model, n)  # [.., i, j]: s^i u^j
     powers = u[:, None] ** np.arange(P0.shape[-1])[None, :]  # (m, deg_u + 1)
     D = np.einsum("ij,mj->mi", P0, powers)
@@ -369,7 +369,7 @@ def loop_margins(design: Design, *, n_interval: int = 160, n_window: int = 121) 
     u, inside = _speeds(lo, hi, design.u_ratio_range, n_interval, n_window)
     if sm.status != "stable":
         inside = np.zeros_like(inside)
-    K = np.broadcast_to(loop.gains_at_u(u), (len(u), loop.n_states))
+    K = np.broadcast_to(loop.gains_at_u(u), (len(u), loop.n_gains))
     lam = np.linalg.eigvals(closed_loop_matrix(loop.model, K, u * design.U0))
     stable = np.max(lam.real, axis=1) < 0
     D, N = loop_polynomials(loop, u)

@@ -357,7 +357,7 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
             return family_gains_at(design, T[rr], uu)
     else:
         K = np.asarray(gains, dtype=float)
-        P0, PK = charpoly_basis(model, design.n_states)
+        P0, PK = charpoly_basis(model, design.n_gains)
         b = batch if batch is not None else crossings_batch(P0 + np.tensordot(K, PK, axes=(1, 0)), ulo, uhi)
 
         def gains_of(rr, uu):

@@ -99,9 +99,13 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     """
     from scipy.optimize import fsolve
 
+    if design.servo:
+        raise InputError("the trimmed analysis (Section 5.3) does not take a plane servo: set "
+                         "actuator.time_constant = 0", source=design.source_of("actuator.time_constant"),
+                         key="actuator.time_constant", value=design.T_a)
     U0 = design.U0
     s = design.delta_sat
-    n = design.n_states
+    n = design.n_gains
 
     def eqs(y):
         th, d = y

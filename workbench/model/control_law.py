@@ -392,8 +392,8 @@ def checked_gains(design, K) -> np.ndarray:
     from workbench.errors import InputError
 
     K = np.asarray(K, dtype=float).ravel()
-    if len(K) != design.n_states:
-        raise InputError(f"needs {design.n_states} gains for this design's states, got {len(K)}",
+    if len(K) != design.n_gains:
+        raise InputError(f"needs {design.n_gains} gains for this design's states, got {len(K)}",
                          key="controller.K", value=[float(k) for k in K])
     return K
 
@@ -537,6 +537,6 @@ def closed_loop_ss(design, U: float | None = None, *, K=None, T_C: float | None 
     A = closed_loop_matrix(lp.model, lp.gains, lp.design.U0 if U is None else U)
     B = np.zeros((n, 1))
     B[1, 0] = 1.0
-    names = list(STATE_NAMES) + (["z_I"] if n == 5 else [])
+    names = list(STATE_NAMES) + (["z_I"] if lp.n_gains == 5 else []) + (["delta"] if n > lp.n_gains else [])
     return control.ss(A, B, np.eye(n), np.zeros((n, 1)), states=names, inputs=["d_w"], outputs=names,
                       name="dive_plane_closed_loop_linear")

@@ -40,6 +40,12 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
   w_max, ...    m      default: not weighted), z_max (m, default 1), delta_max_deg
                        (default: delta_sat): Q_ii = 1/max_i^2, R = 1/delta_max^2.
                        Maps of an LQR design show R scaled by (T_C'/T_C)^4 per level
+[actuator]      s      the plane servo's first-order lag T_a, delta' = (delta_c -
+  time_constant        delta) / T_a (default 0: the planes follow the command at
+                       once); 0..10.  A lag adds the plane angle as a state of the loop
+[actuator]      deg/s  the servo's rate limit |delta'| <= R (default: none); needs a
+  rate_limit_deg_s     lag; > 0 and <= 1000.  Inactive at the equilibrium: it moves no
+                       linear boundary, only the cycles and the simulations
 =============  ======  ==========================================================
 
 Every value is validated: unknown keys, wrong types and out-of-range values raise
@@ -57,6 +63,7 @@ from typing import Any
 from workbench._checks import checked, optional, path_like, strings
 from workbench.errors import InputError
 from workbench.model import controllers
+from workbench.model.actuator import RATE_LIMIT_MAX_DEG_S, T_A_MAX, Actuator
 from workbench.model.controllers import PROVENANCE_KEYS, LQRWeights  # noqa: F401  (re-exported: their old home)
 from workbench.model.vehicles import Vehicle, load_vehicle
 from workbench.model.vehicles._toml import as_float, as_str, check_keys, read_toml
@@ -67,14 +74,14 @@ __all__ = ["Design", "LQRWeights", "load_design", "default_design", "parse_overr
 
 DEFAULT_NAME = "suboff-baseline"
 _TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_GB",
-             "delta_sat", "C_D", "plane_scale", "map", "controller", "report"}
+             "delta_sat", "C_D", "plane_scale", "map", "controller", "report", "actuator"}
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
 _CONTROLLER_KEYS = controllers.KEYS
 CONTROLLER_TYPES = tuple(controllers.TYPES)
-DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report"})) + (
+DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report", "actuator"})) + (
     "map.u_ratio", "map.T_C", "map.levels", "report.studies") + tuple(
-    f"controller.{k}" for k in sorted(_CONTROLLER_KEYS))
+    f"controller.{k}" for k in sorted(_CONTROLLER_KEYS)) + tuple(f"actuator.{k}" for k in Actuator.KEYS)
 
 
 #: Physically sensible bounds of the design parameters (see the table above).  Outside
@@ -137,6 +144,10 @@ def key_table() -> tuple[tuple[str, str, str, str, str], ...]:
         "controller.type": ("--", "pole_placement (explicit if K is given)", ", ".join(CONTROLLER_TYPES),
                             "the kind of autopilot"),
         **_controller_key_rows(),
+        "actuator.time_constant": ("s", "0 (no servo)", f"0 to {T_A_MAX:g}",
+                                   "plane servo lag T_a: delta' = (delta_c - delta) / T_a (adds a state)"),
+        "actuator.rate_limit_deg_s": ("deg/s", "none", f"> 0 and <= {RATE_LIMIT_MAX_DEG_S:g}, with a lag",
+                                      "plane servo rate limit |delta'| <= R (simulation and cycles only)"),
     }
     return tuple((k, *rows[k]) for k in DESIGN_KEYS)
 
@@ -198,6 +209,8 @@ class Design:
     #: the depth autopilot, one of :data:`workbench.model.controllers.TYPES` (its values)
     controller: controllers.Controller = field(default_factory=controllers.PolePlacement)
     report_studies: tuple[str, ...] = ()
+    #: the plane servo (``[actuator]``): its lag and rate limit
+    actuator: Actuator = field(default_factory=Actuator)
     #: The keys given by ``--set`` (errors found later name ``--set`` for them, not the file).
     overridden: frozenset = field(default=frozenset(), compare=False)
 
@@ -218,9 +231,31 @@ class Design:
         return c if isinstance(c, controllers.Scheduled) and not c.fixed else None
 
     @property
-    def n_states(self) -> int:
-        """States of the closed loop: 4 (theta, w, q, z), 5 with integral action (z_I)."""
+    def n_gains(self) -> int:
+        """Gains of the autopilot (the states it feeds back): 4 (theta, w, q, z), 5 with
+        integral action (z_I)."""
         return self.controller.n_states
+
+    @property
+    def n_states(self) -> int:
+        """States of the closed loop: the autopilot's :attr:`n_gains`, and the plane angle
+        when a servo lags (T_a > 0)."""
+        return self.controller.n_states + (1 if self.T_a > 0 else 0)
+
+    @property
+    def T_a(self) -> float:
+        """The plane servo's lag (s); 0: the planes follow the command at once."""
+        return self.actuator.T_a
+
+    @property
+    def rate_limit(self) -> float | None:
+        """The plane servo's rate limit (rad/s), or None."""
+        return self.actuator.rate_limit
+
+    @property
+    def servo(self) -> bool:
+        """A plane servo with a lag (``[actuator] time_constant > 0``): the plane angle is a state."""
+        return self.T_a > 0
 
     @property
     def K(self) -> tuple | None:
@@ -235,7 +270,7 @@ class Design:
     @property
     def integral(self) -> bool:
         """Integral action on depth (a fifth state z_I)."""
-        return self.n_states == 5
+        return self.controller.n_states == 5
 
     @property
     def provenance(self) -> tuple:
@@ -256,9 +291,12 @@ class Design:
         raw.pop("source")
         raw.pop("K")
         raw.pop("controller")
+        raw.pop("actuator")
         ctl = self.controller.table()
         if ctl:
             raw["controller"] = ctl
+        if self.actuator.table():
+            raw["actuator"] = self.actuator.table()
         if not raw["report"]["studies"]:
             raw.pop("report")
         raw["vehicle"] = self.vehicle_spec
@@ -300,6 +338,8 @@ class Design:
             raw["controller"] = ctl
         if self.report_studies:
             raw["report"] = {"studies": list(self.report_studies)}
+        if self.actuator.table():
+            raw["actuator"] = self.actuator.table()
         raw["map"] = {"u_ratio": list(self.u_ratio_range), "T_C": list(self.T_C_range), "levels": self.levels}
         lines = [f"# {h}" if h else "#" for h in header.splitlines()] if header else []
         if self.K is not None:
@@ -337,6 +377,7 @@ class Design:
             "K": None if self.K is None else list(self.K),
             "report": {"studies": list(self.report_studies)},
             "controller": self.controller.to_dict(),
+            "actuator": self.actuator.to_dict(),
         }
 
 
@@ -518,8 +559,9 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
     if not isinstance(studies, list) or any(s_ not in REPORT_STUDIES for s_ in studies):
         raise InputError(f"must be a list of study names from {', '.join(REPORT_STUDIES)}",
                          source=rsrc, key="report.studies", value=studies)
+    actuator = Actuator.from_table(raw.get("actuator", {}), source=source, src=src)
     return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, controller=controller,
-                  report_studies=tuple(studies),
+                  report_studies=tuple(studies), actuator=actuator,
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
                   source=source, overridden=frozenset(overridden))

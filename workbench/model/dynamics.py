@@ -53,6 +53,11 @@ class ReducedModel:
         ``plane_scale`` (N s^2/m^2 and N s^2/m per rad; they multiply U^2 delta).
     W, x_GB : float
         Weight = buoyancy (N) and trim offset x_G - x_B (m).
+    T_a : float
+        The plane servo's lag (s): delta' = (delta_c - delta) / T_a; 0 when the planes
+        follow the command at once.  With T_a > 0 the plane angle is a state of the loop
+        (:func:`workbench.model.plant.closed_loop_matrix`,
+        :func:`workbench.linear.charpoly.charpoly_basis`).
     """
 
     a11: float
@@ -91,6 +96,7 @@ class ReducedModel:
     M_delta: float = 0.0
     W: float = 0.0
     x_GB: float = 0.0
+    T_a: float = 0.0
 
     def solve_accelerations(self, Z, M):
         """(w_dot, q_dot) from heave force Z and pitch moment M (N, N m), any shapes."""
@@ -166,4 +172,5 @@ def reduced_model(design: Design, *, allow_trim: bool = False) -> ReducedModel:
                         c11=c11, c12=c12, c21=c21, c22=c22, z_GB=design.z_GB, U0=design.U0,
                         L=L, m=m, I_y=I_y, x_G=x_G, z_G=z_G, D_v=D_v, mZ=mZ, IM=IM,
                         mxZ=mxZ, mxM=mxM, Z_w=Z_w, Z_q=Z_q, M_w=M_w, M_q=M_q,
-                        Z_delta=Z_ds + a * Z_db, M_delta=M_ds + a * M_db, W=W, x_GB=design.x_GB)
+                        Z_delta=Z_ds + a * Z_db, M_delta=M_ds + a * M_db, W=W, x_GB=design.x_GB,
+                        T_a=design.T_a)

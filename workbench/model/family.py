@@ -39,14 +39,14 @@ def family_gains_at(design, T_C_levels, u_ratio) -> np.ndarray:
     levels, where = np.unique(T.ravel(), return_inverse=True)
     sched = design.gain_schedule
     if sched is None:
-        return family_gains(design, levels)[where].reshape(T.shape + (design.n_states,))
+        return family_gains(design, levels)[where].reshape(T.shape + (design.n_gains,))
     knots = np.asarray(sched.u_ratio)
     Kk = sched.knot_family(reduced_model(design), design.U0, design.T_C, levels)  # (levels, knots, n)
     uu = np.clip(u.ravel(), knots[0], knots[-1])
     j = np.clip(np.searchsorted(knots, uu, side="right") - 1, 0, len(knots) - 2)
     w = ((uu - knots[j]) / (knots[j + 1] - knots[j]))[:, None]
     K = (1.0 - w) * Kk[where, j] + w * Kk[where, j + 1]
-    return K.reshape(T.shape + (design.n_states,))
+    return K.reshape(T.shape + (design.n_gains,))
 
 
 def family_pieces(design, T_C_levels) -> list[tuple[float, float, np.ndarray, np.ndarray]]:

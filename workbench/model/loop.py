@@ -154,9 +154,14 @@ class Loop:
                     T_C=self.T_C)
 
     @property
-    def n_states(self) -> int:
-        """4 (theta, w, q, z), or 5 with integral action (z_I)."""
+    def n_gains(self) -> int:
+        """Gains: 4 (theta, w, q, z), or 5 with integral action (z_I)."""
         return len(self.K)
+
+    @property
+    def n_states(self) -> int:
+        """States of the loop: :attr:`n_gains`, and the plane angle with a servo lag."""
+        return len(self.K) + (1 if self.model.T_a > 0 else 0)
 
     def at(self, T_C: float) -> "Loop":
         """The loop at another T_C' (dimensionless), same model: the gains

@@ -22,6 +22,16 @@ differentiable) is written once, against an ``ops`` namespace, and evaluated on 
 floats, on numpy arrays and on Taylor jets (:mod:`workbench.jets`).  The jets give the
 Jacobian and the multilinear forms B and C at the equilibrium exactly: that is the
 third-order model of Section 4.2 (eqns 22-28), derived, not typed in.
+
+A plane servo (the model's lag T_a > 0, ``[actuator] time_constant``) makes the plane
+angle delta' a state, appended last: the forces take it in place of the saturated
+command, and
+
+    delta'_dot = rate((delta_c - delta') / T_a),   delta_c = delta_sat tanh((k0 - K x) / delta_sat),
+
+with rate(v) = v, or clipped to +-R with a rate limit R (``rate_limit_deg_s``).  The rate
+limit is exactly inactive near the equilibrium (|v| < R there), so it adds nothing to
+the Taylor coefficients: :func:`smooth_rhs` omits it, :meth:`ClosedLoop.rhs` applies it.
 """
 
 from __future__ import annotations
@@ -74,24 +84,30 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
 
     Returns
     -------
-    list of 4 or 5
-        theta_dot, w_dot, q_dot, z_dot (and z_I_dot = z), of ``x``'s kind.
+    list of 4 or 5 (one more with a servo)
+        theta_dot, w_dot, q_dot, z_dot (and z_I_dot = z; and the plane angle's rate,
+        rad/s, with a servo: ``x`` then holds the plane angle last), of ``x``'s kind.
     """
+    ng = len(K)
     theta, w, q, z = x[:4]
     delta = k0 - (theta * K[0] + w * K[1] + q * K[2] + z * K[3])
-    if len(x) == 5:  # the integral state's equation is part of the closed loop
+    if ng == 5:  # the integral state's equation is part of the closed loop
         delta = delta - x[4] * K[4]
     d_sat = ops.tanh(delta * (1.0 / delta_sat)) * delta_sat
+    servo = len(x) > ng  # the plane angle is a state: the forces take it, not the command
+    d_plane = x[ng] if servo else d_sat
     st, ct = ops.sin(theta), ops.cos(theta)
     Uq, Uw, U2 = q * U, w * U, U * U
-    Z = Uq * (p.m + p.Z_q) + q * q * (p.m * p.z_G) + Uw * p.Z_w + d_sat * (U2 * p.Z_delta)
+    Z = Uq * (p.m + p.Z_q) + q * q * (p.m * p.z_G) + Uw * p.Z_w + d_plane * (U2 * p.Z_delta)
     M = (Uq * (p.M_q - p.m * p.x_G) - w * q * (p.m * p.z_G) + Uw * p.M_w
-         - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + d_sat * (U2 * p.M_delta))
+         - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + d_plane * (U2 * p.M_delta))
     w_dot, q_dot = p.solve_accelerations(Z, M)
     z_dot = w * ct - st * U
     out = [q, w_dot, q_dot, z_dot]
-    if len(x) == 5:
+    if ng == 5:
         out.append(z)
+    if servo:
+        out.append((d_sat - x[ng]) * (1.0 / p.T_a))
     return out
 
 
@@ -110,6 +126,11 @@ class ClosedLoop:
         fifth state z_I (m s) obeys z_I' = z (see :func:`smooth_rhs`).
     drag : bool
         Include the cross-flow drag integrals (True for the full model).
+    k0 : float
+        Feedforward plane angle (rad).
+    rate_limit : float or None
+        The plane servo's rate limit (rad/s), applied exactly (a clipped rate) by
+        :meth:`rhs`; None for none.  Only with a servo (``model.T_a > 0``).
     """
 
     design: Design
@@ -118,6 +139,7 @@ class ClosedLoop:
     K: tuple
     drag: bool = True
     k0: float = 0.0
+    rate_limit: float | None = None
     _x: np.ndarray = field(default=None, init=False, repr=False, compare=False)
     _kd: np.ndarray = field(default=None, init=False, repr=False, compare=False)
     _xs: list = field(default=None, init=False, repr=False, compare=False)
@@ -137,13 +159,31 @@ class ClosedLoop:
         object.__setattr__(self, "_P", [row.tolist() for row in P])
 
     @property
-    def n(self) -> int:
-        """Number of states: 4, or 5 with the integral of the depth error."""
+    def n_gains(self) -> int:
+        """Gains: 4, or 5 with the integral of the depth error."""
         return len(self.K)
 
     @property
+    def servo(self) -> bool:
+        """The plane angle is a state (a servo lag, ``model.T_a > 0``)."""
+        return self.model.T_a > 0
+
+    @property
+    def n(self) -> int:
+        """Number of states: 4, or 5 with the integral of the depth error; one more
+        (the plane angle) with a servo."""
+        return len(self.K) + (1 if self.servo else 0)
+
+    @property
     def state_names(self) -> list[str]:
-        return ["theta", "w", "q", "z", "z_I"][:self.n]
+        return ["theta", "w", "q", "z", "z_I"][:self.n_gains] + (["delta"] if self.servo else [])
+
+    def _rate_active(self, x) -> bool:
+        """The servo's rate limit holds at state x (its commanded rate exceeds it)."""
+        if not self.servo or self.rate_limit is None:
+            return False
+        v = (float(self.plane_command(x)) - float(x[self.n_gains])) / self.model.T_a
+        return abs(v) > self.rate_limit
 
     def _drag_scalar(self, w: float, q: float) -> tuple[float, float]:
         """(Z_cf, M_cf) for one state, from the prefix sums (exactly the hull sums)."""
@@ -181,6 +221,9 @@ class ClosedLoop:
         w, q = xs[1], xs[2]
         out = smooth_rhs(xs, self.U, self.K, self.model, self.design.delta_sat, MathOps,
                          self.k0)
+        if self.servo and self.rate_limit is not None:  # |delta'_dot| <= R, exactly
+            r = self.rate_limit
+            out[-1] = min(max(out[-1], -r), r)
         if self.drag:
             Zd, Md = self._drag_scalar(w, q)
             p = self.model
@@ -189,12 +232,20 @@ class ClosedLoop:
             out[2] += qd
         return np.array(out)
 
-    def plane_angle(self, x) -> np.ndarray:
-        """Stern-plane angle delta' (rad) after saturation, for states x (n, ...)."""
+    def plane_command(self, x) -> np.ndarray:
+        """The commanded plane angle delta_c (rad) after saturation, for states x (n, ...)."""
         x = np.asarray(x, dtype=float)
-        delta = self.k0 - np.tensordot(np.asarray(self.K), x, axes=(0, 0))
+        delta = self.k0 - np.tensordot(np.asarray(self.K), x[:self.n_gains], axes=(0, 0))
         s = self.design.delta_sat
         return s * np.tanh(delta / s)
+
+    def plane_angle(self, x) -> np.ndarray:
+        """Stern-plane angle delta' (rad), for states x (n, ...): the saturated command,
+        or the servo's state."""
+        x = np.asarray(x, dtype=float)
+        if self.servo:
+            return x[self.n_gains]
+        return self.plane_command(x)
 
     def jacobian(self, x) -> np.ndarray:
         """d f / d x at state x (1/s etc.); the drag's derivative, 2|v|, is continuous."""
@@ -204,6 +255,8 @@ class ClosedLoop:
         jets = [Jet.variable(np.full(n, x[i]), e[i]) for i in range(n)]  # all n directions
         out = smooth_rhs(jets, self.U, self.K, self.model, self.design.delta_sat, JetOps, self.k0)
         J = np.array([o.c[1] if isinstance(o, Jet) else np.zeros(n) for o in out])
+        if self._rate_active(x):  # the clipped rate does not move with the state
+            J[-1] = 0.0
         if self.drag:
             v = x[1] - self._x * x[2]
             g = 2 * self._kd * np.abs(v)  # d(kd v|v|)/dv
@@ -276,7 +329,8 @@ def closed_loop(design: Design | Loop, u_ratio: float, K=None, *, T_C: float | N
         Its right-hand side, plane angle, Jacobian and Taylor coefficients.
     """
     lp = as_loop(design, T_C, K).frozen(u_ratio)  # a schedule flies its gains at this speed
-    return ClosedLoop(design=lp.design, model=lp.model, U=float(u_ratio) * lp.design.U0, K=lp.K, drag=drag)
+    return ClosedLoop(design=lp.design, model=lp.model, U=float(u_ratio) * lp.design.U0, K=lp.K, drag=drag,
+                      rate_limit=lp.design.rate_limit if lp.model.T_a > 0 else None)
 
 
 @lru_cache(maxsize=None)
@@ -309,15 +363,17 @@ def taylor_tensors(p: ReducedModel, U, K, delta_sat: float):
     Returns
     -------
     J : (N, n, n);  B : (N, n, n, n);  C : (N, n, n, n, n)
+        (n + 1 with a servo, ``p.T_a > 0``: the plane angle last.)
         ``f(x) = J x + B(x,x)/2 + C(x,x,x)/6 + ...`` for each of the N closed loops.
     """
     U = np.asarray(U, dtype=float)
     K = np.asarray(K, dtype=float)
-    ns = K.shape[1]
+    ng = K.shape[1]
+    ns = ng + (1 if p.T_a > 0 else 0)  # with a servo, the plane angle too
     pairs, triples, dirs = _directions(ns)
     N, nd = len(U), len(dirs)
     jets = [Jet.variable(np.zeros((N, nd)), np.broadcast_to(dirs[:, i], (N, nd))) for i in range(ns)]
-    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(ns)], p, delta_sat, JetOps)
+    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(ng)], p, delta_sat, JetOps)
     c = np.stack([o.c if isinstance(o, Jet) else Jet._lift(o, jets[0].c) for o in out], axis=-1)
     # c: (order, N, n_dirs, n outputs)
     J = np.transpose(c[1, :, :ns, :], (0, 2, 1))
@@ -359,9 +415,10 @@ def directional_derivatives(p: ReducedModel, U, K, delta_sat: float, V):
     K = np.asarray(K, dtype=float)
     V = np.asarray(V)
     zero = np.zeros(V.shape[:2], dtype=V.dtype)
-    ns = K.shape[1]
+    ng = K.shape[1]
+    ns = ng + (1 if p.T_a > 0 else 0)  # with a servo, the plane angle too
     jets = [Jet.variable(zero, V[..., i]) for i in range(ns)]
-    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(ns)], p, delta_sat, JetOps)
+    out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(ng)], p, delta_sat, JetOps)
     c = np.stack([o.c if isinstance(o, Jet) else Jet._lift(o, jets[0].c) for o in out], axis=-1)
     return 2 * c[2], 6 * c[3]
 

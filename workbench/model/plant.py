@@ -10,7 +10,11 @@ A1 the hydrodynamic terms a_ij and z_dot = -U theta, and b = [0, b1, b2, 0].
 This affine-in-U / quadratic-in-U structure is what makes the closed-loop
 characteristic polynomial polynomial in U (used by :mod:`workbench.analysis`).
 
-The closed-loop matrix A(U) - B(U) K is built here and only here.
+The closed-loop matrix A(U) - B(U) K is built here and only here.  With a plane servo
+(the model's lag T_a > 0: delta' = (delta_c - delta) / T_a, delta_c = -K x) the plane
+angle delta is a state of the loop, appended last:
+
+    [x; delta]' = [[A(U), B(U)], [-K / T_a, -1 / T_a]] [x; delta].
 """
 
 from __future__ import annotations
@@ -144,11 +148,21 @@ def closed_loop_matrix(model: ReducedModel, K, U):
     Returns
     -------
     numpy.ndarray, shape broadcast(U.shape, K.shape[:-1]) + (n, n)
-        The closed-loop matrices (1/s).
+        The closed-loop matrices (1/s); (n + 1, n + 1) with a servo (``model.T_a > 0``),
+        the plane angle (rad) the last state.
     """
     K = np.asarray(K, dtype=float)
-    A, B = system_matrices(model, U, K.shape[-1])
-    return A - B * K[..., None, :]
+    n = K.shape[-1]
+    A, B = system_matrices(model, U, n)
+    if model.T_a <= 0:
+        return A - B * K[..., None, :]
+    shape = np.broadcast_shapes(A.shape[:-2], K.shape[:-1])
+    out = np.zeros(shape + (n + 1, n + 1))
+    out[..., :n, :n] = A
+    out[..., :n, n] = B[..., 0]
+    out[..., n, :n] = -K / model.T_a
+    out[..., n, n] = -1.0 / model.T_a
+    return out
 
 
 @checked(model_or_design=design_or_model, U=optional(SPEED), n=optional(one_of(4, 5)))
@@ -163,13 +177,15 @@ def plant(model_or_design, U: float | None = None, *, n: int | None = None):
     U : float, optional
         Speed (m/s); default the nominal speed U0.
     n : int, optional
-        4 (theta, w, q, z) or 5 (and z_I, m s); default: the design's, or 4.
+        4 (theta, w, q, z) or 5 (and z_I, m s); default: the design's gains, or 4.
 
     Returns
     -------
     control.StateSpace
-        States ``theta, w, q, z`` (and ``z_I``), input ``delta`` (rad), output the full
-        state.
+        States ``theta, w, q, z`` (and ``z_I``), input ``delta`` (rad), output those
+        states.  With a servo (the model's T_a > 0) the plane angle ``delta`` (rad) is the
+        last state and the input is the command ``delta_c`` (rad); the outputs are still
+        the states the gains act on.
     """
     import control  # lazy: importing python-control costs ~1 s
 
@@ -178,8 +194,15 @@ def plant(model_or_design, U: float | None = None, *, n: int | None = None):
 
     is_design = isinstance(model_or_design, Design)
     model = reduced_model(model_or_design) if is_design else model_or_design
-    n = (model_or_design.n_states if is_design else 4) if n is None else n
+    n = (model_or_design.n_gains if is_design else 4) if n is None else n
     A, B = system_matrices(model, model.U0 if U is None else U, n)
     names = list(STATE_NAMES) + (["z_I"] if n == 5 else [])
+    if model.T_a > 0:  # the servo: delta' = (delta_c - delta) / T_a
+        As = np.zeros((n + 1, n + 1))
+        As[:n, :n], As[:n, n], As[n, n] = A, B[:, 0], -1.0 / model.T_a
+        Bs = np.zeros((n + 1, 1))
+        Bs[n, 0] = 1.0 / model.T_a
+        return control.ss(As, Bs, np.eye(n, n + 1), np.zeros((n, 1)), states=names + ["delta"],
+                          inputs=["delta_c"], outputs=names, name="dive_plane")
     return control.ss(A, B, np.eye(n), np.zeros((n, 1)), states=names, inputs=["delta"], outputs=names,
                       name="dive_plane")

@@ -23,6 +23,17 @@ exactly from prefix sums of k_i x_i^m: v changes sign at most once along the hul
 check them against finite differences and against
 :meth:`workbench.model.nonlinear.ClosedLoop.rhs`.
 
+With a plane servo (the model's lag T_a > 0) the plane angle delta' is the last state;
+the forces take it instead of the saturated command delta_c, and
+delta'_dot = rate((delta_c - delta') / T_a).  A rate limit R enters as the smooth clip
+
+    rate(v) = (eps / 2) [log cosh((v + R) / eps) - log cosh((v - R) / eps)],
+
+which differs from the exact clip min(max(v, -R), R) by at most eps ln(2) / 2 for every
+v (the most at |v| = R) and equals v to exp(-2 (R - |v|) / eps) well inside the limit:
+continuation needs a smooth field.  ``rate_width`` is eps (rad/s); 0 gives the exact
+clip (simulations).
+
 A :class:`VectorField` is the interface the continuation engine uses; any system with
 ``n``, ``f``, ``jac`` and ``dfdp`` (the Bautin normal form of the tests, a five-state
 loop with integral action is this same class with five gains) plugs in.
@@ -30,6 +41,7 @@ loop with integral action is this same class with five gains) plugs in.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Protocol
@@ -78,6 +90,10 @@ class DivePlaneField:
     schedule : Scheduled or None
         A gain schedule: the gains are then K(u) at the state's own speed (``K`` is their
         value at U0, for display), and ``dfdp`` carries dK/du.
+    rate_limit : float or None
+        The servo's rate limit R (rad/s); only with a servo (``model.T_a > 0``).
+    rate_width : float
+        eps (rad/s) of the smooth clip of the rate (module docstring); 0: the exact clip.
     """
 
     model: ReducedModel
@@ -88,10 +104,37 @@ class DivePlaneField:
     drag: bool = True
     k0: float = 0.0
     schedule: object = None
+    rate_limit: float | None = None
+    rate_width: float = 0.0
     n: int = field(default=4, init=False)
+    n_gains: int = field(default=4, init=False)
 
     def __post_init__(self):
-        object.__setattr__(self, "n", int(np.asarray(self.K).shape[0]))
+        ng = int(np.asarray(self.K).shape[0])
+        object.__setattr__(self, "n_gains", ng)
+        object.__setattr__(self, "n", ng + (1 if self.model.T_a > 0 else 0))
+
+    @property
+    def servo(self) -> bool:
+        """The plane angle is a state (a servo lag)."""
+        return self.n > self.n_gains
+
+    def _rate(self, v):
+        """(rate(v), d rate / dv) of the servo: v itself without a rate limit, else the
+        smooth clip (``rate_width`` > 0) or the exact clip."""
+        R = self.rate_limit
+        if R is None:
+            return v, np.ones_like(v)
+        eps = self.rate_width
+        if eps <= 0:
+            return np.clip(v, -R, R), (np.abs(v) <= R).astype(float)
+        a, b = (v + R) / eps, (v - R) / eps
+
+        def logcosh(x):
+            ax = np.abs(x)
+            return ax + np.log1p(np.exp(-2.0 * ax)) - math.log(2.0)
+
+        return 0.5 * eps * (logcosh(a) - logcosh(b)), 0.5 * (np.tanh(a) - np.tanh(b))
 
     @property
     def U0(self) -> float:
@@ -109,7 +152,7 @@ class DivePlaneField:
         """dK/du (n, N) of the schedule at u (the slope of the piece holding u; 0 outside
         the knots; at a knot the piece above)."""
         uu = np.broadcast_to(np.asarray(u, dtype=float), (N,))
-        out = np.zeros((self.n, N))
+        out = np.zeros((self.n_gains, N))
         for pc in self.schedule.pieces():
             sel = (uu >= pc.lo) & (uu < pc.hi)
             out[:, sel] = pc.K1[:, None]
@@ -135,17 +178,19 @@ class DivePlaneField:
         U = u * p.U0
         if K is None and self.schedule is not None:
             K = self._gains(u, X.shape[1])
+        ng = self.n_gains
         if K is None:
-            delta = self.k0 - np.tensordot(self.K, X, axes=(0, 0))
+            delta = self.k0 - np.tensordot(self.K, X[:ng], axes=(0, 0))
         else:  # one gain vector per state: K (n, N)
-            delta = self.k0 - np.einsum("in,in->n", K, X)
+            delta = self.k0 - np.einsum("in,in->n", K, X[:ng])
         s = self.delta_sat
         tnh = np.tanh(delta / s)
-        ds = s * tnh
+        ds = s * tnh  # the saturated command; with a servo the planes stand at X[ng]
+        dp = X[ng] if self.servo else ds
         st, ct = np.sin(th), np.cos(th)
-        Z = U * q * (p.m + p.Z_q) + q * q * (p.m * p.z_G) + U * w * p.Z_w + U * U * p.Z_delta * ds
+        Z = U * q * (p.m + p.Z_q) + q * q * (p.m * p.z_G) + U * w * p.Z_w + U * U * p.Z_delta * dp
         M = (U * q * (p.M_q - p.m * p.x_G) - w * q * (p.m * p.z_G) + U * w * p.M_w
-             - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + U * U * p.M_delta * ds)
+             - ct * (p.x_GB * p.W) - st * (p.z_GB * p.W) + U * U * p.M_delta * dp)
         return th, w, q, z, U, tnh, ds, st, ct, Z, M
 
     def _signed_moments(self, w, q):
@@ -194,19 +239,28 @@ class DivePlaneField:
             Z, M = Z + Zc, M + Mc
         wd, qd = p.solve_accelerations(Z, M)
         rows = [q, wd, qd, w * ct - U * st]
-        if self.n == 5:
+        if self.n_gains == 5:
             rows.append(z)  # z_I' = z
+        if self.servo:
+            rows.append(self._rate((ds - X[self.n_gains]) / p.T_a)[0])
         return np.stack(rows)
 
     def jac(self, X: np.ndarray, u: float) -> np.ndarray:
         X = np.asarray(X, dtype=float)
         p = self.model
         th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
-        N, n = X.shape[1], self.n
-        Kx = self.K[None, :] if self.schedule is None else self._gains(u, N).T  # (1 or N, n)
-        dds = -(1.0 - tnh * tnh)[:, None] * Kx  # (N, n): d delta'/dx
-        dZ = (U * U * p.Z_delta) * dds
-        dM = (U * U * p.M_delta) * dds
+        N, n, ng = X.shape[1], self.n, self.n_gains
+        Kx = self.K[None, :] if self.schedule is None else self._gains(u, N).T  # (1 or N, ng)
+        dds = np.zeros((N, n))
+        dds[:, :ng] = -(1.0 - tnh * tnh)[:, None] * Kx  # d delta_c / dx
+        if self.servo:  # the forces take the servo's angle; its rate, the command
+            dpl = np.zeros((N, n))
+            dpl[:, ng] = 1.0
+            _, drate = self._rate((ds - X[ng]) / p.T_a)
+        else:
+            dpl = dds
+        dZ = (U * U * p.Z_delta) * dpl
+        dM = (U * U * p.M_delta) * dpl
         dZ[:, 1] += U * p.Z_w
         dZ[:, 2] += U * (p.m + p.Z_q) + 2 * q * (p.m * p.z_G)
         dM[:, 0] += st * (p.x_GB * p.W) - ct * (p.z_GB * p.W)
@@ -223,30 +277,48 @@ class DivePlaneField:
         J[:, 1, :], J[:, 2, :] = p.solve_accelerations(dZ, dM)
         J[:, 3, 0] = -w * st - U * ct
         J[:, 3, 1] = ct
-        if n == 5:
+        if ng == 5:
             J[:, 4, 3] = 1.0
+        if self.servo:
+            J[:, ng, :] = (drate / p.T_a)[:, None] * dds
+            J[:, ng, ng] -= drate / p.T_a
         return J
 
     def dfdp(self, X: np.ndarray, u: float) -> np.ndarray:
         X = np.asarray(X, dtype=float)
         p = self.model
         th, w, q, z, U, tnh, ds, st, ct, Z, M = self._parts(X, u)
-        dZ = q * (p.m + p.Z_q) + w * p.Z_w + 2 * U * p.Z_delta * ds
-        dM = q * (p.M_q - p.m * p.x_G) + w * p.M_w + 2 * U * p.M_delta * ds
+        ng = self.n_gains
+        dp = X[ng] if self.servo else ds
+        dZ = q * (p.m + p.Z_q) + w * p.Z_w + 2 * U * p.Z_delta * dp
+        dM = q * (p.M_q - p.m * p.x_G) + w * p.M_w + 2 * U * p.M_delta * dp
         U0 = p.U0  # d/du = U0 d/dU
-        if self.schedule is not None:  # the gains move with u: d delta'/du = -(1 - tanh^2) dK/du . x
-            dds = -(1.0 - tnh * tnh) * np.einsum("in,in->n", self._slope(u, X.shape[1]), X)
-            dZ = dZ + (U * p.Z_delta / U0) * U * dds
-            dM = dM + (U * p.M_delta / U0) * U * dds
+        dds = None
+        if self.schedule is not None:  # the gains move with u: d delta_c/du = -(1 - tanh^2) dK/du . x
+            dds = -(1.0 - tnh * tnh) * np.einsum("in,in->n", self._slope(u, X.shape[1]), X[:ng])
+            if not self.servo:
+                dZ = dZ + (U * p.Z_delta / U0) * U * dds
+                dM = dM + (U * p.M_delta / U0) * U * dds
         wd, qd = p.solve_accelerations(dZ, dM)
         rows = [np.zeros_like(q), wd, qd, -st]
-        if self.n == 5:
+        if ng == 5:
             rows.append(np.zeros_like(q))
+        if self.servo:
+            if dds is None:
+                rows.append(np.zeros_like(q))
+            else:
+                _, drate = self._rate((ds - X[ng]) / p.T_a)
+                rows.append(drate * dds / (p.T_a * U0))
         return U0 * np.stack(rows)
 
 
+#: The smooth clip's width eps as a share of the rate limit R: the rate of a continued
+#: cycle is then within eps ln(2) / 2 = 0.0069 R of the exactly clipped rate.
+RATE_WIDTH = 0.02
+
+
 def dive_plane_field(design: Design | Loop, K=None, *, T_C: float | None = None, drag: bool = True,
-                     k0: float = 0.0) -> DivePlaneField:
+                     k0: float = 0.0, rate: str = "smooth") -> DivePlaneField:
     """The vector field of a design's closed loop (its gains, or pole placement at T_C').
 
     Parameters
@@ -261,6 +333,9 @@ def dive_plane_field(design: Design | Loop, K=None, *, T_C: float | None = None,
         Include the cross-flow drag.
     k0 : float
         Feedforward plane angle (rad), delta = -K x + k0 (trim, Section 5.3).
+    rate : {"smooth", "exact"}
+        A servo's rate limit as the smooth clip of width :data:`RATE_WIDTH` R
+        (continuation), or clipped exactly (simulations).
 
     Returns
     -------
@@ -275,9 +350,11 @@ def dive_plane_field(design: Design | Loop, K=None, *, T_C: float | None = None,
     x, wb = design.vehicle.hull.quadrature()
     kd = 0.5 * design.vehicle.rho * design.C_D * wb
     order = np.argsort(x, kind="stable")  # the drag sums need the nodes sorted
+    R = design.rate_limit if model.T_a > 0 else None
+    width = RATE_WIDTH * R if (R is not None and rate == "smooth") else 0.0
     return DivePlaneField(model=model, K=np.asarray(K, dtype=float), delta_sat=design.delta_sat,
                           x_nodes=np.asarray(x, dtype=float)[order], k_nodes=np.asarray(kd, dtype=float)[order],
-                          drag=drag, k0=k0, schedule=lp.schedule)
+                          drag=drag, k0=k0, schedule=lp.schedule, rate_limit=R, rate_width=width)
 
 
 @dataclass(frozen=True)
@@ -330,10 +407,14 @@ def _dfdK(b: DivePlaneField, X: np.ndarray, u: float, dK: np.ndarray) -> np.ndar
     X = np.asarray(X, dtype=float)
     p = b.model
     U = u * p.U0
-    tnh = np.tanh((b.k0 - np.tensordot(b.K, X, axes=(0, 0))) / b.delta_sat)
-    d = -(1.0 - tnh * tnh) * np.tensordot(dK, X, axes=(0, 0))
-    wd, qd = p.solve_accelerations(U * U * p.Z_delta * d, U * U * p.M_delta * d)
+    ng = b.n_gains
+    ds = b.delta_sat * np.tanh((b.k0 - np.tensordot(b.K, X[:ng], axes=(0, 0))) / b.delta_sat)
+    d = -(1.0 - (ds / b.delta_sat) ** 2) * np.tensordot(dK, X[:ng], axes=(0, 0))
     zero = np.zeros_like(d)
+    if b.servo:  # the gains reach the planes through the servo's rate
+        _, drate = b._rate((ds - X[ng]) / p.T_a)
+        return np.stack([zero] * ng + [drate * d / p.T_a])
+    wd, qd = p.solve_accelerations(U * U * p.Z_delta * d, U * U * p.M_delta * d)
     return np.stack([zero, wd, qd, zero] + [zero] * (b.n - 4))
 
 

@@ -310,17 +310,30 @@ def hopf_omega2(cv: np.ndarray) -> np.ndarray:
             # c2 ~ 0.03) both are below rounding and it came out 0/0 or 1/0 (omega = inf).
             # So: the two roots of the first quadratic, each computed without cancellation,
             # and the one the second quadratic vanishes at (relative to its terms).
-            c0, c1, c2, c3, c4 = cv[0], cv[1], cv[2], cv[3], cv[4]
-            disc = c3 * c3 - 4.0 * c1
-            q = 0.5 * (c3 + np.copysign(np.sqrt(np.where(disc >= 0, disc, np.nan)), c3))
-            x = np.stack([q, c1 / q])
+            return _omega2_common_root(cv, np.ones_like(cv[0]))
+        if n == 6:
+            # Im p(i w) / w = c5 x^2 - c3 x + c1, Re p(i w) = -x^3 + c4 x^2 - c2 x + c0
+            return _omega2_common_root(cv, cv[5])
+    raise ValueError("degree 4, 5 or 6")
 
-            def rel(x):
-                return np.abs(c4 * x * x - c2 * x + c0) / (np.abs(c4) * x * x + np.abs(c2 * x) + np.abs(c0))
 
-            r = np.nan_to_num(rel(x), nan=np.inf)
-            return np.where(r[1] < r[0], x[1], x[0])
-    raise ValueError("4 or 5 states")
+def _omega2_common_root(cv: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """x = omega^2, the common root of the quadratic Im p(i w) / w = a x^2 - c3 x + c1
+    (a = 1 for a quintic, c5 for a sextic) and of Re p(i w): each root of the quadratic
+    computed without cancellation, and the one Re p vanishes at (relative to its terms)."""
+    n = cv.shape[0]
+    c1, c3 = cv[1], cv[3]
+    disc = c3 * c3 - 4.0 * a * c1
+    q = 0.5 * (c3 + np.copysign(np.sqrt(np.where(disc >= 0, disc, np.nan)), c3))
+    x = np.stack([q / a, c1 / q])
+    re = [(-1.0) ** k * (cv[2 * k] if 2 * k < n else np.ones_like(cv[0])) for k in range(n // 2 + 1)]
+
+    def rel(x):
+        terms = [r * x**k for k, r in enumerate(re)]
+        return np.abs(sum(terms)) / sum(np.abs(t) for t in terms)
+
+    r = np.nan_to_num(rel(x), nan=np.inf)
+    return np.where(r[1] < r[0], x[1], x[0])
 
 
 def bernstein_coefficients(a: list) -> list:

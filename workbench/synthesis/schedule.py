@@ -383,6 +383,11 @@ def design_schedule(design: Design, req: ScheduleRequirements | None = None, *, 
     lo, hi = req.envelope
     if not 0 < lo < 1.0 < hi:
         raise InputError("must hold U0: 0 < lo < 1 < hi (U/U0)", key="envelope", value=list(req.envelope))
+    if design.servo:
+        raise InputError("a schedule is designed for planes that follow the command at once; its proof does "
+                         "not cover a plane servo: set actuator.time_constant = 0",
+                         source=design.source_of("actuator.time_constant"), key="actuator.time_constant",
+                         value=design.T_a)
     if design.n_states != 4:
         raise InputError("a schedule is designed for the four states (theta, w, q, z); integral action is not "
                          "scheduled", key="controller.type", value=design.controller_type)

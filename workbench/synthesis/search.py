@@ -280,6 +280,11 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
         The constraints are infeasible even for the smallest interval around U0, or
         the solver fails there.
     """
+    if design.servo:
+        raise InputError("workbench optimize searches gains for planes that follow the command at once; its "
+                         "certificates do not cover a plane servo: set actuator.time_constant = 0",
+                         source=design.source_of("actuator.time_constant"), key="actuator.time_constant",
+                         value=design.T_a)
     if design.n_states != 4:
         raise InputError("workbench optimize searches four-state gains (theta, w, q, z); it does not apply "
                          "to integral action", key="controller.type", value=design.controller_type)

@@ -112,7 +112,7 @@ def dynamic_loss(design: Design, *, n_u: int = 48, n_T: int = 30, duration: floa
         sigma = -np.max(e.real, axis=-1)
         dt = step_for(e)
         bins = np.floor(np.log2(dt))  # one ensemble per power-of-two step
-        field = dive_plane_field(design, K=K[0, 0])
+        field = dive_plane_field(design, K=K[0, 0], rate="exact")
         if progress is not None:
             progress.begin(len(np.unique(bins)), "disturbance runs")
         for b in np.unique(bins):

@@ -397,9 +397,14 @@ def _start(cl: ClosedLoop, x0, disturbance_w: float, U: float, depth_limit: floa
     """The initial state, checked: n finite numbers, each below the model's limits at U (m/s)."""
     n = cl.n
     x0 = np.array([0.0, disturbance_w] + [0.0] * (n - 2) if x0 is None else x0, dtype=float)
+    if cl.servo and x0.shape == (cl.n_gains,):  # the body states given: the planes start at rest (0)
+        x0 = np.append(x0, 0.0)
     if x0.shape != (n,) or not np.all(np.isfinite(x0)):
-        raise InputError(f"must be {n} finite numbers (theta, w, q, z{', z_I' if n == 5 else ''})",
+        raise InputError(f"must be {n} finite numbers ({', '.join(cl.state_names)})",
                          key="x0", value=x0.tolist())
+    if cl.servo and not abs(x0[-1]) <= cl.design.delta_sat:
+        raise InputError(f"the plane angle must be within +-delta_sat = {cl.design.delta_sat:.4g} rad", key="x0",
+                         value=x0.tolist())
     L = cl.model.L
     limits = [(0, "theta", np.pi / 2, "rad (90 deg)"), (1, "w", MAX_INCIDENCE * U, "m/s (w / U = 1)"),
               (2, "q", MAX_INCIDENCE * U / L, "rad/s (q L / U = 1)"), (3, "z", depth_limit, "m (the depth limit)")]

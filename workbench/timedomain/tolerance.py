@@ -285,7 +285,7 @@ def disturbance_tolerance(design: Design, T_C: float | None = None, *, n_speeds:
     lp = as_loop(design, T_C, K)  # a schedule's field flies the gains of each speed
     design = lp.design
     cs = find_crossings(lp)
-    field = dive_plane_field(lp)
+    field = dive_plane_field(lp, rate="exact")  # simulations: the rate limit clipped exactly
     ranges = [r for r in cs.stable_ranges if r[1] - r[0] > 1e-3]
     u = tolerance_speeds(ranges, n_speeds)
     if u_ratios is not None:

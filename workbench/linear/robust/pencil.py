@@ -26,7 +26,7 @@ class Pencil:
     Attributes
     ----------
     n : int
-        States (4, or 5 with integral action).
+        States (4, or 5 with integral action; one more, the plane angle, with a servo).
     names : tuple of str
         The multipliers' band names, in the order of the variables after u.
     E, N : dict
@@ -102,15 +102,25 @@ def pencil(design: Design, names, K, *, K1=None, decay: float = 0.0, decay_per_u
     if n == 5:
         E[(4, 4)] = [(0, -1, 1.0)]
         N[(4, 3)] = [(0, -1, 1.0)]
-    for j in range(n):  # the planes: - (Z_delta, M_delta) U^2 (K_j + u K1_j) in column j
-        for power, k in ((2, K[j]), (3, K1[j])):
-            if k != 0.0:
-                N[(1, j)] = N.get((1, j), []) + times(Z_d, -k * U0**2, power)
-                N[(2, j)] = N.get((2, j), []) + times(M_d, -k * U0**2, power)
+    T_a = design.T_a
+    if T_a > 0:  # the servo: the planes stand at the state delta (last), T_a delta' = -delta - K x
+        d = n
+        N[(1, d)] = times(Z_d, U0**2, 2)
+        N[(2, d)] = times(M_d, U0**2, 2)
+        E[(d, d)] = [(0, -1, float(T_a))]
+        N[(d, d)] = [(0, -1, -1.0)]
+        for j in range(n):
+            N[(d, j)] = [(p, -1, -float(k)) for p, k in ((0, K[j]), (1, K1[j])) if k != 0.0]
+    else:
+        for j in range(n):  # the planes: - (Z_delta, M_delta) U^2 (K_j + u K1_j) in column j
+            for power, k in ((2, K[j]), (3, K1[j])):
+                if k != 0.0:
+                    N[(1, j)] = N.get((1, j), []) + times(Z_d, -k * U0**2, power)
+                    N[(2, j)] = N.get((2, j), []) + times(M_d, -k * U0**2, power)
     if decay:
         for key, terms in E.items():
             N[key] = N.get(key, []) + times(terms, float(decay), 1 if decay_per_u else 0)
-    return Pencil(n=n, names=names, E=E, N=N)
+    return Pencil(n=n + (1 if T_a > 0 else 0), names=names, E=E, N=N)
 
 
 def _entry(terms, upow: list, mu: list):

@@ -56,7 +56,7 @@ def _parse_disturbance(text: str, n: int = 4) -> list[float]:
 def _cmd_simulate(args, design) -> dict:
     from workbench.timedomain.simulate import simulate
 
-    x0 = _parse_disturbance(args.disturbance, design.n_states)
+    x0 = _parse_disturbance(args.disturbance, design.n_gains)
     if abs(x0[3]) >= args.depth_limit:
         raise InputError(f"initial |z| must be below the depth limit {args.depth_limit:g} m",
                          source="--disturbance", value=args.disturbance)
