@@ -343,6 +343,20 @@ def numbers() -> dict[str, str]:
     w = lq.worst("disk_gain_db")
     n["lm_lqr_worst"] = f"{w[0]:.1f} dB at U/U0 = {w[1]:.3f}"
 
+    from workbench.bifurcation.describing import rate_limit_cycles
+
+    sv = wb.load_design(ROOT / "designs" / "suboff-servo.toml")
+    cs_sv = wb.find_crossings(sv)
+    lo_sv, hi_sv = cs_sv.stable_interval()
+    n["servo_iv"] = f"{lo_sv:.4f} < U/U0 < {hi_sv:.4f}"
+    window = [r for r in cs_sv.stable_ranges if r[1] < lo_sv]
+    n["servo_window"] = f"{window[-1][1]:.4f} to {lo_sv:.4f}"
+    df, = rate_limit_cycles(sv, 1.0)
+    from workbench.model.vectorfield import RATE_WIDTH
+
+    n["rate_bound"] = f"{RATE_WIDTH * math.log(2) / 2:.4f} R"
+    n["servo_df"] = f"period {df.period:.1f} s, plane command {math.degrees(df.command_amplitude):.2f} deg"
+
     dl = _drag_laws()
     r = dl["ratio_drag"]
     n["drag_match"] = f"{100 * min(abs(x - 1) for x in r):.0f}-{100 * max(abs(x - 1) for x in r):.0f} %"

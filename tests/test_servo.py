@@ -304,3 +304,105 @@ def test_crossings_json_of_a_servo_design_names_its_actuator(tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["design"]["actuator"] == {"time_constant": 0.2, "rate_limit_deg_s": None}
+
+
+# -- the rate limit: simulation, continuation, describing function, tolerance -----------
+
+RATE = ["actuator.time_constant=0.2", "actuator.rate_limit_deg_s=0.1"]
+
+
+def test_describing_function_has_the_lag_and_the_triangle_wave_as_its_limits():
+    from workbench.bifurcation.describing import servo_describing_function as N
+
+    nu = np.array([0.001, 0.1, 1.0, 3.0])  # 8 periods from rest: the start decays by e^(-16 pi / nu)
+    np.testing.assert_allclose(N(nu, np.inf), 1 / (1 + 1j * nu), atol=1e-7)
+    for nu_, rho in ((1.0, 1e-3), (0.5, 1e-3)):  # the limit always holding: -i 4 rho / (pi nu)
+        assert N(nu_, rho) == pytest.approx(-4j * rho / (np.pi * nu_), rel=2e-3)
+    rho = np.geomspace(1e-3, 1e2, 60)  # |N| falls as the limit bites (the bisection's premise)
+    mag = np.abs(N(0.3, rho))
+    assert np.all(np.diff(mag) > -1e-12)
+    fine = N(0.3, 0.05, periods=12, steps=8192)  # the step's first-order error at switches
+    assert N(0.3, 0.05) == pytest.approx(fine, rel=5e-3)
+
+
+@pytest.fixture(scope="module")
+def rate_limited_branch():
+    """The branch from the Hopf point at U/U0 0.613 of the baseline with a 0.2 s servo
+    limited to 0.1 deg/s: it folds, turns back and grows to a 20 deg cycle that the
+    rate limit holds."""
+    from workbench.bifurcation.cycles import cycle_branches
+    from workbench.numerics.continuation import ContinuationSettings
+
+    d = _servo(RATE)
+    cb = cycle_branches(d, hopf_filter=lambda c: abs(c.u_ratio - 0.6131) < 1e-3,
+                        settings=ContinuationSettings(ntst=80, max_steps=300))
+    return d, cb.branches[0]
+
+
+def test_simulated_rate_limited_cycle_matches_the_continued_smoothed_cycle(rate_limited_branch):
+    """The simulation clips the rate exactly; the continuation smooths it (width 0.02 R,
+    the rate within 0.0069 R).  At U/U0 0.70 the two cycles agree to 1e-4 in period and
+    1e-3 in pitch amplitude (measured: 3e-6 and 4e-5), and shooting confirms the cycle
+    collocation's multipliers cannot resolve is stable, as the simulation finds."""
+    from workbench.timedomain.simulate import simulate
+
+    d, b = rate_limited_branch
+    big = [p for p in b.at(0.70) if p.amplitude["theta_deg"] > 10]
+    assert len(big) == 1
+    p = big[0]
+    assert p.stable and p.multipliers_accurate  # by shooting: collocation's trivial multiplier is 1.01
+    r = simulate(d, 0.70, x0=np.array(p.x0), duration=3000, sample_dt=0.05)  # to the clipped cycle
+    assert r.outcome == "limit_cycle"
+    th = r.x[0] - np.mean(r.x[0][r.t > 2000])  # the period over the last 25 cycles, from up-crossings
+    k = np.nonzero((th[:-1] < 0) & (th[1:] >= 0) & (r.t[:-1] > 2000))[0]
+    t_up = r.t[k] - th[k] * (r.t[k + 1] - r.t[k]) / (th[k + 1] - th[k])
+    assert np.mean(np.diff(t_up)) == pytest.approx(p.period, rel=1e-4)
+    assert r.amplitude["theta_deg"] == pytest.approx(p.amplitude["theta_deg"], rel=1e-3)
+
+
+def test_describing_function_estimate_at_U0_beside_the_continued_cycle():
+    """At U0 the rate limit alone makes a cycle (the equilibrium is stable: the cycle
+    bounds its basin).  The describing function, which keeps the boat linear, gives its
+    plane command amplitude to 2 % and its period to 10 % (measured: 0.696 against
+    0.696 deg, 31.2 against 29.4 s)."""
+    from workbench.bifurcation.cycles import cycle_branches
+    from workbench.bifurcation.describing import rate_limit_cycles
+
+    d = _servo(RATE)
+    df = rate_limit_cycles(d, 1.0)
+    assert len(df) == 1 and df[0].residual < 1e-8
+    cb = cycle_branches(d, hopf_filter=lambda c: abs(c.u_ratio - 0.8062) < 1e-3)
+    summary = cb.rate_limit
+    assert summary["equilibrium_stable_at_U0"]
+    cont = summary["continued_at_U0"]
+    assert len(cont) == 1 and not cont[0]["stable"]
+    assert summary["describing_function_at_U0"][0]["command_amplitude_deg"] == pytest.approx(
+        cont[0]["command_amplitude_deg"], rel=0.02)
+    assert df[0].period == pytest.approx(cont[0]["period"], rel=0.10)
+    assert "describing function at U0" in cb.text()
+    json.dumps(cb.to_dict(), allow_nan=False)
+
+
+@pytest.mark.parametrize("R, pitch_deg, rejected_with_limit", [(0.1, 5.0, False), (0.5, 40.0, True)])
+def test_a_rate_limit_can_shrink_or_widen_what_the_boat_survives(R, pitch_deg, rejected_with_limit):
+    """The rate limit moves no linear boundary (the crossings are the lag's alone), but it
+    changes what the boat survives, in either direction (direct simulations at U0):
+
+    - 0.1 deg/s: the rate-limit cycle at U0 (pitch 3.7 deg, unstable) bounds the basin:
+      a 5 deg pitch disturbance that the unlimited servo rejects departs;
+    - 0.5 deg/s: a 40 deg pitch disturbance departs with the unlimited servo, which
+      drives the planes to saturation and overshoots; the slow planes let the
+      hydrostatic moment bring the boat back.
+
+    (The issue expected the tolerance never to grow with a rate limit; the second case
+    is the counterexample.)"""
+    from workbench.timedomain.simulate import simulate
+
+    lag = _servo(["actuator.time_constant=0.2"])
+    limited = _servo(["actuator.time_constant=0.2", f"actuator.rate_limit_deg_s={R}"])
+    assert find_crossings(limited).to_dict()["crossings"] == find_crossings(lag).to_dict()["crossings"]
+    x0 = np.array([np.radians(pitch_deg), 0.0, 0.0, 0.0])
+    free = simulate(lag, 1.0, x0=x0, duration=3000)
+    held = simulate(limited, 1.0, x0=x0, duration=3000)
+    assert (free.outcome == "converged") != rejected_with_limit
+    assert (held.outcome == "converged") == rejected_with_limit

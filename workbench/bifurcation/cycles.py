@@ -93,16 +93,33 @@ class CycleBranch:
     def at(self, value: float) -> list:
         """Every cycle of the branch at exactly ``value`` of its parameter (U/U0, or T_C'
         for a branch continued in T_C'; one per time the branch passes it, in
-        continuation order), corrected by Newton's method."""
-        u_ratio = value
+        continuation order), corrected by Newton's method.
+
+        Where the collocation multipliers are not accurate (the trivial one further than
+        1e-3 from 1: a Jacobian the mesh does not resolve, such as a rate limit's corners)
+        they are recomputed by shooting (:func:`~workbench.numerics.shooting.shooting_multipliers`),
+        and the stability comes from those."""
+        return [self._wrap(o, mu, st, acc) for o, mu, st, acc in self._orbits_at(value)]
+
+    def _orbits_at(self, value: float) -> list:
+        """(orbit, multipliers, stable, accurate) of every cycle at ``value`` (:meth:`at`)."""
+        from workbench.numerics.shooting import shooting_multipliers
+
         u = np.array([p.parameter(self.parameter) for p in self.points])
         out = []
-        for k in np.nonzero(np.diff(np.sign(u - u_ratio)) != 0)[0]:
-            near = k if abs(u[k] - u_ratio) <= abs(u[k + 1] - u_ratio) else k + 1
-            r = orbit_at(self._field, self._orbits[near], u_ratio, scale=self._scale)
-            if r is not None:
-                o, mu, st = r
-                out.append(self._wrap(o, mu, st, bool(abs(mu[0] - 1) < 1e-3)))
+        for k in np.nonzero(np.diff(np.sign(u - value)) != 0)[0]:
+            near = k if abs(u[k] - value) <= abs(u[k + 1] - value) else k + 1
+            r = orbit_at(self._field, self._orbits[near], value, scale=self._scale)
+            if r is None:
+                continue
+            o, mu, st = r
+            accurate = bool(abs(mu[0] - 1) < 1e-3)
+            if not accurate and self.parameter == "u_ratio":
+                mu_s, closure = shooting_multipliers(self._field, o.sample(1)[:, 0], o.T, o.p, rtol=1e-9)
+                if abs(mu_s[0] - 1) < 1e-3 and closure < 1e-3:
+                    mu, accurate = mu_s, True
+                    st = bool(np.all(np.abs(mu_s[1:]) < 1.0))
+            out.append((o, mu, st, accurate))
         return out
 
     def _wrap(self, o, mu, st, accurate):
@@ -147,6 +164,9 @@ class CycleBranches:
     max_amplitude_deg: float
     parameter: str = "u_ratio"  # or "T_C": continued in T_C' at the fixed U/U0 u_ratio
     u_ratio: float | None = None
+    #: a design with a servo rate limit: the smoothing, the continued cycles at U0 and the
+    #: describing-function estimates there (:func:`_rate_limit_summary`)
+    rate_limit: dict | None = None
 
     def to_dict(self) -> dict:
         out = {"design": self.design.to_dict(), "T_C": self.T_C, "drag": self.drag,
@@ -156,6 +176,8 @@ class CycleBranches:
                "parameter": self.parameter}
         if self.parameter == "T_C":
             out["u_ratio"] = self.u_ratio
+        if self.rate_limit is not None:
+            out["rate_limit"] = self.rate_limit
         return out
 
     @property
@@ -180,6 +202,8 @@ class CycleBranches:
             lines.append(f"    end: {b.end}")
         if not self.branches:
             lines.append("  no Hopf point in the window")
+        if self.rate_limit is not None:
+            lines += _rate_limit_lines(self.rate_limit)
         return "\n".join(lines)
 
     def plot(self, ax=None):
@@ -198,9 +222,11 @@ def _point(orbit: Orbit, mu, stable: bool, accurate: bool = True, *, u_ratio=Non
 
 def _state_scale(design, omega: float, n: int) -> np.ndarray:
     """Typical swings of the states on a cycle of frequency omega (rad/s): theta
-    (rad), w (m/s), q (rad/s), z (m) and, with integral action, z_I (m s)."""
+    (rad), w (m/s), q (rad/s), z (m), with integral action z_I (m s), and with a
+    servo the plane angle (rad)."""
     sc = [0.15, 0.1 * design.U0, 0.15 * omega, 10 * design.U0 / omega, 10 * design.U0 / omega**2]
-    return np.array(sc[:n])
+    ng = design.n_gains if n > design.n_gains else n
+    return np.array(sc[:ng] + [0.05] * (n - ng))
 
 
 @checked(design=design_or_loop, T_C=optional(T_C_PRIME), drag=flag,
@@ -239,6 +265,8 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
     design = lp.design
     cs = find_crossings(lp)
     field = dive_plane_field(lp, drag=drag)
+    if settings is None and field.rate_limit is not None:
+        settings = ContinuationSettings(ntst=RATE_LIMIT_NTST)
     hopf = [c for c in cs.crossings if c.kind == "hopf" and c.omega > 0]
     starts = [c for c in hopf if hopf_filter is None or hopf_filter(c)]
     reached: list[float] = []
@@ -261,7 +289,64 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
         out.append(CycleBranch(hopf_u_ratio=c.u_ratio, hopf_omega=c.omega, points=pts, special=special,
                                end=run.end, _orbits=tuple(run.orbits), _field=field, _scale=scale))
     return CycleBranches(design=design, T_C=cs.T_C, drag=drag, branches=tuple(out),
-                         max_amplitude_deg=max_amplitude_deg)
+                         max_amplitude_deg=max_amplitude_deg,
+                         rate_limit=_rate_limit_summary(lp, field, out, cs) if field.rate_limit else None)
+
+
+#: The collocation mesh of a branch with a servo rate limit: its corners need finer
+#: intervals than the default NTST 24 (checked on the 0.1 deg/s example of the tests:
+#: NTST 24 stops at pitch 10 deg, NTST 80 follows the branch to the 20 deg cycle that
+#: simulations settle on).
+RATE_LIMIT_NTST = 80
+
+
+def _swings(field, orbit: Orbit) -> tuple[float, float]:
+    """Half swings (rad) of the plane command and of the plane angle over an orbit."""
+    X = orbit.sample(400)
+    ng = field.n_gains
+    dc = field.delta_sat * np.tanh((field.k0 - np.tensordot(field.K, X[:ng], axes=(0, 0))) / field.delta_sat)
+    return float(0.5 * np.ptp(dc)), float(0.5 * np.ptp(X[ng]))
+
+
+def _rate_limit_summary(lp, field, branches: list, cs) -> dict:
+    """The rate limit's smoothing, the continued cycles at U0 (their stability by shooting
+    where collocation's multipliers are not accurate) and the describing-function
+    estimates at U0 (:mod:`.describing`), for ``cycles`` to print side by side."""
+    from workbench.bifurcation.describing import rate_limit_cycles
+
+    R, eps = field.rate_limit, field.rate_width
+    stable_at_U0 = any(a < 1.0 < b for a, b in cs.stable_ranges)
+    continued = []
+    for k, b in enumerate(branches):
+        for o, _mu, st, acc in b._orbits_at(1.0):
+            dc, dp = _swings(field, o)
+            continued.append({"branch": k, "period": float(o.T),
+                              "theta_deg": float(np.degrees(o.half_swing(400)[0])),
+                              "command_amplitude_deg": float(np.degrees(dc)),
+                              "plane_amplitude_deg": float(np.degrees(dp)),
+                              "stable": bool(st), "multipliers_accurate": bool(acc)})
+    return {"rate_limit_deg_s": float(np.degrees(R)), "smoothing_width_deg_s": float(np.degrees(eps)),
+            "smoothing_bound_deg_s": float(np.degrees(eps * np.log(2) / 2)),
+            "equilibrium_stable_at_U0": stable_at_U0, "continued_at_U0": continued,
+            "describing_function_at_U0": [c.to_dict() for c in rate_limit_cycles(lp, 1.0)]}
+
+
+def _rate_limit_lines(r: dict) -> list[str]:
+    """The text of :func:`_rate_limit_summary`."""
+    lines = [f"  rate limit {r['rate_limit_deg_s']:.4g} deg/s: continued with a smooth clip of width "
+             f"{r['smoothing_width_deg_s']:.3g} deg/s (its rate within {r['smoothing_bound_deg_s']:.3g} deg/s "
+             "of the exact clip); simulations clip exactly"]
+    for c in r["continued_at_U0"]:
+        lines.append(f"    continued cycle at U0 (branch {c['branch'] + 1}): period {c['period']:.2f} s, plane command "
+                     f"{c['command_amplitude_deg']:.3g} deg, plane {c['plane_amplitude_deg']:.3g} deg, pitch "
+                     f"{c['theta_deg']:.3g} deg, {'stable' if c['stable'] else 'unstable'}")
+    for c in r["describing_function_at_U0"]:
+        lines.append(f"    describing function at U0 (servo's rate limit alone, the boat linear): period "
+                     f"{c['period']:.2f} s, plane command {c['command_amplitude_deg']:.3g} deg, plane "
+                     f"{c['plane_amplitude_deg']:.3g} deg")
+    if not r["continued_at_U0"] and not r["describing_function_at_U0"]:
+        lines.append("    no cycle at U0, continued or by the describing function")
+    return lines
 
 
 def hopf_points_in_T_C(design: Design, u_ratio: float, T_C_range: tuple[float, float] | None = None,

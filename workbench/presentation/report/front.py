@@ -123,6 +123,9 @@ def _design_tables(fig, data: ReportData) -> None:
              ["alpha (bow/stern)", f"{d.alpha:g}"], ["T_C'", f"{d.T_C:g} (T_C = {d.T_C_seconds:.3f} s)"],
              ["x_GB", f"{d.x_GB:g} m"], ["delta_sat", f"{np.degrees(d.delta_sat):.1f} deg"],
              ["C_D, plane_scale", f"{d.C_D:g}, {d.plane_scale:g}"]]
+    if d.servo:
+        rate = "no rate limit" if d.rate_limit is None else f"<= {np.degrees(d.rate_limit):g} deg/s"
+        drows.append(["plane servo", f"lag {d.T_a:g} s, {rate}"])
     _table(fig, [0.04, 0.25, 0.25, 0.26], ["design", "value"], drows, col_widths=[0.45, 0.55], fontsize=7.5,
            title=f"Design {d.name}")
     units = ("rad/rad", "rad per m/s", "rad per rad/s", "rad/m", "rad per m s")
