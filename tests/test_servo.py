@@ -335,7 +335,7 @@ def rate_limited_branch():
 
     d = _servo(RATE)
     cb = cycle_branches(d, hopf_filter=lambda c: abs(c.u_ratio - 0.6131) < 1e-3,
-                        settings=ContinuationSettings(ntst=80, max_steps=300))
+                        settings=ContinuationSettings(ntst=80, max_steps=250))  # passes 0.70 at step 234
     return d, cb.branches[0]
 
 
@@ -371,7 +371,10 @@ def test_describing_function_estimate_at_U0_beside_the_continued_cycle():
     d = _servo(RATE)
     df = rate_limit_cycles(d, 1.0)
     assert len(df) == 1 and df[0].residual < 1e-8
-    cb = cycle_branches(d, hopf_filter=lambda c: abs(c.u_ratio - 0.8062) < 1e-3)
+    from workbench.numerics.continuation import ContinuationSettings
+
+    cb = cycle_branches(d, hopf_filter=lambda c: abs(c.u_ratio - 0.8062) < 1e-3,
+                        settings=ContinuationSettings(ntst=80, max_steps=90))  # passes U0 at step 72
     summary = cb.rate_limit
     assert summary["equilibrium_stable_at_U0"]
     cont = summary["continued_at_U0"]

@@ -10,8 +10,9 @@ This module is the direct test for such orbits:
 
     x' = f(x, p),  Phi' = J(x, p) Phi,  Phi(0) = I,   over [0, T],
 
-by Radau IIA (:func:`scipy.integrate.solve_ivp`, order 5, L-stable) at rtol 1e-10; the
-multipliers are the eigenvalues of Phi(T).  The trivial one is picked by its eigenvector,
+by LSODA (:func:`scipy.integrate.solve_ivp`: Adams while the orbit is not stiff, BDF
+where it is, switching by itself) at rtol 1e-10; the multipliers are the eigenvalues
+of Phi(T).  The trivial one is picked by its eigenvector,
 f(x0) (M f(x0) = f(x0)), not by its nearness to 1: a slow mode can put a second
 multiplier within 1e-3 of 1.
 """
@@ -57,23 +58,8 @@ def shooting_multipliers(field, x0, T: float, p: float, *, rtol: float = 1e-10) 
         Phi = y[n:].reshape(n, n)
         return np.concatenate([field.f(x, p)[:, 0], (field.jac(x, p)[0] @ Phi).ravel()])
 
-    def jac(t, y):  # of the augmented system: block lower triangular
-        x = y[:n, None]
-        J = field.jac(x, p)[0]
-        out = np.zeros((n + n * n, n + n * n))
-        out[:n, :n] = J
-        out[n:, n:] = np.kron(J, np.eye(n))
-        h = 1e-7 * max(1.0, float(np.max(np.abs(y[:n]))))  # d(J Phi)/dx by central differences
-        Phi = y[n:].reshape(n, n)
-        for k in range(n):
-            e = np.zeros((n, 1))
-            e[k] = h
-            dJ = (field.jac(x + e, p)[0] - field.jac(x - e, p)[0]) / (2 * h)
-            out[n:, k] = (dJ @ Phi).ravel()
-        return out
-
     y0 = np.concatenate([x0, np.eye(n).ravel()])
-    sol = solve_ivp(rhs, (0.0, float(T)), y0, method="Radau", jac=jac, rtol=rtol, atol=rtol * 1e-3)
+    sol = solve_ivp(rhs, (0.0, float(T)), y0, method="LSODA", rtol=rtol, atol=rtol * 1e-3)
     y = sol.y[:, -1]
     f0 = field.f(x0[:, None], p)[:, 0]
     closure = float(np.linalg.norm(y[:n] - x0) / max(np.linalg.norm(x0), np.linalg.norm(f0) * T, 1e-300))
