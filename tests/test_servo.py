@@ -409,3 +409,23 @@ def test_a_rate_limit_can_shrink_or_widen_what_the_boat_survives(R, pitch_deg, r
     held = simulate(limited, 1.0, x0=x0, duration=3000)
     assert (free.outcome == "converged") != rejected_with_limit
     assert (held.outcome == "converged") == rejected_with_limit
+
+
+def test_map_family_over_the_servo_lag_and_rate_limit():
+    """``--family actuator.time_constant=...``: one map per lag, each the lag's own
+    crossings; a rate limit's members have the same linear map (it moves no boundary)."""
+    from workbench.bifurcation.maps import map_family
+
+    d = _servo(["actuator.time_constant=0.2", "map.levels=12"])
+    fam = map_family(d, "actuator.time_constant", [0.1, 0.3], codim2=False)
+    assert [m.design.T_a for m in fam.maps] == [0.1, 0.3]
+    assert fam.maps[0].to_dict()["boundaries"] != fam.maps[1].to_dict()["boundaries"]
+    rate = map_family(d, "actuator.rate_limit_deg_s", [0.5, 2.0], codim2=False)
+    assert [m.design.rate_limit for m in rate.maps] == pytest.approx(np.radians([0.5, 2.0]))
+    assert rate.maps[0].to_dict()["boundaries"] == rate.maps[1].to_dict()["boundaries"]
+
+
+def test_a_bad_family_value_names_the_family(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "workbench", "map", "--family", "actuator.time_constant=-1"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2 and "--family" in r.stderr and len(r.stderr.strip().splitlines()) == 1

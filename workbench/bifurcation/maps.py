@@ -115,7 +115,9 @@ def map_family(design: Design, parameter: str, values, **kwargs) -> MapFamily:
     design : Design
         The design every member starts from.
     parameter : str
-        One of ``FAMILY_PARAMETERS`` (U0 m/s, z_GB m, alpha, plane_scale, C_D, delta_sat rad).
+        One of ``FAMILY_PARAMETERS`` (U0 m/s, z_GB m, alpha, plane_scale, C_D, delta_sat rad,
+        and the servo's ``actuator.time_constant`` s and ``actuator.rate_limit_deg_s`` deg/s;
+        a rate limit moves no linear boundary, so its members' linear maps are equal).
     values : sequence of float
         The parameter's values, one map each, in the parameter's unit.
     **kwargs
@@ -131,5 +133,16 @@ def map_family(design: Design, parameter: str, values, **kwargs) -> MapFamily:
     if parameter not in FAMILY_PARAMETERS:
         raise InputError(f"cannot vary this parameter; allowed: {', '.join(FAMILY_PARAMETERS)}",
                          source="--family", key=parameter)
-    maps = tuple(bifurcation_map(design.with_(**{parameter: v}), **kwargs) for v in values)
+    def member(v):
+        try:
+            if parameter.startswith("actuator."):  # a key of the [actuator] table
+                table = {**design.actuator.table(), parameter.split(".", 1)[1]: v}
+                return design.with_(actuator=table)
+            return design.with_(**{parameter: v})
+        except InputError as exc:  # the value came from the family
+            if exc.source == "Design.with_":
+                raise InputError(exc.reason, source="--family", key=exc.key, value=exc.value) from None
+            raise
+
+    maps = tuple(bifurcation_map(member(v), **kwargs) for v in values)
     return MapFamily(parameter=parameter, values=tuple(values), maps=maps)

@@ -49,7 +49,8 @@ from workbench.model.design import Design
 __all__ = ["Boundary", "RegionGrid", "BifurcationMap", "MapFamily", "linear_map",
            "region_grid", "region_label", "FAMILY_PARAMETERS"]
 
-FAMILY_PARAMETERS = ("U0", "z_GB", "alpha", "plane_scale", "C_D", "delta_sat")
+FAMILY_PARAMETERS = ("U0", "z_GB", "alpha", "plane_scale", "C_D", "delta_sat", "actuator.time_constant",
+                     "actuator.rate_limit_deg_s")
 
 
 @dataclass(frozen=True)

@@ -487,7 +487,7 @@ def _apply_overrides(raw: dict, overrides: list[str]) -> set[str]:
 
 def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
            vehicle: Vehicle | None = None, overrides_by: str = "--set") -> Design:
-    src = lambda k: overrides_by if k in overridden else source  # noqa: E731
+    src = lambda k: overrides_by if k in overridden or k.partition(".")[0] in overridden else source  # noqa: E731
     check_keys(raw, _TOP_KEYS, _REQUIRED, source=source)
     name = as_str(raw.get("name", DEFAULT_NAME), source=src("name"), key="name")
     desc = as_str(raw.get("description", ""), source=src("description"), key="description")
