@@ -139,17 +139,6 @@ def _amplitude_for_gain(target: np.ndarray, nu: np.ndarray, R_T_a: float, A_max:
     return np.where(ok, R_T_a / np.exp(0.5 * (lo + hi)), np.nan)
 
 
-def _axis_crossings(F: np.ndarray, w: np.ndarray) -> list[tuple[float, float]]:
-    """Where Im F changes sign along the frequencies (log-interpolated), with Re F there."""
-    out = []
-    for i in np.nonzero(np.diff(np.sign(F.imag)) != 0)[0]:
-        a, b = F[i].imag, F[i + 1].imag
-        t = a / (a - b)
-        out.append((float(np.exp((1 - t) * np.log(w[i]) + t * np.log(w[i + 1]))),
-                    float((1 - t) * F[i].real + t * F[i + 1].real)))
-    return out
-
-
 def rate_limit_cycles(design: Design | Loop, u_ratio: float, *, omega_range=(1e-2, 10.0),
                       n_omega: int = 400) -> tuple[RateLimitCycle, ...]:
     """The describing-function estimates of the servo loop's cycles at one speed.

@@ -71,7 +71,8 @@ def loop_polynomials(loop: Loop, u) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     (numpy.ndarray, numpy.ndarray)
-        D (m, n + 1), monic, and N (m, n + 1) (its s^n coefficient is zero).
+        D (m, n + 1), monic, and N (m, n + 1) (its s^n coefficient is zero); one more
+        column each with a servo, whose lag is then part of the loop (D = (T_a s + 1) det(sI - A) / T_a).
     """
     u = np.atleast_1d(np.asarray(u, dtype=float))
     n = loop.n_gains

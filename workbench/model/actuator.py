@@ -37,7 +37,6 @@ class Actuator:
 
     T_a: float = 0.0
     rate_limit: float | None = None
-    KEYS = KEYS
 
     def to_dict(self) -> dict[str, Any]:
         """As written in JSON (``"actuator"``): time_constant (s), rate_limit_deg_s (deg/s or None)."""

@@ -63,6 +63,7 @@ from typing import Any
 from workbench._checks import checked, optional, path_like, strings
 from workbench.errors import InputError
 from workbench.model import controllers
+from workbench.model.actuator import KEYS as _ACTUATOR_KEYS
 from workbench.model.actuator import RATE_LIMIT_MAX_DEG_S, T_A_MAX, Actuator
 from workbench.model.controllers import PROVENANCE_KEYS, LQRWeights  # noqa: F401  (re-exported: their old home)
 from workbench.model.vehicles import Vehicle, load_vehicle
@@ -81,7 +82,7 @@ _CONTROLLER_KEYS = controllers.KEYS
 CONTROLLER_TYPES = tuple(controllers.TYPES)
 DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report", "actuator"})) + (
     "map.u_ratio", "map.T_C", "map.levels", "report.studies") + tuple(
-    f"controller.{k}" for k in sorted(_CONTROLLER_KEYS)) + tuple(f"actuator.{k}" for k in Actuator.KEYS)
+    f"controller.{k}" for k in sorted(_CONTROLLER_KEYS)) + tuple(f"actuator.{k}" for k in _ACTUATOR_KEYS)
 
 
 #: Physically sensible bounds of the design parameters (see the table above).  Outside

@@ -221,9 +221,7 @@ class ClosedLoop:
         w, q = xs[1], xs[2]
         out = smooth_rhs(xs, self.U, self.K, self.model, self.design.delta_sat, MathOps,
                          self.k0)
-        if self.servo and self.rate_limit is not None:  # |delta'_dot| <= R, exactly
-            r = self.rate_limit
-            out[-1] = min(max(out[-1], -r), r)
+        self.clip_rate(out)
         if self.drag:
             Zd, Md = self._drag_scalar(w, q)
             p = self.model
@@ -231,6 +229,13 @@ class ClosedLoop:
             out[1] += wd
             out[2] += qd
         return np.array(out)
+
+    def clip_rate(self, out: list) -> list:
+        """Clip the plane angle's rate (the last entry of a right-hand side ``out``, rad/s)
+        to the servo's rate limit, exactly, in place; unchanged without one."""
+        if self.servo and self.rate_limit is not None:
+            out[-1] = min(max(out[-1], -self.rate_limit), self.rate_limit)
+        return out
 
     def plane_command(self, x) -> np.ndarray:
         """The commanded plane angle delta_c (rad) after saturation, for states x (n, ...)."""

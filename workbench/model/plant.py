@@ -24,7 +24,8 @@ import numpy as np
 from workbench._checks import SPEED, checked, design_or_model, finite_array, is_model, one_of, optional
 from workbench.model.dynamics import ReducedModel
 
-__all__ = ["STATE_NAMES", "plant_parts", "dimensionless_parts", "system_matrices", "closed_loop_matrix", "plant"]
+__all__ = ["STATE_NAMES", "with_servo", "plant_parts", "dimensionless_parts", "system_matrices", "closed_loop_matrix",
+           "plant"]
 
 STATE_NAMES = ("theta", "w", "q", "z")
 
@@ -35,6 +36,33 @@ def with_integral_state(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.nd
     A5[:4, :4], b5[:4] = A, np.ravel(b)
     A5[4, 3] = 1.0
     return A5, b5
+
+
+def with_servo(A: np.ndarray, B: np.ndarray, T_a: float) -> tuple[np.ndarray, np.ndarray]:
+    """A plant behind a servo: the plane angle appended as a state, delta' = (delta_c -
+    delta) / T_a, the input now the command delta_c.
+
+    Parameters
+    ----------
+    A : numpy.ndarray, shape (..., n, n)
+        The plant's state matrix (1/s).
+    B : numpy.ndarray, shape (..., n, 1)
+        Its input matrix, per rad of plane angle.
+    T_a : float
+        The servo's lag (s), > 0.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The servo plant's A, shape (..., n + 1, n + 1), and B, shape (..., n + 1, 1), per
+        rad of command.
+    """
+    n = A.shape[-1]
+    As = np.zeros(A.shape[:-2] + (n + 1, n + 1))
+    As[..., :n, :n], As[..., :n, n], As[..., n, n] = A, B[..., 0], -1.0 / T_a
+    Bs = np.zeros(A.shape[:-2] + (n + 1, 1))
+    Bs[..., n, 0] = 1.0 / T_a
+    return As, Bs
 
 
 def plant_parts(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -152,16 +180,12 @@ def closed_loop_matrix(model: ReducedModel, K, U):
         the plane angle (rad) the last state.
     """
     K = np.asarray(K, dtype=float)
-    n = K.shape[-1]
-    A, B = system_matrices(model, U, n)
+    A, B = system_matrices(model, U, K.shape[-1])
     if model.T_a <= 0:
         return A - B * K[..., None, :]
-    shape = np.broadcast_shapes(A.shape[:-2], K.shape[:-1])
-    out = np.zeros(shape + (n + 1, n + 1))
-    out[..., :n, :n] = A
-    out[..., :n, n] = B[..., 0]
-    out[..., n, :n] = -K / model.T_a
-    out[..., n, n] = -1.0 / model.T_a
+    As, _ = with_servo(A, B, model.T_a)  # delta_c = -K x enters the servo's row only
+    out = np.array(np.broadcast_to(As, np.broadcast_shapes(As.shape[:-2], K.shape[:-1]) + As.shape[-2:]))
+    out[..., -1, :-1] = -K / model.T_a
     return out
 
 
@@ -198,10 +222,7 @@ def plant(model_or_design, U: float | None = None, *, n: int | None = None):
     A, B = system_matrices(model, model.U0 if U is None else U, n)
     names = list(STATE_NAMES) + (["z_I"] if n == 5 else [])
     if model.T_a > 0:  # the servo: delta' = (delta_c - delta) / T_a
-        As = np.zeros((n + 1, n + 1))
-        As[:n, :n], As[:n, n], As[n, n] = A, B[:, 0], -1.0 / model.T_a
-        Bs = np.zeros((n + 1, 1))
-        Bs[n, 0] = 1.0 / model.T_a
+        As, Bs = with_servo(A, B, model.T_a)
         return control.ss(As, Bs, np.eye(n, n + 1), np.zeros((n, 1)), states=names + ["delta"],
                           inputs=["delta_c"], outputs=names, name="dive_plane")
     return control.ss(A, B, np.eye(n), np.zeros((n, 1)), states=names, inputs=["delta"], outputs=names,

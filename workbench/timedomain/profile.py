@@ -243,9 +243,7 @@ def _profile_rhs(lp: Loop, profile: SpeedProfile, drag: bool):
         Udot = rates[max(k, 0)] if t < knots[-1] else 0.0
         K = lp.gains_at_u(u)
         xs = [float(v) for v in x]
-        out = smooth_rhs(xs, u * U0, K, p, sat, MathOps, 0.0)
-        if cl.rate_limit is not None:  # the servo's rate limit, exactly
-            out[-1] = min(max(out[-1], -cl.rate_limit), cl.rate_limit)
+        out = cl.clip_rate(smooth_rhs(xs, u * U0, K, p, sat, MathOps, 0.0))
         Zd, Md = cl._drag_scalar(xs[1], xs[2]) if drag else (0.0, 0.0)
         wd, qd = p.solve_accelerations(Zd, Md - p.m * p.z_G * Udot)
         out[1] += wd
