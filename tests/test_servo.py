@@ -267,7 +267,8 @@ def test_smooth_rate_clip_is_within_its_stated_bound_of_the_exact_clip():
 
 @pytest.mark.parametrize("setting, words", [
     ("actuator.time_constant=-0.1", "actuator.time_constant"),
-    ("actuator.time_constant=11", ">= 0 and <= 10"),
+    ("actuator.time_constant=11", "from 1e-06 to 10"),
+    ("actuator.time_constant=1e-300", "from 1e-06 to 10"),
     ("actuator.rate_limit_deg_s=5", "needs a servo lag"),
     ("actuator.time_constant=nan", "actuator.time_constant"),
 ])

@@ -14,12 +14,15 @@ from typing import Any
 from workbench.errors import InputError
 from workbench.model.vehicles._toml import as_float, check_keys
 
-__all__ = ["Actuator", "KEYS", "T_A_MAX", "RATE_LIMIT_MAX_DEG_S"]
+__all__ = ["Actuator", "KEYS", "T_A_MIN", "T_A_MAX", "RATE_LIMIT_MAX_DEG_S"]
 
 KEYS = ("time_constant", "rate_limit_deg_s")
 #: The servo's lag (s) and rate limit (deg/s): real plane servos lag 0.05-0.5 s and move
 #: 2-20 deg/s; beyond these bounds it is not a plane actuator.
 T_A_MAX = 10.0
+#: The shortest lag taken (s): below it 1/T_a overflows the loop's coefficients, and a
+#: microsecond servo is no servo beside the boat's seconds (give 0 for none).
+T_A_MIN = 1e-6
 RATE_LIMIT_MAX_DEG_S = 1000.0
 
 
@@ -77,8 +80,8 @@ class Actuator:
         if "time_constant" in table:
             key = "actuator.time_constant"
             T_a = as_float(table["time_constant"], source=src(key), key=key)
-            if not 0.0 <= T_a <= T_A_MAX:
-                raise InputError(f"must be >= 0 and <= {T_A_MAX:g} (s; 0: no servo lag)", source=src(key),
+            if not (T_a == 0.0 or T_A_MIN <= T_a <= T_A_MAX):
+                raise InputError(f"must be 0 (no servo lag) or from {T_A_MIN:g} to {T_A_MAX:g} (s)", source=src(key),
                                  key=key, value=table["time_constant"])
         rate = None
         if "rate_limit_deg_s" in table:

@@ -42,7 +42,7 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
                        Maps of an LQR design show R scaled by (T_C'/T_C)^4 per level
 [actuator]      s      the plane servo's first-order lag T_a, delta' = (delta_c -
   time_constant        delta) / T_a (default 0: the planes follow the command at
-                       once); 0..10.  A lag adds the plane angle as a state of the loop
+                       once); 0, or 1e-6..10.  A lag adds the plane angle as a state
 [actuator]      deg/s  the servo's rate limit |delta'| <= R (default: none); needs a
   rate_limit_deg_s     lag; > 0 and <= 1000.  Inactive at the equilibrium: it moves no
                        linear boundary, only the cycles and the simulations
@@ -64,7 +64,7 @@ from workbench._checks import checked, optional, path_like, strings
 from workbench.errors import InputError
 from workbench.model import controllers
 from workbench.model.actuator import KEYS as _ACTUATOR_KEYS
-from workbench.model.actuator import RATE_LIMIT_MAX_DEG_S, T_A_MAX, Actuator
+from workbench.model.actuator import RATE_LIMIT_MAX_DEG_S, T_A_MAX, T_A_MIN, Actuator
 from workbench.model.controllers import PROVENANCE_KEYS, LQRWeights  # noqa: F401  (re-exported: their old home)
 from workbench.model.vehicles import Vehicle, load_vehicle
 from workbench.model.vehicles._toml import as_float, as_str, check_keys, read_toml
@@ -145,7 +145,7 @@ def key_table() -> tuple[tuple[str, str, str, str, str], ...]:
         "controller.type": ("--", "pole_placement (explicit if K is given)", ", ".join(CONTROLLER_TYPES),
                             "the kind of autopilot"),
         **_controller_key_rows(),
-        "actuator.time_constant": ("s", "0 (no servo)", f"0 to {T_A_MAX:g}",
+        "actuator.time_constant": ("s", "0 (no servo)", f"0, or {T_A_MIN:g} to {T_A_MAX:g}",
                                    "plane servo lag T_a: delta' = (delta_c - delta) / T_a (adds a state)"),
         "actuator.rate_limit_deg_s": ("deg/s", "none", f"> 0 and <= {RATE_LIMIT_MAX_DEG_S:g}, with a lag",
                                       "plane servo rate limit |delta'| <= R (simulation and cycles only)"),
