@@ -12,7 +12,7 @@ import numpy as np
 
 from workbench.model.design import Design
 from workbench.model.dynamics import reduced_model
-from workbench.model.plant import closed_loop_matrix
+from workbench.model.plant import closed_loop_matrix, plane_row
 
 __all__ = ["linear_response", "peak_response", "peak_deflection", "steady_depth_offset"]
 
@@ -48,12 +48,11 @@ def linear_response(design: Design, K, x0, *, duration: float | None = None, n: 
         return None
     T = duration or min(10.0 / slow, 5000.0)
     E = expm(A * (T / n))
-    K = np.asarray(K, dtype=float)
-    X = np.zeros((len(K), n + 1))
+    X = np.zeros((A.shape[0], n + 1))  # a servo's plane angle and an observer's estimates start at 0
     X[:len(x0), 0] = x0
     for k in range(n):
         X[:, k + 1] = E @ X[:, k]
-    return np.linspace(0.0, T, n + 1), X, -(K @ X)
+    return np.linspace(0.0, T, n + 1), X, plane_row(m, K) @ X
 
 
 def peak_response(design: Design, K, x0, *, duration: float | None = None, n: int = 4000) -> tuple[float, float]:
@@ -147,10 +146,11 @@ def peak_deflection(design: Design, K, x0, *, duration: float | None = None, n: 
     T = duration or min(10.0 / slow, 5000.0)
     dt = T / n
     E = expm(A * dt)
-    x = np.asarray(x0, dtype=float)
-    K = np.asarray(K, dtype=float)
-    peak = abs(K @ x)
+    x = np.zeros(A.shape[0])  # a servo's plane angle and an observer's estimates start at 0
+    x[:len(x0)] = x0
+    c = plane_row(m, K)
+    peak = abs(c @ x)
     for _ in range(n):
         x = E @ x
-        peak = max(peak, abs(K @ x))
+        peak = max(peak, abs(c @ x))
     return float(peak)

@@ -24,7 +24,8 @@ import numpy as np
 from workbench._checks import SPEED, checked, design_or_model, finite_array, is_model, one_of, optional
 from workbench.model.dynamics import ReducedModel
 
-__all__ = ["STATE_NAMES", "with_servo", "plant_parts", "dimensionless_parts", "system_matrices", "closed_loop_matrix",
+__all__ = ["STATE_NAMES", "with_servo", "plane_row", "observer_model", "observer_inputs", "plant_parts",
+           "dimensionless_parts", "system_matrices", "closed_loop_matrix",
            "plant"]
 
 STATE_NAMES = ("theta", "w", "q", "z")
@@ -181,11 +182,82 @@ def closed_loop_matrix(model: ReducedModel, K, U):
     """
     K = np.asarray(K, dtype=float)
     A, B = system_matrices(model, U, K.shape[-1])
+    if model.observer is not None:
+        return _observer_loop(model, K, A, B)
     if model.T_a <= 0:
         return A - B * K[..., None, :]
     As, _ = with_servo(A, B, model.T_a)  # delta_c = -K x enters the servo's row only
     out = np.array(np.broadcast_to(As, np.broadcast_shapes(As.shape[:-2], K.shape[:-1]) + As.shape[-2:]))
     out[..., -1, :-1] = -K / model.T_a
+    return out
+
+
+def plane_row(model: ReducedModel, K) -> np.ndarray:
+    """The row c with the plane angle delta = c x on the closed loop's state x (linear,
+    before saturation): -K on the states, the servo's angle with a servo, -K on the
+    estimates (and z_I) with an observer.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant (its servo and observer decide the loop's states).
+    K : array_like, shape (n_gains,)
+        Gains (SI).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_states,)
+    """
+    K = np.asarray(K, dtype=float)
+    ng = len(K)
+    servo = model.T_a > 0
+    n_p = ng + (1 if servo else 0)
+    c = np.zeros(n_p + (4 if model.observer is not None else 0))
+    if servo:
+        c[ng] = 1.0
+    elif model.observer is not None:
+        c[n_p:n_p + 4] = -K[:4]
+        c[4:ng] = -K[4:]
+    else:
+        c[:ng] = -K
+    return c
+
+
+def observer_model(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
+    """The observer's model of the plant: A(U0) (4, 4) and B(U0) (4, 1), where it was designed."""
+    A0, A1, b = plant_parts(model)
+    return A0 + model.U0 * A1, (model.U0**2 * b)[:, None]
+
+
+def observer_inputs(model: ReducedModel, n_gains: int) -> list[int]:
+    """The places, among the plant's states (x, [z_I], [delta]), of the autopilot's
+    inputs with an observer: the measured states, z_I (integral action), delta (a servo)."""
+    idx = list(model.observer.measured)
+    if n_gains == 5:
+        idx.append(4)
+    if model.T_a > 0:
+        idx.append(n_gains)
+    return idx
+
+
+def _observer_loop(model: ReducedModel, K: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """The loop with an observer (:mod:`workbench.model.observer`): states (x, [z_I],
+    [delta], x_hat), [[Ap - Bp D_K S, -Bp C_K], [B_K S, A_K]] with S picking the
+    autopilot's inputs from the plant's states."""
+    from workbench.model.observer import controller_blocks
+
+    servo = model.T_a > 0
+    Ap, Bp = with_servo(A, B, model.T_a) if servo else (A, B)
+    A0o, B0o = observer_model(model)
+    A_K, B_K, C_K, D_K = controller_blocks(model.observer, K, A0o, B0o, servo=servo)
+    n_p = Ap.shape[-1]
+    S = np.eye(n_p)[observer_inputs(model, K.shape[-1])]  # (r, n_p)
+    lead = np.broadcast_shapes(Ap.shape[:-2], K.shape[:-1])
+    out = np.zeros(lead + (n_p + 4, n_p + 4))
+    out[..., :n_p, :n_p] = Ap - Bp @ (D_K[..., None, :] @ S)
+    out[..., :n_p, n_p:] = -Bp @ C_K[..., None, :]
+    out[..., n_p:, :n_p] = B_K @ S
+    out[..., n_p:, n_p:] = A_K
     return out
 
 
