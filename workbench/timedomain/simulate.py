@@ -236,7 +236,9 @@ def simulate(design: Design | Loop, u_ratio: float, *, T_C: float | None = None,
     x0 : array_like (4,) or (5,), optional
         Initial state theta (rad), w (m/s), q (rad/s), z (m) (and z_I (m s), the
         integral of the depth error, with integral action); default a heave-velocity
-        disturbance ``disturbance_w``.
+        disturbance ``disturbance_w``.  With a servo the plane angle (rad) follows (0
+        if omitted); with an observer its four estimates last (0 if omitted: the
+        observer has not seen the upset).
     disturbance_w : float
         The initial heave velocity (m/s) when ``x0`` is not given: the paper's 0.03 m/s.
     duration : float
@@ -305,7 +307,6 @@ def _integrator(cl: ClosedLoop, ev: np.ndarray, max_step: float, dt: float, dept
     vector field the run stops, cleanly, where it is)."""
     from scipy.integrate import solve_ivp
 
-    n = cl.n
     # stiff gains (T_C' near its minimum 0.01 puts eigenvalues at -1400 1/s): an explicit
     # method's step would be set by stability, not accuracy; LSODA switches to BDF there
     stiff = float(np.max(np.abs(ev))) * max_step > STIFFNESS
@@ -328,7 +329,8 @@ def _integrator(cl: ClosedLoop, ev: np.ndarray, max_step: float, dt: float, dept
         return min(spent["t_stop"], 1e300) - t
 
     theta_event.terminal = depth_event.terminal = budget_event.terminal = True
-    atol = np.array([1e-12, 1e-12, 1e-13, 1e-10, 1e-9][:n])
+    tol = {"theta": 1e-12, "w": 1e-12, "q": 1e-13, "z": 1e-10, "z_I": 1e-9, "delta": 1e-9}
+    atol = np.array([tol[s.removesuffix("_hat")] for s in cl.state_names])  # an estimate: as its state
     solver = "LSODA" if stiff else "DOP853"
     extra = {"jac": lambda t, x: cl.jacobian(x)} if stiff else {}
     method = {"integrator": f"scipy solve_ivp {solver}", "rtol": rtol, "atol": atol.tolist(),
@@ -397,12 +399,15 @@ def _start(cl: ClosedLoop, x0, disturbance_w: float, U: float, depth_limit: floa
     """The initial state, checked: n finite numbers, each below the model's limits at U (m/s)."""
     n = cl.n
     x0 = np.array([0.0, disturbance_w] + [0.0] * (n - 2) if x0 is None else x0, dtype=float)
+    n_p = cl.n_gains + (1 if cl.servo else 0)
     if cl.servo and x0.shape == (cl.n_gains,):  # the body states given: the planes start at rest (0)
         x0 = np.append(x0, 0.0)
+    if cl.observer and x0.shape == (n_p,):  # the observer starts at the equilibrium: it has not seen the upset
+        x0 = np.append(x0, np.zeros(4))
     if x0.shape != (n,) or not np.all(np.isfinite(x0)):
         raise InputError(f"must be {n} finite numbers ({', '.join(cl.state_names)})",
                          key="x0", value=x0.tolist())
-    if cl.servo and not abs(x0[-1]) <= cl.design.delta_sat:
+    if cl.servo and not abs(x0[cl.n_gains]) <= cl.design.delta_sat:
         raise InputError(f"the plane angle must be within +-delta_sat = {cl.design.delta_sat:.4g} rad", key="x0",
                          value=x0.tolist())
     L = cl.model.L
