@@ -22,12 +22,11 @@ import numpy as np
 from workbench._checks import T_C_PRIME, checked, design_or_loop, gains, optional, real_range
 from workbench.linear.charpoly import (
     affine_gain_coefficients,
-    charpoly_basis,
-    charpoly_magnitudes,
     hopf_omega2,
     hurwitz_h,
     hurwitz_poly,
     hurwitz_values,
+    loop_coefficients,
     pder,
     peval,
 )
@@ -243,6 +242,19 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
     a, b = u - h, u + h
     fa, fb = _direct_h(ch, a), _direct_h(ch, b)
     ok = np.sign(fa) * np.sign(fb) < 0
+    if ch.shape[1] - 1 >= 7:
+        # a loop with an observer: H's expanded coefficients (u-degree ~50) can move a root
+        # by 1e-5 where poles cluster near U0, so wider brackets are tried where the first
+        # shows no sign change of the direct H
+        for grow in (1e2, 1e4, 1e5):
+            if ok.all():
+                break
+            wa, wb = u - grow * h, u + grow * h
+            ga, gb = _direct_h(ch, wa), _direct_h(ch, wb)
+            new = ~ok & (np.sign(ga) * np.sign(gb) < 0)
+            a, b = np.where(new, wa, a), np.where(new, wb, b)
+            fa, fb = np.where(new, ga, fa), np.where(new, gb, fb)
+            ok = ok | new
     out = np.array(u, dtype=float)
     if ok.any():
         c_ok = ch[ok]
@@ -329,8 +341,7 @@ def family_coefficient_pieces(design: Design, T_C_levels, lo: float, hi: float, 
     T = np.atleast_1d(np.asarray(T_C_levels, dtype=float))
     pieces = family_pieces(design, T)
     if len(pieces) == 1:
-        P0, PK = charpoly_basis(model, design.n_gains)
-        return [(lo, hi, P0 + np.tensordot(pieces[0][2], PK, axes=(1, 0)))]
+        return [(lo, hi, loop_coefficients(model, pieces[0][2])[0])]
     out = []
     for a, b, K0, K1 in pieces:
         a, b = max(lo, a), min(hi, b)
@@ -424,9 +435,7 @@ def _polynomial_pieces(lp: Loop, lo: float, hi: float):
     (K affine in u there) otherwise; c[i, j] is the coefficient of s^i u^j and mag its
     rounding bounds."""
     if lp.schedule is None:
-        Kv = lp.gains
-        P0, PK = charpoly_basis(lp.model, len(Kv))
-        return [(lo, hi, P0 + np.tensordot(Kv, PK, axes=(0, 0)), charpoly_magnitudes(lp.model, Kv))]
+        return [(lo, hi, *loop_coefficients(lp.model, lp.gains))]
     out = []
     for p in lp.schedule.pieces():
         a, b = max(lo, p.lo), min(hi, p.hi)

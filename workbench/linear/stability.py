@@ -232,6 +232,15 @@ def stability_pieces(c: np.ndarray, mag: np.ndarray, lo: float, hi: float, *,
         edges = np.concatenate([[lo], cuts, [hi]])
     mids = 0.5 * (edges[:-1] + edges[1:])
     status = hurwitz_status(c, mag, mids)
+    # a cut with the same status on both sides is a candidate root no condition changes
+    # sign at (for a loop of high degree, the expanded determinants' roots sit within
+    # 1e-8 of the bisected change of the direct test): one piece, not a sliver
+    same = np.nonzero(status[1:] == status[:-1])[0]
+    if len(same):
+        keep = np.ones(len(edges), bool)
+        keep[same + 1] = False
+        edges, status = edges[keep], np.delete(status, same + 1)
+        cuts = edges[1:-1]
     # 3. a stable piece is resolved only if its ends are known to 1e-3 of its width: an
     # end at a root of condition k is uncertain by (rounding bound of k) / |dk/du|.
     delta = np.zeros(len(edges))
@@ -340,6 +349,17 @@ def stable_interval(pieces: StabilityPieces, crossings_u, *, at_U0: int,
             continue
         edge = float(e[k])
         if st[outside] == UNRESOLVED:
+            # a sliver no wider than 1e-7 of the range around a labelled crossing, with
+            # the loop unstable beyond it: the boundary is that crossing, located to the
+            # sliver's width (a loop of high degree, whose direct test cannot decide within
+            # ~1e-8 of its crossing)
+            beyond = outside - 1 if outside < k_lo else outside + 1
+            pa, pb = float(e[outside]), float(e[outside + 1])
+            inside = (cu >= pa - tol) & (cu <= pb + tol)
+            if (pb - pa <= 1e-7 * (hi_r - lo_r) and 0 <= beyond < len(st) and st[beyond] == UNSTABLE
+                    and inside.any()):
+                ends.append(float(cu[inside][0]))
+                continue
             return StableInterval("not_resolved", reason=f"stability beyond U/U0 = {edge:.6g} cannot "
                                                         f"be decided in double precision")
         if not np.any(np.abs(cu - edge) <= tol):

@@ -314,7 +314,42 @@ def hopf_omega2(cv: np.ndarray) -> np.ndarray:
         if n == 6:
             # Im p(i w) / w = c5 x^2 - c3 x + c1, Re p(i w) = -x^3 + c4 x^2 - c2 x + c0
             return _omega2_common_root(cv, cv[5])
-    raise ValueError("degree 4, 5 or 6")
+        if n >= 7:  # the loops with an observer (8 to 10 states)
+            return _omega2_any(cv)
+    raise ValueError("degree 4 or more")
+
+
+def _omega2_any(cv: np.ndarray) -> np.ndarray:
+    """x = omega^2 for any degree n: of the real roots of Im p(i w) / w = sum_k (-1)^k
+    c_(2k+1) x^k, the one at which Re p(i w) = sum_k (-1)^k c_(2k) x^k is smallest relative
+    to its terms; NaN where it has none.  A negative x is a pair of real roots +-sqrt(-x)
+    (H = 0 without a crossing), returned as it is: the caller's omega^2 > 0 test tells."""
+    n = cv.shape[0]
+    c = np.concatenate([cv, np.ones((1,) + cv.shape[1:])])  # c_0 .. c_n (monic)
+    flat = c.reshape((n + 1, -1))
+    odd = np.stack([(-1.0) ** k * flat[2 * k + 1] for k in range((n - 1) // 2 + 1)])  # ascending in x
+    even = np.stack([(-1.0) ** k * flat[2 * k] for k in range(n // 2 + 1)])
+    out = np.full(flat.shape[1], np.nan)
+    for p in range(flat.shape[1]):
+        a = np.trim_zeros(odd[:, p], "b")
+        if len(a) < 2 or not np.all(np.isfinite(a)):
+            continue
+        roots = np.roots(a[::-1])
+        x = roots[np.abs(roots.imag) <= 1e-6 * np.abs(roots)].real
+        if len(x) == 0:
+            continue
+        terms = even[:, p][:, None] * x[None, :] ** np.arange(len(even))[:, None]
+        rel = np.abs(terms.sum(axis=0)) / np.maximum(np.abs(terms).sum(axis=0), 1e-300)
+        best = int(np.argmin(rel))
+        # polish on the odd polynomial (Newton), the root it is known to be
+        xb = x[best]
+        for _ in range(3):
+            f, df = np.polyval(a[::-1], xb), np.polyval(np.polyder(a[::-1]), xb)
+            if df == 0 or not np.isfinite(f / df):
+                break
+            xb = xb - f / df
+        out[p] = xb
+    return out.reshape(cv.shape[1:])
 
 
 def _omega2_common_root(cv: np.ndarray, a: np.ndarray) -> np.ndarray:
