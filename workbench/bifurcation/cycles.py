@@ -375,17 +375,17 @@ def hopf_points_in_T_C(design: Design, u_ratio: float, T_C_range: tuple[float, f
     """
     from scipy.optimize import brentq
 
-    from workbench.linear.charpoly import charpoly_basis, hopf_omega2, hurwitz_values, peval
+    from workbench.linear.charpoly import hopf_omega2, hurwitz_values, loop_coefficients, peval
     from workbench.model.control_law import family_gains
     from workbench.model.dynamics import reduced_model
 
-    n = design.n_gains
-    P0, PK = charpoly_basis(reduced_model(design), n)
+    model = reduced_model(design)
     lo, hi = T_C_range or design.T_C_range
 
-    def coeffs(T):  # c_0..c_(n-1) at u_ratio, one column per T_C'
-        c = P0 + np.tensordot(family_gains(design, np.atleast_1d(T)), PK, axes=(1, 0))
-        return peval(c, u_ratio)[:, :n].T
+    def coeffs(T):  # c_0..c_(n-1) at u_ratio, one column per T_C' (n: the loop's states)
+        c = loop_coefficients(model, family_gains(design, np.atleast_1d(T)))[0]
+        return peval(c, u_ratio)[:, :-1].T
+    n = design.n_states
 
     def H(T):  # Delta_(n-1), the Hopf condition, from the values c_i
         return hurwitz_values(coeffs(T), n - 1)

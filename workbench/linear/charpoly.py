@@ -48,7 +48,8 @@ from workbench.numerics.polynomials import (  # noqa: F401  (re-exported: their 
 )
 from workbench.numerics.polynomials import permutation_sign as _sign
 
-__all__ = ["charpoly_basis", "charpoly_magnitudes", "closed_loop_coefficients", "hurwitz_h", "pmul", "peval", "pder"]
+__all__ = ["charpoly_basis", "charpoly_magnitudes", "closed_loop_coefficients", "loop_coefficients", "loop_fraction",
+           "hurwitz_h", "pmul", "peval", "pder"]
 
 _DEG_U = 6  # u-degree of the stored coefficient arrays (c_0 has degree <= 5)
 
@@ -127,25 +128,39 @@ def _with_servo(P0: np.ndarray, PK: np.ndarray, T_a: float) -> tuple[np.ndarray,
 
 
 @lru_cache(maxsize=64)
-def _basis(model: ReducedModel, n: int = 4):
+def _plant_basis(model: ReducedModel, n: int = 4):
+    """P0 = det(sI - A) and PK_k = e_k adj(sI - A) B of the plant alone (no servo)."""
     D = _det_bivariate_batch(_entries_array(model, np.vstack([np.zeros(n), np.eye(n)])))
-    P0, PK = D[0].copy(), D[1:] - D[0]
+    return _readonly(D[0].copy(), D[1:] - D[0])
+
+
+@lru_cache(maxsize=64)
+def _plant_permanents(model: ReducedModel, n: int = 4):
+    D = _det_bivariate_batch(np.abs(_entries_array(model, np.vstack([np.zeros(n), np.eye(n)]))), permanent=True)
+    return _readonly(D[0].copy(), D[1:].copy())
+
+
+@lru_cache(maxsize=64)
+def _basis(model: ReducedModel, n: int = 4):
+    P0, PK = _plant_basis(model, n)
     if model.T_a > 0:
         P0, PK = _with_servo(P0, PK, model.T_a)
-    return _readonly(P0, PK)
+    return _readonly(P0.copy(), PK.copy())
 
 
 @lru_cache(maxsize=64)
 def _permanents(model: ReducedModel, n: int = 4):
-    D = _det_bivariate_batch(np.abs(_entries_array(model, np.vstack([np.zeros(n), np.eye(n)]))), permanent=True)
-    P0, PK = D[0].copy(), D[1:].copy()
+    P0, PK = _plant_permanents(model, n)
     if model.T_a > 0:
         P0, PK = _with_servo(P0, PK, model.T_a)
-    return _readonly(P0, PK)
+    return _readonly(P0.copy(), PK.copy())
 
 
 def charpoly_basis(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """p_0 and the gain directions p_j - p_0 of p(s, u; K), cached per model and read-only.
+
+    A loop with an observer is not linear in K (use :func:`loop_coefficients`): it is
+    refused here.
 
     A tuner move or a map recomputes them only when the model changes.
 
@@ -165,7 +180,17 @@ def charpoly_basis(model: ReducedModel, n: int = 4) -> tuple[np.ndarray, np.ndar
     PK : ndarray, shape (4, 5, 7)
         PK[k] is the change in those coefficients per unit gain K_k (shape (5, 6, 9) for n = 5;
         one more row in s with a servo).
+
+    Raises
+    ------
+    InputError
+        The model has an observer.
     """
+    if model.observer is not None:
+        from workbench.errors import InputError
+
+        raise InputError("is not linear in the gains with an observer: this analysis does not take [observer] "
+                         "(remove the table to analyse the loop with all states fed back)", key="observer")
     return _basis(model, n)
 
 
@@ -244,3 +269,125 @@ def closed_loop_coefficients(model: ReducedModel, K) -> np.ndarray:
     K = np.asarray(K, dtype=float)
     P0, PK = charpoly_basis(model, K.shape[-1])
     return P0 + np.tensordot(K, PK, axes=(-1, 0))
+
+
+# -- the loop with an observer --------------------------------------------------------
+def _conv_s(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Products a(s) b(s, u) of stacks: a (..., ka) in s only, b (..., kb, ku)."""
+    ka, kb = a.shape[-1], b.shape[-2]
+    lead = np.broadcast_shapes(a.shape[:-1], b.shape[:-2])
+    out = np.zeros(lead + (ka + kb - 1, b.shape[-1]))
+    for i in range(ka):
+        out[..., i:i + kb, :] += a[..., i, None, None] * b
+    return out
+
+
+def _const_charpolys(M: np.ndarray, *, permanent: bool = False) -> np.ndarray:
+    """det(s I - M) (or the permanent of its absolute entries) of a stack (B, k, k) of
+    constant matrices, by the same expansion as the plant's: (B, k + 1) coefficients of s^i."""
+    B, k = M.shape[0], M.shape[-1]
+    E = np.zeros((B, k, k, 2, 3))
+    E[:, :, :, 1, 0] = np.eye(k)
+    E[:, :, :, 0, 0] = -M
+    if permanent:
+        E = np.abs(E)
+    return _det_bivariate_batch(E, permanent=permanent)[:, :, 0]
+
+
+def _observer_parts(model: ReducedModel, K: np.ndarray, *, magnitudes: bool):
+    """(d_K, n_K, d_P, n_P): the autopilot's polynomials in s, (..., 5) and (..., r, 5), and
+    the plant's in (s, u), (ks, ku) and (r, ks, ku), whose products give the loop
+    (:func:`loop_fraction`); with ``magnitudes`` their term magnitudes instead."""
+    from workbench.model.observer import controller_blocks
+    from workbench.model.plant import observer_inputs, observer_model
+
+    ng = K.shape[-1]
+    servo = model.T_a > 0
+    A0o, B0o = observer_model(model)
+    A_K, B_K, C_K, D_K = controller_blocks(model.observer, K, A0o, B0o, servo=servo)
+    lead, r = K.shape[:-1], B_K.shape[-1]
+    flat = A_K.reshape((-1, 4, 4))
+    cols = B_K.reshape((-1, 4, r))
+    rows = C_K.reshape((-1, 4))
+    Ms = np.concatenate([flat[:, None], flat[:, None] - cols.transpose(0, 2, 1)[..., None] * rows[:, None, None, :]],
+                        axis=1)  # (B, 1 + r, 4, 4): A_K and A_K - B_K e_j C_K
+    dets = _const_charpolys(Ms.reshape((-1, 4, 4)), permanent=magnitudes).reshape(Ms.shape[:2] + (5,))
+    Dk = D_K.reshape((-1, r))
+    if magnitudes:
+        d_K = dets[:, 0]
+        n_K = dets[:, 1:] + dets[:, :1] + np.abs(Dk)[..., None] * dets[:, :1]
+        P0, PK = _plant_permanents(model, ng)
+        PK = PK + P0
+    else:
+        d_K = dets[:, 0]
+        n_K = dets[:, 1:] - dets[:, :1] + Dk[..., None] * dets[:, :1]
+        P0, PK = _plant_basis(model, ng)
+    idx = observer_inputs(model, ng)
+    n_P = np.stack([PK[i] if i < ng else P0 for i in idx])  # delta (index ng): delta / delta_c's numerator
+    d_P = P0
+    if servo:  # the plant behind the servo: d_P = (s + 1/T_a) P0, n_P = (.) / T_a
+        d_P = np.zeros((P0.shape[0] + 1, P0.shape[1]))
+        d_P[1:] += P0
+        d_P[:-1] += P0 / model.T_a
+        n_P = np.concatenate([n_P, np.zeros((len(idx), 1, P0.shape[1]))], axis=1) / model.T_a
+    return d_K.reshape(lead + (5,)), n_K.reshape(lead + (r, 5)), d_P, n_P
+
+
+def loop_fraction(model: ReducedModel, K) -> tuple[np.ndarray, np.ndarray]:
+    """D(s, u) and N(s, u) of the loop broken at the plane command, L = N / D, whose sum
+    is the closed-loop polynomial p = D + N.
+
+    Without an observer D is det(s I - A(u U0)) (times the servo's s + 1/T_a) and N =
+    K adj(s I - A) B; with one (:mod:`workbench.model.observer`) D = d_K(s) d_P(s, u) and
+    N = sum_j n_K,j(s) n_P,j(s, u), where the autopilot's transfer from its inputs (the
+    measured states, [z_I], [delta]) to -delta_c is n_K / d_K and the plant's from
+    delta_c to them is n_P / d_P.  That is det(s I - A_cl) = d_K d_P (1 + C G), exact for
+    a loop with one plane command; so the loop's polynomial is polynomial in u, of the
+    plant's u-degree, though no longer linear in K.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant (and its servo and observer).
+    K : array_like, shape (n,) or (m, n)
+        Gains (SI), 4, or 5 with integral action.
+
+    Returns
+    -------
+    D, N : numpy.ndarray, shape (..., deg_s + 1, deg_u + 1)
+        Coefficients of s^i u^j; D is monic in s and N one degree lower.
+    """
+    K = np.asarray(K, dtype=float)
+    if model.observer is None:
+        P0, PK = _basis(model, K.shape[-1])
+        return np.broadcast_to(P0, K.shape[:-1] + P0.shape).copy(), np.tensordot(K, PK, axes=(-1, 0))
+    d_K, n_K, d_P, n_P = _observer_parts(model, K, magnitudes=False)
+    D = _conv_s(d_K, d_P)
+    N = _conv_s(n_K, n_P).sum(axis=-3)
+    return D, N
+
+
+def loop_coefficients(model: ReducedModel, K) -> tuple[np.ndarray, np.ndarray]:
+    """The closed-loop polynomial and its rounding bounds, for any loop: with or without
+    a servo and an observer (fixed gains).
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+    K : array_like, shape (n,) or (m, n)
+        Gains (SI).
+
+    Returns
+    -------
+    c : numpy.ndarray, shape (..., deg_s + 1, deg_u + 1)
+        c[..., i, j]: the coefficient of s^i u^j of det(s I - A_cl(u U0)).
+    mag : numpy.ndarray, like c
+        Term magnitudes (rounding bounds over eps), as :func:`charpoly_magnitudes`.
+    """
+    K = np.asarray(K, dtype=float)
+    if model.observer is None:
+        return closed_loop_coefficients(model, K), charpoly_magnitudes(model, K)
+    D, N = loop_fraction(model, K)
+    d_K, n_K, d_P, n_P = _observer_parts(model, K, magnitudes=True)
+    return D + N, _conv_s(d_K, d_P) + _conv_s(n_K, n_P).sum(axis=-3)

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench._checks import checked, integer, is_design
-from workbench.linear.charpoly import charpoly_basis
+from workbench.linear.charpoly import charpoly_basis, loop_fraction
 from workbench.linear.margins import speed_margins
 from workbench.model.design import Design
 from workbench.model.loop import Loop
@@ -73,9 +73,15 @@ def loop_polynomials(loop: Loop, u) -> tuple[np.ndarray, np.ndarray]:
     (numpy.ndarray, numpy.ndarray)
         D (m, n + 1), monic, and N (m, n + 1) (its s^n coefficient is zero); one more
         column each with a servo, whose lag is then part of the loop (D = (T_a s + 1) det(sI - A) / T_a).
+        With an observer the autopilot is a compensator and D = d_K d_P, N = n_K . n_P
+        (:func:`~workbench.linear.charpoly.loop_fraction`), degree 8 or more.
     """
     u = np.atleast_1d(np.asarray(u, dtype=float))
     n = loop.n_gains
+    if loop.model.observer is not None:  # the autopilot is a dynamic compensator: L = n_K n_P / (d_K d_P)
+        D2, N2 = loop_fraction(loop.model, loop.gains)
+        powers = u[:, None] ** np.arange(D2.shape[-1])[None, :]
+        return np.einsum("ij,mj->mi", D2, powers), np.einsum("ij,mj->mi", N2, powers)
     P0, PK = charpoly_basis(loop.model, n)  # [.., i, j]: s^i u^j
     powers = u[:, None] ** np.arange(P0.shape[-1])[None, :]  # (m, deg_u + 1)
     D = np.einsum("ij,mj->mi", P0, powers)

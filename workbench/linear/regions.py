@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from workbench.linear.charpoly import charpoly_basis
+from workbench.linear.charpoly import loop_coefficients
 from workbench.linear.crossings import crossings_batch, family_crossings
 from workbench.linear.eigen import _frozen, classify_unstable
 from workbench.model.design import Design
@@ -357,8 +357,7 @@ def region_strips(design: Design, T_C_levels, u_ratio_range, *, samples: int = 5
             return family_gains_at(design, T[rr], uu)
     else:
         K = np.asarray(gains, dtype=float)
-        P0, PK = charpoly_basis(model, design.n_gains)
-        b = batch if batch is not None else crossings_batch(P0 + np.tensordot(K, PK, axes=(1, 0)), ulo, uhi)
+        b = batch if batch is not None else crossings_batch(loop_coefficients(model, K)[0], ulo, uhi)
 
         def gains_of(rr, uu):
             return K[rr]

@@ -99,6 +99,11 @@ def trim(design: Design, T_C: float | None = None) -> Trim:
     """
     from scipy.optimize import fsolve
 
+    if design.observer is not None:
+        raise InputError("the trimmed analysis (Section 5.3) feeds back the states "
+                         "themselves, not an observer's estimates: remove [observer]",
+                         source=design.source_of("observer"), key="observer",
+                         value=design.observer.type)
     if design.servo:
         raise InputError("the trimmed analysis (Section 5.3) does not take a plane servo: set "
                          "actuator.time_constant = 0", source=design.source_of("actuator.time_constant"),

@@ -46,6 +46,17 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
 [actuator]      deg/s  the servo's rate limit |delta'| <= R (default: none); needs a
   rate_limit_deg_s     lag; > 0 and <= 1000.  Inactive at the equilibrium: it moves no
                        linear boundary, only the cycles and the simulations
+[observer]      --     feed back a full-order observer's estimates instead of the
+  type                 states: "luenberger" (``poles``) or "kalman" (``process_noise``,
+                       ``measurement_noise``); designed on the plant at U0.  Adds four
+                       states (the estimates); see :mod:`workbench.model.observer`
+[observer]      --     the measured states (default ["theta", "q", "z"]); they must
+  measured             observe the plant at U0
+[observer]      1/s    luenberger: the four observer poles, real, -1000..<0, none
+  poles                repeated more often than states are measured
+[observer]      SI     kalman: process noise intensities on theta, w, q, z (>= 0) and
+  process_noise,       measurement noise intensities, one per measured state (> 0)
+  measurement_noise
 =============  ======  ==========================================================
 
 Every value is validated: unknown keys, wrong types and out-of-range values raise
@@ -66,6 +77,8 @@ from workbench.model import controllers
 from workbench.model.actuator import KEYS as _ACTUATOR_KEYS
 from workbench.model.actuator import RATE_LIMIT_MAX_DEG_S, T_A_MAX, T_A_MIN, Actuator
 from workbench.model.controllers import PROVENANCE_KEYS, LQRWeights  # noqa: F401  (re-exported: their old home)
+from workbench.model.observer import KEYS as _OBSERVER_KEYS
+from workbench.model.observer import POLE_MAX, Observer
 from workbench.model.vehicles import Vehicle, load_vehicle
 from workbench.model.vehicles._toml import as_float, as_str, check_keys, read_toml
 
@@ -75,14 +88,16 @@ __all__ = ["Design", "LQRWeights", "load_design", "default_design", "parse_overr
 
 DEFAULT_NAME = "suboff-baseline"
 _TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_GB",
-             "delta_sat", "C_D", "plane_scale", "map", "controller", "report", "actuator"}
+             "delta_sat", "C_D", "plane_scale", "map", "controller", "report", "actuator",
+             "observer"}
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
 _CONTROLLER_KEYS = controllers.KEYS
 CONTROLLER_TYPES = tuple(controllers.TYPES)
-DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report", "actuator"})) + (
+DESIGN_KEYS = tuple(sorted(_TOP_KEYS - {"map", "controller", "report", "actuator", "observer"})) + (
     "map.u_ratio", "map.T_C", "map.levels", "report.studies") + tuple(
-    f"controller.{k}" for k in sorted(_CONTROLLER_KEYS)) + tuple(f"actuator.{k}" for k in _ACTUATOR_KEYS)
+    f"controller.{k}" for k in sorted(_CONTROLLER_KEYS)) + tuple(f"actuator.{k}" for k in _ACTUATOR_KEYS) + tuple(
+    f"observer.{k}" for k in _OBSERVER_KEYS)
 
 
 #: Physically sensible bounds of the design parameters (see the table above).  Outside
@@ -149,6 +164,16 @@ def key_table() -> tuple[tuple[str, str, str, str, str], ...]:
                                    "plane servo lag T_a: delta' = (delta_c - delta) / T_a (adds a state)"),
         "actuator.rate_limit_deg_s": ("deg/s", "none", f"> 0 and <= {RATE_LIMIT_MAX_DEG_S:g}, with a lag",
                                       "plane servo rate limit |delta'| <= R (simulation and cycles only)"),
+        "observer.type": ("--", "none (all states fed back)", "luenberger, kalman",
+                          "feed back a state observer's estimates (adds four states)"),
+        "observer.measured": ("--", "[theta, q, z]", "distinct states from theta, w, q, z",
+                              "the states the observer measures"),
+        "observer.poles": ("1/s", "required (luenberger)", f"4 real poles from -{POLE_MAX:g} to < 0",
+                           "the observer's poles at U0"),
+        "observer.process_noise": ("SI^2/s", "required (kalman)", "4 intensities >= 0 (theta, w, q, z)",
+                                   "Kalman filter: process noise on each state's equation"),
+        "observer.measurement_noise": ("SI^2 s", "required (kalman)", "> 0, one per measured state",
+                                       "Kalman filter: measurement noise intensities"),
     }
     return tuple((k, *rows[k]) for k in DESIGN_KEYS)
 
@@ -212,6 +237,8 @@ class Design:
     report_studies: tuple[str, ...] = ()
     #: the plane servo (``[actuator]``): its lag and rate limit
     actuator: Actuator = field(default_factory=Actuator)
+    #: the state observer (``[observer]``), or None: all four states fed back
+    observer: Observer | None = None
     #: The keys given by ``--set`` (errors found later name ``--set`` for them, not the file).
     overridden: frozenset = field(default=frozenset(), compare=False)
 
@@ -240,8 +267,8 @@ class Design:
     @property
     def n_states(self) -> int:
         """States of the closed loop: the autopilot's :attr:`n_gains`, and the plane angle
-        when a servo lags (T_a > 0)."""
-        return self.controller.n_states + (1 if self.T_a > 0 else 0)
+        when a servo lags (T_a > 0), and the observer's four estimates with an observer."""
+        return self.controller.n_states + (1 if self.T_a > 0 else 0) + (4 if self.observer is not None else 0)
 
     @property
     def T_a(self) -> float:
@@ -293,11 +320,14 @@ class Design:
         raw.pop("K")
         raw.pop("controller")
         raw.pop("actuator")
+        raw.pop("observer")
         ctl = self.controller.table()
         if ctl:
             raw["controller"] = ctl
         if self.actuator.table():
             raw["actuator"] = self.actuator.table()
+        if self.observer is not None:
+            raw["observer"] = self.observer.table()
         if not raw["report"]["studies"]:
             raw.pop("report")
         raw["vehicle"] = self.vehicle_spec
@@ -341,6 +371,8 @@ class Design:
             raw["report"] = {"studies": list(self.report_studies)}
         if self.actuator.table():
             raw["actuator"] = self.actuator.table()
+        if self.observer is not None:
+            raw["observer"] = self.observer.table()
         raw["map"] = {"u_ratio": list(self.u_ratio_range), "T_C": list(self.T_C_range), "levels": self.levels}
         lines = [f"# {h}" if h else "#" for h in header.splitlines()] if header else []
         if self.K is not None:
@@ -379,6 +411,7 @@ class Design:
             "report": {"studies": list(self.report_studies)},
             "controller": self.controller.to_dict(),
             "actuator": self.actuator.to_dict(),
+            "observer": None if self.observer is None else self.observer.to_dict(),
         }
 
 
@@ -561,11 +594,21 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
         raise InputError(f"must be a list of study names from {', '.join(REPORT_STUDIES)}",
                          source=rsrc, key="report.studies", value=studies)
     actuator = Actuator.from_table(raw.get("actuator", {}), source=source, src=src)
-    return Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, controller=controller,
-                  report_studies=tuple(studies), actuator=actuator,
+    observer = Observer.from_table(raw["observer"], source=source, src=src) if "observer" in raw else None
+    design = Design(name=name, vehicle=vehicle, vehicle_spec=spec, U0=U0, z_GB=z_GB, T_C=T_C, controller=controller,
+                  report_studies=tuple(studies), actuator=actuator, observer=observer,
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
                   source=source, overridden=frozenset(overridden))
+    if observer is not None and design.gain_schedule is not None:
+        raise InputError("does not take a gain schedule: the observer loop is analysed with fixed gains (use one "
+                         "knot, or remove [observer])", source=src("observer.type"), key="observer.type",
+                         value=observer.type)
+    if observer is not None and x_GB == 0.0:  # the observer is designed on the plant at U0: now, not later
+        from workbench.model.dynamics import reduced_model
+
+        reduced_model(design)
+    return design
 
 
 def _toml_value(v) -> str:

@@ -17,11 +17,12 @@ The moment of a force Z acting at body station x is M = -x Z (x forward, z down)
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from workbench._checks import checked, flag, is_design
 from workbench.errors import InputError
 from workbench.model.design import Design
+from workbench.model.observer import ObserverGain
 
 __all__ = ["ReducedModel", "reduced_model"]
 
@@ -58,6 +59,10 @@ class ReducedModel:
         follow the command at once.  With T_a > 0 the plane angle is a state of the loop
         (:func:`workbench.model.plant.closed_loop_matrix`,
         :func:`workbench.linear.charpoly.charpoly_basis`).
+    observer : ObserverGain or None
+        The state observer the autopilot feeds back (``[observer]``), designed on this
+        plant at U0; None when all four states are fed back.  With one the loop's last
+        four states are the estimates (:mod:`workbench.model.observer`).
     """
 
     a11: float
@@ -97,6 +102,7 @@ class ReducedModel:
     W: float = 0.0
     x_GB: float = 0.0
     T_a: float = 0.0
+    observer: ObserverGain | None = None
 
     def solve_accelerations(self, Z, M):
         """(w_dot, q_dot) from heave force Z and pitch moment M (N, N m), any shapes."""
@@ -167,10 +173,19 @@ def reduced_model(design: Design, *, allow_trim: bool = False) -> ReducedModel:
     c21 = -mZ * m * z_G / D_v
     c22 = mxM * m * z_G / D_v
     a = design.alpha
-    return ReducedModel(a11=a11, a12=a12, a13=a13, a21=a21, a22=a22, a23=a23,
+    model = ReducedModel(a11=a11, a12=a12, a13=a13, a21=a21, a22=a22, a23=a23,
                         b11=b11, b12=b12, b21=b21, b22=b22, b1=b11 + a * b12, b2=b21 + a * b22,
                         c11=c11, c12=c12, c21=c21, c22=c22, z_GB=design.z_GB, U0=design.U0,
                         L=L, m=m, I_y=I_y, x_G=x_G, z_G=z_G, D_v=D_v, mZ=mZ, IM=IM,
                         mxZ=mxZ, mxM=mxM, Z_w=Z_w, Z_q=Z_q, M_w=M_w, M_q=M_q,
                         Z_delta=Z_ds + a * Z_db, M_delta=M_ds + a * M_db, W=W, x_GB=design.x_GB,
                         T_a=design.T_a)
+    if design.observer is None:
+        return model
+    from workbench.model.observer import design_observer
+    from workbench.model.plant import plant_parts
+
+    A0, A1, b = plant_parts(model)
+    U0 = design.U0
+    gain = design_observer(design.observer, A0 + U0 * A1, (U0**2 * b)[:, None], source=design.source_of("observer"))
+    return replace(model, observer=gain)

@@ -89,12 +89,16 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
         rad/s, with a servo: ``x`` then holds the plane angle last), of ``x``'s kind.
     """
     ng = len(K)
+    obs = p.observer
+    n_obs = 4 if obs is not None else 0
     theta, w, q, z = x[:4]
-    delta = k0 - (theta * K[0] + w * K[1] + q * K[2] + z * K[3])
+    servo = len(x) - n_obs > ng  # the plane angle is a state: the forces take it, not the command
+    n_p = ng + (1 if servo else 0)
+    fb = x[n_p:n_p + 4] if obs is not None else x[:4]  # the observer's estimates are fed back
+    delta = k0 - (fb[0] * K[0] + fb[1] * K[1] + fb[2] * K[2] + fb[3] * K[3])
     if ng == 5:  # the integral state's equation is part of the closed loop
         delta = delta - x[4] * K[4]
     d_sat = ops.tanh(delta * (1.0 / delta_sat)) * delta_sat
-    servo = len(x) > ng  # the plane angle is a state: the forces take it, not the command
     d_plane = x[ng] if servo else d_sat
     st, ct = ops.sin(theta), ops.cos(theta)
     Uq, Uw, U2 = q * U, w * U, U * U
@@ -108,6 +112,14 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
         out.append(z)
     if servo:
         out.append((d_sat - x[ng]) * (1.0 / p.T_a))
+    if obs is not None:  # x_hat' = (A0 - L C) x_hat + B0 delta + L y: linear, any kind of x
+        for i in range(4):
+            r = d_plane * obs.B0[i]
+            for j in range(4):
+                r = r + fb[j] * obs.F[i][j]
+            for j, k in enumerate(obs.measured):
+                r = r + x[k] * obs.L[i][j]
+            out.append(r)
     return out
 
 
@@ -169,14 +181,31 @@ class ClosedLoop:
         return self.model.T_a > 0
 
     @property
+    def observer(self) -> bool:
+        """The autopilot feeds back an observer's estimates (the last four states)."""
+        return self.model.observer is not None
+
+    @property
     def n(self) -> int:
         """Number of states: 4, or 5 with the integral of the depth error; one more
-        (the plane angle) with a servo."""
-        return len(self.K) + (1 if self.servo else 0)
+        (the plane angle) with a servo; four more (the estimates) with an observer."""
+        return len(self.K) + (1 if self.servo else 0) + (4 if self.observer else 0)
 
     @property
     def state_names(self) -> list[str]:
-        return ["theta", "w", "q", "z", "z_I"][:self.n_gains] + (["delta"] if self.servo else [])
+        from workbench.model.observer import ESTIMATE_NAMES
+
+        return (["theta", "w", "q", "z", "z_I"][:self.n_gains] + (["delta"] if self.servo else [])
+                + (list(ESTIMATE_NAMES) if self.observer else []))
+
+    def fed_back(self, x) -> np.ndarray:
+        """The states the gains act on, (n_gains, ...): the states themselves, or the
+        observer's estimates (and z_I)."""
+        x = np.asarray(x, dtype=float)
+        if not self.observer:
+            return x[:self.n_gains]
+        n_p = self.n_gains + (1 if self.servo else 0)
+        return np.concatenate([x[n_p:n_p + 4], x[4:self.n_gains]])
 
     def _rate_active(self, x) -> bool:
         """The servo's rate limit holds at state x (its commanded rate exceeds it)."""
@@ -231,16 +260,17 @@ class ClosedLoop:
         return np.array(out)
 
     def clip_rate(self, out: list) -> list:
-        """Clip the plane angle's rate (the last entry of a right-hand side ``out``, rad/s)
+        """Clip the plane angle's rate (entry ``n_gains`` of a right-hand side ``out``, rad/s)
         to the servo's rate limit, exactly, in place; unchanged without one."""
         if self.servo and self.rate_limit is not None:
-            out[-1] = min(max(out[-1], -self.rate_limit), self.rate_limit)
+            i = self.n_gains
+            out[i] = min(max(out[i], -self.rate_limit), self.rate_limit)
         return out
 
     def plane_command(self, x) -> np.ndarray:
         """The commanded plane angle delta_c (rad) after saturation, for states x (n, ...)."""
         x = np.asarray(x, dtype=float)
-        delta = self.k0 - np.tensordot(np.asarray(self.K), x[:self.n_gains], axes=(0, 0))
+        delta = self.k0 - np.tensordot(np.asarray(self.K), self.fed_back(x), axes=(0, 0))
         s = self.design.delta_sat
         return s * np.tanh(delta / s)
 
@@ -261,7 +291,7 @@ class ClosedLoop:
         out = smooth_rhs(jets, self.U, self.K, self.model, self.design.delta_sat, JetOps, self.k0)
         J = np.array([o.c[1] if isinstance(o, Jet) else np.zeros(n) for o in out])
         if self._rate_active(x):  # the clipped rate does not move with the state
-            J[-1] = 0.0
+            J[self.n_gains] = 0.0
         if self.drag:
             v = x[1] - self._x * x[2]
             g = 2 * self._kd * np.abs(v)  # d(kd v|v|)/dv
@@ -368,13 +398,14 @@ def taylor_tensors(p: ReducedModel, U, K, delta_sat: float):
     Returns
     -------
     J : (N, n, n);  B : (N, n, n, n);  C : (N, n, n, n, n)
-        (n + 1 with a servo, ``p.T_a > 0``: the plane angle last.)
+        (n + 1 with a servo, ``p.T_a > 0``: the plane angle after the plant's states;
+        four more with an observer, its estimates last.)
         ``f(x) = J x + B(x,x)/2 + C(x,x,x)/6 + ...`` for each of the N closed loops.
     """
     U = np.asarray(U, dtype=float)
     K = np.asarray(K, dtype=float)
     ng = K.shape[1]
-    ns = ng + (1 if p.T_a > 0 else 0)  # with a servo, the plane angle too
+    ns = ng + (1 if p.T_a > 0 else 0) + (4 if p.observer is not None else 0)  # the plane angle, the estimates
     pairs, triples, dirs = _directions(ns)
     N, nd = len(U), len(dirs)
     jets = [Jet.variable(np.zeros((N, nd)), np.broadcast_to(dirs[:, i], (N, nd))) for i in range(ns)]
@@ -421,7 +452,7 @@ def directional_derivatives(p: ReducedModel, U, K, delta_sat: float, V):
     V = np.asarray(V)
     zero = np.zeros(V.shape[:2], dtype=V.dtype)
     ng = K.shape[1]
-    ns = ng + (1 if p.T_a > 0 else 0)  # with a servo, the plane angle too
+    ns = ng + (1 if p.T_a > 0 else 0) + (4 if p.observer is not None else 0)  # the plane angle, the estimates
     jets = [Jet.variable(zero, V[..., i]) for i in range(ns)]
     out = smooth_rhs(jets, U[:, None], [K[:, i:i + 1] for i in range(ng)], p, delta_sat, JetOps)
     c = np.stack([o.c if isinstance(o, Jet) else Jet._lift(o, jets[0].c) for o in out], axis=-1)

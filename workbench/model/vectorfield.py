@@ -112,12 +112,30 @@ class DivePlaneField:
     def __post_init__(self):
         ng = int(np.asarray(self.K).shape[0])
         object.__setattr__(self, "n_gains", ng)
-        object.__setattr__(self, "n", ng + (1 if self.model.T_a > 0 else 0))
+        object.__setattr__(self, "n", ng + (1 if self.model.T_a > 0 else 0)
+                           + (4 if self.model.observer is not None else 0))
 
     @property
     def servo(self) -> bool:
         """The plane angle is a state (a servo lag)."""
-        return self.n > self.n_gains
+        return self.model.T_a > 0
+
+    @property
+    def _fb(self) -> list[int]:
+        """The places of the states the gains act on: (theta, w, q, z[, z_I]), or the
+        observer's estimates (after the plant's states) and z_I."""
+        ng = self.n_gains
+        if self.model.observer is None:
+            return list(range(ng))
+        n_p = ng + (1 if self.servo else 0)
+        return list(range(n_p, n_p + 4)) + list(range(4, ng))
+
+    def _observer_rows(self, X, d_plane):
+        """x_hat' = (A0 - L C) x_hat + B0 delta + L y (4, N) of the observer's rows."""
+        obs = self.model.observer
+        n_p = self.n_gains + (1 if self.servo else 0)
+        return (np.asarray(obs.F) @ X[n_p:n_p + 4] + np.outer(obs.B0, d_plane)
+                + np.asarray(obs.L) @ X[list(obs.measured)])
 
     def _rate(self, v):
         """(rate(v), d rate / dv) of the servo: v itself without a rate limit, else the
@@ -179,10 +197,11 @@ class DivePlaneField:
         if K is None and self.schedule is not None:
             K = self._gains(u, X.shape[1])
         ng = self.n_gains
+        xf = X[self._fb]
         if K is None:
-            delta = self.k0 - np.tensordot(self.K, X[:ng], axes=(0, 0))
+            delta = self.k0 - np.tensordot(self.K, xf, axes=(0, 0))
         else:  # one gain vector per state: K (n, N)
-            delta = self.k0 - np.einsum("in,in->n", K, X[:ng])
+            delta = self.k0 - np.einsum("in,in->n", K, xf)
         s = self.delta_sat
         tnh = np.tanh(delta / s)
         ds = s * tnh  # the saturated command; with a servo the planes stand at X[ng]
@@ -243,6 +262,8 @@ class DivePlaneField:
             rows.append(z)  # z_I' = z
         if self.servo:
             rows.append(self._rate((ds - X[self.n_gains]) / p.T_a)[0])
+        if self.model.observer is not None:
+            rows.extend(self._observer_rows(X, X[self.n_gains] if self.servo else ds))
         return np.stack(rows)
 
     def jac(self, X: np.ndarray, u: float) -> np.ndarray:
@@ -252,7 +273,7 @@ class DivePlaneField:
         N, n, ng = X.shape[1], self.n, self.n_gains
         Kx = self.K[None, :] if self.schedule is None else self._gains(u, N).T  # (1 or N, ng)
         dds = np.zeros((N, n))
-        dds[:, :ng] = -(1.0 - tnh * tnh)[:, None] * Kx  # d delta_c / dx
+        dds[:, self._fb] = -(1.0 - tnh * tnh)[:, None] * Kx  # d delta_c / dx
         if self.servo:  # the forces take the servo's angle; its rate, the command
             dpl = np.zeros((N, n))
             dpl[:, ng] = 1.0
@@ -282,6 +303,12 @@ class DivePlaneField:
         if self.servo:
             J[:, ng, :] = (drate / p.T_a)[:, None] * dds
             J[:, ng, ng] -= drate / p.T_a
+        obs = p.observer
+        if obs is not None:  # the observer's rows: constant, and the plane angle through B0
+            n_p = ng + (1 if self.servo else 0)
+            J[:, n_p:, n_p:] = np.asarray(obs.F)
+            J[:, n_p:, list(obs.measured)] += np.asarray(obs.L)
+            J[:, n_p:, :] += np.asarray(obs.B0)[None, :, None] * dpl[:, None, :]
         return J
 
     def dfdp(self, X: np.ndarray, u: float) -> np.ndarray:
@@ -295,7 +322,7 @@ class DivePlaneField:
         U0 = p.U0  # d/du = U0 d/dU
         dds = None
         if self.schedule is not None:  # the gains move with u: d delta_c/du = -(1 - tanh^2) dK/du . x
-            dds = -(1.0 - tnh * tnh) * np.einsum("in,in->n", self._slope(u, X.shape[1]), X[:ng])
+            dds = -(1.0 - tnh * tnh) * np.einsum("in,in->n", self._slope(u, X.shape[1]), X[self._fb])
             if not self.servo:
                 dZ = dZ + (U * p.Z_delta / U0) * U * dds
                 dM = dM + (U * p.M_delta / U0) * U * dds
@@ -309,6 +336,9 @@ class DivePlaneField:
             else:
                 _, drate = self._rate((ds - X[ng]) / p.T_a)
                 rows.append(drate * dds / (p.T_a * U0))
+        if p.observer is not None:  # the observer's model is fixed at U0: only the plane angle moves it
+            d_plane = np.zeros_like(q) if (self.servo or dds is None) else dds / U0
+            rows.extend(np.outer(p.observer.B0, d_plane))
         return U0 * np.stack(rows)
 
 
@@ -408,14 +438,19 @@ def _dfdK(b: DivePlaneField, X: np.ndarray, u: float, dK: np.ndarray) -> np.ndar
     p = b.model
     U = u * p.U0
     ng = b.n_gains
-    ds = b.delta_sat * np.tanh((b.k0 - np.tensordot(b.K, X[:ng], axes=(0, 0))) / b.delta_sat)
-    d = -(1.0 - (ds / b.delta_sat) ** 2) * np.tensordot(dK, X[:ng], axes=(0, 0))
+    xf = X[b._fb]
+    ds = b.delta_sat * np.tanh((b.k0 - np.tensordot(b.K, xf, axes=(0, 0))) / b.delta_sat)
+    d = -(1.0 - (ds / b.delta_sat) ** 2) * np.tensordot(dK, xf, axes=(0, 0))
     zero = np.zeros_like(d)
+    obs = p.observer
     if b.servo:  # the gains reach the planes through the servo's rate
         _, drate = b._rate((ds - X[ng]) / p.T_a)
-        return np.stack([zero] * ng + [drate * d / p.T_a])
+        return np.stack([zero] * ng + [drate * d / p.T_a] + ([zero] * 4 if obs is not None else []))
     wd, qd = p.solve_accelerations(U * U * p.Z_delta * d, U * U * p.M_delta * d)
-    return np.stack([zero, wd, qd, zero] + [zero] * (b.n - 4))
+    rows = [zero, wd, qd, zero] + [zero] * (ng - 4)
+    if obs is not None:  # the observer takes the plane angle through B0
+        rows += [bi * d for bi in obs.B0]
+    return np.stack(rows)
 
 
 def _family_row(design: Design, T: float) -> np.ndarray:

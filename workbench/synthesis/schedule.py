@@ -383,6 +383,11 @@ def design_schedule(design: Design, req: ScheduleRequirements | None = None, *, 
     lo, hi = req.envelope
     if not 0 < lo < 1.0 < hi:
         raise InputError("must hold U0: 0 < lo < 1 < hi (U/U0)", key="envelope", value=list(req.envelope))
+    if design.observer is not None:
+        raise InputError("a schedule is designed for state feedback; its proof does "
+                         "not cover an observer: remove [observer]",
+                         source=design.source_of("observer"), key="observer",
+                         value=design.observer.type)
     if design.servo:
         raise InputError("a schedule is designed for planes that follow the command at once; its proof does "
                          "not cover a plane servo: set actuator.time_constant = 0",

@@ -280,6 +280,11 @@ def optimize(design: Design, constraints: Constraints | None = None, *, tol: flo
         The constraints are infeasible even for the smallest interval around U0, or
         the solver fails there.
     """
+    if design.observer is not None:
+        raise InputError("workbench optimize searches state-feedback gains; its "
+                         "certificates do not cover an observer: remove [observer]",
+                         source=design.source_of("observer"), key="observer",
+                         value=design.observer.type)
     if design.servo:
         raise InputError("workbench optimize searches gains for planes that follow the command at once; its "
                          "certificates do not cover a plane servo: set actuator.time_constant = 0",

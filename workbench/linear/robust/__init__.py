@@ -473,6 +473,11 @@ def robust_interval(design: Design, *, coefficients=None, scale: float = 1.0, u_
     box = tuple((k, float(a), float(b)) for k, a, b in zip(names, box_lo, box_hi, strict=True))
     if not (np.isfinite(decay) and decay >= 0):
         raise InputError("must be a finite number >= 0 (1/s)", key="decay", value=decay)
+    if design.observer is not None:
+        raise InputError(f"is beyond the robustness proof: its bound expands det(s E - N) over every permutation "
+                         f"of the loop's {design.n_states} states (8 or more with an observer; minutes per cell); "
+                         f"remove [observer] to prove the state-feedback loop", source=design.source_of("observer"),
+                         key="observer", value=design.observer.type)
     pcs = pencil_pieces(lp, names, decay=decay, decay_per_u=decay_per_u)
 
     def interval_of(mu):  # a vehicle's interval: exact crossings, or the shifted eigenvalues with a decay

@@ -26,7 +26,8 @@ class Pencil:
     Attributes
     ----------
     n : int
-        States (4, or 5 with integral action; one more, the plane angle, with a servo).
+        States (4, or 5 with integral action; one more, the plane angle, with a servo;
+        four more, the estimates, with an observer).
     names : tuple of str
         The multipliers' band names, in the order of the variables after u.
     E, N : dict
@@ -103,24 +104,49 @@ def pencil(design: Design, names, K, *, K1=None, decay: float = 0.0, decay_per_u
         E[(4, 4)] = [(0, -1, 1.0)]
         N[(4, 3)] = [(0, -1, 1.0)]
     T_a = design.T_a
-    if T_a > 0:  # the servo: the planes stand at the state delta (last), T_a delta' = -delta - K x
+    n_p = n + (1 if T_a > 0 else 0)
+    obs = None
+    if design.observer is not None:  # designed on the nominal plant at U0: constant rows
+        from workbench.model.dynamics import reduced_model
+
+        obs = reduced_model(design).observer
+        if np.any(K1 != 0.0):
+            raise ValueError("an observer loop takes fixed gains")
+    # the states the gains act on: x itself, or the observer's estimates (after the plant's) and z_I
+    fb = list(range(n)) if obs is None else list(range(n_p, n_p + 4)) + list(range(4, n))
+    if T_a > 0:  # the servo: the planes stand at the state delta, T_a delta' = -delta - K x
         d = n
         N[(1, d)] = times(Z_d, U0**2, 2)
         N[(2, d)] = times(M_d, U0**2, 2)
         E[(d, d)] = [(0, -1, float(T_a))]
         N[(d, d)] = [(0, -1, -1.0)]
         for j in range(n):
-            N[(d, j)] = [(p, -1, -float(k)) for p, k in ((0, K[j]), (1, K1[j])) if k != 0.0]
+            N[(d, fb[j])] = [(p, -1, -float(k)) for p, k in ((0, K[j]), (1, K1[j])) if k != 0.0]
     else:
         for j in range(n):  # the planes: - (Z_delta, M_delta) U^2 (K_j + u K1_j) in column j
             for power, k in ((2, K[j]), (3, K1[j])):
                 if k != 0.0:
-                    N[(1, j)] = N.get((1, j), []) + times(Z_d, -k * U0**2, power)
-                    N[(2, j)] = N.get((2, j), []) + times(M_d, -k * U0**2, power)
+                    N[(1, fb[j])] = N.get((1, fb[j]), []) + times(Z_d, -k * U0**2, power)
+                    N[(2, fb[j])] = N.get((2, fb[j]), []) + times(M_d, -k * U0**2, power)
+    if obs is not None:  # x_hat' = (A0 - L C) x_hat + B0 delta + L y
+        for i in range(4):
+            r = n_p + i
+            E[(r, r)] = [(0, -1, 1.0)]
+            for j in range(4):
+                if obs.F[i][j] != 0.0:
+                    N[(r, n_p + j)] = [(0, -1, obs.F[i][j])]
+            for j, k in enumerate(obs.measured):
+                N[(r, k)] = N.get((r, k), []) + [(0, -1, obs.L[i][j])]
+            if obs.B0[i] != 0.0:
+                if T_a > 0:
+                    N[(r, n)] = N.get((r, n), []) + [(0, -1, obs.B0[i])]
+                else:
+                    for j in range(n):
+                        N[(r, fb[j])] = N.get((r, fb[j]), []) + [(0, -1, -obs.B0[i] * float(K[j]))]
     if decay:
         for key, terms in E.items():
             N[key] = N.get(key, []) + times(terms, float(decay), 1 if decay_per_u else 0)
-    return Pencil(n=n + (1 if T_a > 0 else 0), names=names, E=E, N=N)
+    return Pencil(n=n_p + (4 if obs is not None else 0), names=names, E=E, N=N)
 
 
 def _entry(terms, upow: list, mu: list):

@@ -26,7 +26,8 @@ class ReportData:
     cs: object = None
     nfs: tuple = ()
     gains: tuple = ()  # the first design's gains (design_gains) and closed-loop poles at U0
-    poles: tuple = ()
+    poles: tuple = ()  # as designed (all states fed back, planes at once)
+    loop_poles: tuple = ()  # the loop's own at U0 when a servo or an observer adds states (else ())
     speed: object = None
     loop_margins: object = None  # the first design's loop margins at the plane input (linear.loop_margins)
     tc: object = None
@@ -246,6 +247,10 @@ def _start(designs, quick: bool, ex, folds: bool = False) -> ReportData:
     lp = Loop.of(d)  # the model and the gains, built once for the quick analyses
     data.cs, data.nfs = with_normal_forms(find_crossings(lp))
     data.gains, data.poles = lp.K, tuple(lp.nominal_poles())
+    if d.n_states > d.n_gains:  # a servo or an observer: the loop's poles are not the design's
+        from workbench.linear.eigen import closed_loop_eigenvalues
+
+        data.loop_poles = tuple(closed_loop_eigenvalues(lp, 1.0))
     data.speed = speed_margins(d, data.cs)
     # longest first, so that the two workers finish together; the map is computed here
     # meanwhile, and the histories (which need it) go last

@@ -126,23 +126,31 @@ def _design_tables(fig, data: ReportData) -> None:
     if d.servo:
         rate = "no rate limit" if d.rate_limit is None else f"<= {np.degrees(d.rate_limit):g} deg/s"
         drows.append(["plane servo", f"lag {d.T_a:g} s, {rate}"])
+    if d.observer is not None:
+        o = d.observer
+        how = ("poles " + ", ".join(f"{p:g}" for p in o.poles) + " 1/s") if o.type == "luenberger" else "Kalman"
+        drows.append(["observer", f"{o.type}: {', '.join(o.measured)}; {how}"])
     _table(fig, [0.04, 0.25, 0.25, 0.26], ["design", "value"], drows, col_widths=[0.45, 0.55], fontsize=7.5,
            title=f"Design {d.name}")
     units = ("rad/rad", "rad per m/s", "rad per rad/s", "rad/m", "rad per m s")
     grows = [[f"K_{n}", f"{k:.6g}", u] for n, k, u in zip(("theta", "w", "q", "z", "z_I"), K, units, strict=False)]
-    ptxt = [eigenvalue_text(p) for p in poles if complex(p).imag >= 0]
-    if len(set(ptxt)) == 1 and len(poles) > 1:
-        grows.append(["poles at U0", f"{ptxt[0]} ({len(poles)}-fold)", "1/s"])
-    else:
-        grows.append(["poles at U0", ", ".join(ptxt[:2]), "1/s"])
-        if len(ptxt) > 2:
-            grows.append(["", ", ".join(ptxt[2:]), "1/s"])
+    extra = bool(data.loop_poles)  # a servo or an observer: the design's poles are not the loop's
+    for label, pp in (("design poles" if extra else "poles at U0", poles), ("loop poles at U0", data.loop_poles)):
+        ptxt = [eigenvalue_text(p) for p in pp if complex(p).imag >= 0]
+        if not ptxt:
+            continue
+        if len(set(ptxt)) == 1 and len(pp) > 1:
+            grows.append([label, f"{ptxt[0]} ({len(pp)}-fold)", "1/s"])
+            continue
+        per = 2 if not extra else 3
+        for i in range(0, len(ptxt), per):
+            grows.append([label if i == 0 else "", ", ".join(ptxt[i:i + per]), "1/s"])
     _table(fig, [0.31, 0.25, 0.31, 0.26], ["gain", "value", "unit"], grows,
            col_widths=[0.3, 0.45, 0.25], fontsize=7.5, title="Gains, delta = -K x: " + _controller_text(d))
 
     crows = [[f"{c.u_ratio:.5f}", _speed(c.u_ratio, d.U0), c.kind, f"{c.omega:.4f}", _fmt(c.l1, ".3g"),
               _fmt(c.d2, ".3g"), c.criticality or "-"] for c in data.cs.crossings]
-    _table(fig, [0.04, 0.03, 0.58, 0.03 * (len(crows) + 1) + 0.02],
+    _table(fig, [0.04, 0.03, 0.58, min(0.03 * (len(crows) + 1) + 0.02, 0.18)],  # its title clear of the tables above
            ["U/U0", "speed", "kind", "omega (rad/s)", "l1", "d2", "criticality"], crows,
            col_widths=[0.1, 0.24, 0.12, 0.13, 0.11, 0.11, 0.19], fontsize=7.5,
            title="Crossings of the imaginary axis at the design T_C'")
