@@ -357,6 +357,12 @@ def numbers() -> dict[str, str]:
     n["rate_bound"] = f"{RATE_WIDTH * math.log(2) / 2:.4f} R"
     n["servo_df"] = f"period {df.period:.1f} s, plane command {math.degrees(df.command_amplitude):.2f} deg"
 
+    ob = wb.load_design(ROOT / "designs" / "suboff-observer.toml")
+    lo_ob, hi_ob = wb.find_crossings(ob).stable_interval()
+    n["obs_iv"] = f"{lo_ob:.4f} < U/U0 < {hi_ob:.4f}"
+    n["obs_dm_u0"] = f"{loop_margins(ob).at_U0('disk'):.3f}"
+    n["servo_dm_u0"] = f"{loop_margins(sv).at_U0('disk'):.3f}"
+
     dl = _drag_laws()
     r = dl["ratio_drag"]
     n["drag_match"] = f"{100 * min(abs(x - 1) for x in r):.0f}-{100 * max(abs(x - 1) for x in r):.0f} %"
