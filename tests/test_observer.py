@@ -409,3 +409,25 @@ def test_observer_design_round_trips_and_writes_its_json(tmp_path):
     assert j["design"]["observer"] == {"type": "luenberger", "measured": ["theta", "q", "z"],
                                        "poles": [-1.0, -1.2, -1.4, -1.6], "process_noise": None,
                                        "measurement_noise": None}
+
+
+def test_simulated_cycle_of_the_observer_loop_matches_the_continued_cycle():
+    """Above the upper (supercritical) Hopf point the observer loop has a stable cycle: the
+    continuation (nine states, the estimates scaled as their states) and a simulation
+    started on it agree at U/U0 1.10 (measured: 3e-9 in period, 8e-6 in pitch amplitude)."""
+    from workbench.bifurcation.cycles import cycle_branches
+    from workbench.numerics.continuation import ContinuationSettings
+    from workbench.timedomain.simulate import simulate
+
+    d = load_design(SHIPPED)
+    cb = cycle_branches(d, hopf_filter=lambda c: abs(c.u_ratio - 1.087) < 1e-3,
+                        settings=ContinuationSettings(max_steps=60), max_amplitude_deg=20)
+    p, = cb.branches[0].at(1.10)
+    assert p.stable and p.multipliers_accurate and len(p.x0) == 9
+    r = simulate(d, 1.10, x0=np.array(p.x0), duration=2000, sample_dt=0.05)
+    assert r.outcome == "limit_cycle"
+    th = r.x[0] - np.mean(r.x[0][r.t > 1000])  # the period from the up-crossings after 1000 s
+    k = np.nonzero((th[:-1] < 0) & (th[1:] >= 0) & (r.t[:-1] > 1000))[0]
+    t_up = r.t[k] - th[k] * (r.t[k + 1] - r.t[k]) / (th[k + 1] - th[k])
+    assert np.mean(np.diff(t_up)) == pytest.approx(p.period, rel=1e-6)
+    assert r.amplitude["theta_deg"] == pytest.approx(p.amplitude["theta_deg"], rel=1e-4)

@@ -223,10 +223,11 @@ def _point(orbit: Orbit, mu, stable: bool, accurate: bool = True, *, u_ratio=Non
 def _state_scale(design, omega: float, n: int) -> np.ndarray:
     """Typical swings of the states on a cycle of frequency omega (rad/s): theta
     (rad), w (m/s), q (rad/s), z (m), with integral action z_I (m s), and with a
-    servo the plane angle (rad)."""
+    servo the plane angle (rad), and with an observer its estimates (each as its state)."""
     sc = [0.15, 0.1 * design.U0, 0.15 * omega, 10 * design.U0 / omega, 10 * design.U0 / omega**2]
     ng = design.n_gains if n > design.n_gains else n
-    return np.array(sc[:ng] + [0.05] * (n - ng))
+    est = sc[:4] if getattr(design, "observer", None) is not None and n >= ng + 4 else []
+    return np.array(sc[:ng] + [0.05] * (n - ng - len(est)) + est)
 
 
 @checked(design=design_or_loop, T_C=optional(T_C_PRIME), drag=flag,

@@ -212,7 +212,8 @@ MAX_INCIDENCE = 1.0
 
 
 @checked(design=design_or_loop, u_ratio=U_RATIO, T_C=optional(T_C_PRIME), K=optional(gains()),
-         x0=optional(finite_array((4, 5))), disturbance_w=real(), duration=real(0.0, lo_open=True, unit='s'), drag=flag,
+         x0=optional(finite_array(tuple(range(4, 11)))), disturbance_w=real(),
+         duration=real(0.0, lo_open=True, unit='s'), drag=flag,
          depth_limit=real(0.0, lo_open=True, unit='m'), rtol=real(1e-13, 1e-3), max_extend=real(1.0, 100.0),
          sample_dt=optional(real(1e-3, 100.0, unit='s')), shorten=flag)
 def simulate(design: Design | Loop, u_ratio: float, *, T_C: float | None = None, K=None,
@@ -233,7 +234,7 @@ def simulate(design: Design | Loop, u_ratio: float, *, T_C: float | None = None,
         T_C' of the design's controller family instead of its own gains.
     K : array_like, optional
         Explicit gains (SI, delta = -K x).
-    x0 : array_like (4,) or (5,), optional
+    x0 : array_like (4,) to (10,), optional
         Initial state theta (rad), w (m/s), q (rad/s), z (m) (and z_I (m s), the
         integral of the depth error, with integral action); default a heave-velocity
         disturbance ``disturbance_w``.  With a servo the plane angle (rad) follows (0
