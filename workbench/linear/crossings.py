@@ -235,7 +235,11 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
     The expanded coefficients of H = c1 c2 c3 - c1^2 - c0 c3^2 cancel badly where all
     poles meet (near U0 for a slow controller), which moves its roots by up to 1e-9;
     evaluated from the c_i, H keeps its sign right to about 1e-13 there.  A root whose
-    bracket shows no sign change of the direct H is kept as it was.
+    bracket shows no sign change of the direct H is kept as it was, except for a loop of
+    degree 7 or more (an observer), where it is dropped (NaN): where its poles cluster
+    near U0, H's expanded coefficients (u-degree ~50) can put a root 1e-3 from any
+    crossing, and a crossing not confirmed by the direct H is not reported (the stable
+    interval then refuses, as its ends must be labelled crossings).
     """
     if len(u) == 0:
         return u
@@ -246,7 +250,7 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
         # a loop with an observer: H's expanded coefficients (u-degree ~50) can move a root
         # by 1e-5 where poles cluster near U0, so wider brackets are tried where the first
         # shows no sign change of the direct H
-        for grow in (1e2, 1e4, 1e5):
+        for grow in (1e1, 1e2, 1e3):
             if ok.all():
                 break
             wa, wb = u - grow * h, u + grow * h
@@ -270,6 +274,8 @@ def _polish_hopf(ch: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
         a, b = refine_sign_change(lambda m: _direct_h(c_ok, m), a[ok], b[ok], fa[ok], fb[ok], scalar=scalar,
                                   steps=60)
         out[ok] = 0.5 * (a + b)
+    if ch.shape[1] - 1 >= 7:
+        out[~ok] = np.nan
     return out
 
 
@@ -297,6 +303,8 @@ def crossings_batch(c: np.ndarray, lo: float, hi: float) -> _Batch:
     rows_h, u_h = sign_change_roots(H, lo, hi)
     ch = c[rows_h]
     u_h = _polish_hopf(ch, u_h, 2e-8 * (hi - lo))
+    confirmed = np.isfinite(u_h)  # all, below degree 7
+    rows_h, u_h, ch = rows_h[confirmed], u_h[confirmed], ch[confirmed]
     w2 = hopf_omega2(np.stack([peval(ch[:, i, :], u_h) for i in range(n)]))
     # H = 0 with omega^2 <= 0: roots +-a, not a crossing; nor where omega^2 is not finite
     # (NaN where Im p(i w) = 0 has no real root omega^2)

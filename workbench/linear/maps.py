@@ -64,6 +64,9 @@ class BifurcationMap:
     regions: RegionGrid | None = None
     codim2: tuple = ()  # codimension-2 points (bifurcation/codim2.py): GH, BT, ZH, HH
     strips: RegionStrips | None = None  # regions with exact edges in U/U0 (for drawing)
+    #: with an observer: region I's share of the window, and the same design's with all
+    #: states fed back (the same gains, servo and window): what the observer costs
+    observer_cost: dict | None = None
 
     def region_I_fraction(self) -> float:
         """The fraction of the map window in region I (every eigenvalue stable): the
@@ -96,6 +99,8 @@ class BifurcationMap:
              "codim2": [p.to_dict() for p in self.codim2]}
         if regions and self.regions is not None:
             d["regions"] = self.regions.to_dict()
+        if self.observer_cost is not None:
+            d["observer_cost"] = dict(self.observer_cost)
         return d
 
     def text(self) -> str:
@@ -107,6 +112,10 @@ class BifurcationMap:
                          f"T_C' {np.min(b.T_C):.4g}-{np.max(b.T_C):.4g}, {len(b.T_C)} points")
         for p in self.codim2:
             lines.append("  " + p.details())
+        if self.observer_cost is not None:
+            c = self.observer_cost
+            lines.append(f"  observer: region I is {100 * c['region_I_fraction']:.1f} % of the window; with all states "
+                         f"fed back (the same gains) {100 * c['state_feedback_region_I_fraction']:.1f} %")
         return "\n".join(lines)
 
     def plot(self, ax=None, **kwargs):
@@ -174,10 +183,17 @@ def linear_map(design: Design, *, levels: int | None = None,
     if regions:
         nt, nu = REGION_GRID if regions is True else regions
         grid = region_grid(design, np.linspace(ulo, uhi, nu), np.linspace(tlo, thi, nt))
+    strip = region_strips(design, T, (ulo, uhi), batch=b, halvings=strip_halvings) if strips else None
+    cost = None
+    if design.observer is not None:  # what the observer costs: region I with and without it
+        from dataclasses import replace
+
+        own = strip if strip is not None else region_strips(design, T, (ulo, uhi), batch=b)
+        sf = replace(design, observer=None)
+        cost = {"region_I_fraction": float(own.area_fraction(0)),
+                "state_feedback_region_I_fraction": float(region_strips(sf, T, (ulo, uhi)).area_fraction(0))}
     return BifurcationMap(design=design, T_C_levels=_frozen(T), u_ratio_range=(ulo, uhi),
-                          boundaries=bounds, regions=grid,
-                          strips=region_strips(design, T, (ulo, uhi), batch=b, halvings=strip_halvings)
-                          if strips else None)
+                          boundaries=bounds, regions=grid, strips=strip, observer_cost=cost)
 
 
 def _curves(T: np.ndarray, b, crossings_at, coeffs_at, window: tuple[float, float]) -> tuple[Boundary, ...]:

@@ -46,17 +46,9 @@ plane_scale    --      multiplier on every control-surface coefficient (Section 
 [actuator]      deg/s  the servo's rate limit |delta'| <= R (default: none); needs a
   rate_limit_deg_s     lag; > 0 and <= 1000.  Inactive at the equilibrium: it moves no
                        linear boundary, only the cycles and the simulations
-[observer]      --     feed back a full-order observer's estimates instead of the
-  type                 states: "luenberger" (``poles``) or "kalman" (``process_noise``,
-                       ``measurement_noise``); designed on the plant at U0.  Adds four
-                       states (the estimates); see :mod:`workbench.model.observer`
-[observer]      --     the measured states (default ["theta", "q", "z"]); they must
-  measured             observe the plant at U0
-[observer]      1/s    luenberger: the four observer poles, real, -1000..<0, none
-  poles                repeated more often than states are measured
-[observer]      SI     kalman: process noise intensities on theta, w, q, z (>= 0) and
-  process_noise,       measurement noise intensities, one per measured state (> 0)
-  measurement_noise
+[observer]      --     a full-order observer on the ``measured`` states (theta, q, z), fed
+  type, ...            back instead of the states: "luenberger" (``poles``, 1/s) or
+                       "kalman" (noise intensities); :mod:`workbench.model.observer`
 =============  ======  ==========================================================
 
 Every value is validated: unknown keys, wrong types and out-of-range values raise
@@ -77,8 +69,9 @@ from workbench.model import controllers
 from workbench.model.actuator import KEYS as _ACTUATOR_KEYS
 from workbench.model.actuator import RATE_LIMIT_MAX_DEG_S, T_A_MAX, T_A_MIN, Actuator
 from workbench.model.controllers import PROVENANCE_KEYS, LQRWeights  # noqa: F401  (re-exported: their old home)
+from workbench.model.observer import KEY_ROWS as OBSERVER_KEY_ROWS
 from workbench.model.observer import KEYS as _OBSERVER_KEYS
-from workbench.model.observer import POLE_MAX, Observer
+from workbench.model.observer import Observer, checked_with_design
 from workbench.model.vehicles import Vehicle, load_vehicle
 from workbench.model.vehicles._toml import as_float, as_str, check_keys, read_toml
 
@@ -87,9 +80,8 @@ __all__ = ["Design", "LQRWeights", "load_design", "default_design", "parse_overr
            "CONTROLLER_TYPES"]
 
 DEFAULT_NAME = "suboff-baseline"
-_TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_GB",
-             "delta_sat", "C_D", "plane_scale", "map", "controller", "report", "actuator",
-             "observer"}
+_TOP_KEYS = {"name", "description", "vehicle", "U0", "z_GB", "alpha", "T_C", "x_GB", "delta_sat", "C_D", "plane_scale",
+             "map", "controller", "report", "actuator", "observer"}
 _REQUIRED = ("vehicle", "U0", "z_GB", "T_C")
 _MAP_KEYS = {"u_ratio", "T_C", "levels"}
 _CONTROLLER_KEYS = controllers.KEYS
@@ -164,16 +156,7 @@ def key_table() -> tuple[tuple[str, str, str, str, str], ...]:
                                    "plane servo lag T_a: delta' = (delta_c - delta) / T_a (adds a state)"),
         "actuator.rate_limit_deg_s": ("deg/s", "none", f"> 0 and <= {RATE_LIMIT_MAX_DEG_S:g}, with a lag",
                                       "plane servo rate limit |delta'| <= R (simulation and cycles only)"),
-        "observer.type": ("--", "none (all states fed back)", "luenberger, kalman",
-                          "feed back a state observer's estimates (adds four states)"),
-        "observer.measured": ("--", "[theta, q, z]", "distinct states from theta, w, q, z",
-                              "the states the observer measures"),
-        "observer.poles": ("1/s", "required (luenberger)", f"4 real poles from -{POLE_MAX:g} to < 0",
-                           "the observer's poles at U0"),
-        "observer.process_noise": ("SI^2/s", "required (kalman)", "4 intensities >= 0 (theta, w, q, z)",
-                                   "Kalman filter: process noise on each state's equation"),
-        "observer.measurement_noise": ("SI^2 s", "required (kalman)", "> 0, one per measured state",
-                                       "Kalman filter: measurement noise intensities"),
+        **OBSERVER_KEY_ROWS,
     }
     return tuple((k, *rows[k]) for k in DESIGN_KEYS)
 
@@ -316,18 +299,9 @@ class Design:
         ``design.with_(z_GB=0.12, alpha=0.5)``; keys are those of a design file.
         """
         raw = self.to_dict()
-        raw.pop("source")
-        raw.pop("K")
-        raw.pop("controller")
-        raw.pop("actuator")
-        raw.pop("observer")
-        ctl = self.controller.table()
-        if ctl:
-            raw["controller"] = ctl
-        if self.actuator.table():
-            raw["actuator"] = self.actuator.table()
-        if self.observer is not None:
-            raw["observer"] = self.observer.table()
+        for k in ("source", "K", "controller", "actuator", "observer"):
+            raw.pop(k)
+        raw.update(self._tables())
         if not raw["report"]["studies"]:
             raw.pop("report")
         raw["vehicle"] = self.vehicle_spec
@@ -335,6 +309,12 @@ class Design:
         keep = None if "vehicle" in changes else self.vehicle
         return _build(raw, source=self.source, overridden=set(changes), base=Path.cwd(), overrides_by="Design.with_",
                       vehicle=keep)
+
+    def _tables(self) -> dict:
+        """The design file's [controller], [actuator] and [observer] tables that are not empty."""
+        t = {"controller": self.controller.table(), "actuator": self.actuator.table(),
+             "observer": None if self.observer is None else self.observer.table()}
+        return {k: v for k, v in t.items() if v}
 
     def to_toml(self, header: str = "", *, path: str | Path | None = None) -> str:
         """The design as a design file that :func:`load_design` reads back to an equal
@@ -364,15 +344,11 @@ class Design:
             "T_C": self.T_C, "x_GB": self.x_GB, "delta_sat": self.delta_sat, "C_D": self.C_D,
             "plane_scale": self.plane_scale,
         }
-        ctl = self.controller.table()
-        if ctl:
-            raw["controller"] = ctl
+        tables = self._tables()
+        raw.update({k: v for k, v in tables.items() if k == "controller"})
         if self.report_studies:
             raw["report"] = {"studies": list(self.report_studies)}
-        if self.actuator.table():
-            raw["actuator"] = self.actuator.table()
-        if self.observer is not None:
-            raw["observer"] = self.observer.table()
+        raw.update({k: v for k, v in tables.items() if k != "controller"})
         raw["map"] = {"u_ratio": list(self.u_ratio_range), "T_C": list(self.T_C_range), "levels": self.levels}
         lines = [f"# {h}" if h else "#" for h in header.splitlines()] if header else []
         if self.K is not None:
@@ -600,15 +576,7 @@ def _build(raw: dict, *, source: str, overridden: set[str], base: Path | None,
                   alpha=alpha, x_GB=x_GB, delta_sat=delta_sat, C_D=C_D, plane_scale=plane_scale,
                   u_ratio_range=u_rng, T_C_range=tc_rng, levels=levels, description=desc,
                   source=source, overridden=frozenset(overridden))
-    if observer is not None and design.gain_schedule is not None:
-        raise InputError("does not take a gain schedule: the observer loop is analysed with fixed gains (use one "
-                         "knot, or remove [observer])", source=src("observer.type"), key="observer.type",
-                         value=observer.type)
-    if observer is not None and x_GB == 0.0:  # the observer is designed on the plant at U0: now, not later
-        from workbench.model.dynamics import reduced_model
-
-        reduced_model(design)
-    return design
+    return design if observer is None else checked_with_design(design, src)
 
 
 def _toml_value(v) -> str:

@@ -34,8 +34,8 @@ import numpy as np
 from workbench.errors import InputError
 from workbench.model.vehicles._toml import as_float, as_str, check_keys
 
-__all__ = ["Observer", "ObserverGain", "KEYS", "TYPES", "STATES", "design_observer", "controller_blocks",
-           "POLE_MAX", "ESTIMATE_NAMES"]
+__all__ = ["Observer", "ObserverGain", "KEYS", "KEY_ROWS", "checked_with_design", "TYPES", "STATES",
+           "design_observer", "controller_blocks", "POLE_MAX", "ESTIMATE_NAMES"]
 
 KEYS = ("type", "measured", "poles", "process_noise", "measurement_noise")
 TYPES = ("luenberger", "kalman")
@@ -46,6 +46,54 @@ DEFAULT_MEASURED = ("theta", "q", "z")
 ESTIMATE_NAMES = ("theta_hat", "w_hat", "q_hat", "z_hat")
 #: the fastest observer pole taken (1/s): beyond it the observer is a differentiator, not a model
 POLE_MAX = 1000.0
+
+
+#: the rows of ``workbench keys`` for the ``[observer]`` table: unit, default, allowed, meaning
+KEY_ROWS = {
+    "observer.type": ("--", "none (all states fed back)", "luenberger, kalman",
+                      "feed back a state observer's estimates (adds four states)"),
+    "observer.measured": ("--", "[theta, q, z]", "distinct states from theta, w, q, z",
+                          "the states the observer measures"),
+    "observer.poles": ("1/s", "required (luenberger)", f"4 real poles from -{POLE_MAX:g} to < 0",
+                       "the observer's poles at U0"),
+    "observer.process_noise": ("SI^2/s", "required (kalman)", "4 intensities >= 0 (theta, w, q, z)",
+                               "Kalman filter: process noise on each state's equation"),
+    "observer.measurement_noise": ("SI^2 s", "required (kalman)", "> 0, one per measured state",
+                                   "Kalman filter: measurement noise intensities"),
+}
+
+
+def checked_with_design(design, src):
+    """The checks an observer needs the whole design for: no gain schedule, and (level
+    flight) observable measurements and a stable observer, by designing it now rather
+    than at the first analysis.
+
+    Parameters
+    ----------
+    design : Design
+        The design, built.
+    src : callable
+        key -> where its value came from (the file or ``--set``).
+
+    Returns
+    -------
+    Design
+        The design, checked.
+
+    Raises
+    ------
+    InputError
+        A gain schedule, or anything :func:`design_observer` refuses.
+    """
+    if design.gain_schedule is not None:
+        raise InputError("does not take a gain schedule: the observer loop is analysed with fixed gains (use one "
+                         "knot, or remove [observer])", source=src("observer.type"), key="observer.type",
+                         value=design.observer.type)
+    if design.x_GB == 0.0:
+        from workbench.model.dynamics import reduced_model
+
+        reduced_model(design)
+    return design
 
 
 @dataclass(frozen=True)

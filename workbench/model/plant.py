@@ -224,14 +224,39 @@ def plane_row(model: ReducedModel, K) -> np.ndarray:
 
 
 def observer_model(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
-    """The observer's model of the plant: A(U0) (4, 4) and B(U0) (4, 1), where it was designed."""
+    """The observer's model of the plant, where it was designed.
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant.
+
+    Returns
+    -------
+    A0 : numpy.ndarray, shape (4, 4)
+        A(U0) (1/s).
+    B0 : numpy.ndarray, shape (4, 1)
+        B(U0) (per rad).
+    """
     A0, A1, b = plant_parts(model)
     return A0 + model.U0 * A1, (model.U0**2 * b)[:, None]
 
 
 def observer_inputs(model: ReducedModel, n_gains: int) -> list[int]:
     """The places, among the plant's states (x, [z_I], [delta]), of the autopilot's
-    inputs with an observer: the measured states, z_I (integral action), delta (a servo)."""
+    inputs with an observer: the measured states, z_I (integral action), delta (a servo).
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant, with an observer.
+    n_gains : int
+        The gains: 4, or 5 with integral action.
+
+    Returns
+    -------
+    list of int
+    """
     idx = list(model.observer.measured)
     if n_gains == 5:
         idx.append(4)

@@ -267,6 +267,8 @@ def hurwitz_poly(c: np.ndarray, k: int) -> np.ndarray:
         Delta_k's coefficients in u, ascending along the last axis.
     """
     n = c.shape[-2] - 1
+    if n >= 7:
+        return _hurwitz_poly_shared(c, k)
     out = None
     for coef, exps in hurwitz_monomials(n, k):
         t = np.full(c.shape[:-2] + (1,), float(coef))
@@ -280,6 +282,37 @@ def hurwitz_poly(c: np.ndarray, k: int) -> np.ndarray:
             pad = [(0, 0)] * (out.ndim - 1)
             out = np.pad(out, pad + [(0, m - out.shape[-1])]) + np.pad(t, pad + [(0, m - t.shape[-1])])
     return out
+
+
+def _hurwitz_poly_shared(c: np.ndarray, k: int) -> np.ndarray:
+    """:func:`hurwitz_poly` for the loops of degree 7 and more (hundreds of monomials):
+    each power c_i^p formed once and each product of powers built on the longest
+    product already formed (the monomials share most of their factors)."""
+    n = c.shape[-2] - 1
+    powers: dict = {}
+
+    def power(i: int, p: int) -> np.ndarray:
+        if (i, p) not in powers:
+            powers[(i, p)] = c[..., i, :] if p == 1 else pmul(power(i, p - 1), c[..., i, :])
+        return powers[(i, p)]
+
+    products: dict = {(): None}
+    total = None
+    for coef, exps in hurwitz_monomials(n, k):
+        key = tuple((i, p) for i, p in enumerate(exps) if p)
+        for m in range(1, len(key) + 1):
+            if key[:m] not in products:
+                prev = products[key[:m - 1]]
+                f = power(*key[m - 1])
+                products[key[:m]] = f if prev is None else pmul(prev, f)
+        t = products[key] * float(coef) if key else np.full(c.shape[:-2] + (1,), float(coef))
+        if total is None:
+            total = t
+        else:
+            w = max(total.shape[-1], t.shape[-1])
+            pad = [(0, 0)] * (total.ndim - 1)
+            total = np.pad(total, pad + [(0, w - total.shape[-1])]) + np.pad(t, pad + [(0, w - t.shape[-1])])
+    return total
 
 
 def hopf_omega2(cv: np.ndarray) -> np.ndarray:
