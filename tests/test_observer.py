@@ -457,3 +457,19 @@ def test_the_map_of_an_observer_design_says_what_the_observer_costs():
     assert 0 < c["region_I_fraction"] < c["state_feedback_region_I_fraction"]
     assert "observer: region I is" in m.text() and m.to_dict()["observer_cost"] == c
     assert "observer_cost" not in linear_map(default_design(), levels=10).to_dict()
+
+
+@pytest.mark.parametrize("sets", [[], ['controller.type="integral"']])
+def test_the_describing_functions_linear_part_is_the_observer_loop(sets):
+    """With the rate limit inactive the describing function is the servo's lag, so at
+    every Hopf crossing of the observer loop 1 + G(i w) / (1 + i w T_a) = 0: the loop it
+    balances is the compensator's, not the state feedback's."""
+    from workbench.bifurcation.describing import _G
+
+    d = load_design(SHIPPED, sets)
+    lp = Loop.of(d)
+    hopf = [c for c in find_crossings(d).crossings if c.kind == "hopf"]
+    assert len(hopf) >= 2
+    for c in hopf:
+        g = _G(lp, c.u_ratio, np.array([c.omega]))[0] / (1 + 1j * c.omega * d.T_a)
+        assert abs(1 + g) < 1e-10

@@ -113,12 +113,27 @@ class RateLimitCycle:
 
 
 def _G(loop: Loop, u: float, omega: np.ndarray) -> np.ndarray:
-    """G(i omega) = K (i omega I - A)^-1 B of the rigid plant at U/U0 = u."""
+    """G(i omega), the transfer from the plane angle to minus the command at U/U0 = u:
+    K (i omega I - A)^-1 B of the rigid plant, or with an observer the compensator's
+    C_K (i omega I - A_K)^-1 B_K v + D_K v on its inputs v (the measured states, [z_I],
+    and the measured plane angle itself, 1)."""
     n = loop.n_gains
     A, B = system_matrices(loop.model, u * loop.design.U0, n)
     K = np.atleast_2d(loop.gains_at_u(u))[-1]
     M = 1j * omega[:, None, None] * np.eye(n) - A
-    return np.einsum("j,wj->w", K, np.linalg.solve(M, np.broadcast_to(B[:, 0], (len(omega), n))[..., None])[..., 0])
+    X = np.linalg.solve(M, np.broadcast_to(B[:, 0], (len(omega), n))[..., None])[..., 0]  # (w, n)
+    obs = loop.model.observer
+    if obs is None:
+        return np.einsum("j,wj->w", K, X)
+    from workbench.model.observer import controller_blocks
+    from workbench.model.plant import observer_model
+
+    A_K, B_K, C_K, D_K = controller_blocks(obs, K, *observer_model(loop.model), servo=True)
+    cols = [X[:, list(obs.measured)]] + ([X[:, 4:5]] if n == 5 else []) + [np.ones((len(omega), 1))]
+    v = np.concatenate(cols, axis=1)  # (w, r)
+    MK = 1j * omega[:, None, None] * np.eye(4) - A_K
+    xi = np.linalg.solve(MK, (v @ B_K.T)[..., None])[..., 0]
+    return xi @ C_K + v @ D_K
 
 
 def _amplitude_for_gain(target: np.ndarray, nu: np.ndarray, R_T_a: float, A_max: float,
