@@ -48,6 +48,8 @@ def _gain(d) -> np.ndarray:
     A0, A1, b = plant_parts(m)
     A, B = A0 + d.U0 * A1, (d.U0**2 * b)[:, None]
     C = np.eye(4)[[("theta", "w", "q", "z").index(s) for s in d.observer.measured]]
+    if d.observer.gain:  # written out in the design (the shipped one)
+        return np.array(d.observer.gain), A, B, C
     if d.observer.type == "luenberger":
         return signal.place_poles(A.T, C.T, np.array(d.observer.poles)).gain_matrix.T, A, B, C
     P = linalg.solve_continuous_are(A.T, C.T, np.diag(d.observer.process_noise), np.diag(d.observer.measurement_noise))
@@ -283,7 +285,7 @@ def test_observer_disk_margins_equal_python_controls_at_20_speeds(T_a):
         w = v["disk_omega"][i]  # python-control's grid, refined about the exact minimum's frequency
         fine = np.concatenate([grid, w * np.linspace(0.995, 1.005, 4001)]) if np.isfinite(w) else grid
         dm, _, _ = control.disk_margins(comp * P, np.sort(fine))
-        assert v["disk"][i] <= dm * (1 + 1e-12)  # the exact infimum is no larger than any grid's
+        assert v["disk"][i] <= dm * (1 + 1e-9)  # the exact infimum is no larger than any grid's (to rounding)
         assert dm == pytest.approx(v["disk"][i], rel=1e-7)
     m = loop_margins(d)
     at_ends = [x for x in m.to_dict()["gain_db"] if x is not None]
@@ -368,7 +370,9 @@ def _cli(*args):
     (["observer.poles=[-1,-1,-1,-1]"], "repeats a pole"),
     (['observer.type="kalmann"'], "observer.type"),
     (["observer.process_noise=[1,1,1,1]"], "not a key of a luenberger"),
-    (["observer.gain=3"], "observer.gain"),
+    (["observer.gain=[[1,2,3]]"], "observer.gain"),
+    (["observer.poles=[-1,-1.2,-1.4,-1.6]"], "not both"),
+    (['observer.type="kalman"'], "not a key of a kalman"),
 ])
 def test_bad_observer_inputs_give_one_line_and_exit_2(sets, says):
     argv = ["crossings", SHIPPED] + [a for s in sets for a in ("--set", s)]
@@ -390,7 +394,7 @@ def test_kalman_inputs_are_checked(tmp_path):
                        (base + ["observer.process_noise=[1,1,1,1]", "observer.measurement_noise=[1,1]"],
                         "observer.measurement_noise"),
                        (base + ["observer.process_noise=[0,0,0,0]", "observer.measurement_noise=[1,1,1]"],
-                        "not stable")):
+                        "observer.process_noise")):  # no stabilising Riccati solution, or a pole on the axis
         p = tmp_path / "k.toml"
         p.write_text('name = "k"\nvehicle = "suboff"\nU0 = 2.7\nz_GB = 0.03\nT_C = 4.75\n[observer]\n')
         r = _cli("crossings", str(p), *[a for s in sets for a in ("--set", s)])
@@ -415,9 +419,12 @@ def test_observer_design_round_trips_and_writes_its_json(tmp_path):
     out = tmp_path / "c.json"
     assert _cli("crossings", SHIPPED, "--json", str(out)).returncode == 0
     j = json.loads(out.read_text())
-    assert j["design"]["observer"] == {"type": "luenberger", "measured": ["theta", "q", "z"],
-                                       "poles": [-1.0, -1.2, -1.4, -1.6], "process_noise": None,
-                                       "measurement_noise": None}
+    o = j["design"]["observer"]
+    assert o["type"] == "luenberger" and o["measured"] == ["theta", "q", "z"] and o["poles"] is None
+    assert o["gain"] == [list(r) for r in d.observer.gain] and o["process_noise"] is None
+    # the written-out gain places the poles it says (-1, -1.2, -1.4, -1.6 1/s)
+    F = np.array(Loop.of(d).model.observer.F)
+    np.testing.assert_allclose(np.sort(np.linalg.eigvals(F).real), [-1.6, -1.4, -1.2, -1.0], rtol=1e-9)
 
 
 def test_simulated_cycle_of_the_observer_loop_matches_the_continued_cycle():

@@ -37,7 +37,7 @@ from workbench.model.vehicles._toml import as_float, as_str, check_keys
 __all__ = ["Observer", "ObserverGain", "KEYS", "KEY_ROWS", "checked_with_design", "TYPES", "STATES",
            "design_observer", "controller_blocks", "POLE_MAX", "ESTIMATE_NAMES"]
 
-KEYS = ("type", "measured", "poles", "process_noise", "measurement_noise")
+KEYS = ("type", "measured", "poles", "gain", "process_noise", "measurement_noise")
 TYPES = ("luenberger", "kalman")
 #: the states an observer can measure (the plant's, in the loop's order)
 STATES = ("theta", "w", "q", "z")
@@ -56,6 +56,8 @@ KEY_ROWS = {
                           "the states the observer measures"),
     "observer.poles": ("1/s", "required (luenberger)", f"4 real poles from -{POLE_MAX:g} to < 0",
                        "the observer's poles at U0"),
+    "observer.gain": ("SI", "none", "4 rows, one number per measured state",
+                      "luenberger: the gain L itself instead of poles (reproducible on any machine)"),
     "observer.process_noise": ("SI^2/s", "required (kalman)", "4 intensities >= 0 (theta, w, q, z)",
                                "Kalman filter: process noise on each state's equation"),
     "observer.measurement_noise": ("SI^2 s", "required (kalman)", "> 0, one per measured state",
@@ -108,6 +110,11 @@ class Observer:
         The measured states, from theta, w, q, z (default theta, q, z).
     poles : tuple of float
         The observer's four poles (1/s, real, < 0): luenberger.
+    gain : tuple of tuple of float
+        Luenberger: the gain L itself (4 rows, one column per measured state), instead of
+        ``poles``.  With several measurements the gains placing given poles form a family
+        and scipy's iterative choice can differ between BLAS kernels; a gain written out
+        gives the same loop everywhere.
     process_noise : tuple of float
         Kalman: the intensities (power spectral densities) of white noise driving each
         state's equation, theta, w, q, z (rad^2/s, m^2/s^3, rad^2/s^3, m^2/s), >= 0.
@@ -119,6 +126,7 @@ class Observer:
     type: str = "luenberger"
     measured: tuple = DEFAULT_MEASURED
     poles: tuple = ()
+    gain: tuple = ()
     process_noise: tuple = ()
     measurement_noise: tuple = ()
 
@@ -130,6 +138,7 @@ class Observer:
     def to_dict(self) -> dict[str, Any]:
         """As written in JSON (``"observer"``)."""
         return {"type": self.type, "measured": list(self.measured), "poles": list(self.poles) or None,
+                "gain": [list(r) for r in self.gain] or None,
                 "process_noise": list(self.process_noise) or None,
                 "measurement_noise": list(self.measurement_noise) or None}
 
@@ -139,6 +148,8 @@ class Observer:
         for k in ("poles", "process_noise", "measurement_noise"):
             if getattr(self, k):
                 out[k] = list(getattr(self, k))
+        if self.gain:
+            out["gain"] = [list(r) for r in self.gain]
         return out
 
     @classmethod
@@ -183,13 +194,17 @@ class Observer:
             raise InputError(f"must be a list of distinct states from {', '.join(STATES)}", source=src(key), key=key,
                              value=meas)
         meas = tuple(s for s in STATES if s in meas)  # the loop's order
-        own = {"luenberger": ("poles",), "kalman": ("process_noise", "measurement_noise")}[kind]
-        for k in ("poles", "process_noise", "measurement_noise"):
+        own = {"luenberger": ("poles", "gain"), "kalman": ("process_noise", "measurement_noise")}[kind]
+        for k in ("poles", "gain", "process_noise", "measurement_noise"):
             if k in table and k not in own:
                 raise InputError(f"is not a key of a {kind} observer (its keys: {', '.join(own)})",
                                  source=src(f"observer.{k}"), key=f"observer.{k}", value=table[k])
-            if k in own and k not in table:
-                raise InputError(f"is required for a {kind} observer", source=source, key=f"observer.{k}")
+            if k in own and k not in table and (kind == "kalman" or ("poles" not in table and "gain" not in table)):
+                raise InputError(f"is required for a {kind} observer" + (" (or gain)" if k == "poles" else ""),
+                                 source=source, key=f"observer.{k}")
+        if "poles" in table and "gain" in table:
+            raise InputError("goes with observer.poles or observer.gain, not both", source=src("observer.gain"),
+                             key="observer.gain", value=table["gain"])
 
         def numbers(k, length, test, allowed):
             key = f"observer.{k}"
@@ -201,6 +216,15 @@ class Observer:
                 raise InputError(f"must be a list of {length} numbers: {allowed}", source=src(key), key=key, value=v)
             return out
 
+        if kind == "luenberger" and "gain" in table:
+            key, g = "observer.gain", table["gain"]
+            what = f"must be 4 rows of {len(meas)} finite numbers (one per measured state)"
+            if not isinstance(g, list) or len(g) != 4 or any(not isinstance(r, list) or len(r) != len(meas) for r in g):
+                raise InputError(what, source=src(key), key=key, value=g)
+            rows = tuple(tuple(as_float(x, source=src(key), key=key) for x in r) for r in g)
+            if not all(math.isfinite(x) for r in rows for x in r):
+                raise InputError(what, source=src(key), key=key, value=g)
+            return cls(type=kind, measured=meas, gain=rows)
         if kind == "luenberger":
             poles = numbers("poles", 4, lambda x: -POLE_MAX <= x < 0.0, f"real poles from -{POLE_MAX:g} to < 0 (1/s)")
             most = max(poles.count(p) for p in poles)
@@ -291,7 +315,9 @@ def design_observer(observer: Observer, A0: np.ndarray, B0: np.ndarray, *, sourc
         raise InputError(f"does not observe the plant at U0: {miss} cannot be estimated from "
                          f"{', '.join(observer.measured)} (measure it or a state it drives)",
                          source=source, key="observer.measured", value=list(observer.measured))
-    if observer.type == "luenberger":
+    if observer.type == "luenberger" and observer.gain:
+        L = np.array(observer.gain, dtype=float)
+    elif observer.type == "luenberger":
         try:
             L = signal.place_poles(A0.T, C.T, np.array(observer.poles, dtype=float)).gain_matrix.T
         except (ValueError, np.linalg.LinAlgError) as exc:
@@ -313,7 +339,8 @@ def design_observer(observer: Observer, A0: np.ndarray, B0: np.ndarray, *, sourc
     # a pole within 1e-6 of the fastest's scale from the axis is an integrator in all but rounding: an
     # estimate the observer never corrects (a Kalman filter with no process noise reaching a mode)
     if not np.all(np.isfinite(ev)) or np.max(ev.real) >= -1e-6 * np.max(np.abs(ev)):
-        key = "observer.poles" if observer.type == "luenberger" else "observer.process_noise"
+        key = ("observer.process_noise" if observer.type == "kalman" else
+               "observer.gain" if observer.gain else "observer.poles")
         hint = "" if observer.type == "luenberger" else ": put process noise on the states it does not correct"
         raise InputError(f"gives an observer that is not stable: its slowest pole's real part is "
                          f"{np.max(ev.real):.3g} 1/s{hint}", source=source, key=key,

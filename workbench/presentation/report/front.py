@@ -128,7 +128,8 @@ def _design_tables(fig, data: ReportData) -> None:
         drows.append(["plane servo", f"lag {d.T_a:g} s, {rate}"])
     if d.observer is not None:
         o = d.observer
-        how = ("poles " + ", ".join(f"{p:g}" for p in o.poles) + " 1/s") if o.type == "luenberger" else "Kalman"
+        how = ("Kalman" if o.type == "kalman" else "gain given" if o.gain else
+               "poles " + ", ".join(f"{p:g}" for p in o.poles) + " 1/s")
         drows.append(["observer", f"{o.type}: {', '.join(o.measured)}; {how}"])
     _table(fig, [0.04, 0.25, 0.25, 0.26], ["design", "value"], drows, col_widths=[0.45, 0.55], fontsize=7.5,
            title=f"Design {d.name}")
