@@ -375,7 +375,9 @@ def _cli(*args):
     (['observer.type="kalman"'], "not a key of a kalman"),
 ])
 def test_bad_observer_inputs_give_one_line_and_exit_2(sets, says):
-    argv = ["crossings", SHIPPED] + [a for s in sets for a in ("--set", s)]
+    base = [] if any("gain" in s or "not both" in says for s in sets) or "not both" in says else LUENBERGER
+    argv = ["crossings", SHIPPED if not base else "designs/suboff-baseline.toml"] + [
+        a for s in [*base, *sets] for a in ("--set", s)]
     r = _cli(*argv)
     assert r.returncode == 2, r.stderr
     assert says in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
