@@ -226,7 +226,7 @@ def _state_scale(design, omega: float, n: int) -> np.ndarray:
     servo the plane angle (rad), and with an observer its estimates (each as its state)."""
     sc = [0.15, 0.1 * design.U0, 0.15 * omega, 10 * design.U0 / omega, 10 * design.U0 / omega**2]
     ng = design.n_gains if n > design.n_gains else n
-    est = sc[:4] if getattr(design, "observer", None) is not None and n >= ng + 4 else []
+    est = sc[:4] if design.observer is not None and n >= ng + 4 else []
     return np.array(sc[:ng] + [0.05] * (n - ng - len(est)) + est)
 
 

@@ -126,9 +126,8 @@ def _G(loop: Loop, u: float, omega: np.ndarray) -> np.ndarray:
     if obs is None:
         return np.einsum("j,wj->w", K, X)
     from workbench.model.observer import controller_blocks
-    from workbench.model.plant import observer_model
 
-    A_K, B_K, C_K, D_K = controller_blocks(obs, K, *observer_model(loop.model), servo=True)
+    A_K, B_K, C_K, D_K = controller_blocks(obs, K, servo=True)
     cols = [X[:, list(obs.measured)]] + ([X[:, 4:5]] if n == 5 else []) + [np.ones((len(omega), 1))]
     v = np.concatenate(cols, axis=1)  # (w, r)
     MK = 1j * omega[:, None, None] * np.eye(4) - A_K

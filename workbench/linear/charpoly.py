@@ -299,12 +299,11 @@ def _observer_parts(model: ReducedModel, K: np.ndarray, *, magnitudes: bool):
     the plant's in (s, u), (ks, ku) and (r, ks, ku), whose products give the loop
     (:func:`loop_fraction`); with ``magnitudes`` their term magnitudes instead."""
     from workbench.model.observer import controller_blocks
-    from workbench.model.plant import observer_inputs, observer_model
+    from workbench.model.plant import observer_inputs
 
     ng = K.shape[-1]
     servo = model.T_a > 0
-    A0o, B0o = observer_model(model)
-    A_K, B_K, C_K, D_K = controller_blocks(model.observer, K, A0o, B0o, servo=servo)
+    A_K, B_K, C_K, D_K = controller_blocks(model.observer, K, servo=servo)
     lead, r = K.shape[:-1], B_K.shape[-1]
     flat = A_K.reshape((-1, 4, 4))
     cols = B_K.reshape((-1, 4, r))

@@ -93,8 +93,7 @@ def smooth_rhs(x, U, K, p: ReducedModel, delta_sat: float, ops=NumpyOps, k0=0.0)
     n_obs = 4 if obs is not None else 0
     theta, w, q, z = x[:4]
     servo = len(x) - n_obs > ng  # the plane angle is a state: the forces take it, not the command
-    n_p = ng + (1 if servo else 0)
-    fb = x[n_p:n_p + 4] if obs is not None else x[:4]  # the observer's estimates are fed back
+    fb = x[ng + (1 if servo else 0):][:4] if obs is not None else x[:4]  # the observer's estimates are fed back
     delta = k0 - (fb[0] * K[0] + fb[1] * K[1] + fb[2] * K[2] + fb[3] * K[3])
     if ng == 5:  # the integral state's equation is part of the closed loop
         delta = delta - x[4] * K[4]
@@ -201,11 +200,9 @@ class ClosedLoop:
     def fed_back(self, x) -> np.ndarray:
         """The states the gains act on, (n_gains, ...): the states themselves, or the
         observer's estimates (and z_I)."""
-        x = np.asarray(x, dtype=float)
-        if not self.observer:
-            return x[:self.n_gains]
-        n_p = self.n_gains + (1 if self.servo else 0)
-        return np.concatenate([x[n_p:n_p + 4], x[4:self.n_gains]])
+        from workbench.model.plant import feedback_indices
+
+        return np.asarray(x, dtype=float)[feedback_indices(self.model, self.n_gains)]
 
     def _rate_active(self, x) -> bool:
         """The servo's rate limit holds at state x (its commanded rate exceeds it)."""

@@ -350,7 +350,7 @@ def design_observer(observer: Observer, A0: np.ndarray, B0: np.ndarray, *, sourc
                         B0=tuple(float(v) for v in np.ravel(B0)))
 
 
-def controller_blocks(obs: ObserverGain, K, A0: np.ndarray, B0: np.ndarray, *, servo: bool):
+def controller_blocks(obs: ObserverGain, K, *, servo: bool):
     """The autopilot as a linear system from its inputs to the plane command.
 
     delta_c = -(C_K x_hat + D_K v), x_hat' = A_K x_hat + B_K v, with inputs v = (the
@@ -363,8 +363,6 @@ def controller_blocks(obs: ObserverGain, K, A0: np.ndarray, B0: np.ndarray, *, s
         The observer.
     K : array_like, shape (..., 4) or (..., 5)
         Gains (SI), on (theta, w, q, z[, z_I]).
-    A0, B0 : numpy.ndarray
-        The observer's model: the plant at U0, (4, 4) and (4, 1).
     servo : bool
         The plane angle is a measured state (a servo lag).
 
@@ -378,12 +376,13 @@ def controller_blocks(obs: ObserverGain, K, A0: np.ndarray, B0: np.ndarray, *, s
     """
     K = np.asarray(K, dtype=float)
     Kx = K[..., :4]
-    L, C = obs.gain, obs.C
+    L = obs.gain
+    B0 = np.array(obs.B0)[:, None]  # the observer's model of the plane input, B(U0)
     m = L.shape[1]
     integral = K.shape[-1] == 5
     r = m + int(integral) + int(servo)
     lead = K.shape[:-1]
-    A_K = np.broadcast_to(A0 - L @ C, lead + (4, 4)).copy()
+    A_K = np.broadcast_to(np.array(obs.F), lead + (4, 4)).copy()  # A(U0) - L C
     B_K = np.zeros(lead + (4, r))
     B_K[..., :, :m] = L
     D_K = np.zeros(lead + (r,))

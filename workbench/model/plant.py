@@ -24,7 +24,7 @@ import numpy as np
 from workbench._checks import SPEED, checked, design_or_model, finite_array, is_model, one_of, optional
 from workbench.model.dynamics import ReducedModel
 
-__all__ = ["STATE_NAMES", "with_servo", "plane_row", "observer_model", "observer_inputs", "plant_parts",
+__all__ = ["STATE_NAMES", "with_servo", "plane_row", "feedback_indices", "observer_inputs", "plant_parts",
            "dimensionless_parts", "system_matrices", "closed_loop_matrix",
            "plant"]
 
@@ -210,36 +210,34 @@ def plane_row(model: ReducedModel, K) -> np.ndarray:
     """
     K = np.asarray(K, dtype=float)
     ng = len(K)
-    servo = model.T_a > 0
-    n_p = ng + (1 if servo else 0)
-    c = np.zeros(n_p + (4 if model.observer is not None else 0))
-    if servo:
+    c = np.zeros(ng + (1 if model.T_a > 0 else 0) + (4 if model.observer is not None else 0))
+    if model.T_a > 0:
         c[ng] = 1.0
-    elif model.observer is not None:
-        c[n_p:n_p + 4] = -K[:4]
-        c[4:ng] = -K[4:]
     else:
-        c[:ng] = -K
+        c[feedback_indices(model, ng)] = -K
     return c
 
 
-def observer_model(model: ReducedModel) -> tuple[np.ndarray, np.ndarray]:
-    """The observer's model of the plant, where it was designed.
+def feedback_indices(model: ReducedModel, n_gains: int) -> list[int]:
+    """The places in the loop's state of the states the gains act on, in the gains' order:
+    (theta, w, q, z[, z_I]) themselves, or with an observer its four estimates (after the
+    plant's states and the servo's angle) and z_I.
 
     Parameters
     ----------
     model : ReducedModel
-        The plant.
+        The plant (its servo and observer decide the loop's states).
+    n_gains : int
+        The gains: 4, or 5 with integral action.
 
     Returns
     -------
-    A0 : numpy.ndarray, shape (4, 4)
-        A(U0) (1/s).
-    B0 : numpy.ndarray, shape (4, 1)
-        B(U0) (per rad).
+    list of int
     """
-    A0, A1, b = plant_parts(model)
-    return A0 + model.U0 * A1, (model.U0**2 * b)[:, None]
+    if model.observer is None:
+        return list(range(n_gains))
+    n_p = n_gains + (1 if model.T_a > 0 else 0)
+    return list(range(n_p, n_p + 4)) + list(range(4, n_gains))
 
 
 def observer_inputs(model: ReducedModel, n_gains: int) -> list[int]:
@@ -273,8 +271,7 @@ def _observer_loop(model: ReducedModel, K: np.ndarray, A: np.ndarray, B: np.ndar
 
     servo = model.T_a > 0
     Ap, Bp = with_servo(A, B, model.T_a) if servo else (A, B)
-    A0o, B0o = observer_model(model)
-    A_K, B_K, C_K, D_K = controller_blocks(model.observer, K, A0o, B0o, servo=servo)
+    A_K, B_K, C_K, D_K = controller_blocks(model.observer, K, servo=servo)
     n_p = Ap.shape[-1]
     S = np.eye(n_p)[observer_inputs(model, K.shape[-1])]  # (r, n_p)
     lead = np.broadcast_shapes(Ap.shape[:-2], K.shape[:-1])

@@ -124,11 +124,9 @@ class DivePlaneField:
     def _fb(self) -> list[int]:
         """The places of the states the gains act on: (theta, w, q, z[, z_I]), or the
         observer's estimates (after the plant's states) and z_I."""
-        ng = self.n_gains
-        if self.model.observer is None:
-            return list(range(ng))
-        n_p = ng + (1 if self.servo else 0)
-        return list(range(n_p, n_p + 4)) + list(range(4, ng))
+        from workbench.model.plant import feedback_indices
+
+        return feedback_indices(self.model, self.n_gains)
 
     def _observer_rows(self, X, d_plane):
         """x_hat' = (A0 - L C) x_hat + B0 delta + L y (4, N) of the observer's rows."""

@@ -275,12 +275,7 @@ def hurwitz_poly(c: np.ndarray, k: int) -> np.ndarray:
         for i, p in enumerate(exps):
             for _ in range(p):
                 t = pmul(t, c[..., i, :])
-        if out is None:
-            out = t
-        else:
-            m = max(out.shape[-1], t.shape[-1])
-            pad = [(0, 0)] * (out.ndim - 1)
-            out = np.pad(out, pad + [(0, m - out.shape[-1])]) + np.pad(t, pad + [(0, m - t.shape[-1])])
+        out = t if out is None else _padded_sum(out, t)
     return out
 
 
@@ -306,13 +301,15 @@ def _hurwitz_poly_shared(c: np.ndarray, k: int) -> np.ndarray:
                 f = power(*key[m - 1])
                 products[key[:m]] = f if prev is None else pmul(prev, f)
         t = products[key] * float(coef) if key else np.full(c.shape[:-2] + (1,), float(coef))
-        if total is None:
-            total = t
-        else:
-            w = max(total.shape[-1], t.shape[-1])
-            pad = [(0, 0)] * (total.ndim - 1)
-            total = np.pad(total, pad + [(0, w - total.shape[-1])]) + np.pad(t, pad + [(0, w - t.shape[-1])])
+        total = t if total is None else _padded_sum(total, t)
     return total
+
+
+def _padded_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a + b for stacks of polynomials of different lengths (coefficients ascending, last axis)."""
+    m = max(a.shape[-1], b.shape[-1])
+    pad = [(0, 0)] * (a.ndim - 1)
+    return np.pad(a, pad + [(0, m - a.shape[-1])]) + np.pad(b, pad + [(0, m - b.shape[-1])])
 
 
 def hopf_omega2(cv: np.ndarray) -> np.ndarray:

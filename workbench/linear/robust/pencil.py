@@ -10,6 +10,8 @@ from itertools import permutations
 import numpy as np
 
 from workbench.model.design import Design
+from workbench.model.dynamics import reduced_model
+from workbench.model.plant import feedback_indices
 from workbench.numerics.intervals import Dual, Interval
 from workbench.numerics.polynomials import hurwitz_monomials, permutation_sign
 
@@ -105,15 +107,11 @@ def pencil(design: Design, names, K, *, K1=None, decay: float = 0.0, decay_per_u
         N[(4, 3)] = [(0, -1, 1.0)]
     T_a = design.T_a
     n_p = n + (1 if T_a > 0 else 0)
-    obs = None
-    if design.observer is not None:  # designed on the nominal plant at U0: constant rows
-        from workbench.model.dynamics import reduced_model
-
-        obs = reduced_model(design).observer
-        if np.any(K1 != 0.0):
-            raise ValueError("an observer loop takes fixed gains")
-    # the states the gains act on: x itself, or the observer's estimates (after the plant's) and z_I
-    fb = list(range(n)) if obs is None else list(range(n_p, n_p + 4)) + list(range(4, n))
+    model = reduced_model(design)
+    obs = model.observer  # designed on the nominal plant at U0: constant rows
+    if obs is not None and np.any(K1 != 0.0):
+        raise ValueError("an observer loop takes fixed gains")
+    fb = feedback_indices(model, n)  # the states the gains act on: x, or the estimates and z_I
     if T_a > 0:  # the servo: the planes stand at the state delta, T_a delta' = -delta - K x
         d = n
         N[(1, d)] = times(Z_d, U0**2, 2)
