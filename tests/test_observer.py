@@ -482,3 +482,18 @@ def test_the_describing_functions_linear_part_is_the_observer_loop(sets):
     for c in hopf:
         g = _G(lp, c.u_ratio, np.array([c.omega]))[0] / (1 + 1j * c.omega * d.T_a)
         assert abs(1 + g) < 1e-10
+
+
+@pytest.mark.parametrize("path", [SHIPPED, "designs/suboff-servo.toml"])
+def test_a_speed_profile_flies_the_servo_and_observer_loops(path):
+    """The speed-profile flight takes every state of the loop (it crashed on both: its
+    state count and plane angle were the four-state loop's).  From U0 to 1.04 U0, inside
+    both stable intervals, the boat returns; the plane angle recorded is the servo's."""
+    from workbench.model.control_law import closed_loop_ss
+    from workbench.timedomain.profile import fly_profile
+
+    d = load_design(path)
+    r = fly_profile(d, "1.0:1.04:0.01")
+    assert r.x.shape[0] == d.n_states and r.outcome == "returned"
+    np.testing.assert_array_equal(r.delta, r.x[d.n_gains])
+    assert closed_loop_ss(d).nstates == d.n_states and len(closed_loop_ss(d).state_labels) == d.n_states

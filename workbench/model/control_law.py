@@ -523,20 +523,21 @@ def closed_loop_ss(design, U: float | None = None, *, K=None, T_C: float | None 
     Returns
     -------
     control.StateSpace
-        States and outputs ``theta, w, q, z`` (and ``z_I``); input ``d_w``, a heave
+        States and outputs ``theta, w, q, z`` (and ``z_I``, ``delta`` with a servo, the
+        four estimates with an observer: :func:`~workbench.model.plant.loop_state_names`); input ``d_w``, a heave
         acceleration (m/s^2) added to w', the same input as
         :func:`workbench.model.nonlinear.closed_loop_system`.
     """
     import control
 
     from workbench.model.loop import as_loop
-    from workbench.model.plant import STATE_NAMES, closed_loop_matrix
+    from workbench.model.plant import closed_loop_matrix, loop_state_names
 
     lp = as_loop(design, T_C, K)
     n = lp.n_states
     A = closed_loop_matrix(lp.model, lp.gains, lp.design.U0 if U is None else U)
     B = np.zeros((n, 1))
     B[1, 0] = 1.0
-    names = list(STATE_NAMES) + (["z_I"] if lp.n_gains == 5 else []) + (["delta"] if n > lp.n_gains else [])
+    names = loop_state_names(lp.model, lp.n_gains)
     return control.ss(A, B, np.eye(n), np.zeros((n, 1)), states=names, inputs=["d_w"], outputs=names,
                       name="dive_plane_closed_loop_linear")

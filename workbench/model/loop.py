@@ -160,8 +160,9 @@ class Loop:
 
     @property
     def n_states(self) -> int:
-        """States of the loop: :attr:`n_gains`, and the plane angle with a servo lag."""
-        return len(self.K) + (1 if self.model.T_a > 0 else 0)
+        """States of the loop: :attr:`n_gains`, the plane angle with a servo lag, and the
+        four estimates with an observer."""
+        return len(self.K) + (1 if self.model.T_a > 0 else 0) + (4 if self.model.observer is not None else 0)
 
     def at(self, T_C: float) -> "Loop":
         """The loop at another T_C' (dimensionless), same model: the gains

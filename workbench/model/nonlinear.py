@@ -192,10 +192,9 @@ class ClosedLoop:
 
     @property
     def state_names(self) -> list[str]:
-        from workbench.model.observer import ESTIMATE_NAMES
+        from workbench.model.plant import loop_state_names
 
-        return (["theta", "w", "q", "z", "z_I"][:self.n_gains] + (["delta"] if self.servo else [])
-                + (list(ESTIMATE_NAMES) if self.observer else []))
+        return loop_state_names(self.model, self.n_gains)
 
     def fed_back(self, x) -> np.ndarray:
         """The states the gains act on, (n_gains, ...): the states themselves, or the

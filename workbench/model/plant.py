@@ -24,9 +24,8 @@ import numpy as np
 from workbench._checks import SPEED, checked, design_or_model, finite_array, is_model, one_of, optional
 from workbench.model.dynamics import ReducedModel
 
-__all__ = ["STATE_NAMES", "with_servo", "plane_row", "feedback_indices", "observer_inputs", "plant_parts",
-           "dimensionless_parts", "system_matrices", "closed_loop_matrix",
-           "plant"]
+__all__ = ["STATE_NAMES", "with_servo", "plane_row", "loop_state_names", "feedback_indices", "observer_inputs",
+           "plant_parts", "dimensionless_parts", "system_matrices", "closed_loop_matrix", "plant"]
 
 STATE_NAMES = ("theta", "w", "q", "z")
 
@@ -216,6 +215,27 @@ def plane_row(model: ReducedModel, K) -> np.ndarray:
     else:
         c[feedback_indices(model, ng)] = -K
     return c
+
+
+def loop_state_names(model: ReducedModel, n_gains: int) -> list[str]:
+    """The names of the loop's states, in order: theta, w, q, z[, z_I][, delta][, the
+    observer's theta_hat, w_hat, q_hat, z_hat].
+
+    Parameters
+    ----------
+    model : ReducedModel
+        The plant (its servo and observer decide the loop's states).
+    n_gains : int
+        The gains: 4, or 5 with integral action.
+
+    Returns
+    -------
+    list of str
+    """
+    from workbench.model.observer import ESTIMATE_NAMES
+
+    return (list(STATE_NAMES) + ["z_I"][:n_gains - 4] + (["delta"] if model.T_a > 0 else [])
+            + (list(ESTIMATE_NAMES) if model.observer is not None else []))
 
 
 def feedback_indices(model: ReducedModel, n_gains: int) -> list[int]:

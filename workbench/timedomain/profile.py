@@ -27,6 +27,7 @@ from workbench.errors import InputError
 from workbench.model.design import Design
 from workbench.model.loop import Loop, as_loop
 from workbench.model.nonlinear import MathOps, closed_loop, smooth_rhs
+from workbench.model.plant import feedback_indices
 from workbench.timedomain.simulate import MAX_STEPS
 
 __all__ = ["SpeedProfile", "ProfileRun", "parse_speed_profile", "fly_profile"]
@@ -344,8 +345,10 @@ def fly_profile(design: Design | Loop, profile: SpeedProfile | str, *, x0=None, 
         departure = f"the integrator failed: {sol.message}"
     u = profile.u_ratio(t)
     K = lp.gains_at_u(u)
-    dlt = -np.sum((K.T if K.ndim == 2 else K[:, None]) * x, axis=0)
-    delta = d.delta_sat * np.tanh(dlt / d.delta_sat)
+    xf = x[feedback_indices(lp.model, lp.n_gains)]  # the states, or an observer's estimates
+    dlt = -np.sum((K.T if K.ndim == 2 else K[:, None]) * xf, axis=0)
+    # the planes: the servo's angle, or the saturated command
+    delta = x[lp.n_gains] if lp.model.T_a > 0 else d.delta_sat * np.tanh(dlt / d.delta_sat)
     if departure is not None:
         outcome = "departed"
     else:
