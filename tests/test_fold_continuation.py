@@ -217,6 +217,31 @@ def test_baseline_fold_curves_end_at_its_gh_points_and_pass_a_cusp(baseline_atla
     assert {"kind", "u_ratio", "T_C", "omega", "boundary", "l2"} <= set(js["codim2"][0])
 
 
+def test_a_bridge_between_two_close_hopf_points_ends_at_the_second_without_false_folds():
+    """At T_C' 15.19 the baseline (no drag) has Hopf points at U/U0 0.99323 and 1.00123,
+    0.008 apart, joined by one branch of cycles that folds at U/U0 0.9863 (19.5 deg, on
+    the curve LPC1).  Followed from 1.00123 the branch must end where its cycle shrinks
+    back onto the equilibrium at 0.99323, with that one fold: before, it passed through
+    the second Hopf point and came back along itself, and the turn at 0.3 deg was
+    reported as three more folds (each then failed to correct as a fold of cycles, at a
+    cost of 0.2 s a start).  Followed from 0.99323 it must not stop at once beside
+    1.00123 (the two points are within the 1 % that once counted as 'returning')."""
+    from workbench.bifurcation.atlas import _branch_folds, _hopf_points, _theta_deg
+    from workbench.model.design import load_design
+
+    d = load_design()
+    T = 15.1949
+    hopf = _hopf_points(d, T)
+    near = sorted(h for h in hopf if 0.98 < h[0] < 1.01)
+    assert len(near) == 2 and near[1][0] - near[0][0] < 0.01
+    others = [h[0] for h in hopf]
+    for start in near:
+        folds = _branch_folds(d, T, start, False, 60.0, others=others)
+        assert len(folds) == 1, [(o.p, _theta_deg(o)) for o, _ in folds]
+        assert folds[0][0].p == pytest.approx(0.9863, abs=5e-4)
+        assert _theta_deg(folds[0][0]) == pytest.approx(19.5, abs=0.5)
+
+
 @pytest.mark.parametrize("option", ["--folds", "--atlas"])
 def test_map_folds_writes_the_curves_and_their_codim2_points_into_the_maps_json(cli, tmp_path, monkeypatch, option):
     """`workbench map --folds --json` (and `--atlas`, the same): the map's boundaries gain the LPC curves (kind "LPC",

@@ -150,6 +150,7 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
     (from a Hopf point p_hopf, or from an orbit where ``p_hopf`` is None)."""
     run = run if run is not None else BranchRun()
     amp0 = amp_prev = None
+    amp_max = 0.0
     while len(run.orbits) < s.max_steps:
         Y = Y_prev + ds * tangent
         ok, Y, J, its = _newton(sysm, Y, ref_dX, Y_prev, tangent, ds, s, exact=False)
@@ -186,7 +187,9 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
                 if lpc is not None:
                     Xf, Tf, pf = sysm.split(lpc[0])
                     of = Orbit(X=Xf, T=float(Tf), p=float(pf), mesh=sysm.mesh)
-                    if p_hopf is None or float(np.max(of.half_swing(64) / scale)) > 5 * amp0:  # not a Hopf end
+                    amp_f = float(np.max(of.half_swing(64) / scale))
+                    if p_hopf is None or (amp_f > 5 * amp0  # not a Hopf end, at the start or another point
+                                          and not _returning(of.p, amp_f, amp0, p_hopf, other_hopf, amp_max)):
                         run.special.append(SpecialPoint("LPC", len(run.orbits) - 1, of, lpc[1]))
             kind = _crossing_kind(run.multipliers[-1][1:], nontriv) if accurate and run.accurate[-1] else None
             if kind is not None:
@@ -197,8 +200,9 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
         run.accurate.append(accurate)
         run.last_dp = z[-1]
         amp_prev = amp
+        amp_max = max(amp_max, amp)
         end = _branch_end(run, orbit, amp, amp0, T0, p_hopf, s, p_range=p_range, stop_amplitude=stop_amplitude,
-                          other_hopf=other_hopf)
+                          other_hopf=other_hopf, amp_max=amp_max)
         if end is not None:
             run.end = end
             break
@@ -239,8 +243,12 @@ def _leaving_hopf(field, p_hopf: float, omega: float, scale: np.ndarray, s: Cont
 
 
 def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float, p_hopf: float | None,
-                s: ContinuationSettings, *, p_range, stop_amplitude, other_hopf) -> str | None:
-    """Why the branch ends at its newest orbit (of scaled amplitude ``amp``), or None."""
+                s: ContinuationSettings, *, p_range, stop_amplitude, other_hopf, amp_max: float = 0.0) -> str | None:
+    """Why the branch ends at its newest orbit (of scaled amplitude ``amp``; the
+    largest so far ``amp_max``), or None.  A branch returns to the equilibrium at another
+    Hopf point where its cycle has shrunk (below 10 amp0, 0.03, or 5 % of the largest)
+    beside it: the branch would otherwise pass through the point and come back along
+    itself, its turn there looking like a fold."""
     p, T = orbit.p, orbit.T
     if stop_amplitude is not None and stop_amplitude(orbit):
         return "amplitude_limit"
@@ -248,10 +256,10 @@ def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float
         return "window_edge"
     if T > s.period_growth * T0:
         return "period_growth: the period grows without bound (a homoclinic approach)"
-    if p_hopf is not None and len(run.orbits) > 3 and amp < max(10 * amp0, 0.03):
-        near = [h for h in other_hopf if abs(h - p) < 0.01 * max(1.0, abs(h))]
-        if near:
-            return f"hopf: the branch returns to the equilibrium at the Hopf point p = {near[0]:.6g}"
+    if p_hopf is not None and len(run.orbits) > 3 and amp < max(10 * amp0, 0.03, 0.05 * amp_max):
+        near = _returning(p, amp, amp0, p_hopf, other_hopf, amp_max)
+        if near is not None:
+            return f"hopf: the branch returns to the equilibrium at the Hopf point p = {near:.6g}"
         if amp < 2 * amp0 and abs(p - p_hopf) < 1e-3 * max(1.0, abs(p_hopf)):
             return "returned to the starting Hopf point"
     lpcs = [sp_ for sp_ in run.special if sp_.kind == "LPC"]
@@ -259,6 +267,18 @@ def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float
                               and abs(a.orbit.T - lpcs[-1].orbit.T) < 1e-6 * a.orbit.T for a in lpcs[:-1]):
         return "closed: the branch comes back onto itself"
     return None
+
+
+def _returning(p: float, amp: float, amp0: float, p_hopf: float, other_hopf, amp_max: float) -> float | None:
+    """The other Hopf point (of ``other_hopf``) that a cycle of scaled amplitude ``amp``
+    at p is returning to, or None: its cycle has shrunk (below 10 amp0, 0.03 or 5 % of
+    the branch's largest, ``amp_max``) and p is beside the point, nearer it than the
+    start p_hopf (of two Hopf points close together, the branch leaving one is not yet
+    returning at the other)."""
+    if amp >= max(10 * amp0, 0.03, 0.05 * amp_max):
+        return None
+    near = [h for h in other_hopf if abs(h - p) < min(0.01 * max(1.0, abs(h)), 0.25 * abs(h - p_hopf))]
+    return near[0] if near else None
 
 
 def _crossing_kind(before: np.ndarray, after: np.ndarray) -> str | None:
