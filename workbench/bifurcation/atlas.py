@@ -208,10 +208,12 @@ def _hopf_points(design, T: float) -> list:
 
 
 def _branch_folds(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
-                  ntst: int = 16, kinds=("LPC",)) -> list:
+                  ntst: int = 16, kinds=("LPC",), others=()) -> list:
     """(orbit, scale) of every fold (and PD point, with ``kinds``) on the cycle branch
     from the Hopf point ``hopf`` = (U/U0, omega) at T_C' = T (a coarse mesh: each is
-    corrected on its defining system)."""
+    corrected on its defining system).  The branch ends where it returns to the
+    equilibrium at one of the level's ``others`` Hopf points (U/U0): a bridge, whose
+    shrinking cycles are no folds."""
     from workbench.bifurcation.cycles import _state_scale
     from workbench.model.vectorfield import dive_plane_field
     from workbench.numerics.continuation import ContinuationSettings, continue_from_hopf
@@ -221,7 +223,8 @@ def _branch_folds(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: 
     scale = _state_scale(design, hopf[1], field_.n)
     run = continue_from_hopf(field_, hopf[0], hopf[1], scale=scale, p_range=design.u_ratio_range,
                              settings=ContinuationSettings(max_steps=max_steps, ntst=ntst, ds_max=0.3),
-                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit)
+                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit,
+                             other_hopf=tuple(float(h) for h in others if abs(h - hopf[0]) > 1e-9))
     if kinds == ("LPC",):
         return [(s.orbit, scale) for s in run.special if s.kind == "LPC"]
     return [(s.orbit, scale, s.kind) for s in run.special if s.kind in kinds]
@@ -260,11 +263,12 @@ def _start_task(item) -> list:
     scale, start)]."""
     kind, design, where, drag, max_amplitude_deg, (_, (tlo, thi)) = item
     if kind == "scan":
-        T, hopf = where
+        T, hopf, others = where
         return [(T, o if k == "LPC" else _refined(o), sc, {"kind": "scan", "u_ratio": float(o.p), "T_C": float(T),
                                                            "fold_u_ratio": float(o.p), "fold_T_C": float(T),
                                                            "curve": k})
-                for o, sc, k in _branch_folds(design, T, hopf, drag, max_amplitude_deg, kinds=("LPC", "PD", "NS"))]
+                for o, sc, k in _branch_folds(design, T, hopf, drag, max_amplitude_deg, kinds=("LPC", "PD", "NS"),
+                                              others=others)]
     gh = where
     side = gh.fold_side or 1.0
     for h in (0.1, 0.3, 1.0):
@@ -273,13 +277,29 @@ def _start_task(item) -> list:
         if not hopf:
             continue
         near = min(hopf, key=lambda c: abs(c[0] - gh.u_ratio))
-        folds = [f for f in _branch_folds(design, T, near, drag, min(max_amplitude_deg, 30.0))
+        folds = [f for f in _branch_folds(design, T, near, drag, min(max_amplitude_deg, 30.0),
+                                          others=[c[0] for c in hopf])
                  if abs(f[0].p - gh.u_ratio) < 0.1]
         if folds:
             o, sc = min(folds, key=lambda f: _theta_deg(f[0]))
             return [(T, o, sc, {"kind": "GH", "u_ratio": gh.u_ratio, "T_C": gh.T_C,
                                 "fold_u_ratio": float(o.p), "fold_T_C": float(T), "curve": "LPC"})]
     return []
+
+
+def _gh_task(item) -> list:
+    """The starting fold beside one GH point and its curve's two directions, in one task
+    (the longest of the atlas's, so they run first, beside the scans):
+    [(T_C', orbit, scale, start, (backward, forward))]."""
+    design, drag, max_amplitude_deg, window = item[1], item[3], item[4], item[5]
+    return [(T, o, sc, start, tuple(_continue_task((design, drag, o, T, sc, d, window, max_amplitude_deg, "fold"))
+                                    for d in (-1.0, 1.0)))
+            for T, o, sc, start in _start_task(item)]
+
+
+def _atlas_task(item) -> list:
+    """A GH point's curve (:func:`_gh_task`) or one scanned Hopf point's folds (:func:`_start_task`)."""
+    return _gh_task(item) if item[0] == "GH" else _start_task(item)
 
 
 #: Mesh intervals of a period-doubling curve: its cycles are strongly unstable along much
@@ -374,8 +394,12 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
 
     # (a) beside each GH point, on the side l2 gives; (b) every fold of every branch at the scan levels
     ghs = [p for p in bmap.codim2 if p.kind == "GH"]
-    scans = [(T, h) for T in levels for h in _hopf_points(design, T)]
-    found = run_all(_start_task, [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
+    scans = []
+    for T in levels:
+        hopf = _hopf_points(design, T)
+        scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf]
+    # the GH points' curves are continued in the same tasks as their starts, first
+    found = run_all(_atlas_task, [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
                     + [("scan", design, sc, drag, max_amplitude_deg, window) for sc in scans])
     starts = [st for group in found for st in group]
     if progress is not None:
@@ -387,17 +411,15 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
         condition = {"PD": "flip", "NS": "torus"}.get(st[3].get("curve"), "fold")
         return (design, drag, st[1], st[0], st[2], d, window, max_amplitude_deg, condition)
 
-    # the GH points' curves at once, then each scanned fold not already on a curve
-    first = [st for st in starts if st[3]["kind"] == "GH"]
-    pending = list(run_all(_continue_task, [task(st, d) for st in first for d in (-1.0, 1.0)]))
+    # the GH points' curves, then each scanned fold not already on a curve
     for st in starts:
-        T, o, sc, start = st
+        T, o, sc, start = st[:4]
         if progress is not None:
             progress.step(f"fold at U/U0 {o.p:.3f}, T_C' {T:.3g}")
         kind = start.get("curve", "LPC")
         is_pd = kind != "LPC"
         if start["kind"] == "GH":
-            runs = [pending.pop(0), pending.pop(0)]
+            runs = list(st[4])
         else:
             th = _theta_deg(o)
             if any(c.distance(o.p, T) < SAME_FOLD and np.min(np.abs(c.theta_deg - th)) < SAME_THETA_DEG
