@@ -242,6 +242,32 @@ def test_a_bridge_between_two_close_hopf_points_ends_at_the_second_without_false
         assert _theta_deg(folds[0][0]) == pytest.approx(19.5, abs=0.5)
 
 
+def test_a_scanned_branch_lost_on_the_coarse_mesh_is_followed_on_a_finer_one_to_its_fold():
+    """designs/suboff-slow.toml at T_C' 3.898 (no drag): the branch from the Hopf point
+    at U/U0 1.0054 (the slow depth mode, period 274 s) stops at 31 deg on the scan's 16
+    intervals (Newton's method fails as the period grows past 2000 s).  Followed again
+    on 64 intervals it passes a fold at U/U0 1.125 (46 deg), which the scan never saw,
+    and comes back to its own Hopf point.  The fold is real: it corrects on the fold
+    system and the curve through it continues; the record says the branch was followed
+    again."""
+    from workbench.bifurcation.atlas import _hopf_points, _scan_branch, _theta_deg
+    from workbench.model.design import load_design
+    from workbench.model.vectorfield import two_parameter_field
+
+    d = load_design("designs/suboff-slow.toml")
+    T = 3.8981
+    hopf = _hopf_points(d, T)
+    (start,) = [h for h in hopf if 1.0 < h[0] < 1.01]
+    special, scale, record = _scan_branch(d, T, start, False, 60.0, others=[h[0] for h in hopf])
+    assert record["tails"] == 1 and record["end"].startswith("hopf")
+    (fold,) = [s for s in special if s.kind == "LPC"]
+    assert fold.orbit.p == pytest.approx(1.1253, abs=1e-3) and _theta_deg(fold.orbit) == pytest.approx(45.9, abs=1.0)
+    run = continue_fold(two_parameter_field(d, drag=False), fold.orbit, T, scale=scale,
+                        settings=FoldSettings(max_steps=3), p1_range=d.u_ratio_range, p2_range=d.T_C_range)
+    assert len(run.points) >= 3, run.end
+    assert run.points[0].orbit.p == pytest.approx(fold.orbit.p, abs=1e-3)
+
+
 @pytest.mark.parametrize("option", ["--folds", "--atlas"])
 def test_map_folds_writes_the_curves_and_their_codim2_points_into_the_maps_json(cli, tmp_path, monkeypatch, option):
     """`workbench map --folds --json` (and `--atlas`, the same): the map's boundaries gain the LPC curves (kind "LPC",
@@ -269,6 +295,12 @@ def test_map_folds_writes_the_curves_and_their_codim2_points_into_the_maps_json(
     T = np.array([p["T_C"] for p in lpc["points"]])
     assert np.sum(np.diff(T >= 14.0) != 0) == 1  # the scanned fold itself is a point of the curve
     assert "LPC1" in r.out
+    # how far the scan saw: one record per branch of each Hopf point of the level
+    scan = js["atlas_scan"]
+    assert scan["levels"] == [14.0] and len(scan["branches"]) >= 1
+    assert {"T_C", "hopf_u_ratio", "end", "tails", "last_u_ratio", "last_period", "last_theta_deg",
+            "special"} == set(scan["branches"][0])
+    assert all(b["T_C"] == 14.0 for b in scan["branches"]) and "scan: " in r.out
 
 
 @pytest.mark.parametrize("flag", ["--folds", "--atlas"])

@@ -16,6 +16,12 @@ The starting folds, so that no curve is missed:
 - (b) every fold on every cycle branch of every Hopf point at a coarse set of T_C'
   levels (``scan_levels``, geometric over the window, plus the design's own T_C').
 
+Each scanned branch ends where it returns to the equilibrium at another Hopf point of
+its level (a bridge), and where Newton's method fails on the scan's coarse mesh its
+tail is followed again on a finer one (:data:`TAIL_NTST`).  How each branch ended is
+kept (``FoldAtlas.scanned``, the map JSON's ``atlas_scan``): a branch that stops short
+(the step limit, or no convergence even on the finer mesh) was not seen to its end.
+
 A starting fold that already lies on a curve (within 2e-3 in U/U0 and T_C'/10, and 2
 deg in pitch amplitude) starts none.  The model is the one without cross-flow drag by
 default, as for the GH points (l1 and l2 belong to the smooth model).
@@ -148,6 +154,20 @@ class FoldAtlas:
     starts: int  # starting folds and period doublings tried (GH and scan)
     max_amplitude_deg: float
     pd_curves: tuple = ()
+    scanned: tuple = ()  # one record (dict) per scanned branch: where it started and how it ended
+
+    def scan_summary(self) -> str:
+        """How the scanned branches ended: "18 branches at 7 levels: 8 amplitude_limit, ..."."""
+        if not self.scanned:
+            return "no branch scanned"
+        ends: dict = {}
+        for r in self.scanned:
+            key = r["end"].split(":")[0]
+            ends[key] = ends.get(key, 0) + 1
+        tails = sum(r["tails"] > 0 for r in self.scanned)
+        return (f"{len(self.scanned)} branches at {len({r['T_C'] for r in self.scanned})} levels, ending "
+                + ", ".join(f"{v} {k}" for k, v in sorted(ends.items(), key=lambda kv: (-kv[1], kv[0])))
+                + (f" ({tails} followed again past a failure or the step limit)" if tails else ""))
 
     @property
     def all_curves(self) -> tuple:
@@ -156,7 +176,7 @@ class FoldAtlas:
     def to_dict(self) -> dict:
         return {"drag": self.drag, "scan_levels": list(self.scan_levels), "starts": self.starts,
                 "max_amplitude_deg": self.max_amplitude_deg, "curves": [c.to_dict() for c in self.all_curves],
-                "codim2": self.codim2_dicts(),
+                "codim2": self.codim2_dicts(), "scanned": [dict(r) for r in self.scanned],
                 "units": "u_ratio U/U0; T_C dimensionless; theta_deg deg; period s; omega rad/s"}
 
     def codim2_dicts(self) -> list:
@@ -182,6 +202,7 @@ class FoldAtlas:
                  f"({'with' if self.drag else 'without'} cross-flow drag), continued in (U/U0, T_C') "
                  f"from {self.starts} starting points"]
         lines += ["  " + c.text() for c in self.all_curves]
+        lines.append(f"  scan: {self.scan_summary()}")
         return "\n".join(lines)
 
     def distance(self, u_ratio: float, T_C: float) -> float:
@@ -207,27 +228,83 @@ def _hopf_points(design, T: float) -> list:
     return [(c.u_ratio, c.omega) for c in find_crossings(design, T).crossings if c.kind == "hopf" and c.omega > 0]
 
 
-def _branch_folds(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
-                  ntst: int = 16, kinds=("LPC",), others=()) -> list:
-    """(orbit, scale) of every fold (and PD point, with ``kinds``) on the cycle branch
-    from the Hopf point ``hopf`` = (U/U0, omega) at T_C' = T (a coarse mesh: each is
-    corrected on its defining system).  The branch ends where it returns to the
-    equilibrium at one of the level's ``others`` Hopf points (U/U0): a bridge, whose
-    shrinking cycles are no folds."""
+#: Mesh intervals of a scanned branch's tail where Newton's method failed on the coarse
+#: mesh: the long-period cycles of the slow depth mode need them (on ``suboff-slow`` at
+#: T_C' 3.9 the branch from U/U0 1.005 stops at 31 deg on 16 intervals and reaches the
+#: amplitude limit on 64).
+TAIL_NTST = 64
+
+
+def _scan_branch(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
+                 ntst: int = 16, others=()) -> tuple:
+    """The special points (LPC, PD, NS) of the cycle branch from the Hopf point ``hopf``
+    = (U/U0, omega) at T_C' = T, its state scale and a record of how it ended.
+
+    The branch runs on a coarse mesh (each point is corrected on its defining system
+    later).  It ends where it returns to the equilibrium at one of the level's
+    ``others`` Hopf points (U/U0): a bridge, whose shrinking cycles are no folds.  Where
+    Newton's method failed, its tail is followed again from six orbits before the
+    failure on :data:`TAIL_NTST` intervals (up to twice).  A branch that runs out of
+    steps is not followed further (the record says so: on the baseline the two at
+    T_C' 30 creep, and 300 more steps found nothing in 2 s)."""
     from workbench.bifurcation.cycles import _state_scale
     from workbench.model.vectorfield import dive_plane_field
-    from workbench.numerics.continuation import ContinuationSettings, continue_from_hopf
+    from workbench.numerics.continuation import ContinuationSettings, continue_cycle, continue_from_hopf
 
     field_ = dive_plane_field(design, T_C=T, drag=drag)
     limit = np.radians(max_amplitude_deg)
     scale = _state_scale(design, hopf[1], field_.n)
+    others = tuple(float(h) for h in others if abs(h - hopf[0]) > 1e-9)
     run = continue_from_hopf(field_, hopf[0], hopf[1], scale=scale, p_range=design.u_ratio_range,
                              settings=ContinuationSettings(max_steps=max_steps, ntst=ntst, ds_max=0.3),
-                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit,
-                             other_hopf=tuple(float(h) for h in others if abs(h - hopf[0]) > 1e-9))
+                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit, other_hopf=others)
+    special, orbits, end, tails = list(run.special), run.orbits, run.end, 0
+    while tails < 2 and len(orbits) >= 2 and end.startswith("no_convergence"):
+        k = max(0, len(orbits) - 6)
+        o, nxt = orbits[k], orbits[k + 1]
+        fine = max(TAIL_NTST, 2 * o.mesh.ntst)
+        tail = continue_cycle(field_, _on_mesh(o, fine), scale=scale, direction=1.0 if nxt.p >= o.p else -1.0,
+                              settings=ContinuationSettings(max_steps=max_steps, ntst=fine, ds_max=0.3),
+                              p_range=design.u_ratio_range, stop_amplitude=lambda o: o.half_swing(200)[0] > limit,
+                              other_hopf=others + (float(hopf[0]),))  # a tail may return to the branch's own start
+        tails += 1
+        if tail is None or not tail.orbits:
+            break
+        special += [sp for sp in tail.special if not any(_same_point(sp.orbit, q.orbit) for q in special)]
+        orbits, end = tail.orbits, tail.end
+    last = orbits[-1] if orbits else None
+    record = {"T_C": float(T), "hopf_u_ratio": float(hopf[0]), "end": end, "tails": tails,
+              "last_u_ratio": None if last is None else float(last.p),
+              "last_period": None if last is None else float(last.T),
+              "last_theta_deg": None if last is None else _theta_deg(last),
+              "special": len(special)}
+    return special, scale, record
+
+
+def _same_point(a, b) -> bool:
+    """Two orbits that are one special point found twice (the coarse branch and its tail)."""
+    return (abs(a.p - b.p) < SAME_FOLD and abs(a.T - b.T) < 1e-3 * a.T
+            and abs(_theta_deg(a) - _theta_deg(b)) < SAME_THETA_DEG)
+
+
+def _on_mesh(orbit, ntst: int):
+    """The orbit on a uniform mesh of ``ntst`` intervals (adapted again as it goes)."""
+    from workbench.numerics.collocation import Mesh, Orbit, evaluate
+
+    if ntst == orbit.mesh.ntst:
+        return orbit
+    mesh = Mesh.uniform(ntst, orbit.mesh.ncol)
+    return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
+
+
+def _branch_folds(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
+                  ntst: int = 16, kinds=("LPC",), others=()) -> list:
+    """(orbit, scale) of every fold (and PD point, with ``kinds``: (orbit, scale, kind))
+    on the cycle branch from the Hopf point ``hopf`` at T_C' = T (:func:`_scan_branch`)."""
+    special, scale, _ = _scan_branch(design, T, hopf, drag, max_amplitude_deg, max_steps, ntst, others)
     if kinds == ("LPC",):
-        return [(s.orbit, scale) for s in run.special if s.kind == "LPC"]
-    return [(s.orbit, scale, s.kind) for s in run.special if s.kind in kinds]
+        return [(s.orbit, scale) for s in special if s.kind == "LPC"]
+    return [(s.orbit, scale, s.kind) for s in special if s.kind in kinds]
 
 
 def _theta_deg(orbit) -> float:
@@ -263,12 +340,7 @@ def _start_task(item) -> list:
     scale, start)]."""
     kind, design, where, drag, max_amplitude_deg, (_, (tlo, thi)) = item
     if kind == "scan":
-        T, hopf, others = where
-        return [(T, o if k == "LPC" else _refined(o), sc, {"kind": "scan", "u_ratio": float(o.p), "T_C": float(T),
-                                                           "fold_u_ratio": float(o.p), "fold_T_C": float(T),
-                                                           "curve": k})
-                for o, sc, k in _branch_folds(design, T, hopf, drag, max_amplitude_deg, kinds=("LPC", "PD", "NS"),
-                                              others=others)]
+        return _scan_task(item)[0]
     gh = where
     side = gh.fold_side or 1.0
     for h in (0.1, 0.3, 1.0):
@@ -287,6 +359,18 @@ def _start_task(item) -> list:
     return []
 
 
+def _scan_task(item) -> tuple:
+    """One scanned Hopf point: ([(T_C', orbit, scale, start)] of its branch's folds, PD
+    and NS points, [the branch's record])."""
+    _, design, (T, hopf, others), drag, max_amplitude_deg, _ = item
+    special, sc, record = _scan_branch(design, T, hopf, drag, max_amplitude_deg, others=others)
+    starts = [(T, s.orbit if s.kind == "LPC" else _refined(s.orbit), sc,
+               {"kind": "scan", "u_ratio": float(s.orbit.p), "T_C": float(T), "fold_u_ratio": float(s.orbit.p),
+                "fold_T_C": float(T), "curve": s.kind})
+              for s in special if s.kind in ("LPC", "PD", "NS")]
+    return starts, [record]
+
+
 def _gh_task(item) -> list:
     """The starting fold beside one GH point and its curve's two directions, in one task
     (the longest of the atlas's, so they run first, beside the scans):
@@ -297,9 +381,10 @@ def _gh_task(item) -> list:
             for T, o, sc, start in _start_task(item)]
 
 
-def _atlas_task(item) -> list:
-    """A GH point's curve (:func:`_gh_task`) or one scanned Hopf point's folds (:func:`_start_task`)."""
-    return _gh_task(item) if item[0] == "GH" else _start_task(item)
+def _atlas_task(item) -> tuple:
+    """A GH point's curve (:func:`_gh_task`) or one scanned Hopf point's folds
+    (:func:`_scan_task`): (starts, records of scanned branches)."""
+    return (_gh_task(item), []) if item[0] == "GH" else _scan_task(item)
 
 
 #: Mesh intervals of a period-doubling curve: its cycles are strongly unstable along much
@@ -309,10 +394,7 @@ PD_NTST = 32
 
 def _refined(orbit):
     """The orbit on a uniform mesh of PD_NTST intervals (adapted again as the curve goes)."""
-    from workbench.numerics.collocation import Mesh, Orbit, evaluate
-
-    mesh = Mesh.uniform(PD_NTST, orbit.mesh.ncol)
-    return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
+    return _on_mesh(orbit, PD_NTST)
 
 
 def _continue_task(item):
@@ -401,7 +483,8 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
     # the GH points' curves are continued in the same tasks as their starts, first
     found = run_all(_atlas_task, [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
                     + [("scan", design, sc, drag, max_amplitude_deg, window) for sc in scans])
-    starts = [st for group in found for st in group]
+    starts = [st for group, _ in found for st in group]
+    scanned = tuple(r for _, records in found for r in records)
     if progress is not None:
         progress.begin(len(starts), "fold curves")
     curves: list[LPCCurve] = []
@@ -439,7 +522,7 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
         else:
             curves.append(_curve(f"LPC{len(curves) + 1}", runs, start, drag, field2, sc))
     return FoldAtlas(design=design, bmap=bmap, drag=drag, curves=tuple(curves), scan_levels=levels, starts=len(starts),
-                     max_amplitude_deg=max_amplitude_deg, pd_curves=tuple(pd_curves))
+                     max_amplitude_deg=max_amplitude_deg, pd_curves=tuple(pd_curves), scanned=scanned)
 
 
 def _empty_run(run):

@@ -95,7 +95,8 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
 
 
 def continue_cycle(field, orbit: Orbit, *, scale, direction: float = 1.0, settings: ContinuationSettings | None = None,
-                   p_range: tuple[float, float] = (-np.inf, np.inf), stop_amplitude=None) -> BranchRun | None:
+                   p_range: tuple[float, float] = (-np.inf, np.inf), stop_amplitude=None,
+                   other_hopf=()) -> BranchRun | None:
     """Follow the branch of periodic orbits through a given orbit (AUTO's start from
     data, IRS=0): the orbit is corrected at its parameter, then followed.
 
@@ -116,6 +117,9 @@ def continue_cycle(field, orbit: Orbit, *, scale, direction: float = 1.0, settin
         The window; the branch ends at its edge.
     stop_amplitude : callable(Orbit) -> bool, optional
         True where the branch has reached its largest wanted amplitude.
+    other_hopf : sequence of float
+        Parameter values of Hopf points where the branch may end (its cycle shrinking
+        back onto the equilibrium).
 
     Returns
     -------
@@ -140,7 +144,7 @@ def continue_cycle(field, orbit: Orbit, *, scale, direction: float = 1.0, settin
     z /= np.sqrt(sysm.dot(z, z))
     tangent = z if z[-1] * direction >= 0 else -z
     return _follow(field, sysm, Y, tangent, ref_dX, s, scale, T0=o.T, p_hopf=None, ds=s.ds,
-                   p_range=p_range, stop_amplitude=stop_amplitude, other_hopf=())
+                   p_range=p_range, stop_amplitude=stop_amplitude, other_hopf=tuple(other_hopf))
 
 
 def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettings, scale, *, T0: float,
@@ -188,8 +192,8 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
                     Xf, Tf, pf = sysm.split(lpc[0])
                     of = Orbit(X=Xf, T=float(Tf), p=float(pf), mesh=sysm.mesh)
                     amp_f = float(np.max(of.half_swing(64) / scale))
-                    if p_hopf is None or (amp_f > 5 * amp0  # not a Hopf end, at the start or another point
-                                          and not _returning(of.p, amp_f, amp0, p_hopf, other_hopf, amp_max)):
+                    at_start = p_hopf is not None and amp_f <= 5 * amp0  # a Hopf end is no fold
+                    if not at_start and _returning(of.p, amp_f, amp0, p_hopf, other_hopf, amp_max) is None:
                         run.special.append(SpecialPoint("LPC", len(run.orbits) - 1, of, lpc[1]))
             kind = _crossing_kind(run.multipliers[-1][1:], nontriv) if accurate and run.accurate[-1] else None
             if kind is not None:
@@ -256,12 +260,13 @@ def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float
         return "window_edge"
     if T > s.period_growth * T0:
         return "period_growth: the period grows without bound (a homoclinic approach)"
-    if p_hopf is not None and len(run.orbits) > 3 and amp < max(10 * amp0, 0.03, 0.05 * amp_max):
+    if len(run.orbits) > 3:
         near = _returning(p, amp, amp0, p_hopf, other_hopf, amp_max)
         if near is not None:
             return f"hopf: the branch returns to the equilibrium at the Hopf point p = {near:.6g}"
-        if amp < 2 * amp0 and abs(p - p_hopf) < 1e-3 * max(1.0, abs(p_hopf)):
-            return "returned to the starting Hopf point"
+    if (p_hopf is not None and len(run.orbits) > 3 and amp < 2 * amp0
+            and abs(p - p_hopf) < 1e-3 * max(1.0, abs(p_hopf))):
+        return "returned to the starting Hopf point"
     lpcs = [sp_ for sp_ in run.special if sp_.kind == "LPC"]
     if len(lpcs) >= 2 and any(abs(a.orbit.p - lpcs[-1].orbit.p) < 1e-7 * max(1.0, abs(a.orbit.p))
                               and abs(a.orbit.T - lpcs[-1].orbit.T) < 1e-6 * a.orbit.T for a in lpcs[:-1]):
@@ -269,16 +274,23 @@ def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float
     return None
 
 
-def _returning(p: float, amp: float, amp0: float, p_hopf: float, other_hopf, amp_max: float) -> float | None:
+def _returning(p: float, amp: float, amp0: float, p_hopf: float | None, other_hopf, amp_max: float) -> float | None:
     """The other Hopf point (of ``other_hopf``) that a cycle of scaled amplitude ``amp``
-    at p is returning to, or None: its cycle has shrunk (below 10 amp0, 0.03 or 5 % of
-    the branch's largest, ``amp_max``) and p is beside the point, nearer it than the
-    start p_hopf (of two Hopf points close together, the branch leaving one is not yet
-    returning at the other)."""
-    if amp >= max(10 * amp0, 0.03, 0.05 * amp_max):
+    at p is returning to, or None: its cycle has shrunk (below 0.03, 5 % of the branch's
+    largest ``amp_max`` or, on a branch from the Hopf point p_hopf, 10 times its first
+    amplitude amp0) and p is beside the point, nearer it than p_hopf (of two Hopf points
+    close together, the branch leaving one is not yet returning at the other).  A branch
+    started from an orbit (p_hopf None) has no first amplitude to compare with."""
+    small = max(0.03, 0.05 * amp_max) if p_hopf is None else max(10 * amp0, 0.03, 0.05 * amp_max)
+    if amp >= small:
         return None
-    near = [h for h in other_hopf if abs(h - p) < min(0.01 * max(1.0, abs(h)), 0.25 * abs(h - p_hopf))]
-    return near[0] if near else None
+    for h in other_hopf:
+        reach = 0.01 * max(1.0, abs(h))
+        if p_hopf is not None:
+            reach = min(reach, 0.25 * abs(h - p_hopf))
+        if abs(h - p) < reach:
+            return h
+    return None
 
 
 def _crossing_kind(before: np.ndarray, after: np.ndarray) -> str | None:
