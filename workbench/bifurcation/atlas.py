@@ -167,7 +167,7 @@ class FoldAtlas:
         tails = sum(r["tails"] > 0 for r in self.scanned)
         return (f"{len(self.scanned)} branches at {len({r['T_C'] for r in self.scanned})} levels, ending "
                 + ", ".join(f"{v} {k}" for k, v in sorted(ends.items(), key=lambda kv: (-kv[1], kv[0])))
-                + (f" ({tails} followed again past a failure or the step limit)" if tails else ""))
+                + (f" ({tails} followed again on a finer mesh after Newton's method failed)" if tails else ""))
 
     @property
     def all_curves(self) -> tuple:
