@@ -158,6 +158,116 @@ def test_fold_kind_ignores_the_cluster_of_multipliers_at_one():
     assert _fold_kind(np.array([1.0, 1.0, -0.97, 0.1]), np.array([1.0, 1.0, -1.03, 0.1])) == "LPPD"
 
 
+class _BautinTimesOscillator:
+    """The Bautin normal form in (x, y) (:class:`Bautin`, p = (b1, b2)) beside a linear
+    oscillator (u, v) that leaves it alone: the fold-of-cycles curve stays b1 = -b2^2/4,
+    and u = v = 0 on every cycle, whose period is 2 pi.  The oscillator's multipliers
+    over one period are known exactly:
+
+    - ``kind="LPNS"``: (u, v) turns at the constant rate beta with growth sigma = b2 - 1,
+      multipliers exp((sigma +- i beta) 2 pi): a complex pair on the unit circle at b2 = 1;
+    - ``kind="LPPD"``: (u, v) turns at half the cycle's rate, with the growth rates
+      sigma1 = b2 - 1 and sigma2 = -1 along axes that turn with the cycle's phase phi
+      (w = R(phi/2) w_hat, w_hat' = diag(sigma1, sigma2) w_hat): after one period R(pi)
+      = -1, multipliers -exp(2 pi sigma1) and -exp(2 pi sigma2), one through -1 at b2 = 1.
+
+    So the fold curve has a fold-Neimark-Sacker (or a fold-flip) point exactly at
+    (b1, b2) = (-1/4, 1)."""
+
+    n = 4
+
+    def __init__(self, kind: str, beta: float = 0.7):
+        self.kind, self.beta, self.planar = kind, beta, Bautin()
+
+    def _uv(self, X, p):
+        """The (u, v) block's matrix (N, 2, 2) at the states X."""
+        x, y = X[0], X[1]
+        b2 = p[1]
+        N = X.shape[1]
+        if self.kind == "LPNS":
+            sig = b2 - 1.0
+            return np.broadcast_to(np.array([[sig, -self.beta], [self.beta, sig]]), (N, 2, 2)).copy()
+        s1, s2 = b2 - 1.0, -1.0
+        r = np.hypot(x, y)
+        c, s = x / r, y / r  # cos phi, sin phi
+        h, d = 0.5 * (s1 + s2), 0.5 * (s1 - s2)
+        M = np.empty((N, 2, 2))
+        M[:, 0, 0] = h + d * c
+        M[:, 0, 1] = d * s - 0.5
+        M[:, 1, 0] = d * s + 0.5
+        M[:, 1, 1] = h - d * c
+        return M
+
+    def f(self, X, p):
+        w = np.einsum("nij,jn->in", self._uv(X, p), X[2:])
+        return np.concatenate([self.planar.f(X[:2], p), w])
+
+    def jac(self, X, p):
+        N = X.shape[1]
+        J = np.zeros((N, 4, 4))
+        J[:, :2, :2] = self.planar.jac(X[:2], p)
+        J[:, 2:, 2:] = self._uv(X, p)
+        if self.kind == "LPPD":  # the turning axes depend on the cycle's phase
+            x, y = X[0], X[1]
+            u, v = X[2], X[3]
+            d = 0.5 * (p[1] - 1.0 + 1.0)
+            r3 = np.hypot(x, y) ** 3
+            dc = np.stack([y * y / r3, -x * y / r3])  # d(cos phi)/d(x, y)
+            ds_ = np.stack([-x * y / r3, x * x / r3])  # d(sin phi)/d(x, y)
+            for k in range(2):
+                J[:, 2, k] = d * (dc[k] * u + ds_[k] * v)
+                J[:, 3, k] = d * (ds_[k] * u - dc[k] * v)
+        return J
+
+    def dfdp(self, X, p):
+        N = X.shape[1]
+        out = np.zeros((2, 4, N))
+        out[:, :2, :] = self.planar.dfdp(X[:2], p)
+        u, v = X[2], X[3]
+        if self.kind == "LPNS":  # d sigma / d b2 = 1
+            out[1, 2], out[1, 3] = u, v
+        else:  # d sigma1 / d b2 = 1: h and d each move by 1/2
+            x, y = X[0], X[1]
+            r = np.hypot(x, y)
+            c, s = x / r, y / r
+            out[1, 2] = 0.5 * ((1 + c) * u + s * v)
+            out[1, 3] = 0.5 * (s * u + (1 - c) * v)
+        return out
+
+
+@pytest.mark.parametrize("kind", ["LPNS", "LPPD"])
+def test_fold_neimark_sacker_and_fold_flip_points_are_located_exactly_on_the_fold_curve(kind):
+    """A fold-of-cycles curve crossing a known fold-Neimark-Sacker (or fold-flip) point
+    at b2 = 1 (:class:`_BautinTimesOscillator`): the continuation detects it between two
+    folds and locates it on the curve by a secant on the step, so the recorded point has
+    b2 = 1 to 1e-7 (the steps near it are about 0.05 long) and its multiplier on the
+    unit circle to 1e-8; the point is one of the curve's."""
+    from workbench.numerics.collocation import Mesh, Orbit
+
+    F = _BautinTimesOscillator(kind)
+    b2 = 0.8
+    r = np.sqrt(b2 / 2)
+    mesh = Mesh.uniform(16, 4)
+    t = 2 * np.pi * mesh.node_times()
+    X = np.stack([r * np.cos(t), r * np.sin(t), 0 * t, 0 * t])
+    start = Orbit(X=X, T=2 * np.pi, p=-b2 * b2 / 4, mesh=mesh)
+    run = continue_fold(F, start, b2, scale=np.ones(4), direction=1.0, p1_range=(-5, 5), p2_range=(0.5, 1.6),
+                        settings=FoldSettings(max_steps=200, ds_max=0.05))
+    P = np.array([(pt.orbit.p, pt.p2) for pt in run.points])
+    assert np.max(np.abs(P[:, 0] + P[:, 1] ** 2 / 4)) < 1e-9  # still the Bautin fold curve
+    found = [sp for sp in run.special if sp[0] == kind]
+    assert len(found) == 1, [sp[0] for sp in run.special]
+    _, i, pt = found[0]
+    assert pt is run.points[i]
+    assert pt.p2 == pytest.approx(1.0, abs=1e-7)
+    m = pt.multipliers[np.abs(pt.multipliers - 1) > 0.1]
+    assert np.min(np.abs(np.abs(m) - 1)) < 1e-8
+    if kind == "LPPD":
+        assert np.min(np.abs(m + 1)) < 1e-8
+    else:
+        assert np.max(np.abs(np.angle(m))) == pytest.approx(abs(0.7 * 2 * np.pi - 2 * np.pi), abs=1e-6)
+
+
 # AUTO-07p 0.9.2, the baseline without drag, NTST 24, NCOL 4 (benchmarks/folds_vs_auto.py):
 # LP of every cycle branch at T_C' = 6 and 10, U/U0 as AUTO prints it.
 AUTO_FOLDS = {6.0: (0.57351656437, 0.87365342043), 10.0: (0.51830270271, 0.961028493)}

@@ -40,7 +40,9 @@ components of the tangent passing through zero together; located by a secant sea
 the step length for the zero of the parameter tangent's component along its direction
 before the cusp), and where a non-trivial
 Floquet multiplier other than the fold's double 1 crosses the unit circle: at -1 a
-fold-flip point (LPPD), as a complex pair a fold-Neimark-Sacker point (LPNS).  It ends
+fold-flip point (LPPD), as a complex pair a fold-Neimark-Sacker point (LPNS), each
+located on the curve by a secant on the step for the zero of that multiplier's
+|m| - 1 (:func:`_locate_on_circle`).  It ends
 at the window's edge, where the cycle shrinks to nothing (the curve reaches a
 generalized Hopf point), where it comes back to its start (a closed curve), at an
 amplitude limit, where the period grows without bound,
@@ -318,6 +320,56 @@ def _fold_kind(before: np.ndarray, after: np.ndarray) -> str | None:
     return "LPPD" if m.real < 0 else None
 
 
+def _circle_distance(mu, kind: str) -> float | None:
+    """|m| - 1 of the multiplier that makes a fold-flip (``kind`` "LPPD": the real
+    negative one nearest the unit circle) or a fold-Neimark-Sacker point ("LPNS": the
+    complex one at least MIN_NS_ANGLE off the real axis nearest the circle), the cluster
+    at 1 left out; None if there is none."""
+    mu = np.asarray(mu)
+    mu = mu[np.abs(mu - 1.0) >= CLUSTER_AT_ONE]
+    ang = np.abs(np.angle(mu))
+    if kind == "LPNS":
+        cand = mu[(ang > MIN_NS_ANGLE) & (ang < np.pi - MIN_NS_ANGLE) & (np.abs(mu.imag) > 1e-6 * np.abs(mu))]
+    else:
+        cand = mu[ang >= np.pi - MIN_NS_ANGLE]
+    if len(cand) == 0:
+        return None
+    m = cand[np.argmin(np.abs(np.abs(cand) - 1.0))]
+    return float(abs(m) - 1.0)
+
+
+def _locate_on_circle(fs: _FoldSystem, Y, tangent, ds, ref_dX, kind: str, before, after, s: FoldSettings):
+    """The LPPD or LPNS point between the fold Y and the step ds (multipliers ``before``
+    and ``after``): the zero of :func:`_circle_distance` along the step, by the secant
+    (bisection where it leaves the bracket) on the step length, each trial point
+    corrected onto the fold curve.  Returns (Y, multipliers), or None where the bracket
+    does not hold (the multiplier that crossed is not the one tracked)."""
+    fa, fb = _circle_distance(before, kind), _circle_distance(after, kind)
+    if fa is None or fb is None or np.sign(fa) == np.sign(fb):
+        return None
+    a, b = 0.0, ds
+    best = None
+    for _ in range(40):
+        c = b - fb * (b - a) / (fb - fa)
+        if not (min(a, b) < c < max(a, b)) or abs(c - a) < 1e-3 * abs(b - a) or abs(b - c) < 1e-3 * abs(b - a):
+            c = 0.5 * (a + b)
+        ok, Yc, _, _ = _newton(fs, Y + c * tangent, ref_dX, Y, tangent, c, s)
+        if not ok:
+            return best
+        mu = fs.multipliers(Yc)
+        fc = _circle_distance(mu, kind)
+        if fc is None:
+            return best
+        best = (Yc, mu)
+        if abs(fc) < 1e-11 or abs(b - a) < 1e-10 * abs(ds):
+            break
+        if np.sign(fc) == np.sign(fa):
+            a, fa = c, fc
+        else:
+            b, fb = c, fc
+    return best
+
+
 def _unit_tangent(fs: _FoldSystem, J, tangent) -> np.ndarray:
     """The curve's unit tangent from the Jacobian J (whose last row is the old tangent),
     oriented along the old one."""
@@ -347,9 +399,17 @@ def _record_special(fs: _FoldSystem, run: FoldRun, Y, tangent, ds, z, Yn, pt: Fo
         idx += 1
         run.special.append(("CPC", idx, cusp))
     mu = pt.multipliers
-    kind = _fold_kind(run.points[-1].multipliers, mu)
+    before = run.points[-1].multipliers
+    kind = _fold_kind(before, mu)
     if kind is not None and abs(mu[0] - 1) < 1e-3:
-        run.special.append((kind, idx, pt))
+        # located on the step: the point where the multiplier is on the circle belongs to the curve
+        got = _locate_on_circle(fs, Y, tangent, ds, ref_dX, kind, before, mu, s)
+        if got is None:  # the step's end, as detected
+            run.special.append((kind, idx, pt))
+            return
+        at = FoldPoint(orbit=fs.orbit(got[0]), p2=float(got[0][-1]), multipliers=got[1])
+        run.points.append(at)
+        run.special.append((kind, idx + 1, at))
 
 
 def _closed(run: FoldRun, s: FoldSettings) -> bool:
