@@ -77,3 +77,40 @@ def test_suboff_integral_spurious_ns_start_is_refused_not_continued():
     _, mu, _ = orbit_at(dive_plane_field(d, T_C=T, drag=False), o, o.p, scale=sc)
     pairs = mu[1:][np.abs(mu[1:].imag) > 1e-6 * np.abs(mu[1:])]
     assert len(pairs) == 0 or np.min(np.abs(np.abs(pairs) - 1.0)) > 0.1
+
+
+def test_the_hh_points_torus_curve_arrives_at_it_along_the_normal_forms_predicted_direction():
+    """designs/codim2-hh-suboff.toml has a double-Hopf point at (U/U0, T_C') (2.5373,
+    2.6018).  The atlas scans the branches of the Hopf points near it at T_C' 2 % either
+    side; the fast pair's branch at -2 % has an NS point, and the torus curve continued
+    from it runs from the window's edge to the HH point, where its cycle shrinks onto the
+    equilibrium: that end is named (before, the curve went through the point, came
+    back along itself with ten turns and was reported 'closed').  It arrives along the
+    second of the two torus directions the HH normal form predicts
+    (``bifurcation.unfolding``: Kuznetsov's mu1 = theta mu2 mapped to the parameters) to
+    2e-3; the other prediction is 0.33 rad away.  Only the HH point is kept in the map
+    (its GH points' fold curves are not this test's)."""
+    import dataclasses
+
+    from workbench.bifurcation.atlas import fold_atlas
+    from workbench.bifurcation.maps import bifurcation_map
+    from workbench.model.design import load_design
+
+    d = load_design("designs/codim2-hh-suboff.toml")
+    bmap = bifurcation_map(d, codim2=True)
+    (hh,) = [p for p in bmap.codim2 if p.kind == "HH"]
+    atlas = fold_atlas(d, dataclasses.replace(bmap, codim2=(hh,)), scan_levels=())
+    assert atlas.curves == ()
+    (ns,) = atlas.pd_curves
+    assert ns.kind == "NS"
+    (end,) = [e for e in ns.ends if e.startswith("HH")]
+    assert f"U/U0 {hh.u_ratio:.6f}" in end and "window_edge" in ns.ends
+    i = 0 if ns.ends[0] == end else -1
+    chord = np.array([ns.u_ratio[i] - hh.u_ratio, ns.T_C[i] - hh.T_C])
+    assert np.linalg.norm(chord) < 1e-2  # it ends next to the point
+    chord /= np.linalg.norm(chord)
+    first, second = (np.array(v) for v in hh.unfolding.torus_directions)
+    assert np.linalg.norm(chord - second) < 2e-3
+    assert np.linalg.norm(chord - first) > 0.3
+    js = atlas.to_dict()
+    assert any(e.startswith("HH") for c in js["curves"] for e in c["ends"])

@@ -387,6 +387,13 @@ def _atlas_task(item) -> tuple:
     return (_gh_task(item), []) if item[0] == "GH" else _scan_task(item)
 
 
+#: The levels scanned beside an HH point: T_C' of the point times 1 -+ HH_LEVEL, each Hopf
+#: point within HH_REACH in U/U0 of it (the torus curves born there cross the branches of
+#: those levels near the point; on designs/codim2-hh-suboff.toml the one at -2 % does).
+HH_LEVEL = 0.02
+HH_REACH = 0.3
+
+
 #: Mesh intervals of a period-doubling curve: its cycles are strongly unstable along much
 #: of it (multipliers to 1e5), where 16 intervals lose Newton's convergence.
 PD_NTST = 32
@@ -409,15 +416,23 @@ def _continue_task(item):
                          condition=condition)
 
 
-def _name_gh_end(run, ghs) -> None:
-    """An end at a GH point names the map's GH point it reached."""
-    if not (run.end.startswith("GH") and run.points):
+#: What each kind of codimension-2 point of the equilibrium is called in a curve's end.
+_POINT_NAMES = {"GH": "generalized Hopf", "HH": "double-Hopf", "ZH": "zero-Hopf"}
+
+
+def _name_gh_end(run, points) -> None:
+    """An end where the cycle shrinks onto the equilibrium names the map's codim-2 point
+    it reached (a fold curve's GH point; a torus curve's HH or ZH point)."""
+    if not (run.points and (run.end.startswith("GH") or run.end.startswith("equilibrium"))):
         return
+    kinds = ("GH",) if run.end.startswith("GH") else ("HH", "ZH")
     last = run.points[-1]
-    near = [p for p in ghs if np.hypot(p.u_ratio - last.orbit.p, (p.T_C - last.p2) / 10) < 0.01]
-    if near:
-        run.end = (f"GH: the cycle shrinks to the equilibrium at the generalized Hopf point "
-                   f"U/U0 {near[0].u_ratio:.6f}, T_C' {near[0].T_C:.6f}")
+    near = sorted((float(np.hypot(p.u_ratio - last.orbit.p, (p.T_C - last.p2) / 10)), i)
+                  for i, p in enumerate(points) if p.kind in kinds)
+    if near and near[0][0] < 0.01:
+        p = points[near[0][1]]
+        run.end = (f"{p.kind}: the cycle shrinks to the equilibrium at the {_POINT_NAMES[p.kind]} point "
+                   f"U/U0 {p.u_ratio:.6f}, T_C' {p.T_C:.6f}")
 
 
 def _default_levels(design, own: bool = True) -> tuple:
@@ -474,12 +489,18 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
             return [fn(it) for it in items]
         return [r for _, r in sorted(executor.map_unordered(fn, items), key=lambda x: x[0])]
 
-    # (a) beside each GH point, on the side l2 gives; (b) every fold of every branch at the scan levels
+    # (a) beside each GH point, on the side l2 gives; (b) every fold of every branch at the scan levels;
+    # (c) beside each HH point, the branches of the Hopf points near it (their NS points start torus curves)
     ghs = [p for p in bmap.codim2 if p.kind == "GH"]
     scans = []
     for T in levels:
         hopf = _hopf_points(design, T)
         scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf]
+    for hh in (p for p in bmap.codim2 if p.kind == "HH"):
+        for T in (hh.T_C * (1 - HH_LEVEL), hh.T_C * (1 + HH_LEVEL)):
+            if window[1][0] <= T <= window[1][1]:
+                hopf = _hopf_points(design, T)
+                scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf if abs(h[0] - hh.u_ratio) < HH_REACH]
     # the GH points' curves are continued in the same tasks as their starts, first
     found = run_all(_atlas_task, [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
                     + [("scan", design, sc, drag, max_amplitude_deg, window) for sc in scans])
@@ -515,7 +536,7 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
         if len(runs[0].points) + len(runs[1].points) < 3:
             continue
         for r in runs:
-            _name_gh_end(r, ghs)
+            _name_gh_end(r, bmap.codim2)
         if is_pd:
             label = f"{kind}{sum(c.kind == kind for c in pd_curves) + 1}"
             pd_curves.append(_curve(label, runs, start, drag, field2, sc, kind=kind))

@@ -437,6 +437,8 @@ def _end(fs: _FoldSystem, pt: FoldPoint, Yn, T0: float, s: FoldSettings, p1_rang
         return "period_growth: the period grows without bound (a homoclinic approach)"
     if closed:
         return "closed: the curve comes back to its start"
+    if fs.condition == "torus" and _amplitude(fs, Yn) < s.min_amplitude:
+        return "equilibrium: the cycle shrinks onto the equilibrium (a double-Hopf or zero-Hopf point)"
     if fs.condition == "fold" and _amplitude(fs, Yn) < s.min_amplitude:
         return "GH: the cycle shrinks to the equilibrium (a generalized Hopf point)"
     return None
