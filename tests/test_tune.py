@@ -79,8 +79,10 @@ def test_an_invalid_state_is_reported_not_raised(tuner, monkeypatch):
     def refuse(*a, **k):
         raise InputError("the plant is uncontrollable at this U0", source="U0")
 
+    import workbench.presentation.tuner_core as core
+
     before = tuner.design
-    monkeypatch.setattr(tune, "find_crossings", refuse)
+    monkeypatch.setattr(core, "find_crossings", refuse)  # the map view both front ends share
     tuner.set(U0=3.3)
     assert "uncontrollable" in tuner.message and tuner.message_kind == "error" and tuner.design is before
     assert tuner.msg_text.get_color() == tune.COLOURS["error"]

@@ -36,12 +36,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.widgets import Button, Slider, TextBox
 
-from workbench.bifurcation.maps import bifurcation_map
-from workbench.bifurcation.normal_form import criticality_runs
-from workbench.constants import KNOT, RUN_DURATION
+from workbench.constants import RUN_DURATION
 from workbench.errors import InputError
-from workbench.linear.crossings import find_crossings
 from workbench.model.design import Design
+from workbench.presentation import tuner_core as core
 from workbench.presentation.tune_folds import TunerFolds
 from workbench.presentation.tune_outputs import TunerOutputs
 
@@ -89,9 +87,8 @@ class Tuner(TunerOutputs, TunerFolds):
         background on an interactive backend; at once, in ``update``, headless).
     """
 
-    #: key, label, lo, hi, step, scale (slider value = scale x design value)
-    SLIDERS = (("alpha", "alpha", 0.0, 1.0, 0.01, 1.0), ("z_GB", "z_GB (cm)", 0.5, 25.0, 0.1, 100.0),
-               ("T_C", "T_C'", 0.5, 30.0, 0.01, 1.0), ("U0", "U0 (m/s)", 0.3, 6.0, 0.01, 1.0))
+    #: key, label, lo, hi, step, scale (slider value = scale x design value): the front ends' own
+    SLIDERS = core.SLIDERS
 
     def __init__(self, design: Design, fig=None, *, levels: int = 64, save_path=None,
                  report_path=None, duration: float = RUN_DURATION, background: bool | None = None,
@@ -122,12 +119,10 @@ class Tuner(TunerOutputs, TunerFolds):
         self.ax_info.axis("off")
         self.sliders: dict[str, Slider] = {}
         self.boxes: dict[str, TextBox] = {}
-        for k, (key, label, lo, hi, step, scale) in enumerate(self.SLIDERS):
+        for k, (key, label, _lo, _hi, step, _scale) in enumerate(self.SLIDERS):
             ax = f.add_axes([0.14, 0.245 - 0.05 * k, 0.30, 0.03])
-            init = getattr(design, key) * scale
-            if key == "alpha" and not design.vehicle.has_bow_planes:
-                hi = lo + step  # no bow planes: alpha stays 0
-            s = Slider(ax, label, lo, hi, valinit=float(np.clip(init, lo, hi)), valstep=step)
+            lo, hi = core.slider_range(design, key)  # no bow planes: alpha stays 0
+            s = Slider(ax, label, lo, hi, valinit=core.slider_value(design, key), valstep=step)
             s.drawon = False  # the tuner blits; a slider must not ask for full redraws
             s.on_changed(lambda _v, key=key: self._changed(key))
             self.sliders[key] = s
@@ -157,8 +152,7 @@ class Tuner(TunerOutputs, TunerFolds):
         self.last_simulation = None
         self.readout = None
         self.active = "T_C"
-        self.history: list[dict] = []
-        self._last_push = (None, 0.0)
+        self._history = core.History()
         self._dragging = False
         self._applying = False
         self._bg = None
@@ -175,20 +169,14 @@ class Tuner(TunerOutputs, TunerFolds):
         self.update()
 
     # -- state --------------------------------------------------------------------
-    def _values(self) -> dict:
-        out = {}
-        for key, _label, _lo, _hi, step, scale in self.SLIDERS:
-            v = float(self.sliders[key].val)
-            decimals = max(0, int(round(-np.log10(step))))
-            out[key] = round(round(v / step) * step, decimals) / scale
-        if not self.base.vehicle.has_bow_planes:
-            out["alpha"] = 0.0
-        return out
+    @property
+    def history(self) -> list[dict]:
+        """The states undo goes back through (slider key -> design value), oldest first."""
+        return self._history.states
 
     def current(self) -> Design:
         """The design the sliders show, with values on the slider steps (what Save writes)."""
-        vals = {k: round(v, 6) for k, v in self._values().items()}
-        return self.base.with_(**vals)
+        return core.slider_design(self.base, {k: float(s.val) for k, s in self.sliders.items()})
 
     def _changed(self, key: str) -> None:
         if self._applying:
@@ -218,26 +206,16 @@ class Tuner(TunerOutputs, TunerFolds):
 
     def undo(self) -> None:
         """Back to the state before the last change."""
-        if len(self.history) < 2:
+        state = self._history.undo()
+        if state is None:
             self._say("nothing to undo", "")
             return
-        self.history.pop()
-        state = self.history[-1]
         self._apply(state)
         self.update(pushed_by=None)
         self._say("undone", "ok")
 
     def _push(self, key) -> None:
-        state = {k: getattr(self.design, k) for k in self.sliders}
-        if self.history and self.history[-1] == state:
-            return
-        now = time.monotonic()
-        last_key, last_t = self._last_push
-        if key in self.sliders and key == last_key and now - last_t < 1.0 and len(self.history) > 1:
-            self.history[-1] = state  # one drag is one step of the history
-        else:
-            self.history.append(state)
-        self._last_push = (key, now)
+        self._history.push(core.design_state(self.design), key if key in self.sliders else None)
 
     # -- computing and drawing --------------------------------------------------------
     def _setup_map(self) -> None:
@@ -252,13 +230,13 @@ class Tuner(TunerOutputs, TunerFolds):
 
         self._lut = (255 * np.array([to_rgba(plots.REGION_COLOURS[r]) for r in plots.REGION_ORDER])).astype(np.uint8)
         T = self.bmap.T_C_levels
-        self.strip_u = np.linspace(*d.u_ratio_range, 800)
         # the regions as an RGBA image (no colour mapping per draw): strips with exact edges
         # read on 800 columns (1/800 of the window at most across a boundary) and on four
-        # rows a level, their edges interpolated between levels (no staircase one level high)
-        self.strip_T = np.linspace(T[0], T[-1], 4 * (len(T) - 1) + 1) if len(T) > 1 else np.asarray(T)
-        h = (T[-1] - T[0]) / max(len(self.strip_T) - 1, 1)
-        self.strips = ax.imshow(self._lut[np.zeros((len(self.strip_T), len(self.strip_u)), dtype=int)],
+        # rows a level, their edges interpolated between levels (no staircase one level high):
+        # core.map_view's grid
+        n_rows = 4 * (len(T) - 1) + 1 if len(T) > 1 else 1
+        h = (T[-1] - T[0]) / max(n_rows - 1, 1)
+        self.strips = ax.imshow(self._lut[np.zeros((n_rows, 800), dtype=int)],
                                 origin="lower", aspect="auto", interpolation="none", zorder=0,
                                 extent=(d.u_ratio_range[0], d.u_ratio_range[1], T[0] - h / 2, T[-1] + h / 2))
         self.lc = {crit: LineCollection([], colors=plots.CRITICALITY_COLOURS[crit], linewidths=1.8,
@@ -324,50 +302,28 @@ class Tuner(TunerOutputs, TunerFolds):
         t0 = time.perf_counter()
         try:
             d = self.current()
-            bmap = bifurcation_map(d, levels=self.levels, strips=True, strip_halvings=12)
-            cs = find_crossings(d)
+            view = core.map_view(d, levels=self.levels)
         except InputError as exc:  # e.g. U0 at the reversal speed: say so, keep the old map
             self._say(str(exc), "error")
             return
         first = self.strips is None
         changed = first or any(getattr(d, k) != getattr(self.design, k) for k in self.sliders)
-        self.design, self.bmap = d, bmap
+        self.design, self.bmap = d, view.bmap
         if first:
             self._setup_map()
         self._push(pushed_by)
-        self.interval = cs.stable_interval()
-        self.interval_reason = cs.stability.reason
-        self.strips.set_data(self._lut[bmap.strips.sample(self.strip_u, self.strip_T)])
-        segs = {"supercritical": [], "subcritical": [], None: []}
-        pf_u, pf_T = [], []
+        self.interval = view.interval
+        self.interval_reason = view.reason
+        self.strips.set_data(self._lut[view.regions])
         for t in self.labels:
             t.remove()
-        self.labels = []
-        for b in bmap.boundaries:
-            if b.kind == "pitchfork":
-                pf_u, pf_T = list(b.u_ratio), list(b.T_C)
-            else:
-                pts = np.column_stack([b.u_ratio, b.T_C])
-                if b.l1 is None:  # a map computed without l1: criticality unknown
-                    segs[None] += [pts[k:k + 2] for k in range(len(pts) - 1)]
-                else:  # the runs of plots.plot_map
-                    for i, j, crit in criticality_runs(b.l1):
-                        segs[crit] += [pts[k:k + 2] for k in range(i, j)]
-            i = int(np.argmax(b.T_C))
-            lab = self.ax_map.annotate(b.label, (b.u_ratio[i], b.T_C[i]), xytext=(3, -11),
-                                       textcoords="offset points", fontsize=9, fontweight="bold",
-                                       clip_on=True, animated=True)
-            self.labels.append(lab)
+        self.labels = [self.ax_map.annotate(label, (u, T), xytext=(3, -11), textcoords="offset points", fontsize=9,
+                                            fontweight="bold", clip_on=True, animated=True)
+                       for label, u, T in view.labels]
         for crit, lc in self.lc.items():
-            lc.set_segments(segs[crit])
-        self.pitchfork_line.set_data(pf_u, pf_T)
-        if self.interval is None:
-            self.interval_line.set_data([], [])
-        else:
-            lo, hi = self.interval
-            lo = d.u_ratio_range[0] if lo is None else lo
-            hi = d.u_ratio_range[1] if hi is None else hi
-            self.interval_line.set_data([lo, hi], [d.T_C, d.T_C])
+            lc.set_segments(view.segments[crit])
+        self.pitchfork_line.set_data(*view.pitchfork)
+        self.interval_line.set_data(*view.interval_line())
         self.point.set_data([1.0], [d.T_C])
         if self.folds:
             self._fold_curves(d)
@@ -417,20 +373,8 @@ class Tuner(TunerOutputs, TunerFolds):
         return out
 
     def _info(self) -> None:
-        d = self.design
-        if self.interval is None:
-            where = f"no stable interval ({self.interval_reason})"
-        else:
-            lo, hi = self.interval
-
-            def end(u):
-                return "edge" if u is None else f"{u:.4f} ({u * d.U0:.2f} m/s, {u * d.U0 / KNOT:.1f} kn)"
-
-            where = f"stable for U/U0 from {end(lo)}\n  to {end(hi)}"
-        lines = [f"T_C' = {d.T_C:.3g}, U0 = {d.U0:.3g} m/s ({d.U0 / KNOT:.2f} kn):", f"  {where}"]
-        if self.readout is not None:
-            lines += ["", "clicked point:"] + ["  " + x for x in self.readout.text().splitlines()]
-        self.info_text.set_text("\n".join(self._wrap(lines)))
+        lines = core.info_lines(self.design, self.interval, self.interval_reason, self.readout)
+        self.info_text.set_text("\n".join(self._wrap("\n".join(lines).split("\n"))))
         if self.help_text.get_visible() != (self.readout is None):  # a static artist: full redraw
             self.help_text.set_visible(self.readout is None)
             self._bg = None
@@ -540,13 +484,10 @@ class Tuner(TunerOutputs, TunerFolds):
     def _typed(self, key: str, text: str) -> None:
         if self._applying or not text.strip():
             return
-        _k, label, lo, hi, step, scale = next(s for s in self.SLIDERS if s[0] == key)
         try:
-            v = float(text)
-        except ValueError:
-            v = None
-        if v is None or not np.isfinite(v) or not lo <= v <= hi:
-            self._say(f"{label}: {text.strip()!r} is not a number from {lo:g} to {hi:g}", "error")
+            v = core.parse_typed(key, text)
+        except InputError as exc:
+            self._say(str(exc), "error")
             return
         self.active = key
         self.sliders[key].set_val(v)

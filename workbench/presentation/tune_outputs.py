@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from workbench.linear.readout import point_readout
-from workbench.model.design import Design
 from workbench.model.family import family_gains_at
+from workbench.presentation import tuner_core as core
 from workbench.timedomain.simulate import simulate
 
 __all__ = ["TunerOutputs"]
@@ -106,18 +106,11 @@ class TunerOutputs:
             self._fold_job[0].result(timeout=timeout)
             self._poll_folds()
 
-    def _description(self, d: Design) -> str:
-        planes = "stern planes only" if d.alpha == 0 else f"bow and stern planes, alpha = {d.alpha:g}"
-        return (f"{self.base.name} tuned with workbench tune: {planes}, z_GB = {100 * d.z_GB:g} cm, "
-                f"T_C' = {d.T_C:g}, U0 = {d.U0:g} m/s")
-
     def save(self, path=None, *, overwrite: bool = False) -> Path | None:
         """Write the current design as a design file (loads back to the shown state).
 
         An existing file is not replaced unless ``overwrite`` (from the button: a second
         click within 10 s); returns None when it was not written."""
-        from dataclasses import replace
-
         from workbench._atomic import atomic_write
 
         path = Path(path or self.save_path)
@@ -129,8 +122,7 @@ class TunerOutputs:
                 return None
         self._confirm = None
         path.parent.mkdir(parents=True, exist_ok=True)
-        d = replace(self.design, name=f"{self.base.name}-tuned", description=self._description(self.design))
-        text = d.to_toml(f"Tuned with `workbench tune` from {self.base.source}.", path=path)
+        text = core.tuned_toml(self.base, self.design, path=path)
         atomic_write(path, lambda tmp: Path(tmp).write_text(text))
         self._say(f"design written to {path}", "ok")
         return path
@@ -152,12 +144,10 @@ class TunerOutputs:
         import subprocess
         import sys
         import tempfile
-        from dataclasses import replace
 
         tmpdir = tempfile.TemporaryDirectory(prefix="workbench-tune-")
         src = Path(tmpdir.name) / f"{self.base.name}-tuned.toml"
-        d = replace(self.design, name=f"{self.base.name}-tuned", description=self._description(self.design))
-        src.write_text(d.to_toml())
+        src.write_text(core.tuned_design(self.base, self.design).to_toml())
         proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", str(src), "--quick", "--quiet",
                                  "-o", str(path.resolve())], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                 cwd=str(Path.cwd()))
