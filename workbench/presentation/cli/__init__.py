@@ -37,7 +37,7 @@ _COMMANDS = {name: ("analyses", f"_cmd_{name}") for name in
              ("eig", "crossings", "simulate", "verify", "cycles", "tolerance", "margins", "robust", "map",
               "study")}
 _COMMANDS.update({name: ("workflows", f"_cmd_{name}") for name in
-                  ("optimize", "compare", "report", "tune", "sweep", "keys")})
+                  ("optimize", "compare", "report", "tune", "serve", "sweep", "keys")})
 
 
 def _command(name: str):
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         _NOTES.clear()
         # every output of a command is committed together, or none; the tuner is
         # interactive, and its buttons write when clicked, so it runs outside
-        with transaction() if args.command != "tune" else contextlib.nullcontext():
+        with transaction() if args.command not in ("tune", "serve") else contextlib.nullcontext():
             obj = _command(args.command)(args, design)
             if json_path and json_path != "-":
                 _emit_json(obj, json_path)

@@ -98,6 +98,7 @@ _EXAMPLES = {
     "compare": ["workbench compare designs/suboff-baseline.toml designs/suboff-lqr.toml --tolerance"],
     "report": ["workbench report", "workbench report designs/suboff-baseline.toml designs/suboff-lqr.toml -o two.pdf"],
     "tune": ["workbench tune", "workbench tune designs/suboff-slow.toml"],
+    "serve": ["workbench serve", "workbench serve designs/suboff-slow.toml --port 8080 --no-browser"],
     "sweep": ["workbench sweep designs/sweeps/suboff-uncertainty.toml -o unc.png --csv unc.csv"],
     "study": ["workbench study metacentric -o zgb.png"],
     "map": ["workbench map -o map.png", "workbench map --family z_GB=0.03,0.06,0.12 -o zgb.png",
@@ -265,6 +266,17 @@ def _parser() -> argparse.ArgumentParser:
     tu.add_argument("--folds", action="store_true",
                     help="also draw the curves of folds of cycles, period doublings and tori (map --folds), "
                          "computed in the background, once for each alpha, z_GB and U0")
+
+    sv = sub.add_parser("serve", help="the tuner as a web app in the browser (Bokeh; pip install '.[web]')")
+    sv.add_argument("design", nargs="?", metavar="DESIGN",
+                    help="design TOML file (default: the built-in SUBOFF baseline)")
+    sv.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a design parameter (repeatable)")
+    sv.add_argument("--port", type=int, default=5006, metavar="N", help="TCP port (default 5006)")
+    sv.add_argument("--host", default="127.0.0.1", metavar="H",
+                    help="address to listen on (default 127.0.0.1, this machine only: reach a remote server "
+                         "through an SSH tunnel)")
+    sv.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
 
     sw = sub.add_parser("sweep", help="design-space sweep and coefficient uncertainty, resumable, on all cores "
                                       "or a Dask cluster")

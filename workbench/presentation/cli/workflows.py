@@ -201,6 +201,38 @@ def _cmd_tune(args, design) -> dict:
     return {"design": tuner.design.to_dict()}
 
 
+def _cmd_serve(args, design) -> dict:
+    """``workbench serve``: the tuner's web app on ``--host``:``--port`` until interrupted."""
+    import ipaddress
+    import socket
+
+    if not 1 <= args.port <= 65535:
+        raise InputError(f"{args.port} is not a TCP port; give one from 1 to 65535", source="--port")
+    host = str(args.host).strip()
+    try:
+        ipaddress.ip_address(host)
+    except ValueError:
+        if host != "localhost":
+            raise InputError(f"{host!r} is not an IP address of this machine (or localhost)", source="--host") from None
+    try:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as probe:
+            probe.bind((host, args.port))
+    except OSError as exc:
+        raise InputError(f"cannot listen on {host}:{args.port} ({exc.strerror or exc}); choose another --port "
+                         "or --host", source="--port") from None
+    try:
+        import bokeh  # noqa: F401
+    except ImportError:
+        raise InputError("the web app needs Bokeh: pip install '.[web]' (or pip install bokeh)",
+                         source="serve") from None
+    from workbench.presentation.web import serve
+
+    print(f"workbench: the tuner of {design.name} at http://{'[' + host + ']' if ':' in host else host}:{args.port}/ "
+          "(ctrl+c stops it)", flush=True)
+    serve(design, port=args.port, host=host, open_browser=not args.no_browser)
+    return {"design": design.to_dict()}
+
+
 def _run_sweep(spec_path: str, *, option: str, store_path=None, workers=None, scheduler=None,
                progress: bool = True, csv_path=None):
     """Check, run (or resume) and summarize the sweep of ``spec_path``: every input

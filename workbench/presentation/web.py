@@ -1,0 +1,515 @@
+"""The tuner in the browser: ``workbench serve`` (issue 26), a Bokeh server app.
+
+The same tuner as the Tk window (:mod:`.tune`), with the same logic
+(:mod:`.tuner_core`): sliders and typed values for alpha, z_GB, T_C' and U0; the map
+with its regions, Hopf curves coloured by criticality and the pitchfork; the design
+point, which can be dragged along T_C'; a click on the map gives the readout
+(eigenvalues, damping, region, nearest boundary) and simulates the nonlinear loop there
+on a worker thread; Undo and Reset; Save design downloads the design file; Write report
+writes a quick report in a separate process and downloads it when it is done.
+
+The computation is on the server; the page gets arrays, not pictures: the regions as a
+grid of region indices (one byte a cell, coloured in the browser), the curves as
+coordinates.  Each browser session has its own tuner: sessions do not see each other's
+moves.  Bad input from the page (a value out of range, text in a number box) gives a
+message in the page and changes nothing; no exception reaches the page.  The server
+writes nothing but a report's temporary folder, removed once the report is sent.
+
+Requires Bokeh (``pip install ".[web]"``).
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+from workbench.constants import RUN_DURATION
+from workbench.errors import InputError
+from workbench.model.design import Design
+from workbench.presentation import tuner_core as core
+
+__all__ = ["WebTuner", "make_app", "serve"]
+
+#: The download of a file the server sends (``files`` source: name, mime, b64, n).
+_DOWNLOAD_JS = """
+const d = source.data;
+if (!d.name || d.name.length === 0 || !d.b64[0]) { return; }
+const raw = atob(d.b64[0]);
+const bytes = new Uint8Array(raw.length);
+for (let i = 0; i < raw.length; i++) { bytes[i] = raw.charCodeAt(i); }
+const blob = new Blob([bytes], {type: d.mime[0]});
+const a = document.createElement("a");
+a.href = URL.createObjectURL(blob);
+a.download = d.name[0];
+document.body.appendChild(a);
+a.click();
+a.remove();
+"""
+
+COLOURS = {"error": "#a00000", "ok": "#1a6b1a", "busy": "#a05a00", "": "black"}
+
+
+class WebTuner:
+    """One browser session's tuner (a Bokeh document).
+
+    Parameters
+    ----------
+    doc : bokeh.document.Document
+        The session's document (the app adds its layout to it).
+    design : Design
+        The starting design (also what Reset returns to).
+    levels : int
+        T_C' levels of the live map.
+    duration : float
+        Length of a simulation started by a click (s).
+    """
+
+    def __init__(self, doc, design: Design, *, levels: int = 64, duration: float = RUN_DURATION):
+        from bokeh.layouts import column, row
+        from bokeh.models import (
+            Button,
+            ColumnDataSource,
+            CustomJS,
+            Div,
+            LabelSet,
+            LinearColorMapper,
+            PointDrawTool,
+            PreText,
+            Slider,
+            TapTool,
+            TextInput,
+        )
+        from bokeh.plotting import figure
+
+        from workbench.presentation import plots
+
+        self.doc, self.base, self.design = doc, design, design
+        self.levels, self.duration = levels, duration
+        self.history = core.History()
+        self.view: core.MapView | None = None
+        self.readout = None
+        self.last_simulation = None
+        self.messages: list[str] = []
+        self._pending_update = False
+        self._applying = False
+        self._pool = ThreadPoolExecutor(max_workers=1)
+        self._report = None  # (process, folder, name) of the report being written
+        self._report_cb = None
+        self._generation = 0  # counts designs shown: a simulation of an older one is dropped
+
+        d = design
+        self.sliders, self.boxes = {}, {}
+        for key, label, _lo, _hi, step, _scale in core.SLIDERS:
+            lo, hi = core.slider_range(d, key)
+            s = Slider(start=lo, end=hi, step=step, value=core.slider_value(d, key), title=label, width=330,
+                       name=f"slider-{key}")
+            s.on_change("value", partial(self._slider_moved, key))
+            self.sliders[key] = s
+            tb = TextInput(value="", placeholder="type a value", width=110, name=f"box-{key}")
+            tb.on_change("value", partial(self._typed, key))
+            self.boxes[key] = tb
+        self.message = Div(text="", width=560, name="message")
+        self.info = PreText(text="", width=560, name="info")
+        self.buttons = {}
+        for label, cb in (("Reset", self.reset), ("Undo", self.undo), ("Save design", self.save),
+                          ("Write report", self.write_report)):
+            b = Button(label=label, width=120, name=f"button-{label.lower().replace(' ', '-')}")
+            b.on_click(lambda _e=None, cb=cb: self._guarded(cb))
+            self.buttons[label] = b
+
+        # the map: regions as byte indices coloured in the browser, curves as coordinates
+        lo_u, hi_u = d.u_ratio_range
+        lo_T, hi_T = d.T_C_range
+        p = figure(width=640, height=460, x_range=(lo_u, hi_u), y_range=(lo_T, hi_T), tools="pan,wheel_zoom,reset",
+                   x_axis_label="speed ratio U / U0", y_axis_label="control time constant T_C'",
+                   title=f"{d.vehicle.name}: the map at the slider values", name="map")
+        palette = [plots.REGION_COLOURS[r] for r in plots.REGION_ORDER]
+        self._mapper = LinearColorMapper(palette=palette, low=-0.5, high=len(palette) - 0.5)
+        self.src_regions = ColumnDataSource(dict(image=[np.zeros((2, 2), dtype=np.uint8)], x=[lo_u], y=[lo_T],
+                                                 dw=[hi_u - lo_u], dh=[hi_T - lo_T]))
+        p.image(image="image", x="x", y="y", dw="dw", dh="dh", source=self.src_regions,
+                color_mapper=self._mapper, level="image")
+        self.src_hopf = {}
+        for crit in ("supercritical", "subcritical", None):
+            src = ColumnDataSource(dict(xs=[], ys=[]))
+            kw = dict(legend_label=plots.CRITICALITY_TEXT[crit]) if crit else {}  # no l1: drawn, not keyed
+            p.multi_line(xs="xs", ys="ys", source=src, line_width=2, color=plots.CRITICALITY_COLOURS[crit], **kw)
+            self.src_hopf[crit] = src
+        self.src_pitchfork = ColumnDataSource(dict(x=[], y=[]))
+        p.line("x", "y", source=self.src_pitchfork, color="black", line_dash="dashed", line_width=1.8,
+               legend_label="P pitchfork")
+        self.src_interval = ColumnDataSource(dict(x=[], y=[]))
+        p.line("x", "y", source=self.src_interval, color="gold", line_width=4, alpha=0.9,
+               legend_label="stable interval at T_C'")
+        self.src_labels = ColumnDataSource(dict(x=[], y=[], text=[]))
+        p.add_layout(LabelSet(x="x", y="y", text="text", source=self.src_labels, x_offset=3, y_offset=-14,
+                              text_font_size="10pt", text_font_style="bold"))
+        self.src_click = ColumnDataSource(dict(x=[], y=[]))
+        p.scatter("x", "y", source=self.src_click, marker="circle", size=11, fill_alpha=0, line_color="black",
+                  line_width=1.5)
+        self.src_point = ColumnDataSource(dict(x=[1.0], y=[d.T_C]))
+        pt = p.scatter("x", "y", source=self.src_point, marker="star", size=20, fill_color="gold",
+                       line_color="black", legend_label="design point (drag it along T_C')")
+        drag = PointDrawTool(renderers=[pt], add=False, drag=True, num_objects=1)
+        p.add_tools(drag, TapTool())
+        p.toolbar.active_tap = None
+        p.toolbar.active_drag = drag
+        p.legend.label_text_font_size = "8pt"
+        p.add_layout(p.legend[0], "below")
+        p.legend.orientation = "horizontal"
+        p.legend.ncols = 3
+        p.on_event("tap", self._tapped)
+        self.src_point.on_change("data", self._point_dragged)
+        self.map = p
+
+        r = figure(width=560, height=240, x_axis_label="time (s)", y_axis_label="theta (deg)", x_range=(0, 1),
+                   y_range=(-1, 1), title="click the map to simulate a point", tools="pan,wheel_zoom,reset",
+                   name="response")
+        self.src_response = ColumnDataSource(dict(t=[], theta=[]))
+        r.line("t", "theta", source=self.src_response, color="#1f5fb4", line_width=1.2)
+        self.response = r
+
+        self.files = ColumnDataSource(dict(name=[], mime=[], b64=[], n=[]), name="files")
+        self.files.js_on_change("data", CustomJS(args=dict(source=self.files), code=_DOWNLOAD_JS))
+        self._downloads = 0
+
+        controls = [row(self.sliders[k], self.boxes[k]) for k, *_ in core.SLIDERS]
+        buttons = row(*self.buttons.values())
+        key = " ".join(f'<span style="background:{plots.REGION_COLOURS[r]};border:1px solid #888;'
+                       f'padding:0 6px">&nbsp;</span> {_escape(plots.REGION_TEXT[r])}&nbsp;&nbsp;'
+                       for r in plots.REGION_ORDER)
+        help_ = Div(text=f"<small>{key}<br>click the map: readout and simulation; drag the star along T_C'; "
+                         "type a value in a box and press Enter</small>", width=560)
+        self.layout = row(column(p, *controls), column(self.response, self.info, help_, self.message, buttons),
+                          name="tuner")
+        doc.add_root(self.layout)
+        doc.title = f"workbench tuner: {d.name}"
+        doc.on_session_destroyed(lambda _ctx: self.close())
+        self.refresh(pushed_by="start")
+
+    # -- state ------------------------------------------------------------------------
+    def current(self) -> Design:
+        """The design the sliders show, with values on the slider steps (what Save writes)."""
+        return core.slider_design(self.base, {k: float(s.value) for k, s in self.sliders.items()})
+
+    def say(self, text: str, kind: str = "") -> None:
+        """Show a message in the page (kind: "", "ok", "busy" or "error")."""
+        self.messages.append(text)
+        colour = COLOURS.get(kind, "black")
+        self.message.text = f'<span style="color:{colour}">{_escape(text)}</span>' if text else ""
+
+    def _guarded(self, fn, *args):
+        """Run a callback; an error is said in the page, never raised into it."""
+        try:
+            return fn(*args)
+        except InputError as exc:
+            self.say(str(exc), "error")
+        except Exception as exc:  # noqa: BLE001 - whatever goes wrong, the page says so and lives on
+            self.say(f"internal error: {type(exc).__name__}: {exc}", "error")
+        return None
+
+    def _apply(self, values: dict) -> None:
+        """Move sliders (design units) without a refresh per slider."""
+        self._applying = True
+        try:
+            for key, v in values.items():
+                scale = next(s[5] for s in core.SLIDERS if s[0] == key)
+                lo, hi = core.slider_range(self.base, key)
+                self.sliders[key].value = float(np.clip(float(v) * scale, lo, hi))
+        finally:
+            self._applying = False
+
+    def set(self, **values) -> None:
+        """Move sliders programmatically, in design units (z_GB in m); one refresh."""
+        self._apply(values)
+        self.refresh(pushed_by="set")
+
+    def reset(self) -> None:
+        """Back to the starting design."""
+        self.set(**core.design_state(self.base))
+        self.say("reset to the starting design", "ok")
+
+    def undo(self) -> None:
+        """Back to the state before the last change."""
+        state = self.history.undo()
+        if state is None:
+            self.say("nothing to undo")
+            return
+        self._apply(state)
+        self.refresh(pushed_by=None)
+        self.say("undone", "ok")
+
+    # -- events -----------------------------------------------------------------------
+    def _slider_moved(self, key, _attr, _old, _new) -> None:
+        if self._applying:
+            return
+        self._last_key = key
+        if not self._pending_update:  # moves arriving while one is drawn: one refresh for all
+            self._pending_update = True
+            self.doc.add_next_tick_callback(self._deferred_refresh)
+
+    def _deferred_refresh(self) -> None:
+        self._pending_update = False
+        self._guarded(self.refresh, getattr(self, "_last_key", None))
+
+    def _typed(self, key, _attr, _old, new) -> None:
+        if self._applying or not str(new).strip():
+            return
+        try:
+            v = core.parse_typed(key, new, self.base)
+        except InputError as exc:
+            self.say(str(exc), "error")
+            return
+        self._applying = True
+        try:
+            self.boxes[key].value = ""
+            self.sliders[key].value = v
+        finally:
+            self._applying = False
+        self._guarded(self.refresh, key)
+
+    def _point_dragged(self, _attr, _old, new) -> None:
+        if self._applying:
+            return
+        ys = list(new.get("y", []))
+        if not ys:
+            return
+        lo, hi = self.design.T_C_range
+        T = float(np.clip(float(ys[-1]), max(lo, core.slider_range(self.base, "T_C")[0]),
+                          min(hi, core.slider_range(self.base, "T_C")[1])))
+        self._applying = True
+        try:
+            self.sliders["T_C"].value = T
+        finally:
+            self._applying = False
+        self._guarded(self.refresh, "T_C")
+
+    def _tapped(self, event) -> None:
+        if event.x is None or event.y is None:
+            return
+        self._guarded(self.simulate_at, float(event.x), float(event.y))
+
+    # -- computing and drawing ----------------------------------------------------------
+    def refresh(self, pushed_by="set") -> None:
+        """Recompute the map for the slider values and send the changed data."""
+        d = self.current()
+        try:
+            view = core.map_view(d, levels=self.levels)
+        except InputError as exc:  # e.g. U0 at the reversal speed: say so, keep the old map
+            self.say(str(exc), "error")
+            return
+        changed = self.view is None or core.design_state(d) != core.design_state(self.design)
+        self.design, self.view = d, view
+        self.history.push(core.design_state(d), pushed_by if pushed_by in self.sliders else None)
+        u, T = view.u, view.T
+        h = (T[-1] - T[0]) / max(len(T) - 1, 1)
+        self.src_regions.data = dict(image=[view.regions.astype(np.uint8)], x=[float(u[0])], y=[float(T[0] - h / 2)],
+                                     dw=[float(u[-1] - u[0])], dh=[float(T[-1] - T[0] + h)])
+        for crit, src in self.src_hopf.items():
+            segs = view.segments[crit]
+            src.data = dict(xs=[list(map(float, s[:, 0])) for s in segs], ys=[list(map(float, s[:, 1])) for s in segs])
+        self.src_pitchfork.data = dict(x=view.pitchfork[0], y=view.pitchfork[1])
+        xs, ys = view.interval_line()
+        self.src_interval.data = dict(x=xs, y=ys)
+        self.src_labels.data = dict(x=[u_ for _, u_, _ in view.labels], y=[t for _, _, t in view.labels],
+                                    text=[lab for lab, _, _ in view.labels])
+        self._applying = True
+        try:
+            self.src_point.data = dict(x=[1.0], y=[float(d.T_C)])
+        finally:
+            self._applying = False
+        if changed:  # nothing from the old design stays on screen
+            self._generation += 1
+            self.readout, self.last_simulation = None, None
+            self.src_click.data = dict(x=[], y=[])
+            self.src_response.data = dict(t=[], theta=[])
+            self.response.title.text = "click the map to simulate a point"
+            if pushed_by != "start":
+                self.say("")
+        self._info()
+
+    def _info(self) -> None:
+        self.info.text = "\n".join(core.info_lines(self.design, self.view.interval, self.view.reason, self.readout))
+
+    def simulate_at(self, u_ratio: float, T_C: float) -> None:
+        """Readout of (U/U0, T_C') now, and a simulation of the loop there on a worker
+        thread (shown when it is done, unless the design has moved on)."""
+        from workbench.linear.readout import point_readout
+        from workbench.model.family import family_gains_at
+        from workbench.timedomain.simulate import simulate
+
+        d = self.design
+        lo_u, hi_u = d.u_ratio_range
+        lo_T, hi_T = d.T_C_range
+        if not (lo_u <= u_ratio <= hi_u and lo_T <= T_C <= hi_T):
+            self.say(f"U/U0 {u_ratio:.3g}, T_C' {T_C:.3g} is outside the map's window", "error")
+            return
+        self.readout = point_readout(d, u_ratio, T_C)
+        self.src_click.data = dict(x=[u_ratio], y=[T_C])
+        self.response.title.text = f"simulating U/U0 = {u_ratio:.3f}, T_C' = {T_C:.3g} ..."
+        self.src_response.data = dict(t=[], theta=[])
+        self._info()
+        K = family_gains_at(d, T_C, u_ratio)
+        gen = self._generation
+
+        def run():
+            try:
+                r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0, shorten=True)
+            except Exception as exc:  # noqa: BLE001 - said in the page
+                self.doc.add_next_tick_callback(partial(self.say, f"simulation failed: {exc}", "error"))
+                return
+            self.doc.add_next_tick_callback(partial(self._show_simulation, gen, u_ratio, T_C, r))
+
+        self._pool.submit(run)
+
+    def _show_simulation(self, gen, u_ratio, T_C, r) -> None:
+        if gen != self._generation:  # the design moved on while it ran
+            return
+        self.last_simulation = r
+        theta = np.degrees(r.x[0])
+        self.src_response.data = dict(t=list(map(float, r.t)), theta=list(map(float, theta)))
+        span = float(np.max(np.abs(theta))) if len(theta) else 1.0
+        self.response.x_range.start, self.response.x_range.end = float(r.t[0]), float(max(r.t[-1], r.t[0] + 1e-9))
+        self.response.y_range.start, self.response.y_range.end = -1.05 * span - 1e-9, 1.05 * span + 1e-9
+        extra = f", period {r.period:.1f} s" if r.period else ""
+        self.response.title.text = f"U/U0 = {u_ratio:.3f}, T_C' = {T_C:.3g}: {r.outcome.replace('_', ' ')}{extra}"
+
+    # -- what the page takes away ----------------------------------------------------------
+    def _send(self, name: str, mime: str, payload: bytes) -> None:
+        self._downloads += 1
+        self.files.data = dict(name=[name], mime=[mime], b64=[base64.b64encode(payload).decode("ascii")],
+                               n=[self._downloads])
+
+    def save(self) -> str:
+        """Download the current design as a design file (nothing is written on the server)."""
+        text = core.tuned_toml(self.base, self.design, tool="workbench serve")
+        name = f"{core.tuned_design(self.base, self.design).name}.toml"
+        self._send(name, "application/toml", text.encode("utf-8"))
+        self.say(f"design file {name} downloaded", "ok")
+        return text
+
+    def write_report(self) -> None:
+        """Write a quick report of the current design in a separate process (about 10 s;
+        the page stays usable) and download it when it is done."""
+        if self._report is not None:
+            self.say("a report is already being written", "busy")
+            return
+        folder = Path(tempfile.mkdtemp(prefix="workbench-serve-"))
+        d = core.tuned_design(self.base, self.design, tool="workbench serve")
+        src = folder / f"{d.name}.toml"
+        src.write_text(d.to_toml())
+        out = folder / f"{d.name}.pdf"
+        proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", str(src), "--quick", "--quiet",
+                                 "-o", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=str(folder))
+        self._report = (proc, folder, out)
+        self.say("writing the report (about 10 s; the page stays usable) ...", "busy")
+        self._report_cb = self.doc.add_periodic_callback(self._poll_report, 250)
+
+    def _poll_report(self) -> None:
+        proc, folder, out = self._report
+        if proc.poll() is None:
+            return
+        self.doc.remove_periodic_callback(self._report_cb)
+        self._report_cb, self._report = None, None
+        try:
+            if proc.returncode == 0 and out.is_file():
+                self._send(out.name, "application/pdf", out.read_bytes())
+                self.say(f"report {out.name} downloaded", "ok")
+            else:
+                err = proc.stderr.read().decode(errors="replace").strip().splitlines() if proc.stderr else []
+                self.say(f"report failed: {err[-1] if err else 'exit status ' + str(proc.returncode)}", "error")
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+
+    def close(self) -> None:
+        """The session ended (a closed tab): stop its work and remove its files."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        if self._report is not None:
+            proc, folder, _ = self._report
+            with contextlib.suppress(Exception):
+                proc.kill()
+            shutil.rmtree(folder, ignore_errors=True)
+            self._report = None
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def make_app(design: Design, **kwargs):
+    """The Bokeh application: one :class:`WebTuner` per browser session.
+
+    Parameters
+    ----------
+    design : Design
+        The starting design of every session.
+    **kwargs
+        Passed to :class:`WebTuner` (``levels``, ``duration``).
+
+    Returns
+    -------
+    bokeh.application.Application
+    """
+    from bokeh.application import Application
+    from bokeh.application.handlers.function import FunctionHandler
+
+    def start(doc):
+        doc._workbench_tuner = WebTuner(doc, design, **kwargs)  # the document keeps its tuner alive
+
+    return Application(FunctionHandler(start))
+
+
+def serve(design: Design, *, port: int = 5006, host: str = "127.0.0.1", open_browser: bool = True,
+          ready: threading.Event | None = None, **kwargs):
+    """Run the tuner's web app until interrupted.
+
+    Parameters
+    ----------
+    design : Design
+        The starting design of every session.
+    port : int
+        TCP port (1-65535).
+    host : str
+        Address to listen on (default the loopback: reach it from elsewhere through an
+        SSH tunnel, see the README).
+    open_browser : bool
+        Open the page in the default browser.
+    ready : threading.Event, optional
+        Set once the server listens (tests and benchmarks run it on a thread).
+    **kwargs
+        Passed to :class:`WebTuner`.
+
+    Returns
+    -------
+    bokeh.server.server.Server
+        The stopped server (after the loop ends).
+    """
+    from bokeh.server.server import Server
+    from tornado.ioloop import IOLoop
+
+    loop = IOLoop()
+    origins = [f"{h}:{port}" for h in {host, "localhost", "127.0.0.1"}]
+    server = Server({"/": make_app(design, **kwargs)}, io_loop=loop, port=port, address=host,
+                    allow_websocket_origin=origins, num_procs=1)
+    server.start()
+    if open_browser:
+        loop.add_callback(server.show, "/")
+    if ready is not None:
+        ready.server = server
+        loop.add_callback(ready.set)
+    try:
+        loop.start()
+    finally:
+        with contextlib.suppress(Exception):
+            server.stop()
+    return server
