@@ -106,6 +106,7 @@ class WebTuner:
         self._report = None  # (process, folder, name) of the report being written
         self._report_cb = None
         self._generation = 0  # counts designs shown: a simulation of an older one is dropped
+        self._sim_status = ""
 
         d = design
         self.sliders, self.boxes = {}, {}
@@ -193,6 +194,7 @@ class WebTuner:
         self.layout = row(column(p, *controls), column(self.response, self.info, help_, self.message, buttons),
                           name="tuner")
         doc.add_root(self.layout)
+        doc.add_root(self.files)  # drawn by no glyph: a root of its own, so that the page has it
         doc.title = f"workbench tuner: {d.name}"
         doc.on_session_destroyed(lambda _ctx: self.close())
         self.refresh(pushed_by="start")
@@ -339,7 +341,10 @@ class WebTuner:
         self._info()
 
     def _info(self) -> None:
-        self.info.text = "\n".join(core.info_lines(self.design, self.view.interval, self.view.reason, self.readout))
+        lines = core.info_lines(self.design, self.view.interval, self.view.reason, self.readout)
+        if self.readout is not None:  # the response's title is drawn on the canvas: its news in the text too
+            lines.append(f"  simulation: {self._sim_status}")
+        self.info.text = "\n".join(lines)
 
     def simulate_at(self, u_ratio: float, T_C: float) -> None:
         """Readout of (U/U0, T_C') now, and a simulation of the loop there on a worker
@@ -358,6 +363,7 @@ class WebTuner:
         self.src_click.data = dict(x=[u_ratio], y=[T_C])
         self.response.title.text = f"simulating U/U0 = {u_ratio:.3f}, T_C' = {T_C:.3g} ..."
         self.src_response.data = dict(t=[], theta=[])
+        self._sim_status = "running ..."
         self._info()
         K = family_gains_at(d, T_C, u_ratio)
         gen = self._generation
@@ -383,6 +389,8 @@ class WebTuner:
         self.response.y_range.start, self.response.y_range.end = -1.05 * span - 1e-9, 1.05 * span + 1e-9
         extra = f", period {r.period:.1f} s" if r.period else ""
         self.response.title.text = f"U/U0 = {u_ratio:.3f}, T_C' = {T_C:.3g}: {r.outcome.replace('_', ' ')}{extra}"
+        self._sim_status = f"{r.outcome.replace('_', ' ')}{extra} ({r.t[-1]:.0f} s)"
+        self._info()
 
     # -- what the page takes away ----------------------------------------------------------
     def _send(self, name: str, mime: str, payload: bytes) -> None:

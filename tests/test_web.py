@@ -1,0 +1,298 @@
+"""The tuner in the browser (issue 26): ``workbench serve``, driven in headless Chromium.
+
+The server runs on a thread on a loopback port; Playwright drives Debian's chromium (or
+the one Playwright installs).  Locally the browser tests are skipped when there is no
+browser; under CI (``CI`` set) a missing browser is a failure, since .ci/run installs it.
+Each test moves something and checks that the page shows the new state: the text panel,
+the slider's own title, the map's pixels, a download.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import socket
+import threading
+
+import numpy as np
+import pytest
+
+from workbench.errors import InputError
+from workbench.model.design import load_design
+from workbench.presentation import tuner_core as core
+
+# -- the shared core, without a browser --------------------------------------------------
+
+
+def test_core_slider_design_snaps_to_the_steps_and_keeps_alpha_zero_without_bow_planes():
+    d = load_design()
+    got = core.slider_design(d, {"z_GB": 6.1234, "T_C": 4.7549, "U0": 2.7, "alpha": 0.5})
+    assert got.z_GB == 0.061 and got.T_C == 4.75 and got.U0 == 2.7
+    assert got.alpha == (0.5 if d.vehicle.has_bow_planes else 0.0)
+    assert core.slider_value(got, "z_GB") == pytest.approx(6.1)
+
+
+@pytest.mark.parametrize("text", ["abc", "", "nan", "inf", "99", "-1", "1e400", "0x10"])
+def test_core_typed_values_out_of_range_or_not_numbers_are_one_message(text):
+    with pytest.raises(InputError) as exc:
+        core.parse_typed("z_GB", text)
+    assert "z_GB (cm)" in str(exc.value) and "0.5 to 25" in str(exc.value) and "\n" not in str(exc.value)
+    assert core.parse_typed("z_GB", " 6 ") == 6.0
+
+
+def test_core_history_counts_one_drag_as_one_step():
+    h = core.History()
+    h.push({"T_C": 4.75}, None, now=0.0)
+    for i, t in enumerate((4.8, 4.9, 5.0)):  # one drag: moves 0.1 s apart
+        h.push({"T_C": t}, "T_C", now=1.0 + 0.1 * i)
+    h.push({"T_C": 6.0}, "T_C", now=10.0)  # a new move, later
+    assert h.undo() == {"T_C": 5.0} and h.undo() == {"T_C": 4.75} and h.undo() is None
+
+
+# -- the app in a browser ------------------------------------------------------------------
+
+def _browser_path():
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if os.environ.get("CI"):
+        from playwright.sync_api import sync_playwright  # CI installs both: a missing one fails
+    else:
+        pytest.importorskip("playwright.sync_api")
+        pytest.importorskip("bokeh")
+        from playwright.sync_api import sync_playwright
+        if _browser_path() is None:
+            pytest.skip("no chromium here")
+    with sync_playwright() as pw:
+        path = _browser_path()
+        b = pw.chromium.launch(executable_path=path, headless=True, args=["--no-sandbox"]) if path else \
+            pw.chromium.launch(headless=True)
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    """The app on a free loopback port, run from an empty folder (which must stay empty)."""
+    from workbench.presentation.web import serve
+
+    folder = tmp_path_factory.mktemp("serve-cwd")
+    old = os.getcwd()
+    os.chdir(folder)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    ready = threading.Event()
+    th = threading.Thread(target=serve, args=(load_design(),), daemon=True,
+                          kwargs=dict(port=port, host="127.0.0.1", open_browser=False, ready=ready))
+    th.start()
+    assert ready.wait(60)
+    yield f"http://127.0.0.1:{port}/", folder
+    ready.server.io_loop.add_callback(ready.server.io_loop.stop)
+    os.chdir(old)
+
+
+_FRAME_JS = """([u, T]) => {
+  const m = Bokeh.documents[0].get_model_by_name('map');
+  const roots = Object.values(Bokeh.index);
+  function find(v) { if (v.model === m) return v;
+    for (const c of (v.child_views ?? [])) { const r = find(c); if (r) return r; } return null; }
+  let pv = null; for (const r of roots) { pv = find(r); if (pv) break; }
+  const box = pv.canvas_view.el.getBoundingClientRect();
+  return [box.left + pv.frame.x_scale.compute(u), box.top + pv.frame.y_scale.compute(T)];
+}"""
+
+
+def _page(browser, url):
+    page = browser.new_page(viewport={"width": 1300, "height": 820}, accept_downloads=True)
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    page.wait_for_selector("text=stable for U/U0", timeout=60000)
+    page._workbench_errors = errors
+    return page
+
+
+def _info(page) -> str:
+    return page.locator("pre").first.inner_text()
+
+
+def _wait_info(page, words, timeout=20000):
+    """Wait until the text panel says ``words`` (Playwright's locators see through Bokeh's
+    shadow roots)."""
+    page.locator("pre", has_text=words).first.wait_for(timeout=timeout)
+
+
+def _map_pixels(page) -> bytes:
+    return page.locator("canvas").first.screenshot()
+
+
+def _type(page, k: int, text: str) -> None:
+    box = page.locator("input[placeholder='type a value']").nth(k)
+    box.fill(text)
+    box.press("Enter")
+
+
+def test_each_slider_moves_and_the_page_shows_the_new_map_and_interval(browser, server):
+    """Each slider moved three steps with the keyboard: its title shows the new value, the
+    text panel the new design (T_C' or U0 in its first line) and, for alpha, z_GB and
+    U0, the map's pixels change (T_C' moves the interval line and the star)."""
+    url, _ = server
+    page = _page(browser, url)
+    names = [k for k, *_ in core.SLIDERS]
+    d = load_design()
+    for k, key in enumerate(names):
+        if key == "alpha" and not d.vehicle.has_bow_planes:
+            continue
+        before_pixels, before_info = _map_pixels(page), _info(page)
+        handle = page.locator(".noUi-handle").nth(k)
+        handle.focus()
+        for _ in range(3):
+            handle.press("ArrowRight")
+        page.wait_for_function("(b) => true", arg=None)
+        page.wait_for_timeout(300)
+        step = core.SLIDERS[k][4]
+        want = core.slider_value(d, key) + 3 * step
+        page.wait_for_selector(f"text={core.SLIDERS[k][1]}: {want:g}", timeout=20000)
+        for _ in range(50):  # the server's reply
+            if _map_pixels(page) != before_pixels:
+                break
+            page.wait_for_timeout(100)
+        assert _map_pixels(page) != before_pixels, key
+        if key in ("T_C", "U0"):
+            assert _info(page) != before_info
+    assert page._workbench_errors == []
+    page.close()
+
+
+def test_typed_values_change_the_design_and_bad_ones_give_a_message_and_change_nothing(browser, server):
+    url, _ = server
+    page = _page(browser, url)
+    _type(page, 1, "6")  # z_GB in cm
+    page.wait_for_selector("text=z_GB (cm): 6", timeout=20000)
+    info = _info(page)
+    for bad, words in (("abc", "'abc' is not a number from 0.5 to 25"), ("99", "'99' is not a number"),
+                       ("1e400", "is not a number")):
+        _type(page, 1, bad)
+        page.wait_for_selector(f"text={words}", timeout=20000)
+        assert _info(page) == info
+    page.wait_for_selector("text=z_GB (cm): 6")
+    _type(page, 2, "10")  # T_C'
+    _wait_info(page, "T_C' = 10,")
+    # undo goes back to T_C' 4.75, reset to the starting z_GB
+    page.get_by_role("button", name="Undo").click()
+    _wait_info(page, "T_C' = 4.75,")
+    page.get_by_role("button", name="Reset").click()
+    page.wait_for_selector("text=z_GB (cm): 3", timeout=20000)
+    assert page._workbench_errors == []
+    page.close()
+
+
+def test_dragging_the_design_point_moves_T_C_and_clicking_the_map_reads_out_and_simulates(browser, server):
+    url, _ = server
+    page = _page(browser, url)
+    x, y = page.evaluate(_FRAME_JS, [1.0, 4.75])
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, 6):
+        page.mouse.move(x, y - 12 * k)
+    page.mouse.up()
+    page.wait_for_function("() => true")
+    for _ in range(100):
+        info = _info(page)
+        if not info.startswith("T_C' = 4.75,"):
+            break
+        page.wait_for_timeout(100)
+    T = float(info.split("T_C' = ")[1].split(",")[0])
+    assert T > 5.0  # dragged up the map
+    # a click on the map: the readout now, the simulation when it is done
+    cx, cy = page.evaluate(_FRAME_JS, [0.8, 12.0])
+    page.mouse.click(cx, cy)
+    _wait_info(page, "clicked point:")
+    assert "region" in _info(page) and "eigenvalues" in _info(page)
+    page.locator("pre", has_text=re.compile(r"simulation: (?!running)\w")).first.wait_for(timeout=120000)
+    assert page._workbench_errors == []
+    page.close()
+
+
+def test_save_downloads_a_design_file_that_loads_back_to_the_page_state(browser, server, tmp_path):
+    url, folder = server
+    page = _page(browser, url)
+    _type(page, 1, "5")
+    page.wait_for_selector("text=z_GB (cm): 5", timeout=20000)
+    with page.expect_download(timeout=30000) as dl:
+        page.get_by_role("button", name="Save design").click()
+    path = tmp_path / dl.value.suggested_filename
+    dl.value.save_as(path)
+    d = load_design(path)
+    assert d.z_GB == pytest.approx(0.05) and d.T_C == 4.75 and d.name.endswith("-tuned")
+    assert list(folder.iterdir()) == []  # nothing written on the server
+    page.close()
+
+
+def test_write_report_downloads_a_pdf_and_leaves_nothing_on_the_server(browser, server, tmp_path):
+    url, folder = server
+    page = _page(browser, url)
+    with page.expect_download(timeout=300000) as dl:
+        page.get_by_role("button", name="Write report").click()
+        page.wait_for_selector("text=writing the report", timeout=20000)
+    path = tmp_path / dl.value.suggested_filename
+    dl.value.save_as(path)
+    assert path.read_bytes()[:5] == b"%PDF-" and path.name.endswith("-tuned.pdf")
+    page.wait_for_selector("text=downloaded", timeout=20000)
+    assert list(folder.iterdir()) == []
+    page.close()
+
+
+def test_two_sessions_at_once_do_not_see_each_others_changes(browser, server):
+    url, _ = server
+    a, b = _page(browser, url), _page(browser, url)
+    info_b = _info(b)
+    _type(a, 2, "12")
+    _wait_info(a, "T_C' = 12,")
+    _type(a, 3, "3.5")
+    _wait_info(a, "U0 = 3.5 m/s")
+    b.wait_for_timeout(500)
+    assert _info(b) == info_b
+    assert b.locator("text=T_C': 4.75").count() >= 1
+    a.close()
+    # the server survives a closed tab: the other session still works
+    _type(b, 2, "6")
+    _wait_info(b, "T_C' = 6,")
+    b.close()
+
+
+# -- the command -------------------------------------------------------------------------
+
+@pytest.mark.parametrize("args, words", [(["--port", "0"], "is not a TCP port"),
+                                         (["--port", "70000"], "is not a TCP port"),
+                                         (["--host", "example.com"], "is not an IP address"),
+                                         (["--host", "10.255.255.1"], "cannot listen on")])
+def test_serve_refuses_bad_ports_and_hosts_in_one_line(cli, args, words):
+    r = cli("serve", *args, "--no-browser")
+    assert r.code == 2 and words in r.err and r.err.count("\n") == 1
+
+
+def test_serve_refuses_a_port_in_use(cli):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen(1)
+        port = s.getsockname()[1]
+        r = cli("serve", "--port", str(port), "--no-browser")
+    assert r.code == 2 and "cannot listen on 127.0.0.1" in r.err
+
+
+def test_map_view_regions_match_the_maps_own_strips():
+    """The bytes the page colours are the map's exact strips read on the grid."""
+    d = load_design()
+    v = core.map_view(d, levels=16)
+    assert v.regions.shape == (len(v.T), len(v.u)) and v.regions.dtype.kind == "i"
+    np.testing.assert_array_equal(v.regions, v.bmap.strips.sample(v.u, v.T))
+    assert v.interval is not None and v.interval[0] < 1.0 < v.interval[1]
