@@ -296,3 +296,17 @@ def test_map_view_regions_match_the_maps_own_strips():
     assert v.regions.shape == (len(v.T), len(v.u)) and v.regions.dtype.kind == "i"
     np.testing.assert_array_equal(v.regions, v.bmap.strips.sample(v.u, v.T))
     assert v.interval is not None and v.interval[0] < 1.0 < v.interval[1]
+
+
+def test_map_view_keeps_the_map_when_only_T_C_moves_and_its_interval_is_the_fresh_one():
+    """The map spans every T_C' of the window, so a T_C' move keeps it (both front ends
+    then recompute only the stable interval); the interval equals a fresh view's, and
+    any other move computes a new map."""
+    d = load_design()
+    v = core.map_view(d, levels=16)
+    w = core.map_view(d.with_(T_C=6.0), levels=16, previous=v)
+    fresh = core.map_view(d.with_(T_C=6.0), levels=16)
+    assert w.bmap is v.bmap and w.design.T_C == 6.0
+    assert w.interval == pytest.approx(fresh.interval, abs=1e-12)
+    np.testing.assert_array_equal(w.regions, fresh.regions)
+    assert core.map_view(d.with_(z_GB=0.05), levels=16, previous=v).bmap is not v.bmap

@@ -302,13 +302,13 @@ class Tuner(TunerOutputs, TunerFolds):
         t0 = time.perf_counter()
         try:
             d = self.current()
-            view = core.map_view(d, levels=self.levels)
+            view = core.map_view(d, levels=self.levels, previous=getattr(self, "_view", None))
         except InputError as exc:  # e.g. U0 at the reversal speed: say so, keep the old map
             self._say(str(exc), "error")
             return
         first = self.strips is None
         changed = first or any(getattr(d, k) != getattr(self.design, k) for k in self.sliders)
-        self.design, self.bmap = d, view.bmap
+        self.design, self.bmap, self._view = d, view.bmap, view
         if first:
             self._setup_map()
         self._push(pushed_by)

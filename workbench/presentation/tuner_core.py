@@ -218,7 +218,8 @@ class MapView:
         return [lo, hi], [d.T_C, d.T_C]
 
 
-def map_view(design: Design, *, levels: int = 64, u_samples: int = 800, rows_per_level: int = 4) -> MapView:
+def map_view(design: Design, *, levels: int = 64, u_samples: int = 800, rows_per_level: int = 4,
+             previous: MapView | None = None) -> MapView:
     """The map of ``design`` with exact region edges, its boundaries by criticality and
     the stable interval at its T_C' (what a tuner draws after a move).
 
@@ -232,6 +233,10 @@ def map_view(design: Design, *, levels: int = 64, u_samples: int = 800, rows_per
         Columns of the region grid across the window in U/U0.
     rows_per_level : int
         Rows of the region grid per T_C' level (edges interpolated between levels).
+    previous : MapView, optional
+        The view shown before.  Where ``design`` differs from its design in T_C' alone,
+        its map is kept (the map spans every T_C' of the window and does not depend on
+        the design's own) and only the stable interval at the new T_C' is computed.
 
     Returns
     -------
@@ -243,8 +248,12 @@ def map_view(design: Design, *, levels: int = 64, u_samples: int = 800, rows_per
         Where the design has no map (for example U0 at the reversal speed).
     """
     t0 = time.perf_counter()
-    bmap = bifurcation_map(design, levels=levels, strips=True, strip_halvings=12)
     cs = find_crossings(design)
+    if (previous is not None and len(previous.bmap.T_C_levels) == levels and len(previous.u) == u_samples
+            and replace(previous.design, T_C=design.T_C) == design):
+        return replace(previous, design=design, interval=cs.stable_interval(), reason=cs.stability.reason,
+                       compute_s=time.perf_counter() - t0)
+    bmap = bifurcation_map(design, levels=levels, strips=True, strip_halvings=12)
     Tl = np.asarray(bmap.T_C_levels, dtype=float)
     u = np.linspace(*design.u_ratio_range, u_samples)
     T = np.linspace(Tl[0], Tl[-1], rows_per_level * (len(Tl) - 1) + 1) if len(Tl) > 1 else Tl

@@ -306,25 +306,18 @@ class WebTuner:
         """Recompute the map for the slider values and send the changed data."""
         d = self.current()
         try:
-            view = core.map_view(d, levels=self.levels)
+            view = core.map_view(d, levels=self.levels, previous=self.view)
         except InputError as exc:  # e.g. U0 at the reversal speed: say so, keep the old map
             self.say(str(exc), "error")
             return
         changed = self.view is None or core.design_state(d) != core.design_state(self.design)
+        same_map = self.view is not None and view.bmap is self.view.bmap  # T_C' moved: the map stays
         self.design, self.view = d, view
         self.history.push(core.design_state(d), pushed_by if pushed_by in self.sliders else None)
-        u, T = view.u, view.T
-        h = (T[-1] - T[0]) / max(len(T) - 1, 1)
-        self.src_regions.data = dict(image=[view.regions.astype(np.uint8)], x=[float(u[0])], y=[float(T[0] - h / 2)],
-                                     dw=[float(u[-1] - u[0])], dh=[float(T[-1] - T[0] + h)])
-        for crit, src in self.src_hopf.items():
-            segs = view.segments[crit]
-            src.data = dict(xs=[list(map(float, s[:, 0])) for s in segs], ys=[list(map(float, s[:, 1])) for s in segs])
-        self.src_pitchfork.data = dict(x=view.pitchfork[0], y=view.pitchfork[1])
+        if not same_map:
+            self._send_map(view)
         xs, ys = view.interval_line()
         self.src_interval.data = dict(x=xs, y=ys)
-        self.src_labels.data = dict(x=[u_ for _, u_, _ in view.labels], y=[t for _, _, t in view.labels],
-                                    text=[lab for lab, _, _ in view.labels])
         self._applying = True
         try:
             self.src_point.data = dict(x=[1.0], y=[float(d.T_C)])
@@ -339,6 +332,19 @@ class WebTuner:
             if pushed_by != "start":
                 self.say("")
         self._info()
+
+    def _send_map(self, view) -> None:
+        """The map's regions (bytes) and curves (coordinates) to the page."""
+        u, T = view.u, view.T
+        h = (T[-1] - T[0]) / max(len(T) - 1, 1)
+        self.src_regions.data = dict(image=[view.regions.astype(np.uint8)], x=[float(u[0])], y=[float(T[0] - h / 2)],
+                                     dw=[float(u[-1] - u[0])], dh=[float(T[-1] - T[0] + h)])
+        for crit, src in self.src_hopf.items():
+            segs = view.segments[crit]
+            src.data = dict(xs=[list(map(float, s[:, 0])) for s in segs], ys=[list(map(float, s[:, 1])) for s in segs])
+        self.src_pitchfork.data = dict(x=view.pitchfork[0], y=view.pitchfork[1])
+        self.src_labels.data = dict(x=[u_ for _, u_, _ in view.labels], y=[t for _, _, t in view.labels],
+                                    text=[lab for lab, _, _ in view.labels])
 
     def _info(self) -> None:
         lines = core.info_lines(self.design, self.view.interval, self.view.reason, self.readout)

@@ -1,0 +1,122 @@
+"""The web tuner's latency as the user sees it: a slider move to changed pixels (issue 26).
+
+    python benchmarks/web_speed.py                 # one session, 40 moves
+    python benchmarks/web_speed.py --sessions 10   # ten sessions moving at once
+
+The server runs as its own process (``workbench serve --no-browser`` on a loopback
+port); headless Chromium (Debian's) loads the page.  Each move happens in the page: the
+T_C' (or z_GB) slider's handle gets an ArrowRight key, the clock starts then, and stops
+at the first animation frame where the map's canvas has other pixels (a checksum of its
+image data).  So a move's time is the browser's event, the round trip to the server,
+the map's recomputation there, the arrays back, and the redraw.  With several sessions
+every page moves at once, each round.
+
+Printed: the median, 95th percentile and largest latency (ms) over the moves.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+_SETUP = """() => {
+  const m = Bokeh.documents[0].get_model_by_name('map');
+  function find(v) { if (v.model === m) return v;
+    for (const c of (v.child_views ?? [])) { const r = find(c); if (r) return r; } return null; }
+  let pv = null; for (const r of Object.values(Bokeh.index)) { pv = find(r); if (pv) break; }
+  window.__wbCanvas = pv.canvas_view.primary.canvas;
+  return [window.__wbCanvas.width, window.__wbCanvas.height];
+}"""
+
+_MOVE = """([k, key]) => {
+  const c = window.__wbCanvas, ctx = c.getContext('2d');
+  function sig() { const d = ctx.getImageData(0, 0, c.width, c.height).data; let h = 0;
+    for (let i = 0; i < d.length; i += 8) { h = (h * 31 + d[i] + 7 * d[i + 1]) | 0; } return h; }
+  const before = sig();
+  window.__wbDone = undefined;
+  const h = window.__wbHandles[k];
+  const t0 = performance.now();
+  h.dispatchEvent(new KeyboardEvent('keydown', {key: key, bubbles: true}));
+  function poll() { if (sig() !== before) { window.__wbDone = performance.now() - t0; }
+                    else if (performance.now() - t0 > 20000) { window.__wbDone = -1; }
+                    else { requestAnimationFrame(poll); } }
+  requestAnimationFrame(poll);
+  return true;
+}"""
+
+_HANDLES = """() => {
+  function all(root) { const out = []; for (const e of root.querySelectorAll('*')) { out.push(e);
+    if (e.shadowRoot) out.push(...all(e.shadowRoot)); } return out; }
+  window.__wbHandles = all(document).filter(e => e.classList && e.classList.contains('noUi-handle'));
+  return window.__wbHandles.length;
+}"""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sessions", type=int, default=1)
+    ap.add_argument("--moves", type=int, default=40)
+    ap.add_argument("--slider", choices=["T_C", "z_GB"], default="T_C")
+    args = ap.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    port = _free_port()
+    server = subprocess.Popen([sys.executable, "-m", "workbench", "serve", "--port", str(port), "--no-browser"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    k = {"z_GB": 1, "T_C": 2}[args.slider]
+    lat: list[float] = []
+    try:
+        for _ in range(100):
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
+                break
+            except OSError:
+                time.sleep(0.2)
+        with sync_playwright() as pw:
+            path = shutil.which("chromium")
+            b = pw.chromium.launch(executable_path=path, headless=True, args=["--no-sandbox"]) if path else \
+                pw.chromium.launch(headless=True)
+            pages = []
+            for _ in range(args.sessions):
+                pg = b.new_page(viewport={"width": 1300, "height": 820})
+                pg.goto(f"http://127.0.0.1:{port}/")
+                pg.locator("pre", has_text="stable for U/U0").first.wait_for(timeout=60000)
+                pg.evaluate(_SETUP)
+                assert pg.evaluate(_HANDLES) == 4
+                pages.append(pg)
+            time.sleep(1.0)
+            for i in range(args.moves):
+                key = "ArrowRight" if (i // 10) % 2 == 0 else "ArrowLeft"  # to and fro, in range
+                for pg in pages:
+                    pg.evaluate(_MOVE, [k, key])
+                for pg in pages:
+                    pg.wait_for_function("() => window.__wbDone !== undefined", timeout=30000)
+                    lat.append(float(pg.evaluate("() => window.__wbDone")))
+                time.sleep(0.15)
+            b.close()
+    finally:
+        server.terminate()
+        server.wait(10)
+    a = np.array(lat)
+    bad = int(np.sum(a < 0))
+    a = a[a >= 0]
+    print(f"{args.sessions} session(s), {len(a)} moves of {args.slider} (+-1 step): slider move -> changed pixels "
+          f"median {np.median(a):.0f} ms, 95th percentile {np.percentile(a, 95):.0f} ms, largest {a.max():.0f} ms"
+          + (f"; {bad} moves changed no pixel within 20 s" if bad else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
