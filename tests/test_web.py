@@ -310,3 +310,40 @@ def test_map_view_keeps_the_map_when_only_T_C_moves_and_its_interval_is_the_fres
     assert w.interval == pytest.approx(fresh.interval, abs=1e-12)
     np.testing.assert_array_equal(w.regions, fresh.regions)
     assert core.map_view(d.with_(z_GB=0.05), levels=16, previous=v).bmap is not v.bmap
+
+
+def test_fuzzed_typed_text_gives_a_message_or_a_new_value_and_never_an_exception():
+    """Whatever is typed into any box (hypothesis: text, numbers, unicode, huge and tiny
+    values), the app either moves that slider to a value inside its range or says why
+    not in the page; the other sliders never move and nothing raises."""
+    pytest.importorskip("bokeh")
+    hypothesis = pytest.importorskip("hypothesis")
+    st = hypothesis.strategies
+    from bokeh.document import Document
+
+    from workbench.presentation.web import WebTuner
+
+    tuner = WebTuner(Document(), load_design(), levels=16)
+
+    @hypothesis.settings(max_examples=40, deadline=None, derandomize=True)
+    @hypothesis.given(key=st.sampled_from([k for k, *_ in core.SLIDERS]),
+                      text=st.one_of(st.text(max_size=12), st.floats(allow_nan=True).map(str),
+                                     st.integers(-10**6, 10**6).map(str)))
+    def check(key, text):
+        before = {k: s.value for k, s in tuner.sliders.items()}
+        n = len(tuner.messages)
+        tuner._typed(key, "value", "", text)
+        after = {k: s.value for k, s in tuner.sliders.items()}
+        assert all(after[k] == before[k] for k in after if k != key)
+        lo, hi = core.slider_range(tuner.base, key)
+        assert lo <= after[key] <= hi
+        if after[key] == before[key] and text.strip():
+            try:
+                v = float(text)
+                ok = np.isfinite(v) and lo <= v <= hi
+            except ValueError:
+                ok = False
+            if not ok:
+                assert len(tuner.messages) > n and "is not a number" in tuner.messages[-1]
+
+    check()

@@ -119,8 +119,9 @@ class WebTuner:
             tb = TextInput(value="", placeholder="type a value", width=110, name=f"box-{key}")
             tb.on_change("value", partial(self._typed, key))
             self.boxes[key] = tb
-        self.message = Div(text="", width=560, name="message")
-        self.info = PreText(text="", width=560, name="info")
+        # fixed sizes: a text that changes must not lay the page out again
+        self.message = Div(text="", width=560, height=40, name="message")
+        self.info = PreText(text="", width=560, height=190, name="info")
         self.buttons = {}
         for label, cb in (("Reset", self.reset), ("Undo", self.undo), ("Save design", self.save),
                           ("Write report", self.write_report)):
@@ -303,7 +304,11 @@ class WebTuner:
 
     # -- computing and drawing ----------------------------------------------------------
     def refresh(self, pushed_by="set") -> None:
-        """Recompute the map for the slider values and send the changed data."""
+        """Recompute the map for the slider values and send the changed data (in one
+        message: the page redraws once)."""
+        self._refresh(pushed_by)
+
+    def _refresh(self, pushed_by) -> None:
         d = self.current()
         try:
             view = core.map_view(d, levels=self.levels, previous=self.view)
@@ -323,13 +328,15 @@ class WebTuner:
             self.src_point.data = dict(x=[1.0], y=[float(d.T_C)])
         finally:
             self._applying = False
-        if changed:  # nothing from the old design stays on screen
+        if changed:  # nothing from the old design stays on screen (and only what is there is sent)
             self._generation += 1
             self.readout, self.last_simulation = None, None
-            self.src_click.data = dict(x=[], y=[])
-            self.src_response.data = dict(t=[], theta=[])
+            if len(self.src_click.data["x"]):
+                self.src_click.data = dict(x=[], y=[])
+            if len(self.src_response.data["t"]):
+                self.src_response.data = dict(t=[], theta=[])
             self.response.title.text = "click the map to simulate a point"
-            if pushed_by != "start":
+            if pushed_by != "start" and self.message.text:
                 self.say("")
         self._info()
 
