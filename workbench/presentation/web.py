@@ -76,20 +76,7 @@ class WebTuner:
 
     def __init__(self, doc, design: Design, *, levels: int = 64, duration: float = RUN_DURATION):
         from bokeh.layouts import column, row
-        from bokeh.models import (
-            Button,
-            ColumnDataSource,
-            CustomJS,
-            Div,
-            LabelSet,
-            LinearColorMapper,
-            PointDrawTool,
-            PreText,
-            Slider,
-            TapTool,
-            TextInput,
-        )
-        from bokeh.plotting import figure
+        from bokeh.models import Button, ColumnDataSource, CustomJS, Div, PreText, Slider, TextInput
 
         from workbench.presentation import plots
 
@@ -129,7 +116,35 @@ class WebTuner:
             b.on_click(lambda _e=None, cb=cb: self._guarded(cb))
             self.buttons[label] = b
 
-        # the map: regions as byte indices coloured in the browser, curves as coordinates
+        self.map = self._map_figure(d)
+        self.response = self._response_figure()
+        self.files = ColumnDataSource(dict(name=[], mime=[], b64=[], n=[]), name="files")
+        self.files.js_on_change("data", CustomJS(args=dict(source=self.files), code=_DOWNLOAD_JS))
+        self._downloads = 0
+
+        controls = [row(self.sliders[k], self.boxes[k]) for k, *_ in core.SLIDERS]
+        buttons = row(*self.buttons.values())
+        key = " ".join(f'<span style="background:{plots.REGION_COLOURS[r]};border:1px solid #888;'
+                       f'padding:0 6px">&nbsp;</span> {_escape(plots.REGION_TEXT[r])}&nbsp;&nbsp;'
+                       for r in plots.REGION_ORDER)
+        help_ = Div(text=f"<small>{key}<br>click the map: readout and simulation; drag the star along T_C'; "
+                         "type a value in a box and press Enter</small>", width=560)
+        self.layout = row(column(self.map, *controls), column(self.response, self.info, help_, self.message, buttons),
+                          name="tuner")
+        doc.add_root(self.layout)
+        doc.add_root(self.files)  # drawn by no glyph: a root of its own, so that the page has it
+        doc.title = f"workbench tuner: {d.name}"
+        doc.on_session_destroyed(lambda _ctx: self.close())
+        self.refresh(pushed_by="start")
+
+    def _map_figure(self, d: Design):
+        """The map's figure and its sources: regions as byte indices coloured in the
+        browser, curves as coordinates, the design point to drag."""
+        from bokeh.models import ColumnDataSource, LabelSet, LinearColorMapper, PointDrawTool, TapTool
+        from bokeh.plotting import figure
+
+        from workbench.presentation import plots
+
         lo_u, hi_u = d.u_ratio_range
         lo_T, hi_T = d.T_C_range
         p = figure(width=640, height=460, x_range=(lo_u, hi_u), y_range=(lo_T, hi_T), tools="pan,wheel_zoom,reset",
@@ -172,33 +187,21 @@ class WebTuner:
         p.legend.ncols = 3
         p.on_event("tap", self._tapped)
         self.src_point.on_change("data", self._point_dragged)
-        self.map = p
+        return p
+
+
+    def _response_figure(self):
+        """The simulation's pitch angle against time."""
+        from bokeh.models import ColumnDataSource
+        from bokeh.plotting import figure
 
         r = figure(width=560, height=240, x_axis_label="time (s)", y_axis_label="theta (deg)", x_range=(0, 1),
                    y_range=(-1, 1), title="click the map to simulate a point", tools="pan,wheel_zoom,reset",
                    name="response")
         self.src_response = ColumnDataSource(dict(t=[], theta=[]))
         r.line("t", "theta", source=self.src_response, color="#1f5fb4", line_width=1.2)
-        self.response = r
+        return r
 
-        self.files = ColumnDataSource(dict(name=[], mime=[], b64=[], n=[]), name="files")
-        self.files.js_on_change("data", CustomJS(args=dict(source=self.files), code=_DOWNLOAD_JS))
-        self._downloads = 0
-
-        controls = [row(self.sliders[k], self.boxes[k]) for k, *_ in core.SLIDERS]
-        buttons = row(*self.buttons.values())
-        key = " ".join(f'<span style="background:{plots.REGION_COLOURS[r]};border:1px solid #888;'
-                       f'padding:0 6px">&nbsp;</span> {_escape(plots.REGION_TEXT[r])}&nbsp;&nbsp;'
-                       for r in plots.REGION_ORDER)
-        help_ = Div(text=f"<small>{key}<br>click the map: readout and simulation; drag the star along T_C'; "
-                         "type a value in a box and press Enter</small>", width=560)
-        self.layout = row(column(p, *controls), column(self.response, self.info, help_, self.message, buttons),
-                          name="tuner")
-        doc.add_root(self.layout)
-        doc.add_root(self.files)  # drawn by no glyph: a root of its own, so that the page has it
-        doc.title = f"workbench tuner: {d.name}"
-        doc.on_session_destroyed(lambda _ctx: self.close())
-        self.refresh(pushed_by="start")
 
     # -- state ------------------------------------------------------------------------
     def current(self) -> Design:
