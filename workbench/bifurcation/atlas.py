@@ -335,13 +335,9 @@ def _curve(label, runs, start, drag, field2, scale, kind: str = "LPC") -> LPCCur
 
 
 def _start_task(item) -> list:
-    """The starting folds of one GH point (the first level beside it with a fold on the
-    branch of its Hopf curve) or of one Hopf point of a scanned level: [(T_C', orbit,
-    scale, start)]."""
-    kind, design, where, drag, max_amplitude_deg, (_, (tlo, thi)) = item
-    if kind == "scan":
-        return _scan_task(item)[0]
-    gh = where
+    """The starting fold of one GH point: on the branch of its Hopf curve at the first
+    level beside it (on the side l2 gives) that has one: [(T_C', orbit, scale, start)]."""
+    _, design, gh, drag, max_amplitude_deg, (_, (tlo, thi)) = item
     side = gh.fold_side or 1.0
     for h in (0.1, 0.3, 1.0):
         T = gh.T_C + side * h

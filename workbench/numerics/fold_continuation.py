@@ -303,13 +303,15 @@ CLUSTER_AT_ONE = 1e-2
 MIN_NS_ANGLE = 0.05
 
 
+def _off_cluster(mu) -> np.ndarray:
+    """The multipliers away from the cluster at 1 (CLUSTER_AT_ONE)."""
+    mu = np.asarray(mu)
+    return mu[np.abs(mu - 1.0) >= CLUSTER_AT_ONE]
+
+
 def _fold_kind(before: np.ndarray, after: np.ndarray) -> str | None:
     """LPPD or LPNS if a multiplier away from the cluster at 1 crossed the unit circle."""
-    def rest(mu):
-        mu = np.asarray(mu)
-        return mu[np.abs(mu - 1.0) >= CLUSTER_AT_ONE]
-
-    a, b = rest(before), rest(after)
+    a, b = _off_cluster(before), _off_cluster(after)
     if len(b) == 0 or int(np.sum(np.abs(a) > 1.0)) == int(np.sum(np.abs(b) > 1.0)):
         return None
     m = b[np.argmin(np.abs(np.abs(b) - 1.0))]
@@ -325,8 +327,7 @@ def _circle_distance(mu, kind: str) -> float | None:
     negative one nearest the unit circle) or a fold-Neimark-Sacker point ("LPNS": the
     complex one at least MIN_NS_ANGLE off the real axis nearest the circle), the cluster
     at 1 left out; None if there is none."""
-    mu = np.asarray(mu)
-    mu = mu[np.abs(mu - 1.0) >= CLUSTER_AT_ONE]
+    mu = _off_cluster(mu)
     ang = np.abs(np.angle(mu))
     if kind == "LPNS":
         cand = mu[(ang > MIN_NS_ANGLE) & (ang < np.pi - MIN_NS_ANGLE) & (np.abs(mu.imag) > 1e-6 * np.abs(mu))]

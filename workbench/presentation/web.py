@@ -290,9 +290,8 @@ class WebTuner:
         ys = list(new.get("y", []))
         if not ys:
             return
-        lo, hi = self.design.T_C_range
-        T = float(np.clip(float(ys[-1]), max(lo, core.slider_range(self.base, "T_C")[0]),
-                          min(hi, core.slider_range(self.base, "T_C")[1])))
+        (lo, hi), (s_lo, s_hi) = self.design.T_C_range, core.slider_range(self.base, "T_C")
+        T = float(np.clip(float(ys[-1]), max(lo, s_lo), min(hi, s_hi)))  # on the map and on the slider
         self._applying = True
         try:
             self.sliders["T_C"].value = T
