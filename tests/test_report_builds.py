@@ -91,6 +91,29 @@ def test_progress_bar_only_on_a_terminal(capsys, monkeypatch):
     assert quiet.getvalue() == ""
 
 
+def test_progress_lines_for_a_program_that_reads_them(monkeypatch):
+    """WORKBENCH_PROGRESS=lines: one parseable line per step, on a pipe as well (what
+    workbench serve reads of a report's progress); --quiet still silences it."""
+    import io
+
+    from workbench.presentation.report import Progress
+    from workbench.progress import LINES_ENV, parse_line
+
+    monkeypatch.setenv(LINES_ENV, "lines")
+    pipe = io.StringIO()
+    p = Progress(3, True, stream=pipe)
+    p.step("analysis")
+    p.step("Root locus in U")
+    p.close()
+    lines = pipe.getvalue().splitlines()
+    assert lines == ["progress 1/3 analysis", "progress 2/3 Root locus in U"]
+    assert [parse_line(ln) for ln in lines] == [(1, 3, "analysis"), (2, 3, "Root locus in U")]
+    assert parse_line("findfont: Font family not found") is None and parse_line("progress x/3 a") is None
+    quiet = io.StringIO()
+    Progress(3, False, stream=quiet).step("map")
+    assert quiet.getvalue() == ""
+
+
 def test_plotted_bytes_do_not_depend_on_the_last_bits(tmp_path):
     """Issue 13: results differ between BLAS kernels by ~1e-12..1e-9 relative; after
     quantize_figure a figure of such perturbed data has the same PDF bytes, while a

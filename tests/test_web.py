@@ -243,6 +243,8 @@ def test_write_report_downloads_a_pdf_and_leaves_nothing_on_the_server(browser, 
     with page.expect_download(timeout=300000) as dl:
         page.get_by_role("button", name="Write report").click()
         page.wait_for_selector("text=writing the report", timeout=20000)
+        # its progress: the report's own stages, counted (WORKBENCH_PROGRESS=lines)
+        page.wait_for_selector(r"text=/writing the report: .+ \(\d+ of \d+ steps, \d+ %\)/", timeout=120000)
     path = tmp_path / dl.value.suggested_filename
     dl.value.save_as(path)
     assert path.read_bytes()[:5] == b"%PDF-" and path.name.endswith("-tuned.pdf")

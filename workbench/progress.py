@@ -5,14 +5,44 @@ comparisons with tolerance) take an optional ``progress`` object and call its
 :meth:`Progress.step` (a labelled stage) or :meth:`Progress.add` (a count of items);
 the CLI passes one, enabled only when standard error is a terminal, so nothing is
 printed when the output is piped or captured.  The numerical code never prints.
+
+With the environment variable ``WORKBENCH_PROGRESS=lines`` an enabled bar writes one
+line per change instead, ``progress <n>/<total> <label>``, whether or not standard
+error is a terminal: what a program that runs ``workbench report`` and shows its own
+progress (``workbench serve``'s Write report) reads.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
-__all__ = ["Progress", "NO_PROGRESS"]
+__all__ = ["Progress", "NO_PROGRESS", "LINES_ENV", "parse_line"]
+
+#: The environment variable that switches an enabled bar to one line per change.
+LINES_ENV = "WORKBENCH_PROGRESS"
+
+
+def parse_line(line: str) -> tuple[int, int, str] | None:
+    """(n, total, label) of a ``progress <n>/<total> <label>`` line (:data:`LINES_ENV`),
+    None for any other line.
+
+    Parameters
+    ----------
+    line : str
+        One line of standard error.
+
+    Returns
+    -------
+    (int, int, str) or None
+    """
+    head, _, rest = line.strip().partition(" ")
+    count, _, label = rest.partition(" ")
+    n, _, total = count.partition("/")
+    if head != "progress" or not (n.isdigit() and total.isdigit()):
+        return None
+    return int(n), int(total), label.strip()
 
 
 class Progress:
@@ -37,7 +67,8 @@ class Progress:
         self.t0 = self.last = time.perf_counter()
         self.last = 0.0
         isatty = getattr(self.stream, "isatty", None)
-        self.enabled = bool(enabled and isatty is not None and isatty())
+        self.lines = os.environ.get(LINES_ENV, "") == "lines"
+        self.enabled = bool(enabled and (self.lines or (isatty is not None and isatty())))
         self.label = ""
 
     def begin(self, total: int, label: str = "") -> None:
@@ -50,6 +81,10 @@ class Progress:
 
     def _draw(self) -> None:
         if self.total <= 0:
+            return
+        if self.lines:
+            self.stream.write(f"progress {min(self.n, self.total)}/{self.total} {self.label}".rstrip() + "\n")
+            self.stream.flush()
             return
         done = int(30 * min(self.n, self.total) / self.total)
         text = f"\r[{'#' * done}{'.' * (30 - done)}] {self.n}/{self.total}"
@@ -84,8 +119,9 @@ class Progress:
     def close(self) -> None:
         """End the line (if anything was drawn)."""
         if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+            if not self.lines:
+                self.stream.write("\n")
+                self.stream.flush()
             self.enabled = False
 
 

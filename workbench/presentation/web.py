@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import os
 import shutil
 import subprocess
 import sys
@@ -37,6 +38,7 @@ from workbench.constants import RUN_DURATION
 from workbench.errors import InputError
 from workbench.model.design import Design
 from workbench.presentation import tuner_core as core
+from workbench.progress import LINES_ENV, parse_line
 
 __all__ = ["WebTuner", "make_app", "serve"]
 
@@ -90,7 +92,8 @@ class WebTuner:
         self._pending_update = False
         self._applying = False
         self._pool = ThreadPoolExecutor(max_workers=1)
-        self._report = None  # (process, folder, name) of the report being written
+        self._report = None  # (process, folder, pdf, stderr lines, their reader) of the report being written
+        self._report_shown = None  # the progress (n, total, label) last shown
         self._report_cb = None
         self._generation = 0  # counts designs shown: a simulation of an older one is dropped
         self._sim_status = ""
@@ -423,7 +426,8 @@ class WebTuner:
 
     def write_report(self) -> None:
         """Write a quick report of the current design in a separate process (about 10 s;
-        the page stays usable) and download it when it is done."""
+        the page stays usable, with its progress: the stage and its count) and download
+        it when it is done."""
         if self._report is not None:
             self.say("a report is already being written", "busy")
             return
@@ -432,16 +436,29 @@ class WebTuner:
         src = folder / f"{d.name}.toml"
         src.write_text(d.to_toml())
         out = folder / f"{d.name}.pdf"
-        proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", str(src), "--quick", "--quiet",
-                                 "-o", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=str(folder))
-        self._report = (proc, folder, out)
+        env = dict(os.environ, **{LINES_ENV: "lines"})  # its progress bar as lines on stderr
+        proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", str(src), "--quick", "-o", str(out)],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=str(folder), env=env,
+                                text=True, errors="replace")
+        lines: list[str] = []
+        reader = threading.Thread(target=_collect, args=(proc.stderr, lines), daemon=True)
+        reader.start()
+        self._report = (proc, folder, out, lines, reader)
+        self._report_shown = None
         self.say("writing the report (about 10 s; the page stays usable) ...", "busy")
         self._report_cb = self.doc.add_periodic_callback(self._poll_report, 250)
 
     def _poll_report(self) -> None:
-        proc, folder, out = self._report
+        proc, folder, out, lines, reader = self._report
         if proc.poll() is None:
+            prog = next((p for p in map(parse_line, reversed(lines[-20:])) if p is not None), None)
+            if prog is not None and prog != self._report_shown:
+                n, total, label = prog
+                self._report_shown = prog
+                self.say(f"writing the report: {label} ({n} of {total} steps, {100 * n // max(total, 1)} %)"
+                         " ...", "busy")
             return
+        reader.join(timeout=5.0)  # the rest of its stderr
         self.doc.remove_periodic_callback(self._report_cb)
         self._report_cb, self._report = None, None
         try:
@@ -449,7 +466,7 @@ class WebTuner:
                 self._send(out.name, "application/pdf", out.read_bytes())
                 self.say(f"report {out.name} downloaded", "ok")
             else:
-                err = proc.stderr.read().decode(errors="replace").strip().splitlines() if proc.stderr else []
+                err = [ln.strip() for ln in lines if ln.strip() and parse_line(ln) is None]
                 self.say(f"report failed: {err[-1] if err else 'exit status ' + str(proc.returncode)}", "error")
         finally:
             shutil.rmtree(folder, ignore_errors=True)
@@ -458,11 +475,17 @@ class WebTuner:
         """The session ended (a closed tab): stop its work and remove its files."""
         self._pool.shutdown(wait=False, cancel_futures=True)
         if self._report is not None:
-            proc, folder, _ = self._report
+            proc, folder = self._report[:2]
             with contextlib.suppress(Exception):
                 proc.kill()
             shutil.rmtree(folder, ignore_errors=True)
             self._report = None
+
+
+def _collect(stream, lines: list) -> None:
+    """Append the lines of ``stream`` to ``lines`` as they come (a reader thread)."""
+    for line in stream:
+        lines.append(line)
 
 
 def _escape(text: str) -> str:
