@@ -2,6 +2,7 @@
 
     python benchmarks/web_speed.py                 # one session, 40 moves
     python benchmarks/web_speed.py --sessions 10   # ten sessions moving at once
+    python benchmarks/web_speed.py --jupyterlab    # wb.tuner() in a JupyterLab cell
 
 The server runs as its own process (``workbench serve --no-browser`` on a loopback
 port); headless Chromium (Debian's) loads the page.  Each move happens in the page: the
@@ -9,7 +10,10 @@ T_C' (or z_GB) slider's handle gets an ArrowRight key, the clock starts then, an
 at the first animation frame where the map's canvas has other pixels (a checksum of its
 image data).  So a move's time is the browser's event, the round trip to the server,
 the map's recomputation there, the arrays back, and the redraw.  With several sessions
-every page moves at once, each round.
+every page moves at once, each round.  With ``--jupyterlab`` the app is
+``wb.tuner()`` in a notebook cell: JupyterLab runs on a loopback port, the page opens
+the notebook and runs its cell, and the moves go through Jupyter's widget channel to
+the kernel.
 
 Printed: the median, 95th percentile and largest latency (ms) over the moves.
 """
@@ -17,11 +21,14 @@ Printed: the median, 95th percentile and largest latency (ms) over the moves.
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -64,35 +71,75 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _wait_port(port: int) -> None:
+    for _ in range(300):
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
+            return
+        except OSError:
+            time.sleep(0.2)
+
+
+CELL = "import workbench as wb\nwb.tuner()"
+
+
+def _jupyterlab(port: int, folder: Path) -> subprocess.Popen:
+    """JupyterLab on a loopback port with a notebook whose one cell shows the tuner."""
+    nb = {"cells": [{"cell_type": "code", "id": "tuner", "metadata": {}, "execution_count": None, "outputs": [],
+                     "source": [CELL]}],
+          "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}},
+          "nbformat": 4, "nbformat_minor": 5}
+    (folder / "tuner.ipynb").write_text(json.dumps(nb))
+    return subprocess.Popen([sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
+                             "--ServerApp.ip=127.0.0.1", "--IdentityProvider.token=bench", "--allow-root",
+                             f"--ServerApp.root_dir={folder}", "--LabApp.news_url=",
+                             "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _open_notebook(b, port: int):
+    pg = b.new_page(viewport={"width": 1400, "height": 1000})
+    pg.goto(f"http://127.0.0.1:{port}/lab/tree/tuner.ipynb?token=bench")
+    pg.wait_for_selector(".jp-Notebook .jp-Cell", timeout=120000)
+    pg.wait_for_timeout(2000)
+    pg.locator(".jp-Cell").first.click()
+    pg.keyboard.press("Shift+Enter")
+    return pg
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sessions", type=int, default=1)
     ap.add_argument("--moves", type=int, default=40)
     ap.add_argument("--slider", choices=["T_C", "z_GB"], default="T_C")
+    ap.add_argument("--jupyterlab", action="store_true", help="the tuner in a JupyterLab cell (one session)")
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
     port = _free_port()
-    server = subprocess.Popen([sys.executable, "-m", "workbench", "serve", "--port", str(port), "--no-browser"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    folder = Path(tempfile.mkdtemp(prefix="web-speed-"))
+    if args.jupyterlab:
+        args.sessions = 1
+        server = _jupyterlab(port, folder)
+    else:
+        server = subprocess.Popen([sys.executable, "-m", "workbench", "serve", "--port", str(port), "--no-browser"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     k = {"z_GB": 1, "T_C": 2}[args.slider]
     lat: list[float] = []
     try:
-        for _ in range(100):
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
-                break
-            except OSError:
-                time.sleep(0.2)
+        _wait_port(port)
         with sync_playwright() as pw:
             path = shutil.which("chromium")
             b = pw.chromium.launch(executable_path=path, headless=True, args=["--no-sandbox"]) if path else \
                 pw.chromium.launch(headless=True)
             pages = []
             for _ in range(args.sessions):
-                pg = b.new_page(viewport={"width": 1300, "height": 820})
-                pg.goto(f"http://127.0.0.1:{port}/")
-                pg.locator("pre", has_text="stable for U/U0").first.wait_for(timeout=60000)
+                if args.jupyterlab:
+                    pg = _open_notebook(b, port)
+                else:
+                    pg = b.new_page(viewport={"width": 1300, "height": 820})
+                    pg.goto(f"http://127.0.0.1:{port}/")
+                pg.locator("pre", has_text="stable for U/U0").first.wait_for(timeout=120000)
                 pg.evaluate(_SETUP)
                 assert pg.evaluate(_HANDLES) == 4
                 pages.append(pg)
@@ -108,11 +155,13 @@ def main() -> int:
             b.close()
     finally:
         server.terminate()
-        server.wait(10)
+        server.wait(20)
+        shutil.rmtree(folder, ignore_errors=True)
     a = np.array(lat)
     bad = int(np.sum(a < 0))
     a = a[a >= 0]
-    print(f"{args.sessions} session(s), {len(a)} moves of {args.slider} (+-1 step): slider move -> changed pixels "
+    where = "in a JupyterLab cell" if args.jupyterlab else f"{args.sessions} session(s)"
+    print(f"{where}, {len(a)} moves of {args.slider} (+-1 step): slider move -> changed pixels "
           f"median {np.median(a):.0f} ms, 95th percentile {np.percentile(a, 95):.0f} ms, largest {a.max():.0f} ms"
           + (f"; {bad} moves changed no pixel within 20 s" if bad else ""))
     return 0

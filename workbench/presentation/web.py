@@ -40,7 +40,7 @@ from workbench.model.design import Design
 from workbench.presentation import tuner_core as core
 from workbench.progress import LINES_ENV, parse_line
 
-__all__ = ["WebTuner", "make_app", "serve"]
+__all__ = ["WebTuner", "make_app", "serve", "tuner"]
 
 #: The download of a file the server sends (``files`` source: name, mime, b64, n).
 _DOWNLOAD_JS = """
@@ -56,6 +56,14 @@ a.download = d.name[0];
 document.body.appendChild(a);
 a.click();
 a.remove();
+"""
+
+#: In JupyterLab, keys typed in the tuner's boxes must not be the notebook's shortcuts.
+#: Bokeh's widgets live in shadow roots, so JupyterLab sees the key's target as the
+#: tuner's outer element, not a text box, and took Enter (the box's commit) for "edit
+#: this cell".  Lumino skips shortcuts for targets inside an element with this attribute.
+_NO_SHORTCUTS_JS = """
+for (const v of Object.values(Bokeh.index)) { v.el.setAttribute('data-lm-suppress-shortcuts', 'true'); }
 """
 
 COLOURS = {"error": "#a00000", "ok": "#1a6b1a", "busy": "#a05a00", "": "black"}
@@ -74,15 +82,24 @@ class WebTuner:
         T_C' levels of the live map.
     duration : float
         Length of a simulation started by a click (s).
+    loop : _ServerLoop or _KernelLoop, optional
+        Where its deferred work runs: the server session's document (default) or, in a
+        notebook, the kernel's event loop (:func:`tuner`).
+    stretch : bool
+        Fit the figures to the width of the page's container (a notebook cell) instead
+        of fixed sizes.
     """
 
-    def __init__(self, doc, design: Design, *, levels: int = 64, duration: float = RUN_DURATION):
+    def __init__(self, doc, design: Design, *, levels: int = 64, duration: float = RUN_DURATION,
+                 loop=None, stretch: bool = False):
         from bokeh.layouts import column, row
         from bokeh.models import Button, ColumnDataSource, CustomJS, Div, PreText, Slider, TextInput
 
         from workbench.presentation import plots
 
         self.doc, self.base, self.design = doc, design, design
+        self._loop = loop if loop is not None else _ServerLoop(doc)
+        self._stretch = bool(stretch)
         self.levels, self.duration = levels, duration
         self.history = core.History()
         self.view: core.MapView | None = None
@@ -107,7 +124,8 @@ class WebTuner:
             s.on_change("value", partial(self._slider_moved, key))
             self.sliders[key] = s
             tb = TextInput(value="", placeholder="type a value", width=110, name=f"box-{key}")
-            tb.on_change("value", partial(self._typed, key))
+            # Enter submits (the box's "change" is not sent on Enter in a JupyterLab cell)
+            tb.on_event("value_submit", lambda ev, key=key: self._typed(key, "value", None, ev.value))
             self.boxes[key] = tb
         # fixed sizes: a text that changes must not lay the page out again
         self.message = Div(text="", width=560, height=40, name="message")
@@ -115,7 +133,8 @@ class WebTuner:
         self.buttons = {}
         for label, cb in (("Reset", self.reset), ("Undo", self.undo), ("Save design", self.save),
                           ("Write report", self.write_report)):
-            b = Button(label=label, width=120, name=f"button-{label.lower().replace(' ', '-')}")
+            size = dict(sizing_mode="stretch_width", min_width=90) if self._stretch else dict(width=120)
+            b = Button(label=label, **size, name=f"button-{label.lower().replace(' ', '-')}")
             b.on_click(lambda _e=None, cb=cb: self._guarded(cb))
             self.buttons[label] = b
 
@@ -126,14 +145,15 @@ class WebTuner:
         self._downloads = 0
 
         controls = [row(self.sliders[k], self.boxes[k]) for k, *_ in core.SLIDERS]
-        buttons = row(*self.buttons.values())
+        buttons = row(*self.buttons.values(), **(dict(sizing_mode="stretch_width") if self._stretch else {}))
         key = " ".join(f'<span style="background:{plots.REGION_COLOURS[r]};border:1px solid #888;'
                        f'padding:0 6px">&nbsp;</span> {_escape(plots.REGION_TEXT[r])}&nbsp;&nbsp;'
                        for r in plots.REGION_ORDER)
         help_ = Div(text=f"<small>{key}<br>click the map: readout and simulation; drag the star along T_C'; "
                          "type a value in a box and press Enter</small>", width=560)
-        self.layout = row(column(self.map, *controls), column(self.response, self.info, help_, self.message, buttons),
-                          name="tuner")
+        fit = dict(sizing_mode="stretch_width") if self._stretch else {}
+        self.layout = row(column(self.map, *controls, **fit),
+                          column(self.response, self.info, help_, self.message, buttons, **fit), name="tuner", **fit)
         doc.add_root(self.layout)
         doc.add_root(self.files)  # drawn by no glyph: a root of its own, so that the page has it
         doc.title = f"workbench tuner: {d.name}"
@@ -150,7 +170,8 @@ class WebTuner:
 
         lo_u, hi_u = d.u_ratio_range
         lo_T, hi_T = d.T_C_range
-        p = figure(width=640, height=460, x_range=(lo_u, hi_u), y_range=(lo_T, hi_T), tools="pan,wheel_zoom,reset",
+        size = dict(sizing_mode="stretch_width", min_width=420) if self._stretch else dict(width=640)
+        p = figure(**size, height=460, x_range=(lo_u, hi_u), y_range=(lo_T, hi_T), tools="pan,wheel_zoom,reset",
                    x_axis_label="speed ratio U / U0", y_axis_label="control time constant T_C'",
                    title=f"{d.vehicle.name}: the map at the slider values", name="map")
         palette = [plots.REGION_COLOURS[r] for r in plots.REGION_ORDER]
@@ -198,7 +219,8 @@ class WebTuner:
         from bokeh.models import ColumnDataSource
         from bokeh.plotting import figure
 
-        r = figure(width=560, height=240, x_axis_label="time (s)", y_axis_label="theta (deg)", x_range=(0, 1),
+        size = dict(sizing_mode="stretch_width", min_width=360) if self._stretch else dict(width=560)
+        r = figure(**size, height=240, x_axis_label="time (s)", y_axis_label="theta (deg)", x_range=(0, 1),
                    y_range=(-1, 1), title="click the map to simulate a point", tools="pan,wheel_zoom,reset",
                    name="response")
         self.src_response = ColumnDataSource(dict(t=[], theta=[]))
@@ -265,7 +287,7 @@ class WebTuner:
         self._last_key = key
         if not self._pending_update:  # moves arriving while one is drawn: one refresh for all
             self._pending_update = True
-            self.doc.add_next_tick_callback(self._deferred_refresh)
+            self._loop.soon(self._deferred_refresh)
 
     def _deferred_refresh(self) -> None:
         self._pending_update = False
@@ -281,7 +303,10 @@ class WebTuner:
             return
         self._applying = True
         try:
-            self.boxes[key].value = ""
+            box = self.boxes[key]
+            if box.value == "":  # submitted by Enter: the page's box has the text, this model not yet
+                box.value = str(new)
+            box.value = ""  # the box emptied in the page
             self.sliders[key].value = v
         finally:
             self._applying = False
@@ -390,9 +415,9 @@ class WebTuner:
             try:
                 r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0, shorten=True)
             except Exception as exc:  # noqa: BLE001 - said in the page
-                self.doc.add_next_tick_callback(partial(self.say, f"simulation failed: {exc}", "error"))
+                self._loop.soon(partial(self.say, f"simulation failed: {exc}", "error"))
                 return
-            self.doc.add_next_tick_callback(partial(self._show_simulation, gen, u_ratio, T_C, r))
+            self._loop.soon(partial(self._show_simulation, gen, u_ratio, T_C, r))
 
         self._pool.submit(run)
 
@@ -446,7 +471,7 @@ class WebTuner:
         self._report = (proc, folder, out, lines, reader)
         self._report_shown = None
         self.say("writing the report (about 10 s; the page stays usable) ...", "busy")
-        self._report_cb = self.doc.add_periodic_callback(self._poll_report, 250)
+        self._report_cb = self._loop.every(250, self._poll_report)
 
     def _poll_report(self) -> None:
         proc, folder, out, lines, reader = self._report
@@ -459,7 +484,7 @@ class WebTuner:
                          " ...", "busy")
             return
         reader.join(timeout=5.0)  # the rest of its stderr
-        self.doc.remove_periodic_callback(self._report_cb)
+        self._loop.cancel(self._report_cb)
         self._report_cb, self._report = None, None
         try:
             if proc.returncode == 0 and out.is_file():
@@ -482,6 +507,45 @@ class WebTuner:
             self._report = None
 
 
+class _ServerLoop:
+    """A server session's scheduling: its document's callbacks (thread-safe)."""
+
+    def __init__(self, doc):
+        self.doc = doc
+
+    def soon(self, fn) -> None:
+        self.doc.add_next_tick_callback(fn)
+
+    def every(self, ms: int, fn):
+        return self.doc.add_periodic_callback(fn, ms)
+
+    def cancel(self, handle) -> None:
+        self.doc.remove_periodic_callback(handle)
+
+
+class _KernelLoop:
+    """A notebook's scheduling: the kernel's own event loop (a document shown in a
+    notebook cell has no server session to run its callbacks)."""
+
+    def __init__(self):
+        from tornado.ioloop import IOLoop
+
+        self.loop = IOLoop.current()
+
+    def soon(self, fn) -> None:
+        self.loop.add_callback(fn)  # thread-safe
+
+    def every(self, ms: int, fn):
+        from tornado.ioloop import PeriodicCallback
+
+        pc = PeriodicCallback(fn, ms)
+        pc.start()
+        return pc
+
+    def cancel(self, handle) -> None:
+        handle.stop()
+
+
 def _collect(stream, lines: list) -> None:
     """Append the lines of ``stream`` to ``lines`` as they come (a reader thread)."""
     for line in stream:
@@ -490,6 +554,145 @@ def _collect(stream, lines: list) -> None:
 
 def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def tuner(design=None, **kwargs):
+    """The tuner in a notebook cell: ``wb.tuner(design)`` as a cell's last line shows it
+    at the cell's width, computing in the notebook's kernel.
+
+    The same app as ``workbench serve`` (:class:`WebTuner`), shown through Jupyter's
+    widget channel (jupyter_bokeh) rather than a port of its own, so it works wherever
+    the notebook does (a remote JupyterLab too, with no second tunnel).
+
+    Parameters
+    ----------
+    design : Design, str or path, optional
+        The starting design, or a design file (default: the built-in baseline).
+    **kwargs
+        Passed to :class:`WebTuner` (``levels``, ``duration``).
+
+    Returns
+    -------
+    jupyter_bokeh.BokehModel
+        The cell's widget; its ``tuner`` attribute is the :class:`WebTuner` (for
+        scripting: ``w.tuner.set(z_GB=0.03)``, ``w.tuner.design``).
+
+    Raises
+    ------
+    InputError
+        A design that is neither a Design nor a readable design file, or the notebook
+        extension missing (``pip install ".[web]"`` installs it).
+    """
+    import os as _os
+
+    from workbench.model.design import default_design, load_design
+
+    if design is None:
+        design = default_design()
+    elif isinstance(design, str | _os.PathLike):
+        design = load_design(design)
+    elif not isinstance(design, Design):
+        raise InputError(f"tuner: design: {type(design).__name__} is not a Design or a design file")
+    try:
+        from bokeh.document import Document
+        from jupyter_bokeh import BokehModel
+    except ImportError as exc:
+        raise InputError(f"tuner: needs Bokeh and jupyter_bokeh ({exc.name} is missing): "
+                         'pip install "workbench[web]"') from None
+    _load_bokehjs()
+    from bokeh.models import CustomJS
+
+    doc = Document()
+    t = WebTuner(doc, design, loop=_KernelLoop(), stretch=True, **kwargs)
+    doc.js_on_event("document_ready", CustomJS(code=_NO_SHORTCUTS_JS))
+    widget = _echo_free(BokehModel)(t.layout)
+    widget.tuner = t  # the widget keeps its tuner alive (the models' callbacks hold it too)
+    return widget
+
+
+def _same(a, b) -> bool:
+    """Whether two property values are equal (data dicts of lists or arrays too)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    try:
+        return bool(a == b)
+    except (ValueError, TypeError):  # arrays: elementwise
+        try:
+            return bool(np.array_equal(np.asarray(a), np.asarray(b)))
+        except (ValueError, TypeError):
+            return False
+
+
+def _echo_free(base):
+    """jupyter_bokeh's widget, without the echo: its page sends back every change the
+    kernel made (a slider's value, a source's data) as if the user had made it, and
+    each would call the tuner again, which sends the same values again, for ever.  A
+    change to the value a property already has is dropped here."""
+    from bokeh.core.serialization import Deserializer, Serialized
+
+    from tornado.ioloop import IOLoop
+
+    class EchoFree(base):
+        def __init__(self, *args, **kwargs):
+            self._io_loop = IOLoop.current()  # the kernel's loop, where the tuner's callbacks run
+            self._queued = []
+            super().__init__(*args, **kwargs)
+
+        def _sync_model(self, model, content, buffers):
+            """A message from the page, handled on the kernel's loop (ipykernel may
+            deliver widget messages on another thread: the tuner must not be changed
+            from two)."""
+            self._io_loop.add_callback(self._apply_message, model, content, buffers)
+
+        def _apply_message(self, model, content, buffers):
+            if content.get("event", "") == "jsevent" and content.get("kind") == "ModelChanged":
+                try:
+                    body = {k: v for k, v in content.items() if k != "event"}
+                    ev = Deserializer(list(self._document.models), setter=self).deserialize(
+                        Serialized(content=body, buffers=[]))
+                    target = ev["model"]
+                    desc = target.lookup(ev["attr"])
+                    new = desc.property.prepare_value(target, desc.name, ev["new"])
+                    if _same(desc._get(target), new):
+                        return
+                except Exception:  # noqa: BLE001 - not comparable: let jupyter_bokeh handle it as it would
+                    pass
+            super()._sync_model(model, content, buffers)
+
+        def _document_patched(self, event) -> None:
+            """The changes of one callback sent as one patch at the end of its tick (the
+            page applies and draws them once), not one patch of three messages each."""
+            if event.setter is self:
+                return
+            self._queued.append(event)
+            if len(self._queued) == 1:
+                self._io_loop.add_callback(self._flush)
+
+        def _flush(self) -> None:
+            import json
+
+            from bokeh.protocol import Protocol
+
+            events, self._queued = self._queued, []
+            if not events:
+                return
+            msg = Protocol().create("PATCH-DOC", events)
+            for part in (msg.header_json, msg.metadata_json, msg.content_json):
+                self.send({"msg": "patch", "payload": part})
+            for buffer in msg.buffers:
+                self.send({"msg": "patch", "payload": json.dumps(buffer.ref)})
+                self.send({"msg": "patch"}, [buffer.to_bytes()])
+
+    return EchoFree
+
+
+def _load_bokehjs() -> None:
+    """Put BokehJS in the notebook's page (the widget's view needs it), from the
+    installed Bokeh: no network (a shared server may have none)."""
+    from bokeh.io import output_notebook
+    from bokeh.resources import INLINE
+
+    output_notebook(resources=INLINE, hide_banner=True)
 
 
 def make_app(design: Design, **kwargs):
