@@ -629,7 +629,6 @@ def _echo_free(base):
     each would call the tuner again, which sends the same values again, for ever.  A
     change to the value a property already has is dropped here."""
     from bokeh.core.serialization import Deserializer, Serialized
-
     from tornado.ioloop import IOLoop
 
     class EchoFree(base):
