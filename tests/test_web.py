@@ -282,6 +282,11 @@ def test_serve_refuses_bad_ports_and_hosts_in_one_line(cli, args, words):
     assert r.code == 2 and words in r.err and r.err.count("\n") == 1
 
 
+def test_serve_refuses_fold_curves_for_a_gain_schedule_in_one_line(cli):
+    r = cli("serve", "designs/suboff-scheduled.toml", "--folds", "--no-browser")
+    assert r.code == 2 and "gain schedule" in r.err and "--folds" in r.err and r.err.count("\n") == 1
+
+
 def test_serve_refuses_a_port_in_use(cli):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -349,3 +354,93 @@ def test_fuzzed_typed_text_gives_a_message_or_a_new_value_and_never_an_exception
                 assert len(tuner.messages) > n and "is not a number" in tuner.messages[-1]
 
     check()
+
+
+# -- the curves of cycle bifurcations (the checkbox), without a browser ----------------------
+
+class _Loop:
+    """A session's scheduling run by hand: what the server's loop would run next."""
+
+    def __init__(self):
+        self.queue, self.lock = [], threading.Lock()
+
+    def soon(self, fn):
+        with self.lock:
+            self.queue.append(fn)
+
+    def every(self, ms, fn):
+        return None
+
+    def cancel(self, handle):
+        pass
+
+    def run(self, until, timeout=20.0):
+        import time
+
+        t0 = time.monotonic()
+        while True:
+            with self.lock:
+                q, self.queue = self.queue, []
+            for fn in q:
+                fn()
+            if until() or time.monotonic() - t0 > timeout:
+                return until()
+            time.sleep(0.01)
+
+
+def test_fold_curves_checkbox_computes_once_per_alpha_zgb_u0_and_draws_the_newest(monkeypatch):
+    """The Tk tuner's rules (tune_folds), through the shared core: a T_C' move keeps the
+    curves; a z_GB move hides them at once and computes the new ones; moves while one
+    job runs start one job, for the newest sliders; off and on again reuses the last."""
+    from concurrent.futures import ThreadPoolExecutor
+    from types import SimpleNamespace
+
+    pytest.importorskip("bokeh")
+    from bokeh.document import Document
+
+    from workbench.presentation import web
+
+    jobs, gate = [], threading.Event()
+
+    def fake_atlas(d):  # one LPC curve whose T_C' tells which design it was computed for
+        jobs.append(d.z_GB)
+        gate.wait(10)
+        c = SimpleNamespace(kind="LPC", u_ratio=np.array([0.5, 1.0]), T_C=np.array([1.0, 1.0]) * 100 * d.z_GB)
+        return SimpleNamespace(all_curves=(c,))
+
+    monkeypatch.setattr(core, "fold_job", lambda d: (fake_atlas, (d,), {}))
+    monkeypatch.setattr(web.WebTuner, "_fold_executor", staticmethod(lambda: ThreadPoolExecutor(max_workers=1)))
+    loop = _Loop()
+    t = web.WebTuner(Document(), load_design(), loop=loop, folds=True)
+    lpc = t.src_folds["LPC"]
+    assert t.messages[-1].startswith("fold-of-cycles curves: computing")
+    gate.set()
+    assert loop.run(lambda: len(lpc.data["xs"]) == 1)
+    assert lpc.data["ys"][0][0] == pytest.approx(3.0) and t.messages[-1] == "fold-of-cycles curves: 1 drawn"
+    t.set(T_C=10.0)  # T_C' only: kept, nothing computed
+    assert len(lpc.data["xs"]) == 1 and jobs == [0.03]
+    gate.clear()
+    t.set(z_GB=0.04)  # hidden at once, computed anew
+    assert lpc.data["xs"] == [] and t.messages[-1].startswith("fold-of-cycles curves: computing")
+    t.set(z_GB=0.05)
+    t.set(z_GB=0.06)  # while one job runs: no second job yet
+    assert jobs == [0.03, 0.04]
+    gate.set()
+    assert loop.run(lambda: len(lpc.data["xs"]) == 1 and t._fold_job is None)
+    assert jobs == [0.03, 0.04, 0.06] and lpc.data["ys"][0][0] == pytest.approx(6.0)
+    t.folds.active = []
+    assert lpc.data["xs"] == []
+    t.folds.active = [0]  # the same sliders: drawn from the last atlas, no job
+    assert len(lpc.data["xs"]) == 1 and jobs == [0.03, 0.04, 0.06] and t._fold_job is None
+    t.close()
+
+
+def test_fold_curves_checkbox_is_off_and_disabled_for_a_gain_schedule():
+    pytest.importorskip("bokeh")
+    from bokeh.document import Document
+
+    from workbench.presentation import web
+
+    t = web.WebTuner(Document(), load_design("designs/suboff-scheduled.toml"), loop=_Loop(), folds=True)
+    assert t.folds.disabled and t.folds.active == [] and "gain schedule" in t.folds.labels[0]
+    t.close()

@@ -7,9 +7,8 @@ moment those sliders move and drawn when ready (mixed into
 
 from __future__ import annotations
 
-import numpy as np
-
 from workbench.model.design import Design
+from workbench.presentation import tuner_core as core
 
 __all__: list[str] = []
 
@@ -21,24 +20,21 @@ class TunerFolds:
     def _fold_curves(self, d: Design) -> None:
         """Show the atlas of these alpha, z_GB and U0 if it is ready; otherwise hide the
         old one and have it computed (at once headless, in a process otherwise)."""
-        key = (d.alpha, d.z_GB, d.U0)
+        key = core.fold_key(d)
         if key == self._fold_key:
             return
         self.fold_atlas, self._fold_key = None, None
         self._draw_fold_curves()
         if self._fold_job is not None:  # one at a time: the newest key is started when it ends
             return
-        from workbench.bifurcation.atlas import _default_levels, fold_atlas
-
-        levels = _default_levels(d, own=False)  # the curves do not depend on T_C': a drag recomputes nothing
-
+        fn, args, kwargs = core.fold_job(d)  # the curves do not depend on T_C': a drag recomputes nothing
         if not self.background:
-            self._fold_done(fold_atlas(d, scan_levels=levels), key)
+            self._fold_done(fn(*args, **kwargs), key)
             return
         from concurrent.futures import ProcessPoolExecutor
 
         pool = ProcessPoolExecutor(max_workers=1)
-        fut = pool.submit(fold_atlas, d, scan_levels=levels)
+        fut = pool.submit(fn, *args, **kwargs)
         pool.shutdown(wait=False)
         self._fold_job = (fut, key)
         self._say("fold-of-cycles curves: computing in the background ...", "busy")
@@ -46,7 +42,7 @@ class TunerFolds:
 
     def _fold_done(self, atlas, key) -> None:
         d = self.design
-        if key != (d.alpha, d.z_GB, d.U0):  # the sliders moved on: compute theirs
+        if key != core.fold_key(d):  # the sliders moved on: compute theirs
             self._fold_curves(d)
             return
         self.fold_atlas, self._fold_key = atlas, key
@@ -56,9 +52,9 @@ class TunerFolds:
             self.message, self.message_kind = f"fold-of-cycles curves: {n} drawn", "ok"
 
     def _draw_fold_curves(self) -> None:
-        curves = self.fold_atlas.all_curves if self.fold_atlas is not None else ()
+        segs = core.fold_segments(self.fold_atlas)
         for kind, lc in self.fold_lines.items():
-            lc.set_segments([np.column_stack([c.u_ratio, c.T_C]) for c in curves if c.kind == kind])
+            lc.set_segments(segs[kind])
 
     def _poll_folds(self) -> bool:
         """Finish the atlas job if it is done; True while one is still running."""

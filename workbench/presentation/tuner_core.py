@@ -14,7 +14,10 @@ their widgets.  Both take from here:
   indices on a grid, boundary segments by criticality, the pitchfork, labels, the
   stable interval at the design's T_C');
 - :func:`info_lines`, the text panel;
-- :func:`tuned_design` and :func:`tuned_toml`, what Save design writes.
+- :func:`tuned_design` and :func:`tuned_toml`, what Save design writes;
+- :func:`fold_key`, :func:`fold_job` and :func:`fold_segments`, the optional curves of
+  cycle bifurcations (which sliders they depend on, the job that computes them in
+  another process, their pieces to draw).
 
 Nothing here draws, and nothing here imports a widget toolkit.
 """
@@ -34,8 +37,12 @@ from workbench.errors import InputError
 from workbench.linear.crossings import find_crossings
 from workbench.model.design import Design
 
-__all__ = ["SLIDERS", "History", "MapView", "info_lines", "map_view", "parse_typed", "slider_design",
-           "tuned_design", "tuned_toml"]
+__all__ = ["SLIDERS", "History", "MapView", "fold_job", "fold_key", "fold_segments", "info_lines", "map_view",
+           "parse_typed", "slider_design", "tuned_design", "tuned_toml"]
+
+#: The kinds of curves of cycle bifurcations a tuner draws (fold of cycles, period
+#: doubling, torus), in the order of their key.
+FOLD_KINDS = ("LPC", "PD", "NS")
 
 #: key, label, lo, hi, step, scale (slider value = scale x design value)
 SLIDERS = (("alpha", "alpha", 0.0, 1.0, 0.01, 1.0), ("z_GB", "z_GB (cm)", 0.5, 25.0, 0.1, 100.0),
@@ -352,3 +359,60 @@ def tuned_toml(base: Design, design: Design, path=None, tool: str = "workbench t
         TOML text.
     """
     return tuned_design(base, design, tool).to_toml(f"Tuned with `{tool}` from {base.source}.", path=path)
+
+
+def fold_key(design: Design) -> tuple[float, float, float]:
+    """What the curves of cycle bifurcations depend on among the sliders: (alpha, z_GB
+    (m), U0 (m/s)).  They span every T_C' of the window, so a T_C' move keeps them.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    tuple of float
+    """
+    return (design.alpha, design.z_GB, design.U0)
+
+
+def fold_job(design: Design):
+    """The computation of the design's curves of cycle bifurcations, to run in another
+    process (seconds to tens of seconds): ``fn(*args, **kwargs)`` returns a FoldAtlas.
+
+    Parameters
+    ----------
+    design : Design
+        Not a gain schedule (its atlas is not built).
+
+    Returns
+    -------
+    (callable, tuple, dict)
+
+    Raises
+    ------
+    InputError
+        For a gain schedule.
+    """
+    from workbench.bifurcation.atlas import _default_levels, fold_atlas
+
+    if design.gain_schedule is not None:
+        raise InputError("fold-of-cycles curves: not computed for a gain schedule")
+    return fold_atlas, (design,), {"scan_levels": _default_levels(design, own=False)}
+
+
+def fold_segments(atlas) -> dict[str, list[np.ndarray]]:
+    """The curves of a FoldAtlas to draw: {kind: [array (n, 2) of (U/U0, T_C')]} for
+    each of :data:`FOLD_KINDS` (an empty list where there is none; ``atlas`` None: all
+    empty).
+
+    Parameters
+    ----------
+    atlas : FoldAtlas or None
+
+    Returns
+    -------
+    dict
+    """
+    curves = atlas.all_curves if atlas is not None else ()
+    return {kind: [np.column_stack([c.u_ratio, c.T_C]) for c in curves if c.kind == kind] for kind in FOLD_KINDS}

@@ -66,6 +66,9 @@ _NO_SHORTCUTS_JS = """
 for (const v of Object.values(Bokeh.index)) { v.el.setAttribute('data-lm-suppress-shortcuts', 'true'); }
 """
 
+#: Bokeh's dash patterns for the curves of cycle bifurcations (the Tk window's styles).
+_DASH = {"LPC": "dotted", "PD": "dashdot", "NS": [5, 2, 1, 2, 1, 2]}
+
 COLOURS = {"error": "#a00000", "ok": "#1a6b1a", "busy": "#a05a00", "": "black"}
 
 
@@ -88,12 +91,18 @@ class WebTuner:
     stretch : bool
         Fit the figures to the width of the page's container (a notebook cell) instead
         of fixed sizes.
+    folds : bool
+        Start with the curves of cycle bifurcations on (the page's checkbox): the
+        fold-of-cycles, period-doubling and torus curves of
+        :func:`~workbench.bifurcation.atlas.fold_atlas`, computed in a process of the
+        session's own, once for each alpha, z_GB and U0, hidden the moment those move
+        and drawn when ready.
     """
 
     def __init__(self, doc, design: Design, *, levels: int = 64, duration: float = RUN_DURATION,
-                 loop=None, stretch: bool = False):
+                 loop=None, stretch: bool = False, folds: bool = False):
         from bokeh.layouts import column, row
-        from bokeh.models import Button, ColumnDataSource, CustomJS, Div, PreText, Slider, TextInput
+        from bokeh.models import Button, CheckboxGroup, ColumnDataSource, CustomJS, Div, PreText, Slider, TextInput
 
         from workbench.presentation import plots
 
@@ -113,6 +122,12 @@ class WebTuner:
         self._report_shown = None  # the progress (n, total, label) last shown
         self._report_cb = None
         self._generation = 0  # counts designs shown: a simulation of an older one is dropped
+        self.fold_atlas = None  # the FoldAtlas drawn, or None
+        self._fold_key = None  # the (alpha, z_GB, U0) it belongs to
+        self._fold_cache = (None, None)  # (key, atlas) last computed: a toggle off and on reuses it
+        self._fold_job = None  # (future, key) of the atlas being computed
+        self._fold_pool = None
+        self._closed = False
         self._sim_status = ""
 
         d = design
@@ -140,6 +155,11 @@ class WebTuner:
 
         self.map = self._map_figure(d)
         self.response = self._response_figure()
+        schedule = design.gain_schedule is not None
+        self.folds = CheckboxGroup(labels=["cycle-fold curves (LPC, PD, NS: computed in seconds)" if not schedule
+                                           else "cycle-fold curves: not for a gain schedule"],
+                                   active=[0] if folds and not schedule else [], disabled=schedule, name="folds")
+        self.folds.on_change("active", lambda _a, _o, _n: self._guarded(self._folds_toggled))
         self.files = ColumnDataSource(dict(name=[], mime=[], b64=[], n=[]), name="files")
         self.files.js_on_change("data", CustomJS(args=dict(source=self.files), code=_DOWNLOAD_JS))
         self._downloads = 0
@@ -153,7 +173,8 @@ class WebTuner:
                          "type a value in a box and press Enter</small>", width=560)
         fit = dict(sizing_mode="stretch_width") if self._stretch else {}
         self.layout = row(column(self.map, *controls, **fit),
-                          column(self.response, self.info, help_, self.message, buttons, **fit), name="tuner", **fit)
+                          column(self.response, self.info, help_, self.folds, self.message, buttons, **fit),
+                          name="tuner", **fit)
         doc.add_root(self.layout)
         doc.add_root(self.files)  # drawn by no glyph: a root of its own, so that the page has it
         doc.title = f"workbench tuner: {d.name}"
@@ -189,6 +210,12 @@ class WebTuner:
         self.src_pitchfork = ColumnDataSource(dict(x=[], y=[]))
         p.line("x", "y", source=self.src_pitchfork, color="black", line_dash="dashed", line_width=1.8,
                legend_label="P pitchfork")
+        self.src_folds = {}
+        for kind, (_ls, colour, text) in plots.CYCLE_CURVE_STYLES.items():
+            src = ColumnDataSource(dict(xs=[], ys=[]))
+            p.multi_line(xs="xs", ys="ys", source=src, color=colour, line_width=1.6, line_dash=_DASH[kind],
+                         legend_label=f"{text})")
+            self.src_folds[kind] = src
         self.src_interval = ColumnDataSource(dict(x=[], y=[]))
         p.line("x", "y", source=self.src_interval, color="gold", line_width=4, alpha=0.9,
                legend_label="stable interval at T_C'")
@@ -368,6 +395,8 @@ class WebTuner:
             self.response.title.text = "click the map to simulate a point"
             if pushed_by != "start" and self.message.text:
                 self.say("")
+        if self.folds.active:  # after the message is cleared: its own says what it does
+            self._fold_curves(d)
         self._info()
 
     def _send_map(self, view) -> None:
@@ -382,6 +411,67 @@ class WebTuner:
         self.src_pitchfork.data = dict(x=view.pitchfork[0], y=view.pitchfork[1])
         self.src_labels.data = dict(x=[u_ for _, u_, _ in view.labels], y=[t for _, _, t in view.labels],
                                     text=[lab for lab, _, _ in view.labels])
+
+    # -- the curves of cycle bifurcations (the checkbox) -------------------------------
+    def _folds_toggled(self) -> None:
+        if self.folds.active:
+            self._fold_curves(self.design)
+        else:
+            self._draw_folds(None, None)
+
+    def _draw_folds(self, atlas, key) -> None:
+        self.fold_atlas, self._fold_key = atlas, key
+        for kind, segs in core.fold_segments(atlas).items():
+            src = self.src_folds[kind]
+            if segs or len(src.data["xs"]):
+                src.data = dict(xs=[s[:, 0].tolist() for s in segs], ys=[s[:, 1].tolist() for s in segs])
+
+    def _fold_curves(self, d: Design) -> None:
+        """Draw the curves of these alpha, z_GB and U0 if they are known; otherwise hide
+        the old ones and have them computed in the session's process (one job at a
+        time: the newest sliders' when it ends)."""
+        key = core.fold_key(d)
+        if key == self._fold_key:
+            return
+        if self._fold_cache[0] == key:
+            self._draw_folds(self._fold_cache[1], key)
+            return
+        self._draw_folds(None, None)
+        if self._fold_job is not None:
+            return
+        fn, args, kwargs = core.fold_job(d)
+        if self._fold_pool is None:
+            self._fold_pool = self._fold_executor()
+        fut = self._fold_pool.submit(fn, *args, **kwargs)
+        self._fold_job = (fut, key)
+        fut.add_done_callback(lambda f: self._loop.soon(partial(self._guarded, self._fold_done, f, key)))
+        self.say("fold-of-cycles curves: computing in the background ...", "busy")
+
+    @staticmethod
+    def _fold_executor():
+        """The session's executor of atlas jobs: a process of its own (the server's
+        event loop and the other sessions go on while it computes)."""
+        from concurrent.futures import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(max_workers=1)
+
+    def _fold_done(self, fut, key) -> None:
+        self._fold_job = None
+        if self._closed or fut.cancelled():
+            return
+        try:
+            atlas = fut.result()
+        except Exception as exc:  # noqa: BLE001 - the curves failing says so and leaves the map as it is
+            self.say(f"fold-of-cycles curves failed: {exc}", "error")
+            return
+        self._fold_cache = (key, atlas)
+        if not self.folds.active:
+            return
+        if key != core.fold_key(self.design):  # the sliders moved on: compute theirs
+            self._fold_curves(self.design)
+            return
+        self._draw_folds(atlas, key)
+        self.say(f"fold-of-cycles curves: {len(atlas.all_curves)} drawn", "ok")
 
     def _info(self) -> None:
         lines = core.info_lines(self.design, self.view.interval, self.view.reason, self.readout)
@@ -498,7 +588,14 @@ class WebTuner:
 
     def close(self) -> None:
         """The session ended (a closed tab): stop its work and remove its files."""
+        self._closed = True
         self._pool.shutdown(wait=False, cancel_futures=True)
+        if self._fold_pool is not None:  # an atlas being computed for a closed tab is stopped
+            procs = list(getattr(self._fold_pool, "_processes", {}).values())
+            self._fold_pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                with contextlib.suppress(Exception):
+                    proc.terminate()
         if self._report is not None:
             proc, folder = self._report[:2]
             with contextlib.suppress(Exception):

@@ -277,6 +277,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="address to listen on (default 127.0.0.1, this machine only: reach a remote server "
                          "through an SSH tunnel)")
     sv.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
+    sv.add_argument("--folds", action="store_true",
+                    help="start with the fold-of-cycles, period-doubling and torus curves on (the page's "
+                         "checkbox; computed in a separate process, once for each alpha, z_GB and U0)")
 
     sw = sub.add_parser("sweep", help="design-space sweep and coefficient uncertainty, resumable, on all cores "
                                       "or a Dask cluster")

@@ -206,6 +206,9 @@ def _cmd_serve(args, design) -> dict:
     import ipaddress
     import socket
 
+    if args.folds and design.gain_schedule is not None:
+        raise InputError("fold-of-cycles curves are not computed for a gain schedule; leave out --folds",
+                         source="--folds")
     if not 1 <= args.port <= 65535:
         raise InputError(f"{args.port} is not a TCP port; give one from 1 to 65535", source="--port")
     host = str(args.host).strip()
@@ -229,7 +232,7 @@ def _cmd_serve(args, design) -> dict:
 
     print(f"workbench: the tuner of {design.name} at http://{'[' + host + ']' if ':' in host else host}:{args.port}/ "
           "(ctrl+c stops it)", flush=True)
-    serve(design, port=args.port, host=host, open_browser=not args.no_browser)
+    serve(design, port=args.port, host=host, open_browser=not args.no_browser, folds=bool(args.folds))
     return {"design": design.to_dict()}
 
 
