@@ -443,7 +443,8 @@ def test_the_tuner_colours_hopf_curves_as_the_map_figure_does(tuner):
     plt.close(fig)
     n = 0
     for crit in ("supercritical", "subcritical"):
-        mine = {tuple(np.round(s.ravel(), 12)) for s in _segments(tuner, crit)}
+        mine = {tuple(np.round(np.r_[a, b], 12)) for s in _segments(tuner, crit)  # polylines, pieces compared
+                for a, b in zip(s[:-1], s[1:], strict=True)}
         n += len(mine)
         assert mine == drawn[crit], crit
     assert n > 0 and not drawn["supercritical"] & drawn["subcritical"]

@@ -188,8 +188,8 @@ class MapView:
     regions : numpy.ndarray (len(T), len(u)), int
         Region index per cell (:data:`workbench.presentation.plots.REGION_ORDER`).
     segments : dict
-        Criticality ("supercritical", "subcritical", None) -> list of (2, 2) arrays,
-        the Hopf curves' pieces in (U/U0, T_C').
+        Criticality ("supercritical", "subcritical", None) -> list of (n, 2) arrays,
+        the Hopf curves' runs of one criticality as polylines in (U/U0, T_C').
     pitchfork : tuple
         (U/U0 list, T_C' list) of the pitchfork curve (empty without one).
     labels : tuple
@@ -274,10 +274,11 @@ def map_view(design: Design, *, levels: int = 64, u_samples: int = 800, rows_per
         else:
             pts = np.column_stack([b.u_ratio, b.T_C])
             if b.l1 is None:  # a map computed without l1: criticality unknown
-                segs[None] += [pts[k:k + 2] for k in range(len(pts) - 1)]
-            else:
+                segs[None].append(pts)
+            else:  # one polyline per run of one criticality (a page draws a few paths, not hundreds)
                 for i, j, crit in criticality_runs(b.l1):
-                    segs[crit] += [pts[k:k + 2] for k in range(i, j)]
+                    if j > i:
+                        segs[crit].append(pts[i:j + 1])
         i = int(np.argmax(b.T_C))
         labels.append((b.label, float(b.u_ratio[i]), float(b.T_C[i])))
     return MapView(design=design, bmap=bmap, u=u, T=T, regions=regions, segments=segs, pitchfork=pf,
