@@ -15,7 +15,10 @@ every page moves at once, each round.  With ``--jupyterlab`` the app is
 the notebook and runs its cell, and the moves go through Jupyter's widget channel to
 the kernel.
 
-Printed: the median, 95th percentile and largest latency (ms) over the moves.
+Printed: the median, 95th percentile and largest latency (ms) over the moves.  A move
+that changes the map (z_GB) is answered first with the old map dimmed and the new
+design's exact stable interval (the first changed pixels), then with the new map: the
+time to the second (the map's title back from "computing ...") is printed too.
 """
 
 from __future__ import annotations
@@ -50,8 +53,13 @@ _MOVE = """([k, key]) => {
   const h = window.__wbHandles[k];
   const t0 = performance.now();
   h.dispatchEvent(new KeyboardEvent('keydown', {key: key, bubbles: true}));
-  function poll() { if (sig() !== before) { window.__wbDone = performance.now() - t0; }
-                    else if (performance.now() - t0 > 20000) { window.__wbDone = -1; }
+  const m = Bokeh.documents[0].get_model_by_name('map');
+  window.__wbFull = undefined;
+  function full() { if (!m.title.text.startsWith('computing')) { window.__wbFull = performance.now() - t0; }
+                    else if (performance.now() - t0 > 20000) { window.__wbFull = -1; }
+                    else { requestAnimationFrame(full); } }
+  function poll() { if (sig() !== before) { window.__wbDone = performance.now() - t0; requestAnimationFrame(full); }
+                    else if (performance.now() - t0 > 20000) { window.__wbDone = -1; window.__wbFull = -1; }
                     else { requestAnimationFrame(poll); } }
   requestAnimationFrame(poll);
   return true;
@@ -126,6 +134,7 @@ def main() -> int:
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     k = {"z_GB": 1, "T_C": 2}[args.slider]
     lat: list[float] = []
+    full: list[float] = []
     try:
         _wait_port(port)
         with sync_playwright() as pw:
@@ -149,8 +158,10 @@ def main() -> int:
                 for pg in pages:
                     pg.evaluate(_MOVE, [k, key])
                 for pg in pages:
-                    pg.wait_for_function("() => window.__wbDone !== undefined", timeout=30000)
+                    pg.wait_for_function("() => window.__wbDone !== undefined && window.__wbFull !== undefined",
+                                         timeout=30000)
                     lat.append(float(pg.evaluate("() => window.__wbDone")))
+                    full.append(float(pg.evaluate("() => window.__wbFull")))
                 time.sleep(0.15)
             b.close()
     finally:
@@ -164,6 +175,11 @@ def main() -> int:
     print(f"{where}, {len(a)} moves of {args.slider} (+-1 step): slider move -> changed pixels "
           f"median {np.median(a):.0f} ms, 95th percentile {np.percentile(a, 95):.0f} ms, largest {a.max():.0f} ms"
           + (f"; {bad} moves changed no pixel within 20 s" if bad else ""))
+    f = np.array(full)
+    f = f[f >= 0]
+    if len(f) and args.slider != "T_C":  # a move that changes the map: its first reply is the stale map
+        print(f"  the new map drawn (the title no longer 'computing ...'): median {np.median(f):.0f} ms, "
+              f"95th percentile {np.percentile(f, 95):.0f} ms, largest {f.max():.0f} ms")
     return 0
 
 

@@ -82,9 +82,17 @@ def test_notebook_tuner_answers_a_move_with_one_patch_and_drops_the_pages_echo()
         await asyncio.sleep(0.5)
         assert refreshes[-1] == "T_C" and t.design.T_C == 6.0 and "T_C' = 6," in t.info.text
         # and a z_GB move computes a new map
+        # and a z_GB move: at once the new exact interval over the old map, marked stale;
+        # the new map from a worker process when it is ready
         page.change(t.sliders["z_GB"], "value", 4.0)
-        await asyncio.sleep(2.0)
+        await asyncio.sleep(0.5)
         assert t.design.z_GB == pytest.approx(0.04) and t.view.design.z_GB == pytest.approx(0.04)
+        for _ in range(600):
+            if not t.view.stale:
+                break
+            assert t.map.title.text.startswith("computing the map") and t._image.glyph.global_alpha < 1
+            await asyncio.sleep(0.1)
+        assert not t.view.stale and t._image.glyph.global_alpha == 1.0 and t.view.bmap.design.z_GB == 0.04
 
     _drive(run)
 

@@ -14,6 +14,7 @@ import re
 import shutil
 import socket
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +22,9 @@ import pytest
 from workbench.errors import InputError
 from workbench.model.design import load_design
 from workbench.presentation import tuner_core as core
+
+#: A gain schedule (absolute: the server fixture runs from an empty folder)
+_SCHEDULED = Path(__file__).resolve().parents[1] / "designs" / "suboff-scheduled.toml"
 
 # -- the shared core, without a browser --------------------------------------------------
 
@@ -283,7 +287,7 @@ def test_serve_refuses_bad_ports_and_hosts_in_one_line(cli, args, words):
 
 
 def test_serve_refuses_fold_curves_for_a_gain_schedule_in_one_line(cli):
-    r = cli("serve", "designs/suboff-scheduled.toml", "--folds", "--no-browser")
+    r = cli("serve", str(_SCHEDULED), "--folds", "--no-browser")
     assert r.code == 2 and "gain schedule" in r.err and "--folds" in r.err and r.err.count("\n") == 1
 
 
@@ -441,6 +445,60 @@ def test_fold_curves_checkbox_is_off_and_disabled_for_a_gain_schedule():
 
     from workbench.presentation import web
 
-    t = web.WebTuner(Document(), load_design("designs/suboff-scheduled.toml"), loop=_Loop(), folds=True)
+    t = web.WebTuner(Document(), load_design(_SCHEDULED), loop=_Loop(), folds=True)
     assert t.folds.disabled and t.folds.active == [] and "gain schedule" in t.folds.labels[0]
+    t.close()
+
+
+class _HeldExecutor:
+    """An executor whose jobs run when the test says so (a worker still computing)."""
+
+    def __init__(self):
+        self.jobs = []
+
+    def submit(self, fn, *args, **kwargs):
+        from concurrent.futures import Future
+
+        fut = Future()
+        self.jobs.append((fut, fn, args, kwargs))
+        return fut
+
+    def release(self):
+        fut, fn, args, kwargs = self.jobs.pop(0)
+        fut.set_result(fn(*args, **kwargs))
+
+
+def test_a_map_move_answers_at_once_with_the_exact_interval_over_the_stale_map():
+    """With worker processes (serve, the notebook): a z_GB move shows the new design's
+    own stable interval (exactly find_crossings') over the old map, dimmed and titled
+    stale, then the new map; moves while a map is computed ask for one map, the
+    newest sliders'."""
+    pytest.importorskip("bokeh")
+    from bokeh.document import Document
+
+    from workbench.linear.crossings import find_crossings
+    from workbench.presentation import web
+
+    ex, loop = _HeldExecutor(), _Loop()
+    t = web.WebTuner(Document(), load_design(), loop=loop, maps=ex)
+    old_image, title = t.src_regions.data["image"][0].copy(), t.map.title.text
+    t.sliders["z_GB"].value = 4.0  # a move in the page
+    loop.run(lambda: len(ex.jobs) == 1)
+    assert t.view.stale and t.design.z_GB == pytest.approx(0.04)
+    assert t.view.interval == find_crossings(t.design).stable_interval()  # exact, not the old map's
+    assert t.map.title.text.startswith("computing the map") and t._image.glyph.global_alpha < 1.0
+    np.testing.assert_array_equal(t.src_regions.data["image"][0], old_image)
+    assert "T_C' = 4.75" in t.info.text
+    t.sliders["z_GB"].value = 5.0
+    t.sliders["z_GB"].value = 6.0
+    loop.run(lambda: t.design.z_GB == pytest.approx(0.06))
+    assert len(ex.jobs) == 1 and t.view.stale  # one map at a time
+    ex.release()  # the 4 cm map arrives: the sliders have moved on, the 6 cm one is asked for
+    loop.run(lambda: len(ex.jobs) == 1 and ex.jobs[0][2][0].z_GB == pytest.approx(0.06))
+    assert t.view.stale
+    ex.release()
+    assert loop.run(lambda: not t.view.stale)
+    assert t.view.bmap.design.z_GB == pytest.approx(0.06) and t.map.title.text == title
+    assert t._image.glyph.global_alpha == 1.0 and not np.array_equal(t.src_regions.data["image"][0], old_image)
+    assert t.view.interval == find_crossings(t.design).stable_interval()
     t.close()

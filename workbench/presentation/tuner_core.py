@@ -38,7 +38,7 @@ from workbench.linear.crossings import find_crossings
 from workbench.model.design import Design
 
 __all__ = ["SLIDERS", "History", "MapView", "fold_job", "fold_key", "fold_segments", "info_lines", "map_view",
-           "parse_typed", "slider_design", "tuned_design", "tuned_toml"]
+           "parse_typed", "same_map", "slider_design", "stale_view", "tuned_design", "tuned_toml"]
 
 #: The kinds of curves of cycle bifurcations a tuner draws (fold of cycles, period
 #: doubling, torus), in the order of their key.
@@ -200,6 +200,10 @@ class MapView:
     reason : str or None
     compute_s : float
         Seconds it took.
+    stale : bool
+        The map (everything but ``interval`` and ``reason``) is that of another design,
+        shown until the design's own is ready (:func:`stale_view`); the interval is the
+        design's own, exact.
     """
 
     design: Design
@@ -213,6 +217,7 @@ class MapView:
     interval: tuple | None
     reason: str | None
     compute_s: float
+    stale: bool = False
 
     def interval_line(self) -> tuple[list, list]:
         """(U/U0, T_C') of the stable interval's line (empty if none)."""
@@ -256,8 +261,7 @@ def map_view(design: Design, *, levels: int = 64, u_samples: int = 800, rows_per
     """
     t0 = time.perf_counter()
     cs = find_crossings(design)
-    if (previous is not None and len(previous.bmap.T_C_levels) == levels and len(previous.u) == u_samples
-            and replace(previous.design, T_C=design.T_C) == design):
+    if previous is not None and same_map(previous, design, levels=levels, u_samples=u_samples):
         return replace(previous, design=design, interval=cs.stable_interval(), reason=cs.stability.reason,
                        compute_s=time.perf_counter() - t0)
     bmap = bifurcation_map(design, levels=levels, strips=True, strip_halvings=12)
@@ -284,6 +288,53 @@ def map_view(design: Design, *, levels: int = 64, u_samples: int = 800, rows_per
     return MapView(design=design, bmap=bmap, u=u, T=T, regions=regions, segments=segs, pitchfork=pf,
                    labels=tuple(labels), interval=cs.stable_interval(), reason=cs.stability.reason,
                    compute_s=time.perf_counter() - t0)
+
+
+def same_map(view: MapView, design: Design, *, levels: int = 64, u_samples: int = 800) -> bool:
+    """Whether ``view``'s map is the map of ``design`` (the two differ in T_C' at most,
+    the view is not stale, and it has these levels and columns).
+
+    Parameters
+    ----------
+    view : MapView
+    design : Design
+    levels, u_samples : int
+        As :func:`map_view`.
+
+    Returns
+    -------
+    bool
+    """
+    return (not view.stale and len(view.bmap.T_C_levels) == levels and len(view.u) == u_samples
+            and replace(view.design, T_C=design.T_C) == design)
+
+
+def stale_view(previous: MapView, design: Design) -> MapView:
+    """What a tuner shows the moment a slider moves the map: the old map, marked stale,
+    with the new design's own exact stable interval (find_crossings, 10-20 ms against
+    the map's 100-300 ms), until :func:`map_view` has the new map.
+
+    Parameters
+    ----------
+    previous : MapView
+        The view shown.
+    design : Design
+        The design at the new slider values.
+
+    Returns
+    -------
+    MapView
+        ``stale`` True.
+
+    Raises
+    ------
+    InputError
+        Where the design has no closed loop to analyse (as :func:`map_view`).
+    """
+    t0 = time.perf_counter()
+    cs = find_crossings(design)
+    return replace(previous, design=design, interval=cs.stable_interval(), reason=cs.stability.reason,
+                   compute_s=time.perf_counter() - t0, stale=True)
 
 
 def info_lines(design: Design, interval, reason, readout=None) -> list[str]:
@@ -417,3 +468,8 @@ def fold_segments(atlas) -> dict[str, list[np.ndarray]]:
     """
     curves = atlas.all_curves if atlas is not None else ()
     return {kind: [np.column_stack([c.u_ratio, c.T_C]) for c in curves if c.kind == kind] for kind in FOLD_KINDS}
+
+
+def warm() -> None:
+    """Nothing: run once in a worker process so that it has imported this module (and
+    the numerical core) before its first map."""

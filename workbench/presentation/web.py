@@ -20,6 +20,7 @@ Requires Bokeh (``pip install ".[web]"``).
 
 from __future__ import annotations
 
+import atexit
 import base64
 import contextlib
 import os
@@ -28,7 +29,7 @@ import subprocess
 import sys
 import tempfile
 import threading
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import BrokenExecutor, ThreadPoolExecutor
 from functools import partial
 from pathlib import Path
 
@@ -40,7 +41,7 @@ from workbench.model.design import Design
 from workbench.presentation import tuner_core as core
 from workbench.progress import LINES_ENV, parse_line
 
-__all__ = ["WebTuner", "make_app", "serve", "tuner"]
+__all__ = ["WebTuner", "make_app", "map_workers", "serve", "tuner"]
 
 #: The download of a file the server sends (``files`` source: name, mime, b64, n).
 _DOWNLOAD_JS = """
@@ -91,6 +92,13 @@ class WebTuner:
     stretch : bool
         Fit the figures to the width of the page's container (a notebook cell) instead
         of fixed sizes.
+    maps : concurrent.futures.Executor, optional
+        Where the maps of the page's moves are computed (``serve`` and :func:`tuner`
+        pass the worker processes every session shares).  A move that changes the map
+        is then answered at once with the new design's exact stable interval over the
+        old map, dimmed and titled as stale, and the new map is drawn when the worker
+        has it; the event loop stays free for the other sessions meanwhile.  Without
+        one (the default, and :meth:`set`), every map is computed before the reply.
     folds : bool
         Start with the curves of cycle bifurcations on (the page's checkbox): the
         fold-of-cycles, period-doubling and torus curves of
@@ -100,7 +108,7 @@ class WebTuner:
     """
 
     def __init__(self, doc, design: Design, *, levels: int = 64, duration: float = RUN_DURATION,
-                 loop=None, stretch: bool = False, folds: bool = False):
+                 loop=None, stretch: bool = False, maps=None, folds: bool = False):
         from bokeh.layouts import column, row
         from bokeh.models import Button, CheckboxGroup, ColumnDataSource, CustomJS, Div, PreText, Slider, TextInput
 
@@ -128,6 +136,8 @@ class WebTuner:
         self._fold_job = None  # (future, key) of the atlas being computed
         self._fold_pool = None
         self._closed = False
+        self._maps = maps
+        self._map_job = None  # the design whose map a worker is computing
         self._sim_status = ""
 
         d = design
@@ -199,8 +209,9 @@ class WebTuner:
         self._mapper = LinearColorMapper(palette=palette, low=-0.5, high=len(palette) - 0.5)
         self.src_regions = ColumnDataSource(dict(image=[np.zeros((2, 2), dtype=np.uint8)], x=[lo_u], y=[lo_T],
                                                  dw=[hi_u - lo_u], dh=[hi_T - lo_T]))
-        p.image(image="image", x="x", y="y", dw="dw", dh="dh", source=self.src_regions,
-                color_mapper=self._mapper, level="image")
+        self._image = p.image(image="image", x="x", y="y", dw="dw", dh="dh", source=self.src_regions,
+                              color_mapper=self._mapper, level="image")
+        self._map_title = p.title.text
         self.src_hopf = {}
         for crit in ("supercritical", "subcritical", None):
             src = ColumnDataSource(dict(xs=[], ys=[]))
@@ -318,7 +329,7 @@ class WebTuner:
 
     def _deferred_refresh(self) -> None:
         self._pending_update = False
-        self._guarded(self.refresh, getattr(self, "_last_key", None))
+        self._guarded(self._page_refresh, getattr(self, "_last_key", None))
 
     def _typed(self, key, _attr, _old, new) -> None:
         if self._applying or not str(new).strip():
@@ -337,7 +348,7 @@ class WebTuner:
             self.sliders[key].value = v
         finally:
             self._applying = False
-        self._guarded(self.refresh, key)
+        self._guarded(self._page_refresh, key)
 
     def _point_dragged(self, _attr, _old, new) -> None:
         if self._applying:
@@ -352,7 +363,7 @@ class WebTuner:
             self.sliders["T_C"].value = T
         finally:
             self._applying = False
-        self._guarded(self.refresh, "T_C")
+        self._guarded(self._page_refresh, "T_C")
 
     def _tapped(self, event) -> None:
         if event.x is None or event.y is None:
@@ -372,12 +383,71 @@ class WebTuner:
         except InputError as exc:  # e.g. U0 at the reversal speed: say so, keep the old map
             self.say(str(exc), "error")
             return
+        self._show(d, view, pushed_by)
+
+    def _page_refresh(self, pushed_by) -> None:
+        """A move from the page.  One that keeps the map (T_C') is drawn at once; one
+        that changes it, with a worker pool, is answered at once with the stale map and
+        the new exact interval, and the new map is drawn when the worker has it."""
+        d = self.current()
+        if self._maps is None or self.view is None or core.same_map(self.view, d, levels=self.levels):
+            self._refresh(pushed_by)
+            return
+        self._request_map(d, pushed_by)  # first: the worker computes while the interval is found here
+        if self._maps is None:  # the workers had gone: computed and drawn here
+            return
+        try:
+            view = core.stale_view(self.view, d)
+        except InputError as exc:
+            self.say(str(exc), "error")
+            return
+        self._show(d, view, pushed_by)
+
+    def _request_map(self, d: Design, pushed_by) -> None:
+        if self._map_job is not None:  # one at a time: when it ends, the newest sliders' is asked for
+            return
+        try:
+            fut = self._maps.submit(core.map_view, d, levels=self.levels)
+        except RuntimeError:  # the workers have gone (BrokenProcessPool, shut down): computed here from now on
+            self._maps = None
+            self._refresh(pushed_by)
+            return
+        self._map_job = d
+        fut.add_done_callback(lambda f: self._loop.soon(partial(self._guarded, self._map_done, f, pushed_by)))
+
+    def _map_done(self, fut, pushed_by) -> None:
+        self._map_job = None
+        if self._closed or fut.cancelled():
+            return
+        try:
+            view = fut.result()
+        except InputError as exc:
+            self.say(str(exc), "error")
+            return
+        except BrokenExecutor:  # a worker died (killed, out of memory): computed here from now on
+            self._maps = None
+            self._refresh(pushed_by)
+            return
+        d = self.current()
+        if not core.same_map(view, d, levels=self.levels):  # the sliders moved on: their map
+            self._request_map(d, pushed_by)
+            return
+        if view.design != d:  # T_C' moved meanwhile: the interval at the new one
+            view = core.map_view(d, levels=self.levels, previous=view)
+        self._show(d, view, pushed_by)
+
+    def _show(self, d: Design, view, pushed_by) -> None:
+        """Send what differs between the view shown and ``view`` (of design ``d``)."""
         changed = self.view is None or core.design_state(d) != core.design_state(self.design)
-        same_map = self.view is not None and view.bmap is self.view.bmap  # T_C' moved: the map stays
+        same_map = self.view is not None and view.bmap is self.view.bmap  # T_C' moved (or stale): the map stays
         self.design, self.view = d, view
         self.history.push(core.design_state(d), pushed_by if pushed_by in self.sliders else None)
         if not same_map:
             self._send_map(view)
+        if view.stale != (self._image.glyph.global_alpha < 1.0):  # the old map dimmed while the new one comes
+            self._image.glyph.global_alpha = 0.35 if view.stale else 1.0
+            self.map.title.text = ("computing the map at these values ... (the stable interval is theirs)"
+                                   if view.stale else self._map_title)
         xs, ys = view.interval_line()
         self.src_interval.data = dict(x=xs, y=ys)
         self._applying = True
@@ -611,7 +681,10 @@ class _ServerLoop:
         self.doc = doc
 
     def soon(self, fn) -> None:
-        self.doc.add_next_tick_callback(fn)
+        try:
+            self.doc.add_next_tick_callback(fn)
+        except Exception:  # noqa: BLE001 - the session has gone (a closed tab): nobody to show it to
+            pass
 
     def every(self, ms: int, fn):
         return self.doc.add_periodic_callback(fn, ms)
@@ -641,6 +714,39 @@ class _KernelLoop:
 
     def cancel(self, handle) -> None:
         handle.stop()
+
+
+_MAPS = None  # the worker processes every session's maps are computed in (made at first use)
+
+
+def map_workers():
+    """The worker processes the sessions' maps are computed in: one per core, two at
+    most (a map is one core's work), shared by every session of this process, started
+    at once (each imports the package once, about a second, before the first move).
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+    """
+    global _MAPS
+    if _MAPS is None:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        n = max(1, min(2, os.cpu_count() or 1))
+        # forkserver: the server has threads (a fork of a threaded process can deadlock)
+        _MAPS = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("forkserver"))
+        for _ in range(n):
+            _MAPS.submit(core.warm)
+        atexit.register(_stop_map_workers)  # before the interpreter tears its modules down
+    return _MAPS
+
+
+def _stop_map_workers() -> None:
+    global _MAPS
+    if _MAPS is not None:
+        _MAPS.shutdown(wait=True, cancel_futures=True)
+        _MAPS = None
 
 
 def _collect(stream, lines: list) -> None:
@@ -700,6 +806,7 @@ def tuner(design=None, **kwargs):
     from bokeh.models import CustomJS
 
     doc = Document()
+    kwargs.setdefault("maps", map_workers())
     t = WebTuner(doc, design, loop=_KernelLoop(), stretch=True, **kwargs)
     doc.js_on_event("document_ready", CustomJS(code=_NO_SHORTCUTS_JS))
     widget = _echo_free(BokehModel)(t.layout)
@@ -807,6 +914,8 @@ def make_app(design: Design, **kwargs):
     """
     from bokeh.application import Application
     from bokeh.application.handlers.function import FunctionHandler
+
+    kwargs.setdefault("maps", map_workers())
 
     def start(doc):
         doc._workbench_tuner = WebTuner(doc, design, **kwargs)  # the document keeps its tuner alive
