@@ -470,6 +470,14 @@ def fold_segments(atlas) -> dict[str, list[np.ndarray]]:
     return {kind: [np.column_stack([c.u_ratio, c.T_C]) for c in curves if c.kind == kind] for kind in FOLD_KINDS}
 
 
+def ignore_interrupts() -> None:
+    """A worker process's start: ctrl+c in the terminal is the server's to handle (it
+    stops the workers in order); the workers themselves ignore it."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def warm() -> None:
     """Nothing: run once in a worker process so that it has imported this module (and
     the numerical core) before its first map."""

@@ -170,6 +170,7 @@ class WebTuner:
                                            else "cycle-fold curves: not for a gain schedule"],
                                    active=[0] if folds and not schedule else [], disabled=schedule, name="folds")
         self.folds.on_change("active", lambda _a, _o, _n: self._guarded(self._folds_toggled))
+        self._fold_legend()
         self.files = ColumnDataSource(dict(name=[], mime=[], b64=[], n=[]), name="files")
         self.files.js_on_change("data", CustomJS(args=dict(source=self.files), code=_DOWNLOAD_JS))
         self._downloads = 0
@@ -221,11 +222,11 @@ class WebTuner:
         self.src_pitchfork = ColumnDataSource(dict(x=[], y=[]))
         p.line("x", "y", source=self.src_pitchfork, color="black", line_dash="dashed", line_width=1.8,
                legend_label="P pitchfork")
-        self.src_folds = {}
+        self.src_folds, self._fold_renderers = {}, []
         for kind, (_ls, colour, text) in plots.CYCLE_CURVE_STYLES.items():
             src = ColumnDataSource(dict(xs=[], ys=[]))
-            p.multi_line(xs="xs", ys="ys", source=src, color=colour, line_width=1.6, line_dash=_DASH[kind],
-                         legend_label=f"{text})")
+            self._fold_renderers.append(p.multi_line(xs="xs", ys="ys", source=src, color=colour, line_width=1.6,
+                                                     line_dash=_DASH[kind], legend_label=f"{text})"))
             self.src_folds[kind] = src
         self.src_interval = ColumnDataSource(dict(x=[], y=[]))
         p.line("x", "y", source=self.src_interval, color="gold", line_width=4, alpha=0.9,
@@ -247,6 +248,7 @@ class WebTuner:
         p.add_layout(p.legend[0], "below")
         p.legend.orientation = "horizontal"
         p.legend.ncols = 3
+        self._fold_items = [it for it in p.legend[0].items if it.renderers[0] in self._fold_renderers]
         p.on_event("tap", self._tapped)
         self.src_point.on_change("data", self._point_dragged)
         return p
@@ -483,7 +485,15 @@ class WebTuner:
                                     text=[lab for lab, _, _ in view.labels])
 
     # -- the curves of cycle bifurcations (the checkbox) -------------------------------
+    def _fold_legend(self) -> None:
+        """The cycle-fold curves and their key shown only while the checkbox is on."""
+        on = bool(self.folds.active)
+        for r in (*self._fold_renderers, *self._fold_items):
+            if r.visible != on:
+                r.visible = on
+
     def _folds_toggled(self) -> None:
+        self._fold_legend()
         if self.folds.active:
             self._fold_curves(self.design)
         else:
@@ -735,7 +745,8 @@ def map_workers():
 
         n = max(1, min(2, os.cpu_count() or 1))
         # forkserver: the server has threads (a fork of a threaded process can deadlock)
-        _MAPS = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("forkserver"))
+        _MAPS = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("forkserver"),
+                                    initializer=core.ignore_interrupts)
         for _ in range(n):
             _MAPS.submit(core.warm)
         atexit.register(_stop_map_workers)  # before the interpreter tears its modules down
