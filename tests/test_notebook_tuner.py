@@ -86,6 +86,8 @@ def test_notebook_tuner_answers_a_move_with_one_patch_and_drops_the_pages_echo()
         # the new map from a worker process when it is ready
         page.change(t.sliders["z_GB"], "value", 4.0)
         await asyncio.sleep(0.5)
+        # the page echoes the dimmed map's alpha back as a Value (it broke every later move)
+        page.change(t._image.glyph, "global_alpha", {"type": "map", "entries": [["value", 0.35]]})
         assert t.design.z_GB == pytest.approx(0.04) and t.view.design.z_GB == pytest.approx(0.04)
         for _ in range(600):
             if not t.view.stale:
@@ -93,6 +95,13 @@ def test_notebook_tuner_answers_a_move_with_one_patch_and_drops_the_pages_echo()
             assert t.map.title.text.startswith("computing the map") and t._image.glyph.global_alpha < 1
             await asyncio.sleep(0.1)
         assert not t.view.stale and t._image.glyph.global_alpha == 1.0 and t.view.bmap.design.z_GB == 0.04
+        page.change(t.sliders["z_GB"], "value", 5.0)  # a move after the echo
+        for _ in range(600):
+            await asyncio.sleep(0.1)
+            if t.view.bmap.design.z_GB == 0.05:
+                break
+        assert t.view.bmap.design.z_GB == 0.05 and not t.view.stale
+        assert not any("internal error" in m for m in t.messages), t.messages
 
     _drive(run)
 
@@ -188,5 +197,14 @@ def test_tuner_in_a_jupyterlab_cell_shows_the_map_and_follows_a_slider(lab, chro
     page.locator("pre", has_text="T_C' = 12,").first.wait_for(timeout=30000)
     page.wait_for_timeout(1500)  # the page's echo arrives and is dropped: the text stays
     assert page.locator("pre", has_text="T_C' = 12,").count() >= 1
+    text = page.locator("pre").first.inner_text()
+    box = page.locator("input[placeholder='type a value']").nth(1)  # z_GB (cm): a new map
+    box.fill("4")
+    box.press("Enter")
+    page.wait_for_function("""(old) => { const m = Bokeh.documents[0].get_model_by_name('map');
+        const info = Bokeh.documents[0].get_model_by_name('info');
+        return info.text !== old && !m.title.text.startsWith('computing'); }""", arg=text, timeout=60000)
+    page.wait_for_timeout(1000)  # and the later echoes
+    assert page.locator("text=internal error").count() == 0
     assert errors == []
     page.close()

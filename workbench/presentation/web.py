@@ -138,6 +138,7 @@ class WebTuner:
         self._closed = False
         self._maps = maps
         self._map_job = None  # the design whose map a worker is computing
+        self._shown_stale = False  # the map on the page is dimmed as stale
         self._sim_status = ""
 
         d = design
@@ -446,7 +447,8 @@ class WebTuner:
         self.history.push(core.design_state(d), pushed_by if pushed_by in self.sliders else None)
         if not same_map:
             self._send_map(view)
-        if view.stale != (self._image.glyph.global_alpha < 1.0):  # the old map dimmed while the new one comes
+        if view.stale != self._shown_stale:  # the old map dimmed while the new one comes
+            self._shown_stale = view.stale  # (kept here: a notebook page echoes the alpha back as a Value)
             self._image.glyph.global_alpha = 0.35 if view.stale else 1.0
             self.map.title.text = ("computing the map at these values ... (the stable interval is theirs)"
                                    if view.stale else self._map_title)
