@@ -432,7 +432,8 @@ def test_fold_curves_checkbox_computes_once_per_alpha_zgb_u0_and_draws_the_newes
     gate.set()
     assert loop.run(lambda: len(lpc.data["xs"]) == 1 and t._fold_job is None)
     assert jobs == [0.03, 0.04, 0.06] and lpc.data["ys"][0][0] == pytest.approx(6.0)
-    assert all(r.visible for r in (*t._fold_renderers, *t._fold_items)) and len(t._fold_items) == 3
+    assert all(r.visible for r in t._fold_renderers) and len(t._fold_items) == 3
+    assert [it.visible for it in t._fold_items] == [True, False, False]  # a key for the kinds drawn
     t.folds.active = []
     assert lpc.data["xs"] == [] and not any(r.visible for r in (*t._fold_renderers, *t._fold_items))
     t.folds.active = [0]  # the same sliders: drawn from the last atlas, no job

@@ -223,12 +223,7 @@ class WebTuner:
         self.src_pitchfork = ColumnDataSource(dict(x=[], y=[]))
         p.line("x", "y", source=self.src_pitchfork, color="black", line_dash="dashed", line_width=1.8,
                legend_label="P pitchfork")
-        self.src_folds, self._fold_renderers = {}, []
-        for kind, (_ls, colour, text) in plots.CYCLE_CURVE_STYLES.items():
-            src = ColumnDataSource(dict(xs=[], ys=[]))
-            self._fold_renderers.append(p.multi_line(xs="xs", ys="ys", source=src, color=colour, line_width=1.6,
-                                                     line_dash=_DASH[kind], legend_label=f"{text})"))
-            self.src_folds[kind] = src
+        self.src_folds, self._fold_renderers, self._fold_items = {}, [], []  # made when first asked for
         self.src_interval = ColumnDataSource(dict(x=[], y=[]))
         p.line("x", "y", source=self.src_interval, color="gold", line_width=4, alpha=0.9,
                legend_label="stable interval at T_C'")
@@ -249,7 +244,6 @@ class WebTuner:
         p.add_layout(p.legend[0], "below")
         p.legend.orientation = "horizontal"
         p.legend.ncols = 3
-        self._fold_items = [it for it in p.legend[0].items if it.renderers[0] in self._fold_renderers]
         p.on_event("tap", self._tapped)
         self.src_point.on_change("data", self._point_dragged)
         return p
@@ -487,12 +481,39 @@ class WebTuner:
                                     text=[lab for lab, _, _ in view.labels])
 
     # -- the curves of cycle bifurcations (the checkbox) -------------------------------
+    def _add_fold_renderers(self) -> None:
+        """The cycle-fold curves' lines and key, added to the map the first time the
+        checkbox is on (a page without them draws nothing more on each move)."""
+        from bokeh.models import ColumnDataSource
+
+        from workbench.presentation import plots
+
+        p = self.map
+        for kind, (_ls, colour, text) in plots.CYCLE_CURVE_STYLES.items():
+            src = ColumnDataSource(dict(xs=[], ys=[]))
+            self._fold_renderers.append(p.multi_line(xs="xs", ys="ys", source=src, color=colour, line_width=1.6,
+                                                     line_dash=_DASH[kind], legend_label=f"{text})",
+                                                     level="underlay"))
+            self.src_folds[kind] = src
+        self._fold_items = [it for it in p.legend[0].items if it.renderers[0] in self._fold_renderers]
+
     def _fold_legend(self) -> None:
         """The cycle-fold curves and their key shown only while the checkbox is on."""
         on = bool(self.folds.active)
-        for r in (*self._fold_renderers, *self._fold_items):
+        if on and not self._fold_renderers:
+            self._add_fold_renderers()
+        for r in self._fold_renderers:
             if r.visible != on:
                 r.visible = on
+        self._fold_keys()
+
+    def _fold_keys(self) -> None:
+        """A kind's key entry shown while its curves are (PD and NS are often none)."""
+        on = bool(self.folds.active)
+        for kind, item in zip(self.src_folds, self._fold_items, strict=True):
+            show = on and bool(len(self.src_folds[kind].data["xs"]))
+            if item.visible != show:
+                item.visible = show
 
     def _folds_toggled(self) -> None:
         self._fold_legend()
@@ -504,9 +525,12 @@ class WebTuner:
     def _draw_folds(self, atlas, key) -> None:
         self.fold_atlas, self._fold_key = atlas, key
         for kind, segs in core.fold_segments(atlas).items():
-            src = self.src_folds[kind]
+            src = self.src_folds.get(kind)
+            if src is None:  # never shown: nothing to clear
+                continue
             if segs or len(src.data["xs"]):
                 src.data = dict(xs=[s[:, 0].tolist() for s in segs], ys=[s[:, 1].tolist() for s in segs])
+        self._fold_keys()
 
     def _fold_curves(self, d: Design) -> None:
         """Draw the curves of these alpha, z_GB and U0 if they are known; otherwise hide
