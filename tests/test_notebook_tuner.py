@@ -111,7 +111,8 @@ def test_notebook_tuner_bad_design_is_one_line():
 
     with pytest.raises(InputError) as exc:
         wb.tuner(42)
-    assert "int is not a Design" in str(exc.value) and "\n" not in str(exc.value)
+    assert "workbench.tuner" in str(exc.value) and "int is not a Design" in str(exc.value)
+    assert "\n" not in str(exc.value)
     with pytest.raises(InputError):
         wb.tuner("no-such-design.toml")
 

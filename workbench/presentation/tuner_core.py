@@ -297,7 +297,9 @@ def same_map(view: MapView, design: Design, *, levels: int = 64, u_samples: int 
     Parameters
     ----------
     view : MapView
+        The view shown.
     design : Design
+        The design at the slider values.
     levels, u_samples : int
         As :func:`map_view`.
 
@@ -420,6 +422,7 @@ def fold_key(design: Design) -> tuple[float, float, float]:
     Parameters
     ----------
     design : Design
+        The design at the slider values.
 
     Returns
     -------
@@ -461,6 +464,7 @@ def fold_segments(atlas) -> dict[str, list[np.ndarray]]:
     Parameters
     ----------
     atlas : FoldAtlas or None
+        The atlas of :func:`~workbench.bifurcation.atlas.fold_atlas`, or None (nothing).
 
     Returns
     -------

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workbench._checks import checked
 from workbench.constants import RUN_DURATION
 from workbench.errors import InputError
 from workbench.model.design import Design
@@ -796,6 +797,16 @@ def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
+def _design_or_file(v):
+    """None, a Design, or the path of a design file (checked when it is read)."""
+    import os as _os
+
+    if v is None or isinstance(v, Design | str | _os.PathLike):
+        return v
+    raise TypeError(f"{type(v).__name__} is not a Design or a design file (a path)")
+
+
+@checked(design=_design_or_file)
 def tuner(design=None, **kwargs):
     """The tuner in a notebook cell: ``wb.tuner(design)`` as a cell's last line shows it
     at the cell's width, computing in the notebook's kernel.
@@ -823,16 +834,12 @@ def tuner(design=None, **kwargs):
         A design that is neither a Design nor a readable design file, or the notebook
         extension missing (``pip install ".[web]"`` installs it).
     """
-    import os as _os
-
     from workbench.model.design import default_design, load_design
 
     if design is None:
         design = default_design()
-    elif isinstance(design, str | _os.PathLike):
-        design = load_design(design)
     elif not isinstance(design, Design):
-        raise InputError(f"tuner: design: {type(design).__name__} is not a Design or a design file")
+        design = load_design(design)
     try:
         from bokeh.document import Document
         from jupyter_bokeh import BokehModel
