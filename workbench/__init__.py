@@ -42,7 +42,7 @@ _EXPORTS = {
     "coefficient_sensitivity": "linear.margins", "point_readout": "linear.readout",
     "eigen_tables": "paper.verification", "amplitude_response": "paper.verification",
     "compare": "synthesis.compare", "optimize": "synthesis.search", "run_study": "paper.studies",
-    "build_report": "presentation.report", "Tuner": "presentation.tune", "tuner": "presentation.web",
+    "build_report": "presentation.report", "Tuner": "presentation.tune", "tuner": "presentation.notebook",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

@@ -20,29 +20,23 @@ Requires Bokeh (``pip install ".[web]"``).
 
 from __future__ import annotations
 
-import atexit
-import base64
 import contextlib
-import os
 import shutil
-import subprocess
-import sys
-import tempfile
 import threading
 from concurrent.futures import BrokenExecutor, ThreadPoolExecutor
 from functools import partial
-from pathlib import Path
 
 import numpy as np
 
-from workbench._checks import checked
 from workbench.constants import RUN_DURATION
 from workbench.errors import InputError
 from workbench.model.design import Design
 from workbench.presentation import tuner_core as core
-from workbench.progress import LINES_ENV, parse_line
+from workbench.presentation.web_folds import WebFolds
+from workbench.presentation.web_loops import _ServerLoop, map_workers
+from workbench.presentation.web_outputs import WebOutputs
 
-__all__ = ["WebTuner", "make_app", "map_workers", "serve", "tuner"]
+__all__ = ["WebTuner", "make_app", "map_workers", "serve"]
 
 #: The download of a file the server sends (``files`` source: name, mime, b64, n).
 _DOWNLOAD_JS = """
@@ -60,21 +54,10 @@ a.click();
 a.remove();
 """
 
-#: In JupyterLab, keys typed in the tuner's boxes must not be the notebook's shortcuts.
-#: Bokeh's widgets live in shadow roots, so JupyterLab sees the key's target as the
-#: tuner's outer element, not a text box, and took Enter (the box's commit) for "edit
-#: this cell".  Lumino skips shortcuts for targets inside an element with this attribute.
-_NO_SHORTCUTS_JS = """
-for (const v of Object.values(Bokeh.index)) { v.el.setAttribute('data-lm-suppress-shortcuts', 'true'); }
-"""
-
-#: Bokeh's dash patterns for the curves of cycle bifurcations (the Tk window's styles).
-_DASH = {"LPC": "dotted", "PD": "dashdot", "NS": [5, 2, 1, 2, 1, 2]}
-
 COLOURS = {"error": "#a00000", "ok": "#1a6b1a", "busy": "#a05a00", "": "black"}
 
 
-class WebTuner:
+class WebTuner(WebFolds, WebOutputs):
     """One browser session's tuner (a Bokeh document).
 
     Parameters
@@ -87,9 +70,9 @@ class WebTuner:
         T_C' levels of the live map.
     duration : float
         Length of a simulation started by a click (s).
-    loop : _ServerLoop or _KernelLoop, optional
+    loop : _ServerLoop or notebook._KernelLoop, optional
         Where its deferred work runs: the server session's document (default) or, in a
-        notebook, the kernel's event loop (:func:`tuner`).
+        notebook, the kernel's event loop (:func:`~workbench.presentation.notebook.tuner`).
     stretch : bool
         Fit the figures to the width of the page's container (a notebook cell) instead
         of fixed sizes.
@@ -111,7 +94,7 @@ class WebTuner:
     def __init__(self, doc, design: Design, *, levels: int = 64, duration: float = RUN_DURATION,
                  loop=None, stretch: bool = False, maps=None, folds: bool = False):
         from bokeh.layouts import column, row
-        from bokeh.models import Button, CheckboxGroup, ColumnDataSource, CustomJS, Div, PreText, Slider, TextInput
+        from bokeh.models import Button, CheckboxGroup, ColumnDataSource, CustomJS, Div, PreText
 
         from workbench.presentation import plots
 
@@ -143,17 +126,7 @@ class WebTuner:
         self._sim_status = ""
 
         d = design
-        self.sliders, self.boxes = {}, {}
-        for key, label, _lo, _hi, step, _scale in core.SLIDERS:
-            lo, hi = core.slider_range(d, key)
-            s = Slider(start=lo, end=hi, step=step, value=core.slider_value(d, key), title=label, width=330,
-                       name=f"slider-{key}")
-            s.on_change("value", partial(self._slider_moved, key))
-            self.sliders[key] = s
-            tb = TextInput(value="", placeholder="type a value", width=110, name=f"box-{key}")
-            # Enter submits (the box's "change" is not sent on Enter in a JupyterLab cell)
-            tb.on_event("value_submit", lambda ev, key=key: self._typed(key, "value", None, ev.value))
-            self.boxes[key] = tb
+        self._slider_widgets(d)
         # fixed sizes: a text that changes must not lay the page out again
         self.message = Div(text="", width=560, height=40, name="message")
         self.info = PreText(text="", width=560, height=190, name="info")
@@ -193,6 +166,22 @@ class WebTuner:
         doc.title = f"workbench tuner: {d.name}"
         doc.on_session_destroyed(lambda _ctx: self.close())
         self.refresh(pushed_by="start")
+
+    def _slider_widgets(self, d: Design) -> None:
+        """A slider and a box for typed values for each tuned parameter."""
+        from bokeh.models import Slider, TextInput
+
+        self.sliders, self.boxes = {}, {}
+        for key, label, _lo, _hi, step, _scale in core.SLIDERS:
+            lo, hi = core.slider_range(d, key)
+            s = Slider(start=lo, end=hi, step=step, value=core.slider_value(d, key), title=label, width=330,
+                       name=f"slider-{key}")
+            s.on_change("value", partial(self._slider_moved, key))
+            self.sliders[key] = s
+            tb = TextInput(value="", placeholder="type a value", width=110, name=f"box-{key}")
+            # Enter submits (the box's "change" is not sent on Enter in a JupyterLab cell)
+            tb.on_event("value_submit", lambda ev, key=key: self._typed(key, "value", None, ev.value))
+            self.boxes[key] = tb
 
     def _map_figure(self, d: Design):
         """The map's figure and its sources: regions as byte indices coloured in the
@@ -481,217 +470,11 @@ class WebTuner:
         self.src_labels.data = dict(x=[u_ for _, u_, _ in view.labels], y=[t for _, _, t in view.labels],
                                     text=[lab for lab, _, _ in view.labels])
 
-    # -- the curves of cycle bifurcations (the checkbox) -------------------------------
-    def _add_fold_renderers(self) -> None:
-        """The cycle-fold curves' lines and key, added to the map the first time the
-        checkbox is on (a page without them draws nothing more on each move)."""
-        from bokeh.models import ColumnDataSource
-
-        from workbench.presentation import plots
-
-        p = self.map
-        for kind, (_ls, colour, text) in plots.CYCLE_CURVE_STYLES.items():
-            src = ColumnDataSource(dict(xs=[], ys=[]))
-            self._fold_renderers.append(p.multi_line(xs="xs", ys="ys", source=src, color=colour, line_width=1.6,
-                                                     line_dash=_DASH[kind], legend_label=f"{text})",
-                                                     level="underlay"))
-            self.src_folds[kind] = src
-        self._fold_items = [it for it in p.legend[0].items if it.renderers[0] in self._fold_renderers]
-
-    def _fold_legend(self) -> None:
-        """The cycle-fold curves and their key shown only while the checkbox is on."""
-        on = bool(self.folds.active)
-        if on and not self._fold_renderers:
-            self._add_fold_renderers()
-        for r in self._fold_renderers:
-            if r.visible != on:
-                r.visible = on
-        self._fold_keys()
-
-    def _fold_keys(self) -> None:
-        """A kind's key entry shown while its curves are (PD and NS are often none)."""
-        on = bool(self.folds.active)
-        for kind, item in zip(self.src_folds, self._fold_items, strict=True):
-            show = on and bool(len(self.src_folds[kind].data["xs"]))
-            if item.visible != show:
-                item.visible = show
-
-    def _folds_toggled(self) -> None:
-        self._fold_legend()
-        if self.folds.active:
-            self._fold_curves(self.design)
-        else:
-            self._draw_folds(None, None)
-
-    def _draw_folds(self, atlas, key) -> None:
-        self.fold_atlas, self._fold_key = atlas, key
-        for kind, segs in core.fold_segments(atlas).items():
-            src = self.src_folds.get(kind)
-            if src is None:  # never shown: nothing to clear
-                continue
-            if segs or len(src.data["xs"]):
-                src.data = dict(xs=[s[:, 0].tolist() for s in segs], ys=[s[:, 1].tolist() for s in segs])
-        self._fold_keys()
-
-    def _fold_curves(self, d: Design) -> None:
-        """Draw the curves of these alpha, z_GB and U0 if they are known; otherwise hide
-        the old ones and have them computed in the session's process (one job at a
-        time: the newest sliders' when it ends)."""
-        key = core.fold_key(d)
-        if key == self._fold_key:
-            return
-        if self._fold_cache[0] == key:
-            self._draw_folds(self._fold_cache[1], key)
-            return
-        self._draw_folds(None, None)
-        if self._fold_job is not None:
-            return
-        fn, args, kwargs = core.fold_job(d)
-        if self._fold_pool is None:
-            self._fold_pool = self._fold_executor()
-        fut = self._fold_pool.submit(fn, *args, **kwargs)
-        self._fold_job = (fut, key)
-        fut.add_done_callback(lambda f: self._loop.soon(partial(self._guarded, self._fold_done, f, key)))
-        self.say("fold-of-cycles curves: computing in the background ...", "busy")
-
-    @staticmethod
-    def _fold_executor():
-        """The session's executor of atlas jobs: a process of its own (the server's
-        event loop and the other sessions go on while it computes)."""
-        from concurrent.futures import ProcessPoolExecutor
-
-        return ProcessPoolExecutor(max_workers=1)
-
-    def _fold_done(self, fut, key) -> None:
-        self._fold_job = None
-        if self._closed or fut.cancelled():
-            return
-        try:
-            atlas = fut.result()
-        except Exception as exc:  # noqa: BLE001 - the curves failing says so and leaves the map as it is
-            self.say(f"fold-of-cycles curves failed: {exc}", "error")
-            return
-        self._fold_cache = (key, atlas)
-        if not self.folds.active:
-            return
-        if key != core.fold_key(self.design):  # the sliders moved on: compute theirs
-            self._fold_curves(self.design)
-            return
-        self._draw_folds(atlas, key)
-        self.say(f"fold-of-cycles curves: {len(atlas.all_curves)} drawn", "ok")
-
     def _info(self) -> None:
         lines = core.info_lines(self.design, self.view.interval, self.view.reason, self.readout)
         if self.readout is not None:  # the response's title is drawn on the canvas: its news in the text too
             lines.append(f"  simulation: {self._sim_status}")
         self.info.text = "\n".join(lines)
-
-    def simulate_at(self, u_ratio: float, T_C: float) -> None:
-        """Readout of (U/U0, T_C') now, and a simulation of the loop there on a worker
-        thread (shown when it is done, unless the design has moved on)."""
-        from workbench.linear.readout import point_readout
-        from workbench.model.family import family_gains_at
-        from workbench.timedomain.simulate import simulate
-
-        d = self.design
-        lo_u, hi_u = d.u_ratio_range
-        lo_T, hi_T = d.T_C_range
-        if not (lo_u <= u_ratio <= hi_u and lo_T <= T_C <= hi_T):
-            self.say(f"U/U0 {u_ratio:.3g}, T_C' {T_C:.3g} is outside the map's window", "error")
-            return
-        self.readout = point_readout(d, u_ratio, T_C)
-        self.src_click.data = dict(x=[u_ratio], y=[T_C])
-        self.response.title.text = f"simulating U/U0 = {u_ratio:.3f}, T_C' = {T_C:.3g} ..."
-        self.src_response.data = dict(t=[], theta=[])
-        self._sim_status = "running ..."
-        self._info()
-        K = family_gains_at(d, T_C, u_ratio)
-        gen = self._generation
-
-        def run():
-            try:
-                r = simulate(d, u_ratio, K=K, duration=self.duration, max_extend=1.0, shorten=True)
-            except Exception as exc:  # noqa: BLE001 - said in the page
-                self._loop.soon(partial(self.say, f"simulation failed: {exc}", "error"))
-                return
-            self._loop.soon(partial(self._show_simulation, gen, u_ratio, T_C, r))
-
-        self._pool.submit(run)
-
-    def _show_simulation(self, gen, u_ratio, T_C, r) -> None:
-        if gen != self._generation:  # the design moved on while it ran
-            return
-        self.last_simulation = r
-        theta = np.degrees(r.x[0])
-        self.src_response.data = dict(t=list(map(float, r.t)), theta=list(map(float, theta)))
-        span = float(np.max(np.abs(theta))) if len(theta) else 1.0
-        self.response.x_range.start, self.response.x_range.end = float(r.t[0]), float(max(r.t[-1], r.t[0] + 1e-9))
-        self.response.y_range.start, self.response.y_range.end = -1.05 * span - 1e-9, 1.05 * span + 1e-9
-        extra = f", period {r.period:.1f} s" if r.period else ""
-        self.response.title.text = f"U/U0 = {u_ratio:.3f}, T_C' = {T_C:.3g}: {r.outcome.replace('_', ' ')}{extra}"
-        self._sim_status = f"{r.outcome.replace('_', ' ')}{extra} ({r.t[-1]:.0f} s)"
-        self._info()
-
-    # -- what the page takes away ----------------------------------------------------------
-    def _send(self, name: str, mime: str, payload: bytes) -> None:
-        self._downloads += 1
-        self.files.data = dict(name=[name], mime=[mime], b64=[base64.b64encode(payload).decode("ascii")],
-                               n=[self._downloads])
-
-    def save(self) -> str:
-        """Download the current design as a design file (nothing is written on the server)."""
-        text = core.tuned_toml(self.base, self.design, tool="workbench serve")
-        name = f"{core.tuned_design(self.base, self.design).name}.toml"
-        self._send(name, "application/toml", text.encode("utf-8"))
-        self.say(f"design file {name} downloaded", "ok")
-        return text
-
-    def write_report(self) -> None:
-        """Write a quick report of the current design in a separate process (about 10 s;
-        the page stays usable, with its progress: the stage and its count) and download
-        it when it is done."""
-        if self._report is not None:
-            self.say("a report is already being written", "busy")
-            return
-        folder = Path(tempfile.mkdtemp(prefix="workbench-serve-"))
-        d = core.tuned_design(self.base, self.design, tool="workbench serve")
-        src = folder / f"{d.name}.toml"
-        src.write_text(d.to_toml())
-        out = folder / f"{d.name}.pdf"
-        env = dict(os.environ, **{LINES_ENV: "lines"})  # its progress bar as lines on stderr
-        proc = subprocess.Popen([sys.executable, "-m", "workbench", "report", str(src), "--quick", "-o", str(out)],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=str(folder), env=env,
-                                text=True, errors="replace")
-        lines: list[str] = []
-        reader = threading.Thread(target=_collect, args=(proc.stderr, lines), daemon=True)
-        reader.start()
-        self._report = (proc, folder, out, lines, reader)
-        self._report_shown = None
-        self.say("writing the report (about 10 s; the page stays usable) ...", "busy")
-        self._report_cb = self._loop.every(250, self._poll_report)
-
-    def _poll_report(self) -> None:
-        proc, folder, out, lines, reader = self._report
-        if proc.poll() is None:
-            prog = next((p for p in map(parse_line, reversed(lines[-20:])) if p is not None), None)
-            if prog is not None and prog != self._report_shown:
-                n, total, label = prog
-                self._report_shown = prog
-                self.say(f"writing the report: {label} ({n} of {total} steps, {100 * n // max(total, 1)} %)"
-                         " ...", "busy")
-            return
-        reader.join(timeout=5.0)  # the rest of its stderr
-        self._loop.cancel(self._report_cb)
-        self._report_cb, self._report = None, None
-        try:
-            if proc.returncode == 0 and out.is_file():
-                self._send(out.name, "application/pdf", out.read_bytes())
-                self.say(f"report {out.name} downloaded", "ok")
-            else:
-                err = [ln.strip() for ln in lines if ln.strip() and parse_line(ln) is None]
-                self.say(f"report failed: {err[-1] if err else 'exit status ' + str(proc.returncode)}", "error")
-        finally:
-            shutil.rmtree(folder, ignore_errors=True)
 
     def close(self) -> None:
         """The session ended (a closed tab): stop its work and remove its files."""
@@ -711,235 +494,8 @@ class WebTuner:
             self._report = None
 
 
-class _ServerLoop:
-    """A server session's scheduling: its document's callbacks (thread-safe)."""
-
-    def __init__(self, doc):
-        self.doc = doc
-
-    def soon(self, fn) -> None:
-        try:
-            self.doc.add_next_tick_callback(fn)
-        except Exception:  # noqa: BLE001 - the session has gone (a closed tab): nobody to show it to
-            pass
-
-    def every(self, ms: int, fn):
-        return self.doc.add_periodic_callback(fn, ms)
-
-    def cancel(self, handle) -> None:
-        self.doc.remove_periodic_callback(handle)
-
-
-class _KernelLoop:
-    """A notebook's scheduling: the kernel's own event loop (a document shown in a
-    notebook cell has no server session to run its callbacks)."""
-
-    def __init__(self):
-        from tornado.ioloop import IOLoop
-
-        self.loop = IOLoop.current()
-
-    def soon(self, fn) -> None:
-        self.loop.add_callback(fn)  # thread-safe
-
-    def every(self, ms: int, fn):
-        from tornado.ioloop import PeriodicCallback
-
-        pc = PeriodicCallback(fn, ms)
-        pc.start()
-        return pc
-
-    def cancel(self, handle) -> None:
-        handle.stop()
-
-
-_MAPS = None  # the worker processes every session's maps are computed in (made at first use)
-
-
-def map_workers():
-    """The worker processes the sessions' maps are computed in: one per core, two at
-    most (a map is one core's work), shared by every session of this process, started
-    at once (each imports the package once, about a second, before the first move).
-
-    Returns
-    -------
-    concurrent.futures.ProcessPoolExecutor
-    """
-    global _MAPS
-    if _MAPS is None:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
-        n = max(1, min(2, os.cpu_count() or 1))
-        # forkserver: the server has threads (a fork of a threaded process can deadlock)
-        _MAPS = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("forkserver"),
-                                    initializer=core.ignore_interrupts)
-        for _ in range(n):
-            _MAPS.submit(core.warm)
-        atexit.register(_stop_map_workers)  # before the interpreter tears its modules down
-    return _MAPS
-
-
-def _stop_map_workers() -> None:
-    global _MAPS
-    if _MAPS is not None:
-        _MAPS.shutdown(wait=True, cancel_futures=True)
-        _MAPS = None
-
-
-def _collect(stream, lines: list) -> None:
-    """Append the lines of ``stream`` to ``lines`` as they come (a reader thread)."""
-    for line in stream:
-        lines.append(line)
-
-
 def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-
-
-def _design_or_file(v):
-    """None, a Design, or the path of a design file (checked when it is read)."""
-    import os as _os
-
-    if v is None or isinstance(v, Design | str | _os.PathLike):
-        return v
-    raise TypeError(f"{type(v).__name__} is not a Design or a design file (a path)")
-
-
-@checked(design=_design_or_file)
-def tuner(design=None, **kwargs):
-    """The tuner in a notebook cell: ``wb.tuner(design)`` as a cell's last line shows it
-    at the cell's width, computing in the notebook's kernel.
-
-    The same app as ``workbench serve`` (:class:`WebTuner`), shown through Jupyter's
-    widget channel (jupyter_bokeh) rather than a port of its own, so it works wherever
-    the notebook does (a remote JupyterLab too, with no second tunnel).
-
-    Parameters
-    ----------
-    design : Design, str or path, optional
-        The starting design, or a design file (default: the built-in baseline).
-    **kwargs
-        Passed to :class:`WebTuner` (``levels``, ``duration``).
-
-    Returns
-    -------
-    jupyter_bokeh.BokehModel
-        The cell's widget; its ``tuner`` attribute is the :class:`WebTuner` (for
-        scripting: ``w.tuner.set(z_GB=0.03)``, ``w.tuner.design``).
-
-    Raises
-    ------
-    InputError
-        A design that is neither a Design nor a readable design file, or the notebook
-        extension missing (``pip install ".[web]"`` installs it).
-    """
-    from workbench.model.design import default_design, load_design
-
-    if design is None:
-        design = default_design()
-    elif not isinstance(design, Design):
-        design = load_design(design)
-    try:
-        from bokeh.document import Document
-        from jupyter_bokeh import BokehModel
-    except ImportError as exc:
-        raise InputError(f"tuner: needs Bokeh and jupyter_bokeh ({exc.name} is missing): "
-                         'pip install "workbench[web]"') from None
-    _load_bokehjs()
-    from bokeh.models import CustomJS
-
-    doc = Document()
-    kwargs.setdefault("maps", map_workers())
-    t = WebTuner(doc, design, loop=_KernelLoop(), stretch=True, **kwargs)
-    doc.js_on_event("document_ready", CustomJS(code=_NO_SHORTCUTS_JS))
-    widget = _echo_free(BokehModel)(t.layout)
-    widget.tuner = t  # the widget keeps its tuner alive (the models' callbacks hold it too)
-    return widget
-
-
-def _same(a, b) -> bool:
-    """Whether two property values are equal (data dicts of lists or arrays too)."""
-    if isinstance(a, dict) and isinstance(b, dict):
-        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    try:
-        return bool(a == b)
-    except (ValueError, TypeError):  # arrays: elementwise
-        try:
-            return bool(np.array_equal(np.asarray(a), np.asarray(b)))
-        except (ValueError, TypeError):
-            return False
-
-
-def _echo_free(base):
-    """jupyter_bokeh's widget, without the echo: its page sends back every change the
-    kernel made (a slider's value, a source's data) as if the user had made it, and
-    each would call the tuner again, which sends the same values again, for ever.  A
-    change to the value a property already has is dropped here."""
-    from bokeh.core.serialization import Deserializer, Serialized
-    from tornado.ioloop import IOLoop
-
-    class EchoFree(base):
-        def __init__(self, *args, **kwargs):
-            self._io_loop = IOLoop.current()  # the kernel's loop, where the tuner's callbacks run
-            self._queued = []
-            super().__init__(*args, **kwargs)
-
-        def _sync_model(self, model, content, buffers):
-            """A message from the page, handled on the kernel's loop (ipykernel may
-            deliver widget messages on another thread: the tuner must not be changed
-            from two)."""
-            self._io_loop.add_callback(self._apply_message, model, content, buffers)
-
-        def _apply_message(self, model, content, buffers):
-            if content.get("event", "") == "jsevent" and content.get("kind") == "ModelChanged":
-                try:
-                    body = {k: v for k, v in content.items() if k != "event"}
-                    ev = Deserializer(list(self._document.models), setter=self).deserialize(
-                        Serialized(content=body, buffers=[]))
-                    target = ev["model"]
-                    desc = target.lookup(ev["attr"])
-                    new = desc.property.prepare_value(target, desc.name, ev["new"])
-                    if _same(desc._get(target), new):
-                        return
-                except Exception:  # noqa: BLE001 - not comparable: let jupyter_bokeh handle it as it would
-                    pass
-            super()._sync_model(model, content, buffers)
-
-        def _document_patched(self, event) -> None:
-            """The changes of one callback sent as one patch at the end of its tick (the
-            page applies and draws them once), not one patch of three messages each."""
-            if event.setter is self:
-                return
-            self._queued.append(event)
-            if len(self._queued) == 1:
-                self._io_loop.add_callback(self._flush)
-
-        def _flush(self) -> None:
-            import json
-
-            from bokeh.protocol import Protocol
-
-            events, self._queued = self._queued, []
-            if not events:
-                return
-            msg = Protocol().create("PATCH-DOC", events)
-            for part in (msg.header_json, msg.metadata_json, msg.content_json):
-                self.send({"msg": "patch", "payload": part})
-            for buffer in msg.buffers:
-                self.send({"msg": "patch", "payload": json.dumps(buffer.ref)})
-                self.send({"msg": "patch"}, [buffer.to_bytes()])
-
-    return EchoFree
-
-
-def _load_bokehjs() -> None:
-    """Put BokehJS in the notebook's page (the widget's view needs it), from the
-    installed Bokeh: no network (a shared server may have none)."""
-    from bokeh.io import output_notebook
-    from bokeh.resources import INLINE
-
-    output_notebook(resources=INLINE, hide_banner=True)
 
 
 def make_app(design: Design, **kwargs):
