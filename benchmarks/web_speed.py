@@ -40,14 +40,15 @@ _SETUP = """() => {
   function find(v) { if (v.model === m) return v;
     for (const c of (v.child_views ?? [])) { const r = find(c); if (r) return r; } return null; }
   let pv = null; for (const r of Object.values(Bokeh.index)) { pv = find(r); if (pv) break; }
-  window.__wbCanvas = pv.canvas_view.primary.canvas;
-  return [window.__wbCanvas.width, window.__wbCanvas.height];
+  window.__wbCanvases = [pv.canvas_view.primary.canvas, pv.canvas_view.overlays.canvas];
+  return [window.__wbCanvases[0].width, window.__wbCanvases[0].height];
 }"""
 
 _MOVE = """([k, key]) => {
-  const c = window.__wbCanvas, ctx = c.getContext('2d');
-  function sig() { const d = ctx.getImageData(0, 0, c.width, c.height).data; let h = 0;
-    for (let i = 0; i < d.length; i += 8) { h = (h * 31 + d[i] + 7 * d[i + 1]) | 0; } return h; }
+  function sig() { let h = 0;  // both layers: the map (primary) and what is drawn over it (overlays)
+    for (const c of window.__wbCanvases) { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+      for (let i = 0; i < d.length; i += 16) { h = (h * 31 + d[i] + 7 * d[i + 1] + 3 * d[i + 3]) | 0; } }
+    return h; }
   const before = sig();
   window.__wbDone = undefined;
   const h = window.__wbHandles[k];

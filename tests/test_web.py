@@ -257,6 +257,46 @@ def test_write_report_downloads_a_pdf_and_leaves_nothing_on_the_server(browser, 
     page.close()
 
 
+_LAYERS_JS = """(what) => {
+  const m = Bokeh.documents[0].get_model_by_name('map');
+  function find(v) { if (v.model === m) return v;
+    for (const c of (v.child_views ?? [])) { const r = find(c); if (r) return r; } return null; }
+  let pv = null; for (const r of Object.values(Bokeh.index)) { pv = find(r); if (pv) break; }
+  if (what === 'zoom') { m.x_range.start = 0.9; m.x_range.end = 1.3; m.y_range.start = 4.5; m.y_range.end = 6;
+                         return null; }
+  const sig = (c) => { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; let h = 0;
+    for (let i = 0; i < d.length; i += 4) { h = (h * 31 + d[i] + 7 * d[i + 1] + 3 * d[i + 3]) | 0; } return h; };
+  const ov = pv.canvas_view.overlays.canvas, r = ov.width / ov.clientWidth, f = pv.frame.bbox;
+  const d = ov.getContext('2d').getImageData(0, 0, ov.width, ov.height).data;
+  let outside = 0;  // painted overlay pixels outside the frame (the axes, the title, the key)
+  for (let y = 0; y < ov.height; y++) for (let x = 0; x < ov.width; x++) {
+    const inside = x >= f.left * r && x < f.right * r && y >= f.top * r && y < f.bottom * r;
+    if (!inside && d[4 * (y * ov.width + x) + 3] > 0) outside++; }
+  return [sig(pv.canvas_view.primary.canvas), sig(ov), outside];
+}"""
+
+
+def test_a_T_C_move_repaints_only_the_overlay_layer_and_it_stays_inside_a_zoomed_frame(browser, server):
+    """What makes a T_C' move cheap in the page (the map's image and curves are not
+    repainted: benchmarks/README.md) and what the page script keeps right (the interval
+    line and the star clipped to the frame when the map is zoomed in)."""
+    url, _ = server
+    page = _page(browser, url)
+    primary, overlay, outside = page.evaluate(_LAYERS_JS, "sig")
+    assert outside == 0
+    _type(page, 2, "5.5")
+    _wait_info(page, "T_C' = 5.5,")
+    page.wait_for_timeout(300)
+    primary2, overlay2, _ = page.evaluate(_LAYERS_JS, "sig")
+    assert primary2 == primary and overlay2 != overlay
+    page.evaluate(_LAYERS_JS, "zoom")  # U/U0 0.9-1.3: the interval (from about 0.2) runs past the frame's left
+    page.wait_for_timeout(500)
+    primary3, overlay3, outside = page.evaluate(_LAYERS_JS, "sig")
+    assert primary3 != primary2 and overlay3 != overlay2 and outside == 0
+    assert page._workbench_errors == []
+    page.close()
+
+
 def test_two_sessions_at_once_do_not_see_each_others_changes(browser, server):
     url, _ = server
     a, b = _page(browser, url), _page(browser, url)

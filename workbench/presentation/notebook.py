@@ -108,7 +108,8 @@ def tuner(design=None, **kwargs):
     from bokeh.models import CustomJS
 
     doc = Document()
-    kwargs.setdefault("maps", map_workers())
+    if "maps" not in kwargs:  # (not setdefault: that would start the workers for maps=None too)
+        kwargs["maps"] = map_workers()
     t = WebTuner(doc, design, loop=_KernelLoop(), stretch=True, **kwargs)
     doc.js_on_event("document_ready", CustomJS(code=_NO_SHORTCUTS_JS))
     widget = _echo_free(BokehModel)(t.layout)

@@ -54,6 +54,18 @@ a.click();
 a.remove();
 """
 
+#: What a T_C' move changes (the stable interval, the design point, the clicked point) is
+#: drawn on the plot's overlay layer: the page repaints that layer alone and keeps the
+#: map's image and curves (the primary layer) as they are.  Bokeh clips only the
+#: primary layer's glyphs to the frame; renderers tagged so are clipped too, by this
+#: page script (else a zoomed map shows the interval drawn over its axes).
+_OVER = dict(level="overlay")
+_CLIP_OVERLAYS_JS = """
+const {GlyphRendererView} = Bokeh.require('models/renderers/glyph_renderer');
+Object.defineProperty(GlyphRendererView.prototype, 'needs_clip', {configurable: true,
+  get() { return this.model.level === 'overlay' && this.model.tags.includes('clip-to-frame'); }});
+"""
+
 COLOURS = {"error": "#a00000", "ok": "#1a6b1a", "busy": "#a05a00", "": "black"}
 
 
@@ -94,7 +106,7 @@ class WebTuner(WebFolds, WebOutputs):
     def __init__(self, doc, design: Design, *, levels: int = 64, duration: float = RUN_DURATION,
                  loop=None, stretch: bool = False, maps=None, folds: bool = False):
         from bokeh.layouts import column, row
-        from bokeh.models import Button, CheckboxGroup, ColumnDataSource, CustomJS, Div, PreText
+        from bokeh.models import Button, CheckboxGroup, ColumnDataSource, CustomJS, Div, Pane, PreText
 
         from workbench.presentation import plots
 
@@ -158,11 +170,13 @@ class WebTuner(WebFolds, WebOutputs):
         help_ = Div(text=f"<small>{key}<br>click the map: readout and simulation; drag the star along T_C'; "
                          "type a value in a box and press Enter</small>", width=560)
         fit = dict(sizing_mode="stretch_width") if self._stretch else {}
+        # the texts that change in Panes: a new text relays out its pane alone, not the figures beside it
+        info, message = Pane(elements=[self.info]), Pane(elements=[self.message])
         self.layout = row(column(self.map, *controls, **fit),
-                          column(self.response, self.info, help_, self.folds, self.message, buttons, **fit),
-                          name="tuner", **fit)
+                          column(self.response, info, help_, self.folds, message, buttons, **fit), name="tuner", **fit)
         doc.add_root(self.layout)
         doc.add_root(self.files)  # drawn by no glyph: a root of its own, so that the page has it
+        doc.js_on_event("document_ready", CustomJS(code=_CLIP_OVERLAYS_JS))
         doc.title = f"workbench tuner: {d.name}"
         doc.on_session_destroyed(lambda _ctx: self.close())
         self.refresh(pushed_by="start")
@@ -216,16 +230,19 @@ class WebTuner(WebFolds, WebOutputs):
         self.src_folds, self._fold_renderers, self._fold_items = {}, [], []  # made when first asked for
         self.src_interval = ColumnDataSource(dict(x=[], y=[]))
         p.line("x", "y", source=self.src_interval, color="gold", line_width=4, alpha=0.9,
-               legend_label="stable interval at T_C'")
+               legend_label="stable interval at T_C'", **_OVER)
         self.src_labels = ColumnDataSource(dict(x=[], y=[], text=[]))
         p.add_layout(LabelSet(x="x", y="y", text="text", source=self.src_labels, x_offset=3, y_offset=-14,
                               text_font_size="10pt", text_font_style="bold"))
         self.src_click = ColumnDataSource(dict(x=[], y=[]))
         p.scatter("x", "y", source=self.src_click, marker="circle", size=11, fill_alpha=0, line_color="black",
-                  line_width=1.5)
+                  line_width=1.5, **_OVER)
         self.src_point = ColumnDataSource(dict(x=[1.0], y=[d.T_C]))
         pt = p.scatter("x", "y", source=self.src_point, marker="star", size=20, fill_color="gold",
-                       line_color="black", legend_label="design point (drag it along T_C')")
+                       line_color="black", legend_label="design point (drag it along T_C')", **_OVER)
+        for r in p.renderers:  # (tags given to a glyph method go to the glyph)
+            if r.level == "overlay":
+                r.tags = ["clip-to-frame"]
         drag = PointDrawTool(renderers=[pt], add=False, drag=True, num_objects=1)
         p.add_tools(drag, TapTool())
         p.toolbar.active_tap = None
@@ -515,7 +532,8 @@ def make_app(design: Design, **kwargs):
     from bokeh.application import Application
     from bokeh.application.handlers.function import FunctionHandler
 
-    kwargs.setdefault("maps", map_workers())
+    if "maps" not in kwargs:  # (not setdefault: that would start the workers for maps=None too)
+        kwargs["maps"] = map_workers()
 
     def start(doc):
         doc._workbench_tuner = WebTuner(doc, design, **kwargs)  # the document keeps its tuner alive
