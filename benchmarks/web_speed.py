@@ -47,7 +47,10 @@ _SETUP = """() => {
 _MOVE = """([k, key]) => {
   function sig() { let h = 0;  // both layers: the map (primary) and what is drawn over it (overlays)
     for (const c of window.__wbCanvases) { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-      for (let i = 0; i < d.length; i += 16) { h = (h * 31 + d[i] + 7 * d[i + 1] + 3 * d[i + 3]) | 0; } }
+      // every 4th pixel of every 4th row: the star (20 px) moved one step changes several of them,
+      // and ten pages polling every frame do not take the cores from the server they measure
+      for (let y = 0; y < c.height; y += 4) for (let i = 4 * y * c.width; i < 4 * (y + 1) * c.width; i += 16) {
+        h = (h * 31 + d[i] + 7 * d[i + 1] + 3 * d[i + 3]) | 0; } }
     return h; }
   const before = sig();
   window.__wbDone = undefined;

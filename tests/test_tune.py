@@ -473,6 +473,7 @@ def test_tune_folds_draws_the_curves_off_the_hot_path_and_never_a_stale_one(tmp_
     import matplotlib.pyplot as plt
 
     import workbench.bifurcation.atlas as atlas
+    import workbench.presentation.tuner_core as core
 
     calls = []
 
@@ -481,7 +482,7 @@ def test_tune_folds_draws_the_curves_off_the_hot_path_and_never_a_stale_one(tmp_
         return _StubAtlas(d)
 
     monkeypatch.setattr(atlas, "fold_atlas", stub)
-    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", concurrent.futures.ThreadPoolExecutor)
+    monkeypatch.setattr(core, "worker_pool", lambda n, start=None: concurrent.futures.ThreadPoolExecutor(n))
     t = Tuner(load_design(), save_path=tmp_path / "t.toml", folds=True, background=background)
     try:
         t.wait()

@@ -340,6 +340,64 @@ def test_serve_refuses_a_port_in_use(cli):
     assert r.code == 2 and "cannot listen on 127.0.0.1" in r.err
 
 
+def _descendants(pid: int) -> set[int]:
+    """The processes below ``pid`` (from /proc: the map workers, their forkserver)."""
+    parents = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                parents[int(d.name)] = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                pass
+    out, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        kids = {c for c, pp in parents.items() if pp == p}
+        out |= kids
+        todo += kids
+    return out
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL"])
+def test_a_terminated_or_killed_server_leaves_no_map_worker_behind(how):
+    """``kill`` (a service manager's stop) ends ``workbench serve`` as ctrl+c does, with
+    its map workers; after ``kill -9`` (its zombie not yet reaped) the workers notice
+    and end within seconds.  Before: they ran on for ever, holding the terminal."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    p = subprocess.Popen([sys.executable, "-m", "workbench", "serve", "--port", str(port), "--no-browser"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        kids: set[int] = set()
+        for _ in range(150):  # the forkserver and at least one worker below it
+            kids = _descendants(p.pid)
+            if len(kids) >= 3:
+                break
+            time.sleep(0.2)
+        assert len(kids) >= 3, kids
+        time.sleep(1.0)
+        kids = _descendants(p.pid)
+        p.send_signal(getattr(signal, how))
+        if how == "SIGTERM":
+            assert p.wait(30) == 128 + signal.SIGTERM
+        for _ in range(100):
+            left = {k for k in kids if core._alive(k)}
+            if not left:
+                break
+            time.sleep(0.1)
+        assert not left, left
+    finally:
+        p.kill()
+        p.wait(10)
+
+
 def test_map_view_regions_match_the_maps_own_strips():
     """The bytes the page colours are the map's exact strips read on the grid."""
     d = load_design()

@@ -31,9 +31,7 @@ class TunerFolds:
         if not self.background:
             self._fold_done(fn(*args, **kwargs), key)
             return
-        from concurrent.futures import ProcessPoolExecutor
-
-        pool = ProcessPoolExecutor(max_workers=1)
+        pool = core.worker_pool(1, start=None)
         fut = pool.submit(fn, *args, **kwargs)
         pool.shutdown(wait=False)
         self._fold_job = (fut, key)

@@ -474,12 +474,79 @@ def fold_segments(atlas) -> dict[str, list[np.ndarray]]:
     return {kind: [np.column_stack([c.u_ratio, c.T_C]) for c in curves if c.kind == kind] for kind in FOLD_KINDS}
 
 
-def ignore_interrupts() -> None:
+def worker_pool(max_workers: int, start: str | None = "forkserver"):
+    """Worker processes for a tuner's background work (maps, fold curves), ignoring
+    ctrl+c and ending by themselves when the tuner's process has gone.
+
+    Parameters
+    ----------
+    max_workers : int
+        Number of processes.
+    start : str or None
+        multiprocessing's start method: "forkserver" for a server or a kernel (they have
+        threads, and a fork of a threaded process can deadlock), None for the platform's
+        default (the Tk tuner, which a user's script without a ``__main__`` guard may
+        start).
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+    """
+    import multiprocessing
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context(start) if start else None
+    return ProcessPoolExecutor(max_workers=max_workers, mp_context=ctx, initializer=ignore_interrupts,
+                               initargs=(os.getpid(),))
+
+
+def ignore_interrupts(server_pid: int | None = None) -> None:
     """A worker process's start: ctrl+c in the terminal is the server's to handle (it
-    stops the workers in order); the workers themselves ignore it."""
+    stops the workers in order); the workers themselves ignore it, and end on their own
+    once the server has gone however it went (``kill -9`` too).
+
+    Parameters
+    ----------
+    server_pid : int, optional
+        The process the worker serves (watched every second).
+    """
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if server_pid is not None:
+        import threading
+
+        threading.Thread(target=_exit_without, args=(server_pid,), daemon=True, name="server-watch").start()
+
+
+def _exit_without(pid: int, every: float = 1.0) -> None:
+    """End this process when process ``pid`` has ended."""
+    import os
+    import time
+
+    while _alive(pid):
+        time.sleep(every)
+    os._exit(0)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, ended but not yet reaped by its parent,
+    does not)."""
+    import os
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # there, under another user
+        return True
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            state = f.read().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):  # no /proc: os.kill's answer
+        return True
+    return state not in ("Z", "X")
 
 
 def warm() -> None:

@@ -33,7 +33,7 @@ from workbench.errors import InputError
 from workbench.model.design import Design
 from workbench.presentation import tuner_core as core
 from workbench.presentation.web_folds import WebFolds
-from workbench.presentation.web_loops import _ServerLoop, map_workers
+from workbench.presentation.web_loops import _ServerLoop, map_workers, stop_on_sigterm
 from workbench.presentation.web_outputs import WebOutputs
 
 __all__ = ["WebTuner", "make_app", "map_workers", "serve"]
@@ -579,9 +579,12 @@ def serve(design: Design, *, port: int = 5006, host: str = "127.0.0.1", open_bro
     if ready is not None:
         ready.server = server
         loop.add_callback(ready.set)
+    restore = stop_on_sigterm()
     try:
         loop.start()
     finally:
         with contextlib.suppress(Exception):
             server.stop()
+        restore()
     return server
+

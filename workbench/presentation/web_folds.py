@@ -97,9 +97,7 @@ class WebFolds:
     def _fold_executor():
         """The session's executor of atlas jobs: a process of its own (the server's
         event loop and the other sessions go on while it computes)."""
-        from concurrent.futures import ProcessPoolExecutor
-
-        return ProcessPoolExecutor(max_workers=1)
+        return core.worker_pool(1)
 
     def _fold_done(self, fut, key) -> None:
         self._fold_job = None

@@ -9,7 +9,7 @@ import os
 
 from workbench.presentation import tuner_core as core
 
-__all__ = ["map_workers"]
+__all__ = ["map_workers", "stop_on_sigterm"]
 
 class _ServerLoop:
     """A server session's scheduling: its document's callbacks (thread-safe)."""
@@ -44,13 +44,8 @@ def map_workers():
     """
     global _MAPS
     if _MAPS is None:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
-
         n = max(1, min(2, os.cpu_count() or 1))
-        # forkserver: the server has threads (a fork of a threaded process can deadlock)
-        _MAPS = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("forkserver"),
-                                    initializer=core.ignore_interrupts)
+        _MAPS = core.worker_pool(n)
         for _ in range(n):
             _MAPS.submit(core.warm)
         atexit.register(_stop_map_workers)  # before the interpreter tears its modules down
@@ -62,3 +57,27 @@ def _stop_map_workers() -> None:
     if _MAPS is not None:
         _MAPS.shutdown(wait=True, cancel_futures=True)
         _MAPS = None
+
+
+def stop_on_sigterm():
+    """A SIGTERM (``kill``, a service manager's stop) ends the server as ctrl+c does: by
+    an exception out of the loop, so that the map workers are stopped on the way out
+    (the default action would leave them running, holding the terminal's output).
+
+    Returns
+    -------
+    callable
+        What puts the old handler back (nothing to do off the main thread, where no
+        handler can be set).
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def stop(_signum, _frame):
+        raise SystemExit(128 + signal.SIGTERM)
+
+    old = signal.signal(signal.SIGTERM, stop)
+    return lambda: signal.signal(signal.SIGTERM, old)
