@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import socket
 import subprocess
@@ -47,8 +48,7 @@ _SETUP = """() => {
 _MOVE = """([k, key]) => {
   function sig() { let h = 0;  // both layers: the map (primary) and what is drawn over it (overlays)
     for (const c of window.__wbCanvases) { const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-      // every 4th pixel of every 4th row: the star (20 px) moved one step changes several of them,
-      // and ten pages polling every frame do not take the cores from the server they measure
+      // every 4th pixel of every 4th row: the star (20 px) moved one step changes several of them
       for (let y = 0; y < c.height; y += 4) for (let i = 4 * y * c.width; i < 4 * (y + 1) * c.width; i += 16) {
         h = (h * 31 + d[i] + 7 * d[i + 1] + 3 * d[i + 3]) | 0; } }
     return h; }
@@ -65,7 +65,15 @@ _MOVE = """([k, key]) => {
   function poll() { if (sig() !== before) { window.__wbDone = performance.now() - t0; requestAnimationFrame(full); }
                     else if (performance.now() - t0 > 20000) { window.__wbDone = -1; window.__wbFull = -1; }
                     else { requestAnimationFrame(poll); } }
-  requestAnimationFrame(poll);
+  // the pixels are read every frame from the server's first change on (the slider's own
+  // changes are the page's): no pixel can change before it, and ten pages reading their
+  // canvases every frame while they wait would take the cores from the server measured
+  const doc = Bokeh.documents[0];
+  const first = (ev) => { if ((ev.model?.name ?? '').startsWith('slider-')) return;
+                          doc.remove_on_change(first); requestAnimationFrame(poll); };
+  doc.on_change(first);
+  setTimeout(() => { if (window.__wbDone === undefined) { doc.remove_on_change(first); window.__wbDone = -1;
+                                                          window.__wbFull = -1; } }, 20000);
   return true;
 }"""
 
@@ -125,6 +133,9 @@ def main() -> int:
     ap.add_argument("--moves", type=int, default=40)
     ap.add_argument("--slider", choices=["T_C", "z_GB"], default="T_C")
     ap.add_argument("--jupyterlab", action="store_true", help="the tuner in a JupyterLab cell (one session)")
+    ap.add_argument("--nice-browser", action="store_true",
+                    help="run the browser at the lowest CPU priority: the users' browsers are on their own "
+                         "machines, and here the pages would take the server's two cores")
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -141,6 +152,8 @@ def main() -> int:
     full: list[float] = []
     try:
         _wait_port(port)
+        if args.nice_browser:  # the server has started: only the browser, started below, inherits this
+            os.nice(19)
         with sync_playwright() as pw:
             path = shutil.which("chromium")
             b = pw.chromium.launch(executable_path=path, headless=True, args=["--no-sandbox"]) if path else \

@@ -177,10 +177,26 @@ def chromium():
         b.close()
 
 
+#: Counts the widget messages the page sends to the kernel (jupyter_bokeh's "jsevent"s)
+#: on JupyterLab's kernel websocket (text or binary frames), and among them the echoes:
+#: changes of a text or of a source's data, which only the kernel makes here.
+_COUNT_SENT_JS = """(() => { window.__wb_sent = 0; window.__wb_echoes = 0; const send = WebSocket.prototype.send;
+  const dec = new TextDecoder();
+  WebSocket.prototype.send = function (d) {
+    const text = typeof d === 'string' ? d : dec.decode(d instanceof ArrayBuffer ? new Uint8Array(d) : d);
+    if (text.includes('jsevent')) {
+      window.__wb_sent += 1;
+      if (/ColumnDataChanged|"attr":\\s*"(text|data)"/.test(text)) window.__wb_echoes += 1; }
+    return send.call(this, d); }; })()"""
+
+
 def test_tuner_in_a_jupyterlab_cell_shows_the_map_and_follows_a_slider(lab, chromium):
+    """In a JupyterLab cell: the tuner at the cell's width, a typed T_C' and z_GB (a new
+    map) shown, and the kernel's changes not sent back by the page."""
     page = chromium.new_page(viewport={"width": 1400, "height": 1000})
     errors = []
     page.on("pageerror", lambda e: errors.append(str(e)))
+    page.add_init_script(_COUNT_SENT_JS)
     page.goto(lab)
     page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=120000)
     page.wait_for_timeout(2000)
@@ -196,8 +212,9 @@ def test_tuner_in_a_jupyterlab_cell_shows_the_map_and_follows_a_slider(lab, chro
     box.fill("12")
     box.press("Enter")
     page.locator("pre", has_text="T_C' = 12,").first.wait_for(timeout=30000)
-    page.wait_for_timeout(1500)  # the page's echo arrives and is dropped: the text stays
+    page.wait_for_timeout(1500)  # no echo of the kernel's changes (and one would be dropped: the text stays)
     assert page.locator("pre", has_text="T_C' = 12,").count() >= 1
+    assert page.evaluate("() => [window.__wb_sent > 0, window.__wb_echoes]") == [True, 0]
     text = page.locator("pre").first.inner_text()
     box = page.locator("input[placeholder='type a value']").nth(1)  # z_GB (cm): a new map
     box.fill("4")

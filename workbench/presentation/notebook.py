@@ -27,8 +27,31 @@ __all__ = ["tuner"]
 #: Bokeh's widgets live in shadow roots, so JupyterLab sees the key's target as the
 #: tuner's outer element, not a text box, and took Enter (the box's commit) for "edit
 #: this cell".  Lumino skips shortcuts for targets inside an element with this attribute.
-_NO_SHORTCUTS_JS = """
+#:
+#: And the page must not send the kernel's own changes back: jupyter_bokeh 4.1's view
+#: listens to every change of its document, those it applied from the kernel too
+#: (BokehJS marks them ``sync = false``, and its own server client skips them), and
+#: encodes each with a reference map of all the document's models and sends it back:
+#: about a third of a move's time in the page.  Its listener is wrapped to skip them
+#: (now, and after the view has finished registering it).  The kernel drops such an
+#: echo as well (:func:`_echo_free`), should a page not run this.
+_PAGE_JS = """
 for (const v of Object.values(Bokeh.index)) { v.el.setAttribute('data-lm-suppress-shortcuts', 'true'); }
+const unechoed = (doc) => {
+  for (const [cb, batches] of [...doc._callbacks]) {
+    if (cb.__wb_unechoed) continue;
+    const f = (ev) => { if (ev.sync !== false) cb(ev); };
+    f.__wb_unechoed = true;
+    doc._callbacks.delete(cb);
+    doc._callbacks.set(f, batches);
+  }
+};
+for (const doc of Bokeh.documents) {
+  if (doc.get_model_by_name('tuner') != null && doc._callbacks instanceof Map) {
+    unechoed(doc);
+    setTimeout(() => unechoed(doc), 0);
+  }
+}
 """
 
 
@@ -111,7 +134,7 @@ def tuner(design=None, **kwargs):
     if "maps" not in kwargs:  # (not setdefault: that would start the workers for maps=None too)
         kwargs["maps"] = map_workers()
     t = WebTuner(doc, design, loop=_KernelLoop(), stretch=True, **kwargs)
-    doc.js_on_event("document_ready", CustomJS(code=_NO_SHORTCUTS_JS))
+    doc.js_on_event("document_ready", CustomJS(code=_PAGE_JS))
     widget = _echo_free(BokehModel)(t.layout)
     widget.tuner = t  # the widget keeps its tuner alive (the models' callbacks hold it too)
     return widget
