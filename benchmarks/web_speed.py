@@ -24,10 +24,9 @@ time to the second (the map's title back from "computing ...") is printed too.
 from __future__ import annotations
 
 import argparse
-import json
+import contextlib
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
@@ -35,6 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _lab import free_port, jupyterlab, wait_port
 
 _SETUP = """() => {
   const m = Bokeh.documents[0].get_model_by_name('map');
@@ -85,46 +85,65 @@ _HANDLES = """() => {
 }"""
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _wait_port(port: int) -> None:
-    for _ in range(300):
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
-            return
-        except OSError:
-            time.sleep(0.2)
-
-
-CELL = "import workbench as wb\nwb.tuner()"
-
-
-def _jupyterlab(port: int, folder: Path) -> subprocess.Popen:
-    """JupyterLab on a loopback port with a notebook whose one cell shows the tuner."""
-    nb = {"cells": [{"cell_type": "code", "id": "tuner", "metadata": {}, "execution_count": None, "outputs": [],
-                     "source": [CELL]}],
-          "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}},
-          "nbformat": 4, "nbformat_minor": 5}
-    (folder / "tuner.ipynb").write_text(json.dumps(nb))
-    return subprocess.Popen([sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
-                             "--ServerApp.ip=127.0.0.1", "--IdentityProvider.token=bench", "--allow-root",
-                             f"--ServerApp.root_dir={folder}", "--LabApp.news_url=",
-                             "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-
-def _open_notebook(b, port: int):
+def _open_notebook(b, url: str):
     pg = b.new_page(viewport={"width": 1400, "height": 1000})
-    pg.goto(f"http://127.0.0.1:{port}/lab/tree/tuner.ipynb?token=bench")
+    pg.goto(url)
     pg.wait_for_selector(".jp-Notebook .jp-Cell", timeout=120000)
     pg.wait_for_timeout(2000)
     pg.locator(".jp-Cell").first.click()
     pg.keyboard.press("Shift+Enter")
     return pg
+
+
+@contextlib.contextmanager
+def _serve(folder: Path):
+    """``workbench serve`` on a free loopback port; yields its URL, terminates it after."""
+    port = free_port()
+    server = subprocess.Popen([sys.executable, "-m", "workbench", "serve", "--port", str(port), "--no-browser"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=folder)
+    try:
+        wait_port(port)
+        yield f"http://127.0.0.1:{port}/"
+    finally:
+        server.terminate()
+        server.wait(20)
+
+
+def _measure(url: str, args, k: int) -> tuple[list[float], list[float]]:
+    """Open the sessions' pages at ``url`` and move slider ``k`` in each, ``args.moves``
+    times; the latencies to the first changed pixels and to the full map (ms)."""
+    from playwright.sync_api import sync_playwright
+
+    lat: list[float] = []
+    full: list[float] = []
+    with sync_playwright() as pw:
+        path = shutil.which("chromium")
+        b = pw.chromium.launch(executable_path=path, headless=True, args=["--no-sandbox"]) if path else \
+            pw.chromium.launch(headless=True)
+        pages = []
+        for _ in range(args.sessions):
+            if args.jupyterlab:
+                pg = _open_notebook(b, url)
+            else:
+                pg = b.new_page(viewport={"width": 1300, "height": 820})
+                pg.goto(url)
+            pg.locator("pre", has_text="stable for U/U0").first.wait_for(timeout=120000)
+            pg.evaluate(_SETUP)
+            assert pg.evaluate(_HANDLES) == 4
+            pages.append(pg)
+        time.sleep(1.0)
+        for i in range(args.moves):
+            key = "ArrowRight" if (i // 10) % 2 == 0 else "ArrowLeft"  # to and fro, in range
+            for pg in pages:
+                pg.evaluate(_MOVE, [k, key])
+            for pg in pages:
+                pg.wait_for_function("() => window.__wbDone !== undefined && window.__wbFull !== undefined",
+                                     timeout=30000)
+                lat.append(float(pg.evaluate("() => window.__wbDone")))
+                full.append(float(pg.evaluate("() => window.__wbFull")))
+            time.sleep(0.15)
+        b.close()
+    return lat, full
 
 
 def main() -> int:
@@ -137,54 +156,17 @@ def main() -> int:
                     help="run the browser at the lowest CPU priority: the users' browsers are on their own "
                          "machines, and here the pages would take the server's two cores")
     args = ap.parse_args()
-    from playwright.sync_api import sync_playwright
-
-    port = _free_port()
-    folder = Path(tempfile.mkdtemp(prefix="web-speed-"))
-    if args.jupyterlab:
-        args.sessions = 1
-        server = _jupyterlab(port, folder)
-    else:
-        server = subprocess.Popen([sys.executable, "-m", "workbench", "serve", "--port", str(port), "--no-browser"],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     k = {"z_GB": 1, "T_C": 2}[args.slider]
-    lat: list[float] = []
-    full: list[float] = []
-    try:
-        _wait_port(port)
-        if args.nice_browser:  # the server has started: only the browser, started below, inherits this
-            os.nice(19)
-        with sync_playwright() as pw:
-            path = shutil.which("chromium")
-            b = pw.chromium.launch(executable_path=path, headless=True, args=["--no-sandbox"]) if path else \
-                pw.chromium.launch(headless=True)
-            pages = []
-            for _ in range(args.sessions):
-                if args.jupyterlab:
-                    pg = _open_notebook(b, port)
-                else:
-                    pg = b.new_page(viewport={"width": 1300, "height": 820})
-                    pg.goto(f"http://127.0.0.1:{port}/")
-                pg.locator("pre", has_text="stable for U/U0").first.wait_for(timeout=120000)
-                pg.evaluate(_SETUP)
-                assert pg.evaluate(_HANDLES) == 4
-                pages.append(pg)
-            time.sleep(1.0)
-            for i in range(args.moves):
-                key = "ArrowRight" if (i // 10) % 2 == 0 else "ArrowLeft"  # to and fro, in range
-                for pg in pages:
-                    pg.evaluate(_MOVE, [k, key])
-                for pg in pages:
-                    pg.wait_for_function("() => window.__wbDone !== undefined && window.__wbFull !== undefined",
-                                         timeout=30000)
-                    lat.append(float(pg.evaluate("() => window.__wbDone")))
-                    full.append(float(pg.evaluate("() => window.__wbFull")))
-                time.sleep(0.15)
-            b.close()
-    finally:
-        server.terminate()
-        server.wait(20)
-        shutil.rmtree(folder, ignore_errors=True)
+    with tempfile.TemporaryDirectory(prefix="web-speed-") as folder:
+        if args.jupyterlab:
+            args.sessions = 1
+            server = jupyterlab(Path(folder), ["import workbench as wb\n", "wb.tuner()"], token="bench")
+        else:
+            server = _serve(Path(folder))
+        with server as url:
+            if args.nice_browser:  # the server has started: only the browser, started below, inherits this
+                os.nice(19)
+            lat, full = _measure(url, args, k)
     a = np.array(lat)
     bad = int(np.sum(a < 0))
     a = a[a >= 0]

@@ -16,13 +16,11 @@ for ever, five to ten times a second (measured 932 refreshes for 226 moves).
 from __future__ import annotations
 
 import asyncio
+import importlib.util
 import json
 import os
 import shutil
-import socket
-import subprocess
-import sys
-import time
+from pathlib import Path
 
 import pytest
 
@@ -119,10 +117,12 @@ def test_notebook_tuner_bad_design_is_one_line():
 
 # -- in JupyterLab ---------------------------------------------------------------------------
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _lab_helpers():
+    """benchmarks/_lab.py, loaded by its path (the benchmarks start JupyterLab the same way)."""
+    spec = importlib.util.spec_from_file_location("_wb_lab", Path(__file__).parents[1] / "benchmarks" / "_lab.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 @pytest.fixture(scope="module")
@@ -132,32 +132,9 @@ def lab(tmp_path_factory):
         import jupyterlab  # noqa: F401 - CI installs the test extra: a missing one fails
     else:
         pytest.importorskip("jupyterlab")
-    folder = tmp_path_factory.mktemp("lab")
-    nb = {"cells": [{"cell_type": "code", "id": "tuner", "metadata": {}, "execution_count": None, "outputs": [],
-                     "source": ["import workbench as wb\n", "wb.tuner()"]}],
-          "metadata": {"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}},
-          "nbformat": 4, "nbformat_minor": 5}
-    (folder / "tuner.ipynb").write_text(json.dumps(nb))
-    port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "jupyterlab", "--no-browser", f"--port={port}",
-                             "--ServerApp.ip=127.0.0.1", "--IdentityProvider.token=wbtest", "--allow-root",
-                             f"--ServerApp.root_dir={folder}", "--LabApp.news_url=",
-                             "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        for _ in range(300):
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
-                break
-            except OSError:
-                time.sleep(0.2)
-        yield f"http://127.0.0.1:{port}/lab/tree/tuner.ipynb?token=wbtest"
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+    with _lab_helpers().jupyterlab(tmp_path_factory.mktemp("lab"), ["import workbench as wb\n", "wb.tuner()"],
+                                   token="wbtest") as url:
+        yield url
 
 
 @pytest.fixture(scope="module")
