@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 
@@ -91,8 +92,11 @@ def test_report_bytes_are_the_same_computed_on_one_process_or_two(report, tmp_pa
     assert serial.read_bytes() == report[0].read_bytes()
 
 
-@pytest.mark.skipif(shutil.which("pdftoppm") is None, reason="pdftoppm (poppler-utils) not installed")
+@pytest.mark.skipif(shutil.which("pdftoppm") is None and not os.environ.get("CI"),
+                    reason="pdftoppm (poppler-utils) not installed")
 def test_first_pages_render_to_png(report, tmp_path):
+    """The first three pages render (pdftoppm); under CI, where .ci/run installs
+    poppler-utils, a missing pdftoppm fails rather than skips."""
     out = tmp_path / "page"
     subprocess.run(["pdftoppm", "-r", "40", "-png", "-f", "1", "-l", "3", str(report[0]), str(out)], check=True)
     pngs = sorted(tmp_path.glob("page*.png"))
