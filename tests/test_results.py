@@ -99,3 +99,21 @@ def test_eig_json_keys_unchanged(cli, tmp_path):
     d = json.loads(out.read_text())
     assert set(d) == {"design", "T_C", "u_ratio", "K", "eigenvalues", "units"}
     assert len(d["eigenvalues"]) == 4 and d["units"] == "1/s"
+
+
+def test_a_slow_mode_is_printed_with_its_sign_not_as_a_neutral_zero():
+    """A clicked point of the baseline at U/U0 0.297, T_C' 8.97 (region I) has the slow
+    depth mode at -5.5e-06 1/s.  Its readout printed "0.0000", which reads as a neutral
+    eigenvalue in a region called stable; now it prints -5.51e-06, and a structurally zero
+    eigenvalue (rounding, below NEGLIGIBLE_RATE) still prints 0.0000."""
+    from workbench._format import NEGLIGIBLE_RATE, eigenvalue_text
+    from workbench.linear.readout import point_readout
+
+    r = point_readout(load_design(), 0.297, 8.97)
+    slow = min((e for e in r.eigenvalues if abs(e.imag) < 1e-12), key=abs)
+    assert -1e-5 < slow.real < 0 and r.region == "I"
+    line = next(x for x in r.text().splitlines() if x.startswith("eigenvalues:"))
+    assert f"{slow.real:.2e}" in line and "0.0000" not in line
+    assert eigenvalue_text(NEGLIGIBLE_RATE / 10) == eigenvalue_text(-NEGLIGIBLE_RATE / 10) == "0.0000"
+    assert eigenvalue_text(-0.49364) == "-0.4936"
+    assert eigenvalue_text(complex(-3e-6, 0.2409)) == "-3.00e-06 +- 0.2409j"

@@ -18,12 +18,27 @@ def complex_text(z: complex, decimals: int = 4, sign: bool = False) -> str:
     return f"{fixed(z.real, decimals, sign)}{fixed(z.imag, decimals, True)}j"
 
 
+#: A real part below this (1/s: a time constant of 300 years) is printed as zero: it is
+#: rounding (a structurally zero eigenvalue comes out as 1e-17 or so), not a mode.
+NEGLIGIBLE_RATE = 1e-10
+
+
+def _real_part_text(x: float, decimals: int) -> str:
+    """``x`` to ``decimals`` places, or to three significant digits where it would round
+    to zero but is not negligible: the slow depth mode of a slow controller (-5.5e-06 1/s)
+    must not print as a neutral "0.0000"."""
+    if round(float(x), decimals) == 0 and abs(x) >= NEGLIGIBLE_RATE:
+        return f"{float(x):.2e}"
+    return fixed(x, decimals)
+
+
 def eigenvalue_text(z: complex, decimals: int = 4) -> str:
-    """A real eigenvalue as "-0.4936", one of a conjugate pair as "-0.0206 +- 0.2409j"."""
+    """A real eigenvalue as "-0.4936" (a small one as "-5.51e-06", its sign and size
+    kept), one of a conjugate pair as "-0.0206 +- 0.2409j"."""
     z = complex(z)
     if round(abs(z.imag), decimals) == 0:
-        return fixed(z.real, decimals)
-    return f"{fixed(z.real, decimals)} +- {fixed(abs(z.imag), decimals)}j"
+        return _real_part_text(z.real, decimals)
+    return f"{_real_part_text(z.real, decimals)} +- {fixed(abs(z.imag), decimals)}j"
 
 
 def eigenvalues_text(evs, decimals: int = 4) -> str:
