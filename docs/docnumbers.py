@@ -312,6 +312,14 @@ def numbers() -> dict[str, str]:
         else:
             n["hh_nf"] = (f"{p.unfolding.case}: p11 = {c['p11']:.2e}, p12 = {c['p12']:.2e}, p21 = {c['p21']:.2e}, "
                           f"p22 = {c['p22']:.3f}; theta = {c['theta']:.2e}, delta = {c['delta']:.3f}")
+    from workbench.bifurcation.atlas import _hopf_points, _scan_branch
+
+    nps, T_slow = wb.load_design(ROOT / "designs" / "npsauv-baseline.toml"), 15.1949
+    hopf = _hopf_points(nps, T_slow)
+    h = min(hopf, key=lambda c: abs(c[0] - 0.9989))  # the slow pair's Hopf point
+    rec = _scan_branch(nps, T_slow, h, True, 60.0, others=tuple(c[0] for c in hopf))[2]
+    n["slow_T"], n["slow_u0"], n["slow_u1"] = f"{rec['last_period']:.1e} s", f"{h[0]:.3f}", f"{rec['last_u_ratio']:.3f}"
+    n["slow_moved"] = re.search(r"\(([-+.e\d]+) since", rec["end"]).group(1)
     cs10 = wb.find_crossings(wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"]))
     n["h1_tc10_u"] = f"{min(c.u_ratio for c in cs10.crossings if c.kind == 'hopf'):.3f}"
 

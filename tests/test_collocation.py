@@ -446,12 +446,46 @@ def test_branch_ends_at_a_homoclinic_approach():
     asymptotics give -5/7 = -0.714 near b1 = 0)."""
     run = continue_from_hopf(BTHomoclinic(), -1.0, np.sqrt(2), scale=np.ones(2), p_range=(-3.0, 3.0),
                              settings=ContinuationSettings(ntst=40, max_steps=600, ds_max=0.2))
-    assert run.end.startswith("period_growth")
+    assert run.end.startswith("period_growth") and run.end.endswith("a homoclinic approach")
     ps = np.array([o.p for o in run.orbits[-5:]])
     assert np.ptp(ps) < 1e-6 and ps[-1] == pytest.approx(-0.7434, abs=2e-4)
     X = run.orbits[-1].sample(4000)
     assert np.min(np.hypot(X[0] - 2.0, X[1])) < 1e-6
     assert run.orbits[-1].T > 25 * 2 * np.pi / np.sqrt(2)
+
+
+def test_a_slow_mode_whose_period_grows_as_the_speed_moves_is_no_homoclinic_approach():
+    """The NPS AUV with cross-flow drag at T_C' 15.19: the branch from the Hopf point at
+    U/U0 0.9989 (the slow pair) grows its period past 25 times the Hopf period (to 1.5e5
+    s) while U/U0 falls from 0.99 to 0.61, 0.18 of it while the period doubled.  That is
+    the slow depth mode's cycle lengthening, not a homoclinic orbit (whose parameter
+    would stand still): the end says so, where it used to say "a homoclinic approach"."""
+    from workbench.bifurcation.atlas import _hopf_points, _scan_branch
+    from workbench.model.design import load_design
+
+    d = load_design("designs/npsauv-baseline.toml")
+    hopf = _hopf_points(d, 15.1949)
+    h = min(hopf, key=lambda c: abs(c[0] - 0.9989))
+    _, _, rec = _scan_branch(d, 15.1949, h, True, 60.0, others=tuple(c[0] for c in hopf))
+    assert rec["end"].startswith("period_growth") and rec["end"].endswith("no homoclinic approach")
+    assert rec["last_period"] > 25 * 2 * np.pi / h[1] and rec["last_u_ratio"] < 0.7
+
+
+def test_period_growth_end_tells_settled_parameters_from_moving_ones():
+    """The rule itself: settled (within SETTLED, relative, since the period was half as
+    long) is a homoclinic approach, for one parameter or two; one that still moves is
+    not; with fewer than three points since then, the last three are compared."""
+    from workbench.numerics.continuation import SETTLED, period_growth_end
+
+    T = np.array([10.0, 20.0, 40.0, 60.0, 80.0])
+    still = np.array([[0.3], [0.5], [0.7000001], [0.7], [0.7]])
+    assert period_growth_end(still, T, 25.0).endswith(": a homoclinic approach")
+    assert "at 0.7 " in period_growth_end(still, T, 25.0)
+    two = np.column_stack([still[:, 0], [1.0, 2.0, 3.0, 3.0 + 2 * SETTLED * 3, 3.0]])
+    assert period_growth_end(two, T, 25.0).endswith("no homoclinic approach")
+    assert period_growth_end(two[:, :1], T, 25.0).endswith(": a homoclinic approach")
+    jump = np.array([[0.1], [0.2], [0.3]])  # the period jumped: the last three points, which moved
+    assert period_growth_end(jump, np.array([1.0, 2.0, 100.0]), 25.0).endswith("no homoclinic approach")
 
 
 @pytest.mark.parametrize("ncol", [2, 4, 6])

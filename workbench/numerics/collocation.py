@@ -26,9 +26,10 @@ The method of AUTO-07p (Doedel et al.) and MatCont, on a :class:`~workbench.vect
   tolerance), period doubling (PD: a real multiplier through -1) and Neimark-Sacker
   (NS: a complex pair through the unit circle), located by interpolation.
 - A branch ends at a given amplitude, at the window edge, where its amplitude returns to
-  zero at another Hopf point (a bridge), where its period grows without bound (a
-  homoclinic approach), after a number of steps, or where Newton's method fails at the
-  smallest step; the end says which.
+  zero at another Hopf point (a bridge), where its period passes a limit (a homoclinic
+  approach where the parameter stood still meanwhile: ``continuation.period_growth_end``),
+  after a number of steps, or where Newton's method fails at the smallest step; the end
+  says which.
 """
 
 from __future__ import annotations

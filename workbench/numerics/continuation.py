@@ -259,7 +259,8 @@ def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float
     if not p_range[0] <= p <= p_range[1]:
         return "window_edge"
     if T > s.period_growth * T0:
-        return "period_growth: the period grows without bound (a homoclinic approach)"
+        return period_growth_end(np.array([[o.p] for o in run.orbits]), np.array([o.T for o in run.orbits]),
+                                 s.period_growth)
     if len(run.orbits) > 3:
         near = _returning(p, amp, amp0, p_hopf, other_hopf, amp_max)
         if near is not None:
@@ -272,6 +273,50 @@ def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float
                               and abs(a.orbit.T - lpcs[-1].orbit.T) < 1e-6 * a.orbit.T for a in lpcs[:-1]):
         return "closed: the branch comes back onto itself"
     return None
+
+
+#: A branch whose period grew past its limit approaches a homoclinic orbit where its
+#: parameters moved less than this (relative, at least 1) since the period was half as
+#: long: they approach the homoclinic ones exponentially in the period (as 1/T^2 at a
+#: saddle-node on the cycle), so over a doubling of a long period they stand still.
+SETTLED = 1e-4
+
+
+def period_growth_end(P: np.ndarray, T: np.ndarray, factor: float) -> str:
+    """The end message of a branch or curve whose period has grown past ``factor`` times
+    its first one: a homoclinic approach only where its parameters have settled
+    (:data:`SETTLED`) since the period was half as long.  Where they still move, the
+    period grows for another reason (on this model, the slow depth mode's cycles, whose
+    period grows steadily as U/U0 moves) and the message says it is no homoclinic
+    approach.
+
+    Parameters
+    ----------
+    P : numpy.ndarray, shape (k, m)
+        The parameters (one or two) of the branch's points so far, the newest last.
+    T : numpy.ndarray, shape (k,)
+        Their periods (time units of the field: s for the model).
+    factor : float
+        The period limit, in multiples of the first period.
+
+    Returns
+    -------
+    str
+        Starting "period_growth: ", for the branch's ``end``.
+    """
+    P, T = np.atleast_2d(np.asarray(P, dtype=float)), np.asarray(T, dtype=float)
+    sel = T >= T[-1] / 2
+    if sel.sum() < 3:  # too few points since then: the last three
+        sel[-3:] = True
+    moved = float(np.max(np.ptp(P[sel], axis=0)))
+    one = P.shape[1] == 1
+    who = "the parameter" if one else "the parameters"
+    if np.all(np.ptp(P[sel], axis=0) <= SETTLED * np.maximum(1.0, np.abs(P[-1]))):
+        at = f"{P[-1, 0]:.6g}" if one else "(" + ", ".join(f"{v:.6g}" for v in P[-1]) + ")"
+        return (f"period_growth: the period grows without bound while {who} stand{'s' if one else ''} still at "
+                f"{at} (moved {moved:.1e} since the period was half as long): a homoclinic approach")
+    return (f"period_growth: the period grew past {factor:g} times its first while {who} still "
+            f"move{'s' if one else ''} ({moved:.2g} since the period was half as long): no homoclinic approach")
 
 
 def _returning(p: float, amp: float, amp0: float, p_hopf: float | None, other_hopf, amp_max: float) -> float | None:

@@ -66,6 +66,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from workbench.numerics.collocation import Orbit, _adapted
+from workbench.numerics.continuation import period_growth_end
 from workbench.numerics.fold_system import _FoldSystem
 from workbench.numerics.torus_system import _TorusSystem
 
@@ -427,15 +428,18 @@ def _closed(run: FoldRun, s: FoldSettings) -> bool:
 
 
 def _end(fs: _FoldSystem, pt: FoldPoint, Yn, T0: float, s: FoldSettings, p1_range, p2_range,
-         stop_amplitude, closed: bool = False) -> str | None:
-    """Why the curve ends at its newest fold, or None."""
+         stop_amplitude, closed: bool = False, points=()) -> str | None:
+    """Why the curve ends at its newest fold, or None (``points``: the curve's points so
+    far, the newest last)."""
     o = pt.orbit
     if stop_amplitude is not None and stop_amplitude(o):
         return "amplitude_limit"
     if not (p1_range[0] <= o.p <= p1_range[1] and p2_range[0] <= pt.p2 <= p2_range[1]):
         return "window_edge"
     if o.T > s.period_growth * T0:
-        return "period_growth: the period grows without bound (a homoclinic approach)"
+        pts = list(points) or [pt]
+        return period_growth_end(np.array([[q.orbit.p, q.p2] for q in pts]), np.array([q.orbit.T for q in pts]),
+                                 s.period_growth)
     if closed:
         return "closed: the curve comes back to its start"
     if fs.condition == "torus" and _amplitude(fs, Yn) < s.min_amplitude:
@@ -530,7 +534,8 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
         pt = FoldPoint(orbit=fs.orbit(Yn), p2=float(Yn[-1]), multipliers=mu)
         _record_special(fs, run, Y, tangent, ds, z, Yn, pt, ref_dX, s)
         run.points.append(pt)
-        end = _end(fs, pt, Yn, T0, s, p1_range, p2_range, stop_amplitude, closed=_closed(run, s))
+        end = _end(fs, pt, Yn, T0, s, p1_range, p2_range, stop_amplitude, closed=_closed(run, s),
+                   points=run.points)
         if end is None and fs.condition == "torus":
             end = _not_ns(fs, Yn, mu)
             if end is not None:
