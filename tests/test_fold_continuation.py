@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from workbench.numerics.continuation import ContinuationSettings, continue_from_hopf
-from workbench.numerics.fold_continuation import FoldSettings, _fold_kind, continue_fold
+from workbench.numerics.fold_continuation import FoldSettings, continue_fold
+from workbench.numerics.fold_multipliers import _fold_kind
 from workbench.numerics.fold_system import _Slice  # the two-parameter field at a fixed p2
 
 
@@ -451,6 +452,112 @@ def test_report_folds_draws_the_curves_and_names_their_ends_on_the_map_page(tmp_
     assert [ln.get_gid() for ln in lines] == ["LPC1"]
     text = " ".join(t.get_text() for t in fig.texts)
     assert "LPC1 (fold of cycles, no drag)" in text and "GH point" in text and "window edge" in text
+
+
+class R1Cycles:
+    """x' = (u/r) x - y, y' = (u/r) y + x, u' = b1 + b2 u + rho^2 - rho u with r = |(x, y)|,
+    rho = r - 1: a rotation at unit rate about the u axis, whose radius and u obey the
+    Bogdanov-Takens normal form (Guckenheimer and Holmes, Sec. 7.3).  Its cycles are
+    r = 1 + rho*, u = 0 with b1 + rho*^2 = 0, period 2 pi, and multipliers 1 and exp(2 pi
+    lambda) for the eigenvalues lambda of the (rho, u) system's Jacobian.  So the folds of
+    cycles lie on b1 = 0, with multipliers 1, 1 and exp(2 pi b2), and at b = 0 the third
+    one reaches 1 too: a 1:1 resonance (R1: a triple multiplier 1, Kuznetsov, Elements of
+    Applied Bifurcation Theory, 3rd ed., Sec. 9.5), where the torus curve (the Hopf curve
+    of the (rho, u) system) ends on the fold curve.  Parameters p = (p1, p2) -> (b2, b1)
+    by a rotation through ``phi``."""
+
+    n = 3
+
+    def __init__(self, phi: float = 0.0):
+        self.c, self.s = np.cos(phi), np.sin(phi)
+
+    def b(self, p):
+        p1, p2 = p
+        return self.c * p1 - self.s * p2, self.s * p1 + self.c * p2  # (b2, b1)
+
+    def f(self, X, p):
+        b2, b1 = self.b(p)
+        x, y, u = X
+        r = np.hypot(x, y)
+        rho = r - 1
+        return np.stack([u * x / r - y, u * y / r + x, b1 + b2 * u + rho * rho - rho * u])
+
+    def jac(self, X, p):
+        b2, _ = self.b(p)
+        x, y, u = X
+        r = np.hypot(x, y)
+        rho, r3 = r - 1, r**3
+        J = np.zeros((X.shape[1], 3, 3))
+        J[:, 0, 0], J[:, 0, 1], J[:, 0, 2] = u * y * y / r3, -u * x * y / r3 - 1, x / r
+        J[:, 1, 0], J[:, 1, 1], J[:, 1, 2] = -u * x * y / r3 + 1, u * x * x / r3, y / r
+        J[:, 2, 0], J[:, 2, 1], J[:, 2, 2] = (2 * rho - u) * x / r, (2 * rho - u) * y / r, b2 - rho
+        return J
+
+    def dfdp(self, X, p):
+        zero = np.zeros_like(X[2])
+        d_b2, d_b1 = np.stack([zero, zero, X[2]]), np.stack([zero, zero, np.ones_like(zero)])
+        return np.stack([self.c * d_b2 + self.s * d_b1, -self.s * d_b2 + self.c * d_b1])
+
+
+def test_r1_on_a_fold_curve_where_a_third_multiplier_reaches_one():
+    """On R1Cycles in a frame rotated by 30 deg: the fold curve followed from b2 = 0.5
+    stays on b1 = 0 (to 1e-9), its third multiplier is exp(2 pi b2) (to 1e-6), and the one
+    1:1 resonance recorded on it lies at b2 = 0 to 1e-6 (measured 3e-10), a point of the
+    curve with three multipliers within 1e-6 of 1.  The other way (b2 growing) has none."""
+    from workbench.numerics.collocation import Mesh, Orbit
+
+    F = R1Cycles(np.radians(30))
+    mesh = Mesh.uniform(16, 4)
+    t = mesh.node_times()
+    p1, p2 = F.c * 0.5, -F.s * 0.5  # (b2, b1) = (0.5, 0)
+    o = Orbit(X=np.stack([np.cos(2 * np.pi * t), np.sin(2 * np.pi * t), 0 * t]), T=2 * np.pi, p=p1, mesh=mesh)
+    down, up = (continue_fold(F, o, p2, scale=np.ones(3), direction=d, p1_range=(-3, 3), p2_range=(-3, 3),
+                              settings=FoldSettings(max_steps=60)) for d in (1.0, -1.0))
+    b = np.array([F.b((pt.orbit.p, pt.p2)) for pt in down.points])
+    assert np.max(np.abs(b[:, 1])) < 1e-9 and b[:, 0].min() < -0.5
+    third = np.array([sorted(pt.multipliers, key=lambda m: abs(m - 1))[2].real for pt in down.points])
+    np.testing.assert_allclose(third, np.exp(2 * np.pi * b[:, 0]), rtol=1e-6)
+    r1 = [pt for k, _, pt in down.special if k == "R1"]
+    assert len(r1) == 1 and [k for k, *_ in up.special if k == "R1"] == []
+    b2, b1 = F.b((r1[0].orbit.p, r1[0].p2))
+    assert abs(b2) < 1e-6 and abs(b1) < 1e-9
+    assert np.all(np.abs(r1[0].multipliers - 1) < 1e-6)
+
+
+def test_r1_cycles_torus_curve_b1_equals_minus_b2_squared_ends_at_the_fold_curves_r1():
+    """The torus curve of R1Cycles is the Hopf curve of its (rho, u) system, b1 = -b2^2
+    (b2 < 0), the pair at angle 2 pi sqrt(-2 b2).  Continued from b2 = -0.05 toward b = 0
+    it stays on the parabola (to 1e-12) and ends where its pair meets the real axis at
+    +1: at the fold curve's R1 point b = 0 (its last point within 1e-3 of it, measured
+    3.5e-4).  The other way its pair reaches -1 first (a 1:2 resonance, at b2 = -1/8)."""
+    from workbench.numerics.collocation import Mesh, Orbit
+
+    F = R1Cycles()
+    mesh = Mesh.uniform(20, 4)
+    t = mesh.node_times()
+    o = Orbit(X=np.stack([0.95 * np.cos(2 * np.pi * t), 0.95 * np.sin(2 * np.pi * t), 0 * t]), T=2 * np.pi,
+              p=-0.04, mesh=mesh)  # b1 = -0.0025: the NS point at b2 = -0.05, r = 0.95
+    to_r1, to_r2 = (continue_fold(F, o, -0.0025, scale=np.ones(3), direction=d, p1_range=(-3, 3),
+                                  p2_range=(-3, 0.5), condition="torus",
+                                  settings=FoldSettings(max_steps=200, p2_scale=1.0)) for d in (1.0, -1.0))
+    for run in (to_r1, to_r2):
+        P = np.array([(pt.orbit.p, pt.p2) for pt in run.points])
+        assert np.max(np.abs(P[:, 1] + P[:, 0] ** 2)) < 1e-12
+    assert to_r1.end.startswith("R1") and [k for k, *_ in to_r1.special][-1] == "R1"
+    assert np.hypot(to_r1.points[-1].orbit.p, to_r1.points[-1].p2) < 1e-3
+    assert to_r2.end.startswith("R2") and -0.125 < to_r2.points[-1].orbit.p < -0.05
+
+
+def test_r1_test_ignores_the_cluster_at_one_and_complex_pairs():
+    """A third multiplier that moves from 1 + 5e-5 to 1 - 5e-5 (within the cluster's
+    rounding) is no crossing, nor is a complex pair; a clear crossing is one, and a planar
+    system (two multipliers) has none."""
+    from workbench.numerics.fold_multipliers import _r1_crossed
+
+    assert not _r1_crossed(np.array([1.0, 1.0, 1 + 5e-5]), np.array([1.0, 1.0, 1 - 5e-5]))
+    assert _r1_crossed(np.array([1.0, 1.0, 1.2, 0.1]), np.array([1.0, 1.0, 0.8, 0.1]))
+    assert not _r1_crossed(np.array([1.0, 1.0, 1.1 + 0.2j, 1.1 - 0.2j]), np.array([1.0, 1.0, 0.8, 0.7]))
+    assert not _r1_crossed(np.array([1.0, 1.0]), np.array([1.0, 1.0]))
 
 
 class _BTShifted:

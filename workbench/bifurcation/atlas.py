@@ -26,9 +26,9 @@ A starting fold that already lies on a curve (within 2e-3 in U/U0 and T_C'/10, a
 deg in pitch amplitude) starts none.  The model is the one without cross-flow drag by
 default, as for the GH points (l1 and l2 belong to the smooth model).
 
-Along each curve the cusp of cycles (CPC), the fold-flip (LPPD) and the
-fold-Neimark-Sacker (LPNS) points are recorded where the continuation detects them, and
-the turning points in U/U0 and in T_C'.
+Along each curve the cusp of cycles (CPC), the fold-flip (LPPD), the
+fold-Neimark-Sacker (LPNS) and the 1:1 resonance (R1) points are recorded where the
+continuation detects them, and the turning points in U/U0 and in T_C'.
 
 Curves of period doublings (PD: a Floquet multiplier -1) are found the same way: every
 PD point on a scanned branch starts one (``condition="flip"``, on a finer mesh, since
@@ -75,7 +75,7 @@ class LPCCurve:
         Why each end stopped (the first end of the arrays, then the last).
     special : tuple of (kind, u_ratio, T_C, theta_deg)
         Turning points ("turn_u", "turn_T_C") and codimension-2 points of cycles
-        ("CPC", "LPPD", "LPNS") along the curve.
+        ("CPC", "LPPD", "LPNS", "R1"; a torus curve's end "R1" or "R2") along the curve.
     drag : bool
     """
 
@@ -180,7 +180,7 @@ class FoldAtlas:
                 "units": "u_ratio U/U0; T_C dimensionless; theta_deg deg; period s; omega rad/s"}
 
     def codim2_dicts(self) -> list:
-        """The codimension-2 points of cycles on the curves (CPC, LPPD, LPNS) with the
+        """The codimension-2 points of cycles on the curves (CPC, LPPD, LPNS, R1, R2) with the
         keys of the map's ``codim2`` entries (``boundary`` is the curve's label, omega
         the cycle's frequency 2 pi / period) and the cycle's pitch amplitude."""
         out = []

@@ -40,9 +40,11 @@ components of the tangent passing through zero together; located by a secant sea
 the step length for the zero of the parameter tangent's component along its direction
 before the cusp), and where a non-trivial
 Floquet multiplier other than the fold's double 1 crosses the unit circle: at -1 a
-fold-flip point (LPPD), as a complex pair a fold-Neimark-Sacker point (LPNS), each
-located on the curve by a secant on the step for the zero of that multiplier's
-|m| - 1 (:func:`_locate_on_circle`).  It ends
+fold-flip point (LPPD), as a complex pair a fold-Neimark-Sacker point (LPNS), and
+where the real multiplier third nearest 1 passes through it, a 1:1 resonance (R1: 1 a
+triple multiplier, where a torus curve ends on the fold curve), each located on the
+curve by a secant on the step for the zero of that multiplier's |m| - 1 (m - 1 for R1;
+:func:`_locate_on_circle`).  It ends
 at the window's edge, where the cycle shrinks to nothing (the curve reaches a
 generalized Hopf point), where it comes back to its start (a closed curve), at an
 amplitude limit, where the period grows without bound,
@@ -67,6 +69,7 @@ import scipy.sparse.linalg as spla
 
 from workbench.numerics.collocation import Orbit, _adapted
 from workbench.numerics.continuation import period_growth_end
+from workbench.numerics.fold_multipliers import MIN_NS_ANGLE, _circle_distance, _fold_kind, _r1_crossed
 from workbench.numerics.fold_system import _FoldSystem
 from workbench.numerics.torus_system import _TorusSystem
 
@@ -296,50 +299,6 @@ def _locate_cusp(fs: _FoldSystem, Y, tangent, ds, ref_dX, d, s: FoldSettings):
     return best[0]
 
 
-#: Multipliers this close to 1 form the cluster of the trivial one, the fold's second one
-#: and (slow controllers) the depth mode's: ill-conditioned (errors ~ eps^(1/3)), they
-#: can come out as a complex pair at angle 1e-4, which is no torus.
-CLUSTER_AT_ONE = 1e-2
-#: A Neimark-Sacker pair turns at least this far from the real axis (rad).
-MIN_NS_ANGLE = 0.05
-
-
-def _off_cluster(mu) -> np.ndarray:
-    """The multipliers away from the cluster at 1 (CLUSTER_AT_ONE)."""
-    mu = np.asarray(mu)
-    return mu[np.abs(mu - 1.0) >= CLUSTER_AT_ONE]
-
-
-def _fold_kind(before: np.ndarray, after: np.ndarray) -> str | None:
-    """LPPD or LPNS if a multiplier away from the cluster at 1 crossed the unit circle."""
-    a, b = _off_cluster(before), _off_cluster(after)
-    if len(b) == 0 or int(np.sum(np.abs(a) > 1.0)) == int(np.sum(np.abs(b) > 1.0)):
-        return None
-    m = b[np.argmin(np.abs(np.abs(b) - 1.0))]
-    if abs(abs(m) - 1.0) > 0.3:
-        return None
-    if abs(np.angle(m)) > MIN_NS_ANGLE and abs(m.imag) > 1e-6 * abs(m):
-        return "LPNS" if abs(np.angle(m)) < np.pi - MIN_NS_ANGLE else None
-    return "LPPD" if m.real < 0 else None
-
-
-def _circle_distance(mu, kind: str) -> float | None:
-    """|m| - 1 of the multiplier that makes a fold-flip (``kind`` "LPPD": the real
-    negative one nearest the unit circle) or a fold-Neimark-Sacker point ("LPNS": the
-    complex one at least MIN_NS_ANGLE off the real axis nearest the circle), the cluster
-    at 1 left out; None if there is none."""
-    mu = _off_cluster(mu)
-    ang = np.abs(np.angle(mu))
-    if kind == "LPNS":
-        cand = mu[(ang > MIN_NS_ANGLE) & (ang < np.pi - MIN_NS_ANGLE) & (np.abs(mu.imag) > 1e-6 * np.abs(mu))]
-    else:
-        cand = mu[ang >= np.pi - MIN_NS_ANGLE]
-    if len(cand) == 0:
-        return None
-    m = cand[np.argmin(np.abs(np.abs(cand) - 1.0))]
-    return float(abs(m) - 1.0)
-
-
 def _locate_on_circle(fs: _FoldSystem, Y, tangent, ds, ref_dX, kind: str, before, after, s: FoldSettings):
     """The LPPD or LPNS point between the fold Y and the step ds (multipliers ``before``
     and ``after``): the zero of :func:`_circle_distance` along the step, by the secant
@@ -403,6 +362,8 @@ def _record_special(fs: _FoldSystem, run: FoldRun, Y, tangent, ds, z, Yn, pt: Fo
     mu = pt.multipliers
     before = run.points[-1].multipliers
     kind = _fold_kind(before, mu)
+    if kind is None and _r1_crossed(before, mu):
+        kind = "R1"
     if kind is not None and abs(mu[0] - 1) < 1e-3:
         # located on the step: the point where the multiplier is on the circle belongs to the curve
         got = _locate_on_circle(fs, Y, tangent, ds, ref_dX, kind, before, mu, s)
@@ -489,7 +450,7 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
     -------
     FoldRun
         The folds (or fixed-period cycles) along the curve, the start first, its special
-        points (turns in p1 and p2, CPC, LPPD, LPNS) and why it ended.
+        points (turns in p1 and p2, CPC, LPPD, LPNS, R1) and why it ended.
     """
     s = settings or FoldSettings()
     run = FoldRun()

@@ -1,0 +1,89 @@
+"""Which Floquet multiplier of a fold-of-cycles curve crossed what, between two folds:
+the test functions of the codimension-2 points of cycles that
+:mod:`workbench.numerics.fold_continuation` records along a fold curve (issue 24).
+
+On a fold curve two multipliers sit at 1 (the trivial one and the fold's own), and for
+slow controllers the depth mode's joins them: multipliers within :data:`CLUSTER_AT_ONE`
+of 1 are ill-conditioned (errors about eps^(1/3)) and are left out of the fold-flip
+(LPPD, a multiplier through -1) and fold-Neimark-Sacker (LPNS, a complex pair through the
+unit circle) tests.  The 1:1 resonance (R1) is where the real multiplier third nearest 1
+passes through 1, clear of the cluster's rounding (:data:`R1_NOISE`) on both sides.
+Model-free: multipliers in, a kind or a signed distance out.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Multipliers this close to 1 form the cluster of the trivial one, the fold's second one
+#: and (slow controllers) the depth mode's: ill-conditioned (errors ~ eps^(1/3)), they
+#: can come out as a complex pair at angle 1e-4, which is no torus.
+CLUSTER_AT_ONE = 1e-2
+#: A Neimark-Sacker pair turns at least this far from the real axis (rad).
+MIN_NS_ANGLE = 0.05
+
+
+def _off_cluster(mu) -> np.ndarray:
+    """The multipliers away from the cluster at 1 (CLUSTER_AT_ONE)."""
+    mu = np.asarray(mu)
+    return mu[np.abs(mu - 1.0) >= CLUSTER_AT_ONE]
+
+
+def _fold_kind(before: np.ndarray, after: np.ndarray) -> str | None:
+    """LPPD or LPNS if a multiplier away from the cluster at 1 crossed the unit circle."""
+    a, b = _off_cluster(before), _off_cluster(after)
+    if len(b) == 0 or int(np.sum(np.abs(a) > 1.0)) == int(np.sum(np.abs(b) > 1.0)):
+        return None
+    m = b[np.argmin(np.abs(np.abs(b) - 1.0))]
+    if abs(abs(m) - 1.0) > 0.3:
+        return None
+    if abs(np.angle(m)) > MIN_NS_ANGLE and abs(m.imag) > 1e-6 * abs(m):
+        return "LPNS" if abs(np.angle(m)) < np.pi - MIN_NS_ANGLE else None
+    return "LPPD" if m.real < 0 else None
+
+
+#: A third multiplier this close to 1 (|m - 1|) on both sides of a step is not taken for
+#: a crossing of 1: there the three at 1 are computed to about eps^(1/3) only.
+R1_NOISE = 1e-4
+
+
+def _third_at_one(mu) -> float | None:
+    """m - 1 of the multiplier third nearest 1 on a fold curve (the trivial one and the
+    fold's own are the two nearest), where it is real; None where it is complex or there
+    is none (a planar system).  It passes through 0 at a 1:1 resonance (R1: 1 a triple
+    multiplier, the end of a torus curve on the fold curve)."""
+    mu = np.asarray(mu)
+    if len(mu) < 3:
+        return None
+    m = mu[np.argsort(np.abs(mu - 1.0))[2]]
+    if abs(m.imag) > 1e-6 * max(abs(m), 1e-300):
+        return None
+    return float(m.real - 1.0)
+
+
+def _r1_crossed(before, after) -> bool:
+    """Whether the third multiplier at 1 (:func:`_third_at_one`) crossed 1 between two
+    folds, clear of the cluster's rounding (:data:`R1_NOISE`) on both sides."""
+    fa, fb = _third_at_one(before), _third_at_one(after)
+    return (fa is not None and fb is not None and np.sign(fa) != np.sign(fb)
+            and min(abs(fa), abs(fb)) > R1_NOISE)
+
+
+def _circle_distance(mu, kind: str) -> float | None:
+    """|m| - 1 of the multiplier that makes a fold-flip (``kind`` "LPPD": the real
+    negative one nearest the unit circle) or a fold-Neimark-Sacker point ("LPNS": the
+    complex one at least MIN_NS_ANGLE off the real axis nearest the circle), the cluster
+    at 1 left out; for a 1:1 resonance ("R1") m - 1 of the third multiplier at 1
+    (:func:`_third_at_one`); None if there is none."""
+    if kind == "R1":
+        return _third_at_one(mu)
+    mu = _off_cluster(mu)
+    ang = np.abs(np.angle(mu))
+    if kind == "LPNS":
+        cand = mu[(ang > MIN_NS_ANGLE) & (ang < np.pi - MIN_NS_ANGLE) & (np.abs(mu.imag) > 1e-6 * np.abs(mu))]
+    else:
+        cand = mu[ang >= np.pi - MIN_NS_ANGLE]
+    if len(cand) == 0:
+        return None
+    m = cand[np.argmin(np.abs(np.abs(cand) - 1.0))]
+    return float(abs(m) - 1.0)
