@@ -47,19 +47,24 @@ def ours(repeat: int = 3):
     t1 = min(times)
     # one branch alone (the first), timed the same way
     from workbench.model.vectorfield import dive_plane_field
-    from workbench.numerics.continuation import continue_from_hopf
+    from workbench.numerics.continuation import ContinuationSettings, continue_from_hopf
 
     F = dive_plane_field(d, T_C=T_C, drag=False)
     scale = np.array([0.15, 0.1 * d.U0, 0.15 * b.hopf_omega, 10 * d.U0 / b.hopf_omega])
-    tb = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        run = continue_from_hopf(F, b.hopf_u_ratio, b.hopf_omega, scale=scale, p_range=(0.05, 2.0),
-                                 stop_amplitude=lambda o: o.half_swing(200)[0] > np.radians(60))
-        tb.append(time.perf_counter() - t)
-    return {"all_branches_s": t1, "branch_s": min(tb), "points": len(run.orbits),
-            "fold_u": fold[0].u_ratio if fold else None,
-            "fold_theta_deg": fold[0].amplitude["theta_deg"] if fold else None, "hopf": b.hopf_u_ratio}
+    out = {"all_branches_s": t1, "fold_u": fold[0].u_ratio if fold else None,
+           "fold_theta_deg": fold[0].amplitude["theta_deg"] if fold else None, "hopf": b.hopf_u_ratio}
+    # the branch with the default step limit, and with the atlas's scan limit (ds_max 0.3; AUTO's
+    # DSMAX here is 3, its own step control deciding)
+    for key, settings in (("branch", ContinuationSettings()), ("branch_ds03", ContinuationSettings(ds_max=0.3))):
+        tb = []
+        for _ in range(repeat):
+            t = time.perf_counter()
+            run = continue_from_hopf(F, b.hopf_u_ratio, b.hopf_omega, scale=scale, p_range=(0.05, 2.0),
+                                     settings=settings, stop_amplitude=lambda o: o.half_swing(200)[0] > np.radians(60))
+            tb.append(time.perf_counter() - t)
+        lpc = [sp.orbit.p for sp in run.special if sp.kind == "LPC"]
+        out.update({f"{key}_s": min(tb), f"{key}_points": len(run.orbits), f"{key}_fold_u": lpc[0] if lpc else None})
+    return out
 
 
 FORTRAN = """
@@ -198,9 +203,10 @@ def main():
     p.add_argument("--auto", action="store_true", help="also run AUTO-07p (apt-get installs it)")
     args = p.parse_args()
     o = ours()
-    print(f"workbench: one branch H1 -> 60 deg: {o['branch_s']:.3f} s, {o['points']} points; "
-          f"all branches at T_C' = 10: {o['all_branches_s']:.3f} s; fold at U/U0 = {o['fold_u']:.7f} "
-          f"({o['fold_theta_deg']:.2f} deg)")
+    print(f"workbench: one branch H1 -> 60 deg: {o['branch_s']:.3f} s, {o['branch_points']} points, fold at U/U0 "
+          f"{o['branch_fold_u']:.12f}; with the atlas's step limit (ds_max 0.3): {o['branch_ds03_s']:.3f} s, "
+          f"{o['branch_ds03_points']} points, fold at {o['branch_ds03_fold_u']:.12f}; all branches at T_C' = 10: "
+          f"{o['all_branches_s']:.3f} s; fold at U/U0 = {o['fold_u']:.7f} ({o['fold_theta_deg']:.2f} deg)")
     if args.auto:
         a = auto_side(install=True)
         if a is None or "po_time" not in a:
@@ -208,7 +214,8 @@ def main():
             sys.exit(1)
         print(f"AUTO-07p:  equilibria {a['eq_time']:.3f} s, cycle branch {a['po_time']:.3f} s "
               f"({int(a.get('po_points', -1))} points); HB at {a.get('hb')}; LP at {a.get('lp')}")
-        print(f"ratio (AUTO branch / ours): {a['po_time'] / o['branch_s']:.2f}")
+        print(f"ratio (AUTO branch / ours): {a['po_time'] / o['branch_s']:.2f}; with ds_max 0.3: "
+              f"{a['po_time'] / o['branch_ds03_s']:.2f}")
 
 
 if __name__ == "__main__":
