@@ -617,3 +617,24 @@ def test_folds_drag_goes_with_folds(cli):
     """`--folds-drag` chooses the model of `--folds`' curves: alone it is one line, exit 2."""
     r = cli("map", "--folds-drag")
     assert r.code == 2 and len(r.err.strip().splitlines()) == 1 and "--folds" in r.err
+
+
+def test_with_drag_a_fold_curve_hugging_the_hopf_curve_is_not_said_to_end_at_a_gh_point():
+    """With drag, the amplitude equation R' = mu R + d2 R^2 + omega0 l1 R^3 keeps a fold of
+    small cycles wherever d2 l1 < 0, at R = -d2 / (2 omega0 l1).  On the bow-plane design
+    (drag, one scan level) the fold curve runs beside the Hopf curve at 0.3-0.4 deg until
+    it is followed no further; both its ends used to say "GH: ... (a generalized Hopf
+    point)".  Now they say small_amplitude, and the fold's amplitude at each end is the
+    normal form's prediction to 5 % (measured 0.5-2 %)."""
+    import re
+
+    from workbench.bifurcation.atlas import fold_atlas
+    from workbench.model.design import load_design
+
+    atlas = fold_atlas(load_design("designs/suboff-bowplanes.toml"), drag=True, scan_levels=(7.6961,))
+    assert atlas.curves
+    for c in atlas.curves:
+        for end in c.ends:
+            assert end.startswith("small_amplitude:") and "no generalized Hopf point" in end
+            got, predicted = map(float, re.search(r", ([\d.]+) deg of pitch.*: ([\d.]+) deg predicted", end).groups())
+            assert got == pytest.approx(predicted, rel=0.05)

@@ -431,6 +431,43 @@ def _name_gh_end(run, points) -> None:
                    f"U/U0 {p.u_ratio:.6f}, T_C' {p.T_C:.6f}")
 
 
+def _drag_small_end(run, design) -> None:
+    """With drag, a fold curve's small-amplitude end beside a Hopf curve (``GH: ...``
+    from the continuation) has not found a generalized Hopf point, which belongs to the
+    smooth model.  The amplitude equation R' = mu R + d2 R^2 + omega0 l1 R^3 keeps a fold
+    of small cycles wherever d2 l1 < 0, at R = -d2 / (2 omega0 l1): where that holds at
+    the Hopf point beside the end, the end says so, with the fold's amplitude there and
+    the predicted one (on the bow-plane design they agree to 2 %); where it does not, the
+    end says the normal form predicts no such fold there and leaves it unresolved."""
+    from dataclasses import replace
+
+    from workbench.bifurcation.normal_form import hopf_normal_form
+    from workbench.linear.crossings import find_crossings
+    from workbench.numerics.fold_continuation import FoldSettings
+
+    if not (run.points and run.end.startswith("GH")):
+        return
+    last = run.points[-1]
+    T, u = float(last.p2), float(last.orbit.p)
+    d = replace(design, T_C=T)
+    hopf = [c for c in find_crossings(d).crossings if c.kind == "hopf"]
+    head = (f"small_amplitude: followed no further (its cycle below the scaled amplitude "
+            f"{FoldSettings().min_amplitude:g}, {_theta_deg(last.orbit):.2f} deg of pitch)")
+    nf = hopf_normal_form(d, min(hopf, key=lambda c: abs(c.u_ratio - u))) if hopf else None
+    if nf is None or not (nf.resolved and nf.l1 and nf.d2):
+        run.end = f"{head}; with drag this is no generalized Hopf point"
+        return
+    where = f"beside the Hopf point U/U0 {nf.crossing.u_ratio:.6f} at T_C' {T:.6f}"
+    coef = f"d2 = {nf.d2:.3g}, l1 = {nf.l1:.3g}"
+    if nf.d2 * nf.l1 < 0:
+        predicted = float(np.ravel(nf.amplitudes(np.array([-nf.d2 / (2 * nf.omega0 * nf.l1)]))["theta_deg"])[0])
+        run.end = (f"{head} {where}, where drag keeps a fold of small cycles ({coef}: {predicted:.2f} deg "
+                   "predicted): no generalized Hopf point")
+    else:
+        run.end = (f"{head} {where}, where the normal form puts no fold of small cycles ({coef}): not resolved, "
+                   "and no generalized Hopf point")
+
+
 def _default_levels(design, own: bool = True) -> tuple:
     """The scan's T_C' levels: six geometric over the window from T_C' = 1, and (with
     ``own``) the design's own T_C'."""
@@ -533,6 +570,8 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
             continue
         for r in runs:
             _name_gh_end(r, bmap.codim2)
+            if drag and not is_pd:
+                _drag_small_end(r, design)
         if is_pd:
             label = f"{kind}{sum(c.kind == kind for c in pd_curves) + 1}"
             pd_curves.append(_curve(label, runs, start, drag, field2, sc, kind=kind))

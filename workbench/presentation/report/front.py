@@ -189,8 +189,9 @@ def _sources_lines(data: ReportData) -> list[str]:
 
 def _end_word(end: str) -> str:
     """A fold curve's end in a few words ("GH point", "window edge", ...)."""
-    words = {"GH": "GH point", "window_edge": "window edge", "amplitude_limit": "60 deg",
-             "period_growth": "period growth", "max_steps": "step limit", "no_convergence": "no convergence"}
+    words = {"GH": "GH point", "small_amplitude": "small cycles", "window_edge": "window edge",
+             "amplitude_limit": "60 deg", "period_growth": "period growth", "max_steps": "step limit",
+             "no_convergence": "no convergence"}
     return words.get(end.split(":")[0], end.split(":")[0])
 
 
