@@ -638,3 +638,23 @@ def test_with_drag_a_fold_curve_hugging_the_hopf_curve_is_not_said_to_end_at_a_g
             assert end.startswith("small_amplitude:") and "no generalized Hopf point" in end
             got, predicted = map(float, re.search(r", ([\d.]+) deg of pitch.*: ([\d.]+) deg predicted", end).groups())
             assert got == pytest.approx(predicted, rel=0.05)
+
+
+def test_an_end_that_reaches_no_codim2_point_of_the_map_says_so():
+    """A fold curve whose cycle shrinks where the map (level flight's equilibrium) has no
+    GH point within 0.01 keeps the continuation's guess but says the map has none there,
+    with the end's place; one within 0.01 is named."""
+    from types import SimpleNamespace
+
+    from workbench.bifurcation.atlas import _name_gh_end
+
+    pt = SimpleNamespace(orbit=SimpleNamespace(p=0.638456), p2=3.617751)
+    zh = SimpleNamespace(kind="ZH", u_ratio=0.63852, T_C=3.53589)  # 0.008 away, but no GH
+    run = SimpleNamespace(points=[pt], end="GH: the cycle shrinks to the equilibrium (a generalized Hopf point)")
+    _name_gh_end(run, [zh])
+    assert "has no GH point within 0.01" in run.end and "U/U0 0.638456, T_C' 3.617751" in run.end
+    gh = SimpleNamespace(kind="GH", u_ratio=0.6385, T_C=3.62)
+    run.end = "GH: the cycle shrinks to the equilibrium (a generalized Hopf point)"
+    _name_gh_end(run, [zh, gh])
+    assert run.end == ("GH: the cycle shrinks to the equilibrium at the generalized Hopf point "
+                       "U/U0 0.638500, T_C' 3.620000")

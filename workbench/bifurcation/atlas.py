@@ -418,7 +418,10 @@ _POINT_NAMES = {"GH": "generalized Hopf", "HH": "double-Hopf", "ZH": "zero-Hopf"
 
 def _name_gh_end(run, points) -> None:
     """An end where the cycle shrinks onto the equilibrium names the map's codim-2 point
-    it reached (a fold curve's GH point; a torus curve's HH or ZH point)."""
+    it reached (a fold curve's GH point; a torus curve's HH or ZH point), or says that the
+    map has none there: the map's points are level flight's, and a cycle can shrink onto
+    another equilibrium (on ``suboff-slow`` LPC1 ends on the pitchfork line, 0.08 in T_C'
+    above its ZH point, where no Hopf point of level flight lies)."""
     if not (run.points and (run.end.startswith("GH") or run.end.startswith("equilibrium"))):
         return
     kinds = ("GH",) if run.end.startswith("GH") else ("HH", "ZH")
@@ -429,6 +432,10 @@ def _name_gh_end(run, points) -> None:
         p = points[near[0][1]]
         run.end = (f"{p.kind}: the cycle shrinks to the equilibrium at the {_POINT_NAMES[p.kind]} point "
                    f"U/U0 {p.u_ratio:.6f}, T_C' {p.T_C:.6f}")
+    else:  # the kind is the continuation's guess: say that the map has no such point there
+        run.end += (f"; the map, whose points are those of level flight's equilibrium, has no "
+                    f"{' or '.join(kinds)} point within 0.01 of the end (U/U0 {last.orbit.p:.6f}, "
+                    f"T_C' {last.p2:.6f})")
 
 
 def _drag_small_end(run, design) -> None:
