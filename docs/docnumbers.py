@@ -320,6 +320,13 @@ def numbers() -> dict[str, str]:
     rec = _scan_branch(nps, T_slow, h, True, 60.0, others=tuple(c[0] for c in hopf))[2]
     n["slow_T"], n["slow_u0"], n["slow_u1"] = f"{rec['last_period']:.1e} s", f"{h[0]:.3f}", f"{rec['last_u_ratio']:.3f}"
     n["slow_moved"] = re.search(r"\(([-+.e\d]+) since", rec["end"]).group(1)
+    def eq_points(f, kinds=("BT", "ZH", "HH")):  # the design's such points in its own (default) window
+        return [q for q in bifurcation_map(wb.load_design(ROOT / "designs" / f), codim2=True).codim2 if q.kind in kinds]
+
+    (zh,), (hh,) = eq_points("suboff-slow.toml", ("ZH",)), eq_points("suboff-bowplanes.toml", ("HH",))
+    n["slow_zh_pt"], n["bow_hh_pt"] = f"({zh.u_ratio:.4f}, {zh.T_C:.3f})", f"({hh.u_ratio:.3f}, {hh.T_C:.3f})"
+    others = [q for f in ("suboff-baseline.toml", "npsauv-baseline.toml", "suboff-high-zgb.toml") for q in eq_points(f)]
+    n["codim2_none"] = "no BT, ZH or HH point" if not others else f"{len(others)} BT, ZH or HH points"
     cs10 = wb.find_crossings(wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"]))
     n["h1_tc10_u"] = f"{min(c.u_ratio for c in cs10.crossings if c.kind == 'hopf'):.3f}"
 
