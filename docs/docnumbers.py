@@ -312,7 +312,7 @@ def numbers() -> dict[str, str]:
         else:
             n["hh_nf"] = (f"{p.unfolding.case}: p11 = {c['p11']:.2e}, p12 = {c['p12']:.2e}, p21 = {c['p21']:.2e}, "
                           f"p22 = {c['p22']:.3f}; theta = {c['theta']:.2e}, delta = {c['delta']:.3f}")
-    from workbench.bifurcation.atlas import _hopf_points, _scan_branch
+    from workbench.bifurcation.atlas_scan import _hopf_points, _scan_branch
 
     nps, T_slow = wb.load_design(ROOT / "designs" / "npsauv-baseline.toml"), 15.1949
     hopf = _hopf_points(nps, T_slow)

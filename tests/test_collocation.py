@@ -460,7 +460,7 @@ def test_a_slow_mode_whose_period_grows_as_the_speed_moves_is_no_homoclinic_appr
     s) while U/U0 falls from 0.99 to 0.61, 0.18 of it while the period doubled.  That is
     the slow depth mode's cycle lengthening, not a homoclinic orbit (whose parameter
     would stand still): the end says so, where it used to say "a homoclinic approach"."""
-    from workbench.bifurcation.atlas import _hopf_points, _scan_branch
+    from workbench.bifurcation.atlas_scan import _hopf_points, _scan_branch
     from workbench.model.design import load_design
 
     d = load_design("designs/npsauv-baseline.toml")

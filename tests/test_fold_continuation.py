@@ -337,7 +337,7 @@ def test_a_bridge_between_two_close_hopf_points_ends_at_the_second_without_false
     reported as three more folds (each then failed to correct as a fold of cycles, at a
     cost of 0.2 s a start).  Followed from 0.99323 it must not stop at once beside
     1.00123 (the two points are within the 1 % that once counted as 'returning')."""
-    from workbench.bifurcation.atlas import _branch_folds, _hopf_points, _theta_deg
+    from workbench.bifurcation.atlas_scan import _branch_folds, _hopf_points, _theta_deg
     from workbench.model.design import load_design
 
     d = load_design()
@@ -361,7 +361,7 @@ def test_a_scanned_branch_lost_on_the_coarse_mesh_is_followed_on_a_finer_one_to_
     and comes back to its own Hopf point.  The fold is real: it corrects on the fold
     system and the curve through it continues; the record says the branch was followed
     again."""
-    from workbench.bifurcation.atlas import _hopf_points, _scan_branch, _theta_deg
+    from workbench.bifurcation.atlas_scan import _hopf_points, _scan_branch, _theta_deg
     from workbench.model.design import load_design
     from workbench.model.vectorfield import two_parameter_field
 
@@ -410,7 +410,8 @@ def test_map_folds_writes_the_curves_and_their_codim2_points_into_the_maps_json(
     scan = js["atlas_scan"]
     assert scan["levels"] == [14.0] and len(scan["branches"]) >= 1
     assert {"T_C", "hopf_u_ratio", "end", "tails", "last_u_ratio", "last_period", "last_theta_deg",
-            "special"} == set(scan["branches"][0])
+            "special", "refused_folds"} == set(scan["branches"][0])
+    assert all(b["refused_folds"] == [] for b in scan["branches"])  # its folds hold on twice the mesh
     assert all(b["T_C"] == 14.0 for b in scan["branches"]) and "scan: " in r.out
 
 
@@ -658,3 +659,35 @@ def test_an_end_that_reaches_no_codim2_point_of_the_map_says_so():
     _name_gh_end(run, [zh, gh])
     assert run.end == ("GH: the cycle shrinks to the equilibrium at the generalized Hopf point "
                        "U/U0 0.638500, T_C' 3.620000")
+
+
+def test_a_scanned_fold_that_is_no_fold_on_twice_the_mesh_starts_no_curve():
+    """suboff-slow at T_C' 4.75: the branch from the Hopf point at U/U0 1.0027 (the slow
+    depth mode's cycles, periods near 2600 s) has two folds on the scan's 16 intervals,
+    at U/U0 1.0481 and 1.0489.  Followed from its Hopf point on 32 intervals the same
+    branch has none: they are the coarse mesh's.  The scan now refuses both (listed in its
+    record), while the branch of the Hopf point at 0.982 keeps its fold at 0.6377, which
+    holds on twice the mesh to 1e-6."""
+    from workbench.bifurcation.atlas_scan import _hopf_points, _scan_task
+    from workbench.bifurcation.cycles import _state_scale
+    from workbench.model.design import load_design
+    from workbench.model.vectorfield import dive_plane_field
+
+    d, T = load_design("designs/suboff-slow.toml"), 4.75
+    hopf = _hopf_points(d, T)
+    others = tuple(h[0] for h in hopf)
+    slow = min(hopf, key=lambda h: abs(h[0] - 1.00274))
+    starts, (record,) = _scan_task(("scan", d, (T, slow, others), False, 60.0, None))
+    assert starts == [] and len(record["refused_folds"]) == 2
+    assert sorted(round(f["u_ratio"], 4) for f in record["refused_folds"]) == [1.0481, 1.0489]
+    assert all(f["mesh_ntst"] == 16 and 2500 < f["period"] < 2700 for f in record["refused_folds"])
+    # the direct test: the same branch on 32 intervals has no fold at all
+    F = dive_plane_field(d, T_C=T, drag=False)
+    fine = continue_from_hopf(F, slow[0], slow[1], scale=_state_scale(d, slow[1], F.n), p_range=d.u_ratio_range,
+                              settings=ContinuationSettings(max_steps=400, ntst=32, ds_max=0.3),
+                              stop_amplitude=lambda o: o.half_swing(200)[0] > np.radians(60),
+                              other_hopf=tuple(h for h in others if h != slow[0]))
+    assert len(fine.orbits) > 100 and not [s for s in fine.special if s.kind == "LPC"]
+    kept, (rec2,) = _scan_task(("scan", d, (T, min(hopf, key=lambda h: abs(h[0] - 0.98204)), others), False, 60.0,
+                                None))
+    assert rec2["refused_folds"] == [] and [round(st[1].p, 4) for st in kept] == [0.6377, 0.6377]

@@ -135,7 +135,7 @@ def test_suboff_high_zgb_pd_curve_closes_and_its_points_have_a_floquet_multiplie
 
     (Multiple shooting confirms -1.00001 where it converges; on the curve's far side the
     cycles are too unstable for it, multipliers to 1e5.)"""
-    from workbench.bifurcation.atlas import _branch_folds, _hopf_points, _refined
+    from workbench.bifurcation.atlas_scan import _branch_folds, _hopf_points, _refined
     from workbench.model.design import load_design
     from workbench.model.vectorfield import dive_plane_field, two_parameter_field
 

@@ -55,7 +55,7 @@ def test_suboff_integral_spurious_ns_start_is_refused_not_continued():
     pair of multipliers is at |mu| 0.75: the corrected point has kappa beyond -1 (the
     monodromy matrix, norm 1e6 with every multiplier inside the circle, is singular to
     rounding in the torus test), so no torus curve starts there."""
-    from workbench.bifurcation.atlas import _branch_folds, _hopf_points, _refined
+    from workbench.bifurcation.atlas_scan import _branch_folds, _hopf_points, _refined
     from workbench.model.design import load_design
     from workbench.model.vectorfield import two_parameter_field
 

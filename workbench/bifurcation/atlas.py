@@ -44,15 +44,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench._checks import checked, flag, instance, is_design, optional, real
+from workbench.bifurcation.atlas_scan import (
+    SAME_FOLD,
+    SAME_THETA_DEG,
+    _branch_folds,
+    _hopf_points,
+    _scan_task,
+    _theta_deg,
+)
 from workbench.model.design import Design
 
 __all__ = ["LPCCurve", "FoldAtlas", "fold_atlas"]
-
-#: Two folds closer than this (U/U0, and T_C'/10) and ``SAME_THETA_DEG`` in pitch
-#: amplitude lie on one curve.
-SAME_FOLD = 2e-3
-SAME_THETA_DEG = 2.0
-
 
 @dataclass(frozen=True)
 class LPCCurve:
@@ -165,9 +167,11 @@ class FoldAtlas:
             key = r["end"].split(":")[0]
             ends[key] = ends.get(key, 0) + 1
         tails = sum(r["tails"] > 0 for r in self.scanned)
+        refused = sum(len(r.get("refused_folds", ())) for r in self.scanned)
         return (f"{len(self.scanned)} branches at {len({r['T_C'] for r in self.scanned})} levels, ending "
                 + ", ".join(f"{v} {k}" for k, v in sorted(ends.items(), key=lambda kv: (-kv[1], kv[0])))
-                + (f" ({tails} followed again on a finer mesh after Newton's method failed)" if tails else ""))
+                + (f" ({tails} followed again on a finer mesh after Newton's method failed)" if tails else "")
+                + (f"; {refused} folds refused, no folds on twice the mesh" if refused else ""))
 
     @property
     def all_curves(self) -> tuple:
@@ -221,96 +225,6 @@ class FoldAtlas:
         return plots.ResultPlot.of(plots.plot_map(self.bmap, ax=ax, folds=self.all_curves))
 
 
-def _hopf_points(design, T: float) -> list:
-    """(U/U0, omega) of every Hopf crossing at T_C' = T."""
-    from workbench.linear.crossings import find_crossings
-
-    return [(c.u_ratio, c.omega) for c in find_crossings(design, T).crossings if c.kind == "hopf" and c.omega > 0]
-
-
-#: Mesh intervals of a scanned branch's tail where Newton's method failed on the coarse
-#: mesh: the long-period cycles of the slow depth mode need them (on ``suboff-slow`` at
-#: T_C' 3.9 the branch from U/U0 1.005 stops at 31 deg on 16 intervals and reaches the
-#: amplitude limit on 64).
-TAIL_NTST = 64
-
-
-def _scan_branch(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
-                 ntst: int = 16, others=()) -> tuple:
-    """The special points (LPC, PD, NS) of the cycle branch from the Hopf point ``hopf``
-    = (U/U0, omega) at T_C' = T, its state scale and a record of how it ended.
-
-    The branch runs on a coarse mesh (each point is corrected on its defining system
-    later).  It ends where it returns to the equilibrium at one of the level's
-    ``others`` Hopf points (U/U0): a bridge, whose shrinking cycles are no folds.  Where
-    Newton's method failed, its tail is followed again from six orbits before the
-    failure on :data:`TAIL_NTST` intervals (up to twice).  A branch that runs out of
-    steps is not followed further (the record says so: on the baseline the two at
-    T_C' 30 creep, and 300 more steps found nothing in 2 s)."""
-    from workbench.bifurcation.cycles import _state_scale
-    from workbench.model.vectorfield import dive_plane_field
-    from workbench.numerics.continuation import ContinuationSettings, continue_cycle, continue_from_hopf
-
-    field_ = dive_plane_field(design, T_C=T, drag=drag)
-    limit = np.radians(max_amplitude_deg)
-    scale = _state_scale(design, hopf[1], field_.n)
-    others = tuple(float(h) for h in others if abs(h - hopf[0]) > 1e-9)
-    run = continue_from_hopf(field_, hopf[0], hopf[1], scale=scale, p_range=design.u_ratio_range,
-                             settings=ContinuationSettings(max_steps=max_steps, ntst=ntst, ds_max=0.3),
-                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit, other_hopf=others)
-    special, orbits, end, tails = list(run.special), run.orbits, run.end, 0
-    while tails < 2 and len(orbits) >= 2 and end.startswith("no_convergence"):
-        k = max(0, len(orbits) - 6)
-        o, nxt = orbits[k], orbits[k + 1]
-        fine = max(TAIL_NTST, 2 * o.mesh.ntst)
-        tail = continue_cycle(field_, _on_mesh(o, fine), scale=scale, direction=1.0 if nxt.p >= o.p else -1.0,
-                              settings=ContinuationSettings(max_steps=max_steps, ntst=fine, ds_max=0.3),
-                              p_range=design.u_ratio_range, stop_amplitude=lambda o: o.half_swing(200)[0] > limit,
-                              other_hopf=others + (float(hopf[0]),))  # a tail may return to the branch's own start
-        tails += 1
-        if tail is None or not tail.orbits:
-            break
-        special += [sp for sp in tail.special if not any(_same_point(sp.orbit, q.orbit) for q in special)]
-        orbits, end = tail.orbits, tail.end
-    last = orbits[-1] if orbits else None
-    record = {"T_C": float(T), "hopf_u_ratio": float(hopf[0]), "end": end, "tails": tails,
-              "last_u_ratio": None if last is None else float(last.p),
-              "last_period": None if last is None else float(last.T),
-              "last_theta_deg": None if last is None else _theta_deg(last),
-              "special": len(special)}
-    return special, scale, record
-
-
-def _same_point(a, b) -> bool:
-    """Two orbits that are one special point found twice (the coarse branch and its tail)."""
-    return (abs(a.p - b.p) < SAME_FOLD and abs(a.T - b.T) < 1e-3 * a.T
-            and abs(_theta_deg(a) - _theta_deg(b)) < SAME_THETA_DEG)
-
-
-def _on_mesh(orbit, ntst: int):
-    """The orbit on a uniform mesh of ``ntst`` intervals (adapted again as it goes)."""
-    from workbench.numerics.collocation import Mesh, Orbit, evaluate
-
-    if ntst == orbit.mesh.ntst:
-        return orbit
-    mesh = Mesh.uniform(ntst, orbit.mesh.ncol)
-    return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
-
-
-def _branch_folds(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
-                  ntst: int = 16, kinds=("LPC",), others=()) -> list:
-    """(orbit, scale) of every fold (and PD point, with ``kinds``: (orbit, scale, kind))
-    on the cycle branch from the Hopf point ``hopf`` at T_C' = T (:func:`_scan_branch`)."""
-    special, scale, _ = _scan_branch(design, T, hopf, drag, max_amplitude_deg, max_steps, ntst, others)
-    if kinds == ("LPC",):
-        return [(s.orbit, scale) for s in special if s.kind == "LPC"]
-    return [(s.orbit, scale, s.kind) for s in special if s.kind in kinds]
-
-
-def _theta_deg(orbit) -> float:
-    return float(np.degrees(orbit.half_swing(200)[0]))
-
-
 def _curve(label, runs, start, drag, field2, scale, kind: str = "LPC") -> LPCCurve:
     """One curve from the two runs (each starting at the same fold)."""
     back, fwd = runs
@@ -355,18 +269,6 @@ def _start_task(item) -> list:
     return []
 
 
-def _scan_task(item) -> tuple:
-    """One scanned Hopf point: ([(T_C', orbit, scale, start)] of its branch's folds, PD
-    and NS points, [the branch's record])."""
-    _, design, (T, hopf, others), drag, max_amplitude_deg, _ = item
-    special, sc, record = _scan_branch(design, T, hopf, drag, max_amplitude_deg, others=others)
-    starts = [(T, s.orbit if s.kind == "LPC" else _refined(s.orbit), sc,
-               {"kind": "scan", "u_ratio": float(s.orbit.p), "T_C": float(T), "fold_u_ratio": float(s.orbit.p),
-                "fold_T_C": float(T), "curve": s.kind})
-              for s in special if s.kind in ("LPC", "PD", "NS")]
-    return starts, [record]
-
-
 def _gh_task(item) -> list:
     """The starting fold beside one GH point and its curve's two directions, in one task
     (the longest of the atlas's, so they run first, beside the scans):
@@ -388,16 +290,6 @@ def _atlas_task(item) -> tuple:
 #: those levels near the point; on designs/codim2-hh-suboff.toml the one at -2 % does).
 HH_LEVEL = 0.02
 HH_REACH = 0.3
-
-
-#: Mesh intervals of a period-doubling curve: its cycles are strongly unstable along much
-#: of it (multipliers to 1e5), where 16 intervals lose Newton's convergence.
-PD_NTST = 32
-
-
-def _refined(orbit):
-    """The orbit on a uniform mesh of PD_NTST intervals (adapted again as the curve goes)."""
-    return _on_mesh(orbit, PD_NTST)
 
 
 def _continue_task(item):

@@ -1,0 +1,159 @@
+"""The atlas's scan (issue 24): the cycle branches of every Hopf point at a set of T_C'
+levels, on a coarse mesh, and the folds, period doublings and Neimark-Sacker points on
+them that start the atlas's curves (:mod:`workbench.bifurcation.atlas`).
+
+A branch runs on 16 mesh intervals; where Newton's method fails, its tail is followed
+again on :data:`TAIL_NTST`.  A fold found there starts a curve only if it is still a
+fold on twice the mesh (:func:`_fold_confirmed`): on ``suboff-slow`` the cycles of the
+slow depth mode (periods 2600 s) show folds on 16 intervals that are gone on 32, 64 and
+128 (the same branches followed on those meshes from their Hopf points have none), and
+each had started a curve of spurious folds with a spurious cusp.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Two folds closer than this (U/U0, and T_C'/10) and ``SAME_THETA_DEG`` in pitch
+#: amplitude lie on one curve.
+SAME_FOLD = 2e-3
+SAME_THETA_DEG = 2.0
+
+
+def _hopf_points(design, T: float) -> list:
+    """(U/U0, omega) of every Hopf crossing at T_C' = T."""
+    from workbench.linear.crossings import find_crossings
+
+    return [(c.u_ratio, c.omega) for c in find_crossings(design, T).crossings if c.kind == "hopf" and c.omega > 0]
+
+
+#: Mesh intervals of a scanned branch's tail where Newton's method failed on the coarse
+#: mesh: the long-period cycles of the slow depth mode need them (on ``suboff-slow`` at
+#: T_C' 3.9 the branch from U/U0 1.005 stops at 31 deg on 16 intervals and reaches the
+#: amplitude limit on 64).
+TAIL_NTST = 64
+
+
+def _scan_branch(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
+                 ntst: int = 16, others=()) -> tuple:
+    """The special points (LPC, PD, NS) of the cycle branch from the Hopf point ``hopf``
+    = (U/U0, omega) at T_C' = T, its state scale and a record of how it ended.
+
+    The branch runs on a coarse mesh (each point is corrected on its defining system
+    later).  It ends where it returns to the equilibrium at one of the level's
+    ``others`` Hopf points (U/U0): a bridge, whose shrinking cycles are no folds.  Where
+    Newton's method failed, its tail is followed again from six orbits before the
+    failure on :data:`TAIL_NTST` intervals (up to twice).  A branch that runs out of
+    steps is not followed further (the record says so: on the baseline the two at
+    T_C' 30 creep, and 300 more steps found nothing in 2 s)."""
+    from workbench.bifurcation.cycles import _state_scale
+    from workbench.model.vectorfield import dive_plane_field
+    from workbench.numerics.continuation import ContinuationSettings, continue_cycle, continue_from_hopf
+
+    field_ = dive_plane_field(design, T_C=T, drag=drag)
+    limit = np.radians(max_amplitude_deg)
+    scale = _state_scale(design, hopf[1], field_.n)
+    others = tuple(float(h) for h in others if abs(h - hopf[0]) > 1e-9)
+    run = continue_from_hopf(field_, hopf[0], hopf[1], scale=scale, p_range=design.u_ratio_range,
+                             settings=ContinuationSettings(max_steps=max_steps, ntst=ntst, ds_max=0.3),
+                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit, other_hopf=others)
+    special, orbits, end, tails = list(run.special), run.orbits, run.end, 0
+    while tails < 2 and len(orbits) >= 2 and end.startswith("no_convergence"):
+        k = max(0, len(orbits) - 6)
+        o, nxt = orbits[k], orbits[k + 1]
+        fine = max(TAIL_NTST, 2 * o.mesh.ntst)
+        tail = continue_cycle(field_, _on_mesh(o, fine), scale=scale, direction=1.0 if nxt.p >= o.p else -1.0,
+                              settings=ContinuationSettings(max_steps=max_steps, ntst=fine, ds_max=0.3),
+                              p_range=design.u_ratio_range, stop_amplitude=lambda o: o.half_swing(200)[0] > limit,
+                              other_hopf=others + (float(hopf[0]),))  # a tail may return to the branch's own start
+        tails += 1
+        if tail is None or not tail.orbits:
+            break
+        special += [sp for sp in tail.special if not any(_same_point(sp.orbit, q.orbit) for q in special)]
+        orbits, end = tail.orbits, tail.end
+    last = orbits[-1] if orbits else None
+    record = {"T_C": float(T), "hopf_u_ratio": float(hopf[0]), "end": end, "tails": tails,
+              "last_u_ratio": None if last is None else float(last.p),
+              "last_period": None if last is None else float(last.T),
+              "last_theta_deg": None if last is None else _theta_deg(last),
+              "special": len(special)}
+    return special, scale, record
+
+
+def _same_point(a, b) -> bool:
+    """Two orbits that are one special point found twice (the coarse branch and its tail)."""
+    return (abs(a.p - b.p) < SAME_FOLD and abs(a.T - b.T) < 1e-3 * a.T
+            and abs(_theta_deg(a) - _theta_deg(b)) < SAME_THETA_DEG)
+
+
+def _on_mesh(orbit, ntst: int):
+    """The orbit on a uniform mesh of ``ntst`` intervals (adapted again as it goes)."""
+    from workbench.numerics.collocation import Mesh, Orbit, evaluate
+
+    if ntst == orbit.mesh.ntst:
+        return orbit
+    mesh = Mesh.uniform(ntst, orbit.mesh.ncol)
+    return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
+
+
+def _branch_folds(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
+                  ntst: int = 16, kinds=("LPC",), others=()) -> list:
+    """(orbit, scale) of every fold (and PD point, with ``kinds``: (orbit, scale, kind))
+    on the cycle branch from the Hopf point ``hopf`` at T_C' = T (:func:`_scan_branch`)."""
+    special, scale, _ = _scan_branch(design, T, hopf, drag, max_amplitude_deg, max_steps, ntst, others)
+    if kinds == ("LPC",):
+        return [(s.orbit, scale) for s in special if s.kind == "LPC"]
+    return [(s.orbit, scale, s.kind) for s in special if s.kind in kinds]
+
+
+def _theta_deg(orbit) -> float:
+    return float(np.degrees(orbit.half_swing(200)[0]))
+
+
+#: Mesh intervals of a period-doubling curve: its cycles are strongly unstable along much
+#: of it (multipliers to 1e5), where 16 intervals lose Newton's convergence.
+PD_NTST = 32
+
+
+def _refined(orbit):
+    """The orbit on a uniform mesh of PD_NTST intervals (adapted again as the curve goes)."""
+    return _on_mesh(orbit, PD_NTST)
+
+
+#: A scanned fold is confirmed where the fold on twice its mesh lies within this of it
+#: (U/U0); on the shipped designs genuine ones agree to 1e-6, and the slow design's
+#: mesh artefacts have no fold there at all.
+FINER_MESH_AGREEMENT = 1e-4
+
+
+def _fold_confirmed(design, T: float, orbit, scale, drag: bool) -> bool:
+    """Whether the fold ``orbit`` (of the scan, at T_C' = T) is a fold on twice its mesh
+    too: corrected there on the fold system (from the orbit interpolated onto a uniform
+    mesh), within :data:`FINER_MESH_AGREEMENT` in U/U0."""
+    from workbench.model.vectorfield import two_parameter_field
+    from workbench.numerics.fold_continuation import fold_at
+
+    got = fold_at(two_parameter_field(design, drag=drag), _on_mesh(orbit, 2 * orbit.mesh.ntst), T, T, scale=scale)
+    return got is not None and abs(got.orbit.p - orbit.p) < FINER_MESH_AGREEMENT
+
+
+def _scan_task(item) -> tuple:
+    """One scanned Hopf point: ([(T_C', orbit, scale, start)] of its branch's folds, PD
+    and NS points, [the branch's record]).  A fold that is none on twice the mesh
+    (:func:`_fold_confirmed`) starts nothing; the record lists it under
+    ``refused_folds``."""
+    _, design, (T, hopf, others), drag, max_amplitude_deg, _ = item
+    special, sc, record = _scan_branch(design, T, hopf, drag, max_amplitude_deg, others=others)
+    starts, refused = [], []
+    for s in special:
+        if s.kind not in ("LPC", "PD", "NS"):
+            continue
+        if s.kind == "LPC" and not _fold_confirmed(design, T, s.orbit, sc, drag):
+            refused.append({"u_ratio": float(s.orbit.p), "period": float(s.orbit.T),
+                            "theta_deg": _theta_deg(s.orbit), "mesh_ntst": int(s.orbit.mesh.ntst)})
+            continue
+        starts.append((T, s.orbit if s.kind == "LPC" else _refined(s.orbit), sc,
+                       {"kind": "scan", "u_ratio": float(s.orbit.p), "T_C": float(T),
+                        "fold_u_ratio": float(s.orbit.p), "fold_T_C": float(T), "curve": s.kind}))
+    record["refused_folds"] = refused
+    return starts, [record]
