@@ -502,3 +502,25 @@ def test_lagrange_basis_is_exact_for_polynomials_of_its_degree(ncol):
     assert np.max(np.abs(L @ p(nodes) - p(z))) < 1e-12
     assert np.max(np.abs(dL @ p(nodes) - p.deriv()(z))) < 1e-10
     assert np.allclose(L[50:], np.eye(ncol + 1), atol=0)
+
+
+def test_the_fold_pair_at_one_is_no_neimark_sacker_point():
+    """suboff-slow (with drag): the branch from the Hopf point at U/U0 0.982 turns at two
+    folds at 0.61097.  Between them the trivial multiplier and the fold's own came out as
+    a pair 1.000002 +- 4e-6 i, and the one not taken for the trivial one crossing the
+    circle was reported as a Neimark-Sacker point at 0.61122.  The cluster at 1 is now
+    left out of the NS and PD test (as on the fold curves); a genuine pair still counts."""
+    from workbench.bifurcation.cycles import cycle_branches
+    from workbench.model.design import load_design
+    from workbench.numerics.continuation import _crossing_kind
+
+    cb = cycle_branches(load_design("designs/suboff-slow.toml"))
+    b = min(cb.branches, key=lambda x: abs(x.hopf_u_ratio - 0.982))
+    assert [k for k, _ in b.special] == ["LPC", "LPC"]
+    before = np.array([0.999992, 1.000006, 0.519456, 0.005556], dtype=complex)
+    after = np.array([1.000002 + 4e-6j, 1.000002 - 4e-6j, 0.538491, 0.005481])
+    assert _crossing_kind(before[1:], after[1:]) is None
+    ns_in = np.array([1.0, 0.98 * np.exp(0.5j), 0.98 * np.exp(-0.5j), 0.1])
+    ns_out = np.array([1.0, 1.02 * np.exp(0.5j), 1.02 * np.exp(-0.5j), 0.1])
+    assert _crossing_kind(ns_in[1:], ns_out[1:]) == "NS"
+    assert _crossing_kind(np.array([-0.97, 0.5]), np.array([-1.03, 0.5])) == "PD"

@@ -24,7 +24,9 @@ The method of AUTO-07p (Doedel et al.) and MatCont, on a :class:`~workbench.vect
 - Along the branch: folds of cycles (LPC: the tangent's dp changes sign; located by a
   secant search on the step length, so its parameter value is exact to the corrector's
   tolerance), period doubling (PD: a real multiplier through -1) and Neimark-Sacker
-  (NS: a complex pair through the unit circle), located by interpolation.
+  (NS: a complex pair through the unit circle, at least 0.05 rad off the real axis),
+  located by interpolation; multipliers within 1e-2 of 1 (the trivial one, a fold's,
+  the slow depth mode's) are left out of those two tests.
 - A branch ends at a given amplitude, at the window edge, where its amplitude returns to
   zero at another Hopf point (a bridge), where its period passes a limit (a homoclinic
   approach where the parameter stood still meanwhile: ``continuation.period_growth_end``),

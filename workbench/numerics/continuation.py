@@ -10,6 +10,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from workbench.numerics.collocation import Mesh, Orbit, _adapted, _System, floquet
+from workbench.numerics.fold_multipliers import MIN_NS_ANGLE, _off_cluster
 
 __all__ = ["ContinuationSettings", "SpecialPoint", "BranchRun", "continue_from_hopf", "continue_cycle", "orbit_at"]
 
@@ -344,15 +345,21 @@ def _crossing_kind(before: np.ndarray, after: np.ndarray) -> str | None:
     Only the number of multipliers outside the circle is compared (huge multipliers of
     strongly unstable modes flicker between real and complex in floating point, which
     is no bifurcation); the one that crossed is the one nearest the circle.  A real
-    positive one crossing is a fold or a branch point, which the tangent detects.
+    positive one crossing is a fold or a branch point, which the tangent detects.  The
+    cluster at 1 (:data:`~.fold_multipliers.CLUSTER_AT_ONE`) is left out: at a fold the
+    trivial multiplier and the fold's own come out as a pair 1 +- 4e-6 i, and the one not
+    taken for the trivial one flickers across the circle (on ``suboff-slow``'s branch
+    from U/U0 0.982 that made an "NS" point beside each fold); an NS pair must turn at
+    least :data:`~.fold_multipliers.MIN_NS_ANGLE` from the real axis.
     """
-    if int(np.sum(np.abs(before) > 1.0)) == int(np.sum(np.abs(after) > 1.0)):
+    before, after = _off_cluster(before), _off_cluster(after)
+    if len(after) == 0 or int(np.sum(np.abs(before) > 1.0)) == int(np.sum(np.abs(after) > 1.0)):
         return None
     m = after[np.argmin(np.abs(np.abs(after) - 1.0))]
     if abs(abs(m) - 1.0) > 0.3:
         return None
     if abs(m.imag) > 1e-6 * abs(m):
-        return "NS"
+        return "NS" if MIN_NS_ANGLE < abs(np.angle(m)) < np.pi - MIN_NS_ANGLE else None
     return "PD" if m.real < 0 else None
 
 
