@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from workbench.numerics.collocation import Mesh, Orbit, _adapted, _System, floquet
-from workbench.numerics.fold_multipliers import MIN_NS_ANGLE, _off_cluster
+from workbench.numerics.fold_multipliers import _circle_crossing
 
 __all__ = ["ContinuationSettings", "SpecialPoint", "BranchRun", "continue_from_hopf", "continue_cycle", "orbit_at"]
 
@@ -352,15 +352,7 @@ def _crossing_kind(before: np.ndarray, after: np.ndarray) -> str | None:
     from U/U0 0.982 that made an "NS" point beside each fold); an NS pair must turn at
     least :data:`~.fold_multipliers.MIN_NS_ANGLE` from the real axis.
     """
-    before, after = _off_cluster(before), _off_cluster(after)
-    if len(after) == 0 or int(np.sum(np.abs(before) > 1.0)) == int(np.sum(np.abs(after) > 1.0)):
-        return None
-    m = after[np.argmin(np.abs(np.abs(after) - 1.0))]
-    if abs(abs(m) - 1.0) > 0.3:
-        return None
-    if abs(m.imag) > 1e-6 * abs(m):
-        return "NS" if MIN_NS_ANGLE < abs(np.angle(m)) < np.pi - MIN_NS_ANGLE else None
-    return "PD" if m.real < 0 else None
+    return _circle_crossing(before, after)
 
 
 def _lu(J):

@@ -29,17 +29,28 @@ def _off_cluster(mu) -> np.ndarray:
     return mu[np.abs(mu - 1.0) >= CLUSTER_AT_ONE]
 
 
-def _fold_kind(before: np.ndarray, after: np.ndarray) -> str | None:
-    """LPPD or LPNS if a multiplier away from the cluster at 1 crossed the unit circle."""
+def _circle_crossing(before: np.ndarray, after: np.ndarray) -> str | None:
+    """"PD" or "NS" if a multiplier away from the cluster at 1 crossed the unit circle
+    between two cycles: only the number outside the circle is compared (huge multipliers
+    of strongly unstable modes flicker between real and complex in floating point, which
+    is no bifurcation), and the one that crossed is the one nearest the circle: real and
+    negative a period doubling, a pair at least MIN_NS_ANGLE off the real axis a
+    Neimark-Sacker point."""
     a, b = _off_cluster(before), _off_cluster(after)
     if len(b) == 0 or int(np.sum(np.abs(a) > 1.0)) == int(np.sum(np.abs(b) > 1.0)):
         return None
     m = b[np.argmin(np.abs(np.abs(b) - 1.0))]
     if abs(abs(m) - 1.0) > 0.3:
         return None
-    if abs(np.angle(m)) > MIN_NS_ANGLE and abs(m.imag) > 1e-6 * abs(m):
-        return "LPNS" if abs(np.angle(m)) < np.pi - MIN_NS_ANGLE else None
-    return "LPPD" if m.real < 0 else None
+    if abs(m.imag) > 1e-6 * abs(m):
+        return "NS" if MIN_NS_ANGLE < abs(np.angle(m)) < np.pi - MIN_NS_ANGLE else None
+    return "PD" if m.real < 0 else None
+
+
+def _fold_kind(before: np.ndarray, after: np.ndarray) -> str | None:
+    """LPPD or LPNS if a multiplier away from the cluster at 1 crossed the unit circle
+    between two folds (:func:`_circle_crossing`)."""
+    return {"PD": "LPPD", "NS": "LPNS"}.get(_circle_crossing(before, after))
 
 
 #: A third multiplier this close to 1 (|m - 1|) on both sides of a step is not taken for
