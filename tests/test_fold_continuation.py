@@ -691,3 +691,18 @@ def test_a_scanned_fold_that_is_no_fold_on_twice_the_mesh_starts_no_curve():
     kept, (rec2,) = _scan_task(("scan", d, (T, min(hopf, key=lambda h: abs(h[0] - 0.98204)), others), False, 60.0,
                                 None))
     assert rec2["refused_folds"] == [] and [round(st[1].p, 4) for st in kept] == [0.6377, 0.6377]
+
+
+def test_the_report_does_not_call_an_unnamed_shrinking_end_a_gh_point():
+    """The report's map page gives each curve's ends in a few words: a GH end that names
+    the map's point is a "GH point"; one where the map has none (suboff-slow's LPC1) is
+    not, and drag's small-amplitude end is "small cycles"."""
+    from workbench.presentation.report.front import _end_word
+
+    assert _end_word("GH: the cycle shrinks to the equilibrium at the generalized Hopf point U/U0 0.860991, "
+                     "T_C' 5.656687") == "GH point"
+    assert _end_word("GH: the cycle shrinks to the equilibrium (a generalized Hopf point); the map, whose points "
+                     "are those of level flight's equilibrium, has no GH point within 0.01 of the end (U/U0 "
+                     "0.638456, T_C' 3.617751)") == "cycle shrinks, no point of the map"
+    assert _end_word("small_amplitude: followed no further") == "small cycles"
+    assert _end_word("window_edge") == "window edge"

@@ -188,7 +188,10 @@ def _sources_lines(data: ReportData) -> list[str]:
 
 
 def _end_word(end: str) -> str:
-    """A fold curve's end in a few words ("GH point", "window edge", ...)."""
+    """A fold curve's end in a few words ("GH point", "window edge", ...); an end where
+    the cycle shrinks but the map has no codimension-2 point there is not called one."""
+    if end.split(":")[0] in ("GH", "HH", "ZH") and "has no" in end:
+        return "cycle shrinks, no point of the map"
     words = {"GH": "GH point", "small_amplitude": "small cycles", "window_edge": "window edge",
              "amplitude_limit": "60 deg", "period_growth": "period growth", "max_steps": "step limit",
              "no_convergence": "no convergence"}
@@ -227,7 +230,9 @@ def _map_page(data: ReportData, number: int) -> Figure:
     for p in bmaps[0].codim2:
         notes.append(p.text())
     if atlas is not None:  # report --folds: each curve's extent, ends and codim-2 points of cycles
-        notes += [f"{c.label} (fold of cycles, no drag): U/U0 {c.u_ratio.min():.3f}-{c.u_ratio.max():.3f}, "
+        what = {"LPC": "fold of cycles", "PD": "period doubling", "NS": "torus"}
+        notes += [f"{c.label} ({what.get(c.kind, c.kind)}, {'with' if atlas.drag else 'no'} drag): "
+                  f"U/U0 {c.u_ratio.min():.3f}-{c.u_ratio.max():.3f}, "
                   f"T_C' {c.T_C.min():.2f}-{c.T_C.max():.2f}, ends: {_end_word(c.ends[0])} / {_end_word(c.ends[1])}"
                   + "".join(f"; {k} at ({u:.4f}, {t:.3f})" for k, u, t, _ in c.special if not k.startswith("turn"))
                   for c in atlas.all_curves]
