@@ -468,9 +468,10 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
         if len(runs[0].points) + len(runs[1].points) < 3:
             continue
         for r in runs:
-            _name_gh_end(r, bmap.codim2)
-            if drag and not is_pd:
+            if drag and not is_pd:  # the map's GH points are the smooth model's: not drag's
                 _drag_small_end(r, design)
+            else:
+                _name_gh_end(r, bmap.codim2)
         if is_pd:
             label = f"{kind}{sum(c.kind == kind for c in pd_curves) + 1}"
             pd_curves.append(_curve(label, runs, start, drag, field2, sc, kind=kind))

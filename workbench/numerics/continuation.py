@@ -339,20 +339,8 @@ def _returning(p: float, amp: float, amp0: float, p_hopf: float | None, other_ho
     return None
 
 
-def _crossing_kind(before: np.ndarray, after: np.ndarray) -> str | None:
-    """PD or NS if a non-trivial multiplier crossed the unit circle between two orbits.
-
-    Only the number of multipliers outside the circle is compared (huge multipliers of
-    strongly unstable modes flicker between real and complex in floating point, which
-    is no bifurcation); the one that crossed is the one nearest the circle.  A real
-    positive one crossing is a fold or a branch point, which the tangent detects.  The
-    cluster at 1 (:data:`~.fold_multipliers.CLUSTER_AT_ONE`) is left out: at a fold the
-    trivial multiplier and the fold's own come out as a pair 1 +- 4e-6 i, and the one not
-    taken for the trivial one flickers across the circle (on ``suboff-slow``'s branch
-    from U/U0 0.982 that made an "NS" point beside each fold); an NS pair must turn at
-    least :data:`~.fold_multipliers.MIN_NS_ANGLE` from the real axis.
-    """
-    return _circle_crossing(before, after)
+#: PD or NS between two orbits of a branch: the fold curves' test (the cluster at 1 left out).
+_crossing_kind = _circle_crossing
 
 
 def _lu(J):

@@ -35,7 +35,11 @@ def _circle_crossing(before: np.ndarray, after: np.ndarray) -> str | None:
     of strongly unstable modes flicker between real and complex in floating point, which
     is no bifurcation), and the one that crossed is the one nearest the circle: real and
     negative a period doubling, a pair at least MIN_NS_ANGLE off the real axis a
-    Neimark-Sacker point."""
+    Neimark-Sacker point.  Cycle branches and fold curves both use it: at a fold the
+    trivial multiplier and the fold's own come out as a pair 1 +- 4e-6 i, whose member
+    not taken for the trivial one flickers across the circle (on ``suboff-slow``'s branch
+    from U/U0 0.982 it made an "NS" point between the two folds before the cluster was
+    left out of the branches' test too)."""
     a, b = _off_cluster(before), _off_cluster(after)
     if len(b) == 0 or int(np.sum(np.abs(a) > 1.0)) == int(np.sum(np.abs(b) > 1.0)):
         return None
