@@ -87,6 +87,73 @@ def test_zh_coefficients_of_a_rotated_normal_form_kuznetsov_8_7():
     assert unf.generic and unf.case == "s = -1"
 
 
+def _pitchfork_hopf_system(a, e, gamma, c, kappa, omega):
+    """x' = mu1 x + a x^3 + e |z|^2,  z' = (i omega + mu2 + gamma x + c x^2) z + kappa x y,
+    y' = -y + x Re z (z = u + i v): a zero-Hopf point on a curve of pitchforks (x = 0 stays
+    an equilibrium, no x^2 term), with a stable mode y that the pair drives and feeds
+    back.  Returned at mu = 0 (on jets) and at any mu (on floats)."""
+
+    def g(x, mu1=0.0, mu2=0.0):
+        xi, u, v, y = x
+        grow = mu2 + gamma * xi + c * xi * xi
+        return [mu1 * xi + a * xi * xi * xi + e * (u * u + v * v),
+                grow * u - omega * v + kappa * xi * y,
+                omega * u + grow * v,
+                -y + xi * u]
+
+    return g
+
+
+def test_zh_on_a_pitchfork_cubic_coefficients_of_a_rotated_normal_form():
+    """With q1 = (1, -i)/sqrt 2 in (u, v): g300 = 6 a, g011 = 2 e, g110 = gamma and, the
+    pair driving y = x u / (1 + i omega) on the centre manifold, g210 = 2 c + kappa / (1 +
+    i omega) (the h110 term).  Exact by construction."""
+    a, e, gamma, c, kappa, omega = -0.7, 0.4, 0.25, -0.9, 1.3, 1.6
+    g = _pitchfork_hopf_system(a, e, gamma, c, kappa, omega)
+    f = _rotated(g, _rotation(4, 5))
+    unf = zh_coefficients(f, _jacobian(f, 4), omega)
+    co = unf.coefficients
+    sign = np.sign(co["g110"]) * np.sign(gamma)  # q0 = -e_x flips g110 alone
+    assert not unf.generic and co["g200"] == 0.0 and "secondary equilibria" in unf.note
+    assert co["g300"] == pytest.approx(6 * a, rel=1e-9)
+    assert co["g011"] * sign == pytest.approx(2 * e, rel=1e-9)
+    assert co["g110"] * sign == pytest.approx(gamma, rel=1e-9)
+    g210 = 2 * c + kappa / (1 + 1j * omega)
+    assert co["g210"] == pytest.approx(g210.real, rel=1e-9)
+    assert co["g210_imag"] == pytest.approx(g210.imag, rel=1e-9)
+    assert co["secondary_hopf_slope"] == pytest.approx(3 * g210.real / (6 * a), rel=1e-9)
+    json.dumps(unf.to_dict(), allow_nan=False)
+
+
+def test_zh_on_a_pitchfork_predicts_the_secondary_equilibria_hopf_condition():
+    """The prediction itself, against eigenvalues: at the secondary equilibrium x^2 =
+    -mu1 / a (mu1 > 0, a < 0) of the system above, the pair's real part is mu2 + Re g110 x
+    + Re g210 x^2 / 2 to O(x^3): the remainder over x^3 stays bounded as x -> 0 (computed
+    from the eigenvalues of the Jacobian there, not from the formula)."""
+    a, e, gamma, c, kappa, omega = -0.7, 0.4, 0.25, -0.9, 1.3, 1.6
+    g = _pitchfork_hopf_system(a, e, gamma, c, kappa, omega)
+    f = _rotated(g, _rotation(4, 5))
+    co = zh_coefficients(f, _jacobian(f, 4), omega).coefficients
+    sign = np.sign(co["g110"]) * np.sign(gamma)
+    mu2 = 0.0
+    rest = []
+    for xs in (0.1, 0.03, 0.01, 0.003):
+        mu1 = -a * xs * xs
+        at = g([xs, 0.0, 0.0, 0.0], mu1, mu2)  # zero: the secondary equilibrium
+
+        def shifted(x, xs=xs, mu1=mu1, at=at):
+            return [gi - g0 for gi, g0 in zip(g([x[0] + xs] + list(x[1:]), mu1, mu2), at, strict=True)]
+
+        J = _jacobian(shifted, 4)
+        lam = np.linalg.eigvals(J)
+        re = lam[np.argmin(np.abs(lam.imag - omega))].real
+        predicted = mu2 + co["g110"] * sign * xs + 0.5 * co["g210"] * xs * xs
+        rest.append(abs(re - predicted) / xs**3)
+    # the remainder's x^3 coefficient is about 0.02; without the h110 term the error would
+    # be kappa x^2 / (2 (1 + omega^2)), 60 x^3 at x = 0.003
+    assert max(rest) < 0.1
+
+
 def test_hh_coefficients_of_a_rotated_normal_form_with_a_centre_manifold_term():
     """z_k' = i w_k z_k + z_k (c_k1 |z1|^2 + c_k2 |z2|^2), and z1 also driven by a
     stable mode s' = -lam s + |z1|^2 through k z1 s: on the centre manifold s = |z1|^2 /

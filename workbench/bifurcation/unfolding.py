@@ -100,7 +100,7 @@ class Unfolding:
 
     def to_dict(self) -> dict:
         out = {"kind": self.kind, "generic": self.generic, "case": self.case, "note": self.note,
-               "coefficients": {k: float(v) for k, v in self.coefficients.items()}}
+               "coefficients": {k: float(v) if np.isfinite(v) else None for k, v in self.coefficients.items()}}
         if self.torus_directions:
             out["torus_directions"] = [[float(a), float(b)] for a, b in self.torus_directions]
         return out
@@ -199,8 +199,10 @@ def zh_coefficients(f, J, omega: float) -> Unfolding:
     Returns
     -------
     Unfolding
-        ``coefficients`` {"g200", "g011", "g110", "g110_imag"}; ``case`` "s = +1" or
-        "s = -1" (Kuznetsov's s = sign(g200 g011)) where generic.
+        ``coefficients`` {"g200", "g011", "g110", "g110_imag"} (1/s per unit of the
+        states along the unit vectors); where g200 is a structural zero also
+        {"g300", "g210", "g210_imag", "secondary_hopf_slope"} (:func:`_pitchfork_hopf`);
+        ``case`` "s = +1" or "s = -1" (Kuznetsov's s = sign(g200 g011)) where generic.
     """
     A = np.asarray(J, dtype=float)
     q0 = np.real(_eigvec(A, 0.0))
@@ -213,12 +215,52 @@ def zh_coefficients(f, J, omega: float) -> Unfolding:
     g110 = complex(np.vdot(p1, M(q0, q1)))
     size = _scale(M, [q0, q1]) * max(np.linalg.norm(p0), np.linalg.norm(p1))
     zero = abs(g200) <= STRUCTURAL_ZERO * size
-    note = ("g200 = 0: B(q0, q0) vanishes (the zero eigenvalue is a pitchfork's, not a fold's), so the "
-            "generic zero-Hopf unfolding does not apply" if zero else "")
-    return Unfolding(kind="ZH", coefficients={"g200": 0.0 if zero else g200, "g011": g011, "g110": g110.real,
-                                              "g110_imag": g110.imag},
+    coeff = {"g200": 0.0 if zero else g200, "g011": g011, "g110": g110.real, "g110_imag": g110.imag}
+    note = ""
+    if zero:
+        coeff.update(_pitchfork_hopf(A, M, omega, q0, q1, p0, p1, g110))
+        note = ("g200 = 0: B(q0, q0) vanishes (the zero eigenvalue is a pitchfork's, not a fold's), so the "
+                "generic zero-Hopf unfolding does not apply; the pitchfork's secondary equilibria "
+                "w0^2 = -6 mu1 / g300 have a Hopf curve mu2 = -Re g110 w0 - Re g210 w0^2 / 2")
+    return Unfolding(kind="ZH", coefficients=coeff,
                      generic=not zero, case="" if zero or g011 == 0 else ("s = +1" if g200 * g011 > 0 else "s = -1"),
                      note=note)
+
+
+def _pitchfork_hopf(A, M, omega: float, q0, q1, p0, p1, g110: complex) -> dict:
+    """The cubic coefficients of a zero-Hopf point on a curve of pitchforks (g200 = 0).
+
+    On the pitchfork's secondary equilibria x = w0 q0 + O(w0^3) (the quadratic part of
+    the centre manifold along q0 solves A h200 = -B(q0, q0) = 0, so h200 = 0)
+    the real eigenvalue mu1 and the critical pair's real part mu2 of the level
+    equilibrium at the same parameters obey
+
+        mu1 = -g300 w0^2 / 6,   Re lambda = mu2 + Re g110 w0 + Re g210 w0^2 / 2 + O(w0^3),
+
+    with g300 = <p0, C(q0, q0, q0)> (the pitchfork's cubic coefficient) and
+    g210 = <p1, C(q0, q0, q1) + 2 B(q0, h110)>, (i omega - A) h110 = B(q0, q1) - g110 q1,
+    <p1, h110> = 0 (second-order perturbation of the pair by the equilibrium's shift:
+    Kuznetsov's g210 with h200 = 0).  The secondary equilibria's Hopf curve, Re lambda =
+    0, leaves the point tangent to the pitchfork line and, once Re g210 w0^2 outweighs
+    Re g110 w0 (|w0| >> |2 g110 / g210|), runs along mu2 / mu1 = 3 Re g210 / g300.
+
+    Returns
+    -------
+    dict
+        "g300" (real), "g210" and "g210_imag", and "secondary_hopf_slope" = 3 Re g210 /
+        g300 (d mu2 / d mu1 along the curve, dimensionless).
+    """
+    n = A.shape[0]
+    border = np.zeros((n + 1, n + 1), dtype=complex)
+    border[:n, :n] = 1j * omega * np.eye(n) - A
+    border[:n, n] = q1
+    border[n, :n] = np.conj(p1)
+    rhs = np.concatenate([M(q0, q1) - g110 * q1, [0.0]])
+    h110 = np.linalg.solve(border, rhs)[:n]
+    g300 = float(np.real(np.vdot(p0, M(q0, q0, q0))))
+    g210 = complex(np.vdot(p1, M(q0, q0, q1) + 2 * M(q0, h110)))
+    return {"g300": g300, "g210": g210.real, "g210_imag": g210.imag,
+            "secondary_hopf_slope": 3 * g210.real / g300 if g300 else float("nan")}
 
 
 def hh_coefficients(f, J, omega1: float, omega2: float) -> Unfolding:
