@@ -208,6 +208,24 @@ def _robust():
             for name in ("suboff-baseline", "suboff-lqr")}
 
 
+def _secondary(zh) -> dict:
+    """suboff-slow's ZH point: its cubic coefficients and the secondary equilibria's Hopf curves."""
+    import workbench as wb
+    from workbench.bifurcation.secondary import secondary_hopf_curves
+
+    d = wb.load_design(ROOT / "designs" / "suboff-slow.toml")
+    c = zh.unfolding.coefficients
+    hs = secondary_hopf_curves(d, [zh], (tuple(d.u_ratio_range), tuple(d.T_C_range)))
+    gh = [(h.label, sp) for h in hs for sp in h.special]
+    z = np.concatenate([np.abs(h.z) for h in hs])
+    return {"slow_zh_cubic": f"g300 = {c['g300']:.3e}, Re g210 = {c['g210']:.3e}",
+            "slow_zh_slope": f"{c['secondary_hopf_slope']:.2g}",
+            "slow_hs_du": f"{max(np.max(np.abs(h.u_ratio - zh.u_ratio)) for h in hs):.1e}",
+            "slow_hs_z": f"{z.min():.2g} m to {z.max():.2g} m",
+            "slow_hs_gh": "; ".join(f"{lab} at ({sp['u_ratio']:.6f}, {sp['T_C']:.4f}), depth offset {sp['z']:.3g} m"
+                                    for lab, sp in gh)}
+
+
 def numbers() -> dict[str, str]:
     """Every NAME of the docs' markers and its text."""
     from workbench.numerics.statistics import wilson_interval
@@ -325,6 +343,7 @@ def numbers() -> dict[str, str]:
 
     (zh,), (hh,) = eq_points("suboff-slow.toml", ("ZH",)), eq_points("suboff-bowplanes.toml", ("HH",))
     n["slow_zh_pt"], n["bow_hh_pt"] = f"({zh.u_ratio:.4f}, {zh.T_C:.3f})", f"({hh.u_ratio:.3f}, {hh.T_C:.3f})"
+    n.update(_secondary(zh))
     others = [q for f in ("suboff-baseline.toml", "npsauv-baseline.toml", "suboff-high-zgb.toml") for q in eq_points(f)]
     n["codim2_none"] = "no BT, ZH or HH point" if not others else f"{len(others)} BT, ZH or HH points"
     cs10 = wb.find_crossings(wb.load_design(ROOT / "designs" / "suboff-baseline.toml", ["T_C=10"]))

@@ -52,6 +52,7 @@ from workbench.bifurcation.atlas_scan import (
     _scan_task,
     _theta_deg,
 )
+from workbench.bifurcation.secondary import secondary_hopf_curves
 from workbench.model.design import Design
 
 __all__ = ["LPCCurve", "FoldAtlas", "fold_atlas"]
@@ -157,6 +158,7 @@ class FoldAtlas:
     max_amplitude_deg: float
     pd_curves: tuple = ()
     scanned: tuple = ()  # one record (dict) per scanned branch: where it started and how it ended
+    secondary: tuple = ()  # SecondaryHopfCurve: the secondary equilibria's Hopf curves (smooth model)
 
     def scan_summary(self) -> str:
         """How the scanned branches ended: "18 branches at 7 levels: 8 amplitude_limit, ..."."""
@@ -177,9 +179,16 @@ class FoldAtlas:
     def all_curves(self) -> tuple:
         return tuple(self.curves) + tuple(self.pd_curves)
 
+    @property
+    def drawn(self) -> tuple:
+        """Every curve a map of the atlas draws: the curves of cycles, then the secondary
+        equilibria's Hopf curves."""
+        return self.all_curves + tuple(self.secondary)
+
     def to_dict(self) -> dict:
         return {"drag": self.drag, "scan_levels": list(self.scan_levels), "starts": self.starts,
                 "max_amplitude_deg": self.max_amplitude_deg, "curves": [c.to_dict() for c in self.all_curves],
+                "secondary_hopf": [c.to_dict() for c in self.secondary],
                 "codim2": self.codim2_dicts(), "scanned": [dict(r) for r in self.scanned],
                 "units": "u_ratio U/U0; T_C dimensionless; theta_deg deg; period s; omega rad/s"}
 
@@ -196,6 +205,10 @@ class FoldAtlas:
                 out.append({"kind": k, "u_ratio": float(u), "T_C": float(t),
                             "omega": float(2 * np.pi / c.period[i]), "boundary": c.label, "l2": None,
                             "theta_deg": float(a)})
+        for c in self.secondary:  # GH points of the secondary equilibria: "theta_deg" is the equilibrium's pitch
+            out += [{"kind": sp["kind"], "u_ratio": sp["u_ratio"], "T_C": sp["T_C"], "omega": sp["omega"],
+                     "boundary": c.label, "l2": None, "theta_deg": sp["theta_deg"], "equilibrium": "secondary",
+                     "z": sp["z"]} for sp in c.special]
         return out
 
     def text(self) -> str:
@@ -206,6 +219,7 @@ class FoldAtlas:
                  f"({'with' if self.drag else 'without'} cross-flow drag), continued in (U/U0, T_C') "
                  f"from {self.starts} starting points"]
         lines += ["  " + c.text() for c in self.all_curves]
+        lines += ["  " + c.text() for c in self.secondary]
         lines.append(f"  scan: {self.scan_summary()}")
         return "\n".join(lines)
 
@@ -222,7 +236,7 @@ class FoldAtlas:
         """The curves over the map of the design (a ResultPlot)."""
         from workbench.presentation import plots
 
-        return plots.ResultPlot.of(plots.plot_map(self.bmap, ax=ax, folds=self.all_curves))
+        return plots.ResultPlot.of(plots.plot_map(self.bmap, ax=ax, folds=self.drawn))
 
 
 def _curve(label, runs, start, drag, field2, scale, kind: str = "LPC") -> LPCCurve:
@@ -308,26 +322,33 @@ def _continue_task(item):
 _POINT_NAMES = {"GH": "generalized Hopf", "HH": "double-Hopf", "ZH": "zero-Hopf"}
 
 
-def _name_gh_end(run, points) -> None:
-    """An end where the cycle shrinks onto the equilibrium names the map's codim-2 point
-    it reached (a fold curve's GH point; a torus curve's HH or ZH point), or says that the
-    map has none there: the map's points are level flight's, and a cycle can shrink onto
-    another equilibrium (on ``suboff-slow`` LPC1 ends on the pitchfork line, 0.08 in T_C'
-    above its ZH point, where no Hopf point of level flight lies)."""
+def _name_gh_end(run, points, secondary=()) -> None:
+    """An end where the cycle shrinks onto the equilibrium names the codim-2 point it
+    reached: the map's (a fold curve's GH point; a torus curve's HH or ZH point) or, for
+    a fold curve, a GH point of a secondary equilibrium's Hopf curve (``secondary``:
+    :mod:`.secondary`; on ``suboff-slow`` LPC1 ends on Hs1's, beside the pitchfork line),
+    or says that there is none within 0.01 of the end."""
     if not (run.points and (run.end.startswith("GH") or run.end.startswith("equilibrium"))):
         return
     kinds = ("GH",) if run.end.startswith("GH") else ("HH", "ZH")
     last = run.points[-1]
     near = sorted((float(np.hypot(p.u_ratio - last.orbit.p, (p.T_C - last.p2) / 10)), i)
                   for i, p in enumerate(points) if p.kind in kinds)
-    if near and near[0][0] < 0.01:
+    off = sorted((float(np.hypot(sp["u_ratio"] - last.orbit.p, (sp["T_C"] - last.p2) / 10)), c.label, sp)
+                 for c in secondary for sp in c.special if sp["kind"] in kinds)
+    if near and near[0][0] < 0.01 and not (off and off[0][0] < near[0][0]):
         p = points[near[0][1]]
         run.end = (f"{p.kind}: the cycle shrinks to the equilibrium at the {_POINT_NAMES[p.kind]} point "
                    f"U/U0 {p.u_ratio:.6f}, T_C' {p.T_C:.6f}")
-    else:  # the kind is the continuation's guess: say that the map has no such point there
+    elif off and off[0][0] < 0.01:
+        _, label, sp = off[0]
+        run.end = (f"{sp['kind']}: the cycle shrinks to the secondary equilibrium (depth offset {sp['z']:.3g} m, "
+                   f"pitch {sp['theta_deg']:.3g} deg) at the {_POINT_NAMES[sp['kind']]} point of its Hopf curve "
+                   f"{label}, U/U0 {sp['u_ratio']:.6f}, T_C' {sp['T_C']:.6f}")
+    else:  # the kind is the continuation's guess: say that there is no such point there
         run.end += (f"; the map, whose points are those of level flight's equilibrium, has no "
                     f"{' or '.join(kinds)} point within 0.01 of the end (U/U0 {last.orbit.p:.6f}, "
-                    f"T_C' {last.p2:.6f})")
+                    f"T_C' {last.p2:.6f})" + (", nor has a secondary equilibrium's Hopf curve" if secondary else ""))
 
 
 def _drag_small_end(run, design) -> None:
@@ -414,6 +435,8 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
         bmap = bifurcation_map(design, codim2=True)
     field2 = two_parameter_field(design, drag=drag)
     window = (tuple(bmap.u_ratio_range), tuple(design.T_C_range))
+    # the secondary equilibria's Hopf curves from the ZH points (smooth model): a fold curve can end on one
+    secondary = () if drag else secondary_hopf_curves(design, [p for p in bmap.codim2 if p.kind == "ZH"], window)
     levels = _default_levels(design) if scan_levels is None else tuple(float(t) for t in scan_levels)
 
     def run_all(fn, items):  # results in the items' order, wherever they ran
@@ -471,14 +494,15 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
             if drag and not is_pd:  # the map's GH points are the smooth model's: not drag's
                 _drag_small_end(r, design)
             else:
-                _name_gh_end(r, bmap.codim2)
+                _name_gh_end(r, bmap.codim2, secondary)
         if is_pd:
             label = f"{kind}{sum(c.kind == kind for c in pd_curves) + 1}"
             pd_curves.append(_curve(label, runs, start, drag, field2, sc, kind=kind))
         else:
             curves.append(_curve(f"LPC{len(curves) + 1}", runs, start, drag, field2, sc))
     return FoldAtlas(design=design, bmap=bmap, drag=drag, curves=tuple(curves), scan_levels=levels, starts=len(starts),
-                     max_amplitude_deg=max_amplitude_deg, pd_curves=tuple(pd_curves), scanned=scanned)
+                     max_amplitude_deg=max_amplitude_deg, pd_curves=tuple(pd_curves), scanned=scanned,
+                     secondary=secondary)
 
 
 def _empty_run(run):

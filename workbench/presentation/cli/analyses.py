@@ -273,7 +273,7 @@ def _cmd_map(args, design) -> dict:
 
         with _progress() as bar, make_executor() as ex:  # the scans and the curves on every core
             atlas = fold_atlas(design, result, progress=bar, executor=ex, drag=bool(args.folds_drag))
-        folds = atlas.all_curves
+        folds = atlas.drawn
         obj["boundaries"] = obj["boundaries"] + [c.to_dict() for c in folds]
         obj["codim2"] = obj.get("codim2", []) + atlas.codim2_dicts()
         obj["atlas_scan"] = {"levels": list(atlas.scan_levels), "branches": [dict(r) for r in atlas.scanned]}

@@ -56,10 +56,11 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         Draw the legend.
     title : str, optional
         The Axes' title (default: the design's name and every parameter that differs from its defaults).
-    folds : sequence of FoldCurve or LPCCurve
+    folds : sequence of FoldCurve, LPCCurve or SecondaryHopfCurve
         Curves of folds of cycles (LPC, dotted) and of period doublings (an LPCCurve of
         kind "PD", dash-dotted) to draw, with their codimension-2 points of cycles (CPC,
-        LPPD, LPNS) marked.
+        LPPD, LPNS) marked, and the secondary equilibria's Hopf curves (thin, solid,
+        with their GH points).
     points : dict, optional
         {name: (U/U0, T_C')} to mark and label (the paper's points a-e), with
         ``points_label`` in the legend.
@@ -124,23 +125,7 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
                         label=f"stable, but {loss.disturbance_w:g} m/s heave not rejected "
                               f"({len(it)} of {int((loss.status > 0).sum())} stable cells)")
         handles.append(pt)
-    cycle_marks, keyed = {}, set()
-    for c in folds:
-        kind = getattr(c, "kind", "LPC")
-        style = CYCLE_CURVE_STYLES.get(kind, CYCLE_CURVE_STYLES["LPC"])
-        (ln,) = ax.plot(c.u_ratio, c.T_C, ls=style[0], lw=1.8, color=style[1], gid=c.label,
-                        label=None if kind in keyed else f"{style[2]}, {'with' if c.drag else 'no'} drag)")
-        if kind not in keyed:
-            keyed.add(kind)
-            handles.append(ln)
-        for kind, u, t, _ in getattr(c, "special", ()):
-            if kind in CYCLE_CODIM2_MARKS:
-                cycle_marks.setdefault(kind, []).append((u, t))
-    for kind, pts in cycle_marks.items():
-        marker, text = CYCLE_CODIM2_MARKS[kind]
-        u, t = np.array(pts).T
-        (pt,) = ax.plot(u, t, marker, color="#444444", ms=6, mfc="white", ls="none", zorder=5, label=text)
-        handles.append(pt)
+    handles += _draw_cycle_curves(ax, folds)
     handles += _marks(ax, bmap, design_point, points, points_label)
     ax.set_xlim(ulo, uhi)
     ax.set_ylim(T[0], T[-1])
@@ -156,6 +141,56 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
                   frameon=False, borderaxespad=0.0)
     return ax
+
+
+def _draw_cycle_curves(ax, folds) -> list:
+    """The atlas's curves (cycles' LPC, PD and NS; the secondary equilibria's Hopf
+    curves) with their codimension-2 points; the legend's handles."""
+    handles = []
+    cycle_marks, keyed = {}, set()
+    for c in folds:
+        kind = getattr(c, "kind", "LPC")
+        if kind == "secondary_hopf":
+            handles += _draw_secondary(ax, c, keyed)
+            continue
+        style = CYCLE_CURVE_STYLES.get(kind, CYCLE_CURVE_STYLES["LPC"])
+        (ln,) = ax.plot(c.u_ratio, c.T_C, ls=style[0], lw=1.8, color=style[1], gid=c.label,
+                        label=None if kind in keyed else f"{style[2]}, {'with' if c.drag else 'no'} drag)")
+        if kind not in keyed:
+            keyed.add(kind)
+            handles.append(ln)
+        for kind, u, t, _ in getattr(c, "special", ()):
+            if kind in CYCLE_CODIM2_MARKS:
+                cycle_marks.setdefault(kind, []).append((u, t))
+    for kind, pts in cycle_marks.items():
+        marker, text = CYCLE_CODIM2_MARKS[kind]
+        u, t = np.array(pts).T
+        (pt,) = ax.plot(u, t, marker, color="#444444", ms=6, mfc="white", ls="none", zorder=5, label=text)
+        handles.append(pt)
+    return handles
+
+
+def _draw_secondary(ax, c, keyed: set) -> list:
+    """A secondary equilibrium's Hopf curve (thin, solid), the unfolding's prediction
+    near its ZH point (dotted over it) and its GH points; the legend's new handles."""
+    colour = "#b35806"
+    first = "secondary_hopf" not in keyed
+    (ln,) = ax.plot(c.u_ratio, c.T_C, ls="-", lw=1.0, color=colour, gid=c.label, zorder=3,
+                    label="Hopf of a secondary equilibrium (Hs, no drag)" if first else None)
+    out = [ln] if first else []
+    if len(c.predicted):
+        (pr,) = ax.plot(c.predicted[:, 0], c.predicted[:, 1], ls=":", lw=2.2, color="black", zorder=3,
+                        label="Hs predicted by the ZH unfolding" if first else None)
+        out += [pr] if first else []
+    if c.special:
+        gh_first = "secondary_gh" not in keyed
+        (pt,) = ax.plot([sp["u_ratio"] for sp in c.special], [sp["T_C"] for sp in c.special], "D", ms=5,
+                        color=colour, mec="black", ls="none", zorder=6,
+                        label="GH of a secondary equilibrium" if gh_first else None)
+        out += [pt] if gh_first else []
+        keyed.add("secondary_gh")
+    keyed.add("secondary_hopf")
+    return out
 
 
 def _marks(ax, bmap, design_point: bool, points, points_label) -> list:

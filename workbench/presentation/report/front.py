@@ -192,6 +192,8 @@ def _end_word(end: str) -> str:
     the cycle shrinks but the map has no codimension-2 point there is not called one."""
     if end.split(":")[0] in ("GH", "HH", "ZH") and "has no" in end:
         return "cycle shrinks, no point of the map"
+    if end.startswith("GH: the cycle shrinks to the secondary equilibrium"):
+        return "GH point of " + end.split("Hopf curve ")[1].split(",")[0]
     words = {"GH": "GH point", "small_amplitude": "small cycles", "window_edge": "window edge",
              "amplitude_limit": "60 deg", "period_growth": "period growth", "max_steps": "step limit",
              "no_convergence": "no convergence"}
@@ -210,7 +212,7 @@ def _map_page(data: ReportData, number: int) -> Figure:
     if single:
         plots.plot_map(bmaps[0], ax=ax, points={k: (u, PAPER_T_C) for k, u in PAPER_POINTS.items()},
                        points_label=f"the paper's points a-e (T_C' = {PAPER_T_C:g})",
-                       folds=atlas.all_curves if atlas is not None else ())
+                       folds=atlas.drawn if atlas is not None else ())
         _map_zoom(fig, data, bmaps[0])
     else:
         from workbench.synthesis.compare import Comparison
@@ -236,6 +238,11 @@ def _map_page(data: ReportData, number: int) -> Figure:
                   f"T_C' {c.T_C.min():.2f}-{c.T_C.max():.2f}, ends: {_end_word(c.ends[0])} / {_end_word(c.ends[1])}"
                   + "".join(f"; {k} at ({u:.4f}, {t:.3f})" for k, u, t, _ in c.special if not k.startswith("turn"))
                   for c in atlas.all_curves]
+        notes += [f"{c.label} (Hopf points of the secondary equilibrium, depth offset {np.min(np.abs(c.z)):.3g}-"
+                  f"{np.max(np.abs(c.z)):.3g} m, no drag): U/U0 {c.u_ratio.min():.4f}-{c.u_ratio.max():.4f}, "
+                  f"T_C' {c.T_C.min():.2f}-{c.T_C.max():.2f}, from the ZH point"
+                  + "".join(f"; GH at ({sp['u_ratio']:.4f}, {sp['T_C']:.3f})" for sp in c.special)
+                  for c in atlas.secondary]
     if notes:
         # with the fold curves' lines the block starts higher (below the zoom) and smaller,
         # clear of the caption
