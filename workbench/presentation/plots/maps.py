@@ -172,25 +172,21 @@ def _draw_cycle_curves(ax, folds) -> list:
 
 def _draw_secondary(ax, c, keyed: set) -> list:
     """A secondary equilibrium's Hopf curve (thin, solid), the unfolding's prediction
-    near its ZH point (dotted over it) and its GH points; the legend's new handles."""
+    near its ZH point (dotted over it) and its GH points (diamonds in the curve's colour);
+    one legend entry for all of them, the first time."""
     colour = "#b35806"
     first = "secondary_hopf" not in keyed
-    (ln,) = ax.plot(c.u_ratio, c.T_C, ls="-", lw=1.0, color=colour, gid=c.label, zorder=3,
-                    label="Hopf of a secondary equilibrium (Hs, no drag)" if first else None)
-    out = [ln] if first else []
-    if len(c.predicted):
-        (pr,) = ax.plot(c.predicted[:, 0], c.predicted[:, 1], ls=":", lw=2.2, color="black", zorder=3,
-                        label="Hs predicted by the ZH unfolding" if first else None)
-        out += [pr] if first else []
-    if c.special:
-        gh_first = "secondary_gh" not in keyed
-        (pt,) = ax.plot([sp["u_ratio"] for sp in c.special], [sp["T_C"] for sp in c.special], "D", ms=5,
-                        color=colour, mec="black", ls="none", zorder=6,
-                        label="GH of a secondary equilibrium" if gh_first else None)
-        out += [pt] if gh_first else []
-        keyed.add("secondary_gh")
     keyed.add("secondary_hopf")
-    return out
+    (ln,) = ax.plot(c.u_ratio, c.T_C, ls="-", lw=1.0, color=colour, gid=c.label, zorder=3, marker="D", ms=5,
+                    mec="black", markevery=[], label="Hopf of a secondary equilibrium (Hs, no drag;\n"
+                                                     "diamonds: its GH points; dotted: the ZH unfolding)"
+                    if first else None)
+    if len(c.predicted):
+        ax.plot(c.predicted[:, 0], c.predicted[:, 1], ls=":", lw=2.2, color="black", zorder=3)
+    if c.special:
+        ax.plot([sp["u_ratio"] for sp in c.special], [sp["T_C"] for sp in c.special], "D", ms=5,
+                color=colour, mec="black", ls="none", zorder=6)
+    return [ln] if first else []
 
 
 def _marks(ax, bmap, design_point: bool, points, points_label) -> list:
