@@ -425,7 +425,9 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
     Returns
     -------
     FoldAtlas
-        The curves, each with its ends, turning points and codim-2 points of cycles.
+        The curves, each with its ends, turning points and codim-2 points of cycles;
+        without drag also the Hopf curves of the secondary equilibria from each ZH
+        point (:mod:`.secondary`), which name the fold curves' ends at their GH points.
     """
     from workbench.model.vectorfield import two_parameter_field
 
