@@ -82,7 +82,9 @@ class SecondaryHopfCurve:
         Why the curve ends ("window_edge", "omega_to_zero: ...", "max_steps", ...).
     special : tuple of dict
         Its generalized Hopf points (l1 = 0): kind "GH", u_ratio, T_C, omega, z,
-        theta_deg and l1 either side.
+        theta_deg, l1 either side and ``real_eigenvalue`` (1/s), the equilibrium's real
+        eigenvalue nearest 0 (the slow mode beside the pair: 1e-8 to 1e-2 1/s on the
+        shipped designs, small where the depth gain is).
     predicted : numpy.ndarray, shape (k, 2)
         (U/U0, T_C') of the unfolding's curve near the ZH point
         (:func:`.unfolding._pitchfork_hopf`), from the point out to three times the
@@ -435,7 +437,10 @@ def _gh_points(tracer: _Tracer, P: np.ndarray, omega: np.ndarray, l1: np.ndarray
                 side = 1
         if best is not None:
             Pc, om, fc = best
+            lam = np.linalg.eigvals(tracer.F(Pc[None, :4], Pc[4:5], Pc[5:6])[1][0])
+            slow = lam[np.argsort(np.abs(lam.imag))[:2]]  # the two real ones (the pair has +-omega)
             out.append({"kind": "GH", "u_ratio": float(Pc[4]), "T_C": float(Pc[5]), "omega": float(om),
                         "z": float(Pc[3]), "theta_deg": float(np.degrees(Pc[0])), "l1_left": float(l1[i]),
-                        "l1_right": float(l1[i + 1])})
+                        "l1_right": float(l1[i + 1]),
+                        "real_eigenvalue": float(slow[np.argmin(np.abs(slow))].real)})
     return out
