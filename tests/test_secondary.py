@@ -169,6 +169,25 @@ def test_lpc1_is_born_at_the_gh_point_of_hs1_suboff_slow(slow):
     assert [p["boundary"] for p in js["codim2"] if p.get("equilibrium") == "secondary"][:1] == ["Hs1"]
 
 
+def test_a_curve_that_does_not_start_is_said_not_left_out(slow, monkeypatch):
+    """Where the unfolding's first point does not correct, the curve is there with no
+    points and the end "no_start: ...": its text, JSON and drawing work."""
+    from matplotlib.figure import Figure
+
+    from workbench.bifurcation import secondary
+    from workbench.presentation.plots.maps import plot_map
+
+    d, bm, zh, _ = slow
+    monkeypatch.setattr(secondary._Tracer, "follow", lambda self, window, max_steps: None)
+    curves = secondary_hopf_curves(d, [zh], (tuple(bm.u_ratio_range), tuple(d.T_C_range)))
+    assert len(curves) == 2 and all(len(c.u_ratio) == 0 and c.end.startswith("no_start") for c in curves)
+    assert "0 points" in curves[0].text()
+    js = json.loads(json.dumps(curves[0].to_dict(), allow_nan=False))
+    assert js["points"] == [] and js["ends"][1].startswith("no_start")
+    ax = plot_map(bm, ax=Figure().add_subplot(), folds=curves, regions=False)
+    assert [ln.get_gid() for ln in ax.lines if ln.get_gid() == "Hs1"] == ["Hs1"]
+
+
 def test_designs_of_more_than_four_states_get_no_curves():
     d = load_design("designs/suboff-integral.toml")
     assert secondary_hopf_curves(d, [], ((0.1, 2.0), (0.5, 10.0))) == ()

@@ -124,9 +124,11 @@ class SecondaryHopfCurve:
     def text(self) -> str:
         gh = "".join(f"; GH at ({sp['u_ratio']:.6g}, {sp['T_C']:.6g}), depth offset {sp['z']:.3g} m"
                      for sp in self.special)
+        depth = (f", depth offset {np.min(np.abs(self.z)):.3g}-{np.max(np.abs(self.z)):.3g} m" if len(self.z)
+                 else "")
         return (f"{self.label}: Hopf points of the secondary equilibrium ({'+' if self.side > 0 else '-'} side) "
-                f"from the ZH point ({self.zh[0]:.4g}, {self.zh[1]:.4g}), {len(self.u_ratio)} points, depth "
-                f"offset {np.min(np.abs(self.z)):.3g}-{np.max(np.abs(self.z)):.3g} m{gh}; ends {self.end}")
+                f"from the ZH point ({self.zh[0]:.4g}, {self.zh[1]:.4g}), {len(self.u_ratio)} points{depth}{gh}; "
+                f"ends {self.end}")
 
     def distance(self, u_ratio: float, T_C: float) -> float:
         """The distance (U/U0, and T_C'/10) from a point to the nearest point of the curve."""
@@ -192,9 +194,9 @@ def secondary_hopf_curves(design: Design, zh_points, window, *, max_steps: int =
     Returns
     -------
     tuple of SecondaryHopfCurve
-        Two per ZH point whose unfolding has the cubic coefficients (``g300`` not 0);
-        a curve whose first point does not correct is left out; none for a design of
-        more than four states.
+        Two per ZH point whose unfolding has the cubic coefficients (``g300`` not 0); a
+        curve whose first point does not correct has no points and ends "no_start: ...";
+        none for a design of more than four states.
     """
     if design.n_states != 4:
         return ()
@@ -208,8 +210,8 @@ def secondary_hopf_curves(design: Design, zh_points, window, *, max_steps: int =
         for side in (1, -1):
             tracer = _Tracer(F, zh, co, side)
             got = tracer.follow(window, max_steps)
-            if got is None or not len(got[0]):
-                continue
+            if got is None:  # said, not left out: the atlas's text and JSON show the curve that did not start
+                got = (np.empty((0, 6)), np.empty(0), "no_start: the unfolding's first point did not correct")
             P, omega, end = got
             l1 = secondary_l1(F, P, omega)
             pred = tracer.predicted(tracer.w_start * np.linspace(0.0, PREDICTED_REACH, 11))
