@@ -55,7 +55,10 @@ def ours(repeat: int = 3):
            "fold_theta_deg": fold[0].amplitude["theta_deg"] if fold else None, "hopf": b.hopf_u_ratio}
     # the branch with the default step limit, and with the atlas's scan limit (ds_max 0.3; AUTO's
     # DSMAX here is 3, its own step control deciding)
-    for key, settings in (("branch", ContinuationSettings()), ("branch_ds03", ContinuationSettings(ds_max=0.3))):
+    # and with no step limit that binds (ds_max 1: the same steps as 3 or more; our step
+    # control deciding, as AUTO's does with its DSMAX 3)
+    for key, settings in (("branch", ContinuationSettings()), ("branch_ds03", ContinuationSettings(ds_max=0.3)),
+                          ("branch_free", ContinuationSettings(ds_max=1.0))):
         tb = []
         for _ in range(repeat):
             t = time.perf_counter()
@@ -205,7 +208,9 @@ def main():
     o = ours()
     print(f"workbench: one branch H1 -> 60 deg: {o['branch_s']:.3f} s, {o['branch_points']} points, fold at U/U0 "
           f"{o['branch_fold_u']:.12f}; with the atlas's step limit (ds_max 0.3): {o['branch_ds03_s']:.3f} s, "
-          f"{o['branch_ds03_points']} points, fold at {o['branch_ds03_fold_u']:.12f}; all branches at T_C' = 10: "
+          f"{o['branch_ds03_points']} points, fold at {o['branch_ds03_fold_u']:.12f}; with no limit that binds "
+          f"(ds_max 1): {o['branch_free_s']:.3f} s, {o['branch_free_points']} points, fold at "
+          f"{o['branch_free_fold_u']:.12f}; all branches at T_C' = 10: "
           f"{o['all_branches_s']:.3f} s; fold at U/U0 = {o['fold_u']:.7f} ({o['fold_theta_deg']:.2f} deg)")
     if args.auto:
         a = auto_side(install=True)
@@ -215,7 +220,7 @@ def main():
         print(f"AUTO-07p:  equilibria {a['eq_time']:.3f} s, cycle branch {a['po_time']:.3f} s "
               f"({int(a.get('po_points', -1))} points); HB at {a.get('hb')}; LP at {a.get('lp')}")
         print(f"ratio (AUTO branch / ours): {a['po_time'] / o['branch_s']:.2f}; with ds_max 0.3: "
-              f"{a['po_time'] / o['branch_ds03_s']:.2f}")
+              f"{a['po_time'] / o['branch_ds03_s']:.2f}; with ds_max 1: {a['po_time'] / o['branch_free_s']:.2f}")
 
 
 if __name__ == "__main__":
