@@ -59,9 +59,12 @@ class SerialExecutor(_Closing):
         pass
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the workers
+def _die_with_parent(parent: int | None = None) -> None:  # pragma: no cover - runs in the workers
     """Linux: a worker is killed when the sweep's process dies (even by SIGKILL), so a
-    killed sweep leaves no orphan computing cases nobody will store."""
+    killed sweep leaves no orphan computing cases nobody will store.  The signal is
+    asked for once the worker runs; a parent (pid ``parent``) killed between the fork
+    and that moment would be missed, so the worker then checks that its parent is still
+    the one that started it, and ends at once if not (it has been re-parented)."""
     if sys.platform.startswith("linux"):
         try:
             import ctypes
@@ -70,6 +73,8 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the workers
             ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
         except (OSError, AttributeError):
             pass
+        if parent is not None and os.getppid() != parent:
+            os._exit(1)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
@@ -97,7 +102,7 @@ class ProcessExecutor(_Closing):
     def _started(self, n_items: int):
         if self._pool is None:
             self._pool = self._pool_class(max_workers=max(1, min(self.workers, n_items)), mp_context=self._ctx,
-                                          initializer=_die_with_parent)
+                                          initializer=_die_with_parent, initargs=(os.getpid(),))
         return self._pool
 
     def map_unordered(self, fn, items):
