@@ -61,7 +61,7 @@ def test_the_curves_leave_the_zh_point_as_its_cubic_unfolding_predicts_suboff_sl
     co = zh.unfolding.coefficients
     model = reduced_model(d)
     for c in curves:
-        tr = _Tracer(_Defining(d), zh, co, c.side)
+        tr = _Tracer(_Defining(d), zh, co)
         z_sat = tr.sx[3]
         errors = []
         for i in range(len(c.u_ratio)):
@@ -178,7 +178,7 @@ def test_a_curve_that_does_not_start_is_said_not_left_out(slow, monkeypatch):
     from workbench.presentation.plots.maps import plot_map
 
     d, bm, zh, _ = slow
-    monkeypatch.setattr(secondary._Tracer, "follow", lambda self, window, max_steps: None)
+    monkeypatch.setattr(secondary._Tracer, "follow", lambda self, window, max_steps, side: None)
     curves = secondary_hopf_curves(d, [zh], (tuple(bm.u_ratio_range), tuple(d.T_C_range)))
     assert len(curves) == 2 and all(len(c.u_ratio) == 0 and c.end.startswith("no_start") for c in curves)
     assert "0 points" in curves[0].text()

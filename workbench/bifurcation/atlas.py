@@ -294,9 +294,13 @@ def _gh_task(item) -> list:
 
 
 def _atlas_task(item) -> tuple:
-    """A GH point's curve (:func:`_gh_task`) or one scanned Hopf point's folds
-    (:func:`_scan_task`): (starts, records of scanned branches)."""
-    return (_gh_task(item), []) if item[0] == "GH" else _scan_task(item)
+    """A GH point's curve (:func:`_gh_task`), one scanned Hopf point's folds
+    (:func:`_scan_task`) or the secondary equilibria's Hopf curves from the ZH points
+    (:func:`.secondary.secondary_hopf_curves`): (starts, records of scanned branches,
+    secondary curves)."""
+    if item[0] == "secondary":
+        return [], [], secondary_hopf_curves(*item[1:])
+    return (_gh_task(item), [], ()) if item[0] == "GH" else (*_scan_task(item), ())
 
 
 #: The levels scanned beside an HH point: T_C' of the point times 1 -+ HH_LEVEL, each Hopf
@@ -437,8 +441,6 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
         bmap = bifurcation_map(design, codim2=True)
     field2 = two_parameter_field(design, drag=drag)
     window = (tuple(bmap.u_ratio_range), tuple(design.T_C_range))
-    # the secondary equilibria's Hopf curves from the ZH points (smooth model): a fold curve can end on one
-    secondary = () if drag else secondary_hopf_curves(design, [p for p in bmap.codim2 if p.kind == "ZH"], window)
     levels = _default_levels(design) if scan_levels is None else tuple(float(t) for t in scan_levels)
 
     def run_all(fn, items):  # results in the items' order, wherever they ran
@@ -458,11 +460,15 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
             if window[1][0] <= T <= window[1][1]:
                 hopf = _hopf_points(design, T)
                 scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf if abs(h[0] - hh.u_ratio) < HH_REACH]
-    # the GH points' curves are continued in the same tasks as their starts, first
-    found = run_all(_atlas_task, [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
+    # the GH points' curves are continued in the same tasks as their starts, first; beside them the
+    # secondary equilibria's Hopf curves from the ZH points (smooth model: a fold curve's end can name one)
+    zh = [p for p in bmap.codim2 if p.kind == "ZH"]
+    found = run_all(_atlas_task, ([("secondary", design, zh, window)] if zh and not drag else [])
+                    + [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
                     + [("scan", design, sc, drag, max_amplitude_deg, window) for sc in scans])
-    starts = [st for group, _ in found for st in group]
-    scanned = tuple(r for _, records in found for r in records)
+    starts = [st for group, _, _ in found for st in group]
+    scanned = tuple(r for _, records, _ in found for r in records)
+    secondary = tuple(c for _, _, cs in found for c in cs)
     if progress is not None:
         progress.begin(len(starts), "fold curves")
     curves: list[LPCCurve] = []

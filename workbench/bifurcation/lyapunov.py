@@ -15,8 +15,8 @@ from workbench.model.dynamics import reduced_model
 from workbench.model.nonlinear import ClosedLoop, directional_derivatives
 from workbench.model.plant import closed_loop_matrix
 
-__all__ = ["first_lyapunov", "hopf_l1_batch", "lyapunov_coefficients", "model_lyapunov_coefficients", "drag_d2",
-           "paper_K"]
+__all__ = ["first_lyapunov", "l1_from_forms", "hopf_l1_batch", "lyapunov_coefficients",
+           "model_lyapunov_coefficients", "drag_d2", "paper_K"]
 
 
 def _critical_vectors(J: np.ndarray, omega: np.ndarray):
@@ -69,13 +69,38 @@ def first_lyapunov(J, B, C, omega, q=None, p=None):
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
     if q is None:
         q, p = _critical_vectors(J, omega)
-    qb = np.conj(q)
-    h11 = np.linalg.solve(J.astype(complex), _B(B, q, qb)[..., None])[..., 0]
-    M = 2j * omega[:, None, None] * np.eye(J.shape[-1]) - J
-    h20 = np.linalg.solve(M, _B(B, q, q)[..., None])[..., 0]
-    v = _C(C, q, q, qb) - 2 * _B(B, q, h11) + _B(B, qb, h20)
-    l1 = np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
+    l1 = l1_from_forms(J, lambda x, y: _B(B, x, y), lambda x, y, z: _C(C, x, y, z), omega, q, p)
     return l1, q, p
+
+
+def l1_from_forms(J, B, C, omega, q, p) -> np.ndarray:
+    """l1 from the second and third derivatives given as forms (batched): Kuznetsov's
+    c1 = <p, C(q, q, conj q) + B(conj q, h20) - 2 B(q, A^-1 B(q, conj q))> / 2,
+    (2 i omega - A) h20 = B(q, q), l1 = Re c1 / omega.
+
+    Parameters
+    ----------
+    J : numpy.ndarray, shape (N, n, n)
+        Jacobians at the equilibria (1/s).
+    B, C : callable
+        B(x, y) and C(x, y, z) on batches of vectors (N, n): the right-hand side's second
+        and third derivatives at each equilibrium (tensors contracted, or jets' forms).
+    omega : numpy.ndarray, shape (N,)
+        The frequencies (rad/s).
+    q, p : numpy.ndarray, shape (N, n)
+        The critical eigenvectors (:func:`_critical_vectors`' normalization).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N,)
+        l1 (docs/conventions.md normalization).
+    """
+    qb = np.conj(q)
+    h11 = np.linalg.solve(J.astype(complex), B(q, qb)[..., None])[..., 0]
+    M = 2j * omega[:, None, None] * np.eye(J.shape[-1]) - J
+    h20 = np.linalg.solve(M, B(q, q)[..., None])[..., 0]
+    v = C(q, q, qb) - 2 * B(q, h11) + B(qb, h20)
+    return np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
 
 
 def hopf_l1_batch(design: Design, U, K, omega) -> np.ndarray:

@@ -207,14 +207,14 @@ def secondary_hopf_curves(design: Design, zh_points, window, *, max_steps: int =
         co = unf.coefficients if unf is not None else {}
         if not co.get("g300"):
             continue
+        tracer = _Tracer(F, zh, co)
         for side in (1, -1):
-            tracer = _Tracer(F, zh, co, side)
-            got = tracer.follow(window, max_steps)
+            got = tracer.follow(window, max_steps, side)
             if got is None:  # said, not left out: the atlas's text and JSON show the curve that did not start
                 got = (np.empty((0, 6)), np.empty(0), "no_start: the unfolding's first point did not correct")
             P, omega, end = got
             l1 = secondary_l1(F, P, omega)
-            pred = tracer.predicted(tracer.w_start * np.linspace(0.0, PREDICTED_REACH, 11))
+            pred = tracer.predicted(side * tracer.w_start * np.linspace(0.0, PREDICTED_REACH, 11))
             out.append(SecondaryHopfCurve(
                 label=f"Hs{len(out) + 1}", zh=(zh.u_ratio, zh.T_C), side=side, u_ratio=P[:, 4], T_C=P[:, 5],
                 omega=omega, z=P[:, 3], theta_deg=np.degrees(P[:, 0]), l1=l1, end=end,
@@ -223,13 +223,14 @@ def secondary_hopf_curves(design: Design, zh_points, window, *, max_steps: int =
 
 
 class _Tracer:
-    """The continuation of one curve: its unknowns P = (x, U/U0, T_C') in physical units,
-    scaled for Newton's method by (sx, the depth's scale at least |z|, 1, 10)."""
+    """The continuation of the curves from one ZH point (either side): their unknowns
+    P = (x, U/U0, T_C') in physical units, scaled for Newton's method by (sx, the depth's
+    scale at least |z|, 1, 10)."""
 
-    def __init__(self, F: _Defining, zh, co: dict, side: int):
+    def __init__(self, F: _Defining, zh, co: dict):
         from workbench.bifurcation.unfolding import _adjoint, _eigvec
 
-        self.F, self.zh, self.side = F, zh, side
+        self.F, self.zh = F, zh
         _, J, _ = F(np.zeros((1, 4)), np.array([zh.u_ratio]), np.array([zh.T_C]))
         self.q0 = np.real(_eigvec(J[0], 0.0))
         self.p0 = np.real(_adjoint(J[0], 0.0, self.q0))
@@ -237,7 +238,7 @@ class _Tracer:
         K = family_gains_at(F.design, [zh.T_C], [zh.u_ratio])[0]
         z_sat = F.design.delta_sat / max(abs(float(K[3])), 1e-12)  # the depth offset that saturates the planes
         self.sx = np.array([0.1, 0.1 * F.design.U0, 0.1 * max(zh.omega, 1e-3), z_sat])
-        self.w_start = side * START_FRACTION * z_sat / max(abs(self.q0[3]), 1e-12)
+        self.w_start = START_FRACTION * z_sat / max(abs(self.q0[3]), 1e-12)  # |w0| of the first point
         self.co = co
 
     def predicted(self, w0) -> np.ndarray:
@@ -279,14 +280,16 @@ class _Tracer:
                 return Y * scale, t / np.linalg.norm(t) * scale
         return None, None
 
-    def follow(self, window, max_steps: int):
-        """(points (k, 6), omega (k,), end): the corrected start, then outwards."""
-        P = self.predicted(self.w_start)[0]
+    def follow(self, window, max_steps: int, side: int):
+        """(points (k, 6), omega (k,), end) of the curve of the secondary equilibrium on
+        ``side`` (the sign of w0): the corrected start, then outwards."""
+        w0 = side * self.w_start
+        P = self.predicted(w0)[0]
         scale = self.scale(P)
-        P, tangent = self.newton(P, scale, np.concatenate([self.p0, [0.0, 0.0]]) * scale, self.w_start)
+        P, tangent = self.newton(P, scale, np.concatenate([self.p0, [0.0, 0.0]]) * scale, w0)
         if P is None:
             return None
-        tangent *= np.sign(tangent[:4] @ self.p0 * self.side)  # outwards: |w0| grows
+        tangent *= np.sign(tangent[:4] @ self.p0 * side)  # outwards: |w0| grows
         size0 = np.linalg.norm(P[:4] / self.sx)
         points, omegas, ds = [], [], 1e-3
         while len(points) < max_steps:
@@ -383,10 +386,10 @@ def secondary_l1(F: _Defining, P: np.ndarray, omega: np.ndarray) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (k,)
-        l1 in the normalization of :func:`.lyapunov.first_lyapunov` (||q|| = 1, <p, q> = 1),
-        from c1 = <p, C(q, q, conj q) + B(conj q, h20) + 2 B(q, h11)> / 2 on jets at x.
+        l1 in the normalization of :func:`.lyapunov.first_lyapunov` (||q|| = 1, <p, q> = 1):
+        :func:`.lyapunov.l1_from_forms` on the jets' forms at x.
     """
-    from workbench.bifurcation.lyapunov import _critical_vectors
+    from workbench.bifurcation.lyapunov import _critical_vectors, l1_from_forms
     from workbench.numerics.jets import multilinear
 
     P = np.atleast_2d(P)
@@ -401,12 +404,8 @@ def secondary_l1(F: _Defining, P: np.ndarray, omega: np.ndarray) -> np.ndarray:
 
     _, J, _ = F(xs, P[:, 4], P[:, 5])
     q, p = _critical_vectors(J, omega)
-    qb = np.conj(q)
-    eye = np.eye(4)
-    h20 = np.linalg.solve(2j * omega[:, None, None] * eye - J, multilinear(f, [q, q])[..., None])[..., 0]
-    h11 = -np.linalg.solve(J.astype(complex), multilinear(f, [q, qb])[..., None])[..., 0]
-    v = multilinear(f, [q, q, qb]) + multilinear(f, [qb, h20]) + 2 * multilinear(f, [q, h11])
-    return np.real(np.sum(np.conj(p) * v, axis=1)) / (2 * omega)
+    return l1_from_forms(J, lambda a, b: multilinear(f, [a, b]), lambda a, b, c: multilinear(f, [a, b, c]),
+                         omega, q, p)
 
 
 def _gh_points(tracer: _Tracer, P: np.ndarray, omega: np.ndarray, l1: np.ndarray) -> list:
