@@ -167,6 +167,13 @@ def test_lpc1_is_born_at_the_gh_point_of_hs1_suboff_slow(slow):
     js = json.loads(json.dumps(atlas.to_dict(), allow_nan=False))
     assert [c["label"] for c in js["secondary_hopf"]] == ["Hs1", "Hs2"]
     assert [p["boundary"] for p in js["codim2"] if p.get("equilibrium") == "secondary"][:1] == ["Hs1"]
+    # the secondary equilibria scanned at that level and beside the ZH point: their Hopf points on Hs1 and Hs2
+    sc = js["secondary_scan"]
+    assert sc["levels"] == pytest.approx(sorted([3.8981, zh.T_C * 0.98, zh.T_C * 1.02]), abs=1e-6)
+    assert [len(b["hopf"]) for b in sc["branches"]] == [0, 0, 1, 1, 1, 1]
+    assert [h["curve"] for b in sc["branches"] for h in b["hopf"]] == ["Hs1", "Hs2", "Hs1", "Hs2"]
+    summary = "secondary equilibria: 6 branches at 3 levels, ending 6 saturated; 4 Hopf points, on Hs1, Hs2"
+    assert summary in atlas.text()
 
 
 def test_a_curve_that_does_not_start_is_said_not_left_out(slow, monkeypatch):

@@ -53,6 +53,7 @@ from workbench.bifurcation.atlas_scan import (
     _theta_deg,
 )
 from workbench.bifurcation.secondary import secondary_hopf_curves
+from workbench.bifurcation.secondary_scan import scan_level, secondary_levels, settle_scan
 from workbench.model.design import Design
 
 __all__ = ["LPCCurve", "FoldAtlas", "fold_atlas"]
@@ -159,6 +160,7 @@ class FoldAtlas:
     pd_curves: tuple = ()
     scanned: tuple = ()  # one record (dict) per scanned branch: where it started and how it ended
     secondary: tuple = ()  # SecondaryHopfCurve: the secondary equilibria's Hopf curves (smooth model)
+    secondary_scanned: tuple = ()  # SecondaryBranch: the secondary equilibria followed at fixed levels
 
     def scan_summary(self) -> str:
         """How the scanned branches ended: "18 branches at 7 levels: 8 amplitude_limit, ..."."""
@@ -189,8 +191,32 @@ class FoldAtlas:
         return {"drag": self.drag, "scan_levels": list(self.scan_levels), "starts": self.starts,
                 "max_amplitude_deg": self.max_amplitude_deg, "curves": [c.to_dict() for c in self.all_curves],
                 "secondary_hopf": [c.to_dict() for c in self.secondary],
+                "secondary_scan": self.secondary_scan_dict(),
                 "codim2": self.codim2_dicts(), "scanned": [dict(r) for r in self.scanned],
                 "units": "u_ratio U/U0; T_C dimensionless; theta_deg deg; period s; omega rad/s"}
+
+    def secondary_scan_dict(self) -> dict:
+        """The scan of the secondary equilibria (:mod:`.secondary_scan`): its levels and branches."""
+        return {"levels": sorted({float(b.T_C) for b in self.secondary_scanned}),
+                "branches": [b.to_dict() for b in self.secondary_scanned]}
+
+    def secondary_summary(self) -> str:
+        """How the scan of the secondary equilibria came out, in one line."""
+        brs = self.secondary_scanned
+        if not brs:
+            return "secondary equilibria: not scanned"
+        ends: dict = {}
+        for b in brs:
+            ends[b.end.split(":")[0]] = ends.get(b.end.split(":")[0], 0) + 1
+        hopf = [h for b in brs for h in b.hopf]
+        on = sorted({h["curve"] for h in hopf if h.get("curve")})
+        extra = [f"{n} {w}" for n, w in ((sum(b.neutral_saddles for b in brs), "neutral saddles"),
+                                         (sum(b.real_crossings for b in brs), "real eigenvalues through 0"),
+                                         (sum(b.unlocated for b in brs), "pairs not confirmed")) if n]
+        return (f"secondary equilibria: {len(brs)} branches at {len({b.T_C for b in brs})} levels, ending "
+                + ", ".join(f"{v} {k}" for k, v in sorted(ends.items(), key=lambda kv: (-kv[1], kv[0])))
+                + f"; {len(hopf)} Hopf points" + (f", on {', '.join(on)}" if on else "")
+                + (f"; {', '.join(extra)}" if extra else ""))
 
     def codim2_dicts(self) -> list:
         """The codimension-2 points of cycles on the curves (CPC, LPPD, LPNS, R1, R2) with the
@@ -221,6 +247,8 @@ class FoldAtlas:
         lines += ["  " + c.text() for c in self.all_curves]
         lines += ["  " + c.text() for c in self.secondary]
         lines.append(f"  scan: {self.scan_summary()}")
+        if self.secondary_scanned:
+            lines.append(f"  {self.secondary_summary()}")
         return "\n".join(lines)
 
     def distance(self, u_ratio: float, T_C: float) -> float:
@@ -295,12 +323,15 @@ def _gh_task(item) -> list:
 
 def _atlas_task(item) -> tuple:
     """A GH point's curve (:func:`_gh_task`), one scanned Hopf point's folds
-    (:func:`_scan_task`) or the secondary equilibria's Hopf curves from the ZH points
-    (:func:`.secondary.secondary_hopf_curves`): (starts, records of scanned branches,
-    secondary curves)."""
+    (:func:`_scan_task`), the secondary equilibria's Hopf curves from the ZH points
+    (:func:`.secondary.secondary_hopf_curves`) or their branches at one level
+    (:func:`.secondary_scan.scan_level`): (starts, records of scanned branches, secondary
+    curves, secondary branches)."""
     if item[0] == "secondary":
-        return [], [], secondary_hopf_curves(*item[1:])
-    return (_gh_task(item), [], ()) if item[0] == "GH" else (*_scan_task(item), ())
+        return [], [], secondary_hopf_curves(*item[1:]), ()
+    if item[0] == "secondary_scan":
+        return [], [], (), scan_level(*item[1:])
+    return (_gh_task(item), [], (), ()) if item[0] == "GH" else (*_scan_task(item), (), ())
 
 
 #: The levels scanned beside an HH point: T_C' of the point times 1 -+ HH_LEVEL, each Hopf
@@ -400,6 +431,33 @@ def _default_levels(design, own: bool = True) -> tuple:
     return tuple(sorted(t for t in lv if lo <= t <= hi))
 
 
+def _tasks(design, bmap, levels, window, drag, max_amplitude_deg) -> list:
+    """The atlas's tasks (:func:`_atlas_task`) in the order submitted: the secondary
+    equilibria's Hopf curves from the ZH points (smooth model: a fold curve's end can name
+    one); (a) beside each GH point, on the side l2 gives, its fold and curve; (b) every
+    fold of every branch at the scan levels; (c) beside each HH point, the branches of
+    the Hopf points near it (their NS points start torus curves); and, smooth model only,
+    the secondary equilibria at the scan levels and beside each BT and ZH point
+    (:mod:`.secondary_scan`)."""
+    ghs = [p for p in bmap.codim2 if p.kind == "GH"]
+    scans = []
+    for T in levels:
+        hopf = _hopf_points(design, T)
+        scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf]
+    for hh in (p for p in bmap.codim2 if p.kind == "HH"):
+        for T in (hh.T_C * (1 - HH_LEVEL), hh.T_C * (1 + HH_LEVEL)):
+            if window[1][0] <= T <= window[1][1]:
+                hopf = _hopf_points(design, T)
+                scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf if abs(h[0] - hh.u_ratio) < HH_REACH]
+    zh = [p for p in bmap.codim2 if p.kind == "ZH"]
+    smooth = not drag and design.n_states == 4
+    return (([("secondary", design, zh, window)] if zh and smooth else [])
+            + [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
+            + [("scan", design, sc, drag, max_amplitude_deg, window) for sc in scans]
+            + ([("secondary_scan", design, T, window) for T in secondary_levels(levels, bmap.codim2, window)]
+               if smooth else []))
+
+
 @checked(design=is_design, drag=flag, max_amplitude_deg=real(0.0, 89.0, lo_open=True, unit="deg"),
          bmap=optional(instance('.linear.maps:BifurcationMap')))
 def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_deg: float = 60.0,
@@ -448,27 +506,13 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
             return [fn(it) for it in items]
         return [r for _, r in sorted(executor.map_unordered(fn, items), key=lambda x: x[0])]
 
-    # (a) beside each GH point, on the side l2 gives; (b) every fold of every branch at the scan levels;
-    # (c) beside each HH point, the branches of the Hopf points near it (their NS points start torus curves)
-    ghs = [p for p in bmap.codim2 if p.kind == "GH"]
-    scans = []
-    for T in levels:
-        hopf = _hopf_points(design, T)
-        scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf]
-    for hh in (p for p in bmap.codim2 if p.kind == "HH"):
-        for T in (hh.T_C * (1 - HH_LEVEL), hh.T_C * (1 + HH_LEVEL)):
-            if window[1][0] <= T <= window[1][1]:
-                hopf = _hopf_points(design, T)
-                scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf if abs(h[0] - hh.u_ratio) < HH_REACH]
-    # the GH points' curves are continued in the same tasks as their starts, first; beside them the
-    # secondary equilibria's Hopf curves from the ZH points (smooth model: a fold curve's end can name one)
-    zh = [p for p in bmap.codim2 if p.kind == "ZH"]
-    found = run_all(_atlas_task, ([("secondary", design, zh, window)] if zh and not drag else [])
-                    + [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
-                    + [("scan", design, sc, drag, max_amplitude_deg, window) for sc in scans])
-    starts = [st for group, _, _ in found for st in group]
-    scanned = tuple(r for _, records, _ in found for r in records)
-    secondary = tuple(c for _, _, cs in found for c in cs)
+    found = run_all(_atlas_task, _tasks(design, bmap, levels, window, drag, max_amplitude_deg))
+    starts = [st for group, _, _, _ in found for st in group]
+    scanned = tuple(r for _, records, _, _ in found for r in records)
+    secondary = tuple(c for _, _, cs, _ in found for c in cs)
+    # every Hopf point of the scanned secondary equilibria on a curve, or the start of one
+    branches, more = settle_scan(design, [b for *_, brs in found for b in brs], secondary, window)
+    secondary += more
     if progress is not None:
         progress.begin(len(starts), "fold curves")
     curves: list[LPCCurve] = []
@@ -510,7 +554,7 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
             curves.append(_curve(f"LPC{len(curves) + 1}", runs, start, drag, field2, sc))
     return FoldAtlas(design=design, bmap=bmap, drag=drag, curves=tuple(curves), scan_levels=levels, starts=len(starts),
                      max_amplitude_deg=max_amplitude_deg, pd_curves=tuple(pd_curves), scanned=scanned,
-                     secondary=secondary)
+                     secondary=secondary, secondary_scanned=branches)
 
 
 def _empty_run(run):

@@ -42,7 +42,7 @@ from workbench.model.nonlinear import smooth_rhs
 from workbench.numerics.jets import Jet, JetOps
 from workbench.numerics.polynomials import delta3_quartic
 
-__all__ = ["SecondaryHopfCurve", "secondary_hopf_curves", "secondary_l1"]
+__all__ = ["SecondaryHopfCurve", "curve_through", "secondary_hopf_curves", "secondary_l1"]
 
 #: the first corrected point's |w0|, as a fraction of the depth offset that saturates the planes
 START_FRACTION = 0.02
@@ -64,12 +64,16 @@ class SecondaryHopfCurve:
     ----------
     label : str
         "Hs1", "Hs2", ...
-    zh : tuple of float
-        (U/U0, T_C') of the ZH point the curve leaves.
+    zh : tuple of float or None
+        (U/U0, T_C') of the ZH point the curve leaves; None for a curve started at a
+        Hopf point the scan of the secondary equilibria found (:mod:`.secondary_scan`)
+        on no other curve.
     side : int
-        +1 or -1: the sign of w0 = <p0, x>, which secondary equilibrium of the pair.
+        +1 or -1: the sign of w0 = <p0, x>, which secondary equilibrium of the pair (for a
+        scanned start, the sign of its depth offset z).
     u_ratio, T_C : numpy.ndarray
-        The curve's points (U/U0; T_C' dimensionless), from the ZH point outwards.
+        The curve's points (U/U0; T_C' dimensionless), from the ZH point outwards (from a
+        scanned start: from one end to the other, through the start).
     omega : numpy.ndarray
         The secondary equilibrium's Hopf frequency there (rad/s).
     z, theta_deg : numpy.ndarray
@@ -88,7 +92,11 @@ class SecondaryHopfCurve:
     predicted : numpy.ndarray, shape (k, 2)
         (U/U0, T_C') of the unfolding's curve near the ZH point
         (:func:`.unfolding._pitchfork_hopf`), from the point out to three times the
-        first continued point's |w0|.
+        first continued point's |w0|; empty for a scanned start.
+    start : dict or None
+        A scanned start's point: u_ratio, T_C, z (m).
+    first_end : str
+        A scanned start's other end (the first point's); "" for a ZH point's curve.
     """
 
     label: str
@@ -105,15 +113,30 @@ class SecondaryHopfCurve:
     predicted: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     kind: str = "secondary_hopf"
     drag: bool = False  # the smooth model's (the map's ZH points are)
+    start: dict | None = None
+    first_end: str = ""
+
+    @property
+    def origin(self) -> str:
+        """Where the curve was started, in words."""
+        if self.zh is not None:
+            return f"from the ZH point ({self.zh[0]:.4g}, {self.zh[1]:.4g})"
+        at = f"({self.start['u_ratio']:.4g}, {self.start['T_C']:.4g})"
+        return f"from a Hopf point of the secondary equilibria's scan at {at}"
 
     def to_dict(self) -> dict:
         """The curve as a boundary of the map's JSON (docs/json.md): ``points`` hold the
         secondary equilibrium's pitch angle ``theta_deg`` and depth offset ``z`` (m), not a
         cycle's amplitude."""
-        return {"label": self.label, "kind": self.kind, "drag": False,
-                "from": {"kind": "ZH", "u_ratio": float(self.zh[0]), "T_C": float(self.zh[1]), "side": int(self.side)},
-                "ends": [f"ZH: the secondary equilibria are born at the zero-Hopf point U/U0 {self.zh[0]:.6f}, "
-                         f"T_C' {self.zh[1]:.6f}", self.end],
+        if self.zh is not None:
+            start = {"kind": "ZH", "u_ratio": float(self.zh[0]), "T_C": float(self.zh[1]), "side": int(self.side)}
+            first = (f"ZH: the secondary equilibria are born at the zero-Hopf point U/U0 {self.zh[0]:.6f}, "
+                     f"T_C' {self.zh[1]:.6f}")
+        else:
+            start = {"kind": "scan", "u_ratio": float(self.start["u_ratio"]), "T_C": float(self.start["T_C"]),
+                     "z": float(self.start["z"]), "side": int(self.side)}
+            first = self.first_end
+        return {"label": self.label, "kind": self.kind, "drag": False, "from": start, "ends": [first, self.end],
                 "special": [dict(sp) for sp in self.special],
                 "points": [{"T_C": float(t), "u_ratio": float(u), "omega": float(w), "l1": float(l1),
                             "theta_deg": float(th), "z": float(z)}
@@ -126,9 +149,9 @@ class SecondaryHopfCurve:
                      for sp in self.special)
         depth = (f", depth offset {np.min(np.abs(self.z)):.3g}-{np.max(np.abs(self.z)):.3g} m" if len(self.z)
                  else "")
+        ends = f"ends {self.first_end} / {self.end}" if self.zh is None else f"ends {self.end}"
         return (f"{self.label}: Hopf points of the secondary equilibrium ({'+' if self.side > 0 else '-'} side) "
-                f"from the ZH point ({self.zh[0]:.4g}, {self.zh[1]:.4g}), {len(self.u_ratio)} points{depth}{gh}; "
-                f"ends {self.end}")
+                f"{self.origin}, {len(self.u_ratio)} points{depth}{gh}; {ends}")
 
     def distance(self, u_ratio: float, T_C: float) -> float:
         """The distance (U/U0, and T_C'/10) from a point to the nearest point of the curve."""
@@ -222,6 +245,48 @@ def secondary_hopf_curves(design: Design, zh_points, window, *, max_steps: int =
     return tuple(out)
 
 
+def curve_through(F: _Defining, hopf: dict, window, label: str, *, max_steps: int = 600):
+    """The Hopf curve of the secondary equilibrium through a Hopf point a scan found
+    (:mod:`.secondary_scan`), both ways.
+
+    Parameters
+    ----------
+    F : _Defining
+        The design's defining system.
+    hopf : dict
+        The point: ``x`` (theta rad, w m/s, q rad/s, z m), u_ratio, T_C, omega (rad/s).
+    window : ((u_lo, u_hi), (T_lo, T_hi))
+        The map's window.
+    label : str
+        The curve's label ("Hs3").
+    max_steps : int
+        Steps allowed to each direction.
+
+    Returns
+    -------
+    SecondaryHopfCurve or None
+        From its first end to its other through the point (``zh`` None, ``start`` the
+        point, ``first_end`` and ``end`` why each end ends); None if the point does not
+        correct.
+    """
+    P = np.concatenate([hopf["x"], [hopf["u_ratio"], hopf["T_C"]]])
+    tracer = _Tracer.at_point(F, P, hopf["omega"])
+    got = tracer.through(P, window, max_steps)
+    if got is None:
+        return None
+    (Pb, wb, end_b), (Pf, wf, end_f) = got
+    if not len(Pf):
+        return None
+    Pall = np.concatenate([Pb[::-1], Pf[1:]]) if len(Pb) else Pf
+    omega = np.concatenate([wb[::-1], wf[1:]]) if len(Pb) else wf
+    l1 = secondary_l1(F, Pall, omega)
+    return SecondaryHopfCurve(
+        label=label, zh=None, side=int(np.sign(hopf["z"]) or 1), u_ratio=Pall[:, 4], T_C=Pall[:, 5], omega=omega,
+        z=Pall[:, 3], theta_deg=np.degrees(Pall[:, 0]), l1=l1, end=end_f, first_end=end_b,
+        special=tuple(_gh_points(tracer, Pall, omega, l1)),
+        start={"u_ratio": float(hopf["u_ratio"]), "T_C": float(hopf["T_C"]), "z": float(hopf["z"])})
+
+
 class _Tracer:
     """The continuation of the curves from one ZH point (either side): their unknowns
     P = (x, U/U0, T_C') in physical units, scaled for Newton's method by (sx, the depth's
@@ -235,11 +300,21 @@ class _Tracer:
         self.q0 = np.real(_eigvec(J[0], 0.0))
         self.p0 = np.real(_adjoint(J[0], 0.0, self.q0))
         self.G = _mu_derivative(F, zh)
-        K = family_gains_at(F.design, [zh.T_C], [zh.u_ratio])[0]
-        z_sat = F.design.delta_sat / max(abs(float(K[3])), 1e-12)  # the depth offset that saturates the planes
+        z_sat = _z_sat(F.design, zh.u_ratio, zh.T_C)
         self.sx = np.array([0.1, 0.1 * F.design.U0, 0.1 * max(zh.omega, 1e-3), z_sat])
         self.w_start = START_FRACTION * z_sat / max(abs(self.q0[3]), 1e-12)  # |w0| of the first point
-        self.co = co
+        self.co, self.omega_ref = co, zh.omega
+        self.floor = None  # |x / sx| below which the curve is back at level flight (set by its start)
+
+    @classmethod
+    def at_point(cls, F: _Defining, P: np.ndarray, omega: float) -> _Tracer:
+        """A tracer for the curve through a Hopf point P = (x, U/U0, T_C') of a secondary
+        equilibrium found by a scan (:mod:`.secondary_scan`), not from a ZH point."""
+        self = cls.__new__(cls)
+        self.F, self.zh, self.co, self.omega_ref = F, None, {}, float(omega)
+        self.sx = np.array([0.1, 0.1 * F.design.U0, 0.1 * max(omega, 1e-3), _z_sat(F.design, P[4], P[5])])
+        self.floor = 0.5 * START_FRACTION
+        return self
 
     def predicted(self, w0) -> np.ndarray:
         """(x, U/U0, T_C') the unfolding gives at w0 (array): x = w0 q0, the parameters from
@@ -290,13 +365,38 @@ class _Tracer:
         if P is None:
             return None
         tangent *= np.sign(tangent[:4] @ self.p0 * side)  # outwards: |w0| grows
-        size0 = np.linalg.norm(P[:4] / self.sx)
+        self.floor = 0.5 * np.linalg.norm(P[:4] / self.sx)
+        return self.march(P, tangent, window, max_steps)
+
+    def through(self, P: np.ndarray, window, max_steps: int):
+        """Both directions of the curve through the point P (a scan's, corrected with its
+        T_C' held): ((points, omega, end) backwards, the same forwards), each from P; the
+        forward direction is the one in which T_C' grows (U/U0 where T_C' does not move).
+        None if P does not correct."""
+        scale = self.scale(P)
+        row = np.eye(6)[5]
+        P, tangent = self.newton(P, scale, row, P[5] / scale[5])
+        if P is None:
+            return None
+        lead = 5 if abs(tangent[5] / scale[5]) > 1e-3 * np.linalg.norm(tangent / scale) else 4
+        tangent *= np.sign(tangent[lead])
+        return self.march(P, -tangent, window, max_steps), self.march(P, tangent, window, max_steps)
+
+    def march(self, P: np.ndarray, tangent: np.ndarray, window, max_steps: int):
+        """(points (k, 6), omega (k,), end): the curve from the corrected point P along
+        ``tangent`` (physical units)."""
         points, omegas, ds = [], [], 1e-3
         while len(points) < max_steps:
-            if points and np.linalg.norm(P[:4] / self.sx) < 0.5 * size0:  # onto level flight's Hopf curve next
+            if points and _through_level(points[-1][:4], P[:4], self.sx):  # on to the other secondary equilibrium
+                a = points[-1][3] / (points[-1][3] - P[3])
+                u, T = points[-1][4:6] + a * (P[4:6] - points[-1][4:6])
+                return np.array(points), np.array(omegas), (
+                    f"level_flight: the secondary equilibrium passes through level flight near ({u:.6g}, {T:.6g}) "
+                    "(a zero-Hopf point)")
+            if points and np.linalg.norm(P[:4] / self.sx) < self.floor:  # onto level flight's Hopf curve next
                 return np.array(points), np.array(omegas), (
                     f"level_flight: the secondary equilibrium returns to level flight near ({P[4]:.6g}, {P[5]:.6g}) "
-                    "(another zero-Hopf point)")
+                    "(a zero-Hopf point)")
             omega = _confirmed(self.F, P, self.sx)
             if omega is None:
                 return np.array(points), np.array(omegas), ("unconfirmed: the eigenvalues at the next point do "
@@ -306,7 +406,7 @@ class _Tracer:
             u, T = P[4], P[5]
             if not (window[0][0] <= u <= window[0][1] and window[1][0] <= T <= window[1][1]):
                 return np.array(points), np.array(omegas), "window_edge"
-            if omega * omega < OMEGA2_END * self.zh.omega ** 2:
+            if omega * omega < OMEGA2_END * self.omega_ref ** 2:
                 return np.array(points), np.array(omegas), (
                     f"omega_to_zero: the pair's frequency falls to {omega:.3g} rad/s at ({u:.6g}, {T:.6g}) "
                     "(a double zero eigenvalue of the secondary equilibrium ahead)")
@@ -333,6 +433,21 @@ class _Tracer:
         d /= np.linalg.norm(d)
         P, _ = self.newton(Pa + frac * (Pb - Pa), scale, d, d @ ((Pa + frac * (Pb - Pa)) / scale))
         return P
+
+
+def _through_level(xa: np.ndarray, xb: np.ndarray, sx: np.ndarray) -> bool:
+    """Whether the chord from xa to xb passes through level flight: z changes sign and
+    the chord's x there is under a tenth of the size (in units of sx) of either end."""
+    if xa[3] * xb[3] >= 0:
+        return False
+    x0 = xa + xa[3] / (xa[3] - xb[3]) * (xb - xa)
+    return bool(np.linalg.norm(x0 / sx) < 0.1 * max(np.linalg.norm(xa / sx), np.linalg.norm(xb / sx)))
+
+
+def _z_sat(design: Design, u_ratio: float, T_C: float) -> float:
+    """The depth offset (m) whose depth feedback alone saturates the planes at (U/U0, T_C')."""
+    K = family_gains_at(design, [T_C], [u_ratio])[0]
+    return design.delta_sat / max(abs(float(K[3])), 1e-12)
 
 
 def _mu_derivative(F: _Defining, zh) -> np.ndarray:

@@ -276,7 +276,8 @@ def _cmd_map(args, design) -> dict:
         folds = atlas.drawn
         obj["boundaries"] = obj["boundaries"] + [c.to_dict() for c in folds]
         obj["codim2"] = obj.get("codim2", []) + atlas.codim2_dicts()
-        obj["atlas_scan"] = {"levels": list(atlas.scan_levels), "branches": [dict(r) for r in atlas.scanned]}
+        obj["atlas_scan"] = {"levels": list(atlas.scan_levels), "branches": [dict(r) for r in atlas.scanned],
+                             "secondary": atlas.secondary_scan_dict()}
     loss = None
     if args.loss:
         if family:
