@@ -211,19 +211,54 @@ def _robust():
 def _secondary(zh) -> dict:
     """suboff-slow's ZH point: its cubic coefficients and the secondary equilibria's Hopf curves."""
     import workbench as wb
+    from workbench.bifurcation.atlas import _default_levels
     from workbench.bifurcation.secondary import secondary_hopf_curves
+    from workbench.bifurcation.secondary_scan import scan_level, secondary_levels, settle_scan
 
     d = wb.load_design(ROOT / "designs" / "suboff-slow.toml")
     c = zh.unfolding.coefficients
     hs = secondary_hopf_curves(d, [zh], (tuple(d.u_ratio_range), tuple(d.T_C_range)))
     gh = [(h.label, sp) for h in hs for sp in h.special]
     z = np.concatenate([np.abs(h.z) for h in hs])
-    return {"slow_zh_cubic": f"g300 = {c['g300']:.3e}, Re g210 = {c['g210']:.3e}",
+    window = (tuple(d.u_ratio_range), tuple(d.T_C_range))
+    brs, new = settle_scan(d, [b for T in secondary_levels(_default_levels(d), [zh], window)
+                               for b in scan_level(d, T, window)], hs, window)
+    hopf = [h for b in brs for h in b.hopf]
+    on = sorted({h["curve"] for h in hopf if h["curve"]})
+    scan = (f"{len(brs)} branches at {len({b.T_C for b in brs})} levels, {len(hopf)} Hopf points, "
+            + (f"each on {' or '.join(on)}" if not new and all(h["curve"] for h in hopf) else
+               f"{sum(h['curve'] not in ('Hs1', 'Hs2') for h in hopf)} of them on no curve from the ZH point"))
+    return {"slow_sec_scan": scan,
+            "slow_zh_cubic": f"g300 = {c['g300']:.3e}, Re g210 = {c['g210']:.3e}",
             "slow_zh_slope": f"{c['secondary_hopf_slope']:.2g}",
             "slow_hs_du": f"{max(np.max(np.abs(h.u_ratio - zh.u_ratio)) for h in hs):.1e}",
             "slow_hs_z": f"{z.min():.2g} m to {z.max():.2g} m",
             "slow_hs_gh": "; ".join(f"{lab} at ({sp['u_ratio']:.6f}, {sp['T_C']:.4f}), depth offset {sp['z']:.3g} m"
                                     for lab, sp in gh)}
+
+
+def _bt_scan(d, bt) -> dict:
+    """The secondary equilibria beside the NPS AUV's BT point, and the baseline's."""
+    import workbench as wb
+    from workbench.bifurcation.secondary_scan import BESIDE, scan_level
+
+    window = (tuple(d.u_ratio_range), tuple(d.T_C_range))
+    out = {}
+    for s, key in ((-1, "bt_sec_lo"), (1, "bt_sec_hi")):
+        brs = scan_level(d, bt.T_C * (1 + s * BESIDE), window)
+        n_hopf, n_real = sum(len(b.hopf) + b.unlocated for b in brs), sum(b.real_crossings for b in brs)
+        out[key] = (f"T_C' {bt.T_C * (1 + s * BESIDE):.3f}: {n_hopf} Hopf points, "
+                    + ("no real eigenvalue through zero" if not n_real else
+                       f"one real eigenvalue through zero on each of the {len(brs)} branches" if n_real == len(brs)
+                       else f"{n_real} real eigenvalues through zero on {len(brs)} branches"))
+    base = wb.load_design(ROOT / "designs" / "suboff-baseline.toml")
+    bw = (tuple(base.u_ratio_range), tuple(base.T_C_range))
+    brs = [b for T in (1.0, 30.0) for b in scan_level(base, T, bw)]
+    ends = {b.end.split(":")[0] for b in brs}
+    out["base_sec"] = (f"U/U0 {min(b.u_range[0] for b in brs):.4f} to {max(b.pitchfork_u_ratio for b in brs):.4f}, "
+                       f"pitch up to {max(b.theta_max_deg for b in brs):.2f} deg, "
+                       f"{sum(len(b.hopf) for b in brs)} Hopf points, every branch ending {' or '.join(sorted(ends))}")
+    return out
 
 
 def numbers() -> dict[str, str]:
@@ -325,6 +360,7 @@ def numbers() -> dict[str, str]:
         c = p.unfolding.coefficients
         if kind == "BT":
             n["bt_b"] = f"{c['b']:.2e}"
+            n.update(_bt_scan(dd, p))
         elif kind == "ZH":
             n["zh_nf"] = f"g011 = {c['g011']:.4f}, Re g110 = {c['g110']:.5f}"
         else:

@@ -79,6 +79,8 @@ class SecondaryBranch:
         U/U0 the branch covered.
     z_max : float
         The largest |z| on it (m).
+    theta_max_deg : float
+        The largest |pitch| on it (deg).
     hopf : tuple of dict
         Its Hopf points: u_ratio, T_C, omega (rad/s), z (m), theta_deg (deg) and, once
         matched (:func:`settle_scan`), ``curve``: the label of the curve through it.
@@ -99,6 +101,7 @@ class SecondaryBranch:
     end: str
     u_range: tuple
     z_max: float
+    theta_max_deg: float = 0.0
     hopf: tuple = ()
     neutral_saddles: int = 0
     real_crossings: int = 0
@@ -108,7 +111,7 @@ class SecondaryBranch:
         """The branch as an entry of the map's ``atlas_scan.secondary.branches`` (docs/json.md)."""
         return {"T_C": float(self.T_C), "pitchfork_u_ratio": float(self.pitchfork_u_ratio), "side": int(self.side),
                 "steps": int(self.steps), "end": self.end, "u_ratio_range": [float(u) for u in self.u_range],
-                "z_max": float(self.z_max), "hopf": [dict(h) for h in self.hopf],
+                "z_max": float(self.z_max), "theta_max_deg": float(self.theta_max_deg), "hopf": [dict(h) for h in self.hopf],
                 "neutral_saddles": int(self.neutral_saddles), "real_crossings": int(self.real_crossings),
                 "unlocated": int(self.unlocated)}
 
@@ -247,7 +250,8 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
     hopf, saddles, real, unlocated = _hopf_on(F, T_C, pts, cs)
     return SecondaryBranch(T_C=T_C, pitchfork_u_ratio=u_P, side=side, steps=len(pts), end=end,
                            u_range=(float(pts[:, 4].min()), float(pts[:, 4].max())),
-                           z_max=float(np.max(np.abs(pts[:, 3]))), hopf=tuple(hopf), neutral_saddles=saddles,
+                           z_max=float(np.max(np.abs(pts[:, 3]))),
+                           theta_max_deg=float(np.degrees(np.max(np.abs(pts[:, 0])))), hopf=tuple(hopf), neutral_saddles=saddles,
                            real_crossings=real, unlocated=unlocated)
 
 
