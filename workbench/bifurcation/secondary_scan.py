@@ -111,7 +111,8 @@ class SecondaryBranch:
         """The branch as an entry of the map's ``atlas_scan.secondary.branches`` (docs/json.md)."""
         return {"T_C": float(self.T_C), "pitchfork_u_ratio": float(self.pitchfork_u_ratio), "side": int(self.side),
                 "steps": int(self.steps), "end": self.end, "u_ratio_range": [float(u) for u in self.u_range],
-                "z_max": float(self.z_max), "theta_max_deg": float(self.theta_max_deg), "hopf": [dict(h) for h in self.hopf],
+                "z_max": float(self.z_max), "theta_max_deg": float(self.theta_max_deg),
+                "hopf": [dict(h) for h in self.hopf],
                 "neutral_saddles": int(self.neutral_saddles), "real_crossings": int(self.real_crossings),
                 "unlocated": int(self.unlocated)}
 
@@ -180,10 +181,11 @@ class _Branch:
         f, J, c = self.F(X, np.array([P[4], P[4] + h, P[4] - h]), np.full(3, self.T))
         return f[0], np.hstack([J[0], ((f[1] - f[2]) / (2 * h))[:, None]]), c[0]
 
-    def newton(self, P, row, value):
-        """P corrected onto f = 0 with <row, P / scale> = value, and the unit tangent (in
-        the scaled norm, physical units) there; (None, None) if it does not converge."""
-        S = self.scale(P)
+    def newton(self, P, row, value, S=None):
+        """P corrected onto f = 0 with <row, P / S> = value (S: the scales, by default at
+        P), and the unit tangent (in the scaled norm, physical units) there; (None, None)
+        if it does not converge."""
+        S = self.scale(P) if S is None else S
         for _ in range(12):
             f, A, _ = self.values(P)
             M = np.vstack([A * S[None, :] / self.sx[:, None], row])
@@ -234,7 +236,7 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
         ts = t / S
         ts /= np.linalg.norm(ts)
         while True:
-            Pn, tn = br.newton(P + ds * ts * S, ts, ts @ (P / S) + ds)
+            Pn, tn = br.newton(P + ds * ts * S, ts, ts @ (P / S) + ds, S)
             if Pn is not None:
                 break
             ds /= 2
@@ -251,8 +253,8 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
     return SecondaryBranch(T_C=T_C, pitchfork_u_ratio=u_P, side=side, steps=len(pts), end=end,
                            u_range=(float(pts[:, 4].min()), float(pts[:, 4].max())),
                            z_max=float(np.max(np.abs(pts[:, 3]))),
-                           theta_max_deg=float(np.degrees(np.max(np.abs(pts[:, 0])))), hopf=tuple(hopf), neutral_saddles=saddles,
-                           real_crossings=real, unlocated=unlocated)
+                           theta_max_deg=float(np.degrees(np.max(np.abs(pts[:, 0])))), hopf=tuple(hopf),
+                           neutral_saddles=saddles, real_crossings=real, unlocated=unlocated)
 
 
 def _unstable(F: _Defining, P: np.ndarray, T_C: float) -> tuple:
