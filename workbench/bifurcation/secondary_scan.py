@@ -183,8 +183,8 @@ class _Branch:
 
     def newton(self, P, row, value, S=None):
         """P corrected onto f = 0 with <row, P / S> = value (S: the scales, by default at
-        P), and the unit tangent (in the scaled norm, physical units) there; (None, None)
-        if it does not converge."""
+        P), the unit tangent (in the scaled norm, physical units) and c0..c3 there; (None,
+        None, None) if it does not converge."""
         S = self.scale(P) if S is None else S
         for _ in range(12):
             f, A, _ = self.values(P)
@@ -192,13 +192,13 @@ class _Branch:
             try:
                 dY = np.linalg.solve(M, -np.concatenate([f / self.sx, [row @ (P / S) - value]]))
             except np.linalg.LinAlgError:
-                return None, None
+                return None, None, None
             P = P + dY * S
             if np.linalg.norm(dY) < 1e-11 * (1 + np.linalg.norm(P / S)):
-                _, A, _ = self.values(P)
+                _, A, c = self.values(P)
                 t = np.linalg.solve(np.vstack([A * S[None, :] / self.sx[:, None], row]), np.eye(5)[-1])
-                return P, t / np.linalg.norm(t) * S
-        return None, None
+                return P, t / np.linalg.norm(t) * S, c
+        return None, None, None
 
 
 def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: int = MAX_STEPS) -> SecondaryBranch:
@@ -212,14 +212,14 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
     z_sat = _z_sat(design, u_P, T_C)
     br = _Branch(F, T_C, np.array([0.1, 0.1 * design.U0, 0.1, z_sat]))
     P = np.concatenate([FIRST * z_sat / max(abs(q0[3]), 1e-12) * q0, [u_P]])
-    P, t = br.newton(P, np.eye(5)[3], P[3] / br.scale(P)[3])  # z held
+    P, t, c = br.newton(P, np.eye(5)[3], P[3] / br.scale(P)[3])  # z held
     if P is None:
         return SecondaryBranch(T_C, u_P, side, 0, "no_start: the first point did not correct", (u_P, u_P), 0.0)
     t *= np.sign(t[3] * side)  # outwards: |z| grows
     pts, cs, ds, end = [], [], 0.1, "max_steps"
     while len(pts) < max_steps:
         pts.append(P)
-        cs.append(br.values(P)[2])
+        cs.append(c)
         u = P[4]
         K = family_gains_at(design, [T_C], [u])[0]
         if not window[0][0] <= u <= window[0][1]:
@@ -236,7 +236,7 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
         ts = t / S
         ts /= np.linalg.norm(ts)
         while True:
-            Pn, tn = br.newton(P + ds * ts * S, ts, ts @ (P / S) + ds, S)
+            Pn, tn, cn = br.newton(P + ds * ts * S, ts, ts @ (P / S) + ds, S)
             if Pn is not None:
                 break
             ds /= 2
@@ -247,7 +247,7 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
             end = "no_convergence: Newton's method failed at the smallest step"
             break
         t = tn * np.sign((tn / S) @ ts)
-        P, ds = Pn, min(ds * 1.5, DS_MAX)
+        P, c, ds = Pn, cn, min(ds * 1.5, DS_MAX)
     pts, cs = np.array(pts), np.array(cs)
     hopf, saddles, real, unlocated = _hopf_on(F, T_C, pts, cs)
     return SecondaryBranch(T_C=T_C, pitchfork_u_ratio=u_P, side=side, steps=len(pts), end=end,
