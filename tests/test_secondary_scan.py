@@ -140,3 +140,36 @@ def test_beside_the_bt_point_no_hopf_point_as_a_finer_scan_agrees_npsauv(monkeyp
     for brs in (coarse, fine):
         assert [len(b.hopf) + b.unlocated for b in brs] == [0, 0, 0, 0]
         assert [b.real_crossings for b in brs] == [0, 0, 1, 1]
+
+
+def test_with_the_zh_curves_withheld_the_atlas_and_report_carry_the_scanned_curves_suboff_slow(monkeypatch):
+    """The whole path, with the ZH points' curves withheld (as for a curve that meets no
+    ZH point): the atlas starts Hs1 and Hs2 from the scan, LPC1's end still names Hs1's
+    GH point, the JSON says where each curve came from, and the report's map page draws
+    and lists them."""
+    from concurrent.futures import Future
+
+    import workbench.bifurcation.atlas as atlas
+    from workbench.presentation.report import analyses, front
+
+    monkeypatch.setattr(atlas, "_default_levels", lambda design: (3.8981,))
+    monkeypatch.setattr(atlas, "secondary_hopf_curves", lambda *a, **k: ())
+
+    class OnlyFolds:
+        def submit(self, fn, *args):
+            fut = Future()
+            fut.set_result(fn(*args) if fn is analyses._task_folds else None)
+            return fut
+
+    data = analyses._start([load_design("designs/suboff-slow.toml")], True, OnlyFolds(), folds=True)
+    at = data.wait("folds").folds
+    assert [c.label for c in at.secondary] == ["Hs1", "Hs2"] and all(c.zh is None for c in at.secondary)
+    (lpc,) = at.curves
+    assert "generalized Hopf point of its Hopf curve Hs1" in lpc.ends[0]
+    js = json.loads(json.dumps(at.to_dict(), allow_nan=False))
+    assert [c["from"]["kind"] for c in js["secondary_hopf"]] == ["scan", "scan"]
+    assert all(c["ends"][0].startswith("level_flight") for c in js["secondary_hopf"])
+    fig = front._map_page(data, 3)
+    assert {ln.get_gid() for ax in fig.axes for ln in ax.get_lines()} >= {"Hs1", "Hs2"}
+    text = " ".join(" ".join(t.get_text() for t in fig.texts).split())  # the notes are wrapped
+    assert "Hs1 (Hopf points of the secondary equilibrium" in text and "from a Hopf point of the scan" in text

@@ -312,6 +312,7 @@ class _Tracer:
         equilibrium found by a scan (:mod:`.secondary_scan`), not from a ZH point."""
         self = cls.__new__(cls)
         self.F, self.zh, self.co, self.omega_ref = F, None, {}, float(omega)
+        self.q0 = self.p0 = self.G = self.w_start = None  # no unfolding: ``follow`` and ``predicted`` do not apply
         self.sx = np.array([0.1, 0.1 * F.design.U0, 0.1 * max(omega, 1e-3), _z_sat(F.design, P[4], P[5])])
         self.floor = 0.5 * START_FRACTION
         return self

@@ -240,7 +240,8 @@ def _map_page(data: ReportData, number: int) -> Figure:
                   for c in atlas.all_curves]
         notes += [f"{c.label} (Hopf points of the secondary equilibrium, depth offset {np.min(np.abs(c.z)):.3g}-"
                   f"{np.max(np.abs(c.z)):.3g} m, no drag): U/U0 {c.u_ratio.min():.4f}-{c.u_ratio.max():.4f}, "
-                  f"T_C' {c.T_C.min():.2f}-{c.T_C.max():.2f}, {c.origin.split(' (')[0]}"
+                  f"T_C' {c.T_C.min():.2f}-{c.T_C.max():.2f}, "
+                  + ("from the ZH point" if c.zh is not None else "from a Hopf point of the scan")
                   + "".join(f"; GH at ({sp['u_ratio']:.4f}, {sp['T_C']:.3f})" for sp in c.special)
                   if len(c.u_ratio) else f"{c.label} (Hopf points of a secondary equilibrium): did not start"
                   for c in atlas.secondary]
