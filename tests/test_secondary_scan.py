@@ -134,9 +134,10 @@ def test_beside_the_bt_point_no_hopf_point_as_a_finer_scan_agrees_npsauv(monkeyp
     (bt,) = [p for p in bm.codim2 if p.kind == "BT"]
     window = (tuple(bm.u_ratio_range), tuple(d.T_C_range))
     coarse = [b for s in (-1, 1) for b in ss.scan_level(d, bt.T_C * (1 + s * ss.BESIDE), window)]
-    monkeypatch.setattr(ss, "DS_MAX", ss.DS_MAX / 10)
-    fine = [b for s in (-1, 1) for b in ss.scan_level(d, bt.T_C * (1 + s * ss.BESIDE), window)]
-    assert all(b.steps > 5 * a.steps for a, b in zip(coarse, fine, strict=True))
+    for name in ("DS_MAX", "PLANE_STEP", "COMMAND_STEP"):
+        monkeypatch.setattr(ss, name, getattr(ss, name) / 10)
+    fine = [b for s in (-1, 1) for b in ss.scan_level(d, bt.T_C * (1 + s * ss.BESIDE), window, max_steps=4000)]
+    assert all(b.steps > 5 * a.steps and b.end.startswith("saturated") for a, b in zip(coarse, fine, strict=True))
     for brs in (coarse, fine):
         assert [len(b.hopf) + b.unlocated for b in brs] == [0, 0, 0, 0]
         assert [b.real_crossings for b in brs] == [0, 0, 1, 1]
@@ -173,3 +174,21 @@ def test_with_the_zh_curves_withheld_the_atlas_and_report_carry_the_scanned_curv
     assert {ln.get_gid() for ax in fig.axes for ln in ax.get_lines()} >= {"Hs1", "Hs2"}
     text = " ".join(" ".join(t.get_text() for t in fig.texts).split())  # the notes are wrapped
     assert "Hs1 (Hopf points of the secondary equilibrium" in text and "from a Hopf point of the scan" in text
+
+
+def test_a_hopf_point_where_the_planes_saturate_is_located_as_by_a_finer_scan_robust(monkeypatch):
+    """`suboff-robust` at T_C' 0.5: its secondary equilibria have a Hopf point (U/U0
+    0.21148, depth offset 8 cm) where the planes go hard over, the loop's gain falling
+    through decades within one 30 % step in |z|.  The steps limited by the planes'
+    command locate it; with steps ten times shorter the same point to 1e-9."""
+    d = load_design("designs/suboff-robust.toml")
+    window = (tuple(d.u_ratio_range), tuple(d.T_C_range))
+    coarse = ss.scan_level(d, 0.5, window)
+    for name in ("DS_MAX", "PLANE_STEP", "COMMAND_STEP"):
+        monkeypatch.setattr(ss, name, getattr(ss, name) / 10)
+    fine = ss.scan_level(d, 0.5, window, max_steps=4000)
+    for a, b in zip(coarse, fine, strict=True):
+        assert b.steps > 5 * a.steps and b.end.startswith("saturated") and a.unlocated == b.unlocated == 0
+        assert len(a.hopf) == len(b.hopf) == 1
+        assert a.hopf[0]["u_ratio"] == pytest.approx(b.hopf[0]["u_ratio"], abs=1e-9)
+        assert a.hopf[0]["z"] == pytest.approx(b.hopf[0]["z"], rel=1e-6)

@@ -53,6 +53,11 @@ DS_MAX = 0.3
 MAX_STEPS = 400
 #: the levels beside each BT and ZH point: its T_C' times 1 -+ BESIDE
 BESIDE = 0.02
+#: the largest change in one step of the planes' deflection tanh(a), a = K x / delta_sat
+#: (a fraction of delta_sat), and of a itself: the loop's gain falls as sech(a)^2, and the
+#: equilibrium's eigenvalues move fast while it does
+PLANE_STEP = 0.1
+COMMAND_STEP = 1.0
 #: a scanned Hopf point lies on a curve if the curve's corrected chord point is within this of it
 #: (U/U0; z relative to max(|z|, z_sat); T_C' is held)
 SAME_POINT = 1e-7
@@ -139,7 +144,7 @@ def secondary_levels(levels, codim2, window) -> tuple:
     return tuple(sorted(t for t in set(map(float, levels)) | extra if lo <= t <= hi))
 
 
-def scan_level(design: Design, T_C: float, window) -> tuple:
+def scan_level(design: Design, T_C: float, window, *, max_steps: int = MAX_STEPS) -> tuple:
     """Every branch of secondary equilibria at one level, with its Hopf points.
 
     Parameters
@@ -150,6 +155,8 @@ def scan_level(design: Design, T_C: float, window) -> tuple:
         The level T_C' (dimensionless).
     window : ((u_lo, u_hi), (T_lo, T_hi))
         The map's window; a branch ends at its U/U0 edge.
+    max_steps : int
+        Steps allowed to each branch.
 
     Returns
     -------
@@ -162,7 +169,7 @@ def scan_level(design: Design, T_C: float, window) -> tuple:
 
     F = _Defining(design)
     cs = find_crossings(design, T_C, u_ratio_range=tuple(window[0]))
-    return tuple(_branch(F, T_C, c.u_ratio, side, window) for c in cs.crossings if c.kind == "pitchfork"
+    return tuple(_branch(F, T_C, c.u_ratio, side, window, max_steps) for c in cs.crossings if c.kind == "pitchfork"
                  for side in (1, -1))
 
 
@@ -235,11 +242,12 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
         S = br.scale(P)
         ts = t / S
         ts /= np.linalg.norm(ts)
+        a = K @ P[:4] / design.delta_sat
         while True:
             Pn, tn, cn = br.newton(P + ds * ts * S, ts, ts @ (P / S) + ds, S)
-            if Pn is not None:
+            if Pn is not None and _plane_step_ok(a, _command(design, T_C, Pn)):
                 break
-            ds /= 2
+            ds /= 2  # no convergence, or the planes' command moved too far in one step
             if ds < 1e-8:
                 Pn = None
                 break
@@ -262,6 +270,20 @@ def _unstable(F: _Defining, P: np.ndarray, T_C: float) -> tuple:
     lam = np.linalg.eigvals(F(P[None, :4], P[4:5], np.array([T_C]))[1][0])
     cplx = np.abs(lam.imag) > 1e-9 * np.max(np.abs(lam))
     return int(np.sum(cplx & (lam.real > 0))), int(np.sum(~cplx & (lam.real > 0)))
+
+
+def _command(design: Design, T_C: float, P: np.ndarray) -> float:
+    """The planes' command a = K x / delta_sat at P = (x, U/U0)."""
+    K = family_gains_at(design, [T_C], [P[4]])[0]
+    return float(K @ P[:4] / design.delta_sat)
+
+
+def _plane_step_ok(a0: float, a1: float) -> bool:
+    """Whether a step from command a0 to a1 is short enough (PLANE_STEP, COMMAND_STEP);
+    beyond SAT either way the planes stay hard over and nothing changes."""
+    if min(abs(a0), abs(a1)) > SAT and a0 * a1 > 0:
+        return True
+    return abs(np.tanh(a1) - np.tanh(a0)) <= PLANE_STEP and abs(a1 - a0) <= COMMAND_STEP
 
 
 def _hopf_on(F: _Defining, T_C: float, pts: np.ndarray, cs: np.ndarray):
