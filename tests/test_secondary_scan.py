@@ -192,3 +192,29 @@ def test_a_hopf_point_where_the_planes_saturate_is_located_as_by_a_finer_scan_ro
         assert len(a.hopf) == len(b.hopf) == 1
         assert a.hopf[0]["u_ratio"] == pytest.approx(b.hopf[0]["u_ratio"], abs=1e-9)
         assert a.hopf[0]["z"] == pytest.approx(b.hopf[0]["z"], rel=1e-6)
+
+
+def test_the_mirrored_side_equals_the_side_followed_on_its_own_suboff_slow(slow):
+    """The -z side comes from mirroring the +z side (x -> -x: equilibria, their Jacobians
+    computed there); followed on its own it has the same Hopf point to 1e-9 in U/U0.  A
+    model whose mirrored points are no equilibria (a constant heave force added) is
+    followed on its own instead."""
+    d, window, zh, curves, levels, branches = slow
+    F = _Defining(d)
+    T = 4.75
+    (plus, minus) = ss.scan_level(d, T, window)
+    alone, _ = ss._branch(F, T, plus.pitchfork_u_ratio, -1, window)
+    assert minus.side == alone.side == -1 and len(minus.hopf) == len(alone.hopf) == 1
+    assert minus.hopf[0]["u_ratio"] == pytest.approx(alone.hopf[0]["u_ratio"], abs=1e-9)
+    assert minus.hopf[0]["z"] == pytest.approx(alone.hopf[0]["z"], rel=1e-6)
+    assert minus.end.startswith("saturated") and "depth offset -" in minus.end
+
+    class Heave:  # the same model with a constant heave force: no longer odd in x
+        design = F.design
+
+        def __call__(self, X, u, T_C):
+            f, J, c = F(X, u, T_C)
+            return f + np.array([0.0, 1e-4, 0.0, 0.0]), J, c
+
+    _, pts = ss._branch(F, T, plus.pitchfork_u_ratio, 1, window)
+    assert ss._mirrored(F, T, plus, pts) is not None and ss._mirrored(Heave(), T, plus, pts) is None

@@ -169,8 +169,37 @@ def scan_level(design: Design, T_C: float, window, *, max_steps: int = MAX_STEPS
 
     F = _Defining(design)
     cs = find_crossings(design, T_C, u_ratio_range=tuple(window[0]))
-    return tuple(_branch(F, T_C, c.u_ratio, side, window, max_steps) for c in cs.crossings if c.kind == "pitchfork"
-                 for side in (1, -1))
+    out = []
+    for c in (c for c in cs.crossings if c.kind == "pitchfork"):
+        plus, pts = _branch(F, T_C, c.u_ratio, 1, window, max_steps)
+        out += [plus, _mirrored(F, T_C, plus, pts) or _branch(F, T_C, c.u_ratio, -1, window, max_steps)[0]]
+    return tuple(out)
+
+
+def _mirrored(F: _Defining, T_C: float, plus: SecondaryBranch, pts: np.ndarray) -> SecondaryBranch | None:
+    """The other side's branch as the mirror image x -> -x of ``plus`` (points ``pts``),
+    where every mirrored point is an equilibrium (|f| at rounding, in the branch's
+    units: the model's equilibrium equations are odd in x where no term holds the pitch
+    rate alone); its Jacobians, and so its Hopf points, are computed there, not mirrored.
+    None where a mirrored point is no equilibrium (the other side is then followed)."""
+    if not len(pts):
+        return None
+    M = pts * np.array([-1.0, -1.0, -1.0, -1.0, 1.0])
+    f, _, cs = F(M[:, :4], M[:, 4], np.full(len(M), T_C))
+    sx = np.array([0.1, 0.1 * F.design.U0, 0.1, _z_sat(F.design, M[0, 4], T_C)])
+    if not np.all(np.abs(f / sx) <= 1e-9):
+        return None
+    end = _saturated(F.design, T_C, M[-1]) if plus.end.startswith("saturated") else plus.end
+    hopf, saddles, real, unlocated = _hopf_on(F, T_C, M, cs)
+    return replace(plus, side=-plus.side, end=end, hopf=tuple(hopf), neutral_saddles=saddles, real_crossings=real,
+                   unlocated=unlocated)
+
+
+def _saturated(design: Design, T_C: float, P: np.ndarray) -> str:
+    """The end where the planes are hard over, at P = (x, U/U0)."""
+    a = abs(_command(design, T_C, P))
+    return (f"saturated: the planes hard over (|K x| = {a:.3g} delta_sat) at U/U0 {P[4]:.6g}, depth offset "
+            f"{P[3]:.4g} m, pitch {np.degrees(P[0]):.3g} deg")
 
 
 class _Branch:
@@ -208,8 +237,9 @@ class _Branch:
         return None, None, None
 
 
-def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: int = MAX_STEPS) -> SecondaryBranch:
-    """One branch from the pitchfork at (u_P, T_C'), its Hopf points located."""
+def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: int = MAX_STEPS):
+    """One branch from the pitchfork at (u_P, T_C'), its Hopf points located: (the
+    SecondaryBranch, its points (k, 5): x and U/U0)."""
     from workbench.bifurcation.unfolding import _eigvec
 
     design = F.design
@@ -221,7 +251,8 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
     P = np.concatenate([FIRST * z_sat / max(abs(q0[3]), 1e-12) * q0, [u_P]])
     P, t, c = br.newton(P, np.eye(5)[3], P[3] / br.scale(P)[3])  # z held
     if P is None:
-        return SecondaryBranch(T_C, u_P, side, 0, "no_start: the first point did not correct", (u_P, u_P), 0.0)
+        return SecondaryBranch(T_C, u_P, side, 0, "no_start: the first point did not correct", (u_P, u_P),
+                               0.0), np.empty((0, 5))
     t *= np.sign(t[3] * side)  # outwards: |z| grows
     pts, cs, ds, end = [], [], 0.1, "max_steps"
     while len(pts) < max_steps:
@@ -233,8 +264,7 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
             end = "window_edge"
             break
         if abs(K @ P[:4]) > SAT * design.delta_sat:
-            end = (f"saturated: the planes hard over (|K x| = {abs(K @ P[:4]) / design.delta_sat:.3g} delta_sat) "
-                   f"at U/U0 {u:.6g}, depth offset {P[3]:.4g} m, pitch {np.degrees(P[0]):.3g} deg")
+            end = _saturated(design, T_C, P)
             break
         if len(pts) > 2 and _through_level(pts[-2][:4], P[:4], br.sx):
             end = f"level_flight: back to level flight at U/U0 {u:.6g} (another pitchfork crossing)"
@@ -262,7 +292,7 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
                            u_range=(float(pts[:, 4].min()), float(pts[:, 4].max())),
                            z_max=float(np.max(np.abs(pts[:, 3]))),
                            theta_max_deg=float(np.degrees(np.max(np.abs(pts[:, 0])))), hopf=tuple(hopf),
-                           neutral_saddles=saddles, real_crossings=real, unlocated=unlocated)
+                           neutral_saddles=saddles, real_crossings=real, unlocated=unlocated), pts
 
 
 def _unstable(F: _Defining, P: np.ndarray, T_C: float) -> tuple:
