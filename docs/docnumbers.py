@@ -251,6 +251,17 @@ def _bt_scan(d, bt) -> dict:
                     + ("no real eigenvalue through zero" if not n_real else
                        f"one real eigenvalue through zero on each of the {len(brs)} branches" if n_real == len(brs)
                        else f"{n_real} real eigenvalues through zero on {len(brs)} branches"))
+    from workbench.bifurcation.atlas_scan import _hopf_points, _scan_branch
+
+    T = bt.T_C * (1 - BESIDE)  # level flight's Hopf curve leaves the point below its T_C'
+    hopf = _hopf_points(d, T)
+    h = min(hopf, key=lambda c: abs(c[0] - bt.u_ratio))
+    rec = _scan_branch(d, T, h, False, 60.0, others=tuple(c[0] for c in hopf))[2]
+    out["bt_hopf_slow"] = f"{h[1]:.1e} rad/s (a period of {2 * np.pi / h[1] / 86400:.1f} days)"
+    how = ("before Newton's method fails" if rec["end"].startswith("no_convergence") else
+           f"where it ends ({rec['end'].split(':')[0]})")
+    out["bt_branch"] = (f"reaches a period of {rec['last_period'] / 86400:.0f} days at "
+                        f"{rec['last_theta_deg']:.1f} deg of pitch {how}")
     base = wb.load_design(ROOT / "designs" / "suboff-baseline.toml")
     bw = (tuple(base.u_ratio_range), tuple(base.T_C_range))
     brs = [b for T in (1.0, 30.0) for b in scan_level(base, T, bw)]
