@@ -5,21 +5,29 @@ The Hopf curves of the pitchfork's secondary equilibria (:mod:`.secondary`) are 
 at the map's ZH points.  A curve that meets no ZH point in the window would be missed,
 so the atlas also follows, at each of its scan levels and at T_C' 2 % either side of
 each BT and ZH point, every branch of secondary equilibria from its pitchfork crossing
-(both sides: x = +-w0 q0 at first, then pseudo-arclength in (x, U/U0) on f = 0, T_C'
-held) until
+(x = w0 q0 at first, then pseudo-arclength in (x, U/U0) on f = 0, T_C' held; each step
+grows |z| by at most 30 % and moves the planes' command a = K x / delta_sat by at most
+1 and their deflection tanh(a) by at most 0.1, since the loop's gain falls as sech(a)^2
+and the eigenvalues move fast while it does) until
 
-- the planes are hard over (|K x| > ``SAT`` delta_sat, where tanh' < 1e-15: beyond, the
+- the planes are hard over (|a| > ``SAT``, where tanh' < 1e-15: beyond, the
   equilibrium's Jacobian no longer depends on its depth offset, so no further Hopf point
   can appear),
 - the branch leaves the window, or comes back to level flight (another pitchfork).
 
-Along it, every sign change of the Hurwitz determinant Delta_3 of the Jacobian is
-either a Hopf point (omega^2 = c1 / c3 > 0 beside it), located by Newton's method on
-(f = 0, Delta_3 = 0) with T_C' held and confirmed by the eigenvalues there, or a neutral
-saddle (a real pair +-a: c1 / c3 < 0 at both ends), which is counted, not drawn.  Each
-located Hopf point is then matched to the continued curves (:func:`on_curve`: the
-curve's own chord across that level, corrected with T_C' held, lands on it); one that
-lies on none starts a curve of its own (:func:`.secondary.curve_through`).
+The other side's branch is the first one's mirror image x -> -x wherever every mirrored
+point is an equilibrium to rounding (the smooth model's equilibrium equations are odd in
+x: its even terms hold the pitch rate, zero at an equilibrium); its Jacobians are
+computed at the mirrored points.  Otherwise it is followed on its own.
+
+Along a branch, every sign change of the Hurwitz determinant Delta_3 of the Jacobian is
+told by the eigenvalues either side: a complex pair changing side is a Hopf point,
+located by Newton's method on (f = 0, Delta_3 = 0) with T_C' held and confirmed by the
+eigenvalues there; a real eigenvalue changing side, and a neutral saddle (a real pair
++-a: no eigenvalue changes side), are counted, not drawn.  Each located Hopf point is
+then matched to the continued curves (:func:`on_curve`: the curve's own chord across
+that level, corrected with T_C' held, lands on it); one that lies on none starts a
+curve of its own (:func:`.secondary.curve_through`).
 """
 
 from __future__ import annotations
@@ -179,8 +187,7 @@ def scan_level(design: Design, T_C: float, window, *, max_steps: int = MAX_STEPS
 def _mirrored(F: _Defining, T_C: float, plus: SecondaryBranch, pts: np.ndarray) -> SecondaryBranch | None:
     """The other side's branch as the mirror image x -> -x of ``plus`` (points ``pts``),
     where every mirrored point is an equilibrium (|f| at rounding, in the branch's
-    units: the model's equilibrium equations are odd in x where no term holds the pitch
-    rate alone); its Jacobians, and so its Hopf points, are computed there, not mirrored.
+    units); its Jacobians, and so its Hopf points, are computed there, not mirrored.
     None where a mirrored point is no equilibrium (the other side is then followed)."""
     if not len(pts):
         return None
