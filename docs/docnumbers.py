@@ -262,6 +262,12 @@ def _bt_scan(d, bt) -> dict:
            f"where it ends ({rec['end'].split(':')[0]})")
     out["bt_branch"] = (f"reaches a period of {rec['last_period'] / 86400:.0f} days at "
                         f"{rec['last_theta_deg']:.1f} deg of pitch {how}")
+    from workbench.bifurcation.secondary_scan import _bt_prediction
+
+    err = {rel: abs(_bt_prediction(d, bt, rel) - 1) for rel in (1e-7, -1e-7, 1e-6, -1e-6)}
+    out["bt_reach"] = (f"to {100 * max(err[1e-7], err[-1e-7]):.0f} % at |Delta T_C'| / T_C' = 1e-7, "
+                       f"{100 * max(err[1e-6], err[-1e-6]):.0f} % at 1e-6, and off by a factor of "
+                       f"{1 / _bt_prediction(d, bt, 1e-5):.1f} at 1e-5")
     base = wb.load_design(ROOT / "designs" / "suboff-baseline.toml")
     bw = (tuple(base.u_ratio_range), tuple(base.T_C_range))
     brs = [b for T in (1.0, 30.0) for b in scan_level(base, T, bw)]
@@ -371,6 +377,7 @@ def numbers() -> dict[str, str]:
         c = p.unfolding.coefficients
         if kind == "BT":
             n["bt_b"] = f"{c['b']:.2e}"
+            n["bt_c"] = f"{c['c']:.2e}"
             n.update(_bt_scan(dd, p))
         elif kind == "ZH":
             n["zh_nf"] = f"g011 = {c['g011']:.4f}, Re g110 = {c['g110']:.5f}"

@@ -260,3 +260,41 @@ def test_hh_torus_direction_is_the_tangent_of_the_continued_torus_curve_coupled_
         pt = fold_at(F, F.cycle(mu, F.b * mu, Mesh.uniform(20, 4)), mu, mu, scale=np.ones(4), condition="torus")
         off = pt.orbit.p - d_nu / d_mu * mu  # the continued curve against the predicted line
         assert off / mu**2 == pytest.approx(F.c, rel=1e-5)
+
+
+def test_bt_cubic_coefficient_where_a_vanishes_of_a_rotated_normal_form():
+    """w0' = w1, w1' = b w0 w1 + c w0^3 + e w0 x2, x2' = -2 x2 + w0^2: a = 0, and on the
+    centre manifold x2 = w0^2 / 2 + ..., so the coefficient of w0^3 is c + e / 2 (the
+    h20 term).  Its sign does not depend on q0's (q0 -> -q0 flips b, not c)."""
+    b, c, e = 0.4, -0.9, 0.6
+
+    def g(x):
+        return [x[1], b * x[0] * x[1] + c * x[0] ** 3 + e * x[0] * x[2], -2.0 * x[2] + x[0] * x[0]]
+
+    f = _rotated(g, _rotation(3, 5))
+    unf = bt_coefficients(f, _jacobian(f, 3))
+    assert not unf.generic and unf.coefficients["a"] == 0.0
+    assert abs(unf.coefficients["b"]) == pytest.approx(b, rel=1e-10)
+    assert unf.coefficients["c"] == pytest.approx(c + e / 2, rel=1e-10)
+    assert "c = " in unf.text()
+
+
+def test_the_npsauv_bt_cubic_coefficient_predicts_its_secondary_equilibria_only_very_near_it():
+    """The model's BT point (a = 0): at T_C' = T_BT (1 - rel) the secondary equilibrium
+    of depth offset 0.1 mm has w0^2 = -beta1 / c (beta1 = <p1, J q0> of level flight at
+    its speed) to 3 % for |rel| <= 1e-7 and to 11 % at 1e-6; at 1e-5 it is off by a
+    factor of 3: the nearly semisimple double zero (||q1|| ~ 1e6) confines the unfolding
+    to a relative T_C' of about 1e-6.  (At z = 1e-4 m the speed offset is ~1e-14, some
+    hundreds of ulps of U/U0: the ratio's floor is about 2 %.)"""
+    from workbench.bifurcation.maps import bifurcation_map
+    from workbench.bifurcation.secondary_scan import _bt_prediction
+    from workbench.model.design import load_design
+
+    d = load_design("designs/codim2-bt-npsauv.toml")
+    (bt,) = [p for p in bifurcation_map(d, codim2=True).codim2 if p.kind == "BT"]
+    assert bt.unfolding.coefficients["c"] < 0
+    for rel in (1e-7, -1e-7):
+        assert _bt_prediction(d, bt, rel) == pytest.approx(1.0, abs=0.03)
+    for rel in (1e-6, -1e-6):
+        assert _bt_prediction(d, bt, rel) == pytest.approx(1.0, abs=0.11)
+    assert abs(_bt_prediction(d, bt, 1e-5) - 1.0) > 0.5

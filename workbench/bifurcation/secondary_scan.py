@@ -431,3 +431,28 @@ def settle_scan(design: Design, branches, curves, window, *, max_steps: int = 60
             points.append({**hp, "curve": hit})
         out.append(replace(br, hopf=tuple(points)))
     return tuple(out), tuple(new)
+
+
+def _bt_prediction(design: Design, bt, rel: float, z: float = 1e-4) -> float:
+    """At T_C' = T_BT (1 - rel), the secondary equilibrium of depth offset z (m) against
+    the BT point's cubic unfolding: w0^2 / (-beta1 / c), with w0 = <p0, x>, beta1 =
+    <p1, J q0> of level flight at the equilibrium's U/U0 and c the point's coefficient
+    (:func:`.unfolding.bt_coefficients`); 1 where the unfolding holds."""
+    from workbench.bifurcation.unfolding import _eigvec, jordan_chain
+    from workbench.linear.crossings import find_crossings
+
+    F = _Defining(design)
+    _, J, _ = F(np.zeros((1, 4)), np.array([bt.u_ratio]), np.array([bt.T_C]))
+    q0, q1, p0, p1 = jordan_chain(J[0])
+    T = bt.T_C * (1 - rel)
+    u_P = min((c.u_ratio for c in find_crossings(design, T).crossings if c.kind == "pitchfork"),
+              key=lambda u: abs(u - bt.u_ratio))
+    _, J, _ = F(np.zeros((1, 4)), np.array([u_P]), np.array([T]))
+    q = np.real(_eigvec(J[0], 0.0))
+    br = _Branch(F, T, np.array([0.1, 0.1 * design.U0, 0.1, z]))
+    P = np.concatenate([z / q[3] * q, [u_P]])
+    P, _, _ = br.newton(P, np.eye(5)[3], P[3] / br.scale(P)[3])  # z held
+    _, J, _ = F(np.zeros((1, 4)), P[4:5], np.array([T]))
+    beta1 = p1 @ J[0] @ q0
+    w0 = p0 @ P[:4]
+    return float(w0 * w0 / (-beta1 / bt.unfolding.coefficients["c"]))

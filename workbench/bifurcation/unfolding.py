@@ -60,7 +60,7 @@ from workbench.model.dynamics import reduced_model
 from workbench.model.family import family_gains_at
 from workbench.model.plant import closed_loop_matrix
 
-__all__ = ["Unfolding", "bt_coefficients", "zh_coefficients", "hh_coefficients", "model_unfolding"]
+__all__ = ["Unfolding", "bt_coefficients", "jordan_chain", "zh_coefficients", "hh_coefficients", "model_unfolding"]
 
 #: a quadratic coefficient below this fraction of the scale of B is structurally zero
 STRUCTURAL_ZERO = 1e-8
@@ -75,7 +75,7 @@ class Unfolding:
     kind : str
         "BT", "ZH" or "HH".
     coefficients : dict
-        BT: a, b (real); ZH: g200, g110 and g011 (real parts of complex ones with their
+        BT: a, b, c (real); ZH: g200, g110 and g011 (real parts of complex ones with their
         imaginary parts as ``*_imag``); HH: p11, p12, p21, p22, theta, delta and the
         complex g's imaginary parts.
     generic : bool
@@ -137,8 +137,43 @@ def _adjoint(A: np.ndarray, lam: complex, q: np.ndarray) -> np.ndarray:
     return p / np.conj(np.vdot(p, q))
 
 
+def jordan_chain(A: np.ndarray) -> tuple:
+    """The Jordan chain of a double zero eigenvalue (one block) and its adjoint.
+
+    Parameters
+    ----------
+    A : numpy.ndarray, shape (n, n)
+        The Jacobian at a BT point (1/s).
+
+    Returns
+    -------
+    (q0, q1, p0, p1) : numpy.ndarray, each shape (n,)
+        A q0 = 0, A q1 = q0, A^T p1 = 0, A^T p0 = p1, with ||q0|| = 1, q0 . q1 = 0,
+        <p0, q0> = <p1, q1> = 1 and <p0, q1> = 0.
+    """
+    _, _, Vt = np.linalg.svd(A)
+    q0 = Vt[-1]
+    q1 = np.linalg.lstsq(A, q0, rcond=None)[0]
+    q1 = q1 - (q1 @ q0) * q0
+    _, _, Wt = np.linalg.svd(A.T)
+    p1 = Wt[-1]
+    p1 = p1 / (p1 @ q1)
+    p0 = np.linalg.lstsq(A.T, p1, rcond=None)[0]
+    p0 = p0 - (p0 @ q1) * p1
+    p0 = p0 / (p0 @ q0)
+    return q0, q1, p0, p1
+
+
 def bt_coefficients(f, J) -> Unfolding:
-    """a and b of the Bogdanov-Takens normal form w0' = w1, w1' = a w0^2 + b w0 w1.
+    """a, b and c of the Bogdanov-Takens normal form w0' = w1, w1' = a w0^2 + b w0 w1 +
+    c w0^3.
+
+    c = <p1, C(q0, q0, q0)> / 6 + <p1, B(q0, h20)> / 2 with A h20 = 2 a q1 - B(q0, q0)
+    (h20 orthogonal to q0; the order-3 homological equation's w0^3 term projected on p1).
+    It is the coefficient that matters where a = 0, as at the model's BT points on the
+    pitchfork: there the secondary equilibria w0^2 = -beta1 / c leave the point (beta1 =
+    <p1, J q0> at nearby parameters), and c does not depend on the choice of h20's
+    component along q0, since B(q0, q0) = 0 there.
 
     Parameters
     ----------
@@ -151,24 +186,18 @@ def bt_coefficients(f, J) -> Unfolding:
     Returns
     -------
     Unfolding
-        ``coefficients`` {"a", "b"} (1/s^2 and 1/s scaled by ||q0|| = 1); ``generic``
-        False where a or b is zero to rounding (``note`` says which).
+        ``coefficients`` {"a", "b", "c"} (1/s^2, 1/s and 1/s^2, scaled by ||q0|| = 1);
+        ``generic`` False where a or b is zero to rounding (``note`` says which).
     """
     A = np.asarray(J, dtype=float)
-    _, _, Vt = np.linalg.svd(A)
-    q0 = Vt[-1]
-    q1 = np.linalg.lstsq(A, q0, rcond=None)[0]
-    q1 = q1 - (q1 @ q0) * q0
-    _, _, Wt = np.linalg.svd(A.T)
-    p1 = Wt[-1]
-    p1 = p1 / (p1 @ q1)
-    p0 = np.linalg.lstsq(A.T, p1, rcond=None)[0]
-    p0 = p0 - (p0 @ q1) * p1
-    p0 = p0 / (p0 @ q0)
+    q0, q1, p0, p1 = jordan_chain(A)
     M = _forms(f)
     B00, B01 = np.real(M(q0, q0)), np.real(M(q0, q1))
     a = 0.5 * float(p1 @ B00)
     b = float(p0 @ B00 + p1 @ B01)
+    h20 = np.linalg.lstsq(A, 2 * a * q1 - B00, rcond=None)[0]
+    h20 = h20 - (h20 @ q0) * q0
+    c = float(p1 @ np.real(M(q0, q0, q0))) / 6 + 0.5 * float(p1 @ np.real(M(q0, h20)))
     # each coefficient against its own scale: B at unit vectors, times the adjoint vectors
     s2 = _scale(M, [q0, q1 / max(np.linalg.norm(q1), 1e-300)])
     zero_a = abs(a) <= STRUCTURAL_ZERO * np.linalg.norm(p1) * s2
@@ -179,7 +208,8 @@ def bt_coefficients(f, J) -> Unfolding:
                      "so the generic BT unfolding and its homoclinic curve do not apply")
     if zero_b:
         notes.append("b = 0: a degenerate BT point")
-    return Unfolding(kind="BT", coefficients={"a": 0.0 if zero_a else a, "b": b}, generic=not (zero_a or zero_b),
+    return Unfolding(kind="BT", coefficients={"a": 0.0 if zero_a else a, "b": b, "c": c},
+                     generic=not (zero_a or zero_b),
                      case="" if (zero_a or zero_b) else ("ab > 0" if a * b > 0 else "ab < 0"),
                      note="; ".join(notes))
 
