@@ -235,14 +235,19 @@ def secondary_hopf_curves(design: Design, zh_points, window, *, max_steps: int =
             got = tracer.follow(window, max_steps, side)
             if got is None:  # said, not left out: the atlas's text and JSON show the curve that did not start
                 got = (np.empty((0, 6)), np.empty(0), "no_start: the unfolding's first point did not correct")
-            P, omega, end = got
-            l1 = secondary_l1(F, P, omega)
             pred = tracer.predicted(side * tracer.w_start * np.linspace(0.0, PREDICTED_REACH, 11))
-            out.append(SecondaryHopfCurve(
-                label=f"Hs{len(out) + 1}", zh=(zh.u_ratio, zh.T_C), side=side, u_ratio=P[:, 4], T_C=P[:, 5],
-                omega=omega, z=P[:, 3], theta_deg=np.degrees(P[:, 0]), l1=l1, end=end,
-                special=tuple(_gh_points(tracer, P, omega, l1)), predicted=pred[:, 4:6]))
+            out.append(_curve(f"Hs{len(out) + 1}", tracer, *got, zh=(zh.u_ratio, zh.T_C), side=side,
+                              predicted=pred[:, 4:6]))
     return tuple(out)
+
+
+def _curve(label: str, tracer: _Tracer, P: np.ndarray, omega: np.ndarray, end: str, **fields) -> SecondaryHopfCurve:
+    """The curve of points P (k, 6) = (x, U/U0, T_C') and frequencies ``omega`` (rad/s),
+    with l1 along it and its GH points; ``fields`` the rest of SecondaryHopfCurve's."""
+    l1 = secondary_l1(tracer.F, P, omega)
+    return SecondaryHopfCurve(label=label, u_ratio=P[:, 4], T_C=P[:, 5], omega=omega, z=P[:, 3],
+                              theta_deg=np.degrees(P[:, 0]), l1=l1, end=end,
+                              special=tuple(_gh_points(tracer, P, omega, l1)), **fields)
 
 
 def curve_through(F: _Defining, hopf: dict, window, label: str, *, max_steps: int = 600):
@@ -279,12 +284,8 @@ def curve_through(F: _Defining, hopf: dict, window, label: str, *, max_steps: in
         return None
     Pall = np.concatenate([Pb[::-1], Pf[1:]]) if len(Pb) else Pf
     omega = np.concatenate([wb[::-1], wf[1:]]) if len(Pb) else wf
-    l1 = secondary_l1(F, Pall, omega)
-    return SecondaryHopfCurve(
-        label=label, zh=None, side=int(np.sign(hopf["z"]) or 1), u_ratio=Pall[:, 4], T_C=Pall[:, 5], omega=omega,
-        z=Pall[:, 3], theta_deg=np.degrees(Pall[:, 0]), l1=l1, end=end_f, first_end=end_b,
-        special=tuple(_gh_points(tracer, Pall, omega, l1)),
-        start={"u_ratio": float(hopf["u_ratio"]), "T_C": float(hopf["T_C"]), "z": float(hopf["z"])})
+    return _curve(label, tracer, Pall, omega, end_f, zh=None, side=int(np.sign(hopf["z"]) or 1), first_end=end_b,
+                  start={"u_ratio": float(hopf["u_ratio"]), "T_C": float(hopf["T_C"]), "z": float(hopf["z"])})
 
 
 class _Tracer:

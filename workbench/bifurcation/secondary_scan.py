@@ -262,15 +262,15 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
                                0.0), np.empty((0, 5))
     t *= np.sign(t[3] * side)  # outwards: |z| grows
     pts, cs, ds, end = [], [], 0.1, "max_steps"
+    a = _command(design, T_C, P)
     while len(pts) < max_steps:
         pts.append(P)
         cs.append(c)
         u = P[4]
-        K = family_gains_at(design, [T_C], [u])[0]
         if not window[0][0] <= u <= window[0][1]:
             end = "window_edge"
             break
-        if abs(K @ P[:4]) > SAT * design.delta_sat:
+        if abs(a) > SAT:
             end = _saturated(design, T_C, P)
             break
         if len(pts) > 2 and _through_level(pts[-2][:4], P[:4], br.sx):
@@ -279,10 +279,10 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
         S = br.scale(P)
         ts = t / S
         ts /= np.linalg.norm(ts)
-        a = K @ P[:4] / design.delta_sat
         while True:
             Pn, tn, cn = br.newton(P + ds * ts * S, ts, ts @ (P / S) + ds, S)
-            if Pn is not None and _plane_step_ok(a, _command(design, T_C, Pn)):
+            an = _command(design, T_C, Pn) if Pn is not None else np.nan
+            if Pn is not None and _plane_step_ok(a, an):
                 break
             ds /= 2  # no convergence, or the planes' command moved too far in one step
             if ds < 1e-8:
@@ -292,7 +292,7 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
             end = "no_convergence: Newton's method failed at the smallest step"
             break
         t = tn * np.sign((tn / S) @ ts)
-        P, c, ds = Pn, cn, min(ds * 1.5, DS_MAX)
+        P, c, a, ds = Pn, cn, an, min(ds * 1.5, DS_MAX)
     pts, cs = np.array(pts), np.array(cs)
     hopf, saddles, real, unlocated = _hopf_on(F, T_C, pts, cs)
     return SecondaryBranch(T_C=T_C, pitchfork_u_ratio=u_P, side=side, steps=len(pts), end=end,
