@@ -57,18 +57,21 @@ class BranchRun:
 
 def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: ContinuationSettings | None = None,
                        p_range: tuple[float, float] = (-np.inf, np.inf), stop_amplitude=None,
-                       other_hopf=()) -> BranchRun:
+                       other_hopf=(), equilibrium=None) -> BranchRun:
     """Follow the branch of periodic orbits born at a Hopf point.
 
     The branch leaves the Hopf point along the critical eigenvector's cycle (the tangent
-    of the branch there is pure amplitude), so it has one direction.
+    of the branch there is pure amplitude), so it has one direction.  The equilibrium is
+    x = 0 unless ``equilibrium`` says where it is (a Hopf point of an equilibrium off the
+    origin, such as a secondary equilibrium of a pitchfork); the branch's first point is
+    that equilibrium as a cycle of zero amplitude.
 
     Parameters
     ----------
     field : VectorField
         The vector field f(x, p) and its derivatives.
     p_hopf : float
-        Parameter value of the Hopf point (the equilibrium is x = 0).
+        Parameter value of the Hopf point.
     omega : float
         Its frequency (rad per time unit of the field).
     scale : array (n,)
@@ -81,6 +84,8 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
         True where the branch has reached its largest wanted amplitude.
     other_hopf : sequence of float
         Parameter values of other Hopf points, where a branch may end (a bridge).
+    equilibrium : array (n,), optional
+        The equilibrium at the Hopf point, in the field's states and units (default 0).
 
     Returns
     -------
@@ -90,7 +95,7 @@ def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: C
     """
     s = settings or ContinuationSettings()
     scale = np.asarray(scale, dtype=float)
-    sysm, Y_prev, tangent, ref_dX = _leaving_hopf(field, p_hopf, omega, scale, s)
+    sysm, Y_prev, tangent, ref_dX = _leaving_hopf(field, p_hopf, omega, scale, s, equilibrium)
     return _follow(field, sysm, Y_prev, tangent, ref_dX, s, scale, T0=2 * np.pi / omega, p_hopf=p_hopf,
                    ds=s.start_amplitude, p_range=p_range, stop_amplitude=stop_amplitude, other_hopf=other_hopf)
 
@@ -231,12 +236,14 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
     return run
 
 
-def _leaving_hopf(field, p_hopf: float, omega: float, scale: np.ndarray, s: ContinuationSettings):
-    """The collocation system at the Hopf point, the equilibrium as the first point and
-    the critical eigenvector's cycle as the tangent: (system, Y, tangent, reference
-    derivative of the phase condition)."""
+def _leaving_hopf(field, p_hopf: float, omega: float, scale: np.ndarray, s: ContinuationSettings,
+                  equilibrium=None):
+    """The collocation system at the Hopf point, the equilibrium (0, or ``equilibrium``)
+    as the first point and the critical eigenvector's cycle as the tangent: (system, Y,
+    tangent, reference derivative of the phase condition)."""
     n = field.n
-    ev, V = np.linalg.eig(field.jac(np.zeros((n, 1)), p_hopf)[0])
+    x0 = np.zeros(n) if equilibrium is None else np.asarray(equilibrium, dtype=float).reshape(n)
+    ev, V = np.linalg.eig(field.jac(x0[:, None], p_hopf)[0])
     q = V[:, int(np.argmin(np.abs(ev - 1j * omega)))]
     mesh = Mesh.uniform(s.ntst, s.ncol)
     T0 = 2 * np.pi / omega
@@ -244,7 +251,7 @@ def _leaving_hopf(field, p_hopf: float, omega: float, scale: np.ndarray, s: Cont
     Xt = np.real(q[:, None] * np.exp(2j * np.pi * mesh.node_times())[None, :])
     tangent = sysm.pack(Xt, 0.0, 0.0)
     tangent /= np.sqrt(sysm.dot(tangent, tangent))
-    return sysm, sysm.pack(np.zeros_like(Xt), T0, p_hopf), tangent, sysm.at_gauss(Xt)[1]
+    return sysm, sysm.pack(np.broadcast_to(x0[:, None], Xt.shape), T0, p_hopf), tangent, sysm.at_gauss(Xt)[1]
 
 
 def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float, p_hopf: float | None,
@@ -425,6 +432,12 @@ def _locate_fold(sysm: _System, Y_prev, tangent, ds, ref_dX, s: ContinuationSett
         return None
     fb = rb[1][-1]
     best = rb
+    r0 = at(0.0)  # the exact tangent at the last point: the one the step came from used a stale Jacobian
+    if r0 is not None and np.sign(r0[1][-1]) == np.sign(fb) != np.sign(fa):
+        rm = at(-ds)  # so the fold lies behind the last point: search there
+        if rm is not None and np.sign(rm[1][-1]) != np.sign(fb):
+            a, fa, b, fb, best = -ds, rm[1][-1], 0.0, r0[1][-1], r0
+    side = 0  # which end the last two steps kept (Illinois: halve the other's value)
     for _ in range(40):
         if fb == fa:
             break
@@ -438,10 +451,17 @@ def _locate_fold(sysm: _System, Y_prev, tangent, ds, ref_dX, s: ContinuationSett
         best = rc
         if abs(fc) < 1e-10:
             break
+        # regula falsi with the Illinois rule: plain regula falsi keeps one end for ever where
+        # the tangent's dp is curved (on a Bautin form whose equilibrium moves 3 states per
+        # unit p it stopped after 40 trials 1.2e-5 from the fold)
         if np.sign(fc) == np.sign(fa):
             a, fa = c, fc
+            fb = fb / 2 if side == -1 else fb
+            side = -1
         else:
             b, fb = c, fc
+            fa = fa / 2 if side == 1 else fa
+            side = 1
         if abs(b - a) < 1e-12:
             break
     Y, _ = best

@@ -92,6 +92,8 @@ class FoldSettings:
     period_growth: float = 25.0  # end: T above this times the first fold's period
     min_amplitude: float = 0.05  # end: the cycle's scaled amplitude below this (a GH point)
     max_parameter_step: float = 0.02  # the most a step moves in (p1, p2 / p2_scale)
+    stall_ds: float = 1e-4  # end: ``stall_steps`` steps in a row shorter than this
+    stall_steps: int = 20
 
 
 @dataclass(frozen=True)
@@ -140,6 +142,30 @@ def _amplitude(fs: _FoldSystem, Y) -> float:
     a = float(np.max(fs.orbit(Y).half_swing(64) / fs.base.scale))
     fs._amplitude_last = (Y, a)
     return a
+
+
+def _swing_rate(fs: _FoldSystem, tangent) -> float:
+    """How fast a unit step along ``tangent`` changes the cycle's swing: the largest scaled
+    half swing (over the mesh nodes) of the tangent's orbit part, at least 1e-3."""
+    X = fs.split(tangent)[0]
+    return max(float(np.max(0.5 * (X.max(axis=1) - X.min(axis=1)) / fs.base.scale)), 1e-3)
+
+
+def _next_step(fs: _FoldSystem, s: FoldSettings, ds: float, its: int, Y, Yn, tangent) -> float:
+    """The next step's length after a step ds from Y to Yn that took ``its`` Newton
+    iterations (``tangent``: the unit tangent at Yn)."""
+    if its <= 3:
+        ds = min(ds * 1.4, s.ds_max)
+    elif its >= 6:
+        ds = max(ds * 0.6, s.ds_min)
+    # small cycles: small steps, so that no step changes the cycle's swing by more than half
+    # of it (a step that moves the cycle bodily, as along the secondary equilibria's
+    # curves whose depth offset grows by kilometres, may be longer)
+    ds = min(ds, max(0.5 * _amplitude(fs, Yn) / min(1.0, _swing_rate(fs, tangent)), s.ds_min))
+    moved = float(np.hypot(Yn[-2] - Y[-2], (Yn[-1] - Y[-1]) / s.p2_scale))
+    if moved > s.max_parameter_step:  # a curve drawn by its points: no long chords
+        ds = max(ds * s.max_parameter_step / moved, s.ds_min)
+    return ds
 
 
 def _start(field2, orbit: Orbit, p2: float, scale, s: FoldSettings, period: float | None = None,
@@ -389,10 +415,14 @@ def _closed(run: FoldRun, s: FoldSettings) -> bool:
 
 
 def _end(fs: _FoldSystem, pt: FoldPoint, Yn, T0: float, s: FoldSettings, p1_range, p2_range,
-         stop_amplitude, closed: bool = False, points=()) -> str | None:
+         stop_amplitude, closed: bool = False, points=(), short: int = 0) -> str | None:
     """Why the curve ends at its newest fold, or None (``points``: the curve's points so
-    far, the newest last)."""
+    far, the newest last; ``short``: how many steps in a row were shorter than
+    ``s.stall_ds``)."""
     o = pt.orbit
+    if short >= s.stall_steps:
+        return (f"stalled: {short} steps in a row shorter than {s.stall_ds:g} (Newton's method converging "
+                f"slowly) at ({o.p:.6g}, {pt.p2:.6g})")
     if stop_amplitude is not None and stop_amplitude(o):
         return "amplitude_limit"
     if not (p1_range[0] <= o.p <= p1_range[1] and p2_range[0] <= pt.p2 <= p2_range[1]):
@@ -478,7 +508,7 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
     mu = fs.multipliers(Y)
     run.points.append(FoldPoint(orbit=fs.orbit(Y), p2=float(Y[-1]), multipliers=mu))
     ds = s.ds
-    steps = 0
+    steps = short = 0
     while steps < s.max_steps:
         Yn = Y + ds * tangent
         ok, Yn, J, its = _newton(fs, Yn, ref_dX, Y, tangent, ds, s)
@@ -490,13 +520,14 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
             ds /= 2
             continue
         steps += 1
+        short = short + 1 if ds < s.stall_ds else 0
         z = _unit_tangent(fs, J, tangent)
         mu = fs.multipliers(Yn)
         pt = FoldPoint(orbit=fs.orbit(Yn), p2=float(Yn[-1]), multipliers=mu)
         _record_special(fs, run, Y, tangent, ds, z, Yn, pt, ref_dX, s)
         run.points.append(pt)
         end = _end(fs, pt, Yn, T0, s, p1_range, p2_range, stop_amplitude, closed=_closed(run, s),
-                   points=run.points)
+                   points=run.points, short=short)
         if end is None and fs.condition == "torus":
             end = _not_ns(fs, Yn, mu)
             if end is not None:
@@ -509,14 +540,7 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
         if end is not None:
             run.end = end
             break
-        if its <= 3:
-            ds = min(ds * 1.4, s.ds_max)
-        elif its >= 6:
-            ds = max(ds * 0.6, s.ds_min)
-        ds = min(ds, max(0.5 * _amplitude(fs, Yn), s.ds_min))  # small cycles: small steps
-        moved = float(np.hypot(Yn[-2] - Y[-2], (Yn[-1] - Y[-1]) / s.p2_scale))
-        if moved > s.max_parameter_step:  # a curve drawn by its points: no long chords
-            ds = max(ds * s.max_parameter_step / moved, s.ds_min)
+        ds = _next_step(fs, s, ds, its, Y, Yn, z)
         Y, tangent = Yn, z
         ref_dX = fs.base.at_gauss(fs.split(Y)[0])[1]
         if s.adapt_every and steps % s.adapt_every == 0:
