@@ -228,13 +228,56 @@ def _secondary(zh) -> dict:
     scan = (f"{len(brs)} branches at {len({b.T_C for b in brs})} levels, {len(hopf)} Hopf points, "
             + (f"each on {' or '.join(on)}" if not new and all(h["curve"] for h in hopf) else
                f"{sum(h['curve'] not in ('Hs1', 'Hs2') for h in hopf)} of them on no curve from the ZH point"))
-    return {"slow_sec_scan": scan,
+    return {"slow_sec_scan": scan, "slow_gh_curve": _gh_curve(d, hs, window), "slow_gh_none": _gh_none(d, hs, window),
             "slow_zh_cubic": f"g300 = {c['g300']:.3e}, Re g210 = {c['g210']:.3e}",
             "slow_zh_slope": f"{c['secondary_hopf_slope']:.2g}",
             "slow_hs_du": f"{max(np.max(np.abs(h.u_ratio - zh.u_ratio)) for h in hs):.1e}",
             "slow_hs_z": f"{z.min():.2g} m to {z.max():.2g} m",
             "slow_hs_gh": "; ".join(f"{lab} at ({sp['u_ratio']:.6f}, {sp['T_C']:.4f}), depth offset {sp['z']:.3g} m"
                                     for lab, sp in gh)}
+
+
+def _gh_curve(d, hs, window) -> str:
+    """The fold curve of the secondary equilibria's cycles from Hs1's second GH point
+    (suboff-slow), both ways, as the atlas starts and continues it."""
+    from workbench.bifurcation.atlas import _continue_task
+    from workbench.bifurcation.secondary_cycles import gh_start
+
+    h = hs[0]
+    gh = h.special[1]
+    ((T, o, sc, _),) = gh_start(d, h.label, h.side, gh, window)
+    runs = [_continue_task((d, False, o, T, sc, way, window, 60.0, "fold")) for way in (-1.0, 1.0)]
+    pts = [p for r in runs for p in r.points]
+    Ts = [p.p2 for p in pts]
+    th = [float(np.degrees(p.orbit.half_swing(200)[0])) for p in pts]
+    z = [abs(float(p.orbit.X[3].mean())) / 1e3 for p in pts]
+    return (f"{h.label}'s GH point at ({gh['u_ratio']:.6f}, {gh['T_C']:.4f}), its equilibrium "
+            f"{gh['z'] / 1e3:.2f} km below the ordered depth, starts a curve from the fold at T_C' {T:.3f}; "
+            f"it runs from T_C' {min(Ts):.3f} beside the point to {max(Ts):.2f} ({runs[1].end.split(':')[0]}), "
+            f"at pitch amplitudes {min(th):.1f}-{max(th):.1f} deg, its cycles {min(z):.1f}-{max(z):.0f} km deep")
+
+
+def _gh_none(d, hs, window) -> str:
+    """suboff-slow: the GH points of the Hs curves that start no fold curve, and the cycle
+    branch of the secondary equilibrium's Hopf point at the window's largest T_C'."""
+    from workbench.bifurcation.secondary import _Defining
+    from workbench.bifurcation.secondary_cycles import gh_start, level_starts
+    from workbench.bifurcation.secondary_scan import scan_level
+
+    none = [(h.label, sp) for h in hs for sp in h.special if not gh_start(d, h.label, h.side, sp, window)]
+    T = window[1][1]
+    brs = scan_level(d, T, window)
+    _, recs = level_starts(d, T, brs)
+    hp = [h for b in brs for h in b.hopf]
+    J = _Defining(d)(np.array([h["x"] for h in hp]), np.array([h["u_ratio"] for h in hp]), np.full(len(hp), T))[1]
+    slow = max(float(np.min(np.abs(np.linalg.eigvals(j).real))) for j in J)
+    where = {"no_convergence": "Newton's method fails at the branch's first step"}
+    ends = sorted({where.get(r["end"].split(":")[0], r["end"].split(":")[0]) for r in recs})
+    return ("; ".join(f"{lab}'s GH point at ({sp['u_ratio']:.6f}, {sp['T_C']:.4f}), its equilibrium "
+                      f"{abs(sp['z']) / 1e3:.0f} km {'below' if sp['z'] > 0 else 'above'} the ordered depth"
+                      for lab, sp in none)
+            + f", starts none; at T_C' {T:g}, where the secondary equilibria's real eigenvalue nearest zero is "
+              f"{slow:.0e} 1/s or less in size, {' or '.join(ends)} for each of the {len(recs)} branches")
 
 
 def _bt_scan(d, bt) -> dict:

@@ -647,7 +647,7 @@ def test_an_end_that_reaches_no_codim2_point_of_the_map_says_so():
     with the end's place; one within 0.01 is named."""
     from types import SimpleNamespace
 
-    from workbench.bifurcation.atlas import _name_gh_end
+    from workbench.bifurcation.atlas_ends import _name_gh_end
 
     pt = SimpleNamespace(orbit=SimpleNamespace(p=0.638456), p2=3.617751)
     zh = SimpleNamespace(kind="ZH", u_ratio=0.63852, T_C=3.53589)  # 0.008 away, but no GH

@@ -22,6 +22,7 @@ from workbench.model.design import load_design
 from workbench.model.dynamics import reduced_model
 from workbench.model.family import family_gains_at
 from workbench.model.plant import closed_loop_matrix
+from workbench.numerics.continuation import ContinuationSettings, continue_from_hopf
 
 
 @pytest.fixture(scope="module")
@@ -144,20 +145,26 @@ def test_secondary_l1_equals_the_fifth_order_codes_l1(slow):
         assert l1 == pytest.approx(lyapunov_coefficients(f, J, w)[0], rel=1e-8, abs=1e-12)
 
 
-def test_lpc1_is_born_at_the_gh_point_of_hs1_suboff_slow(slow):
+@pytest.fixture(scope="module")
+def slow_atlas(slow):
+    from workbench.bifurcation.atlas import fold_atlas
+
+    d, bm, _, _ = slow
+    return fold_atlas(d, bm, scan_levels=(3.8981,))
+
+
+def test_lpc1_is_born_at_the_gh_point_of_hs1_suboff_slow(slow, slow_atlas):
     """The atlas's fold curve LPC1 (scanned at T_C' 3.8981, where it was found) ends
     where its cycle shrinks: onto Hs1's first GH point, within 2e-3 in T_C' and 1e-5 in
     U/U0, and its last cycle circles the secondary equilibrium (mean depth within 1 m
     and mean pitch within 0.02 deg of Hs1's equilibrium at that T_C'), not level flight.
     The end names the point."""
-    from workbench.bifurcation.atlas import fold_atlas
-
     d, bm, zh, curves = slow
-    atlas = fold_atlas(d, bm, scan_levels=(3.8981,))
+    atlas = slow_atlas
     hs1 = atlas.secondary[0]
     gh = hs1.special[0]
     assert gh["kind"] == "GH" and gh["l1_left"] * gh["l1_right"] < 0
-    (lpc,) = atlas.curves
+    lpc = atlas.curves[0]
     first = lpc._points[0]
     assert first.orbit.p == pytest.approx(gh["u_ratio"], abs=1e-5) and first.p2 == pytest.approx(gh["T_C"], abs=2e-3)
     mean = first.orbit.X.mean(axis=1)
@@ -174,6 +181,54 @@ def test_lpc1_is_born_at_the_gh_point_of_hs1_suboff_slow(slow):
     assert [h["curve"] for b in sc["branches"] for h in b["hopf"]] == ["Hs1", "Hs2", "Hs1", "Hs2"]
     summary = "secondary equilibria: 6 branches at 3 levels, ending 6 saturated; 4 Hopf points, on Hs1, Hs2"
     assert summary in atlas.text()
+
+
+def test_hs1s_second_gh_point_starts_a_fold_curve_of_the_secondary_equilibriums_cycles_suboff_slow(slow_atlas):
+    """Hs1's second GH point (0.637287, 7.233; the secondary equilibrium 5 km below the
+    ordered depth) starts a fold curve of its own, LPC2: from the fold on the branch of
+    the Hopf point of that equilibrium at T_C' 7.333.  Its first end names the point,
+    and there its cycle circles that equilibrium (mean depth within 1 % of Hs1's);
+    within its T_C' range, the curve's fold at T_C' 7.6 equals the fold of the cycle
+    branch from the secondary equilibrium's Hopf point at that level, followed on twice
+    the scan's mesh, to 1e-6 in U/U0 and 0.05 deg.  Each cycle branch of the scanned
+    secondary equilibria (one each side at T_C' 3.8981 and 2 % above the ZH point; 2 %
+    below it they have no Hopf point) has a record in the JSON."""
+    from workbench.bifurcation.atlas_scan import _theta_deg
+    from workbench.bifurcation.cycles import _state_scale
+    from workbench.bifurcation.secondary_scan import scan_level
+    from workbench.model.vectorfield import dive_plane_field
+
+    atlas = slow_atlas
+    d = atlas.design
+    hs1 = atlas.secondary[0]
+    gh = hs1.special[1]
+    (lpc2,) = [c for c in atlas.curves if c.start.get("equilibrium") == "secondary"]
+    assert lpc2.start["kind"] == "GH" and lpc2.start["hopf_curve"] == "Hs1"
+    assert lpc2.start["T_C"] == pytest.approx(gh["T_C"], abs=1e-12)
+    assert lpc2.ends[0].startswith("GH: the cycle shrinks to the secondary equilibrium")
+    assert f"Hs1, U/U0 {gh['u_ratio']:.6f}, T_C' {gh['T_C']:.6f}" in lpc2.ends[0]
+    first = lpc2._points[0]
+    assert first.orbit.X[3].mean() == pytest.approx(np.interp(first.p2, hs1.T_C, hs1.z), rel=0.01)
+    assert lpc2.what == "fold of cycles of a secondary equilibrium"
+    T = 7.6
+    assert lpc2.T_C.min() < T < lpc2.T_C.max()
+    ((u_curve, th_curve),) = lpc2.folds_at_T_C(T)
+    window = (tuple(d.u_ratio_range), tuple(d.T_C_range))
+    (hp,) = [h for b in scan_level(d, T, window) if b.side == 1 for h in b.hopf]
+    F = dive_plane_field(d, T_C=T, drag=False)
+    scale = _state_scale(d, hp["omega"], F.n)
+    scale[3] = abs(hp["z"])
+    run = continue_from_hopf(F, hp["u_ratio"], hp["omega"], scale=scale, equilibrium=np.array(hp["x"]),
+                             settings=ContinuationSettings(ntst=32, ds_max=0.3, max_steps=150),
+                             stop_amplitude=lambda o: o.half_swing(200)[0] > np.radians(10))
+    folds = [s.orbit for s in run.special if s.kind == "LPC"]
+    near = min(folds, key=lambda o: abs(_theta_deg(o) - th_curve))
+    assert near.p == pytest.approx(u_curve, abs=1e-6) and _theta_deg(near) == pytest.approx(th_curve, abs=0.05)
+    js = json.loads(json.dumps(atlas.to_dict(), allow_nan=False))
+    recs = js["secondary_cycles"]
+    assert len(recs) == 4 and all(r["equilibrium"] == "secondary" and r["side"] in (1, -1) for r in recs)
+    assert sorted(r["side"] for r in recs) == [-1, -1, 1, 1]
+    assert "their cycles: 4 branches at 2 levels" in atlas.text()
 
 
 def test_a_curve_that_does_not_start_is_said_not_left_out(slow, monkeypatch):

@@ -101,3 +101,18 @@ def test_a_curve_that_crawls_ends_stalled_and_says_where():
     assert len(run.points) == 8 and run.end.startswith("stalled: 7 steps in a row shorter than 0.0001")
     last = run.points[-1]
     assert f"({last.orbit.p:.6g}, {last.p2:.6g})" in run.end
+
+
+def test_a_fold_lies_on_a_curve_only_where_the_amplitude_matches_at_that_point():
+    """Two fold curves can run within 1e-4 of each other in (U/U0, T_C') at different
+    amplitudes (suboff-slow's beside its pitchfork line, at 0.6 and 5 deg): a fold is on a
+    curve where a point of the curve is near it in all three at once."""
+    from workbench.bifurcation.atlas import LPCCurve
+
+    c = LPCCurve(label="LPC1", u_ratio=np.array([0.637, 0.637, 0.636]), T_C=np.array([7.0, 7.5, 8.0]),
+                 theta_deg=np.array([0.5, 5.0, 9.0]), period=np.ones(3), start={}, ends=("", ""), special=(),
+                 drag=False)
+    assert c.holds(0.637, 7.25, 2.7)  # halfway along the first segment, halfway in amplitude
+    assert not c.holds(0.637, 7.5, 0.6)  # where the curve is at 5 deg (its 0.5 deg lies 0.05 away)
+    assert c.distance(0.637, 7.5) == 0.0
+    assert not c.holds(0.640, 7.5, 5.0)

@@ -155,6 +155,9 @@ def test_with_the_zh_curves_withheld_the_atlas_and_report_carry_the_scanned_curv
 
     monkeypatch.setattr(atlas, "_default_levels", lambda design: (3.8981,))
     monkeypatch.setattr(atlas, "secondary_hopf_curves", lambda *a, **k: ())
+    # the secondary equilibria's cycles are another test's (test_secondary.py)
+    monkeypatch.setattr(atlas, "gh_start", lambda *a, **k: [])
+    monkeypatch.setattr(atlas, "level_starts", lambda *a, **k: ([], []))
 
     class OnlyFolds:
         def submit(self, fn, *args):

@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workbench._checks import checked, flag, instance, is_design, optional, real
+from workbench.bifurcation.atlas_ends import _drag_small_end, _name_gh_end
 from workbench.bifurcation.atlas_scan import (
     SAME_FOLD,
     SAME_THETA_DEG,
@@ -53,6 +54,7 @@ from workbench.bifurcation.atlas_scan import (
     _theta_deg,
 )
 from workbench.bifurcation.secondary import secondary_hopf_curves
+from workbench.bifurcation.secondary_cycles import gh_start, level_starts
 from workbench.bifurcation.secondary_scan import scan_level, secondary_levels, settle_scan
 from workbench.model.design import Design
 
@@ -106,25 +108,48 @@ class LPCCurve:
                             "l1": None, "theta_deg": float(a), "period": float(p)}
                            for t, u, a, p in zip(self.T_C, self.u_ratio, self.theta_deg, self.period, strict=True)]}
 
+    @property
+    def what(self) -> str:
+        """What a point of the curve is, in words ("fold of cycles", "fold of cycles of a
+        secondary equilibrium" for a curve started on such cycles, "period doubling", "torus")."""
+        base = {"LPC": "fold of cycles", "PD": "period doubling", "NS": "torus"}.get(self.kind, self.kind)
+        return base + (" of a secondary equilibrium" if self.start.get("equilibrium") == "secondary" else "")
+
     def text(self) -> str:
         turns = sum(1 for k, *_ in self.special if k.startswith("turn"))
         cod = [f"{k} at U/U0 {u:.5f}, T_C' {t:.4f}" for k, u, t, _ in self.special if not k.startswith("turn")]
         what = {"LPC": "folds", "PD": "period doublings", "NS": "Neimark-Sacker points"}.get(self.kind, "points")
+        if self.start.get("equilibrium") == "secondary":
+            what += " of cycles of a secondary equilibrium"
         return (f"{self.label}: {len(self.u_ratio)} {what}, U/U0 {self.u_ratio.min():.4f}-{self.u_ratio.max():.4f}, "
                 f"T_C' {self.T_C.min():.3f}-{self.T_C.max():.3f}, pitch {self.theta_deg.min():.1f}-"
                 f"{self.theta_deg.max():.1f} deg, {turns} turning points"
                 + (f"; {'; '.join(cod)}" if cod else "") + f"; ends: {self.ends[0]} / {self.ends[1]}")
 
-    def distance(self, u_ratio: float, T_C: float) -> float:
-        """The distance (U/U0, and T_C'/10) from a point to this curve's polyline."""
+    def _nearest(self, u_ratio: float, T_C: float):
+        """The distance (U/U0, and T_C'/10) from a point to each segment of the polyline,
+        and the pitch amplitude (deg) interpolated at the segment's nearest point."""
         P = np.column_stack([self.u_ratio, self.T_C / 10])
         q = np.array([u_ratio, T_C / 10])
         if len(P) == 1:
-            return float(np.linalg.norm(P[0] - q))
+            return np.array([np.linalg.norm(P[0] - q)]), self.theta_deg[:1]
         a, b = P[:-1], P[1:]
         d = b - a
         t = np.clip(np.einsum("ij,ij->i", q - a, d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0, 1)
-        return float(np.min(np.linalg.norm(a + t[:, None] * d - q, axis=1)))
+        return (np.linalg.norm(a + t[:, None] * d - q, axis=1),
+                self.theta_deg[:-1] + t * (self.theta_deg[1:] - self.theta_deg[:-1]))
+
+    def distance(self, u_ratio: float, T_C: float) -> float:
+        """The distance (U/U0, and T_C'/10) from a point to this curve's polyline."""
+        return float(np.min(self._nearest(u_ratio, T_C)[0]))
+
+    def holds(self, u_ratio: float, T_C: float, theta_deg: float) -> bool:
+        """Whether a fold (U/U0, T_C', pitch amplitude in deg) lies on this curve: within
+        SAME_FOLD of a point of its polyline (U/U0, and T_C'/10) whose amplitude is within
+        SAME_THETA_DEG of its own.  Both at one point: on ``suboff-slow`` two fold curves run
+        within 1e-4 of each other in U/U0 beside the pitchfork line, at 0.6 and 5 deg."""
+        dist, theta = self._nearest(u_ratio, T_C)
+        return bool(np.any((dist < SAME_FOLD) & (np.abs(theta - theta_deg) < SAME_THETA_DEG)))
 
     def folds_at_T_C(self, T_C: float) -> list:
         """Every fold of this curve at exactly T_C' = ``T_C`` (one per pass), each
@@ -161,18 +186,21 @@ class FoldAtlas:
     scanned: tuple = ()  # one record (dict) per scanned branch: where it started and how it ended
     secondary: tuple = ()  # SecondaryHopfCurve: the secondary equilibria's Hopf curves (smooth model)
     secondary_scanned: tuple = ()  # SecondaryBranch: the secondary equilibria followed at fixed levels
+    secondary_cycles: tuple = ()  # one record (dict) per cycle branch of a secondary equilibrium's Hopf point
 
-    def scan_summary(self) -> str:
-        """How the scanned branches ended: "18 branches at 7 levels: 8 amplitude_limit, ..."."""
-        if not self.scanned:
+    def scan_summary(self, records=None) -> str:
+        """How the scanned branches ended: "18 branches at 7 levels: 8 amplitude_limit, ..."
+        (``records``: those of the secondary equilibria's cycles instead)."""
+        records = self.scanned if records is None else records
+        if not records:
             return "no branch scanned"
         ends: dict = {}
-        for r in self.scanned:
+        for r in records:
             key = r["end"].split(":")[0]
             ends[key] = ends.get(key, 0) + 1
-        tails = sum(r["tails"] > 0 for r in self.scanned)
-        refused = sum(len(r.get("refused_folds", ())) for r in self.scanned)
-        return (f"{len(self.scanned)} branches at {len({r['T_C'] for r in self.scanned})} levels, ending "
+        tails = sum(r["tails"] > 0 for r in records)
+        refused = sum(len(r.get("refused_folds", ())) for r in records)
+        return (f"{len(records)} branches at {len({r['T_C'] for r in records})} levels, ending "
                 + ", ".join(f"{v} {k}" for k, v in sorted(ends.items(), key=lambda kv: (-kv[1], kv[0])))
                 + (f" ({tails} followed again on a finer mesh after Newton's method failed)" if tails else "")
                 + (f"; {refused} folds refused, no folds on twice the mesh" if refused else ""))
@@ -192,6 +220,7 @@ class FoldAtlas:
                 "max_amplitude_deg": self.max_amplitude_deg, "curves": [c.to_dict() for c in self.all_curves],
                 "secondary_hopf": [c.to_dict() for c in self.secondary],
                 "secondary_scan": self.secondary_scan_dict(),
+                "secondary_cycles": [dict(r) for r in self.secondary_cycles],
                 "codim2": self.codim2_dicts(), "scanned": [dict(r) for r in self.scanned],
                 "units": "u_ratio U/U0; T_C dimensionless; theta_deg deg; period s; omega rad/s"}
 
@@ -249,6 +278,8 @@ class FoldAtlas:
         lines.append(f"  scan: {self.scan_summary()}")
         if self.secondary_scanned:
             lines.append(f"  {self.secondary_summary()}")
+        if self.secondary_cycles:
+            lines.append(f"  their cycles: {self.scan_summary(self.secondary_cycles)}")
         return "\n".join(lines)
 
     def distance(self, u_ratio: float, T_C: float) -> float:
@@ -324,14 +355,22 @@ def _gh_task(item) -> list:
 def _atlas_task(item) -> tuple:
     """A GH point's curve (:func:`_gh_task`), one scanned Hopf point's folds
     (:func:`_scan_task`), the secondary equilibria's Hopf curves from the ZH points
-    (:func:`.secondary.secondary_hopf_curves`) or their branches at one level
-    (:func:`.secondary_scan.scan_level`): (starts, records of scanned branches, secondary
-    curves, secondary branches)."""
-    if item[0] == "secondary":
-        return [], [], secondary_hopf_curves(*item[1:]), ()
-    if item[0] == "secondary_scan":
-        return [], [], (), scan_level(*item[1:])
-    return (_gh_task(item), [], (), ()) if item[0] == "GH" else (*_scan_task(item), (), ())
+    (:func:`.secondary.secondary_hopf_curves`), their branches at one level
+    (:func:`.secondary_scan.scan_level`) with their cycles' folds
+    (:func:`.secondary_cycles.level_starts`), or the fold beside a GH point of theirs
+    (:func:`.secondary_cycles.gh_start`): (starts, records of scanned branches, secondary
+    curves, secondary branches, records of their cycle branches)."""
+    kind = item[0]
+    if kind == "secondary":
+        return [], [], secondary_hopf_curves(*item[1:]), (), []
+    if kind == "secondary_scan":
+        _, design, T, window, max_amplitude_deg = item
+        branches = scan_level(design, T, window)
+        starts, records = level_starts(design, T, branches, max_amplitude_deg=max_amplitude_deg)
+        return starts, [], (), branches, records
+    if kind == "secondary_gh":
+        return gh_start(*item[1:6], max_amplitude_deg=item[6]), [], (), (), []
+    return (_gh_task(item), [], (), (), []) if kind == "GH" else (*_scan_task(item), (), (), [])
 
 
 #: The levels scanned beside an HH point: T_C' of the point times 1 -+ HH_LEVEL, each Hopf
@@ -351,76 +390,6 @@ def _continue_task(item):
     return continue_fold(two_parameter_field(design, drag=drag), orbit, T, scale=scale, direction=direction,
                          p1_range=urange, p2_range=trange, stop_amplitude=lambda o: o.half_swing(200)[0] > limit,
                          condition=condition)
-
-
-#: What each kind of codimension-2 point of the equilibrium is called in a curve's end.
-_POINT_NAMES = {"GH": "generalized Hopf", "HH": "double-Hopf", "ZH": "zero-Hopf"}
-
-
-def _name_gh_end(run, points, secondary=()) -> None:
-    """An end where the cycle shrinks onto the equilibrium names the codim-2 point it
-    reached: the map's (a fold curve's GH point; a torus curve's HH or ZH point) or, for
-    a fold curve, a GH point of a secondary equilibrium's Hopf curve (``secondary``:
-    :mod:`.secondary`; on ``suboff-slow`` LPC1 ends on Hs1's, beside the pitchfork line),
-    or says that there is none within 0.01 of the end."""
-    if not (run.points and (run.end.startswith("GH") or run.end.startswith("equilibrium"))):
-        return
-    kinds = ("GH",) if run.end.startswith("GH") else ("HH", "ZH")
-    last = run.points[-1]
-    near = sorted((float(np.hypot(p.u_ratio - last.orbit.p, (p.T_C - last.p2) / 10)), i)
-                  for i, p in enumerate(points) if p.kind in kinds)
-    off = sorted((float(np.hypot(sp["u_ratio"] - last.orbit.p, (sp["T_C"] - last.p2) / 10)), c.label, sp)
-                 for c in secondary for sp in c.special if sp["kind"] in kinds)
-    if near and near[0][0] < 0.01 and not (off and off[0][0] < near[0][0]):
-        p = points[near[0][1]]
-        run.end = (f"{p.kind}: the cycle shrinks to the equilibrium at the {_POINT_NAMES[p.kind]} point "
-                   f"U/U0 {p.u_ratio:.6f}, T_C' {p.T_C:.6f}")
-    elif off and off[0][0] < 0.01:
-        _, label, sp = off[0]
-        run.end = (f"{sp['kind']}: the cycle shrinks to the secondary equilibrium (depth offset {sp['z']:.3g} m, "
-                   f"pitch {sp['theta_deg']:.3g} deg) at the {_POINT_NAMES[sp['kind']]} point of its Hopf curve "
-                   f"{label}, U/U0 {sp['u_ratio']:.6f}, T_C' {sp['T_C']:.6f}")
-    else:  # the kind is the continuation's guess: say that there is no such point there
-        run.end += (f"; the map, whose points are those of level flight's equilibrium, has no "
-                    f"{' or '.join(kinds)} point within 0.01 of the end (U/U0 {last.orbit.p:.6f}, "
-                    f"T_C' {last.p2:.6f})" + (", nor has a secondary equilibrium's Hopf curve" if secondary else ""))
-
-
-def _drag_small_end(run, design) -> None:
-    """With drag, a fold curve's small-amplitude end beside a Hopf curve (``GH: ...``
-    from the continuation) has not found a generalized Hopf point, which belongs to the
-    smooth model.  The amplitude equation R' = mu R + d2 R^2 + omega0 l1 R^3 keeps a fold
-    of small cycles wherever d2 l1 < 0, at R = -d2 / (2 omega0 l1): where that holds at
-    the Hopf point beside the end, the end says so, with the fold's amplitude there and
-    the predicted one (on the bow-plane design they agree to 2 %); where it does not, the
-    end says the normal form predicts no such fold there and leaves it unresolved."""
-    from dataclasses import replace
-
-    from workbench.bifurcation.normal_form import hopf_normal_form
-    from workbench.linear.crossings import find_crossings
-    from workbench.numerics.fold_continuation import FoldSettings
-
-    if not (run.points and run.end.startswith("GH")):
-        return
-    last = run.points[-1]
-    T, u = float(last.p2), float(last.orbit.p)
-    d = replace(design, T_C=T)
-    hopf = [c for c in find_crossings(d).crossings if c.kind == "hopf"]
-    head = (f"small_amplitude: followed no further (its cycle below the scaled amplitude "
-            f"{FoldSettings().min_amplitude:g}, {_theta_deg(last.orbit):.2f} deg of pitch)")
-    nf = hopf_normal_form(d, min(hopf, key=lambda c: abs(c.u_ratio - u))) if hopf else None
-    if nf is None or not (nf.resolved and nf.l1 and nf.d2):
-        run.end = f"{head}; with drag this is no generalized Hopf point"
-        return
-    where = f"beside the Hopf point U/U0 {nf.crossing.u_ratio:.6f} at T_C' {T:.6f}"
-    coef = f"d2 = {nf.d2:.3g}, l1 = {nf.l1:.3g}"
-    if nf.d2 * nf.l1 < 0:
-        predicted = float(np.ravel(nf.amplitudes(np.array([-nf.d2 / (2 * nf.omega0 * nf.l1)]))["theta_deg"])[0])
-        run.end = (f"{head} {where}, where drag keeps a fold of small cycles ({coef}: {predicted:.2f} deg "
-                   "predicted): no generalized Hopf point")
-    else:
-        run.end = (f"{head} {where}, where the normal form puts no fold of small cycles ({coef}): not resolved, "
-                   "and no generalized Hopf point")
 
 
 def _default_levels(design, own: bool = True) -> tuple:
@@ -454,7 +423,8 @@ def _tasks(design, bmap, levels, window, drag, max_amplitude_deg) -> list:
     return (([("secondary", design, zh, window)] if zh and smooth else [])
             + [("GH", design, gh, drag, max_amplitude_deg, window) for gh in ghs]
             + [("scan", design, sc, drag, max_amplitude_deg, window) for sc in scans]
-            + ([("secondary_scan", design, T, window) for T in secondary_levels(levels, bmap.codim2, window)]
+            + ([("secondary_scan", design, T, window, max_amplitude_deg)
+                for T in secondary_levels(levels, bmap.codim2, window)]
                if smooth else []))
 
 
@@ -507,12 +477,19 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
         return [r for _, r in sorted(executor.map_unordered(fn, items), key=lambda x: x[0])]
 
     found = run_all(_atlas_task, _tasks(design, bmap, levels, window, drag, max_amplitude_deg))
-    starts = [st for group, _, _, _ in found for st in group]
-    scanned = tuple(r for _, records, _, _ in found for r in records)
-    secondary = tuple(c for _, _, cs, _ in found for c in cs)
+    starts = [st for group, *_ in found for st in group]
+    scanned = tuple(r for _, records, *_ in found for r in records)
+    secondary = tuple(c for _, _, cs, _, _ in found for c in cs)
+    cycles_scanned = tuple(r for *_, records in found for r in records)
     # every Hopf point of the scanned secondary equilibria on a curve, or the start of one
-    branches, more = settle_scan(design, [b for *_, brs in found for b in brs], secondary, window)
+    branches, more = settle_scan(design, [b for *_, brs, _ in found for b in brs], secondary, window)
     secondary += more
+    # beside each GH point of theirs, the fold its curve starts from (after the scans' starts,
+    # so that the curves found before keep their labels)
+    starts += [st for group, *_ in run_all(_atlas_task, [("secondary_gh", design, c.label, c.side, sp, window,
+                                                          max_amplitude_deg)
+                                                         for c in secondary for sp in c.special
+                                                         if sp["kind"] == "GH"]) for st in group]
     if progress is not None:
         progress.begin(len(starts), "fold curves")
     curves: list[LPCCurve] = []
@@ -529,12 +506,11 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
             progress.step(f"fold at U/U0 {o.p:.3f}, T_C' {T:.3g}")
         kind = start.get("curve", "LPC")
         is_pd = kind != "LPC"
-        if start["kind"] == "GH":
+        if len(st) > 4:  # a GH point of the map's: both directions continued in its task
             runs = list(st[4])
         else:
             th = _theta_deg(o)
-            if any(c.distance(o.p, T) < SAME_FOLD and np.min(np.abs(c.theta_deg - th)) < SAME_THETA_DEG
-                   for c in (pd_curves if is_pd else curves) if c.kind == kind):
+            if any(c.holds(o.p, T, th) for c in (pd_curves if is_pd else curves) if c.kind == kind):
                 continue  # already on a curve
             runs = run_all(_continue_task, [task(st, d) for d in (-1.0, 1.0)])
         closed = [r for r in runs if r.end.startswith("closed")]
@@ -554,7 +530,7 @@ def fold_atlas(design: Design, bmap=None, *, drag: bool = False, max_amplitude_d
             curves.append(_curve(f"LPC{len(curves) + 1}", runs, start, drag, field2, sc))
     return FoldAtlas(design=design, bmap=bmap, drag=drag, curves=tuple(curves), scan_levels=levels, starts=len(starts),
                      max_amplitude_deg=max_amplitude_deg, pd_curves=tuple(pd_curves), scanned=scanned,
-                     secondary=secondary, secondary_scanned=branches)
+                     secondary=secondary, secondary_scanned=branches, secondary_cycles=cycles_scanned)
 
 
 def _empty_run(run):

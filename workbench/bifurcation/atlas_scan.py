@@ -37,7 +37,8 @@ TAIL_NTST = 64
 def _scan_branch(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
                  ntst: int = 16, others=()) -> tuple:
     """The special points (LPC, PD, NS) of the cycle branch from the Hopf point ``hopf``
-    = (U/U0, omega) at T_C' = T, its state scale and a record of how it ended.
+    = (U/U0, omega) of level flight, or (U/U0, omega, x) of the equilibrium x, at T_C' =
+    T, its state scale and a record of how it ended.
 
     The branch runs on a coarse mesh (each point is corrected on its defining system
     later).  It ends where it returns to the equilibrium at one of the level's
@@ -53,10 +54,13 @@ def _scan_branch(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: f
     field_ = dive_plane_field(design, T_C=T, drag=drag)
     limit = np.radians(max_amplitude_deg)
     scale = _state_scale(design, hopf[1], field_.n)
+    if len(hopf) > 2:  # about a secondary equilibrium: its depth offset (m) is depth's scale if larger
+        scale[3] = max(scale[3], abs(float(hopf[2][3])))
     others = tuple(float(h) for h in others if abs(h - hopf[0]) > 1e-9)
     run = continue_from_hopf(field_, hopf[0], hopf[1], scale=scale, p_range=design.u_ratio_range,
                              settings=ContinuationSettings(max_steps=max_steps, ntst=ntst, ds_max=0.3),
-                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit, other_hopf=others)
+                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit, other_hopf=others,
+                             equilibrium=hopf[2] if len(hopf) > 2 else None)
     special, orbits, end, tails = list(run.special), run.orbits, run.end, 0
     while tails < 2 and len(orbits) >= 2 and end.startswith("no_convergence"):
         k = max(0, len(orbits) - 6)

@@ -277,7 +277,8 @@ def _cmd_map(args, design) -> dict:
         obj["boundaries"] = obj["boundaries"] + [c.to_dict() for c in folds]
         obj["codim2"] = obj.get("codim2", []) + atlas.codim2_dicts()
         obj["atlas_scan"] = {"levels": list(atlas.scan_levels), "branches": [dict(r) for r in atlas.scanned],
-                             "secondary": atlas.secondary_scan_dict()}
+                             "secondary": atlas.secondary_scan_dict(),
+                             "secondary_cycles": [dict(r) for r in atlas.secondary_cycles]}
     loss = None
     if args.loss:
         if family:

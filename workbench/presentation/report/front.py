@@ -232,8 +232,7 @@ def _map_page(data: ReportData, number: int) -> Figure:
     for p in bmaps[0].codim2:
         notes.append(p.text())
     if atlas is not None:  # report --folds: each curve's extent, ends and codim-2 points of cycles
-        what = {"LPC": "fold of cycles", "PD": "period doubling", "NS": "torus"}
-        notes += [f"{c.label} ({what.get(c.kind, c.kind)}, {'with' if atlas.drag else 'no'} drag): "
+        notes += [f"{c.label} ({c.what}, {'with' if atlas.drag else 'no'} drag): "
                   f"U/U0 {c.u_ratio.min():.3f}-{c.u_ratio.max():.3f}, "
                   f"T_C' {c.T_C.min():.2f}-{c.T_C.max():.2f}, ends: {_end_word(c.ends[0])} / {_end_word(c.ends[1])}"
                   + "".join(f"; {k} at ({u:.4f}, {t:.3f})" for k, u, t, _ in c.special if not k.startswith("turn"))
