@@ -239,22 +239,25 @@ def _secondary(zh) -> dict:
 
 def _gh_curve(d, hs, window) -> str:
     """The fold curve of the secondary equilibria's cycles from Hs1's second GH point
-    (suboff-slow), both ways, as the atlas starts and continues it."""
-    from workbench.bifurcation.atlas import _continue_task
+    (suboff-slow), both ways, as the atlas starts and continues it: where it passes
+    T_C' 10 (corrected there), and how far it gets (its far end moves with rounding: its
+    steps shrink as its cycles go tens of kilometres deep)."""
+    from workbench.bifurcation.atlas import _continue_task, _curve
     from workbench.bifurcation.secondary_cycles import gh_start
+    from workbench.model.vectorfield import two_parameter_field
 
     h = hs[0]
     gh = h.special[1]
-    ((T, o, sc, _),) = gh_start(d, h.label, h.side, gh, window)
+    ((T, o, sc, start),) = gh_start(d, h.label, h.side, gh, window)
     runs = [_continue_task((d, False, o, T, sc, way, window, 60.0, "fold")) for way in (-1.0, 1.0)]
-    pts = [p for r in runs for p in r.points]
-    Ts = [p.p2 for p in pts]
-    th = [float(np.degrees(p.orbit.half_swing(200)[0])) for p in pts]
-    z = [abs(float(p.orbit.X[3].mean())) / 1e3 for p in pts]
+    c = _curve("LPC", runs, start, False, two_parameter_field(d, drag=False), sc)
+    ((u10, th10),) = c.folds_at_T_C(10.0)
+    reach = 12.0
+    assert c.T_C.max() > reach
     return (f"{h.label}'s GH point at ({gh['u_ratio']:.6f}, {gh['T_C']:.4f}), its equilibrium "
             f"{gh['z'] / 1e3:.2f} km below the ordered depth, starts a curve from the fold at T_C' {T:.3f}; "
-            f"it runs from T_C' {min(Ts):.3f} beside the point to {max(Ts):.2f} ({runs[1].end.split(':')[0]}), "
-            f"at pitch amplitudes {min(th):.1f}-{max(th):.1f} deg, its cycles {min(z):.1f}-{max(z):.0f} km deep")
+            f"it passes T_C' 10 at U/U0 {u10:.6f} with a pitch amplitude of {th10:.2f} deg (the equilibrium "
+            f"{np.interp(10.0, h.T_C, h.z) / 1e3:.0f} km deep there) and is followed beyond T_C' {reach:g}")
 
 
 def _gh_none(d, hs, window) -> str:
@@ -273,11 +276,12 @@ def _gh_none(d, hs, window) -> str:
     slow = max(float(np.min(np.abs(np.linalg.eigvals(j).real))) for j in J)
     where = {"no_convergence": "Newton's method fails at the branch's first step"}
     ends = sorted({where.get(r["end"].split(":")[0], r["end"].split(":")[0]) for r in recs})
+    size = "below 1e-12 1/s (rounding)" if slow < 1e-12 else f"{slow:.0e} 1/s or less in size"
     return ("; ".join(f"{lab}'s GH point at ({sp['u_ratio']:.6f}, {sp['T_C']:.4f}), its equilibrium "
                       f"{abs(sp['z']) / 1e3:.0f} km {'below' if sp['z'] > 0 else 'above'} the ordered depth"
                       for lab, sp in none)
             + f", starts none; at T_C' {T:g}, where the secondary equilibria's real eigenvalue nearest zero is "
-              f"{slow:.0e} 1/s or less in size, {' or '.join(ends)} for each of the {len(recs)} branches")
+              f"{size}, {' or '.join(ends)} for each of the {len(recs)} branches")
 
 
 def _bt_scan(d, bt) -> dict:
