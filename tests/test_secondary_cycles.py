@@ -116,3 +116,29 @@ def test_a_fold_lies_on_a_curve_only_where_the_amplitude_matches_at_that_point()
     assert not c.holds(0.637, 7.5, 0.6)  # where the curve is at 5 deg (its 0.5 deg lies 0.05 away)
     assert c.distance(0.637, 7.5) == 0.0
     assert not c.holds(0.640, 7.5, 5.0)
+
+
+def test_the_atlas_scans_the_maps_rows_not_tc_for_explicit_gains_robust():
+    """`suboff-robust` has explicit gains: a row of its map at T_C' is those gains with
+    their poles scaled in time (``family_member``), while ``--tc`` gives pole placement
+    there.  The atlas's scan used ``--tc``'s loop: at T_C' 4.75 it followed the branches
+    of two Hopf points the map does not have (the map's Hopf curves lie below T_C' 0.58
+    and above 23), and the cycle branches of its secondary equilibria failed at once,
+    those equilibria being no equilibria of that loop.  Now the scan's Hopf points are the
+    row's, and every cycle branch of the secondary equilibria at T_C' 0.579 starts."""
+    from workbench.bifurcation.atlas_scan import _hopf_points
+    from workbench.bifurcation.secondary_cycles import level_starts
+    from workbench.bifurcation.secondary_scan import scan_level
+    from workbench.linear.crossings import find_crossings
+    from workbench.model.design import load_design
+    from workbench.model.loop import family_member
+
+    d = load_design("designs/suboff-robust.toml")
+    for T in (4.75, 30.0):
+        row = find_crossings(family_member(d, T))
+        assert _hopf_points(d, T) == [(c.u_ratio, c.omega) for c in row.crossings if c.kind == "hopf" and c.omega > 0]
+    assert _hopf_points(d, 4.75) == [] and [c for c in find_crossings(d, 4.75).crossings if c.kind == "hopf"]
+    T = 0.579406
+    branches = scan_level(d, T, (tuple(d.u_ratio_range), tuple(d.T_C_range)))
+    _, records = level_starts(d, T, branches)
+    assert len(records) == 4 and all(r["last_u_ratio"] is not None for r in records)

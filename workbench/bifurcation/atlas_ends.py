@@ -49,17 +49,16 @@ def _drag_small_end(run, design) -> None:
     the Hopf point beside the end, the end says so, with the fold's amplitude there and
     the predicted one (on the bow-plane design they agree to 2 %); where it does not, the
     end says the normal form predicts no such fold there and leaves it unresolved."""
-    from dataclasses import replace
-
     from workbench.bifurcation.normal_form import hopf_normal_form
     from workbench.linear.crossings import find_crossings
+    from workbench.model.loop import family_member
     from workbench.numerics.fold_continuation import FoldSettings
 
     if not (run.points and run.end.startswith("GH")):
         return
     last = run.points[-1]
     T, u = float(last.p2), float(last.orbit.p)
-    d = replace(design, T_C=T)
+    d = family_member(design, T)  # the map's row (replace(design, T_C=T) kept explicit gains, an LQR's weight)
     hopf = [c for c in find_crossings(d).crossings if c.kind == "hopf"]
     head = (f"small_amplitude: followed no further (its cycle below the scaled amplitude "
             f"{FoldSettings().min_amplitude:g}, {_theta_deg(last.orbit):.2f} deg of pitch)")

@@ -21,10 +21,14 @@ SAME_THETA_DEG = 2.0
 
 
 def _hopf_points(design, T: float) -> list:
-    """(U/U0, omega) of every Hopf crossing at T_C' = T."""
+    """(U/U0, omega) of every Hopf crossing of the map's row at T_C' = T
+    (:func:`~workbench.model.loop.family_member`: for explicit gains their poles scaled
+    in time, as the map and the fold curves have them, not ``--tc``'s pole placement)."""
     from workbench.linear.crossings import find_crossings
+    from workbench.model.loop import family_member
 
-    return [(c.u_ratio, c.omega) for c in find_crossings(design, T).crossings if c.kind == "hopf" and c.omega > 0]
+    return [(c.u_ratio, c.omega) for c in find_crossings(family_member(design, T)).crossings
+            if c.kind == "hopf" and c.omega > 0]
 
 
 #: Mesh intervals of a scanned branch's tail where Newton's method failed on the coarse
@@ -48,10 +52,11 @@ def _scan_branch(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: f
     steps is not followed further (the record says so: on the baseline the two at
     T_C' 30 creep, and 300 more steps found nothing in 2 s)."""
     from workbench.bifurcation.cycles import _state_scale
+    from workbench.model.loop import family_member
     from workbench.model.vectorfield import dive_plane_field
     from workbench.numerics.continuation import ContinuationSettings, continue_cycle, continue_from_hopf
 
-    field_ = dive_plane_field(design, T_C=T, drag=drag)
+    field_ = dive_plane_field(family_member(design, T), drag=drag)  # the map's row, as the fold curves
     limit = np.radians(max_amplitude_deg)
     scale = _state_scale(design, hopf[1], field_.n)
     if len(hopf) > 2:  # about a secondary equilibrium: its depth offset (m) is depth's scale if larger

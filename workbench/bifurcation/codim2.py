@@ -355,12 +355,14 @@ def _folds_at(design, T: float, u_near: float, drag: bool, max_amplitude_deg: fl
     = T nearest u_near."""
     from workbench.bifurcation.cycles import cycle_branches
     from workbench.linear.crossings import find_crossings
+    from workbench.model.loop import family_member
 
-    hopf = [c for c in find_crossings(design, T).crossings if c.kind == "hopf"]
+    row = family_member(design, T)  # the map's row (explicit gains: their poles scaled in time)
+    hopf = [c for c in find_crossings(row).crossings if c.kind == "hopf"]
     if not hopf:
         return []
     start = min(hopf, key=lambda c: abs(c.u_ratio - u_near))
-    cb = cycle_branches(design, T, drag=drag, max_amplitude_deg=max_amplitude_deg,
+    cb = cycle_branches(row, drag=drag, max_amplitude_deg=max_amplitude_deg,
                         hopf_filter=lambda c: c is start or abs(c.u_ratio - start.u_ratio) < 1e-12)
     return [(p.u_ratio, p.amplitude["theta_deg"], p.period) for b in cb.branches for k, p in b.special
             if k == "LPC"]

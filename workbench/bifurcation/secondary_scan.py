@@ -174,9 +174,10 @@ def scan_level(design: Design, T_C: float, window, *, max_steps: int = MAX_STEPS
     if design.n_states != 4:
         return ()
     from workbench.linear.crossings import find_crossings
+    from workbench.model.loop import family_member
 
     F = _Defining(design)
-    cs = find_crossings(design, T_C, u_ratio_range=tuple(window[0]))
+    cs = find_crossings(family_member(design, T_C), u_ratio_range=tuple(window[0]))  # the map's row
     out = []
     for c in (c for c in cs.crossings if c.kind == "pitchfork"):
         plus, pts = _branch(F, T_C, c.u_ratio, 1, window, max_steps)
@@ -440,12 +441,13 @@ def _bt_prediction(design: Design, bt, rel: float, z: float = 1e-4) -> float:
     (:func:`.unfolding.bt_coefficients`); 1 where the unfolding holds."""
     from workbench.bifurcation.unfolding import _eigvec, jordan_chain
     from workbench.linear.crossings import find_crossings
+    from workbench.model.loop import family_member
 
     F = _Defining(design)
     _, J, _ = F(np.zeros((1, 4)), np.array([bt.u_ratio]), np.array([bt.T_C]))
     q0, q1, p0, p1 = jordan_chain(J[0])
     T = bt.T_C * (1 - rel)
-    u_P = min((c.u_ratio for c in find_crossings(design, T).crossings if c.kind == "pitchfork"),
+    u_P = min((c.u_ratio for c in find_crossings(family_member(design, T)).crossings if c.kind == "pitchfork"),
               key=lambda u: abs(u - bt.u_ratio))
     _, J, _ = F(np.zeros((1, 4)), np.array([u_P]), np.array([T]))
     q = np.real(_eigvec(J[0], 0.0))
