@@ -142,3 +142,10 @@ def test_the_atlas_scans_the_maps_rows_not_tc_for_explicit_gains_robust():
     branches = scan_level(d, T, (tuple(d.u_ratio_range), tuple(d.T_C_range)))
     _, records = level_starts(d, T, branches)
     assert len(records) == 4 and all(r["last_u_ratio"] is not None for r in records)
+
+
+@pytest.mark.parametrize("bad", [[0.0], [0.0, np.nan], [[0.0, 0.0]], [0.0, 0.0, 0.0]])
+def test_an_equilibrium_of_the_wrong_size_or_not_finite_is_refused_in_one_line(bad):
+    field = _Slice(Carried(Bautin(0.0), (0.0, 0.0), (0.0, 0.0)), 0.8)
+    with pytest.raises(ValueError, match="equilibrium must be 2 finite numbers"):
+        continue_from_hopf(field, 0.0, 1.0, scale=np.ones(2), equilibrium=bad)

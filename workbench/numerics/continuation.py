@@ -242,7 +242,9 @@ def _leaving_hopf(field, p_hopf: float, omega: float, scale: np.ndarray, s: Cont
     as the first point and the critical eigenvector's cycle as the tangent: (system, Y,
     tangent, reference derivative of the phase condition)."""
     n = field.n
-    x0 = np.zeros(n) if equilibrium is None else np.asarray(equilibrium, dtype=float).reshape(n)
+    x0 = np.zeros(n) if equilibrium is None else np.asarray(equilibrium, dtype=float)
+    if x0.shape != (n,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"equilibrium must be {n} finite numbers (the field's states), not {equilibrium!r}")
     ev, V = np.linalg.eig(field.jac(x0[:, None], p_hopf)[0])
     q = V[:, int(np.argmin(np.abs(ev - 1j * omega)))]
     mesh = Mesh.uniform(s.ntst, s.ncol)
