@@ -109,17 +109,22 @@ class LPCCurve:
                            for t, u, a, p in zip(self.T_C, self.u_ratio, self.theta_deg, self.period, strict=True)]}
 
     @property
+    def on_secondary(self) -> bool:
+        """Whether the curve was started on the cycles of a secondary equilibrium."""
+        return self.start.get("equilibrium") == "secondary"
+
+    @property
     def what(self) -> str:
         """What a point of the curve is, in words ("fold of cycles", "fold of cycles of a
         secondary equilibrium" for a curve started on such cycles, "period doubling", "torus")."""
         base = {"LPC": "fold of cycles", "PD": "period doubling", "NS": "torus"}.get(self.kind, self.kind)
-        return base + (" of a secondary equilibrium" if self.start.get("equilibrium") == "secondary" else "")
+        return base + (" of a secondary equilibrium" if self.on_secondary else "")
 
     def text(self) -> str:
         turns = sum(1 for k, *_ in self.special if k.startswith("turn"))
         cod = [f"{k} at U/U0 {u:.5f}, T_C' {t:.4f}" for k, u, t, _ in self.special if not k.startswith("turn")]
         what = {"LPC": "folds", "PD": "period doublings", "NS": "Neimark-Sacker points"}.get(self.kind, "points")
-        if self.start.get("equilibrium") == "secondary":
+        if self.on_secondary:
             what += " of cycles of a secondary equilibrium"
         return (f"{self.label}: {len(self.u_ratio)} {what}, U/U0 {self.u_ratio.min():.4f}-{self.u_ratio.max():.4f}, "
                 f"T_C' {self.T_C.min():.3f}-{self.T_C.max():.3f}, pitch {self.theta_deg.min():.1f}-"

@@ -302,7 +302,7 @@ class _Tracer:
         self.p0 = np.real(_adjoint(J[0], 0.0, self.q0))
         self.G = _mu_derivative(F, zh)
         z_sat = _z_sat(F.design, zh.u_ratio, zh.T_C)
-        self.sx = np.array([0.1, 0.1 * F.design.U0, 0.1 * max(zh.omega, 1e-3), z_sat])
+        self.sx = _scales(F.design, z_sat, 0.1 * max(zh.omega, 1e-3))
         self.w_start = START_FRACTION * z_sat / max(abs(self.q0[3]), 1e-12)  # |w0| of the first point
         self.co, self.omega_ref = co, zh.omega
         self.floor = None  # |x / sx| below which the curve is back at level flight (set by its start)
@@ -314,7 +314,7 @@ class _Tracer:
         self = cls.__new__(cls)
         self.F, self.zh, self.co, self.omega_ref = F, None, {}, float(omega)
         self.q0 = self.p0 = self.G = self.w_start = None  # no unfolding: ``follow`` and ``predicted`` do not apply
-        self.sx = np.array([0.1, 0.1 * F.design.U0, 0.1 * max(omega, 1e-3), _z_sat(F.design, P[4], P[5])])
+        self.sx = _scales(F.design, _z_sat(F.design, P[4], P[5]), 0.1 * max(omega, 1e-3))
         self.floor = 0.5 * START_FRACTION
         return self
 
@@ -444,6 +444,12 @@ def _through_level(xa: np.ndarray, xb: np.ndarray, sx: np.ndarray) -> bool:
         return False
     x0 = xa + xa[3] / (xa[3] - xb[3]) * (xb - xa)
     return bool(np.linalg.norm(x0 / sx) < 0.1 * max(np.linalg.norm(xa / sx), np.linalg.norm(xb / sx)))
+
+
+def _scales(design: Design, z_scale: float, q_scale: float = 0.1) -> np.ndarray:
+    """Newton's scales of an equilibrium's states (theta rad, w m/s, q rad/s, z m): 0.1
+    rad, 0.1 U0, ``q_scale`` and ``z_scale``."""
+    return np.array([0.1, 0.1 * design.U0, q_scale, z_scale])
 
 
 def _z_sat(design: Design, u_ratio: float, T_C: float) -> float:

@@ -40,6 +40,7 @@ from workbench.bifurcation.secondary import (
     _confirmed,
     _Defining,
     _hopf_value,
+    _scales,
     _through_level,
     _Tracer,
     _z_sat,
@@ -194,7 +195,7 @@ def _mirrored(F: _Defining, T_C: float, plus: SecondaryBranch, pts: np.ndarray) 
         return None
     M = pts * np.array([-1.0, -1.0, -1.0, -1.0, 1.0])
     f, _, cs = F(M[:, :4], M[:, 4], np.full(len(M), T_C))
-    sx = np.array([0.1, 0.1 * F.design.U0, 0.1, _z_sat(F.design, M[0, 4], T_C)])
+    sx = _scales(F.design, _z_sat(F.design, M[0, 4], T_C))
     if not np.all(np.abs(f / sx) <= 1e-9):
         return None
     end = _saturated(F.design, T_C, M[-1]) if plus.end.startswith("saturated") else plus.end
@@ -255,7 +256,7 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
     q0 = np.real(_eigvec(J[0], 0.0))
     q0 *= side * np.sign(q0[3]) if q0[3] else side
     z_sat = _z_sat(design, u_P, T_C)
-    br = _Branch(F, T_C, np.array([0.1, 0.1 * design.U0, 0.1, z_sat]))
+    br = _Branch(F, T_C, _scales(design, z_sat))
     P = np.concatenate([FIRST * z_sat / max(abs(q0[3]), 1e-12) * q0, [u_P]])
     P, t, c = br.newton(P, np.eye(5)[3], P[3] / br.scale(P)[3])  # z held
     if P is None:
@@ -451,7 +452,7 @@ def _bt_prediction(design: Design, bt, rel: float, z: float = 1e-4) -> float:
               key=lambda u: abs(u - bt.u_ratio))
     _, J, _ = F(np.zeros((1, 4)), np.array([u_P]), np.array([T]))
     q = np.real(_eigvec(J[0], 0.0))
-    br = _Branch(F, T, np.array([0.1, 0.1 * design.U0, 0.1, z]))
+    br = _Branch(F, T, _scales(design, z))
     P = np.concatenate([z / q[3] * q, [u_P]])
     P, _, _ = br.newton(P, np.eye(5)[3], P[3] / br.scale(P)[3])  # z held
     _, J, _ = F(np.zeros((1, 4)), P[4:5], np.array([T]))
