@@ -10,7 +10,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from workbench.numerics.collocation import Mesh, Orbit, _adapted, _System, floquet
-from workbench.numerics.fold_multipliers import _circle_crossing
+from workbench.numerics.fold_multipliers import _circle_crossing, unresolved_crossing
 
 __all__ = ["ContinuationSettings", "SpecialPoint", "BranchRun", "continue_from_hopf", "continue_cycle", "orbit_at"]
 
@@ -160,6 +160,7 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
     (from a Hopf point p_hopf, or from an orbit where ``p_hopf`` is None)."""
     run = run if run is not None else BranchRun()
     amp0 = amp_prev = None
+    shortened = 0  # halvings of the present step (MAX_SHORTENED)
     amp_max = 0.0
     while len(run.orbits) < s.max_steps:
         Y = Y_prev + ds * tangent
@@ -184,6 +185,11 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
         # (a strongly unstable cycle: multipliers beyond 1e15 swamp the rest)
         accurate = bool(np.isfinite(mu[0]) and abs(mu[0] - 1.0) < 1e-3)
         stable = accurate and bool(np.all(np.abs(nontriv) < 1.0))
+        if (run.orbits and accurate and run.accurate[-1] and shortened < MAX_SHORTENED and ds / 2 >= s.ds_min
+                and unresolved_crossing(run.multipliers[-1][1:], nontriv)):
+            ds, shortened = ds / 2, shortened + 1  # a multiplier crossed the circle too far back to tell
+            continue
+        shortened = 0
         amp = float(np.max(orbit.half_swing(64) / scale))
         if amp0 is None:
             amp0 = amp
@@ -216,14 +222,7 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
         if end is not None:
             run.end = end
             break
-        # step size
-        if its <= 3:
-            ds = min(ds * 1.4, s.ds_max)
-        elif its >= 6:
-            ds = max(ds * 0.6, s.ds_min)
-        # small cycles: steps no longer than the amplitude, so that no step jumps across
-        # a Hopf point onto the equilibrium
-        ds = min(ds, max(amp, s.start_amplitude))
+        ds = _next_ds(ds, its, amp, s)
         # adapt mesh, carry on
         Y_prev, tangent = Y, z
         if s.adapt_every and len(run.orbits) % s.adapt_every == 0:
@@ -234,6 +233,23 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
     else:
         run.end = "max_steps"
     return run
+
+
+#: Halvings of one step at most where a multiplier crossed the unit circle too far back
+#: to tell which (:func:`~workbench.numerics.fold_multipliers.unresolved_crossing`): from
+#: ds_max 0.3, four bring the step to 0.02.
+MAX_SHORTENED = 4
+
+
+def _next_ds(ds: float, its: int, amp: float, s: ContinuationSettings) -> float:
+    """The next step from this one: longer after a quick Newton convergence (``its`` <=
+    3), shorter after a slow one (>= 6); for small cycles no longer than the scaled
+    amplitude ``amp``, so that no step jumps across a Hopf point onto the equilibrium."""
+    if its <= 3:
+        ds = min(ds * 1.4, s.ds_max)
+    elif its >= 6:
+        ds = max(ds * 0.6, s.ds_min)
+    return min(ds, max(amp, s.start_amplitude))
 
 
 def _leaving_hopf(field, p_hopf: float, omega: float, scale: np.ndarray, s: ContinuationSettings,

@@ -221,6 +221,22 @@ def _not_ns(fs, Y, mu) -> str | None:
     return None
 
 
+def _torus_end(fs, run, Yn, mu) -> str | None:
+    """Where the newest point of a torus curve is no NS point (:func:`_not_ns`): it is
+    dropped, and the end says why; where the pair met the real axis since the point
+    before, that point is a strong resonance, R1 (kappa -> 1) or R2 (kappa -> -1)."""
+    end = _not_ns(fs, Yn, mu)
+    if end is None:
+        return None
+    run.points.pop()
+    if end.startswith("neutral"):  # the pair met the real axis between the two
+        kind = "R1" if fs.kappa(Yn) > 0 else "R2"
+        run.special.append((kind, len(run.points) - 1, run.points[-1]))
+        end = (f"{kind}: the pair of multipliers meets the real axis at "
+               f"{'+1 (a 1:1' if kind == 'R1' else '-1 (a 1:2'} resonance)")
+    return end
+
+
 def _ns_kappa(mu) -> float | None:
     """cos(theta) of the complex pair of multipliers nearest the unit circle (None if
     there is no pair off the real axis)."""
@@ -526,17 +542,11 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
         pt = FoldPoint(orbit=fs.orbit(Yn), p2=float(Yn[-1]), multipliers=mu)
         _record_special(fs, run, Y, tangent, ds, z, Yn, pt, ref_dX, s)
         run.points.append(pt)
-        end = _end(fs, pt, Yn, T0, s, p1_range, p2_range, stop_amplitude, closed=_closed(run, s),
-                   points=run.points, short=short)
-        if end is None and fs.condition == "torus":
-            end = _not_ns(fs, Yn, mu)
-            if end is not None:
-                run.points.pop()  # the last point is no NS point
-                if end.startswith("neutral"):  # the pair met the real axis between the two
-                    kind = "R1" if fs.kappa(Yn) > 0 else "R2"
-                    run.special.append((kind, len(run.points) - 1, run.points[-1]))
-                    end = (f"{kind}: the pair of multipliers meets the real axis at "
-                           f"{'+1 (a 1:1' if kind == 'R1' else '-1 (a 1:2'} resonance)")
+        # a torus curve keeps no point that is no NS point, whatever else ends it there
+        end = _torus_end(fs, run, Yn, mu) if fs.condition == "torus" else None
+        if end is None:
+            end = _end(fs, pt, Yn, T0, s, p1_range, p2_range, stop_amplitude, closed=_closed(run, s),
+                       points=run.points, short=short)
         if end is not None:
             run.end = end
             break

@@ -21,6 +21,10 @@ import numpy as np
 CLUSTER_AT_ONE = 1e-2
 #: A Neimark-Sacker pair turns at least this far from the real axis (rad).
 MIN_NS_ANGLE = 0.05
+#: A crossing of the unit circle is told (PD or NS) where, after the step, the multiplier
+#: nearest the circle is within this of it (in modulus): farther, the step has gone too
+#: far past the crossing to say which multiplier crossed.
+RESOLVED = 0.3
 
 
 def _off_cluster(mu) -> np.ndarray:
@@ -33,22 +37,47 @@ def _circle_crossing(before: np.ndarray, after: np.ndarray) -> str | None:
     """"PD" or "NS" if a multiplier away from the cluster at 1 crossed the unit circle
     between two cycles: only the number outside the circle is compared (huge multipliers
     of strongly unstable modes flicker between real and complex in floating point, which
-    is no bifurcation), and the one that crossed is the one nearest the circle: real and
+    is no bifurcation), and the one that crossed is the one nearest the circle on the side
+    it crossed to (:func:`_crossed`), within :data:`RESOLVED` of it: real and
     negative a period doubling, a pair at least MIN_NS_ANGLE off the real axis a
     Neimark-Sacker point.  Cycle branches and fold curves both use it: at a fold the
     trivial multiplier and the fold's own come out as a pair 1 +- 4e-6 i, whose member
     not taken for the trivial one flickers across the circle (on ``suboff-slow``'s branch
     from U/U0 0.982 it made an "NS" point between the two folds before the cluster was
     left out of the branches' test too)."""
-    a, b = _off_cluster(before), _off_cluster(after)
-    if len(b) == 0 or int(np.sum(np.abs(a) > 1.0)) == int(np.sum(np.abs(b) > 1.0)):
-        return None
-    m = b[np.argmin(np.abs(np.abs(b) - 1.0))]
-    if abs(abs(m) - 1.0) > 0.3:
+    m = _crossed(before, after)
+    if m is None or abs(abs(m) - 1.0) > RESOLVED:
         return None
     if abs(m.imag) > 1e-6 * abs(m):
         return "NS" if MIN_NS_ANGLE < abs(np.angle(m)) < np.pi - MIN_NS_ANGLE else None
     return "PD" if m.real < 0 else None
+
+
+def unresolved_crossing(before: np.ndarray, after: np.ndarray) -> bool:
+    """Whether a multiplier away from the cluster at 1 crossed the unit circle between
+    two cycles but the step went too far past it to tell how: the number outside the
+    circle changed while the multiplier that crossed (:func:`_crossed`) is more than
+    :data:`RESOLVED` from it (:func:`_circle_crossing` then says nothing).  A branch
+    shortens such a step.  On ``designs/codim2-hh-suboff.toml`` at T_C' 2.5498 a step of
+    0.3 took the slow cycle's fast pair from modulus 1.371 to 0.698: the torus point
+    between them was not reported."""
+    m = _crossed(before, after)
+    return m is not None and abs(abs(m) - 1.0) > RESOLVED
+
+
+def _crossed(before: np.ndarray, after: np.ndarray):
+    """The multiplier that crossed the unit circle between two cycles (away from the
+    cluster at 1), or None where the number outside it is the same: of those on the side
+    the crossing went to, the one nearest the circle.  (Nearest of all would be wrong:
+    on ``designs/codim2-hh-suboff.toml`` at T_C' 2.5498 the slow cycle's real multiplier
+    1.283, which stayed outside, is nearer the circle than the pair 0.698 that crossed
+    into it.)"""
+    a, b = _off_cluster(before), _off_cluster(after)
+    out_a, out_b = int(np.sum(np.abs(a) > 1.0)), int(np.sum(np.abs(b) > 1.0))
+    side = b[np.abs(b) > 1.0] if out_b > out_a else b[np.abs(b) <= 1.0]
+    if out_a == out_b or len(side) == 0:
+        return None
+    return side[np.argmin(np.abs(np.abs(side) - 1.0))]
 
 
 def _fold_kind(before: np.ndarray, after: np.ndarray) -> str | None:
