@@ -325,6 +325,32 @@ def _bt_scan(d, bt) -> dict:
     return out
 
 
+def _hh_slow_torus(d, hh) -> dict:
+    """The slow pair's torus curve beside the HH point: the atlas with only that point in
+    the map, the NS curve that does not end at it."""
+    import dataclasses
+
+    from workbench.bifurcation.atlas import fold_atlas
+    from workbench.bifurcation.atlas_scan import _hopf_points
+    from workbench.bifurcation.maps import bifurcation_map
+
+    bmap = bifurcation_map(d, codim2=True)
+    atlas = fold_atlas(d, dataclasses.replace(bmap, codim2=(hh,)), scan_levels=())
+    (ns,) = [c for c in atlas.pd_curves if not any(e.startswith("HH") for e in c.ends)]
+    first = np.asarray(hh.unfolding.torus_directions[0])
+    v = np.stack([ns.u_ratio - hh.u_ratio, ns.T_C - hh.T_C], axis=1)
+    along = v @ first
+    off = np.linalg.norm(v - along[:, None] * first[None, :], axis=1)
+    ends = [(e[:2], i) for e, i in zip(ns.ends, (0, -1), strict=True)]
+    slow = [h for h in _hopf_points(d, ns.start["fold_T_C"]) if abs(h[1] - hh.omega) < abs(h[1] - hh.omega2)]
+    return {"hh_slow_hopf": f"{min(abs(h[0] - hh.u_ratio) for h in slow):.2f}",
+            "hh_slow_ns": (f"U/U0 {ns.start['fold_u_ratio']:.4f} at T_C' {ns.start['fold_T_C']:.4f}"),
+            "hh_slow_ends": " and ".join(f"{k} at ({ns.u_ratio[i]:.4f}, {ns.T_C[i]:.4f}), {ns.theta_deg[i]:.1f} deg"
+                                         for k, i in ends),
+            "hh_slow_off": f"{off.max():.4f} at {along.min():.3f}-{along.max():.3f}",
+            "hh_turns": f"{hh.omega2 / hh.omega:.1f}"}
+
+
 def numbers() -> dict[str, str]:
     """Every NAME of the docs' markers and its text."""
     from workbench.numerics.statistics import wilson_interval
@@ -431,6 +457,7 @@ def numbers() -> dict[str, str]:
         else:
             n["hh_nf"] = (f"{p.unfolding.case}: p11 = {c['p11']:.2e}, p12 = {c['p12']:.2e}, p21 = {c['p21']:.2e}, "
                           f"p22 = {c['p22']:.3f}; theta = {c['theta']:.2e}, delta = {c['delta']:.3f}")
+            n.update(_hh_slow_torus(dd, p))
     from workbench.bifurcation.atlas_scan import _hopf_points, _scan_branch
 
     nps, T_slow = wb.load_design(ROOT / "designs" / "npsauv-baseline.toml"), 15.1949

@@ -410,7 +410,7 @@ def test_map_folds_writes_the_curves_and_their_codim2_points_into_the_maps_json(
     scan = js["atlas_scan"]
     assert scan["levels"] == [14.0] and len(scan["branches"]) >= 1
     assert {"T_C", "hopf_u_ratio", "end", "tails", "last_u_ratio", "last_period", "last_theta_deg",
-            "special", "refused_folds"} == set(scan["branches"][0])
+            "special", "refused_folds", "unresolved_ns"} == set(scan["branches"][0])
     assert all(b["refused_folds"] == [] for b in scan["branches"])  # its folds hold on twice the mesh
     assert all(b["T_C"] == 14.0 for b in scan["branches"]) and "scan: " in r.out
     assert scan["secondary_cycles"] == []  # the NPS AUV's secondary equilibria have no Hopf point here

@@ -79,17 +79,10 @@ def test_suboff_integral_spurious_ns_start_is_refused_not_continued():
     assert len(pairs) == 0 or np.min(np.abs(np.abs(pairs) - 1.0)) > 0.1
 
 
-def test_the_hh_points_torus_curve_arrives_at_it_along_the_normal_forms_predicted_direction():
-    """designs/codim2-hh-suboff.toml has a double-Hopf point at (U/U0, T_C') (2.5373,
-    2.6018).  The atlas scans the branches of the Hopf points near it at T_C' 2 % either
-    side; the fast pair's branch at -2 % has an NS point, and the torus curve continued
-    from it runs from the window's edge to the HH point, where its cycle shrinks onto the
-    equilibrium: that end is named (before, the curve went through the point, came
-    back along itself with ten turns and was reported 'closed').  It arrives along the
-    second of the two torus directions the HH normal form predicts
-    (``bifurcation.unfolding``: Kuznetsov's mu1 = theta mu2 mapped to the parameters) to
-    2e-3; the other prediction is 0.33 rad away.  Only the HH point is kept in the map
-    (its GH points' fold curves are not this test's)."""
+@pytest.fixture(scope="module")
+def hh_atlas():
+    """designs/codim2-hh-suboff.toml's atlas with only its HH point kept in the map (its GH
+    points' fold curves are not these tests'), and that point."""
     import dataclasses
 
     from workbench.bifurcation.atlas import fold_atlas
@@ -99,10 +92,23 @@ def test_the_hh_points_torus_curve_arrives_at_it_along_the_normal_forms_predicte
     d = load_design("designs/codim2-hh-suboff.toml")
     bmap = bifurcation_map(d, codim2=True)
     (hh,) = [p for p in bmap.codim2 if p.kind == "HH"]
-    atlas = fold_atlas(d, dataclasses.replace(bmap, codim2=(hh,)), scan_levels=())
+    return d, hh, fold_atlas(d, dataclasses.replace(bmap, codim2=(hh,)), scan_levels=())
+
+
+def test_the_hh_points_torus_curve_arrives_at_it_along_the_normal_forms_predicted_direction(hh_atlas):
+    """designs/codim2-hh-suboff.toml has a double-Hopf point at (U/U0, T_C') (2.5373,
+    2.6018).  The atlas scans the branches of the Hopf points at T_C' 2 % either side of
+    it; the fast pair's branch at -2 % has an NS point, and the torus curve continued
+    from it runs from the window's edge to the HH point, where its cycle shrinks onto the
+    equilibrium: that end is named (before, the curve went through the point, came
+    back along itself with ten turns and was reported 'closed').  It arrives along the
+    second of the two torus directions the HH normal form predicts
+    (``bifurcation.unfolding``: Kuznetsov's mu1 = theta mu2 mapped to the parameters) to
+    2e-3; the other prediction is 0.33 rad away."""
+    _, hh, atlas = hh_atlas
     assert atlas.curves == ()
-    (ns,) = atlas.pd_curves
-    assert ns.kind == "NS"
+    assert all(c.kind == "NS" for c in atlas.pd_curves)
+    (ns,) = [c for c in atlas.pd_curves if any(e.startswith("HH") for e in c.ends)]
     (end,) = [e for e in ns.ends if e.startswith("HH")]
     assert f"U/U0 {hh.u_ratio:.6f}" in end and "window_edge" in ns.ends
     i = 0 if ns.ends[0] == end else -1
@@ -114,3 +120,92 @@ def test_the_hh_points_torus_curve_arrives_at_it_along_the_normal_forms_predicte
     assert np.linalg.norm(chord - first) > 0.3
     js = atlas.to_dict()
     assert any(e.startswith("HH") for c in js["curves"] for e in c["ends"])
+
+
+def _off_line(u, T, hh, direction) -> np.ndarray:
+    """Distance (in (U/U0, T_C')) of the points from the line through the HH point along
+    ``direction``, and their distance along it."""
+    v = np.stack([np.asarray(u) - hh.u_ratio, np.asarray(T) - hh.T_C], axis=1)
+    along = v @ np.asarray(direction)
+    return np.linalg.norm(v - along[:, None] * np.asarray(direction)[None, :], axis=1), along
+
+
+def test_the_slow_pairs_torus_beside_the_hh_point_lies_on_the_first_predicted_direction(hh_atlas):
+    """The slow pair's cycle has a torus too, on mu2 = delta mu1 (the first of
+    ``torus_directions``), where the fast pair's multipliers come back onto the unit
+    circle.  Its branch at T_C' -2 % starts at U/U0 2.953, 0.42 from the HH point, so the
+    atlas scans every Hopf point of the two levels (before: only those within 0.3 of the
+    point, and this NS point went unseen).  The curve from that NS point lies, 0.1 from
+    the HH point and at 50 deg of pitch, within 0.01 of the line the normal form predicts
+    and 0.025 or more off the other one.  The fast pair turns about 22 times in one slow
+    period, so along the curve the pair's angle sweeps past 0 and pi: the curve ends at
+    strong resonances (R1, R2) both ways, each a special point of the curve.  Every point
+    is an NS point by the multipliers of the periodic problem on twice the curve's mesh
+    (a pair within 1e-3 of the circle)."""
+    from workbench.bifurcation.atlas_scan import _on_mesh
+    from workbench.model.loop import family_member
+    from workbench.model.vectorfield import dive_plane_field
+    from workbench.numerics.continuation import orbit_at
+
+    d, hh, atlas = hh_atlas
+    (ns,) = [c for c in atlas.pd_curves if not any(e.startswith("HH") for e in c.ends)]
+    assert sorted(e[:2] for e in ns.ends) in (["R1", "R2"], ["R2", "R2"], ["R1", "R1"]), ns.ends
+    assert {k for k, *_ in ns.special} >= {e[:2] for e in ns.ends}
+    first, second = (np.array(v) for v in hh.unfolding.torus_directions)
+    off, along = _off_line(ns.u_ratio, ns.T_C, hh, first)
+    assert off.max() < 0.01 and along.min() > 0.05
+    assert _off_line(ns.u_ratio, ns.T_C, hh, second)[0].min() > 0.025
+    assert 40.0 < ns.theta_deg.min() and ns.theta_deg.max() < 60.0
+    scanned = [r for r in atlas.to_dict()["scanned"] if abs(r["hopf_u_ratio"] - 2.953) < 1e-3]
+    assert len(scanned) == 1 and scanned[0]["special"] >= 1 and scanned[0]["unresolved_ns"] == []
+    for k in (0, len(ns.u_ratio) // 2, -1):
+        o, T = ns._points[k].orbit, ns._points[k].p2
+        field_ = dive_plane_field(family_member(d, T), drag=False)
+        got = orbit_at(field_, _on_mesh(o, 2 * o.mesh.ntst), o.p, scale=ns._scale)
+        assert got is not None
+        mu = got[1][1:]
+        pair = mu[np.abs(mu.imag) > 1e-6 * np.abs(mu)]
+        assert len(pair) == 2 and np.abs(np.abs(pair) - 1.0).max() < 1e-3
+
+
+def test_the_multiplier_that_crossed_is_taken_on_the_side_it_crossed_to():
+    """The slow cycle's multipliers either side of a 0.3 step of the scan at T_C' 2.5498
+    (designs/codim2-hh-suboff.toml): its fast pair went from 1.371 into the circle at
+    0.698 while its real multiplier stayed outside at 1.283.  The nearest to the circle
+    of all is that real one, which had made the test say nothing; the one that crossed is
+    the pair, too far past the circle to tell how (so a branch shortens the step), and
+    a step that ends closer names it NS.  A count that does not change is no crossing."""
+    from workbench.numerics.fold_multipliers import _circle_crossing, _crossed, unresolved_crossing
+
+    before = np.array([1.0, 1.3712 * np.exp(0.94j), 1.3712 * np.exp(-0.94j), 1.2436])
+    after = np.array([1.0, 1.283, 0.698 * np.exp(0.15j), 0.698 * np.exp(-0.15j)])
+    assert abs(_crossed(before, after)) == pytest.approx(0.698)
+    assert _circle_crossing(before, after) is None and unresolved_crossing(before, after)
+    closer = np.array([1.0, 1.27, 0.95 * np.exp(0.5j), 0.95 * np.exp(-0.5j)])
+    assert _circle_crossing(before, closer) == "NS" and not unresolved_crossing(before, closer)
+    assert _crossed(before, before) is None and not unresolved_crossing(before, before)
+    # outward: of those outside after the step, the one nearest the circle
+    inside, outside = (np.array([1.0, r * np.exp(0.5j), r * np.exp(-0.5j), 0.2]) for r in (0.95, 1.05))
+    assert _circle_crossing(inside, outside) == "NS"
+    assert _circle_crossing(np.array([1.0, 0.9, 0.2]), np.array([1.0, 0.8, -1.1])) == "PD"
+
+
+def test_the_slow_cycles_branch_at_minus_2_percent_reports_its_ns_point_at_the_scans_step():
+    """The branch the atlas scans (16 intervals, ds_max 0.3) from the slow Hopf point at
+    T_C' 2 % below designs/codim2-hh-suboff.toml's HH point reports the NS point that the
+    default steps (ds_max 0.1) find; before the crossing was taken on the side it crossed
+    to and an unresolved step shortened, it reported none.  Its location is within 0.01
+    in U/U0 of the branch's on 64 intervals, where the pair is resolved."""
+    from workbench.bifurcation.atlas_scan import _hopf_points, _scan_branch
+    from workbench.model.design import load_design
+
+    d = load_design("designs/codim2-hh-suboff.toml")
+    T = 2.6018418994919656 * 0.98
+    hopf = _hopf_points(d, T)
+    (slow,) = [h for h in hopf if h[1] < 1.0]
+    special, _, record = _scan_branch(d, T, slow, False, 60.0, others=[h[0] for h in hopf])
+    (ns,) = [s for s in special if s.kind == "NS"]
+    fine = [s for s in _scan_branch(d, T, slow, False, 60.0, ntst=64, others=[h[0] for h in hopf])[0]
+            if s.kind == "NS"]
+    assert len(fine) == 1 and abs(ns.orbit.p - fine[0].orbit.p) < 0.01
+    assert record["end"] == "amplitude_limit"

@@ -378,11 +378,12 @@ def _atlas_task(item) -> tuple:
     return (_gh_task(item), [], (), (), []) if kind == "GH" else (*_scan_task(item), (), (), [])
 
 
-#: The levels scanned beside an HH point: T_C' of the point times 1 -+ HH_LEVEL, each Hopf
-#: point within HH_REACH in U/U0 of it (the torus curves born there cross the branches of
-#: those levels near the point; on designs/codim2-hh-suboff.toml the one at -2 % does).
+#: The levels scanned beside an HH point: T_C' of the point times 1 -+ HH_LEVEL, the branch
+#: of every Hopf point of the level.  The torus curves born there cross those levels near
+#: the point, but on branches that may start far from it: on designs/codim2-hh-suboff.toml
+#: at -2 % the fast pair's branch starts 0.08 in U/U0 from the point and the slow pair's
+#: 0.42 (whose NS point, 0.12 from the HH point, a reach of 0.3 had left unseen).
 HH_LEVEL = 0.02
-HH_REACH = 0.3
 
 
 def _continue_task(item):
@@ -409,8 +410,8 @@ def _tasks(design, bmap, levels, window, drag, max_amplitude_deg) -> list:
     """The atlas's tasks (:func:`_atlas_task`) in the order submitted: the secondary
     equilibria's Hopf curves from the ZH points (smooth model: a fold curve's end can name
     one); (a) beside each GH point, on the side l2 gives, its fold and curve; (b) every
-    fold of every branch at the scan levels; (c) beside each HH point, the branches of
-    the Hopf points near it (their NS points start torus curves); and, smooth model only,
+    fold of every branch at the scan levels; (c) at the two levels beside each HH point,
+    the branches of every Hopf point (their NS points start torus curves); and, smooth model only,
     the secondary equilibria at the scan levels and beside each BT and ZH point
     (:mod:`.secondary_scan`)."""
     ghs = [p for p in bmap.codim2 if p.kind == "GH"]
@@ -422,7 +423,7 @@ def _tasks(design, bmap, levels, window, drag, max_amplitude_deg) -> list:
         for T in (hh.T_C * (1 - HH_LEVEL), hh.T_C * (1 + HH_LEVEL)):
             if window[1][0] <= T <= window[1][1]:
                 hopf = _hopf_points(design, T)
-                scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf if abs(h[0] - hh.u_ratio) < HH_REACH]
+                scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf]
     zh = [p for p in bmap.codim2 if p.kind == "ZH"]
     smooth = not drag and design.n_states == 4
     return (([("secondary", design, zh, window)] if zh and smooth else [])

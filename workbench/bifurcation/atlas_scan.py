@@ -146,14 +146,59 @@ def _fold_confirmed(design, T: float, orbit, scale, drag: bool) -> bool:
     return got is not None and abs(got.orbit.p - orbit.p) < FINER_MESH_AGREEMENT
 
 
+#: An NS start's mesh: the first of these (intervals) on which the orbit's pair of
+#: multipliers nearest the unit circle agrees with the pair on twice the mesh to
+#: :data:`NS_MESH_AGREEMENT` (modulus and cos(theta)).  The torus of a slow cycle is the
+#: fast pair's: on ``designs/codim2-hh-suboff.toml`` beside its HH point the fast pair
+#: turns 22 times in one slow period, and on 32 intervals its multipliers came out
+#: 0.71 +- 0.41i against 0.00 +- 0.81i on 64 or more.
+NS_MESHES = (PD_NTST, 64, 128)
+NS_MESH_AGREEMENT = 1e-3
+
+
+def _ns_pair(mu):
+    """The multiplier of a complex pair nearest the unit circle (None if there is none)."""
+    mu = np.asarray(mu)[1:]
+    pair = mu[np.abs(mu.imag) > 1e-6 * np.abs(mu)]
+    return None if len(pair) == 0 else pair[np.argmin(np.abs(np.abs(pair) - 1.0))]
+
+
+def _ns_start_mesh(design, T: float, orbit, scale, drag: bool):
+    """The NS point ``orbit`` (of the scan, at T_C' = T) on the first mesh of
+    :data:`NS_MESHES` that resolves its pair of multipliers (the pair agrees with the one
+    on twice the mesh), or None where none does."""
+    from workbench.model.loop import family_member
+    from workbench.model.vectorfield import dive_plane_field
+    from workbench.numerics.continuation import orbit_at
+
+    field_ = dive_plane_field(family_member(design, T), drag=drag)
+    got = {}
+
+    def pair_on(ntst):
+        if ntst not in got:
+            r = orbit_at(field_, _on_mesh(orbit, ntst), orbit.p, scale=scale)
+            got[ntst] = None if r is None else (r[0], _ns_pair(r[1]))
+        return got[ntst]
+
+    for ntst in NS_MESHES:
+        a, b = pair_on(ntst), pair_on(2 * ntst)
+        if a is None or b is None or a[1] is None or b[1] is None:
+            continue
+        if (abs(abs(a[1]) - abs(b[1])) < NS_MESH_AGREEMENT
+                and abs(a[1].real / abs(a[1]) - b[1].real / abs(b[1])) < NS_MESH_AGREEMENT):
+            return a[0]
+    return None
+
+
 def _scan_task(item) -> tuple:
     """One scanned Hopf point: ([(T_C', orbit, scale, start)] of its branch's folds, PD
     and NS points, [the branch's record]).  A fold that is none on twice the mesh
     (:func:`_fold_confirmed`) starts nothing; the record lists it under
-    ``refused_folds``."""
+    ``refused_folds``.  An NS point starts on the first mesh that resolves its pair
+    (:func:`_ns_start_mesh`), or, where none does, nothing (``unresolved_ns``)."""
     _, design, (T, hopf, others), drag, max_amplitude_deg, _ = item
     special, sc, record = _scan_branch(design, T, hopf, drag, max_amplitude_deg, others=others)
-    starts, refused = [], []
+    starts, refused, unresolved = [], [], []
     for s in special:
         if s.kind not in ("LPC", "PD", "NS"):
             continue
@@ -161,8 +206,16 @@ def _scan_task(item) -> tuple:
             refused.append({"u_ratio": float(s.orbit.p), "period": float(s.orbit.T),
                             "theta_deg": _theta_deg(s.orbit), "mesh_ntst": int(s.orbit.mesh.ntst)})
             continue
-        starts.append((T, s.orbit if s.kind == "LPC" else _refined(s.orbit), sc,
+        orbit = s.orbit if s.kind == "LPC" else _refined(s.orbit)
+        if s.kind == "NS":
+            orbit = _ns_start_mesh(design, T, s.orbit, sc, drag)
+            if orbit is None:
+                unresolved.append({"u_ratio": float(s.orbit.p), "period": float(s.orbit.T),
+                                   "theta_deg": _theta_deg(s.orbit), "largest_ntst": 2 * NS_MESHES[-1]})
+                continue
+        starts.append((T, orbit, sc,
                        {"kind": "scan", "u_ratio": float(s.orbit.p), "T_C": float(T),
                         "fold_u_ratio": float(s.orbit.p), "fold_T_C": float(T), "curve": s.kind}))
     record["refused_folds"] = refused
+    record["unresolved_ns"] = unresolved
     return starts, [record]
