@@ -327,7 +327,7 @@ def _bt_scan(d, bt) -> dict:
 
 def _hh_slow_torus(d, hh) -> dict:
     """The slow pair's torus curve beside the HH point: the atlas with only that point in
-    the map, the NS curve that does not end at it."""
+    the map, the NS curve of the slow pair's cycles (period above 10 s)."""
     import dataclasses
 
     from workbench.bifurcation.atlas import fold_atlas
@@ -336,18 +336,18 @@ def _hh_slow_torus(d, hh) -> dict:
 
     bmap = bifurcation_map(d, codim2=True)
     atlas = fold_atlas(d, dataclasses.replace(bmap, codim2=(hh,)), scan_levels=())
-    (ns,) = [c for c in atlas.pd_curves if not any(e.startswith("HH") for e in c.ends)]
-    first = np.asarray(hh.unfolding.torus_directions[0])
-    v = np.stack([ns.u_ratio - hh.u_ratio, ns.T_C - hh.T_C], axis=1)
-    along = v @ first
-    off = np.linalg.norm(v - along[:, None] * first[None, :], axis=1)
-    ends = [(e[:2], i) for e, i in zip(ns.ends, (0, -1), strict=True)]
+    (ns,) = [c for c in atlas.pd_curves if c.period[0] > 10.0]
+    at_hh = 0 if ns.ends[0].startswith("HH") else -1
+    k, far = (1, -1) if at_hh == 0 else (-2, 0)
+    chord = np.array([ns.u_ratio[k] - hh.u_ratio, ns.T_C[k] - hh.T_C])
+    dev = np.linalg.norm(chord / np.linalg.norm(chord) - np.asarray(hh.unfolding.torus_directions[0]))
+    res = {r: ", ".join(f"{a:.0f}" for kind, _, _, a in ns.special if kind == r) for r in ("R1", "R2")}
     slow = [h for h in _hopf_points(d, ns.start["fold_T_C"]) if abs(h[1] - hh.omega) < abs(h[1] - hh.omega2)]
     return {"hh_slow_hopf": f"{min(abs(h[0] - hh.u_ratio) for h in slow):.2f}",
-            "hh_slow_ns": (f"U/U0 {ns.start['fold_u_ratio']:.4f} at T_C' {ns.start['fold_T_C']:.4f}"),
-            "hh_slow_ends": " and ".join(f"{k} at ({ns.u_ratio[i]:.4f}, {ns.T_C[i]:.4f}), {ns.theta_deg[i]:.1f} deg"
-                                         for k, i in ends),
-            "hh_slow_off": f"{off.max():.4f} at {along.min():.3f}-{along.max():.3f}",
+            "hh_slow_ns": f"U/U0 {ns.start['fold_u_ratio']:.4f} at T_C' {ns.start['fold_T_C']:.4f}",
+            "hh_slow_far": (f"({ns.u_ratio[far]:.4f}, {ns.T_C[far]:.4f}), {ns.theta_deg[far]:.1f} deg"),
+            "hh_slow_arrive": f"{10 ** np.ceil(np.log10(dev)):.0e}",  # a bound: the point is the steps
+            "hh_slow_res": f"R1 at {res['R1']} deg and R2 at {res['R2']} deg",
             "hh_turns": f"{hh.omega2 / hh.omega:.1f}"}
 
 

@@ -530,8 +530,14 @@ def test_r1_cycles_torus_curve_b1_equals_minus_b2_squared_ends_at_the_fold_curve
     """The torus curve of R1Cycles is the Hopf curve of its (rho, u) system, b1 = -b2^2
     (b2 < 0), the pair at angle 2 pi sqrt(-2 b2).  Continued from b2 = -0.05 toward b = 0
     it stays on the parabola (to 1e-12) and ends where its pair meets the real axis at
-    +1: at the fold curve's R1 point b = 0 (its last point within 1e-3 of it, measured
-    3.5e-4).  The other way its pair reaches -1 first (a 1:2 resonance, at b2 = -1/8)."""
+    +1: at the fold curve's R1 point b = 0 (its last point within 1e-5 of it, measured
+    2.4e-6, since the steps close in on a resonance ahead; 3.5e-4 before).  The other
+    way its pair touches -1 at b2 = -1/8 and goes on round the circle (on the pair's
+    plane the monodromy is a rotation): a 1:2 resonance on the curve, located where
+    cos(theta) turns, to 1e-4 in b1 and b2 (measured 2.2e-5: at the touch the torus
+    system is singular); and +1 at b2 = -1/2 likewise (R1, measured 3.9e-5).
+    Before each step was limited to a change of 0.1 in cos(theta), a step past the
+    first landed on the torus system's neutral saddles and the curve ended there."""
     from workbench.numerics.collocation import Mesh, Orbit
 
     F = R1Cycles()
@@ -546,8 +552,11 @@ def test_r1_cycles_torus_curve_b1_equals_minus_b2_squared_ends_at_the_fold_curve
         P = np.array([(pt.orbit.p, pt.p2) for pt in run.points])
         assert np.max(np.abs(P[:, 1] + P[:, 0] ** 2)) < 1e-12
     assert to_r1.end.startswith("R1") and [k for k, *_ in to_r1.special][-1] == "R1"
-    assert np.hypot(to_r1.points[-1].orbit.p, to_r1.points[-1].p2) < 1e-3
-    assert to_r2.end.startswith("R2") and -0.125 < to_r2.points[-1].orbit.p < -0.05
+    assert np.hypot(to_r1.points[-1].orbit.p, to_r1.points[-1].p2) < 1e-5
+    passed = [(k, pt.orbit.p, pt.p2) for k, _, pt in to_r2.special if k in ("R1", "R2")]
+    assert [k for k, *_ in passed] == ["R2", "R1"], passed
+    for (_, b2, b1), exact in zip(passed, (-1 / 8, -1 / 2), strict=True):
+        assert abs(b1 + exact**2) < 1e-4 and abs(b2 - exact) < 1e-4
 
 
 def test_r1_test_ignores_the_cluster_at_one_and_complex_pairs():

@@ -108,7 +108,7 @@ def test_the_hh_points_torus_curve_arrives_at_it_along_the_normal_forms_predicte
     _, hh, atlas = hh_atlas
     assert atlas.curves == ()
     assert all(c.kind == "NS" for c in atlas.pd_curves)
-    (ns,) = [c for c in atlas.pd_curves if any(e.startswith("HH") for e in c.ends)]
+    (ns,) = [c for c in atlas.pd_curves if c.period[0] < 10.0]  # the fast pair's cycles (period 2.2 s)
     (end,) = [e for e in ns.ends if e.startswith("HH")]
     assert f"U/U0 {hh.u_ratio:.6f}" in end and "window_edge" in ns.ends
     i = 0 if ns.ends[0] == end else -1
@@ -122,40 +122,55 @@ def test_the_hh_points_torus_curve_arrives_at_it_along_the_normal_forms_predicte
     assert any(e.startswith("HH") for c in js["curves"] for e in c["ends"])
 
 
-def _off_line(u, T, hh, direction) -> np.ndarray:
-    """Distance (in (U/U0, T_C')) of the points from the line through the HH point along
-    ``direction``, and their distance along it."""
-    v = np.stack([np.asarray(u) - hh.u_ratio, np.asarray(T) - hh.T_C], axis=1)
-    along = v @ np.asarray(direction)
-    return np.linalg.norm(v - along[:, None] * np.asarray(direction)[None, :], axis=1), along
+def _kappa_of(point) -> float:
+    """cos(theta) of the complex pair of multipliers nearest the unit circle."""
+    mu = np.asarray(point.multipliers)[1:]
+    pair = mu[np.abs(mu.imag) > 1e-9]
+    m = pair[np.argmin(np.abs(np.abs(pair) - 1.0))]
+    return float(m.real / abs(m))
 
 
-def test_the_slow_pairs_torus_beside_the_hh_point_lies_on_the_first_predicted_direction(hh_atlas):
+def test_the_slow_pairs_torus_runs_from_the_hh_point_along_the_first_predicted_direction(hh_atlas):
     """The slow pair's cycle has a torus too, on mu2 = delta mu1 (the first of
     ``torus_directions``), where the fast pair's multipliers come back onto the unit
     circle.  Its branch at T_C' -2 % starts at U/U0 2.953, 0.42 from the HH point, so the
     atlas scans every Hopf point of the two levels (before: only those within 0.3 of the
-    point, and this NS point went unseen).  The curve from that NS point lies, 0.1 from
-    the HH point and at 50 deg of pitch, within 0.01 of the line the normal form predicts
-    and 0.025 or more off the other one.  The fast pair turns about 22 times in one slow
-    period, so along the curve the pair's angle sweeps past 0 and pi: the curve ends at
-    strong resonances (R1, R2) both ways, each a special point of the curve.  Every point
-    is an NS point by the multipliers of the periodic problem on twice the curve's mesh
-    (a pair within 1e-3 of the circle)."""
+    point, and this NS point went unseen).  The torus curve from that NS point runs to
+    the amplitude limit one way and to the HH point the other, arriving along the first
+    predicted direction to 1e-4 within 1e-4 of the point (0.34 off the second).  The fast
+    pair turns about 22 times in one slow period, so along the curve the pair's angle
+    sweeps past 0 and pi: cos(theta) comes within 0.02 of +1 and of -1 at least twice
+    each between the ends, and where it turns there it touches +-1: the curve records
+    R1 and R2 points in turn, at least two of each.  Before each step was limited to a change of 0.1 in
+    cos(theta), steps went past such a turn onto a neutral saddle of the torus system
+    and the curve ended at a 'resonance' both ways.  Every point tested is an NS point by
+    the multipliers of the periodic problem on twice the curve's mesh (a pair within
+    1e-3 of the circle)."""
     from workbench.bifurcation.atlas_scan import _on_mesh
     from workbench.model.loop import family_member
     from workbench.model.vectorfield import dive_plane_field
     from workbench.numerics.continuation import orbit_at
 
     d, hh, atlas = hh_atlas
-    (ns,) = [c for c in atlas.pd_curves if not any(e.startswith("HH") for e in c.ends)]
-    assert sorted(e[:2] for e in ns.ends) in (["R1", "R2"], ["R2", "R2"], ["R1", "R1"]), ns.ends
-    assert {k for k, *_ in ns.special} >= {e[:2] for e in ns.ends}
+    (ns,) = [c for c in atlas.pd_curves if c.period[0] > 10.0]  # the slow pair's cycles (period 47 s)
+    (end,) = [e for e in ns.ends if e.startswith("HH")]
+    assert f"U/U0 {hh.u_ratio:.6f}" in end and "amplitude_limit" in ns.ends
+    k = 1 if ns.ends[0] == end else -2  # the point next to the end
+    chord = np.array([ns.u_ratio[k] - hh.u_ratio, ns.T_C[k] - hh.T_C])
+    assert np.linalg.norm(chord) < 1e-4
     first, second = (np.array(v) for v in hh.unfolding.torus_directions)
-    off, along = _off_line(ns.u_ratio, ns.T_C, hh, first)
-    assert off.max() < 0.01 and along.min() > 0.05
-    assert _off_line(ns.u_ratio, ns.T_C, hh, second)[0].min() > 0.025
-    assert 40.0 < ns.theta_deg.min() and ns.theta_deg.max() < 60.0
+    assert np.linalg.norm(chord / np.linalg.norm(chord) - first) < 1e-4
+    assert np.linalg.norm(chord / np.linalg.norm(chord) - second) > 0.3
+    kappa = np.array([_kappa_of(p) for p in ns._points])
+    assert np.abs(kappa).max() < 1.0
+    inner = kappa[1:-1]
+    peaks = (np.abs(inner) > np.abs(kappa[:-2])) & (np.abs(inner) >= np.abs(kappa[2:])) & (np.abs(inner) > 0.98)
+    assert np.sum(peaks & (inner > 0)) >= 2 and np.sum(peaks & (inner < 0)) >= 2
+    # where it turns it touches +-1: the strong resonances the curve passes, R1 and R2 in turn
+    res = [k for k, *_ in ns.special if k in ("R1", "R2")]
+    assert res.count("R1") >= 2 and res.count("R2") >= 2
+    assert all(a != b for a, b in zip(res, res[1:], strict=False))
+    assert ns.theta_deg.min() < 1.0 and ns.theta_deg.max() > 59.0
     scanned = [r for r in atlas.to_dict()["scanned"] if abs(r["hopf_u_ratio"] - 2.953) < 1e-3]
     assert len(scanned) == 1 and scanned[0]["special"] >= 1 and scanned[0]["unresolved_ns"] == []
     for k in (0, len(ns.u_ratio) // 2, -1):

@@ -164,9 +164,9 @@ def _ns_pair(mu):
 
 
 def _ns_start_mesh(design, T: float, orbit, scale, drag: bool):
-    """The NS point ``orbit`` (of the scan, at T_C' = T) on the first mesh of
+    """(the NS point ``orbit`` (of the scan, at T_C' = T) on the first mesh of
     :data:`NS_MESHES` that resolves its pair of multipliers (the pair agrees with the one
-    on twice the mesh), or None where none does."""
+    on twice the mesh), the pair's cos(theta) there), or None where none does."""
     from workbench.model.loop import family_member
     from workbench.model.vectorfield import dive_plane_field
     from workbench.numerics.continuation import orbit_at
@@ -186,7 +186,37 @@ def _ns_start_mesh(design, T: float, orbit, scale, drag: bool):
             continue
         if (abs(abs(a[1]) - abs(b[1])) < NS_MESH_AGREEMENT
                 and abs(a[1].real / abs(a[1]) - b[1].real / abs(b[1])) < NS_MESH_AGREEMENT):
-            return a[0]
+            o, m = _on_circle(field_, *a, scale) or a
+            return o, float(m.real / abs(m))
+    return None
+
+
+def _on_circle(field_, orbit, pair, scale):
+    """(orbit, pair) where the pair of multipliers is on the unit circle: the secant on
+    |pair| - 1 in U/U0 from ``orbit`` (whose pair is ``pair``), each orbit corrected at
+    fixed U/U0; None where it does not converge within 0.05 of the start.  The scan's NS
+    point is the first orbit past the crossing, whose pair may be 0.3 off the circle, and
+    there the torus system's Newton method can go to kappa = 1 (the trivial multiplier
+    makes (M - I)^2 singular on a plane at every cycle): on ``codim2-hh-suboff`` at T_C'
+    2.5592 it did, from a pair at modulus 0.66."""
+    from workbench.numerics.continuation import orbit_at
+
+    def g(o, p):
+        r = orbit_at(field_, o, p, scale=scale)
+        m = None if r is None else _ns_pair(r[1])
+        return None if m is None else (r[0], m, abs(m) - 1.0)
+
+    a = (orbit, pair, abs(pair) - 1.0)
+    b = g(orbit, orbit.p + 1e-4 * max(1.0, abs(orbit.p)))
+    for _ in range(12):
+        if b is None or b[2] == a[2]:
+            return None
+        if abs(b[2]) < 1e-10:
+            return b[0], b[1]
+        p = b[0].p - b[2] * (b[0].p - a[0].p) / (b[2] - a[2])
+        if abs(p - orbit.p) > 0.05:
+            return None
+        a, b = b, g(b[0], p)
     return None
 
 
@@ -206,16 +236,17 @@ def _scan_task(item) -> tuple:
             refused.append({"u_ratio": float(s.orbit.p), "period": float(s.orbit.T),
                             "theta_deg": _theta_deg(s.orbit), "mesh_ntst": int(s.orbit.mesh.ntst)})
             continue
-        orbit = s.orbit if s.kind == "LPC" else _refined(s.orbit)
+        orbit, extra = (s.orbit if s.kind == "LPC" else _refined(s.orbit)), {}
         if s.kind == "NS":
-            orbit = _ns_start_mesh(design, T, s.orbit, sc, drag)
-            if orbit is None:
+            got = _ns_start_mesh(design, T, s.orbit, sc, drag)
+            if got is None:
                 unresolved.append({"u_ratio": float(s.orbit.p), "period": float(s.orbit.T),
                                    "theta_deg": _theta_deg(s.orbit), "largest_ntst": 2 * NS_MESHES[-1]})
                 continue
+            orbit, extra = got[0], {"kappa": got[1]}
         starts.append((T, orbit, sc,
                        {"kind": "scan", "u_ratio": float(s.orbit.p), "T_C": float(T),
-                        "fold_u_ratio": float(s.orbit.p), "fold_T_C": float(T), "curve": s.kind}))
+                        "fold_u_ratio": float(s.orbit.p), "fold_T_C": float(T), "curve": s.kind, **extra}))
     record["refused_folds"] = refused
     record["unresolved_ns"] = unresolved
     return starts, [record]

@@ -69,9 +69,9 @@ import scipy.sparse.linalg as spla
 
 from workbench.numerics.collocation import Orbit, _adapted
 from workbench.numerics.continuation import period_growth_end
-from workbench.numerics.fold_multipliers import MIN_NS_ANGLE, _circle_distance, _fold_kind, _r1_crossed
+from workbench.numerics.fold_multipliers import _circle_distance, _fold_kind, _r1_crossed
 from workbench.numerics.fold_system import _FoldSystem
-from workbench.numerics.torus_system import _TorusSystem
+from workbench.numerics.torus_system import _not_ns, _ns_kappa, _torus_end, _TorusSystem
 
 __all__ = ["FoldSettings", "FoldPoint", "FoldRun", "continue_fold", "fold_at"]
 
@@ -94,6 +94,8 @@ class FoldSettings:
     max_parameter_step: float = 0.02  # the most a step moves in (p1, p2 / p2_scale)
     stall_ds: float = 1e-4  # end: ``stall_steps`` steps in a row shorter than this
     stall_steps: int = 20
+    kappa_step: float = 0.1  # torus curves: the most a step changes kappa = cos(theta)
+    resonance_ds: float = 1e-4  # torus curves: the step at which a strong resonance ahead ends the curve
 
 
 @dataclass(frozen=True)
@@ -165,6 +167,10 @@ def _next_step(fs: _FoldSystem, s: FoldSettings, ds: float, its: int, Y, Yn, tan
     moved = float(np.hypot(Yn[-2] - Y[-2], (Yn[-1] - Y[-1]) / s.p2_scale))
     if moved > s.max_parameter_step:  # a curve drawn by its points: no long chords
         ds = max(ds * s.max_parameter_step / moved, s.ds_min)
+    if fs.condition == "torus":  # the pair's angle may turn fast: no step past a resonance unseen
+        turned = abs(fs.kappa(Yn) - fs.kappa(Y))
+        if turned > s.kappa_step:
+            ds = max(ds * s.kappa_step / turned, s.ds_min)
     return ds
 
 
@@ -197,55 +203,6 @@ def _make_system(field2, orbit: Orbit, p2: float, scale, s: FoldSettings, condit
         return None if fs.kappa0 is None else fs
     return _FoldSystem(field2, orbit.mesh, np.asarray(scale, dtype=float), orbit.T, p2, s.p2_scale, period,
                        condition=condition)
-
-
-#: A Neimark-Sacker point is confirmed by its multipliers: a complex pair within this of
-#: the unit circle whose cos(theta) is within this of the system's kappa.  (Where the
-#: monodromy matrix is far from normal, norm 1e6 with every multiplier inside the circle,
-#: the bordered matrix can come out singular to rounding with no pair on the circle.)
-NS_CHECK = 1e-4
-
-
-def _not_ns(fs, Y, mu) -> str | None:
-    """Why a converged point of the torus system is no Neimark-Sacker point, or None."""
-    kappa = fs.kappa(Y)
-    if abs(kappa) >= 1.0:
-        return f"neutral_saddle: kappa = {kappa:.6g}, real multipliers mu and 1/mu (no torus)"
-    mu = np.asarray(mu)[1:]
-    pair = mu[np.abs(mu.imag) > 1e-9 * np.maximum(np.abs(mu), 1.0)]
-    ok = (np.abs(np.abs(pair) - 1.0) < NS_CHECK) & (np.abs(pair.real / np.maximum(np.abs(pair), 1e-300) - kappa)
-                                                      < NS_CHECK)
-    if not np.any(ok):
-        return (f"not_ns: no pair of multipliers on the unit circle at cos(theta) = {kappa:.6g} "
-                "(the monodromy matrix is too far from normal for the test)")
-    return None
-
-
-def _torus_end(fs, run, Yn, mu) -> str | None:
-    """Where the newest point of a torus curve is no NS point (:func:`_not_ns`): it is
-    dropped, and the end says why; where the pair met the real axis since the point
-    before, that point is a strong resonance, R1 (kappa -> 1) or R2 (kappa -> -1)."""
-    end = _not_ns(fs, Yn, mu)
-    if end is None:
-        return None
-    run.points.pop()
-    if end.startswith("neutral"):  # the pair met the real axis between the two
-        kind = "R1" if fs.kappa(Yn) > 0 else "R2"
-        run.special.append((kind, len(run.points) - 1, run.points[-1]))
-        end = (f"{kind}: the pair of multipliers meets the real axis at "
-               f"{'+1 (a 1:1' if kind == 'R1' else '-1 (a 1:2'} resonance)")
-    return end
-
-
-def _ns_kappa(mu) -> float | None:
-    """cos(theta) of the complex pair of multipliers nearest the unit circle (None if
-    there is no pair off the real axis)."""
-    mu = np.asarray(mu)[1:]
-    pair = mu[np.abs(mu.imag) > MIN_NS_ANGLE * np.abs(mu)]
-    if len(pair) == 0:
-        return None
-    m = pair[np.argmin(np.abs(np.abs(pair) - 1.0))]
-    return float(m.real / abs(m))
 
 
 def fold_at(field2, orbit: Orbit, p2: float, p2_target: float, *, scale, settings: FoldSettings | None = None,
@@ -417,6 +374,42 @@ def _record_special(fs: _FoldSystem, run: FoldRun, Y, tangent, ds, z, Yn, pt: Fo
         run.special.append((kind, idx + 1, at))
 
 
+#: A torus curve's cos(theta) that turns back within this of +-1 is located where it turns.
+RESONANCE_NEAR = 0.05
+#: There, |cos(theta)| this close to 1 or beyond is a strong resonance on the curve.
+RESONANCE_TOUCH = 1e-6
+
+
+def _resonance_touch(fs, run: FoldRun, Y, tangent, ds, z, ref_dX, s: FoldSettings) -> None:
+    """A strong resonance that a torus curve passes through between Y (tangent
+    ``tangent``) and the step's end (tangent z): where kappa = cos(theta) turns back near
+    +-1 (its derivative along the curve, the tangent's kappa component, changes sign), the
+    turn is located by the secant on that derivative, each point corrected at its
+    arclength from Y; where there |kappa| is within RESONANCE_TOUCH of 1 (the pair of
+    multipliers touches +1 or -1 and turns on round the circle, as where the cycle's
+    monodromy is a rotation on the pair's plane), it is an R1 or R2 point of the curve.
+    (Where the pair leaves the circle instead, the step lands on a neutral saddle and the
+    curve ends there.)"""
+    i = fs.nX + 1
+    a, b = (0.0, float(tangent[i])), (ds, float(z[i]))
+    if np.sign(a[1]) == np.sign(b[1]) or max(abs(fs.kappa(Y)), abs(fs.kappa(Y + ds * tangent))) < 1 - RESONANCE_NEAR:
+        return
+    Yt = None
+    for _ in range(10):  # the last point corrected is the turn's (next to it the system is singular)
+        if b[1] == a[1]:
+            break
+        sigma = float(np.clip(b[0] - b[1] * (b[0] - a[0]) / (b[1] - a[1]), 1e-3 * ds, ds))
+        ok, Y_, J, _ = _newton(fs, Y + sigma * tangent, ref_dX, Y, tangent, sigma, s)
+        if not ok:
+            break
+        Yt, a, b = Y_, b, (sigma, float(_unit_tangent(fs, J, tangent)[i]))
+        if abs(a[0] - b[0]) < 1e-9 * ds or abs(b[1]) < 1e-7:
+            break
+    if Yt is not None and abs(fs.kappa(Yt)) >= 1.0 - RESONANCE_TOUCH:
+        at = FoldPoint(orbit=fs.orbit(Yt), p2=float(Yt[-1]), multipliers=fs.multipliers(Yt))
+        run.special.append(("R1" if fs.kappa(Yt) > 0 else "R2", len(run.points) - 1, at))
+
+
 def _closed(run: FoldRun, s: FoldSettings) -> bool:
     """The newest point is back at the start (a closed curve): within one longest
     parameter step of it, with the same period, after leaving it by more than that."""
@@ -535,12 +528,17 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
                 break
             ds /= 2
             continue
+        if fs.condition == "torus" and abs(fs.kappa(Yn)) >= 1.0 and ds / 2 >= s.resonance_ds:
+            ds /= 2  # the pair meets the real axis ahead (a strong resonance): close in on it
+            continue
         steps += 1
         short = short + 1 if ds < s.stall_ds else 0
         z = _unit_tangent(fs, J, tangent)
         mu = fs.multipliers(Yn)
         pt = FoldPoint(orbit=fs.orbit(Yn), p2=float(Yn[-1]), multipliers=mu)
         _record_special(fs, run, Y, tangent, ds, z, Yn, pt, ref_dX, s)
+        if fs.condition == "torus":
+            _resonance_touch(fs, run, Y, tangent, ds, z, ref_dX, s)
         run.points.append(pt)
         # a torus curve keeps no point that is no NS point, whatever else ends it there
         end = _torus_end(fs, run, Yn, mu) if fs.condition == "torus" else None

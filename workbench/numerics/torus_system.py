@@ -33,6 +33,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from workbench.numerics.collocation import Mesh, Orbit
+from workbench.numerics.fold_multipliers import MIN_NS_ANGLE
 from workbench.numerics.fold_system import _csc_pattern, _FoldSystem, _jac_parameter_differences
 
 __all__: list[str] = []
@@ -230,3 +231,52 @@ class _TorusSystem(_FoldSystem):
         """Borders from the corrector's last null vectors (orthonormal bases)."""
         V, W = self.last_null
         self.c, self.b = np.linalg.qr(V)[0], np.linalg.qr(W)[0]
+
+
+#: A Neimark-Sacker point is confirmed by its multipliers: a complex pair within this of
+#: the unit circle whose cos(theta) is within this of the system's kappa.  (Where the
+#: monodromy matrix is far from normal, norm 1e6 with every multiplier inside the circle,
+#: the bordered matrix can come out singular to rounding with no pair on the circle.)
+NS_CHECK = 1e-4
+
+
+def _not_ns(fs, Y, mu) -> str | None:
+    """Why a converged point of the torus system is no Neimark-Sacker point, or None."""
+    kappa = fs.kappa(Y)
+    if abs(kappa) >= 1.0:
+        return f"neutral_saddle: kappa = {kappa:.6g}, real multipliers mu and 1/mu (no torus)"
+    mu = np.asarray(mu)[1:]
+    pair = mu[np.abs(mu.imag) > 1e-9 * np.maximum(np.abs(mu), 1.0)]
+    ok = (np.abs(np.abs(pair) - 1.0) < NS_CHECK) & (np.abs(pair.real / np.maximum(np.abs(pair), 1e-300) - kappa)
+                                                      < NS_CHECK)
+    if not np.any(ok):
+        return (f"not_ns: no pair of multipliers on the unit circle at cos(theta) = {kappa:.6g} "
+                "(the monodromy matrix is too far from normal for the test)")
+    return None
+
+
+def _torus_end(fs, run, Yn, mu) -> str | None:
+    """Where the newest point of a torus curve is no NS point (:func:`_not_ns`): it is
+    dropped, and the end says why; where the pair met the real axis since the point
+    before, that point is a strong resonance, R1 (kappa -> 1) or R2 (kappa -> -1)."""
+    end = _not_ns(fs, Yn, mu)
+    if end is None:
+        return None
+    run.points.pop()
+    if end.startswith("neutral"):  # the pair met the real axis between the two
+        kind = "R1" if fs.kappa(Yn) > 0 else "R2"
+        run.special.append((kind, len(run.points) - 1, run.points[-1]))
+        end = (f"{kind}: the pair of multipliers meets the real axis at "
+               f"{'+1 (a 1:1' if kind == 'R1' else '-1 (a 1:2'} resonance)")
+    return end
+
+
+def _ns_kappa(mu) -> float | None:
+    """cos(theta) of the complex pair of multipliers nearest the unit circle (None if
+    there is no pair off the real axis)."""
+    mu = np.asarray(mu)[1:]
+    pair = mu[np.abs(mu.imag) > MIN_NS_ANGLE * np.abs(mu)]
+    if len(pair) == 0:
+        return None
+    m = pair[np.argmin(np.abs(np.abs(pair) - 1.0))]
+    return float(m.real / abs(m))
