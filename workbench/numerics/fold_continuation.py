@@ -377,13 +377,14 @@ def _record_special(fs: _FoldSystem, run: FoldRun, Y, tangent, ds, z, Yn, pt: Fo
 #: A torus curve's cos(theta) that turns back within this of +-1 is located where it turns.
 RESONANCE_NEAR = 0.05
 #: There, |cos(theta)| this close to 1 or beyond is a strong resonance on the curve.
-RESONANCE_TOUCH = 1e-6
+RESONANCE_TOUCH = 1e-4
 
 
-def _resonance_touch(fs, run: FoldRun, Y, tangent, ds, z, ref_dX, s: FoldSettings) -> None:
+def _resonance_touch(fs, run: FoldRun, Y, tangent, ds, z, kappa_end: float, ref_dX, s: FoldSettings) -> None:
     """A strong resonance that a torus curve passes through between Y (tangent
     ``tangent``) and the step's end (tangent z): where kappa = cos(theta) turns back near
-    +-1 (its derivative along the curve, the tangent's kappa component, changes sign), the
+    +-1 (its derivative along the curve, the tangent's kappa component, changes sign;
+    ``kappa_end`` its value at the step's end), the
     turn is located by the secant on that derivative, each point corrected at its
     arclength from Y; where there |kappa| is within RESONANCE_TOUCH of 1 (the pair of
     multipliers touches +1 or -1 and turns on round the circle, as where the cycle's
@@ -392,7 +393,7 @@ def _resonance_touch(fs, run: FoldRun, Y, tangent, ds, z, ref_dX, s: FoldSetting
     curve ends there.)"""
     i = fs.nX + 1
     a, b = (0.0, float(tangent[i])), (ds, float(z[i]))
-    if np.sign(a[1]) == np.sign(b[1]) or max(abs(fs.kappa(Y)), abs(fs.kappa(Y + ds * tangent))) < 1 - RESONANCE_NEAR:
+    if np.sign(a[1]) == np.sign(b[1]) or max(abs(fs.kappa(Y)), abs(kappa_end)) < 1 - RESONANCE_NEAR:
         return
     Yt = None
     for _ in range(10):  # the last point corrected is the turn's (next to it the system is singular)
@@ -403,7 +404,7 @@ def _resonance_touch(fs, run: FoldRun, Y, tangent, ds, z, ref_dX, s: FoldSetting
         if not ok:
             break
         Yt, a, b = Y_, b, (sigma, float(_unit_tangent(fs, J, tangent)[i]))
-        if abs(a[0] - b[0]) < 1e-9 * ds or abs(b[1]) < 1e-7:
+        if abs(a[0] - b[0]) < 1e-9 * ds or abs(b[1]) < 1e-5:
             break
     if Yt is not None and abs(fs.kappa(Yt)) >= 1.0 - RESONANCE_TOUCH:
         at = FoldPoint(orbit=fs.orbit(Yt), p2=float(Yt[-1]), multipliers=fs.multipliers(Yt))
@@ -538,7 +539,7 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
         pt = FoldPoint(orbit=fs.orbit(Yn), p2=float(Yn[-1]), multipliers=mu)
         _record_special(fs, run, Y, tangent, ds, z, Yn, pt, ref_dX, s)
         if fs.condition == "torus":
-            _resonance_touch(fs, run, Y, tangent, ds, z, ref_dX, s)
+            _resonance_touch(fs, run, Y, tangent, ds, z, fs.kappa(Yn), ref_dX, s)
         run.points.append(pt)
         # a torus curve keeps no point that is no NS point, whatever else ends it there
         end = _torus_end(fs, run, Yn, mu) if fs.condition == "torus" else None
