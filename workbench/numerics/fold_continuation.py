@@ -54,10 +54,14 @@ says which.
 The same driver continues curves of period doublings (``condition="flip"``) and of
 Neimark-Sacker points (``condition="torus"``, :mod:`.torus_system`: unknowns (X, T,
 kappa, p1, p2)).  Every point of a torus curve is confirmed by its multipliers (a
-complex pair on the unit circle at cos(theta) = kappa, to ``NS_CHECK``); a curve whose
-pair meets the real axis ends at a strong resonance, R1 (1:1, kappa -> 1) or R2 (1:2,
-kappa -> -1), recorded as a special point; one whose bordered matrix is singular with no
-such pair (a monodromy matrix far from normal) ends ``not_ns``.
+complex pair on the unit circle at cos(theta) = kappa, to ``NS_CHECK``).  Its steps
+change kappa by ``kappa_step`` at most, so that none goes past a turn of the pair.  A
+curve whose pair leaves the circle at the real axis ends at a strong resonance, R1 (1:1,
+kappa -> 1) or R2 (1:2, kappa -> -1), its step halved down to ``resonance_ds`` first; one
+whose pair touches +1 or -1 and turns on round the circle passes through it, located
+where kappa turns (:func:`_resonance_touch`).  Either is recorded as a special point.
+A curve whose bordered matrix is singular with no such pair (a monodromy matrix far from
+normal) ends ``not_ns``.
 """
 
 from __future__ import annotations
@@ -384,11 +388,11 @@ def _resonance_touch(fs, run: FoldRun, Y, tangent, ds, z, kappa_end: float, ref_
     """A strong resonance that a torus curve passes through between Y (tangent
     ``tangent``) and the step's end (tangent z): where kappa = cos(theta) turns back near
     +-1 (its derivative along the curve, the tangent's kappa component, changes sign;
-    ``kappa_end`` its value at the step's end), the
-    turn is located by the secant on that derivative, each point corrected at its
-    arclength from Y; where there |kappa| is within RESONANCE_TOUCH of 1 (the pair of
-    multipliers touches +1 or -1 and turns on round the circle, as where the cycle's
-    monodromy is a rotation on the pair's plane), it is an R1 or R2 point of the curve.
+    ``kappa_end`` its value at the step's end), the turn is located by the secant on
+    that derivative, each point corrected at its arclength from Y; where there |kappa|
+    is within RESONANCE_TOUCH of 1 (the pair of multipliers touches +1 or -1 and turns
+    on round the circle, as where the cycle's monodromy is a rotation on the pair's
+    plane), it is an R1 or R2 point of the curve.
     (Where the pair leaves the circle instead, the step lands on a neutral saddle and the
     curve ends there.)"""
     i = fs.nX + 1
