@@ -325,16 +325,15 @@ def _bt_scan(d, bt) -> dict:
     return out
 
 
-def _hh_slow_torus(d, hh) -> dict:
-    """The slow pair's torus curve beside the HH point: the atlas with only that point in
-    the map, the NS curve of the slow pair's cycles (period above 10 s)."""
+def _hh_slow_torus(d, hh, bmap) -> dict:
+    """The slow pair's torus curve beside the HH point ``hh`` of the map ``bmap``: the
+    atlas with only that point in the map, the NS curve of the slow pair's cycles (period
+    above 10 s)."""
     import dataclasses
 
     from workbench.bifurcation.atlas import fold_atlas
     from workbench.bifurcation.atlas_scan import _hopf_points
-    from workbench.bifurcation.maps import bifurcation_map
 
-    bmap = bifurcation_map(d, codim2=True)
     atlas = fold_atlas(d, dataclasses.replace(bmap, codim2=(hh,)), scan_levels=())
     (ns,) = [c for c in atlas.pd_curves if c.period[0] > 10.0]
     at_hh = 0 if ns.ends[0].startswith("HH") else -1
@@ -445,7 +444,8 @@ def numbers() -> dict[str, str]:
                          ("ZH", "codim2-zh-suboff-slow.toml", "({:.4f}, {:.4f})"),
                          ("HH", "codim2-hh-suboff.toml", "({:.3f}, {:.3f})")):
         dd = wb.load_design(ROOT / "designs" / f)
-        p = [q for q in bifurcation_map(dd, codim2=True).codim2 if q.kind == kind][0]
+        bm = bifurcation_map(dd, codim2=True)
+        p = [q for q in bm.codim2 if q.kind == kind][0]
         n[f"{kind.lower()}_pt"] = fmt.format(p.u_ratio, p.T_C)
         c = p.unfolding.coefficients
         if kind == "BT":
@@ -457,7 +457,7 @@ def numbers() -> dict[str, str]:
         else:
             n["hh_nf"] = (f"{p.unfolding.case}: p11 = {c['p11']:.2e}, p12 = {c['p12']:.2e}, p21 = {c['p21']:.2e}, "
                           f"p22 = {c['p22']:.3f}; theta = {c['theta']:.2e}, delta = {c['delta']:.3f}")
-            n.update(_hh_slow_torus(dd, p))
+            n.update(_hh_slow_torus(dd, p, bm))
     from workbench.bifurcation.atlas_scan import _hopf_points, _scan_branch
 
     nps, T_slow = wb.load_design(ROOT / "designs" / "npsauv-baseline.toml"), 15.1949

@@ -124,9 +124,9 @@ def test_the_hh_points_torus_curve_arrives_at_it_along_the_normal_forms_predicte
 
 def _kappa_of(point) -> float:
     """cos(theta) of the complex pair of multipliers nearest the unit circle."""
-    mu = np.asarray(point.multipliers)[1:]
-    pair = mu[np.abs(mu.imag) > 1e-9]
-    m = pair[np.argmin(np.abs(np.abs(pair) - 1.0))]
+    from workbench.numerics.torus_system import _ns_pair
+
+    m = _ns_pair(point.multipliers, 1e-9)
     return float(m.real / abs(m))
 
 

@@ -415,15 +415,12 @@ def _tasks(design, bmap, levels, window, drag, max_amplitude_deg) -> list:
     the secondary equilibria at the scan levels and beside each BT and ZH point
     (:mod:`.secondary_scan`)."""
     ghs = [p for p in bmap.codim2 if p.kind == "GH"]
+    beside_hh = [T for hh in bmap.codim2 if hh.kind == "HH" for T in (hh.T_C * (1 - HH_LEVEL), hh.T_C * (1 + HH_LEVEL))
+                 if window[1][0] <= T <= window[1][1]]
     scans = []
-    for T in levels:
+    for T in (*levels, *beside_hh):
         hopf = _hopf_points(design, T)
         scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf]
-    for hh in (p for p in bmap.codim2 if p.kind == "HH"):
-        for T in (hh.T_C * (1 - HH_LEVEL), hh.T_C * (1 + HH_LEVEL)):
-            if window[1][0] <= T <= window[1][1]:
-                hopf = _hopf_points(design, T)
-                scans += [(T, h, tuple(c[0] for c in hopf)) for h in hopf]
     zh = [p for p in bmap.codim2 if p.kind == "ZH"]
     smooth = not drag and design.n_states == 4
     return (([("secondary", design, zh, window)] if zh and smooth else [])

@@ -156,13 +156,6 @@ NS_MESHES = (PD_NTST, 64, 128)
 NS_MESH_AGREEMENT = 1e-3
 
 
-def _ns_pair(mu):
-    """The multiplier of a complex pair nearest the unit circle (None if there is none)."""
-    mu = np.asarray(mu)[1:]
-    pair = mu[np.abs(mu.imag) > 1e-6 * np.abs(mu)]
-    return None if len(pair) == 0 else pair[np.argmin(np.abs(np.abs(pair) - 1.0))]
-
-
 def _ns_start_mesh(design, T: float, orbit, scale, drag: bool):
     """(the NS point ``orbit`` (of the scan, at T_C' = T) on the first mesh of
     :data:`NS_MESHES` that resolves its pair of multipliers (the pair agrees with the one
@@ -170,6 +163,7 @@ def _ns_start_mesh(design, T: float, orbit, scale, drag: bool):
     from workbench.model.loop import family_member
     from workbench.model.vectorfield import dive_plane_field
     from workbench.numerics.continuation import orbit_at
+    from workbench.numerics.torus_system import _ns_pair
 
     field_ = dive_plane_field(family_member(design, T), drag=drag)
     got = {}
@@ -200,6 +194,7 @@ def _on_circle(field_, orbit, pair, scale):
     makes (M - I)^2 singular on a plane at every cycle): on ``codim2-hh-suboff`` at T_C'
     2.5592 it did, from a pair at modulus 0.66."""
     from workbench.numerics.continuation import orbit_at
+    from workbench.numerics.torus_system import _ns_pair
 
     def g(o, p):
         r = orbit_at(field_, o, p, scale=scale)
@@ -236,7 +231,7 @@ def _scan_task(item) -> tuple:
             refused.append({"u_ratio": float(s.orbit.p), "period": float(s.orbit.T),
                             "theta_deg": _theta_deg(s.orbit), "mesh_ntst": int(s.orbit.mesh.ntst)})
             continue
-        orbit, extra = (s.orbit if s.kind == "LPC" else _refined(s.orbit)), {}
+        orbit, extra = (s.orbit if s.kind == "LPC" else _refined(s.orbit) if s.kind == "PD" else None), {}
         if s.kind == "NS":
             got = _ns_start_mesh(design, T, s.orbit, sc, drag)
             if got is None:

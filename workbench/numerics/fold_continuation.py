@@ -304,11 +304,24 @@ def _locate_cusp(fs: _FoldSystem, Y, tangent, ds, ref_dX, d, s: FoldSettings):
 
 def _locate_on_circle(fs: _FoldSystem, Y, tangent, ds, ref_dX, kind: str, before, after, s: FoldSettings):
     """The LPPD or LPNS point between the fold Y and the step ds (multipliers ``before``
-    and ``after``): the zero of :func:`_circle_distance` along the step, by the secant
-    (bisection where it leaves the bracket) on the step length, each trial point
-    corrected onto the fold curve.  Returns (Y, multipliers), or None where the bracket
-    does not hold (the multiplier that crossed is not the one tracked)."""
-    fa, fb = _circle_distance(before, kind), _circle_distance(after, kind)
+    and ``after``): the zero of :func:`_circle_distance` along the step
+    (:func:`_zero_on_step`).  Returns (Y, multipliers), or None where the bracket does
+    not hold (the multiplier that crossed is not the one tracked)."""
+    def value(Yc, J):
+        mu = fs.multipliers(Yc)
+        return _circle_distance(mu, kind), mu
+
+    return _zero_on_step(fs, Y, tangent, ds, ref_dX, s, _circle_distance(before, kind),
+                         _circle_distance(after, kind), value, ftol=1e-11)
+
+
+def _zero_on_step(fs: _FoldSystem, Y, tangent, ds, ref_dX, s: FoldSettings, fa, fb, value, ftol: float):
+    """The zero along the step from Y (tangent ``tangent``, length ds) of a function
+    whose values at its ends are ``fa`` and ``fb``: the secant (bisection where it
+    leaves the bracket) on the step length, each trial point corrected onto the curve
+    and ``value(Yc, J)`` -> (f, payload) there (f None: no value).  Returns (Yc,
+    payload) of the last point corrected, or None where the bracket does not hold or
+    no point corrects."""
     if fa is None or fb is None or np.sign(fa) == np.sign(fb):
         return None
     a, b = 0.0, ds
@@ -317,15 +330,14 @@ def _locate_on_circle(fs: _FoldSystem, Y, tangent, ds, ref_dX, kind: str, before
         c = b - fb * (b - a) / (fb - fa)
         if not (min(a, b) < c < max(a, b)) or abs(c - a) < 1e-3 * abs(b - a) or abs(b - c) < 1e-3 * abs(b - a):
             c = 0.5 * (a + b)
-        ok, Yc, _, _ = _newton(fs, Y + c * tangent, ref_dX, Y, tangent, c, s)
+        ok, Yc, J, _ = _newton(fs, Y + c * tangent, ref_dX, Y, tangent, c, s)
         if not ok:
             return best
-        mu = fs.multipliers(Yc)
-        fc = _circle_distance(mu, kind)
+        fc, payload = value(Yc, J)
         if fc is None:
             return best
-        best = (Yc, mu)
-        if abs(fc) < 1e-11 or abs(b - a) < 1e-10 * abs(ds):
+        best = (Yc, payload)
+        if abs(fc) < ftol or abs(b - a) < 1e-10 * abs(ds):
             break
         if np.sign(fc) == np.sign(fa):
             a, fa = c, fc
@@ -396,20 +408,12 @@ def _resonance_touch(fs, run: FoldRun, Y, tangent, ds, z, kappa_end: float, ref_
     (Where the pair leaves the circle instead, the step lands on a neutral saddle and the
     curve ends there.)"""
     i = fs.nX + 1
-    a, b = (0.0, float(tangent[i])), (ds, float(z[i]))
-    if np.sign(a[1]) == np.sign(b[1]) or max(abs(fs.kappa(Y)), abs(kappa_end)) < 1 - RESONANCE_NEAR:
+    if max(abs(fs.kappa(Y)), abs(kappa_end)) < 1 - RESONANCE_NEAR:
         return
-    Yt = None
-    for _ in range(10):  # the last point corrected is the turn's (next to it the system is singular)
-        if b[1] == a[1]:
-            break
-        sigma = float(np.clip(b[0] - b[1] * (b[0] - a[0]) / (b[1] - a[1]), 1e-3 * ds, ds))
-        ok, Y_, J, _ = _newton(fs, Y + sigma * tangent, ref_dX, Y, tangent, sigma, s)
-        if not ok:
-            break
-        Yt, a, b = Y_, b, (sigma, float(_unit_tangent(fs, J, tangent)[i]))
-        if abs(a[0] - b[0]) < 1e-9 * ds or abs(b[1]) < 1e-5:
-            break
+    # the last point corrected is the turn's (next to the touch the torus system is singular)
+    got = _zero_on_step(fs, Y, tangent, ds, ref_dX, s, float(tangent[i]), float(z[i]),
+                        lambda Yc, J: (float(_unit_tangent(fs, J, tangent)[i]), None), ftol=1e-5)
+    Yt = None if got is None else got[0]
     if Yt is not None and abs(fs.kappa(Yt)) >= 1.0 - RESONANCE_TOUCH:
         at = FoldPoint(orbit=fs.orbit(Yt), p2=float(Yt[-1]), multipliers=fs.multipliers(Yt))
         run.special.append(("R1" if fs.kappa(Yt) > 0 else "R2", len(run.points) - 1, at))

@@ -271,12 +271,17 @@ def _torus_end(fs, run, Yn, mu) -> str | None:
     return end
 
 
+def _ns_pair(mu, min_angle: float = 1e-6):
+    """The multiplier of a complex pair nearest the unit circle, the trivial one (first)
+    left out and a pair at least ``min_angle`` (rad, about) off the real axis; None if
+    there is none."""
+    mu = np.asarray(mu)[1:]
+    pair = mu[np.abs(mu.imag) > min_angle * np.abs(mu)]
+    return None if len(pair) == 0 else pair[np.argmin(np.abs(np.abs(pair) - 1.0))]
+
+
 def _ns_kappa(mu) -> float | None:
     """cos(theta) of the complex pair of multipliers nearest the unit circle (None if
-    there is no pair off the real axis)."""
-    mu = np.asarray(mu)[1:]
-    pair = mu[np.abs(mu.imag) > MIN_NS_ANGLE * np.abs(mu)]
-    if len(pair) == 0:
-        return None
-    m = pair[np.argmin(np.abs(np.abs(pair) - 1.0))]
-    return float(m.real / abs(m))
+    there is no pair MIN_NS_ANGLE off the real axis)."""
+    m = _ns_pair(mu, MIN_NS_ANGLE)
+    return None if m is None else float(m.real / abs(m))
