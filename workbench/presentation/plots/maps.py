@@ -138,8 +138,11 @@ def plot_map(bmap, ax=None, *, regions: bool = True, design_point: bool = True,
                         for r in REGION_ORDER if r in present]
             if split_handle is not None:
                 handles.append(split_handle)
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-                  frameon=False, borderaxespad=0.0)
+        # a long key (an atlas with its special points) is set tighter, clear of the
+        # report's zoom below it
+        tight = len(handles) > 16
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7 if tight else 8,
+                  labelspacing=0.25 if tight else 0.5, frameon=False, borderaxespad=0.0)
     return ax
 
 

@@ -235,8 +235,7 @@ def _map_page(data: ReportData, number: int) -> Figure:
         notes += [f"{c.label} ({c.what}, {'with' if atlas.drag else 'no'} drag): "
                   f"U/U0 {c.u_ratio.min():.3f}-{c.u_ratio.max():.3f}, "
                   f"T_C' {c.T_C.min():.2f}-{c.T_C.max():.2f}, ends: {_end_word(c.ends[0])} / {_end_word(c.ends[1])}"
-                  + "".join(f"; {k} at ({u:.4f}, {t:.3f})" for k, u, t, _ in c.special if not k.startswith("turn"))
-                  for c in atlas.all_curves]
+                  + _special_note(c) for c in atlas.all_curves]
         notes += [f"{c.label} (Hopf points of the secondary equilibrium, depth offset {np.min(np.abs(c.z)):.3g}-"
                   f"{np.max(np.abs(c.z)):.3g} m, no drag): U/U0 {c.u_ratio.min():.4f}-{c.u_ratio.max():.4f}, "
                   f"T_C' {c.T_C.min():.2f}-{c.T_C.max():.2f}, "
@@ -248,8 +247,13 @@ def _map_page(data: ReportData, number: int) -> Figure:
         # with the fold curves' lines the block starts higher (below the zoom) and smaller,
         # clear of the caption
         top, size, width = (0.325, 7.0, 70) if atlas is not None else (0.30, 7.8, 62)
-        fig.text(0.64, top, "Codimension-2 points (solved, not read off the grid):\n" +
-                 "\n".join(_wrap(n, width) for n in notes), fontsize=size, va="top")
+        text = "\n".join(_wrap(n, width) for n in notes)
+        rows = text.count("\n") + 2
+        if atlas is not None and rows > NOTE_ROWS:  # a smaller type, and wider, to stay clear of the caption
+            size *= NOTE_ROWS / rows
+            text = "\n".join(_wrap(n, int(width * 7.0 / size)) for n in notes)
+        fig.text(0.64, top, "Codimension-2 points (solved, not read off the grid):\n" + text, fontsize=size,
+                 va="top")
     if single:
         caption = ("Regions are shaded level by level in T_C', each strip running exactly from one crossing to "
                    "the next (the direct eigenvalue test decides its region); the boundaries are the exact "
@@ -261,6 +265,21 @@ def _map_page(data: ReportData, number: int) -> Figure:
                    "numbers.")
     fig.text(0.64, 0.12, _wrap(caption, 62), fontsize=7.8, va="top")
     return fig
+
+
+#: Rows of the map page's notes (with fold curves) that fit above its caption at 7 pt.
+NOTE_ROWS = 13
+
+
+def _special_note(curve) -> str:
+    """A curve's codim-2 points of cycles for the map page's notes: each with its (U/U0,
+    T_C') where there are two at most, else how many of each kind (``map --json`` lists
+    them all)."""
+    sp = [(k, u, t) for k, u, t, _ in curve.special if not k.startswith("turn")]
+    if len(sp) <= 2:
+        return "".join(f"; {k} at ({u:.4f}, {t:.3f})" for k, u, t in sp)
+    kinds = sorted({k for k, *_ in sp})
+    return "; " + ", ".join(f"{sum(k == q for q, *_ in sp)} {k}" for k in kinds) + " (map --json lists them)"
 
 
 def _map_zoom(fig, data: ReportData, bmap) -> None:
