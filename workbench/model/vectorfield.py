@@ -121,12 +121,19 @@ class DivePlaneField:
         return self.model.T_a > 0
 
     @property
-    def _fb(self) -> list[int]:
+    def _fb(self) -> list[int] | slice:
         """The places of the states the gains act on: (theta, w, q, z[, z_I]), or the
-        observer's estimates (after the plant's states) and z_I."""
-        from workbench.model.plant import feedback_indices
+        observer's estimates (after the plant's states) and z_I; a slice where they are
+        the first states (no observer), which indexes without a copy."""
+        fb = self.__dict__.get("_fb_cache")
+        if fb is None:
+            from workbench.model.plant import feedback_indices
 
-        return feedback_indices(self.model, self.n_gains)
+            fb = feedback_indices(self.model, self.n_gains)
+            if fb == list(range(len(fb))):
+                fb = slice(0, len(fb))
+            object.__setattr__(self, "_fb_cache", fb)
+        return fb
 
     def _observer_rows(self, X, d_plane):
         """x_hat' = (A0 - L C) x_hat + B0 delta + L y (4, N) of the observer's rows."""
@@ -197,7 +204,7 @@ class DivePlaneField:
         ng = self.n_gains
         xf = X[self._fb]
         if K is None:
-            delta = self.k0 - np.tensordot(self.K, xf, axes=(0, 0))
+            delta = self.k0 - self.K @ xf
         else:  # one gain vector per state: K (n, N)
             delta = self.k0 - np.einsum("in,in->n", K, xf)
         s = self.delta_sat

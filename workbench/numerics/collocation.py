@@ -37,7 +37,7 @@ The method of AUTO-07p (Doedel et al.) and MatCont, on a :class:`~workbench.vect
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 import scipy.linalg as sl
@@ -190,6 +190,7 @@ class _System:
     def _setup(self):
         m = self.mesh
         self.A, self.D, self.wq, _, _ = m.basis()
+        self._AD = np.concatenate([self.A, self.D]).T  # (NCOL+1, 2 NCOL): both at once (at_gauss)
         self.idx = m.node_index()  # (NTST, NCOL+1)
         self.nn = m.ntst * m.ncol
         self.size = self.n * self.nn + 2
@@ -233,10 +234,9 @@ class _System:
 
     def at_gauss(self, X):
         """States and their derivatives (d/dt on [0, 1]) at the collocation points."""
-        Xj = X[:, self.idx]  # (n, NTST, NCOL+1)
-        Xc = np.einsum("ck,njk->njc", self.A, Xj)
-        dX = np.einsum("ck,njk->njc", self.D, Xj) / self.mesh.h[None, :, None]
-        return Xc, dX
+        both = X[:, self.idx] @ self._AD  # (n, NTST, 2 NCOL): the nodes (n, NTST, NCOL+1) through [A; D]
+        C = self.mesh.ncol
+        return both[:, :, :C], both[:, :, C:] / self.mesh.h[None, :, None]
 
     def dot(self, a, b) -> float:
         return float(np.sum(self.W * a * b))
@@ -328,6 +328,17 @@ class _System:
         return self.pack(Xn, T, p), self.pack(Xtn, Tt, pt)
 
 
+@lru_cache(maxsize=16)
+def _continuity_index(N: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The reduced system's continuity rows of each interval j (N, n) and the columns of
+    the next interval's first node, (j + 1) mod N (N, n)."""
+    j = np.arange(N)
+    r = j[:, None] * n + np.arange(n)[None, :]
+    nxt = ((j[:, None] + 1) % N) * n + np.arange(n)[None, :]
+    r.flags.writeable = nxt.flags.writeable = False
+    return r, nxt
+
+
 class _Condensed:
     """The collocation system's Jacobian factorised by condensation of parameters
     (AUTO's method, in the form of :meth:`_System.transfer`): each mesh interval's NCOL n
@@ -364,12 +375,10 @@ class _Condensed:
         self.Binv = sol[:, :, n + 2:]
         size = N * n + 2
         M = np.zeros((size, size))
-        j = np.arange(N)
-        r = j[:, None] * n + np.arange(n)[None, :]  # (N, n): interval j's continuity rows
-        nxt = ((j[:, None] + 1) % N) * n + np.arange(n)[None, :]
+        r, nxt = _continuity_index(N, n)
         last = self.S[:, Cn - n:, :]  # (N, n, n + 2)
         M[r, nxt] = 1.0
-        np.add.at(M, (r[:, :, None], r[:, None, :]), last[:, :, :n])
+        M[r[:, :, None], r[:, None, :]] += last[:, :, :n]  # each (row, column) once: no np.add.at
         M[r, N * n] = last[:, :, n]
         M[r, N * n + 1] = last[:, :, n + 1]
         # dense rows: their entries on interior nodes eliminated through S
@@ -396,14 +405,14 @@ class _Condensed:
         """The solution of J x = rhs, in :meth:`_System.pack`'s order."""
         n, N, C = self.n, self.N, self.C
         Cn = C * n
-        w = np.einsum("jab,jb->ja", self.Binv, np.asarray(rhs[: N * Cn], dtype=float).reshape(N, Cn))
+        w = (self.Binv @ np.asarray(rhs[: N * Cn], dtype=float).reshape(N, Cn, 1))[:, :, 0]
         red = np.empty(N * n + 2)
         red[: N * n] = w[:, Cn - n:].ravel()
         red[N * n:] = rhs[-2:] - np.einsum("rjm,jm->r", self.rows_inner, w[:, : Cn - n])
         z = sl.lu_solve(self.lu, red, check_finite=False)
         x = z[: N * n].reshape(N, n)
         b = np.concatenate([x, np.broadcast_to(z[N * n:], (N, 2))], axis=1)
-        u = w[:, : Cn - n] - np.einsum("jab,jb->ja", self.S[:, : Cn - n, :], b)
+        u = w[:, : Cn - n] - (self.S[:, : Cn - n, :] @ b[:, :, None])[:, :, 0]
         out = np.empty(N * Cn + 2)
         nodes = out[: N * Cn].reshape(N, C, n)
         nodes[:, 0, :] = x
