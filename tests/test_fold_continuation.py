@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from workbench.numerics.continuation import ContinuationSettings, continue_from_hopf
-from workbench.numerics.fold_continuation import FoldSettings, continue_fold
+from workbench.numerics.fold_continuation import FoldSettings, continue_fold, fold_at
 from workbench.numerics.fold_multipliers import _fold_kind
 from workbench.numerics.fold_system import _Slice  # the two-parameter field at a fixed p2
 
@@ -716,3 +716,34 @@ def test_the_report_does_not_call_an_unnamed_shrinking_end_a_gh_point():
                      "0.638456, T_C' 3.617751)") == "cycle shrinks, no point of the map"
     assert _end_word("small_amplitude: followed no further") == "small cycles"
     assert _end_word("window_edge") == "window edge"
+
+
+def test_a_rate_limited_servos_folds_start_on_a_mesh_that_resolves_them():
+    """suboff-servo (1 deg/s rate limit) at T_C' 15.1949, the branch from the Hopf point at
+    U/U0 1.4644.  On 16 intervals Newton's method fails and the tail's 64 find the fold at
+    24 deg, which lies more than 1e-4 in U/U0 from the fold on twice that mesh: the old
+    test (within 1e-4 of it, or refused) decided it by rounding.  Its start now moves on to
+    128 intervals, whose fold agrees with the fold on twice the mesh to 1e-4.  The scan of
+    a rate-limited design runs on the cycles' own mesh (RATE_LIMIT_NTST, 80, adapted), and
+    its fold starts there, within 1e-4 of the 128 intervals' start."""
+    from workbench.bifurcation.atlas_scan import _fold_start_mesh, _hopf_points, _scan_branch, _split
+    from workbench.bifurcation.cycles import RATE_LIMIT_NTST
+    from workbench.model.design import load_design
+    from workbench.model.vectorfield import two_parameter_field
+
+    d, T = load_design("designs/suboff-servo.toml"), 15.1949
+    hopf = _hopf_points(d, T)
+    h = min(hopf, key=lambda c: abs(c[0] - 1.46438))
+    others = [c[0] for c in hopf]
+    (coarse,), sc, record = _scan_branch(d, T, h, False, 60.0, ntst=16, others=others)
+    assert coarse.kind == "LPC" and coarse.orbit.mesh.ntst == 64 and record["tails"] >= 1
+    field2 = two_parameter_field(d, drag=False)
+    twice = fold_at(field2, _split(coarse.orbit, 2), T, T, scale=sc)
+    assert abs(twice.orbit.p - coarse.orbit.p) > 1e-4  # not resolved on 64
+    start, why = _fold_start_mesh(d, T, coarse.orbit, sc, False)
+    assert why is None and start.mesh.ntst == 128
+    assert abs(fold_at(field2, _split(start, 2), T, T, scale=sc).orbit.p - start.p) < 1e-4
+    folds = [s for s in _scan_branch(d, T, h, False, 60.0, others=others)[0] if s.kind == "LPC"]
+    assert len(folds) == 1 and folds[0].orbit.mesh.ntst == RATE_LIMIT_NTST
+    own, why = _fold_start_mesh(d, T, folds[0].orbit, sc, False)
+    assert why is None and own is folds[0].orbit and abs(own.p - start.p) < 1e-4

@@ -208,7 +208,7 @@ class FoldAtlas:
         return (f"{len(records)} branches at {len({r['T_C'] for r in records})} levels, ending "
                 + ", ".join(f"{v} {k}" for k, v in sorted(ends.items(), key=lambda kv: (-kv[1], kv[0])))
                 + (f" ({tails} followed again on a finer mesh after Newton's method failed)" if tails else "")
-                + (f"; {refused} folds refused, no folds on twice the mesh" if refused else ""))
+                + (f"; {refused} folds refused (no fold on a finer mesh, or none resolved)" if refused else ""))
 
     @property
     def all_curves(self) -> tuple:

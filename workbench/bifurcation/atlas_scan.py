@@ -2,12 +2,15 @@
 levels, on a coarse mesh, and the folds, period doublings and Neimark-Sacker points on
 them that start the atlas's curves (:mod:`workbench.bifurcation.atlas`).
 
-A branch runs on 16 mesh intervals; where Newton's method fails, its tail is followed
-again on :data:`TAIL_NTST`.  A fold found there starts a curve only if it is still a
-fold on twice the mesh (:func:`_fold_confirmed`): on ``suboff-slow`` the cycles of the
-slow depth mode (periods 2600 s) show folds on 16 intervals that are gone on 32, 64 and
-128 (the same branches followed on those meshes from their Hopf points have none), and
-each had started a curve of spurious folds with a spurious cusp.
+A branch runs on 16 mesh intervals (:data:`SCAN_NTST`; a rate-limited servo's on the 80
+of its cycle branches); where Newton's method fails, its tail is followed again on
+:data:`TAIL_NTST`.  A fold found there starts a curve only if it is still a
+fold on a finer mesh, and then on the first mesh that resolves it (:func:`_fold_start_mesh`):
+on ``suboff-slow`` the cycles of the slow depth mode (periods 2600 s) show folds on 16
+intervals that are gone on 32, 64 and 128 (the same branches followed on those meshes
+from their Hopf points have none), and each had started a curve of spurious folds with a
+spurious cusp; on ``suboff-servo`` a fold found on 64 intervals lies more than 1e-4 from
+the fold on twice the mesh, and starts on 128.
 """
 
 from __future__ import annotations
@@ -38,8 +41,15 @@ def _hopf_points(design, T: float) -> list:
 TAIL_NTST = 64
 
 
+#: The scan's mesh (intervals); a design whose servo has a rate limit is scanned on the
+#: mesh of its cycle branches, :data:`~workbench.bifurcation.cycles.RATE_LIMIT_NTST`: the
+#: clip's corners are short beside a period, and on 16 intervals ``suboff-servo``'s
+#: branches showed folds by the dozen that are none on twice the mesh.
+SCAN_NTST = 16
+
+
 def _scan_branch(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
-                 ntst: int = 16, others=()) -> tuple:
+                 ntst: int | None = None, others=()) -> tuple:
     """The special points (LPC, PD, NS) of the cycle branch from the Hopf point ``hopf``
     = (U/U0, omega) of level flight, or (U/U0, omega, x) of the equilibrium x, at T_C' =
     T, its state scale and a record of how it ended.
@@ -51,12 +61,14 @@ def _scan_branch(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: f
     failure on :data:`TAIL_NTST` intervals (up to twice).  A branch that runs out of
     steps is not followed further (the record says so: on the baseline the two at
     T_C' 30 creep, and 300 more steps found nothing in 2 s)."""
-    from workbench.bifurcation.cycles import _state_scale
+    from workbench.bifurcation.cycles import RATE_LIMIT_NTST, _state_scale
     from workbench.model.loop import family_member
     from workbench.model.vectorfield import dive_plane_field
     from workbench.numerics.continuation import ContinuationSettings, continue_cycle, continue_from_hopf
 
     field_ = dive_plane_field(family_member(design, T), drag=drag)  # the map's row, as the fold curves
+    if ntst is None:
+        ntst = SCAN_NTST if field_.rate_limit is None else RATE_LIMIT_NTST
     limit = np.radians(max_amplitude_deg)
     scale = _state_scale(design, hopf[1], field_.n)
     if len(hopf) > 2:  # about a secondary equilibrium: its depth offset (m) is depth's scale if larger
@@ -105,8 +117,22 @@ def _on_mesh(orbit, ntst: int):
     return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
 
 
+def _split(orbit, k: int):
+    """The orbit on its own mesh with each interval cut into ``k`` equal ones: k times the
+    intervals, placed where the orbit's adapted mesh put its own (a uniform mesh of as
+    many can resolve a rate-limited servo's corners worse than the adapted one)."""
+    from workbench.numerics.collocation import Mesh, Orbit, evaluate
+
+    if k == 1:
+        return orbit
+    t, h = orbit.mesh.t, orbit.mesh.h
+    mesh = Mesh(t=np.append((t[:-1, None] + h[:, None] * (np.arange(k) / k)[None, :]).ravel(), 1.0),
+                ncol=orbit.mesh.ncol)
+    return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
+
+
 def _branch_folds(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,
-                  ntst: int = 16, kinds=("LPC",), others=()) -> list:
+                  ntst: int | None = None, kinds=("LPC",), others=()) -> list:
     """(orbit, scale) of every fold (and PD point, with ``kinds``: (orbit, scale, kind))
     on the cycle branch from the Hopf point ``hopf`` at T_C' = T (:func:`_scan_branch`)."""
     special, scale, _ = _scan_branch(design, T, hopf, drag, max_amplitude_deg, max_steps, ntst, others)
@@ -125,25 +151,53 @@ PD_NTST = 32
 
 
 def _refined(orbit):
-    """The orbit on a uniform mesh of PD_NTST intervals (adapted again as the curve goes)."""
-    return _on_mesh(orbit, PD_NTST)
+    """The orbit on a uniform mesh of PD_NTST intervals, or of its own where that is finer
+    (a rate-limited servo's scan), adapted again as the curve goes."""
+    return _on_mesh(orbit, max(PD_NTST, orbit.mesh.ntst))
 
 
-#: A scanned fold is confirmed where the fold on twice its mesh lies within this of it
-#: (U/U0); on the shipped designs genuine ones agree to 1e-6, and the slow design's
-#: mesh artefacts have no fold there at all.
+#: A scanned fold starts its curve on the first mesh, from the scan's own doubling while
+#: below :data:`FOLD_MESH_MAX` intervals, whose fold lies within this (U/U0) of the fold on
+#: twice that mesh (:func:`_fold_start_mesh`).  On the shipped smooth designs the scan's
+#: own mesh does (genuine folds agree to 1e-6); the slow design's mesh artefacts have no
+#: fold on twice the mesh at all; on ``suboff-servo`` the rate limit's corners put the
+#: fold at T_C' 15.19 (24 deg) more than this from its place on twice the 64 intervals
+#: it was found on, so that the old test (a fold within this of the fold on twice the
+#: mesh, or none) passed or refused it by rounding.
 FINER_MESH_AGREEMENT = 1e-4
+FOLD_MESH_MAX = 128
 
 
-def _fold_confirmed(design, T: float, orbit, scale, drag: bool) -> bool:
-    """Whether the fold ``orbit`` (of the scan, at T_C' = T) is a fold on twice its mesh
-    too: corrected there on the fold system (from the orbit interpolated onto a uniform
-    mesh), within :data:`FINER_MESH_AGREEMENT` in U/U0."""
+def _fold_start_mesh(design, T: float, orbit, scale, drag: bool):
+    """(the fold ``orbit`` of the scan, at T_C' = T, on the first mesh that resolves it,
+    None) or (None, why not): a fold resolves on a mesh whose fold lies within
+    :data:`FINER_MESH_AGREEMENT` in U/U0 of the fold on twice the mesh (each corrected
+    on the fold system from the orbit on its own mesh with every interval cut in 2, 4,
+    ... (:func:`_split`); on its own mesh the orbit itself).  The meshes double from the
+    orbit's while they are below :data:`FOLD_MESH_MAX` intervals.  None where some mesh has no fold there (the scan's
+    mesh artefacts) or none of them resolves it."""
     from workbench.model.vectorfield import two_parameter_field
     from workbench.numerics.fold_continuation import fold_at
 
-    got = fold_at(two_parameter_field(design, drag=drag), _on_mesh(orbit, 2 * orbit.mesh.ntst), T, T, scale=scale)
-    return got is not None and abs(got.orbit.p - orbit.p) < FINER_MESH_AGREEMENT
+    field2 = two_parameter_field(design, drag=drag)
+    folds = {orbit.mesh.ntst: orbit}
+
+    def on(ntst):
+        if ntst not in folds:
+            got = fold_at(field2, _split(orbit, ntst // orbit.mesh.ntst), T, T, scale=scale)
+            folds[ntst] = None if got is None else got.orbit
+        return folds[ntst]
+
+    ntst = orbit.mesh.ntst
+    while True:
+        a, b = on(ntst), on(2 * ntst)
+        if a is None or b is None:
+            return None, f"no fold on {2 * ntst if a is not None else ntst} intervals"
+        if abs(a.p - b.p) < FINER_MESH_AGREEMENT:
+            return a, None
+        if ntst >= FOLD_MESH_MAX:
+            return None, f"not resolved: {abs(a.p - b.p):.1e} in U/U0 from the fold on {2 * ntst} intervals"
+        ntst *= 2
 
 
 #: An NS start's mesh: the first of these (intervals) on which the orbit's pair of
@@ -174,7 +228,7 @@ def _ns_start_mesh(design, T: float, orbit, scale, drag: bool):
             got[ntst] = None if r is None else (r[0], _ns_pair(r[1]))
         return got[ntst]
 
-    for ntst in NS_MESHES:
+    for ntst in [m for m in NS_MESHES if m >= orbit.mesh.ntst] or [orbit.mesh.ntst]:  # none coarser than the scan's
         a, b = pair_on(ntst), pair_on(2 * ntst)
         if a is None or b is None or a[1] is None or b[1] is None:
             continue
@@ -217,9 +271,10 @@ def _on_circle(field_, orbit, pair, scale):
 
 def _scan_task(item) -> tuple:
     """One scanned Hopf point: ([(T_C', orbit, scale, start)] of its branch's folds, PD
-    and NS points, [the branch's record]).  A fold that is none on twice the mesh
-    (:func:`_fold_confirmed`) starts nothing; the record lists it under
-    ``refused_folds``.  An NS point starts on the first mesh that resolves its pair
+    and NS points, [the branch's record]).  A fold starts on the first mesh that resolves
+    it (:func:`_fold_start_mesh`); one that is none on a finer mesh, or that no mesh
+    resolves, starts nothing, and the record lists it under ``refused_folds`` with
+    ``why``.  An NS point starts on the first mesh that resolves its pair
     (:func:`_ns_start_mesh`), or, where none does, nothing (``unresolved_ns``)."""
     _, design, (T, hopf, others), drag, max_amplitude_deg, _ = item
     special, sc, record = _scan_branch(design, T, hopf, drag, max_amplitude_deg, others=others)
@@ -227,11 +282,15 @@ def _scan_task(item) -> tuple:
     for s in special:
         if s.kind not in ("LPC", "PD", "NS"):
             continue
-        if s.kind == "LPC" and not _fold_confirmed(design, T, s.orbit, sc, drag):
-            refused.append({"u_ratio": float(s.orbit.p), "period": float(s.orbit.T),
-                            "theta_deg": _theta_deg(s.orbit), "mesh_ntst": int(s.orbit.mesh.ntst)})
-            continue
-        orbit, extra = (s.orbit if s.kind == "LPC" else _refined(s.orbit) if s.kind == "PD" else None), {}
+        orbit, extra = (None if s.kind == "NS" else _refined(s.orbit) if s.kind == "PD" else s.orbit), {}
+        if s.kind == "LPC":
+            orbit, why = _fold_start_mesh(design, T, s.orbit, sc, drag)
+            if orbit is None:
+                refused.append({"u_ratio": float(s.orbit.p), "period": float(s.orbit.T),
+                                "theta_deg": _theta_deg(s.orbit), "mesh_ntst": int(s.orbit.mesh.ntst), "why": why})
+                continue
+            if orbit.mesh.ntst != s.orbit.mesh.ntst:
+                extra = {"fold_u_ratio": float(orbit.p), "mesh_ntst": int(orbit.mesh.ntst)}
         if s.kind == "NS":
             got = _ns_start_mesh(design, T, s.orbit, sc, drag)
             if got is None:
