@@ -718,14 +718,13 @@ def test_the_report_does_not_call_an_unnamed_shrinking_end_a_gh_point():
     assert _end_word("window_edge") == "window edge"
 
 
-def test_a_rate_limited_servos_folds_start_on_a_mesh_that_resolves_them():
+def test_a_rate_limited_servo_is_scanned_on_its_cycles_mesh_and_its_fold_starts_resolved():
     """suboff-servo (1 deg/s rate limit) at T_C' 15.1949, the branch from the Hopf point at
-    U/U0 1.4644.  On 16 intervals Newton's method fails and the tail's 64 find the fold at
-    24 deg, which lies more than 1e-4 in U/U0 from the fold on twice that mesh: the old
-    test (within 1e-4 of it, or refused) decided it by rounding.  Its start now moves on to
-    128 intervals, whose fold agrees with the fold on twice the mesh to 1e-4.  The scan of
-    a rate-limited design runs on the cycles' own mesh (RATE_LIMIT_NTST, 80, adapted), and
-    its fold starts there, within 1e-4 of the 128 intervals' start."""
+    U/U0 1.4644: the scan of a rate-limited design runs on the cycles' own mesh
+    (RATE_LIMIT_NTST, 80 intervals, adapted), where it finds the fold at U/U0 1.6219 and
+    24 deg (on 16 intervals its tail on 64 found it more than 1e-4 from the fold on twice
+    that mesh, so that whether it started a curve depended on rounding).  Its start lies
+    on a mesh whose fold agrees with the fold on twice that mesh to 1e-4."""
     from workbench.bifurcation.atlas_scan import _fold_start_mesh, _hopf_points, _scan_branch, _split
     from workbench.bifurcation.cycles import RATE_LIMIT_NTST
     from workbench.model.design import load_design
@@ -734,16 +733,62 @@ def test_a_rate_limited_servos_folds_start_on_a_mesh_that_resolves_them():
     d, T = load_design("designs/suboff-servo.toml"), 15.1949
     hopf = _hopf_points(d, T)
     h = min(hopf, key=lambda c: abs(c[0] - 1.46438))
-    others = [c[0] for c in hopf]
-    (coarse,), sc, record = _scan_branch(d, T, h, False, 60.0, ntst=16, others=others)
-    assert coarse.kind == "LPC" and coarse.orbit.mesh.ntst == 64 and record["tails"] >= 1
+    special, sc, _ = _scan_branch(d, T, h, False, 60.0, others=[c[0] for c in hopf])
+    folds = [s for s in special if s.kind == "LPC"]
+    assert folds and all(s.orbit.mesh.ntst >= RATE_LIMIT_NTST for s in folds)
+    near = [s for s in folds if abs(s.orbit.p - 1.6219) < 2e-4]
+    assert near
     field2 = two_parameter_field(d, drag=False)
-    twice = fold_at(field2, _split(coarse.orbit, 2), T, T, scale=sc)
-    assert abs(twice.orbit.p - coarse.orbit.p) > 1e-4  # not resolved on 64
-    start, why = _fold_start_mesh(d, T, coarse.orbit, sc, False)
-    assert why is None and start.mesh.ntst == 128
-    assert abs(fold_at(field2, _split(start, 2), T, T, scale=sc).orbit.p - start.p) < 1e-4
-    folds = [s for s in _scan_branch(d, T, h, False, 60.0, others=others)[0] if s.kind == "LPC"]
-    assert len(folds) == 1 and folds[0].orbit.mesh.ntst == RATE_LIMIT_NTST
-    own, why = _fold_start_mesh(d, T, folds[0].orbit, sc, False)
-    assert why is None and own is folds[0].orbit and abs(own.p - start.p) < 1e-4
+    for s in near:
+        start, why = _fold_start_mesh(d, T, s.orbit, sc, False)
+        assert why is None
+        assert abs(fold_at(field2, _split(start, 2), T, T, scale=sc).orbit.p - start.p) < 1e-4
+
+
+class _MeshFolds:
+    """A stand-in for fold_at whose fold lies at U/U0 1 + err (16 / NTST)^2 on a mesh of
+    NTST intervals (None on the meshes in ``none``; from a cut mesh only with ``split``)."""
+
+    def __init__(self, err, none=(), split=True):
+        self.err, self.none, self.split, self.calls = err, set(none), split, []
+
+    def __call__(self, field2, orbit, p2, target, *, scale):
+        from types import SimpleNamespace
+
+        n = orbit.mesh.ntst
+        cut = not np.allclose(np.diff(orbit.mesh.t), 1.0 / n)  # the start's mesh is not uniform
+        self.calls.append((n, cut))
+        if n in self.none or (cut and not self.split):
+            return None
+        return SimpleNamespace(orbit=SimpleNamespace(p=1.0 + self.err * (16 / n) ** 2, mesh=orbit.mesh))
+
+
+def test_a_scanned_fold_starts_on_the_first_mesh_whose_fold_agrees_with_twice_its_mesh(monkeypatch):
+    """The rule of atlas_scan._fold_start_mesh, on folds that converge as NTST^-2: the start
+    moves from the scan's 16 intervals to the first mesh whose fold lies within 1e-4 of the
+    fold on twice it; none below FOLD_MESH_MAX that does is "not resolved"; no fold on a
+    finer mesh is refused; and where Newton's method fails from the cut mesh, the uniform
+    mesh of as many intervals is tried."""
+    import workbench.numerics.fold_continuation as fc
+    from workbench.bifurcation import atlas_scan
+    from workbench.model.design import load_design
+    from workbench.numerics.collocation import Mesh, Orbit
+
+    t = np.concatenate([np.linspace(0.0, 0.5, 13)[:-1], np.linspace(0.5, 1.0, 5)])  # 16 adapted intervals
+    mesh = Mesh(t=t, ncol=4)
+    d, sc = load_design(), np.ones(4)
+
+    def start(fake):  # the scan's fold on its 16 intervals is the stand-in's too
+        monkeypatch.setattr(fc, "fold_at", fake)
+        orbit = Orbit(X=np.zeros((4, mesh.ntst * mesh.ncol)), T=10.0, p=1.0 + fake.err, mesh=mesh)
+        o, why = atlas_scan._fold_start_mesh(d, 5.0, orbit, sc, False)
+        return (None if o is None else o.mesh.ntst), why
+
+    # 16 -> 32 differ by 2.3e-3, 32 -> 64 by 5.6e-4, 64 -> 128 by 1.4e-4, 128 -> 256 by 3.5e-5
+    assert start(_MeshFolds(3e-3)) == (128, None)
+    assert start(_MeshFolds(3e-5)) == (16, None)  # the smooth designs' case: the scan's own mesh
+    n, why = start(_MeshFolds(3e-2))
+    assert n is None and why.startswith("not resolved") and "256 intervals" in why
+    assert start(_MeshFolds(3e-3, none={64})) == (None, "no fold on 64 intervals")
+    fake = _MeshFolds(3e-3, split=False)
+    assert start(fake) == (128, None) and (32, True) in fake.calls and (32, False) in fake.calls

@@ -173,7 +173,8 @@ def _fold_start_mesh(design, T: float, orbit, scale, drag: bool):
     None) or (None, why not): a fold resolves on a mesh whose fold lies within
     :data:`FINER_MESH_AGREEMENT` in U/U0 of the fold on twice the mesh (each corrected
     on the fold system from the orbit on its own mesh with every interval cut in 2, 4,
-    ... (:func:`_split`); on its own mesh the orbit itself).  The meshes double from the
+    ... (:func:`_split`), or where Newton's method fails from there, on a uniform mesh
+    of as many intervals; on its own mesh the orbit itself).  The meshes double from the
     orbit's while they are below :data:`FOLD_MESH_MAX` intervals.  None where some mesh has no fold there (the scan's
     mesh artefacts) or none of them resolves it."""
     from workbench.model.vectorfield import two_parameter_field
@@ -183,8 +184,10 @@ def _fold_start_mesh(design, T: float, orbit, scale, drag: bool):
     folds = {orbit.mesh.ntst: orbit}
 
     def on(ntst):
-        if ntst not in folds:
+        if ntst not in folds:  # Newton's method may fail from one of the two meshes and not the other
             got = fold_at(field2, _split(orbit, ntst // orbit.mesh.ntst), T, T, scale=scale)
+            if got is None:
+                got = fold_at(field2, _on_mesh(orbit, ntst), T, T, scale=scale)
             folds[ntst] = None if got is None else got.orbit
         return folds[ntst]
 
