@@ -792,3 +792,30 @@ def test_a_scanned_fold_starts_on_the_first_mesh_whose_fold_agrees_with_twice_it
     assert start(_MeshFolds(3e-3, none={64})) == (None, "no fold on 64 intervals")
     fake = _MeshFolds(3e-3, split=False)
     assert start(fake) == (128, None) and (32, True) in fake.calls and (32, False) in fake.calls
+
+
+def test_a_fold_curve_that_fails_on_its_mesh_is_followed_on_twice_the_mesh(monkeypatch):
+    """suboff-servo's fold curve from its fold at T_C' 15.1949 (U/U0 1.6219, 24 deg),
+    forward: on the scan's 80 intervals Newton's method fails at the smallest step; the
+    atlas follows it on from four points before the failure on 160 intervals, to the
+    window's edge, keeping the points before those four."""
+    from workbench.bifurcation import atlas
+    from workbench.bifurcation.atlas_scan import _hopf_points, _scan_branch
+    from workbench.model.design import load_design
+
+    d, T = load_design("designs/suboff-servo.toml"), 15.1949
+    hopf = _hopf_points(d, T)
+    h = min(hopf, key=lambda c: abs(c[0] - 1.46438))
+    special, sc, _ = _scan_branch(d, T, h, False, 60.0, others=[c[0] for c in hopf])
+    (fold,) = [s for s in special if s.kind == "LPC"]
+    item = (d, False, fold.orbit, T, sc, 1.0, (d.u_ratio_range, (0.5, 30.0)), 60.0, "fold")
+    monkeypatch.setattr(atlas, "CURVE_TAILS", 0)
+    plain = atlas._continue_task(item)
+    assert plain.end == atlas.FAILED and plain.tails == 0
+    monkeypatch.setattr(atlas, "CURVE_TAILS", 2)
+    run = atlas._continue_task(item)
+    assert run.end == "window_edge" and run.tails >= 1 and run.points[-1].p2 >= 30.0
+    meshes = [p.orbit.mesh.ntst for p in run.points]
+    assert meshes[0] == 80 and meshes[-1] == 160 and len(run.points) > len(plain.points)
+    kept = len(plain.points) - atlas.TAIL_BACK
+    assert [p.orbit.p for p in run.points[:kept]] == [p.orbit.p for p in plain.points[:kept]]

@@ -79,6 +79,9 @@ class LPCCurve:
         started from (next to the GH point, or the scanned fold itself).
     ends : tuple of str
         Why each end stopped (the first end of the arrays, then the last).
+    tails : tuple of int
+        Each way, how many times the curve was followed on twice the mesh after Newton's
+        method failed at the smallest step (:data:`CURVE_TAILS`).
     special : tuple of (kind, u_ratio, T_C, theta_deg)
         Turning points ("turn_u", "turn_T_C") and codimension-2 points of cycles
         ("CPC", "LPPD", "LPNS", "R1"; a torus curve's end "R1" or "R2") along the curve.
@@ -95,13 +98,14 @@ class LPCCurve:
     special: tuple
     drag: bool
     kind: str = "LPC"  # or "PD": a curve of period doublings (a Floquet multiplier -1)
+    tails: tuple = (0, 0)  # each way, how often it was followed on twice the mesh after a failure
     _points: tuple = field(default=(), repr=False)  # FoldPoint per point (for corrections)
     _field: object = field(default=None, repr=False)
     _scale: np.ndarray = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
         return {"label": self.label, "kind": self.kind, "drag": self.drag, "from": dict(self.start),
-                "ends": list(self.ends),
+                "ends": list(self.ends), "tails": [int(t) for t in self.tails],
                 "special": [{"kind": k, "u_ratio": float(u), "T_C": float(t), "theta_deg": float(a)}
                             for k, u, t, a in self.special],
                 "points": [{"T_C": float(t), "u_ratio": float(u), "omega": float(2 * np.pi / p) if p > 0 else None,
@@ -129,7 +133,9 @@ class LPCCurve:
         return (f"{self.label}: {len(self.u_ratio)} {what}, U/U0 {self.u_ratio.min():.4f}-{self.u_ratio.max():.4f}, "
                 f"T_C' {self.T_C.min():.3f}-{self.T_C.max():.3f}, pitch {self.theta_deg.min():.1f}-"
                 f"{self.theta_deg.max():.1f} deg, {turns} turning points"
-                + (f"; {'; '.join(cod)}" if cod else "") + f"; ends: {self.ends[0]} / {self.ends[1]}")
+                + (f"; {'; '.join(cod)}" if cod else "") + f"; ends: {self.ends[0]} / {self.ends[1]}"
+                + (f" (followed on twice the mesh {sum(self.tails)} times after Newton's method failed)"
+                   if any(self.tails) else ""))
 
     def _nearest(self, u_ratio: float, T_C: float):
         """The distance (U/U0, and T_C'/10) from a point to each segment of the polyline,
@@ -322,6 +328,7 @@ def _curve(label, runs, start, drag, field2, scale, kind: str = "LPC") -> LPCCur
                     u_ratio=np.array([p.orbit.p for p in pts]), T_C=np.array([p.p2 for p in pts]),
                     theta_deg=np.array([_theta_deg(p.orbit) for p in pts]),
                     period=np.array([p.orbit.T for p in pts]), start=start, ends=(back.end, fwd.end),
+                    tails=(back.tails, fwd.tails),
                     special=tuple((k, float(p.orbit.p), float(p.p2), _theta_deg(p.orbit)) for _, k, p in special),
                     drag=drag, kind=kind, _points=tuple(pts), _field=field2, _scale=scale)
 
@@ -386,16 +393,63 @@ def _atlas_task(item) -> tuple:
 HH_LEVEL = 0.02
 
 
+#: Where a curve's Newton's method fails at the smallest step, the curve is followed on
+#: from :data:`TAIL_BACK` points before the failure on twice the mesh (each interval cut
+#: in two), up to this many times: on ``suboff-servo`` the fold curve from T_C' 15.19
+#: failed both ways on 80 intervals (at T_C' 14.08 and 22.78) and on 160 runs to the
+#: window's edge.
+CURVE_TAILS = 2
+TAIL_BACK = 4
+FAILED = "no_convergence: Newton's method failed at the smallest step"
+
+
 def _continue_task(item):
-    """One direction of one curve (a FoldRun)."""
+    """One direction of one curve (a FoldRun), followed on twice the mesh where Newton's
+    method fails at the smallest step (:data:`CURVE_TAILS`)."""
     from workbench.model.vectorfield import two_parameter_field
     from workbench.numerics.fold_continuation import continue_fold
 
     design, drag, orbit, T, scale, direction, (urange, trange), max_amplitude_deg, condition = item
     limit = np.radians(max_amplitude_deg)
-    return continue_fold(two_parameter_field(design, drag=drag), orbit, T, scale=scale, direction=direction,
-                         p1_range=urange, p2_range=trange, stop_amplitude=lambda o: o.half_swing(200)[0] > limit,
-                         condition=condition)
+    field2 = two_parameter_field(design, drag=drag)
+
+    def follow(o, p2, way):
+        return continue_fold(field2, o, p2, scale=scale, direction=way, p1_range=urange, p2_range=trange,
+                             stop_amplitude=lambda o: o.half_swing(200)[0] > limit, condition=condition)
+
+    run = follow(orbit, T, direction)
+    while run.tails < CURVE_TAILS and run.end == FAILED and len(run.points) > TAIL_BACK:
+        tail = _tail(run, follow)
+        if tail is None:
+            break
+        run = tail
+    return run
+
+
+def _tail(run, follow):
+    """The run with its last :data:`TAIL_BACK` points followed again on twice the mesh, or
+    None where the tail makes no headway (or goes back along the curve both ways)."""
+    from dataclasses import replace
+
+    from workbench.bifurcation.atlas_scan import _split
+
+    k = len(run.points) - TAIL_BACK
+    a, b, before = run.points[k], run.points[k + 1], run.points[k - 1]
+
+    def gap(p, q):
+        return np.hypot(p.orbit.p - q.orbit.p, (p.p2 - q.p2) / 10)
+
+    way = 1.0 if b.p2 >= a.p2 else -1.0
+    for w in (way, -way):
+        tail = follow(_split(a.orbit, 2), a.p2, w)
+        if len(tail.points) < 2 or gap(tail.points[1], b) > gap(tail.points[1], before):
+            continue  # it went back along the curve
+        if len(tail.points) <= TAIL_BACK:
+            return None  # no further than before
+        special = [sp for sp in run.special if sp[1] < k] + [(kd, i + k, p) for kd, i, p in tail.special]
+        return replace(tail, points=run.points[:k] + tail.points, special=special,
+                       newton_steps=run.newton_steps + tail.newton_steps, tails=run.tails + 1)
+    return None
 
 
 def _default_levels(design, own: bool = True) -> tuple:

@@ -120,6 +120,7 @@ class FoldRun:
     special: list = field(default_factory=list)
     end: str = ""
     newton_steps: int = 0
+    tails: int = 0  # times its end was followed again on a finer mesh (the atlas's tails)
 
 
 def _newton(fs: _FoldSystem, Y, ref_dX, Y0, tangent, ds, s: FoldSettings):
