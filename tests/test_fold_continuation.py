@@ -811,7 +811,7 @@ def test_a_fold_curve_that_fails_on_its_mesh_is_followed_on_twice_the_mesh(monke
     item = (d, False, fold.orbit, T, sc, 1.0, (d.u_ratio_range, (0.5, 30.0)), 60.0, "fold")
     monkeypatch.setattr(atlas, "CURVE_TAILS", 0)
     plain = atlas._continue_task(item)
-    assert plain.end == atlas.FAILED and plain.tails == 0
+    assert plain.end == atlas.SMALLEST_STEP_FAILED and plain.tails == 0
     monkeypatch.setattr(atlas, "CURVE_TAILS", 2)
     run = atlas._continue_task(item)
     assert run.end == "window_edge" and run.tails >= 1 and run.points[-1].p2 >= 30.0

@@ -51,12 +51,14 @@ from workbench.bifurcation.atlas_scan import (
     _branch_folds,
     _hopf_points,
     _scan_task,
+    _split,
     _theta_deg,
 )
 from workbench.bifurcation.secondary import secondary_hopf_curves
 from workbench.bifurcation.secondary_cycles import gh_start, level_starts
 from workbench.bifurcation.secondary_scan import scan_level, secondary_levels, settle_scan
 from workbench.model.design import Design
+from workbench.numerics.continuation import SMALLEST_STEP_FAILED
 
 __all__ = ["LPCCurve", "FoldAtlas", "fold_atlas"]
 
@@ -400,7 +402,6 @@ HH_LEVEL = 0.02
 #: window's edge.
 CURVE_TAILS = 2
 TAIL_BACK = 4
-FAILED = "no_convergence: Newton's method failed at the smallest step"
 
 
 def _continue_task(item):
@@ -418,7 +419,7 @@ def _continue_task(item):
                              stop_amplitude=lambda o: o.half_swing(200)[0] > limit, condition=condition)
 
     run = follow(orbit, T, direction)
-    while run.tails < CURVE_TAILS and run.end == FAILED and len(run.points) > TAIL_BACK:
+    while run.tails < CURVE_TAILS and run.end == SMALLEST_STEP_FAILED and len(run.points) > TAIL_BACK:
         tail = _tail(run, follow)
         if tail is None:
             break
@@ -430,8 +431,6 @@ def _tail(run, follow):
     """The run with its last :data:`TAIL_BACK` points followed again on twice the mesh, or
     None where the tail makes no headway (or goes back along the curve both ways)."""
     from dataclasses import replace
-
-    from workbench.bifurcation.atlas_scan import _split
 
     k = len(run.points) - TAIL_BACK
     a, b, before = run.points[k], run.points[k + 1], run.points[k - 1]

@@ -107,28 +107,31 @@ def _same_point(a, b) -> bool:
             and abs(_theta_deg(a) - _theta_deg(b)) < SAME_THETA_DEG)
 
 
+def _onto(orbit, mesh):
+    """The orbit interpolated onto another mesh."""
+    from workbench.numerics.collocation import Orbit, evaluate
+
+    return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
+
+
 def _on_mesh(orbit, ntst: int):
     """The orbit on a uniform mesh of ``ntst`` intervals (adapted again as it goes)."""
-    from workbench.numerics.collocation import Mesh, Orbit, evaluate
+    from workbench.numerics.collocation import Mesh
 
-    if ntst == orbit.mesh.ntst:
-        return orbit
-    mesh = Mesh.uniform(ntst, orbit.mesh.ncol)
-    return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
+    return orbit if ntst == orbit.mesh.ntst else _onto(orbit, Mesh.uniform(ntst, orbit.mesh.ncol))
 
 
 def _split(orbit, k: int):
     """The orbit on its own mesh with each interval cut into ``k`` equal ones: k times the
     intervals, placed where the orbit's adapted mesh put its own (a uniform mesh of as
     many can resolve a rate-limited servo's corners worse than the adapted one)."""
-    from workbench.numerics.collocation import Mesh, Orbit, evaluate
+    from workbench.numerics.collocation import Mesh
 
     if k == 1:
         return orbit
     t, h = orbit.mesh.t, orbit.mesh.h
-    mesh = Mesh(t=np.append((t[:-1, None] + h[:, None] * (np.arange(k) / k)[None, :]).ravel(), 1.0),
-                ncol=orbit.mesh.ncol)
-    return Orbit(X=evaluate(orbit.X, orbit.mesh, mesh.node_times()), T=orbit.T, p=orbit.p, mesh=mesh)
+    return _onto(orbit, Mesh(t=np.append((t[:-1, None] + h[:, None] * (np.arange(k) / k)[None, :]).ravel(), 1.0),
+                             ncol=orbit.mesh.ncol))
 
 
 def _branch_folds(design, T: float, hopf: tuple, drag: bool, max_amplitude_deg: float, max_steps: int = 150,

@@ -48,6 +48,7 @@ from workbench.bifurcation.secondary import (
 )
 from workbench.model.design import Design
 from workbench.model.family import family_gains_at
+from workbench.numerics.continuation import SMALLEST_STEP_FAILED
 
 __all__ = ["SecondaryBranch", "scan_level", "secondary_levels", "settle_scan", "on_curve"]
 
@@ -291,7 +292,7 @@ def _branch(F: _Defining, T_C: float, u_P: float, side: int, window, max_steps: 
                 Pn = None
                 break
         if Pn is None:
-            end = "no_convergence: Newton's method failed at the smallest step"
+            end = SMALLEST_STEP_FAILED
             break
         t = tn * np.sign((tn / S) @ ts)
         P, c, a, ds = Pn, cn, an, min(ds * 1.5, DS_MAX)

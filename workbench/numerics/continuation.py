@@ -168,7 +168,7 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
         run.newton_steps += its
         if not ok:
             if ds / 2 < s.ds_min:
-                run.end = "no_convergence: Newton's method failed at the smallest step"
+                run.end = SMALLEST_STEP_FAILED
                 break
             ds /= 2
             continue
@@ -233,6 +233,10 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
     else:
         run.end = "max_steps"
     return run
+
+
+#: The end of a branch or curve whose Newton's method failed at the smallest step.
+SMALLEST_STEP_FAILED = "no_convergence: Newton's method failed at the smallest step"
 
 
 #: Halvings of one step at most where a multiplier crossed the unit circle too far back

@@ -72,7 +72,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from workbench.numerics.collocation import Orbit, _adapted
-from workbench.numerics.continuation import period_growth_end
+from workbench.numerics.continuation import SMALLEST_STEP_FAILED, period_growth_end
 from workbench.numerics.fold_multipliers import _circle_distance, _fold_kind, _r1_crossed
 from workbench.numerics.fold_system import _FoldSystem
 from workbench.numerics.torus_system import _not_ns, _ns_kappa, _torus_end, _TorusSystem
@@ -534,7 +534,7 @@ def continue_fold(field2, orbit: Orbit, p2: float, *, scale, direction: float = 
         run.newton_steps += its
         if not ok:
             if ds / 2 < s.ds_min:
-                run.end = "no_convergence: Newton's method failed at the smallest step"
+                run.end = SMALLEST_STEP_FAILED
                 break
             ds /= 2
             continue
