@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from workbench.errors import InputError
@@ -63,11 +63,30 @@ def test_a_schedule_of_one_knot_is_the_fixed_gain_design(baseline):
     assert np.array_equal(closed_loop_eigenvalues(one, 0.7), closed_loop_eigenvalues(baseline, 0.7))
 
 
-def _scan_changes(d, n=40001):
-    u = np.linspace(*d.u_ratio_range, n)
+def _scan_changes(d, n=40001, window=None):
+    u = np.linspace(*(window or d.u_ratio_range), n)
     st_ = np.all(closed_loop_eigenvalues(d, u).real < 0, axis=1)
     i = np.nonzero(st_[1:] != st_[:-1])[0]
     return u, 0.5 * (u[i] + u[i + 1])
+
+
+def _assert_ends_are_the_scans_changes(d, cs, n):
+    """The ends of the exact stable ranges against an n-point eigenvalue scan (spacing h):
+    every change of stability the scan sees is an end, to h; an end the scan misses is
+    one of two closer together than h (a sliver of stability or of instability that falls
+    between two grid points), and a local scan 1000 times finer sees every end, to its
+    own spacing."""
+    u, changes = _scan_changes(d, n)
+    h = u[1] - u[0]
+    ends = np.array(sorted({e for r in cs.stable_ranges for e in r} - set(d.u_ratio_range)))
+    assert all(np.any(np.abs(ends - c) < h) for c in changes), (changes, ends)
+    missed = [e for e in ends if not np.any(np.abs(changes - e) < h)]
+    assert len(missed) % 2 == 0, missed
+    assert all(b - a < h for a, b in zip(missed[::2], missed[1::2], strict=True)), missed
+    for e in ends:
+        fine, near = _scan_changes(d, 2001, (e - h, e + h))
+        assert np.any(np.abs(near - e) < fine[1] - fine[0]), (e, near)
+    return ends
 
 
 def test_crossings_of_a_schedule_equal_a_dense_eigenvalue_scan(scheduled):
@@ -75,10 +94,7 @@ def test_crossings_of_a_schedule_equal_a_dense_eigenvalue_scan(scheduled):
     crossing (to the grid spacing), and every crossing that changes the stability is
     such a change; the stable interval's ends are among them."""
     cs = find_crossings(scheduled)
-    u, changes = _scan_changes(scheduled)
-    h = u[1] - u[0]
-    ends = sorted({e for r in cs.stable_ranges for e in r} - set(scheduled.u_ratio_range))
-    assert len(changes) == len(ends) and np.all(np.abs(np.array(ends) - changes) < h)
+    ends = _assert_ends_are_the_scans_changes(scheduled, cs, 40001)
     cu = np.array([c.u_ratio for c in cs.crossings])
     assert all(np.min(np.abs(cu - e)) < 1e-9 for e in ends)
     lo, hi = cs.stable_interval()
@@ -87,18 +103,19 @@ def test_crossings_of_a_schedule_equal_a_dense_eigenvalue_scan(scheduled):
 
 @settings(max_examples=examples(12), deadline=None)
 @given(st.lists(st.floats(0.7, 1.3), min_size=12, max_size=12), st.floats(3.0, 8.0))
+@example(scales=[0.8125, 1.1171875, 1.26953125] + [1.0] * 9, T_C=5.4453125)
 def test_crossings_of_random_schedules_equal_the_scan(scales, T_C):
     """Random schedules (the knot designs' gains scaled by 0.7-1.3 each): the exact
-    crossings still equal the dense scan."""
+    crossings still equal the dense scan.  The example is one hypothesis found: a stable
+    sliver U/U0 0.2128407-0.2128549 (between the pitchfork and a Hopf crossing, 1.4e-5
+    wide) that falls between two points of the 20,001-point scan, which the finer local
+    scan sees."""
     d = load_design(DESIGNS / "suboff-baseline.toml")
     knots = (0.4, 1.0, 1.7)
     K = np.array(_knot_gains(d, knots, T_C)) * np.array(scales).reshape(3, 4)
     K[:, 3] = np.abs(K[:, 3])
     ds = replace(d, controller=Scheduled(u_ratio=knots, K=tuple(tuple(map(float, r)) for r in K)))
-    cs = find_crossings(ds)
-    u, changes = _scan_changes(ds, 20001)
-    ends = np.array(sorted({e for r in cs.stable_ranges for e in r} - set(ds.u_ratio_range)))
-    assert len(changes) == len(ends) and np.all(np.abs(ends - changes) < u[1] - u[0])
+    _assert_ends_are_the_scans_changes(ds, find_crossings(ds), 20001)
 
 
 def test_eigenvalues_of_a_schedule_use_the_gains_at_that_speed(scheduled):
