@@ -350,6 +350,23 @@ def _hh_slow_torus(d, hh, bmap) -> dict:
             "hh_turns": f"{hh.omega2 / hh.omega:.1f}"}
 
 
+def _slow_onto() -> dict:
+    """suboff-slow's cycle branches at its own T_C' with drag: the two that end where
+    their cycle shrinks onto a secondary equilibrium (nonlinear.md)."""
+    import workbench as wb
+    from workbench.bifurcation.cycles import cycle_branches
+
+    slow = wb.load_design(ROOT / "designs" / "suboff-slow.toml")
+    cb = cycle_branches(slow, slow.T_C, drag=True)
+    ends = [(b, b.end_equilibrium) for b in cb.branches if b.end_equilibrium is not None]
+    us = ", ".join(f"{b.hopf_u_ratio:.4f}" for b, _ in ends)
+    at = ", ".join(f"{e['u_ratio']:.6f}" for _, e in ends)
+    pitch = max(abs(np.degrees(e["x"][0])) for _, e in ends)
+    depth = max(abs(e["x"][3]) for _, e in ends)
+    return {"slow_onto_from": us, "slow_onto_at": at, "slow_onto_eq": f"+-{pitch:.1f} deg, +-{depth:.0f} m",
+            "slow_onto_T": f"{slow.T_C:g}"}
+
+
 def numbers() -> dict[str, str]:
     """Every NAME of the docs' markers and its text."""
     from workbench.numerics.statistics import wilson_interval
@@ -524,6 +541,8 @@ def numbers() -> dict[str, str]:
     n["obs_iv"] = f"{lo_ob:.4f} < U/U0 < {hi_ob:.4f}"
     n["obs_dm_u0"] = f"{loop_margins(ob).at_U0('disk'):.3f}"
     n["servo_dm_u0"] = f"{loop_margins(sv).at_U0('disk'):.3f}"
+
+    n.update(_slow_onto())
 
     dl = _drag_laws()
     r = dl["ratio_drag"]

@@ -505,18 +505,20 @@ def test_lagrange_basis_is_exact_for_polynomials_of_its_degree(ncol):
 
 
 def test_the_fold_pair_at_one_is_no_neimark_sacker_point():
-    """suboff-slow (with drag): the branch from the Hopf point at U/U0 0.982 turns at two
-    folds at 0.61097.  Between them the trivial multiplier and the fold's own came out as
-    a pair 1.000002 +- 4e-6 i, and the one not taken for the trivial one crossing the
+    """suboff-slow (with drag): the branch from the Hopf point at U/U0 0.982 turns at its
+    fold at 0.61097.  Beside it the trivial multiplier and the fold's own came out as a
+    pair 1.000002 +- 4e-6 i, and the one not taken for the trivial one crossing the
     circle was reported as a Neimark-Sacker point at 0.61122.  The cluster at 1 is now
-    left out of the NS and PD test (as on the fold curves); a genuine pair still counts."""
+    left out of the NS and PD test (as on the fold curves); a genuine pair still counts.
+    (The branch used to list the fold twice: it passed through the Hopf point of a
+    secondary equilibrium and came back along itself; it now ends there.)"""
     from workbench.bifurcation.cycles import cycle_branches
     from workbench.model.design import load_design
     from workbench.numerics.continuation import _crossing_kind
 
     cb = cycle_branches(load_design("designs/suboff-slow.toml"))
     b = min(cb.branches, key=lambda x: abs(x.hopf_u_ratio - 0.982))
-    assert [k for k, _ in b.special] == ["LPC", "LPC"]
+    assert [k for k, _ in b.special] == ["LPC"] and b.special[0][1].u_ratio == pytest.approx(0.61097, abs=1e-5)
     before = np.array([0.999992, 1.000006, 0.519456, 0.005556], dtype=complex)
     after = np.array([1.000002 + 4e-6j, 1.000002 - 4e-6j, 0.538491, 0.005481])
     assert _crossing_kind(before[1:], after[1:]) is None
@@ -524,3 +526,72 @@ def test_the_fold_pair_at_one_is_no_neimark_sacker_point():
     ns_out = np.array([1.0, 1.02 * np.exp(0.5j), 1.02 * np.exp(-0.5j), 0.1])
     assert _crossing_kind(ns_in[1:], ns_out[1:]) == "NS"
     assert _crossing_kind(np.array([-0.97, 0.5]), np.array([-1.03, 0.5])) == "PD"
+
+
+def test_a_dip_of_the_amplitude_at_a_fold_is_no_approach_to_a_hopf_point():
+    """The Bautin normal form with b2 = 0.1: fold of cycles at b1 = -0.0025, r^2 = 0.05,
+    so close to the Hopf point b1 = 0 that the equilibrium's pair (b1 +- i) is on the
+    axis to 0.25 % of its frequency at the fold too.  Two orbits shrinking toward the
+    Hopf point, taken in reverse order of the branch, point at it: `approach_end` finds
+    the equilibrium x = 0 and the Hopf point b1 = 0 to 1e-10.  Two orbits on either side
+    of the fold, where the amplitude changes while b1 stands still, point nowhere near
+    it: None, so a branch passing a fold of small cycles is not ended there."""
+    from workbench.numerics.collapse import approach_end
+
+    b2 = 0.1
+    run = continue_from_hopf(Bautin(b2), 0.0, 1.0, scale=np.ones(2), p_range=(-2.0, 1.0),
+                             settings=ContinuationSettings(ntst=40, max_steps=300),
+                             stop_amplitude=lambda o: o.half_swing(64)[0] > 1.5)
+    amps = [float(np.max(o.half_swing(64))) for o in run.orbits]
+    found = approach_end(Bautin(b2), [run.orbits[3], run.orbits[2]], [amps[3], amps[2]], np.ones(2))
+    assert found is not None
+    x, p, omega = found
+    assert np.max(np.abs(x)) < 1e-10 and abs(p) < 1e-10 and omega == pytest.approx(1.0, abs=1e-10)
+    (fold,) = [sp for sp in run.special if sp.kind == "LPC"]
+    k = fold.index  # the fold lies after orbit k
+    assert fold.orbit.p == pytest.approx(-b2**2 / 4, abs=1e-7)
+    pair = [k + 1, k] if amps[k + 1] > amps[k] else [k, k + 1]
+    assert approach_end(Bautin(b2), [run.orbits[i] for i in pair], [amps[i] for i in pair], np.ones(2)) is None
+
+
+def test_suboff_slow_branches_end_where_their_cycles_shrink_onto_the_secondary_equilibria():
+    """suboff-slow at its T_C' 4.75, with drag: the branches of the Hopf points at U/U0
+    0.5028 and 0.9820 grow, then shrink onto the two secondary equilibria of the
+    pitchfork (trim +-2 deg, depth offset +-320 m) at their Hopf points near U/U0 0.621.
+    They used to pass through zero amplitude there and come back along themselves: the
+    first "returned to the starting Hopf point" with 279 cycles, the second listed its
+    fold at 0.610970 twice.  Now each ends there, names the equilibrium and lists its
+    fold once, and the third branch (from 1.0027) is kept.  Checked without the
+    continuation's code: the equilibrium solved by scipy at U/U0 1e-5 either side of
+    each Hopf point, with a finite-difference Jacobian, has its pair's real part
+    changing sign, at the frequency the end gives."""
+    from scipy.optimize import fsolve
+
+    from workbench.bifurcation.cycles import cycle_branches
+
+    d = load_design("designs/suboff-slow.toml")
+    cb = cycle_branches(d, 4.75, drag=True)
+    assert [round(b.hopf_u_ratio, 4) for b in cb.branches] == [0.5028, 0.9820, 1.0027]
+    F = dive_plane_field(d, T_C=4.75, drag=True)
+    depths = []
+    for b in cb.branches[:2]:
+        assert b.end.startswith("hopf: the cycle shrinks onto the equilibrium at pitch ")
+        eq = b.to_dict()["end_equilibrium"]
+        x, u, omega = np.array(eq["x"]), eq["u_ratio"], eq["omega"]
+        assert 0.62 < u < 0.622 and abs(b.points[-1].u_ratio - u) < 1e-3
+        kinds = [(k, round(p.u_ratio, 6)) for k, p in b.special]
+        assert len(kinds) == len(set(kinds))
+        depths.append(x[3])
+        real = []
+        for du in (-1e-5, 1e-5):
+            xe = fsolve(lambda v, uu=u + du: F.f(v[:, None], uu)[:, 0], x, xtol=1e-10)
+            assert np.max(np.abs(F.f(xe[:, None], u + du))) < 1e-12
+            J = np.column_stack([(F.f((xe + h * e)[:, None], u + du)[:, 0] - F.f((xe - h * e)[:, None], u + du)[:, 0])
+                                 / (2 * h) for e, h in zip(np.eye(4), 1e-7 * np.maximum(1.0, np.abs(xe)), strict=True)])
+            ev = np.linalg.eigvals(J)
+            lam = ev[np.argmin(np.abs(ev - 1j * omega))]
+            assert abs(lam.imag - omega) < 1e-4 * omega
+            real.append(lam.real)
+        assert real[0] * real[1] < 0
+    assert depths[0] * depths[1] < 0 and 300 < abs(depths[0]) < 340 and 300 < abs(depths[1]) < 340
+    assert cb.branches[0].points[-1].u_ratio > 0.62 and len(cb.branches[0].points) < 200

@@ -677,7 +677,9 @@ def test_a_scanned_fold_that_is_no_fold_on_twice_the_mesh_starts_no_curve():
     at U/U0 1.0481 and 1.0489.  Followed from its Hopf point on 32 intervals the same
     branch has none: they are the coarse mesh's.  The scan now refuses both (listed in its
     record), while the branch of the Hopf point at 0.982 keeps its fold at 0.6377, which
-    holds on twice the mesh to 1e-6."""
+    holds on twice the mesh to 1e-6 (once: that branch now ends where its cycle shrinks
+    onto a secondary equilibrium, where it used to come back along itself and give the
+    fold twice)."""
     from workbench.bifurcation.atlas_scan import _hopf_points, _scan_task
     from workbench.bifurcation.cycles import _state_scale
     from workbench.model.design import load_design
@@ -700,7 +702,7 @@ def test_a_scanned_fold_that_is_no_fold_on_twice_the_mesh_starts_no_curve():
     assert len(fine.orbits) > 100 and not [s for s in fine.special if s.kind == "LPC"]
     kept, (rec2,) = _scan_task(("scan", d, (T, min(hopf, key=lambda h: abs(h[0] - 0.98204)), others), False, 60.0,
                                 None))
-    assert rec2["refused_folds"] == [] and [round(st[1].p, 4) for st in kept] == [0.6377, 0.6377]
+    assert rec2["refused_folds"] == [] and [round(st[1].p, 4) for st in kept] == [0.6377]
 
 
 def test_the_report_does_not_call_an_unnamed_shrinking_end_a_gh_point():

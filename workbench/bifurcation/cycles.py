@@ -89,6 +89,10 @@ class CycleBranch:
     _scale: np.ndarray = None
     hopf_T_C: float | None = None  # branches continued in T_C': the Hopf point's T_C'
     parameter: str = "u_ratio"
+    #: where the branch's cycle shrinks onto an equilibrium other than the one it left
+    #: (its end "hopf: the cycle shrinks onto the equilibrium ..."): that equilibrium's
+    #: Hopf point, {"x": states, parameter: value, "omega": rad/s}
+    end_equilibrium: dict | None = None
 
     def at(self, value: float) -> list:
         """Every cycle of the branch at exactly ``value`` of its parameter (U/U0, or T_C'
@@ -139,8 +143,11 @@ class CycleBranch:
                 out["T_C"] = p.T_C
             return out
 
-        return {"hopf": hopf, "points": [p.to_dict() for p in self.points],
-                "special": [special(k, p) for k, p in self.special], "end": self.end}
+        out = {"hopf": hopf, "points": [p.to_dict() for p in self.points],
+               "special": [special(k, p) for k, p in self.special], "end": self.end}
+        if self.end_equilibrium is not None:
+            out["end_equilibrium"] = self.end_equilibrium
+        return out
 
     def arrays(self) -> dict:
         """u_ratio (or T_C for a branch in T_C': ``parameter``), theta_deg, period and
@@ -281,17 +288,38 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
         run = continue_from_hopf(field, c.u_ratio, c.omega, scale=scale, settings=settings,
                                  p_range=cs.u_ratio_range, other_hopf=others,
                                  stop_amplitude=lambda o: o.half_swing(200)[0] > limit)
-        if run.end.startswith("hopf"):
-            reached.append(min(others, key=lambda h: abs(h - run.orbits[-1].p)))
+        if run.bridge is not None:  # not where its cycle shrinks onto another equilibrium
+            reached.append(run.bridge)
         pts = tuple(_point(o, mu, st, ac) for o, mu, st, ac in
                     zip(run.orbits, run.multipliers, run.stable, run.accurate, strict=True))
         special = tuple((sp_.kind, _point(sp_.orbit, sp_.multipliers, run.stable[min(sp_.index + 1, len(pts) - 1)]))
                         for sp_ in run.special)
         out.append(CycleBranch(hopf_u_ratio=c.u_ratio, hopf_omega=c.omega, points=pts, special=special,
-                               end=run.end, _orbits=tuple(run.orbits), _field=field, _scale=scale))
+                               end=_end(run, "U/U0"), _orbits=tuple(run.orbits), _field=field, _scale=scale,
+                               end_equilibrium=_end_equilibrium(run, "u_ratio")))
     return CycleBranches(design=design, T_C=cs.T_C, drag=drag, branches=tuple(out),
                          max_amplitude_deg=max_amplitude_deg,
                          rate_limit=_rate_limit_summary(lp, field, out, cs) if field.rate_limit else None)
+
+
+def _end(run, name: str) -> str:
+    """The branch's end in the model's words where its cycle shrank onto an equilibrium
+    (``run.onto``: the engine says x and p); otherwise the engine's."""
+    if run.onto is None:
+        return run.end
+    x, p, omega = run.onto
+    where = ("level flight" if np.max(np.abs(x[:4])) < 1e-9 else
+             f"the equilibrium at pitch {np.degrees(x[0]):.4g} deg, depth offset {x[3]:.4g} m")
+    return f"hopf: the cycle shrinks onto {where} at its Hopf point {name} = {p:.6f} (omega {omega:.4f} rad/s)"
+
+
+def _end_equilibrium(run, parameter: str) -> dict | None:
+    """The equilibrium and Hopf point a branch's cycle shrank onto (``run.onto``), for
+    :attr:`CycleBranch.end_equilibrium`; None where it ended otherwise."""
+    if run.onto is None:
+        return None
+    x, p, omega = run.onto
+    return {"x": [float(v) for v in x], parameter: float(p), "omega": float(omega)}
 
 
 #: The collocation mesh of a branch with a servo rate limit: its corners need finer
@@ -450,10 +478,11 @@ def cycle_branches_in_T_C(design: Design, u_ratio: float, *, drag: bool = True, 
         others = [t for t, _ in hopf if t != T]
         run = continue_from_hopf(field, T, w, scale=scale, settings=settings, p_range=(lo, hi),
                                  other_hopf=others, stop_amplitude=lambda o: o.half_swing(200)[0] > limit)
-        if run.end.startswith("hopf") and others:
-            reached.append(min(others, key=lambda t: abs(t - run.orbits[-1].p)))
-        b = CycleBranch(hopf_u_ratio=float(u_ratio), hopf_omega=w, points=(), special=(), end=run.end,
-                        _field=field, _scale=scale, hopf_T_C=T, parameter="T_C")
+        if run.bridge is not None:
+            reached.append(run.bridge)
+        b = CycleBranch(hopf_u_ratio=float(u_ratio), hopf_omega=w, points=(), special=(), end=_end(run, "T_C'"),
+                        _field=field, _scale=scale, hopf_T_C=T, parameter="T_C",
+                        end_equilibrium=_end_equilibrium(run, "T_C"))
         pts = tuple(b._wrap(o, mu, st, ac) for o, mu, st, ac in
                     zip(run.orbits, run.multipliers, run.stable, run.accurate, strict=True))
         special = tuple((sp_.kind, b._wrap(sp_.orbit, sp_.multipliers,

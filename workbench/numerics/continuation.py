@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from workbench.numerics.collapse import approach_end
 from workbench.numerics.collocation import Mesh, Orbit, _adapted, _System, floquet
 from workbench.numerics.fold_multipliers import _circle_crossing, unresolved_crossing
 
@@ -53,6 +54,8 @@ class BranchRun:
     end: str = ""
     newton_steps: int = 0
     last_dp: float = 0.0  # the tangent's dp at the last orbit (sign change: a fold)
+    bridge: float | None = None  # the other Hopf point (of ``other_hopf``) where it ended
+    onto: tuple | None = None  # (x, p, omega): the equilibrium and Hopf point its cycle shrank onto
 
 
 def continue_from_hopf(field, p_hopf: float, omega: float, *, scale, settings: ContinuationSettings | None = None,
@@ -215,10 +218,12 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
         run.stable.append(stable)
         run.accurate.append(accurate)
         run.last_dp = z[-1]
-        amp_prev = amp
+        amp_before, amp_prev = amp_prev, amp
         amp_max = max(amp_max, amp)
         end = _branch_end(run, orbit, amp, amp0, T0, p_hopf, s, p_range=p_range, stop_amplitude=stop_amplitude,
                           other_hopf=other_hopf, amp_max=amp_max)
+        if end is None and amp_before is not None:
+            end = _shrinks_onto_equilibrium(field, run, (amp_before, amp), amp_max, p_hopf, scale, s)
         if end is not None:
             run.end = end
             break
@@ -233,6 +238,36 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
     else:
         run.end = "max_steps"
     return run
+
+
+#: A branch's cycle shrinking onto an equilibrium is looked at where its scaled amplitude
+#: is below this many start amplitudes, after it has grown to 4 times that.
+SHRUNK = 5.0
+
+
+def _shrinks_onto_equilibrium(field, run: BranchRun, amps, amp_max: float, p_hopf: float | None, scale,
+                              s: ContinuationSettings) -> str | None:
+    """The end of a branch whose newest cycle shrinks onto an equilibrium at its Hopf
+    point (:func:`~workbench.numerics.collapse.approach_end`), or None.  Followed on, the
+    branch would pass through zero amplitude there and come back along itself (its
+    folds listed twice, its end "returned to the starting Hopf point"): on the
+    dive-plane model with drag this is how the branches of level flight's Hopf points
+    reach the secondary equilibria's."""
+    small = SHRUNK * s.start_amplitude
+    if not (amps[1] < small and amp_max > 4 * small and len(run.orbits) >= 2):
+        return None
+    found = approach_end(field, run.orbits[-2:], amps, scale)
+    if found is None:
+        return None
+    x, p_star, omega = found
+    start = np.mean(run.orbits[0].sample(64), axis=1)
+    if (p_hopf is not None and abs(p_star - p_hopf) < 1e-6 * max(1.0, abs(p_hopf))
+            and np.max(np.abs(x - start) / scale) < 1e-3):
+        return "returned to the starting Hopf point"
+    run.onto = (x, p_star, omega)
+    at = ", ".join(f"{v:.6g}" if abs(v) > 1e-12 * sc else "0" for v, sc in zip(x, scale, strict=True))
+    return (f"hopf: the cycle shrinks onto the equilibrium x = ({at}) at its Hopf point p = {p_star:.6g} "
+            f"(omega {omega:.6g})")
 
 
 #: The end of a branch or curve whose Newton's method failed at the smallest step.
@@ -294,6 +329,7 @@ def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float
     if len(run.orbits) > 3:
         near = _returning(p, amp, amp0, p_hopf, other_hopf, amp_max)
         if near is not None:
+            run.bridge = near
             return f"hopf: the branch returns to the equilibrium at the Hopf point p = {near:.6g}"
     if (p_hopf is not None and len(run.orbits) > 3 and amp < 2 * amp0
             and abs(p - p_hopf) < 1e-3 * max(1.0, abs(p_hopf))):
