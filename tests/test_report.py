@@ -147,3 +147,23 @@ def test_the_robust_page_claims_a_proof_only_when_there_is_one(report):
     page = texts[PAGE_TITLES.index(TITLES["robust"])]
     assert "not robustly stable" in page and "What is shown" in page
     assert "What is proven" not in page and "(proven)" not in page
+
+
+def test_the_amplitude_page_says_where_a_branch_ends_on_another_equilibrium():
+    """A branch whose cycle shrank onto a secondary equilibrium (`end_equilibrium`, as
+    suboff-slow's at its T_C') is drawn down to zero amplitude where level flight has no
+    Hopf point; the page's note says which equilibrium, and where its Hopf point is.  A
+    branch that ended otherwise says nothing more."""
+    from types import SimpleNamespace
+
+    from workbench.presentation.report.back import _branches
+
+    orbits = [{"branch": 0, "u_ratio": u, "theta_deg": 1.0, "stable": False} for u in (0.51, 0.6)]
+    orbits += [{"branch": 1, "u_ratio": 0.9, "theta_deg": 2.0, "stable": True}]
+    eq = {"x": [-0.0349, -0.0195, 0.0, -322.9], "u_ratio": 0.620948, "omega": 0.2632}
+    cb = SimpleNamespace(branches=[SimpleNamespace(hopf_u_ratio=0.5028, end_equilibrium=eq),
+                                   SimpleNamespace(hopf_u_ratio=0.98, end_equilibrium=None)])
+    lines = _branches(SimpleNamespace(orbits=orbits, branches=cb, simulations=[]))
+    assert lines[0].endswith("It ends on the equilibrium at -2.0 deg pitch, -323 m depth offset, at its Hopf point "
+                             "U/U0 = 0.6209.")
+    assert "ends on" not in lines[1]

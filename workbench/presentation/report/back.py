@@ -131,9 +131,14 @@ def _branches(amp) -> list[str]:
         st = sum(p["stable"] for p in pts)
         # the branch starts at its Hopf point (the exact crossing of page 1), not at its first computed cycle
         start = cb.branches[n].hopf_u_ratio if cb is not None and n < len(cb.branches) else u[0]
-        out.append(f"Branch {n + 1}: from the Hopf point at U/U0 = {start:.4f}, {len(pts)} cycles over U/U0 "
-                   f"{min(u + [start]):.4f}-{max(u + [start]):.4f}, up to {max(th):.1f} deg pitch; {st} stable, "
-                   f"{len(pts) - st} unstable.")
+        line = (f"Branch {n + 1}: from the Hopf point at U/U0 = {start:.4f}, {len(pts)} cycles over U/U0 "
+                f"{min(u + [start]):.4f}-{max(u + [start]):.4f}, up to {max(th):.1f} deg pitch; {st} stable, "
+                f"{len(pts) - st} unstable.")
+        eq = cb.branches[n].end_equilibrium if cb is not None and n < len(cb.branches) else None
+        if eq is not None:  # the branch's cycle shrank onto another equilibrium, not level flight
+            line += (f" It ends on the equilibrium at {np.degrees(eq['x'][0]):.1f} deg pitch, "
+                     f"{eq['x'][3]:.0f} m depth offset, at its Hopf point U/U0 = {eq['u_ratio']:.4f}.")
+        out.append(line)
     sims = [s for s in amp.simulations]
     if sims:
         out.append("Simulations: " + "; ".join(f"{s['u_ratio']:.3f} {s['outcome'].replace('_', ' ')}"
