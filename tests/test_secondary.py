@@ -253,3 +253,27 @@ def test_a_curve_that_does_not_start_is_said_not_left_out(slow, monkeypatch):
 def test_designs_of_more_than_four_states_get_no_curves():
     d = load_design("designs/suboff-integral.toml")
     assert secondary_hopf_curves(d, [], ((0.1, 2.0), (0.5, 10.0))) == ()
+
+
+def test_level_flights_branches_end_on_the_secondary_equilibria_hopf_curves_suboff_slow():
+    """Two computations that share no code past the model's field: the collocation
+    branches of level flight's Hopf points at U/U0 0.5028 and 0.9820 (suboff-slow at
+    T_C' 4.75, without drag) end where their cycle shrinks onto a secondary equilibrium,
+    at its Hopf point (located by the engine from the shrinking cycle); the Hopf curves
+    Hs1 and Hs2 of the secondary equilibria are continued from the ZH point on the
+    Hurwitz determinant.  Each end is on one of the curves (the curve corrected at T_C'
+    4.75 lands on it to 1e-7 in U/U0 and in depth offset), one end on each."""
+    from workbench.bifurcation.cycles import cycle_branches
+    from workbench.bifurcation.secondary_scan import on_curve
+
+    d = load_design("designs/suboff-slow.toml")
+    zh = [p for p in bifurcation_map(d, codim2=True).codim2 if p.kind == "ZH"]
+    curves = secondary_hopf_curves(d, zh, (d.u_ratio_range, d.T_C_range))
+    ends = [b.end_equilibrium for b in cycle_branches(d, 4.75, drag=False).branches if b.end_equilibrium]
+    assert len(ends) == 2
+    F = _Defining(d)
+    hit = []
+    for e in ends:
+        hopf = {"x": e["x"], "u_ratio": e["u_ratio"], "T_C": 4.75, "omega": e["omega"], "z": e["x"][3]}
+        hit.append([c.label for c in curves if on_curve(F, hopf, c)])
+    assert sorted(h for (h,) in hit) == ["Hs1", "Hs2"]
