@@ -595,3 +595,29 @@ def test_suboff_slow_branches_end_where_their_cycles_shrink_onto_the_secondary_e
         assert real[0] * real[1] < 0
     assert depths[0] * depths[1] < 0 and 300 < abs(depths[0]) < 340 and 300 < abs(depths[1]) < 340
     assert cb.branches[0].points[-1].u_ratio > 0.62 and len(cb.branches[0].points) < 200
+
+
+def test_a_branch_that_leaves_its_hopf_point_slowly_has_not_returned_to_it():
+    """suboff-slow's map row at T_C' 30: beside the Hopf point at U/U0 0.31690 the slow
+    depth mode's eigenvalue is 1e-8 1/s, and the branch's first cycles grow slowly while
+    U/U0 barely moves.  The end "returned to the starting Hopf point" (a cycle no larger
+    than twice the first, within 1e-3 of the start) was taken after four cycles, before
+    the branch had left; the atlas's scan then had nothing from that Hopf point.  A
+    branch has returned only once it has grown (to 5 times its first cycle): here the
+    cycles grow on every step."""
+    from workbench.bifurcation.atlas_scan import _hopf_points
+    from workbench.bifurcation.cycles import _state_scale
+    from workbench.model.loop import family_member
+
+    d = load_design("designs/suboff-slow.toml")
+    hopf = _hopf_points(d, 30.0)
+    h = min(hopf, key=lambda c: abs(c[0] - 0.3169))
+    F = dive_plane_field(family_member(d, 30.0), drag=False)
+    scale = _state_scale(d, h[1], F.n)
+    assert abs(np.linalg.eigvals(F.jac(np.zeros((4, 1)), h[0])[0]).real).min() < 1e-7
+    run = continue_from_hopf(F, h[0], h[1], scale=scale, p_range=d.u_ratio_range,
+                             settings=ContinuationSettings(max_steps=20, ntst=16, ds_max=0.3),
+                             other_hopf=tuple(c[0] for c in hopf if c is not h))
+    amps = np.array([np.max(o.half_swing(64) / scale) for o in run.orbits])
+    assert run.end == "max_steps" and len(run.orbits) == 20
+    assert np.all(np.diff(amps) > 0) and amps[-1] > 2 * amps[0]

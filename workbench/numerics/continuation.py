@@ -331,7 +331,7 @@ def _branch_end(run: BranchRun, orbit: Orbit, amp: float, amp0: float, T0: float
         if near is not None:
             run.bridge = near
             return f"hopf: the branch returns to the equilibrium at the Hopf point p = {near:.6g}"
-    if (p_hopf is not None and len(run.orbits) > 3 and amp < 2 * amp0
+    if (p_hopf is not None and len(run.orbits) > 3 and amp < 2 * amp0 and amp_max > 5 * amp0
             and abs(p - p_hopf) < 1e-3 * max(1.0, abs(p_hopf))):
         return "returned to the starting Hopf point"
     lpcs = [sp_ for sp_ in run.special if sp_.kind == "LPC"]
