@@ -136,7 +136,7 @@ def test_h1_bridge_of_stable_cycles_with_drag(with_drag):
     """anchors.md: with drag, the two H1 Hopf points at one T_C' are joined by a bridge
     of stable cycles."""
     b = with_drag.branches[0]
-    assert b.end.startswith("hopf") and "0.975874" in b.end
+    assert b.end == "hopf: the branch returns to level flight at its Hopf point U/U0 = 0.975874"
     assert all(p.stable for p in b.points)
     # the other end of the bridge starts no branch of its own
     assert not any(abs(x.hopf_u_ratio - 0.975874) < 1e-5 for x in with_drag.branches)

@@ -303,8 +303,11 @@ def cycle_branches(design: Design, T_C: float | None = None, *, drag: bool = Tru
 
 
 def _end(run, name: str) -> str:
-    """The branch's end in the model's words where its cycle shrank onto an equilibrium
-    (``run.onto``: the engine says x and p); otherwise the engine's."""
+    """The branch's end in the model's words where it returns to level flight at another
+    Hopf point (``run.bridge``) or its cycle shrank onto another equilibrium
+    (``run.onto``; the engine says x and p); otherwise the engine's."""
+    if run.bridge is not None:
+        return f"hopf: the branch returns to level flight at its Hopf point {name} = {run.bridge:.6f}"
     if run.onto is None:
         return run.end
     x, p, omega = run.onto
