@@ -621,3 +621,26 @@ def test_a_branch_that_leaves_its_hopf_point_slowly_has_not_returned_to_it():
     amps = np.array([np.max(o.half_swing(64) / scale) for o in run.orbits])
     assert run.end == "max_steps" and len(run.orbits) == 20
     assert np.all(np.diff(amps) > 0) and amps[-1] > 2 * amps[0]
+
+
+def test_beside_the_zh_point_level_flights_branches_reach_the_secondary_equilibria_not_each_other():
+    """suboff-slow without drag, beside its ZH point (U/U0 0.6385, T_C' 3.536).  Below it
+    (T_C' 3.52) the branch of the Hopf point at U/U0 0.642 is a bridge to level flight's
+    other Hopf point, at 0.930.  Above it (T_C' 3.55) the secondary equilibria exist and
+    have Hopf points beside the pitchfork: both branches of level flight (from 0.635 and
+    0.934) end on them, one on each (depth offsets of opposite sign, U/U0 0.6385), as the
+    unfolding has it.  The branch from 0.934 used to be ended as a bridge to level
+    flight's Hopf point at 0.635, 0.0036 from where its cycle shrinks (within the
+    bridge's reach of 0.01): its cycle circles the secondary equilibrium, not level
+    flight."""
+    from workbench.bifurcation.cycles import cycle_branches
+
+    d = load_design("designs/suboff-slow.toml")
+    below = cycle_branches(d, 3.52, drag=False).branches
+    b = min(below, key=lambda x: abs(x.hopf_u_ratio - 0.642))
+    assert b.end.startswith("hopf: the branch returns to level flight at its Hopf point U/U0 = 0.93")
+    above = [b for b in cycle_branches(d, 3.55, drag=False).branches if b.hopf_u_ratio < 0.95]
+    assert len(above) == 2
+    eqs = [b.end_equilibrium for b in above]
+    assert all(e is not None and abs(e["u_ratio"] - 0.6385) < 2e-4 for e in eqs)
+    assert eqs[0]["x"][3] * eqs[1]["x"][3] < 0

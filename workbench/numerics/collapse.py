@@ -106,7 +106,8 @@ def equilibrium_hopf(field, x, p0: float, p1: float, omega: float, scale) -> tup
     return x, float(p), float(abs(_pair(field, x, p, omega).imag))
 
 
-def approach_end(field, orbits, amps, scale) -> tuple[np.ndarray, float, float] | None:
+def approach_end(field, orbits, amps, scale, agreement: float = APPROACH_AGREEMENT
+                 ) -> tuple[np.ndarray, float, float] | None:
     """Whether the newest of a branch's orbits is a small cycle approaching a Hopf point
     of the equilibrium it circles: that point (:func:`equilibrium_hopf`), or None.
 
@@ -120,6 +121,11 @@ def approach_end(field, orbits, amps, scale) -> tuple[np.ndarray, float, float] 
         Their scaled amplitudes (largest half swing of x / scale), shrinking.
     scale : numpy.ndarray, shape (n,)
         Typical size of each state.
+    agreement : float
+        How far the Hopf point may lie from where the amplitude's approach points, as a
+        share of the newest orbit's distance from it (default
+        :data:`APPROACH_AGREEMENT`; looser for a cycle that is not small, where
+        amplitude^2 is linear in p only roughly).
 
     Returns
     -------
@@ -146,6 +152,6 @@ def approach_end(field, orbits, amps, scale) -> tuple[np.ndarray, float, float] 
     if found is None:
         return None
     _, p_star, _ = found
-    if abs(p_star - p_aim) > APPROACH_AGREEMENT * abs(o1.p - p_star) + 1e-12 * max(1.0, abs(p_star)):
+    if abs(p_star - p_aim) > agreement * abs(o1.p - p_star) + 1e-12 * max(1.0, abs(p_star)):
         return None
     return found

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from workbench.numerics.collapse import approach_end
+from workbench.numerics.collapse import APPROACH_AGREEMENT, approach_end
 from workbench.numerics.collocation import Mesh, Orbit, _adapted, _System, floquet
 from workbench.numerics.fold_multipliers import _circle_crossing, unresolved_crossing
 
@@ -222,8 +222,11 @@ def _follow(field, sysm: _System, Y_prev, tangent, ref_dX, s: ContinuationSettin
         amp_max = max(amp_max, amp)
         end = _branch_end(run, orbit, amp, amp0, T0, p_hopf, s, p_range=p_range, stop_amplitude=stop_amplitude,
                           other_hopf=other_hopf, amp_max=amp_max)
-        if end is None and amp_before is not None:
-            end = _shrinks_onto_equilibrium(field, run, (amp_before, amp), amp_max, p_hopf, scale, s)
+        if amp_before is not None and (end is None or run.bridge is not None):
+            onto = _shrinks_onto_equilibrium(field, run, (amp_before, amp), amp_max, p_hopf, scale, s,
+                                             bridged=end is not None)
+            if onto is not None:  # a "bridge" whose cycle circles another equilibrium is none
+                end, run.bridge = onto, None
         if end is not None:
             run.end = end
             break
@@ -246,23 +249,30 @@ SHRUNK = 5.0
 
 
 def _shrinks_onto_equilibrium(field, run: BranchRun, amps, amp_max: float, p_hopf: float | None, scale,
-                              s: ContinuationSettings) -> str | None:
+                              s: ContinuationSettings, bridged: bool = False) -> str | None:
     """The end of a branch whose newest cycle shrinks onto an equilibrium at its Hopf
     point (:func:`~workbench.numerics.collapse.approach_end`), or None.  Followed on, the
     branch would pass through zero amplitude there and come back along itself (its
     folds listed twice, its end "returned to the starting Hopf point"): on the
-    dive-plane model with drag this is how the branches of level flight's Hopf points
-    reach the secondary equilibria's."""
+    dive-plane model this is how the branches of level flight's Hopf points reach the
+    secondary equilibria's.  With ``bridged`` the branch has just been ended beside
+    another Hopf point of its own equilibrium (:func:`_returning`); then the end is
+    returned only where the cycle circles another equilibrium (beside a ZH point the
+    secondary equilibria's Hopf points lie within the bridge's reach of level flight's)."""
     small = SHRUNK * s.start_amplitude
-    if not (amps[1] < small and amp_max > 4 * small and len(run.orbits) >= 2):
+    if not bridged and not (amps[1] < small and amp_max > 4 * small and len(run.orbits) >= 2):
         return None
-    found = approach_end(field, run.orbits[-2:], amps, scale)
+    # beside a bridge's Hopf point the cycle may still be some size: only which
+    # equilibrium it circles is asked, and the approach need point there only roughly
+    found = approach_end(field, run.orbits[-2:], amps, scale, agreement=1.0 if bridged else APPROACH_AGREEMENT)
     if found is None:
         return None
     x, p_star, omega = found
     start = np.mean(run.orbits[0].sample(64), axis=1)
-    if (p_hopf is not None and abs(p_star - p_hopf) < 1e-6 * max(1.0, abs(p_hopf))
-            and np.max(np.abs(x - start) / scale) < 1e-3):
+    own = np.max(np.abs(x - start) / scale) < 1e-3
+    if bridged and own:
+        return None
+    if p_hopf is not None and abs(p_star - p_hopf) < 1e-6 * max(1.0, abs(p_hopf)) and own:
         return "returned to the starting Hopf point"
     run.onto = (x, p_star, omega)
     at = ", ".join(f"{v:.6g}" if abs(v) > 1e-12 * sc else "0" for v, sc in zip(x, scale, strict=True))
